@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-HEAVY = ("scipy", "matplotlib", "pymavlink", "jsbsim")
+HEAVY = ("scipy", "matplotlib", "pymavlink", "jsbsim", "numba")
 COMMANDS = {
     "--help": ["--help"],
     "validate scenarios/*.yaml": ["validate"] + sorted(str(p.relative_to(ROOT))

@@ -5,18 +5,23 @@ import functools
 import hashlib
 import importlib.metadata as md
 import platform
+import sys
 import subprocess
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("jsbsim", "numpy", "scipy", "matplotlib", "pymavlink", "pyyaml", "ftcbed")
+PACKAGES = ("jsbsim", "numpy", "numba", "scipy", "matplotlib", "pymavlink", "pyyaml", "ftcbed")
 
 
 def provenance(aircraft: str = "aerosonde") -> dict:
     """Package versions, Python, the git commit of the working tree (when it is a git
     checkout; '+dirty' if it has changes) and the sha256 of the aircraft XML files.
-    Computed once per process (a copy is returned)."""
-    return dict(_provenance(str(aircraft)))
+    Computed once per process (a copy is returned); "kernels" says whether fdm.jit
+    compiled the kernels this process loaded (fdm.jit.BACKEND)."""
+    out = dict(_provenance(str(aircraft)))
+    jit = sys.modules.get("fdm.jit")   # imported only by a run whose kernels compile
+    out["kernels"] = jit.BACKEND if jit is not None else "none loaded"
+    return out
 
 
 @functools.lru_cache(maxsize=None)
