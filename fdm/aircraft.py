@@ -15,9 +15,12 @@ itself: it is loaded as it is (its numbers, its records, bit for bit).
 Any other aircraft is *wrapped*, never edited: its XML files (and the engine, thruster and
 system files it names, wherever they were found) are copied into a cache folder keyed by the
 sha256 of those files (`$FTCBED_CACHE_DIR` or `~/.cache/ftcbed`, then `aircraft/<name>-<hash>`),
-and the copy of the main file gets one extra line, `<system file="ftcbed_wrap"/>`, ahead of
-its own systems and flight control. That generated system (`ftcbed_wrap.xml`, see
-`wrapper_system_xml`) sits between ftcbed's commands and the aircraft's own command inputs:
+and the copy of the main file gets two extra lines, `<system file="ftcbed_wrap"/>` and
+`<system file="ftcbed_lateral"/>`, ahead of its own systems and flight control. The generated
+system (`ftcbed_wrap.xml`, see `wrapper_system_xml`) sits between ftcbed's commands and the
+aircraft's own command inputs; ftcbed_lateral.xml (aircraft/systems/, copied as it is) is the
+lateral hold, whose commands the wrapper passes to fcs/{aileron,rudder}-cmd-norm at the start
+of the next run() while ftcbed/lateral/hold-on is 1 (gains: zeros the plant replaces):
 
     ftcbed/elevator-cmd-in-rad -> fault (effectiveness, bias, hardover) -> servo (lag, rate
     limit, position limits, stuck / hardover / zero malfunctions) -> ftcbed/elevator-servo-rad
@@ -65,7 +68,10 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 5          # part of the cache key: bump when the generated XML changes
+WRAPPER_VERSION = 6          # part of the cache key: bump when the generated XML changes
+# ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
+LATERAL_SYSTEM = "ftcbed_lateral"
+LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
 _GRID_N = 200                # elevator map: 2 * _GRID_N + 1 points over [-1, 1]
 
 
@@ -256,7 +262,8 @@ def _collect(folder: Path, xml: Path) -> dict[str, Path]:
             kind, sub = "system", "Systems"
         else:
             continue     # other file= attributes are relative to the aircraft folder
-        if name in (WRAPPER_SYSTEM, WRAPPER_SYSTEM + ".xml"):
+        if name in (WRAPPER_SYSTEM, WRAPPER_SYSTEM + ".xml", LATERAL_SYSTEM,
+                    LATERAL_SYSTEM + ".xml"):
             continue
         dirs = _search_dirs(folder, kind)
         found = _find(name, dirs)
@@ -274,6 +281,7 @@ def _collect(folder: Path, xml: Path) -> dict[str, Path]:
 
 def _sha256(files: dict[str, Path]) -> str:
     h = hashlib.sha256(f"ftcbed-wrapper-v{WRAPPER_VERSION}".encode())
+    h.update(LATERAL_XML.read_bytes())      # the lateral hold copied into every wrapper
     for rel in sorted(files):
         h.update(rel.encode())
         h.update(b"\0")
@@ -342,11 +350,14 @@ def resolve_aircraft(spec: str) -> Aircraft:
 
 
 def _insert_system(text: str) -> str:
-    """The main XML with `<system file="ftcbed_wrap"/>` ahead of the first system,
-    autopilot or flight_control element (JSBSim runs FCS channels in load order)."""
+    """The main XML with `<system file="ftcbed_wrap"/>` and `<system file="ftcbed_lateral"/>`
+    (in that order: the wrapper passes on the hold's command of the previous run()) ahead of
+    the first system, autopilot or flight_control element (JSBSim runs FCS channels in load
+    order)."""
     clean = _strip_comments(text)
     m = re.search(r"<(system|autopilot|flight_control)\b", clean)
-    line = f'<system file="{WRAPPER_SYSTEM}"/> <!-- added by ftcbed (fdm/aircraft.py) -->\n  '
+    line = (f'<system file="{WRAPPER_SYSTEM}"/> <!-- added by ftcbed (fdm/aircraft.py) -->\n  '
+            f'<system file="{LATERAL_SYSTEM}"/> <!-- added by ftcbed (fdm/aircraft.py) -->\n  ')
     if m:
         return text[:m.start()] + line + text[m.start():]
     end = clean.rfind("</fdm_config>")
@@ -391,6 +402,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
         with c_stdout_silenced():
             emap = measure_elevator_map(probe)
         (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
+        shutil.copyfile(LATERAL_XML, acdir / f"{LATERAL_SYSTEM}.xml")
         text = (acdir / main_rel).read_text(errors="replace")
         (acdir / main_rel).write_text(_insert_system(text))
         with c_stdout_silenced():
@@ -506,6 +518,46 @@ def wrapper_system_xml(emap: ElevatorMap, n_engines: int) -> str:
   <property value="0.0"> ftcbed/gust/p-rad_sec </property>
   <property value="0.0"> ftcbed/gust/q-rad_sec </property>
   <property value="0.0"> ftcbed/gust/r-rad_sec </property>
+
+  <!-- lateral hold ({LATERAL_SYSTEM}.xml): off until the plant switches it on after the trim;
+       gains 0 until the plant places them; normalised commands -->
+  <property value="0.0">   ftcbed/lateral/hold-on </property>
+  <property value="0.0">   ftcbed/lateral/k-phi </property>
+  <property value="0.0">   ftcbed/lateral/k-p </property>
+  <property value="1.0">   ftcbed/lateral/k-psi </property>
+  <property value="0.35">  ftcbed/lateral/phi-max-rad </property>
+  <property value="-0.35"> ftcbed/lateral/phi-min-rad </property>
+  <property value="0.0">   ftcbed/lateral/k-r </property>
+  <property value="0.0">   ftcbed/lateral/ki-kphi </property>
+  <property value="1.0">   ftcbed/lateral/max-cmd </property>
+  <property value="-1.0">  ftcbed/lateral/min-cmd </property>
+  <property value="0.0">   ftcbed/lateral/aileron-cmd </property>
+  <property value="0.0">   ftcbed/lateral/rudder-cmd </property>
+
+  <!-- first: the hold's command of the previous run() while it is on; off, the aircraft's
+       command inputs keep what was written to them (a copy of themselves) -->
+  <channel name="ftcbed lateral">
+    <fcs_function name="ftcbed/lateral/aileron-in-norm">
+      <function>
+        <ifthen>
+          <nq><property>ftcbed/lateral/hold-on</property><value>0.0</value></nq>
+          <property>ftcbed/lateral/aileron-cmd</property>
+          <property>fcs/aileron-cmd-norm</property>
+        </ifthen>
+      </function>
+      <output>fcs/aileron-cmd-norm</output>
+    </fcs_function>
+    <fcs_function name="ftcbed/lateral/rudder-in-norm">
+      <function>
+        <ifthen>
+          <nq><property>ftcbed/lateral/hold-on</property><value>0.0</value></nq>
+          <property>ftcbed/lateral/rudder-cmd</property>
+          <property>fcs/rudder-cmd-norm</property>
+        </ifthen>
+      </function>
+      <output>fcs/rudder-cmd-norm</output>
+    </fcs_function>
+  </channel>
 
   <channel name="ftcbed elevator">
     <fcs_function name="ftcbed/elevator-cmd-rad">

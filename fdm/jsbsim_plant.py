@@ -12,8 +12,11 @@ Conventions (see docs/aircraft.md for the full story):
   `wind.gust_pqr_rad_s` into `ftcbed/gust/{p,q,r}-rad_sec` (the aerodynamics see body rates minus
   these). JSBSim's own turbulence, if asked for, is added by JSBSim on top; the total it applies
   is reported in `Observation.wind_ned_mps`.
-- Lateral "pilot": a wings-level + heading hold on aileron and rudder runs inside the plant at
-  every plant step (it is not the studied controller).
+- Lateral "pilot" (not the studied controller): a wings-level + heading hold on aileron and
+  rudder, evaluated by JSBSim's FCS in every run() (aircraft/systems/ftcbed_lateral.xml, the one
+  copy of the law; gains: the Aerosonde's in ftcbed_fcs.xml, a wrapped aircraft's placed here
+  from its identified roll and yaw control power). The plant only switches it on after the
+  trim (ftcbed/lateral/hold-on) and sets its heading reference, dt and (wrapped) gains.
 - Timing inside JSBSim: a run() first integrates, then evaluates every model at the new state.
   So after a run() the state, alpha, the surface and the state derivatives all belong to the same
   instant t_{k+1}; the command written before that run() sets the surface (through the actuator)
@@ -46,8 +49,24 @@ PROPERTIES: dict[str, str] = {
     "elevator_cmd_norm": "fcs/elevator-cmd-norm",
     "pitch_trim_norm": "fcs/pitch-trim-cmd-norm",
     "throttle_cmd": "fcs/throttle-cmd-norm",
-    "aileron_cmd": "ftcbed/aileron-cmd-rad",
+    "aileron_cmd": "ftcbed/aileron-cmd-rad",      # the manual lateral commands (hold off)
     "rudder_cmd": "ftcbed/rudder-cmd-rad",
+    # lateral hold (aircraft/systems/ftcbed_lateral.xml): switch, reference, gains, state
+    "hold_on": "ftcbed/lateral/hold-on",
+    "heading_ref": "ftcbed/lateral/heading-ref-rad",
+    "hold_dt": "ftcbed/lateral/dt-sec",
+    "hold_int": "ftcbed/lateral/integral",
+    "k_phi": "ftcbed/lateral/k-phi",
+    "k_p": "ftcbed/lateral/k-p",
+    "k_psi": "ftcbed/lateral/k-psi",
+    "phi_max": "ftcbed/lateral/phi-max-rad",
+    "phi_min": "ftcbed/lateral/phi-min-rad",
+    "k_r": "ftcbed/lateral/k-r",
+    "ki_kphi": "ftcbed/lateral/ki-kphi",
+    "hold_max": "ftcbed/lateral/max-cmd",
+    "hold_min": "ftcbed/lateral/min-cmd",
+    "aileron_hold": "ftcbed/lateral/aileron-cmd",
+    "rudder_hold": "ftcbed/lateral/rudder-cmd",
     "gust_n": "atmosphere/gust-north-fps",
     "gust_e": "atmosphere/gust-east-fps",
     "gust_d": "atmosphere/gust-down-fps",
@@ -159,6 +178,15 @@ YAW_DAMPING_1_S = 1.0
 ROLL_KI_1_S = 0.5         # integral of the bank error, as a fraction of K_PHI per second
 
 
+# What `_observe` reads, in this order, once per observed step (bound getters, one pass).
+_OBSERVED: tuple[str, ...] = (
+    "vt", "alpha", "q", "gamma", "phi", "theta", "psi", "p", "r", "u", "v", "w",
+    "udot", "vdot", "wdot", "vn", "ve", "vd", "rho", "thrust", "wind_n", "wind_e", "wind_d",
+    "qdot", "lat", "lon", "h", "mass", "elevator_pos", "throttle_applied", "vg", "beta",
+    "fbx", "fby", "fbz", "wow", "u0", "elevator_faulted", "aileron_pos", "rudder_pos",
+    "q_aero", "turb_p", "turb_q", "turb_r")
+
+
 class JSBSimPlant:
     """JSBSim-in-the-loop plant (see the module docstring).
 
@@ -174,18 +202,6 @@ class JSBSimPlant:
     # six_dof: full 6-DOF with lateral motion and a lateral hold.
     capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
                               "six_dof"})
-
-    # Lateral hold (the plant's "pilot"), evaluated every plant step from the last state:
-    #   phi_cmd = clip(K_PSI * wrap(psi_ref - psi), +-PHI_MAX)
-    #   aileron = K_PHI * (phi_cmd - phi) - K_P * p
-    #   rudder  = K_R * r - K_BETA * beta          (Cn_dr < 0: +rudder yaws nose left)
-    # With Cl_da = 0.17 at 25 m/s the roll loop has wn ~ 4.8 rad/s, zeta ~ 1.
-    K_PHI = 0.2      # rad aileron / rad bank
-    K_P = 0.02       # rad aileron / (rad/s)
-    K_PSI = 1.0      # rad bank / rad heading error
-    PHI_MAX = 0.35   # rad
-    K_R = 0.1        # rad rudder / (rad/s)  (yaw damper)
-    K_BETA = 0.0     # rad rudder / rad sideslip
 
     def __init__(self, aircraft: str = "aerosonde", sim_rate_hz: float = 120.0,
                  native_turbulence: dict | None = None,
@@ -211,7 +227,7 @@ class JSBSimPlant:
         self._fresh = True     # the exec has not been used yet
         self._trim: Command | None = None
         self._fault = NOMINAL
-        self._lat_clip: float | None = None   # wrapped aircraft: normalised aileron, rudder
+        self._last_cmd = self._last_wind = None
 
     # ------------------------------------------------------------------ set-up
     @staticmethod
@@ -254,6 +270,8 @@ class JSBSimPlant:
         # bound accessors for the hot path
         self._get = {k: n.get_double_value for k, n in nodes.items()}
         self._set = {k: n.set_double_value for k, n in nodes.items()}
+        self._run = self.fdm.run
+        self._obs_get = tuple(self._get[k] for k in _OBSERVED)
 
     @classmethod
     def property_map(cls) -> dict[str, str]:
@@ -285,6 +303,7 @@ class JSBSimPlant:
         s["seed_atm"](float(int(seed) % 2147483647))
         s["aileron_cmd"](0.0)
         s["rudder_cmd"](0.0)
+        self._hold_reference(ic)
         vals = actuator_values(self.fdm)
         where = (f"the {self.ac.name} at {ic.airspeed_mps:g} m/s, {ic.altitude_m:g} m, gamma "
                  f"{math.degrees(ic.gamma_rad):g} deg (initial.airspeed_mps / altitude_m / "
@@ -311,13 +330,18 @@ class JSBSimPlant:
             raise PlantError(f"the {self.ac.name} has no roll or yaw control power at the trim "
                              f"(L_da {lda:.3g}, N_dr {ndr:.3g} rad/s^2 per unit command): the "
                              "lateral hold needs fcs/aileron-cmd-norm and fcs/rudder-cmd-norm")
-        self.K_PHI = ROLL_WN_RAD_S ** 2 / lda
-        self.K_P = (2.0 * ROLL_ZETA * ROLL_WN_RAD_S + lp) / lda
-        if self.K_P * lda < 0.0:
-            self.K_P = 0.0                # the airframe alone damps the roll enough
-        self.K_R = -YAW_DAMPING_1_S / ndr
-        self._lat_clip = 1.0              # normalised commands
-        self._roll_int = 0.0
+        k_phi = ROLL_WN_RAD_S ** 2 / lda
+        k_p = (2.0 * ROLL_ZETA * ROLL_WN_RAD_S + lp) / lda
+        if k_p * lda < 0.0:
+            k_p = 0.0                     # the airframe alone damps the roll enough
+        s["k_phi"](k_phi)
+        s["k_p"](k_p)
+        s["k_r"](-YAW_DAMPING_1_S / ndr)
+        # integral action holds the bank against propeller torque and rigging (which a
+        # proportional loop would leave as a heading drift); the commands are normalised
+        s["ki_kphi"](ROLL_KI_1_S * k_phi)
+        s["hold_max"](1.0)
+        s["hold_min"](-1.0)
         if not ic.trim:
             with _c_stdout_silenced():
                 evaluate(self.fdm, ic.airspeed_mps, ic.altitude_m, 0.0, 0.0, tp.elevator_rad,
@@ -329,6 +353,7 @@ class JSBSimPlant:
         s["turb_type"](0.0)
         s["seed_sim"](float(int(seed) % 2147483647))
         s["seed_atm"](float(int(seed) % 2147483647))
+        self._hold_reference(ic)
         s["ic_h"](ic.altitude_m / FT_M)
         s["ic_vt"](ic.airspeed_mps / FT_M)
         s["ic_lat"](ic.latitude_deg)
@@ -371,8 +396,33 @@ class JSBSimPlant:
             if not self.fdm.run_ic():
                 raise PlantError("JSBSim run_ic failed (x(0) = 0 start)")
 
+    def _hold_reference(self, ic: InitialCondition) -> None:
+        """The lateral hold's heading reference and time step (written before the trim, so
+        that the hold's command computed in the trim's last run() belongs to this flight)."""
+        s = self._set
+        s["heading_ref"](float(ic.heading_rad))
+        s["hold_dt"](self.dt_s)
+
+    def _start_hold(self) -> None:
+        """Switch the lateral hold on. Its first command (acting over the first step) must be
+        the law at the start state: the Aerosonde's was computed in the trim's last run() at
+        that state; a wrapped aircraft's gains were only placed after the trim, so it is
+        evaluated once more there, as fdm.trim.evaluate does (trim mode, integration
+        suspended: nothing moves), from a zero bank integral."""
+        s = self._set
+        s["hold_on"](1.0)
+        if self.ac.wrapped:
+            s["hold_int"](0.0)
+            fdm = self.fdm
+            fdm.set_trim_status(True)
+            fdm.suspend_integration()
+            fdm.run()
+            fdm.resume_integration()
+            fdm.set_trim_status(False)
+
     def _start(self, ic: InitialCondition) -> Observation:
         s, g = self._set, self._get
+        self._start_hold()
         if self.native_turbulence is not None:
             nt = self.native_turbulence
             s["turb_severity"](float(nt["severity"]))
@@ -388,7 +438,6 @@ class JSBSimPlant:
         self._rn = _WGS84_A / math.sqrt(den)                       # prime vertical
         self._rm = _WGS84_A * (1.0 - _WGS84_E2) / den ** 1.5       # meridian
         self._wind_prev = self._wind_ned_fps()
-        self._lat = None
         self._last_cmd = self._last_wind = None  # write every input on the first step
         self._last_u0 = self._trim.elevator_cmd_rad
         self._obs = self._observe(self._trim.elevator_cmd_rad)
@@ -436,35 +485,27 @@ class JSBSimPlant:
         return self._trim
 
     def step(self, command: Command, wind: WindSample = CALM) -> Observation:
-        o = self._obs
         # the total wind before this step (for alpha' in _observe): read here once rather
         # than after every advance(); JSBSim's properties do not change in between
         self._wind_prev = self._wind_ned_fps()
-        lat = self._lat or (o.phi_rad, o.psi_rad, o.p_rad_s, o.r_rad_s, o.beta_rad)
-        self._advance(command, wind, *lat)
+        self.advance(command, wind)
         self._obs = self._observe(float(command.elevator_cmd_rad))
         return self._obs
 
     def advance(self, command: Command, wind: WindSample = CALM) -> None:
-        """Exactly `step` without building the Observation (the runner's sub-steps)."""
-        g = self._get
-        o = self._obs
-        lat = self._lat or (o.phi_rad, o.psi_rad, o.p_rad_s, o.r_rad_s, o.beta_rad)
-        self._advance(command, wind, *lat)
-        self._lat = (g["phi"](), g["psi"](), g["p"](), g["r"](), g["beta"]())
-
-    def _advance(self, command: Command, wind: WindSample, phi, psi, p, r, beta) -> None:
-        if self._trim is None:
-            raise PlantError("step() before reset()")
-        self._lat = None
-        s = self._set
+        """Exactly `step` without building the Observation (the runner's sub-steps): the
+        inputs that changed, then one run() (the lateral hold runs inside it)."""
         # input properties persist between run() calls: write them only when they change
         # (the runner passes the same Command object for a whole control period)
         if command is not self._last_cmd:
+            if self._trim is None:
+                raise PlantError("step() before reset()")
+            s = self._set
             s["elevator_cmd_in"](float(command.elevator_cmd_rad))
             s["throttle_cmd"](float(command.throttle_cmd))
             self._last_cmd = command
         if wind is not self._last_wind:
+            s = self._set
             w = wind.wind_ned_mps
             s["gust_n"](w[0] / FT_M)
             s["gust_e"](w[1] / FT_M)
@@ -474,30 +515,10 @@ class JSBSimPlant:
             s["gust_q"](gp[1])
             s["gust_r"](gp[2])
             self._last_wind = wind
-        ail, rud = self._lateral_hold(phi, psi, p, r, beta)
-        s["aileron_cmd"](ail)
-        s["rudder_cmd"](rud)
-        self.fdm.run()
+        self._run()
         self._k += 1
 
     # ------------------------------------------------------------------ internals
-    def _lateral_hold(self, phi: float, psi: float, p: float, r: float,
-                      beta: float) -> tuple[float, float]:
-        err = self._ic.heading_rad - psi
-        err = math.atan2(math.sin(err), math.cos(err))
-        phi_cmd = max(-self.PHI_MAX, min(self.PHI_MAX, self.K_PSI * err))
-        ail = self.K_PHI * (phi_cmd - phi) - self.K_P * p
-        rud = self.K_R * r - self.K_BETA * beta
-        if self._lat_clip is not None:
-            # wrapped aircraft: integral action holds the bank against propeller torque and
-            # rigging (which a proportional loop would leave as a heading drift)
-            c = self._lat_clip
-            self._roll_int = max(-c, min(c, self._roll_int + ROLL_KI_1_S * self.K_PHI
-                                         * (phi_cmd - phi) * self.dt_s))
-            ail = max(-c, min(c, ail + self._roll_int))
-            rud = max(-c, min(c, rud))
-        return ail, rud
-
     def _wind_ned_fps(self) -> tuple[float, float, float]:
         g = self._get
         return (g["wind_n"](), g["wind_e"](), g["wind_d"]())
@@ -513,21 +534,15 @@ class JSBSimPlant:
                  Wdot_ned the change of JSBSim's total wind over the step / dt,
           q'     = accelerations/qdot-rad_sec2.
         """
-        g = self._get
+        (vt_fps, alpha, q, gamma, phi, theta, psi, p, r, u, v, w,
+         ud, vd_, wd, vn, ve, vdn, rho_slug, thrust_lbf, wn, we, wdn,
+         q_dot, lat_deg, lon_deg, h, m_slug, elevator_pos, throttle_applied, vg_fps, beta,
+         fbx, fby, fbz, wow, u0_fcs, elevator_faulted, aileron_pos, rudder_pos,
+         q_aero, turb_p, turb_q, turb_r) = [f() for f in self._obs_get]
         af = self.af
-        vt_fps = g["vt"]()
         V = vt_fps * FT_M
-        alpha = g["alpha"]()
-        q = g["q"]()
-        gamma = g["gamma"]()
-        phi, theta, psi = g["phi"](), g["theta"](), g["psi"]()
-        p, r = g["p"](), g["r"]()
-        u, v, w = g["u"](), g["v"](), g["w"]()
-        ud, vd_, wd = g["udot"](), g["vdot"](), g["wdot"]()
-        vn, ve, vdn = g["vn"](), g["ve"](), g["vd"]()
-        rho = g["rho"]() * SLUGFT3_KGM3
-        thrust = g["thrust"]() * LBF_N
-        wind = self._wind_ned_fps()
+        rho = rho_slug * SLUGFT3_KGM3
+        thrust = thrust_lbf * LBF_N
 
         # body -> NED rotation (3-2-1 Euler angles)
         cph, sph = math.cos(phi), math.sin(phi)
@@ -553,14 +568,12 @@ class JSBSimPlant:
             gamma_dot = float("nan")
 
         # air-relative body velocity and its body-frame derivative
-        wn, we, wdn = wind
         wbx = r11 * wn + r21 * we + r31 * wdn
         wby = r12 * wn + r22 * we + r32 * wdn
         wbz = r13 * wn + r23 * we + r33 * wdn
         wp = self._wind_prev
         k = 1.0 / self.dt_s
         dwn, dwe, dwd = (wn - wp[0]) * k, (we - wp[1]) * k, (wdn - wp[2]) * k
-        self._wind_prev = wind
         dwbx = r11 * dwn + r21 * dwe + r31 * dwd
         dwbz = r13 * dwn + r23 * dwe + r33 * dwd
         ua, wa = u - wbx, w - wbz
@@ -569,7 +582,6 @@ class JSBSimPlant:
         wad = wd - (dwbz - (p * wby - q * wbx))
         den = ua * ua + wa * wa
         alpha_dot = (ua * wad - wa * uad) / den if den > 0 else float("nan")
-        q_dot = g["qdot"]()
 
         # the paper's f_i, g_i (docs/reference/paper-spec.md (5)-(6))
         if V > 1e-9:
@@ -578,35 +590,33 @@ class JSBSimPlant:
         else:
             d_true = (float("nan"),) * 3
 
-        lat = math.radians(g["lat"]())
-        lon = math.radians(g["lon"]())
-        h = g["h"]()
+        lat = math.radians(lat_deg)
+        lon = math.radians(lon_deg)
         north = (lat - self._lat0) * (self._rm + h)
         east = (lon - self._lon0) * (self._rn + h) * math.cos(self._lat0)
-        m_slug = g["mass"]()
         fs = FT_M / m_slug
         return Observation(
             t_s=self._k * self.dt_s,
             gamma_rad=gamma, alpha_rad=alpha, q_rad_s=q, theta_rad=theta,
             airspeed_mps=V, altitude_m=h, north_m=north, rho_kgm3=rho,
-            elevator_rad=g["elevator_pos"](), throttle=g["throttle_applied"](),
+            elevator_rad=elevator_pos, throttle=throttle_applied,
             d_true=d_true,
-            east_m=east, groundspeed_mps=g["vg"]() * FT_M, climb_rate_mps=-vdn * FT_M,
-            phi_rad=phi, psi_rad=psi, beta_rad=g["beta"](), p_rad_s=p, r_rad_s=r,
-            accel_body_mps2=(g["fbx"]() * fs, g["fby"]() * fs, g["fbz"]() * fs),
+            east_m=east, groundspeed_mps=vg_fps * FT_M, climb_rate_mps=-vdn * FT_M,
+            phi_rad=phi, psi_rad=psi, beta_rad=beta, p_rad_s=p, r_rad_s=r,
+            accel_body_mps2=(fbx * fs, fby * fs, fbz * fs),
             latitude_deg=math.degrees(lat), longitude_deg=math.degrees(lon),
             wind_ned_mps=(wn * FT_M, we * FT_M, wdn * FT_M),
             thrust_n=thrust,
-            on_ground=g["wow"]() > 0.0,
+            on_ground=wow > 0.0,
             extra={
-                "elevator_cmd_rad": g["u0"](),
-                "elevator_faulted_cmd_rad": g["elevator_faulted"](),
-                "aileron_rad": g["aileron_pos"](),
-                "rudder_rad": g["rudder_pos"](),
-                "q_aero_rad_s": g["q_aero"](),
-                "turb_p_rad_s": g["turb_p"](),
-                "turb_q_rad_s": g["turb_q"](),
-                "turb_r_rad_s": g["turb_r"](),
+                "elevator_cmd_rad": u0_fcs,
+                "elevator_faulted_cmd_rad": elevator_faulted,
+                "aileron_rad": aileron_pos,
+                "rudder_rad": rudder_pos,
+                "q_aero_rad_s": q_aero,
+                "turb_p_rad_s": turb_p,
+                "turb_q_rad_s": turb_q,
+                "turb_r_rad_s": turb_r,
                 "gamma_dot_rad_s": gamma_dot,
                 "alpha_dot_rad_s": alpha_dot,
                 "q_dot_rad_s2": q_dot,

@@ -103,6 +103,7 @@
   </propulsion>
 
   <system file="ftcbed_fcs"/>
+  <system file="ftcbed_lateral"/>  <!-- after ftcbed_fcs: its command acts from the next run() -->
 
   <!-- ftcbed's envelope for this airframe (the defaults of a scenario's envelope section,
        read by fdm/aircraft.py: aircraft_ranges) -->

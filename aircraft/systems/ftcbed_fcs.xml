@@ -26,7 +26,15 @@
            ->  fcs/throttle-pos-norm             = applied * propulsion/thrust-max-lbf
                                                    (the unit motor gives 1 lbf per unit)
 
-    aileron / rudder: ftcbed/{aileron,rudder}-cmd-rad -> plain actuators -> fcs/{aileron,rudder}-pos-rad
+    aileron / rudder: while ftcbed/lateral/hold-on is 1 (the plant sets it after the trim), the
+             lateral hold's command (systems/ftcbed_lateral.xml, computed in the PREVIOUS run()
+             from the state after it), else ftcbed/{aileron,rudder}-cmd-rad (0: the trim)
+           ->  ftcbed/{aileron,rudder}-in-rad -> plain actuators -> fcs/{aileron,rudder}-pos-rad
+
+    The Aerosonde's lateral hold gains (the law: systems/ftcbed_lateral.xml): bank 0.2 rad
+    aileron per rad, roll damping 0.02 rad per rad/s, heading 1 rad bank per rad up to
+    0.35 rad, yaw damper 0.1 rad rudder per rad/s; no bank integral and no command clip (the
+    actuators clip). With Cl_da = 0.17 at 25 m/s the roll loop has wn ~ 4.8 rad/s, zeta ~ 1.
 -->
 <system name="ftcbed_fcs">
 
@@ -53,6 +61,20 @@
   <property value="0.0"> ftcbed/elevator-cmd-in-rad </property>
   <property value="0.0"> ftcbed/aileron-cmd-rad </property>
   <property value="0.0"> ftcbed/rudder-cmd-rad </property>
+
+  <!-- ================= the Aerosonde's lateral hold (law: systems/ftcbed_lateral.xml) ====== -->
+  <property value="0.0">  ftcbed/lateral/hold-on </property>      <!-- 1: the hold flies -->
+  <property value="0.2">  ftcbed/lateral/k-phi </property>        <!-- rad aileron / rad bank -->
+  <property value="0.02"> ftcbed/lateral/k-p </property>          <!-- rad aileron / (rad/s) -->
+  <property value="1.0">  ftcbed/lateral/k-psi </property>        <!-- rad bank / rad heading -->
+  <property value="0.35"> ftcbed/lateral/phi-max-rad </property>
+  <property value="-0.35"> ftcbed/lateral/phi-min-rad </property>
+  <property value="0.1">  ftcbed/lateral/k-r </property>          <!-- rad rudder / (rad/s) -->
+  <property value="0.0">  ftcbed/lateral/ki-kphi </property>      <!-- no bank integral -->
+  <property value="1e9">  ftcbed/lateral/max-cmd </property>      <!-- no command clip -->
+  <property value="-1e9"> ftcbed/lateral/min-cmd </property>
+  <property value="0.0">  ftcbed/lateral/aileron-cmd </property>  <!-- outputs of the hold -->
+  <property value="0.0">  ftcbed/lateral/rudder-cmd </property>
   <!-- rotational gust (body axes); the aerodynamics see body rates minus these -->
   <property value="0.0"> ftcbed/gust/p-rad_sec </property>
   <property value="0.0"> ftcbed/gust/q-rad_sec </property>
@@ -178,6 +200,27 @@
   </channel>
 
   <channel name="lateral">
+    <!-- first in the run(): the hold's command of the previous run() (see the header) -->
+    <fcs_function name="ftcbed/aileron-in-rad">
+      <function>
+        <ifthen>
+          <nq><property>ftcbed/lateral/hold-on</property><value>0.0</value></nq>
+          <property>ftcbed/lateral/aileron-cmd</property>
+          <property>ftcbed/aileron-cmd-rad</property>
+        </ifthen>
+      </function>
+      <output>ftcbed/aileron-in-rad</output>
+    </fcs_function>
+    <fcs_function name="ftcbed/rudder-in-rad">
+      <function>
+        <ifthen>
+          <nq><property>ftcbed/lateral/hold-on</property><value>0.0</value></nq>
+          <property>ftcbed/lateral/rudder-cmd</property>
+          <property>ftcbed/rudder-cmd-rad</property>
+        </ifthen>
+      </function>
+      <output>ftcbed/rudder-in-rad</output>
+    </fcs_function>
     <fcs_function name="ftcbed/aileron/lag-1_sec">
       <function><quotient><value>1.0</value><property>ftcbed/aileron/tau-sec</property></quotient></function>
       <output>ftcbed/aileron/lag-1_sec</output>
@@ -196,7 +239,7 @@
     </fcs_function>
 
     <actuator name="fcs/aileron-actuator">
-      <input>ftcbed/aileron-cmd-rad</input>
+      <input>ftcbed/aileron-in-rad</input>
       <lag>ftcbed/aileron/lag-1_sec</lag>
       <clipto>
         <min>ftcbed/aileron/min-rad</min>
@@ -206,7 +249,7 @@
     </actuator>
 
     <actuator name="fcs/rudder-actuator">
-      <input>ftcbed/rudder-cmd-rad</input>
+      <input>ftcbed/rudder-in-rad</input>
       <lag>ftcbed/rudder/lag-1_sec</lag>
       <clipto>
         <min>ftcbed/rudder/min-rad</min>
