@@ -59,14 +59,9 @@ class ActuatorModel:
         self.position = position_rad
 
     def step(self, command_rad: float, dt_s: float) -> float:
+        from controller import kernels
         pr = self.params
-        h = dt_s / pr.substeps
-        a = 1.0 - math.exp(-h / pr.tau_s) if pr.tau_s > 0.0 else 1.0
-        dmax = pr.rate_max_rad_s * h
-        lag, pos = self.lag, self.position
-        for _ in range(pr.substeps):
-            lag += a * (command_rad - lag)
-            pos += min(max(lag - pos, -dmax), dmax)
-            pos = min(max(pos, pr.min_rad), pr.max_rad)
-        self.lag, self.position = lag, pos
-        return pos
+        self.lag, self.position = kernels.actuator_step(
+            self.lag, self.position, command_rad, dt_s, pr.tau_s, pr.rate_max_rad_s,
+            pr.min_rad, pr.max_rad, pr.substeps)
+        return self.position

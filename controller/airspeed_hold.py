@@ -37,10 +37,7 @@ class AirspeedHold:
         if not self._started:
             self.integral = throttle_now
             self._started = True
-        e = airspeed_cmd_mps - airspeed_mps
-        raw = self.integral + self.gains.kp_per_mps * e
-        cand = self.integral + self.gains.ki_per_m * e * dt_s
-        if not ((raw >= 1.0 and e > 0) or (raw <= 0.0 and e < 0)):
-            self.integral = cand
-        out = self.integral + self.gains.kp_per_mps * e
-        return 0.0 if out < 0.0 else 1.0 if out > 1.0 else out
+        from controller import kernels
+        self.integral, out = kernels.hold_step(self.integral, airspeed_cmd_mps, airspeed_mps,
+                                               dt_s, self.gains.kp_per_mps, self.gains.ki_per_m)
+        return out

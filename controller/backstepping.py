@@ -22,27 +22,36 @@ Observer input (`observer_input`): what channel 3's drift f3 + g3 u uses for u.
 With an applied-surface input, d_hat3 estimates x3' - f3 - g3 delta (delta the surface)
 instead of x3' - f3 - g3 u0: a surface that clips, rate-limits or sticks is then no
 disturbance for the observer to cancel, so the command does not wind up through d_hat3.
+
+Implementation: the whole tick is one kernel, `controller.kernels.backstepping_tick`
+(compiled with Numba through fdm.jit, plain Python with FTCBED_JIT=0), on a state array
+(float64, `kernels.S_*`) and a gains array built at reset from the parts (`kernels.G_*`).
+The part objects (observer, filters, prefilter, hold) say what the tick runs (their kind
+and gains); their own methods call the same kernels when used on their own.
 """
 from __future__ import annotations
 
 import math
 
-from controller.actuator_model import ActuatorModel, ActuatorParams
+from controller.actuator_model import ActuatorParams
 from controller.airspeed_hold import AirspeedHold
 from controller.base import Diagnostics, Reference
-from controller.model import ModelParams, ModelTerms, model_terms
+from controller.model import G0_MPS2, ModelParams
 from controller.prefilter import Prefilter
 from fdm.plant import Command, Observation
 
 _NAN3 = (math.nan,) * 3
-OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")
+_NO_DIAG = Diagnostics(math.nan, math.nan, _NAN3, _NAN3, _NAN3, (math.nan, math.nan),
+                       math.nan, math.nan)
+OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")   # kernels.INPUT_* order
 
 
 class ObserverBackstepping:
-    """Base of the backstepping controllers. Subclasses give `name` and the three laws
-    virtual_alpha (x2d, rad), virtual_q (x3d, rad/s) and elevator (u0, rad)."""
+    """Base of the backstepping controllers. Subclasses give `name`, `law_code`
+    (kernels.LAW_*) and `law_gains()` (the floats at kernels.G_LAW_GAINS)."""
 
     name = "backstepping"
+    law_code: int
 
     def __init__(self, params: ModelParams, dt_s: float, observer, filter2, filter3,
                  prefilter: Prefilter, hold: AirspeedHold, use_observer: bool,
@@ -54,8 +63,10 @@ class ObserverBackstepping:
                              f"({', '.join(OBSERVER_INPUTS)})")
         if observer_input == "actuator_model" and actuator is None:
             raise ValueError("observer_input: actuator_model needs the actuator's numbers")
+        from controller import kernels     # imports Numba: only when a controller is built
+        self._k = kernels
         self._input = observer_input
-        self._act = ActuatorModel(actuator) if observer_input == "actuator_model" else None
+        self._actuator = actuator if observer_input == "actuator_model" else None
         self.params = params
         self.dt_s = dt_s
         self._obs = observer
@@ -71,91 +82,78 @@ class ObserverBackstepping:
         """The control period the law was built for, s."""
         return self.dt_s
 
-    # -- the laws -----------------------------------------------------------------
-    def virtual_alpha(self, z1: float, mt: ModelTerms, d1: float, x1c_dot: float) -> float:
-        raise NotImplementedError
-
-    def virtual_q(self, z1: float, z2: float, f2: float, mt: ModelTerms, d2: float,
-                  x2c_dot: float) -> float:
-        raise NotImplementedError
-
-    def elevator(self, z2: float, z3: float, mt: ModelTerms, d3: float, x3c_dot: float) -> float:
+    def law_gains(self) -> tuple[float, ...]:
         raise NotImplementedError
 
     # -- Controller protocol --------------------------------------------------------
     def reset(self) -> None:
-        self._obs.reset()
-        self._f2.reset()
-        self._f3.reset()
-        self._pre.reset()
-        self._hold.reset()
-        self._u_prev = 0.0
-        self._thr_prev = 0.0
-        self._started = False
-        self._diag = Diagnostics(math.nan, math.nan, _NAN3, _NAN3, _NAN3,
-                                 (math.nan, math.nan), math.nan, math.nan)
+        """Forget the state; (re)build the gains array from the parts."""
+        import numpy as np
+        from controller.observer import DisturbanceObserver
+        from controller.sign_observer import SignObserver
+        k = self._k
+        for part in (self._obs, self._f2, self._f3, self._pre, self._hold):
+            part.reset()
+        gp = np.zeros(k.G_SIZE)
+        p = self.params
+        gp[k.G_DT] = self.dt_s
+        gp[k.G_MODEL:k.G_MODEL + 12] = (
+            p.wing_area_m2, p.mass_kg, p.CL0, p.CLalpha, p.chord_m, p.Cmalpha, p.Cm0, p.Cmq,
+            p.Cmde, p.iyy_kgm2, getattr(p, "g_mps2", G0_MPS2), p.thrust_max_n)
+        hg = self._hold.gains
+        gp[k.G_HOLD:k.G_HOLD + 2] = hg.kp_per_mps, hg.ki_per_m
+        gp[k.G_PRE:k.G_PRE + 2] = float(self._pre.kind == "second_order"), self._pre.w
+        gp[k.G_USE_OBS] = float(self._use_observer)
+        gp[k.G_INPUT] = OBSERVER_INPUTS.index(self._input)
+        st = np.zeros(k.S_SIZE)
+        if isinstance(self._obs, SignObserver):
+            sg = self._obs.gains
+            gp[k.G_OBS_KIND] = k.OBS_SIGN
+            for i in range(3):
+                gp[k.G_OBS + 7 * i:k.G_OBS + 7 * i + 3] = sg.k[i], sg.l[i], sg.phi[i]
+            st[k.S_OBS_P:k.S_OBS_P + 3] = math.nan        # no adaptive bound
+        elif isinstance(self._obs, DisturbanceObserver):
+            gp[k.G_OBS_KIND] = k.OBS_ADAPTIVE
+            for i, og in enumerate(self._obs.gains):
+                gp[k.G_OBS + 7 * i:k.G_OBS + 7 * i + 7] = (og.l1, og.l2, og.l3, og.eps,
+                                                           og.delta, og.a, og.b)
+        else:
+            raise TypeError(f"observer: a DisturbanceObserver or a SignObserver, got "
+                            f"{type(self._obs).__name__}")
+        for at, f in ((k.G_F2, self._f2), (k.G_F3, self._f3)):
+            gp[at] = f.method_code
+            gp[at + 1:at + 5] = f.kernel_gains
+        if self._actuator is not None:
+            a = self._actuator
+            gp[k.G_ACT:k.G_ACT + 5] = (a.tau_s, a.rate_max_rad_s, a.min_rad, a.max_rad,
+                                       a.substeps)
+        gp[k.G_LAW] = self.law_code
+        lg = self.law_gains()
+        gp[k.G_LAW_GAINS:k.G_LAW_GAINS + len(lg)] = lg
+        self._gp = gp
+        self._st = st
+        self._tick = k.backstepping_tick
 
     @property
     def diagnostics(self) -> Diagnostics:
-        return self._diag
+        """Built from the state array when asked (NaN before the first update)."""
+        k = self._k
+        s = self._st.tolist()
+        if s[k.S_STARTED] == 0.0:
+            return _NO_DIAG
+        if self._use_observer:
+            dh = (s[k.S_OBS_D], s[k.S_OBS_D + 1], s[k.S_OBS_D + 2])
+            ph = (s[k.S_OBS_P], s[k.S_OBS_P + 1], s[k.S_OBS_P + 2])
+        else:
+            dh = ph = _NAN3
+        return Diagnostics(
+            gamma_ref_rad=s[k.S_X1C], gamma_ref_dot_rad_s=s[k.S_X1C_DOT], d_hat=dh, p_hat=ph,
+            z=(s[k.S_Z], s[k.S_Z + 1], s[k.S_Z + 2]), y=(s[k.S_F2 + 2], s[k.S_F3 + 2]),
+            x2d_rad=s[k.S_X2D], x3d_rad_s=s[k.S_X3D])
 
     def update(self, t_s: float, observation: Observation, reference: Reference) -> Command:
         o = observation
-        dt = self.dt_s
-        p = self.params
-        x1, x2, x3 = o.gamma_rad, o.alpha_rad, o.q_rad_s
-        v = o.airspeed_mps
-        if not self._started:
-            self._thr_prev = o.throttle
-            self._u_prev = o.elevator_rad
-            if self._act is not None:
-                self._act.start(o.elevator_rad)
-        # the elevator the observer's channel 3 sees now (module docstring)
-        if self._input == "command":
-            u_obs = self._u_prev
-        elif self._input == "surface_sensor":
-            u_obs = o.elevator_rad
-        else:
-            u_obs = self._act.position
-        thr = self._hold.update(reference.airspeed_cmd_mps, v, self._thr_prev, dt)
-        mt = model_terms(x1, x2, x3, v, o.rho_kgm3, p.thrust_max_n * self._thr_prev, p)
-        # --- observer: channel 1, then 2 (its drift uses d_hat1), then 3 (held u0)
-        obs = self._obs
-        use = self._use_observer
-        drift1 = mt.f1 + mt.g1 * x2
-        d1 = obs.correct(0, x1, drift1, dt)
-        gdot_model = drift1 + (d1 if use else 0.0)
-        drift2 = -gdot_model + x3
-        d2 = obs.correct(1, x2, drift2, dt)
-        d3 = obs.correct(2, x3, mt.f3 + mt.g3 * u_obs, dt)
-        if not use:
-            d1 = d2 = d3 = 0.0
-        # --- reference, then the three steps with their filters
-        x1c, x1c_dot = self._pre.update(reference.gamma_cmd_rad, dt, x1)
-        z1 = x1 - x1c
-        x2d = self.virtual_alpha(z1, mt, d1, x1c_dot)
-        x2c, x2c_dot = self._f2.update(x2d, dt)
-        z2 = x2 - x2c
-        x3d = self.virtual_q(z1, z2, -gdot_model, mt, d2, x2c_dot)
-        x3c, x3c_dot = self._f3.update(x3d, dt)
-        z3 = x3 - x3c
-        u0 = self.elevator(z2, z3, mt, d3, x3c_dot)
-        # --- drift for the next observer step, with the commands that now act
-        mt_new = model_terms(x1, x2, x3, v, o.rho_kgm3, p.thrust_max_n * thr, p)
-        u_next = u0 if self._input == "command" else u_obs   # acts from now on
-        obs.commit((x1, x2, x3),
-                   (mt_new.f1 + mt_new.g1 * x2, drift2, mt_new.f3 + mt_new.g3 * u_next))
-        if self._act is not None:
-            self._act.step(u0, dt)      # the model's surface at the next tick
-        self._u_prev = u0
-        self._thr_prev = thr
-        self._started = True
-        if use:
-            dh = (obs.d_hat[0], obs.d_hat[1], obs.d_hat[2])
-            ph = (obs.p_hat[0], obs.p_hat[1], obs.p_hat[2])
-        else:
-            dh = ph = _NAN3
-        self._diag = Diagnostics(
-            gamma_ref_rad=x1c, gamma_ref_dot_rad_s=x1c_dot, d_hat=dh, p_hat=ph,
-            z=(z1, z2, z3), y=(self._f2.y, self._f3.y), x2d_rad=x2d, x3d_rad_s=x3d)
+        u0, thr = self._tick(self._st, self._gp, o.gamma_rad, o.alpha_rad, o.q_rad_s,
+                             o.airspeed_mps, o.rho_kgm3, o.elevator_rad, o.throttle,
+                             reference.gamma_cmd_rad, reference.airspeed_cmd_mps)
         return Command(elevator_cmd_rad=u0, throttle_cmd=thr)

@@ -15,10 +15,12 @@ increment. As dt -> 0 it converges to the continuous filter.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from controller.smooth import dsat_dz
+#: what `FixedTimeFilter(method=...)` accepts: the design (implicit Euler) and forward Euler,
+#: kept to show in the closed loop why the design needs an implicit step (it chatters:
+#: tests/test_closed_loop_ideal.py)
+METHODS = ("implicit_euler", "forward_euler")
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,17 +33,19 @@ class FilterGains:
     eps: float
 
     def h(self, y: float) -> float:
-        """Right-hand side magnitude h(y) (units of xc per second per unit of y... i.e. xc/s)."""
-        w = self.eps / self.k1
-        return self.k1 * y / math.sqrt(y * y + w * w) + self.k2 * y * y * y + self.k3 * y
+        """Right-hand side magnitude h(y), xc/s (the kernel controller.kernels.filter_h)."""
+        from controller import kernels
+        return kernels.filter_h(y, self.k1, self.k2, self.k3, self.eps)
 
     def dh(self, y: float) -> float:
         """h'(y), 1/s."""
-        return self.k1 * dsat_dz(y, self.k1, self.eps) + 3.0 * self.k2 * y * y + self.k3
+        from controller import kernels
+        return kernels.filter_dh(y, self.k1, self.k2, self.k3, self.eps)
 
     def slope_at_zero(self) -> float:
         """Linearised pole magnitude h'(0) = k1^2/eps + k3 (1/s)."""
-        return self.k1 * self.k1 / self.eps + self.k3
+        from controller import kernels
+        return kernels.filter_slope_at_zero(self.k1, self.k3, self.eps)
 
 
 def implicit_euler_error(a: float, dt_s: float, g: FilterGains) -> float:
@@ -52,39 +56,25 @@ def implicit_euler_error(a: float, dt_s: float, g: FilterGains) -> float:
     step leaves it), started from the larger of the linear-region and saturated-region
     solutions; stops at round-off (relative change <= 4 ulp).
     """
-    if a == 0.0:
-        return 0.0
-    s = 1.0 if a > 0.0 else -1.0
-    aa = abs(a)
-    lo, hi = 0.0, aa
-    y = aa / (1.0 + dt_s * g.slope_at_zero())
-    y_sat = (aa - dt_s * g.k1) / (1.0 + dt_s * g.k3)
-    if y_sat > y:
-        y = y_sat
-    for _ in range(100):
-        r = y + dt_s * g.h(y) - aa
-        if r == 0.0:
-            break
-        if r > 0.0:
-            hi = y
-        else:
-            lo = y
-        y_new = y - r / (1.0 + dt_s * g.dh(y))
-        if not (lo < y_new < hi):
-            y_new = 0.5 * (lo + hi)
-        if abs(y_new - y) <= 4.4e-16 * y or hi - lo <= 4.4e-16 * hi:
-            y = y_new
-            break
-        y = y_new
-    return s * y
+    from controller import kernels
+    return kernels.implicit_euler_error(a, dt_s, g.k1, g.k2, g.k3, g.eps)
 
 
 class DynamicSurfaceFilter:
     """A digital dynamic-surface filter: state xc follows the input xd; y = xc - xd is
     the filter error. The first update starts at the input (y(0) = 0); each later one
-    takes one implicit Euler step with the new input held (`_step`, per filter law)."""
+    takes one step with the new input held (the kernel controller.kernels.filter_step).
+    Subclasses give `method_code` (kernels.FILTER_*) and `kernel_gains` (4 floats)."""
 
     __slots__ = ("xc", "xc_dot", "y", "_started")
+
+    @property
+    def method_code(self) -> int:
+        raise NotImplementedError
+
+    @property
+    def kernel_gains(self) -> tuple[float, float, float, float]:
+        raise NotImplementedError
 
     def reset(self) -> None:
         self.xc = 0.0
@@ -98,23 +88,31 @@ class DynamicSurfaceFilter:
             self._started = True
             self.xc, self.xc_dot, self.y = xd, 0.0, 0.0
             return self.xc, self.xc_dot
-        self.xc, self.y, self.xc_dot = self._step(xd, dt_s)
-        return self.xc, self.xc_dot
-
-    def _step(self, xd: float, dt_s: float) -> tuple[float, float, float]:
-        """(xc_k, y_k, xc'_k) from the stored xc_{k-1} and the new input."""
-        raise NotImplementedError
+        from controller import kernels
+        xc, self.xc_dot, self.y, self.xc = kernels.filter_step(
+            self.method_code, self.xc, xd, dt_s, *self.kernel_gains)
+        return xc, self.xc_dot
 
 
 class FixedTimeFilter(DynamicSurfaceFilter):
-    """The paper's fixed-time filter (37)/(44). State xc (same unit as the input xd)."""
+    """The paper's fixed-time filter (37)/(44). State xc (same unit as the input xd).
+    method: implicit_euler (the design, above) or forward_euler (xc_k = xc_{k-1} +
+    dt xc'_{k-1}: unstable for dt h'(0) > 2, kept for the demonstration of `METHODS`)."""
 
-    __slots__ = ("gains",)
+    __slots__ = ("gains", "method")
 
-    def __init__(self, gains: FilterGains):
+    def __init__(self, gains: FilterGains, method: str = "implicit_euler"):
+        if method not in METHODS:
+            raise ValueError(f"method: unknown {method!r} ({', '.join(METHODS)})")
         self.gains = gains
+        self.method = method
         self.reset()
 
-    def _step(self, xd: float, dt_s: float) -> tuple[float, float, float]:
-        y = implicit_euler_error(self.xc - xd, dt_s, self.gains)
-        return xd + y, y, -self.gains.h(y)
+    @property
+    def method_code(self) -> int:
+        return METHODS.index(self.method)     # kernels.FILTER_IMPLICIT_EULER, _FORWARD_EULER
+
+    @property
+    def kernel_gains(self) -> tuple[float, float, float, float]:
+        g = self.gains
+        return g.k1, g.k2, g.k3, g.eps

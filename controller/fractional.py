@@ -55,24 +55,22 @@ from controller.sign_observer import SignObserver, SignObserverGains
 
 
 def sig_frac(z: float, a: float, eps: float) -> float:
-    """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see module docstring)."""
-    az = abs(z)
-    if az >= eps:
-        return math.copysign(az ** a, z) if az > 0.0 else 0.0
-    return (2.0 - a) * eps ** (a - 1.0) * z + (a - 1.0) * eps ** (a - 2.0) * z * az
+    """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see module docstring; the
+    kernel controller.kernels.sig_frac)."""
+    from controller import kernels
+    return kernels.sig_frac(z, a, eps)
 
 
 def dsig_frac(z: float, a: float, eps: float) -> float:
     """d/dz of `sig_frac` (inf at z = 0 when eps = 0 and a < 1)."""
-    az = abs(z)
-    if az >= eps:
-        return a * az ** (a - 1.0) if az > 0.0 else (math.inf if a < 1.0 else float(a == 1.0))
-    return (2.0 - a) * eps ** (a - 1.0) + 2.0 * (a - 1.0) * eps ** (a - 2.0) * az
+    from controller import kernels
+    return kernels.dsig_frac(z, a, eps)
 
 
 def sig_pow(z: float, b: float) -> float:
     """|z|^b sign(z), b > 1 (C1, no patch needed)."""
-    return math.copysign(abs(z) ** b, z)
+    from controller import kernels
+    return kernels.sig_pow(z, b)
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,11 +163,11 @@ class FirstOrderFilter(DynamicSurfaceFilter):
         self.tau = tau_s
         self.reset()
 
-    def _step(self, xd: float, dt_s: float) -> tuple[float, float, float]:
-        r = dt_s / self.tau
-        xc = (self.xc + r * xd) / (1.0 + r)
-        y = xc - xd
-        return xc, y, -y / self.tau
+    method_code = 2   # controller.kernels.FILTER_FIRST_ORDER
+
+    @property
+    def kernel_gains(self) -> tuple[float, float, float, float]:
+        return self.tau, 0.0, 0.0, 0.0
 
 
 def make_observer(kind: str, adaptive: ObserverGains, sign: SignObserverGains):
@@ -195,17 +193,10 @@ class FractionalController(ObserverBackstepping):
             AirspeedHold(config.airspeed_hold), config.observer_kind != "none",
             config.observer_input, config.actuator)
 
-    def virtual_alpha(self, z1, mt, d1, x1c_dot):
-        g = self.config.gains
-        return (-mt.f1 - d1 - g.k11 * sig_frac(z1, g.a, g.eps_z1) - g.k12 * sig_pow(z1, g.b)
-                - g.k13 * z1 + x1c_dot) / mt.g1
+    law_code = 1   # controller.kernels.LAW_FRACTIONAL
 
-    def virtual_q(self, z1, z2, f2, mt, d2, x2c_dot):
+    def law_gains(self) -> tuple[float, ...]:
+        """The law's gains in the order of controller.kernels.G_LAW_GAINS."""
         g = self.config.gains
-        return (-f2 - d2 - g.k21 * sig_frac(z2, g.a, g.eps_z2) - g.k22 * sig_pow(z2, g.b)
-                - g.k23 * z2 + x2c_dot - mt.g1 * z1)
-
-    def elevator(self, z2, z3, mt, d3, x3c_dot):
-        g = self.config.gains
-        return (-mt.f3 - d3 - g.k31 * sig_frac(z3, g.a, g.eps_z3) - g.k32 * sig_pow(z3, g.b)
-                - g.k33 * z3 + x3c_dot - z2) / mt.g3
+        return (g.k11, g.k12, g.k13, g.eps_z1, g.k21, g.k22, g.k23, g.eps_z2,
+                g.k31, g.k32, g.k33, g.eps_z3, g.a, g.b)

@@ -15,10 +15,7 @@ with the command that acted over the period and evaluated at both ends.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-
-from controller.smooth import sat
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,14 +40,16 @@ class ObserverGains:
 
 
 def observer_output(pi: float, p_hat: float, g: ObserverGains) -> float:
-    """D_i(pi, p_hat): the disturbance estimate (units of x_i')."""
-    return (g.l1 * pi + g.l2 * sat(pi, g.l2, g.eps) + g.l3 * pi * pi * pi
-            + p_hat * math.tanh(p_hat * pi / g.delta))
+    """D_i(pi, p_hat): the disturbance estimate (units of x_i'); the formula is the kernel
+    controller.kernels.observer_output."""
+    from controller import kernels
+    return kernels.observer_output(pi, p_hat, g.l1, g.l2, g.l3, g.eps, g.delta)
 
 
 def bound_rate(pi: float, p_hat: float, g: ObserverGains) -> float:
-    """p_hat' of (16)."""
-    return abs(pi) - g.a * p_hat - g.b * p_hat * p_hat * p_hat
+    """p_hat' of (16) (the kernel controller.kernels.bound_rate)."""
+    from controller import kernels
+    return kernels.bound_rate(pi, p_hat, g.a, g.b)
 
 
 class ObserverChannels:
@@ -97,18 +96,9 @@ class DisturbanceObserver(ObserverChannels):
             self.p_hat[i] = 0.0
             self.d_hat[i] = 0.0
             return 0.0
-        s0, p0 = self.s[i], self.p_hat[i]
-        pi0 = self._x_prev[i] - s0
-        k1s = observer_output(pi0, p0, g) + self._drift_prev[i]
-        k1p = bound_rate(pi0, p0, g)
-        s1 = s0 + dt_s * k1s
-        p1 = p0 + dt_s * k1p
-        pi1 = x - s1
-        k2s = observer_output(pi1, p1, g) + drift_now
-        k2p = bound_rate(pi1, p1, g)
-        s = s0 + 0.5 * dt_s * (k1s + k2s)
-        p = p0 + 0.5 * dt_s * (k1p + k2p)
-        self.s[i], self.p_hat[i] = s, p
-        d = observer_output(x - s, p, g)
-        self.d_hat[i] = d
+        from controller import kernels
+        s, p, d = kernels.observer_heun(self.s[i], self.p_hat[i], self._x_prev[i],
+                                        self._drift_prev[i], x, drift_now, dt_s, g.l1, g.l2,
+                                        g.l3, g.eps, g.delta, g.a, g.b)
+        self.s[i], self.p_hat[i], self.d_hat[i] = s, p, d
         return d

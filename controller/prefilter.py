@@ -9,7 +9,6 @@ Both are discretised exactly for a reference held over the control period (ZOH).
 """
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 PrefilterKind = Literal["first_order", "second_order"]
@@ -42,23 +41,15 @@ class Prefilter:
     def update(self, y_d: float, dt_s: float, x0: float) -> tuple[float, float]:
         """Advance over the last period (input held at the previous y_d), return (x1c, x1c')
         with the derivative evaluated at the new input y_d."""
-        w = self.w
+        from controller import kernels
+        second = self.kind == "second_order"
         if not self._started:
             self.start(x0)
         else:
-            u = self._u_prev
-            ew = math.exp(-w * dt_s)
-            if self.kind == "first_order":
-                self.x = u + (self.x - u) * ew
-            else:
-                e0, v0 = self.x - u, self.v
-                c = v0 + w * e0
-                self.x = u + (e0 + c * dt_s) * ew
-                self.v = (v0 - w * c * dt_s) * ew
+            self.x, self.v = kernels.prefilter_step(second, self.w, self.x, self.v,
+                                                    self._u_prev, dt_s)
         self._u_prev = y_d
-        if self.kind == "first_order":
-            return self.x, w * (y_d - self.x)
-        return self.x, self.v
+        return kernels.prefilter_output(second, self.w, y_d, self.x, self.v)
 
     def derivative(self, y_d: float, x: float, v: float) -> tuple[float, float]:
         """Continuous-time right-hand side (x', v') for a reference y_d (for ODE solvers)."""

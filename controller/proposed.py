@@ -17,7 +17,6 @@ from controller.fixed_time_filter import FilterGains, FixedTimeFilter
 from controller.model import ModelParams
 from controller.observer import DisturbanceObserver, ObserverGains
 from controller.prefilter import Prefilter, PrefilterKind
-from controller.smooth import sat
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,23 +86,26 @@ class ProposedConfig:
 
 def virtual_alpha(z1: float, f1: float, g1: float, d1: float, x1c_dot: float,
                   g: ProposedGains) -> float:
-    """x2d of (30), rad."""
-    return (-f1 - d1 - g.k11 * sat(z1, g.k11, g.eps_z1) - g.k12 * z1 ** 3
-            - (0.5 * g.k13 + g1 * g1 / (2.0 * g.kf23)) * z1 + x1c_dot) / g1
+    """x2d of (30), rad: x2d = (-f1 - d1 - k11 sat(z1; k11, eps_z1) - k12 z1^3
+    - (k13/2 + g1^2/(2 kf23)) z1 + x1c') / g1 (the kernel controller.kernels.proposed_alpha)."""
+    from controller import kernels
+    return kernels.proposed_alpha(z1, f1, g1, d1, x1c_dot, g.k11, g.k12, g.k13, g.eps_z1, g.kf23)
 
 
 def virtual_q(z1: float, z2: float, f2: float, g1: float, d2: float, x2c_dot: float,
               g: ProposedGains) -> float:
-    """x3d of (36), rad/s (g2 = 1)."""
-    return (-f2 - d2 - g.k21 * sat(z2, g.k21, g.eps_z2) - g.k22 * z2 ** 3
-            - (0.5 * g.k23 + 1.0 / (2.0 * g.kf33)) * z2 + x2c_dot - g1 * z1)
+    """x3d of (36), rad/s (g2 = 1): -f2 - d2 - k21 sat(z2; k21, eps_z2) - k22 z2^3
+    - (k23/2 + 1/(2 kf33)) z2 + x2c' - g1 z1 (the kernel controller.kernels.proposed_q)."""
+    from controller import kernels
+    return kernels.proposed_q(z1, z2, f2, g1, d2, x2c_dot, g.k21, g.k22, g.k23, g.eps_z2, g.kf33)
 
 
 def elevator_law(z2: float, z3: float, f3: float, g3: float, d3: float, x3c_dot: float,
                  g: ProposedGains) -> float:
-    """u0 of (43), rad (g2 = 1)."""
-    return (-f3 - d3 - g.k31 * sat(z3, g.k31, g.eps_z3) - g.k32 * z3 ** 3
-            - g.k33 * z3 + x3c_dot - z2) / g3
+    """u0 of (43), rad (g2 = 1): (-f3 - d3 - k31 sat(z3; k31, eps_z3) - k32 z3^3 - k33 z3
+    + x3c' - z2) / g3 (the kernel controller.kernels.proposed_elevator)."""
+    from controller import kernels
+    return kernels.proposed_elevator(z2, z3, f3, g3, d3, x3c_dot, g.k31, g.k32, g.k33, g.eps_z3)
 
 
 class ProposedController(ObserverBackstepping):
@@ -113,8 +115,8 @@ class ProposedController(ObserverBackstepping):
 
     def __init__(self, params: ModelParams, config: ProposedConfig = ProposedConfig(),
                  dt_s: float = 0.01, observer=None):
-        """observer: any object with DisturbanceObserver's reset/correct/commit/d_hat/p_hat
-        interface (default: the paper's adaptive-bound observer with config.observer)."""
+        """observer: a DisturbanceObserver or a SignObserver (default: the paper's
+        adaptive-bound observer with config.observer); its gains are what the tick uses."""
         self.config = config
         g = config.gains
         super().__init__(
@@ -130,11 +132,10 @@ class ProposedController(ObserverBackstepping):
         """Theorem 12's settling bound 2/mu3 + 1/mu4 of these gains, s."""
         return self.config.gains.fixed_time_bound_s()
 
-    def virtual_alpha(self, z1, mt, d1, x1c_dot):
-        return virtual_alpha(z1, mt.f1, mt.g1, d1, x1c_dot, self.config.gains)
+    law_code = 0   # controller.kernels.LAW_PROPOSED
 
-    def virtual_q(self, z1, z2, f2, mt, d2, x2c_dot):
-        return virtual_q(z1, z2, f2, mt.g1, d2, x2c_dot, self.config.gains)
-
-    def elevator(self, z2, z3, mt, d3, x3c_dot):
-        return elevator_law(z2, z3, mt.f3, mt.g3, d3, x3c_dot, self.config.gains)
+    def law_gains(self) -> tuple[float, ...]:
+        """The law's gains in the order of controller.kernels.G_LAW_GAINS."""
+        g = self.config.gains
+        return (g.k11, g.k12, g.k13, g.eps_z1, g.kf23, g.k21, g.k22, g.k23, g.eps_z2, g.kf33,
+                g.k31, g.k32, g.k33, g.eps_z3)

@@ -114,16 +114,10 @@ class SignObserverGains:
 
 
 def implicit_step(a: float, l: float, k: float, phi: float, dt_s: float) -> tuple[float, float]:
-    """Solve (1 + l dt) pi + k dt sigma(pi) = a. Returns (pi, sigma), sigma in [-1, 1]."""
-    c = 1.0 + l * dt_s
-    w = k * dt_s
-    if abs(a) <= c * phi + w:
-        if phi == 0.0:
-            return 0.0, a / w
-        pi = a / (c + w / phi)
-        return pi, pi / phi
-    sg = 1.0 if a > 0.0 else -1.0
-    return (a - w * sg) / c, sg
+    """Solve (1 + l dt) pi + k dt sigma(pi) = a. Returns (pi, sigma), sigma in [-1, 1]
+    (the kernel controller.kernels.sign_implicit_step)."""
+    from controller import kernels
+    return kernels.sign_implicit_step(a, l, k, phi, dt_s)
 
 
 class SignObserver(ObserverChannels):
@@ -153,10 +147,8 @@ class SignObserver(ObserverChannels):
             self.sigma[i] = 0.0
             return 0.0
         g = self.gains
-        a = x - self.s[i] - 0.5 * dt_s * (self._drift_prev[i] + drift_now)
-        pi, sig = implicit_step(a, g.l[i], g.k[i], g.phi[i], dt_s)
-        self.s[i] = x - pi
-        self.sigma[i] = sig
-        d = (a - pi) / dt_s
-        self.d_hat[i] = d
+        from controller import kernels
+        s, sig, d = kernels.sign_observer_step(self.s[i], self._drift_prev[i], x, drift_now,
+                                               dt_s, g.k[i], g.l[i], g.phi[i])
+        self.s[i], self.sigma[i], self.d_hat[i] = s, sig, d
         return d

@@ -240,26 +240,14 @@ def test_forward_euler_filters_chatter_in_the_loop():
     from fdm.ideal import IdealPlant
     from fdm.plant import CALM, InitialCondition
 
-    class ForwardEulerFilter(FixedTimeFilter):
-        def update(self, xd, dt_s):
-            if not self._started:
-                self._started = True
-                self.xc, self.xc_dot, self.y = xd, 0.0, 0.0
-                return self.xc, self.xc_dot
-            self.y = self.xc - xd
-            self.xc_dot = -self.gains.h(self.y)
-            out = (self.xc, self.xc_dot)
-            self.xc += dt_s * self.xc_dot
-            return out
-
     def fly(forward_euler):
         plant = IdealPlant(sim_rate_hz=1000.0)
         obs = plant.reset(InitialCondition(), 0)
         ctrl = ProposedController(ModelParams.from_airframe(plant.af), ProposedConfig(), 0.01)
         if forward_euler:
             assert isinstance(ctrl._f2, FixedTimeFilter) and isinstance(ctrl._f3, FixedTimeFilter)
-            ctrl._f2 = ForwardEulerFilter(ctrl.config.gains.filter2)
-            ctrl._f3 = ForwardEulerFilter(ctrl.config.gains.filter3)
+            ctrl._f2 = FixedTimeFilter(ctrl.config.gains.filter2, method="forward_euler")
+            ctrl._f3 = FixedTimeFilter(ctrl.config.gains.filter3, method="forward_euler")
         ctrl.reset()
         de, e1 = [], []
         for k in range(1001):

@@ -1,0 +1,249 @@
+"""The compiled kernels (fdm.jit, Numba) give the same numbers as the same source run as
+Python (FTCBED_JIT=0), bit for bit, and a diverging input still diverges with either.
+
+1. every scalar kernel of controller/kernels.py against its own `.py_func` on randomised
+   inputs (bitwise, NaN = NaN);
+2. whole controllers (proposed and fractional, every observer kind and observer input,
+   both prefilters, the ablation) flown in closed loop on the ideal plant, in this
+   process and in a child with FTCBED_JIT=0: every command and every diagnostic, bitwise;
+3. runaway inputs: the update raises an arithmetic error or returns a non-finite command
+   (what ftcbed/simulate.py counts as diverged) with either backend.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _bits(x) -> str:
+    """The float's bytes (any NaN is one NaN), for bitwise comparison."""
+    x = float(x)
+    return "nan" if math.isnan(x) else struct.pack("<d", x).hex()
+
+
+def _flat(v):
+    if isinstance(v, tuple):
+        return [b for e in v for b in _flat(e)]
+    return [_bits(v)]
+
+
+# ------------------------------------------------------------------ 1. scalar kernels
+
+def _call(fn, args):
+    """The bits of fn(*args), or the name of the arithmetic error it raised."""
+    try:
+        return _flat(fn(*args))
+    except (OverflowError, ZeroDivisionError, ValueError) as e:
+        return type(e).__name__
+
+def _uniform(rng, lo, hi):
+    return rng.uniform(lo, hi)
+
+
+# kernel name -> a function of rng giving one argument tuple (values of the sizes the laws see)
+def _args():
+    z = lambda r: r.choice((0.0, 1e-9, -1e-6)) if r.random() < 0.05 else r.gauss(0.0, 0.3)  # noqa: E731
+    pos = lambda r, lo=0.01, hi=20.0: r.uniform(lo, hi)  # noqa: E731
+    return {
+        "sat": lambda r: (z(r), pos(r), pos(r)),
+        "dsat_dz": lambda r: (z(r), pos(r), pos(r)),
+        "observer_output": lambda r: (z(r), pos(r, 0.0, 2.0), pos(r), pos(r), pos(r), pos(r), pos(r)),
+        "bound_rate": lambda r: (z(r), pos(r, 0.0, 2.0), pos(r), pos(r, 0.0, 0.1)),
+        "observer_heun": lambda r: (z(r), pos(r, 0.0, 1.0), z(r), z(r), z(r), z(r), 0.01,
+                                    10.0, 0.5, 0.5, 0.5, 0.5, 10.0, 0.01),
+        "sign_implicit_step": lambda r: (z(r) * 0.01, pos(r, 0.0, 1.0), pos(r), r.choice((0.0, 0.02)), 0.01),
+        "sign_observer_step": lambda r: (z(r), z(r), z(r), z(r), 0.01, pos(r), pos(r, 0.0, 1.0),
+                                         r.choice((0.0, 0.02))),
+        "filter_h": lambda r: (z(r), pos(r), pos(r), pos(r), pos(r, 1e-4, 0.1)),
+        "filter_slope_at_zero": lambda r: (pos(r), pos(r), pos(r, 1e-4, 0.1)),
+        "filter_dh": lambda r: (z(r), pos(r), pos(r), pos(r), pos(r, 1e-4, 0.1)),
+        "implicit_euler_error": lambda r: (z(r), 0.01, *r.choice(((10.0, 1.0, 10.0, 0.1),
+                                                                   (1.0, 0.001, 10.0, 0.0001)))),
+        "filter_step": lambda r: r.choice((
+            (r.choice((0, 1)), z(r), z(r), 0.01, 10.0, 1.0, 10.0, 0.1),
+            (r.choice((0, 1)), z(r), z(r), 0.01, 1.0, 0.001, 10.0, 0.0001),
+            (2, z(r), z(r), 0.01, 0.122, 0.0, 0.0, 0.0))),
+        "prefilter_step": lambda r: (r.random() < 0.5, 5.0, z(r), z(r), z(r), 0.01),
+        "prefilter_output": lambda r: (r.random() < 0.5, 5.0, z(r), z(r), z(r)),
+        "hold_step": lambda r: (pos(r, -0.2, 1.2), 25.0, 25.0 + z(r) * 10, 0.01, 0.08, 0.04),
+        "actuator_step": lambda r: (z(r), z(r), z(r), 0.01, r.choice((0.0, 0.05)), 1.0, -0.4, 0.4, 10),
+        "proposed_alpha": lambda r: (z(r), z(r), pos(r), z(r), z(r), 0.1, 0.1, 0.2, 0.01, 10.0),
+        "proposed_q": lambda r: (z(r), z(r), z(r), pos(r), z(r), z(r), 0.1, 0.1, 0.7, 0.01, 10.0),
+        "proposed_elevator": lambda r: (z(r), z(r), z(r), -pos(r), z(r), z(r), 0.1, 0.1, 0.4, 0.01),
+        "sig_frac": lambda r: (z(r) * 0.03, 0.9, r.choice((0.0, 0.005))),
+        "dsig_frac": lambda r: (z(r) * 0.03, 0.9, r.choice((0.0, 0.005))),
+        "sig_pow": lambda r: (z(r), 1.14),
+        "fractional_alpha": lambda r: (z(r), z(r), pos(r), z(r), z(r), 0.0331, 0.0331, 0.229,
+                                       0.9, 1.14, 0.005),
+        "fractional_q": lambda r: (z(r), z(r), z(r), pos(r), z(r), z(r), 0.2, 0.2, 7.2, 0.9, 1.14, 0.005),
+        "fractional_elevator": lambda r: (z(r), z(r), z(r), -pos(r), z(r), z(r), 0.25, 0.25, 6.9,
+                                          0.9, 1.14, 0.01),
+        "terms": lambda r: (z(r), z(r), z(r), pos(r, 15.0, 40.0), 1.2, pos(r, 0.0, 40.0), 0.8,
+                            13.5, 0.3, 5.1, 0.3, -0.8, 0.05, -12.0, -1.1, 1.1, 9.80665),
+    }
+
+
+def _kernels():
+    from controller import kernels
+    from fdm import jit
+    if not jit.enabled():
+        pytest.skip("Numba is off (FTCBED_JIT=0 or not installed): nothing compiled to compare")
+    return kernels
+
+
+@pytest.mark.parametrize("name", sorted(_args()))
+def test_each_kernel_equals_its_python_source_bitwise(name):
+    k = _kernels()
+    fn = getattr(k, name)
+    gen = _args()[name]
+    rng = random.Random(name)
+    for _ in range(400):
+        args = gen(rng)
+        assert _call(fn, args) == _call(fn.py_func, args), (name, args)
+
+
+def test_every_kernel_of_the_module_is_covered():
+    from fdm.jit import enabled
+    k = _kernels()
+    assert enabled()
+    scalar = {n for n, v in vars(k).items() if hasattr(v, "py_func")}
+    composite = {"model_at", "observer_correct", "filter_update", "law_alpha", "law_q",
+                 "law_elevator", "backstepping_tick"}   # covered by the closed-loop test
+    assert scalar - composite == set(_args())
+
+
+# ------------------------------------------------------------------ 2. whole controllers
+
+CASES = {
+    "proposed": {},
+    "proposed-second-order": {"prefilter": "second_order"},
+    "proposed-no-observer": {"use_observer": False},
+    "proposed-sign": {"observer_kind": "sign"},
+    "proposed-surface-sensor": {"observer_input": "surface_sensor"},
+    "proposed-actuator-model": {"observer_input": "actuator_model"},
+    "fractional": {"law": "fractional"},
+    "fractional-sign": {"law": "fractional", "observer_kind": "sign"},
+    "fractional-none": {"law": "fractional", "observer_kind": "none"},
+}
+
+
+def _controller(case: dict, af, dt_s: float):
+    from controller.actuator_model import ActuatorParams
+    from controller.fractional import FractionalConfig, FractionalController
+    from controller.model import ModelParams
+    from controller.proposed import ProposedConfig, ProposedController
+    from controller.sign_observer import SignObserver, SignObserverGains
+    mp = ModelParams.from_airframe(af)
+    act = (ActuatorParams(0.05, math.radians(60.0), math.radians(-25.0), math.radians(25.0))
+           if case.get("observer_input") == "actuator_model" else None)
+    common = dict(prefilter=case.get("prefilter", "first_order"),
+                  observer_input=case.get("observer_input", "command"), actuator=act)
+    if case.get("law") == "fractional":
+        return FractionalController(mp, FractionalConfig(
+            observer_kind=case.get("observer_kind", "adaptive"), **common), dt_s)
+    obs = SignObserver(SignObserverGains()) if case.get("observer_kind") == "sign" else None
+    return ProposedController(mp, ProposedConfig(use_observer=case.get("use_observer", True),
+                                                 **common), dt_s, observer=obs)
+
+
+def streams(n_ticks: int = 300) -> dict:
+    """Per case: the bits of every command and diagnostic of a closed-loop flight on the
+    ideal plant (100 Hz plant, 3 s, a 3-deg climb command; an elevator loss of 50 %
+    at 1.5 s so that the observer and the filters work)."""
+    from controller.base import Reference
+    from fdm.ideal import IdealPlant
+    from fdm.plant import CALM, Command, InitialCondition
+    out = {}
+    for name, case in CASES.items():
+        plant = IdealPlant(sim_rate_hz=100.0)
+        obs = plant.reset(InitialCondition(), 0)
+        ctrl = _controller(case, plant.af, 0.01)
+        bits = []
+        for k in range(n_ticks):
+            ref = Reference(math.radians(3.0 if k >= 20 else 0.0), 25.0 + (1.0 if k >= 150 else 0.0))
+            cmd = ctrl.update(k / 100.0, obs, ref)
+            d = ctrl.diagnostics
+            bits += _flat((cmd.elevator_cmd_rad, cmd.throttle_cmd, d.gamma_ref_rad,
+                           d.gamma_ref_dot_rad_s, *d.d_hat, *d.p_hat, *d.z, *d.y, d.x2d_rad,
+                           d.x3d_rad_s))
+            applied = cmd if k < 150 else Command(0.5 * cmd.elevator_cmd_rad, cmd.throttle_cmd)
+            obs = plant.step(applied, CALM)
+        out[name] = bits
+    return out
+
+
+def _python_streams() -> dict:
+    env = dict(os.environ, FTCBED_JIT="0")
+    code = ("import json, sys; sys.path.insert(0, 'tests'); import test_jit; "
+            "from fdm import jit; assert not jit.enabled(); "
+            "print(json.dumps(test_jit.streams()))")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
+                       text=True, check=True)
+    return json.loads(r.stdout)
+
+
+def test_closed_loop_controllers_compiled_equal_python_bitwise():
+    _kernels()
+    compiled = streams()
+    python = _python_streams()
+    assert set(python) == set(CASES)
+    for name in CASES:
+        a, b = compiled[name], python[name]
+        assert len(a) == len(b)
+        diff = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+        assert not diff, f"{name}: {len(diff)} of {len(a)} numbers differ, first at {diff[0]}"
+        assert len(set(a)) > 100       # the flight did something
+
+
+# ------------------------------------------------------------------ 3. divergence
+
+def _diverges(ctrl, obs, ref) -> bool:
+    """What ftcbed/simulate.py counts as diverged for one update."""
+    try:
+        cmd = ctrl.update(0.0, obs, ref)
+    except (OverflowError, ZeroDivisionError, ValueError):
+        return True
+    return not (math.isfinite(cmd.elevator_cmd_rad) and math.isfinite(cmd.throttle_cmd))
+
+
+RUNAWAY = {"airspeed_mps": 0.0, "gamma_rad": math.inf, "q_rad_s": math.nan,
+           "alpha_rad": 1e200}
+
+
+def divergence_verdicts() -> dict:
+    """Per runaway observation field and case: does the second update diverge?"""
+    import dataclasses
+    from controller.base import Reference
+    from fdm.ideal import IdealPlant
+    from fdm.plant import InitialCondition
+    out = {}
+    for field, value in RUNAWAY.items():
+        for name in ("proposed", "fractional", "proposed-sign"):
+            plant = IdealPlant(sim_rate_hz=100.0)
+            obs = plant.reset(InitialCondition(), 0)
+            ctrl = _controller(CASES[name], plant.af, 0.01)
+            ref = Reference(0.05, 25.0)
+            ctrl.update(0.0, obs, ref)
+            out[f"{field}/{name}"] = _diverges(ctrl, dataclasses.replace(obs, **{field: value}), ref)
+    return out
+
+
+def test_a_runaway_state_diverges_with_either_backend():
+    here = divergence_verdicts()
+    assert all(here.values()), here
+    env = dict(os.environ, FTCBED_JIT="0")
+    code = ("import json, sys; sys.path.insert(0, 'tests'); import test_jit; "
+            "print(json.dumps(test_jit.divergence_verdicts()))")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
+                       text=True, check=True)
+    assert json.loads(r.stdout) == here
