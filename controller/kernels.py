@@ -12,8 +12,11 @@ Import this module only where a controller is built (it imports Numba): `ftcbed 
 and `ftcbed list` import the classes' modules, which import it lazily.
 
 Units: rad, rad/s, m/s, s as in the classes; all arguments and results are floats.
-Bit-identity with the Python backend: only +, -, *, /, abs, sqrt, tanh, exp, cos,
-copysign and float powers (`z ** 3.0`, never an int power) are used.
+Bit-identity with the Python backend (tests/test_jit.py): only +, -, *, /, abs, sqrt, tanh,
+exp, cos, copysign and float powers are used; never an int power (`z ** 3` is expanded into
+products by Numba, pow() in Python: write `z ** 3.0`), and squares are written as products
+(`w * w`: LLVM turns `w ** 2.0` into `w * w`, which differs from pow(w, 2.0) in about 1 of
+1300 draws).
 """
 from __future__ import annotations
 
@@ -39,7 +42,8 @@ def sat(z, k, eps):
 @kernel
 def dsat_dz(z, k, eps):
     """d sat / dz = w^2 / (z^2 + w^2)^(3/2), w = eps/k."""
-    w2 = (eps / k) ** 2.0
+    w = eps / k
+    w2 = w * w
     r = z * z + w2
     return w2 / (r * math.sqrt(r))
 

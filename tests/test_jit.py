@@ -46,10 +46,6 @@ def _call(fn, args):
     except (OverflowError, ZeroDivisionError, ValueError) as e:
         return type(e).__name__
 
-def _uniform(rng, lo, hi):
-    return rng.uniform(lo, hi)
-
-
 # kernel name -> a function of rng giving one argument tuple (values of the sizes the laws see)
 def _args():
     z = lambda r: r.choice((0.0, 1e-9, -1e-6)) if r.random() < 0.05 else r.gauss(0.0, 0.3)  # noqa: E731
@@ -77,20 +73,27 @@ def _args():
         "prefilter_output": lambda r: (r.random() < 0.5, 5.0, z(r), z(r), z(r)),
         "hold_step": lambda r: (pos(r, -0.2, 1.2), 25.0, 25.0 + z(r) * 10, 0.01, 0.08, 0.04),
         "actuator_step": lambda r: (z(r), z(r), z(r), 0.01, r.choice((0.0, 0.05)), 1.0, -0.4, 0.4, 10),
-        "proposed_alpha": lambda r: (z(r), z(r), pos(r), z(r), z(r), 0.1, 0.1, 0.2, 0.01, 10.0),
-        "proposed_q": lambda r: (z(r), z(r), z(r), pos(r), z(r), z(r), 0.1, 0.1, 0.7, 0.01, 10.0),
-        "proposed_elevator": lambda r: (z(r), z(r), z(r), -pos(r), z(r), z(r), 0.1, 0.1, 0.4, 0.01),
+        "proposed_alpha": lambda r: (z(r), z(r), pos(r), z(r), z(r), *_gains(r, 5)),
+        "proposed_q": lambda r: (z(r), z(r), z(r), pos(r), z(r), z(r), *_gains(r, 5)),
+        "proposed_elevator": lambda r: (z(r), z(r), z(r), -pos(r), z(r), z(r), *_gains(r, 4)),
         "sig_frac": lambda r: (z(r) * 0.03, 0.9, r.choice((0.0, 0.005))),
         "dsig_frac": lambda r: (z(r) * 0.03, 0.9, r.choice((0.0, 0.005))),
         "sig_pow": lambda r: (z(r), 1.14),
-        "fractional_alpha": lambda r: (z(r), z(r), pos(r), z(r), z(r), 0.0331, 0.0331, 0.229,
-                                       0.9, 1.14, 0.005),
-        "fractional_q": lambda r: (z(r), z(r), z(r), pos(r), z(r), z(r), 0.2, 0.2, 7.2, 0.9, 1.14, 0.005),
-        "fractional_elevator": lambda r: (z(r), z(r), z(r), -pos(r), z(r), z(r), 0.25, 0.25, 6.9,
-                                          0.9, 1.14, 0.01),
+        "fractional_alpha": lambda r: (z(r), z(r), pos(r), z(r), z(r), *_gains(r, 3), 0.9, 1.14,
+                                       r.choice((0.0, 0.005))),
+        "fractional_q": lambda r: (z(r), z(r), z(r), pos(r), z(r), z(r), *_gains(r, 3), 0.9, 1.14,
+                                   r.choice((0.0, 0.005))),
+        "fractional_elevator": lambda r: (z(r), z(r), z(r), -pos(r), z(r), z(r), *_gains(r, 3),
+                                          0.9, 1.14, r.choice((0.0, 0.01))),
         "terms": lambda r: (z(r), z(r), z(r), pos(r, 15.0, 40.0), 1.2, pos(r, 0.0, 40.0), 0.8,
                             13.5, 0.3, 5.1, 0.3, -0.8, 0.05, -12.0, -1.1, 1.1, 9.80665),
     }
+
+
+def _gains(rng, n):
+    """n positive gains spread over 1e-3 .. 1e2 (so that each term of a law dominates in
+    some draws and a difference of one rounding shows)."""
+    return tuple(10.0 ** rng.uniform(-3.0, 2.0) for _ in range(n))
 
 
 def _kernels():
@@ -107,7 +110,7 @@ def test_each_kernel_equals_its_python_source_bitwise(name):
     fn = getattr(k, name)
     gen = _args()[name]
     rng = random.Random(name)
-    for _ in range(400):
+    for _ in range(3000):
         args = gen(rng)
         assert _call(fn, args) == _call(fn.py_func, args), (name, args)
 
