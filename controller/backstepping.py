@@ -35,6 +35,7 @@ import math
 
 from controller.actuator_model import ActuatorParams
 from controller.airspeed_hold import AirspeedHold
+from controller import kernel_layout as L
 from controller.base import Diagnostics, Reference
 from controller.model import G0_MPS2, ModelParams
 from controller.prefilter import Prefilter
@@ -43,7 +44,13 @@ from fdm.plant import Command, Observation
 _NAN3 = (math.nan,) * 3
 _NO_DIAG = Diagnostics(math.nan, math.nan, _NAN3, _NAN3, _NAN3, (math.nan, math.nan),
                        math.nan, math.nan)
-OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")   # kernels.INPUT_* order
+OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")   # L.INPUT_* order
+_D_HAT = slice(L.S_OBS_D, L.S_OBS_D + 3)
+_P_HAT = slice(L.S_OBS_P, L.S_OBS_P + 3)
+_DIAG = slice(L.S_X1C, L.S_X3D + 1)       # x1c, x1c', z1, z2, z3, x2d, x3d
+_Y2, _Y3 = L.S_F2 + 2, L.S_F3 + 2
+assert (L.S_X1C_DOT, L.S_Z, L.S_X2D, L.S_X3D) == (L.S_X1C + 1, L.S_X1C + 2, L.S_X1C + 5,
+                                                 L.S_X1C + 6) and L.S_STARTED == 0
 
 
 class ObserverBackstepping:
@@ -91,65 +98,61 @@ class ObserverBackstepping:
         import numpy as np
         from controller.observer import DisturbanceObserver
         from controller.sign_observer import SignObserver
-        k = self._k
         for part in (self._obs, self._f2, self._f3, self._pre, self._hold):
             part.reset()
-        gp = np.zeros(k.G_SIZE)
+        gp = np.zeros(L.G_SIZE)
         p = self.params
-        gp[k.G_DT] = self.dt_s
-        gp[k.G_MODEL:k.G_MODEL + 12] = (
+        gp[L.G_DT] = self.dt_s
+        gp[L.G_MODEL:L.G_MODEL + 12] = (
             p.wing_area_m2, p.mass_kg, p.CL0, p.CLalpha, p.chord_m, p.Cmalpha, p.Cm0, p.Cmq,
             p.Cmde, p.iyy_kgm2, getattr(p, "g_mps2", G0_MPS2), p.thrust_max_n)
         hg = self._hold.gains
-        gp[k.G_HOLD:k.G_HOLD + 2] = hg.kp_per_mps, hg.ki_per_m
-        gp[k.G_PRE:k.G_PRE + 2] = float(self._pre.kind == "second_order"), self._pre.w
-        gp[k.G_USE_OBS] = float(self._use_observer)
-        gp[k.G_INPUT] = OBSERVER_INPUTS.index(self._input)
-        st = np.zeros(k.S_SIZE)
+        gp[L.G_HOLD:L.G_HOLD + 2] = hg.kp_per_mps, hg.ki_per_m
+        gp[L.G_PRE:L.G_PRE + 2] = float(self._pre.kind == "second_order"), self._pre.w
+        gp[L.G_USE_OBS] = float(self._use_observer)
+        gp[L.G_INPUT] = OBSERVER_INPUTS.index(self._input)
+        st = np.zeros(L.S_SIZE)
         if isinstance(self._obs, SignObserver):
             sg = self._obs.gains
-            gp[k.G_OBS_KIND] = k.OBS_SIGN
+            gp[L.G_OBS_KIND] = L.OBS_SIGN
             for i in range(3):
-                gp[k.G_OBS + 7 * i:k.G_OBS + 7 * i + 3] = sg.k[i], sg.l[i], sg.phi[i]
-            st[k.S_OBS_P:k.S_OBS_P + 3] = math.nan        # no adaptive bound
+                gp[L.G_OBS + 7 * i:L.G_OBS + 7 * i + 3] = sg.k[i], sg.l[i], sg.phi[i]
+            st[L.S_OBS_P:L.S_OBS_P + 3] = math.nan        # no adaptive bound
         elif isinstance(self._obs, DisturbanceObserver):
-            gp[k.G_OBS_KIND] = k.OBS_ADAPTIVE
+            gp[L.G_OBS_KIND] = L.OBS_ADAPTIVE
             for i, og in enumerate(self._obs.gains):
-                gp[k.G_OBS + 7 * i:k.G_OBS + 7 * i + 7] = (og.l1, og.l2, og.l3, og.eps,
+                gp[L.G_OBS + 7 * i:L.G_OBS + 7 * i + 7] = (og.l1, og.l2, og.l3, og.eps,
                                                            og.delta, og.a, og.b)
         else:
             raise TypeError(f"observer: a DisturbanceObserver or a SignObserver, got "
                             f"{type(self._obs).__name__}")
-        for at, f in ((k.G_F2, self._f2), (k.G_F3, self._f3)):
+        for at, f in ((L.G_F2, self._f2), (L.G_F3, self._f3)):
             gp[at] = f.method_code
             gp[at + 1:at + 5] = f.kernel_gains
         if self._actuator is not None:
             a = self._actuator
-            gp[k.G_ACT:k.G_ACT + 5] = (a.tau_s, a.rate_max_rad_s, a.min_rad, a.max_rad,
+            gp[L.G_ACT:L.G_ACT + 5] = (a.tau_s, a.rate_max_rad_s, a.min_rad, a.max_rad,
                                        a.substeps)
-        gp[k.G_LAW] = self.law_code
+        gp[L.G_LAW] = self.law_code
         lg = self.law_gains()
-        gp[k.G_LAW_GAINS:k.G_LAW_GAINS + len(lg)] = lg
+        gp[L.G_LAW_GAINS:L.G_LAW_GAINS + len(lg)] = lg
         self._gp = gp
         self._st = st
-        self._tick = k.backstepping_tick
+        self._tick = self._k.backstepping_tick
 
     @property
     def diagnostics(self) -> Diagnostics:
         """Built from the state array when asked (NaN before the first update)."""
-        k = self._k
         s = self._st.tolist()
-        if s[k.S_STARTED] == 0.0:
+        if s[0] == 0.0:                                   # L.S_STARTED
             return _NO_DIAG
         if self._use_observer:
-            dh = (s[k.S_OBS_D], s[k.S_OBS_D + 1], s[k.S_OBS_D + 2])
-            ph = (s[k.S_OBS_P], s[k.S_OBS_P + 1], s[k.S_OBS_P + 2])
+            dh, ph = tuple(s[_D_HAT]), tuple(s[_P_HAT])
         else:
             dh = ph = _NAN3
-        return Diagnostics(
-            gamma_ref_rad=s[k.S_X1C], gamma_ref_dot_rad_s=s[k.S_X1C_DOT], d_hat=dh, p_hat=ph,
-            z=(s[k.S_Z], s[k.S_Z + 1], s[k.S_Z + 2]), y=(s[k.S_F2 + 2], s[k.S_F3 + 2]),
-            x2d_rad=s[k.S_X2D], x3d_rad_s=s[k.S_X3D])
+        x1c, x1c_dot, z1, z2, z3, x2d, x3d = s[_DIAG]
+        # positional, with its own `extra`: a third cheaper than the keywords and the factory
+        return Diagnostics(x1c, x1c_dot, dh, ph, (z1, z2, z3), (s[_Y2], s[_Y3]), x2d, x3d, {})
 
     def update(self, t_s: float, observation: Observation, reference: Reference) -> Command:
         o = observation

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from controller.kernel_layout import FILTER_FORWARD_EULER, FILTER_IMPLICIT_EULER
+
 #: what `FixedTimeFilter(method=...)` accepts: the design (implicit Euler) and forward Euler,
 #: kept to show in the closed loop why the design needs an implicit step (it chatters:
 #: tests/test_closed_loop_ideal.py)
@@ -110,7 +112,7 @@ class FixedTimeFilter(DynamicSurfaceFilter):
 
     @property
     def method_code(self) -> int:
-        return METHODS.index(self.method)     # kernels.FILTER_IMPLICIT_EULER, _FORWARD_EULER
+        return FILTER_IMPLICIT_EULER if self.method == "implicit_euler" else FILTER_FORWARD_EULER
 
     @property
     def kernel_gains(self) -> tuple[float, float, float, float]:

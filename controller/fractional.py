@@ -48,6 +48,7 @@ from controller.actuator_model import ActuatorParams
 from controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
 from controller.backstepping import OBSERVER_INPUTS, ObserverBackstepping
 from controller.fixed_time_filter import DynamicSurfaceFilter
+from controller.kernel_layout import FILTER_FIRST_ORDER, LAW_FRACTIONAL
 from controller.model import ModelParams
 from controller.observer import DisturbanceObserver, ObserverGains
 from controller.prefilter import Prefilter, PrefilterKind
@@ -163,7 +164,7 @@ class FirstOrderFilter(DynamicSurfaceFilter):
         self.tau = tau_s
         self.reset()
 
-    method_code = 2   # controller.kernels.FILTER_FIRST_ORDER
+    method_code = FILTER_FIRST_ORDER
 
     @property
     def kernel_gains(self) -> tuple[float, float, float, float]:
@@ -193,7 +194,7 @@ class FractionalController(ObserverBackstepping):
             AirspeedHold(config.airspeed_hold), config.observer_kind != "none",
             config.observer_input, config.actuator)
 
-    law_code = 1   # controller.kernels.LAW_FRACTIONAL
+    law_code = LAW_FRACTIONAL
 
     def law_gains(self) -> tuple[float, ...]:
         """The law's gains in the order of controller.kernels.G_LAW_GAINS."""

@@ -14,6 +14,7 @@ from controller.actuator_model import ActuatorParams
 from controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
 from controller.backstepping import OBSERVER_INPUTS, ObserverBackstepping
 from controller.fixed_time_filter import FilterGains, FixedTimeFilter
+from controller.kernel_layout import LAW_PROPOSED
 from controller.model import ModelParams
 from controller.observer import DisturbanceObserver, ObserverGains
 from controller.prefilter import Prefilter, PrefilterKind
@@ -132,7 +133,7 @@ class ProposedController(ObserverBackstepping):
         """Theorem 12's settling bound 2/mu3 + 1/mu4 of these gains, s."""
         return self.config.gains.fixed_time_bound_s()
 
-    law_code = 0   # controller.kernels.LAW_PROPOSED
+    law_code = LAW_PROPOSED
 
     def law_gains(self) -> tuple[float, ...]:
         """The law's gains in the order of controller.kernels.G_LAW_GAINS."""
