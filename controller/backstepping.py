@@ -25,7 +25,8 @@ disturbance for the observer to cancel, so the command does not wind up through 
 
 Implementation: the whole tick is one kernel, `controller.kernels.backstepping_tick`
 (compiled with Numba through fdm.jit, plain Python with FTCBED_JIT=0), on a state array
-(float64, `kernels.S_*`) and a gains array built at reset from the parts (`kernels.G_*`).
+(float64, `kernel_layout.S_*`) and a gains array built at reset from the parts
+(`kernel_layout.G_*`).
 The part objects (observer, filters, prefilter, hold) say what the tick runs (their kind
 and gains); their own methods call the same kernels when used on their own.
 """
@@ -55,7 +56,7 @@ assert (L.S_X1C_DOT, L.S_Z, L.S_X2D, L.S_X3D) == (L.S_X1C + 1, L.S_X1C + 2, L.S_
 
 class ObserverBackstepping:
     """Base of the backstepping controllers. Subclasses give `name`, `law_code`
-    (kernels.LAW_*) and `law_gains()` (the floats at kernels.G_LAW_GAINS)."""
+    (kernel_layout.LAW_*) and `law_gains()` (the floats at kernel_layout.G_LAW_GAINS)."""
 
     name = "backstepping"
     law_code: int
@@ -71,7 +72,9 @@ class ObserverBackstepping:
         if observer_input == "actuator_model" and actuator is None:
             raise ValueError("observer_input: actuator_model needs the actuator's numbers")
         from controller import kernels     # imports Numba: only when a controller is built
+        from fdm.jit import enabled
         self._k = kernels
+        self._compiled = enabled()
         self._input = observer_input
         self._actuator = actuator if observer_input == "actuator_model" else None
         self.params = params
@@ -136,14 +139,16 @@ class ObserverBackstepping:
         gp[L.G_LAW] = self.law_code
         lg = self.law_gains()
         gp[L.G_LAW_GAINS:L.G_LAW_GAINS + len(lg)] = lg
-        self._gp = gp
-        self._st = st
+        if self._compiled:
+            self._gp, self._st = gp, st
+        else:   # Python floats for the Python kernels: faster, and Python's float errors
+            self._gp, self._st = gp.tolist(), st.tolist()
         self._tick = self._k.backstepping_tick
 
     @property
     def diagnostics(self) -> Diagnostics:
         """Built from the state array when asked (NaN before the first update)."""
-        s = self._st.tolist()
+        s = self._st.tolist() if self._compiled else self._st
         if s[0] == 0.0:                                   # L.S_STARTED
             return _NO_DIAG
         if self._use_observer:

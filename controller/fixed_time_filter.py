@@ -66,7 +66,7 @@ class DynamicSurfaceFilter:
     """A digital dynamic-surface filter: state xc follows the input xd; y = xc - xd is
     the filter error. The first update starts at the input (y(0) = 0); each later one
     takes one step with the new input held (the kernel controller.kernels.filter_step).
-    Subclasses give `method_code` (kernels.FILTER_*) and `kernel_gains` (4 floats)."""
+    Subclasses give `method_code` (kernel_layout.FILTER_*) and `kernel_gains` (4 floats)."""
 
     __slots__ = ("xc", "xc_dot", "y", "_started")
 

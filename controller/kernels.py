@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from controller.kernel_layout import *  # noqa: F401,F403  (the S_*, G_* indices and codes)
+from controller import kernel_layout as L   # the S_*, G_* indices and the codes
 from fdm import paper_model
 from fdm.jit import kernel
 
@@ -160,11 +160,11 @@ def implicit_euler_error(a, dt_s, k1, k2, k3, eps):
 def filter_step(method, xc_prev, xd, dt_s, k1, k2, k3, eps):
     """One tick of a dynamic-surface filter from xc_prev with the new input xd held.
     Returns (xc_k, xc'_k, y_k, the stored state). First-order: k1 is tau (s)."""
-    if method == FILTER_IMPLICIT_EULER:
+    if method == L.FILTER_IMPLICIT_EULER:
         y = implicit_euler_error(xc_prev - xd, dt_s, k1, k2, k3, eps)
         xc = xd + y
         return xc, -filter_h(y, k1, k2, k3, eps), y, xc
-    if method == FILTER_FORWARD_EULER:
+    if method == L.FILTER_FORWARD_EULER:
         y = xc_prev - xd
         xc_dot = -filter_h(y, k1, k2, k3, eps)
         return xc_prev, xc_dot, y, xc_prev + dt_s * xc_dot
@@ -302,7 +302,7 @@ def fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, k31, k32, k33, a, b, eps_z3
 @kernel
 def model_at(gp, x1, x2, x3, v, rho, throttle):
     """(f1, g1, f3, g3) at the measured state with the thrust of `throttle`."""
-    m = G_MODEL
+    m = L.G_MODEL
     return terms(x1, x2, x3, v, rho, gp[m + 11] * throttle, gp[m], gp[m + 1], gp[m + 2],
                  gp[m + 3], gp[m + 4], gp[m + 5], gp[m + 6], gp[m + 7], gp[m + 8], gp[m + 9],
                  gp[m + 10])
@@ -313,25 +313,25 @@ def observer_correct(st, gp, i, x, drift_now, dt_s, started):
     """Advance observer channel i to the new measurement x (drift_now: F_i at the new state
     with the held command). The first tick starts s_i at x_i. Returns d_hat_i."""
     if not started:
-        st[S_OBS_S + i] = x
-        st[S_OBS_D + i] = 0.0
-        if gp[G_OBS_KIND] == OBS_ADAPTIVE:
-            st[S_OBS_P + i] = 0.0
+        st[L.S_OBS_S + i] = x
+        st[L.S_OBS_D + i] = 0.0
+        if gp[L.G_OBS_KIND] == L.OBS_ADAPTIVE:
+            st[L.S_OBS_P + i] = 0.0
         else:
-            st[S_OBS_SIGMA + i] = 0.0
+            st[L.S_OBS_SIGMA + i] = 0.0
         return 0.0
-    o = G_OBS + 7 * i
-    if gp[G_OBS_KIND] == OBS_ADAPTIVE:
-        s, p, d = observer_heun(st[S_OBS_S + i], st[S_OBS_P + i], st[S_OBS_X + i],
-                                st[S_OBS_F + i], x, drift_now, dt_s, gp[o], gp[o + 1],
+    o = L.G_OBS + 7 * i
+    if gp[L.G_OBS_KIND] == L.OBS_ADAPTIVE:
+        s, p, d = observer_heun(st[L.S_OBS_S + i], st[L.S_OBS_P + i], st[L.S_OBS_X + i],
+                                st[L.S_OBS_F + i], x, drift_now, dt_s, gp[o], gp[o + 1],
                                 gp[o + 2], gp[o + 3], gp[o + 4], gp[o + 5], gp[o + 6])
-        st[S_OBS_P + i] = p
+        st[L.S_OBS_P + i] = p
     else:
-        s, sig, d = sign_observer_step(st[S_OBS_S + i], st[S_OBS_F + i], x, drift_now, dt_s,
+        s, sig, d = sign_observer_step(st[L.S_OBS_S + i], st[L.S_OBS_F + i], x, drift_now, dt_s,
                                        gp[o], gp[o + 1], gp[o + 2])
-        st[S_OBS_SIGMA + i] = sig
-    st[S_OBS_S + i] = s
-    st[S_OBS_D + i] = d
+        st[L.S_OBS_SIGMA + i] = sig
+    st[L.S_OBS_S + i] = s
+    st[L.S_OBS_D + i] = d
     return d
 
 
@@ -351,8 +351,8 @@ def filter_update(st, gp, at, gat, xd, dt_s, started):
 @kernel
 def law_alpha(gp, z1, f1, g1, d1, x1c_dot):
     """The first virtual law x2d (rad) of the law in gp."""
-    k = G_LAW_GAINS
-    if gp[G_LAW] == LAW_PROPOSED:
+    k = L.G_LAW_GAINS
+    if gp[L.G_LAW] == L.LAW_PROPOSED:
         return proposed_alpha(z1, f1, g1, d1, x1c_dot, gp[k], gp[k + 1], gp[k + 2], gp[k + 3],
                               gp[k + 4])
     return fractional_alpha(z1, f1, g1, d1, x1c_dot, gp[k], gp[k + 1], gp[k + 2], gp[k + 12],
@@ -362,8 +362,8 @@ def law_alpha(gp, z1, f1, g1, d1, x1c_dot):
 @kernel
 def law_q(gp, z1, z2, f2, g1, d2, x2c_dot):
     """The second virtual law x3d (rad/s)."""
-    k = G_LAW_GAINS
-    if gp[G_LAW] == LAW_PROPOSED:
+    k = L.G_LAW_GAINS
+    if gp[L.G_LAW] == L.LAW_PROPOSED:
         return proposed_q(z1, z2, f2, g1, d2, x2c_dot, gp[k + 5], gp[k + 6], gp[k + 7],
                           gp[k + 8], gp[k + 9])
     return fractional_q(z1, z2, f2, g1, d2, x2c_dot, gp[k + 4], gp[k + 5], gp[k + 6],
@@ -373,8 +373,8 @@ def law_q(gp, z1, z2, f2, g1, d2, x2c_dot):
 @kernel
 def law_elevator(gp, z2, z3, f3, g3, d3, x3c_dot):
     """The elevator law u0 (rad)."""
-    k = G_LAW_GAINS
-    if gp[G_LAW] == LAW_PROPOSED:
+    k = L.G_LAW_GAINS
+    if gp[L.G_LAW] == L.LAW_PROPOSED:
         return proposed_elevator(z2, z3, f3, g3, d3, x3c_dot, gp[k + 10], gp[k + 11],
                                  gp[k + 12], gp[k + 13])
     return fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, gp[k + 8], gp[k + 9], gp[k + 10],
@@ -389,28 +389,29 @@ def backstepping_tick(st, gp, x1, x2, x3, v, rho, elevator_rad, throttle,
     the gains array. x1, x2, x3 = gamma, alpha, q (rad, rad, rad/s); v airspeed (m/s); rho
     (kg/m^3); elevator_rad, throttle: the observed surface and throttle. Returns
     (elevator command rad, throttle command in [0, 1])."""
-    dt = gp[G_DT]
-    started = st[S_STARTED] != 0.0
-    mode = gp[G_INPUT]
+    dt = gp[L.G_DT]
+    started = st[L.S_STARTED] != 0.0
+    mode = gp[L.G_INPUT]
     if not started:
-        st[S_THR_PREV] = throttle
-        st[S_U_PREV] = elevator_rad
-        if mode == INPUT_ACTUATOR_MODEL:
-            st[S_ACT_LAG] = elevator_rad
-            st[S_ACT_POS] = elevator_rad
-        st[S_HOLD_I] = throttle          # the hold's integrator starts at the trim throttle
+        st[L.S_THR_PREV] = throttle
+        st[L.S_U_PREV] = elevator_rad
+        if mode == L.INPUT_ACTUATOR_MODEL:
+            st[L.S_ACT_LAG] = elevator_rad
+            st[L.S_ACT_POS] = elevator_rad
+        st[L.S_HOLD_I] = throttle          # the hold's integrator starts at the trim throttle
     # the elevator the observer's channel 3 sees now
-    if mode == INPUT_COMMAND:
-        u_obs = st[S_U_PREV]
-    elif mode == INPUT_SURFACE_SENSOR:
+    if mode == L.INPUT_COMMAND:
+        u_obs = st[L.S_U_PREV]
+    elif mode == L.INPUT_SURFACE_SENSOR:
         u_obs = elevator_rad
     else:
-        u_obs = st[S_ACT_POS]
-    integral, thr = hold_step(st[S_HOLD_I], airspeed_cmd_mps, v, dt, gp[G_HOLD], gp[G_HOLD + 1])
-    st[S_HOLD_I] = integral
-    f1, g1, f3, g3 = model_at(gp, x1, x2, x3, v, rho, st[S_THR_PREV])
+        u_obs = st[L.S_ACT_POS]
+    integral, thr = hold_step(st[L.S_HOLD_I], airspeed_cmd_mps, v, dt, gp[L.G_HOLD],
+                              gp[L.G_HOLD + 1])
+    st[L.S_HOLD_I] = integral
+    f1, g1, f3, g3 = model_at(gp, x1, x2, x3, v, rho, st[L.S_THR_PREV])
     # observer: channel 1, then 2 (its drift uses d_hat1), then 3 (held u)
-    use = gp[G_USE_OBS] != 0.0
+    use = gp[L.G_USE_OBS] != 0.0
     drift1 = f1 + g1 * x2
     d1 = observer_correct(st, gp, 0, x1, drift1, dt, started)
     gdot_model = drift1 + (d1 if use else 0.0)
@@ -420,37 +421,37 @@ def backstepping_tick(st, gp, x1, x2, x3, v, rho, elevator_rad, throttle,
     if not use:
         d1 = d2 = d3 = 0.0
     # reference, then the three steps with their filters
-    second = gp[G_PRE] != 0.0
-    w = gp[G_PRE + 1]
+    second = gp[L.G_PRE] != 0.0
+    w = gp[L.G_PRE + 1]
     if not started:
-        st[S_PRE_X], st[S_PRE_V] = x1, 0.0
+        st[L.S_PRE_X], st[L.S_PRE_V] = x1, 0.0
     else:
-        st[S_PRE_X], st[S_PRE_V] = prefilter_step(second, w, st[S_PRE_X], st[S_PRE_V],
-                                                  st[S_PRE_U], dt)
-    st[S_PRE_U] = gamma_cmd_rad
-    x1c, x1c_dot = prefilter_output(second, w, gamma_cmd_rad, st[S_PRE_X], st[S_PRE_V])
+        st[L.S_PRE_X], st[L.S_PRE_V] = prefilter_step(second, w, st[L.S_PRE_X], st[L.S_PRE_V],
+                                                  st[L.S_PRE_U], dt)
+    st[L.S_PRE_U] = gamma_cmd_rad
+    x1c, x1c_dot = prefilter_output(second, w, gamma_cmd_rad, st[L.S_PRE_X], st[L.S_PRE_V])
     z1 = x1 - x1c
     x2d = law_alpha(gp, z1, f1, g1, d1, x1c_dot)
-    x2c, x2c_dot = filter_update(st, gp, S_F2, G_F2, x2d, dt, started)
+    x2c, x2c_dot = filter_update(st, gp, L.S_F2, L.G_F2, x2d, dt, started)
     z2 = x2 - x2c
     x3d = law_q(gp, z1, z2, -gdot_model, g1, d2, x2c_dot)
-    x3c, x3c_dot = filter_update(st, gp, S_F3, G_F3, x3d, dt, started)
+    x3c, x3c_dot = filter_update(st, gp, L.S_F3, L.G_F3, x3d, dt, started)
     z3 = x3 - x3c
     u0 = law_elevator(gp, z2, z3, f3, g3, d3, x3c_dot)
     # drift for the next observer step, with the commands that now act
     f1n, g1n, f3n, g3n = model_at(gp, x1, x2, x3, v, rho, thr)
-    u_next = u0 if mode == INPUT_COMMAND else u_obs
-    st[S_OBS_X], st[S_OBS_X + 1], st[S_OBS_X + 2] = x1, x2, x3
-    st[S_OBS_F], st[S_OBS_F + 1], st[S_OBS_F + 2] = f1n + g1n * x2, drift2, f3n + g3n * u_next
-    if mode == INPUT_ACTUATOR_MODEL:
-        a = G_ACT
-        st[S_ACT_LAG], st[S_ACT_POS] = actuator_step(
-            st[S_ACT_LAG], st[S_ACT_POS], u0, dt, gp[a], gp[a + 1], gp[a + 2], gp[a + 3],
+    u_next = u0 if mode == L.INPUT_COMMAND else u_obs
+    st[L.S_OBS_X], st[L.S_OBS_X + 1], st[L.S_OBS_X + 2] = x1, x2, x3
+    st[L.S_OBS_F], st[L.S_OBS_F + 1], st[L.S_OBS_F + 2] = f1n + g1n * x2, drift2, f3n + g3n * u_next
+    if mode == L.INPUT_ACTUATOR_MODEL:
+        a = L.G_ACT
+        st[L.S_ACT_LAG], st[L.S_ACT_POS] = actuator_step(
+            st[L.S_ACT_LAG], st[L.S_ACT_POS], u0, dt, gp[a], gp[a + 1], gp[a + 2], gp[a + 3],
             int(gp[a + 4]))
-    st[S_U_PREV] = u0
-    st[S_THR_PREV] = thr
-    st[S_STARTED] = 1.0
-    st[S_X1C], st[S_X1C_DOT] = x1c, x1c_dot
-    st[S_Z], st[S_Z + 1], st[S_Z + 2] = z1, z2, z3
-    st[S_X2D], st[S_X3D] = x2d, x3d
+    st[L.S_U_PREV] = u0
+    st[L.S_THR_PREV] = thr
+    st[L.S_STARTED] = 1.0
+    st[L.S_X1C], st[L.S_X1C_DOT] = x1c, x1c_dot
+    st[L.S_Z], st[L.S_Z + 1], st[L.S_Z + 2] = z1, z2, z3
+    st[L.S_X2D], st[L.S_X3D] = x2d, x3d
     return u0, thr

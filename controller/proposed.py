@@ -136,7 +136,7 @@ class ProposedController(ObserverBackstepping):
     law_code = LAW_PROPOSED
 
     def law_gains(self) -> tuple[float, ...]:
-        """The law's gains in the order of controller.kernels.G_LAW_GAINS."""
+        """The law's gains in the order of controller.kernel_layout.G_LAW_GAINS."""
         g = self.config.gains
         return (g.k11, g.k12, g.k13, g.eps_z1, g.kf23, g.k21, g.k22, g.k23, g.eps_z2, g.kf33,
                 g.k31, g.k32, g.k33, g.eps_z3)

@@ -1,4 +1,4 @@
-"""The surviving mutants of controller/fixed_time_filter.py's implicit_euler_error,
+"""The surviving mutants of the kernel controller/kernels.py: implicit_euler_error,
 measured against the unmutated solver (docs/testing.md, "Equivalent mutants").
 
     .venv/bin/python tests/mutation/filter_equivalence.py
@@ -20,13 +20,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 import controller.fixed_time_filter as F  # noqa: E402
+from controller import kernels as K  # noqa: E402  (run with FTCBED_JIT=0 for the Python source)
 
 MUTANTS = {   # as printed by run_mutation.py filter --sample 20 (seed 17)
-    "start 1 + dt h'(0) -> 1 - dt h'(0)": ("y = aa / (1.0 + dt_s * g.slope_at_zero())",
-                                           "y = aa / (1.0 - dt_s * g.slope_at_zero())"),
-    "start dt * h'(0) -> dt / h'(0)": ("y = aa / (1.0 + dt_s * g.slope_at_zero())",
-                                       "y = aa / (1.0 + dt_s / g.slope_at_zero())"),
-    "y_sat aa - dt k1 -> aa + dt k1": ("y_sat = (aa - dt_s * g.k1)", "y_sat = (aa + dt_s * g.k1)"),
+    "start 1 + dt h'(0) -> 1 - dt h'(0)": ("y = aa / (1.0 + dt_s * filter_slope_at_zero(",
+                                           "y = aa / (1.0 - dt_s * filter_slope_at_zero("),
+    "start dt * h'(0) -> dt / h'(0)": ("y = aa / (1.0 + dt_s * filter_slope_at_zero(",
+                                       "y = aa / (1.0 + dt_s / filter_slope_at_zero("),
+    "y_sat aa - dt k1 -> aa + dt k1": ("y_sat = (aa - dt_s * k1)", "y_sat = (aa + dt_s * k1)"),
     "range(100) -> range(101)": ("for _ in range(100):", "for _ in range(101):"),
     "lo < y_new < hi -> <= hi": ("if not (lo < y_new < hi):", "if not (lo < y_new <= hi):"),
     "break -> continue": ("            y = y_new\n            break",
@@ -41,11 +42,14 @@ A = np.concatenate([np.logspace(-14, 1.5, 400), -np.logspace(-14, 1.5, 400)])
 
 
 def _solver(old: str = "", new: str = ""):
-    src = inspect.getsource(F.implicit_euler_error)
+    """The kernel's source, mutated, as a Python function of (a, dt, FilterGains)."""
+    src = inspect.getsource(getattr(K.implicit_euler_error, "py_func", K.implicit_euler_error))
+    src = src.replace("@kernel\n", "")
     assert old in src, old
-    ns = dict(F.__dict__)
+    ns = dict(K.__dict__)
     exec(src.replace(old, new) if old else src, ns)
-    return ns["implicit_euler_error"]
+    f = ns["implicit_euler_error"]
+    return lambda a, dt, g: f(a, dt, g.k1, g.k2, g.k3, g.eps)
 
 
 def main() -> None:

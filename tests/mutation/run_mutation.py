@@ -63,15 +63,13 @@ MODULES = {
         "after": ["tests/test_wind_headings.py", "tests/test_wind_sample.py", "tests/test_wind.py",
                   "-m", "not slow"],
     }),
-    "observer": ("controller/observer.py", ["observer_output", "bound_rate",
-                                             "DisturbanceObserver.correct"], {
+    # the formulas are kernels (controller/kernels.py), mutated as Python (FTCBED_JIT=0)
+    "observer": ("controller/kernels.py", ["observer_output", "bound_rate", "observer_heun"], {
         "before": ["tests/test_observer.py", "-k", "not closed_loop"],
         "after": ["tests/test_observer.py", "-k", "not closed_loop"],
     }),
-    "filter": ("controller/fixed_time_filter.py", ["FilterGains.h", "FilterGains.dh",
-                                                   "FilterGains.slope_at_zero",
-                                                   "implicit_euler_error",
-                                                   "FixedTimeFilter._step"], {
+    "filter": ("controller/kernels.py", ["filter_h", "filter_dh", "filter_slope_at_zero",
+                                         "implicit_euler_error", "filter_step"], {
         "before": ["tests/test_filters.py"],
         "after": ["tests/test_filters.py"],
     }),
@@ -184,6 +182,7 @@ def main(argv=None) -> int:
     tests = sets[a.tests or ("before" if a.rev else "after")]
     sys.dont_write_bytecode = True
     os.environ["PYTHONDONTWRITEBYTECODE"] = "1"
+    os.environ["FTCBED_JIT"] = "0"   # the kernels as Python: a mutant is not recompiled
     os.environ.setdefault("MPLBACKEND", "Agg")
     os.environ.setdefault("JSBSIM_DEBUG", "0")
     for m in PRELOAD:
