@@ -30,11 +30,10 @@ import jsbsim
 
 from fdm.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
-from fdm.airframe import FT_M, G0_MPS2, LBF_N, SLUGFT3_KGM3, Airframe, new_fdm
+from fdm.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from fdm.airframe import c_stdout_silenced as _c_stdout_silenced
-from fdm.paper_model import lumped_disturbances, model_terms
 from fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
-                       PlantError, WindSample)
+                       PlantError, WindSample, new_observation)
 
 # WGS84, for north/east distances from the start (local tangent plane at the start point).
 _WGS84_A = 6378137.0
@@ -223,11 +222,15 @@ class JSBSimPlant:
                 self.af = None     # identified at the trim point, in reset()
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
+        # the observation's arithmetic, compiled (imports Numba: only when a plant is built)
+        from fdm.jsbsim_kernel import observation_fields
+        self._observation_fields = observation_fields
         self._build()          # validates every property name now
         self._fresh = True     # the exec has not been used yet
         self._trim: Command | None = None
         self._fault = NOMINAL
         self._last_cmd = self._last_wind = None
+        self._k, self._k_observed = 0, -1   # steps since the start, at the last observation
 
     # ------------------------------------------------------------------ set-up
     @staticmethod
@@ -272,6 +275,11 @@ class JSBSimPlant:
         self._set = {k: n.set_double_value for k, n in nodes.items()}
         self._run = self.fdm.run
         self._obs_get = tuple(self._get[k] for k in _OBSERVED)
+        self._wind_get = tuple(self._get[k] for k in ("wind_n", "wind_e", "wind_d"))
+        s = self._set
+        self._set_cmd = (s["elevator_cmd_in"], s["throttle_cmd"])
+        self._set_wind = tuple(s[k] for k in ("gust_n", "gust_e", "gust_d",
+                                              "gust_p", "gust_q", "gust_r"))
 
     @classmethod
     def property_map(cls) -> dict[str, str]:
@@ -437,9 +445,15 @@ class JSBSimPlant:
         den = 1.0 - _WGS84_E2 * sl * sl
         self._rn = _WGS84_A / math.sqrt(den)                       # prime vertical
         self._rm = _WGS84_A * (1.0 - _WGS84_E2) / den ** 1.5       # meridian
+        self._site = (self.dt_s, 1.0 / self.dt_s, self._lat0, self._lon0, self._rm, self._rn,
+                      math.cos(self._lat0))
+        af = self.af
+        self._model = (af.wing_area_m2, af.mass_kg, af.CL0, af.CLalpha, af.chord_m,
+                       af.Cmalpha, af.Cm0, af.Cmq, af.Cmde, af.iyy_kgm2, G0_MPS2)
         self._wind_prev = self._wind_ned_fps()
         self._last_cmd = self._last_wind = None  # write every input on the first step
         self._last_u0 = self._trim.elevator_cmd_rad
+        self._k_observed = -1
         self._obs = self._observe(self._trim.elevator_cmd_rad)
         return self._obs
 
@@ -453,7 +467,7 @@ class JSBSimPlant:
         fail_hardover and feeds the actuator +-1 (ftcbed/fault/elevator-hardover-dir) so that it
         runs, through lag and rate limit, to the limit of the requested sign.
         """
-        if fault == self._fault:
+        if fault is self._fault or fault == self._fault:
             return             # already in force (the runner may call this every step)
         s = self._set
         s["f_el_eff"](float(fault.elevator_effectiveness))
@@ -485,9 +499,10 @@ class JSBSimPlant:
         return self._trim
 
     def step(self, command: Command, wind: WindSample = CALM) -> Observation:
-        # the total wind before this step (for alpha' in _observe): read here once rather
-        # than after every advance(); JSBSim's properties do not change in between
-        self._wind_prev = self._wind_ned_fps()
+        # the total wind before this step (for alpha' in _observe): JSBSim's properties do not
+        # change between run()s, so it is the last observation's unless sub-steps ran since
+        if self._k != self._k_observed:
+            self._wind_prev = self._wind_ned_fps()
         self.advance(command, wind)
         self._obs = self._observe(float(command.elevator_cmd_rad))
         return self._obs
@@ -500,125 +515,54 @@ class JSBSimPlant:
         if command is not self._last_cmd:
             if self._trim is None:
                 raise PlantError("step() before reset()")
-            s = self._set
-            s["elevator_cmd_in"](float(command.elevator_cmd_rad))
-            s["throttle_cmd"](float(command.throttle_cmd))
+            set_el, set_th = self._set_cmd
+            set_el(float(command.elevator_cmd_rad))
+            set_th(float(command.throttle_cmd))
             self._last_cmd = command
         if wind is not self._last_wind:
-            s = self._set
+            sn, se, sd, sp, sq, sr = self._set_wind
             w = wind.wind_ned_mps
-            s["gust_n"](w[0] / FT_M)
-            s["gust_e"](w[1] / FT_M)
-            s["gust_d"](w[2] / FT_M)
+            sn(w[0] / FT_M)
+            se(w[1] / FT_M)
+            sd(w[2] / FT_M)
             gp = wind.gust_pqr_rad_s
-            s["gust_p"](gp[0])
-            s["gust_q"](gp[1])
-            s["gust_r"](gp[2])
+            sp(gp[0])
+            sq(gp[1])
+            sr(gp[2])
             self._last_wind = wind
         self._run()
         self._k += 1
 
     # ------------------------------------------------------------------ internals
     def _wind_ned_fps(self) -> tuple[float, float, float]:
-        g = self._get
-        return (g["wind_n"](), g["wind_e"](), g["wind_d"]())
+        gn, ge, gd = self._wind_get
+        return (gn(), ge(), gd())
 
     def _observe(self, u0: float) -> Observation:
         """Observation at the current JSBSim state, with d_true (see docs/aircraft.md).
 
         d_i = x_i' - f_i - g_i x_{i+1} with the paper's f_i, g_i from the Airframe numbers,
         JSBSim's density rho, true airspeed V, thrust T and standard g0, and u0 the applied
-        elevator COMMAND (before the fault and the actuator). Derivatives:
-          gamma' from the NED acceleration R_b2n (UVWdot + PQR x UVW) (JSBSim's accelerations),
-          alpha' from the air-relative body velocity: UVWdot + PQR x W_b - R_n2b Wdot_ned, with
-                 Wdot_ned the change of JSBSim's total wind over the step / dt,
-          q'     = accelerations/qdot-rad_sec2.
+        elevator COMMAND (before the fault and the actuator). The arithmetic (gamma', alpha',
+        d_true, distances) is the kernel fdm.jsbsim_kernel.observation_fields.
         """
-        (vt_fps, alpha, q, gamma, phi, theta, psi, p, r, u, v, w,
-         ud, vd_, wd, vn, ve, vdn, rho_slug, thrust_lbf, wn, we, wdn,
-         q_dot, lat_deg, lon_deg, h, m_slug, elevator_pos, throttle_applied, vg_fps, beta,
-         fbx, fby, fbz, wow, u0_fcs, elevator_faulted, aileron_pos, rudder_pos,
-         q_aero, turb_p, turb_q, turb_r) = [f() for f in self._obs_get]
-        af = self.af
-        V = vt_fps * FT_M
-        rho = rho_slug * SLUGFT3_KGM3
-        thrust = thrust_lbf * LBF_N
-
-        # body -> NED rotation (3-2-1 Euler angles)
-        cph, sph = math.cos(phi), math.sin(phi)
-        cth, sth = math.cos(theta), math.sin(theta)
-        cps, sps = math.cos(psi), math.sin(psi)
-        r11, r12, r13 = cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps
-        r21, r22, r23 = cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps
-        r31, r32, r33 = -sth, sph * cth, cph * cth
-
-        # earth-relative acceleration in body axes, then NED (ft/s^2)
-        ax = ud + q * w - r * v
-        ay = vd_ + r * u - p * w
-        az = wd + p * v - q * u
-        an = r11 * ax + r12 * ay + r13 * az
-        ae = r21 * ax + r22 * ay + r23 * az
-        ad = r31 * ax + r32 * ay + r33 * az
-        vh2 = vn * vn + ve * ve
-        vh = math.sqrt(vh2)
-        if vh > 1e-9:
-            vh_dot = (vn * an + ve * ae) / vh
-            gamma_dot = (-vh * ad + vdn * vh_dot) / (vh2 + vdn * vdn)
-        else:
-            gamma_dot = float("nan")
-
-        # air-relative body velocity and its body-frame derivative
-        wbx = r11 * wn + r21 * we + r31 * wdn
-        wby = r12 * wn + r22 * we + r32 * wdn
-        wbz = r13 * wn + r23 * we + r33 * wdn
-        wp = self._wind_prev
-        k = 1.0 / self.dt_s
-        dwn, dwe, dwd = (wn - wp[0]) * k, (we - wp[1]) * k, (wdn - wp[2]) * k
-        dwbx = r11 * dwn + r21 * dwe + r31 * dwd
-        dwbz = r13 * dwn + r23 * dwe + r33 * dwd
-        ua, wa = u - wbx, w - wbz
-        # d/dt(W_b) = R_n2b Wdot - PQR x W_b
-        uad = ud - (dwbx - (q * wbz - r * wby))
-        wad = wd - (dwbz - (p * wby - q * wbx))
-        den = ua * ua + wa * wa
-        alpha_dot = (ua * wad - wa * uad) / den if den > 0 else float("nan")
-
-        # the paper's f_i, g_i (docs/reference/paper-spec.md (5)-(6))
-        if V > 1e-9:
-            mt = model_terms(gamma, alpha, q, V, rho, thrust, af, G0_MPS2)
-            d_true = lumped_disturbances(gamma_dot, alpha_dot, q_dot, alpha, q, u0, mt)
-        else:
-            d_true = (float("nan"),) * 3
-
-        lat = math.radians(lat_deg)
-        lon = math.radians(lon_deg)
-        north = (lat - self._lat0) * (self._rm + h)
-        east = (lon - self._lon0) * (self._rn + h) * math.cos(self._lat0)
-        fs = FT_M / m_slug
-        return Observation(
-            t_s=self._k * self.dt_s,
-            gamma_rad=gamma, alpha_rad=alpha, q_rad_s=q, theta_rad=theta,
-            airspeed_mps=V, altitude_m=h, north_m=north, rho_kgm3=rho,
-            elevator_rad=elevator_pos, throttle=throttle_applied,
-            d_true=d_true,
-            east_m=east, groundspeed_mps=vg_fps * FT_M, climb_rate_mps=-vdn * FT_M,
-            phi_rad=phi, psi_rad=psi, beta_rad=beta, p_rad_s=p, r_rad_s=r,
-            accel_body_mps2=(fbx * fs, fby * fs, fbz * fs),
-            latitude_deg=math.degrees(lat), longitude_deg=math.degrees(lon),
-            wind_ned_mps=(wn * FT_M, we * FT_M, wdn * FT_M),
-            thrust_n=thrust,
-            on_ground=wow > 0.0,
-            extra={
-                "elevator_cmd_rad": u0_fcs,
-                "elevator_faulted_cmd_rad": elevator_faulted,
-                "aileron_rad": aileron_pos,
-                "rudder_rad": rudder_pos,
-                "q_aero_rad_s": q_aero,
-                "turb_p_rad_s": turb_p,
-                "turb_q_rad_s": turb_q,
-                "turb_r_rad_s": turb_r,
-                "gamma_dot_rad_s": gamma_dot,
-                "alpha_dot_rad_s": alpha_dot,
-                "q_dot_rad_s2": q_dot,
-            },
-        )
+        raw = tuple([f() for f in self._obs_get])
+        k = self._k
+        fields, gamma_dot, alpha_dot = self._observation_fields(
+            raw, self._wind_prev, self._site, self._model, u0, float(k))
+        self._wind_prev = raw[20:23]     # JSBSim's total wind (N, E, D), ft/s, now
+        self._k_observed = k
+        # raw[i] is _OBSERVED[i] (tests/test_jsbsim_kernel.py checks each against its property)
+        return new_observation(*fields, {
+            "elevator_cmd_rad": raw[36],
+            "elevator_faulted_cmd_rad": raw[37],
+            "aileron_rad": raw[38],
+            "rudder_rad": raw[39],
+            "q_aero_rad_s": raw[40],
+            "turb_p_rad_s": raw[41],
+            "turb_q_rad_s": raw[42],
+            "turb_r_rad_s": raw[43],
+            "gamma_dot_rad_s": gamma_dot,
+            "alpha_dot_rad_s": alpha_dot,
+            "q_dot_rad_s2": raw[23],
+        })

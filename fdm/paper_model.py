@@ -29,27 +29,46 @@ class ModelTerms:
     g3: float  # 1/s^2
 
 
+def terms(gamma_rad, alpha_rad, q_rad_s, airspeed_mps, rho_kgm3, thrust_n, wing_area_m2,
+          mass_kg, CL0, CLalpha, chord_m, Cmalpha, Cm0, Cmq, Cmde, iyy_kgm2, g_mps2):
+    """(f1, g1, f3, g3) of (6) at a state, from plain floats: the formula, written once.
+    Scalar-only, so that controller/kernels.py compiles this same function for the
+    controller's tick (fdm.jit.kernel); `model_terms` calls it as Python."""
+    v = airspeed_mps
+    qbar_s = 0.5 * rho_kgm3 * v * v * wing_area_m2
+    mv = mass_kg * v
+    f1 = qbar_s * CL0 / mv - g_mps2 / v * math.cos(gamma_rad)
+    g1 = (qbar_s * CLalpha + thrust_n) / mv
+    c = chord_m
+    f3 = qbar_s * c * (Cmalpha * alpha_rad + Cm0 + c * q_rad_s / (2.0 * v) * Cmq) / iyy_kgm2
+    g3 = qbar_s * c * Cmde / iyy_kgm2
+    return f1, g1, f3, g3
+
+
 def model_terms(gamma_rad: float, alpha_rad: float, q_rad_s: float, airspeed_mps: float,
                 rho_kgm3: float, thrust_n: float, p, g_mps2: float | None = None) -> ModelTerms:
     """Evaluate (6) at a state. thrust_n enters g1 as in the paper. g_mps2: gravity
     (default: p.g_mps2 if p has one, else standard gravity)."""
     if g_mps2 is None:
         g_mps2 = getattr(p, "g_mps2", G0_MPS2)
-    v = airspeed_mps
-    qbar_s = 0.5 * rho_kgm3 * v * v * p.wing_area_m2
-    mv = p.mass_kg * v
-    f1 = qbar_s * p.CL0 / mv - g_mps2 / v * math.cos(gamma_rad)
-    g1 = (qbar_s * p.CLalpha + thrust_n) / mv
-    c = p.chord_m
-    f3 = qbar_s * c * (p.Cmalpha * alpha_rad + p.Cm0 + c * q_rad_s / (2.0 * v) * p.Cmq) / p.iyy_kgm2
-    g3 = qbar_s * c * p.Cmde / p.iyy_kgm2
-    return ModelTerms(f1, g1, f3, g3)
+    return ModelTerms(*terms(gamma_rad, alpha_rad, q_rad_s, airspeed_mps, rho_kgm3, thrust_n,
+                             p.wing_area_m2, p.mass_kg, p.CL0, p.CLalpha, p.chord_m, p.Cmalpha,
+                             p.Cm0, p.Cmq, p.Cmde, p.iyy_kgm2, g_mps2))
 
 
 def lumped_disturbances(gamma_dot: float, alpha_dot: float, q_dot: float, alpha_rad: float,
                         q_rad_s: float, elevator_cmd_rad: float,
                         mt: ModelTerms) -> tuple[float, float, float]:
     """The true d_i = x_i' - f_i - g_i x_{i+1} (f2 = -gamma', g2 = 1, x4 = u0)."""
-    return (gamma_dot - mt.f1 - mt.g1 * alpha_rad,
+    return disturbances(gamma_dot, alpha_dot, q_dot, alpha_rad, q_rad_s, elevator_cmd_rad,
+                        mt.f1, mt.g1, mt.f3, mt.g3)
+
+
+def disturbances(gamma_dot, alpha_dot, q_dot, alpha_rad, q_rad_s, elevator_cmd_rad,
+                 f1, g1, f3, g3):
+    """`lumped_disturbances` from plain floats (f1, g1, f3, g3 as `terms` returns them):
+    the formula, written once. Scalar-only, so that fdm/jsbsim_kernel.py compiles this same
+    function for the JSBSim plant's observation (fdm.jit.kernel)."""
+    return (gamma_dot - f1 - g1 * alpha_rad,
             alpha_dot + gamma_dot - q_rad_s,
-            q_dot - mt.f3 - mt.g3 * elevator_cmd_rad)
+            q_dot - f3 - g3 * elevator_cmd_rad)

@@ -6,7 +6,7 @@ once per plant step of length `dt_s` (fixed at construction).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, make_dataclass
 from typing import Protocol, runtime_checkable
 
 ZERO3: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -123,6 +123,25 @@ class Observation:
     thrust_n: float = 0.0
     on_ground: bool = False   # a landing-gear or contact point touches the terrain
     extra: dict = field(default_factory=dict)  # plant-specific diagnostics (floats)
+
+
+# The frozen dataclass's __init__ stores each of the 27 fields through object.__setattr__
+# (3-5 us per Observation, more than a JSBSim run()). A plant that builds one every step calls
+# `new_observation`: the values are stored by a private twin class with the same slots and a
+# plain __init__ (~0.3 us), and the instance is then given the class Observation. The result
+# is an Observation like any other (frozen, ==, dataclasses.replace, pickle; tests/test_plant.py).
+_ObservationSlots = make_dataclass(
+    "_ObservationSlots", [(f.name, f.type) for f in fields(Observation)],
+    slots=True, eq=False, repr=False, match_args=False)
+
+
+def new_observation(*values) -> Observation:
+    """Observation(*values) with every field given, in the dataclass's order (t_s ... extra),
+    at a tenth of the cost: for a plant's step. No default is applied; a missing or extra
+    value raises TypeError as the constructor would."""
+    o = _ObservationSlots(*values)
+    object.__setattr__(o, "__class__", Observation)
+    return o
 
 
 class PlantError(RuntimeError):
