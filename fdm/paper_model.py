@@ -60,6 +60,15 @@ def lumped_disturbances(gamma_dot: float, alpha_dot: float, q_dot: float, alpha_
                         q_rad_s: float, elevator_cmd_rad: float,
                         mt: ModelTerms) -> tuple[float, float, float]:
     """The true d_i = x_i' - f_i - g_i x_{i+1} (f2 = -gamma', g2 = 1, x4 = u0)."""
-    return (gamma_dot - mt.f1 - mt.g1 * alpha_rad,
+    return disturbances(gamma_dot, alpha_dot, q_dot, alpha_rad, q_rad_s, elevator_cmd_rad,
+                        mt.f1, mt.g1, mt.f3, mt.g3)
+
+
+def disturbances(gamma_dot, alpha_dot, q_dot, alpha_rad, q_rad_s, elevator_cmd_rad,
+                 f1, g1, f3, g3):
+    """`lumped_disturbances` from plain floats (f1, g1, f3, g3 as `terms` returns them):
+    the formula, written once. Scalar-only, so that fdm/jsbsim_kernel.py compiles this same
+    function for the JSBSim plant's observation (fdm.jit.kernel)."""
+    return (gamma_dot - f1 - g1 * alpha_rad,
             alpha_dot + gamma_dot - q_rad_s,
-            q_dot - mt.f3 - mt.g3 * elevator_cmd_rad)
+            q_dot - f3 - g3 * elevator_cmd_rad)
