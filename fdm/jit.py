@@ -5,42 +5,110 @@
     @kernel
     def sat(z, k, eps): ...
 
-`kernel` compiles a pure scalar/array function with `numba.njit(cache=True)` when Numba is
-importable and the environment variable FTCBED_JIT is not "0"; otherwise it returns the
-function unchanged, so the same source runs as plain Python. The two give the same floating
-point numbers bit for bit when a kernel keeps to the operations that are known to agree
-(measured with Numba 0.68: +, -, *, /, abs, math.sqrt, tanh, exp, sin, cos, atan2 and
-`x ** 3.0`; an integer power `x ** 3` does not agree: Numba expands it into multiplications,
-Python calls pow()). tests/test_jit.py holds the two equal.
+`kernel` compiles a pure scalar/array function with `numba.njit(cache=True)` when kernels
+are compiled in this process, and otherwise returns the function unchanged, so the same
+source runs as plain Python. The two give the same floating-point numbers bit for bit when
+a kernel keeps to the operations known to agree (measured with Numba 0.68: +, -, *, /, abs,
+math.sqrt, tanh, exp, sin, cos, atan2 and `x ** 3.0`; an integer power `x ** 3` and
+`x ** 2.0` do not always agree: write `x ** 3.0` and `x * x`). tests/test_jit.py,
+test_ideal_kernel.py and test_jsbsim_kernel.py hold the two equal, so the choice changes
+speed, never a number.
 
-Import this module only where kernels are built (a run), never from what `ftcbed validate`
-or `list` import: importing Numba costs about 0.5 s. The compiled code is cached beside the
-source (`__pycache__`), so only the first run after an install or a change compiles.
+Whether this process compiles: the environment variable FTCBED_JIT.
+- `1`: compile (Numba must be installed);
+- `0`: run the kernels as Python;
+- `auto` or unset (the default): compile, unless the command said beforehand that it flies
+  less than AUTO_MIN_TICKS control ticks (`plan`). Numba costs a process about 1 s of CPU
+  (import, then setting up its cached code on the first call) and 120 MiB of memory; the
+  compiled kernels save 10-20 us per control tick, so a single 40-s flight is faster as
+  Python and a campaign, a long flight or a benchmark is faster compiled.
+The choice is made once per process, when the first kernel is defined (or `enabled()` is
+asked): the one process-wide setting of this package, like Numba's own configuration.
+
+Import kernel modules only where kernels are built (a run), never from what `ftcbed
+validate` or `list` import. The compiled code is cached beside the source (`__pycache__`),
+so only the first run after an install or a change compiles (about 6 s).
 """
 from __future__ import annotations
 
 import os
 
-_WANTED = os.environ.get("FTCBED_JIT", "1").strip() != "0"
-
-try:
-    if not _WANTED:
-        raise ImportError("FTCBED_JIT=0")
-    import numba as _numba
-except ImportError:    # no Numba, or switched off: the kernels run as Python
-    _numba = None
-
-#: "numba <version>" when kernels are compiled, "python" when they run as Python.
-BACKEND = f"numba {_numba.__version__}" if _numba is not None else "python"
+MODES = ("auto", "1", "0")
+#: with FTCBED_JIT=auto, a command flying fewer control ticks than this runs Python kernels
+AUTO_MIN_TICKS = 50_000
 
 
-def kernel(fn):
-    """fn compiled (nopython, cached) when Numba is on, else fn itself."""
-    if _numba is None:
-        return fn
-    return _numba.njit(cache=True, nogil=True)(fn)
+class _Switch:
+    """The process's decision: compiled (True), Python (False) or not made yet (None)."""
+
+    __slots__ = ("compiled", "numba", "planned_ticks")
+
+    def __init__(self):
+        self.compiled = None
+        self.numba = None
+        self.planned_ticks = None
+
+
+_SWITCH = _Switch()
+
+
+def mode() -> str:
+    """FTCBED_JIT as one of MODES; ValueError naming the variable for anything else."""
+    v = os.environ.get("FTCBED_JIT", "auto").strip().lower() or "auto"
+    if v not in MODES:
+        raise ValueError(f"FTCBED_JIT={v!r}: expected one of {', '.join(MODES)}")
+    return v
+
+
+def plan(control_ticks: int) -> None:
+    """A command's estimate of the control ticks it will fly, given before it builds any
+    part. With FTCBED_JIT=auto, fewer than AUTO_MIN_TICKS makes this process run the kernels
+    as Python. No effect once the choice is made, or with FTCBED_JIT=0/1."""
+    if _SWITCH.compiled is None:
+        _SWITCH.planned_ticks = int(control_ticks)
+
+
+def _decide() -> bool:
+    if _SWITCH.compiled is not None:
+        return _SWITCH.compiled
+    m = mode()
+    want = m == "1" or (m == "auto" and (_SWITCH.planned_ticks is None
+                                         or _SWITCH.planned_ticks >= AUTO_MIN_TICKS))
+    if want:
+        try:
+            import numba
+        except ImportError:
+            if m == "1":
+                raise ImportError("FTCBED_JIT=1 but Numba is not installed") from None
+            numba = None
+        _SWITCH.numba = numba
+    _SWITCH.compiled = _SWITCH.numba is not None
+    return _SWITCH.compiled
 
 
 def enabled() -> bool:
-    """True when kernels are compiled."""
-    return _numba is not None
+    """True when this process compiles its kernels (makes the choice if not made yet)."""
+    return _decide()
+
+
+def backend() -> str:
+    """'numba <version>' when kernels are compiled, 'python' when they run as Python."""
+    return f"numba {_SWITCH.numba.__version__}" if _decide() else "python"
+
+
+def chosen() -> str | None:
+    """backend() if this process has made its choice, else None (makes no choice)."""
+    return backend() if _SWITCH.compiled is not None else None
+
+
+def kernel(fn):
+    """fn compiled (nopython, cached) when this process compiles, else fn itself."""
+    if not _decide():
+        return fn
+    return _SWITCH.numba.njit(cache=True, nogil=True)(fn)
+
+
+def __getattr__(name):      # BACKEND, read when asked (the choice may not be made at import)
+    if name == "BACKEND":
+        return backend()
+    raise AttributeError(name)

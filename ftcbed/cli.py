@@ -74,6 +74,13 @@ def _check_cost(scenario, source, force: bool, runs: int = 1):
     return est
 
 
+def _plan_kernels(est, runs: int = 1) -> None:
+    """Tell fdm.jit how many control ticks this command flies (FTCBED_JIT=auto compiles the
+    kernels only when that pays for Numba's start-up; the numbers are the same either way)."""
+    from fdm import jit
+    jit.plan(runs * est.rows)
+
+
 def _print_error(e: Exception) -> None:
     for line in str(e).splitlines() or [""]:
         print(f"ftcbed: error: {line}", file=sys.stderr)
@@ -277,7 +284,7 @@ def cmd_run(args) -> int:
     from ftcbed.summary import format_summary
 
     scenario = _load(args.scenario, _telemetry_rate_sets(args), args.seed)
-    _check_cost(scenario, args.scenario, args.force)
+    _plan_kernels(_check_cost(scenario, args.scenario, args.force))
     plant = args.plant or scenario.plant.name
     if args.plant:
         _plant_names(args.plant, flag="--plant")
@@ -344,7 +351,8 @@ def cmd_compare(args) -> int:
     if len(plants) * len(controllers) < 2:
         raise BadInput("compare needs at least two runs: give two plants (--plants "
                        "jsbsim,ideal) or two controllers (--controllers a,b)")
-    _check_cost(scenario, args.scenario, args.force, runs=len(plants) * len(controllers))
+    runs = len(plants) * len(controllers)
+    _plan_kernels(_check_cost(scenario, args.scenario, args.force, runs=runs), runs)
     out = _check_out(Path(_path_flag(args.out, "--out")))
     from ftcbed.outputs import ensure_compare_folder
     try:
@@ -1086,6 +1094,11 @@ def main(argv: list[str] | None = None) -> int:
     old_term = signal.signal(signal.SIGTERM, on_term) \
         if threading_main() else None
     try:
+        from fdm import jit
+        try:
+            jit.mode()
+        except ValueError as e:
+            raise BadInput(str(e)) from None
         return args.func(args)
     except BadInput as e:
         _print_error(e)

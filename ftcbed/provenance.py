@@ -17,10 +17,10 @@ def provenance(aircraft: str = "aerosonde") -> dict:
     """Package versions, Python, the git commit of the working tree (when it is a git
     checkout; '+dirty' if it has changes) and the sha256 of the aircraft XML files.
     Computed once per process (a copy is returned); "kernels" says whether fdm.jit
-    compiled the kernels this process loaded (fdm.jit.BACKEND)."""
+    compiled the kernels this process loaded (fdm.jit.backend())."""
     out = dict(_provenance(str(aircraft)))
     jit = sys.modules.get("fdm.jit")   # imported only by a run whose kernels compile
-    out["kernels"] = jit.BACKEND if jit is not None else "none loaded"
+    out["kernels"] = (jit.chosen() if jit is not None else None) or "none loaded"
     return out
 
 

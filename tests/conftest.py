@@ -16,6 +16,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def pytest_configure(config):
+    """Make this test process's kernel choice now (fdm.jit: FTCBED_JIT, compiled by
+    default), so that an in-process CLI test's plan() cannot switch the kernels of the
+    tests after it to Python."""
+    from fdm import jit
+    jit.enabled()
+
 NO_FILES = ("outputs.figures=false", "outputs.telemetry.enabled=false")
 T_END_S = 40.0
 

@@ -1,0 +1,64 @@
+"""fdm.jit's process-wide choice (FTCBED_JIT and a command's plan) and what the CLI makes of
+it: each case runs in a fresh interpreter, since the choice is made once per process."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _choice(env_value: str | None, code: str) -> str:
+    env = {k: v for k, v in os.environ.items() if k != "FTCBED_JIT"}
+    if env_value is not None:
+        env["FTCBED_JIT"] = env_value
+    env["PYTHONPATH"] = str(ROOT)
+    out = subprocess.run([sys.executable, "-c", "from fdm import jit\n" + code
+                          + "\nprint(jit.enabled(), jit.backend())"],
+                         env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.split()[0]
+
+
+@pytest.mark.parametrize("env_value, code, compiled", [
+    (None, "", "True"),                                  # auto, no plan: a library user
+    (None, "jit.plan(jit.AUTO_MIN_TICKS - 1)", "False"),  # a short command
+    (None, "jit.plan(jit.AUTO_MIN_TICKS)", "True"),
+    ("auto", "jit.plan(10)", "False"),
+    ("1", "jit.plan(10)", "True"),                        # explicit: the plan is ignored
+    ("0", "", "False"),
+    (None, "jit.enabled(); jit.plan(10)", "True"),        # a plan after the choice: no effect
+])
+def test_the_choice(env_value, code, compiled):
+    assert _choice(env_value, code) == compiled
+
+
+def test_a_bad_value_is_bad_input(tmp_path):
+    env = dict(os.environ, FTCBED_JIT="yes", PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-m", "ftcbed.cli", "validate",
+                          str(ROOT / "scenarios" / "paper-calm.yaml")],
+                         env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert "FTCBED_JIT='yes'" in out.stderr and "Traceback" not in out.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("duration_s, expected", [("40", "python"), ("600", "numba")])
+def test_a_run_compiles_only_when_it_flies_enough(tmp_path, duration_s, expected):
+    """`ftcbed run` of 40 s (4 001 ticks) runs Python kernels, one of 600 s (60 001 ticks >=
+    AUTO_MIN_TICKS) compiled; the record's provenance says which."""
+    env = {k: v for k, v in os.environ.items() if k != "FTCBED_JIT"}
+    env["PYTHONPATH"] = str(ROOT)
+    out = tmp_path / "o"
+    r = subprocess.run([sys.executable, "-m", "ftcbed.cli", "run",
+                        str(ROOT / "scenarios" / "paper-calm.yaml"), "--plant", "ideal",
+                        "--out", str(out), "--no-figures", "--set", f"duration_s={duration_s}",
+                        "--set", "sim_rate_hz=100", "--set", "outputs.telemetry.enabled=false"],
+                       env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    from ftcbed.record import Record
+    assert Record.load(out / "record.npz").meta["versions"]["kernels"].split()[0] == expected
