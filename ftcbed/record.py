@@ -20,6 +20,7 @@ import os
 import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from operator import attrgetter
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -32,17 +33,25 @@ class RecordError(ValueError):
 
 @dataclass(frozen=True)
 class Column:
-    """One recorded signal. get(tick) -> float or tuple of `width` floats, from the tick's
-    truth `obs`, command `cmd`, controller diagnostics `diag`, raw reference `ref`, wind
-    sample `wind` and fault state `fault` (None: filled after the flight)."""
+    """One recorded signal. get(tick) -> float or sequence of `width` floats, from the
+    tick's time `t`, truth `obs`, command `cmd`, controller diagnostics `diag`, raw
+    reference `ref`, wind sample `wind` and fault state `fault` (None: filled after the
+    flight). Declared as an attribute path of the tick ("obs.gamma_rad": `path`, and get
+    is operator.attrgetter of it) or as a function of the tick (path None)."""
 
     name: str
     width: int
     unit: str
     meaning: str
     source: str
-    get: Callable[[Any], Any] | None = None
+    get: Callable[[Any], Any] | str | None = None
     components: tuple[str, ...] = ()
+    path: str | None = field(default=None, init=False, compare=False)
+
+    def __post_init__(self):
+        if isinstance(self.get, str):
+            object.__setattr__(self, "path", self.get)
+            object.__setattr__(self, "get", attrgetter(self.get))
 
     @property
     def shape(self) -> str:
@@ -58,69 +67,69 @@ def _wind_ned(k):
 
 _D = ("d1 (rad/s)", "d2 (rad/s)", "d3 (rad/s^2)")
 COLUMNS: tuple[Column, ...] = (
-    Column("t_s", 1, "s", "time of the control tick (k / control_rate_hz)", "time", lambda k: k.t),
-    Column("gamma_rad", 1, "rad", "flight-path angle (inertial)", "truth", lambda k: k.obs.gamma_rad),
-    Column("alpha_rad", 1, "rad", "angle of attack (air-relative)", "truth", lambda k: k.obs.alpha_rad),
-    Column("q_rad_s", 1, "rad/s", "pitch rate", "truth", lambda k: k.obs.q_rad_s),
-    Column("theta_rad", 1, "rad", "pitch attitude", "truth", lambda k: k.obs.theta_rad),
-    Column("phi_rad", 1, "rad", "bank angle", "truth", lambda k: k.obs.phi_rad),
-    Column("psi_rad", 1, "rad", "heading", "truth", lambda k: k.obs.psi_rad),
-    Column("p_rad_s", 1, "rad/s", "roll rate", "truth", lambda k: k.obs.p_rad_s),
-    Column("r_rad_s", 1, "rad/s", "yaw rate", "truth", lambda k: k.obs.r_rad_s),
-    Column("beta_rad", 1, "rad", "sideslip", "truth", lambda k: k.obs.beta_rad),
+    Column("t_s", 1, "s", "time of the control tick (k / control_rate_hz)", "time", "t"),
+    Column("gamma_rad", 1, "rad", "flight-path angle (inertial)", "truth", "obs.gamma_rad"),
+    Column("alpha_rad", 1, "rad", "angle of attack (air-relative)", "truth", "obs.alpha_rad"),
+    Column("q_rad_s", 1, "rad/s", "pitch rate", "truth", "obs.q_rad_s"),
+    Column("theta_rad", 1, "rad", "pitch attitude", "truth", "obs.theta_rad"),
+    Column("phi_rad", 1, "rad", "bank angle", "truth", "obs.phi_rad"),
+    Column("psi_rad", 1, "rad", "heading", "truth", "obs.psi_rad"),
+    Column("p_rad_s", 1, "rad/s", "roll rate", "truth", "obs.p_rad_s"),
+    Column("r_rad_s", 1, "rad/s", "yaw rate", "truth", "obs.r_rad_s"),
+    Column("beta_rad", 1, "rad", "sideslip", "truth", "obs.beta_rad"),
     Column("gamma_cmd_rad", 1, "rad", "raw flight-path command y_d (before the prefilter)",
-           "reference", lambda k: k.ref.gamma_cmd_rad),
+           "reference", "ref.gamma_cmd_rad"),
     Column("gamma_ref_rad", 1, "rad", "prefiltered reference x1c (NaN: the law has none)",
-           "controller", lambda k: k.diag.gamma_ref_rad),
-    Column("airspeed_mps", 1, "m/s", "true airspeed", "truth", lambda k: k.obs.airspeed_mps),
+           "controller", "diag.gamma_ref_rad"),
+    Column("airspeed_mps", 1, "m/s", "true airspeed", "truth", "obs.airspeed_mps"),
     Column("airspeed_cmd_mps", 1, "m/s", "airspeed the throttle loop holds", "reference",
-           lambda k: k.ref.airspeed_cmd_mps),
+           "ref.airspeed_cmd_mps"),
     Column("groundspeed_mps", 1, "m/s", "horizontal ground speed", "truth",
-           lambda k: k.obs.groundspeed_mps),
+           "obs.groundspeed_mps"),
     Column("climb_rate_mps", 1, "m/s", "vertical speed, up positive", "truth",
-           lambda k: k.obs.climb_rate_mps),
-    Column("altitude_m", 1, "m", "altitude above sea level", "truth", lambda k: k.obs.altitude_m),
-    Column("north_m", 1, "m", "north of the start point", "truth", lambda k: k.obs.north_m),
-    Column("east_m", 1, "m", "east of the start point", "truth", lambda k: k.obs.east_m),
-    Column("latitude_deg", 1, "deg", "geodetic latitude", "truth", lambda k: k.obs.latitude_deg),
-    Column("longitude_deg", 1, "deg", "longitude", "truth", lambda k: k.obs.longitude_deg),
+           "obs.climb_rate_mps"),
+    Column("altitude_m", 1, "m", "altitude above sea level", "truth", "obs.altitude_m"),
+    Column("north_m", 1, "m", "north of the start point", "truth", "obs.north_m"),
+    Column("east_m", 1, "m", "east of the start point", "truth", "obs.east_m"),
+    Column("latitude_deg", 1, "deg", "geodetic latitude", "truth", "obs.latitude_deg"),
+    Column("longitude_deg", 1, "deg", "longitude", "truth", "obs.longitude_deg"),
     Column("elevator_cmd_rad", 1, "rad", "elevator command delta_e0 (before faults)", "command",
-           lambda k: k.cmd.elevator_cmd_rad),
+           "cmd.elevator_cmd_rad"),
     Column("elevator_rad", 1, "rad", "elevator surface the air sees (after faults, actuator)",
-           "truth", lambda k: k.obs.elevator_rad),
+           "truth", "obs.elevator_rad"),
     Column("throttle_cmd", 1, "1", "throttle command in [0, 1] (before faults)", "command",
-           lambda k: k.cmd.throttle_cmd),
-    Column("throttle", 1, "1", "applied throttle in [0, 1]", "truth", lambda k: k.obs.throttle),
-    Column("thrust_n", 1, "N", "thrust", "truth", lambda k: k.obs.thrust_n),
+           "cmd.throttle_cmd"),
+    Column("throttle", 1, "1", "applied throttle in [0, 1]", "truth", "obs.throttle"),
+    Column("thrust_n", 1, "N", "thrust", "truth", "obs.thrust_n"),
     Column("x2d_rad", 1, "rad", "virtual control x2d before filter (37) (NaN: none)",
-           "controller", lambda k: k.diag.x2d_rad),
+           "controller", "diag.x2d_rad"),
     Column("x3d_rad_s", 1, "rad/s", "virtual control x3d before filter (44) (NaN: none)",
-           "controller", lambda k: k.diag.x3d_rad_s),
+           "controller", "diag.x3d_rad_s"),
     Column("fault_elevator_effectiveness", 1, "1", "elevator effectiveness p1 in force",
-           "fault", lambda k: k.fault.elevator_effectiveness),
+           "fault", "fault.elevator_effectiveness"),
     Column("fault_elevator_bias_rad", 1, "rad", "elevator bias b_f1 in force", "fault",
-           lambda k: k.fault.elevator_bias_rad),
+           "fault.elevator_bias_rad"),
     Column("fault_throttle_effectiveness", 1, "1", "throttle effectiveness in force", "fault",
-           lambda k: k.fault.throttle_effectiveness),
+           "fault.throttle_effectiveness"),
     Column("accel_body_mps2", 3, "m/s^2", "specific force in body axes (x fwd, y right, z down)",
-           "truth", lambda k: k.obs.accel_body_mps2, ("x", "y", "z")),
+           "truth", "obs.accel_body_mps2", ("x", "y", "z")),
     Column("d_true", 3, "rad/s, rad/s, rad/s^2",
            "true lumped disturbances of the paper's model (6), d_i = x_i' - f_i - g_i x_{i+1}",
-           "truth", lambda k: k.obs.d_true, _D),
+           "truth", "obs.d_true", _D),
     Column("d_hat", 3, "rad/s, rad/s, rad/s^2", "observer estimates of d (NaN: no observer)",
-           "controller", lambda k: k.diag.d_hat, _D),
+           "controller", "diag.d_hat", _D),
     Column("p_hat", 3, "rad/s, rad/s, rad/s^2", "adaptive disturbance bounds (NaN: none)",
-           "controller", lambda k: k.diag.p_hat, ("p1", "p2", "p3")),
+           "controller", "diag.p_hat", ("p1", "p2", "p3")),
     Column("z", 3, "rad, rad, rad/s", "backstepping errors z1..z3 (NaN: none)", "controller",
-           lambda k: k.diag.z, ("z1", "z2", "z3")),
+           "diag.z", ("z1", "z2", "z3")),
     Column("y", 2, "rad, rad/s", "filter errors y2, y3 (NaN: none)", "controller",
-           lambda k: k.diag.y, ("y2", "y3")),
+           "diag.y", ("y2", "y3")),
     Column("wind_ned_mps", 3, "m/s", "air-mass velocity the plant applied, NED (from the north: "
            "north < 0)", "wind", _wind_ned, ("north", "east", "down")),
     Column("gust_pqr_rad_s", 3, "rad/s", "rotational gust (p_g, q_g, r_g)", "wind",
-           lambda k: k.wind.gust_pqr_rad_s, ("p", "q", "r")),
+           "wind.gust_pqr_rad_s", ("p", "q", "r")),
     Column("paper_delta", 3, "rad/s, rad/s, rad/s^2", "the paper's (56) additive terms "
-           "(dgamma, dalpha, dq) of the sampled wind", "wind", lambda k: k.wind.paper_delta,
+           "(dgamma, dalpha, dq) of the sampled wind", "wind", "wind.paper_delta",
            ("dgamma", "dalpha", "dq")),
     Column("paper_wind_mps", 2, "m/s", "the (56) wind signals (w_x along track, w_h up); "
            "zero unless the wind model is paper56", "wind", None, ("x", "h")),

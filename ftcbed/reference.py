@@ -67,6 +67,27 @@ class ReferenceSegment:
             return -self.amplitude_deg
         return 0.0
 
+    def constant_until(self, t: float) -> float:
+        """A time u such that value_deg_at(t') is value_deg_at(t), bit for bit, for every
+        t <= t' < u (u <= t: it may change right after t; inf: constant from t on). A
+        doublet's switching times are compared through t - start_s, so u stops short of
+        them by a margin far above that difference's round-off (1e-9 (1 + t + duration_s)
+        s): the loop evaluates the value there again."""
+        if t < self.start_s:
+            return self.start_s                       # 0 before the segment starts
+        k = self.kind
+        if k == "step":
+            return math.inf
+        if k in ("ramp", "sine"):                     # varies until end_s, then held
+            return math.inf if self.end_s is not None and t >= self.end_s else t
+        dt = t - self.start_s
+        margin = 1e-9 * (1.0 + abs(t) + self.duration_s)
+        if dt < self.duration_s:
+            return self.start_s + self.duration_s - margin
+        if dt < 2 * self.duration_s:
+            return self.start_s + 2 * self.duration_s - margin
+        return math.inf
+
 
 @dataclass(frozen=True, slots=True)
 class ReferenceProfile:
@@ -92,6 +113,12 @@ class ReferenceProfile:
             v += s.value_deg_at(t_s)
         return math.radians(v)
 
+    def constant_until(self, t_s: float) -> float:
+        """gamma_cmd_rad(t') is gamma_cmd_rad(t_s), bit for bit, for t_s <= t' < this time
+        (every segment's value is: the same sum in the same order; see
+        ReferenceSegment.constant_until)."""
+        return min((s.constant_until(t_s) for s in self.segments), default=math.inf)
+
 
 class ReferenceSignal:
     """The raw reference of a flight at a control tick: reference(t_s) ->
@@ -105,3 +132,8 @@ class ReferenceSignal:
 
     def __call__(self, t_s: float):
         return Reference(self.profile.gamma_cmd_rad(t_s), self.airspeed_cmd_mps)
+
+    def constant_until(self, t_s: float) -> float:
+        """self(t') equals self(t_s) for t_s <= t' < this time (the flight loop evaluates the
+        reference again only from there; ReferenceProfile.constant_until)."""
+        return self.profile.constant_until(t_s)

@@ -21,8 +21,8 @@ the record of what flew is returned with exit status `interrupted` and meta.part
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
+import struct
 import time
 from dataclasses import dataclass
 from enum import Enum
@@ -66,16 +66,19 @@ class Envelope:
     def check(self, o: Observation) -> ExitStatus | None:
         """The exit status this observation forces, None inside the envelope."""
         fin = math.isfinite
-        if not (fin(o.gamma_rad) and fin(o.alpha_rad) and fin(o.q_rad_s) and fin(o.theta_rad)
-                and fin(o.airspeed_mps) and fin(o.altitude_m)):
+        g, al, q, v, h = o.gamma_rad, o.alpha_rad, o.q_rad_s, o.airspeed_mps, o.altitude_m
+        th = o.theta_rad
+        # a finite sum has no NaN or infinite term (the six checks only when it is not)
+        if not fin(g + al + q + th + v + h) and not (
+                fin(g) and fin(al) and fin(q) and fin(th) and fin(v) and fin(h)):
             return ExitStatus.DIVERGED
-        if o.altitude_m <= self.ground_altitude_m or o.on_ground:
+        if h <= self.ground_altitude_m or o.on_ground:
             return ExitStatus.GROUND_IMPACT
-        if o.airspeed_mps > self.airspeed_max_mps:
+        if v > self.airspeed_max_mps:
             return ExitStatus.OVERSPEED
-        if abs(o.alpha_rad) > self.alpha_stall_rad or o.airspeed_mps < self.airspeed_min_mps:
+        if abs(al) > self.alpha_stall_rad or v < self.airspeed_min_mps:
             return ExitStatus.STALL
-        if abs(o.gamma_rad) > self.gamma_max_rad or abs(o.q_rad_s) > self.rate_max_rad_s:
+        if abs(g) > self.gamma_max_rad or abs(q) > self.rate_max_rad_s:
             return ExitStatus.DIVERGED
         return None
 
@@ -120,59 +123,94 @@ class _Tick:
 
 
 class _RowBuffer:
-    """Record rows, written per tick into a small block (one row of the scalar columns and
-    one of the vector columns, each one array assignment) and copied into the column arrays
-    `a` a block at a time: an item assignment per column and tick costs ~0.5-2 us, these
-    two cost about as much as two. Same values as `a[name][k] = column.get(tick)`."""
+    """Record rows, written per tick into a block of BLOCK rows and copied into the column
+    arrays `a` a block at a time. A row is one `struct.pack_into` of its floats into the
+    block, its arguments read from the tick by a function generated once from the column
+    declarations (`source`: `k_obs.gamma_rad` for the path "obs.gamma_rad", `*k_obs.d_true`
+    for a vector, `get_i(k)` for a column declared as a function). A float64 is packed as
+    itself, so the columns hold what `a[name][k] = column.get(tick)` gives, bit for bit."""
 
     BLOCK = 1024
 
     def __init__(self, columns, a: dict):
-        live = [c for c in columns if c.get is not None]
         self.a = a
+        self.columns = [c for c in columns if c.get is not None]
         self.order = [c.name for c in columns]
-        self.scal = [c.name for c in live if c.width == 1]
-        self.sget = [c.get for c in live if c.width == 1]
-        self.vget = [c.get for c in live if c.width > 1]
-        self.vcols, lo = [], 0
-        for c in live:
-            if c.width > 1:
-                self.vcols.append((c.name, lo, lo + c.width))
-                lo += c.width
         self.nan = {c.name: np.full(c.width, np.nan) for c in columns if c.get is None}
-        self.sbuf = np.full((self.BLOCK, len(self.scal)), np.nan)
-        self.vbuf = np.full((self.BLOCK, lo), np.nan)
-        self.start = 0  # row of a that sbuf[0] / vbuf[0] will go to
+        self.slots: dict[str, tuple[int, int]] = {}   # column -> [lo, hi) in a block row
+        env: dict = {}
+        heads: dict[str, str] = {}                   # tick attribute -> local name
+        args = []
+        lo = 0
+        for i, c in enumerate(self.columns):
+            if c.path is not None:
+                parts = c.path.split(".")
+                if not all(p.isidentifier() for p in parts):
+                    raise ValueError(f"column {c.name}: path {c.path!r} is not an attribute path")
+                expr = (f"{heads.setdefault(parts[0], 'k_' + parts[0])}."
+                        f"{'.'.join(parts[1:])}") if len(parts) > 1 else f"k.{parts[0]}"
+            else:
+                env[f"get_{i}"] = c.get
+                expr = f"get_{i}(k)"
+            args.append(expr if c.width == 1 else "*" + expr)
+            self.slots[c.name] = (lo, lo + c.width)
+            lo += c.width
+        self.row_bytes = 8 * lo
+        self.block = np.full((self.BLOCK, lo), np.nan)
+        env["pack"] = struct.Struct(f"@{lo}d").pack_into
+        self.source = ("def put_row(block, offset, k):\n"
+                       + "".join(f"    {v} = k.{h}\n" for h, v in heads.items())
+                       + f"    pack(block, offset, {', '.join(args)})\n")
+        exec(self.source, env)   # noqa: S102 (generated from the declarations above only)
+        self._put_row = env["put_row"]
+        self.start = 0  # row of a that block[0] will go to
 
     def put(self, k: int, tick) -> None:
         i = k - self.start
         if i == self.BLOCK:
             self.flush(k)
             i = 0
-        self.sbuf[i] = [get(tick) for get in self.sget]
-        self.vbuf[i] = tuple(_chain([get(tick) for get in self.vget]))
+        try:
+            self._put_row(self.block, i * self.row_bytes, tick)
+        except struct.error:
+            raise ValueError(self._bad_value(tick)) from None
+
+    def _bad_value(self, tick) -> str:
+        """Which column of this tick is not `width` floats (the packing refused the row)."""
+        for c in self.columns:
+            v = c.get(tick)
+            try:
+                vals = (v,) if c.width == 1 else tuple(v)
+                ok = len(vals) == c.width and all(isinstance(float(x), float) for x in vals)
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                return (f"record column {c.name}: expected {c.width} float"
+                        f"{'s' if c.width > 1 else ''}, got {v!r}")
+        return "a record row could not be written"
 
     def flush(self, n_rows: int) -> None:
         """Copy the block's rows start..n_rows-1 into the column arrays."""
         s, n = self.start, n_rows - self.start
         if n > 0:
-            a = self.a
-            for j, name in enumerate(self.scal):
-                a[name][s:n_rows] = self.sbuf[:n, j]
-            for name, lo, hi in self.vcols:
-                a[name][s:n_rows] = self.vbuf[:n, lo:hi]
+            a, b = self.a, self.block
+            for name, (lo, hi) in self.slots.items():
+                a[name][s:n_rows] = b[:n, lo] if hi - lo == 1 else b[:n, lo:hi]
         self.start = n_rows
 
     def row(self, k: int) -> dict:
         """Row k (just put) as a dict column -> value, as the sinks get it."""
-        i = k - self.start
-        out = {name: self.sbuf[i, j] for j, name in enumerate(self.scal)}
-        out.update({name: self.vbuf[i, lo:hi].copy() for name, lo, hi in self.vcols})
-        out.update({name: (v[0] if v.size == 1 else v.copy()) for name, v in self.nan.items()})
-        return {name: out[name] for name in self.order}
-
-
-_chain = itertools.chain.from_iterable
+        r = self.block[k - self.start]
+        out = {}
+        for name in self.order:
+            sl = self.slots.get(name)
+            if sl is None:
+                v = self.nan[name]
+                out[name] = v[0] if v.size == 1 else v.copy()
+            else:
+                lo, hi = sl
+                out[name] = r[lo] if hi - lo == 1 else r[lo:hi].copy()
+        return out
 
 
 def _check_period(controller, control_rate_hz: float) -> None:
@@ -245,6 +283,10 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     advance, step = plant.advance, plant.step
     n_changes = len(change_times)
     next_change_t = change_times[0] if n_changes else math.inf
+    # a reference that says how long its value holds (ftcbed.reference.ReferenceSignal) is
+    # evaluated again only when that time is reached: the same object in between
+    ref_hold = getattr(reference, "constant_until", None)
+    ref_until = -math.inf
     exit_status = ExitStatus.COMPLETED
     next_change = 0
     last_progress = -1.0
@@ -253,10 +295,14 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     interrupted_by = None
     error = None
     isfinite = math.isfinite
+    m1, substeps = m - 1, range(m)
+    check = envelope.check
     try:
         for k in range(rows):
             t = k / control_rate_hz
-            ref = reference(t)
+            if t >= ref_until:
+                ref = reference(t)
+                ref_until = ref_hold(t) if ref_hold is not None else -math.inf
             seen = obs if sensors is None else sensors.measure(t, obs)
             try:
                 cmd = controller.update(t, seen, ref)
@@ -285,7 +331,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             if progress is not None and t - last_progress >= 1.0:
                 last_progress = t
                 progress(t, duration_s)
-            status = envelope.check(obs)
+            status = check(obs)
             if status is None and not (isfinite(cmd.elevator_cmd_rad)
                                        and isfinite(cmd.throttle_cmd)):
                 status = ExitStatus.DIVERGED
@@ -295,23 +341,33 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             if k == n_ticks:
                 break
             base = k * m
-            for j in range(m):
-                tp = (base + j) / rate  # exact grid times, the same for every plant rate
-                if next_change_t <= tp + 1e-12:
-                    while next_change < n_changes and change_times[next_change] <= tp + 1e-12:
-                        next_change += 1
-                        fault = schedule.state_at(tp)
-                        plant.apply_faults(fault)
-                    next_change_t = change_times[next_change] if next_change < n_changes \
-                        else math.inf
-                if varying and any(lo <= tp < hi for lo, hi in varying):
-                    new = schedule.state_at(tp)
-                    if new != fault:
-                        fault = new
-                        plant.apply_faults(fault)
-                # shear at the last known altitude
-                wind = steady if steady is not None else sample_wind(tp, obs.altitude_m)
-                if j < m - 1:
+            # the plant steps of this tick start at (base + j) / rate, j = 0..m-1 (exact grid
+            # times, the same for every plant rate); the fault schedule is looked at only
+            # when a change time or a varying interval falls among them (the times grow
+            # with j, so the last one decides), the wind sampled only when it varies
+            t_last = (base + m1) / rate
+            per_step = steady is None or next_change_t <= t_last + 1e-12 or (
+                varying and any(lo <= t_last and base / rate < hi for lo, hi in varying))
+            if not per_step:
+                wind = steady
+            for j in substeps:
+                if per_step:
+                    tp = (base + j) / rate
+                    if next_change_t <= tp + 1e-12:
+                        while next_change < n_changes and change_times[next_change] <= tp + 1e-12:
+                            next_change += 1
+                            fault = schedule.state_at(tp)
+                            plant.apply_faults(fault)
+                        next_change_t = change_times[next_change] if next_change < n_changes \
+                            else math.inf
+                    if varying and any(lo <= tp < hi for lo, hi in varying):
+                        new = schedule.state_at(tp)
+                        if new != fault:
+                            fault = new
+                            plant.apply_faults(fault)
+                    # shear at the last known altitude
+                    wind = steady if steady is not None else sample_wind(tp, obs.altitude_m)
+                if j < m1:
                     advance(cmd, wind)
                 else:
                     obs = step(cmd, wind)

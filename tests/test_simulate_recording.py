@@ -1,7 +1,8 @@
 """The flight loop's block-wise recording (ftcbed.simulate._RowBuffer) writes exactly what
 `a[column][k] = column.get(tick)` writes, row for row and bit for bit, across block
 boundaries and for a partial last block; the row a sink gets is the same row.
-(Planted: flush() not advancing `start` -> the second block overwrote the first: fails.)"""
+(Planted: flush() not advancing `start` -> the second block overwrote the first: fails;
+the vector columns given slots one float off in the block: fails.)"""
 from __future__ import annotations
 
 import random
@@ -84,3 +85,17 @@ def test_constant_sample_is_what_sample_returns_everywhere():
     assert field(gusts=(DiscreteGust(start_s=2.0, amplitude_mps=2.0, duration_s=1.0),)
                  ).constant_sample() is None
     assert field(turbulence=TurbulenceConfig(intensity="light")).constant_sample() is None
+
+
+def test_a_column_of_the_wrong_width_is_named():
+    """A law whose diagnostics hold a vector of the wrong length (or a non-number) is
+    refused with the column's name, not written shifted into its neighbours."""
+    import pytest
+    tick = next(_ticks(1))
+    rec = _RowBuffer(COLUMNS, _empty(3))
+    tick.diag = Diagnostics(d_hat=(0.1, 0.2))
+    with pytest.raises(ValueError, match="record column d_hat: expected 3 floats"):
+        rec.put(0, tick)
+    tick.diag = Diagnostics(x2d_rad=None)
+    with pytest.raises(ValueError, match="record column x2d_rad: expected 1 float"):
+        rec.put(0, tick)
