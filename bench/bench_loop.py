@@ -10,8 +10,8 @@ reference is paper-calm's (a step at 20 s through ftcbed.reference.ReferenceSign
 wind calm (`constant_sample`), the faults paper-calm's two step events at 20 s (and, in
 the "varying" case, an intermittent elevator fault from 20 s on, re-evaluated every
 sub-step). Costs: CPU seconds (time.process_time), best of N; each case is flown for two
-durations and the difference divided by the difference of ticks (the fixed per-flight
-cost, meta and provenance, cancels):
+durations (4 s and 400 s, 100 s for the varying fault) and the difference divided by the difference of ticks (the
+fixed per-flight cost, meta and provenance, cancels):
     per_tick_us     the loop's cost per control tick with one plant step per tick (m = 1)
     per_substep_us  the cost of each further plant step in a tick (from m = 1 and m = 10)
 No unit test asserts these (docs/testing.md).
@@ -114,18 +114,25 @@ def _cpu(n: int, fn) -> float:
     return best
 
 
-def loop_costs(repeats: int = 5, short_s: float = 40.0, long_s: float = 400.0,
-               control_rate_hz: float = 100.0) -> dict:
-    """Per-tick and per-sub-step CPU microseconds of the loop alone (see module doc)."""
+def loop_costs(repeats: int = 5, short_s: float = 4.0, control_rate_hz: float = 100.0) -> dict:
+    """Per-tick and per-sub-step CPU microseconds of the loop alone (see module doc). The
+    flights of every case and plant rate are interleaved, repeats times, so that all see
+    the same spells of load; the best of each."""
+    cases = {"paper_faults": (PAPER_FAULTS, 400.0), "varying_fault": (VARYING_FAULTS, 100.0)}
+    best: dict = {}
+    for _ in range(repeats):
+        for case, (faults, long_s) in cases.items():
+            for m in (1, 10):
+                for dur in (short_s, long_s):
+                    c = _cpu(1, lambda: fly_stub(dur, control_rate_hz * m, control_rate_hz,
+                                                 faults))
+                    key = (case, m, dur)
+                    best[key] = min(best.get(key, math.inf), c)
     out = {}
-    d_ticks = (long_s - short_s) * control_rate_hz
-    for case, faults in (("paper_faults", PAPER_FAULTS), ("varying_fault", VARYING_FAULTS)):
-        per = {}
-        for m in (1, 10):
-            rate = control_rate_hz * m
-            c_short = _cpu(repeats, lambda: fly_stub(short_s, rate, control_rate_hz, faults))
-            c_long = _cpu(repeats, lambda: fly_stub(long_s, rate, control_rate_hz, faults))
-            per[m] = (c_long - c_short) / d_ticks * 1e6
+    for case, (_, long_s) in cases.items():
+        d_ticks = (long_s - short_s) * control_rate_hz
+        per = {m: (best[(case, m, long_s)] - best[(case, m, short_s)]) / d_ticks * 1e6
+               for m in (1, 10)}
         out[case] = {"per_tick_us": per[1], "per_substep_us": (per[10] - per[1]) / 9.0,
                      "per_tick_10_substeps_us": per[10]}
     return out

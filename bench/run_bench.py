@@ -15,7 +15,9 @@ Wall times are reported next to them. The load average is printed at the start a
    FGFDMExec.run() for the same duration and rate), the plant wrapper alone (JSBSimPlant.step with the trim command, calm air) and the
    closed-loop paper-calm run (controller, wind sampling, fault schedule, recording): the
    ratios closed/bare and wrapper/bare, at 1 kHz / 100 Hz and at 120 Hz / 120 Hz.
-3. Per-call costs: controller update, wind sample (turbulence + gust field), .tlog message.
+3. Per-call costs: controller update, wind sample (turbulence + gust field), .tlog message;
+   the flight loop alone (bench/bench_loop.py: stub plant and law; per control tick and per
+   further plant step, with paper-calm's step faults and with a varying fault).
 4. Whole process of `ftcbed run scenarios/paper-calm.yaml` by stage (bench/stages.py in a
    fresh process: imports, load and trim, provenance, flight, record, metrics, .tlog,
    figures), and the CLI command itself (wall and CPU of the child).
@@ -23,12 +25,14 @@ Wall times are reported next to them. The load average is printed at the start a
    solves 40 s of flight in under 20 s; a 2 s MAVLink stream at 8x takes under 3 s.
 5. Peak RSS of a 40 s and a long (--long-s, default 3600 s) paper-calm run with its outputs
    (figures off for the long one), each in a fresh process; the long one on the ideal
-   plant in the fast mode (the record's size depends on the control rate, not the plant).
+   plant in the fast mode (the record's size depends on the control rate, not the plant);
+   the CPU time of each run's outputs against its flight's.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import resource
@@ -143,8 +147,10 @@ def main(argv=None) -> int:
             "bare_realtime_factor": dur / bc, "closed_loop_realtime_factor": dur / cc,
             "exit": rr.meta.exit_status}
 
-    # 3. per-call costs
+    # 3. per-call costs, and the loop alone
     res["per_call_us"] = per_call(n, sc)
+    from bench_loop import loop_costs
+    res["loop_alone_us"] = loop_costs(n)
 
     # speed claims that used to be asserted inside unit tests (tests assert no time)
     res["claims"] = claims(sc)
@@ -169,7 +175,8 @@ def main(argv=None) -> int:
         st = json.loads(out.strip().splitlines()[-1])
         mem[label] = {"peak_rss_mib": st["peak_rss_mib"],
                       "peak_rss_after_flight_mib": st["peak_rss_after_flight_mib"],
-                      "rows": st["rows"], "stages": st["stages"], "wall_s": w, "cpu_s": c}
+                      "rows": st["rows"], "stages": st["stages"], "wall_s": w, "cpu_s": c,
+                      "outputs_vs_flight": outputs_vs_flight(st["stages"])}
     res["memory"] = mem
     res["peak_rss_bench_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     res["machine"]["load_average_end"] = os.getloadavg()
@@ -283,6 +290,9 @@ def summary(r: dict) -> str:
     L.append(f"per call: controller update {p['controller_update']:.1f} us, wind sample "
              f"{p['wind_sample']:.2f} us, .tlog {p['tlog_message']:.2f} us/message "
              f"({p['tlog_messages']} messages)")
+    for case, x in r.get("loop_alone_us", {}).items():
+        L.append(f"the flight loop alone (stub plant and law, {case}): {x['per_tick_us']:.2f} us "
+                 f"per control tick, +{x['per_substep_us']:.3f} us per further plant step")
     cl = r["claims"]
     L.append(f"continuous reference, 40 s: solved in {cl['continuous_reference_40s']['solver_wall_s']:.1f} s "
              f"wall (claim < 20 s); 2 s MAVLink stream at 8x: "
@@ -296,7 +306,20 @@ def summary(r: dict) -> str:
         grew = ", ".join(f"{k} {v['peak_rss_mib']:.0f}" for k, v in x["stages"].items())
         L.append(f"peak RSS, {label} run ({x['rows']} rows) with outputs: {x['peak_rss_mib']:.0f} MiB "
                  f"(after each stage, MiB: {grew}); {x['cpu_s']:.1f} s CPU")
+        o = outputs_vs_flight(x["stages"])
+        L.append(f"  its outputs (record.npz, metrics, .tlog{', figures' if o['figures'] else ''}): "
+                 f"{o['outputs_cpu_s']:.2f} s CPU against the flight's {o['flight_cpu_s']:.2f} s "
+                 f"({100 * o['ratio']:.0f} %)")
     return "\n".join(L)
+
+
+def outputs_vs_flight(stages: dict) -> dict:
+    """CPU seconds of a run's outputs (record.npz, metrics, .tlog, figures if drawn) and of
+    its flight, from bench/stages.py's stages."""
+    out = sum(stages[k]["cpu_s"] for k in ("record", "metrics", "tlog", "figures") if k in stages)
+    fl = stages["flight"]["cpu_s"]
+    return {"outputs_cpu_s": out, "flight_cpu_s": fl, "ratio": out / fl if fl > 0 else math.nan,
+            "figures": "figures" in stages}
 
 
 def markdown(r: dict) -> str:

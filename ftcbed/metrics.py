@@ -152,6 +152,15 @@ def _select(t: np.ndarray, t_start: float, t_end: float) -> np.ndarray:
     return t >= t_start - 1e-9
 
 
+def _rows_in(t: np.ndarray, t_lo: float, t_hi: float, ordered: bool):
+    """The rows with t_lo <= t < t_hi: a slice found by bisection when t is non-decreasing
+    (`ordered`), else a boolean mask (the same rows)."""
+    if ordered:
+        i0, i1 = np.searchsorted(t, (t_lo, t_hi), side="left")
+        return slice(int(i0), max(int(i0), int(i1)))
+    return (t >= t_lo) & (t < t_hi)
+
+
 def trapezoid(t: np.ndarray, y: np.ndarray) -> float:
     """Trapezoid integral of y over t, leaving out non-finite samples (0 for < 2 samples)."""
     ok = np.isfinite(y)
@@ -240,27 +249,68 @@ def _dominant(t: np.ndarray, x: np.ndarray, min_hz: float) -> tuple[float, float
     tt = t - t[0]
     poly = np.vander(tt / span, DETREND_DEGREE + 1)
     r = x - poly @ _lsq(poly, x)
-    if not np.sqrt(np.mean(r ** 2)) > 1e-9 * np.sqrt(np.mean(x ** 2)):
+    r_ms = np.mean(r ** 2)
+    if not np.sqrt(r_ms) > 1e-9 * np.sqrt(np.mean(x ** 2)):
         return math.nan, math.nan, math.nan     # a cubic (or zero) to round-off
+    # (memory on long windows: poly and r are dropped before the FFT, poly rebuilt for the
+    # fit below, the same numbers; the FFT's output is the largest array)
+    del poly
     nf = 1 << int(math.ceil(math.log2(8 * n)))
     hann = np.hanning(n)
-    p = np.abs(np.fft.rfft(r * hann, nf)) ** 2
-    f = np.fft.rfftfreq(nf, dt)
-    peak = np.zeros(p.size, bool)
-    peak[1:-1] = (p[1:-1] > p[:-2]) & (p[1:-1] >= p[2:]) & (f[1:-1] >= min_hz)
-    idx = np.nonzero(peak)[0]
+    r *= hann
+    p = _power_spectrum(r, nf)
+    del r
+    # the bins f_i = i df of np.fft.rfftfreq(nf, dt) at or above min_hz: i >= i_min
+    df = 1.0 / (nf * dt)
+    i_min = _first_bin_at(df, min_hz)
+    mid = p[i_min:-1]                   # candidates i_min..size-2 (a peak has two neighbours)
+    idx = np.nonzero((mid > p[i_min - 1:-2]) & (mid >= p[i_min + 1:]))[0] + i_min
     if idx.size == 0:
         return math.nan, math.nan, math.nan
     k = int(idx[np.argmax(p[idx])])
     la, lb, lc = np.log(p[k - 1:k + 2] + 1e-300)
+    del p, mid
     den = la - 2 * lb + lc
     shift = 0.5 * (la - lc) / den if den < 0 else 0.0
-    fk = float(f[k] + shift * (f[1] - f[0]))
+    fk = float(np.float64(k) * df + shift * df)   # f[k] + shift (f[1] - f[0])
     w = 2 * math.pi * fk * tt
     sw = np.sqrt(hann)[:, None]         # Hann-weighted: content far from fk barely leaks in
-    c = _lsq(np.column_stack([np.cos(w), np.sin(w), poly]) * sw, x * sw[:, 0])
+    m = np.empty((n, 2 + DETREND_DEGREE + 1))    # the columns cos, sin, the cubic's
+    m[:, 0] = np.cos(w)
+    m[:, 1] = np.sin(w)
+    del w
+    m[:, 2:] = np.vander(tt / span, DETREND_DEGREE + 1)
+    m *= sw
+    c = _lsq(m, x * sw[:, 0])
     amp = float(math.hypot(c[0], c[1]))
-    return fk, amp, float(amp ** 2 / 2.0 / np.mean(r ** 2))
+    return fk, amp, float(amp ** 2 / 2.0 / r_ms)
+
+
+_SPECTRUM_BLOCK = 1 << 16   # bins per block: a multiple of every SIMD width
+
+
+def _power_spectrum(y: np.ndarray, nf: int) -> np.ndarray:
+    """|rfft(y, nf)|^2, nf // 2 + 1 bins, as a view into the FFT's output (memory: that
+    output alone, 16 bytes per bin): the magnitudes overwrite the real parts a block of
+    _SPECTRUM_BLOCK bins at a time (each block contiguous, so every bin goes through
+    np.abs as in one call on the whole array), then are squared in place."""
+    x = np.fft.rfft(y, nf)
+    p = x.real
+    for i in range(0, x.size, _SPECTRUM_BLOCK):
+        p[i:i + _SPECTRUM_BLOCK] = np.abs(x[i:i + _SPECTRUM_BLOCK])
+    np.square(p, out=p)
+    return p
+
+
+def _first_bin_at(df: float, f_hz: float) -> int:
+    """The first bin i >= 1 whose frequency i * df (as np.fft.rfftfreq computes it) is at
+    or above f_hz."""
+    i = max(1, int(math.ceil(f_hz / df)) if math.isfinite(f_hz / df) else 1)
+    while i > 1 and (i - 1) * df >= f_hz:
+        i -= 1
+    while not i * df >= f_hz:
+        i += 1
+    return i
 
 
 LC_SEGMENTS = 4         # a limit cycle spans this many consecutive segments
@@ -291,10 +341,16 @@ def limit_cycle(t: np.ndarray, u_deg: np.ndarray, spec: MetricsSpec) -> dict:
         return none
     best: list = []
     cur: list = []
+    # on a sorted time grid a segment's samples are one slice, found by bisection (not a
+    # mask over the whole window per segment: O(segments x samples) on a long run)
+    ordered = bool(np.all(t[1:] >= t[:-1]))
     for j in range(n_seg):
         lo = t[0] + j * seg
-        sel = (t >= lo - 1e-9) & (t < lo + seg - 1e-9)
-        fj, aj, share = _dominant(t[sel], u_deg[sel], spec.oscillation_min_hz)
+        rows = _rows_in(t, lo - 1e-9, lo + seg - 1e-9, ordered)
+        tj, uj = t[rows], u_deg[rows]
+        if isinstance(rows, slice):              # copies, as a mask selection gives
+            tj, uj = tj.copy(), uj.copy()
+        fj, aj, share = _dominant(tj, uj, spec.oscillation_min_hz)
         osc = math.isfinite(aj) and aj >= spec.limit_cycle_amplitude_deg and share >= LC_MIN_SHARE
         if osc and cur and abs(fj - cur[-1][0]) > 0.2 * max(fj, cur[-1][0]):
             cur = []
@@ -325,6 +381,7 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
     tw = t[sel]
     err = a["d_hat"][sel] - a["d_true"][sel]
     rmse = np.sqrt(np.nanmean(err ** 2, axis=0)) if np.isfinite(err).any() else np.full(3, np.nan)
+    del err                             # (memory: the window's largest temporary)
     out = {
         "t_start_s": float(tw[0]), "t_end_s": float(tw[-1]),
         "e1_max_abs_deg": float(np.max(np.abs(e1))),
@@ -374,6 +431,7 @@ def _command_metrics(a, sel, tw, spec: MetricsSpec, limits_rad) -> dict:
         out["elevator_saturated_s"] = held_integral(tw, ((u > hi) | (u < lo)).astype(float))
         out["runaway_s"] = _longest_run(tw, ok & (ratio > spec.runaway_travel_factor))
         out["runaway"] = bool(out["runaway_s"] >= spec.runaway_min_s - 1e-9)
+        del ratio
     out["elevator_cmd_peak_hz"], out["elevator_cmd_peak_amplitude_deg"] = \
         dominant_component(tw, ud, spec.oscillation_min_hz)
     out.update(limit_cycle(tw, ud, spec))

@@ -72,6 +72,7 @@ STATUSTEXT_MAX = 50         # MAVLink STATUSTEXT text field length
 FLOAT32_MAX = float(np.finfo(np.float32).max)   # +-inf and beyond-float32 values -> +-this
 GPS_SATELLITES = 10         # GPS_RAW_INT.satellites_visible with a fix (ArduPilot SITL's 10)
 _CHUNK_TICKS = 4096         # telemetry ticks encoded per batch when writing a record
+_FIRES_BLOCK = 65536        # record rows scheduled per block (memory: a few MB)
 LIVE_BATCH_WALL_S = 0.05    # the live sink encodes ticks spanning this much wall time at once
 _LIVE_BATCH_MAX = 256       # ... and at most this many ticks (speedup = inf)
 
@@ -1013,7 +1014,11 @@ def _record_batches(record, meta, encoder: _Encoder) -> Iterator[_Packets]:
     if n:
         encoder.t_first = float(t[0])
         t_next = np.append(t[1:], NAN)
-        flags = _fires(t, t_next, encoder.rates)
+        # elementwise, so in blocks of rows: no (rows x rate groups) float temporaries
+        flags = np.empty((n, np.size(encoder.rates)), bool)
+        for a in range(0, n, _FIRES_BLOCK):
+            flags[a:a + _FIRES_BLOCK] = _fires(t[a:a + _FIRES_BLOCK],
+                                               t_next[a:a + _FIRES_BLOCK], encoder.rates)
         rows = np.flatnonzero(flags.any(axis=1))
         north, east = cols.get("north_m"), cols.get("east_m")
         for a in range(0, rows.size, _CHUNK_TICKS):
