@@ -34,9 +34,9 @@ class RecordError(ValueError):
 @dataclass(frozen=True)
 class Column:
     """One recorded signal. get(tick) -> float or sequence of `width` floats, from the
-    tick's time `t`, truth `obs`, command `cmd`, controller diagnostics `diag`, raw
-    reference `ref`, wind sample `wind` and fault state `fault` (None: filled after the
-    flight). Declared as an attribute path of the tick ("obs.gamma_rad": `path`, and get
+    tick's time `t`, truth `obs`, what the controller measured `seen` (the truth without
+    sensors), command `cmd`, controller diagnostics `diag`, raw reference `ref`, wind
+    sample `wind` and fault state `fault` (None: filled after the flight). Declared as an attribute path of the tick ("obs.gamma_rad": `path`, and get
     is operator.attrgetter of it) or as a function of the tick (path None)."""
 
     name: str

@@ -119,7 +119,7 @@ class RunContext:
 class _Tick:
     """The values one record row is read from (see ftcbed.record.Column.get)."""
 
-    __slots__ = ("t", "obs", "cmd", "diag", "ref", "wind", "fault")
+    __slots__ = ("t", "obs", "cmd", "diag", "ref", "wind", "fault", "seen")
 
 
 class _RowBuffer:
@@ -241,7 +241,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     duration_s) about every simulated second. SimulationError if the parts do not fit.
     sensors: an fdm.sensors.SensorSuite (None: the controller reads the plant's state).
     """
-    from ftcbed.record import COLUMNS, Record, RunMeta, measured_column
+    from ftcbed.record import COLUMN_BY_NAME, COLUMNS, Record, RunMeta, measured_column
 
     ratio = sim_rate_hz / control_rate_hz
     if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
@@ -262,13 +262,15 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     rate = sim_rate_hz
     n_ticks = int(round(duration_s * control_rate_hz))
     rows = n_ticks + 1
-    a = {c.name: (np.full(rows, np.nan) if c.width == 1 else np.full((rows, c.width), np.nan))
-         for c in COLUMNS}
-    rec = _RowBuffer(COLUMNS, a)
+    columns = COLUMNS
     if sensors is not None:
         sensors.reset()
-        meas_fill = [(sig, a.setdefault(measured_column(sig), np.full(rows, np.nan)))
-                     for sig in sensors.signals]
+        # what the controller measured: the tick's `seen` Observation, after the truth
+        columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
+                                             get=f"seen.{sig}") for sig in sensors.signals)
+    a = {c.name: (np.full(rows, np.nan) if c.width == 1 else np.full((rows, c.width), np.nan))
+         for c in columns}
+    rec = _RowBuffer(columns, a)
 
     obs = plant.reset(initial, seed)
     t0 = time.perf_counter()
@@ -316,16 +318,11 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                 error = _controller_error(controller, t, e)
                 break
             tick.t, tick.obs, tick.cmd, tick.diag = t, obs, cmd, controller.diagnostics
-            tick.ref, tick.wind, tick.fault = ref, wind, fault
+            tick.ref, tick.wind, tick.fault, tick.seen = ref, wind, fault, seen
             rec.put(k, tick)
-            if sensors is not None:
-                for sig, arr in meas_fill:
-                    arr[k] = getattr(seen, sig)
             n_rec = k + 1
             if sinks:
                 row = rec.row(k)
-                if sensors is not None:
-                    row.update((measured_column(sig), arr[k]) for sig, arr in meas_fill)
                 for sink in sinks:
                     sink(row)
             if progress is not None and t - last_progress >= 1.0:
