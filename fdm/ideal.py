@@ -25,8 +25,12 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
+from fdm import jit as _jit
 from fdm.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, resolve_aircraft
 from fdm.airframe import Airframe, atmosphere_density_kgm3
+from fdm.jit import kernel
 from fdm.paper_model import lumped_disturbances, model_terms
 from fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
                        PlantError, WindSample)
@@ -47,13 +51,301 @@ class IdealParams:
     g_mps2: float = G0_MPS2
 
 
+# -- the model, written once as kernels ---------------------------------------------------
+# The functions decorated with fdm.jit.kernel are compiled with Numba (plain Python with
+# FTCBED_JIT=0; the two give the same numbers bit for bit, tests/test_ideal_kernel.py).
+# Compiled code takes no Python objects, so the numbers travel in flat float vectors whose
+# slots are named below: PAR the constants of one flight (`constants`), FLT the fault in
+# force (`fault_vector`), WND the wind held over a step, ST the plant's state, updated in
+# place by one compiled call per plant step.
+
+# PAR: airframe (SI, as in fdm.airframe.Airframe), model choices (flags 1.0/0.0) and plant
+P_RHO, P_G, P_AREA, P_MASS, P_CHORD, P_IYY, P_CL0, P_CLA, P_CM0, P_CMA, P_CMQ, P_CMDE, \
+    P_DYNAMIC, P_CDP, P_PI_E_AR, P_DE_MIN, P_DE_MAX, P_LIMITS, P_THRUST_MAX, P_DT, \
+    P_COS_HDG, P_SIN_HDG, P_LAT0, P_LON0, P_M_PER_DEG_LON = range(25)
+# FLT: fdm.plant.FaultState's fields as floats (flags 1.0/0.0, hardover +1/-1/0)
+F_STUCK, F_ZERO, F_HARDOVER, F_RUNAWAY, F_EFF, F_BIAS, F_LIMIT_SCALE, \
+    F_THR_EFF, F_THR_BIAS, F_THR_STUCK = range(10)
+# WND: wind along track (tailwind +) and up, m/s; pitch-rate gust rad/s; (56) terms
+W_X, W_UP, W_QG, W_DGAMMA, W_DALPHA, W_DQ = range(6)
+# ST: x = (gamma, theta, q, V, north, alt) rad, rad, rad/s, m/s, m, m; time s; the surface
+# (rad) and thrust (N) of the last step; gamma_air (rad) after the last step and whether
+# there is one; the wind's alpha rate over the last step (rad/s, for d_true)
+S_GAMMA, S_THETA, S_Q, S_V, S_NORTH, S_ALT, S_T, S_DE, S_THRUST, S_GAM_A_PREV, \
+    S_HAS_PREV, S_WIND_ALPHA_RATE = range(12)
+
+
+def _vector(values):
+    """A float vector for the kernels: a float64 array when they are compiled, a list of
+    floats when they run as Python (faster to index there, and its items stay floats)."""
+    if _jit.enabled():
+        return np.array(values, dtype=np.float64)
+    return [float(v) for v in values]
+
+
+@kernel
+def _hypot_cpython(x: float, y: float) -> float:
+    """math.hypot(x, y) computed as CPython 3.11 computes it (Modules/mathmodule.c,
+    vector_norm: power-of-two scaling, Veltkamp-Dekker split squares, compensated sum,
+    a differentially corrected square root). Numba's math.hypot is the C library's,
+    which differs from Python's in the last bit for ~0.5 % of arguments; the compiled
+    model uses this one so that it equals the Python model bit for bit (held equal to
+    math.hypot by tests/test_ideal_kernel.py; CPython 3.12 changed its algorithm)."""
+    ax, ay = abs(x), abs(y)
+    mx = 0.0
+    if ax > mx:
+        mx = ax
+    if ay > mx:
+        mx = ay
+    if math.isinf(mx):
+        return mx
+    if math.isnan(ax) or math.isnan(ay):
+        return math.nan
+    if mx == 0.0:
+        return mx
+    max_e = math.frexp(mx)[1]
+    csum, frac1, frac2, frac3 = 1.0, 0.0, 0.0, 0.0
+    if max_e < -1023:          # subnormal: divide by the largest instead of scaling
+        for v in (ax, ay):
+            v = v / mx
+            v = v * v
+            old = csum
+            csum += v
+            frac1 += (old - csum) + v
+        return mx * math.sqrt(csum - 1.0 + frac1)
+    scale = math.ldexp(1.0, -max_e)
+    for v in (ax, ay):
+        v = v * scale
+        t = v * 134217729.0    # Veltkamp constant 2**27 + 1
+        hi = t - (t - v)
+        lo = v - hi
+        sq = hi * hi
+        old = csum
+        csum += sq
+        frac1 += (old - csum) + sq
+        sq = 2.0 * hi * lo
+        old = csum
+        csum += sq
+        frac2 += (old - csum) + sq
+        frac3 += lo * lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+    t = h * 134217729.0
+    hi = t - (t - h)
+    lo = h - hi
+    sq = -hi * hi
+    old = csum
+    csum += sq
+    frac1 += (old - csum) + sq
+    sq = -2.0 * hi * lo
+    old = csum
+    csum += sq
+    frac2 += (old - csum) + sq
+    sq = -lo * lo
+    old = csum
+    csum += sq
+    frac3 += (old - csum) + sq
+    sq = csum - 1.0 + (frac1 + frac2 + frac3)
+    return (h + sq / (2.0 * h)) / scale
+
+
+# the hypotenuse the kernels use: Python's own when they run as Python
+_hypot = _hypot_cpython if _jit.enabled() else math.hypot
+
+
+@kernel
+def _clip(x: float, lo: float, hi: float) -> float:
+    """min(max(x, lo), hi) with Python's semantics (max keeps x unless lo > x, min keeps
+    it unless hi < it: the same result for signed zeros and NaN as the builtins)."""
+    m = lo if lo > x else x
+    return hi if hi < m else m
+
+
+@kernel
 def air_relative(gamma: float, v: float, wind_x_mps: float, wind_up_mps: float
                  ) -> tuple[float, float]:
     """Air-relative (V_air m/s, gamma_air rad) from inertial (gamma, V) and wind
     along track (x, tailwind +) and vertical (up +)."""
     vx = v * math.cos(gamma) - wind_x_mps
     vz = v * math.sin(gamma) - wind_up_mps
-    return math.hypot(vx, vz), math.atan2(vz, vx)
+    return _hypot(vx, vz), math.atan2(vz, vx)
+
+
+@kernel
+def _surface(de0, flt, de_prev, de_min, de_max, limits, dt_s):
+    """The fault model (4) on the elevator (see `surface`); flt a FLT vector, limits
+    1.0 when the travel limits always clip."""
+    if flt[F_STUCK] != 0.0:
+        de = de_prev
+    elif flt[F_ZERO] != 0.0:
+        de = 0.0
+    elif flt[F_HARDOVER] != 0.0:
+        de = de_max if flt[F_HARDOVER] > 0.0 else de_min
+    elif flt[F_RUNAWAY] != 0.0:
+        de = de_prev + flt[F_RUNAWAY] * dt_s
+    else:
+        de = flt[F_EFF] * de0 + flt[F_BIAS]
+    s = flt[F_LIMIT_SCALE]
+    if s != 1.0:
+        de = _clip(de, de_min * s, de_max * s)
+    elif limits != 0.0 or flt[F_HARDOVER] != 0.0 or flt[F_RUNAWAY] != 0.0:
+        de = _clip(de, de_min, de_max)
+    return de
+
+
+@kernel
+def _thrust(throttle_cmd, flt, thrust_max_n, thrust_prev_n, has_prev):
+    """Thrust (N) under the throttle fault (see `thrust_n`); has_prev: thrust_prev_n is
+    the previous step's thrust (else a stuck throttle acts as a healthy one)."""
+    if flt[F_THR_STUCK] != 0.0 and has_prev:
+        return thrust_prev_n
+    thr = flt[F_THR_EFF] * throttle_cmd + flt[F_THR_BIAS]
+    thr = _clip(thr, 0.0, 1.0)
+    return thrust_max_n * thr
+
+
+@kernel
+def _rhs(gamma, theta, q, v, u, par):
+    """The model's right-hand side: xdot (6-tuple, see `dynamics`) at (gamma, theta, q, V)
+    under u (8-tuple, see `dynamics`) with the constants par (PAR vector). The one
+    formula of the model."""
+    va, gam_a = air_relative(gamma, v, u[2], u[3])
+    de, thrust, qg, dgam, dalp, dq = u[0], u[1], u[4], u[5], u[6], u[7]
+    cg, sg = math.cos(gamma), math.sin(gamma)
+    alpha = theta - gam_a
+    qbar_s = 0.5 * par[P_RHO] * va * va * par[P_AREA]
+    cl = par[P_CL0] + par[P_CLA] * alpha
+    lift = qbar_s * cl
+    # lift is normal to the air-relative velocity; project on the inertial normal
+    dg = gam_a - gamma
+    normal = lift * math.cos(dg) + thrust * math.sin(theta - gamma)
+    m = par[P_MASS]
+    if par[P_DYNAMIC] != 0.0:
+        drag = qbar_s * (par[P_CDP] + cl * cl / par[P_PI_E_AR])
+        normal -= drag * math.sin(dg)
+        tang = -drag * math.cos(dg) - lift * math.sin(dg) + thrust * math.cos(theta - gamma)
+        v_dot = tang / m - par[P_G] * sg
+    else:
+        v_dot = 0.0  # the paper: no drag, V a parameter
+    gamma_dot = normal / (m * v) - par[P_G] / v * cg + dgam
+    c = par[P_CHORD]
+    cm = (par[P_CM0] + par[P_CMA] * alpha + c * (q - qg) / (2.0 * va) * par[P_CMQ]
+          + par[P_CMDE] * de)
+    q_dot = qbar_s * c * cm / par[P_IYY] + dq
+    return (gamma_dot, q + dalp, q_dot, v_dot, v * cg, v * sg)
+
+
+@kernel
+def _rk4(x, u, par, h):
+    """One classical RK4 step of x' = _rhs(x, u) (u held) of step h (s). Written out for
+    the 6 states; the same arithmetic as the textbook tuple form (north and altitude do
+    not feed back into the right-hand side)."""
+    g0, t0, q0, v0, n0, a0 = x
+    hh = 0.5 * h
+    k1 = _rhs(g0, t0, q0, v0, u, par)
+    k2 = _rhs(g0 + hh * k1[0], t0 + hh * k1[1], q0 + hh * k1[2], v0 + hh * k1[3], u, par)
+    k3 = _rhs(g0 + hh * k2[0], t0 + hh * k2[1], q0 + hh * k2[2], v0 + hh * k2[3], u, par)
+    k4 = _rhs(g0 + h * k3[0], t0 + h * k3[1], q0 + h * k3[2], v0 + h * k3[3], u, par)
+    h6 = h / 6.0
+    return (g0 + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            t0 + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            q0 + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            v0 + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            n0 + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            a0 + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]))
+
+
+@kernel
+def _advance(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
+    """One plant step of par[P_DT] s in place on st (ST vector): the surface and thrust
+    under the fault flt, then RK4 with them and the wind wnd held over the step."""
+    dt = par[P_DT]
+    de = _surface(elevator_cmd_rad, flt, st[S_DE], par[P_DE_MIN], par[P_DE_MAX],
+                  par[P_LIMITS], dt)
+    thrust = _thrust(throttle_cmd, flt, par[P_THRUST_MAX], st[S_THRUST], True)
+    wx, wz = wnd[W_X], wnd[W_UP]
+    u = (de, thrust, wx, wz, wnd[W_QG], wnd[W_DGAMMA], wnd[W_DALPHA], wnd[W_DQ])
+    # wind is held over the step, so gamma_air jumps at its start: that jump is
+    # the wind's contribution to alpha' over the step (spread over dt, for d_true)
+    gam_a_before = air_relative(st[S_GAMMA], st[S_V], wx, wz)[1]
+    prev = st[S_GAM_A_PREV] if st[S_HAS_PREV] != 0.0 else gam_a_before
+    st[S_WIND_ALPHA_RATE] = -(gam_a_before - prev) / dt
+    x = _rk4((st[S_GAMMA], st[S_THETA], st[S_Q], st[S_V], st[S_NORTH], st[S_ALT]),
+             u, par, dt)
+    st[S_GAMMA], st[S_THETA], st[S_Q], st[S_V], st[S_NORTH], st[S_ALT] = x
+    st[S_T] += dt
+    st[S_GAM_A_PREV] = air_relative(x[0], x[3], wx, wz)[1]
+    st[S_HAS_PREV] = 1.0
+    st[S_DE] = de
+    st[S_THRUST] = thrust
+
+
+@kernel
+def _observe(st, par, wnd):
+    """What the Observation reports of st (after a step under wnd), as a tuple: t_s,
+    gamma, alpha, q, theta, V_air, altitude, north_m, east_m, surface, throttle,
+    gamma', alpha', q' (the exact derivatives, for d_true), groundspeed, climb rate,
+    body specific force x and z, latitude, longitude, thrust (SI, rad, deg for lat/lon)."""
+    gamma, theta, q, v = st[S_GAMMA], st[S_THETA], st[S_Q], st[S_V]
+    de, thrust = st[S_DE], st[S_THRUST]
+    wx, wz = wnd[W_X], wnd[W_UP]
+    u = (de, thrust, wx, wz, wnd[W_QG], wnd[W_DGAMMA], wnd[W_DALPHA], wnd[W_DQ])
+    va, gam_a = air_relative(gamma, v, wx, wz)
+    alpha = theta - gam_a
+    xd = _rhs(gamma, theta, q, v, u, par)
+    gamma_dot, theta_dot, q_dot = xd[0], xd[1], xd[2]
+    cg, sg = math.cos(gamma), math.sin(gamma)
+    # inertial acceleration in the vertical plane (horizontal, up)
+    ax_i = xd[3] * cg - v * sg * gamma_dot
+    az_i_up = xd[3] * sg + v * cg * gamma_dot
+    # gamma_air' at fixed wind (state part); alpha' = theta' - gamma_air'
+    vx, vz = v * cg - wx, v * sg - wz
+    gam_a_dot = (vx * az_i_up - vz * ax_i) / (va * va)
+    alpha_dot = theta_dot - gam_a_dot + st[S_WIND_ALPHA_RATE]
+    horiz = st[S_NORTH]  # along-track distance
+    n_m, e_m = horiz * par[P_COS_HDG], horiz * par[P_SIN_HDG]
+    lat = par[P_LAT0] + n_m / M_PER_DEG_LAT
+    lon = par[P_LON0] + e_m / par[P_M_PER_DEG_LON]
+    # specific force in body axes (x fwd, z down): a_inertial - g
+    fx_up, fz_up = ax_i, az_i_up + par[P_G]  # specific force, (horizontal, up)
+    ct, s_t = math.cos(theta), math.sin(theta)
+    fxb = fx_up * ct + fz_up * s_t
+    fzb = fx_up * s_t - fz_up * ct
+    return (st[S_T], gamma, alpha, q, theta, va, st[S_ALT], n_m, e_m, de,
+            thrust / par[P_THRUST_MAX], gamma_dot, alpha_dot, q_dot, v * cg, v * sg,
+            fxb, fzb, lat, lon, thrust)
+
+
+@kernel
+def _step(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
+    """`_advance`, then `_observe` of the new state (one compiled call per observed step)."""
+    _advance(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd)
+    return _observe(st, par, wnd)
+
+
+def constants(p: IdealParams, dt_s: float = 0.0,
+              initial_condition: InitialCondition | None = None):
+    """The PAR vector of p (and of the plant's step dt_s and initial heading/position)."""
+    af = p.af
+    ic = initial_condition if initial_condition is not None else InitialCondition()
+    pi_e_ar = math.pi * af.oswald * (af.span_m * af.span_m / af.wing_area_m2)
+    limits = 1.0 if p.elevator_limits else 0.0
+    return _vector((
+        p.rho_kgm3, p.g_mps2, af.wing_area_m2, af.mass_kg, af.chord_m, af.iyy_kgm2,
+        af.CL0, af.CLalpha, af.Cm0, af.Cmalpha, af.Cmq, af.Cmde,
+        1.0 if p.speed_model == "dynamic" else 0.0, af.CDp, pi_e_ar,
+        af.elevator_min_rad, af.elevator_max_rad, limits, af.thrust_max_n, dt_s,
+        math.cos(ic.heading_rad), math.sin(ic.heading_rad), ic.latitude_deg,
+        ic.longitude_deg, M_PER_DEG_LAT * math.cos(math.radians(ic.latitude_deg))))
+
+
+def fault_vector(fault: FaultState):
+    """The FLT vector of a fault state (the fields the ideal plant applies)."""
+    return _vector((
+        1.0 if fault.elevator_stuck else 0.0, 1.0 if fault.elevator_zero else 0.0,
+        float(fault.elevator_hardover), fault.elevator_runaway_rate_rad_s,
+        fault.elevator_effectiveness, fault.elevator_bias_rad, fault.elevator_limit_scale,
+        fault.throttle_effectiveness, fault.throttle_bias,
+        1.0 if fault.throttle_stuck else 0.0))
 
 
 def surface(de0: float, fault: FaultState, de_prev: float, p: IdealParams,
@@ -61,74 +353,27 @@ def surface(de0: float, fault: FaultState, de_prev: float, p: IdealParams,
     """Elevator surface (rad) from the command under the fault model (4). A runaway
     moves the previous surface by rate x dt_s; reduced position limits clip always."""
     af = p.af
-    if fault.elevator_stuck:
-        de = de_prev
-    elif fault.elevator_zero:
-        de = 0.0
-    elif fault.elevator_hardover:
-        de = af.elevator_max_rad if fault.elevator_hardover > 0 else af.elevator_min_rad
-    elif fault.elevator_runaway_rate_rad_s:
-        de = de_prev + fault.elevator_runaway_rate_rad_s * dt_s
-    else:
-        de = fault.elevator_effectiveness * de0 + fault.elevator_bias_rad
-    if fault.elevator_limit_scale != 1.0:
-        s = fault.elevator_limit_scale
-        de = min(max(de, af.elevator_min_rad * s), af.elevator_max_rad * s)
-    elif p.elevator_limits or fault.elevator_hardover or fault.elevator_runaway_rate_rad_s:
-        de = min(max(de, af.elevator_min_rad), af.elevator_max_rad)
-    return de
+    return _surface(float(de0), fault_vector(fault), float(de_prev), af.elevator_min_rad,
+                    af.elevator_max_rad, 1.0 if p.elevator_limits else 0.0, float(dt_s))
 
 
 def thrust_n(throttle_cmd: float, fault: FaultState, p: IdealParams,
              thrust_prev_n: float | None = None) -> float:
     """Thrust (N) along the body x axis from the throttle command under its fault
     (throttle stuck: the thrust of the previous step, thrust_prev_n)."""
-    if fault.throttle_stuck and thrust_prev_n is not None:
-        return thrust_prev_n
-    thr = fault.throttle_effectiveness * throttle_cmd + fault.throttle_bias
-    thr = min(max(thr, 0.0), 1.0)
-    return p.af.thrust_max_n * thr
+    has_prev = thrust_prev_n is not None
+    return _thrust(float(throttle_cmd), fault_vector(fault), p.af.thrust_max_n,
+                   float(thrust_prev_n) if has_prev else 0.0, has_prev)
 
 
 def derivative(p: IdealParams):
     """The model's right-hand side with p's numbers bound: f(gamma, theta, q, V, u) ->
-    xdot (6-tuple, see `dynamics`). The one formula of the model; `dynamics` and the
-    plant's RK4 call it (bound once per reset: no attribute look-ups per evaluation)."""
-    af = p.af
-    rho, g = p.rho_kgm3, p.g_mps2
-    area, m, c, iyy = af.wing_area_m2, af.mass_kg, af.chord_m, af.iyy_kgm2
-    cl0, cla = af.CL0, af.CLalpha
-    cm0, cma, cmq, cmde = af.Cm0, af.Cmalpha, af.Cmq, af.Cmde
-    dynamic = p.speed_model == "dynamic"
-    cdp = af.CDp
-    pi_e_ar = math.pi * af.oswald * (af.span_m * af.span_m / af.wing_area_m2)
-    cos, sin, hypot, atan2 = math.cos, math.sin, math.hypot, math.atan2
+    xdot (6-tuple, see `dynamics`): the kernel `_rhs` with the PAR vector of p."""
+    par = constants(p)
 
     def f(gamma: float, theta: float, q: float, v: float, u: tuple) -> tuple:
-        de, thrust, wx, wz, qg, dgam, dalp, dq = u
-        cg, sg = cos(gamma), sin(gamma)
-        # air-relative speed and flight-path angle (air_relative, inlined)
-        vx = v * cg - wx
-        vz = v * sg - wz
-        va, gam_a = hypot(vx, vz), atan2(vz, vx)
-        alpha = theta - gam_a
-        qbar_s = 0.5 * rho * va * va * area
-        cl = cl0 + cla * alpha
-        lift = qbar_s * cl
-        # lift is normal to the air-relative velocity; project on the inertial normal
-        dg = gam_a - gamma
-        normal = lift * cos(dg) + thrust * sin(theta - gamma)
-        if dynamic:
-            drag = qbar_s * (cdp + cl * cl / pi_e_ar)
-            normal -= drag * sin(dg)
-            tang = -drag * cos(dg) - lift * sin(dg) + thrust * cos(theta - gamma)
-            v_dot = tang / m - g * sg
-        else:
-            v_dot = 0.0  # the paper: no drag, V a parameter
-        gamma_dot = normal / (m * v) - g / v * cg + dgam
-        cm = (cm0 + cma * alpha + c * (q - qg) / (2.0 * va) * cmq + cmde * de)
-        q_dot = qbar_s * c * cm / iyy + dq
-        return (gamma_dot, q + dalp, q_dot, v_dot, v * cg, v * sg)
+        return _rhs(float(gamma), float(theta), float(q), float(v),
+                    tuple([float(e) for e in u]), par)
 
     return f
 
@@ -190,7 +435,8 @@ def trim(af: Airframe, rho_kgm3: float, airspeed_mps: float, gamma_rad: float,
 
 class IdealPlant:
     """The paper's model behind the Plant protocol, integrated with classical RK4
-    (inputs held over the step) at dt_s."""
+    (inputs held over the step) at dt_s: one compiled call (`_advance`, `_step`) per
+    plant step on the state vector."""
 
     name = "ideal"
 
@@ -223,7 +469,8 @@ class IdealPlant:
         self._speed_model = speed_model
         self._elevator_limits = elevator_limits
         self.params: IdealParams | None = None
-        self._fault = NOMINAL
+        self._st = None     # ST vector, None before reset
+        self.apply_faults(NOMINAL)
 
     # -- protocol -----------------------------------------------------------------
     def reset(self, initial_condition: InitialCondition, seed: int) -> Observation:
@@ -240,7 +487,6 @@ class IdealPlant:
                                  f"m/s, {ic.altitude_m:g} m: {exc}") from None
         rho = atmosphere_density_kgm3(ic.altitude_m)
         self.params = IdealParams(self.af, rho, self._speed_model, self._elevator_limits)
-        self._f = derivative(self.params)
         a_t, de_t, t_t = trim(self.af, rho, ic.airspeed_mps, ic.gamma_rad)
         self._trim = Command(de_t, t_t / self.af.thrust_max_n)
         where = (f"at {ic.airspeed_mps:g} m/s, {ic.altitude_m:g} m, gamma "
@@ -257,118 +503,95 @@ class IdealPlant:
                              f"{math.degrees(self.af.elevator_max_rad):g} deg, alpha up to "
                              f"{math.degrees(TRIM_ALPHA_MAX_RAD):g} deg)")
         if ic.trim:
-            self.x = (ic.gamma_rad, ic.gamma_rad + a_t, 0.0, ic.airspeed_mps, 0.0, ic.altitude_m)
+            x = (ic.gamma_rad, ic.gamma_rad + a_t, 0.0, ic.airspeed_mps, 0.0, ic.altitude_m)
         else:
-            self.x = (0.0, 0.0, 0.0, ic.airspeed_mps, 0.0, ic.altitude_m)
-        self.t_s = 0.0
+            x = (0.0, 0.0, 0.0, ic.airspeed_mps, 0.0, ic.altitude_m)
         self._ic = ic
-        self._ch, self._sh = math.cos(ic.heading_rad), math.sin(ic.heading_rad)
-        self._fault = NOMINAL
-        self._de = de_t
-        self._thrust = t_t
-        self._wind = CALM
-        self._gam_a_prev = None
-        return self._observe(self._trim, CALM, None)
+        self._par = constants(self.params, self.dt_s, ic)
+        # x, t = 0, the trim surface and thrust, no gamma_air yet, no wind alpha rate
+        self._st = _vector(x + (0.0, de_t, t_t, 0.0, 0.0, 0.0))
+        self.apply_faults(NOMINAL)
+        self._wind = None    # the WindSample whose WND vector is held (None: none yet)
+        self._wnd = _vector((0.0,) * 6)
+        self._wind_ned = tuple(CALM.wind_ned_mps)
+        return self._observation(_observe(self._st, self._par, self._wnd),
+                                 self._trim.elevator_cmd_rad)
 
     def apply_faults(self, fault: FaultState) -> None:
         self._fault = fault
+        self._flt = fault_vector(fault)
 
     def trim_command(self) -> Command:
         return self._trim
 
     def step(self, command: Command, wind: WindSample) -> Observation:
-        return self._observe(command, wind, self._advance(command, wind))
+        if wind is not self._wind:
+            self._hold(wind)
+        return self._observation(_step(self._st, self._par, self._flt, self._wnd,
+                                       command.elevator_cmd_rad, command.throttle_cmd),
+                                 command.elevator_cmd_rad)
 
     def advance(self, command: Command, wind: WindSample) -> None:
         """Exactly `step` without building the Observation (the runner's sub-steps)."""
-        self._advance(command, wind)
+        if wind is not self._wind:
+            self._hold(wind)
+        _advance(self._st, self._par, self._flt, self._wnd, command.elevator_cmd_rad,
+                 command.throttle_cmd)
 
-    def _advance(self, command: Command, wind: WindSample):
-        p = self.params
-        if p is None:
-            raise PlantError("step() before reset()")
-        de = surface(command.elevator_cmd_rad, self._fault, self._de, p, self.dt_s)
-        thrust = thrust_n(command.throttle_cmd, self._fault, p, self._thrust)
-        ch, sh = self._ch, self._sh
-        w = wind.wind_ned_mps
-        wx = w[0] * ch + w[1] * sh
-        wz = -w[2]
-        pd = wind.paper_delta
-        u = (de, thrust, wx, wz, wind.gust_pqr_rad_s[1], pd[0], pd[1], pd[2])
-        # wind is held over the step, so gamma_air jumps at its start: that jump is
-        # the wind's contribution to alpha' over the step (spread over dt, for d_true)
-        gam_a_before = air_relative(self.x[0], self.x[3], wx, wz)[1]
-        prev = self._gam_a_prev if self._gam_a_prev is not None else gam_a_before
-        wind_alpha_rate = -(gam_a_before - prev) / self.dt_s
-        self.x = _rk4(self._f, self.x, u, self.dt_s)
-        self.t_s += self.dt_s
-        self._gam_a_prev = air_relative(self.x[0], self.x[3], wx, wz)[1]
-        self._de, self._thrust, self._wind = de, thrust, wind
-        return (u, wind_alpha_rate)
+    # -- the state, read (and written) as before the kernels ------------------------
+    @property
+    def x(self) -> tuple:
+        """(gamma, theta, q, V, north, alt) in rad, rad, rad/s, m/s, m, m."""
+        return tuple(float(v) for v in self._st[:6])
+
+    @x.setter
+    def x(self, value) -> None:
+        for i, v in enumerate(value):
+            self._st[i] = float(v)
+
+    @property
+    def t_s(self) -> float:
+        """Time of the state (s)."""
+        return float(self._st[S_T])
+
+    @property
+    def _de(self) -> float:
+        """The surface (rad) of the last step (the trim elevator after reset)."""
+        return float(self._st[S_DE])
+
+    @property
+    def _thrust(self) -> float:
+        """The thrust (N) of the last step (the trim thrust after reset)."""
+        return float(self._st[S_THRUST])
 
     # -- internals ----------------------------------------------------------------
-    def _observe(self, command: Command, wind: WindSample, uu) -> Observation:
+    def _hold(self, wind: WindSample) -> None:
+        """The WND vector of `wind` (held until another WindSample object comes)."""
+        if self._st is None:
+            raise PlantError("step() before reset()")
+        w = wind.wind_ned_mps
+        pd = wind.paper_delta
+        ch, sh = self._par[P_COS_HDG], self._par[P_SIN_HDG]
+        self._wnd = _vector((w[0] * ch + w[1] * sh, -w[2], wind.gust_pqr_rad_s[1],
+                             pd[0], pd[1], pd[2]))
+        self._wind_ned = tuple(w)
+        self._wind = wind
+
+    def _observation(self, o: tuple, elevator_cmd_rad: float) -> Observation:
+        """The Observation of `_observe`'s tuple o, with the true lumped disturbances:
+        d_i = x_i' - f_i - g_i x_{i+1}, with the paper's f, g at the air-relative V and
+        alpha, the true thrust and the COMMAND u0."""
+        (t_s, gamma, alpha, q, theta, va, alt, n_m, e_m, de, throttle, gamma_dot, alpha_dot,
+         q_dot, groundspeed, climb, fxb, fzb, lat, lon, thrust) = o
         p = self.params
-        af = self.af
-        gamma, theta, q, v, north, alt = self.x
-        if uu is None:
-            u = (self._de, self._thrust, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-            wind_alpha_rate = 0.0
-        else:
-            u, wind_alpha_rate = uu
-        wx, wz = u[2], u[3]
-        va, gam_a = air_relative(gamma, v, wx, wz)
-        alpha = theta - gam_a
-        xd = self._f(gamma, theta, q, v, u)
-        gamma_dot, theta_dot, q_dot = xd[0], xd[1], xd[2]
-        # gamma_air' at fixed wind (state part); alpha' = theta' - gamma_air'
-        vxd = xd[3] * math.cos(gamma) - v * math.sin(gamma) * gamma_dot
-        vzd = xd[3] * math.sin(gamma) + v * math.cos(gamma) * gamma_dot
-        vx, vz = v * math.cos(gamma) - wx, v * math.sin(gamma) - wz
-        gam_a_dot = (vx * vzd - vz * vxd) / (va * va)
-        alpha_dot = theta_dot - gam_a_dot + wind_alpha_rate
-        # true lumped disturbances d_i = x_i' - f_i - g_i x_{i+1}, with the paper's
-        # f, g at the air-relative V and alpha, the true thrust and the COMMAND u0
-        mt = model_terms(gamma, alpha, q, va, p.rho_kgm3, u[1], af, p.g_mps2)
+        mt = model_terms(gamma, alpha, q, va, p.rho_kgm3, thrust, self.af, p.g_mps2)
         d_true = lumped_disturbances(gamma_dot, alpha_dot, q_dot, alpha, q,
-                                     command.elevator_cmd_rad, mt)
-        ch, sh = math.cos(self._ic.heading_rad), math.sin(self._ic.heading_rad)
-        horiz = north  # along-track distance
-        lat0, lon0 = self._ic.latitude_deg, self._ic.longitude_deg
-        n_m, e_m = horiz * ch, horiz * sh
-        lat = lat0 + n_m / M_PER_DEG_LAT
-        lon = lon0 + e_m / (M_PER_DEG_LAT * math.cos(math.radians(lat0)))
-        # specific force in body axes (x fwd, z down): a_inertial - g
-        ax_i = xd[3] * math.cos(gamma) - v * math.sin(gamma) * gamma_dot
-        az_i_up = xd[3] * math.sin(gamma) + v * math.cos(gamma) * gamma_dot
-        fx_up, fz_up = ax_i, az_i_up + p.g_mps2  # specific force, (horizontal, up)
-        fxb = fx_up * math.cos(theta) + fz_up * math.sin(theta)
-        fzb = fx_up * math.sin(theta) - fz_up * math.cos(theta)
+                                     elevator_cmd_rad, mt)
         return Observation(
-            t_s=self.t_s, gamma_rad=gamma, alpha_rad=alpha, q_rad_s=q, theta_rad=theta,
+            t_s=t_s, gamma_rad=gamma, alpha_rad=alpha, q_rad_s=q, theta_rad=theta,
             airspeed_mps=va, altitude_m=alt, north_m=n_m, east_m=e_m, rho_kgm3=p.rho_kgm3,
-            elevator_rad=u[0], throttle=u[1] / af.thrust_max_n, d_true=d_true,
-            groundspeed_mps=v * math.cos(gamma), climb_rate_mps=v * math.sin(gamma),
-            psi_rad=self._ic.heading_rad, accel_body_mps2=(fxb, 0.0, fzb),
-            latitude_deg=lat, longitude_deg=lon, wind_ned_mps=tuple(wind.wind_ned_mps),
-            thrust_n=u[1],
+            elevator_rad=de, throttle=throttle, d_true=d_true,
+            groundspeed_mps=groundspeed, climb_rate_mps=climb, psi_rad=self._ic.heading_rad,
+            accel_body_mps2=(fxb, 0.0, fzb), latitude_deg=lat, longitude_deg=lon,
+            wind_ned_mps=self._wind_ned, thrust_n=thrust,
         )
-
-
-def _rk4(f, x: tuple, u: tuple, h: float) -> tuple:
-    """One classical RK4 step of x' = f(x, u) (u held; f from `derivative`). Written out
-    for the 6 states; the same arithmetic as the textbook tuple form (north and altitude
-    do not feed back into f)."""
-    g0, t0, q0, v0, n0, a0 = x
-    hh = 0.5 * h
-    k1 = f(g0, t0, q0, v0, u)
-    k2 = f(g0 + hh * k1[0], t0 + hh * k1[1], q0 + hh * k1[2], v0 + hh * k1[3], u)
-    k3 = f(g0 + hh * k2[0], t0 + hh * k2[1], q0 + hh * k2[2], v0 + hh * k2[3], u)
-    k4 = f(g0 + h * k3[0], t0 + h * k3[1], q0 + h * k3[2], v0 + h * k3[3], u)
-    h6 = h / 6.0
-    return (g0 + h6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
-            t0 + h6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
-            q0 + h6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]),
-            v0 + h6 * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3]),
-            n0 + h6 * (k1[4] + 2 * k2[4] + 2 * k3[4] + k4[4]),
-            a0 + h6 * (k1[5] + 2 * k2[5] + 2 * k3[5] + k4[5]))
