@@ -154,10 +154,10 @@ _hypot = _hypot_cpython if _jit.enabled() else math.hypot
 
 @kernel
 def _clip(x: float, lo: float, hi: float) -> float:
-    """min(max(x, lo), hi) with Python's semantics (max keeps x unless lo > x, min keeps
-    it unless hi < it: the same result for signed zeros and NaN as the builtins)."""
-    m = lo if lo > x else x
-    return hi if hi < m else m
+    """min(max(x, lo), hi): x clipped to [lo, hi]. Numba's min/max keep Python's
+    semantics (max keeps x unless lo > x, min keeps it unless hi < it: the same signed
+    zero and NaN as the builtins; tests/test_ideal_kernel.py)."""
+    return min(max(x, lo), hi)
 
 
 @kernel
