@@ -470,6 +470,7 @@ class IdealPlant:
         self._elevator_limits = elevator_limits
         self.params: IdealParams | None = None
         self._st = None     # ST vector, None before reset
+        self._wind = None   # the WindSample whose numbers WND holds (None: none yet)
         self.apply_faults(NOMINAL)
 
     # -- protocol -----------------------------------------------------------------
@@ -511,9 +512,9 @@ class IdealPlant:
         # x, t = 0, the trim surface and thrust, no gamma_air yet, no wind alpha rate
         self._st = _vector(x + (0.0, de_t, t_t, 0.0, 0.0, 0.0))
         self.apply_faults(NOMINAL)
-        self._wind = None    # the WindSample whose WND vector is held (None: none yet)
+        self._ch, self._sh = math.cos(ic.heading_rad), math.sin(ic.heading_rad)
+        self._wind = None    # the WindSample whose numbers WND holds (None: none yet)
         self._wnd = _vector((0.0,) * 6)
-        self._wind_ned = tuple(CALM.wind_ned_mps)
         return self._observation(_observe(self._st, self._par, self._wnd),
                                  self._trim.elevator_cmd_rad)
 
@@ -546,8 +547,9 @@ class IdealPlant:
 
     @x.setter
     def x(self, value) -> None:
-        for i, v in enumerate(value):
-            self._st[i] = float(v)
+        gamma, theta, q, v, north, alt = value
+        for i, e in enumerate((gamma, theta, q, v, north, alt)):
+            self._st[i] = float(e)
 
     @property
     def t_s(self) -> float:
@@ -566,15 +568,16 @@ class IdealPlant:
 
     # -- internals ----------------------------------------------------------------
     def _hold(self, wind: WindSample) -> None:
-        """The WND vector of `wind` (held until another WindSample object comes)."""
+        """Write `wind` into the WND vector (held until another WindSample object comes)."""
         if self._st is None:
             raise PlantError("step() before reset()")
         w = wind.wind_ned_mps
         pd = wind.paper_delta
-        ch, sh = self._par[P_COS_HDG], self._par[P_SIN_HDG]
-        self._wnd = _vector((w[0] * ch + w[1] * sh, -w[2], wind.gust_pqr_rad_s[1],
-                             pd[0], pd[1], pd[2]))
-        self._wind_ned = tuple(w)
+        wnd = self._wnd
+        wnd[W_X] = w[0] * self._ch + w[1] * self._sh
+        wnd[W_UP] = -w[2]
+        wnd[W_QG] = wind.gust_pqr_rad_s[1]
+        wnd[W_DGAMMA], wnd[W_DALPHA], wnd[W_DQ] = pd
         self._wind = wind
 
     def _observation(self, o: tuple, elevator_cmd_rad: float) -> Observation:
@@ -593,5 +596,5 @@ class IdealPlant:
             elevator_rad=de, throttle=throttle, d_true=d_true,
             groundspeed_mps=groundspeed, climb_rate_mps=climb, psi_rad=self._ic.heading_rad,
             accel_body_mps2=(fxb, 0.0, fzb), latitude_deg=lat, longitude_deg=lon,
-            wind_ned_mps=self._wind_ned, thrust_n=thrust,
+            wind_ned_mps=tuple((self._wind or CALM).wind_ned_mps), thrust_n=thrust,
         )
