@@ -95,10 +95,16 @@ def main(argv=None) -> int:
     trim_wall, trim_cpu = time.perf_counter() - w0, time.process_time() - c0
     sw.add("load_and_trim", trim_wall, trim_cpu)
     sw("provenance", provenance, sc.plant.aircraft)
-    rec = flight.fly()      # resets (trims) again: subtracted below
-    w = time.perf_counter() - w0 - trim_wall - sw.stages["provenance"]["wall_s"]
-    c = time.process_time() - c0 - trim_cpu - sw.stages["provenance"]["cpu_s"]
-    sw.add("flight", w - trim_wall, c - trim_cpu)
+    # fly() resets (trims) again: that second reset is subtracted from the flight. It is
+    # timed on its own, because the first one can include once-per-process work (loading
+    # the ideal plant's compiled kernels: Numba's code generator starts, ~0.4 s)
+    w1, c1 = time.perf_counter(), time.process_time()
+    flight.plant.reset(flight.initial, sc.seed)
+    again_wall, again_cpu = time.perf_counter() - w1, time.process_time() - c1
+    w1, c1 = time.perf_counter(), time.process_time()
+    rec = flight.fly()
+    w, c = time.perf_counter() - w1, time.process_time() - c1
+    sw.add("flight", w - again_wall, c - again_cpu)
     rss_flight = peak_rss_mib()
 
     if not args.no_outputs:
