@@ -598,3 +598,14 @@ class IdealPlant:
             accel_body_mps2=(fxb, 0.0, fzb), latitude_deg=lat, longitude_deg=lon,
             wind_ned_mps=tuple((self._wind or CALM).wind_ned_mps), thrust_n=thrust,
         )
+
+
+def warm_up() -> None:
+    """Load the plant's compiled kernels in this process (the first call of a Numba kernel
+    in a process costs ~0.4 s CPU, Numba's code generator starting): a campaign calls it
+    before it forks its workers, which then inherit them ready."""
+    plant = IdealPlant()
+    plant.reset(InitialCondition(), 0)
+    cmd = plant.trim_command()
+    plant.advance(cmd, CALM)
+    plant.step(cmd, CALM)

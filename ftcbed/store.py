@@ -191,6 +191,7 @@ def preload() -> None:
     import ftcbed.assemble  # noqa: F401
     import ftcbed.metrics  # noqa: F401
     import ftcbed.outputs  # noqa: F401
+    fdm.ideal.warm_up()      # its compiled kernels: ~0.4 s per fresh worker otherwise
     git_commit()
 
 
