@@ -509,8 +509,7 @@ class IdealPlant:
             x = (0.0, 0.0, 0.0, ic.airspeed_mps, 0.0, ic.altitude_m)
         self._ic = ic
         self._par = constants(self.params, self.dt_s, ic)
-        # x, t = 0, the trim surface and thrust, no gamma_air yet, no wind alpha rate
-        self._st = _vector(x + (0.0, de_t, t_t, 0.0, 0.0, 0.0))
+        self._st = _initial_state(x, de_t, t_t)
         self.apply_faults(NOMINAL)
         self._ch, self._sh = math.cos(ic.heading_rad), math.sin(ic.heading_rad)
         self._wind = None    # the WindSample whose numbers WND holds (None: none yet)
@@ -600,12 +599,23 @@ class IdealPlant:
         )
 
 
+
+def _initial_state(x: tuple, de_rad: float, thrust_n: float):
+    """The ST vector at t = 0: state x, the surface and thrust in force (trim), no
+    gamma_air yet, no wind alpha rate."""
+    return _vector(tuple(x) + (0.0, de_rad, thrust_n, 0.0, 0.0, 0.0))
+
+
 def warm_up() -> None:
     """Load the plant's compiled kernels in this process (the first call of a Numba kernel
     in a process costs ~0.4 s CPU, Numba's code generator starting): a campaign calls it
-    before it forks its workers, which then inherit them ready."""
-    plant = IdealPlant()
-    plant.reset(InitialCondition(), 0)
-    cmd = plant.trim_command()
-    plant.advance(cmd, CALM)
-    plant.step(cmd, CALM)
+    before it forks its workers, which then inherit them ready. Runs each per-step kernel
+    once on scratch vectors at the Aerosonde's trim (nothing is flown)."""
+    from fdm.airframe import load_airframe
+    p = IdealParams(load_airframe(), atmosphere_density_kgm3(1000.0))
+    a, de, thrust = trim(p.af, p.rho_kgm3, 25.0, 0.0)
+    st = _initial_state((0.0, a, 0.0, 25.0, 0.0, 1000.0), de, thrust)
+    par, flt, wnd = constants(p, 0.01), fault_vector(NOMINAL), _vector((0.0,) * 6)
+    _observe(st, par, wnd)
+    _advance(st, par, flt, wnd, de, thrust / p.af.thrust_max_n)
+    _step(st, par, flt, wnd, de, thrust / p.af.thrust_max_n)
