@@ -31,9 +31,9 @@ from fdm import jit as _jit
 from fdm.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, resolve_aircraft
 from fdm.airframe import Airframe, atmosphere_density_kgm3
 from fdm.jit import kernel
-from fdm.paper_model import lumped_disturbances, model_terms
+from fdm import paper_model
 from fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
-                       PlantError, WindSample)
+                       PlantError, WindSample, new_observation)
 
 G0_MPS2 = 9.80665
 M_PER_DEG_LAT = 111_319.49
@@ -62,7 +62,7 @@ class IdealParams:
 # PAR: airframe (SI, as in fdm.airframe.Airframe), model choices (flags 1.0/0.0) and plant
 P_RHO, P_G, P_AREA, P_MASS, P_CHORD, P_IYY, P_CL0, P_CLA, P_CM0, P_CMA, P_CMQ, P_CMDE, \
     P_DYNAMIC, P_CDP, P_PI_E_AR, P_DE_MIN, P_DE_MAX, P_LIMITS, P_THRUST_MAX, P_DT, \
-    P_COS_HDG, P_SIN_HDG, P_LAT0, P_LON0, P_M_PER_DEG_LON = range(25)
+    P_COS_HDG, P_SIN_HDG, P_LAT0, P_LON0, P_M_PER_DEG_LON, P_HEADING = range(26)
 # FLT: fdm.plant.FaultState's fields as floats (flags 1.0/0.0, hardover +1/-1/0)
 F_STUCK, F_ZERO, F_HARDOVER, F_RUNAWAY, F_EFF, F_BIAS, F_LIMIT_SCALE, \
     F_THR_EFF, F_THR_BIAS, F_THR_STUCK = range(10)
@@ -81,6 +81,11 @@ def _vector(values):
     if _jit.enabled():
         return np.array(values, dtype=np.float64)
     return [float(v) for v in values]
+
+
+# the paper's f_i, g_i and d_i (fdm.paper_model: the formulas, written once), compiled
+_terms = kernel(paper_model.terms)
+_disturbances = kernel(paper_model.disturbances)
 
 
 @kernel
@@ -280,11 +285,12 @@ def _advance(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
 
 
 @kernel
-def _observe(st, par, wnd):
-    """What the Observation reports of st (after a step under wnd), as a tuple: t_s,
-    gamma, alpha, q, theta, V_air, altitude, north_m, east_m, surface, throttle,
-    gamma', alpha', q' (the exact derivatives, for d_true), groundspeed, climb rate,
-    body specific force x and z, latitude, longitude, thrust (SI, rad, deg for lat/lon)."""
+def _observe(st, par, wnd, elevator_cmd_rad):
+    """The Observation of st (after a step under wnd) as (fields, thrust N): fields its
+    first 23 fields in the dataclass's order (t_s ... longitude_deg; see `_observation`),
+    with the true lumped disturbances d_i = x_i' - f_i - g_i x_{i+1} (fdm.paper_model: the
+    paper's f, g at the air-relative V and alpha, the true thrust and the COMMAND u0 =
+    elevator_cmd_rad, x_i' the exact derivatives)."""
     gamma, theta, q, v = st[S_GAMMA], st[S_THETA], st[S_Q], st[S_V]
     de, thrust = st[S_DE], st[S_THRUST]
     wx, wz = wnd[W_X], wnd[W_UP]
@@ -310,16 +316,21 @@ def _observe(st, par, wnd):
     ct, s_t = math.cos(theta), math.sin(theta)
     fxb = fx_up * ct + fz_up * s_t
     fzb = fx_up * s_t - fz_up * ct
-    return (st[S_T], gamma, alpha, q, theta, va, st[S_ALT], n_m, e_m, de,
-            thrust / par[P_THRUST_MAX], gamma_dot, alpha_dot, q_dot, v * cg, v * sg,
-            fxb, fzb, lat, lon, thrust)
+    f1, g1, f3, g3 = _terms(gamma, alpha, q, va, par[P_RHO], thrust, par[P_AREA],
+                            par[P_MASS], par[P_CL0], par[P_CLA], par[P_CHORD], par[P_CMA],
+                            par[P_CM0], par[P_CMQ], par[P_CMDE], par[P_IYY], par[P_G])
+    d_true = _disturbances(gamma_dot, alpha_dot, q_dot, alpha, q, elevator_cmd_rad,
+                           f1, g1, f3, g3)
+    return ((st[S_T], gamma, alpha, q, theta, va, st[S_ALT], n_m, par[P_RHO], de,
+             thrust / par[P_THRUST_MAX], d_true, e_m, v * cg, v * sg, 0.0, par[P_HEADING],
+             0.0, 0.0, 0.0, (fxb, 0.0, fzb), lat, lon), thrust)
 
 
 @kernel
 def _step(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
     """`_advance`, then `_observe` of the new state (one compiled call per observed step)."""
     _advance(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd)
-    return _observe(st, par, wnd)
+    return _observe(st, par, wnd, elevator_cmd_rad)
 
 
 def constants(p: IdealParams, dt_s: float = 0.0,
@@ -335,7 +346,8 @@ def constants(p: IdealParams, dt_s: float = 0.0,
         1.0 if p.speed_model == "dynamic" else 0.0, af.CDp, pi_e_ar,
         af.elevator_min_rad, af.elevator_max_rad, limits, af.thrust_max_n, dt_s,
         math.cos(ic.heading_rad), math.sin(ic.heading_rad), ic.latitude_deg,
-        ic.longitude_deg, M_PER_DEG_LAT * math.cos(math.radians(ic.latitude_deg))))
+        ic.longitude_deg, M_PER_DEG_LAT * math.cos(math.radians(ic.latitude_deg)),
+        ic.heading_rad))
 
 
 def fault_vector(fault: FaultState):
@@ -514,8 +526,8 @@ class IdealPlant:
         self._ch, self._sh = math.cos(ic.heading_rad), math.sin(ic.heading_rad)
         self._wind = None    # the WindSample whose numbers WND holds (None: none yet)
         self._wnd = _vector((0.0,) * 6)
-        return self._observation(_observe(self._st, self._par, self._wnd),
-                                 self._trim.elevator_cmd_rad)
+        return self._observation(_observe(self._st, self._par, self._wnd,
+                                          self._trim.elevator_cmd_rad))
 
     def apply_faults(self, fault: FaultState) -> None:
         self._fault = fault
@@ -528,8 +540,7 @@ class IdealPlant:
         if wind is not self._wind:
             self._hold(wind)
         return self._observation(_step(self._st, self._par, self._flt, self._wnd,
-                                       command.elevator_cmd_rad, command.throttle_cmd),
-                                 command.elevator_cmd_rad)
+                                       command.elevator_cmd_rad, command.throttle_cmd))
 
     def advance(self, command: Command, wind: WindSample) -> None:
         """Exactly `step` without building the Observation (the runner's sub-steps)."""
@@ -579,25 +590,12 @@ class IdealPlant:
         wnd[W_DGAMMA], wnd[W_DALPHA], wnd[W_DQ] = pd
         self._wind = wind
 
-    def _observation(self, o: tuple, elevator_cmd_rad: float) -> Observation:
-        """The Observation of `_observe`'s tuple o, with the true lumped disturbances:
-        d_i = x_i' - f_i - g_i x_{i+1}, with the paper's f, g at the air-relative V and
-        alpha, the true thrust and the COMMAND u0."""
-        (t_s, gamma, alpha, q, theta, va, alt, n_m, e_m, de, throttle, gamma_dot, alpha_dot,
-         q_dot, groundspeed, climb, fxb, fzb, lat, lon, thrust) = o
-        p = self.params
-        mt = model_terms(gamma, alpha, q, va, p.rho_kgm3, thrust, self.af, p.g_mps2)
-        d_true = lumped_disturbances(gamma_dot, alpha_dot, q_dot, alpha, q,
-                                     elevator_cmd_rad, mt)
-        return Observation(
-            t_s=t_s, gamma_rad=gamma, alpha_rad=alpha, q_rad_s=q, theta_rad=theta,
-            airspeed_mps=va, altitude_m=alt, north_m=n_m, east_m=e_m, rho_kgm3=p.rho_kgm3,
-            elevator_rad=de, throttle=throttle, d_true=d_true,
-            groundspeed_mps=groundspeed, climb_rate_mps=climb, psi_rad=self._ic.heading_rad,
-            accel_body_mps2=(fxb, 0.0, fzb), latitude_deg=lat, longitude_deg=lon,
-            wind_ned_mps=tuple((self._wind or CALM).wind_ned_mps), thrust_n=thrust,
-        )
-
+    def _observation(self, o: tuple) -> Observation:
+        """The Observation of `_observe`'s (fields, thrust): with the wind's NED vector,
+        on_ground False, no extra (fdm.plant.new_observation: every field, in order)."""
+        fields, thrust = o
+        wind = self._wind if self._wind is not None else CALM
+        return new_observation(*fields, tuple(wind.wind_ned_mps), thrust, False, {})
 
 
 def _initial_state(x: tuple, de_rad: float, thrust_n: float):
@@ -616,6 +614,6 @@ def warm_up() -> None:
     a, de, thrust = trim(p.af, p.rho_kgm3, 25.0, 0.0)
     st = _initial_state((0.0, a, 0.0, 25.0, 0.0, 1000.0), de, thrust)
     par, flt, wnd = constants(p, 0.01), fault_vector(NOMINAL), _vector((0.0,) * 6)
-    _observe(st, par, wnd)
+    _observe(st, par, wnd, de)
     _advance(st, par, flt, wnd, de, thrust / p.af.thrust_max_n)
     _step(st, par, flt, wnd, de, thrust / p.af.thrust_max_n)
