@@ -14,6 +14,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test,dask]'
+	FTCBED_JIT=1 $(BIN)/python -m ftcbed.warmup
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -546,7 +546,8 @@ def cmd_campaign(args) -> int:
     first = scenario_from_spec(camp.specs[0])
     _prepare(first, camp.controllers, source=camp.source)
     jobs = args.jobs or os.cpu_count() or 1
-    _check_cost(first, camp.source, args.force, runs=min(jobs, len(camp.specs)))
+    est = _check_cost(first, camp.source, args.force, runs=min(jobs, len(camp.specs)))
+    _plan_kernels(est, len(camp.specs))   # the local workers inherit the choice (fork)
     out = Path(_path_flag(args.out, "--out")) if args.out is not None \
         else Path("out") / Path(args.scenario).stem
     _check_out(out)

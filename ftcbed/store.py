@@ -191,7 +191,8 @@ def preload() -> None:
     import ftcbed.assemble  # noqa: F401
     import ftcbed.metrics  # noqa: F401
     import ftcbed.outputs  # noqa: F401
-    fdm.ideal.warm_up()      # its compiled kernels: ~0.4 s per fresh worker otherwise
+    from ftcbed.warmup import warm_up
+    warm_up()                # compiled kernels loaded once here, not ~0.5 s per fresh worker
     git_commit()
 
 

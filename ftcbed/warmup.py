@@ -1,0 +1,46 @@
+"""Load (and on first use compile) every kernel a standard flight runs, before it matters.
+
+    python -m ftcbed.warmup        # `make install` runs it: fills Numba's cache
+
+A process that compiles its kernels (fdm.jit) pays Numba once: ~6 s to compile each kernel
+the first time after an install or a change (cached beside the source afterwards), and
+~0.4-0.8 s per process to load the cached code at the first call. `warm_up` pays it by
+flying one second of paper-calm on the ideal model and on JSBSim with the proposed law,
+through the one loop: a campaign calls it before its workers fork (they inherit the loaded
+kernels), `make install` calls it so that the first campaign does not compile. Nothing is
+done when the kernels run as Python (FTCBED_JIT=0, or a short command under `auto`).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+PAPER_CALM = Path(__file__).resolve().parent.parent / "scenarios" / "paper-calm.yaml"
+
+
+def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
+    """Fly 1 s of paper-calm on each plant if kernels are compiled; CPU seconds spent."""
+    from fdm import jit
+    if not jit.enabled():
+        return 0.0
+    from ftcbed.assemble import assemble
+    from ftcbed.scenario import load_scenario
+    c0 = time.process_time()
+    sc = load_scenario(PAPER_CALM, ("duration_s=1", "reference.segments=[]", "faults=[]",
+                                    "outputs.figures=false", "outputs.telemetry.enabled=false"))
+    for plant in plants:
+        assemble(sc, plant).fly()
+    return time.process_time() - c0
+
+
+def main() -> int:
+    from fdm import jit
+    s = warm_up()
+    print(f"ftcbed: kernels {jit.backend()}: loaded in {s:.1f} s CPU" if s else
+          f"ftcbed: kernels run as Python ({jit.backend()}): nothing to warm up")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
