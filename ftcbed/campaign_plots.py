@@ -80,15 +80,21 @@ def _groups(rows):
     return sorted({(r["plant"], r["controller"]) for r in rows}, key=lambda g: (g[0], g[1]))
 
 
+def _cells(rows, *keys) -> dict[tuple, list[dict]]:
+    """The rows by (plant, controller, row[key] for key in keys), each cell in table order:
+    one pass over the table instead of one per cell (a campaign has thousands of rows)."""
+    out: dict[tuple, list[dict]] = {}
+    for r in rows:
+        out.setdefault((r["plant"], r["controller"], *(r[k] for k in keys)), []).append(r)
+    return out
+
+
 def _save(fig, out_dir: Path, stem: str, formats, dpi) -> list[Path]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from ftcbed.plots import save_figure
     FigureCanvasAgg(fig)
-    paths = []
-    for fmt in formats:
-        p = out_dir / f"{stem}.{fmt}"
-        fig.savefig(p, dpi=dpi or DPI, format=fmt)
-        paths.append(p)
-    return paths
+    return [save_figure(fig, out_dir / f"{stem}.{fmt}", fmt, dpi or DPI) for fmt in formats]
 
 
 def _short(key: str) -> str:
@@ -104,6 +110,7 @@ def _envelope(rows, doc, out_dir, formats, dpi, metric) -> list[Path]:
     xs = sorted({r[kx] for r in rows})
     ys = sorted({r[ky] for r in rows})
     groups = _groups(rows)
+    cells = _cells(rows, kx, ky)
     paths = []
     for what in ("survival", metric):
         n = len(groups)
@@ -116,8 +123,7 @@ def _envelope(rows, doc, out_dir, formats, dpi, metric) -> list[Path]:
             mark = np.zeros((len(ys), len(xs)), dtype=int)      # 1 terminated, 2 infra
             for i, y in enumerate(ys):
                 for j, x in enumerate(xs):
-                    cell = [r for r in rows if (r["plant"], r["controller"]) == g
-                            and r[kx] == x and r[ky] == y]
+                    cell = cells.get((*g, x, y), [])
                     if not cell:
                         continue
                     done = [r for r in cell if r["status"] == "completed"]
@@ -150,9 +156,11 @@ def _envelope(rows, doc, out_dir, formats, dpi, metric) -> list[Path]:
                     if np.isfinite(z[i, j]) and len(xs) * len(ys) <= 100:
                         ax.text(j, i, f"{z[i, j]:.2g}", ha="center", va="center", fontsize=7,
                                 color="black")
-                    if mark[i, j]:
-                        ax.plot(j + 0.32, i + 0.3, marker="x" if mark[i, j] == 1 else "$!$",
-                                color="black" if mark[i, j] == 1 else "red", ms=6)
+            # the marks of a kind as one marker line (cells never overlap)
+            for kind, marker, color in ((1, "x", "black"), (2, "$!$", "red")):
+                i_m, j_m = np.nonzero(mark == kind)
+                if i_m.size:
+                    ax.plot(j_m + 0.32, i_m + 0.3, marker=marker, color=color, ms=6, ls="none")
             ax.set_xticks(range(len(xs)))
             ax.set_xticklabels([f"{x:.3g}" for x in xs], rotation=45, fontsize=7)
             ax.set_yticks(range(len(ys)))
@@ -179,13 +187,14 @@ def _versus(rows, doc, out_dir, formats, dpi, metric) -> list[Path]:
     paths = []
     for key in _axes(rows, doc):
         xs = sorted({r[key] for r in rows})
+        cells = _cells(rows, key)
         fig = Figure(figsize=(8.0, 6.0))
         a1, a2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2, sharex=None)
         fig.subplots_adjust(left=0.1, right=0.78, top=0.92, bottom=0.1, hspace=0.3)
         for g in _groups(rows):
             surv, slo, shi, mean, mlo, mhi = ([] for _ in range(6))
             for x in xs:
-                cell = [r for r in rows if (r["plant"], r["controller"]) == g and r[key] == x]
+                cell = cells.get((*g, x), [])
                 done = [r for r in cell if r["status"] == "completed"]
                 if cell:
                     lo, hi = wilson_interval(len(done), len(cell))
@@ -231,15 +240,16 @@ def _distributions(rows, out_dir, formats, dpi) -> list[Path]:
         return []
     fig = Figure(figsize=(max(6.0, 1.3 * len(groups) * 2), 2.6 * len(metrics) + 0.6))
     fig.subplots_adjust(left=0.12, right=0.97, top=0.93, bottom=0.14, hspace=0.45)
+    by_group = _cells(rows)
     labels = []
     for g in groups:
-        rs = [r for r in rows if (r["plant"], r["controller"]) == g]
+        rs = by_group[g]
         k = sum(r["status"] == "completed" for r in rs)
         labels.append(f"{g[0]}/{g[1]}\n{k}/{len(rs)} completed")
     for i, m in enumerate(metrics):
         ax = fig.add_subplot(len(metrics), 1, i + 1)
-        data = [np.array([r[m] for r in rows if (r["plant"], r["controller"]) == g
-                          and r["status"] == "completed" and isinstance(r.get(m), float)])
+        data = [np.array([r[m] for r in by_group[g]
+                          if r["status"] == "completed" and isinstance(r.get(m), float)])
                 for g in groups]
         pos = [j for j, d in enumerate(data) if d.size]
         if pos:

@@ -33,7 +33,12 @@ Rendering uses matplotlib's object API (Figure + the Agg canvas), never pyplot, 
 style settings live in a `matplotlib.rc_context`, so calling this module leaks no rcParams
 and leaves no pyplot figures open. The one global effect is at import: the Agg backend is
 selected, and only if pyplot has not been imported yet. Margins are fixed in inches (no
-layout engine).
+layout engine); titles are placed at the panel top without matplotlib's automatic pass.
+
+Long records are drawn as envelopes, for display only (`line_envelope`, `_line`): a
+series with more than ENVELOPE_MIN_SAMPLES_PER_PX samples per pixel column keeps, in
+ENVELOPE_BINS_PER_PX runs per column, each run's first, minimum, maximum and last sample,
+so every peak stays; y ranges and off-scale labels are computed from every sample.
 
 Y ranges: `robust_limits` clips the view to the 0.5-99.5 percentile band of the data when
 the tails beyond it are long (a one-sample spike of hundreds of degrees) and keeps the full
@@ -44,8 +49,11 @@ never overlap each other or the data (`_layout_offscale`).
 """
 from __future__ import annotations
 
+import io
 import math
+import struct
 import sys
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -490,6 +498,65 @@ def _apply_offscale(group, labels, s_hi, s_lo, L: Look, renderer, row_px: float)
             x += w
 
 
+def line_envelope(x: np.ndarray, y: np.ndarray, n_bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """The M4 envelope of the line (x, y) for display: the samples are cut into n_bins
+    runs of ceil(n / n_bins) consecutive samples (equal time bins for a uniformly sampled
+    record, x nondecreasing) and each run keeps its first, minimum, maximum and last finite
+    sample, in their original order (each once). A run with no finite sample keeps its
+    first and last sample (NaN), so a gap longer than two runs stays a gap.
+
+    Drawn with bins narrower than a pixel column, the line covers the same vertical extent
+    in every column as the full line (every peak stays), and its ends are the full line's.
+    x, y: 1-D arrays of equal length n. Returns (x_env, y_env), at most 4 n_bins points
+    (the inputs themselves when n <= 4 n_bins).
+    """
+    n = min(x.size, y.size)
+    if n <= 4 * n_bins:
+        return x[:n], y[:n]
+    k = -(-n // n_bins)                       # samples per run
+    m = -(-n // k)                            # runs
+    # the last run is padded with copies of the last sample: argmin/argmax return a
+    # first occurrence, so they never pick a copy, and a copy picked as "last" is moved
+    # back to the last sample
+    yy = np.empty(m * k)
+    yy[:n] = y[:n]
+    yy[n:] = y[n - 1]
+    yy = yy.reshape(m, k)
+    base = k * np.arange(m)
+    if np.isfinite(y[:n]).all():
+        cols = (np.zeros(m, dtype=np.intp), yy.argmin(axis=1), yy.argmax(axis=1),
+                np.full(m, k - 1, dtype=np.intp))
+    else:
+        fin = np.isfinite(yy)
+        cols = (fin.argmax(axis=1), np.where(fin, yy, np.inf).argmin(axis=1),
+                np.where(fin, yy, -np.inf).argmax(axis=1), k - 1 - fin[:, ::-1].argmax(axis=1))
+    idx = np.minimum(np.sort(np.stack(cols, axis=1), axis=1) + base[:, None], n - 1)
+    keep = np.ones(idx.shape, dtype=bool)
+    keep[:, 1:] = idx[:, 1:] != idx[:, :-1]
+    idx = idx[keep]
+    return x[idx], y[idx]
+
+
+# a series with more samples than this per pixel column of its panel is drawn as its
+# line_envelope with ENVELOPE_BINS_PER_PX runs per column (display only: limits,
+# off-scale labels and metrics use every sample)
+ENVELOPE_MIN_SAMPLES_PER_PX = 16
+ENVELOPE_BINS_PER_PX = 2
+
+
+def _line(ax, x, y, **kw):
+    """ax.plot(x, y, **kw) of a line without markers; a long one (x nondecreasing) as its
+    envelope (line_envelope) at the figure's dpi."""
+    n = min(x.size, y.size)
+    x, y = x[:n], y[:n]
+    fig = ax.figure
+    cols = ax.get_position().width * fig.get_figwidth() * fig._ftc_look.dpi
+    if (n > ENVELOPE_MIN_SAMPLES_PER_PX * cols and kw.get("marker") is None
+            and bool(np.all(np.diff(x) >= 0.0))):
+        x, y = line_envelope(x, y, int(math.ceil(ENVELOPE_BINS_PER_PX * cols)))
+    return ax.plot(x, y, **kw)
+
+
 def _plot(ax, t, y, **kw) -> bool:
     if not _finite(y):
         return False
@@ -497,8 +564,7 @@ def _plot(ax, t, y, **kw) -> bool:
         for k in ("lw", "linewidth"):
             if k in kw:
                 kw[k] = 0.6 * kw[k]
-    n = min(t.size, y.size)
-    ax.plot(t[:n], y[:n], **kw)
+    _line(ax, t, y, **kw)
     return True
 
 
@@ -696,7 +762,11 @@ def _paper_apply(fig) -> None:
 def _title(ax, text: str) -> None:
     """Panel title (screen style only: a paper figure is captioned by its paper)."""
     if not ax.figure._ftc_look.paper:
-        ax.set_title(text)
+        # y given: matplotlib's automatic title placement (a tick-label pass over the
+        # panel and its twins at every draw) is skipped; it would only move a title up
+        # that meets an offset text ("1e-3"), which sits at a panel's corner, clear of
+        # these centred titles (tested)
+        ax.set_title(text, y=1.0)
 
 
 def _legend(ax, extra=(), handles_from=(), x_anchor: float = 1.01) -> None:
@@ -842,16 +912,76 @@ def file_metadata(fmt: str, figure: str, metas: Sequence[dict], labels: Sequence
     raise ValueError(f"unknown format {fmt!r}")
 
 
+# PNG files: 8-bit RGBA rows without a filter, deflated at zlib level 5: the same pixels and
+# about the same size as Pillow's writer (which tries four filters on every row, half the
+# encoding time of a figure), in 256-row slices (memory bounded at any dpi)
+PNG_ZLIB_LEVEL = 5
+_PNG_ROWS_PER_SLICE = 256
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return (struct.pack(">I", len(data)) + kind + data
+            + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+
+def png_bytes(rgba: np.ndarray, text: dict[str, str], dpi: float) -> bytes:
+    """A PNG file of the image rgba ((height, width, 4) uint8, top row first): the chunks
+    Pillow writes for matplotlib (IHDR, one tEXt per `text` entry, or iTXt when the value
+    is not Latin-1, pHYs from dpi, IDAT, IEND); the rows unfiltered, deflated at
+    PNG_ZLIB_LEVEL."""
+    h, w, _ = rgba.shape
+    out = [b"\x89PNG\r\n\x1a\n",
+           _png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))]
+    for key, value in text.items():
+        k = key.encode("latin-1")
+        try:
+            out.append(_png_chunk(b"tEXt", k + b"\0" + value.encode("latin-1")))
+        except UnicodeEncodeError:
+            out.append(_png_chunk(b"iTXt", k + b"\0\0\0\0\0" + value.encode("utf-8")))
+    ppm = int(dpi / 0.0254 + 0.5)
+    out.append(_png_chunk(b"pHYs", struct.pack(">IIB", ppm, ppm, 1)))
+    z = zlib.compressobj(PNG_ZLIB_LEVEL, zlib.DEFLATED, 15, 9)
+    rows = np.empty((min(h, _PNG_ROWS_PER_SLICE), 1 + 4 * w), dtype=np.uint8)
+    rows[:, 0] = 0                                   # filter type 0 (none) on every row
+    data = []
+    for r0 in range(0, h, _PNG_ROWS_PER_SLICE):
+        part = rgba[r0:r0 + _PNG_ROWS_PER_SLICE]
+        rows[:len(part), 1:] = part.reshape(len(part), 4 * w)
+        data.append(z.compress(rows[:len(part)].tobytes()))
+    data.append(z.flush())
+    out.append(_png_chunk(b"IDAT", b"".join(data)))
+    out.append(_png_chunk(b"IEND", b""))
+    return b"".join(out)
+
+
+def save_figure(fig: Figure, path: Path, fmt: str, dpi: float, metadata: dict | None = None) -> Path:
+    """fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata), a PNG written by
+    png_bytes from the canvas savefig draws (metadata as matplotlib's PNG writer takes it:
+    its Software entry first, entries with a None value left out)."""
+    if fmt != "png":
+        fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata)
+        return Path(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="rgba")          # the canvas of a PNG save, unencoded
+    renderer = fig.canvas.renderer                    # the one that drew it (at dpi)
+    w, h = int(renderer.width), int(renderer.height)
+    if buf.tell() != 4 * w * h:
+        raise RuntimeError(f"save_figure: {buf.tell()} bytes drawn for a {w}x{h} canvas")
+    rgba = np.frombuffer(buf.getbuffer(), dtype=np.uint8).reshape(h, w, 4)
+    text = {"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/",
+            **(metadata or {})}
+    Path(path).write_bytes(png_bytes(rgba, {k: v for k, v in text.items() if v is not None}, dpi))
+    return Path(path)
+
+
 def _save(fig: Figure, out_dir: Path, stem: str, figure: str, metas, labels=()) -> list[Path]:
     if not getattr(fig, "_ftc_final", False):
         _finalize(fig)
     L = fig._ftc_look
     paths = []
     for fmt in L.formats:
-        path = Path(out_dir) / f"{stem}.{fmt}"
-        fig.savefig(path, dpi=L.dpi, format=fmt,
-                    metadata=file_metadata(fmt, figure, metas, labels))
-        paths.append(path)
+        paths.append(save_figure(fig, Path(out_dir) / f"{stem}.{fmt}", fmt, L.dpi,
+                                 file_metadata(fmt, figure, metas, labels)))
     return paths
 
 
@@ -1146,17 +1276,17 @@ def _fig_trajectory(L, a, meta, t, iv, t_end):
     if _finite(x) and _finite(h):
         onset = min((s for s, _ in iv), default=None)
         pre = t < onset if onset is not None else np.ones(t.size, bool)
-        ax.plot(x[pre], h[pre], color="#1f77b4", lw=1.6, label="before fault")
+        _line(ax, x[pre], h[pre], color="#1f77b4", lw=1.6, label="before fault")
         if (~pre).any():
             k0 = max(int(np.argmax(~pre)) - 1, 0)
-            ax.plot(x[k0:], h[k0:], color="#d62728", lw=1.6, label="after fault onset")
+            _line(ax, x[k0:], h[k0:], color="#d62728", lw=1.6, label="after fault onset")
             ax.plot([x[k0 + 1 if k0 + 1 < x.size else k0]], [h[k0 + 1 if k0 + 1 < x.size else k0]],
                     marker="D", color=FAULT_COLOR, ms=6, ls="none",
                     label=f"fault onset ({onset:g} s)")
         hm = _measured(a, "altitude_m", lambda y: y)
         if _finite(hm):
             n_m = min(x.size, hm.size)
-            ax.plot(x[:n_m], hm[:n_m], color="0.25", label="altitude measured", **MEASURED_STYLE)
+            _line(ax, x[:n_m], hm[:n_m], color="0.25", label="altitude measured", **MEASURED_STYLE)
         ax.plot([x[0]], [h[0]], marker="o", color="k", ms=6, ls="none", label="start")
         st = meta.get("exit_status") or "completed"
         ax.plot([x[-1]], [h[-1]], marker="s" if st == "completed" else "X",

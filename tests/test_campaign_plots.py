@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed.campaign_plots import CampaignPlotError, _axes, load_table, plot_campaign
+from ftcbed.campaign_plots import CampaignPlotError, _axes, _cells, load_table, plot_campaign
 from ftcbed.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -69,3 +69,20 @@ def test_compare_jobs_equals_the_sequential_compare(tmp_path, capsys):
     assert "ideal-pid: completed" not in capsys.readouterr().err
     rec = np.load(tmp_path / "b" / "ideal-pid" / "record.npz")
     assert rec["t_s"][-1] == pytest.approx(3.0)
+
+
+def test_cells_hold_the_rows_a_filter_of_the_table_finds_in_table_order():
+    """The one-pass index of the campaign figures (_cells) against a filter of the whole
+    table per cell: the same rows, in table order, for every key (a 12 000-run campaign
+    took 65 s of figures filtering the table once per cell)."""
+    rng = np.random.default_rng(5)
+    rows = [{"plant": str(rng.choice(["ideal", "jsbsim"])), "controller": str(rng.choice(["pid", "proposed"])),
+             "a": float(rng.choice([0.1, 0.5, 1.0])), "b": float(rng.choice([0.0, -0.0, 0.3])), "i": i}
+            for i in range(500)]
+    for keys in ((), ("a",), ("a", "b")):
+        cells = _cells(rows, *keys)
+        assert sum(len(c) for c in cells.values()) == len(rows)
+        for key, cell in cells.items():
+            want = [r for r in rows if (r["plant"], r["controller"]) == key[:2]
+                    and all(r[k] == v for k, v in zip(keys, key[2:]))]
+            assert cell == want, key
