@@ -72,8 +72,16 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sw = Stopwatch()
 
-    def imports():
+    def imports_cli():
         import ftcbed.cli  # noqa: F401
+        import ftcbed.scenario  # noqa: F401
+    sw("imports", imports_cli)
+    from ftcbed.scenario import load_scenario, run_estimate
+    sc = sw("load_and_trim", load_scenario, Path(args.scenario), tuple(args.set))
+    from fdm import jit       # the kernels' choice as `ftcbed run` makes it (FTCBED_JIT=auto)
+    jit.plan(run_estimate(sc).rows)
+
+    def imports():
         import ftcbed.assemble  # noqa: F401
         import ftcbed.metrics  # noqa: F401
         import ftcbed.outputs  # noqa: F401
@@ -86,9 +94,7 @@ def main(argv=None) -> int:
     from ftcbed.metrics import compute_metrics
     from ftcbed.provenance import provenance
     from ftcbed.record import save_record
-    from ftcbed.scenario import load_scenario
 
-    sc = sw("load_and_trim", load_scenario, Path(args.scenario), tuple(args.set))
     flight = sw("load_and_trim", assemble, sc, args.plant)
     w0, c0 = time.perf_counter(), time.process_time()
     flight.plant.reset(flight.initial, sc.seed)
