@@ -37,10 +37,10 @@ import math
 from controller.actuator_model import ActuatorParams
 from controller.airspeed_hold import AirspeedHold
 from controller import kernel_layout as L
-from controller.base import Diagnostics, Reference
+from controller.base import Diagnostics, Reference, new_diagnostics
 from controller.model import G0_MPS2, ModelParams
 from controller.prefilter import Prefilter
-from fdm.plant import Command, Observation
+from fdm.plant import Command, Observation, new_command
 
 _NAN3 = (math.nan,) * 3
 _NO_DIAG = Diagnostics(math.nan, math.nan, _NAN3, _NAN3, _NAN3, (math.nan, math.nan),
@@ -72,9 +72,13 @@ class ObserverBackstepping:
         if observer_input == "actuator_model" and actuator is None:
             raise ValueError("observer_input: actuator_model needs the actuator's numbers")
         from controller import kernels     # imports Numba: only when a controller is built
-        from fdm.jit import enabled
+        from fdm.jit import enabled, entry_point
         self._k = kernels
         self._compiled = enabled()
+        # the compiled tick called directly (fdm.jit.entry_point): the state and gains are
+        # C-contiguous float64 vectors (`reset`), the nine measurements floats
+        self._tick = entry_point(kernels.backstepping_tick,
+                                 "(float64[::1], float64[::1]" + ", float64" * 9 + ")")
         self._input = observer_input
         self._actuator = actuator if observer_input == "actuator_model" else None
         self.params = params
@@ -143,7 +147,6 @@ class ObserverBackstepping:
             self._gp, self._st = gp, st
         else:   # Python floats for the Python kernels: faster, and Python's float errors
             self._gp, self._st = gp.tolist(), st.tolist()
-        self._tick = self._k.backstepping_tick
 
     @property
     def diagnostics(self) -> Diagnostics:
@@ -156,12 +159,13 @@ class ObserverBackstepping:
         else:
             dh = ph = _NAN3
         x1c, x1c_dot, z1, z2, z3, x2d, x3d = s[_DIAG]
-        # positional, with its own `extra`: a third cheaper than the keywords and the factory
-        return Diagnostics(x1c, x1c_dot, dh, ph, (z1, z2, z3), (s[_Y2], s[_Y3]), x2d, x3d, {})
+        # every field positional, with its own `extra` (controller.base.new_diagnostics)
+        return new_diagnostics(x1c, x1c_dot, dh, ph, (z1, z2, z3), (s[_Y2], s[_Y3]), x2d, x3d,
+                               {})
 
     def update(self, t_s: float, observation: Observation, reference: Reference) -> Command:
         o = observation
         u0, thr = self._tick(self._st, self._gp, o.gamma_rad, o.alpha_rad, o.q_rad_s,
                              o.airspeed_mps, o.rho_kgm3, o.elevator_rad, o.throttle,
                              reference.gamma_cmd_rad, reference.airspeed_cmd_mps)
-        return Command(elevator_cmd_rad=u0, throttle_cmd=thr)
+        return new_command(u0, thr)       # Command(elevator_cmd_rad=u0, throttle_cmd=thr)

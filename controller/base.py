@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
-from fdm.plant import Command, Observation
+from fdm.plant import Command, Observation, fast_constructor
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,6 +52,9 @@ class Diagnostics:
 
 
 NO_DIAGNOSTICS = Diagnostics()
+#: Diagnostics(*values) with every field given in order (gamma_ref_rad ... extra), built fast
+#: (fdm.plant.fast_constructor): for a controller's `diagnostics` asked every tick
+new_diagnostics = fast_constructor(Diagnostics)
 
 
 @runtime_checkable

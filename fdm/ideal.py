@@ -333,6 +333,12 @@ def _step(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
     return _observe(st, par, wnd, elevator_cmd_rad)
 
 
+# the argument types of `_step` and `_advance` as the plant passes them (ST, PAR, FLT, WND as
+# C-contiguous float64 vectors, `_vector`; the two commands as floats): the signature of
+# their direct entry points (fdm.jit.entry_point), called once per plant step
+_STEP_SIGNATURE = "(" + "float64[::1], " * 4 + "float64, float64)"
+
+
 def constants(p: IdealParams, dt_s: float = 0.0,
               initial_condition: InitialCondition | None = None):
     """The PAR vector of p (and of the plant's step dt_s and initial heading/position)."""
@@ -483,6 +489,10 @@ class IdealPlant:
         self.params: IdealParams | None = None
         self._st = None     # ST vector, None before reset
         self._wind = None   # the WindSample whose numbers WND holds (None: none yet)
+        # the per-step kernels called directly (no dispatch on each call; Python kernels
+        # with FTCBED_JIT=0: the functions themselves)
+        self._step_k = _jit.entry_point(_step, _STEP_SIGNATURE)
+        self._advance_k = _jit.entry_point(_advance, _STEP_SIGNATURE)
         self.apply_faults(NOMINAL)
 
     # -- protocol -----------------------------------------------------------------
@@ -539,15 +549,15 @@ class IdealPlant:
     def step(self, command: Command, wind: WindSample) -> Observation:
         if wind is not self._wind:
             self._hold(wind)
-        return self._observation(_step(self._st, self._par, self._flt, self._wnd,
-                                       command.elevator_cmd_rad, command.throttle_cmd))
+        return self._observation(self._step_k(self._st, self._par, self._flt, self._wnd,
+                                              command.elevator_cmd_rad, command.throttle_cmd))
 
     def advance(self, command: Command, wind: WindSample) -> None:
         """Exactly `step` without building the Observation (the runner's sub-steps)."""
         if wind is not self._wind:
             self._hold(wind)
-        _advance(self._st, self._par, self._flt, self._wnd, command.elevator_cmd_rad,
-                 command.throttle_cmd)
+        self._advance_k(self._st, self._par, self._flt, self._wnd, command.elevator_cmd_rad,
+                        command.throttle_cmd)
 
     # -- the state, read (and written) as before the kernels ------------------------
     @property

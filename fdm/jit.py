@@ -28,6 +28,10 @@ asked): the one process-wide setting of this package, like Numba's own configura
 Import kernel modules only where kernels are built (a run), never from what `ftcbed
 validate` or `list` import. The compiled code is cached beside the source (`__pycache__`),
 so only the first run after an install or a change compiles (about 6 s).
+
+Hot calls (once per plant step or control tick) go through `entry_point(kernel, signature)`:
+the compiled function itself, without the Numba dispatcher's type check of every argument
+on every call (0.25-1 us per call, more than some kernels take to run).
 """
 from __future__ import annotations
 
@@ -106,6 +110,31 @@ def kernel(fn):
     if not _decide():
         return fn
     return _SWITCH.numba.njit(cache=True, nogil=True)(fn)
+
+
+def entry_point(fn, signature: str):
+    """The direct entry point of kernel `fn` compiled for `signature`, to call once per step.
+
+    signature: the argument types as Numba writes them, e.g. "(float64[::1], float64,
+    UniTuple(float64, 3))" (a C-contiguous float64 vector, a float, a 3-tuple of floats):
+    exactly the types the dispatcher would find for the arguments passed (`numba.typeof`).
+    With compiled kernels: `fn` is compiled for that signature (or loaded from the cache)
+    and `fn.overloads[types].entry_point` is returned: Numba's C wrapper of the compiled code,
+    which converts the arguments to those types without choosing an overload. Same code,
+    same numbers as calling `fn`; the caller must pass those types: a float64 vector that is
+    not C-contiguous is read as if it were (wrong values, no error), a wrong dtype, a list for
+    an array or a tuple of another length raise TypeError/ValueError, an int for a float64 is
+    converted. Numba 0.59-0.68 keep `Dispatcher.overloads` (keyed by the tuple of argument
+    types) and `CompileResult.entry_point`; if either is missing, `fn` itself is returned
+    (the dispatcher: slower, same numbers). With Python kernels: `fn` itself.
+    """
+    if not hasattr(fn, "overloads") or not hasattr(fn, "compile"):
+        return fn                         # a Python kernel (or not a Numba dispatcher)
+    from numba.core import sigutils
+    args, _ = sigutils.normalize_signature(signature)
+    fn.compile(signature)
+    cres = fn.overloads.get(tuple(args))
+    return getattr(cres, "entry_point", None) or fn
 
 
 def __getattr__(name):      # BACKEND, read when asked (the choice may not be made at import)

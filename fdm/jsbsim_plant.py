@@ -223,8 +223,14 @@ class JSBSimPlant:
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
         # the observation's arithmetic, compiled (imports Numba: only when a plant is built)
+        # called directly (fdm.jit.entry_point: no dispatch on each call) with the argument
+        # types `_observe` passes: 44 raw floats, the wind before (3), site (7), model (11),
+        # u0 and the step count as floats (`_start` makes site and model floats)
+        from fdm.jit import entry_point
         from fdm.jsbsim_kernel import observation_fields
-        self._observation_fields = observation_fields
+        self._observation_fields = entry_point(
+            observation_fields, "(UniTuple(float64, 44), UniTuple(float64, 3), "
+            "UniTuple(float64, 7), UniTuple(float64, 11), float64, float64)")
         self._build()          # validates every property name now
         self._fresh = True     # the exec has not been used yet
         self._trim: Command | None = None
@@ -445,11 +451,12 @@ class JSBSimPlant:
         den = 1.0 - _WGS84_E2 * sl * sl
         self._rn = _WGS84_A / math.sqrt(den)                       # prime vertical
         self._rm = _WGS84_A * (1.0 - _WGS84_E2) / den ** 1.5       # meridian
-        self._site = (self.dt_s, 1.0 / self.dt_s, self._lat0, self._lon0, self._rm, self._rn,
-                      math.cos(self._lat0))
+        self._site = tuple(map(float, (self.dt_s, 1.0 / self.dt_s, self._lat0, self._lon0,
+                                       self._rm, self._rn, math.cos(self._lat0))))
         af = self.af
-        self._model = (af.wing_area_m2, af.mass_kg, af.CL0, af.CLalpha, af.chord_m,
-                       af.Cmalpha, af.Cm0, af.Cmq, af.Cmde, af.iyy_kgm2, G0_MPS2)
+        self._model = tuple(map(float, (af.wing_area_m2, af.mass_kg, af.CL0, af.CLalpha,
+                                        af.chord_m, af.Cmalpha, af.Cm0, af.Cmq, af.Cmde,
+                                        af.iyy_kgm2, G0_MPS2)))
         self._wind_prev = self._wind_ned_fps()
         self._last_cmd = self._last_wind = None  # write every input on the first step
         self._last_u0 = self._trim.elevator_cmd_rad

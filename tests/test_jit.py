@@ -250,3 +250,76 @@ def test_a_runaway_state_diverges_with_either_backend():
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
                        text=True, check=True)
     assert json.loads(r.stdout) == here
+
+
+# ------------------------------------------------------------------ 4. direct entry points
+
+def test_entry_point_of_a_python_function_or_a_dispatcher_without_overloads_is_itself():
+    from fdm.jit import entry_point
+
+    def f(x):
+        return x + 1.0
+    assert entry_point(f, "(float64,)") is f
+
+    class OldDispatcher:          # a Numba whose results have no `entry_point`
+        overloads: dict = {}
+
+        def compile(self, sig):
+            self.overloads[(object(),)] = object()
+
+        def __call__(self, x):
+            return x
+    d = OldDispatcher()
+    assert entry_point(d, "(float64,)") is d
+
+
+def _recording(entry, dispatcher, seen):
+    """entry, noting the Numba types of every call's arguments in `seen` and checking that
+    the dispatcher, called on copies of the same arguments, gives the same numbers bit for
+    bit (its result and the vectors it updates in place)."""
+    import numba
+    import numpy as np
+
+    def call(*args):
+        seen.add(tuple(numba.typeof(a) for a in args))
+        copies = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
+        want = dispatcher(*copies)
+        got = entry(*args)
+        assert (got is None and want is None) or _flat(got) == _flat(want)
+        for a, c in zip(args, copies):
+            if isinstance(a, np.ndarray):
+                assert [_bits(v) for v in a] == [_bits(v) for v in c]
+        return got
+    return call
+
+
+@pytest.mark.parametrize("plant_name", ["ideal", "jsbsim"])
+def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
+    """The signatures given to fdm.jit.entry_point are the types the dispatcher would find
+    for what the plant and the controller really pass (a short closed-loop flight, faults
+    included), and the entry points give the dispatcher's numbers at every call."""
+    _kernels()
+    from controller import kernels
+    from fdm import ideal, jsbsim_kernel
+    from ftcbed.assemble import assemble
+    from ftcbed.scenario import load_scenario
+    sc = load_scenario(ROOT / "scenarios" / "paper-case15.yaml",
+                       ("sim_rate_hz=200", "control_rate_hz=100"))
+    flight = assemble(sc, plant_name)
+    plant, ctrl = flight.plant, flight.controller
+    hot = [(ctrl, "_tick", kernels.backstepping_tick)]
+    hot += ([(plant, "_step_k", ideal._step), (plant, "_advance_k", ideal._advance)]
+            if plant_name == "ideal" else
+            [(plant, "_observation_fields", jsbsim_kernel.observation_fields)])
+    seen = {}
+    for obj, attr, dispatcher in hot:
+        entry = getattr(obj, attr)
+        assert entry is not dispatcher and type(entry).__name__ == "builtin_function_or_method"
+        (sig,) = [s for s, cres in dispatcher.overloads.items() if cres.entry_point is entry]
+        seen[attr] = set()
+        setattr(obj, attr, _recording(entry, dispatcher, seen[attr]))
+        seen[attr, "sig"] = sig
+    rec = flight.fly()
+    assert rec.meta.exit_status == "completed" and len(rec.arrays["t_s"]) > 1000
+    for obj, attr, _ in hot:
+        assert seen[attr] == {seen[attr, "sig"]}, (attr, seen[attr], seen[attr, "sig"])
