@@ -46,12 +46,6 @@ _NAN3 = (math.nan,) * 3
 _NO_DIAG = Diagnostics(math.nan, math.nan, _NAN3, _NAN3, _NAN3, (math.nan, math.nan),
                        math.nan, math.nan)
 OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")   # L.INPUT_* order
-_D_HAT = slice(L.S_OBS_D, L.S_OBS_D + 3)
-_P_HAT = slice(L.S_OBS_P, L.S_OBS_P + 3)
-_DIAG = slice(L.S_X1C, L.S_X3D + 1)       # x1c, x1c', z1, z2, z3, x2d, x3d
-_Y2, _Y3 = L.S_F2 + 2, L.S_F3 + 2
-assert (L.S_X1C_DOT, L.S_Z, L.S_X2D, L.S_X3D) == (L.S_X1C + 1, L.S_X1C + 2, L.S_X1C + 5,
-                                                 L.S_X1C + 6) and L.S_STARTED == 0
 
 
 class ObserverBackstepping:
@@ -79,6 +73,7 @@ class ObserverBackstepping:
         # C-contiguous float64 vectors (`reset`), the nine measurements floats
         self._tick = entry_point(kernels.backstepping_tick,
                                  "(float64[::1], float64[::1]" + ", float64" * 9 + ")")
+        self._diag_values = entry_point(kernels.tick_diagnostics, "(float64[::1],)")
         self._input = observer_input
         self._actuator = actuator if observer_input == "actuator_model" else None
         self.params = params
@@ -151,17 +146,13 @@ class ObserverBackstepping:
     @property
     def diagnostics(self) -> Diagnostics:
         """Built from the state array when asked (NaN before the first update)."""
-        s = self._st.tolist() if self._compiled else self._st
-        if s[0] == 0.0:                                   # L.S_STARTED
+        started, x1c, x1c_dot, dh, ph, z, y, x2d, x3d = self._diag_values(self._st)
+        if started == 0.0:
             return _NO_DIAG
-        if self._use_observer:
-            dh, ph = tuple(s[_D_HAT]), tuple(s[_P_HAT])
-        else:
+        if not self._use_observer:
             dh = ph = _NAN3
-        x1c, x1c_dot, z1, z2, z3, x2d, x3d = s[_DIAG]
         # every field positional, with its own `extra` (controller.base.new_diagnostics)
-        return new_diagnostics(x1c, x1c_dot, dh, ph, (z1, z2, z3), (s[_Y2], s[_Y3]), x2d, x3d,
-                               {})
+        return new_diagnostics(x1c, x1c_dot, dh, ph, z, y, x2d, x3d, {})
 
     def update(self, t_s: float, observation: Observation, reference: Reference) -> Command:
         o = observation

@@ -455,3 +455,15 @@ def backstepping_tick(st, gp, x1, x2, x3, v, rho, elevator_rad, throttle,
     st[L.S_Z], st[L.S_Z + 1], st[L.S_Z + 2] = z1, z2, z3
     st[L.S_X2D], st[L.S_X3D] = x2d, x3d
     return u0, thr
+
+
+@kernel
+def tick_diagnostics(st):
+    """The internals of the last tick as stored in the state array st, in the order of
+    controller.base.Diagnostics: (started, x1c rad, x1c' rad/s, d_hat (3), p_hat (3), z (3),
+    y (y2, y3), x2d rad, x3d rad/s); started 0.0 before the first tick (the rest is then
+    what reset left). One call instead of reading the array item by item in Python."""
+    d, p, z = L.S_OBS_D, L.S_OBS_P, L.S_Z
+    return (st[L.S_STARTED], st[L.S_X1C], st[L.S_X1C_DOT], (st[d], st[d + 1], st[d + 2]),
+            (st[p], st[p + 1], st[p + 2]), (st[z], st[z + 1], st[z + 2]),
+            (st[L.S_F2 + 2], st[L.S_F3 + 2]), st[L.S_X2D], st[L.S_X3D])

@@ -87,7 +87,15 @@ def _args():
                                           0.9, 1.14, r.choice((0.0, 0.01))),
         "terms": lambda r: (z(r), z(r), z(r), pos(r, 15.0, 40.0), 1.2, pos(r, 0.0, 40.0), 0.8,
                             13.5, 0.3, 5.1, 0.3, -0.8, 0.05, -12.0, -1.1, 1.1, 9.80665),
+        "tick_diagnostics": lambda r: (_state_array(r, z),),
     }
+
+
+def _state_array(rng, z):
+    """A controller state array (kernel_layout.S_SIZE floats, started or not)."""
+    import numpy as np
+    from controller import kernel_layout as L
+    return np.array([rng.choice((0.0, 1.0))] + [z(rng) for _ in range(L.S_SIZE - 1)])
 
 
 def _gains(rng, n):
