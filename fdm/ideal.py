@@ -489,11 +489,24 @@ class IdealPlant:
         self.params: IdealParams | None = None
         self._st = None     # ST vector, None before reset
         self._wind = None   # the WindSample whose numbers WND holds (None: none yet)
-        # the per-step kernels called directly (no dispatch on each call; Python kernels
-        # with FTCBED_JIT=0: the functions themselves)
+        self._bind_kernels()
+        self.apply_faults(NOMINAL)
+
+    def _bind_kernels(self) -> None:
+        """The per-step kernels called directly (fdm.jit.entry_point: no dispatch on each
+        call; Python kernels with FTCBED_JIT=0: the functions themselves)."""
         self._step_k = _jit.entry_point(_step, _STEP_SIGNATURE)
         self._advance_k = _jit.entry_point(_advance, _STEP_SIGNATURE)
-        self.apply_faults(NOMINAL)
+
+    def __getstate__(self) -> dict:
+        """Pickled without the compiled entry points (found again by __setstate__)."""
+        state = dict(self.__dict__)
+        del state["_step_k"], state["_advance_k"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_kernels()
 
     # -- protocol -----------------------------------------------------------------
     def reset(self, initial_condition: InitialCondition, seed: int) -> Observation:

@@ -221,3 +221,23 @@ def test_clip_has_the_builtins_semantics(x, lo, hi):
         got = fn(x, lo, hi)
         assert json.dumps(got) == json.dumps(want)          # NaN and the sign of zero too
         assert math.copysign(1.0, got) == math.copysign(1.0, want)
+
+
+def test_a_pickled_plant_flies_on_as_the_original():
+    """The plant holds its kernels' compiled entry points (not picklable): a pickled copy
+    (and a deep copy) finds them again and steps to the same state, bit for bit."""
+    import copy
+    import pickle
+    from fdm.ideal import IdealPlant
+    from fdm.plant import Command, InitialCondition, WindSample
+    cmd, wind = Command(-0.02, 0.45), WindSample(wind_ned_mps=(1.0, -0.5, 0.2))
+    for duplicate in (lambda p: pickle.loads(pickle.dumps(p)), copy.deepcopy):
+        p = IdealPlant(sim_rate_hz=100.0)
+        p.reset(InitialCondition(), 0)
+        p.step(cmd, wind)
+        q = duplicate(p)
+        for plant in (p, q):
+            plant.advance(cmd, wind)
+        a, b = p.step(cmd, wind), q.step(cmd, wind)
+        assert a == b and abs(a.t_s - 0.03) < 1e-12
+        assert [x.hex() for x in p.x] == [x.hex() for x in q.x]
