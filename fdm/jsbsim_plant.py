@@ -25,7 +25,6 @@ Conventions (see docs/aircraft.md for the full story):
 from __future__ import annotations
 
 import math
-from operator import call as _call
 
 import jsbsim
 
@@ -554,7 +553,7 @@ class JSBSimPlant:
         elevator COMMAND (before the fault and the actuator). The arithmetic (gamma', alpha',
         d_true, distances) is the kernel fdm.jsbsim_kernel.observation_fields.
         """
-        raw = tuple(map(_call, self._obs_get))     # each getter called, no Python frame
+        raw = tuple([f() for f in self._obs_get])
         k = self._k
         fields, gamma_dot, alpha_dot = self._observation_fields(
             raw, self._wind_prev, self._site, self._model, u0, float(k))
