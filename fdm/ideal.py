@@ -625,18 +625,3 @@ def _initial_state(x: tuple, de_rad: float, thrust_n: float):
     """The ST vector at t = 0: state x, the surface and thrust in force (trim), no
     gamma_air yet, no wind alpha rate."""
     return _vector(tuple(x) + (0.0, de_rad, thrust_n, 0.0, 0.0, 0.0))
-
-
-def warm_up() -> None:
-    """Load the plant's compiled kernels in this process (the first call of a Numba kernel
-    in a process costs ~0.4 s CPU, Numba's code generator starting): a campaign calls it
-    before it forks its workers, which then inherit them ready. Runs each per-step kernel
-    once on scratch vectors at the Aerosonde's trim (nothing is flown)."""
-    from fdm.airframe import load_airframe
-    p = IdealParams(load_airframe(), atmosphere_density_kgm3(1000.0))
-    a, de, thrust = trim(p.af, p.rho_kgm3, 25.0, 0.0)
-    st = _initial_state((0.0, a, 0.0, 25.0, 0.0, 1000.0), de, thrust)
-    par, flt, wnd = constants(p, 0.01), fault_vector(NOMINAL), _vector((0.0,) * 6)
-    _observe(st, par, wnd, de)
-    _advance(st, par, flt, wnd, de, thrust / p.af.thrust_max_n)
-    _step(st, par, flt, wnd, de, thrust / p.af.thrust_max_n)
