@@ -333,6 +333,14 @@ def _step(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
     return _observe(st, par, wnd, elevator_cmd_rad)
 
 
+@kernel
+def _advance_steps(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd, n):
+    """`_advance` n times with the same command and wind (one compiled call for the
+    runner's sub-steps of a control period in which nothing else changes)."""
+    for _ in range(n):
+        _advance(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd)
+
+
 # the argument types of `_step` and `_advance` as the plant passes them (ST, PAR, FLT, WND as
 # C-contiguous float64 vectors, `_vector`; the two commands as floats): the signature of
 # their direct entry points (fdm.jit.entry_point), called once per plant step
@@ -497,11 +505,12 @@ class IdealPlant:
         call; Python kernels with FTCBED_JIT=0: the functions themselves)."""
         self._step_k = _jit.entry_point(_step, _STEP_SIGNATURE)
         self._advance_k = _jit.entry_point(_advance, _STEP_SIGNATURE)
+        self._advance_n_k = _jit.entry_point(_advance_steps, _STEP_SIGNATURE[:-1] + ", int64)")
 
     def __getstate__(self) -> dict:
         """Pickled without the compiled entry points (found again by __setstate__)."""
         state = dict(self.__dict__)
-        del state["_step_k"], state["_advance_k"]
+        del state["_step_k"], state["_advance_k"], state["_advance_n_k"]
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -571,6 +580,13 @@ class IdealPlant:
             self._hold(wind)
         self._advance_k(self._st, self._par, self._flt, self._wnd, command.elevator_cmd_rad,
                         command.throttle_cmd)
+
+    def advance_steps(self, command: Command, wind: WindSample, n: int) -> None:
+        """Exactly n x `advance(command, wind)`, in one compiled call."""
+        if wind is not self._wind:
+            self._hold(wind)
+        self._advance_n_k(self._st, self._par, self._flt, self._wnd, command.elevator_cmd_rad,
+                          command.throttle_cmd, n)
 
     # -- the state, read (and written) as before the kernels ------------------------
     @property

@@ -540,6 +540,14 @@ class JSBSimPlant:
         self._run()
         self._k += 1
 
+    def advance_steps(self, command: Command, wind: WindSample, n: int) -> None:
+        """Exactly n x `advance(command, wind)` (the inputs written once, then n run()s)."""
+        self.advance(command, wind)
+        run = self._run
+        for _ in range(n - 1):
+            run()
+        self._k += n - 1
+
     # ------------------------------------------------------------------ internals
     def _wind_ned_fps(self) -> tuple[float, float, float]:
         gn, ge, gd = self._wind_get

@@ -11,7 +11,9 @@ controller.update(t, measured (or the truth without sensors), reference) -> one 
 row (the columns declared in ftcbed.record.COLUMNS, plus MEASURED_COLUMNS of the sensed
 signals; the envelope and the metrics read the truth) -> sinks -> envelope check; then
 steps_per_control plant steps, each with the fault state and the wind sample of its own
-start time (exact grid times (k m + j) / sim_rate_hz, the same for every plant rate).
+start time (exact grid times (k m + j) / sim_rate_hz, the same for every plant rate); in a
+tick where neither changes, a plant's optional `advance_steps(cmd, wind, m - 1)` flies the
+sub-steps in one call (the same numbers as m - 1 `advance` calls).
 The flight ends early with an `ExitStatus` when the state leaves the `Envelope`, the law
 raises an arithmetic error or returns a non-finite command (diverged), or raises anything
 else (controller_error, with meta.error saying what and where); what was recorded is kept. A
@@ -283,6 +285,9 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     steady = steady() if steady is not None else None
     sample_wind = wind_field.sample
     advance, step = plant.advance, plant.step
+    # optional: advance_steps(command, wind, n) == n x advance(command, wind), for the
+    # sub-steps of a tick in which neither the fault nor the wind changes
+    advance_steps = getattr(plant, "advance_steps", None)
     n_changes = len(change_times)
     next_change_t = change_times[0] if n_changes else math.inf
     # a reference that says how long its value holds (ftcbed.reference.ReferenceSignal) is
@@ -347,6 +352,11 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                 varying and any(lo <= t_last and base / rate < hi for lo, hi in varying))
             if not per_step:
                 wind = steady
+                if advance_steps is not None:    # a quiet tick: its sub-steps in one call
+                    if m1:
+                        advance_steps(cmd, wind, m1)
+                    obs = step(cmd, wind)
+                    continue
             for j in substeps:
                 if per_step:
                     tp = (base + j) / rate

@@ -18,7 +18,8 @@ plant: the protocol (name, dt_s, reset, apply_faults, step, advance, trim_comman
   |gamma| below 0.5 rad, trim throttle in [0, 1], trim elevator within +-1 rad; holding the trim
   command for 1 s keeps gamma within 1 deg of the request); reset determinism (two resets
   with the same seed, the same commands: bit-identical observations); advance == step (m - 1
-  advance() then step() equals m step() calls, bit for bit).
+  advance() then step() equals m step() calls, bit for bit); advance_steps (optional:
+  n sub-steps in one call) == n advance() calls, bit for bit.
 """
 from __future__ import annotations
 
@@ -205,10 +206,20 @@ def plant_problems(plant, initial=None, *, seed: int = 0, steps_per_control: int
                 out.append(_obs_values(plant.step(trim, CALM)))
         return out
 
+    def fly_batched():
+        plant.reset(ic, seed)
+        out = []
+        for _ in range(n // m):
+            plant.advance_steps(trim, CALM, m - 1)
+            out.append(_obs_values(plant.step(trim, CALM)))
+        return out
+
+    batched = callable(getattr(plant, "advance_steps", None))
     try:
         a = fly(False)
         b = fly(False)
         c = fly(True)
+        d = fly_batched() if batched else None
     except Exception as e:
         bad.append(f"stepping raised {type(e).__name__}: {e}")
         return bad
@@ -216,6 +227,9 @@ def plant_problems(plant, initial=None, *, seed: int = 0, steps_per_control: int
         bad.append("reset determinism: the same seed and commands gave different observations")
     if [a[i] for i in range(m - 1, n, m)] != c:
         bad.append(f"advance == step: {m - 1} advance() + step() differ from {m} step() calls")
+    if batched and d != c:
+        bad.append(f"advance_steps == advance: advance_steps(..., {m - 1}) + step() differ from "
+                   f"{m - 1} advance() + step()")
     g_end = a[-1]["gamma_rad"]
     if _finite(g_end) and abs(g_end - ic.gamma_rad) > math.radians(1.0):
         bad.append(f"trim: holding the trim command for {n * dt:g} s moves gamma by "

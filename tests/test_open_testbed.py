@@ -143,7 +143,7 @@ def test_one_loop_in_the_product():
                 continue
             for node in ast.walk(ast.parse(f.read_text())):
                 if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and \
-                        node.func.attr in ("step", "advance") and \
+                        node.func.attr in ("step", "advance", "advance_steps") and \
                         "plant" in ast.unparse(node.func.value):
                     offenders.append(f"{rel}:{node.lineno}")
     assert not offenders, offenders
@@ -406,6 +406,16 @@ class _Noisy(_AdvanceSkips):
         return o
 
 
+class _StepsShort(_Noisy):
+    """advance_steps(c, w, n) takes one sub-step too few."""
+
+    def reset(self, ic, seed):
+        return self.p.reset(ic, seed)
+
+    def advance_steps(self, c, w, n):
+        self.p.advance_steps(c, w, n - 1)
+
+
 class _Knots(_Noisy):
     """reports airspeed in knots."""
 
@@ -422,6 +432,7 @@ class _NaNPlant(_Noisy):
 @pytest.mark.parametrize("plant, finding", [
     (_AdvanceSkips(), "advance == step"), (_Noisy(), "reset determinism"),
     (_Knots(), "units at trim: airspeed"), (_NaNPlant(), "non-finite observation"),
+    (_StepsShort(), "advance_steps == advance"),
 ])
 def test_checker_catches_each_plant_defect(plant, finding):
     assert plant_problems(_ideal()) == []

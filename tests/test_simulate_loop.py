@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import math
 import random
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from controller.base import NO_DIAGNOSTICS
@@ -24,6 +26,8 @@ from fdm.plant import Command, InitialCondition, Observation
 from fdm.wind import CalmWind
 from ftcbed.reference import ReferenceProfile, ReferenceSegment, ReferenceSignal
 from ftcbed.simulate import Envelope, ExitStatus, simulate
+
+ROOT = Path(__file__).resolve().parent.parent
 
 OBS = Observation(t_s=0.0, gamma_rad=0.0, alpha_rad=0.05, q_rad_s=0.0, theta_rad=0.05,
                   airspeed_mps=25.0, altitude_m=1000.0, north_m=0.0, rho_kgm3=1.1,
@@ -196,3 +200,34 @@ def test_envelope_statuses():
     free = Envelope(rate_max_rad_s=math.inf, gamma_max_rad=math.inf, airspeed_max_mps=math.inf)
     assert free.check(_obs(q_rad_s=math.inf)) is ExitStatus.DIVERGED
     assert free.check(_obs(q_rad_s=1e300)) is None
+
+
+def test_quiet_ticks_go_through_advance_steps_and_give_the_same_record():
+    """A plant's optional advance_steps(command, wind, n) flies the sub-steps of a tick in
+    which neither the fault nor the wind changes; ticks that reach a fault change time use
+    advance() step by step. The record equals the one flown without advance_steps, bit for
+    bit (paper-calm on the ideal plant: a fault at 20 s, 10 plant steps per tick)."""
+    from fdm.ideal import IdealPlant
+    from ftcbed.assemble import assemble
+    from ftcbed.scenario import load_scenario
+
+    calls = {"steps": 0, "advance": 0}
+
+    class Counting(IdealPlant):
+        def advance(self, c, w):
+            calls["advance"] += 1
+            super().advance(c, w)
+
+        def advance_steps(self, c, w, n):
+            calls["steps"] += 1
+            super().advance_steps(c, w, n)
+
+    class Plain(IdealPlant):
+        advance_steps = None        # not offered: every sub-step through advance()
+
+    sc = load_scenario(ROOT / "scenarios" / "paper-calm.yaml", ("duration_s=22",))
+    a = assemble(sc, Counting(sim_rate_hz=sc.sim_rate_hz)).fly()
+    b = assemble(sc, Plain(sim_rate_hz=sc.sim_rate_hz)).fly()
+    assert calls["steps"] > 2000 and 0 < calls["advance"] < 100, calls
+    for col in a:
+        assert np.array_equal(a[col], b[col], equal_nan=True), col
