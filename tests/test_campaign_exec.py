@@ -64,7 +64,10 @@ def alive(pid: int) -> bool:
 
 
 def start(args, tmp_path):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    """The campaign CLI in a child process, its kernels as Python (FTCBED_JIT=0): the
+    signal tests need runs that are still flying when the signal comes, and their flight
+    times below are Python's (compiled, a 120-s flight is over in ~0.15 s)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT), FTCBED_JIT="0")
     return subprocess.Popen([sys.executable, "-m", "ftcbed.cli", "campaign"] + args,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             cwd=tmp_path)
@@ -156,9 +159,10 @@ def test_raising_run_is_recorded_and_the_campaign_goes_on(tmp_path, monkeypatch,
 
 
 def test_per_run_timeout(tmp_path):
-    """--timeout-s 0.2 on 30-s flights (about 3 s of wall time each here, 15 times the
-    limit): both runs are recorded as 'timeout' with the reason, exit 1."""
-    c = campaign(tmp_path, seeds="1-2", duration=30)
+    """--timeout-s 0.2 on 1200-s flights (about 1 s each with compiled kernels, 10 s as
+    Python: 5-50 times the limit): both runs are recorded as 'timeout' with the reason,
+    exit 1."""
+    c = campaign(tmp_path, seeds="1-2", duration=1200)
     out = tmp_path / "o"
     assert main(["campaign", str(c), "--out", str(out), "--jobs", "2", "--timeout-s", "0.2"]) == 1
     r = rows(out)

@@ -21,6 +21,10 @@ from ftcbed.record import Record
 
 ROOT = Path(__file__).resolve().parent.parent
 MINI = ROOT / "tests" / "data" / "mini.yaml"
+# the interrupted flights: an hour on the ideal plant with Python kernels (about 30 s of CPU
+# here, 10 times the few seconds before the signal; compiled it would be over in ~3 s)
+LONG_S = 3600.0
+SLOW_ENV = dict(os.environ, FTCBED_JIT="0")
 CALM = ROOT / "scenarios" / "paper-calm.yaml"
 
 
@@ -131,8 +135,10 @@ def test_a_folder_of_other_files_is_refused_before_flying(tmp_path, capsys):
 def test_signals_leave_the_outputs_of_what_flew_marked_partial(tmp_path, sig, code):
     """Before: SIGTERM had no handler (exit -15, nothing written); Ctrl-C wrote nothing."""
     out = tmp_path / "o"
+    # an hour of flight as Python kernels (~30 s here): still flying when the signal comes
     p = subprocess.Popen([sys.executable, "-m", "ftcbed.cli", "run", str(MINI), "--set",
-                          "duration_s=1200", "--out", str(out), "--no-figures", "--progress"],
+                          f"duration_s={LONG_S:g}", "--out", str(out), "--no-figures",
+                          "--progress"], env=SLOW_ENV,
                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     line = ""
@@ -148,7 +154,7 @@ def test_signals_leave_the_outputs_of_what_flew_marked_partial(tmp_path, sig, co
     assert f"interrupted ({name})" in err and "Traceback" not in err
     rec = Record.load(out / "record.npz")
     assert rec.meta.partial and rec.meta.interrupted_by == name
-    assert rec.meta.exit_status == "interrupted" and 0 < rec.meta.exit_time_s < 1200
+    assert rec.meta.exit_status == "interrupted" and 0 < rec.meta.exit_time_s < LONG_S
     assert np.all(np.isfinite(rec["gamma_rad"]))
     assert (out / "PARTIAL").read_text().startswith(f"This run was interrupted by {name}")
     assert json.loads((out / "metrics.json").read_text())["exit_status"] == "interrupted"
@@ -190,8 +196,9 @@ def test_ctrl_c_stops_a_compare_and_keeps_what_flew(tmp_path):
     """Before: the interrupted run ended, the next one flew its full length, exit 1."""
     out = tmp_path / "c"
     p = subprocess.Popen([sys.executable, "-m", "ftcbed.cli", "compare", str(MINI), "--plants",
-                          "ideal", "--controllers", "proposed,pid", "--set", "duration_s=1200",
-                          "--out", str(out), "--no-figures", "--progress"],
+                          "ideal", "--controllers", "proposed,pid", "--set",
+                          f"duration_s={LONG_S:g}", "--out", str(out), "--no-figures",
+                          "--progress"], env=SLOW_ENV,
                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and "t =" not in p.stderr.readline():
@@ -201,7 +208,7 @@ def test_ctrl_c_stops_a_compare_and_keeps_what_flew(tmp_path):
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
-    assert time.monotonic() - t0 < 60            # the second flight (1200 s) was not flown
+    assert time.monotonic() - t0 < 60            # the second flight (an hour) was not flown
     assert "interrupted (SIGINT) during ideal-proposed" in err
     assert Record.load(out / "ideal-proposed" / "record.npz").meta.partial
     assert not (out / "ideal-pid").exists()
