@@ -1,6 +1,6 @@
 """Benchmarks of issue 14, all ratios taken in one process and one run of this script.
 
-    .venv/bin/python bench/run_bench.py [--repeats N] [--json bench/results/latest.json]
+    .venv/bin/python bench/run_bench.py [--repeats N] [--json bench/results/local.json]
                                         [--long-s 3600] [--markdown]
 
 Costs are CPU seconds of this process (time.process_time), best of N repeats: on a shared
@@ -96,7 +96,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "latest.json"))
+    ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "local.json"),
+                    help="where to write the results (default bench/results/local.json, not "
+                         "tracked; latest.json is the run the README and docs/speed.md quote)")
     ap.add_argument("--long-s", type=float, default=3600.0)
     ap.add_argument("--markdown", action="store_true", help="also print the README table")
     args = ap.parse_args(argv)
@@ -120,7 +122,7 @@ def main(argv=None) -> int:
         res[key] = {"cpu_s": c, "wall_s": w, "realtime_factor": dur / c,
                     "realtime_factor_wall": dur / w, "exit": r.meta.exit_status,
                     "sim_rate_hz": s.sim_rate_hz, "control_rate_hz": s.control_rate_hz,
-                    "target_realtime_factor": 1000.0}
+                    "target_realtime_factor": 1000.0 if key == "ideal_100hz_fast" else None}
 
     # 2. JSBSim: bare, wrapper, closed loop
     for rate, ctrl in ((sc.sim_rate_hz, sc.control_rate_hz), (120.0, 120.0)):
@@ -276,8 +278,9 @@ def summary(r: dict) -> str:
     for key, label in (("ideal_1000hz", "ideal, 1 kHz plant"),
                        ("ideal_100hz_fast", "ideal, 100 Hz plant (fast mode)")):
         x = r[key]
+        target = "target >= 1000x; " if key == "ideal_100hz_fast" else ""
         L.append(f"{label}, paper-calm 40 s: {x['cpu_s']:.3f} s CPU = {x['realtime_factor']:.0f}x "
-                 f"real time (target >= 1000x; wall {x['wall_s']:.3f} s)")
+                 f"real time ({target}wall {x['wall_s']:.3f} s)")
     for rate in (1000, 120):
         x = r[f"jsbsim_{rate}hz"]
         L.append(f"JSBSim {rate} Hz plant / {x['control_rate_hz']:g} Hz control: closed loop "

@@ -27,7 +27,8 @@ asked): the one process-wide setting of this package, like Numba's own configura
 
 Import kernel modules only where kernels are built (a run), never from what `ftcbed
 validate` or `list` import. The compiled code is cached beside the source (`__pycache__`),
-so only the first run after an install or a change compiles (about 6 s).
+so only the first run after an install or a change compiles (7-12 s of CPU for ftcbed's
+kernels, measured on two machines).
 
 Hot calls (once per plant step or control tick) go through `entry_point(kernel, signature)`:
 the compiled function itself, without the Numba dispatcher's type check of every argument

@@ -186,7 +186,10 @@ class Plant(Protocol):
 
     def advance(self, command: Command, wind: WindSample) -> None:
         """Exactly `step` without building an Observation (bit-identical state): the
-        runner uses it for all but the last plant step of a control period."""
+        runner uses it for all but the last plant step of a control period. A plant may
+        also offer `advance_steps(command, wind, n)`, exactly n `advance` calls in one
+        (optional, not part of this protocol's checks: the runner looks for it, and
+        ftcbed.testing.check_plant holds it equal to advance)."""
 
     def trim_command(self) -> Command:
         """The trim elevator and throttle found by the last reset."""

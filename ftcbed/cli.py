@@ -544,10 +544,12 @@ def cmd_campaign(args) -> int:
     # the first run's wind field and every controller are built before anything flies
     from ftcbed.sweep import scenario_from_spec
     first = scenario_from_spec(camp.specs[0])
-    _prepare(first, camp.controllers, source=camp.source)
     jobs = args.jobs or os.cpu_count() or 1
     est = _check_cost(first, camp.source, args.force, runs=min(jobs, len(camp.specs)))
-    _plan_kernels(est, len(camp.specs))   # the local workers inherit the choice (fork)
+    # before any controller is built (building one loads the kernels); local workers
+    # inherit the choice (fork)
+    _plan_kernels(est, len(camp.specs))
+    _prepare(first, camp.controllers, source=camp.source)
     out = Path(_path_flag(args.out, "--out")) if args.out is not None \
         else Path("out") / Path(args.scenario).stem
     _check_out(out)

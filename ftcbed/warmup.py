@@ -37,7 +37,8 @@ def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
 def main() -> int:
     from fdm import jit
     s = warm_up()
-    print(f"ftcbed: kernels {jit.backend()}: loaded in {s:.1f} s CPU" if s else
+    print(f"ftcbed: kernels {jit.backend()}: compiled or loaded from the cache in {s:.1f} s CPU"
+          if s else
           f"ftcbed: kernels run as Python ({jit.backend()}): nothing to warm up")
     return 0
 

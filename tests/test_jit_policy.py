@@ -62,3 +62,21 @@ def test_a_run_compiles_only_when_it_flies_enough(tmp_path, duration_s, expected
     assert r.returncode == 0, r.stderr
     from ftcbed.record import Record
     assert Record.load(out / "record.npz").meta["versions"]["kernels"].split()[0] == expected
+
+
+@pytest.mark.slow
+def test_a_small_campaign_plans_before_it_builds_its_controllers(tmp_path):
+    """A one-run campaign (4 001 ticks) runs Python kernels: the plan comes before the
+    controllers are built (building one loads the kernels and makes the choice)."""
+    env = {k: v for k, v in os.environ.items() if k != "FTCBED_JIT"}
+    env["PYTHONPATH"] = str(ROOT)
+    out = tmp_path / "c"
+    r = subprocess.run([sys.executable, "-m", "ftcbed.cli", "campaign",
+                        str(ROOT / "scenarios" / "paper-calm.yaml"), "--plants", "ideal",
+                        "--seeds", "1", "--jobs", "1", "--out", str(out)],
+                       env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    from ftcbed.record import Record
+    records = sorted(out.rglob("record.npz"))
+    assert records, sorted(p.name for p in out.rglob("*"))
+    assert Record.load(records[0]).meta["versions"]["kernels"] == "python"
