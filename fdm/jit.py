@@ -136,9 +136,3 @@ def entry_point(fn, signature: str):
     fn.compile(signature)
     cres = fn.overloads.get(tuple(args))
     return getattr(cres, "entry_point", None) or fn
-
-
-def __getattr__(name):      # BACKEND, read when asked (the choice may not be made at import)
-    if name == "BACKEND":
-        return backend()
-    raise AttributeError(name)

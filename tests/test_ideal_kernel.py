@@ -78,7 +78,7 @@ for k, a in rec.items():
     if a.dtype.kind == "f":
         out["case15_" + k] = a
 np.savez(sys.argv[1], **out)
-print(jit.BACKEND)
+print(jit.backend())
 '''
 
 
