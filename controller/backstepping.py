@@ -73,7 +73,6 @@ class ObserverBackstepping:
         # C-contiguous float64 vectors (`reset`), the nine measurements floats
         self._tick = entry_point(kernels.backstepping_tick,
                                  "(float64[::1], float64[::1]" + ", float64" * 9 + ")")
-        self._diag_values = entry_point(kernels.tick_diagnostics, "(float64[::1],)")
         self._input = observer_input
         self._actuator = actuator if observer_input == "actuator_model" else None
         self.params = params
@@ -138,6 +137,7 @@ class ObserverBackstepping:
         gp[L.G_LAW] = self.law_code
         lg = self.law_gains()
         gp[L.G_LAW_GAINS:L.G_LAW_GAINS + len(lg)] = lg
+        self._tick_diag = None     # kernels.tick_diagnostics of the last tick (None: none yet)
         if self._compiled:
             self._gp, self._st = gp, st
         else:   # Python floats for the Python kernels: faster, and Python's float errors
@@ -145,10 +145,10 @@ class ObserverBackstepping:
 
     @property
     def diagnostics(self) -> Diagnostics:
-        """Built from the state array when asked (NaN before the first update)."""
-        started, x1c, x1c_dot, dh, ph, z, y, x2d, x3d = self._diag_values(self._st)
-        if started == 0.0:
+        """Built when asked from what the last tick returned (NaN before the first update)."""
+        if self._tick_diag is None:
             return _NO_DIAG
+        _, x1c, x1c_dot, dh, ph, z, y, x2d, x3d = self._tick_diag
         if not self._use_observer:
             dh = ph = _NAN3
         # every field positional, with its own `extra` (controller.base.new_diagnostics)
@@ -156,7 +156,8 @@ class ObserverBackstepping:
 
     def update(self, t_s: float, observation: Observation, reference: Reference) -> Command:
         o = observation
-        u0, thr = self._tick(self._st, self._gp, o.gamma_rad, o.alpha_rad, o.q_rad_s,
-                             o.airspeed_mps, o.rho_kgm3, o.elevator_rad, o.throttle,
-                             reference.gamma_cmd_rad, reference.airspeed_cmd_mps)
+        u0, thr, self._tick_diag = self._tick(
+            self._st, self._gp, o.gamma_rad, o.alpha_rad, o.q_rad_s, o.airspeed_mps,
+            o.rho_kgm3, o.elevator_rad, o.throttle, reference.gamma_cmd_rad,
+            reference.airspeed_cmd_mps)
         return new_command(u0, thr)       # Command(elevator_cmd_rad=u0, throttle_cmd=thr)

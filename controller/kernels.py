@@ -388,7 +388,8 @@ def backstepping_tick(st, gp, x1, x2, x3, v, rho, elevator_rad, throttle,
     controller/backstepping.py's docstring). st: the state array (updated in place), gp:
     the gains array. x1, x2, x3 = gamma, alpha, q (rad, rad, rad/s); v airspeed (m/s); rho
     (kg/m^3); elevator_rad, throttle: the observed surface and throttle. Returns
-    (elevator command rad, throttle command in [0, 1])."""
+    (elevator command rad, throttle command in [0, 1], `tick_diagnostics(st)` of this tick:
+    the internals come back with the command, no second call)."""
     dt = gp[L.G_DT]
     started = st[L.S_STARTED] != 0.0
     mode = gp[L.G_INPUT]
@@ -454,7 +455,7 @@ def backstepping_tick(st, gp, x1, x2, x3, v, rho, elevator_rad, throttle,
     st[L.S_X1C], st[L.S_X1C_DOT] = x1c, x1c_dot
     st[L.S_Z], st[L.S_Z + 1], st[L.S_Z + 2] = z1, z2, z3
     st[L.S_X2D], st[L.S_X3D] = x2d, x3d
-    return u0, thr
+    return u0, thr, tick_diagnostics(st)
 
 
 @kernel

@@ -26,9 +26,15 @@ The choice is made once per process, when the first kernel is defined (or `enabl
 asked): the one process-wide setting of this package, like Numba's own configuration.
 
 Import kernel modules only where kernels are built (a run), never from what `ftcbed
-validate` or `list` import. The compiled code is cached beside the source (`__pycache__`),
-so only the first run after an install or a change compiles (7-12 s of CPU for ftcbed's
+validate` or `list` import. The compiled code is cached (`cache_dir`: ~/.cache/ftcbed/numba/
+<fingerprint>), so only the first run after an install or a change compiles (7-12 s of CPU for ftcbed's
 kernels, measured on two machines).
+
+Numba's cache knows a kernel's own file, not the files of the kernels it calls: a change to
+fdm/paper_model.py alone would leave the JSBSim observation kernel (fdm/jsbsim_kernel.py,
+which calls it) compiled with the old formulas. So the cache lives in a folder named after a
+fingerprint of every kernel source (`cache_dir`): any change to fdm/ or controller/ (an
+edit, an upgrade) starts a fresh cache, and the old one is never read again.
 
 Hot calls (once per plant step or control tick) go through `entry_point(kernel, signature)`:
 the compiled function itself, without the Numba dispatcher's type check of every argument
@@ -36,7 +42,11 @@ on every call (0.25-1 us per call, more than some kernels take to run).
 """
 from __future__ import annotations
 
+import hashlib
 import os
+import sys
+import tempfile
+from pathlib import Path
 
 MODES = ("auto", "1", "0")
 #: with FTCBED_JIT=auto, a command flying fewer control ticks than this runs Python kernels
@@ -87,8 +97,49 @@ def _decide() -> bool:
                 raise ImportError("FTCBED_JIT=1 but Numba is not installed") from None
             numba = None
         _SWITCH.numba = numba
+    if _SWITCH.numba is not None:
+        # before any kernel is defined: the cache folder of this source fingerprint
+        _SWITCH.numba.config.CACHE_DIR = cache_dir(_SWITCH.numba.__version__)
     _SWITCH.compiled = _SWITCH.numba is not None
     return _SWITCH.compiled
+
+
+#: the packages whose sources the kernels are compiled from (their fingerprint names the cache)
+KERNEL_PACKAGES = ("fdm", "controller")
+
+
+def fingerprint(folders, numba_version: str) -> str:
+    """16 hex digits of SHA-256 over the .py files of `folders` (relative name and bytes,
+    sorted), the Numba version and Python's: what the compiled kernels were made from."""
+    h = hashlib.sha256(f"numba {numba_version}; python {sys.version}".encode())
+    for folder in folders:
+        folder = Path(folder)
+        for f in sorted(folder.glob("*.py")):
+            h.update(f"\0{folder.name}/{f.name}\0".encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir(numba_version: str) -> str:
+    """The folder Numba caches the compiled kernels in: <base>/<fingerprint>, base
+    NUMBA_CACHE_DIR if set, else ~/.cache/ftcbed/numba (XDG_CACHE_HOME respected), else (not
+    writable) a per-user folder in the temporary directory."""
+    root = Path(__file__).resolve().parent.parent
+    fp = fingerprint([root / p for p in KERNEL_PACKAGES], numba_version)
+    bases = [os.environ.get("NUMBA_CACHE_DIR"),
+             Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftcbed" / "numba",
+             Path(tempfile.gettempdir()) / f"ftcbed-numba-{os.getuid()}"]
+    for base in bases:
+        if not base:
+            continue
+        d = Path(base) / fp
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            if os.access(d, os.W_OK):
+                return str(d)
+        except OSError:
+            continue
+    return str(Path(tempfile.mkdtemp(prefix="ftcbed-numba-")) / fp)
 
 
 def enabled() -> bool:

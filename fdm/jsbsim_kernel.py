@@ -15,6 +15,7 @@ import math
 from fdm import paper_model
 from fdm.airframe import FT_M, LBF_N, SLUGFT3_KGM3
 from fdm.jit import kernel
+from fdm.jsbsim_direct import read_nodes
 
 _terms = kernel(paper_model.terms)
 _disturbances = kernel(paper_model.disturbances)
@@ -106,3 +107,25 @@ def observation_fields(raw, wind_prev_fps, site, model, u0_rad, k):
               (fbx * fs, fby * fs, fbz * fs), math.degrees(lat), math.degrees(lon),
               (wn * FT_M, we * FT_M, wdn * FT_M), thrust, wow > 0.0)
     return fields, gamma_dot, alpha_dot
+
+
+@kernel
+def observe(raw, wind_prev_fps, site, model, u0_rad, k):
+    """`observation_fields`, and what the plant keeps of the raw values: (fields,
+    gamma_dot_rad_s, alpha_dot_rad_s, extras, wind_fps). extras: the raw values behind the
+    Observation's `extra` (_OBSERVED[36:44], then qdot); wind_fps: JSBSim's total wind (N, E,
+    D) now, ft/s (the next step's wind_prev_fps). raw: a 44-tuple or a float64 vector."""
+    fields, gamma_dot, alpha_dot = observation_fields(raw, wind_prev_fps, site, model, u0_rad, k)
+    extras = (raw[36], raw[37], raw[38], raw[39], raw[40], raw[41], raw[42], raw[43], raw[23])
+    return fields, gamma_dot, alpha_dot, extras, (raw[20], raw[21], raw[22])
+
+
+if read_nodes is not None:
+    @kernel
+    def observe_nodes(getter, nodes, buf, wind_prev_fps, site, model, u0_rad, k):
+        """`observe` of the 44 property nodes read here, into buf (float64[44]), by
+        fdm.jsbsim_direct.read_nodes (compiled kernels only)."""
+        read_nodes(getter, nodes, buf)
+        return observe(buf, wind_prev_fps, site, model, u0_rad, k)
+else:
+    observe_nodes = None

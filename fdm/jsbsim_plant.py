@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 
 import jsbsim
+import numpy as np
 
 from fdm.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
@@ -186,6 +187,16 @@ _OBSERVED: tuple[str, ...] = (
     "q_aero", "turb_p", "turb_q", "turb_r")
 
 
+def _raw_reader(getters):
+    """read() -> the tuple (g0(), g1(), ...) of the bound getters, in order: one generated
+    tuple display (the calls inlined: no list, no loop; ~20 % cheaper than a comprehension)."""
+    env = {f"g{i}": g for i, g in enumerate(getters)}
+    src = ("def read():\n    return (" + ", ".join(f"g{i}()" for i in range(len(getters)))
+           + ",)\n")
+    exec(src, env)   # noqa: S102 (generated from the getters' count only)
+    return env["read"]
+
+
 class JSBSimPlant:
     """JSBSim-in-the-loop plant (see the module docstring).
 
@@ -222,15 +233,9 @@ class JSBSimPlant:
                 self.af = None     # identified at the trim point, in reset()
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
-        # the observation's arithmetic, compiled (imports Numba: only when a plant is built)
-        # called directly (fdm.jit.entry_point: no dispatch on each call) with the argument
-        # types `_observe` passes: 44 raw floats, the wind before (3), site (7), model (11),
-        # u0 and the step count as floats (`_start` makes site and model floats)
-        from fdm.jit import entry_point
-        from fdm.jsbsim_kernel import observation_fields
-        self._observation_fields = entry_point(
-            observation_fields, "(UniTuple(float64, 44), UniTuple(float64, 3), "
-            "UniTuple(float64, 7), UniTuple(float64, 11), float64, float64)")
+        # the observation's arithmetic, compiled (imports Numba: only when a plant is built),
+        # called through fdm.jit.entry_point (no dispatch on each call); see `_observe`
+        self._observers: dict = {}
         self._build()          # validates every property name now
         self._fresh = True     # the exec has not been used yet
         self._trim: Command | None = None
@@ -281,6 +286,16 @@ class JSBSimPlant:
         self._set = {k: n.set_double_value for k, n in nodes.items()}
         self._run = self.fdm.run
         self._obs_get = tuple(self._get[k] for k in _OBSERVED)
+        self._read_raw = _raw_reader(self._obs_get)
+        # compiled kernels read the observed nodes themselves where that checks out
+        # (fdm/jsbsim_direct.py; None: through the bindings' getters, the same values)
+        from fdm.jsbsim_direct import direct_reads
+        observed = [nodes[k] for k in _OBSERVED]
+        self._observed_nodes = observed
+        self._reads = direct_reads(observed, lambda path: pm.get_node(path, False))
+        if self._reads is not None:
+            self._direct_args = (np.uintp(self._reads[0]), self._reads[1],
+                                 np.empty(len(observed)))
         self._wind_get = tuple(self._get[k] for k in ("wind_n", "wind_e", "wind_d"))
         s = self._set
         self._set_cmd = (s["elevator_cmd_in"], s["throttle_cmd"])
@@ -458,6 +473,11 @@ class JSBSimPlant:
                                         af.chord_m, af.Cmalpha, af.Cm0, af.Cmq, af.Cmde,
                                         af.iyy_kgm2, G0_MPS2)))
         self._wind_prev = self._wind_ned_fps()
+        if self._reads is not None:
+            # the direct reads checked again on the trimmed state's values (else: getters)
+            from fdm.jsbsim_direct import agrees
+            if not agrees(self._reads, self._observed_nodes):
+                self._reads = None
         self._last_cmd = self._last_wind = None  # write every input on the first step
         self._last_u0 = self._trim.elevator_cmd_rad
         self._k_observed = -1
@@ -553,31 +573,59 @@ class JSBSimPlant:
         gn, ge, gd = self._wind_get
         return (gn(), ge(), gd())
 
+    @property
+    def reads(self) -> str:
+        """How the observed properties are read: "direct" (the compiled kernel calls
+        JSBSim's getter itself, fdm/jsbsim_direct.py) or "bindings" (Python getters)."""
+        return "bindings" if self._reads is None else "direct"
+
+    def _observer(self, direct: bool):
+        """The compiled entry point of the observation kernel for one way of reading
+        (fdm.jit.entry_point, made on first use): the nodes' addresses and a buffer, or the
+        44 raw floats; then the wind before (3), site (7), model (11), u0 and the step count
+        as floats (`_start` makes site and model floats)."""
+        fn = self._observers.get(direct)
+        if fn is None:
+            from fdm.jit import entry_point
+            from fdm import jsbsim_kernel as jk
+            tail = ("UniTuple(float64, 3), UniTuple(float64, 7), UniTuple(float64, 11), "
+                    "float64, float64)")
+            fn = (entry_point(jk.observe_nodes, "(uintp, Array(uintp, 1, 'C'), float64[::1], "
+                              + tail) if direct else
+                  entry_point(jk.observe, "(UniTuple(float64, 44), " + tail))
+            self._observers[direct] = fn
+        return fn
+
     def _observe(self, u0: float) -> Observation:
         """Observation at the current JSBSim state, with d_true (see docs/aircraft.md).
 
         d_i = x_i' - f_i - g_i x_{i+1} with the paper's f_i, g_i from the Airframe numbers,
         JSBSim's density rho, true airspeed V, thrust T and standard g0, and u0 the applied
         elevator COMMAND (before the fault and the actuator). The arithmetic (gamma', alpha',
-        d_true, distances) is the kernel fdm.jsbsim_kernel.observation_fields.
+        d_true, distances) is the kernel fdm.jsbsim_kernel.observe, on the _OBSERVED values
+        read by the kernel itself (`reads` "direct") or by the bindings' getters.
         """
-        raw = tuple([f() for f in self._obs_get])
         k = self._k
-        fields, gamma_dot, alpha_dot = self._observation_fields(
-            raw, self._wind_prev, self._site, self._model, u0, float(k))
-        self._wind_prev = raw[20:23]     # JSBSim's total wind (N, E, D), ft/s, now
+        if self._reads is not None:
+            out = self._observer(True)(*self._direct_args, self._wind_prev, self._site,
+                                       self._model, u0, float(k))
+        else:
+            out = self._observer(False)(self._read_raw(), self._wind_prev, self._site,
+                                        self._model, u0, float(k))
+        fields, gamma_dot, alpha_dot, ex, self._wind_prev = out
         self._k_observed = k
-        # raw[i] is _OBSERVED[i] (tests/test_jsbsim_kernel.py checks each against its property)
+        # ex: _OBSERVED[36:44], then qdot (tests/test_jsbsim_kernel.py checks each key against
+        # its property)
         return new_observation(*fields, {
-            "elevator_cmd_rad": raw[36],
-            "elevator_faulted_cmd_rad": raw[37],
-            "aileron_rad": raw[38],
-            "rudder_rad": raw[39],
-            "q_aero_rad_s": raw[40],
-            "turb_p_rad_s": raw[41],
-            "turb_q_rad_s": raw[42],
-            "turb_r_rad_s": raw[43],
+            "elevator_cmd_rad": ex[0],
+            "elevator_faulted_cmd_rad": ex[1],
+            "aileron_rad": ex[2],
+            "rudder_rad": ex[3],
+            "q_aero_rad_s": ex[4],
+            "turb_p_rad_s": ex[5],
+            "turb_q_rad_s": ex[6],
+            "turb_r_rad_s": ex[7],
             "gamma_dot_rad_s": gamma_dot,
             "alpha_dot_rad_s": alpha_dot,
-            "q_dot_rad_s2": raw[23],
+            "q_dot_rad_s2": ex[8],
         })

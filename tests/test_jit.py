@@ -301,7 +301,7 @@ def _recording(entry, dispatcher, seen):
     return call
 
 
-@pytest.mark.parametrize("plant_name", ["ideal", "jsbsim"])
+@pytest.mark.parametrize("plant_name", ["ideal", "jsbsim", "jsbsim-bindings"])
 def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
     """The signatures given to fdm.jit.entry_point are the types the dispatcher would find
     for what the plant and the controller really pass (a short closed-loop flight, faults
@@ -313,19 +313,31 @@ def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
     from ftcbed.scenario import load_scenario
     sc = load_scenario(ROOT / "scenarios" / "paper-case15.yaml",
                        ("sim_rate_hz=200", "control_rate_hz=100"))
-    flight = assemble(sc, plant_name)
+    flight = assemble(sc, plant_name.split("-")[0])
     plant, ctrl = flight.plant, flight.controller
     hot = [(ctrl, "_tick", kernels.backstepping_tick)]
-    hot += ([(plant, "_step_k", ideal._step), (plant, "_advance_k", ideal._advance)]
-            if plant_name == "ideal" else
-            [(plant, "_observation_fields", jsbsim_kernel.observation_fields)])
+    if plant_name == "ideal":
+        hot += [(plant, "_step_k", ideal._step), (plant, "_advance_k", ideal._advance)]
+    else:
+        # the kernel reads the nodes itself (fdm/jsbsim_direct.py), or the getters read them
+        direct = plant_name == "jsbsim"
+        assert plant.reads == "direct"
+        if not direct:
+            plant._reads = None
+        plant._observer(direct)          # made on first use: make it now, to wrap it
+        hot += [(plant._observers, direct,
+                 jsbsim_kernel.observe_nodes if direct else jsbsim_kernel.observe)]
     seen = {}
     for obj, attr, dispatcher in hot:
-        entry = getattr(obj, attr)
+        entry = obj[attr] if isinstance(obj, dict) else getattr(obj, attr)
         assert entry is not dispatcher and type(entry).__name__ == "builtin_function_or_method"
         (sig,) = [s for s, cres in dispatcher.overloads.items() if cres.entry_point is entry]
         seen[attr] = set()
-        setattr(obj, attr, _recording(entry, dispatcher, seen[attr]))
+        wrapped = _recording(entry, dispatcher, seen[attr])
+        if isinstance(obj, dict):
+            obj[attr] = wrapped
+        else:
+            setattr(obj, attr, wrapped)
         seen[attr, "sig"] = sig
     rec = flight.fly()
     assert rec.meta.exit_status == "completed" and len(rec.arrays["t_s"]) > 1000

@@ -80,3 +80,59 @@ def test_a_small_campaign_plans_before_it_builds_its_controllers(tmp_path):
     records = sorted(out.rglob("record.npz"))
     assert records, sorted(p.name for p in out.rglob("*"))
     assert Record.load(records[0]).meta["versions"]["kernels"] == "python"
+
+
+# ----------------------------------------------------------------- the cache's folder
+def _tree(root: Path, files: dict) -> list[Path]:
+    for rel, text in files.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text(text)
+    return [root / "fdm", root / "controller"]
+
+
+def test_the_cache_folder_follows_every_kernel_source(tmp_path):
+    """The fingerprint naming the cache changes with any kernel source (a callee's file
+    too: Numba's own cache would keep a caller compiled with the old callee), with a file
+    moved between the packages and with Numba's version; not with anything else."""
+    from fdm.jit import fingerprint
+    base = {"fdm/a.py": "x = 1\n", "fdm/b.py": "y = 2\n", "controller/c.py": "z = 3\n"}
+    fp = fingerprint(_tree(tmp_path / "t0", base), "0.68.1")
+    assert fp == fingerprint(_tree(tmp_path / "t1", base), "0.68.1")   # same sources
+    assert len(fp) == 16 and int(fp, 16) >= 0
+    for change in ({"fdm/b.py": "y = 3\n"}, {"controller/c.py": "z = 3 \n"},
+                   {"fdm/new.py": ""}):
+        assert fingerprint(_tree(tmp_path / f"t{len(change)}{hash(str(change))}",
+                                 {**base, **change}), "0.68.1") != fp, change
+    moved = {"fdm/a.py": "x = 1\n", "controller/b.py": "y = 2\n", "controller/c.py": "z = 3\n"}
+    assert fingerprint(_tree(tmp_path / "t2", moved), "0.68.1") != fp
+    assert fingerprint(_tree(tmp_path / "t1", base), "0.69.0") != fp
+    (tmp_path / "t1" / "fdm" / "notes.txt").write_text("not a source")
+    assert fingerprint([tmp_path / "t1" / "fdm", tmp_path / "t1" / "controller"],
+                       "0.68.1") == fp
+
+
+def test_a_compiling_process_caches_in_its_fingerprint_folder(tmp_path):
+    """NUMBA_CACHE_DIR is the base when set; the process's Numba caches in
+    <base>/<fingerprint of fdm/ and controller/>; an unwritable base is skipped."""
+    code = ("from fdm import jit; jit.enabled(); import numba; from pathlib import Path; "
+            "print(numba.config.CACHE_DIR); "
+            "print(jit.fingerprint([Path('fdm'), Path('controller')], numba.__version__))")
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    for base, want_base in ((tmp_path / "nc", tmp_path / "nc"), (ro / "sub", None)):
+        if want_base is None:
+            ro.chmod(0o500)
+        env = {**os.environ, "FTCBED_JIT": "1", "NUMBA_CACHE_DIR": str(base),
+               "PYTHONPATH": str(ROOT)}
+        try:
+            out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env,
+                                 capture_output=True, text=True, timeout=120)
+        finally:
+            ro.chmod(0o700)
+        assert out.returncode == 0, out.stderr
+        used, fp = out.stdout.split()
+        assert Path(used).name == fp and Path(used).is_dir()
+        if want_base is not None:
+            assert Path(used).parent == want_base
+        elif os.geteuid() != 0:       # root writes anywhere: nothing to skip
+            assert not Path(used).is_relative_to(ro)
