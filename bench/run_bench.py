@@ -12,9 +12,12 @@ Wall times are reported next to them. The load average is printed at the start a
    after assemble) and the real-time factor, at the scenario's 1 kHz plant rate and in the
    fast mode `sim_rate_hz=100` (its accuracy: bench/ideal_rate_accuracy.py, docs/speed.md).
 2. JSBSim (the three interleaved, best of N each): bare JSBSim (load + trim, then only
-   FGFDMExec.run() for the same duration and rate), the plant wrapper alone (JSBSimPlant.step with the trim command, calm air) and the
-   closed-loop paper-calm run (controller, wind sampling, fault schedule, recording): the
-   ratios closed/bare and wrapper/bare, at 1 kHz / 100 Hz and at 120 Hz / 120 Hz.
+   FGFDMExec.run() for the same duration and rate), the plant wrapper alone (JSBSimPlant.step
+   with the trim command, calm air) and the closed-loop paper-calm run (Flight.fly:
+   controller, wind sampling, fault schedule, recording, the record built), all three timed
+   from the trimmed aircraft (the closed loop's reset and trim, a fixed cost per flight, is
+   subtracted and reported): the ratios closed/bare and wrapper/bare, at 1 kHz / 100 Hz and
+   at 120 Hz / 120 Hz.
 3. Per-call costs: controller update, wind sample (turbulence + gust field), .tlog message;
    the flight loop alone (bench/bench_loop.py: stub plant and law; per control tick and per
    further plant step, with paper-calm's step faults and with a varying fault).
@@ -71,13 +74,29 @@ class Timed:
         self.value, self.cpu_s, self.wall_s = value, cpu_s, wall_s
 
 
-def fly_timed(scenario, plant):
-    """Assemble, then time only Flight.fly (the loop, the plant's reset/trim, the record)."""
+def fly_timed(scenario, plant, without_trim: bool = False):
+    """Assemble, then time only Flight.fly (the loop, the plant's reset/trim, the record).
+    without_trim: minus the plant's reset (its trim), as bare_run and plant_run time their
+    run() loops from a trimmed aircraft; the reset's own CPU s is the result's `reset_cpu_s`."""
     from ftcbed.assemble import assemble
     flight = assemble(scenario, plant)
+    reset, spent = flight.plant.reset, [0.0, 0.0]
+
+    def timed_reset(*a, **k):
+        c, w = time.process_time(), time.perf_counter()
+        out = reset(*a, **k)
+        spent[0] += time.process_time() - c
+        spent[1] += time.perf_counter() - w
+        return out
+    flight.plant.reset = timed_reset
     c0, w0 = time.process_time(), time.perf_counter()
     rec = flight.fly()
-    return Timed(rec, time.process_time() - c0, time.perf_counter() - w0)
+    c, w = time.process_time() - c0, time.perf_counter() - w0
+    if without_trim:
+        c, w = c - spent[0], w - spent[1]
+    t = Timed(rec, c, w)
+    t.reset_cpu_s = spent[0]
+    return t
 
 
 def child(args, timeout=3600):
@@ -129,18 +148,19 @@ def main(argv=None) -> int:
         s = load_scenario(SCEN, (f"sim_rate_hz={rate}", f"control_rate_hz={ctrl}"))
         # interleaved (bare, wrapper, closed loop) n times, so that all three see the same
         # spells of load; the best of each
-        bc = bw = pc = pw = cc = cw = float("inf")
+        bc = bw = pc = pw = cc = cw = tc = float("inf")
         for _ in range(n):
             c, w = bare_run(dur, rate)
             bc, bw = min(bc, c), min(bw, w)
             c, w = plant_run(dur, rate, ctrl)
             pc, pw = min(pc, c), min(pw, w)
-            t = fly_timed(s, "jsbsim")
+            t = fly_timed(s, "jsbsim", without_trim=True)
             cc, cw, rr = min(cc, t.cpu_s), min(cw, t.wall_s), t.value
+            tc = min(tc, t.reset_cpu_s)
         res[f"jsbsim_{int(rate)}hz"] = {
             "sim_rate_hz": rate, "control_rate_hz": ctrl,
             "bare_cpu_s": bc, "bare_wall_s": bw, "plant_wrapper_cpu_s": pc,
-            "closed_loop_cpu_s": cc, "closed_loop_wall_s": cw,
+            "closed_loop_cpu_s": cc, "closed_loop_wall_s": cw, "trim_cpu_s": tc,
             "ratio": cc / bc, "ratio_wall": cw / bw, "wrapper_ratio": pc / bc,
             "target_ratio": 1.5 if rate == 1000.0 else 3.0,
             "bare_step_us": bc / (dur * rate) * 1e6,
@@ -288,7 +308,8 @@ def summary(r: dict) -> str:
                  f"{x['ratio']:.2f} (target <= {x['target_ratio']:g}; wall ratio "
                  f"{x['ratio_wall']:.2f}); wrapper alone {x['wrapper_ratio']:.2f}x bare; "
                  f"per step bare {x['bare_step_us']:.1f} us + wrapper {x['wrapper_step_us']:.1f} us, "
-                 f"per control tick {x['loop_tick_us']:.1f} us")
+                 f"per control tick {x['loop_tick_us']:.1f} us; trim excluded on both sides "
+                 f"(the closed loop's reset and trim: {x['trim_cpu_s'] * 1e3:.1f} ms)")
     p = r["per_call_us"]
     L.append(f"per call: controller update {p['controller_update']:.1f} us, wind sample "
              f"{p['wind_sample']:.2f} us, .tlog {p['tlog_message']:.2f} us/message "

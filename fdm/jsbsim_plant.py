@@ -478,6 +478,7 @@ class JSBSimPlant:
             from fdm.jsbsim_direct import agrees
             if not agrees(self._reads, self._observed_nodes):
                 self._reads = None
+        self._observe_fn = self._observer(self._reads is not None)
         self._last_cmd = self._last_wind = None  # write every input on the first step
         self._last_u0 = self._trim.elevator_cmd_rad
         self._k_observed = -1
@@ -607,11 +608,11 @@ class JSBSimPlant:
         """
         k = self._k
         if self._reads is not None:
-            out = self._observer(True)(*self._direct_args, self._wind_prev, self._site,
-                                       self._model, u0, float(k))
+            out = self._observe_fn(*self._direct_args, self._wind_prev, self._site, self._model,
+                                   u0, float(k))
         else:
-            out = self._observer(False)(self._read_raw(), self._wind_prev, self._site,
-                                        self._model, u0, float(k))
+            out = self._observe_fn(self._read_raw(), self._wind_prev, self._site, self._model,
+                                   u0, float(k))
         fields, gamma_dot, alpha_dot, ex, self._wind_prev = out
         self._k_observed = k
         # ex: _OBSERVED[36:44], then qdot (tests/test_jsbsim_kernel.py checks each key against
