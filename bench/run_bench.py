@@ -29,7 +29,9 @@ Wall times are reported next to them. The load average is printed at the start a
 5. Peak RSS of a 40 s and a long (--long-s, default 3600 s) paper-calm run with its outputs
    (figures off for the long one), each in a fresh process; the long one on the ideal
    plant in the fast mode (the record's size depends on the control rate, not the plant);
-   the CPU time of each run's outputs against its flight's.
+   the CPU time of each run's outputs against its flight's. Also a run of a tenth of the
+   long one with the same (compiled) kernels (FTCBED_JIT=1: Numba's ~100 MiB is not
+   a cost of the duration), to show the long run's memory is bounded: the difference.
 """
 from __future__ import annotations
 
@@ -99,11 +101,13 @@ def fly_timed(scenario, plant, without_trim: bool = False):
     return t
 
 
-def child(args, timeout=3600):
-    """Run a child process; (stdout, wall s, CPU s of the child)."""
+def child(args, timeout=3600, env=None):
+    """Run a child process (env: variables added to this one's); (stdout, wall s, CPU s
+    of the child)."""
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     w0 = time.perf_counter()
-    p = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+    p = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                       env=dict(os.environ, **env) if env else None)
     w = time.perf_counter() - w0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if p.returncode not in (0, 1):
@@ -186,19 +190,24 @@ def main(argv=None) -> int:
 
     # 5. peak memory, 40 s and long
     mem = {}
-    for label, over, extra in (
-            ("40s_jsbsim", (), []),
-            (f"{args.long_s:g}s_ideal_fast", (f"duration_s={args.long_s}", "sim_rate_hz=100"),
-             ["--plant", "ideal", "--no-figures"])):
+    long_label = f"{args.long_s:g}s_ideal_fast"
+    for label, over, extra, env in (
+            ("40s_jsbsim", (), [], None),
+            (f"{args.long_s / 10:g}s_ideal_fast", (f"duration_s={args.long_s / 10}",
+                                                   "sim_rate_hz=100"),
+             ["--plant", "ideal", "--no-figures"], {"FTCBED_JIT": "1"}),
+            (long_label, (f"duration_s={args.long_s}", "sim_rate_hz=100"),
+             ["--plant", "ideal", "--no-figures"], None)):
         cmd = [PY, str(ROOT / "bench" / "stages.py"), str(SCEN)] + extra
         for o in over:
             cmd += ["--set", o]
-        out, w, c = child(cmd)
+        out, w, c = child(cmd, env=env)
         st = json.loads(out.strip().splitlines()[-1])
         mem[label] = {"peak_rss_mib": st["peak_rss_mib"],
                       "peak_rss_after_flight_mib": st["peak_rss_after_flight_mib"],
                       "rows": st["rows"], "stages": st["stages"], "wall_s": w, "cpu_s": c,
-                      "outputs_vs_flight": outputs_vs_flight(st["stages"])}
+                      "outputs_vs_flight": outputs_vs_flight(st["stages"]),
+                      "jit_env": (env or {}).get("FTCBED_JIT")}
     res["memory"] = mem
     res["peak_rss_bench_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     res["machine"]["load_average_end"] = os.getloadavg()
@@ -333,7 +342,14 @@ def summary(r: dict) -> str:
         o = outputs_vs_flight(x["stages"])
         L.append(f"  its outputs (record.npz, metrics, .tlog{', figures' if o['figures'] else ''}): "
                  f"{o['outputs_cpu_s']:.2f} s CPU against the flight's {o['flight_cpu_s']:.2f} s "
-                 f"({100 * o['ratio']:.0f} %)")
+                 f"({100 * o['ratio']:.0f} %)" + (f"; FTCBED_JIT={x['jit_env']}"
+                                                  if x.get("jit_env") else ""))
+    ideal = sorted((x["rows"], k) for k, x in r["memory"].items() if k.endswith("ideal_fast"))
+    if len(ideal) == 2:
+        (n_a, a), (n_b, b) = ideal
+        d = r["memory"][b]["peak_rss_mib"] - r["memory"][a]["peak_rss_mib"]
+        L.append(f"memory bounded: the {b.split('_')[0]} run peaks {d:+.0f} MiB against the "
+                 f"{a.split('_')[0]} run with the same kernels ({n_b / n_a:.0f}x the rows)")
     return "\n".join(L)
 
 
@@ -352,7 +368,7 @@ def markdown(r: dict) -> str:
     i1, i2 = r["ideal_1000hz"], r["ideal_100hz_fast"]
     st = r["ftcbed_run_stages"]["stages"]
     mem = r["memory"]
-    long_key = [k for k in mem if not k.startswith("40s")][0]
+    long_key = max((k for k in mem if not k.startswith("40s")), key=lambda k: mem[k]["rows"])
     rows = [
         ("bare JSBSim, 1 kHz (load and trim excluded)", f"{j1['bare_cpu_s']:.3f} s",
          f"{j1['bare_realtime_factor']:.0f}x"),

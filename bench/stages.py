@@ -107,14 +107,16 @@ def main(argv=None) -> int:
     w1, c1 = time.perf_counter(), time.process_time()
     flight.plant.reset(flight.initial, sc.seed)
     again_wall, again_cpu = time.perf_counter() - w1, time.process_time() - c1
+    # as `ftcbed run`: a run with outputs records its flight to disk beside its folder
+    spool = tempfile.TemporaryDirectory()
     w1, c1 = time.perf_counter(), time.process_time()
-    rec = flight.fly()
+    rec = flight.fly(spool_dir=None if args.no_outputs else spool.name)
     w, c = time.perf_counter() - w1, time.process_time() - c1
     sw.add("flight", w - again_wall, c - again_cpu)
     rss_flight = peak_rss_mib()
 
     if not args.no_outputs:
-        with tempfile.TemporaryDirectory() as d:
+        with spool as d:
             out = Path(d)
             sw("record", save_record, out / "record.npz", rec.arrays, rec.meta)
 
@@ -137,7 +139,7 @@ def main(argv=None) -> int:
     print(json.dumps({
         "scenario": sc.name, "plant": rec.meta.plant, "duration_s": sc.duration_s,
         "sim_rate_hz": sc.sim_rate_hz, "control_rate_hz": sc.control_rate_hz,
-        "rows": int(rec["t_s"].size), "exit": rec.meta.exit_status,
+        "rows": rec.n_rows, "exit": rec.meta.exit_status,
         "stages": sw.stages, "total_wall_s": total_w, "total_cpu_s": total_c,
         "peak_rss_after_flight_mib": rss_flight,
         "peak_rss_mib": peak_rss_mib()}))

@@ -317,7 +317,8 @@ def cmd_run(args) -> int:
         print(f"ftcbed: note: {note}", file=sys.stderr)
     prog = _Progress(args.progress)
     try:
-        result = flight.fly(sinks=sinks, progress=prog.callback())
+        # recorded to disk beside the output folder (anonymous files: RAM holds a block)
+        result = flight.fly(sinks=sinks, progress=prog.callback(), spool_dir=_spool_dir(out))
     except PlantError as e:
         if live is not None:
             live.close()
@@ -336,6 +337,18 @@ def cmd_run(args) -> int:
     if result.meta.partial:
         return _interrupted_exit(result, out)
     return EXIT_OK if result.exit_status.ok else EXIT_TERMINATED
+
+
+def _spool_dir(out: Path) -> Path:
+    """Where a run with output folder `out` records its flight: the folder `out` will be
+    written into (created; the same file system). OutputError if it cannot be created."""
+    from ftcbed.outputs import OutputError
+    parent = Path(os.path.abspath(out)).parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"could not write the outputs to {out}/: {e.strerror}") from None
+    return parent
 
 
 def cmd_compare(args) -> int:
@@ -1114,7 +1127,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_OK
     except OSError as e:
         from ftcbed.outputs import OutputError
-        if not isinstance(e, OutputError):
+        from ftcbed.record import RecordWriteError
+        if not isinstance(e, (OutputError, RecordWriteError)):
             raise
         print(f"ftcbed: error: {e}", file=sys.stderr)
         return EXIT_OUTPUT

@@ -29,6 +29,7 @@ elevator_tv_deg_s, fixed_time_bound_s (Theorem 12, from the gains; null for othe
 """
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 from dataclasses import dataclass, field
@@ -258,18 +259,15 @@ def _dominant(t: np.ndarray, x: np.ndarray, min_hz: float) -> tuple[float, float
     nf = 1 << int(math.ceil(math.log2(8 * n)))
     hann = np.hanning(n)
     r *= hann
-    p = _power_spectrum(r, nf)
-    del r
     # the bins f_i = i df of np.fft.rfftfreq(nf, dt) at or above min_hz: i >= i_min
     df = 1.0 / (nf * dt)
     i_min = _first_bin_at(df, min_hz)
-    mid = p[i_min:-1]                   # candidates i_min..size-2 (a peak has two neighbours)
-    idx = np.nonzero((mid > p[i_min - 1:-2]) & (mid >= p[i_min + 1:]))[0] + i_min
-    if idx.size == 0:
+    peak = _spectral_peak(r, nf, i_min)
+    del r
+    if peak is None:
         return math.nan, math.nan, math.nan
-    k = int(idx[np.argmax(p[idx])])
-    la, lb, lc = np.log(p[k - 1:k + 2] + 1e-300)
-    del p, mid
+    k, p3 = peak
+    la, lb, lc = np.log(p3 + 1e-300)
     den = la - 2 * lb + lc
     shift = 0.5 * (la - lc) / den if den < 0 else 0.0
     fk = float(np.float64(k) * df + shift * df)   # f[k] + shift (f[1] - f[0])
@@ -302,6 +300,81 @@ def _power_spectrum(y: np.ndarray, nf: int) -> np.ndarray:
     return p
 
 
+SPECTRUM_EXACT_BINS = 1 << 20   # nf up to this: one rfft; beyond, in sub-spectra
+SUB_SPECTRUM_BINS = 1 << 17     # bins per sub-spectrum (memory: ~100 bytes per bin)
+
+
+def _spectral_peak(y: np.ndarray, nf: int, i_min: int,
+                   sub_bins: int = SUB_SPECTRUM_BINS) -> tuple[int, np.ndarray] | None:
+    """The highest local maximum of the periodogram p = |rfft(y, nf)|^2 among the bins
+    i_min..nf/2-1 (p[i] > p[i-1] and p[i] >= p[i+1]; the lowest such bin among equal
+    ones): (k, p[k-1:k+2]), None if there is none. nf <= SPECTRUM_EXACT_BINS: from one
+    rfft (_power_spectrum). Longer (windows of > 2^17 samples, ~22 min at 100 Hz): the
+    same spectrum in nf / sub_bins interleaved sub-spectra p[P j + s] (`_sub_spectrum`),
+    searched one at a time with their neighbours, so memory is bounded by sub_bins and
+    not by nf (the same bins to round-off, ~1e-16 of the peak: not bit for bit)."""
+    size = nf // 2 + 1
+    if nf <= SPECTRUM_EXACT_BINS:
+        p = _power_spectrum(y, nf)
+        mid = p[i_min:-1]               # candidates i_min..size-2 (a peak has two neighbours)
+        idx = np.nonzero((mid > p[i_min - 1:-2]) & (mid >= p[i_min + 1:]))[0] + i_min
+        if idx.size == 0:
+            return None
+        k = int(idx[np.argmax(p[idx])])
+        return k, p[k - 1:k + 2].copy()
+    q = sub_bins
+    n_sub = nf // q                     # P sub-spectra of q bins: bin i = P j + s
+    rows = -(-y.size // q)
+    folded = np.zeros((rows, q))
+    folded.reshape(-1)[:y.size] = y
+    nan = np.array([np.nan])
+    first = _sub_spectrum(folded, 0, n_sub, nf)
+    last = _sub_spectrum(folded, n_sub - 1, n_sub, nf)
+    best = None                          # (p[k], k, p[k-1:k+2])
+    left, cur = np.concatenate((nan, last[:-1])), first   # p[P j - 1] = last[j - 1]
+    for s in range(n_sub):
+        if s + 1 < n_sub - 1:
+            nxt = _sub_spectrum(folded, s + 1, n_sub, nf)
+        elif s + 1 == n_sub - 1:
+            nxt = last
+        else:                            # p[P j + P] = first[j + 1]
+            nxt = np.concatenate((first[1:], nan))
+        j_lo = max(0, -(-(i_min - s) // n_sub))
+        j_hi = (size - 2 - s) // n_sub + 1        # bins up to size - 2
+        if j_hi > j_lo:
+            c, lft, rgt = cur[j_lo:j_hi], left[j_lo:j_hi], nxt[j_lo:j_hi]
+            cand = np.nonzero((c > lft) & (c >= rgt))[0]
+            if cand.size:
+                j = int(cand[np.argmax(c[cand])])
+                v, i = float(c[j]), n_sub * (j + j_lo) + s
+                if best is None or v > best[0] or (v == best[0] and i < best[1]):
+                    best = (v, i, np.array([lft[j], c[j], rgt[j]]))
+        left, cur = cur, nxt
+    return None if best is None else (best[1], best[2])
+
+
+def _sub_spectrum(folded: np.ndarray, s: int, n_sub: int, nf: int) -> np.ndarray:
+    """p[n_sub j + s], j = 0..q-1, of p = |rfft(y, nf)|^2 (nf = n_sub q, q a power of two)
+    from y folded into rows of q samples (folded[k, m] = y[k q + m], zero past the end):
+    the q-point DFT of W^(s m) sum_k W_P^(s k) folded[k, m] (W = exp(-2 pi i / nf), W_P =
+    W^q). W^(s m) is W^(s m_hi h) W^(s m_lo) for m = m_hi h + m_lo, h = 2^(log2(q) // 2):
+    two tables of ~sqrt(q) values each, one product per bin."""
+    q = folded.shape[1]
+    h = 1 << (q.bit_length() - 1) // 2
+    k = np.arange(folded.shape[0], dtype=np.int64)
+    ang_k = ((s * k) % n_sub) * (-2.0 * math.pi / n_sub)
+    z = (np.cos(ang_k) @ folded) + 1j * (np.sin(ang_k) @ folded)
+    w = -2.0 * math.pi / nf
+    hi = ((s * h * np.arange(q // h, dtype=np.int64)) % nf) * w
+    lo = ((s * np.arange(h, dtype=np.int64)) % nf) * w
+    tw = np.multiply.outer(np.cos(hi) + 1j * np.sin(hi), np.cos(lo) + 1j * np.sin(lo))
+    z *= tw.reshape(-1)
+    x = np.fft.fft(z)
+    p = x.real * x.real
+    p += x.imag * x.imag
+    return p
+
+
 def _first_bin_at(df: float, f_hz: float) -> int:
     """The first bin i >= 1 whose frequency i * df (as np.fft.rfftfreq computes it) is at
     or above f_hz."""
@@ -317,7 +390,8 @@ LC_SEGMENTS = 4         # a limit cycle spans this many consecutive segments
 LC_MIN_SHARE = 0.5      # ... each a spectral line: its component holds >= half the variance
 
 
-def limit_cycle(t: np.ndarray, u_deg: np.ndarray, spec: MetricsSpec) -> dict:
+def limit_cycle(t: np.ndarray, u_deg: np.ndarray, spec: MetricsSpec,
+                memo: dict | None = None) -> dict:
     """Sustained oscillation of the command. The window is cut into consecutive segments
     of L = limit_cycle_min_s / 4 from its first sample (a last piece shorter than 0.9 L is
     dropped); a segment oscillates when its dominant component (_dominant, f >=
@@ -329,7 +403,9 @@ def limit_cycle(t: np.ndarray, u_deg: np.ndarray, spec: MetricsSpec) -> dict:
     (4 segments). An oscillation lasting >= limit_cycle_min_s + L is always flagged, one
     shorter than limit_cycle_min_s - 2 L never is (segment alignment). Frequency and
     amplitude: medians over that run when it is a limit cycle (else null). A window of
-    fewer than 4 segments: all null (too short to tell)."""
+    fewer than 4 segments: all null (too short to tell). memo: _dominant's results by a
+    digest of the segment's samples, shared by the windows of one run (post_fault's
+    segments are the run window's: each is analysed once; the same numbers)."""
     seg = spec.limit_cycle_min_s / LC_SEGMENTS
     none = {"limit_cycle": None, "limit_cycle_s": math.nan, "limit_cycle_freq_hz": math.nan,
             "limit_cycle_amplitude_deg": math.nan}
@@ -350,7 +426,15 @@ def limit_cycle(t: np.ndarray, u_deg: np.ndarray, spec: MetricsSpec) -> dict:
         tj, uj = t[rows], u_deg[rows]
         if isinstance(rows, slice):              # copies, as a mask selection gives
             tj, uj = tj.copy(), uj.copy()
-        fj, aj, share = _dominant(tj, uj, spec.oscillation_min_hz)
+        if memo is None:
+            fj, aj, share = _dominant(tj, uj, spec.oscillation_min_hz)
+        else:
+            h = hashlib.blake2b(tj.tobytes(), digest_size=16)
+            h.update(uj.tobytes())
+            key = (h.digest(), tj.size, spec.oscillation_min_hz)
+            if key not in memo:
+                memo[key] = _dominant(tj, uj, spec.oscillation_min_hz)
+            fj, aj, share = memo[key]
         osc = math.isfinite(aj) and aj >= spec.limit_cycle_amplitude_deg and share >= LC_MIN_SHARE
         if osc and cur and abs(fj - cur[-1][0]) > 0.2 * max(fj, cur[-1][0]):
             cur = []
@@ -367,10 +451,12 @@ def limit_cycle(t: np.ndarray, u_deg: np.ndarray, spec: MetricsSpec) -> dict:
 
 def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
                    spec: MetricsSpec | None = None,
-                   limits_rad: tuple[float, float] | None = None) -> dict | None:
+                   limits_rad: tuple[float, float] | None = None,
+                   memo: dict | None = None) -> dict | None:
     """The metrics of one window [t_start, t_end) (module docstring; docs/metrics.md).
     limits_rad: the surface limits (min, max) for the saturation and runaway metrics
-    (null without them). None if the window holds no sample."""
+    (null without them). None if the window holds no sample. memo: shared by the windows
+    of one run (limit_cycle)."""
     spec = spec or MetricsSpec()
     band = spec.settling_band_deg
     t = a["t_s"]
@@ -399,7 +485,7 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
         for k in ("e1_max_abs_deg", "e1_rms_deg", "settling_time_s", "iae_deg_s", "ise_deg2_s",
                   "itae_deg_s2"):
             out[k] = math.nan
-    out.update(_command_metrics(a, sel, tw, spec, limits_rad))
+    out.update(_command_metrics(a, sel, tw, spec, limits_rad, memo))
     if "q_rad_s" in a:
         fq, aq = dominant_component(tw, np.degrees(a["q_rad_s"][sel]), spec.oscillation_min_hz)
     else:
@@ -408,7 +494,7 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
     return out
 
 
-def _command_metrics(a, sel, tw, spec: MetricsSpec, limits_rad) -> dict:
+def _command_metrics(a, sel, tw, spec: MetricsSpec, limits_rad, memo=None) -> dict:
     keys = ("elevator_cmd_max_abs_deg", "elevator_cmd_travel_ratio", "elevator_effort_deg2_s",
             "elevator_tv_deg_s", "elevator_saturated_s", "runaway_s", "runaway",
             "elevator_cmd_peak_hz", "elevator_cmd_peak_amplitude_deg")
@@ -434,7 +520,7 @@ def _command_metrics(a, sel, tw, spec: MetricsSpec, limits_rad) -> dict:
         del ratio
     out["elevator_cmd_peak_hz"], out["elevator_cmd_peak_amplitude_deg"] = \
         dominant_component(tw, ud, spec.oscillation_min_hz)
-    out.update(limit_cycle(tw, ud, spec))
+    out.update(limit_cycle(tw, ud, spec, memo))
     return out
 
 
@@ -505,10 +591,11 @@ def compute_metrics(a: Mapping[str, np.ndarray], meta: dict, wall_time_s: float 
     sim_time = float(t[-1]) if t.size else 0.0
 
     cache: dict = {}
+    memo: dict = {}             # limit-cycle segments the windows share
 
     def win(t0, t1):            # post_fault and the last event window often coincide
         if (t0, t1) not in cache:
-            cache[(t0, t1)] = window_metrics(a, t0, t1, spec, lim)
+            cache[(t0, t1)] = window_metrics(a, t0, t1, spec, lim, memo)
         w = cache[(t0, t1)]
         return None if w is None else dict(w, observer_rmse=list(w["observer_rmse"]))
 

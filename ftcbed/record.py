@@ -10,6 +10,15 @@ a JSON `meta` string), and the docs table in docs/record.md is generated from th
 `Record` is a read-only mapping column name -> ndarray (one row per control tick, t = 0
 included) with `meta` (a `RunMeta`), so every consumer (metrics, plots, telemetry,
 comparisons) reads `record["gamma_rad"]`, `record.meta.plant` or `record.meta["plant"]`.
+
+Memory of long runs: a Record holds its columns in RAM (arrays) or on disk (`ColumnFiles`:
+float64 data in files, a column read when it is asked for and not kept). A flight with an
+output folder records into a `ColumnSpool` (one anonymous file per column, a block of rows
+appended at a time), and record.npz is written from the columns in chunks of CHUNK_ROWS
+rows (`save_record`; uncompressed .npy members, as np.savez writes them), so neither
+writing nor reading a record ever holds all of it. `Record.open` reads an npz lazily (each
+uncompressed member is a byte range of the file); `read_rows(columns, name, lo, hi)` gives
+rows lo..hi-1 of one column of either kind.
 """
 from __future__ import annotations
 
@@ -18,6 +27,7 @@ import json
 import math
 import os
 import tempfile
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from operator import attrgetter
@@ -244,11 +254,137 @@ class RunMeta(Mapping):
 
 # ------------------------------------------------------------------ the record
 
+CHUNK_ROWS = 65536      # rows per chunk when a record is written or read in pieces
+
+
+class RecordWriteError(OSError):
+    """A record could not be written to disk during the flight (disk full, unwritable):
+    the CLI reports it as an output error (exit 3)."""
+
+
+def _read_into(fd: int, out: np.ndarray, offset: int) -> None:
+    """Fill the contiguous array `out` with the bytes of file `fd` from `offset`."""
+    view = memoryview(out).cast("B")
+    done = 0
+    while done < view.nbytes:
+        n = os.preadv(fd, [view[done:]], offset + done)
+        if n <= 0:
+            raise RecordError("a record file ends before its data (truncated?)")
+        done += n
+
+
+class ColumnFiles(Mapping):
+    """Columns whose float64 data lies in files: name -> (open file, byte offset, shape),
+    C order, native little-endian float64. `cols[name]` reads the column (a new array
+    each time: nothing is kept), `read_rows(name, lo, hi)` a row range of it, `shape_of`
+    its shape without reading it. The files stay readable while this object lives (open
+    descriptors: a rename or unlink of their paths does not matter)."""
+
+    on_disk = True
+
+    def __init__(self, spans: Mapping[str, tuple[Any, int, tuple[int, ...]]]):
+        self._spans = dict(spans)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        f, off, shape = self._spans[name]
+        out = np.empty(shape, dtype=np.float64)
+        _read_into(f.fileno(), out, off)
+        return out
+
+    def read_rows(self, name: str, lo: int, hi: int) -> np.ndarray:
+        """Rows lo..hi-1 (clipped to the column) as a new array."""
+        f, off, shape = self._spans[name]
+        lo, hi = max(0, lo), min(shape[0], hi)
+        hi = max(lo, hi)
+        row = 8 * int(np.prod(shape[1:], dtype=np.int64))
+        out = np.empty((hi - lo,) + tuple(shape[1:]), dtype=np.float64)
+        _read_into(f.fileno(), out, off + lo * row)
+        return out
+
+    def shape_of(self, name: str) -> tuple[int, ...]:
+        return tuple(self._spans[name][2])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._spans)
+
+    def __len__(self) -> int:
+        return len(self._spans)
+
+
+def read_rows(columns: Mapping, name: str, lo: int, hi: int) -> np.ndarray:
+    """Rows lo..hi-1 of column `name` of a Record, ColumnFiles or dict of arrays, without
+    reading the rest of a column that is on disk."""
+    reader = getattr(columns, "read_rows", None)
+    if reader is not None:
+        return reader(name, lo, hi)
+    return np.asarray(columns[name])[max(0, lo):max(0, hi)]
+
+
+def shape_of(columns: Mapping, name: str) -> tuple[int, ...]:
+    """The shape of column `name` without reading a column that is on disk."""
+    sh = getattr(columns, "shape_of", None)
+    return sh(name) if sh is not None else tuple(np.shape(columns[name]))
+
+
+class ColumnSpool:
+    """Where a flight's rows go when it records to disk: one anonymous file per column
+    (created in `folder`, unlinked at once, so nothing is left behind whatever happens),
+    rows appended a block at a time (`write`). `columns()` -> the ColumnFiles of what was
+    written. An OSError (disk full, unwritable folder) is raised as RecordWriteError."""
+
+    def __init__(self, widths: Mapping[str, int], folder: str | Path):
+        self.folder = Path(folder)
+        self.widths = dict(widths)
+        self.rows = dict.fromkeys(self.widths, 0)
+        self._files: dict[str, Any] = {}
+        try:
+            for name in self.widths:
+                self._files[name] = tempfile.TemporaryFile(dir=self.folder, prefix=".ftcbed-col-")
+        except OSError as e:
+            self.close()
+            raise self._error(e) from None
+
+    def _error(self, e: OSError) -> RecordWriteError:
+        err = RecordWriteError(f"could not write the record to {self.folder}/: "
+                               f"{e.strerror or type(e).__name__}")
+        err.errno = e.errno
+        return err
+
+    def write(self, name: str, start: int, values: np.ndarray) -> None:
+        """Write rows start..start+len(values)-1 of column `name` (at most the rows written
+        so far: writing a block again, after an interrupt cut it short, is harmless)."""
+        if start > self.rows[name]:
+            raise ValueError(f"column {name}: rows from {start} after {self.rows[name]} rows")
+        data = np.ascontiguousarray(values, dtype=np.float64)
+        view = memoryview(data).cast("B")
+        fd = self._files[name].fileno()
+        offset = start * 8 * self.widths[name]
+        try:
+            done = 0
+            while done < view.nbytes:
+                done += os.pwrite(fd, view[done:], offset + done)
+        except OSError as e:
+            raise self._error(e) from None
+        self.rows[name] = max(self.rows[name], start + len(data))
+
+    def columns(self, n_rows: int | None = None) -> ColumnFiles:
+        """The columns written (their first n_rows rows: default all)."""
+        return ColumnFiles({name: (f, 0, (self.rows[name] if n_rows is None else n_rows,)
+                                   + ((self.widths[name],) if self.widths[name] > 1 else ()))
+                            for name, f in self._files.items()})
+
+    def close(self) -> None:
+        for f in self._files.values():
+            f.close()
+
+
 class Record(Mapping):
-    """A flight's columns (mapping name -> float64 ndarray, N rows) and its `meta`."""
+    """A flight's columns (mapping name -> float64 ndarray, N rows) and its `meta`. The
+    columns are in RAM (a dict of arrays) or on disk (`ColumnFiles`: each read when asked
+    for; module docstring)."""
 
     def __init__(self, arrays: Mapping[str, np.ndarray], meta: RunMeta | Mapping):
-        self._a = dict(arrays)
+        self._a = arrays if isinstance(arrays, ColumnFiles) else dict(arrays)
         self.meta: RunMeta = meta if isinstance(meta, RunMeta) else RunMeta.from_dict(meta)
 
     # mapping of columns
@@ -262,14 +398,25 @@ class Record(Mapping):
         return len(self._a)
 
     @property
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The columns as a plain dict."""
+    def on_disk(self) -> bool:
+        """The columns are read from files when asked for (not held in RAM)."""
+        return isinstance(self._a, ColumnFiles)
+
+    @property
+    def arrays(self) -> Mapping[str, np.ndarray]:
+        """The columns: a plain dict, or the ColumnFiles of a record on disk."""
         return self._a
+
+    def read_rows(self, name: str, lo: int, hi: int) -> np.ndarray:
+        """Rows lo..hi-1 of a column (only those are read from a record on disk)."""
+        return read_rows(self._a, name, lo, hi)
+
+    def shape_of(self, name: str) -> tuple[int, ...]:
+        return shape_of(self._a, name)
 
     @property
     def n_rows(self) -> int:
-        t = self._a.get("t_s")
-        return 0 if t is None else int(len(t))
+        return int(self.shape_of("t_s")[0]) if "t_s" in self._a else 0
 
     @property
     def exit_status(self):
@@ -283,9 +430,12 @@ class Record(Mapping):
     def columns(self) -> tuple[Column, ...]:
         """The declarations of the columns this record holds (undeclared ones, e.g. from a
         newer version, get an empty unit)."""
-        return tuple(COLUMN_BY_NAME.get(k) or Column(k, 1 if self._a[k].ndim == 1 else
-                                                     self._a[k].shape[1], "", "", "unknown")
-                     for k in self._a)
+        out = []
+        for k in self._a:
+            sh = self.shape_of(k)
+            out.append(COLUMN_BY_NAME.get(k) or Column(k, 1 if len(sh) == 1 else sh[1], "", "",
+                                                       "unknown"))
+        return tuple(out)
 
     def save(self, path: str | Path) -> Path:
         """Write record.npz atomically (temp file in the same folder, then rename)."""
@@ -293,8 +443,15 @@ class Record(Mapping):
 
     @classmethod
     def load(cls, path: str | Path) -> "Record":
-        """Read a record.npz (RecordError with a clear message if it is not one)."""
+        """Read a record.npz into RAM (RecordError with a clear message if it is not one)."""
         arrays, meta = load_record(path)
+        return cls(arrays, meta)
+
+    @classmethod
+    def open(cls, path: str | Path) -> "Record":
+        """A record.npz on disk: its columns read from the file when asked for (memory:
+        the columns in use, not the record). A compressed archive is read into RAM."""
+        arrays, meta = load_record(path, lazy=True)
         return cls(arrays, meta)
 
     def to_pandas(self):
@@ -306,7 +463,8 @@ class Record(Mapping):
         except ImportError:
             raise ImportError("Record.to_pandas needs pandas (pip install pandas)") from None
         cols = {}
-        for name, a in self._a.items():
+        for name in self._a:
+            a = self._a[name]
             if a.ndim == 1:
                 cols[name] = a
             else:
@@ -321,23 +479,67 @@ class Record(Mapping):
 
 
 def save_record(path: str | Path, arrays: Mapping[str, np.ndarray], meta: Mapping) -> Path:
-    """Write arrays + meta atomically (temp file, then rename), mode 0644."""
+    """Write columns + meta as record.npz atomically (temp file, then rename), mode 0644.
+    An uncompressed npz as np.savez writes it (float64 .npy members, then `meta`, a JSON
+    string), written a chunk of CHUNK_ROWS rows at a time: a record on disk (ColumnFiles)
+    is copied without being held in RAM."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    payload = {k: np.asarray(v, dtype=np.float64) for k, v in arrays.items()}
     meta = meta.to_dict() if isinstance(meta, RunMeta) else dict(meta)
-    payload["meta"] = np.array(json.dumps(meta, sort_keys=True, default=str))
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
     os.close(fd)
     try:
-        with open(tmp, "wb") as f:
-            np.savez(f, **payload)
+        with open(tmp, "wb") as f, zipfile.ZipFile(f, "w", zipfile.ZIP_STORED,
+                                                     allowZip64=True) as zf:
+            for name in arrays:
+                shape = shape_of(arrays, name)
+                with zf.open(name + ".npy", "w", force_zip64=True) as m:
+                    np.lib.format.write_array_header_1_0(
+                        m, {"descr": np.lib.format.dtype_to_descr(np.dtype(np.float64)),
+                            "fortran_order": False, "shape": tuple(shape)})
+                    for lo in range(0, shape[0], CHUNK_ROWS):
+                        chunk = read_rows(arrays, name, lo, lo + CHUNK_ROWS)
+                        m.write(np.ascontiguousarray(chunk, dtype=np.float64).data)
+            with zf.open("meta.npy", "w", force_zip64=True) as m:
+                np.lib.format.write_array(m, np.array(json.dumps(meta, sort_keys=True,
+                                                                 default=str)))
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+def _npz_columns(path: Path, names) -> ColumnFiles | None:
+    """The uncompressed float64 members `names` of an npz as ColumnFiles (None if one is
+    compressed or not plain C-order float64: read those into RAM)."""
+    f = open(path, "rb")
+    spans = {}
+    try:
+        with zipfile.ZipFile(f) as zf:
+            for name in names:
+                zi = zf.getinfo(name + ".npy")
+                if zi.compress_type != zipfile.ZIP_STORED:
+                    return None
+                f.seek(zi.header_offset)
+                local = f.read(30)              # the member's local header: its data follows
+                start = zi.header_offset + 30 + int.from_bytes(local[26:28], "little") \
+                    + int.from_bytes(local[28:30], "little")
+                f.seek(start)
+                version = np.lib.format.read_magic(f)
+                read = np.lib.format.read_array_header_1_0 if version == (1, 0) \
+                    else np.lib.format.read_array_header_2_0
+                shape, fortran, dtype = read(f)
+                if fortran or dtype != np.dtype("<f8") or len(shape) not in (1, 2):
+                    return None
+                spans[name] = (f, f.tell(), tuple(shape))
+    except Exception:
+        f.close()
+        raise
+    if spans or not names:
+        return ColumnFiles(spans)
+    return None
 
 
 def _not_npz_reason(path: Path) -> str | None:
@@ -361,8 +563,9 @@ def _not_npz_reason(path: Path) -> str | None:
     return "it is a text file"
 
 
-def load_record(path: str | Path) -> tuple[dict[str, np.ndarray], dict]:
-    """Read a record; RecordError with a clear message if it is not one."""
+def load_record(path: str | Path, lazy: bool = False) -> tuple[Mapping[str, np.ndarray], dict]:
+    """Read a record; RecordError with a clear message if it is not one. lazy: the
+    columns as ColumnFiles over the file when its members are uncompressed (else arrays)."""
     path = Path(path)
     if path.is_dir():
         raise RecordError(f"{path}: is a folder, not a record (give FOLDER/record.npz)")
@@ -375,7 +578,10 @@ def load_record(path: str | Path) -> tuple[dict[str, np.ndarray], dict]:
         with np.load(path, allow_pickle=False) as z:
             if not hasattr(z, "files"):
                 raise RecordError(f"{path}: not an ftcbed record (a single array, not an .npz)")
-            arrays = {k: z[k] for k in z.files if k != "meta"}
+            names = [k for k in z.files if k != "meta"]
+            arrays = _npz_columns(path, names) if lazy else None
+            if arrays is None:
+                arrays = {k: z[k] for k in names}
             if "meta" not in z.files:
                 raise RecordError(f"{path}: not an ftcbed record (no meta)")
             meta = json.loads(str(z["meta"]))

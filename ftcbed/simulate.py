@@ -124,18 +124,34 @@ class _Tick:
     __slots__ = ("t", "obs", "cmd", "diag", "ref", "wind", "fault", "seen")
 
 
+class _Arrays:
+    """Where the rows go in RAM: column arrays of `rows` rows (NaN until written)."""
+
+    def __init__(self, widths: Mapping[str, int], rows: int):
+        self.a = {name: np.full(rows, np.nan) if w == 1 else np.full((rows, w), np.nan)
+                  for name, w in widths.items()}
+
+    def write(self, name: str, start: int, values: np.ndarray) -> None:
+        self.a[name][start:start + len(values)] = values
+
+    def columns(self, n_rows: int) -> dict:
+        """The columns' first n_rows rows (views)."""
+        return {k: v[:n_rows] for k, v in self.a.items()}
+
+
 class _RowBuffer:
-    """Record rows, written per tick into a block of BLOCK rows and copied into the column
-    arrays `a` a block at a time. A row is one `struct.pack_into` of its floats into the
-    block, its arguments read from the tick by a function generated once from the column
-    declarations (`source`: `k_obs.gamma_rad` for the path "obs.gamma_rad", `*k_obs.d_true`
-    for a vector, `get_i(k)` for a column declared as a function). A float64 is packed as
-    itself, so the columns hold what `a[name][k] = column.get(tick)` gives, bit for bit."""
+    """Record rows, written per tick into a block of BLOCK rows and handed to the column
+    sink (`_Arrays` in RAM, or an ftcbed.record.ColumnSpool on disk) a block at a time.
+    A row is one `struct.pack_into` of its floats into the block, its arguments read from
+    the tick by a function generated once from the column declarations (`source`:
+    `k_obs.gamma_rad` for the path "obs.gamma_rad", `*k_obs.d_true` for a vector,
+    `get_i(k)` for a column declared as a function). A float64 is packed as itself, so the
+    columns hold what `a[name][k] = column.get(tick)` gives, bit for bit."""
 
     BLOCK = 1024
 
-    def __init__(self, columns, a: dict):
-        self.a = a
+    def __init__(self, columns, sink):
+        self.sink = sink
         self.columns = [c for c in columns if c.get is not None]
         self.order = [c.name for c in columns]
         self.nan = {c.name: np.full(c.width, np.nan) for c in columns if c.get is None}
@@ -192,12 +208,12 @@ class _RowBuffer:
         return "a record row could not be written"
 
     def flush(self, n_rows: int) -> None:
-        """Copy the block's rows start..n_rows-1 into the column arrays."""
+        """Hand the block's rows start..n_rows-1 to the sink, column by column."""
         s, n = self.start, n_rows - self.start
         if n > 0:
-            a, b = self.a, self.block
+            write, b = self.sink.write, self.block
             for name, (lo, hi) in self.slots.items():
-                a[name][s:n_rows] = b[:n, lo] if hi - lo == 1 else b[:n, lo:hi]
+                write(name, s, b[:n, lo] if hi - lo == 1 else b[:n, lo:hi])
         self.start = n_rows
 
     def row(self, k: int) -> dict:
@@ -232,7 +248,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
              envelope: Envelope = Envelope(), seed: int = 0,
              sinks: Iterable[Callable[[dict], None]] = (),
              progress: Callable[[float, float], None] | None = None,
-             context: RunContext | None = None, sensors=None):
+             context: RunContext | None = None, sensors=None, spool_dir=None):
     """Fly one flight and return its `ftcbed.record.Record`.
 
     plant: an fdm.plant.Plant built at sim_rate_hz; controller: a controller.base.Controller
@@ -242,8 +258,13 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     sinks: callables given each record row as a dict (live telemetry); progress(t_s,
     duration_s) about every simulated second. SimulationError if the parts do not fit.
     sensors: an fdm.sensors.SensorSuite (None: the controller reads the plant's state).
+    spool_dir: record to disk (an ftcbed.record.ColumnSpool of anonymous files in that
+    folder; RAM: a block of rows) and return a Record on disk (None: arrays in RAM).
+    Rows and values are the same either way. ftcbed.record.RecordWriteError if the disk
+    refuses them.
     """
-    from ftcbed.record import COLUMN_BY_NAME, COLUMNS, Record, RunMeta, measured_column
+    from ftcbed.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record,
+                               RunMeta, measured_column, read_rows)
 
     ratio = sim_rate_hz / control_rate_hz
     if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
@@ -270,9 +291,9 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         # what the controller measured: the tick's `seen` Observation, after the truth
         columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
                                              get=f"seen.{sig}") for sig in sensors.signals)
-    a = {c.name: (np.full(rows, np.nan) if c.width == 1 else np.full((rows, c.width), np.nan))
-         for c in columns}
-    rec = _RowBuffer(columns, a)
+    widths = {c.name: c.width for c in columns}
+    sink = _Arrays(widths, rows) if spool_dir is None else ColumnSpool(widths, spool_dir)
+    rec = _RowBuffer(columns, sink)
 
     obs = plant.reset(initial, seed)
     t0 = time.perf_counter()
@@ -384,9 +405,13 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         exit_status = ExitStatus.INTERRUPTED
     rec.flush(n_rec)
     wall = time.perf_counter() - t0
-    arrays = {k: v[:n_rec] for k, v in a.items()}
-    arrays["paper_wind_mps"] = _paper_wind(wind_field, arrays["t_s"])
-    exit_time = float(arrays["t_s"][-1]) if n_rec else 0.0
+    # paper_wind_mps (declared without a getter) from the wind field, a chunk of rows at a
+    # time (series(t)[k] is sample(t[k]): the chunks do not change it)
+    for lo in range(0, n_rec, CHUNK_ROWS):
+        t_chunk = read_rows(sink.columns(n_rec), "t_s", lo, lo + CHUNK_ROWS)
+        sink.write("paper_wind_mps", lo, _paper_wind(wind_field, t_chunk))
+    arrays = sink.columns(n_rec)
+    exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
     trim = plant.trim_command()
     af = getattr(plant, "af", None)
     limits = [getattr(af, "elevator_min_rad", math.nan), getattr(af, "elevator_max_rad", math.nan)]

@@ -216,7 +216,7 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
                              f"t = {t_s:.1f} s of {duration_s:g} s")
     try:
         flight = assemble(sc, spec.plant)
-        res = flight.fly(progress=check)
+        res = flight.fly(progress=check, spool_dir=folder.parent)   # recorded to disk
     except PlantError as e:
         return {"status": "plant_error", "exit_time_s": None, "error": str(e), "metrics": {},
                 "wall_time_s": time.perf_counter() - t0}

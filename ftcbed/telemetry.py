@@ -983,6 +983,8 @@ class _Encoder:
 # ------------------------------------------------------------------------- records
 
 def _columns(record: Mapping[str, np.ndarray]) -> tuple[dict, np.ndarray]:
+    """The numeric columns of a record, checked ({name: array, or None for a column of a
+    record on disk, read a chunk of rows at a time}), and its t_s."""
     if "t_s" not in record:
         raise ValueError("record: t_s is missing")
     t = np.asarray(record["t_s"], dtype=float)
@@ -993,21 +995,30 @@ def _columns(record: Mapping[str, np.ndarray]) -> tuple[dict, np.ndarray]:
     if t.size > 1 and not np.all(np.diff(t) > 0):
         raise ValueError("record: t_s must be strictly increasing")
     n = t.size
-    cols: dict[str, np.ndarray] = {}
-    for k, v in record.items():
+    on_disk = bool(getattr(record, "on_disk", False))
+    cols: dict[str, np.ndarray | None] = {}
+    for k in record:
         if k == "meta":
             continue
-        a = np.asarray(v)
-        if a.dtype.kind not in "fiub" or a.ndim not in (1, 2):
+        if on_disk:                        # float64 columns: checked by their shape alone
+            a, shape = None, record.shape_of(k)
+        else:
+            a = np.asarray(record[k])
+            if a.dtype.kind not in "fiub":
+                continue
+            shape = a.shape
+        if len(shape) not in (1, 2):
             continue
-        if a.shape[0] != n:
-            raise ValueError(f"record: {k} has {a.shape[0]} rows, t_s has {n}")
+        if shape[0] != n:
+            raise ValueError(f"record: {k} has {shape[0]} rows, t_s has {n}")
         cols[k] = a
     return cols, t
 
 
 def _record_batches(record, meta, encoder: _Encoder) -> Iterator[_Packets]:
-    """Encode a whole record in chunks of ticks (bounded memory), then the exit."""
+    """Encode a whole record in chunks of ticks (bounded memory: a record on disk is read
+    a chunk of rows at a time), then the exit."""
+    from ftcbed.record import read_rows
     cols, t = _columns(record)
     meta = meta or {}
     n = t.size
@@ -1020,16 +1031,20 @@ def _record_batches(record, meta, encoder: _Encoder) -> Iterator[_Packets]:
             flags[a:a + _FIRES_BLOCK] = _fires(t[a:a + _FIRES_BLOCK],
                                                t_next[a:a + _FIRES_BLOCK], encoder.rates)
         rows = np.flatnonzero(flags.any(axis=1))
-        north, east = cols.get("north_m"), cols.get("east_m")
         for a in range(0, rows.size, _CHUNK_TICKS):
             sel = rows[a:a + _CHUNK_TICKS]
-            prev = sel - 1
+            # the rows this chunk reads: its ticks' and the one before the first
+            lo, hi = max(int(sel[0]) - 1, 0), int(sel[-1]) + 1
+            chunk = {k: v[lo:hi] if v is not None else read_rows(record, k, lo, hi)
+                     for k, v in cols.items()}
+            local = sel - lo
+            prev = local - 1
             prev_ne = np.full((sel.size, 2), NAN)
-            has_prev = prev >= 0
-            for j, col in enumerate((north, east)):
+            has_prev = sel >= 1
+            for j, col in enumerate((chunk.get("north_m"), chunk.get("east_m"))):
                 if col is not None and col.ndim == 1:
                     prev_ne[has_prev, j] = col[prev[has_prev]]
-            yield encoder.encode(t[sel], flags[sel], cols, sel, prev_ne)
+            yield encoder.encode(t[sel], flags[sel], chunk, local, prev_ne)
     t_end = float(t[-1]) if n else 0.0
     exit_time = meta.get("exit_time_s")
     if exit_time is not None and _finite(float(exit_time)):

@@ -53,3 +53,54 @@ def test_rows_in_selects_the_masks_rows():
             assert np.array_equal(t[rows], t[mask])
             assert np.array_equal(np.arange(t.size)[rows], np.flatnonzero(mask))
             assert np.array_equal(M._rows_in(t, a, b, False), mask)
+
+
+# ------------------------------------------------------- long windows: the spectrum in parts
+
+@pytest.mark.parametrize("n, nf, q", [(1000, 8192, 512), (700, 8192, 2048), (5000, 1 << 16, 1 << 12),
+                                     (3000, 1 << 15, 1 << 11), (40, 512, 16)])
+def test_sub_spectra_interleave_to_the_rfft_power(n, nf, q):
+    """p[P j + s] from `_sub_spectrum` for every s is |rfft(y, nf)|^2 to round-off
+    (1e-12 of the largest bin), folded signals (n > q) included. (Planted: the fold's
+    twiddle W_P^(s k) dropped -> fails.)"""
+    rng = np.random.default_rng(n)
+    y = rng.standard_normal(n)
+    want = np.abs(np.fft.rfft(y, nf)) ** 2
+    n_sub = nf // q
+    folded = np.zeros((-(-n // q), q))
+    folded.reshape(-1)[:n] = y
+    got = np.empty(nf)
+    for s in range(n_sub):
+        got[s::n_sub] = M._sub_spectrum(folded, s, n_sub, nf)
+    assert np.max(np.abs(got[:nf // 2 + 1] - want)) <= 1e-12 * want.max()
+
+
+def test_the_peak_of_a_long_window_is_the_one_rfft_finds(monkeypatch):
+    """_spectral_peak in sub-spectra (the path of windows longer than SPECTRUM_EXACT_BINS /
+    8 samples) picks the bin the one-rfft search picks and its three powers to 1e-12, on
+    200 signals (tones, noise, peaks at every sub-spectrum phase s, minimum bins from 1 to
+    high). (Planted: the left neighbour of the s = 0 bins taken from the first sub-spectrum
+    instead of the last -> fails; the last bin before the sub-spectra's wrap (s = P - 1)
+    compared with the next sub-spectrum instead of the first one shifted -> fails.)"""
+    rng = np.random.default_rng(7)
+    exact = {}
+    cases = []
+    for i in range(200):
+        n = int(rng.integers(50, 3000))
+        nf = 1 << int(np.ceil(np.log2(8 * n)))
+        t = np.arange(n) * 0.01
+        y = rng.standard_normal(n) * rng.uniform(0, 1)
+        for _ in range(int(rng.integers(0, 3))):
+            y += rng.uniform(0.1, 3) * np.sin(2 * np.pi * rng.uniform(0.5, 40) * t + rng.uniform(0, 6))
+        i_min = int(rng.integers(1, max(2, nf // 8)))
+        q = int(2 ** rng.integers(4, int(np.log2(nf)) - 1))
+        cases.append((y, nf, i_min, q))
+        exact[i] = M._spectral_peak(y, nf, i_min)
+    monkeypatch.setattr(M, "SPECTRUM_EXACT_BINS", 1)
+    for i, (y, nf, i_min, q) in enumerate(cases):
+        got = M._spectral_peak(y, nf, i_min, sub_bins=q)
+        if exact[i] is None:
+            assert got is None, i
+            continue
+        assert got[0] == exact[i][0], i
+        np.testing.assert_allclose(got[1], exact[i][1], rtol=1e-12, atol=1e-12 * exact[i][1][1])

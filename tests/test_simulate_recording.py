@@ -9,11 +9,12 @@ import random
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from controller.base import Diagnostics, Reference
 from fdm.plant import NOMINAL, Command, Observation, WindSample
-from ftcbed.record import COLUMNS
-from ftcbed.simulate import _RowBuffer, _Tick
+from ftcbed.record import COLUMNS, ColumnSpool
+from ftcbed.simulate import _Arrays, _RowBuffer, _Tick
 
 
 def _ticks(n: int, seed: int = 3):
@@ -41,11 +42,17 @@ def _empty(rows):
             for c in COLUMNS}
 
 
-def test_block_recording_equals_per_column_assignment():
+@pytest.mark.parametrize("sink", ["ram", "disk"])
+def test_block_recording_equals_per_column_assignment(sink, tmp_path):
+    """In RAM (_Arrays) and on disk (ColumnSpool: what a run with an output folder
+    records into) the same bytes. (Planted: the spool writing each block at the column's
+    start (offset 0): the disk case fails.)"""
     n = 2 * _RowBuffer.BLOCK + 37           # two full blocks and a partial one
     rows = n + 5                             # the flight ended before its last rows
-    want, got = _empty(rows), _empty(rows)
-    rec = _RowBuffer(COLUMNS, got)
+    want = _empty(rows)
+    widths = {c.name: c.width for c in COLUMNS}
+    store = _Arrays(widths, rows) if sink == "ram" else ColumnSpool(widths, tmp_path)
+    rec = _RowBuffer(COLUMNS, store)
     sink_rows = []
     for k, tick in enumerate(_ticks(n)):
         for c in COLUMNS:
@@ -55,9 +62,13 @@ def test_block_recording_equals_per_column_assignment():
         if k in (0, 5, _RowBuffer.BLOCK, n - 1):
             sink_rows.append((k, rec.row(k)))
     rec.flush(n)
+    got = store.columns(n)
+    assert list(tmp_path.iterdir()) == []     # the spool's files are anonymous
     for c in COLUMNS:
-        np.testing.assert_array_equal(got[c.name], want[c.name], err_msg=c.name)
-        assert got[c.name].tobytes() == want[c.name].tobytes(), c.name
+        if c.get is None:                     # filled after the flight
+            continue
+        np.testing.assert_array_equal(got[c.name], want[c.name][:n], err_msg=c.name)
+        assert got[c.name].tobytes() == want[c.name][:n].tobytes(), c.name
     for k, row in sink_rows:
         assert list(row) == [c.name for c in COLUMNS]
         for name, v in row.items():
