@@ -292,8 +292,8 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
                                              get=f"seen.{sig}") for sig in sensors.signals)
     widths = {c.name: c.width for c in columns}
-    sink = _Arrays(widths, rows) if spool_dir is None else ColumnSpool(widths, spool_dir)
-    rec = _RowBuffer(columns, sink)
+    store = _Arrays(widths, rows) if spool_dir is None else ColumnSpool(widths, spool_dir)
+    rec = _RowBuffer(columns, store)
 
     obs = plant.reset(initial, seed)
     t0 = time.perf_counter()
@@ -408,9 +408,9 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     # paper_wind_mps (declared without a getter) from the wind field, a chunk of rows at a
     # time (series(t)[k] is sample(t[k]): the chunks do not change it)
     for lo in range(0, n_rec, CHUNK_ROWS):
-        t_chunk = read_rows(sink.columns(n_rec), "t_s", lo, lo + CHUNK_ROWS)
-        sink.write("paper_wind_mps", lo, _paper_wind(wind_field, t_chunk))
-    arrays = sink.columns(n_rec)
+        t_chunk = read_rows(store.columns(n_rec), "t_s", lo, lo + CHUNK_ROWS)
+        store.write("paper_wind_mps", lo, _paper_wind(wind_field, t_chunk))
+    arrays = store.columns(n_rec)
     exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
     trim = plant.trim_command()
     af = getattr(plant, "af", None)

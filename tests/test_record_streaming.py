@@ -13,14 +13,12 @@ from __future__ import annotations
 import errno
 import json
 import os
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import ftcbed
-import ftcbed.record as record_mod
 from ftcbed.api import _as_scenario
 from ftcbed.assemble import assemble
 from ftcbed.cli import main
@@ -119,32 +117,46 @@ def test_an_interrupt_inside_a_block_write_keeps_every_column_whole(tmp_path, mo
     _same_columns(disk, {k: v[:n] for k, v in full.items()})
 
 
-def _flight_peak_bytes(duration_s: float, spool_dir) -> int:
-    sc = _as_scenario(MINI, {"duration_s": duration_s}, None)
+_PEAKS = """
+import json, sys, tempfile, tracemalloc
+import ftcbed.record as record_mod
+from ftcbed.api import _as_scenario
+from ftcbed.assemble import assemble
+record_mod.CHUNK_ROWS = 512
+
+def peak(duration_s, spool_dir):
+    sc = _as_scenario(sys.argv[1], {"duration_s": duration_s}, None)
     flight = assemble(sc, "ideal")
     tracemalloc.start()
-    try:
-        rec = flight.fly(spool_dir=spool_dir)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    assert rec.n_rows == int(round(duration_s * sc.control_rate_hz)) + 1
-    return peak
+    rec = flight.fly(spool_dir=spool_dir)
+    out = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert rec.n_rows == round(duration_s * sc.control_rate_hz) + 1
+    return out
+
+d = tempfile.mkdtemp()
+for spool in (None, d):                 # once-per-process allocations: not measured
+    peak(2.0, spool)
+print(json.dumps({"ram": peak(40.0, None) - peak(10.0, None),
+                  "disk": peak(40.0, d) - peak(10.0, d)}))
+"""
 
 
-def test_the_loops_memory_does_not_grow_with_the_duration(tmp_path, monkeypatch):
-    """Bytes allocated (tracemalloc peak) while flying 10 s and 40 s: in RAM the record
-    grows ~470 bytes per row (measured 472); on disk the loop holds one block of rows and the columns
-    filled after the flight are written in chunks (CHUNK_ROWS set to 512 here), so the
-    peak is the same to a few bytes per row (measured 0.0)."""
-    monkeypatch.setattr(record_mod, "CHUNK_ROWS", 512)
-    for spool in (None, tmp_path):           # once-per-process allocations: not measured
-        _flight_peak_bytes(2.0, spool)
+def test_the_loops_memory_does_not_grow_with_the_duration():
+    """Bytes allocated (tracemalloc peak) while flying 10 s and 40 s, in a fresh process
+    (no other test's threads allocating meanwhile): in RAM the record grows ~470 bytes per
+    row (measured 472); on disk the loop holds one block of rows and the column filled
+    after the flight is written in chunks (CHUNK_ROWS set to 512 here), so the peak is the
+    same to a few bytes per row (measured 0.0)."""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-c", _PEAKS, str(MINI)], capture_output=True,
+                       text=True, cwd=ROOT, timeout=300)
+    assert r.returncode == 0, r.stderr
+    grew = json.loads(r.stdout.strip().splitlines()[-1])
     rows = 3000                                                  # 40 s - 10 s at 100 Hz
-    ram = _flight_peak_bytes(40.0, None) - _flight_peak_bytes(10.0, None)
-    disk = _flight_peak_bytes(40.0, tmp_path) - _flight_peak_bytes(10.0, tmp_path)
-    assert ram > 300 * rows                    # the measure sees the record in RAM
-    assert disk < 10 * rows, f"{disk / rows:.1f} bytes per row"
+    assert grew["ram"] > 300 * rows            # the measure sees the record in RAM
+    assert grew["disk"] < 10 * rows, f"{grew['disk'] / rows:.1f} bytes per row"
 
 
 def test_a_disk_that_fills_up_mid_flight_is_exit_3_and_leaves_the_old_folder(
