@@ -194,14 +194,20 @@ def settling_time(t: np.ndarray, e_deg: np.ndarray, band_deg: float) -> float:
 
 def _longest_run(t: np.ndarray, flag: np.ndarray) -> float:
     """Longest stretch of consecutive held samples with flag set: sum of their hold
-    intervals (t_k+1 - t_k; the last sample holds 0)."""
+    intervals (t_k+1 - t_k; the last sample holds 0): the largest partial sum, over the
+    stretches, of their intervals added one by one in order (np.cumsum of the stretch:
+    a sequential sum), NaN partial sums left out. 0 without a flagged sample."""
     if t.size == 0:
         return 0.0
     dt = np.append(np.diff(t), 0.0)
-    best = cur = 0.0
-    for f, d in zip(flag, dt):
-        cur = cur + d if f else 0.0
-        best = max(best, cur)
+    f = np.concatenate(([False], np.asarray(flag, dtype=bool), [False]))
+    edges = np.flatnonzero(f[1:] != f[:-1])           # starts and ends of the stretches
+    best = 0.0
+    for s, e in zip(edges[::2], edges[1::2]):
+        c = np.cumsum(dt[s:e])
+        c = c[~np.isnan(c)]
+        if c.size:
+            best = max(best, float(c.max()))
     return float(best)
 
 

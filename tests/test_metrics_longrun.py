@@ -104,3 +104,33 @@ def test_the_peak_of_a_long_window_is_the_one_rfft_finds(monkeypatch):
             continue
         assert got[0] == exact[i][0], i
         np.testing.assert_allclose(got[1], exact[i][1], rtol=1e-12, atol=1e-12 * exact[i][1][1])
+
+
+def _longest_run_loop(t, flag):
+    """The reference: the stretch's hold intervals added one at a time (the code before)."""
+    if t.size == 0:
+        return 0.0
+    dt = np.append(np.diff(t), 0.0)
+    best = cur = 0.0
+    for f, d in zip(flag, dt):
+        cur = cur + d if f else 0.0
+        best = max(best, cur)
+    return float(best)
+
+
+def test_longest_run_is_the_sample_by_sample_sum():
+    """Bit for bit the running sum of a loop over the samples, on uniform, jittered and
+    unsorted grids, flags at the edges, none and all set. (Planted: np.sum (pairwise) for
+    the stretch instead of np.cumsum -> fails on the long stretches; the last stretch
+    dropped -> fails.)"""
+    rng = np.random.default_rng(5)
+    for i in range(300):
+        n = int(rng.integers(0, 3000))
+        kind = i % 3
+        t = np.arange(n) * 0.01 if kind == 0 else np.cumsum(rng.uniform(0, 0.02, n))
+        if kind == 2:
+            t = rng.permutation(t)
+        p = rng.choice([0.0, 0.05, 0.5, 0.98, 1.0])
+        flag = rng.random(n) < p
+        got, want = M._longest_run(t, flag), _longest_run_loop(t, flag)
+        assert np.float64(got).tobytes() == np.float64(want).tobytes(), (i, got, want)
