@@ -725,9 +725,11 @@ def cmd_aircraft(args) -> int:
 
 
 def _load_record(path):
+    """(columns, meta) of a record file, its columns read from the file when asked for
+    (ftcbed.record.Record.open: a long record is never all in RAM)."""
     from ftcbed.record import RecordError, load_record
     try:
-        return load_record(path)
+        return load_record(path, lazy=True)
     except RecordError as e:
         raise BadInput(str(e)) from None
 
