@@ -223,6 +223,37 @@ def _lsq(m: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(m, x, rcond=None)[0]
 
 
+LONG_WINDOW = 1 << 17   # samples: longer windows are fitted a block of ROW_BLOCK rows at a time
+ROW_BLOCK = 1 << 16
+
+
+def _row_blocks(n: int) -> list[tuple[int, int]]:
+    """The row blocks [lo, hi) a window of n samples is fitted in: one block up to
+    LONG_WINDOW samples (every window of the 40 s scenarios), else ROW_BLOCK rows each."""
+    if n <= LONG_WINDOW:
+        return [(0, n)]
+    return [(lo, min(n, lo + ROW_BLOCK)) for lo in range(0, n, ROW_BLOCK)]
+
+
+def _lsq_rows(part, blocks: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray | None]:
+    """Least-squares coefficients of y on the columns of m, given a block of rows at a time
+    by part(lo, hi) -> (m, y). One block: `_lsq(m, y)`, and that m (for reuse). More: the
+    normal equations summed over the blocks (memory: one block's m, not the window's; the
+    sums in another order than one product, so equal to round-off), solved as `_lsq`
+    solves them (least-norm on the normal equations when ill-conditioned), and None."""
+    if len(blocks) == 1:
+        m, y = part(*blocks[0])
+        return _lsq(m, y), m
+    g = b = None
+    for lo, hi in blocks:
+        m, y = part(lo, hi)
+        gb, bb = m.T @ m, m.T @ y
+        g, b = (gb, bb) if g is None else (g + gb, b + bb)
+    if np.linalg.cond(g) < 1e10:
+        return np.linalg.solve(g, b), None
+    return np.linalg.lstsq(g, b, rcond=None)[0], None
+
+
 def dominant_component(t: np.ndarray, x: np.ndarray, min_hz: float) -> tuple[float, float]:
     """(frequency Hz, amplitude) of the dominant component above min_hz (_dominant)."""
     return _dominant(t, x, min_hz)[:2]
@@ -241,7 +272,10 @@ def _dominant(t: np.ndarray, x: np.ndarray, min_hz: float) -> tuple[float, float
     min_hz, min_hz is at or above the Nyquist frequency, the signal is a cubic to
     round-off (1e-9 of its RMS), or the spectrum has no peak above min_hz (no
     oscillation). A non-finite sample ends the signal (its leading finite part is
-    analysed)."""
+    analysed). Memory on long windows (> LONG_WINDOW samples): both fits in row blocks
+    (`_lsq_rows`), the periodogram in sub-spectra (`_spectral_peak`): the residual, the
+    Hann window and the folded signal, ~60 bytes a sample at the peak with the transients
+    (tracemalloc, 3600 s at 100 Hz), instead of ~113."""
     ok = np.isfinite(x)
     if not ok.all():                    # a terminated run: the leading finite part
         stop = int(np.argmin(ok))
@@ -253,15 +287,19 @@ def _dominant(t: np.ndarray, x: np.ndarray, min_hz: float) -> tuple[float, float
     span = float(t[-1] - t[0])
     if not (dt > 0 and (span + dt) * min_hz >= 1.0 - 1e-9 and 0.5 / dt > min_hz):
         return math.nan, math.nan, math.nan
-    tt = t - t[0]
-    poly = np.vander(tt / span, DETREND_DEGREE + 1)
-    r = x - poly @ _lsq(poly, x)
+    blocks = _row_blocks(n)
+
+    def cubic(lo, hi):                  # the detrending cubic's columns, rows lo..hi-1
+        return np.vander((t[lo:hi] - t[0]) / span, DETREND_DEGREE + 1), x[lo:hi]
+
+    c, poly = _lsq_rows(cubic, blocks)
+    r = np.empty(n)
+    for lo, hi in blocks:
+        r[lo:hi] = x[lo:hi] - (poly if poly is not None else cubic(lo, hi)[0]) @ c
+    del poly
     r_ms = np.mean(r ** 2)
     if not np.sqrt(r_ms) > 1e-9 * np.sqrt(np.mean(x ** 2)):
         return math.nan, math.nan, math.nan     # a cubic (or zero) to round-off
-    # (memory on long windows: poly and r are dropped before the FFT, poly rebuilt for the
-    # fit below, the same numbers; the FFT's output is the largest array)
-    del poly
     nf = 1 << int(math.ceil(math.log2(8 * n)))
     hann = np.hanning(n)
     r *= hann
@@ -277,15 +315,20 @@ def _dominant(t: np.ndarray, x: np.ndarray, min_hz: float) -> tuple[float, float
     den = la - 2 * lb + lc
     shift = 0.5 * (la - lc) / den if den < 0 else 0.0
     fk = float(np.float64(k) * df + shift * df)   # f[k] + shift (f[1] - f[0])
-    w = 2 * math.pi * fk * tt
-    sw = np.sqrt(hann)[:, None]         # Hann-weighted: content far from fk barely leaks in
-    m = np.empty((n, 2 + DETREND_DEGREE + 1))    # the columns cos, sin, the cubic's
-    m[:, 0] = np.cos(w)
-    m[:, 1] = np.sin(w)
-    del w
-    m[:, 2:] = np.vander(tt / span, DETREND_DEGREE + 1)
-    m *= sw
-    c = _lsq(m, x * sw[:, 0])
+
+    def fit(lo, hi):                    # the joint fit's columns cos, sin, the cubic's
+        tb = t[lo:hi] - t[0]
+        w = 2 * math.pi * fk * tb
+        sw = np.sqrt(hann[lo:hi])[:, None]   # Hann-weighted: far content barely leaks in
+        m = np.empty((hi - lo, 2 + DETREND_DEGREE + 1))
+        m[:, 0] = np.cos(w)
+        m[:, 1] = np.sin(w)
+        del w
+        m[:, 2:] = np.vander(tb / span, DETREND_DEGREE + 1)
+        m *= sw
+        return m, x[lo:hi] * sw[:, 0]
+
+    c, _ = _lsq_rows(fit, blocks)
     amp = float(math.hypot(c[0], c[1]))
     return fk, amp, float(amp ** 2 / 2.0 / r_ms)
 

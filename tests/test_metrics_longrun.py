@@ -134,3 +134,24 @@ def test_longest_run_is_the_sample_by_sample_sum():
         flag = rng.random(n) < p
         got, want = M._longest_run(t, flag), _longest_run_loop(t, flag)
         assert np.float64(got).tobytes() == np.float64(want).tobytes(), (i, got, want)
+
+
+def test_a_long_window_in_row_blocks_finds_the_sine_and_the_one_pass_numbers(monkeypatch):
+    """A window of 200 000 samples (over LONG_WINDOW: both fits in row blocks, the
+    periodogram in sub-spectra): a 3.7 Hz sine of amplitude 0.8 on a cubic trend and noise
+    is found to 1e-6 Hz and 1e-3 in amplitude (the noise's share), and the numbers are
+    those of one pass over the whole window (LONG_WINDOW and SPECTRUM_EXACT_BINS raised) to
+    1e-9. (Planted: the blocks' normal equations summed without the last block -> the
+    one-pass comparison fails; the residual written for the first block only -> fails.)"""
+    n = 200_000
+    assert n > M.LONG_WINDOW and len(M._row_blocks(n)) > 1
+    rng = np.random.default_rng(11)
+    t = np.arange(n) * 0.01
+    s = t / t[-1]
+    x = 0.8 * np.sin(2 * np.pi * 3.7 * t + 0.4) + 2.0 * s ** 3 - s + 0.05 * rng.standard_normal(n)
+    f, a, share = M._dominant(t, x, 1.0)
+    assert abs(f - 3.7) < 1e-6 and abs(a - 0.8) < 1e-3 and 0.5 < share <= 1.0
+    monkeypatch.setattr(M, "LONG_WINDOW", 1 << 30)
+    monkeypatch.setattr(M, "SPECTRUM_EXACT_BINS", 1 << 30)
+    f1, a1, share1 = M._dominant(t, x, 1.0)
+    np.testing.assert_allclose([f, a, share], [f1, a1, share1], rtol=1e-9)
