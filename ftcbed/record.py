@@ -264,7 +264,9 @@ class RecordWriteError(OSError):
 
 def _read_into(fd: int, out: np.ndarray, offset: int) -> None:
     """Fill the contiguous array `out` with the bytes of file `fd` from `offset`."""
-    view = memoryview(out).cast("B")
+    if out.size == 0:
+        return
+    view = memoryview(out.reshape(-1)).cast("B")
     done = 0
     while done < view.nbytes:
         n = os.preadv(fd, [view[done:]], offset + done)
@@ -356,7 +358,9 @@ class ColumnSpool:
         if start > self.rows[name]:
             raise ValueError(f"column {name}: rows from {start} after {self.rows[name]} rows")
         data = np.ascontiguousarray(values, dtype=np.float64)
-        view = memoryview(data).cast("B")
+        if data.size == 0:
+            return
+        view = memoryview(data.reshape(-1)).cast("B")
         fd = self._files[name].fileno()
         offset = start * 8 * self.widths[name]
         try:

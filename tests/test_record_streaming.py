@@ -217,3 +217,17 @@ def test_a_compressed_archive_opens_in_ram(tmp_path):
     rec = Record.open(path)
     assert not rec.on_disk
     _same_columns(rec, ram)
+
+
+def test_a_record_of_no_rows_streams_and_opens(tmp_path):
+    """A flight that ends before its first row (the law raising at t = 0) records nothing:
+    the spool, the archive and Record.open hold empty columns of the right shapes.
+    (Planted: the size-0 guard in the reads removed -> TypeError.)"""
+    spool = ColumnSpool({"t_s": 1, "z": 3}, tmp_path)
+    spool.write("z", 0, np.zeros((0, 3)))
+    path = save_record(tmp_path / "r.npz", spool.columns(0), {"exit_status": "controller_error"})
+    with np.load(path) as z:
+        assert z["t_s"].shape == (0,) and z["z"].shape == (0, 3)
+    rec = Record.open(path)
+    assert rec.on_disk and rec.n_rows == 0 and rec["z"].shape == (0, 3)
+    assert rec.read_rows("z", 0, 5).shape == (0, 3)
