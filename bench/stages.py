@@ -9,7 +9,9 @@ timing each stage (wall and CPU seconds of this process):
                  matplotlib is imported by the figures stage, where a run pays it;
   load_and_trim  load_scenario, assemble (plant, controller, wind), plant.reset (trim);
   provenance     package versions, git commit, aircraft XML hash (once per process);
-  flight         the flight loop (simulate's loop; meta.wall_time_s is its wall part);
+  flight         the flight loop (simulate's loop; meta.wall_time_s is its wall part),
+                 recorded to disk as `ftcbed run` records it (a ColumnSpool in the
+                 temporary output folder; in RAM with --no-outputs);
   record         record.npz; metrics: compute_metrics + metrics.json;
   tlog           telemetry.tlog; figures: the seven PNGs (matplotlib import included).
 Prints one JSON object: {"stages": {name: {"wall_s", "cpu_s", "peak_rss_mib" (the process's
