@@ -38,13 +38,22 @@ Validation follows ftcbed/config.py's convention: ValueError("field: message"), 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields
+from operator import attrgetter
 from typing import Callable, Literal
 
 from fdm.catalog import add_entry
-from fdm.plant import NOMINAL, FaultState
+from fdm.plant import NOMINAL, FaultState, new_fault_state
 
 MAX_ELEVATOR_BIAS_RAD = math.radians(30.0)  # more than any small-UAV elevator's travel
+
+
+#: FaultState's field names in order: a kind's `set_values` writes into a list of the state's
+#: values at these positions (_INDEX[name])
+FAULT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(FaultState))
+_INDEX = {name: i for i, name in enumerate(FAULT_FIELDS)}
+_state_values = attrgetter(*FAULT_FIELDS)   # FaultState -> its values, in FAULT_FIELDS order
+_NOMINAL_VALUES = _state_values(NOMINAL)
 
 
 @dataclass(frozen=True)
@@ -60,6 +69,14 @@ class FaultKind:
     [0, 1] is the ramp fraction (1 without a ramp). needs: capabilities a plant must
     have for the kind to act (e.g. "actuator_dynamics"); a plant without them flies it
     with no effect and the run says so in its notes.
+    Optional, for speed (the built-in kinds have them; a kind without them works as well):
+    set_values(values, event, t_s, ramp): what `apply` does, written in place into
+    `values`, the list of a FaultState's field values in FAULT_FIELDS order (the schedule
+    folds the kinds that have it without building a FaultState per event; the built-in
+    kinds' `apply` is made from it, `_apply_from`). constant_until(event, t_s), for a
+    varying kind in force at t_s: a time u such that `apply` gives the same values, bit for
+    bit, at every t_s <= t' < u (u <= t_s: no claim; FaultSchedule.constant_until); a
+    varying kind without it is re-evaluated at every plant step while it is in force.
     """
 
     name: str
@@ -72,6 +89,8 @@ class FaultKind:
     positional: bool = False
     needs: frozenset = frozenset()
     description: str = ""
+    set_values: Callable[[list, "FaultEvent", float, float], None] | None = None
+    constant_until: Callable[["FaultEvent", float], float] | None = None
 
 
 FAULT_KINDS: dict[str, FaultKind] = {}
@@ -82,8 +101,19 @@ def register_fault_kind(kind: FaultKind) -> FaultKind:
     return add_entry(FAULT_KINDS, kind, "fault kind")
 
 
-def _field(event, elevator_field: str, throttle_field: str) -> str:
-    return elevator_field if event.target == "elevator" else throttle_field
+def _apply_from(set_values):
+    """The `apply` of a kind written as `set_values`: a FaultState with the state's values
+    and the ones the event sets (what dataclasses.replace of those fields gives)."""
+    def apply(state: FaultState, event, t_s: float, ramp: float) -> FaultState:
+        values = list(_state_values(state))
+        set_values(values, event, t_s, ramp)
+        return new_fault_state(*values)
+    return apply
+
+
+def _at(event, elevator_field: str, throttle_field: str) -> int:
+    """The position (in FAULT_FIELDS) of the field the event's target uses."""
+    return _INDEX[elevator_field if event.target == "elevator" else throttle_field]
 
 
 def _check_fraction(what: str):
@@ -112,46 +142,67 @@ def _check_direction(e):
         raise ValueError(f"magnitude: hardover takes +1 or -1 (the direction), got {e.magnitude:g}")
 
 
-def _effectiveness(st, e, t, ramp):
-    v = 1.0 + (e.magnitude - 1.0) * ramp
-    return replace(st, **{_field(e, "elevator_effectiveness", "throttle_effectiveness"): v})
+# the built-in kinds' set_values(values, event, t_s, ramp) (FaultKind): the fields each sets
+def _effectiveness(v, e, t, ramp):
+    v[_at(e, "elevator_effectiveness", "throttle_effectiveness")] = \
+        1.0 + (e.magnitude - 1.0) * ramp
 
 
-def _bias(st, e, t, ramp):
-    return replace(st, **{_field(e, "elevator_bias_rad", "throttle_bias"): e.magnitude * ramp})
+def _bias(v, e, t, ramp):
+    v[_at(e, "elevator_bias_rad", "throttle_bias")] = e.magnitude * ramp
 
 
-def _rate_limit(st, e, t, ramp):
-    return replace(st, elevator_rate_limit_scale=1.0 + (e.magnitude - 1.0) * ramp)
+def _rate_limit(v, e, t, ramp):
+    v[_INDEX["elevator_rate_limit_scale"]] = 1.0 + (e.magnitude - 1.0) * ramp
 
 
-def _stuck(st, e, t, ramp):
-    return replace(st, **{_field(e, "elevator_stuck", "throttle_stuck"): True})
+def _stuck(v, e, t, ramp):
+    v[_at(e, "elevator_stuck", "throttle_stuck")] = True
 
 
-def _hardover(st, e, t, ramp):
+def _hardover(v, e, t, ramp):
     if e.target == "elevator":
-        return replace(st, elevator_hardover=int(e.magnitude))
-    # throttle runaway: full (+1) or idle (-1)
-    return replace(st, throttle_effectiveness=0.0, throttle_bias=1.0 if e.magnitude > 0 else 0.0)
+        v[_INDEX["elevator_hardover"]] = int(e.magnitude)
+    else:   # throttle runaway: full (+1) or idle (-1)
+        v[_INDEX["throttle_effectiveness"]] = 0.0
+        v[_INDEX["throttle_bias"]] = 1.0 if e.magnitude > 0 else 0.0
 
 
-def _zero(st, e, t, ramp):
+def _zero(v, e, t, ramp):
     if e.target == "elevator":
-        return replace(st, elevator_zero=True)
-    return replace(st, throttle_effectiveness=0.0, throttle_bias=0.0)   # engine out
+        v[_INDEX["elevator_zero"]] = True
+    else:   # engine out
+        v[_INDEX["throttle_effectiveness"]] = 0.0
+        v[_INDEX["throttle_bias"]] = 0.0
 
 
-def _intermittent(st, e, t, ramp):
+def _intermittent(v, e, t, ramp):
     phase = ((t - e.start_s) % e.period_s) / e.period_s
     if phase < e.duty:
-        return replace(st, **{_field(e, "elevator_effectiveness", "throttle_effectiveness"):
-                              e.magnitude})
-    return st
+        v[_at(e, "elevator_effectiveness", "throttle_effectiveness")] = e.magnitude
 
 
-def _reversal(st, e, t, ramp):
-    return replace(st, elevator_effectiveness=-e.magnitude)
+def _intermittent_until(e, t: float) -> float:
+    """How long the intermittent event e (in force at t) keeps its phase (FaultKind.
+    constant_until): to a margin of 1e-9 (1 + |t| + period_s) s before the end of the
+    current on or off part of its period; no claim (t) within that margin of a switch.
+    Exact: inside one period (the same floor((t - start_s) / period_s)) the phase that
+    `_intermittent` computes never decreases with t (t - start_s, an exact fmod, a
+    division: each monotonic), so it crosses `duty` once; the margin is far above the
+    round-off of the switching times computed here (a few ulp of t)."""
+    p = e.period_s
+    lo = e.start_s + math.floor((t - e.start_s) / p) * p   # the start of t's period
+    off = lo + e.duty * p                                  # its switch to nominal
+    margin = 1e-9 * (1.0 + abs(t) + p)
+    if lo + margin <= t < off - margin:
+        return off - margin
+    if off + margin <= t < lo + p - margin:
+        return lo + p - margin
+    return t
+
+
+def _reversal(v, e, t, ramp):
+    v[_INDEX["elevator_effectiveness"]] = -e.magnitude
 
 
 MAX_RUNAWAY_RATE_RAD_S = 3.0     # below the Aerosonde actuator's 200 deg/s (3.49 rad/s)
@@ -165,45 +216,52 @@ def _check_runaway(e):
                          + (" (in deg/s?)" if abs(m) > MAX_RUNAWAY_RATE_RAD_S else ""))
 
 
-def _runaway(st, e, t, ramp):
-    return replace(st, elevator_runaway_rate_rad_s=float(e.magnitude))
+def _runaway(v, e, t, ramp):
+    v[_INDEX["elevator_runaway_rate_rad_s"]] = float(e.magnitude)
 
 
-def _position_limit(st, e, t, ramp):
-    return replace(st, elevator_limit_scale=float(e.magnitude))
+def _position_limit(v, e, t, ramp):
+    v[_INDEX["elevator_limit_scale"]] = float(e.magnitude)
+
+
+def _builtin(name, targets, magnitude, set_values, check=None, **kw) -> FaultKind:
+    """A built-in kind: its `apply` made from its `set_values` (one formula per kind)."""
+    return FaultKind(name, targets, magnitude, _apply_from(set_values), check,
+                     set_values=set_values, **kw)
 
 
 _BOTH = frozenset({"elevator", "throttle"})
 for _k in (
-    FaultKind("effectiveness", _BOTH, "remaining effectiveness p1 in (0, 1]", _effectiveness,
-              _check_fraction("remaining effectiveness p1"), ramps=True,
-              description="surface = p1 x command (the paper's p1)"),
-    FaultKind("bias", _BOTH, "elevator: rad; throttle: fraction of full throttle", _bias,
-              _check_bias, ramps=True, description="surface = command + b (the paper's b_f1)"),
-    FaultKind("stuck", _BOTH, None, _stuck, positional=True,
-              description="holds the position it had at onset (GUAM's hold-last)"),
-    FaultKind("hardover", _BOTH, "direction +1 or -1", _hardover, _check_direction,
-              positional=True, description="elevator to a travel limit; throttle to full/idle"),
-    FaultKind("zero", _BOTH, None, _zero, positional=True,
-              description="elevator floats to 0 rad; throttle: engine out"),
-    FaultKind("rate_limit", frozenset({"elevator"}), "rate-limit scale in (0, 1]", _rate_limit,
-              _check_fraction("rate-limit scale"), ramps=True,
-              needs=frozenset({"actuator_dynamics"}),
-              description="actuator rate limit x magnitude"),
-    FaultKind("intermittent", _BOTH, "remaining effectiveness in (0, 1]", _intermittent,
-              _check_fraction("remaining effectiveness p1"), varies=True,
-              description="effectiveness `magnitude` for the first `duty` of each `period_s`"),
-    FaultKind("reversal", frozenset({"elevator"}), "reversed effectiveness in (0, 1]",
-              _reversal, _check_fraction("reversed effectiveness"),
-              description="surface = -magnitude x command (control reversal, GUAM's "
-                          "negative pre-scale)"),
-    FaultKind("runaway", frozenset({"elevator"}), "drift rate in rad/s (sign = direction)",
-              _runaway, _check_runaway, positional=True,
-              description="the surface drifts from where it is at this rate to a travel "
-                          "limit, whatever the command (GUAM's runaway)"),
-    FaultKind("position_limit", frozenset({"elevator"}), "fraction of the travel limits in (0, 1]",
-              _position_limit, _check_fraction("fraction of the travel limits"),
-              description="both travel limits x magnitude (GUAM's position limits)"),
+    _builtin("effectiveness", _BOTH, "remaining effectiveness p1 in (0, 1]", _effectiveness,
+             _check_fraction("remaining effectiveness p1"), ramps=True,
+             description="surface = p1 x command (the paper's p1)"),
+    _builtin("bias", _BOTH, "elevator: rad; throttle: fraction of full throttle", _bias,
+             _check_bias, ramps=True, description="surface = command + b (the paper's b_f1)"),
+    _builtin("stuck", _BOTH, None, _stuck, positional=True,
+             description="holds the position it had at onset (GUAM's hold-last)"),
+    _builtin("hardover", _BOTH, "direction +1 or -1", _hardover, _check_direction,
+             positional=True, description="elevator to a travel limit; throttle to full/idle"),
+    _builtin("zero", _BOTH, None, _zero, positional=True,
+             description="elevator floats to 0 rad; throttle: engine out"),
+    _builtin("rate_limit", frozenset({"elevator"}), "rate-limit scale in (0, 1]", _rate_limit,
+             _check_fraction("rate-limit scale"), ramps=True,
+             needs=frozenset({"actuator_dynamics"}),
+             description="actuator rate limit x magnitude"),
+    _builtin("intermittent", _BOTH, "remaining effectiveness in (0, 1]", _intermittent,
+             _check_fraction("remaining effectiveness p1"), varies=True,
+             constant_until=_intermittent_until,
+             description="effectiveness `magnitude` for the first `duty` of each `period_s`"),
+    _builtin("reversal", frozenset({"elevator"}), "reversed effectiveness in (0, 1]",
+             _reversal, _check_fraction("reversed effectiveness"),
+             description="surface = -magnitude x command (control reversal, GUAM's "
+                         "negative pre-scale)"),
+    _builtin("runaway", frozenset({"elevator"}), "drift rate in rad/s (sign = direction)",
+             _runaway, _check_runaway, positional=True,
+             description="the surface drifts from where it is at this rate to a travel "
+                         "limit, whatever the command (GUAM's runaway)"),
+    _builtin("position_limit", frozenset({"elevator"}), "fraction of the travel limits in (0, 1]",
+             _position_limit, _check_fraction("fraction of the travel limits"),
+             description="both travel limits x magnitude (GUAM's position limits)"),
 ):
     register_fault_kind(_k)
 
@@ -319,15 +377,55 @@ class FaultSchedule:
     def __init__(self, events: tuple[FaultEvent, ...] = ()):
         check_conflicts(events)
         self.events = tuple(events)
+        # what state_at reads of each event, its kind looked up once
+        self._plan = tuple((e.start_s, e.end, e.ramp_s, e, e.info.set_values, e.info)
+                           for e in self.events)
+
+    def __reduce__(self):
+        return FaultSchedule, (self.events,)   # rebuilt from the events (kinds by name)
 
     def state_at(self, t_s: float) -> FaultState:
-        st = NOMINAL
-        for e in self.events:
-            if not e.active(t_s):
+        """The FaultState in force at t_s: every event in force (start_s <= t_s < end_s)
+        folded in, in the schedule's order, by its kind's `apply` (the same values through
+        `set_values` where the kind has it: one FaultState built at the end, not one per
+        event). NOMINAL itself when no event is in force."""
+        st, values = NOMINAL, None    # the state so far: st, or `values` once they are written
+        for start, end, ramp_s, e, set_values, kind in self._plan:
+            if not start <= t_s < end:
                 continue
-            ramp = 1.0 if e.ramp_s <= 0 else min(1.0, (t_s - e.start_s) / e.ramp_s)
-            st = e.info.apply(st, e, t_s, ramp)
-        return st
+            ramp = 1.0 if ramp_s <= 0 else min(1.0, (t_s - start) / ramp_s)
+            if set_values is not None:
+                if values is None:
+                    values = list(_NOMINAL_VALUES if st is NOMINAL else _state_values(st))
+                set_values(values, e, t_s, ramp)
+            else:                               # a kind with `apply` only (a plug-in's)
+                if values is not None:
+                    st, values = new_fault_state(*values), None
+                st = kind.apply(st, e, t_s, ramp)
+        return st if values is None else new_fault_state(*values)
+
+    def constant_until(self, t_s: float) -> float:
+        """A time u such that state_at(t') has the values of state_at(t_s), bit for bit,
+        for every t_s <= t' < u (u <= t_s: it may change right after t_s; inf: constant
+        from t_s on); the flight loop evaluates the state again only from there. Per
+        event: before it starts, its start; after its end, inf; in force, its end, and no
+        claim while it ramps (until its ramp fraction (t - start_s) / ramp_s reaches 1,
+        which it then keeps: t - start_s and the division never decrease with t) or for a
+        varying kind without `constant_until` (else the earlier of its claim and the end).
+        A kind that does not vary is taken at its word: `apply` does not depend on t_s."""
+        u = math.inf
+        for start, end, ramp_s, e, _, kind in self._plan:
+            if t_s < start:
+                u = min(u, start)
+            elif t_s < end:
+                if ramp_s > 0 and (t_s - start) / ramp_s < 1.0:
+                    return t_s
+                if kind.varies:
+                    if kind.constant_until is None:
+                        return t_s
+                    u = min(u, kind.constant_until(e, t_s))
+                u = min(u, end)
+        return u
 
     def change_times(self) -> list[float]:
         """Times at which the state changes by a step (ramps change continuously)."""

@@ -137,7 +137,8 @@ def fast_constructor(cls):
     is not seen afterwards; tests/test_fast_constructor.py). Every field is given positionally, in the
     dataclass's order: no default is applied (a default_factory field such as `extra` must
     be passed), and a missing or extra value raises TypeError as the constructor would.
-    For the objects built once per step or tick (Observation, Command, Diagnostics); `cls`
+    For the objects built once per step or tick (Observation, Command, Diagnostics, the
+    FaultState of a varying fault); `cls`
     must have no __post_init__ (it would not run). The one copy of this construction.
     """
     names = tuple(f.name for f in fields(cls))
@@ -162,6 +163,8 @@ def fast_constructor(cls):
 new_observation = fast_constructor(Observation)
 #: Command(elevator_cmd_rad, throttle_cmd): for a controller's tick
 new_command = fast_constructor(Command)
+#: FaultState(*values), all 11 fields in order: for fdm.faults.FaultSchedule.state_at
+new_fault_state = fast_constructor(FaultState)
 
 
 class PlantError(RuntimeError):

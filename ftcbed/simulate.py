@@ -298,6 +298,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     obs = plant.reset(initial, seed)
     t0 = time.perf_counter()
     fault = NOMINAL
+    fault_until = -math.inf   # the schedule's state stays the same until then (constant_until)
     plant.apply_faults(fault)
     wind = wind_field.sample(0.0)
     # a field that is the same at every time and altitude is sampled once (the same object
@@ -388,8 +389,9 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                             plant.apply_faults(fault)
                         next_change_t = change_times[next_change] if next_change < n_changes \
                             else math.inf
-                    if varying and any(lo <= tp < hi for lo, hi in varying):
+                    if varying and tp >= fault_until and any(lo <= tp < hi for lo, hi in varying):
                         new = schedule.state_at(tp)
+                        fault_until = schedule.constant_until(tp)
                         if new != fault:
                             fault = new
                             plant.apply_faults(fault)

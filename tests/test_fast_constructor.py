@@ -1,5 +1,5 @@
 """fdm.plant.fast_constructor: the objects built once per step or tick (Observation, Command,
-Diagnostics) through a twin class are the dataclass's own instances, indistinguishable from
+Diagnostics, FaultState) through a twin class are the dataclass's own instances, indistinguishable from
 constructed ones (type, ==, hash, repr, frozen, dataclasses.replace, copy, pickle), and a
 class the trick does not fit is refused."""
 from __future__ import annotations
@@ -12,10 +12,11 @@ import random
 import pytest
 
 from controller.base import Diagnostics, new_diagnostics
-from fdm.plant import Command, Observation, fast_constructor, new_command, new_observation
+from fdm.plant import (Command, FaultState, Observation, fast_constructor, new_command,
+                       new_fault_state, new_observation)
 
 TYPES = {"Observation": (Observation, new_observation), "Command": (Command, new_command),
-         "Diagnostics": (Diagnostics, new_diagnostics)}
+         "Diagnostics": (Diagnostics, new_diagnostics), "FaultState": (FaultState, new_fault_state)}
 
 
 def _values(cls, seed=0):

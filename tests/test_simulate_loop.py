@@ -7,8 +7,12 @@
   that time is reached: the recorded gamma command is still the profile's value at every
   tick, bit for bit; `constant_until` itself never claims a hold the profile breaks;
 - the envelope check's finite-sum shortcut gives the status of the six separate checks.
+The plant is handed a changed state exactly at the steps where the schedule's state changes
+(ramps, intermittent events: the loop re-evaluates them only where FaultSchedule.constant_until
+says they may change).
 (Planted: the tick's first step time instead of its last deciding the fault look-up -> the
-change inside a tick was applied a tick late: fails; constant_until of a doublet without its
+change inside a tick was applied a tick late: fails; the loop's hold 0.05 s beyond
+constant_until's -> fails; constant_until of a doublet without its
 margin -> fails at the switching times; the finite-sum shortcut alone (no per-field check
 when the sum overflows) -> the 1e308 case fails.)"""
 from __future__ import annotations
@@ -22,7 +26,7 @@ import pytest
 
 from controller.base import NO_DIAGNOSTICS
 from fdm.faults import FaultEvent, FaultSchedule
-from fdm.plant import Command, InitialCondition, Observation
+from fdm.plant import NOMINAL, Command, InitialCondition, Observation
 from fdm.wind import CalmWind
 from ftcbed.reference import ReferenceProfile, ReferenceSegment, ReferenceSignal
 from ftcbed.simulate import Envelope, ExitStatus, simulate
@@ -44,12 +48,14 @@ class RecordingPlant:
         self.dt_s = 1.0 / rate_hz
         self.fault = None
         self.log = []
+        self.applied = []
 
     def reset(self, initial, seed):
         return OBS
 
     def apply_faults(self, fault):
         self.fault = fault
+        self.applied.append((len(self.log), fault))   # (the plant step it acts from, state)
 
     def advance(self, command, wind):
         self.log.append(self.fault)
@@ -95,6 +101,18 @@ SCHEDULES = {
     "intermittent": (FaultEvent("elevator", "intermittent", 1.0017, end_s=2.5, magnitude=0.5,
                                 period_s=0.3),
                      FaultEvent("throttle", "bias", 1.5, magnitude=0.1)),
+    # long intermittent events (one from t = 0, switches on and off the plant grid) and
+    # overlapping ramps (a negative bias: its first value is -0.0) with one
+    "intermittent_long": (FaultEvent("elevator", "intermittent", 0.2503, magnitude=0.4,
+                                     period_s=0.37, duty=0.3),
+                          FaultEvent("throttle", "intermittent", 0.0, magnitude=0.7,
+                                     period_s=0.1)),
+    "ramps_overlap": (FaultEvent("elevator", "bias", 0.3, ramp_s=1.1, magnitude=-0.04),
+                      FaultEvent("elevator", "effectiveness", 0.3005, end_s=2.9, ramp_s=0.8,
+                                 magnitude=0.5),
+                      FaultEvent("throttle", "intermittent", 1.0, end_s=2.2, magnitude=0.5,
+                                 period_s=0.25, duty=0.61),
+                      FaultEvent("throttle", "bias", 1.7, ramp_s=0.4, magnitude=0.1)),
     "none": (),
 }
 
@@ -108,9 +126,14 @@ def test_fault_state_at_every_plant_step_is_the_schedules(rates, name):
     plant, rec = _fly(plant_hz, control_hz, SCHEDULES[name])
     assert rec.meta.exit_status == "completed"
     assert len(plant.log) == round(3.0 * plant_hz)
-    for n, got in enumerate(plant.log):
-        want = schedule.state_at(n / plant_hz)
+    wants = [schedule.state_at(n / plant_hz) for n in range(len(plant.log))]
+    for n, (got, want) in enumerate(zip(plant.log, wants)):
         assert got == want, f"plant step {n} (t = {n / plant_hz:.6f} s)"
+    # the plant is handed a changed state exactly at the steps where the schedule's changes
+    # (after the nominal state the loop starts with)
+    changed = [n for (n, f), (_, before) in zip(plant.applied[1:], plant.applied) if f != before]
+    assert plant.applied[0] == (0, NOMINAL)
+    assert changed == [n for n, w in enumerate(wants) if w != (wants[n - 1] if n else NOMINAL)]
 
 
 def _random_profile(rnd: random.Random) -> ReferenceProfile:
