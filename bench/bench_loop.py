@@ -8,10 +8,11 @@ The stub plant returns one fixed Observation (in the envelope) and does nothing 
 sub-step; the stub controller returns one constant Command and fixed Diagnostics; the
 reference is paper-calm's (a step at 20 s through ftcbed.reference.ReferenceSignal), the
 wind calm (`constant_sample`), the faults paper-calm's two step events at 20 s (and, in
-the "varying" case, an intermittent elevator fault from 20 s on, re-evaluated every
-sub-step). Costs: CPU seconds (time.process_time), best of N; each case is flown for two
-durations (4 s and 400 s, 100 s for the varying fault) and the difference divided by the difference of ticks (the
-fixed per-flight cost, meta and provenance, cancels):
+the "varying" case, an intermittent elevator fault from 20 s on, evaluated where its phase
+may switch; in the "ramp" case, an effectiveness ramp from 20 s to 100 s, a new fault state
+at every sub-step). Costs: CPU seconds (time.process_time), best of N; each case is flown
+for two durations (4 s and 400 s, 100 s for the varying and ramp faults) and the difference
+divided by the difference of ticks (the fixed per-flight cost, meta and provenance, cancels):
     per_tick_us     the loop's cost per control tick with one plant step per tick (m = 1)
     per_substep_us  the cost of each further plant step in a tick (from m = 1 and m = 10)
 No unit test asserts these (docs/testing.md).
@@ -91,6 +92,8 @@ PAPER_FAULTS = (FaultEvent("elevator", "effectiveness", 20.0, magnitude=0.7),
                 FaultEvent("elevator", "bias", 20.0, magnitude=0.07))
 VARYING_FAULTS = (FaultEvent("elevator", "intermittent", 20.0, magnitude=0.5, period_s=1.0),
                   FaultEvent("elevator", "bias", 20.0, magnitude=0.07))
+RAMP_FAULTS = (FaultEvent("elevator", "effectiveness", 20.0, ramp_s=80.0, magnitude=0.7),
+               FaultEvent("elevator", "bias", 20.0, magnitude=0.07))
 
 
 def fly_stub(duration_s: float, sim_rate_hz: float, control_rate_hz: float = 100.0,
@@ -118,7 +121,8 @@ def loop_costs(repeats: int = 5, short_s: float = 4.0, control_rate_hz: float = 
     """Per-tick and per-sub-step CPU microseconds of the loop alone (see module doc). The
     flights of every case and plant rate are interleaved, repeats times, so that all see
     the same spells of load; the best of each."""
-    cases = {"paper_faults": (PAPER_FAULTS, 400.0), "varying_fault": (VARYING_FAULTS, 100.0)}
+    cases = {"paper_faults": (PAPER_FAULTS, 400.0), "varying_fault": (VARYING_FAULTS, 100.0),
+             "ramp_fault": (RAMP_FAULTS, 100.0)}
     best: dict = {}
     for _ in range(repeats):
         for case, (faults, long_s) in cases.items():
