@@ -368,10 +368,12 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             # the plant steps of this tick start at (base + j) / rate, j = 0..m-1 (exact grid
             # times, the same for every plant rate); the fault schedule is looked at only
             # when a change time or a varying interval falls among them (the times grow
-            # with j, so the last one decides), the wind sampled only when it varies
+            # with j, so the last one decides; a varying fault not before the time its
+            # state holds to), the wind sampled only when it varies
             t_last = (base + m1) / rate
             per_step = steady is None or next_change_t <= t_last + 1e-12 or (
-                varying and any(lo <= t_last and base / rate < hi for lo, hi in varying))
+                varying and t_last >= fault_until
+                and any(lo <= t_last and base / rate < hi for lo, hi in varying))
             if not per_step:
                 wind = steady
                 if advance_steps is not None:    # a quiet tick: its sub-steps in one call
