@@ -31,7 +31,11 @@ Wall times are reported next to them. The load average is printed at the start a
    plant in the fast mode (the record's size depends on the control rate, not the plant);
    the CPU time of each run's outputs against its flight's. Also a run of a tenth of the
    long one with the same (compiled) kernels (FTCBED_JIT=1: Numba's ~100 MiB is not
-   a cost of the duration), to show the long run's memory is bounded: the difference.
+   a cost of the duration), to show the long run's memory is bounded: the difference; and
+   the long run on JSBSim at the scenario's rates (1 kHz / 100 Hz, no figures: ~30 s), whose
+   outputs against its flight are the issue's "small fraction". Each peak is split at the
+   end into what the process allocated and the mapped library files resident (the latter
+   depends on the page cache, not on ftcbed: compare runs of one bench).
 """
 from __future__ import annotations
 
@@ -197,7 +201,10 @@ def main(argv=None) -> int:
                                                    "sim_rate_hz=100"),
              ["--plant", "ideal", "--no-figures"], {"FTCBED_JIT": "1"}),
             (long_label, (f"duration_s={args.long_s}", "sim_rate_hz=100"),
-             ["--plant", "ideal", "--no-figures"], None)):
+             ["--plant", "ideal", "--no-figures"], None),
+            # the issue's case: a long run on JSBSim at the default rates (1 kHz / 100 Hz)
+            (f"{args.long_s:g}s_jsbsim", (f"duration_s={args.long_s}",),
+             ["--plant", "jsbsim", "--no-figures"], None)):
         cmd = [PY, str(ROOT / "bench" / "stages.py"), str(SCEN)] + extra
         for o in over:
             cmd += ["--set", o]
@@ -207,7 +214,8 @@ def main(argv=None) -> int:
                       "peak_rss_after_flight_mib": st["peak_rss_after_flight_mib"],
                       "rows": st["rows"], "stages": st["stages"], "wall_s": w, "cpu_s": c,
                       "outputs_vs_flight": outputs_vs_flight(st["stages"]),
-                      "jit_env": (env or {}).get("FTCBED_JIT")}
+                      "jit_env": (env or {}).get("FTCBED_JIT"),
+                      "rss_end_mib": st.get("rss_end_mib", {})}
     res["memory"] = mem
     res["peak_rss_bench_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     res["machine"]["load_average_end"] = os.getloadavg()
@@ -337,8 +345,12 @@ def summary(r: dict) -> str:
              f"CPU, {r['ftcbed_run_process']['wall_s']:.2f} s wall")
     for label, x in r["memory"].items():
         grew = ", ".join(f"{k} {v['peak_rss_mib']:.0f}" for k, v in x["stages"].items())
+        split = x.get("rss_end_mib") or {}
         L.append(f"peak RSS, {label} run ({x['rows']} rows) with outputs: {x['peak_rss_mib']:.0f} MiB "
-                 f"(after each stage, MiB: {grew}); {x['cpu_s']:.1f} s CPU")
+                 f"(after each stage, MiB: {grew}); {x['cpu_s']:.1f} s CPU"
+                 + (f"; resident at the end: {split.get('anon', 0):.0f} MiB allocated + "
+                    f"{split.get('file', 0):.0f} MiB of mapped library files (page-cache "
+                    f"dependent)" if split else ""))
         o = outputs_vs_flight(x["stages"])
         L.append(f"  its outputs (record.npz, metrics, .tlog{', figures' if o['figures'] else ''}): "
                  f"{o['outputs_cpu_s']:.2f} s CPU against the flight's {o['flight_cpu_s']:.2f} s "

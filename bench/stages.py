@@ -44,6 +44,22 @@ def peak_rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def rss_split_mib() -> dict:
+    """This process's resident memory now, split (MiB): "anon" (what it allocated) and
+    "file" (pages of mapped files: the shared libraries, Numba's LLVM above all; how many of
+    them are resident depends on the page cache, e.g. 54 or 117 MiB after `import numba`
+    for the same wheel in two venvs)."""
+    out = {}
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            key = {"RssAnon:": "anon", "RssFile:": "file"}.get(line.split(":")[0] + ":")
+            if key:
+                out[key] = int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return out
+
+
 class Stopwatch:
     def __init__(self):
         self.stages: dict[str, dict[str, float]] = {}
@@ -144,7 +160,7 @@ def main(argv=None) -> int:
         "rows": rec.n_rows, "exit": rec.meta.exit_status,
         "stages": sw.stages, "total_wall_s": total_w, "total_cpu_s": total_c,
         "peak_rss_after_flight_mib": rss_flight,
-        "peak_rss_mib": peak_rss_mib()}))
+        "peak_rss_mib": peak_rss_mib(), "rss_end_mib": rss_split_mib()}))
     return 0
 
 

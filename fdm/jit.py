@@ -120,6 +120,18 @@ def fingerprint(folders, numba_version: str) -> str:
     return h.hexdigest()[:16]
 
 
+def cache_folder() -> str | None:
+    """The folder this process caches its compiled kernels in (None: Python kernels)."""
+    return _SWITCH.numba.config.CACHE_DIR if _decide() else None
+
+
+def cache_is_cold() -> bool:
+    """True when this process compiles and its cache folder holds no compiled kernel yet
+    (the first run after an install or an edit of a kernel source: 7-12 s of compiling)."""
+    folder = cache_folder()
+    return folder is not None and not any(Path(folder).rglob("*.nbi"))
+
+
 def cache_dir(numba_version: str) -> str:
     """The folder Numba caches the compiled kernels in: <base>/<fingerprint>, base
     NUMBA_CACHE_DIR if set, else ~/.cache/ftcbed/numba (XDG_CACHE_HOME respected), else (not

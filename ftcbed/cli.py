@@ -79,6 +79,9 @@ def _plan_kernels(est, runs: int = 1) -> None:
     kernels only when that pays for Numba's start-up; the numbers are the same either way)."""
     from fdm import jit
     jit.plan(runs * est.rows)
+    if jit.enabled() and jit.cache_is_cold():
+        print(f"ftcbed: compiling the kernels for this source tree (once: 7-12 s of CPU; "
+              f"cached in {jit.cache_folder()})", file=sys.stderr)
 
 
 def _print_error(e: Exception) -> None:

@@ -419,7 +419,6 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     trim = plant.trim_command()
     af = getattr(plant, "af", None)
     limits = [getattr(af, "elevator_min_rad", math.nan), getattr(af, "elevator_max_rad", math.nan)]
-    from ftcbed.provenance import provenance
     bound = getattr(controller, "fixed_time_bound_s", None)
     meta = RunMeta(
         plant=ctx.plant_name or getattr(plant, "name", "?"),
@@ -439,10 +438,21 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         notes=list(ctx.notes), elevator_limits_rad=limits,
         elevator_limits_enforced=bool(ctx.elevator_limits_enforced),
         trim={"elevator_rad": trim.elevator_cmd_rad, "throttle": trim.throttle_cmd},
-        telemetry=dict(ctx.telemetry or {}), versions=provenance(ctx.aircraft),
+        telemetry=dict(ctx.telemetry or {}), versions=_versions(ctx.aircraft, plant),
         wall_time_s=wall, partial=interrupted_by is not None, interrupted_by=interrupted_by,
         error=error)
     return Record(arrays, meta)
+
+
+def _versions(aircraft: str, plant) -> dict:
+    """The record's `versions` (ftcbed.provenance), with `plant_reads` for a plant that says
+    how it reads its state (the JSBSim plant's `reads`: "direct" or "bindings")."""
+    from ftcbed.provenance import provenance
+    out = provenance(aircraft)
+    reads = getattr(plant, "reads", None)
+    if isinstance(reads, str):
+        out["plant_reads"] = reads
+    return out
 
 
 def _controller_error(controller, t: float, e: Exception) -> str:

@@ -36,8 +36,12 @@ def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
 
 def main() -> int:
     from fdm import jit
+    cold = jit.cache_is_cold()
     s = warm_up()
-    print(f"ftcbed: kernels {jit.backend()}: compiled or loaded from the cache in {s:.1f} s CPU"
+    print((f"ftcbed: kernels {jit.backend()}: compiled in {s:.1f} s CPU, cached in "
+           f"{jit.cache_folder()}" if cold else
+           f"ftcbed: kernels {jit.backend()}: loaded from the cache in {s:.1f} s CPU "
+           f"({jit.cache_folder()})")
           if s else
           f"ftcbed: kernels run as Python ({jit.backend()}): nothing to warm up")
     return 0

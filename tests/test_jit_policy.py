@@ -136,3 +136,18 @@ def test_a_compiling_process_caches_in_its_fingerprint_folder(tmp_path):
             assert Path(used).parent == want_base
         elif os.geteuid() != 0:       # root writes anywhere: nothing to skip
             assert not Path(used).is_relative_to(ro)
+
+
+def test_a_cold_cache_is_one_without_compiled_kernels(tmp_path, monkeypatch):
+    """cache_is_cold: the process compiles and its folder holds no Numba index (.nbi) yet;
+    what `ftcbed run` announces before a 7-12 s compile, and the warm-up tells apart."""
+    from fdm import jit
+    monkeypatch.setattr(jit, "cache_folder", lambda: str(tmp_path))
+    assert jit.cache_is_cold()
+    (tmp_path / "fdm_x").mkdir()
+    (tmp_path / "fdm_x" / "ideal._step-12.py311.nbc").write_bytes(b"")
+    assert jit.cache_is_cold()                   # machine code without its index: not usable
+    (tmp_path / "fdm_x" / "ideal._step-12.py311.nbi").write_bytes(b"")
+    assert not jit.cache_is_cold()
+    monkeypatch.setattr(jit, "cache_folder", lambda: None)   # Python kernels: nothing to compile
+    assert not jit.cache_is_cold()

@@ -79,6 +79,8 @@ def test_a_record_is_the_same_either_way():
             flight.plant._reads = None
         recs.append(flight.fly())
         assert flight.plant.reads == ("direct" if direct else "bindings")
+        # the record says which way its plant read (meta.versions.plant_reads)
+        assert recs[-1].meta.versions["plant_reads"] == flight.plant.reads
     a, b = (r.arrays for r in recs)
     assert a.keys() == b.keys()
     for name in a:
