@@ -51,6 +51,8 @@ def format_summary(m: dict, scenario: str, plant: str, duration_s: float | None 
     of = f" of {duration_s:g} s" if duration_s is not None else " s"
     if status == "completed":
         head = f"{who}: completed, t = {at}{of}"
+    elif status == "interrupted":     # SIGINT / SIGTERM (exit 130 / 143): not a termination
+        head = f"{who}: INTERRUPTED at t = {at}{of} (outputs partial)"
     else:
         head = f"{who}: TERMINATED ({status}) at t = {at}{of}"
     lines = [head,

@@ -415,6 +415,17 @@ def test_empty_and_zero_row_records_and_flat_view():
     assert "TERMINATED" in format_summary(m, "s", "ideal", 10.0)
 
 
+def test_summary_says_interrupted_for_a_signal_and_terminated_for_an_exit_status():
+    """The README's exit codes: 1 "terminated" (diverged, ground impact, ...), 130 / 143
+    "interrupted" (SIGINT / SIGTERM); the summary's first line uses the same words."""
+    m = compute_metrics(_rec(np.zeros(0)), _meta(onsets=(5.0,), exit_status="diverged"))
+    head = format_summary(dict(m, exit_status="interrupted", exit_time_s=2.5), "s", "ideal",
+                          10.0).splitlines()[0]
+    assert head == "s on ideal: INTERRUPTED at t = 2.50 of 10 s (outputs partial)", head
+    head = format_summary(dict(m, exit_time_s=2.5), "s", "ideal", 10.0).splitlines()[0]
+    assert head == "s on ideal: TERMINATED (diverged) at t = 2.50 of 10 s", head
+
+
 def test_terminated_run_uses_its_finite_part():
     """A diverged run's last row holds NaN: integrals and the spectrum use the finite
     samples (IAE of e1 = 1 deg over [0, 4.99] = 4.99 deg s), max |e1| is NaN -> None as

@@ -148,7 +148,7 @@ def test_signals_leave_the_outputs_of_what_flew_marked_partial(tmp_path, sig, co
             break
     time.sleep(2.0)                           # some seconds of flight
     p.send_signal(sig)
-    _, err = p.communicate(timeout=120)
+    stdout, err = p.communicate(timeout=120)
     assert p.returncode == code, err
     name = signal.Signals(sig).name
     assert f"interrupted ({name})" in err and "Traceback" not in err
@@ -156,7 +156,11 @@ def test_signals_leave_the_outputs_of_what_flew_marked_partial(tmp_path, sig, co
     assert rec.meta.partial and rec.meta.interrupted_by == name
     assert rec.meta.exit_status == "interrupted" and 0 < rec.meta.exit_time_s < LONG_S
     assert np.all(np.isfinite(rec["gamma_rad"]))
-    assert (out / "PARTIAL").read_text().startswith(f"This run was interrupted by {name}")
+    note = (out / "PARTIAL").read_text()
+    assert note.startswith(f"This run was interrupted by {name}") and note.endswith(").\n")
+    assert note.count("\n") == 1                # one line, ending in a newline
+    # the summary says "interrupted" as the README's exit codes do (exit 1 is "terminated")
+    assert ": INTERRUPTED at t = " in stdout and "TERMINATED" not in stdout, stdout
     assert json.loads((out / "metrics.json").read_text())["exit_status"] == "interrupted"
 
 
