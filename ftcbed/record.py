@@ -5,7 +5,8 @@
 reference, controller, fault, wind). The flight loop (ftcbed.simulate) fills exactly these
 columns, `Record.save`/`Record.load` write and read them (record.npz: float64 arrays plus
 a JSON `meta` string), and the docs table in docs/record.md is generated from them
-(`python -m ftcbed.record` prints it; a test keeps the two equal).
+(`python -m ftcbed.record` prints it; a test keeps the two equal), and so is its meta
+table from RunMeta's declared fields (`python -m ftcbed.record --meta`).
 
 `Record` is a read-only mapping column name -> ndarray (one row per control tick, t = 0
 included) with `meta` (a `RunMeta`), so every consumer (metrics, plots, telemetry,
@@ -182,49 +183,78 @@ def markdown_table() -> str:
 
 # ------------------------------------------------------------------ meta
 
+def _meta(default=dataclasses.MISSING, *, factory=dataclasses.MISSING, unit: str = "",
+          meaning: str):
+    """A RunMeta field with its declared unit ('' for none) and meaning (docs/record.md's
+    meta table is generated from them, `meta_markdown_table`)."""
+    return field(default=default, default_factory=factory,
+                 metadata={"unit": unit, "meaning": meaning})
+
+
 @dataclass
 class RunMeta(Mapping):
     """What a record says about its flight (JSON in record.npz). Also readable as a
-    mapping (`meta["plant"]`, `meta.get(...)`) with the keys of `to_dict()`.
-
-    fault_events: every field of every fault event (FaultEvent.to_dict); sensed_signals,
-    sensor_fault_events: the signals the controller measured (fdm/sensors.py) and every
-    field of every sensor fault event (empty without a `sensors:` section). controller: the
-    name that flew (a registry name or 'module:Class'); controller_params: its parameters
-    (dict of the parameter dataclass); fixed_time_bound_s: only from laws that declare one.
-    partial: the flight was cut short by a signal (interrupted_by: 'SIGINT', 'SIGTERM').
-    error: what the law raised when the exit status is controller_error.
+    mapping (`meta["plant"]`, `meta.get(...)`) with the keys of `to_dict()`. Every field
+    declares its unit and meaning (`dataclasses.fields(RunMeta)[i].metadata`); `extra`
+    holds the keys written next to them (`aircraft`, by ftcbed.assemble.Flight.fly) and
+    the keys of a saved record this version does not know.
     """
 
-    plant: str = "?"
-    controller: str = "?"
-    exit_status: str = "completed"
-    exit_time_s: float = 0.0
-    duration_s: float = 0.0
-    sim_rate_hz: float = 0.0
-    control_rate_hz: float = 0.0
-    seed: int = 0
-    scenario_name: str = ""
-    scenario_description: str = ""
-    scenario_sha256: str = ""
-    scenario: dict = field(default_factory=dict)
-    controller_params: dict = field(default_factory=dict)
-    controller_capabilities: list = field(default_factory=list)
-    fixed_time_bound_s: float | None = None
-    plant_capabilities: list = field(default_factory=list)
-    fault_events: list = field(default_factory=list)
-    sensed_signals: list = field(default_factory=list)
-    sensor_fault_events: list = field(default_factory=list)
-    notes: list = field(default_factory=list)
-    elevator_limits_rad: list = field(default_factory=lambda: [math.nan, math.nan])
-    elevator_limits_enforced: bool = True
-    trim: dict = field(default_factory=dict)
-    telemetry: dict = field(default_factory=dict)
-    versions: dict = field(default_factory=dict)
-    wall_time_s: float | None = None
-    partial: bool = False
-    interrupted_by: str | None = None
-    error: str | None = None
+    plant: str = _meta("?", meaning="the plant that flew: `jsbsim`, `ideal` or a plug-in "
+                       "`module:Class`")
+    controller: str = _meta("?", meaning="the law that flew: a built-in name or `module:Class`")
+    exit_status: str = _meta("completed", meaning="how the flight ended: completed, diverged, "
+                             "ground_impact, stall, overspeed, interrupted (SIGINT / SIGTERM) "
+                             "or controller_error (`ftcbed.simulate.ExitStatus`)")
+    exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick")
+    duration_s: float = _meta(0.0, unit="s", meaning="the scenario's duration")
+    sim_rate_hz: float = _meta(0.0, unit="Hz", meaning="plant integration rate")
+    control_rate_hz: float = _meta(0.0, unit="Hz", meaning="controller rate (one record row "
+                                   "per tick)")
+    seed: int = _meta(0, meaning="the scenario's random seed (wind, sensor noise)")
+    scenario_name: str = _meta("", meaning="the scenario's name")
+    scenario_description: str = _meta("", meaning="the scenario's description")
+    scenario_sha256: str = _meta("", meaning="sha256 of the resolved scenario")
+    scenario: dict = _meta(factory=dict, meaning="the fully resolved scenario")
+    controller_params: dict = _meta(factory=dict, meaning="the law's parameters (dict of its "
+                                    "parameter dataclass)")
+    controller_capabilities: list = _meta(factory=list, meaning="what the law declares "
+                                          "(e.g. observer, fixed_time_bound)")
+    fixed_time_bound_s: float | None = _meta(None, unit="s", meaning="the law's fixed-time "
+                                             "convergence bound, only for laws that declare "
+                                             "one (the proposed law's Theorem 12), else null")
+    plant_capabilities: list = _meta(factory=list, meaning="what the plant can model (e.g. "
+                                     "six_dof, actuator_dynamics)")
+    fault_events: list = _meta(factory=list, meaning="every field of every fault event: "
+                               "target, kind, start_s, end_s, ramp_s, magnitude, period_s, duty")
+    sensed_signals: list = _meta(factory=list, meaning="the signals the controller measured "
+                                 "(docs/sensors.md); empty without a `sensors:` section")
+    sensor_fault_events: list = _meta(factory=list, meaning="every field of every sensor "
+                                      "fault event; empty without a `sensors:` section")
+    notes: list = _meta(factory=list, meaning="what the plant cannot model of the scenario")
+    elevator_limits_rad: list = _meta(factory=lambda: [math.nan, math.nan], unit="rad",
+                                      meaning="elevator travel [min, max] of the aircraft "
+                                      "(NaN where the plant declares none)")
+    elevator_limits_enforced: bool = _meta(True, meaning="whether the plant clips the elevator "
+                                           "to those limits")
+    trim: dict = _meta(factory=dict, unit="rad, 1", meaning="the trim the flight started from: "
+                       "elevator_rad, throttle (in [0, 1])")
+    telemetry: dict = _meta(factory=dict, unit="UTC, deg, m", meaning="the .tlog's start time "
+                            "and origin: start_time_utc, origin_lat_deg, origin_lon_deg, "
+                            "origin_alt_m")
+    versions: dict = _meta(factory=dict, meaning="Python, packages, git commit, aircraft XML "
+                           "sha256, and `kernels`: `numba <version>` when the run's kernels "
+                           "were compiled, `python` when they ran as Python (docs/cli.md "
+                           "\"Compiled kernels\"); on JSBSim `plant_reads`: `direct` when the "
+                           "compiled kernel read the observed properties itself, `bindings` "
+                           "through jsbsim's Python getters (docs/aircraft.md)")
+    wall_time_s: float | None = _meta(None, unit="s", meaning="wall-clock time of the flight")
+    partial: bool = _meta(False, meaning="the flight was cut short by a signal (the record "
+                          "holds what flew until then)")
+    interrupted_by: str | None = _meta(None, meaning="the signal that cut it short: `SIGINT` "
+                                       "or `SIGTERM`; null for a flight not interrupted")
+    error: str | None = _meta(None, meaning="what the law raised, and where, when the exit "
+                              "status is controller_error; else null")
     extra: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -250,6 +280,19 @@ class RunMeta(Mapping):
         return len(self.to_dict())
 
     __hash__ = None  # mutable
+
+
+def meta_markdown_table() -> str:
+    """The meta table of docs/record.md, generated from RunMeta's declared fields."""
+    json_type = {"str": "string", "float": "number", "int": "integer", "bool": "boolean",
+                 "dict": "object", "list": "array", "None": "null"}
+    lines = ["| key | JSON type | unit | meaning |", "|---|---|---|---|"]
+    for f in dataclasses.fields(RunMeta):
+        if f.name != "extra":
+            kind = " or ".join(json_type[t] for t in f.type.split(" | "))
+            lines.append(f"| `{f.name}` | {kind} | {f.metadata['unit']} | "
+                         f"{f.metadata['meaning']}. |")
+    return "\n".join(lines)
 
 
 # ------------------------------------------------------------------ the record
@@ -602,4 +645,6 @@ def load_record(path: str | Path, lazy: bool = False) -> tuple[Mapping[str, np.n
 
 
 if __name__ == "__main__":
-    print(markdown_table())
+    import sys
+    # docs/record.md's tables: the columns; with --meta, the meta keys
+    print(meta_markdown_table() if sys.argv[1:] == ["--meta"] else markdown_table())

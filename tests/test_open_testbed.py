@@ -21,7 +21,7 @@ import pytest
 from controller.base import Command, Diagnostics, Reference
 from ftcbed.cli import main
 from ftcbed.config import ConfigError
-from ftcbed.record import COLUMNS, Record, markdown_table
+from ftcbed.record import COLUMNS, Record, RunMeta, markdown_table, meta_markdown_table
 from ftcbed.scenario import load_scenario
 from ftcbed.simulate import SimulationError
 from ftcbed.testing import ConformanceError, check_controller, check_plant, controller_problems, \
@@ -169,6 +169,37 @@ def test_docs_record_table_is_generated_from_the_declaration():
     start, end = "<!-- columns:start -->", "<!-- columns:end -->"
     table = doc[doc.index(start) + len(start):doc.index(end)].strip()
     assert table == markdown_table(), "regenerate with: python -m ftcbed.record"
+
+
+def _doc_between(start: str, end: str) -> str:
+    doc = (ROOT / "docs" / "record.md").read_text()
+    return doc[doc.index(start) + len(start):doc.index(end)].strip()
+
+
+def test_docs_meta_table_is_generated_from_runmeta_and_lists_every_field():
+    table = _doc_between("<!-- meta:start -->", "<!-- meta:end -->")
+    assert table == meta_markdown_table(), "regenerate with: python -m ftcbed.record --meta"
+    names = [f.name for f in dataclasses.fields(RunMeta) if f.name != "extra"]
+    keys = [row.split("|")[1].strip().strip("`") for row in table.splitlines()[2:]]
+    assert keys == names                      # every field, once, in declaration order
+    assert all(f.metadata["meaning"] for f in dataclasses.fields(RunMeta) if f.name != "extra")
+
+
+def test_every_meta_key_of_a_flown_record_is_documented_and_plain_numpy_reads_it(tmp_path):
+    """docs/record.md's numpy snippet on a record written by `ftcbed run`: the meta is a
+    0-d str array holding JSON; each of its keys (the RunMeta fields and the extra key
+    `aircraft`) is named in the meta section of docs/record.md."""
+    out = tmp_path / "r"
+    assert _cli("run", MINI, "--out", out, "--no-figures") == 0
+    z = np.load(out / "record.npz")
+    assert z["meta"].shape == () and z["meta"].dtype.kind == "U"
+    meta = json.loads(str(z["meta"]))
+    assert meta["exit_status"] == "completed" and "aircraft" in meta
+    assert set(meta) == set(Record.load(out / "record.npz").meta)
+    doc = (ROOT / "docs" / "record.md").read_text()
+    section = doc[doc.index("## Meta (`record.meta`"):]
+    missing = [k for k in meta if f"`{k}`" not in section]
+    assert not missing, f"meta keys not in docs/record.md: {missing}"
 
 
 def test_meta_keeps_full_fault_events_and_the_law_that_flew():
