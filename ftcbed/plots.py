@@ -33,7 +33,9 @@ Rendering uses matplotlib's object API (Figure + the Agg canvas), never pyplot, 
 style settings live in a `matplotlib.rc_context`, so calling this module leaks no rcParams
 and leaves no pyplot figures open. The one global effect is at import: the Agg backend is
 selected, and only if pyplot has not been imported yet. Margins are fixed in inches (no
-layout engine); titles are placed at the panel top without matplotlib's automatic pass.
+layout engine); titles are placed at the panel top without matplotlib's automatic pass. A
+screen legend in the right margin that would pass the figure's edge has its widest labels
+broken onto more lines, as measured (`_fit_legends`).
 
 Long records are drawn as envelopes, for display only (`line_envelope`, `_line`): a
 series with more than ENVELOPE_MIN_SAMPLES_PER_PX samples per pixel column keeps, in
@@ -846,6 +848,45 @@ def _paper_margins(fig) -> None:
     _paper_apply(fig)
 
 
+def _break_line(label: str) -> str | None:
+    """`label` with its longest line broken once at a space outside $...$ (mathtext):
+    before its last parenthesis when it has one ("effectiveness $p_1$\\n(left axis)"),
+    else the space nearest its middle; None if that line has no such space."""
+    lines = label.split("\n")
+    i = max(range(len(lines)), key=lambda k: len(lines[k]))
+    line, spaces, in_math = lines[i], [], False
+    for j, ch in enumerate(line):
+        in_math ^= ch == "$"
+        if ch == " " and not in_math and 0 < j < len(line) - 1:
+            spaces.append(j)
+    if not spaces:
+        return None
+    paren = [j for j in spaces if line[j + 1] == "("]
+    j = paren[-1] if paren else min(spaces, key=lambda k: abs(2 * k - len(line)))
+    lines[i] = line[:j] + "\n" + line[j + 1:]
+    return "\n".join(lines)
+
+
+def _fit_legends(fig) -> None:
+    """Screen: a legend in the right margin that would run past the figure's right edge
+    has its widest label broken onto more lines (`_break_line`) until it fits, as
+    measured, or no label can be broken."""
+    renderer = fig.canvas.get_renderer()
+    edge = fig.bbox.x1 - 0.02 * fig.dpi
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        while leg is not None and leg.get_window_extent(renderer).x1 > edge:
+            texts = sorted(leg.get_texts(), reverse=True,
+                           key=lambda t: t.get_window_extent(renderer).width)
+            for text in texts:
+                broken = _break_line(text.get_text())
+                if broken is not None:
+                    text.set_text(broken)
+                    break
+            else:
+                break
+
+
 def _finalize(fig) -> None:
     L = fig._ftc_look
     fig._ftc_final = True
@@ -857,6 +898,8 @@ def _finalize(fig) -> None:
     if L.paper:
         _paper_legend(fig, L)
     _layout_offscale(fig, L)
+    if not L.paper:
+        _fit_legends(fig)
 
 
 def _git_commit(meta: dict) -> str | None:

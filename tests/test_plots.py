@@ -393,3 +393,29 @@ def test_run_and_compare_write_the_requested_formats(tmp_path):
     assert main(["run", "scenarios/paper-calm.yaml", "--plant", "ideal", "--out",
                  str(tmp_path / "bad"), "--dpi", "0"]) == 2
     assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.parametrize("style", ["screen", "paper"])
+def test_every_legend_and_text_lies_inside_its_figure(style):
+    """Nothing is cut at the figure's edge (before: fig_elevator's fault-state legend,
+    anchored right of the twin axis, ran 0.4 in past the right edge: "effectiveness p1
+    (left ax"). Measured extents after the layout, every run and compare figure, with the
+    elevator fault (twin axis) and a baseline run; 0.01 in of tolerance."""
+    tol = 0.01
+    a, meta = synthetic_record()
+    b, meta_b = synthetic_record(baseline=True)
+    L = plots.make_look(style=style)
+    figs = [(stem, plots.run_figure(stem, a, meta, L)) for stem in plots.RUN_STEMS]
+    figs += [(key, plots.compare_figure(key, [("proposed", a, meta), ("baseline", b, meta_b)], L))
+             for key in COMPARE_FIGURES]
+    for name, fig in figs:
+        fig.canvas.draw()                       # the positions a saved file has
+        r = fig.canvas.get_renderer()
+        assert any(ax.get_legend() for ax in fig.axes) or fig.legends, name
+        w, h = fig.get_size_inches()
+        bb = fig.get_tightbbox(r)               # inches: every drawn artist, legends too
+        assert bb.x0 >= -tol and bb.y0 >= -tol and bb.x1 <= w + tol and bb.y1 <= h + tol, (
+            name, bb.bounds, (w, h),
+            [leg.get_texts()[0].get_text() for leg in
+             [ax.get_legend() for ax in fig.axes if ax.get_legend()] + list(fig.legends)
+             if leg.get_window_extent(r).x1 > fig.bbox.x1 + 1])
