@@ -215,7 +215,8 @@ def main(argv=None) -> int:
                       "rows": st["rows"], "stages": st["stages"], "wall_s": w, "cpu_s": c,
                       "outputs_vs_flight": outputs_vs_flight(st["stages"]),
                       "jit_env": (env or {}).get("FTCBED_JIT"),
-                      "rss_end_mib": st.get("rss_end_mib", {})}
+                      "rss_end_mib": st.get("rss_end_mib", {}),
+                      "anon_max_mib": st.get("anon_max_mib")}
     res["memory"] = mem
     res["peak_rss_bench_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     res["machine"]["load_average_end"] = os.getloadavg()
@@ -325,7 +326,8 @@ def summary(r: dict) -> str:
                  f"{x['ratio']:.2f} (target <= {x['target_ratio']:g}; wall ratio "
                  f"{x['ratio_wall']:.2f}); wrapper alone {x['wrapper_ratio']:.2f}x bare; "
                  f"per step bare {x['bare_step_us']:.1f} us + wrapper {x['wrapper_step_us']:.1f} us, "
-                 f"per control tick {x['loop_tick_us']:.1f} us; trim excluded on both sides "
+                 f"per control tick {x['loop_tick_us']:.1f} us more (closed loop minus the wrapper "
+                 f"alone); trim excluded on both sides "
                  f"(the closed loop's reset and trim: {x['trim_cpu_s'] * 1e3:.1f} ms)")
     p = r["per_call_us"]
     L.append(f"per call: controller update {p['controller_update']:.1f} us, wind sample "
@@ -360,8 +362,15 @@ def summary(r: dict) -> str:
     if len(ideal) == 2:
         (n_a, a), (n_b, b) = ideal
         d = r["memory"][b]["peak_rss_mib"] - r["memory"][a]["peak_rss_mib"]
+        da = (r["memory"][b].get("anon_max_mib") or math.nan) - \
+            (r["memory"][a].get("anon_max_mib") or math.nan)
         L.append(f"memory bounded: the {b.split('_')[0]} run peaks {d:+.0f} MiB against the "
-                 f"{a.split('_')[0]} run with the same kernels ({n_b / n_a:.0f}x the rows)")
+                 f"{a.split('_')[0]} run with the same kernels ({n_b / n_a:.0f}x the rows); "
+                 f"allocated (RssAnon, the largest at a stage's end) {da:+.0f} MiB. The peaks "
+                 f"include mapped library pages, which vary from process to process with the "
+                 f"page cache (a difference of a few MiB either way is that noise); bounded "
+                 f"means these differences stay small next to the rows' 472 B each "
+                 f"({(n_b - n_a) * 472 / 2**20:.0f} MiB more rows here)")
     return "\n".join(L)
 
 

@@ -74,8 +74,10 @@ class Stopwatch:
         s = self.stages.setdefault(name, {"wall_s": 0.0, "cpu_s": 0.0})
         s["wall_s"] += wall
         s["cpu_s"] += cpu
-        # peak RSS of the process so far: the first stage that raises it is where it grew
+        # peak RSS of the process so far: the first stage that raises it is where it grew;
+        # and what the process has allocated at the stage's end (RssAnon: no library pages)
         s["peak_rss_mib"] = peak_rss_mib()
+        s["anon_mib"] = rss_split_mib().get("anon", float("nan"))
 
 
 def main(argv=None) -> int:
@@ -160,7 +162,8 @@ def main(argv=None) -> int:
         "rows": rec.n_rows, "exit": rec.meta.exit_status,
         "stages": sw.stages, "total_wall_s": total_w, "total_cpu_s": total_c,
         "peak_rss_after_flight_mib": rss_flight,
-        "peak_rss_mib": peak_rss_mib(), "rss_end_mib": rss_split_mib()}))
+        "peak_rss_mib": peak_rss_mib(), "rss_end_mib": rss_split_mib(),
+        "anon_max_mib": max(s["anon_mib"] for s in sw.stages.values())}))
     return 0
 
 

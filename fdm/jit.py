@@ -27,7 +27,7 @@ asked): the one process-wide setting of this package, like Numba's own configura
 
 Import kernel modules only where kernels are built (a run), never from what `ftcbed
 validate` or `list` import. The compiled code is cached (`cache_dir`: ~/.cache/ftcbed/numba/
-<fingerprint>), so only the first run after an install or a change compiles (7-12 s of CPU for ftcbed's
+<fingerprint>), so only the first run after an install or a change compiles (5-12 s of CPU for ftcbed's
 kernels, measured on two machines).
 
 Numba's cache knows a kernel's own file, not the files of the kernels it calls: a change to
@@ -126,10 +126,28 @@ def cache_folder() -> str | None:
 
 
 def cache_is_cold() -> bool:
-    """True when this process compiles and its cache folder holds no compiled kernel yet
-    (the first run after an install or an edit of a kernel source: 7-12 s of compiling)."""
+    """True when this process compiles and no compiled kernel of this checkout is cached
+    yet (the first compiled run after an install, an edit of a kernel source or in a new
+    clone: 5-12 s of compiling). Numba files a source's kernels under a sub-folder named
+    after that source's folder path, so each checkout of the same sources has its own."""
     folder = cache_folder()
-    return folder is not None and not any(Path(folder).rglob("*.nbi"))
+    if folder is None:
+        return False
+    root = Path(__file__).resolve().parent.parent
+    return not any(any((Path(folder) / _numba_subpath(root / pkg / "x.py")).glob("*.nbi"))
+                   for pkg in KERNEL_PACKAGES)
+
+
+def _numba_subpath(py_file: Path) -> str:
+    """The sub-folder Numba's cache keeps a source file's kernels in: the file's folder
+    name and the SHA-1 of its absolute path (numba.core.caching's
+    `_CacheLocator.get_suitable_cache_subpath`, used when it is there)."""
+    try:
+        from numba.core.caching import _CacheLocator
+        return _CacheLocator.get_suitable_cache_subpath(str(py_file))
+    except (ImportError, AttributeError):
+        folder = os.path.dirname(os.path.abspath(py_file))
+        return "_".join([os.path.basename(folder), hashlib.sha1(folder.encode()).hexdigest()])
 
 
 def cache_dir(numba_version: str) -> str:

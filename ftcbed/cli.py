@@ -80,7 +80,7 @@ def _plan_kernels(est, runs: int = 1) -> None:
     from fdm import jit
     jit.plan(runs * est.rows)
     if jit.enabled() and jit.cache_is_cold():
-        print(f"ftcbed: compiling the kernels for this source tree (once: 7-12 s of CPU; "
+        print(f"ftcbed: compiling the kernels for this source tree (once: 5-12 s of CPU; "
               f"cached in {jit.cache_folder()})", file=sys.stderr)
 
 

@@ -242,7 +242,8 @@ class RunMeta(Mapping):
     telemetry: dict = _meta(factory=dict, unit="UTC, deg, m", meaning="the .tlog's start time "
                             "and origin: start_time_utc, origin_lat_deg, origin_lon_deg, "
                             "origin_alt_m")
-    versions: dict = _meta(factory=dict, meaning="Python, packages, git commit, aircraft XML "
+    versions: dict = _meta(factory=dict, meaning="Python, packages, git commit (`+dirty` when "
+                           "the checkout had uncommitted changes), aircraft XML "
                            "sha256, and `kernels`: `numba <version>` when the run's kernels "
                            "were compiled, `python` when they ran as Python (docs/cli.md "
                            "\"Compiled kernels\"); on JSBSim `plant_reads`: `direct` when the "

@@ -144,10 +144,17 @@ def test_a_cold_cache_is_one_without_compiled_kernels(tmp_path, monkeypatch):
     from fdm import jit
     monkeypatch.setattr(jit, "cache_folder", lambda: str(tmp_path))
     assert jit.cache_is_cold()
-    (tmp_path / "fdm_x").mkdir()
-    (tmp_path / "fdm_x" / "ideal._step-12.py311.nbc").write_bytes(b"")
+    # another checkout of the same sources: its own sub-folder, not this one's kernels
+    other = tmp_path / jit._numba_subpath(tmp_path / "elsewhere" / "fdm" / "x.py")
+    other.mkdir()
+    (other / "ideal._step-12.py311.nbi").write_bytes(b"")
+    assert jit.cache_is_cold()
+    mine = tmp_path / jit._numba_subpath(ROOT / "fdm" / "x.py")
+    assert mine.name.startswith("fdm_") and mine != other
+    mine.mkdir()
+    (mine / "ideal._step-12.py311.nbc").write_bytes(b"")
     assert jit.cache_is_cold()                   # machine code without its index: not usable
-    (tmp_path / "fdm_x" / "ideal._step-12.py311.nbi").write_bytes(b"")
+    (mine / "ideal._step-12.py311.nbi").write_bytes(b"")
     assert not jit.cache_is_cold()
     monkeypatch.setattr(jit, "cache_folder", lambda: None)   # Python kernels: nothing to compile
     assert not jit.cache_is_cold()
