@@ -158,7 +158,7 @@ def cache_dir(numba_version: str) -> str:
     fp = fingerprint([root / p for p in KERNEL_PACKAGES], numba_version)
     bases = [os.environ.get("NUMBA_CACHE_DIR"),
              Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftcbed" / "numba",
-             Path(tempfile.gettempdir()) / f"ftcbed-numba-{os.getuid()}"]
+             Path(tempfile.gettempdir()) / f"ftcbed-numba-{getattr(os, 'getuid', lambda: 0)()}"]
     for base in bases:
         if not base:
             continue
