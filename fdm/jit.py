@@ -106,6 +106,7 @@ def _decide() -> bool:
 
 #: the packages whose sources the kernels are compiled from (their fingerprint names the cache)
 KERNEL_PACKAGES = ("fdm", "controller")
+_ROOT = Path(__file__).resolve().parent.parent     # the folder holding KERNEL_PACKAGES
 
 
 def fingerprint(folders, numba_version: str) -> str:
@@ -133,29 +134,28 @@ def cache_is_cold() -> bool:
     folder = cache_folder()
     if folder is None:
         return False
-    root = Path(__file__).resolve().parent.parent
-    return not any(any((Path(folder) / _numba_subpath(root / pkg / "x.py")).glob("*.nbi"))
-                   for pkg in KERNEL_PACKAGES)
+    subs = [_numba_subpath(_ROOT / pkg / "x.py") for pkg in KERNEL_PACKAGES]
+    if None in subs:      # a Numba without that locator: any compiled kernel in the folder
+        return not any(Path(folder).rglob("*.nbi"))
+    return not any(any((Path(folder) / sub).glob("*.nbi")) for sub in subs)
 
 
-def _numba_subpath(py_file: Path) -> str:
-    """The sub-folder Numba's cache keeps a source file's kernels in: the file's folder
-    name and the SHA-1 of its absolute path (numba.core.caching's
-    `_CacheLocator.get_suitable_cache_subpath`, used when it is there)."""
+def _numba_subpath(py_file: Path) -> str | None:
+    """The sub-folder Numba's cache keeps a source file's kernels in (its folder's name and
+    path hash: numba.core.caching's `_CacheLocator.get_suitable_cache_subpath`), None if
+    this Numba has no such function."""
     try:
         from numba.core.caching import _CacheLocator
         return _CacheLocator.get_suitable_cache_subpath(str(py_file))
     except (ImportError, AttributeError):
-        folder = os.path.dirname(os.path.abspath(py_file))
-        return "_".join([os.path.basename(folder), hashlib.sha1(folder.encode()).hexdigest()])
+        return None
 
 
 def cache_dir(numba_version: str) -> str:
     """The folder Numba caches the compiled kernels in: <base>/<fingerprint>, base
     NUMBA_CACHE_DIR if set, else ~/.cache/ftcbed/numba (XDG_CACHE_HOME respected), else (not
     writable) a per-user folder in the temporary directory."""
-    root = Path(__file__).resolve().parent.parent
-    fp = fingerprint([root / p for p in KERNEL_PACKAGES], numba_version)
+    fp = fingerprint([_ROOT / p for p in KERNEL_PACKAGES], numba_version)
     bases = [os.environ.get("NUMBA_CACHE_DIR"),
              Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftcbed" / "numba",
              Path(tempfile.gettempdir()) / f"ftcbed-numba-{getattr(os, 'getuid', lambda: 0)()}"]

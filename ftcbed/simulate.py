@@ -411,8 +411,9 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     wall = time.perf_counter() - t0
     # paper_wind_mps (declared without a getter) from the wind field, a chunk of rows at a
     # time (series(t)[k] is sample(t[k]): the chunks do not change it)
+    recorded = store.columns(n_rec)
     for lo in range(0, n_rec, CHUNK_ROWS):
-        t_chunk = read_rows(store.columns(n_rec), "t_s", lo, lo + CHUNK_ROWS)
+        t_chunk = read_rows(recorded, "t_s", lo, lo + CHUNK_ROWS)
         store.write("paper_wind_mps", lo, _paper_wind(wind_field, t_chunk))
     arrays = store.columns(n_rec)
     exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
