@@ -6,8 +6,8 @@
    --duration s, light turbulence so every seed is a new flight) at jobs 1 and 2 (local
    processes) and on a Dask LocalCluster of 2 workers (its start-up counted separately);
    each into a fresh store, so everything flies.
-2. the store's cost per run: a bare flight (ftcbed.runner.run, nothing written) against
-   the same flight through the store in this process (ftcbed.store.local_task: rebuild
+2. the store's cost per run: a bare flight (ftcbed.flight.runner.run, nothing written) against
+   the same flight through the store in this process (ftcbed.campaign.store.local_task: rebuild
    the scenario from the spec, fly, write record.npz / metrics.json / scenario.yaml /
    run.json into a temporary folder, rename), interleaved, best of --repeats; and the
    content hash alone.
@@ -37,10 +37,10 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "campaign.json"))
     args = ap.parse_args(argv)
 
-    from ftcbed import store as st
-    from ftcbed.campaign import run_campaign
-    from ftcbed.runner import run
-    from ftcbed.sweep import expand, scenario_from_spec
+    from ftcbed.campaign import store as st
+    from ftcbed.campaign.orchestrate import run_campaign
+    from ftcbed.flight.runner import run
+    from ftcbed.campaign.sweep import expand, scenario_from_spec
 
     d = args.duration
     sets = (f"duration_s={d:g}", f"faults.0.start_s={d / 2:g}", f"faults.1.start_s={d / 2:g}",

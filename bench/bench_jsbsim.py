@@ -15,7 +15,7 @@ from pathlib import Path
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from fdm.airframe import FT_M, new_fdm  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import FT_M, new_fdm  # noqa: E402
 
 
 def _trimmed_fdm(sim_rate_hz: float, aircraft: str = "aerosonde", altitude_m: float = 1000.0,
@@ -55,8 +55,8 @@ def plant_run(duration_s: float, sim_rate_hz: float = 120.0,
     held, calm air), stepped as the flight loop steps it: `advance` on the sub-steps and
     `step` (with its Observation) once per control period (control_rate_hz, default: every
     step). The plant wrapper's cost without a controller, wind, faults or recording."""
-    from fdm.jsbsim_plant import JSBSimPlant
-    from fdm.plant import CALM, InitialCondition
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+    from ftcbed.fdm.plant import CALM, InitialCondition
 
     plant = JSBSimPlant(sim_rate_hz=sim_rate_hz)
     plant.reset(InitialCondition(), 0)

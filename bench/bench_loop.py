@@ -1,4 +1,4 @@
-"""The flight loop's own cost: `ftcbed.simulate.simulate` with a stub plant and a stub
+"""The flight loop's own cost: `ftcbed.flight.simulate.simulate` with a stub plant and a stub
 controller, so that only the loop remains (reference evaluation, fault schedule checks,
 wind hand-over, record row, envelope check, the per-sub-step bookkeeping).
 
@@ -6,7 +6,7 @@ wind hand-over, record row, envelope check, the per-sub-step bookkeeping).
 
 The stub plant returns one fixed Observation (in the envelope) and does nothing on a
 sub-step; the stub controller returns one constant Command and fixed Diagnostics; the
-reference is paper-calm's (a step at 20 s through ftcbed.reference.ReferenceSignal), the
+reference is paper-calm's (a step at 20 s through ftcbed.scenario.reference.ReferenceSignal), the
 wind calm (`constant_sample`), the faults paper-calm's two step events at 20 s (and, in
 the "varying" case, an intermittent elevator fault from 20 s on, evaluated where its phase
 may switch; in the "ramp" case, an effectiveness ramp from 20 s to 100 s, a new fault state
@@ -29,12 +29,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from controller.base import Diagnostics  # noqa: E402
-from fdm.faults import FaultEvent, FaultSchedule  # noqa: E402
-from fdm.plant import Command, InitialCondition, Observation  # noqa: E402
-from fdm.wind import WindConfig, build_wind_field  # noqa: E402
-from ftcbed.reference import ReferenceProfile, ReferenceSegment, ReferenceSignal  # noqa: E402
-from ftcbed.simulate import simulate  # noqa: E402
+from ftcbed.controller.base import Diagnostics  # noqa: E402
+from ftcbed.fdm.faults import FaultEvent, FaultSchedule  # noqa: E402
+from ftcbed.fdm.plant import Command, InitialCondition, Observation  # noqa: E402
+from ftcbed.fdm.wind import WindConfig, build_wind_field  # noqa: E402
+from ftcbed.scenario.reference import ReferenceProfile, ReferenceSegment, ReferenceSignal  # noqa: E402
+from ftcbed.flight.simulate import simulate  # noqa: E402
 
 OBS = Observation(t_s=0.0, gamma_rad=0.01, alpha_rad=0.05, q_rad_s=0.001, theta_rad=0.06,
                   airspeed_mps=25.0, altitude_m=1000.0, north_m=0.0, rho_kgm3=1.11,

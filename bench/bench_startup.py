@@ -27,7 +27,7 @@ COMMANDS = {
 
 _PROBE = """
 import sys, io, contextlib
-from ftcbed.cli import main
+from ftcbed.cli.main import main
 with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
     code = main({args!r})
 print(code, ",".join(m for m in {heavy!r} if m in sys.modules))

@@ -5,7 +5,7 @@
 
 All numbers from one run of this script, in one process:
 1. paper-calm (40 s, 100 Hz record) flown on the ideal plant; its .tlog written by
-   - the baseline: ftcbed/telemetry.py of git revision REV (default 1be5bb1, the last one
+   - the baseline: ftcbed/outputs/telemetry.py of git revision REV (default 1be5bb1, the last one
      that built every message as a pymavlink object), loaded from `git show`;
    - this tree's writer, with the named values at the fast rate (the baseline's message
      set plus GPS_RAW_INT) and at the default named_value_rate_hz.
@@ -53,8 +53,8 @@ def best_of(n, fn):
 
 
 def load_baseline(rev: str):
-    """ftcbed/telemetry.py as of `rev`, imported as a separate module."""
-    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:ftcbed/telemetry.py"],
+    """ftcbed/outputs/telemetry.py as of `rev`, imported as a separate module."""
+    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:ftcbed/outputs/telemetry.py"],
                          capture_output=True, text=True, check=True).stdout
     path = Path(tempfile.mkdtemp()) / "telemetry_baseline.py"
     path.write_text(src)
@@ -116,7 +116,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     import ftcbed
-    from ftcbed import telemetry
+    from ftcbed.outputs import telemetry
     rec = ftcbed.fly(ROOT / "scenarios" / "paper-calm.yaml", plant="ideal")
     meta = rec.meta.to_dict() if hasattr(rec.meta, "to_dict") else dict(rec.meta)
     record = {k: np.asarray(rec[k]) for k in rec}

@@ -7,7 +7,7 @@ The ideal model (fdm/ideal.py) is integrated by RK4 at the loop's plant rate `si
 RK4 at 100 Hz (h |s| ~ 0.1) is already accurate to far below the digital controller's own
 discretisation error: the fast mode is `--set sim_rate_hz=100` (control stays at 100 Hz).
 For paper-calm and paper-case15 this prints, per plant rate, the CPU time of the flight,
-the real-time factor and the post-fault metrics (ftcbed.metrics) with their relative change
+the real-time factor and the post-fault metrics (ftcbed.flight.metrics) with their relative change
 against the 1 kHz default, and the continuous-time reference
 (validation.continuous_reference, Radau) of paper-calm for scale.
 """
@@ -30,9 +30,9 @@ KEYS = ("e1_max_abs_deg", "e1_rms_deg", "iae_deg_s", "ise_deg2_s", "itae_deg_s2"
 
 
 def fly(scenario_name: str, rate_hz: float, repeats: int = 1) -> dict:
-    from ftcbed.assemble import assemble
-    from ftcbed.metrics import compute_metrics, flat_metrics
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.flight.metrics import compute_metrics, flat_metrics
+    from ftcbed.scenario.schema import load_scenario
     sc = load_scenario(ROOT / "scenarios" / f"{scenario_name}.yaml",
                        (f"sim_rate_hz={rate_hz}",))
     best = math.inf

@@ -84,7 +84,7 @@ def fly_timed(scenario, plant, without_trim: bool = False):
     """Assemble, then time only Flight.fly (the loop, the plant's reset/trim, the record).
     without_trim: minus the plant's reset (its trim), as bare_run and plant_run time their
     run() loops from a trimmed aircraft; the reset's own CPU s is the result's `reset_cpu_s`."""
-    from ftcbed.assemble import assemble
+    from ftcbed.flight.assemble import assemble
     flight = assemble(scenario, plant)
     reset, spent = flight.plant.reset, [0.0, 0.0]
 
@@ -132,7 +132,7 @@ def main(argv=None) -> int:
     n = args.repeats
 
     from bench_jsbsim import bare_run, plant_run
-    from ftcbed.scenario import load_scenario
+    from ftcbed.scenario.schema import load_scenario
 
     sc = load_scenario(SCEN)
     dur = sc.duration_s
@@ -231,9 +231,9 @@ def main(argv=None) -> int:
 
 
 def per_call(n, sc) -> dict:
-    from fdm.wind import DiscreteGust, SteadyWind, TurbulenceConfig, WindConfig, build_wind_field
-    from ftcbed.assemble import assemble
-    from ftcbed.telemetry import TelemetryConfig, write_tlog
+    from ftcbed.fdm.wind import DiscreteGust, SteadyWind, TurbulenceConfig, WindConfig, build_wind_field
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.outputs.telemetry import TelemetryConfig, write_tlog
     out = {}
     wcfg = WindConfig(model="physical", steady=SteadyWind(3.0, 45.0),
                       turbulence=TurbulenceConfig(intensity="moderate", pitch_rate_gust=True),
@@ -270,7 +270,7 @@ def claims(sc) -> dict:
     """Wall-clock claims no unit test asserts: the continuous reference solves the 40 s
     paper flight in under 20 s; streaming 2 s of flight over MAVLink at 8x takes under 3 s
     (pacing alone: 0.25 s)."""
-    from ftcbed.telemetry import TelemetryConfig, stream_mavlink
+    from ftcbed.outputs.telemetry import TelemetryConfig, stream_mavlink
     from validation.continuous_reference import simulate_continuous
     out = {}
     c = simulate_continuous(40.0)
@@ -297,7 +297,7 @@ def load_scenario_fast(sc):
 def _observations(flight, rec):
     """The Observations of the record's rows (what the controller saw), rebuilt from the
     record's truth columns."""
-    from fdm.plant import Observation
+    from ftcbed.fdm.plant import Observation
     a = rec.arrays
     return [Observation(t_s=float(a["t_s"][i]), gamma_rad=float(a["gamma_rad"][i]),
                         alpha_rad=float(a["alpha_rad"][i]), q_rad_s=float(a["q_rad_s"][i]),

@@ -1,12 +1,12 @@
 """The two studies of docs/sensors.md and docs/baselines.md (issue 13), from the scenarios in
-scenarios/, through `ftcbed.runner.run` and `ftcbed.metrics.compute_metrics`:
+scenarios/, through `ftcbed.flight.runner.run` and `ftcbed.flight.metrics.compute_metrics`:
 
     .venv/bin/python bench/sensor_studies.py sensors  [--seeds 1-10] [--out FILE.json]
     .venv/bin/python bench/sensor_studies.py observer [--seeds 1-10] [--out FILE.json]
 
 sensors:  paper-calm and paper-case14 on both plants, the proposed law, without sensors and
           with the `adis16470_ins` and `adis16470_m8` presets: post-fault max|e1|, RMS e1, settling time
-          (ftcbed/metrics.py's definitions, on the TRUE gamma) and elevator total variation.
+          (ftcbed/flight/metrics.py's definitions, on the TRUE gamma) and elevator total variation.
 observer: the observer-based laws (proposed, fractional) with observer_input command /
           actuator_model / surface_sensor on stuck-elevator, slow-actuator (rate limit),
           hardover-crash and paper-case14, both plants: command wind-up (max |command|),
@@ -31,11 +31,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from controller.model import ModelParams, model_terms  # noqa: E402
-from fdm.airframe import atmosphere_density_kgm3, load_airframe  # noqa: E402
-from ftcbed.metrics import compute_metrics  # noqa: E402
-from ftcbed.runner import run  # noqa: E402
-from ftcbed.scenario import load_scenario  # noqa: E402
+from ftcbed.controller.model import ModelParams, model_terms  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe  # noqa: E402
+from ftcbed.flight.metrics import compute_metrics  # noqa: E402
+from ftcbed.flight.runner import run  # noqa: E402
+from ftcbed.scenario.schema import load_scenario  # noqa: E402
 
 
 def _seeds(text: str) -> tuple[int, ...]:

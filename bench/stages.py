@@ -93,27 +93,27 @@ def main(argv=None) -> int:
     sw = Stopwatch()
 
     def imports_cli():
-        import ftcbed.cli  # noqa: F401
-        import ftcbed.scenario  # noqa: F401
+        import ftcbed.cli.main  # noqa: F401
+        import ftcbed.scenario.schema  # noqa: F401
     sw("imports", imports_cli)
-    from ftcbed.scenario import load_scenario, run_estimate
+    from ftcbed.scenario.schema import load_scenario, run_estimate
     sc = sw("load_and_trim", load_scenario, Path(args.scenario), tuple(args.set))
-    from fdm import jit       # the kernels' choice as `ftcbed run` makes it (FTCBED_JIT=auto)
+    from ftcbed.fdm import jit       # the kernels' choice as `ftcbed run` makes it (FTCBED_JIT=auto)
     jit.plan(run_estimate(sc).rows)
 
     def imports():
-        import ftcbed.assemble  # noqa: F401
-        import ftcbed.metrics  # noqa: F401
-        import ftcbed.outputs  # noqa: F401
-        import ftcbed.telemetry  # noqa: F401
-        import fdm.jsbsim_plant  # noqa: F401
-        import fdm.ideal  # noqa: F401
+        import ftcbed.flight.assemble  # noqa: F401
+        import ftcbed.flight.metrics  # noqa: F401
+        import ftcbed.outputs.write  # noqa: F401
+        import ftcbed.outputs.telemetry  # noqa: F401
+        import ftcbed.fdm.jsbsim.plant  # noqa: F401
+        import ftcbed.fdm.ideal  # noqa: F401
     sw("imports", imports)
 
-    from ftcbed.assemble import assemble
-    from ftcbed.metrics import compute_metrics
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.flight.metrics import compute_metrics
     from ftcbed.provenance import provenance
-    from ftcbed.record import save_record
+    from ftcbed.flight.record import save_record
 
     flight = sw("load_and_trim", assemble, sc, args.plant)
     w0, c0 = time.perf_counter(), time.process_time()
@@ -147,11 +147,11 @@ def main(argv=None) -> int:
             sw("metrics", metrics)
             tel = sc.outputs.telemetry
             if tel.enabled:
-                from ftcbed.telemetry import write_tlog
+                from ftcbed.outputs.telemetry import write_tlog
                 sw("tlog", write_tlog, rec.arrays, rec.meta, out / "telemetry.tlog", tel)
             if not args.no_figures:
                 def figures():
-                    from ftcbed.plots import plot_run
+                    from ftcbed.outputs.figures import plot_run
                     plot_run(rec.arrays, rec.meta, out)
                 sw("figures", figures)
     total_w = sum(s["wall_s"] for s in sw.stages.values())

@@ -40,20 +40,20 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from controller.base import Reference  # noqa: E402
-from controller.fractional import FractionalConfig, FractionalController, FractionalGains  # noqa: E402
-from controller.model import ModelParams  # noqa: E402
-from controller.pid import PidConfig, PidController, PidGains  # noqa: E402
-from controller.proposed import ProposedConfig, ProposedController, ProposedGains  # noqa: E402
-from controller.sign_observer import SignObserver, SignObserverGains  # noqa: E402
-from fdm.airframe import load_airframe  # noqa: E402
-from fdm.ideal import IdealPlant  # noqa: E402
-from fdm.actuator import ElevatorActuator  # noqa: E402
-from fdm.faults import FaultEvent  # noqa: E402
-from fdm.plant import InitialCondition  # noqa: E402
-from fdm.wind import CalmWind  # noqa: E402
-from ftcbed.metrics import window_metrics  # noqa: E402
-from ftcbed.simulate import simulate  # noqa: E402
+from ftcbed.controller.base import Reference  # noqa: E402
+from ftcbed.controller.fractional import FractionalConfig, FractionalController, FractionalGains  # noqa: E402
+from ftcbed.controller.model import ModelParams  # noqa: E402
+from ftcbed.controller.pid import PidConfig, PidController, PidGains  # noqa: E402
+from ftcbed.controller.proposed import ProposedConfig, ProposedController, ProposedGains  # noqa: E402
+from ftcbed.controller.sign_observer import SignObserver, SignObserverGains  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import load_airframe  # noqa: E402
+from ftcbed.fdm.ideal import IdealPlant  # noqa: E402
+from ftcbed.fdm.actuator import ElevatorActuator  # noqa: E402
+from ftcbed.fdm.faults import FaultEvent  # noqa: E402
+from ftcbed.fdm.plant import InitialCondition  # noqa: E402
+from ftcbed.fdm.wind import CalmWind  # noqa: E402
+from ftcbed.flight.metrics import window_metrics  # noqa: E402
+from ftcbed.flight.simulate import simulate  # noqa: E402
 
 W_TV = 0.02
 J_FAIL = 100.0
@@ -93,7 +93,7 @@ PAPER_CALM_ACT = dataclasses.replace(PAPER_CALM_IDEAL, name="paper-calm-ideal+ac
 
 def case_plant(case: Case):
     """The ideal plant of a tuning case, behind the airframe's elevator actuator
-    (fdm.actuator.ElevatorActuator: JSBSim's path, numbers from aircraft/aerosonde) when
+    (ftcbed.fdm.actuator.ElevatorActuator: JSBSim's path, numbers from aircraft/aerosonde) when
     case.actuator."""
     af = load_airframe()
     plant = IdealPlant(sim_rate_hz=case.sim_rate_hz, elevator_limits=False)
@@ -104,7 +104,7 @@ def case_plant(case: Case):
 
 
 def fly(ctrl, case: Case):
-    """Fly `ctrl` through `case` with ftcbed.simulate.simulate (the product's loop): the
+    """Fly `ctrl` through `case` with ftcbed.flight.simulate.simulate (the product's loop): the
     Record. With case.actuator the elevator path is JSBSim's (fault -> lag -> rate limit ->
     clip) and d_true is referred to the command u0 (fdm/actuator.py)."""
     faults = (FaultEvent("elevator", "effectiveness", case.fault_s, magnitude=case.p1),
@@ -119,7 +119,7 @@ def fly(ctrl, case: Case):
 
 
 def metrics(r, case: Case) -> dict:
-    """The cost J and the tracking numbers of a flown case, from ftcbed.metrics."""
+    """The cost J and the tracking numbers of a flown case, from ftcbed.flight.metrics."""
     af = load_airframe()
     t = r["t_s"]
     whole = window_metrics(r, 0.0, math.inf)
@@ -254,11 +254,11 @@ EVAL_RUNS = (("paper-calm", "ideal"), ("paper-calm", "jsbsim"), ("second-order-p
 
 
 def evaluate_scenarios(runs=EVAL_RUNS, configs=CONFIGS, log=print) -> list[dict]:
-    """Fly each configuration through the evaluation scenarios with ftcbed.runner; one
+    """Fly each configuration through the evaluation scenarios with ftcbed.flight.runner; one
     row per (scenario, plant, configuration) with the post-fault metrics."""
-    from ftcbed.metrics import compute_metrics
-    from ftcbed.runner import run
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.metrics import compute_metrics
+    from ftcbed.flight.runner import run
+    from ftcbed.scenario.schema import load_scenario
     root = Path(__file__).resolve().parent.parent / "scenarios"
     rows = []
     for scen, plant in runs:
@@ -315,7 +315,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="write the results as JSON here")
     ap.add_argument("--evaluate", action="store_true",
                     help="no tuning: J of the defaults on the tuning case, then the evaluation "
-                         "scenarios (ftcbed.runner) for every configuration")
+                         "scenarios (ftcbed.flight.runner) for every configuration")
     a = ap.parse_args(argv)
     if a.evaluate:
         out = {"tuning_case": tuning_case_costs(), "scenarios": evaluate_scenarios()}

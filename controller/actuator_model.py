@@ -59,7 +59,7 @@ class ActuatorModel:
         self.position = position_rad
 
     def step(self, command_rad: float, dt_s: float) -> float:
-        from controller import kernels
+        from ftcbed.controller import kernels
         pr = self.params
         self.lag, self.position = kernels.actuator_step(
             self.lag, self.position, command_rad, dt_s, pr.tau_s, pr.rate_max_rad_s,

@@ -37,7 +37,7 @@ class AirspeedHold:
         if not self._started:
             self.integral = throttle_now
             self._started = True
-        from controller import kernels
+        from ftcbed.controller import kernels
         self.integral, out = kernels.hold_step(self.integral, airspeed_cmd_mps, airspeed_mps,
                                                dt_s, self.gains.kp_per_mps, self.gains.ki_per_m)
         return out

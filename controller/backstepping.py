@@ -24,7 +24,7 @@ instead of x3' - f3 - g3 u0: a surface that clips, rate-limits or sticks is then
 disturbance for the observer to cancel, so the command does not wind up through d_hat3.
 
 Implementation: the whole tick is one kernel, `controller.kernels.backstepping_tick`
-(compiled with Numba through fdm.jit, plain Python with FTCBED_JIT=0), on a state array
+(compiled with Numba through ftcbed.fdm.jit, plain Python with FTCBED_JIT=0), on a state array
 (float64, `kernel_layout.S_*`) and a gains array built at reset from the parts
 (`kernel_layout.G_*`).
 The part objects (observer, filters, prefilter, hold) say what the tick runs (their kind
@@ -34,13 +34,13 @@ from __future__ import annotations
 
 import math
 
-from controller.actuator_model import ActuatorParams
-from controller.airspeed_hold import AirspeedHold
-from controller import kernel_layout as L
-from controller.base import Diagnostics, Reference, new_diagnostics
-from controller.model import G0_MPS2, ModelParams
-from controller.prefilter import Prefilter
-from fdm.plant import Command, Observation, new_command
+from ftcbed.controller.actuator_model import ActuatorParams
+from ftcbed.controller.airspeed_hold import AirspeedHold
+from ftcbed.controller import kernel_layout as L
+from ftcbed.controller.base import Diagnostics, Reference, new_diagnostics
+from ftcbed.controller.model import G0_MPS2, ModelParams
+from ftcbed.controller.prefilter import Prefilter
+from ftcbed.fdm.plant import Command, Observation, new_command
 
 _NAN3 = (math.nan,) * 3
 _NO_DIAG = Diagnostics(math.nan, math.nan, _NAN3, _NAN3, _NAN3, (math.nan, math.nan),
@@ -65,11 +65,11 @@ class ObserverBackstepping:
                              f"({', '.join(OBSERVER_INPUTS)})")
         if observer_input == "actuator_model" and actuator is None:
             raise ValueError("observer_input: actuator_model needs the actuator's numbers")
-        from controller import kernels     # imports Numba: only when a controller is built
-        from fdm.jit import enabled, entry_point
+        from ftcbed.controller import kernels     # imports Numba: only when a controller is built
+        from ftcbed.fdm.jit import enabled, entry_point
         self._k = kernels
         self._compiled = enabled()
-        # the compiled tick called directly (fdm.jit.entry_point): the state and gains are
+        # the compiled tick called directly (ftcbed.fdm.jit.entry_point): the state and gains are
         # C-contiguous float64 vectors (`reset`), the nine measurements floats
         self._tick = entry_point(kernels.backstepping_tick,
                                  "(float64[::1], float64[::1]" + ", float64" * 9 + ")")
@@ -97,8 +97,8 @@ class ObserverBackstepping:
     def reset(self) -> None:
         """Forget the state; (re)build the gains array from the parts."""
         import numpy as np
-        from controller.observer import DisturbanceObserver
-        from controller.sign_observer import SignObserver
+        from ftcbed.controller.observer import DisturbanceObserver
+        from ftcbed.controller.sign_observer import SignObserver
         for part in (self._obs, self._f2, self._f3, self._pre, self._hold):
             part.reset()
         gp = np.zeros(L.G_SIZE)
@@ -151,7 +151,7 @@ class ObserverBackstepping:
         _, x1c, x1c_dot, dh, ph, z, y, x2d, x3d = self._tick_diag
         if not self._use_observer:
             dh = ph = _NAN3
-        # every field positional, with its own `extra` (controller.base.new_diagnostics)
+        # every field positional, with its own `extra` (ftcbed.controller.base.new_diagnostics)
         return new_diagnostics(x1c, x1c_dot, dh, ph, z, y, x2d, x3d, {})
 
     def update(self, t_s: float, observation: Observation, reference: Reference) -> Command:

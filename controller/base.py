@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
-from fdm.plant import Command, Observation, fast_constructor
+from ftcbed.fdm.plant import Command, Observation, fast_constructor
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,7 +53,7 @@ class Diagnostics:
 
 NO_DIAGNOSTICS = Diagnostics()
 #: Diagnostics(*values) with every field given in order (gamma_ref_rad ... extra), built fast
-#: (fdm.plant.fast_constructor): for a controller's `diagnostics` asked every tick
+#: (ftcbed.fdm.plant.fast_constructor): for a controller's `diagnostics` asked every tick
 new_diagnostics = fast_constructor(Diagnostics)
 
 
@@ -84,11 +84,11 @@ class ControllerSetup:
     every law, built-in or plug-in).
 
     period_s: the control period, s. model: the paper's model parameters of the airframe
-    (controller.model.ModelParams; declared by the aircraft or identified from it).
+    (ftcbed.controller.model.ModelParams; declared by the aircraft or identified from it).
     elevator_min_rad / elevator_max_rad: surface travel; elevator_tau_s, elevator_rate_max_rad_s:
     the actuator's first-order lag and rate limit (NaN when the plant has none).
     prefilter, prefilter_bandwidth_rad_s: the scenario's reference prefilter.
-    airspeed_hold: the throttle loop's gains (controller.airspeed_hold.AirspeedHoldGains).
+    airspeed_hold: the throttle loop's gains (ftcbed.controller.airspeed_hold.AirspeedHoldGains).
     """
 
     period_s: float

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from controller.kernel_layout import FILTER_FORWARD_EULER, FILTER_IMPLICIT_EULER
+from ftcbed.controller.kernel_layout import FILTER_FORWARD_EULER, FILTER_IMPLICIT_EULER
 
 #: what `FixedTimeFilter(method=...)` accepts: the design (implicit Euler) and forward Euler,
 #: kept to show in the closed loop why the design needs an implicit step (it chatters:
@@ -35,18 +35,18 @@ class FilterGains:
     eps: float
 
     def h(self, y: float) -> float:
-        """Right-hand side magnitude h(y), xc/s (the kernel controller.kernels.filter_h)."""
-        from controller import kernels
+        """Right-hand side magnitude h(y), xc/s (the kernel ftcbed.controller.kernels.filter_h)."""
+        from ftcbed.controller import kernels
         return kernels.filter_h(y, self.k1, self.k2, self.k3, self.eps)
 
     def dh(self, y: float) -> float:
         """h'(y), 1/s."""
-        from controller import kernels
+        from ftcbed.controller import kernels
         return kernels.filter_dh(y, self.k1, self.k2, self.k3, self.eps)
 
     def slope_at_zero(self) -> float:
         """Linearised pole magnitude h'(0) = k1^2/eps + k3 (1/s)."""
-        from controller import kernels
+        from ftcbed.controller import kernels
         return kernels.filter_slope_at_zero(self.k1, self.k3, self.eps)
 
 
@@ -58,14 +58,14 @@ def implicit_euler_error(a: float, dt_s: float, g: FilterGains) -> float:
     step leaves it), started from the larger of the linear-region and saturated-region
     solutions; stops at round-off (relative change <= 4 ulp).
     """
-    from controller import kernels
+    from ftcbed.controller import kernels
     return kernels.implicit_euler_error(a, dt_s, g.k1, g.k2, g.k3, g.eps)
 
 
 class DynamicSurfaceFilter:
     """A digital dynamic-surface filter: state xc follows the input xd; y = xc - xd is
     the filter error. The first update starts at the input (y(0) = 0); each later one
-    takes one step with the new input held (the kernel controller.kernels.filter_step).
+    takes one step with the new input held (the kernel ftcbed.controller.kernels.filter_step).
     Subclasses give `method_code` (kernel_layout.FILTER_*) and `kernel_gains` (4 floats)."""
 
     __slots__ = ("xc", "xc_dot", "y", "_started")
@@ -90,7 +90,7 @@ class DynamicSurfaceFilter:
             self._started = True
             self.xc, self.xc_dot, self.y = xd, 0.0, 0.0
             return self.xc, self.xc_dot
-        from controller import kernels
+        from ftcbed.controller import kernels
         xc, self.xc_dot, self.y, self.xc = kernels.filter_step(
             self.method_code, self.xc, xd, dt_s, *self.kernel_gains)
         return xc, self.xc_dot

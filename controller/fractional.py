@@ -44,33 +44,33 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from controller.actuator_model import ActuatorParams
-from controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
-from controller.backstepping import OBSERVER_INPUTS, ObserverBackstepping
-from controller.fixed_time_filter import DynamicSurfaceFilter
-from controller.kernel_layout import FILTER_FIRST_ORDER, LAW_FRACTIONAL
-from controller.model import ModelParams
-from controller.observer import DisturbanceObserver, ObserverGains
-from controller.prefilter import Prefilter, PrefilterKind
-from controller.sign_observer import SignObserver, SignObserverGains
+from ftcbed.controller.actuator_model import ActuatorParams
+from ftcbed.controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
+from ftcbed.controller.backstepping import OBSERVER_INPUTS, ObserverBackstepping
+from ftcbed.controller.fixed_time_filter import DynamicSurfaceFilter
+from ftcbed.controller.kernel_layout import FILTER_FIRST_ORDER, LAW_FRACTIONAL
+from ftcbed.controller.model import ModelParams
+from ftcbed.controller.observer import DisturbanceObserver, ObserverGains
+from ftcbed.controller.prefilter import Prefilter, PrefilterKind
+from ftcbed.controller.sign_observer import SignObserver, SignObserverGains
 
 
 def sig_frac(z: float, a: float, eps: float) -> float:
     """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see module docstring; the
-    kernel controller.kernels.sig_frac)."""
-    from controller import kernels
+    kernel ftcbed.controller.kernels.sig_frac)."""
+    from ftcbed.controller import kernels
     return kernels.sig_frac(z, a, eps)
 
 
 def dsig_frac(z: float, a: float, eps: float) -> float:
     """d/dz of `sig_frac` (inf at z = 0 when eps = 0 and a < 1)."""
-    from controller import kernels
+    from ftcbed.controller import kernels
     return kernels.dsig_frac(z, a, eps)
 
 
 def sig_pow(z: float, b: float) -> float:
     """|z|^b sign(z), b > 1 (C1, no patch needed)."""
-    from controller import kernels
+    from ftcbed.controller import kernels
     return kernels.sig_pow(z, b)
 
 
@@ -197,7 +197,7 @@ class FractionalController(ObserverBackstepping):
     law_code = LAW_FRACTIONAL
 
     def law_gains(self) -> tuple[float, ...]:
-        """The law's gains in the order of controller.kernel_layout.G_LAW_GAINS."""
+        """The law's gains in the order of ftcbed.controller.kernel_layout.G_LAW_GAINS."""
         g = self.config.gains
         return (g.k11, g.k12, g.k13, g.eps_z1, g.k21, g.k22, g.k23, g.eps_z2,
                 g.k31, g.k32, g.k33, g.eps_z3, g.a, g.b)

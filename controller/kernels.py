@@ -1,5 +1,5 @@
 """Every formula of the observer-based backstepping laws (proposed and fractional), written
-once as scalar kernels (`fdm.jit.kernel`: compiled with Numba, or plain Python with
+once as scalar kernels (`ftcbed.fdm.jit.kernel`: compiled with Numba, or plain Python with
 FTCBED_JIT=0), and `backstepping_tick`, the whole control tick as one kernel on a state
 array.
 
@@ -22,11 +22,11 @@ from __future__ import annotations
 
 import math
 
-from controller import kernel_layout as L   # the S_*, G_* indices and the codes
-from fdm import paper_model
-from fdm.jit import kernel
+from ftcbed.controller import kernel_layout as L   # the S_*, G_* indices and the codes
+from ftcbed.fdm import paper_model
+from ftcbed.fdm.jit import kernel
 
-# f1, g1, f3, g3 of the paper's model (6): the formula is fdm.paper_model.terms (the
+# f1, g1, f3, g3 of the paper's model (6): the formula is ftcbed.fdm.paper_model.terms (the
 # plants use it as Python), compiled here for the tick.
 terms = kernel(paper_model.terms)
 
@@ -461,7 +461,7 @@ def backstepping_tick(st, gp, x1, x2, x3, v, rho, elevator_rad, throttle,
 @kernel
 def tick_diagnostics(st):
     """The internals of the last tick as stored in the state array st, in the order of
-    controller.base.Diagnostics: (started, x1c rad, x1c' rad/s, d_hat (3), p_hat (3), z (3),
+    ftcbed.controller.base.Diagnostics: (started, x1c rad, x1c' rad/s, d_hat (3), p_hat (3), z (3),
     y (y2, y3), x2d rad, x3d rad/s); started 0.0 before the first tick (the rest is then
     what reset left). One call instead of reading the array item by item in Python."""
     d, p, z = L.S_OBS_D, L.S_OBS_P, L.S_Z

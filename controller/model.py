@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fdm.paper_model import G0_MPS2  # noqa: E402
+from ftcbed.fdm.paper_model import G0_MPS2  # noqa: E402
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,7 +33,7 @@ class ModelParams:
 
     @classmethod
     def from_airframe(cls, af) -> "ModelParams":
-        """Take the fields of an `fdm.airframe.Airframe` (duck-typed: no fdm import)."""
+        """Take the fields of an `ftcbed.fdm.jsbsim.airframe.Airframe` (duck-typed: no fdm import)."""
         return cls(
             mass_kg=af.mass_kg, iyy_kgm2=af.iyy_kgm2, wing_area_m2=af.wing_area_m2,
             chord_m=af.chord_m, CL0=af.CL0, CLalpha=af.CLalpha, Cm0=af.Cm0,
@@ -42,4 +42,4 @@ class ModelParams:
 
 
 # the f_i, g_i of (6) are written once, in fdm/paper_model.py (the plants' d_true uses them too)
-from fdm.paper_model import ModelTerms, model_terms  # noqa: E402,F401
+from ftcbed.fdm.paper_model import ModelTerms, model_terms  # noqa: E402,F401

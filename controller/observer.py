@@ -41,14 +41,14 @@ class ObserverGains:
 
 def observer_output(pi: float, p_hat: float, g: ObserverGains) -> float:
     """D_i(pi, p_hat): the disturbance estimate (units of x_i'); the formula is the kernel
-    controller.kernels.observer_output."""
-    from controller import kernels
+    ftcbed.controller.kernels.observer_output."""
+    from ftcbed.controller import kernels
     return kernels.observer_output(pi, p_hat, g.l1, g.l2, g.l3, g.eps, g.delta)
 
 
 def bound_rate(pi: float, p_hat: float, g: ObserverGains) -> float:
-    """p_hat' of (16) (the kernel controller.kernels.bound_rate)."""
-    from controller import kernels
+    """p_hat' of (16) (the kernel ftcbed.controller.kernels.bound_rate)."""
+    from ftcbed.controller import kernels
     return kernels.bound_rate(pi, p_hat, g.a, g.b)
 
 
@@ -96,7 +96,7 @@ class DisturbanceObserver(ObserverChannels):
             self.p_hat[i] = 0.0
             self.d_hat[i] = 0.0
             return 0.0
-        from controller import kernels
+        from ftcbed.controller import kernels
         s, p, d = kernels.observer_heun(self.s[i], self.p_hat[i], self._x_prev[i],
                                         self._drift_prev[i], x, drift_now, dt_s, g.l1, g.l2,
                                         g.l3, g.eps, g.delta, g.a, g.b)

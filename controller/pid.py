@@ -31,10 +31,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
-from controller.base import Diagnostics, Reference
-from controller.prefilter import Prefilter, PrefilterKind
-from fdm.plant import Command, Observation
+from ftcbed.controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
+from ftcbed.controller.base import Diagnostics, Reference
+from ftcbed.controller.prefilter import Prefilter, PrefilterKind
+from ftcbed.fdm.plant import Command, Observation
 
 
 @dataclass(frozen=True, slots=True)

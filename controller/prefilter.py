@@ -41,7 +41,7 @@ class Prefilter:
     def update(self, y_d: float, dt_s: float, x0: float) -> tuple[float, float]:
         """Advance over the last period (input held at the previous y_d), return (x1c, x1c')
         with the derivative evaluated at the new input y_d."""
-        from controller import kernels
+        from ftcbed.controller import kernels
         second = self.kind == "second_order"
         if not self._started:
             self.start(x0)

@@ -63,7 +63,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from controller.observer import ObserverChannels
+from ftcbed.controller.observer import ObserverChannels
 
 
 def _finite_triple(name: str, v) -> None:
@@ -115,8 +115,8 @@ class SignObserverGains:
 
 def implicit_step(a: float, l: float, k: float, phi: float, dt_s: float) -> tuple[float, float]:
     """Solve (1 + l dt) pi + k dt sigma(pi) = a. Returns (pi, sigma), sigma in [-1, 1]
-    (the kernel controller.kernels.sign_implicit_step)."""
-    from controller import kernels
+    (the kernel ftcbed.controller.kernels.sign_implicit_step)."""
+    from ftcbed.controller import kernels
     return kernels.sign_implicit_step(a, l, k, phi, dt_s)
 
 
@@ -147,7 +147,7 @@ class SignObserver(ObserverChannels):
             self.sigma[i] = 0.0
             return 0.0
         g = self.gains
-        from controller import kernels
+        from ftcbed.controller import kernels
         s, sig, d = kernels.sign_observer_step(self.s[i], self._drift_prev[i], x, drift_now,
                                                dt_s, g.k[i], g.l[i], g.phi[i])
         self.s[i], self.sigma[i], self.d_hat[i] = s, sig, d

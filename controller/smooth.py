@@ -12,6 +12,6 @@ _KERNELS = ("sat", "dsat_dz")
 
 def __getattr__(name):
     if name in _KERNELS:
-        from controller import kernels
+        from ftcbed.controller import kernels
         return getattr(kernels, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -4,23 +4,23 @@ pitch-rate damping, written as a researcher would write their own law (outside f
     controller: {name: "pitch_pi:PitchPI", params: {kp: 4.0, ki_per_s: 2.0, kq_s: 0.5}}
 
 ftcbed finds `pitch_pi` next to the scenario file (examples/pitch-pi.yaml), builds it as
-PitchPI(setup, params) with a controller.base.ControllerSetup, and checks `params` through
+PitchPI(setup, params) with a ftcbed.controller.base.ControllerSetup, and checks `params` through
 the `Params` dataclass below (an unknown or mistyped key is a file:line error).
 
 Law (elevator positive trailing edge down = nose down when C_mde < 0):
     x1c' = w (y_d - x1c)                          first-order reference prefilter
     e = x1c - gamma,  I' = e
     delta_e = delta_e_trim - s (kp e + ki I) + s kq q,   s = sign(-C_mde) (+1 usually)
-throttle: the airspeed hold ftcbed's laws use (controller.airspeed_hold).
+throttle: the airspeed hold ftcbed's laws use (ftcbed.controller.airspeed_hold).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
-from controller.base import Diagnostics
-from fdm.plant import Command
+from ftcbed.controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
+from ftcbed.controller.base import Diagnostics
+from ftcbed.fdm.plant import Command
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""The flight-dynamics models: plants behind one Plant protocol, wind, faults, sensors (SI)."""

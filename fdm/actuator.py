@@ -14,8 +14,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from fdm.paper_model import model_terms
-from fdm.plant import NOMINAL, Command, FaultState, InitialCondition, Observation
+from ftcbed.fdm.paper_model import model_terms
+from ftcbed.fdm.plant import NOMINAL, Command, FaultState, InitialCondition, Observation
 
 
 class ElevatorActuator:

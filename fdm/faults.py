@@ -32,7 +32,7 @@ schema, the schedule, the notes and the docs read that table; a new kind is one
 `register_fault_kind(...)` call (plus plant physics if it needs a FaultState field the
 plants do not model yet: docs/extending.md).
 
-Validation follows ftcbed/config.py's convention: ValueError("field: message"), and
+Validation follows ftcbed/scenario/config.py's convention: ValueError("field: message"), and
 `check_conflicts` names the later event's path ("faults.3: ...").
 """
 from __future__ import annotations
@@ -42,8 +42,8 @@ from dataclasses import dataclass, fields
 from operator import attrgetter
 from typing import Callable, Literal
 
-from fdm.catalog import add_entry
-from fdm.plant import NOMINAL, FaultState, new_fault_state
+from ftcbed.fdm.jsbsim.catalog import add_entry
+from ftcbed.fdm.plant import NOMINAL, FaultState, new_fault_state
 
 MAX_ELEVATOR_BIAS_RAD = math.radians(30.0)  # more than any small-UAV elevator's travel
 

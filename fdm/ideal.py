@@ -15,8 +15,8 @@ with L = qbar S (CL0 + CLa a), M = qbar S c (Cm0 + Cma a + c (q - q_g)/(2 V_air)
 speed_model "constant" keeps V' = 0 (the paper); "dynamic" adds
 m V' = T cos(a) - D - m g sin(gamma) with the drag polar of the airframe.
 The paper's additive wind terms (56) come in through WindSample.paper_delta.
-Airframe numbers: a native aircraft's declared aero/coef/* (fdm.airframe), any other aircraft's
-identified at the scenario's trim point (fdm.identify.model_airframe), so the ideal model of a
+Airframe numbers: a native aircraft's declared aero/coef/* (ftcbed.fdm.jsbsim.airframe), any other aircraft's
+identified at the scenario's trim point (ftcbed.fdm.jsbsim.identify.model_airframe), so the ideal model of a
 c172x is the paper's model of that c172x.
 """
 from __future__ import annotations
@@ -27,12 +27,12 @@ from typing import Literal
 
 import numpy as np
 
-from fdm import jit as _jit
-from fdm.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, resolve_aircraft
-from fdm.airframe import Airframe, atmosphere_density_kgm3
-from fdm.jit import kernel
-from fdm import paper_model
-from fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
+from ftcbed.fdm import jit as _jit
+from ftcbed.fdm.jsbsim.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, resolve_aircraft
+from ftcbed.fdm.jsbsim.airframe import Airframe, atmosphere_density_kgm3
+from ftcbed.fdm.jit import kernel
+from ftcbed.fdm import paper_model
+from ftcbed.fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
                        PlantError, WindSample, new_observation)
 
 G0_MPS2 = 9.80665
@@ -52,18 +52,18 @@ class IdealParams:
 
 
 # -- the model, written once as kernels ---------------------------------------------------
-# The functions decorated with fdm.jit.kernel are compiled with Numba (plain Python with
+# The functions decorated with ftcbed.fdm.jit.kernel are compiled with Numba (plain Python with
 # FTCBED_JIT=0; the two give the same numbers bit for bit, tests/test_ideal_kernel.py).
 # Compiled code takes no Python objects, so the numbers travel in flat float vectors whose
 # slots are named below: PAR the constants of one flight (`constants`), FLT the fault in
 # force (`fault_vector`), WND the wind held over a step, ST the plant's state, updated in
 # place by one compiled call per plant step.
 
-# PAR: airframe (SI, as in fdm.airframe.Airframe), model choices (flags 1.0/0.0) and plant
+# PAR: airframe (SI, as in ftcbed.fdm.jsbsim.airframe.Airframe), model choices (flags 1.0/0.0) and plant
 P_RHO, P_G, P_AREA, P_MASS, P_CHORD, P_IYY, P_CL0, P_CLA, P_CM0, P_CMA, P_CMQ, P_CMDE, \
     P_DYNAMIC, P_CDP, P_PI_E_AR, P_DE_MIN, P_DE_MAX, P_LIMITS, P_THRUST_MAX, P_DT, \
     P_COS_HDG, P_SIN_HDG, P_LAT0, P_LON0, P_M_PER_DEG_LON, P_HEADING = range(26)
-# FLT: fdm.plant.FaultState's fields as floats (flags 1.0/0.0, hardover +1/-1/0)
+# FLT: ftcbed.fdm.plant.FaultState's fields as floats (flags 1.0/0.0, hardover +1/-1/0)
 F_STUCK, F_ZERO, F_HARDOVER, F_RUNAWAY, F_EFF, F_BIAS, F_LIMIT_SCALE, \
     F_THR_EFF, F_THR_BIAS, F_THR_STUCK = range(10)
 # WND: wind along track (tailwind +) and up, m/s; pitch-rate gust rad/s; (56) terms
@@ -83,7 +83,7 @@ def _vector(values):
     return [float(v) for v in values]
 
 
-# the paper's f_i, g_i and d_i (fdm.paper_model: the formulas, written once), compiled
+# the paper's f_i, g_i and d_i (ftcbed.fdm.paper_model: the formulas, written once), compiled
 _terms = kernel(paper_model.terms)
 _disturbances = kernel(paper_model.disturbances)
 
@@ -288,7 +288,7 @@ def _advance(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
 def _observe(st, par, wnd, elevator_cmd_rad):
     """The Observation of st (after a step under wnd) as (fields, thrust N): fields its
     first 23 fields in the dataclass's order (t_s ... longitude_deg; see `_observation`),
-    with the true lumped disturbances d_i = x_i' - f_i - g_i x_{i+1} (fdm.paper_model: the
+    with the true lumped disturbances d_i = x_i' - f_i - g_i x_{i+1} (ftcbed.fdm.paper_model: the
     paper's f, g at the air-relative V and alpha, the true thrust and the COMMAND u0 =
     elevator_cmd_rad, x_i' the exact derivatives)."""
     gamma, theta, q, v = st[S_GAMMA], st[S_THETA], st[S_Q], st[S_V]
@@ -343,7 +343,7 @@ def _advance_steps(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd, n):
 
 # the argument types of `_step` and `_advance` as the plant passes them (ST, PAR, FLT, WND as
 # C-contiguous float64 vectors, `_vector`; the two commands as floats): the signature of
-# their direct entry points (fdm.jit.entry_point), called once per plant step
+# their direct entry points (ftcbed.fdm.jit.entry_point), called once per plant step
 _STEP_SIGNATURE = "(" + "float64[::1], " * 4 + "float64, float64)"
 
 
@@ -480,7 +480,7 @@ class IdealPlant:
             raise PlantError(f"speed_model: unknown {speed_model!r} (constant, dynamic)")
         if not sim_rate_hz > 0:
             raise PlantError("sim_rate_hz: must be > 0")
-        from fdm.identify import model_airframe
+        from ftcbed.fdm.jsbsim.identify import model_airframe
         self.aircraft = aircraft
         self.actuators = actuators
         try:
@@ -501,7 +501,7 @@ class IdealPlant:
         self.apply_faults(NOMINAL)
 
     def _bind_kernels(self) -> None:
-        """The per-step kernels called directly (fdm.jit.entry_point: no dispatch on each
+        """The per-step kernels called directly (ftcbed.fdm.jit.entry_point: no dispatch on each
         call; Python kernels with FTCBED_JIT=0: the functions themselves)."""
         self._step_k = _jit.entry_point(_step, _STEP_SIGNATURE)
         self._advance_k = _jit.entry_point(_advance, _STEP_SIGNATURE)
@@ -521,8 +521,8 @@ class IdealPlant:
     def reset(self, initial_condition: InitialCondition, seed: int) -> Observation:
         ic = initial_condition
         if self.af is None or not resolve_aircraft(self.aircraft).native:
-            from fdm.identify import model_airframe
-            from fdm.trim import TrimError
+            from ftcbed.fdm.jsbsim.identify import model_airframe
+            from ftcbed.fdm.jsbsim.trim import TrimError
             try:
                 self.af = model_airframe(self.aircraft, ic.airspeed_mps, ic.altitude_m,
                                          ic.gamma_rad, self.actuators, ic.latitude_deg,
@@ -631,7 +631,7 @@ class IdealPlant:
 
     def _observation(self, o: tuple) -> Observation:
         """The Observation of `_observe`'s (fields, thrust): with the wind's NED vector,
-        on_ground False, no extra (fdm.plant.new_observation: every field, in order)."""
+        on_ground False, no extra (ftcbed.fdm.plant.new_observation: every field, in order)."""
         fields, thrust = o
         wind = self._wind if self._wind is not None else CALM
         return new_observation(*fields, tuple(wind.wind_ned_mps), thrust, False, {})

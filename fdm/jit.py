@@ -1,6 +1,6 @@
 """Optional compilation of scalar kernels with Numba.
 
-    from fdm.jit import kernel
+    from ftcbed.fdm.jit import kernel
 
     @kernel
     def sat(z, k, eps): ...
@@ -31,7 +31,7 @@ validate` or `list` import. The compiled code is cached (`cache_dir`: ~/.cache/f
 kernels, measured on two machines).
 
 Numba's cache knows a kernel's own file, not the files of the kernels it calls: a change to
-fdm/paper_model.py alone would leave the JSBSim observation kernel (fdm/jsbsim_kernel.py,
+fdm/paper_model.py alone would leave the JSBSim observation kernel (fdm/jsbsim/observation.py,
 which calls it) compiled with the old formulas. So the cache lives in a folder named after a
 fingerprint of every kernel source (`cache_dir`): any change to fdm/ or controller/ (an
 edit, an upgrade) starts a fresh cache, and the old one is never read again.

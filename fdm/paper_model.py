@@ -8,8 +8,8 @@ the true lumped disturbances d_i, written once.
 
 x = (gamma, alpha, q) in rad, rad, rad/s; V airspeed m/s; rho kg/m^3; thrust N; u0 the
 elevator command (rad). `p` is any object with the airframe fields mass_kg, iyy_kgm2,
-wing_area_m2, chord_m, CL0, CLalpha, Cm0, Cmalpha, Cmq, Cmde (fdm.airframe.Airframe,
-controller.model.ModelParams). Used by both plants (d_true) and by the model-based laws.
+wing_area_m2, chord_m, CL0, CLalpha, Cm0, Cmalpha, Cmq, Cmde (ftcbed.fdm.jsbsim.airframe.Airframe,
+ftcbed.controller.model.ModelParams). Used by both plants (d_true) and by the model-based laws.
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def terms(gamma_rad, alpha_rad, q_rad_s, airspeed_mps, rho_kgm3, thrust_n, wing_
           mass_kg, CL0, CLalpha, chord_m, Cmalpha, Cm0, Cmq, Cmde, iyy_kgm2, g_mps2):
     """(f1, g1, f3, g3) of (6) at a state, from plain floats: the formula, written once.
     Scalar-only, so that controller/kernels.py compiles this same function for the
-    controller's tick (fdm.jit.kernel); `model_terms` calls it as Python."""
+    controller's tick (ftcbed.fdm.jit.kernel); `model_terms` calls it as Python."""
     v = airspeed_mps
     qbar_s = 0.5 * rho_kgm3 * v * v * wing_area_m2
     mv = mass_kg * v
@@ -67,8 +67,8 @@ def lumped_disturbances(gamma_dot: float, alpha_dot: float, q_dot: float, alpha_
 def disturbances(gamma_dot, alpha_dot, q_dot, alpha_rad, q_rad_s, elevator_cmd_rad,
                  f1, g1, f3, g3):
     """`lumped_disturbances` from plain floats (f1, g1, f3, g3 as `terms` returns them):
-    the formula, written once. Scalar-only, so that fdm/jsbsim_kernel.py compiles this same
-    function for the JSBSim plant's observation (fdm.jit.kernel)."""
+    the formula, written once. Scalar-only, so that fdm/jsbsim/observation.py compiles this same
+    function for the JSBSim plant's observation (ftcbed.fdm.jit.kernel)."""
     return (gamma_dot - f1 - g1 * alpha_rad,
             alpha_dot + gamma_dot - q_rad_s,
             q_dot - f3 - g3 * elevator_cmd_rad)

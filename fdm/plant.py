@@ -156,14 +156,14 @@ def fast_constructor(cls):
     return type(f"new_{cls.__name__}", (), {
         "__slots__": names, "__init__": init, "__module__": cls.__module__,
         "__doc__": f"{cls.__name__}(*values) with every field given, in order, built fast "
-                   "(fdm.plant.fast_constructor): the instance is a " + cls.__name__ + "."})
+                   "(ftcbed.fdm.plant.fast_constructor): the instance is a " + cls.__name__ + "."})
 
 
 #: Observation(*values), every field given in order (t_s ... extra): for a plant's step
 new_observation = fast_constructor(Observation)
 #: Command(elevator_cmd_rad, throttle_cmd): for a controller's tick
 new_command = fast_constructor(Command)
-#: FaultState(*values), all 11 fields in order: for fdm.faults.FaultSchedule.state_at
+#: FaultState(*values), all 11 fields in order: for ftcbed.fdm.faults.FaultSchedule.state_at
 new_fault_state = fast_constructor(FaultState)
 
 

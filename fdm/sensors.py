@@ -4,7 +4,7 @@ A `SensorSuite(config, seed, control_period_s)` sits between the plant and the c
 once per control tick, `measure(t_s, truth)` returns a copy of the plant's `Observation`
 with the measured fields replaced by their measurements (`dataclasses.replace`); every
 other field (rho, throttle, d_true, ...) stays the truth. Metrics are computed on the
-truth; the record keeps both (ftcbed.record.MEASURED_COLUMNS: `meas_<field>`). No
+truth; the record keeps both (ftcbed.flight.record.MEASURED_COLUMNS: `meas_<field>`). No
 `sensors:` section: no suite,
 `measure` is never called, records are bit-identical to a run without this module.
 
@@ -58,7 +58,7 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from fdm.plant import Observation
+from ftcbed.fdm.plant import Observation
 
 SENSOR_STREAM_ID = 0x5E550  # separates sensor streams from every other user of the seed
 SIGNALS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
@@ -254,7 +254,7 @@ class SensorsConfig:
             close = difflib.get_close_matches(self.preset, list(PRESETS), 1, 0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(f"preset: unknown {self.preset!r}{hint} (known: "
-                             f"{', '.join(PRESETS)}; fdm.sensors.register_preset adds one)")
+                             f"{', '.join(PRESETS)}; ftcbed.fdm.sensors.register_preset adds one)")
         for s in SIGNALS:
             spec: SensorSpec = getattr(self, s)
             gnss_keys = (spec.source, spec.velocity_sigma_mps)

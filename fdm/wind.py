@@ -3,7 +3,7 @@ the paper's additive wind disturbances (56).
 
 `build_wind_field(config, seed=..., duration_s=..., airspeed_mps=..., altitude_m=...)`
 returns a `WindField`; the runner calls `field.sample(t_s)` once per plant step and
-passes the `fdm.plant.WindSample` to `plant.step`. Everything random is realised at
+passes the `ftcbed.fdm.plant.WindSample` to `plant.step`. Everything random is realised at
 build time on the generator's own grid (`turbulence.rate_hz`), so the realisation does
 not depend on the plant's step; `sample` interpolates linearly between grid points.
 Conventions, formulas and proofs: docs/wind.md. Spectral model: fdm/dryden.py.
@@ -25,8 +25,8 @@ from typing import Callable, Literal, Optional
 
 import numpy as np
 
-from fdm import dryden
-from fdm.plant import CALM, WindSample
+from ftcbed.fdm import dryden
+from ftcbed.fdm.plant import CALM, WindSample
 
 FT_M = dryden.FT_M
 
@@ -374,7 +374,7 @@ WIND_COMPONENTS: dict[str, WindComponent] = {}
 
 def register_wind_component(c: WindComponent) -> WindComponent:
     """Add a wind component (ValueError if the name is taken)."""
-    from fdm.catalog import add_entry
+    from ftcbed.fdm.jsbsim.catalog import add_entry
     return add_entry(WIND_COMPONENTS, c, "wind component")
 
 

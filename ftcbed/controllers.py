@@ -33,13 +33,13 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from controller.airspeed_hold import AirspeedHoldGains
-from controller.base import ControllerSetup
-from controller.fractional import FractionalGains
-from controller.observer import ObserverGains
-from controller.pid import PidGains
-from controller.proposed import ProposedGains
-from controller.sign_observer import SignObserverGains
+from ftcbed.controller.airspeed_hold import AirspeedHoldGains
+from ftcbed.controller.base import ControllerSetup
+from ftcbed.controller.fractional import FractionalGains
+from ftcbed.controller.observer import ObserverGains
+from ftcbed.controller.pid import PidGains
+from ftcbed.controller.proposed import ProposedGains
+from ftcbed.controller.sign_observer import SignObserverGains
 from ftcbed.registry import CONTROLLERS, PLUGIN, Entry, RegistryError
 
 OBSERVER_KINDS = ("adaptive", "sign", "none")
@@ -170,7 +170,7 @@ def _actuator(spec: ControllerSpec, setup: ControllerSetup):
     if spec.observer_input != "actuator_model":
         return None
     import math
-    from controller.actuator_model import ActuatorParams
+    from ftcbed.controller.actuator_model import ActuatorParams
     if not (math.isfinite(setup.elevator_tau_s) and math.isfinite(setup.elevator_rate_max_rad_s)):
         raise ValueError("observer_input: actuator_model needs the aircraft's elevator servo "
                          "(tau, rate limit), and this setup has none")
@@ -179,8 +179,8 @@ def _actuator(spec: ControllerSpec, setup: ControllerSetup):
 
 
 def _proposed(spec: ControllerSpec, setup: ControllerSetup):
-    from controller.proposed import ProposedConfig, ProposedController
-    from controller.sign_observer import SignObserver
+    from ftcbed.controller.proposed import ProposedConfig, ProposedController
+    from ftcbed.controller.sign_observer import SignObserver
     kind = spec.effective_observer_kind
     cfg = ProposedConfig(gains=spec.gains, observer=spec.observer, prefilter=setup.prefilter,
                          prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
@@ -191,7 +191,7 @@ def _proposed(spec: ControllerSpec, setup: ControllerSetup):
 
 
 def _fractional(spec: ControllerSpec, setup: ControllerSetup):
-    from controller.fractional import FractionalConfig, FractionalController
+    from ftcbed.controller.fractional import FractionalConfig, FractionalController
     cfg = FractionalConfig(gains=spec.fractional, observer_kind=spec.effective_observer_kind,
                            observer=spec.observer, sign_observer=spec.sign_observer,
                            prefilter=setup.prefilter,
@@ -202,7 +202,7 @@ def _fractional(spec: ControllerSpec, setup: ControllerSetup):
 
 
 def _pid(spec: ControllerSpec, setup: ControllerSetup):
-    from controller.pid import PidConfig, PidController
+    from ftcbed.controller.pid import PidConfig, PidController
     cfg = PidConfig(gains=spec.pid, prefilter=setup.prefilter,
                     prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
                     airspeed_hold=spec.airspeed_hold)

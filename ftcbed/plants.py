@@ -1,11 +1,11 @@
 """Plant selection: the plant registry's built-in entries and the factory.
 
 Built-ins (`ftcbed.registry.PLANTS`):
-- jsbsim: the aircraft flown by JSBSim (fdm.jsbsim_plant.JSBSimPlant);
-- ideal:  the paper's three-state model of the same airframe (fdm.ideal.IdealPlant).
+- jsbsim: the aircraft flown by JSBSim (ftcbed.fdm.jsbsim.plant.JSBSimPlant);
+- ideal:  the paper's three-state model of the same airframe (ftcbed.fdm.ideal.IdealPlant).
 A plug-in plant is `plant.name: "module:Class"` (or an entry point of the group
 `ftcbed.plants`), built as `Class(setup, params)` with a `PlantSetup`; it must meet the
-`fdm.plant.Plant` protocol (ftcbed.testing.check_plant). docs/extending.md.
+`ftcbed.fdm.plant.Plant` protocol (ftcbed.testing.check_plant). docs/extending.md.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from ftcbed.registry import PLANTS, Entry, RegistryError  # noqa: F401
 @dataclass(frozen=True)
 class PlantSetup:
     """What a plant is built from: aircraft name, plant rate (Hz), JSBSim's own turbulence
-    settings (None: none) and the scenario's plant section (ftcbed.scenario.PlantSpec)."""
+    settings (None: none) and the scenario's plant section (ftcbed.scenario.schema.PlantSpec)."""
 
     aircraft: str
     sim_rate_hz: float
@@ -27,14 +27,14 @@ class PlantSetup:
 
 
 def _jsbsim(setup: PlantSetup, params=None):
-    from fdm.jsbsim_plant import JSBSimPlant
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
     act = setup.spec.actuators.to_fdm() if setup.spec is not None else None
     return JSBSimPlant(setup.aircraft, setup.sim_rate_hz, native_turbulence=setup.native_turbulence,
                        **({"actuators": act} if act is not None else {}))
 
 
 def _ideal(setup: PlantSetup, params=None):
-    from fdm.ideal import IdealPlant
+    from ftcbed.fdm.ideal import IdealPlant
     ps = setup.spec
     return IdealPlant(setup.aircraft, setup.sim_rate_hz, ps.speed_model, ps.elevator_limits,
                       actuators=ps.actuators.to_fdm())

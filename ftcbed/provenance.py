@@ -9,17 +9,19 @@ import sys
 import subprocess
 from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+from ftcbed.resources import aircraft_dir
+
+REPO_ROOT = Path(__file__).resolve().parent.parent     # the checkout, when ftcbed runs from one
 PACKAGES = ("jsbsim", "numpy", "numba", "scipy", "matplotlib", "pymavlink", "pyyaml", "ftcbed")
 
 
 def provenance(aircraft: str = "aerosonde") -> dict:
     """Package versions, Python, the git commit of the working tree (when it is a git
     checkout; '+dirty' if it has changes) and the sha256 of the aircraft XML files.
-    Computed once per process (a copy is returned); "kernels" says whether fdm.jit
-    compiled the kernels this process loaded (fdm.jit.backend())."""
+    Computed once per process (a copy is returned); "kernels" says whether ftcbed.fdm.jit
+    compiled the kernels this process loaded (ftcbed.fdm.jit.backend())."""
     out = dict(_provenance(str(aircraft)))
-    jit = sys.modules.get("fdm.jit")   # imported only by a run whose kernels compile
+    jit = sys.modules.get("ftcbed.fdm.jit")   # imported only by a run whose kernels compile
     out["kernels"] = (jit.chosen() if jit is not None else None) or "none loaded"
     return out
 
@@ -36,8 +38,9 @@ def _provenance(aircraft: str) -> dict:
     if commit:
         out["git_commit"] = commit
     h = hashlib.sha256()
-    for f in sorted((REPO_ROOT / "aircraft").rglob("*.xml")):
-        h.update(f.relative_to(REPO_ROOT).as_posix().encode())
+    root = aircraft_dir()
+    for f in sorted(root.rglob("*.xml")):
+        h.update(("aircraft/" + f.relative_to(root).as_posix()).encode())
         h.update(f.read_bytes())
     out["aircraft_xml_sha256"] = h.hexdigest()
     return out

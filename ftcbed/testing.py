@@ -60,7 +60,7 @@ def _finite(x) -> bool:
 
 
 def _trim_observation(airspeed_mps=25.0, alpha_rad=0.105, throttle=0.38):
-    from fdm.plant import Observation
+    from ftcbed.fdm.plant import Observation
     return Observation(t_s=0.0, gamma_rad=0.0, alpha_rad=alpha_rad, q_rad_s=0.0,
                        theta_rad=alpha_rad, airspeed_mps=airspeed_mps, altitude_m=1000.0,
                        north_m=0.0, rho_kgm3=1.1117, elevator_rad=-0.126, throttle=throttle,
@@ -86,7 +86,7 @@ def controller_problems(ctrl, *, period_s: float | None = None, observation=None
     """Every problem check_controller finds (empty: conformant). period_s: the control
     period it was built for (default: its own period_s); observation: a trim observation
     of its airframe (default: an Aerosonde-like trim at 25 m/s)."""
-    from controller.base import Reference
+    from ftcbed.controller.base import Reference
     bad = protocol_problems(ctrl, "controller")
     if bad:
         return bad
@@ -163,8 +163,8 @@ def check_controller(ctrl, **kw) -> None:
 
 def plant_problems(plant, initial=None, *, seed: int = 0, steps_per_control: int = 10) -> list[str]:
     """Every problem check_plant finds (empty: conformant). initial: the
-    fdm.plant.InitialCondition to reset to (default: trimmed level flight at 25 m/s, 1000 m)."""
-    from fdm.plant import CALM, InitialCondition
+    ftcbed.fdm.plant.InitialCondition to reset to (default: trimmed level flight at 25 m/s, 1000 m)."""
+    from ftcbed.fdm.plant import CALM, InitialCondition
     bad = protocol_problems(plant, "plant")
     if bad:
         return bad

@@ -2,7 +2,7 @@
 
     python -m ftcbed.warmup        # `make install` runs it: fills Numba's cache
 
-A process that compiles its kernels (fdm.jit) pays Numba once: ~6 s to compile each kernel
+A process that compiles its kernels (ftcbed.fdm.jit) pays Numba once: ~6 s to compile each kernel
 the first time after an install or a change (cached beside the source afterwards), and
 ~0.4-0.8 s per process to load the cached code at the first call. `warm_up` pays it by
 flying one second of paper-calm on the ideal model and on JSBSim with the proposed law,
@@ -16,16 +16,18 @@ import sys
 import time
 from pathlib import Path
 
-PAPER_CALM = Path(__file__).resolve().parent.parent / "scenarios" / "paper-calm.yaml"
+from ftcbed.resources import scenarios_dir
+
+PAPER_CALM = scenarios_dir() / "paper-calm.yaml"
 
 
 def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
     """Fly 1 s of paper-calm on each plant if kernels are compiled; CPU seconds spent."""
-    from fdm import jit
+    from ftcbed.fdm import jit
     if not jit.enabled():
         return 0.0
-    from ftcbed.assemble import assemble
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.scenario.schema import load_scenario
     c0 = time.process_time()
     sc = load_scenario(PAPER_CALM, ("duration_s=1", "reference.segments=[]", "faults=[]",
                                     "outputs.figures=false", "outputs.telemetry.enabled=false"))
@@ -35,7 +37,7 @@ def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
 
 
 def main() -> int:
-    from fdm import jit
+    from ftcbed.fdm import jit
     cold = jit.cache_is_cold()
     s = warm_up()
     print((f"ftcbed: kernels {jit.backend()}: compiled in {s:.1f} s CPU, cached in "

@@ -6,7 +6,7 @@ that checks them (a fixture's result must not be modified by a test).
   the second-order prefilter), validation.continuous_reference.simulate_continuous.
 - paper_digital / paper_digital_second: the 100 Hz digital law on the 1 kHz ideal plant,
   validation.continuous_reference.simulate_digital_ideal.
-- paper_case_run(case, plant, seed, *sets): ftcbed.runner.run of a scenario file under
+- paper_case_run(case, plant, seed, *sets): ftcbed.flight.runner.run of a scenario file under
   scenarios/ (no figures, no telemetry), cached per arguments.
 """
 from __future__ import annotations
@@ -19,10 +19,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def pytest_configure(config):
-    """Make this test process's kernel choice now (fdm.jit: FTCBED_JIT, compiled by
+    """Make this test process's kernel choice now (ftcbed.fdm.jit: FTCBED_JIT, compiled by
     default), so that an in-process CLI test's plan() cannot switch the kernels of the
     tests after it to Python."""
-    from fdm import jit
+    from ftcbed.fdm import jit
     jit.enabled()
 
 NO_FILES = ("outputs.figures=false", "outputs.telemetry.enabled=false")
@@ -43,7 +43,7 @@ def paper_continuous_zero():
 
 @pytest.fixture(scope="session")
 def paper_continuous_second():
-    from controller.proposed import ProposedConfig
+    from ftcbed.controller.proposed import ProposedConfig
     from validation.continuous_reference import simulate_continuous
     return simulate_continuous(T_END_S, config=ProposedConfig(prefilter="second_order"))
 
@@ -56,7 +56,7 @@ def paper_digital():
 
 @pytest.fixture(scope="session")
 def paper_digital_second():
-    from controller.proposed import ProposedConfig
+    from ftcbed.controller.proposed import ProposedConfig
     from validation.continuous_reference import simulate_digital_ideal
     return simulate_digital_ideal(T_END_S, control_rate_hz=100.0, sim_rate_hz=1000.0,
                                   config=ProposedConfig(prefilter="second_order"))
@@ -64,8 +64,8 @@ def paper_digital_second():
 
 @pytest.fixture(scope="session")
 def paper_case_run():
-    from ftcbed.runner import run
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.runner import run
+    from ftcbed.scenario.schema import load_scenario
     cache: dict = {}
 
     def get(case: str, plant: str, seed: int, *sets: str):

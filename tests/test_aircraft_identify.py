@@ -10,10 +10,10 @@ import pytest
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
 
-from fdm.aircraft import resolve_aircraft  # noqa: E402
-from fdm.airframe import load_airframe  # noqa: E402
-from fdm.identify import COEFFICIENTS, identify  # noqa: E402
-from fdm.trim import TrimError, evaluate, solve_trim, trim_aircraft  # noqa: E402
+from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import load_airframe  # noqa: E402
+from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify  # noqa: E402
+from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, solve_trim, trim_aircraft  # noqa: E402
 
 
 def test_aerosonde_identified_equals_declared():
@@ -41,8 +41,8 @@ def test_identified_c172x_model_trims_where_jsbsim_does():
     CD and T_max = T/throttle, plus the induced drag of the lift C_Lde de that the paper's
     model asks of alpha instead: qS K (CL_i^2 - CL_j^2), to 0.2 %) and its elevator within
     0.5 deg."""
-    from fdm.airframe import atmosphere_density_kgm3
-    from fdm.ideal import trim as ideal_trim
+    from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3
+    from ftcbed.fdm.ideal import trim as ideal_trim
     i = identify("c172x", 45.0, 1000.0)
     af = i.airframe
     rho = atmosphere_density_kgm3(1000.0)
@@ -107,8 +107,8 @@ def test_no_trim_names_residuals_and_bound():
 def test_identification_is_stored_with_the_run(tmp_path):
     """A wrapped aircraft's record meta carries the identified parameters the controller
     and the ideal model used (and they are the ones the ideal model flew)."""
-    from ftcbed.runner import run
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.runner import run
+    from ftcbed.scenario.schema import load_scenario
     from pathlib import Path
     sc = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "paper-calm.yaml",
                        ("plant.aircraft=J3Cub", "initial.airspeed_mps=25", "duration_s=1",
@@ -128,8 +128,8 @@ def test_true_disturbances_of_a_trimmed_wrapped_aircraft():
     are what the model leaves out: d1 = qS C_Lde de/(mV) + T (sin a - a)/(mV) (the elevator's
     lift; to 3e-4 rad/s: JSBSim's gravity at the latitude vs g0, and the thrust line), d2 = 0
     (1e-9), d3 = 0 (the moment at trim is the identified one: 1e-3 rad/s^2)."""
-    from fdm.jsbsim_plant import JSBSimPlant
-    from fdm.plant import InitialCondition
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+    from ftcbed.fdm.plant import InitialCondition
     p = JSBSimPlant("J3Cub", 200.0)
     o = p.reset(InitialCondition(altitude_m=1000.0, airspeed_mps=25.0), seed=1)
     af = p.af

@@ -11,8 +11,8 @@ import pytest
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
 
-from ftcbed.config import ConfigError  # noqa: E402
-from ftcbed.scenario import load_scenario, scenario_from_text  # noqa: E402
+from ftcbed.scenario.config import ConfigError  # noqa: E402
+from ftcbed.scenario.schema import load_scenario, scenario_from_text  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CALM = ROOT / "scenarios" / "paper-calm.yaml"
@@ -30,7 +30,7 @@ def test_aerosonde_envelope_comes_from_its_xml_unchanged():
 def test_wrapped_envelope_from_the_aircraft_and_scenario_wins():
     """c172x: <alphalimits> max 0.28 rad; minimum = its 1-g stall speed at sea level,
     sqrt(2 W / (rho0 S CL(0.28))), maximum 3.5 x that. A scenario's own value wins."""
-    from fdm.aircraft import aircraft_ranges
+    from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges
     s = load_scenario(CALM, ("plant.aircraft=c172x", "initial.airspeed_mps=45"))
     r = aircraft_ranges("c172x")
     assert s.envelope.alpha_stall_deg == pytest.approx(math.degrees(0.28), abs=1e-12)
@@ -63,8 +63,8 @@ def test_actuator_and_aircraft_keys_are_checked(override, message):
 
 def test_aerosonde_servo_keys_write_its_properties():
     """plant.actuators on the Aerosonde set ftcbed_fcs's own properties (not set: unchanged)."""
-    from fdm.aircraft import Actuators
-    from fdm.jsbsim_plant import JSBSimPlant
+    from ftcbed.fdm.jsbsim.aircraft import Actuators
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
     p = JSBSimPlant("aerosonde", 120.0)
     assert p.fdm["ftcbed/elevator/tau-sec"] == 0.05
     p = JSBSimPlant("aerosonde", 120.0, actuators=Actuators(elevator_tau_s=0.08,
@@ -75,7 +75,7 @@ def test_aerosonde_servo_keys_write_its_properties():
 
 
 def test_cli_aircraft_list_and_identify(capsys):
-    from ftcbed.cli import main
+    from ftcbed.cli.main import main
     assert main(["aircraft", "list"]) == 0
     out = capsys.readouterr().out
     rows = {ln.split()[0]: ln for ln in out.splitlines()[1:]}

@@ -15,9 +15,9 @@ import pytest
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
 
-from fdm.aircraft import (BUNDLED_ROOT, Actuators, AircraftError, locate,  # noqa: E402
+from ftcbed.fdm.jsbsim.aircraft import (BUNDLED_ROOT, Actuators, AircraftError, locate,  # noqa: E402
                           resolve_aircraft)
-from fdm.plant import CALM, NOMINAL, Command, FaultState, InitialCondition  # noqa: E402
+from ftcbed.fdm.plant import CALM, NOMINAL, Command, FaultState, InitialCondition  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 C172X = BUNDLED_ROOT / "aircraft" / "c172x"
@@ -74,7 +74,7 @@ def test_radian_command_is_the_surface(name):
 
 
 def _plant(name, **act):
-    from fdm.jsbsim_plant import JSBSimPlant
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
     p = JSBSimPlant(name, 200.0, actuators=Actuators(**act))
     v = {"c172x": 45.0, "pa28": 45.0, "J3Cub": 25.0}[name]
     p.reset(InitialCondition(altitude_m=1000.0, airspeed_mps=v), seed=1)
@@ -190,7 +190,7 @@ def _user_copy(tmp: Path) -> Path:
 
 
 def _cli(args, capsys):
-    from ftcbed.cli import main
+    from ftcbed.cli.main import main
     rc = main([str(a) for a in args])
     out = capsys.readouterr()
     return rc, out.out, out.err
@@ -282,7 +282,7 @@ def test_wrapped_runs_are_bit_identical():
 def test_unwritable_cache_is_one_line(tmp_path, monkeypatch):
     """A wrapper cache that cannot be written (here: its path runs through a file) is an
     AircraftError naming the fix."""
-    import fdm.aircraft as A
+    import ftcbed.fdm.jsbsim.aircraft as A
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
     monkeypatch.setenv("FTCBED_CACHE_DIR", str(blocker))
@@ -294,7 +294,7 @@ def test_unwritable_cache_is_one_line(tmp_path, monkeypatch):
 def test_cache_is_keyed_by_content_and_rebuilt_when_damaged(tmp_path, monkeypatch):
     """Editing the aircraft gives a new cache entry (the key is the files' sha256); a
     damaged entry (its ftcbed-wrapper.json gone) is rebuilt, not trusted."""
-    import fdm.aircraft as A
+    import ftcbed.fdm.jsbsim.aircraft as A
     monkeypatch.setenv("FTCBED_CACHE_DIR", str(tmp_path / "cache"))
     folder = _user_copy(tmp_path)
     a = A.resolve_aircraft.__wrapped__(str(folder))

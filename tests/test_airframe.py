@@ -1,4 +1,4 @@
-"""fdm.airframe: the airframe numbers come from the JSBSim model, once, and JSBSim's
+"""ftcbed.fdm.jsbsim.airframe: the airframe numbers come from the JSBSim model, once, and JSBSim's
 aerodynamics are exactly the formulas the ideal model uses with those numbers."""
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
-from fdm.airframe import (AIRCRAFT_ROOT, FT_M, SLUGFT3_KGM3, Airframe,  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import (AIRCRAFT_ROOT, FT_M, SLUGFT3_KGM3, Airframe,  # noqa: E402
                           atmosphere_density_kgm3, load_airframe, new_fdm)
 
 XML = AIRCRAFT_ROOT / "aircraft" / "aerosonde" / "aerosonde.xml"
@@ -177,7 +177,7 @@ def test_atmosphere_density_from_jsbsim():
     call at the same altitude is a cache hit (JSBSim is not asked again), and the shared
     FDM the densities are read from carries no state from one altitude to the next (a
     fresh read after others gives the same bits)."""
-    from fdm.airframe import _density
+    from ftcbed.fdm.jsbsim.airframe import _density
     assert atmosphere_density_kgm3(0.0) == pytest.approx(1.2250, rel=1e-4)
     assert atmosphere_density_kgm3(1000.0) == pytest.approx(1.11166, rel=1e-4)
     assert atmosphere_density_kgm3(2000.0) < atmosphere_density_kgm3(1000.0)

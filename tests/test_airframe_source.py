@@ -2,10 +2,10 @@
 Unmanned Aircraft" (2012), appendix E, table E.2 (Aerosonde), as restated in the
 project's notes (shared/notes/aerosonde.md).
 
-What is checked is `fdm.airframe.load_airframe()`, i.e. the numbers read back THROUGH
+What is checked is `ftcbed.fdm.jsbsim.airframe.load_airframe()`, i.e. the numbers read back THROUGH
 JSBSim, not the XML text. Tolerances follow from JSBSim's own unit conversions (its
 source, FGXMLElement.cpp / FGJSBBase.h, JSBSim 1.3): the XML gives SI, JSBSim stores
-imperial with rounded factors, fdm.airframe converts back with the exact ones:
+imperial with rounded factors, ftcbed.fdm.jsbsim.airframe converts back with the exact ones:
 
     length  M -> FT 3.2808399           (exact 3.28083989501...): relative +1.52e-9
     area    M2 -> FT2 3.2808399^2                                   : relative +3.04e-9
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 
-from fdm.airframe import FT_M, LB_KG, SLUG_KG, SLUGFT2_KGM2, load_airframe
+from ftcbed.fdm.jsbsim.airframe import FT_M, LB_KG, SLUG_KG, SLUGFT2_KGM2, load_airframe
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -15,20 +15,20 @@ import pytest
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
-from controller.base import Controller, Reference  # noqa: E402
-from controller.fractional import (FractionalController, FractionalGains,  # noqa: E402
+from ftcbed.controller.base import Controller, Reference  # noqa: E402
+from ftcbed.controller.fractional import (FractionalController, FractionalGains,  # noqa: E402
                                    dsig_frac, sig_frac, sig_pow)
-from controller.observer import DisturbanceObserver, ObserverGains  # noqa: E402
-from controller.pid import PidConfig, PidController, PidGains  # noqa: E402
-from controller.proposed import ProposedController  # noqa: E402
-from controller.sign_observer import SignObserver, SignObserverGains, implicit_step  # noqa: E402
-from fdm.airframe import load_airframe  # noqa: E402
-from fdm.plant import Observation  # noqa: E402
-from ftcbed.config import ConfigError  # noqa: E402
-from ftcbed.assemble import controller_for as build_controller  # noqa: E402
+from ftcbed.controller.observer import DisturbanceObserver, ObserverGains  # noqa: E402
+from ftcbed.controller.pid import PidConfig, PidController, PidGains  # noqa: E402
+from ftcbed.controller.proposed import ProposedController  # noqa: E402
+from ftcbed.controller.sign_observer import SignObserver, SignObserverGains, implicit_step  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import load_airframe  # noqa: E402
+from ftcbed.fdm.plant import Observation  # noqa: E402
+from ftcbed.scenario.config import ConfigError  # noqa: E402
+from ftcbed.flight.assemble import controller_for as build_controller  # noqa: E402
 from ftcbed.controllers import CONTROLLER_NAMES, ControllerSpec  # noqa: E402
-from ftcbed.runner import run  # noqa: E402
-from ftcbed.scenario import load_scenario  # noqa: E402
+from ftcbed.flight.runner import run  # noqa: E402
+from ftcbed.scenario.schema import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_CALM = ROOT / "scenarios" / "paper-calm.yaml"

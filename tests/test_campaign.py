@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed.campaign import bootstrap_mean_interval, wilson_interval
-from ftcbed.cli import main
-from ftcbed.sweep import Axis, Range, Sample, lhs_unit, parse_seeds, sweep_points, yaml_value
+from ftcbed.campaign.orchestrate import bootstrap_mean_interval, wilson_interval
+from ftcbed.cli.main import main
+from ftcbed.campaign.sweep import Axis, Range, Sample, lhs_unit, parse_seeds, sweep_points, yaml_value
 
 ROOT = Path(__file__).resolve().parent.parent
 CALM = ROOT / "scenarios" / "paper-calm.yaml"
@@ -66,7 +66,7 @@ def test_grid_values_and_latin_hypercube():
         assert sorted(np.floor(u[:, j] * 17).astype(int)) == list(range(17))
     assert np.array_equal(u, lhs_unit(17, 3, seed=5))
     assert not np.array_equal(u, lhs_unit(17, 3, seed=6))
-    axes = (Axis("a", values=(1, 2)), Axis("b", uniform=__import__("ftcbed.sweep", fromlist=["Bounds"]).Bounds(0.0, 10.0)))
+    axes = (Axis("a", values=(1, 2)), Axis("b", uniform=__import__("ftcbed.campaign.sweep", fromlist=["Bounds"]).Bounds(0.0, 10.0)))
     pts = sweep_points(axes, "product", Sample("lhs", 4, 1))
     assert len(pts) == 8 and [p[0] for p in pts[:4]] == [("a", 1)] * 4
     assert all(0.0 <= p[1][1] < 10.0 for p in pts)
@@ -76,7 +76,7 @@ def test_grid_values_and_latin_hypercube():
 def test_yaml_value_round_trips_floats():
     """Axis values reach the scenario through --set text: YAML 1.1 reads 1e-05 as a
     string, so floats are written with a dot and a signed exponent."""
-    from ftcbed.config import parse_yaml
+    from ftcbed.scenario.config import parse_yaml
     for v in (1e-05, 0.1, -0.15, 3.0, 1e22, 123456789.123, 2, True, "x y", [0.5, {"a": 1e-7}]):
         back, _ = parse_yaml(yaml_value(v), "t")
         assert back == v and type(back) is type(v)
@@ -185,8 +185,8 @@ def test_store_skips_finished_runs_and_redo_flies_again(tmp_path, capsys):
 def test_run_key_covers_what_decides_a_run():
     """The id changes with the scenario, plant, controller, seed and the code version
     and stays the same for the same spec."""
-    from ftcbed import store
-    from ftcbed.sweep import expand
+    from ftcbed.campaign import store
+    from ftcbed.campaign.sweep import expand
     camp = expand(CALM, overrides=tuple(SHORT), seeds=(1, 2), plants=("ideal", "jsbsim"),
                   controllers=("proposed", "pid"))
     ids = [store.run_id(s) for s in camp.specs]
@@ -263,8 +263,8 @@ def test_plug_in_controller_in_a_campaign(tmp_path):
     """A 'module:Class' plug-in (examples/pitch_pi.py) and a built-in law in one campaign:
     both fly; the built-in one does not get the plug-in's params (set up as compare
     does); the plug-in's source file is part of its run key."""
-    from ftcbed import store
-    from ftcbed.sweep import load_campaign
+    from ftcbed.campaign import store
+    from ftcbed.campaign.sweep import load_campaign
     c = tmp_path / "c.yaml"
     c.write_text(f"scenario: {ROOT / 'examples' / 'pitch-pi.yaml'}\n"
                  "set: [duration_s=3, 'faults=[]', 'reference.segments=[]']\nseeds: 1\n"

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from ftcbed.cli import main
-from ftcbed.executor import LocalExecutor
+from ftcbed.cli.main import main
+from ftcbed.campaign.executor import LocalExecutor
 
 ROOT = Path(__file__).resolve().parent.parent
 CALM = ROOT / "scenarios" / "paper-calm.yaml"
@@ -137,21 +137,21 @@ def test_raising_run_is_recorded_and_the_campaign_goes_on(tmp_path, monkeypatch,
     """A run whose flight raises (seed 2 here, Flight.fly patched in this process; the
     forked workers inherit it) is a row with status 'error' and the error text; the
     other runs complete; a rerun without the bug flies only that run."""
-    import ftcbed.assemble
-    real = ftcbed.assemble.Flight.fly
+    import ftcbed.flight.assemble
+    real = ftcbed.flight.assemble.Flight.fly
 
     def flaky(self, *a, **k):
         if self.scenario.seed == 2:
             raise ZeroDivisionError("planted bug")
         return real(self, *a, **k)
-    monkeypatch.setattr(ftcbed.assemble.Flight, "fly", flaky)
+    monkeypatch.setattr(ftcbed.flight.assemble.Flight, "fly", flaky)
     c = campaign(tmp_path, seeds="1-3")
     out = tmp_path / "o"
     assert main(["campaign", str(c), "--out", str(out), "--jobs", "2"]) == 1
     r = {x["seed"]: x for x in rows(out)}
     assert r["2"]["status"] == "error" and "ZeroDivisionError: planted bug" in r["2"]["error"]
     assert r["1"]["status"] == r["3"]["status"] == "completed"
-    monkeypatch.setattr(ftcbed.assemble.Flight, "fly", real)
+    monkeypatch.setattr(ftcbed.flight.assemble.Flight, "fly", real)
     capsys.readouterr()
     assert main(["campaign", str(c), "--out", str(out), "--jobs", "2"]) == 0
     assert "2 runs were in the store, 1 flown now" in capsys.readouterr().out

@@ -1,5 +1,5 @@
 """The GUAM-like fault kinds (reversal, runaway, position_limit) on both plants, and the
-seeded fault-suite generator (ftcbed/fault_suite.py)."""
+seeded fault-suite generator (ftcbed/campaign/fault_suite.py)."""
 from __future__ import annotations
 
 import math
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from ftcbed.runner import run
-from ftcbed.scenario import load_scenario
+from ftcbed.flight.runner import run
+from ftcbed.scenario.schema import load_scenario
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,9 +58,9 @@ def test_reversal_negates_the_command(plant):
         de, cmd = a["elevator_rad"][after][1:], a["elevator_cmd_rad"][after][:-1]
         assert np.max(np.abs(de - (-0.6 * cmd))) < 1e-12
     else:
-        from fdm.jsbsim_plant import JSBSimPlant
+        from ftcbed.fdm.jsbsim.plant import JSBSimPlant
         p = JSBSimPlant("aerosonde", 1000.0)
-        from fdm.plant import Command, FaultState, CALM as still
+        from ftcbed.fdm.plant import Command, FaultState, CALM as still
         p.reset(sc.initial.initial_condition(), 0)
         p.apply_faults(FaultState(elevator_effectiveness=-0.6))
         o = None
@@ -85,14 +85,14 @@ def test_position_limit_clips_the_travel(plant):
 
 
 def test_fault_kind_schema():
-    from fdm.faults import FaultEvent
+    from ftcbed.fdm.faults import FaultEvent
     with pytest.raises(ValueError, match="runaway rate"):
         FaultEvent("elevator", "runaway", 1.0, magnitude=0.0)
     with pytest.raises(ValueError, match="deg/s"):
         FaultEvent("elevator", "runaway", 1.0, magnitude=20.0)
     with pytest.raises(ValueError, match="elevator"):
         FaultEvent("throttle", "reversal", 1.0, magnitude=0.5)
-    from fdm.faults import check_conflicts
+    from ftcbed.fdm.faults import check_conflicts
     with pytest.raises(ValueError, match="effectiveness"):
         check_conflicts((FaultEvent("elevator", "effectiveness", 1.0, magnitude=0.5),
                          FaultEvent("elevator", "reversal", 2.0, magnitude=0.5)))
@@ -104,7 +104,7 @@ def test_fault_suite_is_identical_from_the_same_seed(tmp_path):
     """Two suites from seed 7 are the same, and the files written byte for byte; seed 8
     differs. Every onset lies in the window, every magnitude in its kind's range, and
     every case is a valid scenario (write_suite validates it)."""
-    from ftcbed.fault_suite import DEFAULT_KINDS, SuiteSpec, generate, write_suite
+    from ftcbed.campaign.fault_suite import DEFAULT_KINDS, SuiteSpec, generate, write_suite
     spec = SuiteSpec(n=40, onset_s=(5.0, 15.0), seed=7, events=(1, 3))
     a, b = generate(spec, 40.0), generate(spec, 40.0)
     assert a == b
@@ -135,7 +135,7 @@ def test_campaign_over_a_fault_suite(tmp_path):
     import csv
     import json as js
 
-    from ftcbed.cli import main
+    from ftcbed.cli.main import main
     c = tmp_path / "c.yaml"
     c.write_text(f"scenario: {CALM}\nset: [duration_s=3, 'faults=[]', 'reference.segments=[]']\n"
                  "seeds: 1\nplants: [ideal]\nfault_suite: {n: 3, seed: 2, onset_s: [1.0, 2.0]}\n")
@@ -156,9 +156,9 @@ def test_runaway_and_position_limit_on_a_wrapped_aircraft():
     rate limit 100 deg/s): runaway 0.3 rad/s moves the servo 0.3 rad/s x dt per step
     (rel 1e-9) up to its travel limit; position_limit 0.5 holds it within half the travel
     (exact) with a command beyond it."""
-    from fdm.aircraft import Actuators
-    from fdm.jsbsim_plant import JSBSimPlant
-    from fdm.plant import CALM as still, Command, FaultState, InitialCondition
+    from ftcbed.fdm.jsbsim.aircraft import Actuators
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+    from ftcbed.fdm.plant import CALM as still, Command, FaultState, InitialCondition
     p = JSBSimPlant("pa28", 200.0, actuators=Actuators(elevator_rate_max_rad_s=math.radians(100.0)))
     p.reset(InitialCondition(altitude_m=1000.0, airspeed_mps=45.0), seed=1)
     g = p.fdm.__getitem__

@@ -1,4 +1,4 @@
-"""Campaign figures from the stored table (ftcbed/campaign_plots.py), and `compare --jobs`
+"""Campaign figures from the stored table (ftcbed/campaign/figures.py), and `compare --jobs`
 through the same executor and store."""
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed.campaign_plots import CampaignPlotError, _axes, _cells, load_table, plot_campaign
-from ftcbed.cli import main
+from ftcbed.campaign.figures import CampaignPlotError, _axes, _cells, load_table, plot_campaign
+from ftcbed.cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent
 CALM = ROOT / "scenarios" / "paper-calm.yaml"

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed.cli import main
-from ftcbed.compare import SIGNALS
-from ftcbed.record import load_record
+from ftcbed.cli.main import main
+from ftcbed.flight.compare import SIGNALS
+from ftcbed.flight.record import load_record
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -203,7 +203,7 @@ def test_crash_exits_1_with_a_partial_record(tmp_path, capsys):
     assert len(a["t_s"]) < 30.0 * 100 + 1                    # shorter than the duration
     assert a["t_s"][-1] == pytest.approx(m["exit_time_s"]) and 5.0 < m["exit_time_s"] < 30.0
     assert np.isfinite(a["gamma_rad"]).all()                 # every kept row is a real row
-    from ftcbed.plots import RUN_FIGURES
+    from ftcbed.outputs.figures import RUN_FIGURES
     assert_figures_read_back(out, RUN_FIGURES)               # outputs still written, all of them
 
 
@@ -337,7 +337,7 @@ def short_record(tmp_path_factory):
 
 @pytest.mark.slow
 def test_plot(short_record, tmp_path, capsys):
-    from ftcbed.plots import RUN_FIGURES
+    from ftcbed.outputs.figures import RUN_FIGURES
     out = tmp_path / "figs"
     assert main(["plot", str(short_record), "--out", str(out)]) == 0
     assert_figures_read_back(out, RUN_FIGURES)
@@ -426,8 +426,8 @@ def test_envelope_ends_the_flight(scenario, sets, status, tmp_path, capsys):
 def test_cli_flies_what_the_runner_flies(tmp_path, capsys):
     """The CLI builds the wind field up front (to catch bad input before writing) and
     passes it to run(): the record equals run()'s own, bit for bit."""
-    from ftcbed.runner import run
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.runner import run
+    from ftcbed.scenario.schema import load_scenario
     sc_path = ROOT / "scenarios" / "light-turbulence.yaml"
     sets = ["duration_s=23", "plant.name=ideal"]
     out = tmp_path / "cli"

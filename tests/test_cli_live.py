@@ -9,7 +9,7 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
-from ftcbed.cli import main
+from ftcbed.cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -4,8 +4,8 @@ Paper scenario (57) in calm air: y_d = 3 deg, 5 deg from 20 s (first-order prefi
 unless stated), elevator effectiveness 0.7 and bias 0.07 rad from 20 s, Aerosonde at 25 m/s,
 1000 m, 40 s. Continuous reference: validation.continuous_reference.simulate_continuous (Radau,
 rtol = atol = 1e-10). Digital: the 100 Hz controller on the 1 kHz ideal plant, through
-validation.continuous_reference.simulate_digital_ideal (ftcbed.simulate.simulate; a test below checks it is
-bit-identical to ftcbed.runner.run on scenarios/paper-calm.yaml with plant 'ideal').
+validation.continuous_reference.simulate_digital_ideal (ftcbed.flight.simulate.simulate; a test below checks it is
+bit-identical to ftcbed.flight.runner.run on scenarios/paper-calm.yaml with plant 'ideal').
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controller.proposed import ProposedConfig
+from ftcbed.controller.proposed import ProposedConfig
 from validation.continuous_reference import (arguments_from_scenario, elevator_tv_deg, simulate_continuous,
                                simulate_digital_ideal)
 
@@ -84,7 +84,7 @@ def test_gamma_tracks_reference(cont, cont_zero, dig, cont2, dig2):
     against the raw command y_d there too (the prefilter has settled). Measured |e1|
     <= 7.1e-12 deg (continuous: Radau at atol 1e-10 rad = 5.7e-9 deg) and <= 3.1e-13 deg
     (digital): asserted < 1e-8 deg and < 1e-10 deg. Post-fault settling into the
-    0.1 deg band (ftcbed.metrics): measured 2.64-2.72 s over the five runs, asserted
+    0.1 deg band (ftcbed.flight.metrics): measured 2.64-2.72 s over the five runs, asserted
     2.68 +- 0.15 s."""
     for r, tol_deg in ((cont, 1e-8), (cont_zero, 1e-8), (dig, 1e-10), (cont2, 1e-8),
                        (dig2, 1e-10)):
@@ -193,15 +193,15 @@ def test_same_scenario_twice_bit_identical():
 
 def _runner():
     try:
-        from ftcbed.runner import run
-        from ftcbed.scenario import load_scenario
+        from ftcbed.flight.runner import run
+        from ftcbed.scenario.schema import load_scenario
     except ImportError as e:  # the runner needs modules owned by other rooms
-        pytest.skip(f"ftcbed.runner not importable: {e}")
+        pytest.skip(f"ftcbed.flight.runner not importable: {e}")
     return run, load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
 
 
 def test_runner_twice_bit_identical_and_equal_to_direct_loop():
-    """ftcbed.runner.run(paper-calm, 'ideal') twice: bit-identical arrays; and equal to the
+    """ftcbed.flight.runner.run(paper-calm, 'ideal') twice: bit-identical arrays; and equal to the
     direct loop simulate_digital_ideal (the numbers above are the runner's)."""
     run, sc = _runner()
     r1, r2 = run(sc, "ideal"), run(sc, "ideal")
@@ -233,12 +233,12 @@ def test_forward_euler_filters_chatter_in_the_loop():
     within 0.07 deg of the reference (the plant averages the bang-bang): TV 78900 deg/s
     against 0.001 deg/s for the implicit law, which holds de at its trim -7.8 deg.
     Asserted: TV ratio > 100, |de| > 100 deg vs < 10 deg, > 90 % reversals, |e1| < 0.5 deg."""
-    from controller.base import Reference
-    from controller.fixed_time_filter import FixedTimeFilter
-    from controller.model import ModelParams
-    from controller.proposed import ProposedController
-    from fdm.ideal import IdealPlant
-    from fdm.plant import CALM, InitialCondition
+    from ftcbed.controller.base import Reference
+    from ftcbed.controller.fixed_time_filter import FixedTimeFilter
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.proposed import ProposedController
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.plant import CALM, InitialCondition
 
     def fly(forward_euler):
         plant = IdealPlant(sim_rate_hz=1000.0)

@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed import config
-from ftcbed.cli import main
-from ftcbed.config import MAX_FILE_BYTES, MAX_NODES, ConfigError, _suggest
-from ftcbed.scenario import (MAX_PLANT_STEPS, MAX_RECORD_BYTES, load_scenario, run_estimate,
+from ftcbed.scenario import config
+from ftcbed.cli.main import main
+from ftcbed.scenario.config import MAX_FILE_BYTES, MAX_NODES, ConfigError, _suggest
+from ftcbed.scenario.schema import (MAX_PLANT_STEPS, MAX_RECORD_BYTES, load_scenario, run_estimate,
                              scenario_from_text)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -160,12 +160,12 @@ def test_dev_zero_is_refused():
 # ------------------------------------------------------------------ the run's estimate
 
 def test_estimate_is_what_the_runner_allocates():
-    """rows x columns x 8 bytes, columns counted from the declared record (ftcbed.record.
+    """rows x columns x 8 bytes, columns counted from the declared record (ftcbed.flight.record.
     COLUMNS, each its width): equal (exactly) to the bytes of a completed ideal flight's
     record, whose rows are the control ticks + 1. Planted: rows = ticks (no t = 0 row) ->
     off by one row."""
-    from ftcbed.record import COLUMNS
-    from ftcbed.runner import run
+    from ftcbed.flight.record import COLUMNS
+    from ftcbed.flight.runner import run
     sc = scenario_from_text(MINIMAL.replace("10.0", "1.0") + "plant: {name: ideal}\n")
     est = run_estimate(sc)
     assert est.columns == sum(c.width for c in COLUMNS)
@@ -236,8 +236,8 @@ def test_set_of_an_unknown_section_is_blamed_on_set():
 
 
 @pytest.mark.parametrize("text, key, tag", [
-    ("initial: !!python/object:fdm.plant.InitialCondition {altitude_m: 500.0}\n", "initial",
-     "!!python/object:fdm.plant.InitialCondition"),
+    ("initial: !!python/object:ftcbed.fdm.plant.InitialCondition {altitude_m: 500.0}\n", "initial",
+     "!!python/object:ftcbed.fdm.plant.InitialCondition"),
     ("initial: !!python/object/apply:os.system\n  args: [echo]\n", "initial",
      "!!python/object/apply:os.system"),
     ("faults: !!python/tuple []\n", "faults", "!!python/tuple"),

@@ -108,7 +108,7 @@ def test_the_docs_show_commands():
 @pytest.mark.slow
 @pytest.mark.parametrize("doc", DOCS)
 def test_every_documented_command_runs(doc, tmp_path, monkeypatch, capsys):
-    from ftcbed.cli import main
+    from ftcbed.cli.main import main
     for item in ROOT.iterdir():   # the repository's files, read-only by use; outputs land here
         if item.name not in ("out", ".git", ".venv") and not item.name.endswith(".tlog"):
             (tmp_path / item.name).symlink_to(item)

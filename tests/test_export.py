@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as apm
 
-import ftcbed.telemetry as telemetry
-from ftcbed.cli import main
-from ftcbed.record import load_record
-from ftcbed.telemetry import MESSAGE_GROUPS, NAMED_VALUES, TelemetryConfig, write_tlog
+import ftcbed.outputs.telemetry as telemetry
+from ftcbed.cli.main import main
+from ftcbed.flight.record import load_record
+from ftcbed.outputs.telemetry import MESSAGE_GROUPS, NAMED_VALUES, TelemetryConfig, write_tlog
 from tlog_reader import read_tlog  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

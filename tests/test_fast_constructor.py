@@ -1,4 +1,4 @@
-"""fdm.plant.fast_constructor: the objects built once per step or tick (Observation, Command,
+"""ftcbed.fdm.plant.fast_constructor: the objects built once per step or tick (Observation, Command,
 Diagnostics, FaultState) through a twin class are the dataclass's own instances, indistinguishable from
 constructed ones (type, ==, hash, repr, frozen, dataclasses.replace, copy, pickle), and a
 class the trick does not fit is refused."""
@@ -11,8 +11,8 @@ import random
 
 import pytest
 
-from controller.base import Diagnostics, new_diagnostics
-from fdm.plant import (Command, FaultState, Observation, fast_constructor, new_command,
+from ftcbed.controller.base import Diagnostics, new_diagnostics
+from ftcbed.fdm.plant import (Command, FaultState, Observation, fast_constructor, new_command,
                        new_fault_state, new_observation)
 
 TYPES = {"Observation": (Observation, new_observation), "Command": (Command, new_command),

@@ -24,9 +24,9 @@ from dataclasses import replace
 
 import pytest
 
-from fdm.faults import (FAULT_FIELDS, FAULT_KINDS, FaultEvent, FaultKind, FaultSchedule,
+from ftcbed.fdm.faults import (FAULT_FIELDS, FAULT_KINDS, FaultEvent, FaultKind, FaultSchedule,
                         check_conflicts, register_fault_kind)
-from fdm.plant import NOMINAL, FaultState
+from ftcbed.fdm.plant import NOMINAL, FaultState
 
 
 # ----------------------------------------------------------------- the reference (old) fold

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from controller.fixed_time_filter import FilterGains, implicit_euler_error
+from ftcbed.controller.fixed_time_filter import FilterGains, implicit_euler_error
 
 PAPER_37 = FilterGains(10.0, 1.0, 10.0, 0.1)      # kf21, kf22, kf23, eps_y2 of (54)
 PAPER_44 = FilterGains(1.0, 0.001, 10.0, 0.0001)  # kf31, kf32, kf33, eps_y3

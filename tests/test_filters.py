@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from controller.fixed_time_filter import FilterGains, FixedTimeFilter, implicit_euler_error
-from controller.proposed import ProposedGains
+from ftcbed.controller.fixed_time_filter import FilterGains, FixedTimeFilter, implicit_euler_error
+from ftcbed.controller.proposed import ProposedGains
 
 PG = ProposedGains()
 F37, F44 = PG.filter2, PG.filter3

@@ -1,4 +1,4 @@
-"""The ideal plant's compiled kernels (fdm/ideal.py through fdm.jit.kernel).
+"""The ideal plant's compiled kernels (fdm/ideal.py through ftcbed.fdm.jit.kernel).
 
 - Compiled == Python, bit for bit: the same flights (the plant stepped directly under every
   fault kind, a varying wind with gust and (56) terms, both speed models, travel limits on
@@ -26,9 +26,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fdm import ideal
-from fdm.airframe import atmosphere_density_kgm3, load_airframe
-from fdm.plant import FaultState
+from ftcbed.fdm import ideal
+from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe
+from ftcbed.fdm.plant import FaultState
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -38,11 +38,11 @@ ROOT = Path(__file__).resolve().parent.parent
 _FLIGHTS = r'''
 import dataclasses, math, sys
 import numpy as np
-from fdm import jit
-from fdm.ideal import IdealPlant
-from fdm.plant import Command, FaultState, InitialCondition, NOMINAL, WindSample
-from ftcbed.assemble import assemble
-from ftcbed.scenario import load_scenario
+from ftcbed.fdm import jit
+from ftcbed.fdm.ideal import IdealPlant
+from ftcbed.fdm.plant import Command, FaultState, InitialCondition, NOMINAL, WindSample
+from ftcbed.flight.assemble import assemble
+from ftcbed.scenario.schema import load_scenario
 
 FAULTS = [NOMINAL, FaultState(elevator_effectiveness=0.4, elevator_bias_rad=0.01),
           FaultState(elevator_stuck=True), FaultState(elevator_zero=True),
@@ -228,8 +228,8 @@ def test_a_pickled_plant_flies_on_as_the_original():
     (and a deep copy) finds them again and steps to the same state, bit for bit."""
     import copy
     import pickle
-    from fdm.ideal import IdealPlant
-    from fdm.plant import Command, InitialCondition, WindSample
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.plant import Command, InitialCondition, WindSample
     cmd, wind = Command(-0.02, 0.45), WindSample(wind_ned_mps=(1.0, -0.5, 0.2))
     for duplicate in (lambda p: pickle.loads(pickle.dumps(p)), copy.deepcopy):
         p = IdealPlant(sim_rate_hz=100.0)

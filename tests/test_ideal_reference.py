@@ -1,17 +1,17 @@
 """The ideal model (fdm/ideal.py) against references that do not reuse its code.
 
 - Short period: the open-loop eigenvalues of a hand linearisation of the paper's model
-  (1)-(3) (formulas written out below from docs/SPEC, not from fdm.ideal) against the
-  eigenvalues of a numerical (central-difference) Jacobian of fdm.ideal.dynamics.
-- Trim: fdm.ideal.trim against hand force and moment balances, and the state derivative
-  of fdm.ideal.dynamics at the trim state (< 1e-9).
+  (1)-(3) (formulas written out below from docs/SPEC, not from ftcbed.fdm.ideal) against the
+  eigenvalues of a numerical (central-difference) Jacobian of ftcbed.fdm.ideal.dynamics.
+- Trim: ftcbed.fdm.ideal.trim against hand force and moment balances, and the state derivative
+  of ftcbed.fdm.ideal.dynamics at the trim state (< 1e-9).
 - Integration: the plant's RK4 against scipy's DOP853 (rtol 1e-12), and its order of
   convergence (error ratio ~16 per step halving).
 - Speed model 'dynamic': V' and gamma' against a vector sum of the forces (lift normal to
   and drag along the AIR-relative velocity, thrust along the body axis, weight), in calm
   air and in a steady wind.
 
-Airframe numbers: fdm.airframe.load_airframe (what both plants fly).
+Airframe numbers: ftcbed.fdm.jsbsim.airframe.load_airframe (what both plants fly).
 """
 from __future__ import annotations
 
@@ -21,9 +21,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fdm.airframe import atmosphere_density_kgm3, load_airframe
-from fdm.ideal import G0_MPS2, IdealParams, IdealPlant, dynamics, trim
-from fdm.plant import CALM, Command, InitialCondition, WindSample
+from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe
+from ftcbed.fdm.ideal import G0_MPS2, IdealParams, IdealPlant, dynamics, trim
+from ftcbed.fdm.plant import CALM, Command, InitialCondition, WindSample
 
 AF = load_airframe()
 RHO = atmosphere_density_kgm3(1000.0)
@@ -55,7 +55,7 @@ def hand_short_period(v, gamma0):
 
 
 def numeric_jacobian(v, gamma0, h=1e-6):
-    """Central-difference Jacobian of fdm.ideal.dynamics in (gamma, alpha, q) at trim."""
+    """Central-difference Jacobian of ftcbed.fdm.ideal.dynamics in (gamma, alpha, q) at trim."""
     a0, de0, t0 = trim(AF, RHO, v, gamma0)
     p = IdealParams(AF, RHO, "constant")
     u = (de0, t0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -76,7 +76,7 @@ def numeric_jacobian(v, gamma0, h=1e-6):
 
 @pytest.mark.parametrize("v, gamma0", CASES)
 def test_short_period_matches_hand_linearisation(v, gamma0):
-    """Jacobian of fdm.ideal.dynamics equals the hand linearisation entry by entry and in
+    """Jacobian of ftcbed.fdm.ideal.dynamics equals the hand linearisation entry by entry and in
     its eigenvalues. Central differences at h = 1e-6: truncation h^2 |f'''| / 6 ~ 1e-11,
     round-off ~1e-16 / 1e-6 = 1e-10 (relative to entries O(1..10)); measured max
     |J - A| 2.7e-11 .. 1.8e-10 (entries up to 17.5). Tolerance 1e-7 absolute, 1e-7
@@ -141,7 +141,7 @@ def test_pitch_damping_uses_half_chord_over_v_and_the_gust_rate():
 
 @pytest.mark.parametrize("v, gamma0", CASES)
 def test_trim_balances_forces_and_moment_by_hand(v, gamma0):
-    """fdm.ideal.trim against the balances written out here: normal to the path
+    """ftcbed.fdm.ideal.trim against the balances written out here: normal to the path
     qbar S CL + T sin a = m g cos(gamma), along it T cos a = D + m g sin(gamma) with
     D = qbar S (CDp + CL^2/(pi e AR)), and Cm = 0. Residuals measured <= 3e-14 N
     (forces ~130 N): tolerance 1e-9 N and 1e-12 on Cm."""
@@ -200,7 +200,7 @@ def _open_loop(rate_hz, t_end=1.0, speed_model="constant"):
 
 
 def _reference(plant, t_end=1.0):
-    """The same open-loop flight by scipy's DOP853 (rtol 1e-13) on fdm.ideal.dynamics."""
+    """The same open-loop flight by scipy's DOP853 (rtol 1e-13) on ftcbed.fdm.ideal.dynamics."""
     p = plant.params
     u = (plant._de, plant._thrust, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     tc = plant.trim_command()
@@ -243,7 +243,7 @@ def force_balance(x, de, thrust, wind_x, wind_up, drag_on):
     along track, z up): lift qbar S CL normal to the air-relative velocity (rotated +90
     deg), drag qbar S CD against it, thrust along the body axis (angle theta), weight
     -m g. gamma' = a . n / V, V' = a . e with e, n the unit vectors along and normal to
-    the inertial velocity. Written without any function of fdm.ideal."""
+    the inertial velocity. Written without any function of ftcbed.fdm.ideal."""
     gamma, theta, q, v = x[:4]
     vel = np.array([v * math.cos(gamma), v * math.sin(gamma)])
     air = vel - np.array([wind_x, wind_up])

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fdm.ideal import IdealPlant
-from fdm.plant import Command, FaultState, InitialCondition, WindSample
-from ftcbed.cli import main
-from ftcbed.runner import run
-from ftcbed.scenario import load_scenario
+from ftcbed.fdm.ideal import IdealPlant
+from ftcbed.fdm.plant import Command, FaultState, InitialCondition, WindSample
+from ftcbed.cli.main import main
+from ftcbed.flight.runner import run
+from ftcbed.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 CALM_SC = str(ROOT / "scenarios" / "paper-calm.yaml")
@@ -52,7 +52,7 @@ def test_ideal_plant_says_what_it_cannot_model(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 0                             # the ideal run completes (it ignores the fault)
     assert "rate_limit fault has no effect" in err
-    from ftcbed.record import load_record
+    from ftcbed.flight.record import load_record
     _, meta = load_record(tmp_path / "o" / "record.npz")
     assert any("rate_limit" in n for n in meta["notes"])
 
@@ -79,8 +79,8 @@ def test_paper56_signals_are_recorded(paper_case_run):
     paper_wind_mps equal to the field's at the tick times (measured exact; 1e-12);
     JSBSim gets the same signals (recorded) and no additive terms. Flights: the session's
     case-14 seed-1 runs (tests/conftest.py)."""
-    from fdm.airframe import load_airframe
-    from fdm.wind import build_wind_field
+    from ftcbed.fdm.jsbsim.airframe import load_airframe
+    from ftcbed.fdm.wind import build_wind_field
     sc = load_scenario(ROOT / "scenarios" / "paper-case14.yaml", seed=1)
     ri = paper_case_run("paper-case14.yaml", "ideal", 1).arrays
     rj = paper_case_run("paper-case14.yaml", "jsbsim", 1).arrays

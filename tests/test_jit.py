@@ -1,4 +1,4 @@
-"""The compiled kernels (fdm.jit, Numba) give the same numbers as the same source run as
+"""The compiled kernels (ftcbed.fdm.jit, Numba) give the same numbers as the same source run as
 Python (FTCBED_JIT=0), bit for bit, and a diverging input still diverges with either.
 
 1. every scalar kernel of controller/kernels.py against its own `.py_func` on randomised
@@ -7,7 +7,7 @@ Python (FTCBED_JIT=0), bit for bit, and a diverging input still diverges with ei
    both prefilters, the ablation) flown in closed loop on the ideal plant, in this
    process and in a child with FTCBED_JIT=0: every command and every diagnostic, bitwise;
 3. runaway inputs: the update raises an arithmetic error or returns a non-finite command
-   (what ftcbed/simulate.py counts as diverged) with either backend.
+   (what ftcbed/flight/simulate.py counts as diverged) with either backend.
 """
 from __future__ import annotations
 
@@ -94,7 +94,7 @@ def _args():
 def _state_array(rng, z):
     """A controller state array (kernel_layout.S_SIZE floats, started or not)."""
     import numpy as np
-    from controller import kernel_layout as L
+    from ftcbed.controller import kernel_layout as L
     return np.array([rng.choice((0.0, 1.0))] + [z(rng) for _ in range(L.S_SIZE - 1)])
 
 
@@ -105,8 +105,8 @@ def _gains(rng, n):
 
 
 def _kernels():
-    from controller import kernels
-    from fdm import jit
+    from ftcbed.controller import kernels
+    from ftcbed.fdm import jit
     if not jit.enabled():
         pytest.skip("Numba is off (FTCBED_JIT=0 or not installed): nothing compiled to compare")
     return kernels
@@ -124,7 +124,7 @@ def test_each_kernel_equals_its_python_source_bitwise(name):
 
 
 def test_every_kernel_of_the_module_is_covered():
-    from fdm.jit import enabled
+    from ftcbed.fdm.jit import enabled
     k = _kernels()
     assert enabled()
     scalar = {n for n, v in vars(k).items() if hasattr(v, "py_func")}
@@ -149,11 +149,11 @@ CASES = {
 
 
 def _controller(case: dict, af, dt_s: float):
-    from controller.actuator_model import ActuatorParams
-    from controller.fractional import FractionalConfig, FractionalController
-    from controller.model import ModelParams
-    from controller.proposed import ProposedConfig, ProposedController
-    from controller.sign_observer import SignObserver, SignObserverGains
+    from ftcbed.controller.actuator_model import ActuatorParams
+    from ftcbed.controller.fractional import FractionalConfig, FractionalController
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.proposed import ProposedConfig, ProposedController
+    from ftcbed.controller.sign_observer import SignObserver, SignObserverGains
     mp = ModelParams.from_airframe(af)
     act = (ActuatorParams(0.05, math.radians(60.0), math.radians(-25.0), math.radians(25.0))
            if case.get("observer_input") == "actuator_model" else None)
@@ -171,9 +171,9 @@ def streams(n_ticks: int = 300) -> dict:
     """Per case: the bits of every command and diagnostic of a closed-loop flight on the
     ideal plant (100 Hz plant, 3 s, a 3-deg climb command; an elevator loss of 50 %
     at 1.5 s so that the observer and the filters work)."""
-    from controller.base import Reference
-    from fdm.ideal import IdealPlant
-    from fdm.plant import CALM, Command, InitialCondition
+    from ftcbed.controller.base import Reference
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.plant import CALM, Command, InitialCondition
     out = {}
     for name, case in CASES.items():
         plant = IdealPlant(sim_rate_hz=100.0)
@@ -196,7 +196,7 @@ def streams(n_ticks: int = 300) -> dict:
 def _python_streams() -> dict:
     env = dict(os.environ, FTCBED_JIT="0")
     code = ("import json, sys; sys.path.insert(0, 'tests'); import test_jit; "
-            "from fdm import jit; assert not jit.enabled(); "
+            "from ftcbed.fdm import jit; assert not jit.enabled(); "
             "print(json.dumps(test_jit.streams()))")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
                        text=True, check=True)
@@ -219,7 +219,7 @@ def test_closed_loop_controllers_compiled_equal_python_bitwise():
 # ------------------------------------------------------------------ 3. divergence
 
 def _diverges(ctrl, obs, ref) -> bool:
-    """What ftcbed/simulate.py counts as diverged for one update."""
+    """What ftcbed/flight/simulate.py counts as diverged for one update."""
     try:
         cmd = ctrl.update(0.0, obs, ref)
     except (OverflowError, ZeroDivisionError, ValueError):
@@ -234,9 +234,9 @@ RUNAWAY = {"airspeed_mps": 0.0, "gamma_rad": math.inf, "q_rad_s": math.nan,
 def divergence_verdicts() -> dict:
     """Per runaway observation field and case: does the second update diverge?"""
     import dataclasses
-    from controller.base import Reference
-    from fdm.ideal import IdealPlant
-    from fdm.plant import InitialCondition
+    from ftcbed.controller.base import Reference
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.plant import InitialCondition
     out = {}
     for field, value in RUNAWAY.items():
         for name in ("proposed", "fractional", "proposed-sign"):
@@ -263,7 +263,7 @@ def test_a_runaway_state_diverges_with_either_backend():
 # ------------------------------------------------------------------ 4. direct entry points
 
 def test_entry_point_of_a_python_function_or_a_dispatcher_without_overloads_is_itself():
-    from fdm.jit import entry_point
+    from ftcbed.fdm.jit import entry_point
 
     def f(x):
         return x + 1.0
@@ -303,14 +303,15 @@ def _recording(entry, dispatcher, seen):
 
 @pytest.mark.parametrize("plant_name", ["ideal", "jsbsim", "jsbsim-bindings"])
 def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
-    """The signatures given to fdm.jit.entry_point are the types the dispatcher would find
+    """The signatures given to ftcbed.fdm.jit.entry_point are the types the dispatcher would find
     for what the plant and the controller really pass (a short closed-loop flight, faults
     included), and the entry points give the dispatcher's numbers at every call."""
     _kernels()
-    from controller import kernels
-    from fdm import ideal, jsbsim_kernel
-    from ftcbed.assemble import assemble
-    from ftcbed.scenario import load_scenario
+    from ftcbed.controller import kernels
+    from ftcbed.fdm import ideal
+    from ftcbed.fdm.jsbsim import observation as jsbsim_kernel
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.scenario.schema import load_scenario
     sc = load_scenario(ROOT / "scenarios" / "paper-case15.yaml",
                        ("sim_rate_hz=200", "control_rate_hz=100"))
     flight = assemble(sc, plant_name.split("-")[0])
@@ -319,7 +320,7 @@ def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
     if plant_name == "ideal":
         hot += [(plant, "_step_k", ideal._step), (plant, "_advance_k", ideal._advance)]
     else:
-        # the kernel reads the nodes itself (fdm/jsbsim_direct.py), or the getters read them
+        # the kernel reads the nodes itself (fdm/jsbsim/direct.py), or the getters read them
         direct = plant_name == "jsbsim"
         assert plant.reads == "direct"
         if not direct:

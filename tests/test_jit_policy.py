@@ -1,4 +1,4 @@
-"""fdm.jit's process-wide choice (FTCBED_JIT and a command's plan) and what the CLI makes of
+"""ftcbed.fdm.jit's process-wide choice (FTCBED_JIT and a command's plan) and what the CLI makes of
 it: each case runs in a fresh interpreter, since the choice is made once per process."""
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ def _choice(env_value: str | None, code: str) -> str:
     if env_value is not None:
         env["FTCBED_JIT"] = env_value
     env["PYTHONPATH"] = str(ROOT)
-    out = subprocess.run([sys.executable, "-c", "from fdm import jit\n" + code
+    out = subprocess.run([sys.executable, "-c", "from ftcbed.fdm import jit\n" + code
                           + "\nprint(jit.enabled(), jit.backend())"],
                          env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
@@ -60,7 +60,7 @@ def test_a_run_compiles_only_when_it_flies_enough(tmp_path, duration_s, expected
                         "--set", "sim_rate_hz=100", "--set", "outputs.telemetry.enabled=false"],
                        env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    from ftcbed.record import Record
+    from ftcbed.flight.record import Record
     assert Record.load(out / "record.npz").meta["versions"]["kernels"].split()[0] == expected
 
 
@@ -76,7 +76,7 @@ def test_a_small_campaign_plans_before_it_builds_its_controllers(tmp_path):
                         "--seeds", "1", "--jobs", "1", "--out", str(out)],
                        env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    from ftcbed.record import Record
+    from ftcbed.flight.record import Record
     records = sorted(out.rglob("record.npz"))
     assert records, sorted(p.name for p in out.rglob("*"))
     assert Record.load(records[0]).meta["versions"]["kernels"] == "python"
@@ -94,7 +94,7 @@ def test_the_cache_folder_follows_every_kernel_source(tmp_path):
     """The fingerprint naming the cache changes with any kernel source (a callee's file
     too: Numba's own cache would keep a caller compiled with the old callee), with a file
     moved between the packages and with Numba's version; not with anything else."""
-    from fdm.jit import fingerprint
+    from ftcbed.fdm.jit import fingerprint
     base = {"fdm/a.py": "x = 1\n", "fdm/b.py": "y = 2\n", "controller/c.py": "z = 3\n"}
     fp = fingerprint(_tree(tmp_path / "t0", base), "0.68.1")
     assert fp == fingerprint(_tree(tmp_path / "t1", base), "0.68.1")   # same sources
@@ -114,7 +114,7 @@ def test_the_cache_folder_follows_every_kernel_source(tmp_path):
 def test_a_compiling_process_caches_in_its_fingerprint_folder(tmp_path):
     """NUMBA_CACHE_DIR is the base when set; the process's Numba caches in
     <base>/<fingerprint of fdm/ and controller/>; an unwritable base is skipped."""
-    code = ("from fdm import jit; jit.enabled(); import numba; from pathlib import Path; "
+    code = ("from ftcbed.fdm import jit; jit.enabled(); import numba; from pathlib import Path; "
             "print(numba.config.CACHE_DIR); "
             "print(jit.fingerprint([Path('fdm'), Path('controller')], numba.__version__))")
     ro = tmp_path / "ro"
@@ -141,7 +141,7 @@ def test_a_compiling_process_caches_in_its_fingerprint_folder(tmp_path):
 def test_a_cold_cache_is_one_without_compiled_kernels(tmp_path, monkeypatch):
     """cache_is_cold: the process compiles and its folder holds no Numba index (.nbi) yet;
     what `ftcbed run` announces before a 7-12 s compile, and the warm-up tells apart."""
-    from fdm import jit
+    from ftcbed.fdm import jit
     monkeypatch.setattr(jit, "cache_folder", lambda: str(tmp_path))
     assert jit.cache_is_cold()
     # another checkout of the same sources: its own sub-folder, not this one's kernels

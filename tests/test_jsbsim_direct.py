@@ -1,4 +1,4 @@
-"""The JSBSim plant's direct property reads (fdm/jsbsim_direct.py): with compiled kernels the
+"""The JSBSim plant's direct property reads (fdm/jsbsim/direct.py): with compiled kernels the
 observation kernel calls SGPropertyNode::getDoubleValue itself. Checked here: it is used with
 the pinned jsbsim, every node it reads gives exactly what the bindings' get_double_value()
 gives at every step of a flight that moves every observed value, a whole record is the same
@@ -13,9 +13,9 @@ import pytest
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
-from fdm import jit  # noqa: E402
-from fdm.jsbsim_plant import _OBSERVED, JSBSimPlant  # noqa: E402
-from fdm.plant import Command, FaultState, InitialCondition, WindSample  # noqa: E402
+from ftcbed.fdm import jit  # noqa: E402
+from ftcbed.fdm.jsbsim.plant import _OBSERVED, JSBSimPlant  # noqa: E402
+from ftcbed.fdm.plant import Command, FaultState, InitialCondition, WindSample  # noqa: E402
 
 IC = InitialCondition(altitude_m=1000.0, airspeed_mps=25.0)
 TURB = {"type": "milspec", "severity": 3, "w20_mps": 8.0}
@@ -24,7 +24,7 @@ TURB = {"type": "milspec", "severity": 3, "w20_mps": 8.0}
 def _compiled():
     if not jit.enabled():
         pytest.skip("Numba is off (FTCBED_JIT=0): the plant reads through the getters only")
-    from fdm import jsbsim_direct
+    from ftcbed.fdm.jsbsim import direct as jsbsim_direct
     return jsbsim_direct
 
 
@@ -66,8 +66,8 @@ def test_a_record_is_the_same_either_way():
     """paper-case15 (faults, wind) flown with direct reads and with the getters: every
     record column equal bit for bit (the same C++ getter behind both)."""
     _compiled()
-    from ftcbed.assemble import assemble
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.scenario.schema import load_scenario
     from pathlib import Path
     sc = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "paper-case15.yaml",
                        ("duration_s=25",))
@@ -128,7 +128,7 @@ def test_python_kernels_read_through_the_getters():
     process, since the choice is made once per process)."""
     import subprocess
     import sys
-    code = ("from fdm.jsbsim_plant import JSBSimPlant; from fdm import jsbsim_direct as jd; "
+    code = ("from ftcbed.fdm.jsbsim.plant import JSBSimPlant; from ftcbed.fdm.jsbsim import direct as jd; "
             "print(JSBSimPlant().reads, jd.read_nodes)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={**os.environ, "FTCBED_JIT": "0", "JSBSIM_DEBUG": "0"},

@@ -15,11 +15,11 @@ import pytest
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
-from fdm import jit  # noqa: E402
-from fdm.airframe import FT_M  # noqa: E402
-from fdm.jsbsim_kernel import observation_fields  # noqa: E402
-from fdm.jsbsim_plant import _OBSERVED, PROPERTIES, JSBSimPlant  # noqa: E402
-from fdm.plant import (Command, FaultState, InitialCondition, Observation,  # noqa: E402
+from ftcbed.fdm import jit  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import FT_M  # noqa: E402
+from ftcbed.fdm.jsbsim.observation import observation_fields  # noqa: E402
+from ftcbed.fdm.jsbsim.plant import _OBSERVED, PROPERTIES, JSBSimPlant  # noqa: E402
+from ftcbed.fdm.plant import (Command, FaultState, InitialCondition, Observation,  # noqa: E402
                        WindSample, new_observation)
 
 IC = InitialCondition(altitude_m=1000.0, airspeed_mps=25.0)

@@ -14,9 +14,9 @@ import pytest
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
-from fdm.jsbsim_plant import (PROPERTIES, ROLL_KI_1_S, ROLL_WN_RAD_S,  # noqa: E402
+from ftcbed.fdm.jsbsim.plant import (PROPERTIES, ROLL_KI_1_S, ROLL_WN_RAD_S,  # noqa: E402
                               YAW_DAMPING_1_S, JSBSimPlant)
-from fdm.plant import CALM, InitialCondition, PlantError, WindSample  # noqa: E402
+from ftcbed.fdm.plant import CALM, InitialCondition, PlantError, WindSample  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FCS_XML = ROOT / "aircraft" / "systems" / "ftcbed_fcs.xml"

@@ -11,9 +11,9 @@ from scipy.optimize import brentq, curve_fit
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
-from fdm.airframe import G0_MPS2, atmosphere_density_kgm3, load_airframe  # noqa: E402
-from fdm.jsbsim_plant import PROPERTIES, JSBSimPlant  # noqa: E402
-from fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition,  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import G0_MPS2, atmosphere_density_kgm3, load_airframe  # noqa: E402
+from ftcbed.fdm.jsbsim.plant import PROPERTIES, JSBSimPlant  # noqa: E402
+from ftcbed.fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition,  # noqa: E402
                        Observation, Plant, PlantError, WindSample)
 
 IC = InitialCondition(altitude_m=1000.0, airspeed_mps=25.0)

@@ -1,4 +1,4 @@
-"""ftcbed.metrics against hand-computed signals (docs/metrics.md has every formula).
+"""ftcbed.flight.metrics against hand-computed signals (docs/metrics.md has every formula).
 
 Synthetic records on the runner's grid (t_k = k / 100 s): a step, a ramp, a decaying
 sine and pure sines with known frequency and amplitude, each metric checked against its
@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from ftcbed.config import ConfigError
-from ftcbed.metrics import (MetricsSpec, MetricsWindow, WINDOW_KEYS, compute_metrics,
+from ftcbed.scenario.config import ConfigError
+from ftcbed.flight.metrics import (MetricsSpec, MetricsWindow, WINDOW_KEYS, compute_metrics,
                             detection_time, dominant_component, flat_metrics, window_metrics)
-from ftcbed.scenario import scenario_from_text
-from ftcbed.summary import format_summary, warnings
+from ftcbed.scenario.schema import scenario_from_text
+from ftcbed.outputs.summary import format_summary, warnings
 
 RATE = 100.0
 DT = 1.0 / RATE
@@ -459,7 +459,7 @@ def test_flat_metrics_keys_and_values():
 
 
 def test_compare_table_shows_the_flags():
-    from ftcbed.compare import CompareRun, _side_by_side, format_comparison
+    from ftcbed.flight.compare import CompareRun, _side_by_side, format_comparison
     t = _t(10.0)
     calm = compute_metrics(_rec(t), _meta())
     bad = compute_metrics(_rec(t, cmd_deg=np.where(t > 2, 80.0, 0.0) + 3 * np.sin(2 * np.pi * 25 * t)),
@@ -530,7 +530,7 @@ def test_multi_fault_flight_metrics_per_event():
     event_1 (stuck, the law needs more elevator as the speed decays) max |e1| 4.97 deg,
     never recovers (None), detected after 0.31 s, the command runs away (beyond 2 travels
     for 1.24 s); post_fault's detection is event_1's seen from 8 s (7.31 s)."""
-    from ftcbed.runner import run
+    from ftcbed.flight.runner import run
     sc = scenario_from_text(
         "name: two-faults\nduration_s: 20.0\n"
         "reference: {initial_deg: 0.0, prefilter: second_order, segments: "

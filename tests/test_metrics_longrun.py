@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbed import metrics as M
+from ftcbed.flight import metrics as M
 
 
 @pytest.mark.parametrize("n, nf", [(9, 128), (1000, 8192), (40001, 1 << 19), (3, 4)])

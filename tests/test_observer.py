@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from controller.observer import DisturbanceObserver, ObserverGains, bound_rate, observer_output
+from ftcbed.controller.observer import DisturbanceObserver, ObserverGains, bound_rate, observer_output
 
 G = ObserverGains()
 LAM = G.l1 + G.l2 ** 2 / G.eps  # 10.5 1/s, the linearised observer pole

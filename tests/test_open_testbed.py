@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controller.base import Command, Diagnostics, Reference
-from ftcbed.cli import main
-from ftcbed.config import ConfigError
-from ftcbed.record import COLUMNS, Record, RunMeta, markdown_table, meta_markdown_table
-from ftcbed.scenario import load_scenario
-from ftcbed.simulate import SimulationError
+from ftcbed.controller.base import Command, Diagnostics, Reference
+from ftcbed.cli.main import main
+from ftcbed.scenario.config import ConfigError
+from ftcbed.flight.record import COLUMNS, Record, RunMeta, markdown_table, meta_markdown_table
+from ftcbed.scenario.schema import load_scenario
+from ftcbed.flight.simulate import SimulationError
 from ftcbed.testing import ConformanceError, check_controller, check_plant, controller_problems, \
     plant_problems
 
@@ -123,7 +123,7 @@ def test_plugin_params_error_names_the_line(tmp_path):
 
 # ------------------------------------------------------------------ one loop
 def test_simulate_refuses_a_controller_built_for_another_period():
-    from ftcbed.assemble import assemble
+    from ftcbed.flight.assemble import assemble
     flight = assemble(load_scenario(MINI))
     flight.controller.dt_s = 0.02          # a law built for 50 Hz in a 100 Hz loop
     with pytest.raises(SimulationError, match="0.02 s period"):
@@ -131,10 +131,10 @@ def test_simulate_refuses_a_controller_built_for_another_period():
 
 
 def test_one_loop_in_the_product():
-    """No module of fdm/, controller/, ftcbed/ or bench/ other than ftcbed/simulate.py steps a
+    """No module of fdm/, controller/, ftcbed/ or bench/ other than ftcbed/flight/simulate.py steps a
     plant: `.step(` / `.advance(` calls on a plant appear only in the loop (and in the
     actuator wrapper, which forwards them, and the conformance checker, which tests them)."""
-    allowed = {"ftcbed/simulate.py", "fdm/actuator.py", "ftcbed/testing.py"}
+    allowed = {"ftcbed/flight/simulate.py", "fdm/actuator.py", "ftcbed/testing.py"}
     offenders = []
     for folder in ("fdm", "controller", "ftcbed", "bench"):
         for f in sorted((ROOT / folder).rglob("*.py")):
@@ -178,7 +178,7 @@ def _doc_between(start: str, end: str) -> str:
 
 def test_docs_meta_table_is_generated_from_runmeta_and_lists_every_field():
     table = _doc_between("<!-- meta:start -->", "<!-- meta:end -->")
-    assert table == meta_markdown_table(), "regenerate with: python -m ftcbed.record --meta"
+    assert table == meta_markdown_table(), "regenerate with: python -m ftcbed.flight.record --meta"
     names = [f.name for f in dataclasses.fields(RunMeta) if f.name != "extra"]
     keys = [row.split("|")[1].strip().strip("`") for row in table.splitlines()[2:]]
     assert keys == names                      # every field, once, in declaration order
@@ -234,7 +234,7 @@ def test_diagnostics_fields_are_optional():
 
 # ------------------------------------------------------------------ registries
 def test_schema_names_come_from_the_registries():
-    from fdm.faults import FAULT_KINDS
+    from ftcbed.fdm.faults import FAULT_KINDS
     from ftcbed.controllers import CONTROLLERS
     from ftcbed.plants import PLANTS
     assert CONTROLLERS.builtin_names() == ("proposed", "fractional", "pid")
@@ -254,7 +254,7 @@ def test_a_registered_fault_kind_flies_without_editing_ftcbed():
     """A new kind is one register_fault_kind call: here 'reversed_bias' (a bias of the
     opposite sign, for the test) acts through the existing FaultState fields."""
     from dataclasses import replace as rep
-    from fdm.faults import FAULT_KINDS, FaultKind, register_fault_kind
+    from ftcbed.fdm.faults import FAULT_KINDS, FaultKind, register_fault_kind
     kind = FaultKind("test_reversed_bias", frozenset({"elevator"}), "rad",
                      lambda st, e, t, r: rep(st, elevator_bias_rad=-e.magnitude))
     register_fault_kind(kind)
@@ -281,7 +281,7 @@ def test_an_installed_packages_entry_point_names_a_controller(tmp_path, monkeypa
     from ftcbed.controllers import CONTROLLERS
     assert "mylaw" in CONTROLLERS.names()
     sc = load_scenario(MINI, ("controller.name=mylaw",))
-    from ftcbed.assemble import controller_for
+    from ftcbed.flight.assemble import controller_for
     ctrl = controller_for(sc)
     assert type(ctrl).__name__ == "PitchPI"
     with pytest.raises(ConfigError, match="unknown 'mylaww'"):
@@ -290,10 +290,10 @@ def test_an_installed_packages_entry_point_names_a_controller(tmp_path, monkeypa
 
 def test_capabilities_decide_notes_not_names():
     """A rate_limit fault needs actuator dynamics: the ideal plant says it has none; the
-    ideal plant behind the elevator actuator (fdm.actuator) has them and says nothing."""
-    from fdm.actuator import ElevatorActuator
-    from fdm.ideal import IdealPlant
-    from ftcbed.assemble import assemble
+    ideal plant behind the elevator actuator (ftcbed.fdm.actuator) has them and says nothing."""
+    from ftcbed.fdm.actuator import ElevatorActuator
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.flight.assemble import assemble
     sc = load_scenario(MINI, ("faults=[{target: elevator, kind: rate_limit, start_s: 1.0, "
                               "magnitude: 0.2}]",))
     assert any("rate_limit fault has no effect" in n for n in assemble(sc, "ideal").notes)
@@ -303,13 +303,13 @@ def test_capabilities_decide_notes_not_names():
 
 # ------------------------------------------------------------------ conformance
 def _setup(period_s=0.01):
-    from ftcbed.assemble import controller_setup
+    from ftcbed.flight.assemble import controller_setup
     return dataclasses.replace(controller_setup(load_scenario(CALM)), period_s=period_s)
 
 
 @pytest.mark.parametrize("name", ["proposed", "fractional", "pid", "pitch_pi:PitchPI"])
 def test_every_registered_controller_conforms(name):
-    from ftcbed.assemble import controller_for
+    from ftcbed.flight.assemble import controller_for
     sc = load_scenario(EXAMPLE if ":" in name else CALM)
     ctrl = controller_for(sc, name)
     check_controller(ctrl, period_s=0.01)
@@ -317,10 +317,10 @@ def test_every_registered_controller_conforms(name):
 
 @pytest.mark.parametrize("which", ["ideal", "jsbsim", "ideal+actuator"])
 def test_every_plant_conforms(which):
-    from fdm.actuator import ElevatorActuator
-    from fdm.airframe import load_airframe
-    from fdm.ideal import IdealPlant
-    from fdm.jsbsim_plant import JSBSimPlant
+    from ftcbed.fdm.actuator import ElevatorActuator
+    from ftcbed.fdm.jsbsim.airframe import load_airframe
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
     af = load_airframe()
     plant = {"ideal": lambda: IdealPlant(sim_rate_hz=1000.0),
              "jsbsim": lambda: JSBSimPlant(sim_rate_hz=1000.0),
@@ -397,7 +397,7 @@ def test_checker_catches_each_controller_defect(ctrl, finding):
 
 
 def _ideal():
-    from fdm.ideal import IdealPlant
+    from ftcbed.fdm.ideal import IdealPlant
     return IdealPlant(sim_rate_hz=200.0)
 
 
@@ -472,26 +472,13 @@ def test_checker_catches_each_plant_defect(plant, finding):
 
 
 # ------------------------------------------------------------------ import hygiene
-def _imports(folder: str) -> set[str]:
-    out = set()
-    for f in (ROOT / folder).rglob("*.py"):
-        for node in ast.walk(ast.parse(f.read_text())):
-            if isinstance(node, ast.Import):
-                out |= {a.name.split(".")[0] for a in node.names}
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                out.add(node.module.split(".")[0])
-    return out
-
-
-def test_rooms_import_only_what_they_may():
-    assert not _imports("controller") & {"jsbsim", "ftcbed"}
-    assert not _imports("fdm") & {"controller", "ftcbed"}
-
-
-def test_controller_package_loads_without_jsbsim_or_ftcbed():
-    code = ("import sys, controller.proposed, controller.fractional, controller.pid, "
-            "controller.sign_observer; bad = [m for m in sys.modules if m.split('.')[0] in "
-            "('jsbsim', 'ftcbed', 'scipy', 'matplotlib')]; print(bad); sys.exit(1 if bad else 0)")
+# (the rooms and the import graph are checked in tests/test_architecture.py)
+def test_controller_package_loads_without_jsbsim_or_orchestration():
+    code = ("import sys, ftcbed.controller.proposed, ftcbed.controller.fractional, "
+            "ftcbed.controller.pid, ftcbed.controller.sign_observer; "
+            "bad = [m for m in sys.modules if m.split('.')[0] in ('jsbsim', 'scipy', 'matplotlib') "
+            "or (m.startswith('ftcbed.') and m.split('.')[1] not in "
+            "('controller', 'fdm', 'resources'))]; print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
 
@@ -505,7 +492,7 @@ def test_a_law_without_a_reference_gets_no_e1_metrics_not_zero():
     """Before: IAE 0.000, settling 0.00 s, recovery 0.0 s (NaN e1 read as 'inside the
     band'); now every e1 metric is null."""
     import ftcbed
-    from ftcbed.metrics import compute_metrics
+    from ftcbed.flight.metrics import compute_metrics
     rec = ftcbed.fly(MINI, controller=_NoRef(0.01))
     m = compute_metrics(rec, rec.meta)
     for w in ("pre_fault", "run"):
@@ -529,7 +516,7 @@ class _Tuple(_Good):
 
 
 @pytest.mark.parametrize("ctrl, text", [(_Raises(), "KeyError: 'my bug'"),
-                                        (_Tuple(), "must return an fdm.plant.Command")])
+                                        (_Tuple(), "must return an ftcbed.fdm.plant.Command")])
 def test_a_law_that_raises_ends_the_flight_as_controller_error(ctrl, text):
     import ftcbed
     rec = ftcbed.fly(MINI, controller=ctrl)
@@ -540,7 +527,7 @@ def test_a_law_that_raises_ends_the_flight_as_controller_error(ctrl, text):
 def test_plugin_built_for_another_period_is_exit_2(tmp_path, capsys):
     (tmp_path / "law.py").write_text(
         "from dataclasses import dataclass\n"
-        "from controller.base import Diagnostics\nfrom fdm.plant import Command\n"
+        "from ftcbed.controller.base import Diagnostics\nfrom ftcbed.fdm.plant import Command\n"
         "class Law:\n    name = 'law'\n"
         "    def __init__(self, setup, params):\n        self.period_s = 0.02\n"
         "    def reset(self):\n        pass\n"
@@ -576,8 +563,8 @@ def test_wind_components_are_a_registry_with_capabilities():
     """JSBSim's own turbulence needs a plant with native turbulence: the ideal plant gets a
     note saying so (from the component's `needs`, not from the plant's name); a component
     registered by a user is found the same way."""
-    from fdm.wind import WIND_COMPONENTS, WindComponent, components_of, register_wind_component
-    from ftcbed.assemble import plant_notes
+    from ftcbed.fdm.wind import WIND_COMPONENTS, WindComponent, components_of, register_wind_component
+    from ftcbed.flight.assemble import plant_notes
     from ftcbed.plants import PLANTS
     sc = load_scenario(ROOT / "scenarios" / "jsbsim-turbulence.yaml")
     names = [c.name for c in components_of(sc.wind)]
@@ -595,12 +582,12 @@ def test_wind_components_are_a_registry_with_capabilities():
 
 
 def test_a_wind_of_your_own_adds_to_the_scenarios():
-    """fdm.wind.SumWind: the scenario's wind plus a steady 2 m/s updraft of the user's: the
+    """ftcbed.fdm.wind.SumWind: the scenario's wind plus a steady 2 m/s updraft of the user's: the
     recorded wind is the sum, and the ideal plant's alpha rises by atan(2/25) at once."""
     import ftcbed
-    from fdm.plant import WindSample
-    from fdm.wind import SumWind
-    from ftcbed.assemble import assemble, scenario_wind_field
+    from ftcbed.fdm.plant import WindSample
+    from ftcbed.fdm.wind import SumWind
+    from ftcbed.flight.assemble import assemble, scenario_wind_field
 
     class Updraft:
         def sample(self, t_s, altitude_m=None):

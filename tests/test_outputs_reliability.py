@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed.cli import main
-from ftcbed.record import Record
+from ftcbed.cli.main import main
+from ftcbed.flight.record import Record
 
 ROOT = Path(__file__).resolve().parent.parent
 MINI = ROOT / "tests" / "data" / "mini.yaml"
@@ -69,7 +69,7 @@ def test_a_run_never_mixes_with_an_older_runs_files(tmp_path):
 
 def test_an_interrupted_write_leaves_the_old_folder(tmp_path, monkeypatch):
     """Ctrl-C while the files are written: the old folder stays as it was, no temp folder."""
-    import ftcbed.outputs as outputs
+    import ftcbed.outputs.write as outputs
     out = tmp_path / "o"
     _old_run_folder(out)
 
@@ -86,7 +86,7 @@ def test_an_interrupted_write_leaves_the_old_folder(tmp_path, monkeypatch):
 
 def test_a_full_disk_is_exit_3_with_one_line_and_no_orphan(tmp_path, monkeypatch, capsys):
     """Before: a traceback, exit 1 ('flight terminated'), and an orphan .tmp file."""
-    import ftcbed.outputs as outputs
+    import ftcbed.outputs.write as outputs
     out = tmp_path / "o"
     _old_run_folder(out)
 

@@ -1,4 +1,4 @@
-"""ftcbed.plots: every figure is written, is a real non-blank PNG of the documented size,
+"""ftcbed.outputs.figures: every figure is written, is a real non-blank PNG of the documented size,
 degenerate inputs (NaN arrays, a short terminated run) do not break it, and the robust
 y-range is not blown up by a one-sample spike."""
 from __future__ import annotations
@@ -10,8 +10,8 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from ftcbed import plots
-from ftcbed.plots import (COMPARE_FIGURES, RUN_FIGURES, figure_pixels, plot_compare, plot_run,
+from ftcbed.outputs import figures as plots
+from ftcbed.outputs.figures import (COMPARE_FIGURES, RUN_FIGURES, figure_pixels, plot_compare, plot_run,
                           robust_limits)
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -337,8 +337,8 @@ def test_bad_figure_options():
 @pytest.mark.slow
 def test_plot_command_redraws_a_compare_folder_without_flying(tmp_path, capsys):
     import json
-    from ftcbed.cli import main
-    from ftcbed.record import save_record
+    from ftcbed.cli.main import main
+    from ftcbed.flight.record import save_record
     a, meta = synthetic_record()
     short = synthetic_record(terminated_at=23.5, baseline=True)
     entries = []
@@ -367,19 +367,19 @@ def test_plot_command_redraws_a_compare_folder_without_flying(tmp_path, capsys):
 
 def test_plot_command_dispatches_a_campaign_folder(tmp_path, capsys):
     import importlib.util
-    from ftcbed.cli import main
+    from ftcbed.cli.main import main
     (tmp_path / "campaign.csv").write_text("plant,controller,seed\n")
     rc = main(["plot", str(tmp_path)])
-    if importlib.util.find_spec("ftcbed.campaign_plots") is None:
+    if importlib.util.find_spec("ftcbed.campaign.figures") is None:
         assert rc == 2
-        assert "campaign figures need ftcbed.campaign_plots" in capsys.readouterr().err
+        assert "campaign figures need ftcbed.campaign.figures" in capsys.readouterr().err
     else:   # the module exists: it is called (an empty table is its own business)
         assert rc in (0, 2)
 
 
 @pytest.mark.slow
 def test_run_and_compare_write_the_requested_formats(tmp_path):
-    from ftcbed.cli import main
+    from ftcbed.cli.main import main
     args = ["--set", "duration_s=20.2", "--format", "svg,pdf", "--style", "paper"]
     assert main(["run", "scenarios/paper-calm.yaml", "--plant", "ideal", "--out",
                  str(tmp_path / "r"), *args]) == 0

@@ -1,4 +1,4 @@
-"""ftcbed.plots display decimation and title placement: a long record is drawn as its
+"""ftcbed.outputs.figures display decimation and title placement: a long record is drawn as its
 per-bin envelope (line_envelope) with every extreme, its ends and its gaps kept, the
 panels' limits and off-scale labels from every sample; a short record is drawn from every
 sample; panel titles (placed without matplotlib's automatic pass) never meet an offset
@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from ftcbed import plots
-from ftcbed.plots import line_envelope
+from ftcbed.outputs import figures as plots
+from ftcbed.outputs.figures import line_envelope
 from test_plots import synthetic_record  # noqa: E402
 
 

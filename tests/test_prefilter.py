@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from controller.prefilter import Prefilter
+from ftcbed.controller.prefilter import Prefilter
 
 W = 5.0  # rad/s, the paper's (55)
 

@@ -1,4 +1,4 @@
-"""A run with an output folder records to disk (ftcbed.record.ColumnSpool: RAM holds one
+"""A run with an output folder records to disk (ftcbed.flight.record.ColumnSpool: RAM holds one
 block of rows) and writes record.npz from the columns in chunks; the files are what the
 in-RAM run gives, column for column and bit for bit, for a flight of several blocks, one
 that ends early (ground impact), one cut by Ctrl-C (also in the middle of writing a block);
@@ -20,11 +20,11 @@ import pytest
 
 import ftcbed
 from ftcbed.api import _as_scenario
-from ftcbed.assemble import assemble
-from ftcbed.cli import main
-from ftcbed.metrics import compute_metrics
-from ftcbed.record import ColumnFiles, ColumnSpool, Record, save_record
-from ftcbed.simulate import _RowBuffer
+from ftcbed.flight.assemble import assemble
+from ftcbed.cli.main import main
+from ftcbed.flight.metrics import compute_metrics
+from ftcbed.flight.record import ColumnFiles, ColumnSpool, Record, save_record
+from ftcbed.flight.simulate import _RowBuffer
 
 ROOT = Path(__file__).resolve().parent.parent
 MINI = ROOT / "tests" / "data" / "mini.yaml"
@@ -119,9 +119,9 @@ def test_an_interrupt_inside_a_block_write_keeps_every_column_whole(tmp_path, mo
 
 _PEAKS = """
 import json, sys, tempfile, tracemalloc
-import ftcbed.record as record_mod
+import ftcbed.flight.record as record_mod
 from ftcbed.api import _as_scenario
-from ftcbed.assemble import assemble
+from ftcbed.flight.assemble import assemble
 record_mod.CHUNK_ROWS = 512
 
 def peak(duration_s, spool_dir):
@@ -190,8 +190,8 @@ def test_open_reads_columns_from_the_file_when_asked(tmp_path):
     """Record.open: every column equal to Record.load's, read when asked for (a new array
     each time, nothing kept), row ranges without the rest; the .tlog of a record on disk is
     byte for byte that of the record in RAM."""
-    from ftcbed.telemetry import TelemetryConfig
-    from ftcbed.telemetry import write_tlog
+    from ftcbed.outputs.telemetry import TelemetryConfig
+    from ftcbed.outputs.telemetry import write_tlog
     ram = ftcbed.fly(MINI, set={"duration_s": 25.0})
     path = save_record(tmp_path / "r.npz", ram.arrays, ram.meta)
     lazy, eager = Record.open(path), Record.load(path)

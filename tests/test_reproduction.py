@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fdm.airframe import load_airframe
-from fdm.wind import build_wind_field, paper56_as_physical
-from ftcbed.metrics import compute_metrics
-from ftcbed.runner import ExitStatus, run
-from ftcbed.scenario import load_scenario
+from ftcbed.fdm.jsbsim.airframe import load_airframe
+from ftcbed.fdm.wind import build_wind_field, paper56_as_physical
+from ftcbed.flight.metrics import compute_metrics
+from ftcbed.flight.runner import ExitStatus, run
+from ftcbed.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SC = ROOT / "scenarios"

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fdm.plant import Command, InitialCondition, WindSample
-from ftcbed.runner import ExitStatus, run
-from ftcbed.scenario import load_scenario
+from ftcbed.fdm.plant import Command, InitialCondition, WindSample
+from ftcbed.flight.runner import ExitStatus, run
+from ftcbed.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SC = ROOT / "scenarios"
@@ -39,9 +39,9 @@ def test_advance_equals_step(plant_cls):
     """Plant.advance (used for sub-steps) leaves exactly the state `step` would: 30
     steps one way and 29 advances + 1 step the other give identical observations."""
     if plant_cls == "ideal":
-        from fdm.ideal import IdealPlant as P
+        from ftcbed.fdm.ideal import IdealPlant as P
     else:
-        from fdm.jsbsim_plant import JSBSimPlant as P
+        from ftcbed.fdm.jsbsim.plant import JSBSimPlant as P
     ic = InitialCondition()
     wind = WindSample((1.0, -0.5, 0.3), (0.0, 0.01, 0.0))
     p1, p2 = P(sim_rate_hz=1000.0), P(sim_rate_hz=1000.0)

@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from fdm.faults import FaultEvent, FaultSchedule
-from ftcbed.config import ConfigError, apply_override, error_at, parse_yaml
-from ftcbed.scenario import Scenario, load_scenario, scenario_from_text
+from ftcbed.fdm.faults import FaultEvent, FaultSchedule
+from ftcbed.scenario.config import ConfigError, apply_override, error_at, parse_yaml
+from ftcbed.scenario.schema import Scenario, load_scenario, scenario_from_text
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -321,7 +321,7 @@ def test_every_schema_field_is_documented():
     doc = (ROOT / "docs" / "scenarios.md").read_text()
     missing = sorted({path for path, name in _schema_fields(Scenario) if f"`{name}`" not in doc})
     assert not missing, f"docs/scenarios.md does not mention: {missing}"
-    from fdm.faults import FAULT_KINDS
+    from ftcbed.fdm.faults import FAULT_KINDS
     for kind in FAULT_KINDS:
         assert f"| `{kind}` |" in doc, kind
 

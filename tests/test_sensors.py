@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 from scipy import signal as sps
 
-from controller.actuator_model import ActuatorModel, ActuatorParams
-from fdm.plant import Observation
-from fdm.sensors import SIGNALS, SensorsConfig, SensorSpec, SensorSuite, SensorFaultEvent
-from ftcbed.cli import main
-from ftcbed.runner import run
-from ftcbed.scenario import load_scenario, scenario_from_text
+from ftcbed.controller.actuator_model import ActuatorModel, ActuatorParams
+from ftcbed.fdm.plant import Observation
+from ftcbed.fdm.sensors import SIGNALS, SensorsConfig, SensorSpec, SensorSuite, SensorFaultEvent
+from ftcbed.cli.main import main
+from ftcbed.flight.runner import run
+from ftcbed.scenario.schema import load_scenario, scenario_from_text
 
 ROOT = Path(__file__).resolve().parent.parent
 DT = 0.01          # 100 Hz control
@@ -221,7 +221,7 @@ def test_sensors_and_sources_are_independent():
 
 
 def test_a_registered_preset_is_selectable_and_checked():
-    from fdm.sensors import PRESETS, register_preset
+    from ftcbed.fdm.sensors import PRESETS, register_preset
     register_preset("test-gyro-only", {"q_rad_s": {"noise_sigma": 0.01}})
     try:
         sc = scenario_from_text("name: s\nduration_s: 10.0\nsensors: {preset: test-gyro-only}")
@@ -283,7 +283,7 @@ def test_a_nan_measurement_ends_the_flight_diverged_at_that_tick():
 
 
 def test_a_sensor_fault_opens_the_post_fault_window():
-    from ftcbed.metrics import compute_metrics
+    from ftcbed.flight.metrics import compute_metrics
     sc = short("paper-case14", "faults=[]", "sensors.preset=perfect",
                "sensors.faults=[{sensor: q_rad_s, kind: bias, start_s: 8.0, magnitude: 0.01}]")
     r = run(sc, "ideal")
@@ -308,7 +308,7 @@ def test_sensor_scenarios_validate_and_fly(path, tmp_path, capsys):
     rc = main(["run", str(path), "--out", str(tmp_path / "o"),
                "--no-figures"])
     assert rc == 0, capsys.readouterr().err
-    from ftcbed.record import load_record
+    from ftcbed.flight.record import load_record
     arrays, meta = load_record(tmp_path / "o" / "record.npz")
     assert meta["sensed_signals"] and all(f"meas_{s}" in arrays for s in meta["sensed_signals"])
 

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed import plots
-from ftcbed.runner import run
-from ftcbed.scenario import load_scenario
-from ftcbed.telemetry import TRUTH_NAMED_VALUES, TelemetryConfig, write_tlog
+from ftcbed.outputs import figures as plots
+from ftcbed.flight.runner import run
+from ftcbed.scenario.schema import load_scenario
+from ftcbed.outputs.telemetry import TRUTH_NAMED_VALUES, TelemetryConfig, write_tlog
 from tlog_reader import read_tlog  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controller.base import NO_DIAGNOSTICS
-from fdm.faults import FaultEvent, FaultSchedule
-from fdm.plant import NOMINAL, Command, InitialCondition, Observation
-from fdm.wind import CalmWind
-from ftcbed.reference import ReferenceProfile, ReferenceSegment, ReferenceSignal
-from ftcbed.simulate import Envelope, ExitStatus, simulate
+from ftcbed.controller.base import NO_DIAGNOSTICS
+from ftcbed.fdm.faults import FaultEvent, FaultSchedule
+from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
+from ftcbed.fdm.wind import CalmWind
+from ftcbed.scenario.reference import ReferenceProfile, ReferenceSegment, ReferenceSignal
+from ftcbed.flight.simulate import Envelope, ExitStatus, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -230,9 +230,9 @@ def test_quiet_ticks_go_through_advance_steps_and_give_the_same_record():
     which neither the fault nor the wind changes; ticks that reach a fault change time use
     advance() step by step. The record equals the one flown without advance_steps, bit for
     bit (paper-calm on the ideal plant: a fault at 20 s, 10 plant steps per tick)."""
-    from fdm.ideal import IdealPlant
-    from ftcbed.assemble import assemble
-    from ftcbed.scenario import load_scenario
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.scenario.schema import load_scenario
 
     calls = {"steps": 0, "advance": 0}
 

@@ -1,4 +1,4 @@
-"""The flight loop's block-wise recording (ftcbed.simulate._RowBuffer) writes exactly what
+"""The flight loop's block-wise recording (ftcbed.flight.simulate._RowBuffer) writes exactly what
 `a[column][k] = column.get(tick)` writes, row for row and bit for bit, across block
 boundaries and for a partial last block; the row a sink gets is the same row.
 (Planted: flush() not advancing `start` -> the second block overwrote the first: fails;
@@ -11,10 +11,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from controller.base import Diagnostics, Reference
-from fdm.plant import NOMINAL, Command, Observation, WindSample
-from ftcbed.record import COLUMNS, ColumnSpool
-from ftcbed.simulate import _Arrays, _RowBuffer, _Tick
+from ftcbed.controller.base import Diagnostics, Reference
+from ftcbed.fdm.plant import NOMINAL, Command, Observation, WindSample
+from ftcbed.flight.record import COLUMNS, ColumnSpool
+from ftcbed.flight.simulate import _Arrays, _RowBuffer, _Tick
 
 
 def _ticks(n: int, seed: int = 3):
@@ -79,7 +79,7 @@ def test_constant_sample_is_what_sample_returns_everywhere():
     """A steady wind alone is sampled once by the loop: constant_sample() must be the
     value sample() gives at every time and altitude; a gust or turbulence makes the field
     vary (None). (Planted: constant_sample ignoring gusts -> fails on the gust field.)"""
-    from fdm.wind import (CalmWind, DiscreteGust, SteadyWind, TurbulenceConfig, WindConfig,
+    from ftcbed.fdm.wind import (CalmWind, DiscreteGust, SteadyWind, TurbulenceConfig, WindConfig,
                           build_wind_field)
 
     def field(**kw):

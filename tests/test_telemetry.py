@@ -20,7 +20,7 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as apm
 
-from ftcbed.telemetry import (FLOAT32_MAX, MESSAGE_GROUPS, NAMED_VALUES, SLOW_RATE_HZ,
+from ftcbed.outputs.telemetry import (FLOAT32_MAX, MESSAGE_GROUPS, NAMED_VALUES, SLOW_RATE_HZ,
                               TIMESTAMP_STEP_US, LiveMavlinkSink, TelemetryConfig,
                               parse_udpout_url, stream_mavlink, write_tlog)
 from tlog_reader import read_tlog  # noqa: E402

@@ -37,9 +37,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ftcbed.cli import main
-from ftcbed.config import ConfigError
-from ftcbed.scenario import Scenario, load_scenario
+from ftcbed.cli.main import main
+from ftcbed.scenario.config import ConfigError
+from ftcbed.scenario.schema import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SEEDS = sorted((ROOT / "scenarios").glob("*.yaml"))

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy import integrate, signal
 
-from fdm import dryden
-from fdm.plant import WindSample
-from fdm.wind import (PRESETS, DiscreteGust, Paper56Config, Paper56Signal, ReplayWind,
+from ftcbed.fdm import dryden
+from ftcbed.fdm.plant import WindSample
+from ftcbed.fdm.wind import (PRESETS, DiscreteGust, Paper56Config, Paper56Signal, ReplayWind,
                       ShearConfig, SineTerm, SteadyWind, TurbulenceConfig, WindConfig,
                       build_wind_field)
 
@@ -67,7 +67,7 @@ def test_config_defaults_and_validation_messages_start_with_field_name():
 
 
 def test_yaml_loader_maps_config_one_to_one():
-    from ftcbed.config import from_data, parse_yaml
+    from ftcbed.scenario.config import from_data, parse_yaml
     text = """
 model: physical
 steady: {speed_mps: 5.0, from_deg: 270.0, vertical_mps: 0.0}

@@ -25,10 +25,10 @@ import math
 import numpy as np
 import pytest
 
-from fdm.ideal import IdealPlant
-from fdm.jsbsim_plant import JSBSimPlant
-from fdm.plant import CALM, InitialCondition, WindSample
-from fdm.wind import Paper56Config, Paper56Signal, WindConfig, build_wind_field, paper56_as_physical
+from ftcbed.fdm.ideal import IdealPlant
+from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+from ftcbed.fdm.plant import CALM, InitialCondition, WindSample
+from ftcbed.fdm.wind import Paper56Config, Paper56Signal, WindConfig, build_wind_field, paper56_as_physical
 
 HEADINGS_DEG = (0.0, 90.0, 180.0, 270.0, 30.0)
 V0 = 25.0
@@ -213,7 +213,7 @@ def test_paper56_updraft_and_its_additive_terms_agree_in_sign():
     push the same way. A rising updraft omega_h = 1.5 sin(2 pi 0.2 t) gives the ideal
     model dgamma = omega_h' > 0 at t = 0 and JSBSim an updraft (NED down < 0) at t = 1 s
     when omega_h > 0; their product of signs is positive."""
-    from fdm.wind import SineTerm
+    from ftcbed.fdm.wind import SineTerm
     cfg = WindConfig(model="paper56", paper56=Paper56Config(
         vertical=Paper56Signal(sines=(SineTerm(1.5, 0.2),))))
     f = build_wind_field(cfg, seed=1, duration_s=3.0, airspeed_mps=V0, altitude_m=1000.0)

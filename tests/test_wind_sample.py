@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from fdm.wind import (DiscreteGust, Paper56Config, Paper56Signal, SineTerm, SteadyWind,
+from ftcbed.fdm.wind import (DiscreteGust, Paper56Config, Paper56Signal, SineTerm, SteadyWind,
                       TurbulenceConfig, WindConfig, build_wind_field)
 
 V = 25.0
@@ -99,7 +99,7 @@ def test_paper56_as_physical_adds_the_fields_own_wind(heading_deg):
     from 250 deg with a 0.5 m/s updraft): NED = steady + omega_x (cos psi, sin psi) +
     (0, 0, -omega_h), 1e-12, with omega_x = 0.4 + 0.8 sin(...) and omega_h = 0.5 sin(...)
     (no Dryden part here, so both are analytic)."""
-    from fdm.wind import paper56_as_physical
+    from ftcbed.fdm.wind import paper56_as_physical
     psi = math.radians(heading_deg)
     sig_x = Paper56Signal(offset_mps=0.4, sines=(SineTerm(0.8, 0.3, 20.0),))
     sig_h = Paper56Signal(sines=(SineTerm(0.5, 0.7),))

@@ -6,7 +6,7 @@ airspeed sweep with an oscillation measure.
     .venv/bin/python validation/aircraft_study.py causes       # 20 m/s: servo, rate, faults
 
 Every flight is scenarios/paper-calm.yaml with --set-style overrides (printed with each row),
-flown through ftcbed.fly exactly like the CLI. The oscillation measure is ftcbed.metrics'
+flown through ftcbed.fly exactly like the CLI. The oscillation measure is ftcbed.flight.metrics'
 (docs/metrics.md) over a window of the elevator COMMAND, 5-19 s (before the fault) and
 25-40 s: its total variation (deg/s) and the limit-cycle flag with the cycle's frequency and
 amplitude (dominant spectral line above 1 Hz, sustained over 4 s).
@@ -35,7 +35,7 @@ def _lc(w):
 
 
 def row(label, rec):
-    from ftcbed.metrics import window_metrics
+    from ftcbed.flight.metrics import window_metrics
     status = rec.meta.exit_status
     if status != "completed":
         return f"| {label} | {status} at {rec.meta.exit_time_s:.1f} s | | | | |"
@@ -50,7 +50,7 @@ HEAD = ("| case | post-fault max / rms e1 deg | TV 5-19 s deg/s | limit cycle 5-
 
 
 def aircraft():
-    from fdm.identify import identify
+    from ftcbed.fdm.jsbsim.identify import identify
     cases = [("c172x", 45.0, {}), ("c172x", 45.0, {"plant.actuators.elevator.tau_s": 0.05}),
              ("J3Cub", 25.0, {}), ("J3Cub", 25.0, {"plant.actuators.elevator.tau_s": 0.05}),
              ("pa28", 50.0, {"reference.initial_deg": 0.0})]
@@ -58,7 +58,7 @@ def aircraft():
     # the c172x without its elevator actuator's 0.05 rad hysteresis, flown by path
     import shutil
     import tempfile
-    from fdm.aircraft import BUNDLED_ROOT
+    from ftcbed.fdm.jsbsim.aircraft import BUNDLED_ROOT
     tmp = Path(tempfile.mkdtemp(prefix="ftcbed-c172x-nohyst-")) / "c172x"
     shutil.copytree(BUNDLED_ROOT / "aircraft" / "c172x", tmp)
     xml = tmp / "c172x.xml"
@@ -115,8 +115,8 @@ def causes():
             rec = fly("ideal", base)
         elif isinstance(extra, str):
             import ftcbed
-            from fdm.aircraft import Actuators
-            from fdm.jsbsim_plant import JSBSimPlant
+            from ftcbed.fdm.jsbsim.aircraft import Actuators
+            from ftcbed.fdm.jsbsim.plant import JSBSimPlant
 
             class NoCLde(JSBSimPlant):
                 def _build(self):

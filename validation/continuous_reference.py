@@ -1,6 +1,6 @@
 """An independent continuous-time reference for the proposed controller on the ideal plant.
 
-The closed loop "ideal plant (fdm.ideal.dynamics) + proposed controller" is written as ONE
+The closed loop "ideal plant (ftcbed.fdm.ideal.dynamics) + proposed controller" is written as ONE
 ordinary differential equation and integrated by scipy.integrate.solve_ivp with a stiff,
 implicit method (Radau by default) at tight tolerances. The control law is the controller's
 own code: `controller.proposed.virtual_alpha`, `virtual_q`, `elevator_law`,
@@ -10,7 +10,7 @@ integration differs from the digital controller (no sampling, no zero-order hold
 implicit-Euler/Heun/ZOH discretisation). It is the yardstick the digital controller at
 50 Hz - 1 kHz is measured against (tests/test_closed_loop_ideal.py, docs/controller.md);
 `simulate_digital_ideal` flies the digital controller with the same arguments through the
-product's only loop (ftcbed.simulate.simulate), and `python -m
+product's only loop (ftcbed.flight.simulate.simulate), and `python -m
 validation.continuous_reference` prints the comparison table of docs/controller.md.
 This is a reference, not part of the product package.
 
@@ -29,7 +29,7 @@ x1c and (second_order) x1c', filters x2c (37) and x3c (44), observer s1..s3 and 
     f2 = -gamma'_model = -(f1 + g1 x2 + d1_hat)         (the same f2 choice as the digital law)
 
 u0 is an algebraic function of the state (x3c' = -h3(y3) is a state function), so there is
-no algebraic loop. The plant sees the surface p1 u0 + b (fdm.ideal.surface) and the trim
+no algebraic loop. The plant sees the surface p1 u0 + b (ftcbed.fdm.ideal.surface) and the trim
 thrust: throttle is constant at its trim value. (The digital airspeed hold keeps it there
 too: on the constant-speed ideal plant its error is zero to round-off.)
 
@@ -57,16 +57,16 @@ from typing import Literal, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from controller.base import Reference
-from controller.model import ModelParams, model_terms
-from controller.observer import bound_rate, observer_output
-from controller.prefilter import Prefilter
-from controller.proposed import (ProposedConfig, ProposedController, elevator_law, virtual_alpha,
+from ftcbed.controller.base import Reference
+from ftcbed.controller.model import ModelParams, model_terms
+from ftcbed.controller.observer import bound_rate, observer_output
+from ftcbed.controller.prefilter import Prefilter
+from ftcbed.controller.proposed import (ProposedConfig, ProposedController, elevator_law, virtual_alpha,
                                  virtual_q)
-from fdm.airframe import atmosphere_density_kgm3, load_airframe
-from fdm.ideal import IdealParams, IdealPlant, air_relative, dynamics, surface, trim
-from fdm.plant import CALM, NOMINAL, FaultState, InitialCondition
-from ftcbed.metrics import window_metrics
+from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe
+from ftcbed.fdm.ideal import IdealParams, IdealPlant, air_relative, dynamics, surface, trim
+from ftcbed.fdm.plant import CALM, NOMINAL, FaultState, InitialCondition
+from ftcbed.flight.metrics import window_metrics
 
 N_STATE = 13
 # state indices
@@ -259,7 +259,7 @@ def simulate_continuous(t_end_s: float = 40.0, *,
     Returns a dict with float64 arrays t_s, gamma_rad, alpha_rad, q_rad_s, theta_rad,
     gamma_cmd_rad, gamma_ref_rad, gamma_ref_dot_rad_s, elevator_cmd_rad, elevator_rad,
     throttle, d_true (N,3), d_hat (N,3), p_hat (N,3), z (N,3), y (N,2), x2d_rad, x3d_rad_s,
-    plus 'state' (N,13), 'metrics' (pre/post-fault windows from ftcbed.metrics.window_metrics,
+    plus 'state' (N,13), 'metrics' (pre/post-fault windows from ftcbed.flight.metrics.window_metrics,
     elevator max and total variation per second of the sampled command, the Theorem-12
     bound), 'solver' (nfev, njev, nlu, wall_time_s, method, rtol).
     """
@@ -378,7 +378,7 @@ def elevator_tv_deg(t_s: np.ndarray, elevator_cmd_rad: np.ndarray,
 
 
 def continuous_metrics(a: dict, t_f: float, config: ProposedConfig = ProposedConfig()) -> dict:
-    """The ftcbed.metrics numbers for a sampled run (continuous or digital): pre/post-fault
+    """The ftcbed.flight.metrics numbers for a sampled run (continuous or digital): pre/post-fault
     windows (window_metrics), elevator max |command| (deg) and total variation (deg/s)."""
     t = a["t_s"]
     dur = float(t[-1] - t[0])
@@ -399,14 +399,14 @@ def simulate_digital_ideal(t_end_s: float = 40.0, *, control_rate_hz: float = 10
                            fault_bias_rad: float = 0.07, start: Literal["trim", "zero"] = "trim",
                            config: ProposedConfig = ProposedConfig(), airspeed_mps: float = 25.0,
                            altitude_m: float = 1000.0, aircraft: str = "aerosonde") -> dict:
-    """The digital ProposedController on fdm.ideal.IdealPlant, same arguments as
-    simulate_continuous, flown by ftcbed.simulate.simulate (the product's only loop) in calm
+    """The digital ProposedController on ftcbed.fdm.ideal.IdealPlant, same arguments as
+    simulate_continuous, flown by ftcbed.flight.simulate.simulate (the product's only loop) in calm
     air: one record row per control tick, t = 0 included; the fault acts from the first
     plant step with t >= fault_time_s; the reference of a tick is y_d(t_k). Returns the
     record's columns + 'metrics' (continuous_metrics) + 'wall_time_s'."""
-    from fdm.faults import FaultEvent
-    from fdm.wind import CalmWind
-    from ftcbed.simulate import simulate
+    from ftcbed.fdm.faults import FaultEvent
+    from ftcbed.fdm.wind import CalmWind
+    from ftcbed.flight.simulate import simulate
     plant = IdealPlant(aircraft, sim_rate_hz)
     ctrl = ProposedController(ModelParams.from_airframe(plant.af), config, 1.0 / control_rate_hz)
     faults = []
@@ -433,7 +433,7 @@ def simulate_digital_ideal(t_end_s: float = 40.0, *, control_rate_hz: float = 10
 
 def arguments_from_scenario(scenario) -> dict:
     """simulate_continuous / simulate_digital_ideal keyword arguments for a Scenario
-    (duck-typed, ftcbed.scenario.Scenario), for what the continuous reference models: calm
+    (duck-typed, ftcbed.scenario.schema.Scenario), for what the continuous reference models: calm
     air, step segments of the reference, one elevator effectiveness and/or bias step (no
     ramp, no end), the proposed controller. Anything else raises ValueError."""
     ref = scenario.reference

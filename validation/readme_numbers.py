@@ -27,15 +27,15 @@ D3_FROM_S = 20.05                      # d3 observer RMSE without the spike
 
 
 def _fly(plant: str, sets=(), seed=None, scenario="paper-calm.yaml"):
-    from ftcbed.runner import run
-    from ftcbed.scenario import load_scenario
+    from ftcbed.flight.runner import run
+    from ftcbed.scenario.schema import load_scenario
     sc = load_scenario(ROOT / "scenarios" / scenario, tuple(sets), seed=seed)
     res = run(sc, plant)
     return sc, res
 
 
 def _metrics(sc, res) -> dict:
-    from ftcbed.metrics import compute_metrics
+    from ftcbed.flight.metrics import compute_metrics
     return compute_metrics(res.arrays, res.meta, res.wall_time_s, res.meta.get("fixed_time_bound_s"))
 
 
@@ -46,7 +46,7 @@ def _post(m: dict) -> dict:
 def paper_calm_rows() -> dict:
     """Per plant: the README table's five columns and the two spike-free numbers."""
     from validation.continuous_reference import elevator_tv_deg
-    from ftcbed.metrics import window_metrics
+    from ftcbed.flight.metrics import window_metrics
     out = {}
     for plant in ("ideal", "jsbsim"):
         sc, res = _fly(plant)

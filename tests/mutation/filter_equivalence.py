@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-import controller.fixed_time_filter as F  # noqa: E402
-from controller import kernels as K  # noqa: E402  (run with FTCBED_JIT=0 for the Python source)
+import ftcbed.controller.fixed_time_filter as F  # noqa: E402
+from ftcbed.controller import kernels as K  # noqa: E402  (run with FTCBED_JIT=0 for the Python source)
 
 MUTANTS = {   # as printed by run_mutation.py filter --sample 20 (seed 17)
     "start 1 + dt h'(0) -> 1 - dt h'(0)": ("y = aa / (1.0 + dt_s * filter_slope_at_zero(",

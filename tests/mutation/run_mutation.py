@@ -73,7 +73,7 @@ MODULES = {
         "before": ["tests/test_filters.py"],
         "after": ["tests/test_filters.py"],
     }),
-    "metrics": ("ftcbed/metrics.py", None, {
+    "metrics": ("ftcbed/flight/metrics.py", None, {
         "before": ["tests/test_campaign.py::test_campaign_rows_and_statistics"],
         "after": ["tests/test_metrics.py"],
     }),

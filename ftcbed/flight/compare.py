@@ -7,7 +7,7 @@ gusts and the same Dryden realisation. When the turbulence is JSBSim's own gener
 `native_turbulence`), the field cannot give that turbulence to the ideal model: the
 JSBSim run of each controller flies first and the total wind JSBSim applied (its
 record's `wind_ned_mps`, `gust_pqr_rad_s`, plus the field's `paper_delta`) is replayed
-into that controller's ideal run with `fdm.wind.ReplayWind`.
+into that controller's ideal run with `ftcbed.fdm.wind.ReplayWind`.
 
 Differences (`signal_differences`): for every two runs that differ in exactly one of
 plant and controller, each signal of SIGNALS is interpolated (linearly) onto a common
@@ -28,7 +28,7 @@ import numpy as np
 SIGNALS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "elevator_rad",
            "elevator_cmd_rad", "airspeed_mps", "d_hat", "d_true")
 
-# rows of the terminal table: (title, ftcbed.metrics.flat_metrics key, format); a "yes/no"
+# rows of the terminal table: (title, ftcbed.flight.metrics.flat_metrics key, format); a "yes/no"
 # format shows a flag. comparison.json's side_by_side holds every flat_metrics key.
 TABLE_METRICS = (
     ("exit", "exit_status", "{}"),
@@ -52,13 +52,13 @@ TABLE_METRICS = (
 )
 
 
-from ftcbed.assemble import scenario_for_controller, scenario_wind_field  # noqa: E402,F401
+from ftcbed.flight.assemble import scenario_for_controller, scenario_wind_field  # noqa: E402,F401
 
 
 def replay_of(result, wind_field):
     """A ReplayWind of the total wind a (JSBSim) run applied, for the ideal model; None
     if the run recorded fewer than two rows."""
-    from fdm.wind import ReplayWind
+    from ftcbed.fdm.wind import ReplayWind
     a = result.arrays
     t = np.asarray(a["t_s"], dtype=float)
     if t.size < 2:
@@ -98,7 +98,7 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
             wind_field=None) -> list[CompareRun]:
     """Fly every (plant, controller) pair in the same wind (module docstring). progress:
     callable(label) -> per-run progress callback (or None)."""
-    from ftcbed.assemble import assemble
+    from ftcbed.flight.assemble import assemble
     from ftcbed.plants import PLANTS
 
     wf = wind_field if wind_field is not None else scenario_wind_field(scenario)
@@ -192,7 +192,7 @@ def signal_differences(a: dict, b: dict, signals=SIGNALS) -> dict:
 
 def _side_by_side(runs: list[CompareRun]) -> dict:
     """flat_metrics key -> {label: value}, every key of any run (in first-seen order)."""
-    from ftcbed.metrics import flat_metrics
+    from ftcbed.flight.metrics import flat_metrics
     flat = {r.label: flat_metrics(r.metrics or {}) for r in runs}
     keys = list(dict.fromkeys(k for f in flat.values() for k in f))
     return {k: {lab: f.get(k) for lab, f in flat.items()} for k in keys}
@@ -305,10 +305,10 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
     on_run(label, status) after each run. Returns the runs in the order asked for."""
     from pathlib import Path
 
-    from ftcbed.campaign import fly_runs, make_executor
-    from ftcbed.record import Record
-    from ftcbed.store import FINISHED_STATUSES, Store, run_id
-    from ftcbed.sweep import RunSpec, scenario_data
+    from ftcbed.campaign.orchestrate import fly_runs, make_executor
+    from ftcbed.flight.record import Record
+    from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id
+    from ftcbed.campaign.sweep import RunSpec, scenario_data
     out = Path(out_dir)
     wf = scenario_wind_field(scenario)
     native = getattr(wf, "native_turbulence", None) is not None
@@ -355,15 +355,15 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
                 else "the scenario's field, realised in the worker from the seed"
             r = CompareRun(labels[rid], s.plant, s.controller, s.scenario, res, how, metrics,
                            labels[rid])
-            from ftcbed.sweep import scenario_from_spec
+            from ftcbed.campaign.sweep import scenario_from_spec
             r.scenario = scenario_from_spec(s)
             runs.append(r)
             by[(s.controller, s.plant)] = r
         if failed:
             raise RuntimeError("; ".join(failed))
         # the replays: ideal runs in the wind JSBSim realised
-        from ftcbed.assemble import assemble
-        from ftcbed.outputs import write_run_outputs
+        from ftcbed.flight.assemble import assemble
+        from ftcbed.outputs.write import write_run_outputs
         for cname, sc in later:
             js = by.get((cname, "jsbsim"))
             rep = replay_of(js.result, wf) if js is not None else None

@@ -3,9 +3,9 @@
     camp = sweep.load_campaign("c.yaml")            # or sweep.expand(scenario, ...)
     res = run_campaign(camp, "out/c", executor="local", jobs=2, timeout_s=600)
 
-Flow: the campaign's RunSpecs (ftcbed/sweep.py) -> run ids (content hashes,
-ftcbed/store.py) -> the runs not yet in the store go to an executor
-(ftcbed/executor.py: local processes or Dask) -> each run is committed to the store
+Flow: the campaign's RunSpecs (ftcbed/campaign/sweep.py) -> run ids (content hashes,
+ftcbed/campaign/store.py) -> the runs not yet in the store go to an executor
+(ftcbed/campaign/executor.py: local processes or Dask) -> each run is committed to the store
 as it finishes -> the table is rebuilt from the store for the whole plan.
 
 Files in OUT/:
@@ -40,8 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ftcbed.store import FINISHED_STATUSES, Store, run_document, run_id
-from ftcbed.sweep import Campaign
+from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_document, run_id
+from ftcbed.campaign.sweep import Campaign
 
 BOOTSTRAP_RESAMPLES = 2000
 BOOTSTRAP_SEED = 20240229
@@ -365,7 +365,7 @@ class CampaignResult:
 
 
 def make_executor(kind: str, jobs: int, timeout_s: float | None, scheduler: str | None = None):
-    from ftcbed.executor import DaskExecutor, LocalExecutor
+    from ftcbed.campaign.executor import DaskExecutor, LocalExecutor
     if kind == "local":
         return LocalExecutor(jobs, timeout_s)
     if kind == "dask":
@@ -377,7 +377,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
              on_run=None, stop=lambda: False) -> tuple[int, int, bool]:
     """Fly the specs (distinct run ids) through `executor` into `store`; on_run(spec, doc)
     after each (completion order). Returns (flown, failed, stopped)."""
-    from ftcbed import store as st
+    from ftcbed.campaign import store as st
     by_id = {run_id(s): s for s in specs}
     if executor.name == "dask":
         tasks = [(rid, st.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
@@ -442,7 +442,7 @@ def run_campaign(camp: Campaign, out_dir: str | Path, *, executor: str = "local"
     timeout_s = timeout_s if timeout_s is not None else camp.timeout_s
     try:
         if camp.suite is not None:           # the suite as explicit scenario files
-            from ftcbed.fault_suite import write_suite
+            from ftcbed.campaign.fault_suite import write_suite
             write_suite(camp.base_path, camp.suite, out / "fault_suite", camp.overrides)
         ids = [run_id(s) for s in camp.specs]
         if force:

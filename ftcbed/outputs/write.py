@@ -1,7 +1,7 @@
 """Writing one run's output folder, as a unit.
 
     OUT/record.npz      the run record (docs/record.md)
-    OUT/metrics.json    the metrics (ftcbed/metrics.py)
+    OUT/metrics.json    the metrics (ftcbed/flight/metrics.py)
     OUT/scenario.yaml   the fully resolved scenario that was flown
     OUT/telemetry.tlog  MAVLink 2 log (outputs.telemetry.enabled)
     OUT/fig_*.png       figures (outputs.figures; .pdf/.svg with --format)
@@ -28,8 +28,8 @@ from pathlib import Path
 
 import yaml
 
-from ftcbed.metrics import compute_metrics
-from ftcbed.record import save_record
+from ftcbed.flight.metrics import compute_metrics
+from ftcbed.flight.record import save_record
 
 
 MARKER = ".ftcbed-run"
@@ -94,7 +94,7 @@ def ensure_compare_folder(out: Path) -> None:
     here = Path.cwd().resolve()
     if out.resolve() == here or out.resolve() in here.parents:
         raise ValueError(f"{out}: is the current folder (or holds it); give a sub-folder")
-    store = (out / ".lock").is_file()    # compare --jobs: a run store (ftcbed/store.py)
+    store = (out / ".lock").is_file()    # compare --jobs: a run store (ftcbed/campaign/store.py)
     bad = foreign_entries(out, COMPARE_FILES + ((".lock",) if store else ()), COMPARE_PATTERNS,
                           folders_ok=lambda p: (store and p.name in ("runs", "failures"))
                           or not foreign_entries(p))
@@ -155,7 +155,7 @@ def write_run_outputs(out: Path, scenario, result, figures: bool = True,
                       figure_options: dict | None = None) -> dict:
     """Write everything for one Record into `out` as a unit (module docstring); return
     {'metrics', 'files'} (paths inside `out`). OutputError if it cannot be written.
-    figure_options: formats/dpi/style of ftcbed.plots.plot_run (default: screen PNG)."""
+    figure_options: formats/dpi/style of ftcbed.outputs.figures.plot_run (default: screen PNG)."""
     out = Path(out)
     meta = result.meta
     note = None
@@ -188,10 +188,10 @@ def _write_files(out: Path, scenario, result, figures: bool = True,
     files.append(out / "scenario.yaml")
     tel = scenario.outputs.telemetry
     if tel.enabled:
-        from ftcbed.telemetry import write_tlog
+        from ftcbed.outputs.telemetry import write_tlog
         write_tlog(result.arrays, result.meta, out / "telemetry.tlog", tel)
         files.append(out / "telemetry.tlog")
     if figures:
-        from ftcbed.plots import plot_run
+        from ftcbed.outputs.figures import plot_run
         files.extend(plot_run(result.arrays, result.meta, out, **(figure_options or {})))
     return {"metrics": metrics, "files": files}

@@ -22,8 +22,10 @@ from pathlib import Path
 
 import jsbsim
 
-# Repository directory that contains aircraft/ (JSBSim's root directory).
-AIRCRAFT_ROOT: Path = Path(__file__).resolve().parent.parent
+from ftcbed.resources import jsbsim_root
+
+# The folder that contains ftcbed's aircraft/ (JSBSim's root directory).
+AIRCRAFT_ROOT: Path = jsbsim_root()
 # Paths relative to AIRCRAFT_ROOT, as JSBSim wants them.
 AIRCRAFT_PATH = "aircraft"
 ENGINE_PATH = "aircraft/engine"
@@ -42,7 +44,7 @@ SLUGFT3_KGM3 = SLUG_KG / FT_M ** 3          # 515.3788...
 
 def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec:
     """A silenced FGFDMExec with `aircraft` loaded: a name in this repository's aircraft/
-    with this repository's paths (the Aerosonde), or anything `fdm.aircraft.resolve_aircraft`
+    with this repository's paths (the Aerosonde), or anything `ftcbed.fdm.jsbsim.aircraft.resolve_aircraft`
     takes (a bundled name, a folder: the wrapped copy is loaded), or a resolved `Aircraft`.
 
     dt_s is set BEFORE load_model (FCS components keep the dt they were built with).
@@ -51,7 +53,7 @@ def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec
     if not isinstance(aircraft, str):
         return aircraft.new_fdm(dt_s)
     if not (AIRCRAFT_ROOT / AIRCRAFT_PATH / aircraft / f"{aircraft}.xml").is_file():
-        from fdm.aircraft import AircraftError, resolve_aircraft
+        from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
         try:
             return resolve_aircraft(aircraft).new_fdm(dt_s)
         except AircraftError as exc:

@@ -1,15 +1,15 @@
 """`run(scenario, plant_name)`: fly a scenario (kept for existing callers).
 
-It is `ftcbed.assemble.assemble(...)` + `Flight.fly()`: the loop itself is
-`ftcbed.simulate.simulate`, the only one. New code: `ftcbed.fly(...)` or assemble.
+It is `ftcbed.flight.assemble.assemble(...)` + `Flight.fly()`: the loop itself is
+`ftcbed.flight.simulate.simulate`, the only one. New code: `ftcbed.fly(...)` or assemble.
 """
 from __future__ import annotations
 
 from typing import Callable
 
-from ftcbed.assemble import assemble, plant_notes  # noqa: F401  (re-exported)
-from ftcbed.record import Record
-from ftcbed.simulate import Envelope, ExitStatus  # noqa: F401  (re-exported)
+from ftcbed.flight.assemble import assemble, plant_notes  # noqa: F401  (re-exported)
+from ftcbed.flight.record import Record
+from ftcbed.flight.simulate import Envelope, ExitStatus  # noqa: F401  (re-exported)
 
 RunResult = Record
 

@@ -2,11 +2,11 @@
 
 `COLUMNS` is the one declaration of what a flight records: name (unit in the name), width
 (1: shape (N,); k: shape (N, k)), unit, meaning and source (time, truth, command,
-reference, controller, fault, wind). The flight loop (ftcbed.simulate) fills exactly these
+reference, controller, fault, wind). The flight loop (ftcbed.flight.simulate) fills exactly these
 columns, `Record.save`/`Record.load` write and read them (record.npz: float64 arrays plus
 a JSON `meta` string), and the docs table in docs/record.md is generated from them
-(`python -m ftcbed.record` prints it; a test keeps the two equal), and so is its meta
-table from RunMeta's declared fields (`python -m ftcbed.record --meta`).
+(`python -m ftcbed.flight.record` prints it; a test keeps the two equal), and so is its meta
+table from RunMeta's declared fields (`python -m ftcbed.flight.record --meta`).
 
 `Record` is a read-only mapping column name -> ndarray (one row per control tick, t = 0
 included) with `meta` (a `RunMeta`), so every consumer (metrics, plots, telemetry,
@@ -153,7 +153,7 @@ def measured_column(signal: str) -> str:
 
 
 def _measured_columns() -> tuple[Column, ...]:
-    from fdm.sensors import SIGNALS
+    from ftcbed.fdm.sensors import SIGNALS
     truth = {c.name: c for c in COLUMNS}
     return tuple(Column(measured_column(s), 1, truth[s].unit, f"{truth[s].meaning}, as the "
                         "controller measured it (only in records of scenarios with a "
@@ -196,7 +196,7 @@ class RunMeta(Mapping):
     """What a record says about its flight (JSON in record.npz). Also readable as a
     mapping (`meta["plant"]`, `meta.get(...)`) with the keys of `to_dict()`. Every field
     declares its unit and meaning (`dataclasses.fields(RunMeta)[i].metadata`); `extra`
-    holds the keys written next to them (`aircraft`, by ftcbed.assemble.Flight.fly) and
+    holds the keys written next to them (`aircraft`, by ftcbed.flight.assemble.Flight.fly) and
     the keys of a saved record this version does not know.
     """
 
@@ -205,7 +205,7 @@ class RunMeta(Mapping):
     controller: str = _meta("?", meaning="the law that flew: a built-in name or `module:Class`")
     exit_status: str = _meta("completed", meaning="how the flight ended: completed, diverged, "
                              "ground_impact, stall, overspeed, interrupted (SIGINT / SIGTERM) "
-                             "or controller_error (`ftcbed.simulate.ExitStatus`)")
+                             "or controller_error (`ftcbed.flight.simulate.ExitStatus`)")
     exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick")
     duration_s: float = _meta(0.0, unit="s", meaning="the scenario's duration")
     sim_rate_hz: float = _meta(0.0, unit="Hz", meaning="plant integration rate")
@@ -468,7 +468,7 @@ class Record(Mapping):
 
     @property
     def exit_status(self):
-        from ftcbed.simulate import ExitStatus
+        from ftcbed.flight.simulate import ExitStatus
         return ExitStatus(self.meta.exit_status)
 
     @property

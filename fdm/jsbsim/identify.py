@@ -1,9 +1,9 @@
 """The paper's model parameters of any aircraft, identified from JSBSim itself at a trim point.
 
-At the trim (fdm.trim.trim_aircraft) of (airspeed, altitude, gamma), JSBSim's forces and
+At the trim (ftcbed.fdm.jsbsim.trim.trim_aircraft) of (airspeed, altitude, gamma), JSBSim's forces and
 moments are read at the trimmed state and at central perturbations of alpha, q and the
 elevator, each set through the initial-condition / property route and evaluated with the
-engine settled and the integration suspended (fdm.trim.evaluate):
+engine settled and the integration suspended (ftcbed.fdm.jsbsim.trim.evaluate):
 
     CL = (Fx sin a - Fz cos a) / (qbar S),  CD = -(Fx cos a + Fz sin a) / (qbar S)
          with Fx, Fz = forces/fb{x,z}-aero-lbs (body axes)
@@ -34,10 +34,10 @@ import functools
 import math
 from dataclasses import dataclass
 
-from fdm.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values, \
+from ftcbed.fdm.jsbsim.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values, \
     apply_actuators, resolve_aircraft
-from fdm.airframe import FT_M, LBF_N, SLUGFT2_KGM2, SLUG_KG, SQFT_M2, Airframe, load_airframe
-from fdm.trim import LATITUDE_DEG, LONGITUDE_DEG, TrimError, TrimPoint, evaluate, trim_aircraft
+from ftcbed.fdm.jsbsim.airframe import FT_M, LBF_N, SLUGFT2_KGM2, SLUG_KG, SQFT_M2, Airframe, load_airframe
+from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, TrimError, TrimPoint, evaluate, trim_aircraft
 
 PSF_PA = LBF_N / SQFT_M2
 D_ALPHA_RAD = math.radians(0.25)

@@ -38,7 +38,7 @@ import time
 import traceback
 from pathlib import Path
 
-from ftcbed.sweep import RunSpec, scenario_from_spec
+from ftcbed.campaign.sweep import RunSpec, scenario_from_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 KEY_VERSION = 1                       # bump when the meaning of the key changes
@@ -57,6 +57,20 @@ class StoreBusy(Exception):
 
 # ------------------------------------------------------------------ the key
 
+def _package_sources() -> list[tuple[str, Path]]:
+    """(dotted module name, source file) of every module of the ftcbed namespace, sorted:
+    the same list in a checkout (fdm/ and controller/ mapped in) and in a wheel."""
+    import importlib
+    found: dict[str, Path] = {}
+    for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller"):
+        pkg = importlib.import_module(top)
+        for root in pkg.__path__:
+            for f in Path(root).rglob("*.py"):
+                rel = f.relative_to(root).with_suffix("").parts
+                found.setdefault(".".join((top, *rel)).removesuffix(".__init__"), f)
+    return sorted(found.items())
+
+
 @functools.lru_cache(maxsize=1)
 def code_version() -> dict:
     """The ftcbed version and a sha256 of the sources that decide a flight."""
@@ -66,16 +80,15 @@ def code_version() -> dict:
     except md.PackageNotFoundError:
         ver = "not installed"
     h = hashlib.sha256()
-    for pkg in ("controller", "fdm", "ftcbed"):
-        for f in sorted((ROOT / pkg).rglob("*.py")):
-            h.update(f.relative_to(ROOT).as_posix().encode() + b"\0")
-            h.update(f.read_bytes() + b"\0")
+    for name, f in _package_sources():
+        h.update(name.encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
     return {"ftcbed": ver, "sources_sha256": h.hexdigest()}
 
 
 @functools.lru_cache(maxsize=1)
 def aircraft_sha256() -> str:
-    from fdm.airframe import AIRCRAFT_ROOT
+    from ftcbed.fdm.jsbsim.airframe import AIRCRAFT_ROOT
     root = Path(AIRCRAFT_ROOT)
     h = hashlib.sha256()
     for f in sorted((root / "aircraft").rglob("*.xml")):
@@ -139,7 +152,7 @@ def flat_metrics(metrics: dict) -> dict:
     (wall time, real-time factor) is left out: it is not a property of the run and
     would make the table depend on the machine's load."""
     try:                                   # the shared flattener, once it exists
-        from ftcbed.metrics import flat_metrics as shared
+        from ftcbed.flight.metrics import flat_metrics as shared
     except ImportError:
         shared = None
     if shared is not None:
@@ -184,13 +197,13 @@ def preload() -> None:
     campaign's process before the local executor forks its workers, so that each fresh
     worker starts warm instead of importing it again."""
     import scipy.signal  # noqa: F401
-    import fdm.dryden  # noqa: F401
-    import fdm.ideal  # noqa: F401
-    import fdm.jsbsim_plant  # noqa: F401
-    import fdm.wind  # noqa: F401
-    import ftcbed.assemble  # noqa: F401
-    import ftcbed.metrics  # noqa: F401
-    import ftcbed.outputs  # noqa: F401
+    import ftcbed.fdm.dryden  # noqa: F401
+    import ftcbed.fdm.ideal  # noqa: F401
+    import ftcbed.fdm.jsbsim.plant  # noqa: F401
+    import ftcbed.fdm.wind  # noqa: F401
+    import ftcbed.flight.assemble  # noqa: F401
+    import ftcbed.flight.metrics  # noqa: F401
+    import ftcbed.outputs.write  # noqa: F401
     from ftcbed.warmup import warm_up
     warm_up()                # compiled kernels loaded once here, not ~0.5 s per fresh worker
     git_commit()
@@ -201,9 +214,9 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
     {status, exit_time_s, error, metrics (flat), wall_time_s}. A plant that cannot be
     built or trimmed is the outcome plant_error; a run past timeout_s raises
     RunTimeout; anything else raises."""
-    from fdm.plant import PlantError
-    from ftcbed.assemble import assemble
-    from ftcbed.outputs import write_run_outputs
+    from ftcbed.fdm.plant import PlantError
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.outputs.write import write_run_outputs
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

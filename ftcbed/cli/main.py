@@ -6,7 +6,7 @@ a bad flag, an unusable output path). Bad input is detected before anything is
 written, so it never writes into or over an output folder. Errors are one line each,
 'ftcbed: error: file:line: key: what is wrong' (every error of a scenario file at once),
 never a traceback. A run past the cost limits (record memory, plant steps: see
-ftcbed.scenario.run_estimate) is bad input unless --force. Documented in docs/cli.md.
+ftcbed.scenario.schema.run_estimate) is bad input unless --force. Documented in docs/cli.md.
 """
 from __future__ import annotations
 
@@ -46,15 +46,16 @@ def _scenario_dir() -> Path:
     here = Path("scenarios")
     if here.is_dir():
         return here
-    return Path(__file__).resolve().parent.parent / "scenarios"
+    from ftcbed.resources import scenarios_dir
+    return scenarios_dir()
 
 
 # ------------------------------------------------------------------ checks before writing
 
 def _load(path, sets=(), seed=None):
     """The scenario, or BadInput holding every error of the file (one per line)."""
-    from ftcbed.config import ConfigError
-    from ftcbed.scenario import load_scenario
+    from ftcbed.scenario.config import ConfigError
+    from ftcbed.scenario.schema import load_scenario
     try:
         return load_scenario(path, tuple(sets or ()), seed=seed)
     except ConfigError as e:
@@ -62,10 +63,10 @@ def _load(path, sets=(), seed=None):
 
 
 def _check_cost(scenario, source, force: bool, runs: int = 1):
-    """The run's estimate (ftcbed.scenario.run_estimate); BadInput, one line with the
+    """The run's estimate (ftcbed.scenario.schema.run_estimate); BadInput, one line with the
     estimate, past MAX_RECORD_BYTES (the records of `runs` runs held at once) or
     MAX_PLANT_STEPS, unless --force."""
-    from ftcbed.scenario import run_estimate
+    from ftcbed.scenario.schema import run_estimate
     est = run_estimate(scenario)
     over = est.beyond_limits(runs)
     if over and not force:
@@ -75,9 +76,9 @@ def _check_cost(scenario, source, force: bool, runs: int = 1):
 
 
 def _plan_kernels(est, runs: int = 1) -> None:
-    """Tell fdm.jit how many control ticks this command flies (FTCBED_JIT=auto compiles the
+    """Tell ftcbed.fdm.jit how many control ticks this command flies (FTCBED_JIT=auto compiles the
     kernels only when that pays for Numba's start-up; the numbers are the same either way)."""
-    from fdm import jit
+    from ftcbed.fdm import jit
     jit.plan(runs * est.rows)
     if jit.enabled() and jit.cache_is_cold():
         print(f"ftcbed: compiling the kernels for this source tree (once: 5-12 s of CPU; "
@@ -99,7 +100,7 @@ def _path_flag(value, flag: str):
 def _prepare(scenario, controllers=None, source=None):
     """Everything a run needs that can fail on bad input, built before any output is
     written: the wind field and the controllers. Returns (wind_field, {name: controller})."""
-    from ftcbed.assemble import scenario_wind_field
+    from ftcbed.flight.assemble import scenario_wind_field
     try:
         wf = scenario_wind_field(scenario)
     except ValueError as e:
@@ -110,8 +111,8 @@ def _prepare(scenario, controllers=None, source=None):
 def _prepare_controllers(scenario, names, source=None) -> dict:
     """Build each controller once (as the flight will), so that a law that cannot be built,
     does not meet the protocol or was built for another period is exit 2 before flying."""
-    from fdm.plant import PlantError
-    from ftcbed.assemble import controller_for
+    from ftcbed.fdm.plant import PlantError
+    from ftcbed.flight.assemble import controller_for
     from ftcbed.registry import RegistryError
     ctrls = {}
     for name in names:
@@ -160,7 +161,7 @@ def _interrupted_exit(result, out) -> int:
 def _check_run_out(path: Path, flag: str = "--out") -> Path:
     """A run's output folder: writable, and new, empty or an ftcbed output folder (it is
     replaced as a unit)."""
-    from ftcbed.outputs import ensure_replaceable
+    from ftcbed.outputs.write import ensure_replaceable
     path = _check_out(path, flag)
     try:
         ensure_replaceable(path)
@@ -200,18 +201,18 @@ def _figures_available(wanted: bool) -> bool:
     if not wanted:
         return False
     import importlib.util
-    if importlib.util.find_spec("ftcbed.plots") is None:
-        print("ftcbed: note: ftcbed.plots is not available: no figures", file=sys.stderr)
+    if importlib.util.find_spec("ftcbed.outputs.figures") is None:
+        print("ftcbed: note: ftcbed.outputs.figures is not available: no figures", file=sys.stderr)
         return False
     return True
 
 
 def _figure_options(args) -> dict:
-    """--format/--dpi/--style -> keyword arguments of ftcbed.plots.plot_run/plot_compare."""
+    """--format/--dpi/--style -> keyword arguments of ftcbed.outputs.figures.plot_run/plot_compare."""
     fmt = getattr(args, "format", None) or "png"
     style = getattr(args, "style", None) or "screen"
     try:
-        from ftcbed.plots import make_look
+        from ftcbed.outputs.figures import make_look
     except ImportError:  # figures unavailable: _figures_available says so
         return {"formats": (fmt,), "dpi": args.dpi, "style": style}
     try:
@@ -280,11 +281,11 @@ def _sets(args) -> tuple[str, ...]:
 
 
 def cmd_run(args) -> int:
-    from fdm.plant import PlantError
-    from ftcbed.assemble import assemble
-    from ftcbed.outputs import write_run_outputs
+    from ftcbed.fdm.plant import PlantError
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.outputs.write import write_run_outputs
     from ftcbed.registry import RegistryError
-    from ftcbed.summary import format_summary
+    from ftcbed.outputs.summary import format_summary
 
     scenario = _load(args.scenario, _telemetry_rate_sets(args), args.seed)
     _plan_kernels(_check_cost(scenario, args.scenario, args.force))
@@ -309,7 +310,7 @@ def cmd_run(args) -> int:
     sinks = []
     live = None
     if args.mavlink:
-        from ftcbed.telemetry import LiveMavlinkSink
+        from ftcbed.outputs.telemetry import LiveMavlinkSink
         try:
             live = LiveMavlinkSink(args.mavlink, scenario.outputs.telemetry, args.speedup or 1.0,
                                    fault_events=scenario.faults)
@@ -345,7 +346,7 @@ def cmd_run(args) -> int:
 def _spool_dir(out: Path) -> Path:
     """Where a run with output folder `out` records its flight: the folder `out` will be
     written into (created; the same file system). OutputError if it cannot be created."""
-    from ftcbed.outputs import OutputError
+    from ftcbed.outputs.write import OutputError
     parent = Path(os.path.abspath(out)).parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -355,9 +356,9 @@ def _spool_dir(out: Path) -> Path:
 
 
 def cmd_compare(args) -> int:
-    from fdm.plant import PlantError
-    from ftcbed.compare import comparison_document, fly_all, format_comparison
-    from ftcbed.outputs import write_run_outputs
+    from ftcbed.fdm.plant import PlantError
+    from ftcbed.flight.compare import comparison_document, fly_all, format_comparison
+    from ftcbed.outputs.write import write_run_outputs
     from ftcbed.registry import RegistryError
     import json
 
@@ -370,14 +371,14 @@ def cmd_compare(args) -> int:
     runs = len(plants) * len(controllers)
     _plan_kernels(_check_cost(scenario, args.scenario, args.force, runs=runs), runs)
     out = _check_out(Path(_path_flag(args.out, "--out")))
-    from ftcbed.outputs import ensure_compare_folder
+    from ftcbed.outputs.write import ensure_compare_folder
     try:
         ensure_compare_folder(out)
     except ValueError as e:
         raise BadInput(f"--out {e}") from None
     wind, _ = _prepare(scenario, controllers, source=args.scenario)
     fig_opts = _figure_options(args)
-    from ftcbed.assemble import plant_notes
+    from ftcbed.flight.assemble import plant_notes
     from ftcbed.plants import PLANTS
     for p in plants:
         try:
@@ -392,8 +393,8 @@ def cmd_compare(args) -> int:
     t_write = time.time()
     if args.jobs is not None and args.jobs > 1:
         # through the campaign executor and store: each run written as it completes
-        from ftcbed.compare import fly_all_parallel
-        from ftcbed.store import StoreBusy
+        from ftcbed.flight.compare import fly_all_parallel
+        from ftcbed.campaign.store import StoreBusy
         t0 = time.perf_counter()
 
         def said(label, status):
@@ -406,7 +407,7 @@ def cmd_compare(args) -> int:
         except (RuntimeError, PlantError, RegistryError) as e:
             raise BadInput(f"{args.scenario}: {e}") from None
         if figures:
-            from ftcbed.plots import plot_run
+            from ftcbed.outputs.figures import plot_run
             for r in runs:
                 r.files = list(r.files) + plot_run(r.result.arrays, r.result.meta,
                                                    out / r.label, **fig_opts)
@@ -429,7 +430,7 @@ def cmd_compare(args) -> int:
     doc = comparison_document(scenario, runs)
     files = []
     if figures:
-        from ftcbed.plots import plot_compare
+        from ftcbed.outputs.figures import plot_compare
         files = plot_compare([(r.label, r.result.arrays, r.result.meta) for r in runs], out,
                              prefix="compare", **fig_opts)
         doc["figures"] = [p.name for p in files]
@@ -453,7 +454,7 @@ def _remove_stale_runs(out: Path, labels: set) -> None:
     """Remove run folders an earlier compare left in `out` that this one did not write (so
     the folder never mixes two comparisons); only folders holding nothing but run outputs."""
     import shutil
-    from ftcbed.outputs import MARKER, foreign_entries
+    from ftcbed.outputs.write import MARKER, foreign_entries
     for p in out.iterdir():
         if p.is_dir() and not p.is_symlink() and p.name not in labels and \
                 p.name not in ("runs", "failures") and (p / MARKER).exists() and \
@@ -464,8 +465,8 @@ def _remove_stale_runs(out: Path, labels: set) -> None:
 
 def _seeds(text: str) -> tuple[int, ...]:
     """'1-10' or '1,4,7' or '3' -> seeds (each in [0, 2^32)); ranges are counted before
-    any list is built (ftcbed.sweep.parse_seeds)."""
-    from ftcbed.sweep import parse_seeds
+    any list is built (ftcbed.campaign.sweep.parse_seeds)."""
+    from ftcbed.campaign.sweep import parse_seeds
     try:
         return parse_seeds(text)
     except ValueError as e:
@@ -474,7 +475,7 @@ def _seeds(text: str) -> tuple[int, ...]:
 
 def _is_campaign_file(path: str) -> bool:
     """A campaign file has a top-level `scenario:` key (a scenario never has one)."""
-    from ftcbed.config import ConfigError, load_yaml_file
+    from ftcbed.scenario.config import ConfigError, load_yaml_file
     try:
         data, _ = load_yaml_file(path)
     except ConfigError:                  # broken YAML: say what the file looks like
@@ -489,8 +490,8 @@ def _is_campaign_file(path: str) -> bool:
 
 def _campaign_from_args(args):
     """The Campaign of `ftcbed campaign` (a campaign file, or a scenario and flags)."""
-    from ftcbed.config import ConfigError
-    from ftcbed.sweep import Sample, check_flag_combination, expand, load_campaign, parse_axis_flag
+    from ftcbed.scenario.config import ConfigError
+    from ftcbed.campaign.sweep import Sample, check_flag_combination, expand, load_campaign, parse_axis_flag
     seeds = _seeds(args.seeds) if args.seeds is not None else None
     plants = tuple(s.strip() for s in args.plants.split(",")) if args.plants else None
     ctrls = tuple(s.strip() for s in args.controllers.split(",")) if args.controllers else None
@@ -514,7 +515,7 @@ def _campaign_from_args(args):
         if _is_campaign_file(args.scenario):
             over = None
             if args.set:
-                from ftcbed.config import load_yaml_file
+                from ftcbed.scenario.config import load_yaml_file
                 data, _ = load_yaml_file(args.scenario)
                 over = tuple(data.get("set") or ()) + tuple(args.set)
             camp = load_campaign(args.scenario, seeds=seeds, plants=plants, controllers=ctrls,
@@ -542,8 +543,8 @@ def _campaign_from_args(args):
 
 def cmd_campaign(args) -> int:
     import signal
-    from ftcbed.campaign import format_campaign, run_campaign
-    from ftcbed.store import StoreBusy, code_version
+    from ftcbed.campaign.orchestrate import format_campaign, run_campaign
+    from ftcbed.campaign.store import StoreBusy, code_version
 
     camp = _campaign_from_args(args)
     if args.jobs is not None and args.jobs < 1:
@@ -558,7 +559,7 @@ def cmd_campaign(args) -> int:
     if not camp.specs:
         raise BadInput("campaign: no runs")
     # the first run's wind field and every controller are built before anything flies
-    from ftcbed.sweep import scenario_from_spec
+    from ftcbed.campaign.sweep import scenario_from_spec
     first = scenario_from_spec(camp.specs[0])
     jobs = args.jobs or os.cpu_count() or 1
     est = _check_cost(first, camp.source, args.force, runs=min(jobs, len(camp.specs)))
@@ -645,8 +646,8 @@ def cmd_validate(args) -> int:
 
 
 def cmd_list(args) -> int:
-    from ftcbed.config import ConfigError
-    from ftcbed.scenario import load_scenario
+    from ftcbed.scenario.config import ConfigError
+    from ftcbed.scenario.schema import load_scenario
     folder = Path(args.dir) if args.dir else _scenario_dir()
     if not folder.is_dir():
         raise BadInput(f"--dir {folder}: no such folder")
@@ -672,10 +673,10 @@ def cmd_list(args) -> int:
 def cmd_aircraft(args) -> int:
     """`ftcbed aircraft list` and `ftcbed aircraft identify NAME` (docs/aircraft.md)."""
     import math
-    from fdm.aircraft import AircraftError
-    from fdm.trim import TrimError
+    from ftcbed.fdm.jsbsim.aircraft import AircraftError
+    from ftcbed.fdm.jsbsim.trim import TrimError
     if args.aircraft_command == "list":
-        from fdm.aircraft import aircraft_list
+        from ftcbed.fdm.jsbsim.aircraft import aircraft_list
         rows = aircraft_list(check_trim=args.trim, airspeed_mps=args.airspeed_mps,
                              altitude_m=args.altitude_m)
         width = max(len(r["name"]) for r in rows)
@@ -697,7 +698,7 @@ def cmd_aircraft(args) -> int:
     # identify
     if not args.airspeed_mps > 0 or not args.altitude_m > -500:
         raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
-    from fdm.identify import COEFFICIENTS, identify
+    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify
     try:
         ident = identify(args.name, args.airspeed_mps, args.altitude_m,
                          math.radians(args.gamma_deg))
@@ -729,8 +730,8 @@ def cmd_aircraft(args) -> int:
 
 def _load_record(path):
     """(columns, meta) of a record file, its columns read from the file when asked for
-    (ftcbed.record.Record.open: a long record is never all in RAM)."""
-    from ftcbed.record import RecordError, load_record
+    (ftcbed.flight.record.Record.open: a long record is never all in RAM)."""
+    from ftcbed.flight.record import RecordError, load_record
     try:
         return load_record(path, lazy=True)
     except RecordError as e:
@@ -740,7 +741,7 @@ def _load_record(path):
 def cmd_plot(args) -> int:
     """PATH is a record.npz (run figures), a run folder (its record.npz), a compare folder
     (comparison.json: compare figures from the sub-folders' records, nothing is flown) or a
-    campaign folder (campaign.csv: ftcbed.campaign_plots.plot_campaign)."""
+    campaign folder (campaign.csv: ftcbed.campaign.figures.plot_campaign)."""
     path = Path(args.record)
     opts = _figure_options(args)
     if not path.exists():
@@ -759,10 +760,10 @@ def cmd_plot(args) -> int:
         kind = "run"
     if kind == "campaign":
         import importlib.util
-        if importlib.util.find_spec("ftcbed.campaign_plots") is None:
-            raise BadInput(f"{path}: campaign figures need ftcbed.campaign_plots")
+        if importlib.util.find_spec("ftcbed.campaign.figures") is None:
+            raise BadInput(f"{path}: campaign figures need ftcbed.campaign.figures")
         out = _check_out(Path(_path_flag(args.out, "--out") or path))
-        from ftcbed.campaign_plots import plot_campaign
+        from ftcbed.campaign.figures import plot_campaign
         try:
             files = plot_campaign(path, out, **opts)
         except ValueError as e:
@@ -770,9 +771,9 @@ def cmd_plot(args) -> int:
         print(f"wrote {len(files)} campaign figures in {out}/: " + ", ".join(p.name for p in files))
         return EXIT_OK
     if not _figures_available(True):
-        raise BadInput("plot: ftcbed.plots is not available")
+        raise BadInput("plot: ftcbed.outputs.figures is not available")
     if kind == "compare":
-        from ftcbed.plots import load_compare_folder, plot_compare
+        from ftcbed.outputs.figures import load_compare_folder, plot_compare
         try:
             runs = load_compare_folder(path)
         except ValueError as e:
@@ -784,7 +785,7 @@ def cmd_plot(args) -> int:
         return EXIT_OK
     arrays, meta = _load_record(path)
     out = _check_out(Path(_path_flag(args.out, "--out") or path.parent))
-    from ftcbed.plots import plot_run
+    from ftcbed.outputs.figures import plot_run
     files = plot_run(arrays, meta, out, **opts)
     print(f"wrote {len(files)} figures in {out}/: " + ", ".join(p.name for p in files))
     return EXIT_OK
@@ -796,7 +797,7 @@ def _telemetry_rate_sets(args) -> tuple[str, ...]:
     rate = getattr(args, "telemetry_rate", None)
     if rate is None:
         return sets
-    from ftcbed.telemetry import TelemetryConfig
+    from ftcbed.outputs.telemetry import TelemetryConfig
     try:
         TelemetryConfig(named_value_rate_hz=rate)
     except ValueError as e:
@@ -805,7 +806,7 @@ def _telemetry_rate_sets(args) -> tuple[str, ...]:
 
 
 def cmd_export(args) -> int:
-    from ftcbed.telemetry import TelemetryConfig, write_tlog
+    from ftcbed.outputs.telemetry import TelemetryConfig, write_tlog
     arrays, meta = _load_record(args.record)
     flags = {"rate_hz": "--rate-hz", "named_value_rate_hz": "--telemetry-rate"}
     overrides = {k: v for k, v in (("rate_hz", args.rate_hz),
@@ -832,7 +833,7 @@ def cmd_export(args) -> int:
     except ValueError as e:              # a record the writer cannot read (t_s, shapes)
         raise BadInput(f"{args.record}: {e}") from None
     except (OSError, MemoryError) as e:  # exit 3: the outputs could not be written
-        from ftcbed.outputs import OutputError
+        from ftcbed.outputs.write import OutputError
         why = getattr(e, "strerror", None) or str(e) or type(e).__name__
         raise OutputError(f"--tlog {out}: could not write it ({why}); "
                           "nothing was written") from None
@@ -1106,7 +1107,7 @@ def main(argv: list[str] | None = None) -> int:
             sub.error(f"unrecognized arguments: {' '.join(extra)}")
     except SystemExit as e:          # --help, --version (0) or a bad flag (2)
         return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
-    from ftcbed.simulate import Interrupted
+    from ftcbed.flight.simulate import Interrupted
     import signal
 
     def on_term(signum, frame):
@@ -1115,7 +1116,7 @@ def main(argv: list[str] | None = None) -> int:
     old_term = signal.signal(signal.SIGTERM, on_term) \
         if threading_main() else None
     try:
-        from fdm import jit
+        from ftcbed.fdm import jit
         try:
             jit.mode()
         except ValueError as e:
@@ -1131,8 +1132,8 @@ def main(argv: list[str] | None = None) -> int:
             pass
         return EXIT_OK
     except OSError as e:
-        from ftcbed.outputs import OutputError
-        from ftcbed.record import RecordWriteError
+        from ftcbed.outputs.write import OutputError
+        from ftcbed.flight.record import RecordWriteError
         if not isinstance(e, (OutputError, RecordWriteError)):
             raise
         print(f"ftcbed: error: {e}", file=sys.stderr)

@@ -18,7 +18,7 @@ no flight is flown again.
   the completed runs, with the survival rate in the labels.
 
 Rendering uses matplotlib's object API (Figure + Agg canvas), never pyplot; `style` is
-ftcbed's "screen" (default) or "paper" look (ftcbed.plots.make_look, as `ftcbed plot
+ftcbed's "screen" (default) or "paper" look (ftcbed.outputs.figures.make_look, as `ftcbed plot
 --style`), or a matplotlib style name or file, applied in a context (no rcParams leak).
 """
 from __future__ import annotations
@@ -92,7 +92,7 @@ def _cells(rows, *keys) -> dict[tuple, list[dict]]:
 def _save(fig, out_dir: Path, stem: str, formats, dpi) -> list[Path]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from ftcbed.plots import save_figure
+    from ftcbed.outputs.figures import save_figure
     FigureCanvasAgg(fig)
     return [save_figure(fig, out_dir / f"{stem}.{fmt}", fmt, dpi or DPI) for fmt in formats]
 
@@ -183,7 +183,7 @@ def _envelope(rows, doc, out_dir, formats, dpi, metric) -> list[Path]:
 def _versus(rows, doc, out_dir, formats, dpi, metric) -> list[Path]:
     from matplotlib.figure import Figure
 
-    from ftcbed.campaign import bootstrap_mean_interval, wilson_interval
+    from ftcbed.campaign.orchestrate import bootstrap_mean_interval, wilson_interval
     paths = []
     for key in _axes(rows, doc):
         xs = sorted({r[key] for r in rows})
@@ -278,8 +278,8 @@ def plot_campaign(folder, out_dir=None, formats=("png",), dpi=None, style=None,
     if metric not in rows[0] and not any(metric in r for r in rows):
         raise CampaignPlotError(f"metric {metric!r} is not a column of campaign.csv")
     if style is None or style in ("screen", "paper"):
-        # the run figures' looks (ftcbed.plots: sizes, fonts, dpi of 'screen' and 'paper')
-        from ftcbed.plots import make_look
+        # the run figures' looks (ftcbed.outputs.figures: sizes, fonts, dpi of 'screen' and 'paper')
+        from ftcbed.outputs.figures import make_look
         look = make_look(formats, dpi, style or "screen")
         formats, dpi = look.formats, look.dpi
         ctx = matplotlib.rc_context(look.rc)

@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fdm import jit
+from ftcbed.fdm import jit
 
 #: jsbsim versions whose wrapper layout and symbol were verified (pyproject pins 1.3.3)
 VERIFIED_JSBSIM = ("1.3.3",)

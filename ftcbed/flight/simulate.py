@@ -4,11 +4,11 @@
                       sim_rate_hz=1000, control_rate_hz=100, duration_s=40)
 
 `ftcbed run`, `compare` (wind replay included), `campaign`, the live MAVLink stream, the
-benchmarks and the baseline tuning all fly through this function; `ftcbed.assemble`
+benchmarks and the baseline tuning all fly through this function; `ftcbed.flight.assemble`
 builds its arguments from a scenario. Per control tick k (t = k / control_rate_hz,
 t = 0 included): reference -> [sensors: measured = sensors.measure(t, truth)] ->
 controller.update(t, measured (or the truth without sensors), reference) -> one record
-row (the columns declared in ftcbed.record.COLUMNS, plus MEASURED_COLUMNS of the sensed
+row (the columns declared in ftcbed.flight.record.COLUMNS, plus MEASURED_COLUMNS of the sensed
 signals; the envelope and the metrics read the truth) -> sinks -> envelope check; then
 steps_per_control plant steps, each with the fault state and the wind sample of its own
 start time (exact grid times (k m + j) / sim_rate_hz, the same for every plant rate); in a
@@ -32,8 +32,8 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from fdm.faults import FaultEvent, FaultSchedule
-from fdm.plant import NOMINAL, InitialCondition, Observation
+from ftcbed.fdm.faults import FaultEvent, FaultSchedule
+from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
 
 
 class ExitStatus(str, Enum):
@@ -100,7 +100,7 @@ class SimulationError(ValueError):
 
 @dataclass(frozen=True)
 class RunContext:
-    """What a record says about where its flight came from (filled by ftcbed.assemble):
+    """What a record says about where its flight came from (filled by ftcbed.flight.assemble):
     the scenario, notes, telemetry origin; simulate() adds what it knows itself."""
 
     scenario_name: str = ""
@@ -119,7 +119,7 @@ class RunContext:
 
 
 class _Tick:
-    """The values one record row is read from (see ftcbed.record.Column.get)."""
+    """The values one record row is read from (see ftcbed.flight.record.Column.get)."""
 
     __slots__ = ("t", "obs", "cmd", "diag", "ref", "wind", "fault", "seen")
 
@@ -141,7 +141,7 @@ class _Arrays:
 
 class _RowBuffer:
     """Record rows, written per tick into a block of BLOCK rows and handed to the column
-    sink (`_Arrays` in RAM, or an ftcbed.record.ColumnSpool on disk) a block at a time.
+    sink (`_Arrays` in RAM, or an ftcbed.flight.record.ColumnSpool on disk) a block at a time.
     A row is one `struct.pack_into` of its floats into the block, its arguments read from
     the tick by a function generated once from the column declarations (`source`:
     `k_obs.gamma_rad` for the path "obs.gamma_rad", `*k_obs.d_true` for a vector,
@@ -249,21 +249,21 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
              sinks: Iterable[Callable[[dict], None]] = (),
              progress: Callable[[float, float], None] | None = None,
              context: RunContext | None = None, sensors=None, spool_dir=None):
-    """Fly one flight and return its `ftcbed.record.Record`.
+    """Fly one flight and return its `ftcbed.flight.record.Record`.
 
-    plant: an fdm.plant.Plant built at sim_rate_hz; controller: a controller.base.Controller
-    whose period_s is 1/control_rate_hz; reference(t_s) -> controller.base.Reference (the
-    raw command); wind_field: an fdm.wind.WindField; faults: a FaultSchedule (or events);
+    plant: an ftcbed.fdm.plant.Plant built at sim_rate_hz; controller: a ftcbed.controller.base.Controller
+    whose period_s is 1/control_rate_hz; reference(t_s) -> ftcbed.controller.base.Reference (the
+    raw command); wind_field: an ftcbed.fdm.wind.WindField; faults: a FaultSchedule (or events);
     initial: where the flight starts; seed: the plant's reset seed (JSBSim's own turbulence).
     sinks: callables given each record row as a dict (live telemetry); progress(t_s,
     duration_s) about every simulated second. SimulationError if the parts do not fit.
-    sensors: an fdm.sensors.SensorSuite (None: the controller reads the plant's state).
-    spool_dir: record to disk (an ftcbed.record.ColumnSpool of anonymous files in that
+    sensors: an ftcbed.fdm.sensors.SensorSuite (None: the controller reads the plant's state).
+    spool_dir: record to disk (an ftcbed.flight.record.ColumnSpool of anonymous files in that
     folder; RAM: a block of rows) and return a Record on disk (None: arrays in RAM).
-    Rows and values are the same either way. ftcbed.record.RecordWriteError if the disk
+    Rows and values are the same either way. ftcbed.flight.record.RecordWriteError if the disk
     refuses them.
     """
-    from ftcbed.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record,
+    from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record,
                                RunMeta, measured_column, read_rows)
 
     ratio = sim_rate_hz / control_rate_hz
@@ -312,7 +312,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     advance_steps = getattr(plant, "advance_steps", None)
     n_changes = len(change_times)
     next_change_t = change_times[0] if n_changes else math.inf
-    # a reference that says how long its value holds (ftcbed.reference.ReferenceSignal) is
+    # a reference that says how long its value holds (ftcbed.scenario.reference.ReferenceSignal) is
     # evaluated again only when that time is reached: the same object in between
     ref_hold = getattr(reference, "constant_until", None)
     ref_until = -math.inf
@@ -463,7 +463,7 @@ def _controller_error(controller, t: float, e: Exception) -> str:
     at = f" ({frames[-1].filename}:{frames[-1].lineno})" if frames else ""
     what = f"{type(e).__name__}: {e}"
     if isinstance(e, AttributeError) and ("elevator_cmd_rad" in str(e) or "throttle_cmd" in str(e)):
-        what = f"update() must return an fdm.plant.Command, got something else ({e})"
+        what = f"update() must return an ftcbed.fdm.plant.Command, got something else ({e})"
     return f"controller {getattr(controller, 'name', '?')!r} at t = {t:g} s: {what}{at}"
 
 

@@ -625,7 +625,7 @@ def _event_group(pos, i: int):
     return pos * 4096 + 1 + i % 4094
 
 
-_MEAS_PREFIX = "meas_"   # ftcbed/record.py measured_column
+_MEAS_PREFIX = "meas_"   # ftcbed/flight/record.py measured_column
 
 
 class _Columns:
@@ -1018,7 +1018,7 @@ def _columns(record: Mapping[str, np.ndarray]) -> tuple[dict, np.ndarray]:
 def _record_batches(record, meta, encoder: _Encoder) -> Iterator[_Packets]:
     """Encode a whole record in chunks of ticks (bounded memory: a record on disk is read
     a chunk of rows at a time), then the exit."""
-    from ftcbed.record import read_rows
+    from ftcbed.flight.record import read_rows
     cols, t = _columns(record)
     meta = meta or {}
     n = t.size

@@ -1,7 +1,7 @@
 """Fault suites: seeded random fault schedules, in the spirit of NASA GUAM's failure sets.
 
 A suite is n cases; each case is one to a few fault events drawn from the kinds of
-`fdm.faults.FAULT_KINDS`: the kind (and its actuator) by weight, the onset uniform in
+`ftcbed.fdm.faults.FAULT_KINDS`: the kind (and its actuator) by weight, the onset uniform in
 `onset_s`, the magnitude uniform in the kind's range (direction kinds: a random sign),
 optionally a duration uniform in `duration_s` (none: to the end of the run). Events of
 a case that cannot hold together on one actuator (`check_conflicts`) are drawn again.
@@ -24,7 +24,7 @@ In a campaign file:
 and the campaign sweeps `faults` over the n cases (one axis, column `faults`), writing
 the cases to OUT/fault_suite/case-NNN.yaml.
 
-As a command: python -m ftcbed.fault_suite BASE.yaml --n 20 --seed 1 --onset 5,15 --out DIR
+As a command: python -m ftcbed.campaign.fault_suite BASE.yaml --n 20 --seed 1 --onset 5,15 --out DIR
 """
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ class KindDraw:
     duty: tuple[float, float] | None = None        # intermittent
 
     def __post_init__(self):
-        from fdm.faults import FAULT_KINDS
+        from ftcbed.fdm.faults import FAULT_KINDS
         info = FAULT_KINDS.get(self.kind)
         if info is None:
             raise ValueError(f"kind: unknown {self.kind!r} ({', '.join(FAULT_KINDS)})")
@@ -149,7 +149,7 @@ def generate(spec: SuiteSpec, run_duration_s: float) -> list[list[dict]]:
     """The suite's cases: n lists of fault-event dicts (scenario `faults:` entries)."""
     import numpy as np
 
-    from fdm.faults import FaultEvent, check_conflicts
+    from ftcbed.fdm.faults import FaultEvent, check_conflicts
     if spec.onset_s[1] >= run_duration_s:
         raise ValueError(f"onset_s: faults must start before the run ends "
                          f"(duration_s = {run_duration_s:g} s), got up to {spec.onset_s[1]:g} s")
@@ -179,9 +179,9 @@ def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ())
     """The base scenario (resolved) once per case, as plain data."""
     import copy
 
-    from ftcbed.config import load_yaml_file
-    from ftcbed.scenario import scenario_from_data
-    from ftcbed.sweep import resolved_scenario, scenario_data
+    from ftcbed.scenario.config import load_yaml_file
+    from ftcbed.scenario.schema import scenario_from_data
+    from ftcbed.campaign.sweep import resolved_scenario, scenario_data
     data, tree = load_yaml_file(base_path)
     base = resolved_scenario(data, tree, overrides)
     cases = generate(spec, base.duration_s)
@@ -190,11 +190,11 @@ def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ())
     for i, faults in enumerate(cases):
         d = copy.deepcopy(d0)
         d["name"] = f"{base.name}-suite{spec.seed}-{i:03d}"[:80]
-        d["description"] = (f"Fault suite case {i} of {spec.n} (ftcbed.fault_suite, seed "
+        d["description"] = (f"Fault suite case {i} of {spec.n} (ftcbed.campaign.fault_suite, seed "
                             f"{spec.seed}, onset {spec.onset_s[0]:g}-{spec.onset_s[1]:g} s) on "
                             f"{base.name}.")
         d["faults"] = faults
-        from ftcbed.config import _Tree
+        from ftcbed.scenario.config import _Tree
         scenario_from_data(copy.deepcopy(d), _Tree(f"suite case {i}"))   # valid as written
         out.append(d)
     return out
@@ -224,8 +224,8 @@ def main(argv=None) -> int:
     import argparse
     import sys
 
-    from ftcbed.config import ConfigError
-    ap = argparse.ArgumentParser(prog="python -m ftcbed.fault_suite",
+    from ftcbed.scenario.config import ConfigError
+    ap = argparse.ArgumentParser(prog="python -m ftcbed.campaign.fault_suite",
                                  description="Write a seeded random fault suite as scenario files.")
     ap.add_argument("base", help="base scenario YAML")
     ap.add_argument("--n", type=int, required=True, help="number of cases")
@@ -241,7 +241,7 @@ def main(argv=None) -> int:
         spec = SuiteSpec(a.n, (lo, hi), a.seed, (e0, e1))
         paths = write_suite(a.base, spec, a.out, tuple(a.set))
     except (ValueError, ConfigError) as e:
-        print(f"ftcbed.fault_suite: error: {e}", file=sys.stderr)
+        print(f"ftcbed.campaign.fault_suite: error: {e}", file=sys.stderr)
         return 2
     print(f"wrote {len(paths)} scenarios in {a.out}/ (case-000.yaml ... and suite.json)")
     return 0

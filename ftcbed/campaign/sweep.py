@@ -29,7 +29,7 @@ grid. Every point is then crossed with seeds x plants x controllers.
 
 `expand(campaign)` returns the RunSpecs in a fixed order; each spec carries the fully
 resolved scenario (as plain data, defaults included), so a worker anywhere can rebuild
-it without the campaign's files, and its content hash (ftcbed/store.py) decides
+it without the campaign's files, and its content hash (ftcbed/campaign/store.py) decides
 whether it has flown already.
 """
 from __future__ import annotations
@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from ftcbed.config import ConfigError, _Tree, error_at, from_data, load_yaml_file
+from ftcbed.scenario.config import ConfigError, _Tree, error_at, from_data, load_yaml_file
 
 MAX_SEEDS = 100_000
 MAX_RUNS = 1_000_000
@@ -143,7 +143,7 @@ class Axis:
     loguniform: Bounds | None = None
 
     def __post_init__(self):
-        from ftcbed.config import _DOTTED
+        from ftcbed.scenario.config import _DOTTED
         if not _DOTTED.match(self.key):
             raise ValueError(f"key: {self.key!r} is not a dotted scenario key (the --set path, "
                              "e.g. faults.0.magnitude)")
@@ -212,7 +212,7 @@ class CampaignFile:
     sample: Sample | None = None
     timeout_s: float | None = None
     description: str = ""
-    fault_suite: Any = None              # ftcbed.fault_suite.SuiteSpec (see there)
+    fault_suite: Any = None              # ftcbed.campaign.fault_suite.SuiteSpec (see there)
 
     def __post_init__(self):
         if self.fault_suite is not None:
@@ -393,7 +393,7 @@ def yaml_value(v) -> str:
 
 def resolved_scenario(base_data, base_tree: _Tree, overrides: tuple[str, ...]):
     """A Scenario from parsed base data (copied) and --set overrides."""
-    from ftcbed.scenario import scenario_from_data
+    from ftcbed.scenario.schema import scenario_from_data
     tree = _Tree(base_tree.source)
     tree.lines = dict(base_tree.lines)
     tree.merged = dict(base_tree.merged)
@@ -402,9 +402,9 @@ def resolved_scenario(base_data, base_tree: _Tree, overrides: tuple[str, ...]):
 
 def run_scenario(scenario, plant: str, controller: str):
     """The scenario as flown by `plant` and `controller`: controller.name set the way
-    `ftcbed.assemble.scenario_for_controller` does (a plug-in's params dropped for another
+    `ftcbed.flight.assemble.scenario_for_controller` does (a plug-in's params dropped for another
     law), plant.name set; validated again (ValueError)."""
-    from ftcbed.assemble import scenario_for_controller
+    from ftcbed.flight.assemble import scenario_for_controller
     sc = scenario_for_controller(scenario, controller)
     if sc.plant.name != plant:
         sc = dataclasses.replace(sc, plant=dataclasses.replace(sc.plant, name=plant))
@@ -418,8 +418,8 @@ def scenario_data(scenario) -> dict:
 
 def scenario_from_spec(spec: RunSpec):
     """Rebuild the Scenario of a spec (in a worker)."""
-    from ftcbed.config import _Tree
-    from ftcbed.scenario import scenario_from_data
+    from ftcbed.scenario.config import _Tree
+    from ftcbed.scenario.schema import scenario_from_data
     return scenario_from_data(copy.deepcopy(spec.scenario), _Tree(f"<run {spec.index}>"))
 
 
@@ -503,7 +503,7 @@ def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), **flag_override
                           "(scenario: ..., axes: ...), see docs/campaigns.md")
     suite = None
     if isinstance(data.get("fault_suite"), dict):      # typed here: a nested schema
-        from ftcbed.fault_suite import SuiteSpec
+        from ftcbed.campaign.fault_suite import SuiteSpec
         suite = from_data(SuiteSpec, data["fault_suite"], tree, ("fault_suite",))
     cf = from_data(CampaignFile, data, tree)
     base = Path(cf.scenario)
@@ -526,7 +526,7 @@ def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), **flag_override
         w = tree.where(p + (("key",) if kind == "axes" else ()))
         return w, ".".join(map(str, p))
     if suite is not None:
-        from ftcbed.fault_suite import generate
+        from ftcbed.campaign.fault_suite import generate
         try:
             sc = resolved_scenario(*load_yaml_file(base), tuple(kw["overrides"]))
             cases = generate(suite, sc.duration_s)
@@ -550,7 +550,7 @@ def parse_axis_flag(text: str) -> Axis:
     'log(start,stop,num)', 'uniform(low,high)' or 'loguniform(low,high)'."""
     import re
 
-    from ftcbed.config import parse_yaml
+    from ftcbed.scenario.config import parse_yaml
     if "=" not in text:
         raise ConfigError("--axis", text, "expected KEY=VALUES, e.g. --axis faults.0.magnitude=lin(0.2,1.0,5)")
     key, _, spec = text.partition("=")

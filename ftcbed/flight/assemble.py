@@ -3,13 +3,13 @@
     flight = assemble(scenario)                        # the scenario's plant and controller
     flight = assemble(scenario, plant="ideal", controller="pid")
     flight = assemble(scenario, controller=my_controller_object)
-    record = flight.fly()                              # = ftcbed.simulate.simulate(...)
+    record = flight.fly()                              # = ftcbed.flight.simulate.simulate(...)
 
 Every caller (run, compare, campaign, live MAVLink, bench, tuning, the Python API) builds
 its flights here. Wind: the scenario's field is realised once per call unless one is given
 (`wind_field=`, e.g. compare's shared field or a replay of another run's wind). A plant
 without the `paper56_terms` capability flies the (56) wind as the physical wind it stands
-for (fdm.wind.paper56_as_physical); a plant with `native_turbulence` gets JSBSim's own
+for (ftcbed.fdm.wind.paper56_as_physical); a plant with `native_turbulence` gets JSBSim's own
 turbulence settings. What a plant cannot model of the scenario is said in `notes`.
 """
 from __future__ import annotations
@@ -18,9 +18,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from fdm.faults import FaultSchedule
-from fdm.plant import InitialCondition
-from ftcbed.simulate import Envelope, RunContext, simulate
+from ftcbed.fdm.faults import FaultSchedule
+from ftcbed.fdm.plant import InitialCondition
+from ftcbed.flight.simulate import Envelope, RunContext, simulate
 
 
 @dataclass
@@ -36,15 +36,15 @@ class Flight:
     initial: InitialCondition
     envelope: Envelope
     context: RunContext
-    sensors: Any = None      # fdm.sensors.SensorSuite, None: the controller reads the truth
+    sensors: Any = None      # ftcbed.fdm.sensors.SensorSuite, None: the controller reads the truth
 
     @property
     def notes(self) -> tuple[str, ...]:
         return self.context.notes
 
     def fly(self, sinks=(), progress=None, spool_dir=None):
-        """Fly it: the `ftcbed.record.Record` of the flight (spool_dir: recorded to disk
-        there, ftcbed.simulate.simulate)."""
+        """Fly it: the `ftcbed.flight.record.Record` of the flight (spool_dir: recorded to disk
+        there, ftcbed.flight.simulate.simulate)."""
         sc = self.scenario
         rec = simulate(self.plant, self.controller, self.reference, self.wind_field,
                        self.faults, self.initial, sim_rate_hz=sc.sim_rate_hz,
@@ -59,8 +59,8 @@ class Flight:
 def scenario_wind_field(scenario):
     """The scenario's wind field, realised once. ValueError 'wind...: ...' if it cannot be
     built."""
-    from fdm.aircraft import wingspan_m
-    from fdm.wind import build_wind_field
+    from ftcbed.fdm.jsbsim.aircraft import wingspan_m
+    from ftcbed.fdm.wind import build_wind_field
     ic = scenario.initial.initial_condition()
     span = wingspan_m(scenario.plant.aircraft)
     try:
@@ -91,10 +91,10 @@ def scenario_for_controller(scenario, name: str | None):
 def scenario_airframe(scenario):
     """The airframe numbers of the scenario's aircraft for the paper's model: the declared
     ones of a native aircraft (the Aerosonde), else identified from JSBSim at the scenario's
-    initial condition (fdm.identify); the scenario's actuator settings included.
+    initial condition (ftcbed.fdm.jsbsim.identify); the scenario's actuator settings included.
     AircraftError (ValueError) / TrimError (RuntimeError) when that cannot be done."""
     import math
-    from fdm.identify import model_airframe
+    from ftcbed.fdm.jsbsim.identify import model_airframe
     ic = scenario.initial
     return model_airframe(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
                           math.radians(ic.gamma_deg), scenario.plant.actuators.to_fdm(),
@@ -106,7 +106,7 @@ def aircraft_meta(scenario, plant) -> dict:
     sha256 of its files, wrapped or native) and the model parameters of the paper's model
     (declared for a native aircraft, identified at the trim point otherwise)."""
     import math
-    from fdm.aircraft import AircraftError, resolve_aircraft
+    from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
     try:
         ac = resolve_aircraft(scenario.plant.aircraft)
     except AircraftError:
@@ -119,7 +119,7 @@ def aircraft_meta(scenario, plant) -> dict:
         out["model_params"] = {f.name: getattr(af, f.name) for f in dataclasses.fields(af)
                                if f.name != "coefficients"}
     if ac.wrapped:
-        from fdm.identify import identify
+        from ftcbed.fdm.jsbsim.identify import identify
         ic = scenario.initial
         out["identification"] = identify(
             scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m, math.radians(ic.gamma_deg),
@@ -129,10 +129,10 @@ def aircraft_meta(scenario, plant) -> dict:
 
 
 def controller_setup(scenario, model=None):
-    """The controller.base.ControllerSetup of a scenario (its control period, the paper's
+    """The ftcbed.controller.base.ControllerSetup of a scenario (its control period, the paper's
     model of its aircraft, surface travel and actuator, prefilter, airspeed hold)."""
-    from controller.base import ControllerSetup
-    from controller.model import ModelParams
+    from ftcbed.controller.base import ControllerSetup
+    from ftcbed.controller.model import ModelParams
     af = scenario_airframe(scenario)
     ref = scenario.reference
     return ControllerSetup(
@@ -164,13 +164,13 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
     turb = scenario.wind.turbulence
     if "six_dof" in capabilities and turb is not None and turb.source == "dryden" \
             and turb.pitch_rate_gust:
-        from fdm.aircraft import is_native, locate
+        from ftcbed.fdm.jsbsim.aircraft import is_native, locate
         origin, _, xml = locate(scenario.plant.aircraft)
         if not (origin == "project" and is_native(xml)):
             notes.append("wind.turbulence.pitch_rate_gust: a wrapped aircraft's aerodynamics "
                          "read JSBSim's velocities/*-aero-rad_sec, which the rotational gust "
                          f"does not reach: the {plant_name} plant flies without it")
-    from fdm.wind import components_of
+    from ftcbed.fdm.wind import components_of
     for comp in components_of(scenario.wind):
         missing = comp.needs - capabilities
         if not missing or comp.fallback:
@@ -188,13 +188,13 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     plant: None (the scenario's plant.name), a registry name, or a Plant object.
     controller: None (the scenario's controller), a registry / 'module:Class' name, or a
     Controller object (its `name` goes into the outputs).
-    wind_field: an fdm.wind.WindField to fly instead of the scenario's own realisation.
+    wind_field: an ftcbed.fdm.wind.WindField to fly instead of the scenario's own realisation.
     Raises PlantError (a plant that cannot be built or trimmed), RegistryError (a plug-in
     that does not resolve), ValueError (a wind field that cannot be built).
     """
-    from fdm.wind import ReplayWind, paper56_as_physical
+    from ftcbed.fdm.wind import ReplayWind, paper56_as_physical
     from ftcbed.plants import PlantSetup, build_plant, capabilities_of
-    from ftcbed.reference import ReferenceSignal
+    from ftcbed.scenario.reference import ReferenceSignal
     from ftcbed.controllers import build_controller
 
     if isinstance(controller, str):
@@ -214,7 +214,7 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     else:
         plant_obj = plant
     caps = capabilities_of(plant_obj, plant_name)
-    from fdm.wind import WIND_COMPONENTS
+    from ftcbed.fdm.wind import WIND_COMPONENTS
     p56 = WIND_COMPONENTS["paper56"]
     if p56.present(scenario.wind) and not p56.needs <= caps and not isinstance(field, ReplayWind):
         # a plant with real aerodynamics gets the wind (56) stands for, physically
@@ -251,7 +251,7 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         aircraft=scenario.plant.aircraft)
     sensors = None
     if scenario.sensors is not None:
-        from fdm.sensors import SensorSuite
+        from ftcbed.fdm.sensors import SensorSuite
         sensors = SensorSuite(scenario.sensors, scenario.seed, 1.0 / scenario.control_rate_hz)
     return Flight(scenario=scenario, plant=plant_obj, controller=ctrl,
                   reference=ReferenceSignal(ref, v_cmd), wind_field=field,

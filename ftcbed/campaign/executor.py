@@ -8,7 +8,7 @@ completion order (not submission order). Outcome.status:
 - "ok": fn returned (Outcome.value is its return value);
 - "error": fn raised (Outcome.error: 'Type: message (file:line)');
 - "timeout": the task ran past timeout_s (+ grace) and was killed (local) — under Dask
-  the flight checks its own deadline (ftcbed.store.fly_one) and returns a timeout;
+  the flight checks its own deadline (ftcbed.campaign.store.fly_one) and returns a timeout;
 - "worker_died": the process running it died (signal, os._exit, out of memory).
 A failed task never stops the others.
 

@@ -1,7 +1,7 @@
-"""The JSBSim plant: the Aerosonde of aircraft/ flown by JSBSim 1.3, behind `fdm.plant.Plant`.
+"""The JSBSim plant: the Aerosonde of aircraft/ flown by JSBSim 1.3, behind `ftcbed.fdm.plant.Plant`.
 
 Conventions (see docs/aircraft.md for the full story):
-- SI across the boundary; the ft/slug/lbf conversions live here (and in fdm/airframe.py).
+- SI across the boundary; the ft/slug/lbf conversions live here (and in fdm/jsbsim/airframe.py).
 - One JSBSim `run()` per `step()`; dt = 1/sim_rate_hz is set before `load_model`.
 - Every property is resolved ONCE into a property node right after the model is loaded; a name
   JSBSim does not know raises PlantError naming it (JSBSim itself would silently create it).
@@ -29,11 +29,11 @@ import math
 import jsbsim
 import numpy as np
 
-from fdm.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
+from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
-from fdm.airframe import FT_M, G0_MPS2, Airframe, new_fdm
-from fdm.airframe import c_stdout_silenced as _c_stdout_silenced
-from fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
+from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
+from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
+from ftcbed.fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
                        PlantError, WindSample, new_observation)
 
 # WGS84, for north/east distances from the start (local tangent plane at the start point).
@@ -157,7 +157,7 @@ PROPERTIES: dict[str, str] = {
 
 
 # A wrapped (foreign) aircraft: ftcbed_wrap's servos and the aircraft's own command inputs
-# (fdm/aircraft.py) instead of the Aerosonde's ftcbed_fcs names.
+# (fdm/jsbsim/aircraft.py) instead of the Aerosonde's ftcbed_fcs names.
 WRAPPED_PROPERTIES: dict[str, str] = {
     "f_el_stuck": "ftcbed/elevator-servo/malfunction/fail_stuck",
     "f_el_hardover": "ftcbed/elevator-servo/malfunction/fail_hardover",
@@ -226,7 +226,7 @@ class JSBSimPlant:
         try:
             self.ac = resolve_aircraft(aircraft)
             if self.ac.native:
-                from fdm.identify import model_airframe
+                from ftcbed.fdm.jsbsim.identify import model_airframe
                 self.af: Airframe | None = model_airframe(aircraft, 25.0, 1000.0,
                                                           actuators=actuators)
             else:
@@ -234,7 +234,7 @@ class JSBSimPlant:
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
         # the observation's arithmetic, compiled (imports Numba: only when a plant is built),
-        # called through fdm.jit.entry_point (no dispatch on each call); see `_observe`
+        # called through ftcbed.fdm.jit.entry_point (no dispatch on each call); see `_observe`
         self._observers: dict = {}
         self._build()          # validates every property name now
         self._fresh = True     # the exec has not been used yet
@@ -288,8 +288,8 @@ class JSBSimPlant:
         self._obs_get = tuple(self._get[k] for k in _OBSERVED)
         self._read_raw = _raw_reader(self._obs_get)
         # compiled kernels read the observed nodes themselves where that checks out
-        # (fdm/jsbsim_direct.py; None: through the bindings' getters, the same values)
-        from fdm.jsbsim_direct import direct_reads
+        # (fdm/jsbsim/direct.py; None: through the bindings' getters, the same values)
+        from ftcbed.fdm.jsbsim.direct import direct_reads
         observed = [nodes[k] for k in _OBSERVED]
         self._observed_nodes = observed
         self._reads = direct_reads(observed, lambda path: pm.get_node(path, False))
@@ -321,11 +321,11 @@ class JSBSimPlant:
         return self._start(ic)
 
     def _trim_wrapped(self, ic: InitialCondition, seed: int) -> None:
-        """Trim a wrapped aircraft (JSBSim's trim, then fdm.trim's solver), identify its
+        """Trim a wrapped aircraft (JSBSim's trim, then ftcbed.fdm.jsbsim.trim's solver), identify its
         model at that point (self.af, lateral hold gains), and start from the trim or the
         paper's x(0) = 0."""
-        from fdm.identify import identify
-        from fdm.trim import TrimError, evaluate, release, trim_aircraft
+        from ftcbed.fdm.jsbsim.identify import identify
+        from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, trim_aircraft
         s = self._set
         s["turb_type"](0.0)
         s["seed_sim"](float(int(seed) % 2147483647))
@@ -436,7 +436,7 @@ class JSBSimPlant:
         """Switch the lateral hold on. Its first command (acting over the first step) must be
         the law at the start state: the Aerosonde's was computed in the trim's last run() at
         that state; a wrapped aircraft's gains were only placed after the trim, so it is
-        evaluated once more there, as fdm.trim.evaluate does (trim mode, integration
+        evaluated once more there, as ftcbed.fdm.jsbsim.trim.evaluate does (trim mode, integration
         suspended: nothing moves), from a zero bank integral."""
         s = self._set
         s["hold_on"](1.0)
@@ -475,7 +475,7 @@ class JSBSimPlant:
         self._wind_prev = self._wind_ned_fps()
         if self._reads is not None:
             # the direct reads checked again on the trimmed state's values (else: getters)
-            from fdm.jsbsim_direct import agrees
+            from ftcbed.fdm.jsbsim.direct import agrees
             if not agrees(self._reads, self._observed_nodes):
                 self._reads = None
         self._observe_fn = self._observer(self._reads is not None)
@@ -577,18 +577,18 @@ class JSBSimPlant:
     @property
     def reads(self) -> str:
         """How the observed properties are read: "direct" (the compiled kernel calls
-        JSBSim's getter itself, fdm/jsbsim_direct.py) or "bindings" (Python getters)."""
+        JSBSim's getter itself, fdm/jsbsim/direct.py) or "bindings" (Python getters)."""
         return "bindings" if self._reads is None else "direct"
 
     def _observer(self, direct: bool):
         """The compiled entry point of the observation kernel for one way of reading
-        (fdm.jit.entry_point, made on first use): the nodes' addresses and a buffer, or the
+        (ftcbed.fdm.jit.entry_point, made on first use): the nodes' addresses and a buffer, or the
         44 raw floats; then the wind before (3), site (7), model (11), u0 and the step count
         as floats (`_start` makes site and model floats)."""
         fn = self._observers.get(direct)
         if fn is None:
-            from fdm.jit import entry_point
-            from fdm import jsbsim_kernel as jk
+            from ftcbed.fdm.jit import entry_point
+            from ftcbed.fdm.jsbsim import observation as jk
             tail = ("UniTuple(float64, 3), UniTuple(float64, 7), UniTuple(float64, 11), "
                     "float64, float64)")
             fn = (entry_point(jk.observe_nodes, "(uintp, Array(uintp, 1, 'C'), float64[::1], "
@@ -603,7 +603,7 @@ class JSBSimPlant:
         d_i = x_i' - f_i - g_i x_{i+1} with the paper's f_i, g_i from the Airframe numbers,
         JSBSim's density rho, true airspeed V, thrust T and standard g0, and u0 the applied
         elevator COMMAND (before the fault and the actuator). The arithmetic (gamma', alpha',
-        d_true, distances) is the kernel fdm.jsbsim_kernel.observe, on the _OBSERVED values
+        d_true, distances) is the kernel ftcbed.fdm.jsbsim.observation.observe, on the _OBSERVED values
         read by the kernel itself (`reads` "direct") or by the bindings' getters.
         """
         k = self._k

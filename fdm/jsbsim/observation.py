@@ -1,8 +1,8 @@
-"""The JSBSim plant's observation arithmetic as one kernel (fdm.jit.kernel).
+"""The JSBSim plant's observation arithmetic as one kernel (ftcbed.fdm.jit.kernel).
 
-`JSBSimPlant._observe` reads its properties (the order of `fdm.jsbsim_plant._OBSERVED`) into
+`JSBSimPlant._observe` reads its properties (the order of `ftcbed.fdm.jsbsim.plant._OBSERVED`) into
 one tuple and calls `observation_fields` once: the unit conversions, the body -> NED rotation,
-gamma', alpha', the paper's d_true (`fdm.paper_model.terms` / `disturbances`, the formulas
+gamma', alpha', the paper's d_true (`ftcbed.fdm.paper_model.terms` / `disturbances`, the formulas
 written once) and the north/east distances, compiled with Numba (plain Python with
 FTCBED_JIT=0; the two agree bit for bit, tests/test_jsbsim_kernel.py).
 
@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import math
 
-from fdm import paper_model
-from fdm.airframe import FT_M, LBF_N, SLUGFT3_KGM3
-from fdm.jit import kernel
-from fdm.jsbsim_direct import read_nodes
+from ftcbed.fdm import paper_model
+from ftcbed.fdm.jsbsim.airframe import FT_M, LBF_N, SLUGFT3_KGM3
+from ftcbed.fdm.jit import kernel
+from ftcbed.fdm.jsbsim.direct import read_nodes
 
 _terms = kernel(paper_model.terms)
 _disturbances = kernel(paper_model.disturbances)
@@ -25,7 +25,7 @@ _disturbances = kernel(paper_model.disturbances)
 def observation_fields(raw, wind_prev_fps, site, model, u0_rad, k):
     """The fields of the Observation after a run(), from JSBSim's raw property values.
 
-    raw: the 44 values of fdm.jsbsim_plant._OBSERVED, in that order (JSBSim units: ft, fps,
+    raw: the 44 values of ftcbed.fdm.jsbsim.plant._OBSERVED, in that order (JSBSim units: ft, fps,
       slug, lbf, rad, deg). wind_prev_fps: JSBSim's total wind (N, E, D) before the step, ft/s.
     site: (dt_s, 1/dt_s, lat0_rad, lon0_rad, meridian radius m, prime-vertical radius m,
       cos(lat0)) of the start point. model: the `paper_model.terms` airframe numbers after
@@ -124,7 +124,7 @@ if read_nodes is not None:
     @kernel
     def observe_nodes(getter, nodes, buf, wind_prev_fps, site, model, u0_rad, k):
         """`observe` of the 44 property nodes read here, into buf (float64[44]), by
-        fdm.jsbsim_direct.read_nodes (compiled kernels only)."""
+        ftcbed.fdm.jsbsim.direct.read_nodes (compiled kernels only)."""
         read_nodes(getter, nodes, buf)
         return observe(buf, wind_prev_fps, site, model, u0_rad, k)
 else:

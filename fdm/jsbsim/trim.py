@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fdm.airframe import c_stdout_silenced as _c_stdout_silenced
+from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 
 FT_M = 0.3048
 ACCEL_TOL_MPS2 = 1e-3     # |udot|, |wdot| at the trim: 1 mm/s of drift per second

@@ -575,7 +575,7 @@ MEASURED_STYLE = {"ls": ":", "lw": 0.9, "alpha": 0.95}   # a measurement over it
 
 def _measured(a: dict, key: str, scale=None):
     """The record's measurement of `key` (column meas_<key>, records of runs with
-    `sensors:`, ftcbed/record.py), scaled like the truth; None without one."""
+    `sensors:`, ftcbed/flight/record.py), scaled like the truth; None without one."""
     y = _get(a, f"meas_{key}")
     return None if y is None or scale is None else scale(y)
 
@@ -1725,7 +1725,7 @@ def load_compare_folder(folder: Path) -> list[tuple[str, dict, dict]]:
     sub-folders) and each sub-folder's record.npz: [(label, arrays, meta), ...].
     ValueError (one line) when the folder is not a complete comparison."""
     import json
-    from ftcbed.record import RecordError, load_record
+    from ftcbed.flight.record import RecordError, load_record
     folder = Path(folder)
     path = folder / "comparison.json"
     try:

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from controller.base import Reference
+from ftcbed.controller.base import Reference
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,7 +122,7 @@ class ReferenceProfile:
 
 class ReferenceSignal:
     """The raw reference of a flight at a control tick: reference(t_s) ->
-    controller.base.Reference(gamma command of `profile`, airspeed_cmd_mps)."""
+    ftcbed.controller.base.Reference(gamma command of `profile`, airspeed_cmd_mps)."""
 
     __slots__ = ("profile", "airspeed_cmd_mps")
 

@@ -17,15 +17,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from fdm.faults import FaultEvent, check_conflicts
-from fdm.plant import InitialCondition
-from fdm.sensors import SensorsConfig
-from fdm.wind import WindConfig
+from ftcbed.fdm.faults import FaultEvent, check_conflicts
+from ftcbed.fdm.plant import InitialCondition
+from ftcbed.fdm.sensors import SensorsConfig
+from ftcbed.fdm.wind import WindConfig
 from ftcbed.controllers import ControllerSpec
-from ftcbed.config import ConfigError, _Tree, apply_override, from_data, load_yaml_file
-from ftcbed.metrics import MetricsSpec
-from ftcbed.reference import ReferenceProfile
-from ftcbed.telemetry import TelemetryConfig
+from ftcbed.scenario.config import ConfigError, _Tree, apply_override, from_data, load_yaml_file
+from ftcbed.flight.metrics import MetricsSpec
+from ftcbed.scenario.reference import ReferenceProfile
+from ftcbed.outputs.telemetry import TelemetryConfig
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,8 +118,8 @@ class ActuatorsSpec:
     throttle: ThrottleServoSpec = field(default_factory=ThrottleServoSpec)
 
     def to_fdm(self):
-        """fdm.aircraft.Actuators in SI."""
-        from fdm.aircraft import Actuators
+        """ftcbed.fdm.jsbsim.aircraft.Actuators in SI."""
+        from ftcbed.fdm.jsbsim.aircraft import Actuators
         e, t = self.elevator, self.throttle
         rad = (lambda v: None if v is None else math.radians(v))
         return Actuators(elevator_tau_s=e.tau_s, elevator_rate_max_rad_s=rad(e.rate_limit_deg_s),
@@ -145,7 +145,7 @@ class PlantSpec:
         if not PLANTS.is_known_form(self.name):
             raise ValueError(f"name: unknown plant {self.name!r} (built-in: "
                              f"{', '.join(PLANT_NAMES)}; or a plug-in 'module:Class')")
-        from fdm.aircraft import AircraftError, locate
+        from ftcbed.fdm.jsbsim.aircraft import AircraftError, locate
         try:
             locate(self.aircraft)
         except AircraftError as e:
@@ -169,7 +169,7 @@ class EnvelopeSpec:
     airspeed_min_mps; overspeed above airspeed_max_mps; diverged at |gamma| >
     gamma_max_deg, |q| > pitch_rate_max_deg_s or any non-finite state/command.
     alpha_stall_deg, airspeed_min_mps, airspeed_max_mps left out (None) come from the aircraft
-    (fdm.aircraft.aircraft_ranges: the Aerosonde's 25 deg, 10 and 50 m/s are in its XML)."""
+    (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges: the Aerosonde's 25 deg, 10 and 50 m/s are in its XML)."""
 
     ground_altitude_m: float = 0.0
     alpha_stall_deg: float | None = None
@@ -199,7 +199,7 @@ class EnvelopeSpec:
         """These limits with the ones left out taken from the aircraft."""
         if None not in (self.alpha_stall_deg, self.airspeed_min_mps, self.airspeed_max_mps):
             return self
-        from fdm.aircraft import aircraft_ranges
+        from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges
         r = aircraft_ranges(aircraft)
         return dataclasses.replace(
             self,
@@ -212,7 +212,7 @@ class EnvelopeSpec:
 
     def to_envelope(self):
         """The runner's `Envelope` (SI) for these limits (resolved: see Scenario)."""
-        from ftcbed.simulate import Envelope
+        from ftcbed.flight.simulate import Envelope
         return Envelope(ground_altitude_m=self.ground_altitude_m,
                         alpha_stall_rad=math.radians(self.alpha_stall_deg),
                         airspeed_min_mps=self.airspeed_min_mps,
@@ -246,7 +246,7 @@ class Scenario:
     def __post_init__(self):
         # the fields with defaults first, then the two required ones (name, duration_s):
         # a rejected field with a default is set back to it and the checks go on (all
-        # errors at once, ftcbed.config), a rejected required field ends them
+        # errors at once, ftcbed.scenario.config), a rejected required field ends them
         if self.seed < 0 or self.seed >= 2 ** 32:
             raise ValueError(f"seed: must be in [0, 2^32), got {self.seed}")
         if not 50.0 <= self.sim_rate_hz <= 20000.0:
@@ -298,7 +298,7 @@ class Scenario:
             if g.start_s >= dur:
                 raise ValueError(f"wind.gusts.{i}.start_s: the gust starts at {g.start_s:g} s, "
                                  f"not before the run ends (duration_s = {dur:g} s)")
-        from fdm.aircraft import AircraftError
+        from ftcbed.fdm.jsbsim.aircraft import AircraftError
         try:
             env = self.envelope.resolved(self.plant.aircraft)
         except (AircraftError, RuntimeError) as e:
@@ -314,7 +314,7 @@ class Scenario:
                 raise ValueError(f"{path}: {tau:g} s is shorter than two plant steps "
                                  f"(sim_rate_hz = {self.sim_rate_hz:g}): use 0 for no lag")
         if act.throttle != ThrottleServoSpec():
-            from fdm.aircraft import is_native, locate
+            from ftcbed.fdm.jsbsim.aircraft import is_native, locate
             origin, _, xml = locate(self.plant.aircraft)
             if origin == "project" and is_native(xml):
                 raise ValueError(f"plant.actuators.throttle: the {xml.stem}'s own ftcbed_fcs has "
@@ -386,7 +386,7 @@ def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
 def scenario_from_text(text: str, source: str = "<text>", overrides: tuple[str, ...] = (),
                        seed: int | None = None) -> Scenario:
     """Like load_scenario, from YAML text (errors name `source`)."""
-    from ftcbed.config import parse_yaml
+    from ftcbed.scenario.config import parse_yaml
     data, tree = parse_yaml(text, source)
     return scenario_from_data(data, tree, overrides, seed)
 
@@ -486,8 +486,8 @@ def _bytes(n: int) -> str:
 
 def run_estimate(scenario: Scenario) -> RunEstimate:
     """The RunEstimate of `scenario`; the record's columns are those declared in
-    ftcbed.record.COLUMNS (each its width), as ftcbed.simulate allocates them."""
-    from ftcbed.record import COLUMNS
+    ftcbed.flight.record.COLUMNS (each its width), as ftcbed.flight.simulate allocates them."""
+    from ftcbed.flight.record import COLUMNS
     ticks = int(round(scenario.duration_s * scenario.control_rate_hz))
     return RunEstimate(rows=ticks + 1, columns=sum(c.width for c in COLUMNS),
                        plant_steps=ticks * scenario.steps_per_control)

@@ -1,0 +1,1 @@
+"""Package data: the JSBSim aircraft, engine and system files ftcbed flies (no code)."""

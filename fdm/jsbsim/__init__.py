@@ -1,0 +1,1 @@
+"""The JSBSim plant: the wrapper, aircraft wrapping, trim, identification."""

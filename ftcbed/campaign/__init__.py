@@ -1,0 +1,1 @@
+"""Many flights: campaign files, fault suites, the run store, executors, tables, figures."""

@@ -1,0 +1,1 @@
+"""One flight: the builder, the loop, the record, the metrics, the comparison."""

@@ -1,0 +1,1 @@
+"""What a run writes: the output folder, figures, telemetry, the summary line."""

@@ -1,0 +1,1 @@
+"""Scenarios: the strict YAML reader, the schema and the reference."""

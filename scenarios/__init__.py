@@ -1,0 +1,1 @@
+"""Package data: the scenario YAML files shipped with ftcbed (`ftcbed list`)."""
