@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import ftcbed
-from ftcbed.api import _as_scenario
+from ftcbed.flight.fly import scenario_of
 from ftcbed.flight.assemble import assemble
 from ftcbed.cli.main import main
 from ftcbed.flight.metrics import compute_metrics
@@ -84,7 +84,7 @@ def _interrupt_at(t_stop: float):
 
 
 def test_an_interrupted_flight_on_disk_is_the_in_ram_one(tmp_path):
-    sc = _as_scenario(CALM, SEVERAL_BLOCKS, None)
+    sc = scenario_of(CALM, SEVERAL_BLOCKS, None)
     ram = assemble(sc, "ideal").fly(progress=_interrupt_at(12.0))
     disk = assemble(sc, "ideal").fly(progress=_interrupt_at(12.0), spool_dir=tmp_path)
     assert disk.on_disk and disk.meta.partial and disk.meta.exit_status == "interrupted"
@@ -98,7 +98,7 @@ def test_an_interrupted_flight_on_disk_is_the_in_ram_one(tmp_path):
 def test_an_interrupt_inside_a_block_write_keeps_every_column_whole(tmp_path, monkeypatch):
     """Ctrl-C after some columns of a block were written and before the others: the
     record holds whole rows, the first rows of the uninterrupted flight."""
-    sc = _as_scenario(CALM, SEVERAL_BLOCKS, None)
+    sc = scenario_of(CALM, SEVERAL_BLOCKS, None)
     full = assemble(sc, "ideal").fly()
     write = ColumnSpool.write
     state = {"calls": 0}
@@ -120,12 +120,12 @@ def test_an_interrupt_inside_a_block_write_keeps_every_column_whole(tmp_path, mo
 _PEAKS = """
 import json, sys, tempfile, tracemalloc
 import ftcbed.flight.record as record_mod
-from ftcbed.api import _as_scenario
+from ftcbed.flight.fly import scenario_of
 from ftcbed.flight.assemble import assemble
 record_mod.CHUNK_ROWS = 512
 
 def peak(duration_s, spool_dir):
-    sc = _as_scenario(sys.argv[1], {"duration_s": duration_s}, None)
+    sc = scenario_of(sys.argv[1], {"duration_s": duration_s}, None)
     flight = assemble(sc, "ideal")
     tracemalloc.start()
     rec = flight.fly(spool_dir=spool_dir)

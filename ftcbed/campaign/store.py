@@ -215,8 +215,7 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
     built or trimmed is the outcome plant_error; a run past timeout_s raises
     RunTimeout; anything else raises."""
     from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.assemble import assemble
-    from ftcbed.outputs.write import write_run_outputs
+    from ftcbed.flight.fly import fly
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -227,14 +226,13 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
         if timeout_s is not None and time.perf_counter() - t0 > timeout_s:
             raise RunTimeout(f"exceeded the per-run timeout of {timeout_s:g} s (wall) at "
                              f"t = {t_s:.1f} s of {duration_s:g} s")
-    try:
-        flight = assemble(sc, spec.plant)
-        res = flight.fly(progress=check, spool_dir=folder.parent)   # recorded to disk
+    try:   # recorded to disk beside the folder, then written into it
+        res = fly(sc, plant=spec.plant, progress=check, spool_dir=folder.parent,
+                  out=folder, figures=sc.outputs.figures)
     except PlantError as e:
         return {"status": "plant_error", "exit_time_s": None, "error": str(e), "metrics": {},
                 "wall_time_s": time.perf_counter() - t0}
-    written = write_run_outputs(folder, flight.scenario, res, figures=sc.outputs.figures)
-    m = written["metrics"]
+    m = res.outputs["metrics"]
     return {"status": m["exit_status"], "exit_time_s": m["exit_time_s"], "error": None,
             "metrics": flat_metrics(m), "wall_time_s": time.perf_counter() - t0}
 

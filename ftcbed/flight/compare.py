@@ -98,7 +98,7 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
             wind_field=None) -> list[CompareRun]:
     """Fly every (plant, controller) pair in the same wind (module docstring). progress:
     callable(label) -> per-run progress callback (or None)."""
-    from ftcbed.flight.assemble import assemble
+    from ftcbed.flight.fly import fly
     from ftcbed.plants import PLANTS
 
     wf = wind_field if wind_field is not None else scenario_wind_field(scenario)
@@ -125,10 +125,8 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
                     how = "shared field without JSBSim's native turbulence (no run to replay)"
             elif native:
                 how = "shared field + JSBSim native turbulence"
-            flight = assemble(sc, plant, wind_field=field_)
-            if envelope is not None:
-                flight.envelope = envelope
-            res = flight.fly(progress=progress(label) if progress is not None else None)
+            res = fly(sc, plant=plant, wind_field=field_, envelope=envelope,
+                      progress=progress(label) if progress is not None else None)
             if res.meta.partial:           # Ctrl-C / SIGTERM: keep what flew, fly no more
                 runs.append(CompareRun(label, plant, cname, sc, res, how))
                 return _in_asked_order(runs, plants, controllers)
@@ -362,14 +360,14 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
         if failed:
             raise RuntimeError("; ".join(failed))
         # the replays: ideal runs in the wind JSBSim realised
-        from ftcbed.flight.assemble import assemble
-        from ftcbed.outputs.write import write_run_outputs
+        from ftcbed.flight.fly import fly
         for cname, sc in later:
             js = by.get((cname, "jsbsim"))
             rep = replay_of(js.result, wf) if js is not None else None
-            res = assemble(sc, "ideal", wind_field=rep if rep is not None else wf).fly()
             label = run_label("ideal", cname)
-            written = write_run_outputs(out / label, sc, res, figures=False)
+            res = fly(sc, plant="ideal", wind_field=rep if rep is not None else wf,
+                      out=out / label)
+            written = res.outputs
             runs.append(CompareRun(label, "ideal", cname, sc, res,
                                    "replay of the JSBSim run's realised wind", written["metrics"],
                                    label, written["files"]))

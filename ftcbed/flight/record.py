@@ -434,6 +434,8 @@ class Record(Mapping):
     def __init__(self, arrays: Mapping[str, np.ndarray], meta: RunMeta | Mapping):
         self._a = arrays if isinstance(arrays, ColumnFiles) else dict(arrays)
         self.meta: RunMeta = meta if isinstance(meta, RunMeta) else RunMeta.from_dict(meta)
+        # {'metrics', 'files'} once `ftcbed.fly(..., out=)` wrote the run's outputs, else None
+        self.outputs: dict | None = None
 
     # mapping of columns
     def __getitem__(self, name: str) -> np.ndarray:

@@ -1,0 +1,304 @@
+"""What the commands of `ftcbed` share: exit codes, the user-error exception, the parser
+classes, the common flags and the checks made before anything is written (docs/cli.md)."""
+from __future__ import annotations
+
+import argparse
+import enum
+import os
+import sys
+import time
+from pathlib import Path
+
+
+class ExitCode(enum.IntEnum):
+    """The process exit status of a command (docs/cli.md)."""
+
+    OK = 0              # the flight(s) completed
+    TERMINATED = 1      # a flight ended badly (its outputs are written) or a run failed
+    BAD_INPUT = 2       # bad scenario, --set, flag or output path: nothing written
+    OUTPUT = 3          # the outputs could not be written
+    SIGINT = 130        # stopped by Ctrl-C
+    SIGTERM = 143       # stopped by SIGTERM
+
+
+class BadInput(Exception):
+    """A user mistake: printed as 'ftcbed: error: ...' with exit code 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse exits 2 already; keep its format short
+        self.print_usage(sys.stderr)
+        self.exit(ExitCode.BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+class Formatter(argparse.RawDescriptionHelpFormatter):
+    def __init__(self, prog):
+        super().__init__(prog, max_help_position=30)
+
+
+def para(text: str) -> str:
+    import textwrap
+    return textwrap.fill(" ".join(text.split()), 79)
+
+
+def load(path, sets=(), seed=None):
+    """The scenario, or BadInput holding every error of the file (one per line)."""
+    from ftcbed.scenario.config import ConfigError
+    from ftcbed.scenario.schema import load_scenario
+    try:
+        return load_scenario(path, tuple(sets or ()), seed=seed)
+    except ConfigError as e:
+        raise BadInput(str(e)) from None
+
+
+def check_cost(scenario, source, force: bool, runs: int = 1):
+    """The run's estimate (ftcbed.scenario.schema.run_estimate); BadInput, one line with the
+    estimate, past MAX_RECORD_BYTES (the records of `runs` runs held at once) or
+    MAX_PLANT_STEPS, unless --force."""
+    from ftcbed.scenario.schema import run_estimate
+    est = run_estimate(scenario)
+    over = est.beyond_limits(runs)
+    if over and not force:
+        raise BadInput(f"{source}: too large a run: {'; '.join(over)} (estimate: {est.text()}); "
+                       "lower duration_s, control_rate_hz or sim_rate_hz, or pass --force")
+    return est
+
+
+def plan_kernels(est, runs: int = 1) -> None:
+    """Tell ftcbed.fdm.jit how many control ticks this command flies (FTCBED_JIT=auto compiles the
+    kernels only when that pays for Numba's start-up; the numbers are the same either way)."""
+    from ftcbed.fdm import jit
+    jit.plan(runs * est.rows)
+    if jit.enabled() and jit.cache_is_cold():
+        print(f"ftcbed: compiling the kernels for this source tree (once: 5-12 s of CPU; "
+              f"cached in {jit.cache_folder()})", file=sys.stderr)
+
+
+def print_error(e: Exception) -> None:
+    for line in str(e).splitlines() or [""]:
+        print(f"ftcbed: error: {line}", file=sys.stderr)
+
+
+def path_flag(value, flag: str):
+    """An optional path flag: None stays None, an empty or blank one is BadInput."""
+    if value is not None and not str(value).strip():
+        raise BadInput(f"{flag} {value!r}: empty path")
+    return value
+
+
+def prepare(scenario, controllers=None, source=None):
+    """Everything a run needs that can fail on bad input, built before any output is
+    written: the wind field and the controllers. Returns (wind_field, {name: controller})."""
+    from ftcbed.flight.assemble import scenario_wind_field
+    try:
+        wf = scenario_wind_field(scenario)
+    except ValueError as e:
+        raise BadInput(f"{source or scenario.name}: {e}") from None
+    return wf, prepare_controllers(scenario, controllers or (scenario.controller.name,), source)
+
+
+def prepare_controllers(scenario, names, source=None) -> dict:
+    """Build each controller once (as the flight will), so that a law that cannot be built,
+    does not meet the protocol or was built for another period is exit 2 before flying."""
+    from ftcbed.fdm.plant import PlantError
+    from ftcbed.flight.assemble import controller_for
+    from ftcbed.registry import RegistryError
+    ctrls = {}
+    for name in names:
+        try:
+            ctrls[name] = controller_for(scenario, name)
+        except (ValueError, PlantError, RuntimeError, RegistryError) as e:
+            raise BadInput(f"{source or scenario.name}: controller {name}: {e}") from None
+    return ctrls
+
+
+def _names(text: str | None, registry, flag: str, default: tuple) -> tuple[str, ...]:
+    """A comma-separated list of registry names or 'module:Class' plug-ins."""
+    if not text:
+        return default
+    items = tuple(s.strip() for s in text.split(","))
+    if not items or any(not s for s in items):
+        raise BadInput(f"{flag} {text!r}: expected a comma-separated list, e.g. "
+                       f"{','.join(registry.builtin_names()[:2])}")
+    for s in items:
+        if not registry.is_known_form(s) and s not in registry.names():
+            raise BadInput(f"{flag}: unknown {s!r} (choose from "
+                           f"{', '.join(registry.names())}, or a plug-in module:Class)")
+    dup = [s for s in items if items.count(s) > 1]
+    if dup:
+        raise BadInput(f"{flag}: {dup[0]!r} given twice")
+    return items
+
+
+def plant_names(text, default=("jsbsim", "ideal"), flag="--plants"):
+    from ftcbed.plants import PLANTS
+    return _names(text, PLANTS, flag, default)
+
+
+def controller_names(text, scenario):
+    from ftcbed.controllers import CONTROLLERS
+    return _names(text, CONTROLLERS, "--controllers", (scenario.controller.name,))
+
+
+def check_out(path: Path, flag: str = "--out") -> Path:
+    """The output folder must be a folder we can write (existing or creatable)."""
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise BadInput(f"{flag} {path}: exists and is not a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise BadInput(f"{flag} {path}: folder is not writable")
+        return path
+    anc = path.parent
+    while not anc.exists() and anc != anc.parent:
+        anc = anc.parent
+    if not anc.is_dir():
+        raise BadInput(f"{flag} {path}: {anc} is a file, not a folder")
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise BadInput(f"{flag} {path}: cannot create it ({anc} is not writable)")
+    return path
+
+
+def check_file_out(path: Path, flag: str) -> Path:
+    path = Path(path)
+    if path.is_dir():
+        raise BadInput(f"{flag} {path}: is a folder")
+    check_out(path.parent if str(path.parent) else Path("."), flag)
+    return path
+
+
+def figures_available(wanted: bool) -> bool:
+    if not wanted:
+        return False
+    import importlib.util
+    if importlib.util.find_spec("ftcbed.outputs.figures") is None:
+        print("ftcbed: note: ftcbed.outputs.figures is not available: no figures", file=sys.stderr)
+        return False
+    return True
+
+
+def figure_options(args) -> dict:
+    """--format/--dpi/--style -> keyword arguments of ftcbed.outputs.figures.plot_run/plot_compare."""
+    fmt = getattr(args, "format", None) or "png"
+    style = getattr(args, "style", None) or "screen"
+    try:
+        from ftcbed.outputs.figures import make_look
+    except ImportError:  # figures unavailable: figures_available says so
+        return {"formats": (fmt,), "dpi": args.dpi, "style": style}
+    try:
+        look = make_look(fmt, getattr(args, "dpi", None), style)
+    except ValueError as e:
+        flag = "--dpi" if "dpi" in str(e) else "--style" if "style" in str(e) else "--format"
+        raise BadInput(f"{flag}: {e}") from None
+    return {"formats": look.formats, "dpi": look.dpi, "style": look.style}
+
+
+def fig_patterns(opts: dict, *stems) -> tuple[str, ...]:
+    return tuple(f"{s}*.{f}" for s in stems for f in opts.get("formats", ("png",)))
+
+
+class Progress:
+    """Progress of a run on stderr. On a terminal: one line 't = 12.0 / 40.0 s' rewritten
+    in place, once the run has taken `delay_s` of wall time. With --progress: from the
+    start, and (not a terminal, e.g. a log file) a plain line every 10 %."""
+
+    def __init__(self, forced: bool, delay_s: float = 3.0):
+        self.tty = sys.stderr.isatty()
+        self.enabled = forced or self.tty
+        self.delay = 0.0 if forced else delay_s
+        self.shown = False
+        self.start = time.perf_counter()
+        self._last_decile = -1
+
+    def callback(self, label: str = ""):
+        if not self.enabled:
+            return None
+        prefix = f"{label}: " if label else ""
+        self._last_decile = -1
+
+        def show(t_s, duration_s):
+            if time.perf_counter() - self.start < self.delay:
+                return
+            frac = t_s / duration_s if duration_s else 1.0
+            text = f"  {prefix}t = {t_s:6.1f} / {duration_s:.1f} s ({100 * frac:3.0f} %)"
+            if self.tty:
+                print(f"\r{text}   ", end="", file=sys.stderr, flush=True)
+                self.shown = True
+            elif int(10 * frac) > self._last_decile:
+                self._last_decile = int(10 * frac)
+                print(text, file=sys.stderr, flush=True)
+        return show
+
+    def clear(self):
+        if self.shown:
+            print("\r" + " " * 70 + "\r", end="", file=sys.stderr, flush=True)
+            self.shown = False
+
+
+def note_stale(out: Path, since: float, patterns) -> None:
+    """Say so when the folder still holds outputs of an earlier run that this one did not
+    rewrite (they are left alone)."""
+    old = sorted({p.name for pat in patterns for p in out.glob(pat)
+                  if p.is_file() and p.stat().st_mtime < since - 1.0})
+    if old:
+        print(f"ftcbed: note: {out}/ still holds files of an earlier run, not rewritten: "
+              + ", ".join(old), file=sys.stderr)
+
+
+def json_default(o):
+    import numpy as np
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def load_record(path):
+    """(columns, meta) of a record file, its columns read from the file when asked for
+    (ftcbed.flight.record.Record.open: a long record is never all in RAM)."""
+    from ftcbed.flight.record import RecordError, load_record
+    try:
+        return load_record(path, lazy=True)
+    except RecordError as e:
+        raise BadInput(str(e)) from None
+
+
+SET_HELP = ("override a scenario field before validation, e.g. --set duration_s=20, "
+             "--set faults.0.magnitude=0.5, --set initial.start=zero; VALUE is YAML "
+             "(repeatable; checked like the file, errors say '--set')")
+
+
+FORCE_HELP = ("go past the limits on a run's estimated record memory (2 GiB) and plant "
+               "steps (2e7); see docs/cli.md, Limits")
+
+
+def scenario_args(sp):
+    sp.add_argument("scenario", metavar="SCENARIO",
+                    help="scenario YAML file (see 'ftcbed list', docs/scenarios.md)")
+    sp.add_argument("--seed", type=int, metavar="N",
+                    help="override the scenario's seed (wind realisation)")
+    sp.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
+
+def figure_args(sp):
+    """--format, --dpi, --style of every command that draws figures."""
+    sp.add_argument("--format", metavar="LIST",
+                    help="figure formats, comma-separated: png, pdf, svg (default png)")
+    sp.add_argument("--dpi", type=float, metavar="N",
+                    help="raster resolution (default 110 screen, 300 paper)")
+    sp.add_argument("--style", choices=("screen", "paper"),
+                    help="screen (default: 10 in wide, header, legends at the right) or "
+                         "paper (3.5 in single column, 8 pt, legend below, facts in the "
+                         "file metadata)")
+
+def matrix_args(sp, plants_default="jsbsim,ideal"):
+    """--plants and --controllers of the commands that fly several runs."""
+    sp.add_argument("--plants", default=plants_default, metavar="LIST",
+                    help="comma-separated plants (default jsbsim,ideal"
+                         + ("; a campaign file's plants:" if plants_default is None else "")
+                         + ")")
+    sp.add_argument("--controllers", metavar="LIST",
+                    help="comma-separated controllers (default: the scenario's "
+                         "controller.name; built-in: proposed, fractional, pid; or "
+                         "plug-ins module:Class)")
+

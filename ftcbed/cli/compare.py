@@ -1,0 +1,146 @@
+"""`ftcbed compare SCENARIO`: fly several plants / controllers in the same wind."""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from ftcbed.cli.common import (
+    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, controller_names,
+    fig_patterns, figure_args, figure_options, figures_available, json_default, load, matrix_args,
+    note_stale, para, path_flag, plan_kernels, plant_names, prepare, scenario_args)
+
+
+def register(sub) -> None:
+    """Add `compare` to the sub-parsers."""
+    c = sub.add_parser(
+        "compare", formatter_class=Formatter,
+        help="fly one scenario on several plants/controllers in the same wind",
+        description=para("Fly the scenario once per (plant, controller) pair, all in the same "
+                    "wind realisation, and write OUT/comparison.json (metrics side by side, "
+                    "per-signal max and RMS differences on a common time grid), "
+                    "OUT/<plant>-<controller>/ (the usual run outputs) and OUT/compare_*.png "
+                    "overlays; print a table."),
+        epilog=para("exit: 0 all runs completed, 1 a run was terminated, 2 bad input "
+               "(nothing written)"))
+    scenario_args(c)
+    c.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    matrix_args(c)
+    c.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="fly the runs in N parallel processes through the campaign run store "
+                        "(OUT/runs/, linked as OUT/<plant>-<controller>), each written as it "
+                        "completes (default: one after the other in this process)")
+    c.add_argument("--no-figures", action="store_true", help="skip the figures")
+    figure_args(c)
+    c.add_argument("--force", action="store_true", help=FORCE_HELP)
+    c.add_argument("--progress", action="store_true",
+                   help="show the progress line at once, even when stderr is not a terminal")
+    c.set_defaults(func=cmd_compare)
+
+
+def cmd_compare(args) -> ExitCode:
+    from ftcbed.fdm.plant import PlantError
+    from ftcbed.flight.compare import comparison_document, fly_all, format_comparison
+    from ftcbed.outputs.write import write_run_outputs
+    from ftcbed.registry import RegistryError
+    import json
+
+    scenario = load(args.scenario, args.set, args.seed)
+    plants = plant_names(args.plants)
+    controllers = controller_names(args.controllers, scenario)
+    if len(plants) * len(controllers) < 2:
+        raise BadInput("compare needs at least two runs: give two plants (--plants "
+                       "jsbsim,ideal) or two controllers (--controllers a,b)")
+    runs = len(plants) * len(controllers)
+    plan_kernels(check_cost(scenario, args.scenario, args.force, runs=runs), runs)
+    out = check_out(Path(path_flag(args.out, "--out")))
+    from ftcbed.outputs.write import ensure_compare_folder
+    try:
+        ensure_compare_folder(out)
+    except ValueError as e:
+        raise BadInput(f"--out {e}") from None
+    wind, _ = prepare(scenario, controllers, source=args.scenario)
+    fig_opts = figure_options(args)
+    from ftcbed.flight.assemble import plant_notes
+    from ftcbed.plants import PLANTS
+    for p in plants:
+        try:
+            caps = PLANTS.get(p).capabilities
+        except RegistryError as e:
+            raise BadInput(f"--plants: {p}: {e}") from None
+        for note in plant_notes(scenario, caps, p):
+            print(f"ftcbed: note: {note}", file=sys.stderr)
+    figures = figures_available(not args.no_figures and scenario.outputs.figures)
+    if args.jobs is not None and args.jobs < 1:
+        raise BadInput("--jobs: must be >= 1")
+    t_write = time.time()
+    if args.jobs is not None and args.jobs > 1:
+        # through the campaign executor and store: each run written as it completes
+        from ftcbed.flight.compare import fly_all_parallel
+        from ftcbed.campaign.store import StoreBusy
+        t0 = time.perf_counter()
+
+        def said(label, status):
+            print(f"  {label}: {status} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+        try:
+            runs = fly_all_parallel(scenario, plants, controllers, out, jobs=args.jobs,
+                                    on_run=said)
+        except StoreBusy as e:
+            raise BadInput(str(e)) from None
+        except (RuntimeError, PlantError, RegistryError) as e:
+            raise BadInput(f"{args.scenario}: {e}") from None
+        if figures:
+            from ftcbed.outputs.figures import plot_run
+            for r in runs:
+                r.files = list(r.files) + plot_run(r.result.arrays, r.result.meta,
+                                                   out / r.label, **fig_opts)
+    else:
+        prog = Progress(args.progress)
+        try:
+            runs = fly_all(scenario, plants, controllers, wind_field=wind,
+                           envelope=scenario.envelope.to_envelope(), progress=prog.callback)
+        except (PlantError, RegistryError) as e:
+            raise BadInput(f"{args.scenario}: {e}") from None
+        finally:
+            prog.clear()
+        # every run flew: now write
+        t_write = time.time()
+        for r in runs:
+            sub = out / r.label
+            written = write_run_outputs(sub, r.scenario, r.result, figures=figures,
+                                        figure_options=fig_opts)
+            r.metrics, r.folder, r.files = written["metrics"], r.label, written["files"]
+    doc = comparison_document(scenario, runs)
+    files = []
+    if figures:
+        from ftcbed.outputs.figures import plot_compare
+        files = plot_compare([(r.label, r.result.arrays, r.result.meta) for r in runs], out,
+                             prefix="compare", **fig_opts)
+        doc["figures"] = [p.name for p in files]
+    (out / "comparison.json").write_text(json.dumps(doc, indent=2, default=json_default) + "\n")
+    note_stale(out, t_write, fig_patterns(fig_opts, "compare_"))
+    _remove_stale_runs(out, {r.label for r in runs})
+    print(format_comparison(doc))
+    print(f"outputs in {out}/: comparison.json, " + ", ".join(
+        [r.label + "/" for r in runs] + sorted(p.name for p in files)))
+    cut = [r for r in runs if r.result.meta.partial]
+    if cut:
+        by = cut[0].result.meta.interrupted_by or "SIGINT"
+        print(f"ftcbed: interrupted ({by}) during {cut[0].label}: the runs that flew are in "
+              f"{out}/ ({cut[0].label} marked partial); the others were not flown",
+              file=sys.stderr)
+        return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
+    return ExitCode.OK if all(r.result.exit_status.ok for r in runs) else ExitCode.TERMINATED
+
+
+def _remove_stale_runs(out: Path, labels: set) -> None:
+    """Remove run folders an earlier compare left in `out` that this one did not write (so
+    the folder never mixes two comparisons); only folders holding nothing but run outputs."""
+    import shutil
+    from ftcbed.outputs.write import MARKER, foreign_entries
+    for p in out.iterdir():
+        if p.is_dir() and not p.is_symlink() and p.name not in labels and \
+                p.name not in ("runs", "failures") and (p / MARKER).exists() and \
+                not foreign_entries(p):
+            shutil.rmtree(p, ignore_errors=True)
+            print(f"ftcbed: note: removed {p}/, a run of an earlier comparison", file=sys.stderr)

@@ -1,0 +1,77 @@
+"""`ftcbed plot PATH`: redraw the figures of a stored run, comparison or campaign."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ftcbed.cli.common import (
+    BadInput, ExitCode, Formatter, check_out, figure_args, figure_options, figures_available,
+    load_record, para, path_flag)
+
+
+def register(sub) -> None:
+    """Add `plot` to the sub-parsers."""
+    pl = sub.add_parser("plot", formatter_class=Formatter,
+                        help="redraw figures from stored records (run, compare, campaign)",
+                        description=para(
+                            "Redraw figures without flying: the fig_* figures of a record.npz "
+                            "(or of a run folder), the compare_* overlays of a compare folder "
+                            "(its comparison.json and the sub-folders' record.npz), or the "
+                            "figures of a campaign folder (campaign.csv)."))
+    pl.add_argument("record", metavar="PATH",
+                    help="record.npz, or a run, compare or campaign output folder")
+    pl.add_argument("--out", metavar="DIR", help="output folder (default: next to the input)")
+    figure_args(pl)
+    pl.set_defaults(func=cmd_plot)
+
+
+def cmd_plot(args) -> ExitCode:
+    """PATH is a record.npz (run figures), a run folder (its record.npz), a compare folder
+    (comparison.json: compare figures from the sub-folders' records, nothing is flown) or a
+    campaign folder (campaign.csv: ftcbed.campaign.figures.plot_campaign)."""
+    path = Path(args.record)
+    opts = figure_options(args)
+    if not path.exists():
+        raise BadInput(f"{path}: no such file or folder")
+    if path.is_dir():
+        if (path / "comparison.json").is_file():
+            kind = "compare"
+        elif (path / "campaign.csv").is_file():
+            kind = "campaign"
+        elif (path / "record.npz").is_file():
+            kind, path = "run", path / "record.npz"
+        else:
+            raise BadInput(f"{path}: neither a record.npz nor a run, compare (comparison.json) "
+                           f"or campaign (campaign.csv) folder")
+    else:
+        kind = "run"
+    if kind == "campaign":
+        import importlib.util
+        if importlib.util.find_spec("ftcbed.campaign.figures") is None:
+            raise BadInput(f"{path}: campaign figures need ftcbed.campaign.figures")
+        out = check_out(Path(path_flag(args.out, "--out") or path))
+        from ftcbed.campaign.figures import plot_campaign
+        try:
+            files = plot_campaign(path, out, **opts)
+        except ValueError as e:
+            raise BadInput(f"{path}: {e}") from None
+        print(f"wrote {len(files)} campaign figures in {out}/: " + ", ".join(p.name for p in files))
+        return ExitCode.OK
+    if not figures_available(True):
+        raise BadInput("plot: ftcbed.outputs.figures is not available")
+    if kind == "compare":
+        from ftcbed.outputs.figures import load_compare_folder, plot_compare
+        try:
+            runs = load_compare_folder(path)
+        except ValueError as e:
+            raise BadInput(str(e)) from None
+        out = check_out(Path(path_flag(args.out, "--out") or path))
+        files = plot_compare(runs, out, prefix="compare", **opts)
+        print(f"wrote {len(files)} compare figures of {len(runs)} runs in {out}/: "
+              + ", ".join(p.name for p in files))
+        return ExitCode.OK
+    arrays, meta = load_record(path)
+    out = check_out(Path(path_flag(args.out, "--out") or path.parent))
+    from ftcbed.outputs.figures import plot_run
+    files = plot_run(arrays, meta, out, **opts)
+    print(f"wrote {len(files)} figures in {out}/: " + ", ".join(p.name for p in files))
+    return ExitCode.OK
