@@ -6,7 +6,7 @@
    --duration s, light turbulence so every seed is a new flight) at jobs 1 and 2 (local
    processes) and on a Dask LocalCluster of 2 workers (its start-up counted separately);
    each into a fresh store, so everything flies.
-2. the store's cost per run: a bare flight (ftcbed.flight.runner.run, nothing written) against
+2. the store's cost per run: a bare flight (ftcbed.fly, nothing written) against
    the same flight through the store in this process (ftcbed.campaign.store.local_task: rebuild
    the scenario from the spec, fly, write record.npz / metrics.json / scenario.yaml /
    run.json into a temporary folder, rename), interleaved, best of --repeats; and the
@@ -39,7 +39,7 @@ def main(argv=None) -> int:
 
     from ftcbed.campaign import store as st
     from ftcbed.campaign.orchestrate import run_campaign
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     from ftcbed.campaign.sweep import expand, scenario_from_spec
 
     d = args.duration
@@ -88,9 +88,9 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         store = st.Store(tmp)
         store.lock()
-        run(sc, "ideal")                                    # warm both paths
+        fly(sc, plant="ideal")                                    # warm both paths
         for _ in range(args.repeats):                       # interleaved: same load
-            bare_t.append(timed(lambda: run(sc, "ideal")))
+            bare_t.append(timed(lambda: fly(sc, plant="ideal")))
             store.forget(st.run_id(spec))
             stored_t.append(timed(lambda: st.local_task(spec.to_json(), tmp, None)))
         store.unlock()

@@ -1,5 +1,5 @@
 """The two studies of docs/sensors.md and docs/baselines.md (issue 13), from the scenarios in
-scenarios/, through `ftcbed.flight.runner.run` and `ftcbed.flight.metrics.compute_metrics`:
+scenarios/, through `ftcbed.fly` and `ftcbed.flight.metrics.compute_metrics`:
 
     .venv/bin/python bench/sensor_studies.py sensors  [--seeds 1-10] [--out FILE.json]
     .venv/bin/python bench/sensor_studies.py observer [--seeds 1-10] [--out FILE.json]
@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 from ftcbed.controller.model import ModelParams, model_terms  # noqa: E402
 from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe  # noqa: E402
 from ftcbed.flight.metrics import compute_metrics  # noqa: E402
-from ftcbed.flight.runner import run  # noqa: E402
+import ftcbed  # noqa: E402
 from ftcbed.scenario.schema import load_scenario  # noqa: E402
 
 
@@ -65,7 +65,7 @@ def observer_errors(arrays, meta, aircraft: str) -> tuple[float, float]:
 
 def fly(scenario_file: str, plant: str, seed: int, sets: tuple[str, ...]) -> dict:
     sc = load_scenario(ROOT / "scenarios" / f"{scenario_file}.yaml", sets, seed=seed)
-    r = run(sc, plant)
+    r = ftcbed.fly(sc, plant=plant)
     m = compute_metrics(r.arrays, r.meta)
     pf = m["windows"]["post_fault"] or {}
     e3, e3s = observer_errors(r.arrays, r.meta, sc.plant.aircraft)

@@ -254,17 +254,17 @@ EVAL_RUNS = (("paper-calm", "ideal"), ("paper-calm", "jsbsim"), ("second-order-p
 
 
 def evaluate_scenarios(runs=EVAL_RUNS, configs=CONFIGS, log=print) -> list[dict]:
-    """Fly each configuration through the evaluation scenarios with ftcbed.flight.runner; one
+    """Fly each configuration through the evaluation scenarios with ftcbed.fly; one
     row per (scenario, plant, configuration) with the post-fault metrics."""
     from ftcbed.flight.metrics import compute_metrics
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     from ftcbed.scenario.schema import load_scenario
     root = Path(__file__).resolve().parent.parent / "scenarios"
     rows = []
     for scen, plant in runs:
         for label, ov in configs:
             sc = load_scenario(root / f"{scen}.yaml", ov)
-            r = run(sc, plant)
+            r = fly(sc, plant=plant)
             m = compute_metrics(r.arrays, r.meta, r.wall_time_s, r.meta.fixed_time_bound_s)
             w = m["windows"]["post_fault"] or {}
             obs = w.get("observer_rmse") or [None] * 3
@@ -315,7 +315,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="write the results as JSON here")
     ap.add_argument("--evaluate", action="store_true",
                     help="no tuning: J of the defaults on the tuning case, then the evaluation "
-                         "scenarios (ftcbed.flight.runner) for every configuration")
+                         "scenarios (ftcbed.fly) for every configuration")
     a = ap.parse_args(argv)
     if a.evaluate:
         out = {"tuning_case": tuning_case_costs(), "scenarios": evaluate_scenarios()}

@@ -6,7 +6,7 @@ that checks them (a fixture's result must not be modified by a test).
   the second-order prefilter), validation.continuous_reference.simulate_continuous.
 - paper_digital / paper_digital_second: the 100 Hz digital law on the 1 kHz ideal plant,
   validation.continuous_reference.simulate_digital_ideal.
-- paper_case_run(case, plant, seed, *sets): ftcbed.flight.runner.run of a scenario file under
+- paper_case_run(case, plant, seed, *sets): ftcbed.fly of a scenario file under
   scenarios/ (no figures, no telemetry), cached per arguments.
 """
 from __future__ import annotations
@@ -64,7 +64,7 @@ def paper_digital_second():
 
 @pytest.fixture(scope="session")
 def paper_case_run():
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     from ftcbed.scenario.schema import load_scenario
     cache: dict = {}
 
@@ -72,6 +72,6 @@ def paper_case_run():
         key = (case, plant, seed, sets)
         if key not in cache:
             sc = load_scenario(ROOT / "scenarios" / case, NO_FILES + tuple(sets), seed=seed)
-            cache[key] = run(sc, plant)
+            cache[key] = fly(sc, plant=plant)
         return cache[key]
     return get

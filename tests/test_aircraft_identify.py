@@ -107,14 +107,14 @@ def test_no_trim_names_residuals_and_bound():
 def test_identification_is_stored_with_the_run(tmp_path):
     """A wrapped aircraft's record meta carries the identified parameters the controller
     and the ideal model used (and they are the ones the ideal model flew)."""
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     from ftcbed.scenario.schema import load_scenario
     from pathlib import Path
     sc = load_scenario(Path(__file__).resolve().parent.parent / "scenarios" / "paper-calm.yaml",
                        ("plant.aircraft=J3Cub", "initial.airspeed_mps=25", "duration_s=1",
                         "reference.segments.0.start_s=0.5", "faults.0.start_s=0.5",
                         "faults.1.start_s=0.5"))
-    res = run(sc, "ideal")
+    res = fly(sc, plant="ideal")
     m = res.meta["aircraft"]
     assert m["wrapped"] and m["model_params_source"] == "identified"
     ident = identify("J3Cub", 25.0, 1000.0)

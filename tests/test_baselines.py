@@ -2,7 +2,7 @@
 backstepping, cascaded PID; their YAML selection and their closed loops on paper-calm.
 
 Tolerances are stated in each test. Closed loops fly scenarios/paper-calm.yaml through
-the runner on the ideal plant (about 1 s each); the JSBSim ones are marked slow.
+ftcbed.fly on the ideal plant (about 1 s each); the JSBSim ones are marked slow.
 """
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from ftcbed.fdm.plant import Observation  # noqa: E402
 from ftcbed.scenario.config import ConfigError  # noqa: E402
 from ftcbed.flight.assemble import controller_for as build_controller  # noqa: E402
 from ftcbed.controllers import CONTROLLER_NAMES, ControllerSpec  # noqa: E402
-from ftcbed.flight.runner import run  # noqa: E402
+from ftcbed import fly  # noqa: E402
 from ftcbed.scenario.schema import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,7 +38,7 @@ DT = 0.01
 # ----------------------------------------------------------------------------- helpers
 def _fly(overrides=(), plant="ideal", path=PAPER_CALM):
     sc = load_scenario(path, tuple(overrides))
-    return sc, run(sc, plant)
+    return sc, fly(sc, plant=plant)
 
 
 def _e1_deg(a):
@@ -397,8 +397,8 @@ def test_reset_gives_bit_identical_reruns(name, kind):
                                     "duration_s=22"))
     c = build_controller(sc)
     assert isinstance(c, Controller)
-    r1 = run(sc, "ideal", controller=c)
-    r2 = run(sc, "ideal", controller=c)
+    r1 = fly(sc, plant="ideal", controller=c)
+    r2 = fly(sc, plant="ideal", controller=c)
     for k, v in r1.arrays.items():
         assert np.array_equal(v, r2.arrays[k], equal_nan=True), k
     if name == "pid":

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ftcbed.flight.runner import run
+import ftcbed
 from ftcbed.scenario.schema import load_scenario
 from pathlib import Path
 
@@ -19,7 +19,7 @@ LIMIT_RAD = math.radians(25.0)       # the Aerosonde's elevator travel (aircraft
 def fly(plant, fault: str, duration=4.0, extra=()):
     sc = load_scenario(CALM, (f"duration_s={duration}", "reference.segments=[]",
                               f"faults=[{fault}]", "plant.elevator_limits=true") + tuple(extra))
-    return run(sc, plant).arrays
+    return ftcbed.fly(sc, plant=plant).arrays
 
 
 @pytest.mark.parametrize("plant", ["ideal", "jsbsim"])
@@ -48,7 +48,7 @@ def test_reversal_negates_the_command(plant):
     sc = load_scenario(CALM, ("duration_s=2.5", "reference.segments=[]",
                               "faults=[{target: elevator, kind: reversal, start_s: 1.0, "
                               "magnitude: 0.6}]"))
-    res = run(sc, plant)
+    res = ftcbed.fly(sc, plant=plant)
     a = res.arrays
     t = a["t_s"]
     after = t >= 1.02

@@ -426,7 +426,7 @@ def test_envelope_ends_the_flight(scenario, sets, status, tmp_path, capsys):
 def test_cli_flies_what_the_runner_flies(tmp_path, capsys):
     """The CLI builds the wind field up front (to catch bad input before writing) and
     passes it to run(): the record equals run()'s own, bit for bit."""
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     from ftcbed.scenario.schema import load_scenario
     sc_path = ROOT / "scenarios" / "light-turbulence.yaml"
     sets = ["duration_s=23", "plant.name=ideal"]
@@ -436,7 +436,7 @@ def test_cli_flies_what_the_runner_flies(tmp_path, capsys):
         argv += ["--set", s]
     assert main(argv) == 0, capsys.readouterr().err
     a, _ = load_record(out / "record.npz")
-    r = run(load_scenario(sc_path, tuple(sets)))
+    r = fly(load_scenario(sc_path, tuple(sets)))
     assert set(a) == set(r.arrays)
     for k in a:
         np.testing.assert_array_equal(a[k], r.arrays[k], err_msg=k)

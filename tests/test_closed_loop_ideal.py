@@ -5,7 +5,7 @@ unless stated), elevator effectiveness 0.7 and bias 0.07 rad from 20 s, Aerosond
 1000 m, 40 s. Continuous reference: validation.continuous_reference.simulate_continuous (Radau,
 rtol = atol = 1e-10). Digital: the 100 Hz controller on the 1 kHz ideal plant, through
 validation.continuous_reference.simulate_digital_ideal (ftcbed.flight.simulate.simulate; a test below checks it is
-bit-identical to ftcbed.flight.runner.run on scenarios/paper-calm.yaml with plant 'ideal').
+bit-identical to ftcbed.fly on scenarios/paper-calm.yaml with plant 'ideal').
 """
 from __future__ import annotations
 
@@ -191,20 +191,17 @@ def test_same_scenario_twice_bit_identical():
     assert np.array_equal(c1["state"], c2["state"])
 
 
-def _runner():
-    try:
-        from ftcbed.flight.runner import run
-        from ftcbed.scenario.schema import load_scenario
-    except ImportError as e:  # the runner needs modules owned by other rooms
-        pytest.skip(f"ftcbed.flight.runner not importable: {e}")
-    return run, load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
+def _calm():
+    from ftcbed.scenario.schema import load_scenario
+    return load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
 
 
-def test_runner_twice_bit_identical_and_equal_to_direct_loop():
-    """ftcbed.flight.runner.run(paper-calm, 'ideal') twice: bit-identical arrays; and equal to the
-    direct loop simulate_digital_ideal (the numbers above are the runner's)."""
-    run, sc = _runner()
-    r1, r2 = run(sc, "ideal"), run(sc, "ideal")
+def test_fly_twice_bit_identical_and_equal_to_direct_loop():
+    """ftcbed.fly(paper-calm, plant='ideal') twice: bit-identical arrays; and equal to the
+    direct loop simulate_digital_ideal (the numbers above are ftcbed.fly's)."""
+    from ftcbed import fly
+    sc = _calm()
+    r1, r2 = fly(sc, plant="ideal"), fly(sc, plant="ideal")
     assert r1.exit_status.ok and r2.exit_status.ok
     for k in r1.arrays:
         assert np.array_equal(r1.arrays[k], r2.arrays[k], equal_nan=True), k
@@ -217,7 +214,7 @@ def test_runner_twice_bit_identical_and_equal_to_direct_loop():
 
 
 def test_arguments_from_scenario_paper_calm():
-    _, sc = _runner()
+    sc = _calm()
     kw = arguments_from_scenario(sc)
     assert kw["gamma_cmd"] == ((0.0, math.radians(3.0)), (20.0, math.radians(5.0)))
     assert (kw["fault_time_s"], kw["fault_effectiveness"], kw["fault_bias_rad"]) == (20.0, 0.7, 0.07)

@@ -165,12 +165,12 @@ def test_estimate_is_what_the_runner_allocates():
     record, whose rows are the control ticks + 1. Planted: rows = ticks (no t = 0 row) ->
     off by one row."""
     from ftcbed.flight.record import COLUMNS
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     sc = scenario_from_text(MINIMAL.replace("10.0", "1.0") + "plant: {name: ideal}\n")
     est = run_estimate(sc)
     assert est.columns == sum(c.width for c in COLUMNS)
     assert est.rows == 101 and est.plant_steps == 1000
-    res = run(sc, "ideal")
+    res = fly(sc, plant="ideal")
     assert res.exit_status.ok
     assert sum(a.nbytes for a in res.arrays.values()) == est.record_bytes
     assert all(a.dtype == np.float64 for a in res.arrays.values())

@@ -10,7 +10,6 @@ import pytest
 from ftcbed.fdm.ideal import IdealPlant
 from ftcbed.fdm.plant import Command, FaultState, InitialCondition, WindSample
 from ftcbed.cli.main import main
-from ftcbed.flight.runner import run
 from ftcbed.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -530,7 +530,7 @@ def test_multi_fault_flight_metrics_per_event():
     event_1 (stuck, the law needs more elevator as the speed decays) max |e1| 4.97 deg,
     never recovers (None), detected after 0.31 s, the command runs away (beyond 2 travels
     for 1.24 s); post_fault's detection is event_1's seen from 8 s (7.31 s)."""
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     sc = scenario_from_text(
         "name: two-faults\nduration_s: 20.0\n"
         "reference: {initial_deg: 0.0, prefilter: second_order, segments: "
@@ -538,7 +538,7 @@ def test_multi_fault_flight_metrics_per_event():
         "plant: {name: ideal, speed_model: dynamic}\n"
         "faults:\n  - {target: throttle, kind: effectiveness, start_s: 8.0, magnitude: 0.3}\n"
         "  - {target: elevator, kind: stuck, start_s: 15.0}\n")
-    r = run(sc)
+    r = fly(sc)
     m = compute_metrics(r.arrays, r.meta)
     W = m["windows"]
     e0, e1, post = W["event_0"], W["event_1"], W["post_fault"]

@@ -24,7 +24,8 @@ import pytest
 from ftcbed.fdm.jsbsim.airframe import load_airframe
 from ftcbed.fdm.wind import build_wind_field, paper56_as_physical
 from ftcbed.flight.metrics import compute_metrics
-from ftcbed.flight.runner import ExitStatus, run
+from ftcbed import fly
+from ftcbed.flight.simulate import ExitStatus
 from ftcbed.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -146,7 +147,7 @@ def test_cases_complete_on_both_plants_for_two_seeds(case, plant, _run):
 def test_same_seed_flies_bit_identically_on_jsbsim(_run):
     """Case 15, seed 1, twice on JSBSim: every recorded array identical, the wind included."""
     a = _run("paper-case15.yaml", "jsbsim", 1).arrays
-    b = run(_scenario("paper-case15.yaml", 1), "jsbsim").arrays
+    b = fly(_scenario("paper-case15.yaml", 1), plant="jsbsim").arrays
     assert a.keys() == b.keys()
     for k in a:
         assert np.array_equal(a[k], b[k], equal_nan=True), k

@@ -20,7 +20,7 @@ from ftcbed.controller.actuator_model import ActuatorModel, ActuatorParams
 from ftcbed.fdm.plant import Observation
 from ftcbed.fdm.sensors import SIGNALS, SensorsConfig, SensorSpec, SensorSuite, SensorFaultEvent
 from ftcbed.cli.main import main
-from ftcbed.flight.runner import run
+from ftcbed import fly
 from ftcbed.scenario.schema import load_scenario, scenario_from_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -251,8 +251,8 @@ def short(name: str, *sets: str, seed: int | None = None):
 def test_perfect_sensors_are_neutral_and_add_only_measured_columns():
     """The 'perfect' preset (every sensor on, no error) flies bit for bit like no sensors;
     its measured columns equal the truth."""
-    a = run(short("paper-case14"), "ideal").arrays
-    b = run(short("paper-case14", "sensors.preset=perfect"), "ideal").arrays
+    a = fly(short("paper-case14"), plant="ideal").arrays
+    b = fly(short("paper-case14", "sensors.preset=perfect"), plant="ideal").arrays
     assert set(b) - set(a) == {f"meas_{s}" for s in SIGNALS}
     for k in a:
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
@@ -261,8 +261,8 @@ def test_perfect_sensors_are_neutral_and_add_only_measured_columns():
 
 
 def test_sensors_never_change_the_wind_and_metrics_stay_on_the_truth():
-    a = run(short("paper-case14"), "ideal").arrays
-    b = run(short("paper-case14", "sensors.preset=adis16470_m8"), "ideal").arrays
+    a = fly(short("paper-case14"), plant="ideal").arrays
+    b = fly(short("paper-case14", "sensors.preset=adis16470_m8"), plant="ideal").arrays
     for k in ("wind_ned_mps", "gust_pqr_rad_s", "paper_delta", "paper_wind_mps"):
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
     assert not np.array_equal(a["gamma_rad"], b["gamma_rad"])       # the flight differs
@@ -276,7 +276,7 @@ def test_a_nan_measurement_ends_the_flight_diverged_at_that_tick():
     logic, so the command is NaN and the loop ends 'diverged' at the loss onset (6 s)."""
     sc = short("paper-case14", "sensors.q_rad_s.enabled=true",
                "sensors.faults=[{sensor: q_rad_s, kind: loss, start_s: 6.0, mode: nan}]")
-    r = run(sc, "ideal")
+    r = fly(sc, plant="ideal")
     assert r.exit_status.value == "diverged"
     assert r.meta["exit_time_s"] == pytest.approx(6.0)
     assert np.isnan(r["meas_q_rad_s"][-1]) and np.all(np.isfinite(r["q_rad_s"]))
@@ -286,7 +286,7 @@ def test_a_sensor_fault_opens_the_post_fault_window():
     from ftcbed.flight.metrics import compute_metrics
     sc = short("paper-case14", "faults=[]", "sensors.preset=perfect",
                "sensors.faults=[{sensor: q_rad_s, kind: bias, start_s: 8.0, magnitude: 0.01}]")
-    r = run(sc, "ideal")
+    r = fly(sc, plant="ideal")
     m = compute_metrics(r.arrays, r.meta)
     assert m["windows"]["post_fault"]["t_start_s"] == pytest.approx(8.0)
     assert m["windows"]["event_0"]["label"] == "sensor q_rad_s bias 0.01"
@@ -371,7 +371,7 @@ def test_applied_surface_input_stops_the_stuck_elevator_wind_up(law):
     for oi in ("command", "surface_sensor"):
         sc = load_scenario(ROOT / "scenarios" / "stuck-elevator.yaml",
                            (f"controller.name={law}", f"controller.observer_input={oi}"))
-        a = run(sc, "jsbsim").arrays
+        a = fly(sc, plant="jsbsim").arrays
         res[oi] = float(np.degrees(np.max(np.abs(a["elevator_cmd_rad"]))))
     assert res["command"] > 90.0, res
     assert res["surface_sensor"] < 45.0, res
@@ -381,7 +381,7 @@ def test_command_input_is_the_default_and_unchanged():
     sets = ("duration_s=21", "faults=[]")
     sc = load_scenario(ROOT / "scenarios" / "paper-calm.yaml", sets)
     assert sc.controller.observer_input == "command"
-    a = run(sc, "ideal").arrays
-    b = run(load_scenario(ROOT / "scenarios" / "paper-calm.yaml",
-                          sets + ("controller.observer_input=command",)), "ideal").arrays
+    a = fly(sc, plant="ideal").arrays
+    b = fly(load_scenario(ROOT / "scenarios" / "paper-calm.yaml",
+                          sets + ("controller.observer_input=command",)), plant="ideal").arrays
     np.testing.assert_array_equal(a["elevator_cmd_rad"], b["elevator_cmd_rad"])

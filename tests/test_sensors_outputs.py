@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ftcbed.outputs import figures as plots
-from ftcbed.flight.runner import run
+from ftcbed import fly
 from ftcbed.scenario.schema import load_scenario
 from ftcbed.outputs.telemetry import TRUTH_NAMED_VALUES, TelemetryConfig, write_tlog
 from tlog_reader import read_tlog  # noqa: E402
@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _fly(*sets: str):
     sc = load_scenario(ROOT / "scenarios" / "sensor-gyro-bias.yaml", ("duration_s=22",) + sets)
-    r = run(sc, "ideal")
+    r = fly(sc, plant="ideal")
     return dict(r.arrays), dict(r.meta)
 
 

@@ -27,10 +27,10 @@ D3_FROM_S = 20.05                      # d3 observer RMSE without the spike
 
 
 def _fly(plant: str, sets=(), seed=None, scenario="paper-calm.yaml"):
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     from ftcbed.scenario.schema import load_scenario
     sc = load_scenario(ROOT / "scenarios" / scenario, tuple(sets), seed=seed)
-    res = run(sc, plant)
+    res = fly(sc, plant=plant)
     return sc, res
 
 

@@ -45,13 +45,13 @@ ROOT = Path(__file__).resolve().parents[2]
 # path, scope (functions/methods mutated; None = the whole file), test sets
 MODULES = {
     "ideal": ("fdm/ideal.py", ["air_relative", "dynamics", "trim", "_rk4"], {
-        "before": ["tests/test_runner.py::test_advance_equals_step",
+        "before": ["tests/test_fly.py::test_advance_equals_step",
                    "tests/test_input_checks.py::test_ideal_throttle_stuck_holds_the_thrust",
                    "tests/test_closed_loop_ideal.py::test_forward_euler_filters_chatter_in_the_loop",
                    "tests/test_closed_loop_ideal.py::test_same_scenario_twice_bit_identical",
                    "tests/test_closed_loop_ideal.py::test_first_order_spike_lasts_about_10ms"],
         "after": ["tests/test_ideal_reference.py", "tests/test_wind_headings.py",
-                  "tests/test_runner.py::test_advance_equals_step",
+                  "tests/test_fly.py::test_advance_equals_step",
                   "tests/test_input_checks.py::test_ideal_throttle_stuck_holds_the_thrust",
                   "tests/test_closed_loop_ideal.py::test_forward_euler_filters_chatter_in_the_loop",
                   "tests/test_closed_loop_ideal.py::test_same_scenario_twice_bit_identical",

@@ -1,4 +1,4 @@
-"""The runner: determinism, sub-stepping, the paper's (56) wind reaching JSBSim, wind
+"""Flying through ftcbed.fly: determinism, sub-stepping, the paper's (56) wind reaching JSBSim, wind
 direction, faults and terminated flights."""
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from ftcbed.fdm.plant import Command, InitialCondition, WindSample
-from ftcbed.flight.runner import ExitStatus, run
+from ftcbed import fly
+from ftcbed.flight.simulate import ExitStatus
 from ftcbed.scenario.schema import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -24,13 +25,13 @@ def test_same_scenario_and_seed_is_bit_identical(plant):
     """Two runs of the same scenario and seed: every recorded array equal to the bit
     (np.array_equal, NaN-aware), including turbulence drawn from the seed."""
     sc = _short("light-turbulence.yaml")
-    a = run(sc, plant).arrays
-    b = run(sc, plant).arrays
+    a = fly(sc, plant=plant).arrays
+    b = fly(sc, plant=plant).arrays
     assert a.keys() == b.keys()
     for k in a:
         assert np.array_equal(a[k], b[k], equal_nan=True), k
-    c = run(load_scenario(SC / "light-turbulence.yaml", ("duration_s=24",), seed=sc.seed + 1),
-            plant).arrays
+    c = fly(load_scenario(SC / "light-turbulence.yaml", ("duration_s=24",), seed=sc.seed + 1),
+            plant=plant).arrays
     assert not np.array_equal(a["wind_ned_mps"], c["wind_ned_mps"])
 
 
@@ -80,7 +81,7 @@ def test_terminated_flight_keeps_its_record():
     """A hard-over elevator ends the flight early with a non-completed exit; the record
     stops at the exit tick and every array has that length."""
     sc = load_scenario(SC / "hardover-crash.yaml")
-    r = run(sc, "jsbsim")
+    r = fly(sc, plant="jsbsim")
     assert r.exit_status is not ExitStatus.COMPLETED
     n = r.arrays["t_s"].size
     assert 1 < n < sc.duration_s * sc.control_rate_hz
@@ -95,7 +96,7 @@ def test_ramped_fault_reaches_its_full_magnitude():
     sc = load_scenario(SC / "paper-calm.yaml", (
         "duration_s=6", "reference.segments=[]",
         "faults=[{target: elevator, kind: effectiveness, start_s: 1.0, ramp_s: 2.0, magnitude: 0.6}]"))
-    a = run(sc, "ideal").arrays
+    a = fly(sc, plant="ideal").arrays
     t, eff = a["t_s"], a["fault_elevator_effectiveness"]
     assert np.all(eff[t < 1.0] == 1.0)
     mid = (t > 1.05) & (t < 2.95)
@@ -115,7 +116,7 @@ def test_steady_wind_direction_on_both_plants(plant, from_deg, sign):
     sc = load_scenario(SC / "paper-calm.yaml", (
         "duration_s=15", "faults=[]", "reference.segments=[]", "reference.initial_deg=0",
         "wind.model=physical", "wind.steady.speed_mps=5", f"wind.steady.from_deg={from_deg}"))
-    a = run(sc, plant).arrays
+    a = fly(sc, plant=plant).arrays
     late = a["t_s"] >= 10.0
     w = a["wind_ned_mps"][late]
     assert np.allclose(w[:, 0], 5.0 * sign, atol=1e-9) and np.allclose(w[:, 1:], 0.0, atol=1e-9)
