@@ -1,4 +1,6 @@
-"""What ties a result to code and data (recorded in every run's meta)."""
+"""What ties a result to code and data: recorded in every run's meta (`provenance`) and
+keying the campaign run store (`code_version`, `aircraft_sha256`; ftcbed.campaign.store).
+One function each: the git commit, the aircraft files' hash, the sources' hash."""
 from __future__ import annotations
 
 import functools
@@ -37,12 +39,7 @@ def _provenance(aircraft: str) -> dict:
     commit = git_commit()
     if commit:
         out["git_commit"] = commit
-    h = hashlib.sha256()
-    root = aircraft_dir()
-    for f in sorted(root.rglob("*.xml")):
-        h.update(("aircraft/" + f.relative_to(root).as_posix()).encode())
-        h.update(f.read_bytes())
-    out["aircraft_xml_sha256"] = h.hexdigest()
+    out["aircraft_xml_sha256"] = aircraft_sha256()
     return out
 
 
@@ -61,3 +58,45 @@ def git_commit() -> str | None:
         return rev.stdout.strip() + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return None
+
+
+@functools.lru_cache(maxsize=1)
+def aircraft_sha256() -> str:
+    """sha256 over ftcbed's aircraft files (aircraft/**/*.xml, sorted): each file's path
+    relative to the JSBSim root ('aircraft/aerosonde/aerosonde.xml') and its bytes, each
+    followed by a NUL byte."""
+    h = hashlib.sha256()
+    root = aircraft_dir()
+    for f in sorted(root.rglob("*.xml")):
+        h.update(("aircraft/" + f.relative_to(root).as_posix()).encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _package_sources() -> list[tuple[str, Path]]:
+    """(dotted module name, source file) of every module of the ftcbed namespace, sorted:
+    the same list in a checkout (fdm/ and controller/ mapped in) and in a wheel."""
+    import importlib
+    found: dict[str, Path] = {}
+    for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller"):
+        pkg = importlib.import_module(top)
+        for root in pkg.__path__:
+            for f in Path(root).rglob("*.py"):
+                rel = f.relative_to(root).with_suffix("").parts
+                found.setdefault(".".join((top, *rel)).removesuffix(".__init__"), f)
+    return sorted(found.items())
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> dict:
+    """{'ftcbed': the package version, 'sources_sha256': sha256 over every module of the
+    ftcbed namespace (dotted name and bytes, each followed by a NUL byte)}."""
+    try:
+        ver = md.version("ftcbed")
+    except md.PackageNotFoundError:
+        ver = "not installed"
+    h = hashlib.sha256()
+    for name, f in _package_sources():
+        h.update(name.encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return {"ftcbed": ver, "sources_sha256": h.hexdigest()}

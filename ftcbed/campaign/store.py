@@ -10,7 +10,7 @@ the fully resolved scenario (every field, defaults included: seed, plant.name,
 controller.name and the controller's gains are inside it), the plant and controller
 names, the code version (the ftcbed package version and a sha256 of every .py file of
 ftcbed/, fdm/, controller/), the sha256 of a 'module:Class' plug-in's source file, and
-the sha256 of the aircraft files (aircraft/**/*.xml).
+the sha256 of the aircraft files (aircraft/**/*.xml; ftcbed.provenance).
 The git commit is recorded in run.json but not hashed: a documentation commit does
 not make every run stale, a code change does (through the source hash).
 
@@ -39,8 +39,8 @@ import traceback
 from pathlib import Path
 
 from ftcbed.campaign.sweep import RunSpec, scenario_from_spec
+from ftcbed.provenance import aircraft_sha256, code_version, git_commit  # noqa: F401 (the key)
 
-ROOT = Path(__file__).resolve().parent.parent
 KEY_VERSION = 1                       # bump when the meaning of the key changes
 FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed")
 FINISHED_STATUSES = FLIGHT_STATUSES + ("plant_error",)
@@ -56,57 +56,6 @@ class StoreBusy(Exception):
 
 
 # ------------------------------------------------------------------ the key
-
-def _package_sources() -> list[tuple[str, Path]]:
-    """(dotted module name, source file) of every module of the ftcbed namespace, sorted:
-    the same list in a checkout (fdm/ and controller/ mapped in) and in a wheel."""
-    import importlib
-    found: dict[str, Path] = {}
-    for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller"):
-        pkg = importlib.import_module(top)
-        for root in pkg.__path__:
-            for f in Path(root).rglob("*.py"):
-                rel = f.relative_to(root).with_suffix("").parts
-                found.setdefault(".".join((top, *rel)).removesuffix(".__init__"), f)
-    return sorted(found.items())
-
-
-@functools.lru_cache(maxsize=1)
-def code_version() -> dict:
-    """The ftcbed version and a sha256 of the sources that decide a flight."""
-    import importlib.metadata as md
-    try:
-        ver = md.version("ftcbed")
-    except md.PackageNotFoundError:
-        ver = "not installed"
-    h = hashlib.sha256()
-    for name, f in _package_sources():
-        h.update(name.encode() + b"\0")
-        h.update(f.read_bytes() + b"\0")
-    return {"ftcbed": ver, "sources_sha256": h.hexdigest()}
-
-
-@functools.lru_cache(maxsize=1)
-def aircraft_sha256() -> str:
-    from ftcbed.fdm.jsbsim.airframe import AIRCRAFT_ROOT
-    root = Path(AIRCRAFT_ROOT)
-    h = hashlib.sha256()
-    for f in sorted((root / "aircraft").rglob("*.xml")):
-        h.update(f.relative_to(root).as_posix().encode() + b"\0")
-        h.update(f.read_bytes() + b"\0")
-    return h.hexdigest()
-
-
-@functools.lru_cache(maxsize=1)
-def git_commit() -> str | None:
-    import subprocess
-    try:
-        r = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
-                           text=True, timeout=5)
-        return r.stdout.strip() if r.returncode == 0 else None
-    except (OSError, subprocess.SubprocessError):
-        return None
-
 
 @functools.lru_cache(maxsize=64)
 def plugin_sha256(name: str) -> str | None:
