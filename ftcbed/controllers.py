@@ -1,8 +1,10 @@
 """Controller selection: the scenario's `controller:` section and the controller registry.
 
 `ControllerSpec` is the schema of that section; the built-in laws are entries of
-`ftcbed.registry.CONTROLLERS` and `build_controller(spec, setup)` turns a spec into a
-`controller.base.Controller` at the scenario's control period.
+`ftcbed.registry.CONTROLLERS`, registered like plug-ins (a factory `law(setup, params)`
+with its `Params` dataclass, read from the section's keys of the same names), and
+`build_controller(spec, setup)` turns a spec into a `controller.base.Controller` at the
+scenario's control period.
 
 Built-in laws (docs/baselines.md):
 - proposed:   the paper's law (30), (36), (43) with filters (37), (44); `gains:` (54).
@@ -40,23 +42,10 @@ from ftcbed.controller.observer import ObserverGains
 from ftcbed.controller.pid import PidGains
 from ftcbed.controller.proposed import ProposedGains
 from ftcbed.controller.sign_observer import SignObserverGains
-from ftcbed.registry import CONTROLLERS, PLUGIN, Entry, RegistryError
+from ftcbed.registry import CONTROLLERS, PLUGIN, Entry, RegistryError, entry_of  # noqa: F401
 
 OBSERVER_KINDS = ("adaptive", "sign", "none")
-
-for _e in (
-    Entry("proposed", "ftcbed.controllers:_proposed",
-          capabilities=frozenset({"observer", "fixed_time_bound", "model_based"}),
-          description="the paper's observer + fixed-time dynamic-surface backstepping"),
-    Entry("fractional", "ftcbed.controllers:_fractional",
-          capabilities=frozenset({"observer", "model_based"}),
-          description="fixed-time backstepping with fractional powers (ref. [21] class)"),
-    Entry("pid", "ftcbed.controllers:_pid", capabilities=frozenset(),
-          description="cascaded gamma -> pitch -> elevator PID"),
-):
-    CONTROLLERS.register(_e)
-CONTROLLER_NAMES = CONTROLLERS.builtin_names()
-
+BUILTIN_LAWS = ("proposed", "fractional", "pid")     # registered at the end of this module
 
 @dataclass(frozen=True, slots=True)
 class ControllerSpec:
@@ -79,10 +68,10 @@ class ControllerSpec:
     def __post_init__(self):
         if not CONTROLLERS.is_known_form(self.name):
             import difflib
-            close = difflib.get_close_matches(self.name, CONTROLLER_NAMES, 1, 0.6)
+            close = difflib.get_close_matches(self.name, BUILTIN_LAWS, 1, 0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(f"name: unknown {self.name!r}{hint} (built-in: "
-                             f"{', '.join(CONTROLLER_NAMES)}; or a plug-in 'module:Class')")
+                             f"{', '.join(BUILTIN_LAWS)}; or a plug-in 'module:Class')")
         if self.observer_kind not in OBSERVER_KINDS:
             raise ValueError(f"observer_kind: unknown {self.observer_kind!r} "
                              f"({', '.join(OBSERVER_KINDS)})")
@@ -94,42 +83,35 @@ class ControllerSpec:
         if self.observer_input != "command" and self.name not in ("proposed", "fractional"):
             raise ValueError(f"observer_input: only for the observer-based laws (proposed, "
                              f"fractional), not {self.name!r}")
-        if self.name in CONTROLLER_NAMES and self.params is not None:
+        if self.name in BUILTIN_LAWS and self.params is not None:
             raise ValueError(f"params: the built-in law {self.name!r} takes its parameters in "
                              "its own sections (gains, observer, fractional, pid, ...), "
                              "not in params")
 
     @property
     def is_plugin(self) -> bool:
-        return self.name not in CONTROLLER_NAMES
+        return self.name not in BUILTIN_LAWS
 
     @property
     def effective_observer_kind(self) -> str:
         """observer_kind with the legacy use_observer: false folded in."""
         return "none" if not self.use_observer else self.observer_kind
 
+    def law_params(self):
+        """The Params of the law that flies: a built-in law's from the sections of this spec
+        named like its Params fields (gains, observer, pid, ...), a plug-in's `params`."""
+        entry = CONTROLLERS.get(self.name)
+        if entry.builtin:
+            return entry.spec(**{f.name: getattr(self, f.name)
+                                 for f in dataclasses.fields(entry.spec)})
+        return self.params
+
     def parameters(self) -> dict:
         """The parameters of the law that flies (for the record's meta)."""
-        def d(x):
-            return dataclasses.asdict(x) if dataclasses.is_dataclass(x) else x
-        n = self.name
-        common = {"airspeed_hold": d(self.airspeed_hold)}
-        if n == "proposed":
-            out = {"observer_kind": self.effective_observer_kind,
-                   "observer_input": self.observer_input, "gains": d(self.gains)}
-        elif n == "fractional":
-            out = {"observer_kind": self.effective_observer_kind,
-                   "observer_input": self.observer_input, "fractional": d(self.fractional)}
-        elif n == "pid":
-            return {"pid": d(self.pid), **common}
-        else:
-            return d(self.params) if self.params is not None else {}
-        kind = self.effective_observer_kind
-        if kind == "adaptive":
-            out["observer"] = d(self.observer)
-        elif kind == "sign":
-            out["sign_observer"] = d(self.sign_observer)
-        return {**out, **common}
+        p = self.law_params()
+        if hasattr(p, "meta"):
+            return p.meta()
+        return dataclasses.asdict(p) if dataclasses.is_dataclass(p) else (p or {})
 
     def fixed_time_bound_s(self) -> float | None:
         """Theorem 12's bound for laws that have one (None otherwise), s."""
@@ -147,12 +129,11 @@ def resolve_params(entry: Entry, raw, convert) -> Any:
 
 
 def build_controller(spec: ControllerSpec, setup: ControllerSetup):
-    """The controller of `spec` at setup.period_s (built-in or plug-in). RegistryError /
-    ValueError for a plug-in that cannot be built or does not meet the protocol."""
+    """The controller of `spec` at setup.period_s, built as entry.factory(setup, params) for
+    built-in and plug-in laws alike. RegistryError / ValueError for a law that cannot be
+    built, does not meet the protocol or was built for another period."""
     entry = CONTROLLERS.get(spec.name)
-    if entry.builtin:
-        return entry.load()(spec, setup)
-    params = spec.params
+    params = spec.law_params()
     if params is not None and entry.spec is not None and not isinstance(params, entry.spec):
         params = entry.spec(**params) if isinstance(params, dict) else params
     ctrl = entry.build("controller", setup, params)
@@ -163,11 +144,79 @@ def build_controller(spec: ControllerSpec, setup: ControllerSetup):
     return ctrl
 
 
-# ------------------------------------------------------------------ built-in factories
+# ------------------------------------------------------------------ the built-in laws
+# Each is a factory `law(setup, params)` with its `Params` dataclass and `capabilities`,
+# registered through ftcbed.registry.entry_of exactly as a plug-in class is.
 
-def _actuator(spec: ControllerSpec, setup: ControllerSetup):
+def _observer_meta(p) -> dict:
+    """The observer part of a backstepping law's meta: the kind and its gains."""
+    kind = p.effective_observer_kind
+    out = {}
+    if kind == "adaptive":
+        out["observer"] = dataclasses.asdict(p.observer)
+    elif kind == "sign":
+        out["sign_observer"] = dataclasses.asdict(p.sign_observer)
+    return out
+
+
+@dataclass(frozen=True)
+class _BacksteppingParams:
+    """What the observer-based laws share: the observer (kind, gains, input elevator) and
+    the airspeed hold (the scenario's controller sections of these names)."""
+
+    observer_kind: Literal["adaptive", "sign", "none"] = "adaptive"
+    use_observer: bool = True
+    observer: ObserverGains = field(default_factory=ObserverGains)
+    sign_observer: SignObserverGains = field(default_factory=SignObserverGains)
+    observer_input: Literal["command", "actuator_model", "surface_sensor"] = "command"
+    airspeed_hold: AirspeedHoldGains = field(default_factory=AirspeedHoldGains)
+
+    @property
+    def effective_observer_kind(self) -> str:
+        """observer_kind with the legacy use_observer: false folded in."""
+        return "none" if not self.use_observer else self.observer_kind
+
+
+@dataclass(frozen=True)
+class ProposedParams(_BacksteppingParams):
+    """The proposed law's parameters; `gains` are (54) by default."""
+
+    gains: ProposedGains = field(default_factory=ProposedGains)
+
+    def meta(self) -> dict:
+        return {"observer_kind": self.effective_observer_kind,
+                "observer_input": self.observer_input, "gains": dataclasses.asdict(self.gains),
+                **_observer_meta(self), "airspeed_hold": dataclasses.asdict(self.airspeed_hold)}
+
+
+@dataclass(frozen=True)
+class FractionalParams(_BacksteppingParams):
+    """The fractional-power baseline's parameters (bench/tune_baselines.py defaults)."""
+
+    fractional: FractionalGains = field(default_factory=FractionalGains)
+
+    def meta(self) -> dict:
+        return {"observer_kind": self.effective_observer_kind,
+                "observer_input": self.observer_input,
+                "fractional": dataclasses.asdict(self.fractional), **_observer_meta(self),
+                "airspeed_hold": dataclasses.asdict(self.airspeed_hold)}
+
+
+@dataclass(frozen=True)
+class PidParams:
+    """The PID autopilot's parameters (bench/tune_baselines.py defaults)."""
+
+    pid: PidGains = field(default_factory=PidGains)
+    airspeed_hold: AirspeedHoldGains = field(default_factory=AirspeedHoldGains)
+
+    def meta(self) -> dict:
+        return {"pid": dataclasses.asdict(self.pid),
+                "airspeed_hold": dataclasses.asdict(self.airspeed_hold)}
+
+
+def _actuator(p: _BacksteppingParams, setup: ControllerSetup):
     """The servo model's numbers for observer_input: actuator_model (else None)."""
-    if spec.observer_input != "actuator_model":
+    if p.observer_input != "actuator_model":
         return None
     import math
     from ftcbed.controller.actuator_model import ActuatorParams
@@ -178,33 +227,55 @@ def _actuator(spec: ControllerSpec, setup: ControllerSetup):
                           setup.elevator_min_rad, setup.elevator_max_rad)
 
 
-def _proposed(spec: ControllerSpec, setup: ControllerSetup):
+def proposed(setup: ControllerSetup, params: ProposedParams):
+    """the paper's observer + fixed-time dynamic-surface backstepping"""
     from ftcbed.controller.proposed import ProposedConfig, ProposedController
     from ftcbed.controller.sign_observer import SignObserver
-    kind = spec.effective_observer_kind
-    cfg = ProposedConfig(gains=spec.gains, observer=spec.observer, prefilter=setup.prefilter,
+    p = params if params is not None else ProposedParams()
+    kind = p.effective_observer_kind
+    cfg = ProposedConfig(gains=p.gains, observer=p.observer, prefilter=setup.prefilter,
                          prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
-                         airspeed_hold=spec.airspeed_hold, use_observer=kind != "none",
-                         observer_input=spec.observer_input, actuator=_actuator(spec, setup))
-    observer = SignObserver(spec.sign_observer) if kind == "sign" else None
+                         airspeed_hold=p.airspeed_hold, use_observer=kind != "none",
+                         observer_input=p.observer_input, actuator=_actuator(p, setup))
+    observer = SignObserver(p.sign_observer) if kind == "sign" else None
     return ProposedController(setup.model, cfg, setup.period_s, observer=observer)
 
 
-def _fractional(spec: ControllerSpec, setup: ControllerSetup):
+proposed.Params = ProposedParams
+proposed.capabilities = frozenset({"observer", "fixed_time_bound", "model_based"})
+
+
+def fractional(setup: ControllerSetup, params: FractionalParams):
+    """fixed-time backstepping with fractional powers (ref. [21] class)"""
     from ftcbed.controller.fractional import FractionalConfig, FractionalController
-    cfg = FractionalConfig(gains=spec.fractional, observer_kind=spec.effective_observer_kind,
-                           observer=spec.observer, sign_observer=spec.sign_observer,
+    p = params if params is not None else FractionalParams()
+    cfg = FractionalConfig(gains=p.fractional, observer_kind=p.effective_observer_kind,
+                           observer=p.observer, sign_observer=p.sign_observer,
                            prefilter=setup.prefilter,
                            prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
-                           airspeed_hold=spec.airspeed_hold,
-                           observer_input=spec.observer_input, actuator=_actuator(spec, setup))
+                           airspeed_hold=p.airspeed_hold,
+                           observer_input=p.observer_input, actuator=_actuator(p, setup))
     return FractionalController(setup.model, cfg, setup.period_s)
 
 
-def _pid(spec: ControllerSpec, setup: ControllerSetup):
+fractional.Params = FractionalParams
+fractional.capabilities = frozenset({"observer", "model_based"})
+
+
+def pid(setup: ControllerSetup, params: PidParams):
+    """cascaded gamma -> pitch -> elevator PID"""
     from ftcbed.controller.pid import PidConfig, PidController
-    cfg = PidConfig(gains=spec.pid, prefilter=setup.prefilter,
+    p = params if params is not None else PidParams()
+    cfg = PidConfig(gains=p.pid, prefilter=setup.prefilter,
                     prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
-                    airspeed_hold=spec.airspeed_hold)
+                    airspeed_hold=p.airspeed_hold)
     return PidController(setup.elevator_min_rad, setup.elevator_max_rad, setup.model.Cmde, cfg,
                          setup.period_s)
+
+
+pid.Params = PidParams
+pid.capabilities = frozenset()
+
+for _name, _law in zip(BUILTIN_LAWS, (proposed, fractional, pid)):
+    CONTROLLERS.register(entry_of(_name, _law, builtin=True))
+CONTROLLER_NAMES = CONTROLLERS.builtin_names()

@@ -1,6 +1,6 @@
 """Plant selection: the plant registry's built-in entries and the factory.
 
-Built-ins (`ftcbed.registry.PLANTS`):
+Built-ins (`ftcbed.registry.PLANTS`, registered like plug-ins, each with its `Params`):
 - jsbsim: the aircraft flown by JSBSim (ftcbed.fdm.jsbsim.plant.JSBSimPlant);
 - ideal:  the paper's three-state model of the same airframe (ftcbed.fdm.ideal.IdealPlant).
 A plug-in plant is `plant.name: "module:Class"` (or an entry point of the group
@@ -9,10 +9,11 @@ A plug-in plant is `plant.name: "module:Class"` (or an entry point of the group
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ftcbed.registry import PLANTS, Entry, RegistryError  # noqa: F401
+from ftcbed.registry import PLANTS, Entry, RegistryError, entry_of  # noqa: F401
 
 
 @dataclass(frozen=True)
@@ -26,36 +27,73 @@ class PlantSetup:
     spec: Any = None
 
 
-def _jsbsim(setup: PlantSetup, params=None):
+# ------------------------------------------------------------------ the built-in plants
+# Each is a factory `plant(setup, params)` with its `Params` dataclass and `capabilities`,
+# registered through ftcbed.registry.entry_of exactly as a plug-in class is; a built-in's
+# Params are read from the scenario's plant section (fields of the same names).
+
+@dataclass(frozen=True)
+class JSBSimParams:
+    """actuators: the plant section's elevator/throttle servo overrides
+    (ftcbed.scenario.schema.ActuatorsSpec; None: the aircraft's own)."""
+
+    actuators: Any = None
+
+
+@dataclass(frozen=True)
+class IdealParams:
+    """speed_model: constant or dynamic airspeed; elevator_limits: clip the elevator to the
+    aircraft's travel; actuators: servo overrides (ftcbed.scenario.schema.ActuatorsSpec)."""
+
+    speed_model: str = "constant"
+    elevator_limits: bool = False
+    actuators: Any = None
+
+
+def jsbsim(setup: PlantSetup, params: JSBSimParams | None = None):
+    """the aircraft flown by JSBSim (6-DOF, faults inside its FCS)"""
     from ftcbed.fdm.jsbsim.plant import JSBSimPlant
-    act = setup.spec.actuators.to_fdm() if setup.spec is not None else None
+    act = params.actuators.to_fdm() if params is not None and params.actuators is not None \
+        else None
     return JSBSimPlant(setup.aircraft, setup.sim_rate_hz, native_turbulence=setup.native_turbulence,
                        **({"actuators": act} if act is not None else {}))
 
 
-def _ideal(setup: PlantSetup, params=None):
+jsbsim.Params = JSBSimParams
+jsbsim.capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
+                                 "six_dof"})
+
+
+def ideal(setup: PlantSetup, params: IdealParams | None = None):
+    """the paper's model (1)-(3) of the same airframe"""
     from ftcbed.fdm.ideal import IdealPlant
-    ps = setup.spec
-    return IdealPlant(setup.aircraft, setup.sim_rate_hz, ps.speed_model, ps.elevator_limits,
-                      actuators=ps.actuators.to_fdm())
+    p = params if params is not None else IdealParams()
+    kw = {"actuators": p.actuators.to_fdm()} if p.actuators is not None else {}
+    return IdealPlant(setup.aircraft, setup.sim_rate_hz, p.speed_model, p.elevator_limits, **kw)
 
 
-for _e in (
-    Entry("jsbsim", _jsbsim, capabilities=frozenset({"actuator_dynamics", "native_turbulence",
-                                                     "elevator_limits", "six_dof"}),
-          description="the aircraft flown by JSBSim (6-DOF, faults inside its FCS)"),
-    Entry("ideal", _ideal, capabilities=frozenset({"paper56_terms"}),
-          description="the paper's model (1)-(3) of the same airframe"),
-):
-    PLANTS.register(_e)
+ideal.Params = IdealParams
+ideal.capabilities = frozenset({"paper56_terms"})
+
+for _name, _plant in (("jsbsim", jsbsim), ("ideal", ideal)):
+    PLANTS.register(entry_of(_name, _plant, builtin=True))
 PLANT_NAMES = PLANTS.builtin_names()
 
 
+def plant_params(entry, spec):
+    """A built-in plant's Params from the scenario's plant section `spec` (its fields of the
+    same names; None without a section); None for a plug-in (it takes no params)."""
+    if not entry.builtin or entry.spec is None or spec is None:
+        return None
+    return entry.spec(**{f.name: getattr(spec, f.name) for f in dataclasses.fields(entry.spec)})
+
+
 def build_plant(name: str, setup: PlantSetup, params=None):
-    """The plant `name` (built-in or plug-in) for `setup`."""
+    """The plant `name` (built-in or plug-in) for `setup`, built as
+    entry.factory(setup, params) alike (params default: plant_params of setup.spec)."""
     entry = PLANTS.get(name)
-    if entry.builtin:
-        return entry.factory(setup, params)
+    if params is None:
+        params = plant_params(entry, setup.spec)
     return entry.build("plant", setup, params)
 
 

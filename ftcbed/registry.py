@@ -5,8 +5,9 @@
     CONTROLLERS.get("mylaw")             # an installed package's entry point
                                          # (group "ftcbed.controllers")
 
-A `Registry` holds built-in entries whose factories are given as "module:attribute"
-text, so listing names or validating a scenario imports no implementation. Plug-ins are
+A `Registry` holds the built-in entries, described by `entry_of` exactly as a plug-in is
+(their factories import the implementation when called: listing names or validating a
+scenario imports no law or plant). Plug-ins are
 named "module:Class" (the module is imported with the scenario file's folder and the
 working directory on sys.path) or registered by installed packages under the entry-point
 groups `ftcbed.controllers` and `ftcbed.plants`. A plug-in class declares its parameter
@@ -31,10 +32,10 @@ class RegistryError(ValueError):
 
 @dataclass(frozen=True)
 class Entry:
-    """One implementation. factory: a callable or "module:attr" text (imported on first use).
-    spec: the parameter dataclass (None: takes no params). capabilities: what it can do
-    (e.g. "actuator_dynamics", "native_turbulence", "paper56_terms", "fixed_time_bound",
-    "observer"). builtin: shipped with ftcbed (its factory takes ftcbed's own arguments)."""
+    """One implementation. factory: a callable or "module:attr" text (imported on first use),
+    called as factory(setup, params). spec: the parameter dataclass (None: takes no params).
+    capabilities: what it can do (e.g. "actuator_dynamics", "native_turbulence",
+    "paper56_terms", "fixed_time_bound", "observer"). builtin: shipped with ftcbed."""
 
     name: str
     factory: Any
@@ -57,6 +58,9 @@ class Entry:
         except (RegistryError, ValueError):
             raise
         except Exception as e:
+            from ftcbed.fdm.plant import PlantError
+            if isinstance(e, PlantError):     # a plant that cannot be built or trimmed
+                raise
             raise RegistryError(f"{self.name}({type(e).__name__}): {e}") from None
         from ftcbed.testing import protocol_problems
         bad = protocol_problems(obj, kind)
@@ -153,19 +157,26 @@ class Registry:
             raise RegistryError(f"unknown {self.kind} {name!r} (built-in: "
                                 f"{', '.join(self._entries)}; or a plug-in 'module:Class')")
         obj = _import(target, tuple(search_paths) + self.search_paths)
-        if not callable(obj):
-            raise RegistryError(f"{name!r} is not a class or factory")
-        spec = getattr(obj, "Params", None)
-        import dataclasses
-        if spec is not None and not dataclasses.is_dataclass(spec):
-            raise RegistryError(f"{name}.Params must be a dataclass")
-        caps = getattr(obj, "capabilities", ())
-        if isinstance(caps, str):
-            caps = (caps,)
-        entry = Entry(name, obj, spec, frozenset(caps), (obj.__doc__ or "").strip().split("\n")[0],
-                      builtin=False)
+        entry = entry_of(name, obj, builtin=False)
         self._plugins[name] = entry
         return entry
+
+
+def entry_of(name: str, obj, builtin: bool) -> Entry:
+    """The entry of a class or factory `obj` built as `obj(setup, params)`: its `Params`
+    dataclass (optional), its `capabilities` (optional names) and the first line of its
+    docstring. Built-ins and plug-ins are described this way alike."""
+    if not callable(obj):
+        raise RegistryError(f"{name!r} is not a class or factory")
+    spec = getattr(obj, "Params", None)
+    import dataclasses
+    if spec is not None and not dataclasses.is_dataclass(spec):
+        raise RegistryError(f"{name}.Params must be a dataclass")
+    caps = getattr(obj, "capabilities", ())
+    if isinstance(caps, str):
+        caps = (caps,)
+    return Entry(name, obj, spec, frozenset(caps), (obj.__doc__ or "").strip().split("\n")[0],
+                 builtin=builtin)
 
 
 CONTROLLERS = Registry("controller", "ftcbed.controllers")
