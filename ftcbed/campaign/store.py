@@ -57,18 +57,27 @@ class StoreBusy(Exception):
 
 # ------------------------------------------------------------------ the key
 
-def _package_sources() -> list[tuple[str, Path]]:
-    """(dotted module name, source file) of every module of the ftcbed namespace, sorted:
-    the same list in a checkout (fdm/ and controller/ mapped in) and in a wheel."""
+def package_roots() -> dict[str, Path]:
+    """The folder of each top package of the ftcbed namespace (a checkout maps fdm/ and
+    controller/ in; a wheel nests them)."""
     import importlib
+    return {top: Path(importlib.import_module(top).__path__[0])
+            for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller")}
+
+
+def sources_sha256(roots: dict[str, Path]) -> str:
+    """sha256 over (dotted module name, bytes) of every .py file under `roots` (package name
+    -> folder), sorted by name; a module reachable from two roots counts once."""
     found: dict[str, Path] = {}
-    for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller"):
-        pkg = importlib.import_module(top)
-        for root in pkg.__path__:
-            for f in Path(root).rglob("*.py"):
-                rel = f.relative_to(root).with_suffix("").parts
-                found.setdefault(".".join((top, *rel)).removesuffix(".__init__"), f)
-    return sorted(found.items())
+    for top, root in roots.items():
+        for f in Path(root).rglob("*.py"):
+            rel = f.relative_to(root).with_suffix("").parts
+            found.setdefault(".".join((top, *rel)).removesuffix(".__init__"), f)
+    h = hashlib.sha256()
+    for name, f in sorted(found.items()):
+        h.update(name.encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 @functools.lru_cache(maxsize=1)
@@ -79,11 +88,7 @@ def code_version() -> dict:
         ver = md.version("ftcbed")
     except md.PackageNotFoundError:
         ver = "not installed"
-    h = hashlib.sha256()
-    for name, f in _package_sources():
-        h.update(name.encode() + b"\0")
-        h.update(f.read_bytes() + b"\0")
-    return {"ftcbed": ver, "sources_sha256": h.hexdigest()}
+    return {"ftcbed": ver, "sources_sha256": sources_sha256(package_roots())}
 
 
 @functools.lru_cache(maxsize=1)

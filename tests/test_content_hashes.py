@@ -1,0 +1,93 @@
+"""Every content hash and cache key, tested by changing each of its real inputs in a
+temporary copy, never by replacing the function under test: the run store's code hash
+(every package of the ftcbed namespace: orchestration, fdm, controller), and the run key
+(scenario, seed, plant, controller)."""
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from ftcbed.campaign import store
+from ftcbed.campaign.sweep import RunSpec
+from ftcbed.resources import scenarios_dir
+from ftcbed.scenario.schema import load_scenario
+
+
+@pytest.fixture(scope="module")
+def copy(tmp_path_factory) -> dict[str, Path]:
+    """A copy of the three package folders the installed ftcbed is made of."""
+    base = tmp_path_factory.mktemp("src")
+    roots = {}
+    for top, root in store.package_roots().items():
+        dst = base / top
+        shutil.copytree(root, dst, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        roots[top] = dst
+    return roots
+
+
+def test_the_real_code_hash_is_the_hash_of_the_real_sources(copy):
+    store.code_version.cache_clear()
+    assert store.code_version()["sources_sha256"] == store.sources_sha256(store.package_roots())
+    assert store.sources_sha256(copy) == store.sources_sha256(store.package_roots())
+
+
+@pytest.mark.parametrize("top, rel", [
+    ("ftcbed.controller", "proposed.py"),          # a control law
+    ("ftcbed.controller", "observer.py"),
+    ("ftcbed.fdm", "ideal.py"),                    # a plant
+    ("ftcbed.fdm", "jsbsim/plant.py"),
+    ("ftcbed.fdm", "faults.py"),
+    ("ftcbed", "flight/simulate.py"),              # the loop
+    ("ftcbed", "flight/metrics.py"),
+    ("ftcbed", "scenario/schema.py"),
+])
+def test_editing_any_package_changes_the_code_hash(copy, top, rel):
+    f = copy[top] / rel
+    assert f.is_file(), f
+    before = store.sources_sha256(copy)
+    text = f.read_bytes()
+    try:
+        f.write_bytes(text + b"\n# an edit\n")
+        assert store.sources_sha256(copy) != before
+    finally:
+        f.write_bytes(text)
+    assert store.sources_sha256(copy) == before
+
+
+def test_a_new_module_changes_the_hash_and_other_files_do_not(copy):
+    before = store.sources_sha256(copy)
+    extra = copy["ftcbed.controller"] / "my_law.py"
+    notes = copy["ftcbed.controller"] / "NOTES.txt"
+    try:
+        extra.write_text("K = 1.0\n")
+        assert store.sources_sha256(copy) != before
+        extra.unlink()
+        notes.write_text("not code\n")
+        assert store.sources_sha256(copy) == before
+    finally:
+        extra.unlink(missing_ok=True)
+        notes.unlink(missing_ok=True)
+
+
+def _spec(**kw) -> RunSpec:
+    sc = load_scenario(scenarios_dir() / "paper-calm.yaml", kw.pop("overrides", ()))
+    d = dict(index=0, point=(), seed=1, plant="jsbsim", controller="proposed",
+             scenario=json.loads(json.dumps(sc.to_dict(), default=str)))
+    d.update(kw)
+    return RunSpec(**d)
+
+
+@pytest.mark.parametrize("change", [
+    {"seed": 2}, {"plant": "ideal"}, {"controller": "fractional"},
+    {"overrides": ("faults.0.magnitude=0.6",)}, {"overrides": ("duration_s=41.0",)},
+    {"overrides": ("reference.prefilter_bandwidth_rad_s=4.0",)},
+])
+def test_each_input_of_the_run_key_changes_the_run_id(change):
+    assert store.run_id(_spec(**change)) != store.run_id(_spec())
+
+
+def test_the_run_id_is_a_pure_function_of_its_inputs():
+    assert store.run_id(_spec()) == store.run_id(_spec())
