@@ -39,7 +39,8 @@ import traceback
 from pathlib import Path
 
 from ftcbed.campaign.sweep import RunSpec, scenario_from_spec
-from ftcbed.provenance import aircraft_sha256, code_version, git_commit  # noqa: F401 (the key)
+from ftcbed.provenance import (  # noqa: F401 (the key; package_roots, sources_sha256 re-exported)
+    aircraft_sha256, code_version, git_commit, package_roots, sources_sha256)
 
 KEY_VERSION = 1                       # bump when the meaning of the key changes
 FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed")
