@@ -84,8 +84,7 @@ def _import(target: str, extra_paths: tuple = ()):
             if not hasattr(obj, part):
                 where = getattr(obj, "__file__", None) or ""
                 hint = ""
-                import ftcbed
-                root = str(Path(ftcbed.__file__).resolve().parent.parent)
+                root = str(Path(__file__).resolve().parent.parent)   # ftcbed's own folders
                 if where and str(Path(where).resolve()).startswith(root) and \
                         mod_name.split(".")[0] in ("fdm", "controller", "ftcbed"):
                     hint = (f" ({mod_name!r} is ftcbed's own package {where}: rename your "

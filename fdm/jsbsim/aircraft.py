@@ -137,14 +137,13 @@ class Aircraft:
 
     def new_fdm(self, dt_s: float | None = None):
         """A silenced FGFDMExec with this aircraft loaded (dt set before load_model)."""
-        from ftcbed.fdm.jsbsim.airframe import _exec
+        from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced, new_exec
         if self.native:
-            return _exec(AIRCRAFT_ROOT, "aircraft", "aircraft/engine", "aircraft/systems",
+            return new_exec(AIRCRAFT_ROOT, "aircraft", "aircraft/engine", "aircraft/systems",
                          self.name, dt_s)
-        from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
         base = f"aircraft/{self.name}"
         with c_stdout_silenced():       # a foreign file's load-time warnings are not ours
-            fdm = _exec(self.root, "aircraft", f"{base}/Engines", f"{base}/Systems", self.name,
+            fdm = new_exec(self.root, "aircraft", f"{base}/Engines", f"{base}/Systems", self.name,
                         dt_s)
         fdm.disable_output()      # the aircraft's own <output> files: not ours to write
         return fdm
@@ -400,7 +399,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
         (acdir / main_rel).write_text(_strip_outputs((acdir / main_rel).read_text(errors="replace")))
         probe = Aircraft(spec=str(folder), name=name, origin="probe", source_dir=folder,
                          native=False, sha256=digest, root=stage, n_engines=n_eng)
-        from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
+        from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
         with c_stdout_silenced():
             emap = measure_elevator_map(probe)
         (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
@@ -832,60 +831,3 @@ def _compute_ranges(ac: Aircraft) -> Ranges:
     src = ("<alphalimits>" if ac.alpha_max_rad is not None else "18 deg default") + \
         f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level"
     return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src)
-
-
-@functools.lru_cache(maxsize=None)
-def wingspan_m(spec: str) -> float:
-    """The aircraft's reference span b (m), without trimming (the wind's pitch-rate gust)."""
-    ac = resolve_aircraft(spec)
-    if ac.native:
-        from ftcbed.fdm.jsbsim.airframe import load_airframe
-        return load_airframe(ac.name).span_m
-    from ftcbed.fdm.jsbsim.airframe import FT_M
-    return float(ac.new_fdm()["metrics/bw-ft"]) * FT_M
-
-
-# ------------------------------------------------------------------ what can fly
-
-def _fixed_wing(xml: Path) -> bool:
-    """A cheap filter for JSBSim's bundled list: an fdm_config with an elevator command
-    reaching fcs/elevator-pos-rad, an engine, and no rotor."""
-    try:
-        text = _strip_comments(xml.read_text(errors="replace"))
-    except OSError:
-        return False
-    return "<fdm_config" in text and "<engine" in text and "<rotor" not in text \
-        and "elevator-pos-rad" in text
-
-
-def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
-                  altitude_m: float = 1000.0) -> list[dict]:
-    """The project's aircraft and JSBSim's bundled fixed-wings: name, origin, engines,
-    elevator travel; with check_trim, whether ftcbed trims it at (airspeed, altitude)."""
-    rows = []
-    names = [(n, "project") for n in project_names()]
-    for n in bundled_names():
-        if _fixed_wing(BUNDLED_ROOT / "aircraft" / n / f"{n}.xml") and n not in project_names():
-            names.append((n, "bundled"))
-    for n, origin in names:
-        row: dict = {"name": n, "origin": origin}
-        try:
-            ac = resolve_aircraft(n)
-            row["engines"] = ac.n_engines
-            if ac.native:
-                from ftcbed.fdm.jsbsim.airframe import load_airframe
-                af = load_airframe(n)
-                row["elevator_min_rad"], row["elevator_max_rad"] = af.elevator_min_rad, \
-                    af.elevator_max_rad
-            else:
-                row["elevator_min_rad"], row["elevator_max_rad"] = ac.elevator.min_rad, \
-                    ac.elevator.max_rad
-            if check_trim:
-                from ftcbed.fdm.jsbsim.identify import identify
-                i = identify(n, airspeed_mps, altitude_m)
-                row["trim"] = (f"alpha {math.degrees(i.trim.alpha_rad):.1f} deg, throttle "
-                               f"{i.trim.throttle:.2f} ({i.trim.method})")
-        except Exception as exc:       # one aircraft's failure is a row, not the end of the list
-            row["error"] = " ".join(str(exc).split())[:100]
-        rows.append(row)
-    return rows

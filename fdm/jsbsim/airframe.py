@@ -13,15 +13,13 @@ actually flies, which is what both plants must share.
 """
 from __future__ import annotations
 
-import contextlib
 import functools
-import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import jsbsim
 
+from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced, new_exec  # noqa: F401 (re-exported)
 from ftcbed.resources import jsbsim_root
 
 # The folder that contains ftcbed's aircraft/ (JSBSim's root directory).
@@ -58,48 +56,7 @@ def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec
             return resolve_aircraft(aircraft).new_fdm(dt_s)
         except AircraftError as exc:
             raise RuntimeError(str(exc)) from None
-    return _exec(AIRCRAFT_ROOT, AIRCRAFT_PATH, ENGINE_PATH, SYSTEMS_PATH, aircraft, dt_s)
-
-
-@contextlib.contextmanager
-def c_stdout_silenced():
-    """Send the process's file descriptor 1 to /dev/null for the block (JSBSim's C++ output:
-    trim messages, a foreign aircraft's load-time warnings)."""
-    import io
-    sys.stdout.flush()
-    with contextlib.redirect_stdout(io.StringIO()):  # what JSBSim's logger prints from Python
-        try:
-            fd = sys.__stdout__.fileno()
-        except (AttributeError, OSError, ValueError):  # no real stdout: nothing more to do
-            yield
-            return
-        saved = os.dup(fd)
-        try:
-            with open(os.devnull, "w") as null:
-                os.dup2(null.fileno(), fd)
-                yield
-        finally:
-            os.dup2(saved, fd)
-            os.close(saved)
-
-
-def _exec(root, aircraft_path: str, engine_path: str, systems_path: str, model: str,
-          dt_s: float | None) -> jsbsim.FGFDMExec:
-    """The only FGFDMExec constructor (silenced; dt before load_model)."""
-    # JSBSim prints its banner from the constructor unless JSBSIM_DEBUG says otherwise;
-    # set_debug_level(0) then silences everything else.
-    os.environ.setdefault("JSBSIM_DEBUG", "0")
-    jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner on stdout (it is the CLI's)
-    fdm = jsbsim.FGFDMExec(str(root), None)
-    fdm.set_debug_level(0)
-    fdm.set_aircraft_path(aircraft_path)
-    fdm.set_engine_path(engine_path)
-    fdm.set_systems_path(systems_path)
-    if dt_s is not None:
-        fdm.set_dt(float(dt_s))
-    if not fdm.load_model(model):
-        raise RuntimeError(f"JSBSim could not load aircraft {model!r} from {root}")
-    return fdm
+    return new_exec(AIRCRAFT_ROOT, AIRCRAFT_PATH, ENGINE_PATH, SYSTEMS_PATH, aircraft, dt_s)
 
 
 @dataclass(frozen=True)
@@ -233,3 +190,13 @@ def _density(altitude_m: float, aircraft: str) -> float:
     if not fdm.run_ic():
         raise RuntimeError("JSBSim run_ic failed while reading the atmosphere")
     return float(fdm["atmosphere/rho-slugs_ft3"]) * SLUGFT3_KGM3
+
+
+@functools.lru_cache(maxsize=None)
+def wingspan_m(spec: str) -> float:
+    """The aircraft's reference span b (m), without trimming (the wind's pitch-rate gust)."""
+    from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft
+    ac = resolve_aircraft(spec)
+    if ac.native:
+        return load_airframe(ac.name).span_m
+    return float(ac.new_fdm()["metrics/bw-ft"]) * FT_M

@@ -180,8 +180,7 @@ def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ())
     import copy
 
     from ftcbed.scenario.config import load_yaml_file
-    from ftcbed.scenario.schema import scenario_from_data
-    from ftcbed.campaign.sweep import resolved_scenario, scenario_data
+    from ftcbed.scenario.schema import resolved_scenario, scenario_data, scenario_from_data
     data, tree = load_yaml_file(base_path)
     base = resolved_scenario(data, tree, overrides)
     cases = generate(spec, base.duration_s)

@@ -44,6 +44,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ftcbed.scenario.config import ConfigError, _Tree, error_at, from_data, load_yaml_file
+from ftcbed.scenario.schema import resolved_scenario, scenario_data  # noqa: F401 (re-exported)
 
 MAX_SEEDS = 100_000
 MAX_RUNS = 1_000_000
@@ -391,15 +392,6 @@ def yaml_value(v) -> str:
     raise ValueError(f"cannot sweep a value of type {type(v).__name__}")
 
 
-def resolved_scenario(base_data, base_tree: _Tree, overrides: tuple[str, ...]):
-    """A Scenario from parsed base data (copied) and --set overrides."""
-    from ftcbed.scenario.schema import scenario_from_data
-    tree = _Tree(base_tree.source)
-    tree.lines = dict(base_tree.lines)
-    tree.merged = dict(base_tree.merged)
-    return scenario_from_data(copy.deepcopy(base_data), tree, overrides)
-
-
 def run_scenario(scenario, plant: str, controller: str):
     """The scenario as flown by `plant` and `controller`: controller.name set the way
     `ftcbed.flight.assemble.scenario_for_controller` does (a plug-in's params dropped for another
@@ -409,11 +401,6 @@ def run_scenario(scenario, plant: str, controller: str):
     if sc.plant.name != plant:
         sc = dataclasses.replace(sc, plant=dataclasses.replace(sc.plant, name=plant))
     return sc
-
-
-def scenario_data(scenario) -> dict:
-    """A Scenario as plain JSON-able data (what a RunSpec carries)."""
-    return json.loads(json.dumps(scenario.to_dict(), default=str))
 
 
 def scenario_from_spec(spec: RunSpec):

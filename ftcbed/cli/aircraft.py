@@ -41,7 +41,7 @@ def cmd_aircraft(args) -> ExitCode:
     from ftcbed.fdm.jsbsim.aircraft import AircraftError
     from ftcbed.fdm.jsbsim.trim import TrimError
     if args.aircraft_command == "list":
-        from ftcbed.fdm.jsbsim.aircraft import aircraft_list
+        from ftcbed.fdm.jsbsim.fleet import aircraft_list
         rows = aircraft_list(check_trim=args.trim, airspeed_mps=args.airspeed_mps,
                              altitude_m=args.altitude_m)
         width = max(len(r["name"]) for r in rows)

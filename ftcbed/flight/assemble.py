@@ -59,7 +59,7 @@ class Flight:
 def scenario_wind_field(scenario):
     """The scenario's wind field, realised once. ValueError 'wind...: ...' if it cannot be
     built."""
-    from ftcbed.fdm.jsbsim.aircraft import wingspan_m
+    from ftcbed.fdm.jsbsim.airframe import wingspan_m
     from ftcbed.fdm.wind import build_wind_field
     ic = scenario.initial.initial_condition()
     span = wingspan_m(scenario.plant.aircraft)

@@ -31,11 +31,28 @@ import tempfile
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from enum import Enum
 from operator import attrgetter
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
+
+
+class ExitStatus(str, Enum):
+    """How a flight ended."""
+
+    COMPLETED = "completed"
+    DIVERGED = "diverged"          # non-finite state or command, runaway attitude/rates
+    GROUND_IMPACT = "ground_impact"
+    STALL = "stall"
+    OVERSPEED = "overspeed"
+    INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
+    CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
+
+    @property
+    def ok(self) -> bool:
+        return self is ExitStatus.COMPLETED
 
 
 class RecordError(ValueError):
@@ -205,7 +222,7 @@ class RunMeta(Mapping):
     controller: str = _meta("?", meaning="the law that flew: a built-in name or `module:Class`")
     exit_status: str = _meta("completed", meaning="how the flight ended: completed, diverged, "
                              "ground_impact, stall, overspeed, interrupted (SIGINT / SIGTERM) "
-                             "or controller_error (`ftcbed.flight.simulate.ExitStatus`)")
+                             "or controller_error (`ftcbed.flight.record.ExitStatus`)")
     exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick")
     duration_s: float = _meta(0.0, unit="s", meaning="the scenario's duration")
     sim_rate_hz: float = _meta(0.0, unit="Hz", meaning="plant integration rate")
@@ -469,8 +486,7 @@ class Record(Mapping):
         return int(self.shape_of("t_s")[0]) if "t_s" in self._a else 0
 
     @property
-    def exit_status(self):
-        from ftcbed.flight.simulate import ExitStatus
+    def exit_status(self) -> ExitStatus:
         return ExitStatus(self.meta.exit_status)
 
     @property

@@ -27,29 +27,13 @@ import math
 import struct
 import time
 from dataclasses import dataclass
-from enum import Enum
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
 from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
-
-
-class ExitStatus(str, Enum):
-    """How a flight ended."""
-
-    COMPLETED = "completed"
-    DIVERGED = "diverged"          # non-finite state or command, runaway attitude/rates
-    GROUND_IMPACT = "ground_impact"
-    STALL = "stall"
-    OVERSPEED = "overspeed"
-    INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
-    CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
-
-    @property
-    def ok(self) -> bool:
-        return self is ExitStatus.COMPLETED
+from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import copy
 import json
 import math
 import re
@@ -408,6 +409,19 @@ def scenario_from_data(data, tree: _Tree, overrides: tuple[str, ...] = (),
     if sc.controller.is_plugin:
         sc = _resolve_plugin_controller(sc, data, tree)
     return sc
+
+
+def resolved_scenario(base_data, base_tree: _Tree, overrides: tuple[str, ...]):
+    """A Scenario from parsed base data (copied) and --set overrides."""
+    tree = _Tree(base_tree.source)
+    tree.lines = dict(base_tree.lines)
+    tree.merged = dict(base_tree.merged)
+    return scenario_from_data(copy.deepcopy(base_data), tree, overrides)
+
+
+def scenario_data(scenario) -> dict:
+    """A Scenario as plain JSON-able data (what a RunSpec carries)."""
+    return json.loads(json.dumps(scenario.to_dict(), default=str))
 
 
 def plugin_search_paths(source: str) -> tuple[str, ...]:
