@@ -23,3 +23,16 @@ def jsbsim_root() -> Path:
 def scenarios_dir() -> Path:
     """The folder of the scenario files shipped with ftcbed."""
     return Path(str(files("ftcbed.scenarios")))
+
+
+def scenario_file(name: str | Path) -> Path:
+    """A scenario argument as a file: the path itself when it exists, else the packaged
+    scenario of that bare name ('paper-calm' or 'paper-calm.yaml' -> scenarios_dir() /
+    'paper-calm.yaml') when there is one, else the path unchanged (its loader says 'no such
+    file')."""
+    path = Path(name)
+    if path.exists() or len(path.parts) != 1:
+        return path
+    stem = path.name if path.suffix in (".yaml", ".yml") else f"{path.name}.yaml"
+    packaged = scenarios_dir() / stem
+    return packaged if packaged.is_file() else path

@@ -9,6 +9,7 @@ from pathlib import Path
 from ftcbed.cli.common import (
     BadInput, ExitCode, Formatter, SET_HELP, check_cost, check_out, matrix_args, para, path_flag,
     plan_kernels, prepare)
+from ftcbed.resources import scenario_file
 
 
 def register(sub) -> None:
@@ -112,6 +113,7 @@ def _campaign_from_args(args):
         if args.sample is not None:
             sample = Sample(args.sample, args.samples, args.sample_seed)
         combine = "zip" if args.zip else None
+        args.scenario = str(scenario_file(args.scenario))   # a bare name: the packaged one
         if not Path(args.scenario).is_file():
             raise BadInput(f"{args.scenario}: no such file")
         if _is_campaign_file(args.scenario):

@@ -377,7 +377,10 @@ def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
                   seed: int | None = None) -> Scenario:
     """Load and validate a scenario file, then apply `--set key=value` overrides and
     an optional seed (before validation: they are checked like the file). Raises
-    ConfigError ('file:line: key: what is wrong'; '--set: key: ...' for an override)."""
+    ConfigError ('file:line: key: what is wrong'; '--set: key: ...' for an override).
+    A bare name without such a file is the packaged scenario (ftcbed.resources.scenario_file)."""
+    from ftcbed.resources import scenario_file
+    path = scenario_file(path)
     data, tree = load_yaml_file(path)
     from ftcbed.registry import add_search_paths
     add_search_paths(plugin_search_paths(str(path)))
