@@ -8,6 +8,13 @@ The package imports nothing heavy until a function needs it (`ftcbed --help`, `v
 and `list` stay fast).
 """
 
+from importlib.metadata import PackageNotFoundError, version as _version
+
+try:
+    __version__ = _version("ftcbed")          # the installed distribution's (pyproject.toml)
+except PackageNotFoundError:                  # sources on sys.path without installing
+    __version__ = "0+unknown"
+
 __all__ = ["fly", "compare", "load", "Comparison"]
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import sys
 
+import ftcbed
 from ftcbed.cli import aircraft, campaign, compare, export, plot, run, validate
 from ftcbed.cli import list as list_
 from ftcbed.cli.common import BadInput, ExitCode, Formatter, Parser, para, print_error
@@ -50,12 +51,7 @@ def build_parser() -> Parser:
         "(YAML) on JSBSim or on the paper's ideal model, compare plants and controllers "
         "in the same wind, plot records and export MAVLink logs."),
         epilog=_MAIN_EPILOG)
-    try:
-        from importlib.metadata import version
-        ver = version("ftcbed")
-    except Exception:
-        ver = "(not installed)"
-    p.add_argument("--version", action="version", version=f"ftcbed {ver}")
+    p.add_argument("--version", action="version", version=f"ftcbed {ftcbed.__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser,
                            metavar="COMMAND", title="commands")
     for command in COMMANDS:
