@@ -6,28 +6,18 @@ with its `Params` dataclass, read from the section's keys of the same names), an
 `build_controller(spec, setup)` turns a spec into a `controller.base.Controller` at the
 scenario's control period.
 
-Built-in laws (docs/baselines.md):
-- proposed:   the paper's law (30), (36), (43) with filters (37), (44); `gains:` (54).
-- fractional: conventional fixed-time DSC backstepping with fractional powers (ref. [21]
-              class), first-order filters; `fractional:`.
-- pid:        cascaded gamma -> pitch -> elevator PID with trim feed-forward and
-              anti-windup; `pid:`.
-observer_kind pairs the backstepping laws (proposed, fractional) with an observer:
-- adaptive: the paper's (14)-(16), `observer:` (default);
-- sign:     the sign-function observer of ref. [31] class, `sign_observer:`;
-- none:     d_hat = 0 (ablation; the old `use_observer: false` is the same thing).
-The pid law uses no observer: `observer_kind: sign` with `name: pid` is rejected.
-observer_input (proposed, fractional): what elevator the observer's channel 3 uses:
-- command:        the command (the paper's design, default);
-- actuator_model: a servo model driven by the command, with the aircraft's servo tau,
-                  rate limit and travel (controller/actuator_model.py);
-- surface_sensor: the measured surface position (the `sensors:` elevator_rad sensor, or
-                  the plant's surface when none is configured).
+Built-in laws (docs/baselines.md): proposed (the paper's law (30), (36), (43) with filters
+(37), (44); `gains:` (54)), fractional (fixed-time DSC backstepping with fractional powers,
+ref. [21] class; `fractional:`), pid (cascaded gamma -> pitch -> elevator; `pid:`).
+observer_kind pairs the backstepping laws with an observer: adaptive (the paper's
+(14)-(16), `observer:`, default), sign (ref. [31] class, `sign_observer:`) or none
+(d_hat = 0; the old `use_observer: false`). observer_input says what elevator the
+observer's channel 3 uses: command (default), actuator_model or surface_sensor
+(docs/baselines.md, section 5).
 
 Plug-ins: `name: "module:Class"` (or an entry-point name of the group
 `ftcbed.controllers`) with `params: {...}` checked through the class's `Params` dataclass;
-the class is built as `Class(setup, params)` (params None when it declares no Params).
-docs/extending.md.
+built as `Class(setup, params)` (params None when it declares no Params). docs/extending.md.
 """
 from __future__ import annotations
 

@@ -3,14 +3,12 @@
 A suite is n cases; each case is one to a few fault events drawn from the kinds of
 `ftcbed.fdm.faults.FAULT_KINDS`: the kind (and its actuator) by weight, the onset uniform in
 `onset_s`, the magnitude uniform in the kind's range (direction kinds: a random sign),
-optionally a duration uniform in `duration_s` (none: to the end of the run). Events of
-a case that cannot hold together on one actuator (`check_conflicts`) are drawn again.
-Everything comes from one numpy PCG64 generator seeded with `seed`: the same spec gives
-the same suite, bit for bit. `write_suite` writes each case as an explicit scenario file
-(the base scenario, fully resolved, with that case's faults), so a suite is an artefact
-that can be flown, reviewed and cited without this generator.
+optionally a duration uniform in `duration_s`. Events of a case that cannot hold together
+on one actuator (`check_conflicts`) are drawn again. One numpy PCG64 generator seeded with
+`seed`: the same spec gives the same suite, bit for bit. `write_suite` writes each case as
+an explicit scenario file, an artefact that flies without this generator.
 
-In a campaign file:
+In a campaign file (docs/campaigns.md) the campaign sweeps `faults` over the n cases:
 
     fault_suite:
       n: 50
@@ -20,9 +18,6 @@ In a campaign file:
       kinds:                           # default: DEFAULT_KINDS
         - {kind: effectiveness, magnitude: [0.3, 0.98]}
         - {kind: runaway, magnitude: [0.05, 0.5], weight: 0.5}
-
-and the campaign sweeps `faults` over the n cases (one axis, column `faults`), writing
-the cases to OUT/fault_suite/case-NNN.yaml.
 
 As a command: python -m ftcbed.campaign.fault_suite BASE.yaml --n 20 --seed 1 --onset 5,15 --out DIR
 """

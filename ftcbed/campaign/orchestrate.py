@@ -8,20 +8,13 @@ ftcbed/campaign/store.py) -> the runs not yet in the store go to an executor
 (ftcbed/campaign/executor.py: local processes or Dask) -> each run is committed to the store
 as it finishes -> the table is rebuilt from the store for the whole plan.
 
-Files in OUT/:
-- campaign.csv (and campaign.parquet when pyarrow is installed): one row per run of
-  the plan that has a result, in plan order: index, run_id, label, the swept values
-  (one column per axis key), seed, plant, controller, status (completed, diverged,
-  ground_impact, stall, overspeed, plant_error, error, timeout, worker_died),
-  exit_time_s, error, then every metric (`store.flat_metrics`: units in the names).
-  Built from the stored run.json files only, so it is the same, bit for bit, whatever
-  the executor, the number of jobs or how many times the campaign was interrupted.
-- campaign_summary.csv: per group (plant, controller, swept values: every run but the
-  seed) and metric: n, n_completed, survival = completed fraction with its 95 % Wilson
-  interval, and over the completed runs: mean, std (ddof 1), median, 5/25/75/95th
-  percentiles and a 95 % bootstrap interval of the mean (2000 resamples, seeded from
-  the group's name: reproducible).
-- campaign.json: the campaign as expanded, counts, the groups' statistics.
+Files in OUT/ (columns and statistics: docs/campaigns.md):
+- campaign.csv (and .parquet with pyarrow): one row per run of the plan that has a result,
+  in plan order; built from the stored run.json files only, so the same bit for bit
+  whatever the executor, the jobs or the interruptions;
+- campaign_summary.csv: per group (every run but the seed) and metric: n, survival with
+  its Wilson interval, statistics of the completed runs and a seeded bootstrap interval;
+- campaign.json: the campaign as expanded, counts, the groups' statistics;
 - runs/<run_id>/ (the store) and one symlink per run, <label> -> runs/<run_id>,
   label = <plant>-<controller>[-p<point>]-s<seed>.
 """

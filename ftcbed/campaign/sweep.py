@@ -1,4 +1,4 @@
-"""Campaign files and their expansion into run specs.
+"""Campaign files and their expansion into run specs (docs/campaigns.md).
 
 A campaign is one base scenario flown over a set of points. A campaign file (YAML,
 strict: errors are 'file:line: key: what is wrong', as for scenarios):
@@ -10,27 +10,16 @@ strict: errors are 'file:line: key: what is wrong', as for scenarios):
     controllers: [proposed, fractional]        # default: the scenario's controller.name
     combine: product                           # grid axes: product (default) or zip
     axes:                                      # any --set path
-      - key: faults.0.magnitude
-        linspace: {start: 0.2, stop: 1.0, num: 5}
-      - key: faults.1.magnitude
-        values: [-0.15, 0.0, 0.15]
-      - key: wind.steady.speed_mps
-        logspace: {start: 0.5, stop: 8.0, num: 5}
-      - key: initial.airspeed_mps               # a sampled axis
-        uniform: {low: 20.0, high: 30.0}
+      - {key: faults.0.magnitude, linspace: {start: 0.2, stop: 1.0, num: 5}}
+      - {key: initial.airspeed_mps, uniform: {low: 20.0, high: 30.0}}   # sampled
     sample: {method: lhs, n: 20, seed: 7}      # how the sampled axes are drawn
     timeout_s: 600                             # per run (wall clock)
 
-Grid axes (values, linspace, logspace) are combined by `combine`; sampled axes
-(uniform, loguniform) are drawn together, n points by `sample.method` (random:
-independent uniform draws; lhs: a Latin hypercube, one point per stratum of each
-axis) from their own `sample.seed`, and that block of n points is crossed with the
-grid. Every point is then crossed with seeds x plants x controllers.
-
-`expand(campaign)` returns the RunSpecs in a fixed order; each spec carries the fully
-resolved scenario (as plain data, defaults included), so a worker anywhere can rebuild
-it without the campaign's files, and its content hash (ftcbed/campaign/store.py) decides
-whether it has flown already.
+Grid axes (values, linspace, logspace) are combined by `combine`; sampled axes (uniform,
+loguniform) are drawn together, n points (random or a Latin hypercube) crossed with the
+grid; every point is crossed with seeds x plants x controllers. `expand` returns the
+RunSpecs in a fixed order, each carrying its fully resolved scenario as plain data (a
+worker rebuilds it without the files; its content hash is the run store's key).
 """
 from __future__ import annotations
 

@@ -4,28 +4,16 @@
 mapping `window.metric_unit` -> value for tables (compare, campaign).
 
 Windows (half-open [start, end) on the record's time grid; the last one of a run also
-takes the final sample):
-- pre_fault  = [0, t_f), post_fault = [t_f, end], t_f the first fault onset, actuator or
-  sensor (no fault: post_fault is null); always on the true state;
-- run        = the whole record;
-- event_<k>  = [onset_k, onset_k+1) or to the end, one per distinct fault onset in time
-  order (events with the same onset share a window);
-- user windows from the scenario's `metrics.windows` ([start_s, end_s), end_s null: to
-  the end).
-An empty window (no sample inside it, e.g. after a terminated run's end) is null.
+takes the final sample): pre_fault = [0, t_f) and post_fault = [t_f, end] with t_f the
+first fault onset (no fault: post_fault is null), run = the whole record, event_<k> per
+distinct fault onset, and the scenario's `metrics.windows`. An empty window is null.
 
-Per window: e1 = gamma - gamma_ref (prefiltered reference), deg: max |e1|, RMS, IAE, ISE,
-ITAE (trapezoid on the record grid over the window's samples, ITAE's time origin = the
-window's first sample); settling time (from the window start until |e1| is back inside the
-band for good; null if it is outside at the window's last sample); observer RMSE of
-d_hat - d_true; the elevator command (held by the runner from its tick to the next, so its
-integrals are exact left-rectangle sums): max |cmd|, max cmd / travel, effort (integral of
-cmd^2), total variation per second, time beyond the surface limits, a runaway flag; the
-dominant frequency and amplitude of the command and of q, and a limit-cycle flag (a
-sustained oscillation of the command). Event windows and post_fault add the recovery time
-(their settling time) and the fault detection time from the observer's d_hat_3.
-Whole run (top level): elevator_max_abs_deg (command), elevator_surface_max_abs_deg,
-elevator_tv_deg_s, fixed_time_bound_s (Theorem 12, from the gains; null for other laws).
+Per window: e1 = gamma - gamma_ref (deg): max |e1|, RMS, IAE, ISE, ITAE, settling time;
+observer RMSE of d_hat - d_true; the elevator command (held from its tick to the next, so
+its integrals are left-rectangle sums): max, effort, total variation per second, time
+beyond the limits, runaway; dominant frequency and amplitude of the command and of q, a
+limit-cycle flag; event windows and post_fault add the recovery and fault detection
+times. Whole run: elevator extremes and total variation, fixed_time_bound_s (Theorem 12).
 """
 from __future__ import annotations
 

@@ -1,53 +1,21 @@
 """Figures of one run (`plot_run`) and overlays of several runs (`plot_compare`).
 
-Input: the record arrays and meta of docs/architecture.md. Figures and what they show are
-documented in docs/figures.md. File stems are fixed, one file per stem and format:
+Input: a record's columns and meta (docs/record.md). File stems are fixed, one file per
+stem and format:
 
     plot_run      fig_gamma  fig_errors  fig_elevator  fig_throttle_airspeed
                   fig_disturbances  fig_wind  fig_trajectory
     plot_compare  <prefix>_gamma  <prefix>_errors  <prefix>_elevator
                   <prefix>_disturbances  <prefix>_airspeed      (prefix default "compare")
 
-Options of both: `formats` (any of png, pdf, svg; several at once), `dpi` (raster
-resolution; the default is 110 for "screen" and 300 for "paper") and `style`:
-
-- "screen" (default): 10 in wide, a two-line header (scenario, plant, controller, exit
-  status; faults), panel titles, legends in the right margin. Pixel size =
-  FIGSIZE_IN[name] * dpi, fixed (`figure_pixels`).
-- "paper": single-column width PAPER_WIDTH_IN (3.5 in), 8 pt fonts everywhere, no header
-  and no panel titles, one legend below the panels, fonts embedded as TrueType in PDF.
-  The height follows the number of panels and the legend.
-
-In both styles the header's facts (scenario, plant, controller, exit status, seed, git
-commit, faults) are also written into the file's own metadata: PNG text chunks, the PDF
-Info dictionary (Title, Subject, Keywords), SVG Dublin Core (<dc:title>, <dc:description>).
-No time stamps are written, so the same record gives the same PDF/SVG bytes.
-
-Panels with nothing to show are left out (decided from the data and from
-meta["capabilities"] when the record declares them, never from plant names): the elevator
-fault state without an elevator fault, the (56) additive terms when they are zero (a
-JSBSim run flies the (56) wind physically), the rotational gust when it is zero, tracking
-errors e2/e3 and disturbance channels a controller does not log.
-
-Rendering uses matplotlib's object API (Figure + the Agg canvas), never pyplot, and all
-style settings live in a `matplotlib.rc_context`, so calling this module leaks no rcParams
-and leaves no pyplot figures open. The one global effect is at import: the Agg backend is
-selected, and only if pyplot has not been imported yet. Margins are fixed in inches (no
-layout engine); titles are placed at the panel top without matplotlib's automatic pass. A
-screen legend in the right margin that would pass the figure's edge has its widest labels
-broken onto more lines, as measured (`_fit_legends`).
-
-Long records are drawn as envelopes, for display only (`line_envelope`, `_line`): a
-series with more than ENVELOPE_MIN_SAMPLES_PER_PX samples per pixel column keeps, in
-ENVELOPE_BINS_PER_PX runs per column, each run's first, minimum, maximum and last sample,
-so every peak stays; y ranges and off-scale labels are computed from every sample.
-
-Y ranges: `robust_limits` clips the view to the 0.5-99.5 percentile band of the data when
-the tails beyond it are long (a one-sample spike of hundreds of degrees) and keeps the full
-range when they are short. What is cut is marked with a triangle at the edge of the data
-band and its value and time are written in a strip reserved above (or below) the data band,
-where no curve is drawn; the labels are laid out with their measured text extents, so they
-never overlap each other or the data (`_layout_offscale`).
+Options of both: `formats` (png, pdf, svg; several at once), `dpi` (default 110 screen,
+300 paper) and `style` ("screen": 10 in wide, header, legends at the right; "paper": 3.5 in
+single column, 8 pt, one legend below). The header's facts also go into the file's own
+metadata; no time stamps, so a record gives the same PDF/SVG bytes. Panels with nothing to
+show are left out (decided from the data and meta["capabilities"], never from names).
+Long records are drawn as envelopes (every peak kept); `robust_limits` cuts long tails and
+labels what was cut. matplotlib's object API only (Figure + Agg, style in an rc_context: no
+rcParams leak, no pyplot figures). What each figure shows and how: docs/figures.md.
 """
 from __future__ import annotations
 

@@ -4,39 +4,20 @@ Three outputs share one scheduler and one vectorised encoder (`_Encoder`), so a 
 a replayed stream and a live stream of the same rows carry the same packets, byte for
 byte:
 
-- `write_tlog(record, meta, path, config)`: a MAVLink 2 telemetry log (.tlog) that
-  QGroundControl, MAVExplorer, mavlogdump and UAV Log Viewer open; written in chunks
-  into a temporary file beside `path`, then renamed.
+- `write_tlog(record, meta, path, config)`: a MAVLink 2 telemetry log (.tlog), written in
+  chunks into a temporary file beside `path`, then renamed;
 - `stream_mavlink(record, meta, url, config, speedup)`: the same messages over UDP
-  (`udpout:HOST:PORT`), paced at real time / speedup.
-- `LiveMavlinkSink(url, config, speedup)`: the same, fed one record row at a time
-  during a run (`send_tick(row)`, `close()`).
+  (`udpout:HOST:PORT`), paced at real time / speedup;
+- `LiveMavlinkSink(url, config, speedup)`: the same, fed one record row at a time during a
+  run (`send_tick(row)`, `close()`).
 
-Encoding: the field values of one message type are computed with numpy for a whole
-batch of telemetry ticks, packed through a numpy structured dtype built from
-pymavlink's own message definition (wire order, types, CRC extra), and framed as
-MAVLink 2 (magic 0xFD, len, incompat 0, compat 0, seq, sysid, compid, 3-byte msgid,
-payload without trailing zero bytes, CRC-16/MCRF4XX with the CRC extra), the CRC
-computed column by column over all packets of a type. tests/test_telemetry.py holds
-every message type byte-identical to pymavlink's MAVLink.send().
-
-Message set, rates, PWM mapping, NAMED_VALUE_FLOAT names, the out-of-range policy and
-the timestamp convention are documented in docs/telemetry.md; the constants below are
-the single source of those numbers.
-
-Resampling: for each telemetry tick k / rate (k = 0, 1, ...) the record row at or
-before the tick is sent (no interpolation), each row at most once per rate group. A row
-is therefore known to be "the last one at or before a tick" only when the next row
-arrives: the live sink decides a row's ticks when the following row comes in, and
-sends them in small batches (see LiveMavlinkSink), the last row at close().
-
-Timestamps (.tlog): microseconds since the Unix epoch = start_time_utc + t_s of the
-row, on a 4 us grid; messages within one tick are staggered by 4 us each so that
-the file is strictly increasing. (4 us, not 1 us: pymavlink reads the two lowest
-bits of a .tlog timestamp as the link number, `msg._link`; a 4 us step keeps every
-message on link 0.)
-
-pymavlink is imported on first use only (encoding), not by `TelemetryConfig`.
+The encoder packs a whole batch of ticks per message type through a numpy structured dtype
+built from pymavlink's own message definition and frames it as MAVLink 2 (CRC column by
+column); tests/test_telemetry.py holds every type byte-identical to pymavlink's send().
+Message set, rates, PWM mapping, names, resampling (the row at or before each tick) and the
+timestamps (a 4 us grid: pymavlink reads a timestamp's two low bits as the link) are in
+docs/telemetry.md; the constants below are the single source of those numbers. pymavlink is
+imported on first use only (encoding), not by `TelemetryConfig`.
 """
 from __future__ import annotations
 

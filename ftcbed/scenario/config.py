@@ -4,34 +4,15 @@ Any frozen dataclass is a schema: YAML keys are its field names, nested dataclas
 are nested mappings, `tuple[X, ...]` is a list, `Literal[...]` an enumeration,
 `X | None` optional. Unknown keys, wrong types, missing required keys, duplicate
 keys, tabs in the indentation and values a dataclass's __post_init__ rejects all
-raise `ConfigError` naming the file, the line and the dotted key. Only
-yaml.safe_load semantics (SafeLoader, YAML 1.1: `yes`/`no` are booleans, `1e3`
-without a dot is text) are used; anchors, aliases and `<<` merge keys work.
+raise `ConfigError` naming the file, the line and the dotted key; every error of a
+file at once (`.errors`, sorted by line). yaml.safe_load semantics only (YAML 1.1).
 
-The __post_init__ convention: raise ValueError("FIELD: what is wrong"), where FIELD
-is one of the dataclass's own fields or a dotted path below it, list items by index
-(e.g. "faults.3.start_s: starts after the run ends"): the error then points at that
-key's line. A message without such a prefix points at the dataclass's own line.
-
-Overrides (`apply_override`, the CLI's `--set key=value`) edit the parsed data
-before conversion, so they are validated exactly like the file; errors about an
-overridden key are reported as coming from `--set` instead of a file line.
-
-All errors at once: conversion reports every error of a file in one ConfigError
-(`.errors`, sorted by line; str() = one 'file:line: key: what is wrong' per line).
-A dataclass's __post_init__ runs only when all its fields converted (no cascades
-from an invalid child); when it rejects a field, the field is set back to its
-default and __post_init__ runs again, so each field it checks is reported, and an
-error that names a field already rejected (or one an unknown key was probably
-meant to set) is left out as a consequence of the first.
-
-Limits (hostile input): a scenario file is read with a bounded read of at most
-MAX_FILE_BYTES + 1 bytes (so /dev/zero, a FIFO or a huge file fail at once); the
-constructor refuses documents of more than MAX_NODES nodes, counting every alias
-expansion and `<<` merge (an alias bomb), and nesting deeper than MAX_DEPTH. Tags
-other than YAML's standard str/int/float/bool/null/map/seq (e.g. !!python/...) are
-refused on any node. YAML 1.1 timestamps (unquoted 2025-01-01T00:00:00Z) are kept
-as the text written: no schema field is a datetime.
+__post_init__ convention: raise ValueError("FIELD: what is wrong") with FIELD one of the
+dataclass's fields or a dotted path below it ("faults.3.start_s: ..."), so the error points
+at that key's line. Overrides (`apply_override`, `--set key=value`) edit the parsed data
+before conversion and are validated like the file (errors say `--set`). Hostile input is
+bounded: MAX_FILE_BYTES, MAX_NODES (alias expansions counted), MAX_DEPTH; non-standard tags
+are refused. The rules in full: docs/scenarios.md, "How the strict loader works".
 """
 from __future__ import annotations
 
