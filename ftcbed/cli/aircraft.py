@@ -1,6 +1,8 @@
 """`ftcbed aircraft list | identify NAME`: what can fly; its paper-model numbers."""
 from __future__ import annotations
 
+import json
+import math
 from ftcbed.cli.common import (
     BadInput, ExitCode, Formatter, Parser, json_default, para)
 
@@ -37,7 +39,6 @@ def register(sub) -> None:
 
 def cmd_aircraft(args) -> ExitCode:
     """`ftcbed aircraft list` and `ftcbed aircraft identify NAME` (docs/aircraft.md)."""
-    import math
     from ftcbed.fdm.jsbsim.aircraft import AircraftError
     from ftcbed.fdm.jsbsim.trim import TrimError
     if args.aircraft_command == "list":
@@ -73,7 +74,6 @@ def cmd_aircraft(args) -> ExitCode:
             from None
     d = ident.as_dict()
     if args.json:
-        import json
         print(json.dumps(d, indent=1, default=json_default))
         return ExitCode.OK
     t = d["trim"]

@@ -1,8 +1,11 @@
 """`ftcbed campaign FILE`: fly a sweep into a resumable run store (docs/campaigns.md)."""
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
+import re
+import signal
 import sys
 from pathlib import Path
 
@@ -82,7 +85,6 @@ def _is_campaign_file(path: str) -> bool:
     try:
         data, _ = load_yaml_file(path)
     except ConfigError:                  # broken YAML: say what the file looks like
-        import re
         try:
             text = Path(path).read_text(errors="replace")
         except OSError:
@@ -146,7 +148,6 @@ def _campaign_from_args(args):
 
 
 def cmd_campaign(args) -> ExitCode:
-    import signal
     from ftcbed.campaign.orchestrate import format_campaign, run_campaign
     from ftcbed.campaign.store import StoreBusy, code_version
 
@@ -156,7 +157,6 @@ def cmd_campaign(args) -> ExitCode:
     if args.scheduler and args.executor != "dask":
         raise BadInput("--scheduler needs --executor dask")
     if args.executor == "dask":
-        import importlib.util
         if importlib.util.find_spec("distributed") is None:
             raise BadInput("--executor dask: the Dask extra is not installed "
                            "(pip install 'ftcbed[dask]')")

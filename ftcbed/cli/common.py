@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import enum
+import importlib.util
 import os
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -37,7 +39,6 @@ class Formatter(argparse.RawDescriptionHelpFormatter):
 
 
 def para(text: str) -> str:
-    import textwrap
     return textwrap.fill(" ".join(text.split()), 79)
 
 
@@ -170,7 +171,6 @@ def check_file_out(path: Path, flag: str) -> Path:
 def figures_available(wanted: bool) -> bool:
     if not wanted:
         return False
-    import importlib.util
     if importlib.util.find_spec("ftcbed.outputs.figures") is None:
         print("ftcbed: note: ftcbed.outputs.figures is not available: no figures", file=sys.stderr)
         return False

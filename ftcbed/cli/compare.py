@@ -1,6 +1,8 @@
 """`ftcbed compare SCENARIO`: fly several plants / controllers in the same wind."""
 from __future__ import annotations
 
+import json
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -43,7 +45,6 @@ def cmd_compare(args) -> ExitCode:
     from ftcbed.flight.compare import comparison_document, fly_all, format_comparison
     from ftcbed.outputs.write import write_run_outputs
     from ftcbed.registry import RegistryError
-    import json
 
     scenario = load(args.scenario, args.set, args.seed)
     plants = plant_names(args.plants)
@@ -136,7 +137,6 @@ def cmd_compare(args) -> ExitCode:
 def _remove_stale_runs(out: Path, labels: set) -> None:
     """Remove run folders an earlier compare left in `out` that this one did not write (so
     the folder never mixes two comparisons); only folders holding nothing but run outputs."""
-    import shutil
     from ftcbed.outputs.write import MARKER, foreign_entries
     for p in out.iterdir():
         if p.is_dir() and not p.is_symlink() and p.name not in labels and \

@@ -1,6 +1,7 @@
 """`ftcbed list`: the scenario files with their descriptions."""
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 from ftcbed.cli.common import (
@@ -36,7 +37,6 @@ def cmd_list(args) -> ExitCode:
     if not files:
         raise BadInput(f"no scenarios (*.yaml) in {folder}")
     width = max(len(f.name) for f in files)
-    import shutil
     room = max(40, shutil.get_terminal_size((120, 24)).columns - width - 18)
     for f in files:
         try:

@@ -13,7 +13,9 @@ limits (ftcbed.scenario.schema.run_estimate) is bad input unless --force. docs/c
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 
 import ftcbed
 from ftcbed.cli import aircraft, campaign, compare, export, plot, run, validate
@@ -70,7 +72,6 @@ def main(argv: list[str] | None = None) -> ExitCode:
     except SystemExit as e:          # --help, --version (0) or a bad flag (2)
         return ExitCode(e.code) if isinstance(e.code, int) else ExitCode.BAD_INPUT
     from ftcbed.flight.simulate import Interrupted
-    import signal
 
     def on_term(signum, frame):
         raise Interrupted(signum)
@@ -112,7 +113,6 @@ def main(argv: list[str] | None = None) -> ExitCode:
 
 def threading_main() -> bool:
     """Signal handlers can only be installed from the main thread."""
-    import threading
     return threading.current_thread() is threading.main_thread()
 
 

@@ -1,6 +1,7 @@
 """`ftcbed plot PATH`: redraw the figures of a stored run, comparison or campaign."""
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 from ftcbed.cli.common import (
@@ -45,7 +46,6 @@ def cmd_plot(args) -> ExitCode:
     else:
         kind = "run"
     if kind == "campaign":
-        import importlib.util
         if importlib.util.find_spec("ftcbed.campaign.figures") is None:
             raise BadInput(f"{path}: campaign figures need ftcbed.campaign.figures")
         out = check_out(Path(path_flag(args.out, "--out") or path))
