@@ -3,37 +3,20 @@
 One concept: turbulence intensities and scale lengths from altitude and severity, the
 analytic Dryden spectra, and exact sampled realisations of the forming filters on a
 uniform time grid of the generator's own. Wind fields (steady wind, gusts, frames,
-sampling by the plant) live in `fdm/wind.py`. Derivations: docs/wind.md.
+sampling by the plant) live in `fdm/wind.py`. Spectra, forming filters and derivations:
+docs/wind.md.
 
-Units: the specification is written in feet; the formulas below are evaluated in ft
-(`*_ft`, `*_fps`) exactly as printed, and every public result is SI (m, m/s, rad/s).
+Units: the specification is written in feet; the formulas are evaluated in ft (`*_ft`,
+`*_fps`) exactly as printed, and every public result is SI (m, m/s, rad/s).
+MIL-HDBK-1797 writes the v, w spectra with 2 L_v, 2 L_w and halves those scale lengths;
+the two forms are the same spectra (`DrydenParameters.spectral_lengths_m` gives the
+MIL-F-8785C lengths for both).
 
-Spectra (MIL-F-8785C 3.7.2, temporal frequency w = Omega V, one-sided, so that
-integral_0^inf Phi(w) dw = sigma^2):
-
-    Phi_u(w) = sigma_u^2 (2 L_u / (pi V)) / (1 + (L_u w / V)^2)
-    Phi_v(w) = sigma_v^2 (L_v / (pi V)) (1 + 3 (L_v w / V)^2) / (1 + (L_v w / V)^2)^2
-    Phi_w(w) = sigma_w^2 (L_w / (pi V)) (1 + 3 (L_w w / V)^2) / (1 + (L_w w / V)^2)^2
-    Phi_q(w) = (w / V)^2 / (1 + (4 b w / (pi V))^2) Phi_w(w)
-
-MIL-HDBK-1797 writes the v, w spectra with 2 L_v, 2 L_w and halves those scale lengths
-(L_u = 2 L_v = 2 L_w); the two forms are the same spectra, hence the same realisation
-(`DrydenParameters.spectral_lengths_m` gives the MIL-F-8785C lengths for both).
-
-Forming filters driven by unit-intensity white noise eta (E[eta(t) eta(s)] = delta(t-s)),
-T = L / V, a = 1 / T, states scaled to unit variance:
-
-    u:  x' = -a x + sqrt(2a) eta                                   u = sigma_u x
-    v, w: x1' = -a x1 + sqrt(2a) eta,  x2' = a x1 - a x2
-          w = (sigma / sqrt 2) (sqrt3 x1 + (1 - sqrt3) x2)   [= sigma sqrt(T)(1+sqrt3 Ts)/(1+Ts)^2]
-    q_g: tau_q q' = -q - w' / V,  tau_q = 4 b / (pi V)
-         (q_g = -dw_g/dx in the frozen field: the aerodynamics see q - q_g; docs/wind.md)
-
-Every system is lower triangular (a cascade), so its exact discretisation
-z[k+1] = Phi z[k] + L eps[k] (Phi = expm(A h), L L^T = Qd from Van Loan's method,
-eps ~ N(0, I)) is run row by row as first-order recursions; row i is discretised from
-the leading (i+1)-state subsystem, so appending a state (q_g, a smoother) changes no
-bit of the states before it.
+Forming filters (u: first order; v, w: second order; q_g: a lag of w' / V) are driven by
+unit white noise with states scaled to unit variance. Every system is lower triangular (a
+cascade), so its exact discretisation z[k+1] = Phi z[k] + L eps[k] (Phi = expm(A h),
+L L^T = Qd from Van Loan's method) is run row by row; row i is discretised from the leading
+(i+1)-state subsystem, so appending a state changes no bit of the states before it.
 """
 from __future__ import annotations
 

@@ -1,30 +1,13 @@
 """Actuator fault events, the fault-kind registry, and the schedule that turns events
 into a `FaultState`.
 
-Kinds (target elevator or throttle; magnitude units by kind, docs/scenarios.md):
-- effectiveness: remaining effectiveness p1 in (0, 1] (the paper's p1); magnitude = p1.
-- bias: additive offset b_f1 (elevator: rad, |b| <= 30 deg; throttle: fraction of full
-  throttle in [-1, 1]).
-- stuck: the surface (throttle) holds where it was at onset (no magnitude): NASA GUAM's
-  "hold last".
-- hardover: elevator: the surface runs to a position limit, magnitude +1 (trailing
-  edge down, nose down) or -1; throttle: runaway to full (+1) or to idle (-1).
-- zero: elevator: the surface floats to 0 rad ("float"); throttle: engine out
-  (thrust 0). No magnitude.
-- rate_limit: (elevator) the actuator rate limit is scaled by magnitude in (0, 1].
-- intermittent: effectiveness `magnitude` in (0, 1] in force during the first `duty`
-  fraction of each `period_s`, nominal otherwise.
-- reversal: (elevator) control reversal, surface = -magnitude x command, magnitude in (0, 1].
-- runaway: (elevator) the surface drifts from where it is at onset at `magnitude` rad/s
-  (sign = direction, |rate| <= 3 rad/s) until a travel limit, whatever the command.
-- position_limit: (elevator) both travel limits scaled by magnitude in (0, 1].
-"Hold at current position" (GUAM's hold-last) is `stuck`: it freezes the surface where
-it was at onset.
-Each event is in force for start_s <= t < end_s (end_s None: to the end of the run).
-A "ramp" is not a kind of its own: kinds that ramp move linearly from nominal to
-`magnitude` over ramp_s (0: a step); the other kinds take no ramp_s. Throttle hard-over
-and zero are effectiveness 0 plus a bias of 1 or 0 (both plants apply throttle =
-effectiveness * command + bias, clipped to [0, 1]).
+Kinds (target elevator or throttle; magnitudes and their units: docs/scenarios.md):
+effectiveness (the paper's p1), bias, stuck (GUAM's hold-last), hardover, zero,
+rate_limit, intermittent, reversal, runaway, position_limit. Each event is in force for
+start_s <= t < end_s (end_s None: to the end of the run); kinds that ramp move linearly
+from nominal to `magnitude` over ramp_s (0: a step). Throttle hard-over and zero are
+effectiveness 0 plus a bias of 1 or 0 (both plants apply throttle = effectiveness *
+command + bias, clipped to [0, 1]).
 
 Every kind is one `FaultKind` entry of `FAULT_KINDS` (name -> targets, magnitude rule,
 ramp/varying flags, and `apply`, which folds an active event into a FaultState). The

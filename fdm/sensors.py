@@ -3,51 +3,21 @@
 A `SensorSuite(config, seed, control_period_s)` sits between the plant and the controller:
 once per control tick, `measure(t_s, truth)` returns a copy of the plant's `Observation`
 with the measured fields replaced by their measurements (`dataclasses.replace`); every
-other field (rho, throttle, d_true, ...) stays the truth. Metrics are computed on the
-truth; the record keeps both (ftcbed.flight.record.MEASURED_COLUMNS: `meas_<field>`). No
-`sensors:` section: no suite,
-`measure` is never called, records are bit-identical to a run without this module.
+other field stays the truth. Metrics are computed on the truth; the record keeps both
+(ftcbed.flight.record.MEASURED_COLUMNS: `meas_<field>`). No `sensors:` section: no suite,
+records bit-identical to a run without this module.
 
-Signals (keys of `SensorsConfig`, named like the Observation fields they replace, so the
-unit is in the key: every number of a sensor is in that unit, `noise_density` in
-unit/sqrt(Hz), `random_walk` in unit/sqrt(s)):
-  gamma_rad (flight-path angle: `source: direct`, or `gnss_velocity`: atan2 of the
-  noisy vertical and horizontal GNSS velocity), alpha_rad (vane), q_rad_s (pitch-rate
-  gyro), theta_rad (pitch attitude), airspeed_mps, altitude_m, elevator_rad (surface
-  position, e.g. a hinge encoder).
-
-The error chain of one sensor, evaluated at control tick k (t_k = k dt_c):
-  1. first-order lag (sensor bandwidth), exact discretisation per tick:
-       y_k = y_{k-1} + (1 - exp(-dt_c/lag_s)) (x_k - y_{k-1}),  y_0 = x_0;
-  2. sampling at rate_hz (a whole divisor of the control rate; every n = f_c/rate_hz
-     ticks, k % n == 0), and only at those ticks:
-       s = y_k + bias + b0 + w_j + m_j + sigma e_j  (+ fault terms),  then quantisation
-       s = resolution * round(s / resolution),
-     b0 ~ N(0, bias_sigma^2) drawn once per run (turn-on bias), w_j a random walk
-     w_{j+1} = w_j + random_walk sqrt(T_s) e'_j (T_s = 1/rate_hz), sigma the per-sample
-     white-noise sigma (noise_sigma, or noise_density sqrt(rate_hz/2): the one-sided
-     density of datasheets, white up to the Nyquist frequency of the sample rate);
-     plus a first-order Gauss-Markov error m_j (the usual model of a navigation filter's
-     slowly varying error): m_{j+1} = phi m_j + markov_sigma sqrt(1 - phi^2) e''_j,
-     phi = exp(-T_s / markov_tau_s), m_0 ~ N(0, markov_sigma^2) (stationary);
-     a dropout (probability dropout_prob per sample) keeps the previous sample;
-  3. sample and hold between samples;
-  4. transport delay of delay_ticks control ticks: the controller gets the held value
-     of tick k - delay_ticks (before the line is full: the first sample).
-
-Sensor faults (`faults:`, same schedule conventions as fdm/faults.py: in force for
-start_s <= t < end_s, end_s None = to the end) act in step 2, at the sample ticks:
-  bias (magnitude added), drift (magnitude * (t - start_s) added: unit/s), noise (extra
-  white noise, sigma = magnitude per sample), stuck (the output holds the last sample
-  before the onset), loss (no new samples; `mode: stale` the last sample is held,
-  `mode: nan` the output is NaN: the laws here have no validity logic, so a NaN in a
-  signal they use makes the command NaN and the flight ends 'diverged' at that tick).
-
-Random streams: every sensor has its own generators, one per error source, from
-`np.random.SeedSequence([seed, SENSOR_STREAM_ID, sensor index, source index])`; the wind
-field draws from its own generator (fdm/wind.py), so adding, removing or changing a
-sensor never changes the wind realisation, nor another sensor's or another source's.
-Presets from real parts, numbers and sources: docs/sensors.md.
+Signals (keys of `SensorsConfig`, named like the Observation fields they replace, so every
+number of a sensor is in the key's unit): gamma_rad (`direct` or from GNSS velocity),
+alpha_rad, q_rad_s, theta_rad, airspeed_mps, altitude_m, elevator_rad.
+The error chain of one sensor at control tick k: a first-order lag (exact per tick);
+sampling at rate_hz (a divisor of the control rate) with bias, turn-on bias, random walk,
+white noise, a Gauss-Markov error, dropouts and quantisation; sample and hold; a transport
+delay of delay_ticks. Sensor faults (bias, drift, noise, stuck, loss) act at the sample
+ticks. Every error source of every sensor has its own generator
+(`np.random.SeedSequence([seed, SENSOR_STREAM_ID, sensor, source])`): changing a sensor
+never changes the wind or another sensor's draws. The equations, presets from real parts
+and their sources: docs/sensors.md.
 """
 from __future__ import annotations
 
