@@ -12,11 +12,16 @@ sub-steps with the command held: per sub-step h,
 The numbers come in through `ActuatorParams` (from the aircraft's servo: tau, rate limit,
 travel), never from the aircraft file here. The model knows nothing of a fault: a stuck
 or floating surface still looks like a healthy servo to it (docs/baselines.md).
+
+The step is the kernel `actuator_step` in controller/kernels.py, on the named state
+`ActuatorState` and the record `ActuatorGains` of `ActuatorParams`.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from ftcbed.controller.record import record, record_of
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,24 +49,13 @@ class ActuatorParams:
             raise ValueError("substeps: must be >= 1")
 
 
-class ActuatorModel:
-    """State: lag output l and position p (rad). `start(p0)` sets both; `step(u, dt)`
-    advances one control period and returns the position at its end."""
+#: the servo numbers as the kernels read them (ActuatorParams' fields)
+ActuatorGains = record_of(ActuatorParams, name="ActuatorGains")
 
-    __slots__ = ("params", "lag", "position")
 
-    def __init__(self, params: ActuatorParams):
-        self.params = params
-        self.start(0.0)
+@record
+class ActuatorState:
+    """lag: the first-order lag's output; position: the modelled surface, rad."""
 
-    def start(self, position_rad: float) -> None:
-        self.lag = position_rad
-        self.position = position_rad
-
-    def step(self, command_rad: float, dt_s: float) -> float:
-        from ftcbed.controller import kernels
-        pr = self.params
-        self.lag, self.position = kernels.actuator_step(
-            self.lag, self.position, command_rad, dt_s, pr.tau_s, pr.rate_max_rad_s,
-            pr.min_rad, pr.max_rad, pr.substeps)
-        return self.position
+    lag: float
+    position: float

@@ -4,10 +4,15 @@ The paper assumes V constant; on a real airframe the throttle must hold it.
 throttle = trim + kp e + ki * integral(e), e = V_cmd - V (m/s), clipped to [0, 1];
 the integrator starts at the observed (trim) throttle and stops integrating while
 the output is saturated in the direction of the error.
+
+The step is the kernel `hold_update` (with `hold_step`) in controller/kernels.py, on the
+named state `HoldState`; `AirspeedHold` runs that same kernel for a law written in Python.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from ftcbed.controller.record import allocate, fill, record, record_of
 
 
 @dataclass(frozen=True, slots=True)
@@ -20,24 +25,41 @@ class AirspeedHoldGains:
             raise ValueError("kp_per_mps: gains must be >= 0")
 
 
+#: the hold's gains as the kernels read them (AirspeedHoldGains' fields)
+HoldGains = record_of(AirspeedHoldGains, name="HoldGains")
+
+
+@record
+class HoldState:
+    """integral: the PI's integrator (throttle, in [0, 1] while unsaturated)."""
+
+    integral: float
+
+
 class AirspeedHold:
-    __slots__ = ("gains", "integral", "_started")
+    """The airspeed hold for a law written in Python (controller/pid.py, plug-ins): its state
+    record and the kernel `hold_update`, as the backstepping tick runs them."""
+
+    __slots__ = ("gains", "_state", "_params", "_started", "_k")
 
     def __init__(self, gains: AirspeedHoldGains = AirspeedHoldGains()):
         self.gains = gains
         self.reset()
 
     def reset(self) -> None:
-        self.integral = 0.0
+        from ftcbed.controller import kernels     # imports Numba: only once a law is built
+        from ftcbed.fdm.jit import enabled
+        self._k = kernels
+        self._state = allocate(HoldState, enabled())
+        self._params = allocate(HoldGains, enabled())
+        fill(self._params[0], self.gains)
         self._started = False
 
     def update(self, airspeed_cmd_mps: float, airspeed_mps: float, throttle_now: float,
                dt_s: float) -> float:
-        """Throttle command in [0, 1]."""
-        if not self._started:
-            self.integral = throttle_now
-            self._started = True
-        from ftcbed.controller import kernels
-        self.integral, out = kernels.hold_step(self.integral, airspeed_cmd_mps, airspeed_mps,
-                                               dt_s, self.gains.kp_per_mps, self.gains.ki_per_m)
+        """Throttle command in [0, 1]; the first update starts the integrator at
+        throttle_now."""
+        out = self._k.hold_update(self._state[0], self._params[0], airspeed_cmd_mps,
+                                  airspeed_mps, throttle_now, dt_s, self._started)
+        self._started = True
         return out

@@ -23,41 +23,94 @@ With an applied-surface input, d_hat3 estimates x3' - f3 - g3 delta (delta the s
 instead of x3' - f3 - g3 u0: a surface that clips, rate-limits or sticks is then no
 disturbance for the observer to cancel, so the command does not wind up through d_hat3.
 
-Implementation: the whole tick is one kernel, `controller.kernels.backstepping_tick`
-(compiled with Numba through ftcbed.fdm.jit, plain Python with FTCBED_JIT=0), on a state array
-(float64, `kernel_layout.S_*`) and a gains array built at reset from the parts
-(`kernel_layout.G_*`).
-The part objects (observer, filters, prefilter, hold) say what the tick runs (their kind
-and gains); their own methods call the same kernels when used on their own.
+Implementation: the tick is one kernel of (state, params, law gains, measurements),
+`proposed_tick` or `fractional_tick` in controller/kernels.py (compiled with Numba through
+ftcbed.fdm.jit, plain Python with FTCBED_JIT=0), on named records
+(ftcbed.controller.record): `BacksteppingState` (zeros at reset), `BacksteppingParams` and the
+law's gains record, built at reset from the gains dataclasses field by field, by name.
 """
 from __future__ import annotations
 
 import math
 
-from ftcbed.controller.actuator_model import ActuatorParams
-from ftcbed.controller.airspeed_hold import AirspeedHold
-from ftcbed.controller import kernel_layout as L
+from ftcbed.controller.actuator_model import ActuatorGains, ActuatorParams, ActuatorState
+from ftcbed.controller.airspeed_hold import AirspeedHoldGains, HoldGains, HoldState
 from ftcbed.controller.base import Diagnostics, Reference, new_diagnostics
-from ftcbed.controller.model import G0_MPS2, ModelParams
-from ftcbed.controller.prefilter import Prefilter
+from ftcbed.controller.fixed_time_filter import FilterParams, FilterState
+from ftcbed.controller.model import ModelParams, ModelRecord
+from ftcbed.controller.observer import (OBS_ADAPTIVE, OBS_SIGN, OBSERVER_INPUTS, AdaptiveGains,
+                                        ObserverGains, ObserverState, Vec3)
+from ftcbed.controller.prefilter import PrefilterParams, PrefilterState, prefilter_params
+from ftcbed.controller.record import allocate, fill, get, put, record
+from ftcbed.controller.sign_observer import SignGains, SignObserverGains
 from ftcbed.fdm.plant import Command, Observation, new_command
 
 _NAN3 = (math.nan,) * 3
 _NO_DIAG = Diagnostics(math.nan, math.nan, _NAN3, _NAN3, _NAN3, (math.nan, math.nan),
                        math.nan, math.nan)
-OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")   # L.INPUT_* order
+
+
+@record
+class BacksteppingState:
+    """Everything the tick keeps between ticks (zeros at reset). started: 1 after the first
+    tick; u_prev (rad), thr_prev: the commands that acted over the last period; the parts'
+    states; x1c (rad), x1c_dot (rad/s), z (z1 rad, z2 rad, z3 rad/s), x2d (rad), x3d (rad/s):
+    the diagnostics of the last tick."""
+
+    started: int
+    u_prev: float
+    thr_prev: float
+    hold: HoldState
+    prefilter: PrefilterState
+    observer: ObserverState
+    filter2: FilterState
+    filter3: FilterState
+    actuator: ActuatorState
+    x1c: float
+    x1c_dot: float
+    z: Vec3
+    x2d: float
+    x3d: float
+
+
+@record
+class BacksteppingParams:
+    """What the tick reads besides the law's gains. dt_s: control period, s; model: the
+    airframe numbers of (6); observer_kind: OBS_ADAPTIVE (gains `adaptive`, per channel) or
+    OBS_SIGN (`sign`); use_observer: 0 gives d_hat = 0 in the laws (ablation);
+    observer_input: INPUT_* (controller/observer.py); actuator: the servo model's numbers
+    (observer_input actuator_model); filter2, filter3: the two dynamic-surface filters."""
+
+    dt_s: float
+    model: ModelRecord
+    hold: HoldGains
+    prefilter: PrefilterParams
+    observer_kind: int
+    use_observer: int
+    observer_input: int
+    adaptive: AdaptiveGains
+    sign: SignGains
+    actuator: ActuatorGains
+    filter2: FilterParams
+    filter3: FilterParams
 
 
 class ObserverBackstepping:
-    """Base of the backstepping controllers. Subclasses give `name`, `law_code`
-    (kernel_layout.LAW_*) and `law_gains()` (the floats at kernel_layout.G_LAW_GAINS)."""
+    """Base of the backstepping controllers. Subclasses give `name`, `law_record` (the
+    record of their gains), `tick_name` (their kernel in controller/kernels.py) and
+    `fill_law(params, law)` (their filters and gains into the records)."""
 
     name = "backstepping"
-    law_code: int
+    law_record: type
+    tick_name: str
 
-    def __init__(self, params: ModelParams, dt_s: float, observer, filter2, filter3,
-                 prefilter: Prefilter, hold: AirspeedHold, use_observer: bool,
-                 observer_input: str = "command", actuator: ActuatorParams | None = None):
+    def __init__(self, params: ModelParams, dt_s: float,
+                 observer: ObserverGains | tuple | SignObserverGains,
+                 prefilter: str, prefilter_bandwidth_rad_s: float, hold: AirspeedHoldGains,
+                 use_observer: bool, observer_input: str = "command",
+                 actuator: ActuatorParams | None = None):
+        """observer: the adaptive observer's gains (one ObserverGains for the three
+        channels, or a tuple of three) or the sign observer's (SignObserverGains)."""
         if not dt_s > 0.0:
             raise ValueError("dt_s: must be > 0")
         if observer_input not in OBSERVER_INPUTS:
@@ -65,83 +118,75 @@ class ObserverBackstepping:
                              f"({', '.join(OBSERVER_INPUTS)})")
         if observer_input == "actuator_model" and actuator is None:
             raise ValueError("observer_input: actuator_model needs the actuator's numbers")
+        if isinstance(observer, ObserverGains):
+            observer = (observer,) * 3
+        if not (isinstance(observer, SignObserverGains) or (
+                isinstance(observer, tuple) and len(observer) == 3
+                and all(isinstance(g, ObserverGains) for g in observer))):
+            raise TypeError(f"observer: ObserverGains (or 3 of them) or SignObserverGains, got "
+                            f"{type(observer).__name__}")
         from ftcbed.controller import kernels     # imports Numba: only when a controller is built
         from ftcbed.fdm.jit import enabled, entry_point
-        self._k = kernels
         self._compiled = enabled()
-        # the compiled tick called directly (ftcbed.fdm.jit.entry_point): the state and gains are
-        # C-contiguous float64 vectors (`reset`), the nine measurements floats
-        self._tick = entry_point(kernels.backstepping_tick,
-                                 "(float64[::1], float64[::1]" + ", float64" * 9 + ")")
+        self._observer = observer
         self._input = observer_input
         self._actuator = actuator if observer_input == "actuator_model" else None
-        self.params = params
-        self.dt_s = dt_s
-        self._obs = observer
-        self._f2 = filter2
-        self._f3 = filter3
-        self._pre = prefilter
+        self._prefilter = (prefilter, prefilter_bandwidth_rad_s)
         self._hold = hold
         self._use_observer = use_observer
+        self.params = params
+        self.dt_s = dt_s
         self.reset()
+        fn = getattr(kernels, self.tick_name + "_one")
+        if self._compiled:
+            # the compiled tick called directly (ftcbed.fdm.jit.entry_point): the types of
+            # the three record arrays and of the nine measurements (floats)
+            import numba      # present: the kernels are compiled
+            sig = tuple(numba.typeof(a) for a in (self._st, self._p, self._law)) + (
+                numba.float64,) * 9
+            self._tick = entry_point(fn, sig)
+        else:
+            self._tick = fn
 
     @property
     def period_s(self) -> float:
         """The control period the law was built for, s."""
         return self.dt_s
 
-    def law_gains(self) -> tuple[float, ...]:
+    def fill_law(self, p, law) -> None:
+        """Fill the filters (p.filter2, p.filter3 of the BacksteppingParams record p) and the
+        law's gains record `law`."""
         raise NotImplementedError
 
     # -- Controller protocol --------------------------------------------------------
     def reset(self) -> None:
-        """Forget the state; (re)build the gains array from the parts."""
-        import numpy as np
-        from ftcbed.controller.observer import DisturbanceObserver
-        from ftcbed.controller.sign_observer import SignObserver
-        for part in (self._obs, self._f2, self._f3, self._pre, self._hold):
-            part.reset()
-        gp = np.zeros(L.G_SIZE)
-        p = self.params
-        gp[L.G_DT] = self.dt_s
-        gp[L.G_MODEL:L.G_MODEL + 12] = (
-            p.wing_area_m2, p.mass_kg, p.CL0, p.CLalpha, p.chord_m, p.Cmalpha, p.Cm0, p.Cmq,
-            p.Cmde, p.iyy_kgm2, getattr(p, "g_mps2", G0_MPS2), p.thrust_max_n)
-        hg = self._hold.gains
-        gp[L.G_HOLD:L.G_HOLD + 2] = hg.kp_per_mps, hg.ki_per_m
-        gp[L.G_PRE:L.G_PRE + 2] = float(self._pre.kind == "second_order"), self._pre.w
-        gp[L.G_USE_OBS] = float(self._use_observer)
-        gp[L.G_INPUT] = OBSERVER_INPUTS.index(self._input)
-        st = np.zeros(L.S_SIZE)
-        if isinstance(self._obs, SignObserver):
-            sg = self._obs.gains
-            gp[L.G_OBS_KIND] = L.OBS_SIGN
+        """Forget the state; (re)build the parameter records from the parts."""
+        c = self._compiled
+        st, pa, la = (allocate(BacksteppingState, c), allocate(BacksteppingParams, c),
+                      allocate(self.law_record, c))
+        p = pa[0]
+        put(p, "dt_s", self.dt_s)
+        fill(get(p, "model"), self.params)
+        fill(get(p, "hold"), self._hold)
+        prefilter_params(get(p, "prefilter"), *self._prefilter)
+        put(p, "use_observer", int(self._use_observer))
+        put(p, "observer_input", OBSERVER_INPUTS.index(self._input))
+        obs = get(st[0], "observer")
+        if isinstance(self._observer, SignObserverGains):
+            put(p, "observer_kind", OBS_SIGN)
+            fill(get(p, "sign"), self._observer)
+            p_hat = get(obs, "p_hat")
             for i in range(3):
-                gp[L.G_OBS + 7 * i:L.G_OBS + 7 * i + 3] = sg.k[i], sg.l[i], sg.phi[i]
-            st[L.S_OBS_P:L.S_OBS_P + 3] = math.nan        # no adaptive bound
-        elif isinstance(self._obs, DisturbanceObserver):
-            gp[L.G_OBS_KIND] = L.OBS_ADAPTIVE
-            for i, og in enumerate(self._obs.gains):
-                gp[L.G_OBS + 7 * i:L.G_OBS + 7 * i + 7] = (og.l1, og.l2, og.l3, og.eps,
-                                                           og.delta, og.a, og.b)
+                p_hat[i] = math.nan                      # no adaptive bound
         else:
-            raise TypeError(f"observer: a DisturbanceObserver or a SignObserver, got "
-                            f"{type(self._obs).__name__}")
-        for at, f in ((L.G_F2, self._f2), (L.G_F3, self._f3)):
-            gp[at] = f.method_code
-            gp[at + 1:at + 5] = f.kernel_gains
+            put(p, "observer_kind", OBS_ADAPTIVE)
+            for i, og in enumerate(self._observer):
+                fill(get(p, "adaptive"), og, channel=i)
         if self._actuator is not None:
-            a = self._actuator
-            gp[L.G_ACT:L.G_ACT + 5] = (a.tau_s, a.rate_max_rad_s, a.min_rad, a.max_rad,
-                                       a.substeps)
-        gp[L.G_LAW] = self.law_code
-        lg = self.law_gains()
-        gp[L.G_LAW_GAINS:L.G_LAW_GAINS + len(lg)] = lg
+            fill(get(p, "actuator"), self._actuator)
+        self.fill_law(p, la[0])
+        self._st, self._p, self._law = st, pa, la
         self._tick_diag = None     # kernels.tick_diagnostics of the last tick (None: none yet)
-        if self._compiled:
-            self._gp, self._st = gp, st
-        else:   # Python floats for the Python kernels: faster, and Python's float errors
-            self._gp, self._st = gp.tolist(), st.tolist()
 
     @property
     def diagnostics(self) -> Diagnostics:
@@ -157,7 +202,7 @@ class ObserverBackstepping:
     def update(self, t_s: float, observation: Observation, reference: Reference) -> Command:
         o = observation
         u0, thr, self._tick_diag = self._tick(
-            self._st, self._gp, o.gamma_rad, o.alpha_rad, o.q_rad_s, o.airspeed_mps,
+            self._st, self._p, self._law, o.gamma_rad, o.alpha_rad, o.q_rad_s, o.airspeed_mps,
             o.rho_kgm3, o.elevator_rad, o.throttle, reference.gamma_cmd_rad,
             reference.airspeed_cmd_mps)
         return new_command(u0, thr)       # Command(elevator_cmd_rad=u0, throttle_cmd=thr)

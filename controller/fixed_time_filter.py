@@ -12,12 +12,21 @@ safeguarded scalar Newton iteration. Implicit Euler is L-stable, so a 100 Hz
 controller neither chatters nor limit-cycles; the derivative the law uses is the
 one of the same step, xc'_k = -h(y_k) = (xc_k - xc_{k-1})/dt, bounded by the input
 increment. As dt -> 0 it converges to the continuous filter.
+
+The step is the kernel `filter_step` (with `implicit_euler_error`, `filter_h`) in
+controller/kernels.py, on a filter's named state `FilterState` and its parameters
+`FilterParams` (the fractional law's first-order filters use the same two records).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ftcbed.controller.kernel_layout import FILTER_FORWARD_EULER, FILTER_IMPLICIT_EULER
+from ftcbed.controller.record import fill, put, record
+
+#: `FilterParams.method`: the fixed-time filter with implicit Euler (the design), with forward
+#: Euler (the stiffness demonstration), and tau xc' = xd - xc with implicit Euler (the
+#: fractional law's first-order filter, controller/fractional.py)
+FILTER_IMPLICIT_EULER, FILTER_FORWARD_EULER, FILTER_FIRST_ORDER = 0, 1, 2
 
 #: what `FixedTimeFilter(method=...)` accepts: the design (implicit Euler) and forward Euler,
 #: kept to show in the closed loop why the design needs an implicit step (it chatters:
@@ -62,59 +71,39 @@ def implicit_euler_error(a: float, dt_s: float, g: FilterGains) -> float:
     return kernels.implicit_euler_error(a, dt_s, g.k1, g.k2, g.k3, g.eps)
 
 
-class DynamicSurfaceFilter:
-    """A digital dynamic-surface filter: state xc follows the input xd; y = xc - xd is
-    the filter error. The first update starts at the input (y(0) = 0); each later one
-    takes one step with the new input held (the kernel ftcbed.controller.kernels.filter_step).
-    Subclasses give `method_code` (kernel_layout.FILTER_*) and `kernel_gains` (4 floats)."""
+@record
+class FilterState:
+    """One dynamic-surface filter between ticks: xc (the unit of its input xd), xc' (that
+    unit per s), y = xc - xd (the filter error). `xc` is the state the next step starts from
+    (forward Euler: already advanced by dt xc')."""
 
-    __slots__ = ("xc", "xc_dot", "y", "_started")
-
-    @property
-    def method_code(self) -> int:
-        raise NotImplementedError
-
-    @property
-    def kernel_gains(self) -> tuple[float, float, float, float]:
-        raise NotImplementedError
-
-    def reset(self) -> None:
-        self.xc = 0.0
-        self.xc_dot = 0.0
-        self.y = 0.0
-        self._started = False
-
-    def update(self, xd: float, dt_s: float) -> tuple[float, float]:
-        """Take input xd_k; return (xc_k, xc'_k)."""
-        if not self._started:
-            self._started = True
-            self.xc, self.xc_dot, self.y = xd, 0.0, 0.0
-            return self.xc, self.xc_dot
-        from ftcbed.controller import kernels
-        xc, self.xc_dot, self.y, self.xc = kernels.filter_step(
-            self.method_code, self.xc, xd, dt_s, *self.kernel_gains)
-        return xc, self.xc_dot
+    xc: float
+    xc_dot: float
+    y: float
 
 
-class FixedTimeFilter(DynamicSurfaceFilter):
-    """The paper's fixed-time filter (37)/(44). State xc (same unit as the input xd).
-    method: implicit_euler (the design, above) or forward_euler (xc_k = xc_{k-1} +
-    dt xc'_{k-1}: unstable for dt h'(0) > 2, kept for the demonstration of `METHODS`)."""
+@record
+class FilterParams:
+    """method: FILTER_*; k1, k2, k3, eps: the gains of h (FilterGains); tau: the first-order
+    filter's time constant, s."""
 
-    __slots__ = ("gains", "method")
+    method: int
+    k1: float
+    k2: float
+    k3: float
+    eps: float
+    tau: float
 
-    def __init__(self, gains: FilterGains, method: str = "implicit_euler"):
-        if method not in METHODS:
-            raise ValueError(f"method: unknown {method!r} ({', '.join(METHODS)})")
-        self.gains = gains
-        self.method = method
-        self.reset()
 
-    @property
-    def method_code(self) -> int:
-        return FILTER_IMPLICIT_EULER if self.method == "implicit_euler" else FILTER_FORWARD_EULER
-
-    @property
-    def kernel_gains(self) -> tuple[float, float, float, float]:
-        g = self.gains
-        return g.k1, g.k2, g.k3, g.eps
+def filter_params(rec, method: str | None, gains: FilterGains | None = None,
+                  tau_s: float | None = None) -> None:
+    """Fill a FilterParams record: a fixed-time filter (method implicit_euler or
+    forward_euler, `METHODS`, with its gains) or, method None, a first-order one (tau_s)."""
+    if method is None:
+        put(rec, "method", FILTER_FIRST_ORDER)
+        put(rec, "tau", tau_s)
+        return
+    if method not in METHODS:
+        raise ValueError(f"method: unknown {method!r} ({', '.join(METHODS)})")
+    put(rec, "method", FILTER_IMPLICIT_EULER if method == "implicit_euler" else FILTER_FORWARD_EULER)
+    fill(rec, gains)

@@ -45,15 +45,14 @@ import math
 from dataclasses import dataclass, field
 
 from ftcbed.controller.actuator_model import ActuatorParams
-from ftcbed.controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
-from ftcbed.controller.backstepping import OBSERVER_INPUTS, ObserverBackstepping
-from ftcbed.controller.fixed_time_filter import DynamicSurfaceFilter
-from ftcbed.controller.kernel_layout import FILTER_FIRST_ORDER, LAW_FRACTIONAL
+from ftcbed.controller.airspeed_hold import AirspeedHoldGains
+from ftcbed.controller.backstepping import ObserverBackstepping
+from ftcbed.controller.fixed_time_filter import filter_params
 from ftcbed.controller.model import ModelParams
-from ftcbed.controller.observer import DisturbanceObserver, ObserverGains
-from ftcbed.controller.prefilter import Prefilter, PrefilterKind
-from ftcbed.controller.sign_observer import SignObserver, SignObserverGains
-
+from ftcbed.controller.observer import OBSERVER_INPUTS, ObserverGains
+from ftcbed.controller.prefilter import PrefilterKind
+from ftcbed.controller.record import fill, get, record_of
+from ftcbed.controller.sign_observer import SignObserverGains
 
 def sig_frac(z: float, a: float, eps: float) -> float:
     """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see module docstring; the
@@ -155,49 +154,29 @@ class FractionalConfig:
                              f"({', '.join(OBSERVER_INPUTS)})")
 
 
-class FirstOrderFilter(DynamicSurfaceFilter):
-    """tau xc' = xd - xc, one implicit Euler step per tick with the new input held."""
-
-    __slots__ = ("tau",)
-
-    def __init__(self, tau_s: float):
-        self.tau = tau_s
-        self.reset()
-
-    method_code = FILTER_FIRST_ORDER
-
-    @property
-    def kernel_gains(self) -> tuple[float, float, float, float]:
-        return self.tau, 0.0, 0.0, 0.0
-
-
-def make_observer(kind: str, adaptive: ObserverGains, sign: SignObserverGains):
-    """The observer object for observer_kind ('none' runs the adaptive one, output unused)."""
-    if kind == "sign":
-        return SignObserver(sign)
-    return DisturbanceObserver((adaptive,) * 3)
+#: the law's gains as the tick reads them (FractionalGains' fields: `law.k11`, `law.a`)
+FractionalLaw = record_of(FractionalGains, name="FractionalLaw")
 
 
 class FractionalController(ObserverBackstepping):
     """Digital fractional-power fixed-time DSC backstepping at a fixed control period."""
 
     name = "fractional"
+    law_record = FractionalLaw
+    tick_name = "fractional_tick"
 
     def __init__(self, params: ModelParams, config: FractionalConfig = FractionalConfig(),
                  dt_s: float = 0.01):
+        """observer_kind 'none' runs the adaptive observer with its output unused."""
         self.config = config
-        g = config.gains
         super().__init__(
-            params, dt_s, make_observer(config.observer_kind, config.observer, config.sign_observer),
-            FirstOrderFilter(g.tau2), FirstOrderFilter(g.tau3),
-            Prefilter(config.prefilter, config.prefilter_bandwidth_rad_s),
-            AirspeedHold(config.airspeed_hold), config.observer_kind != "none",
-            config.observer_input, config.actuator)
+            params, dt_s,
+            config.sign_observer if config.observer_kind == "sign" else config.observer,
+            config.prefilter, config.prefilter_bandwidth_rad_s, config.airspeed_hold,
+            config.observer_kind != "none", config.observer_input, config.actuator)
 
-    law_code = LAW_FRACTIONAL
-
-    def law_gains(self) -> tuple[float, ...]:
-        """The law's gains in the order of ftcbed.controller.kernel_layout.G_LAW_GAINS."""
+    def fill_law(self, p, law) -> None:
         g = self.config.gains
-        return (g.k11, g.k12, g.k13, g.eps_z1, g.k21, g.k22, g.k23, g.eps_z2,
-                g.k31, g.k32, g.k33, g.eps_z3, g.a, g.b)
+        filter_params(get(p, "filter2"), None, tau_s=g.tau2)
+        filter_params(get(p, "filter3"), None, tau_s=g.tau3)
+        fill(law, g)

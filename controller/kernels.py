@@ -1,28 +1,36 @@
-"""Every formula of the observer-based backstepping laws (proposed and fractional), written
-once as scalar kernels (`ftcbed.fdm.jit.kernel`: compiled with Numba, or plain Python with
-FTCBED_JIT=0), and `backstepping_tick`, the whole control tick as one kernel on a state
-array.
+"""Every equation of the observer-based backstepping laws (proposed and fractional), each
+written once with its number in the paper, and the control tick that chains them.
 
-The classes (controller/observer.py, sign_observer.py, fixed_time_filter.py, prefilter.py,
-airspeed_hold.py, actuator_model.py, proposed.py, fractional.py, backstepping.py) describe
-the parts and hold their gains; their methods call these kernels, so no formula has a
-second copy. The documentation of each formula is in the module of its class.
+Two layers, both kernels (`ftcbed.fdm.jit.kernel`: compiled with Numba, or the same source
+as Python with FTCBED_JIT=0):
+- the equations as scalar functions of floats (`observer_output` (15), `bound_rate` (16),
+  `observer_heun` (14)+(16), `filter_h` (37)/(44), `proposed_alpha` (30), `proposed_q` (36),
+  `proposed_elevator` (43), ...): what a Python caller (validation/continuous_reference.py,
+  the tests) calls;
+- the steps of each part on its named state and parameters (records of
+  ftcbed.controller.record: `st.observer.s[i]`, `p.filter2.k1`, `law.k11`), and the tick
+  `proposed_tick` / `fractional_tick` of (state, params, law gains, measurements). A batched
+  loop calls a tick on `states[i], params[i], laws[i]`; `*_tick_one` is the tick of item 0 of
+  record arrays, the controller's one call per tick.
 
-Import this module only where a controller is built (it imports Numba): `ftcbed validate`
-and `ftcbed list` import the classes' modules, which import it lazily.
+The documentation of each part is in the module of its gains and records (observer.py,
+sign_observer.py, fixed_time_filter.py, prefilter.py, airspeed_hold.py, actuator_model.py,
+proposed.py, fractional.py, backstepping.py). Import this module only where a controller is
+built (it imports Numba when kernels are compiled).
 
-Units: rad, rad/s, m/s, s as in the classes; all arguments and results are floats.
-Bit-identity with the Python backend (tests/test_jit.py): only +, -, *, /, abs, sqrt, tanh,
-exp, cos, copysign and float powers are used; never an int power (`z ** 3` is expanded into
-products by Numba, pow() in Python: write `z ** 3.0`), and squares are written as products
-(`w * w`: LLVM turns `w ** 2.0` into `w * w`, which differs from pow(w, 2.0) in about 1 of
-1300 draws).
+Units: rad, rad/s, m/s, s. Bit-identity with the Python backend (tests/test_jit.py): only
++, -, *, /, abs, sqrt, tanh, exp, cos, copysign and float powers are used; never an int
+power (`z ** 3` is expanded into products by Numba, pow() in Python: write `z ** 3.0`), and
+squares are written as products (`w * w`: LLVM turns `w ** 2.0` into `w * w`, which
+differs from pow(w, 2.0) in about 1 of 1300 draws).
 """
 from __future__ import annotations
 
 import math
 
-from ftcbed.controller import kernel_layout as L   # the S_*, G_* indices and the codes
+from ftcbed.controller.fixed_time_filter import FILTER_FORWARD_EULER, FILTER_IMPLICIT_EULER
+from ftcbed.controller.observer import (INPUT_ACTUATOR_MODEL, INPUT_COMMAND,
+                                        INPUT_SURFACE_SENSOR, OBS_ADAPTIVE)
 from ftcbed.fdm import paper_model
 from ftcbed.fdm.jit import kernel
 
@@ -53,21 +61,22 @@ def dsat_dz(z, k, eps):
 
 @kernel
 def observer_output(pi, p_hat, l1, l2, l3, eps, delta):
-    """D_i(pi, p_hat) of (15): the disturbance estimate (units of x_i')."""
+    """(15): D_i(pi, p_hat), the disturbance estimate d_hat_i (units of x_i')."""
     return (l1 * pi + l2 * sat(pi, l2, eps) + l3 * pi * pi * pi
             + p_hat * math.tanh(p_hat * pi / delta))
 
 
 @kernel
 def bound_rate(pi, p_hat, a, b):
-    """p_hat' of (16)."""
+    """(16): p_hat' = |pi| - a p_hat - b p_hat^3 (a = sigma1/n, b = sigma2/n^2)."""
     return abs(pi) - a * p_hat - b * p_hat * p_hat * p_hat
 
 
 @kernel
 def observer_heun(s0, p0, x_prev, drift_prev, x, drift_now, dt_s, l1, l2, l3, eps, delta, a, b):
-    """One Heun step of one channel from (s0, p0) at the last tick (state x_prev, drift
-    drift_prev) to the new measurement x (drift drift_now). Returns (s, p_hat, d_hat)."""
+    """(14) and (16) over one tick: one Heun step of one channel (s' = D + F, p_hat' of
+    (16)) from (s0, p0) at the last tick (state x_prev, drift drift_prev) to the new
+    measurement x (drift drift_now). Returns (s, p_hat, d_hat)."""
     pi0 = x_prev - s0
     k1s = observer_output(pi0, p0, l1, l2, l3, eps, delta) + drift_prev
     k1p = bound_rate(pi0, p0, a, b)
@@ -109,7 +118,7 @@ def sign_observer_step(s0, drift_prev, x, drift_now, dt_s, k, l, phi):
 
 @kernel
 def filter_h(y, k1, k2, k3, eps):
-    """h(y) = k1 sat(y; k1, eps) + k2 y^3 + k3 y of (37)/(44), units of xc per second."""
+    """(37)/(44): xc' = -h(y), h(y) = k1 sat(y; k1, eps) + k2 y^3 + k3 y (xc units per s)."""
     w = eps / k1
     return k1 * y / math.sqrt(y * y + w * w) + k2 * y * y * y + k3 * y
 
@@ -158,13 +167,15 @@ def implicit_euler_error(a, dt_s, k1, k2, k3, eps):
 
 @kernel
 def filter_step(method, xc_prev, xd, dt_s, k1, k2, k3, eps):
-    """One tick of a dynamic-surface filter from xc_prev with the new input xd held.
-    Returns (xc_k, xc'_k, y_k, the stored state). First-order: k1 is tau (s)."""
-    if method == L.FILTER_IMPLICIT_EULER:
+    """(37)/(44) (method FILTER_IMPLICIT_EULER or FILTER_FORWARD_EULER) or the first-order
+    filter tau xc' = xd - xc (FILTER_FIRST_ORDER, k1 = tau in s) over one tick from xc_prev
+    with the new input xd held. Returns (xc_k, xc'_k, y_k, the state the next step starts
+    from)."""
+    if method == FILTER_IMPLICIT_EULER:
         y = implicit_euler_error(xc_prev - xd, dt_s, k1, k2, k3, eps)
         xc = xd + y
         return xc, -filter_h(y, k1, k2, k3, eps), y, xc
-    if method == L.FILTER_FORWARD_EULER:
+    if method == FILTER_FORWARD_EULER:
         y = xc_prev - xd
         xc_dot = -filter_h(y, k1, k2, k3, eps)
         return xc_prev, xc_dot, y, xc_prev + dt_s * xc_dot
@@ -178,8 +189,9 @@ def filter_step(method, xc_prev, xd, dt_s, k1, k2, k3, eps):
 
 @kernel
 def prefilter_step(second_order, w, x, v, u, dt_s):
-    """Advance the prefilter (x1c, x1c') over one period with the input u held (exact
-    ZOH). Returns (x, v); v stays as given for the first-order filter."""
+    """(55), or its critically damped second-order version: advance (x1c, x1c') over one
+    period with the input u held (exact ZOH). Returns (x, v); v stays as given for the
+    first-order filter."""
     ew = math.exp(-w * dt_s)
     if not second_order:
         return u + (x - u) * ew, v
@@ -229,21 +241,21 @@ def actuator_step(lag, pos, command_rad, dt_s, tau_s, rate_max_rad_s, min_rad, m
 
 @kernel
 def proposed_alpha(z1, f1, g1, d1, x1c_dot, k11, k12, k13, eps_z1, kf23):
-    """x2d of (30), rad."""
+    """(30): the virtual angle of attack x2d, rad."""
     return (-f1 - d1 - k11 * sat(z1, k11, eps_z1) - k12 * z1 ** 3.0
             - (0.5 * k13 + g1 * g1 / (2.0 * kf23)) * z1 + x1c_dot) / g1
 
 
 @kernel
 def proposed_q(z1, z2, f2, g1, d2, x2c_dot, k21, k22, k23, eps_z2, kf33):
-    """x3d of (36), rad/s (g2 = 1)."""
+    """(36): the virtual pitch rate x3d, rad/s (g2 = 1)."""
     return (-f2 - d2 - k21 * sat(z2, k21, eps_z2) - k22 * z2 ** 3.0
             - (0.5 * k23 + 1.0 / (2.0 * kf33)) * z2 + x2c_dot - g1 * z1)
 
 
 @kernel
 def proposed_elevator(z2, z3, f3, g3, d3, x3c_dot, k31, k32, k33, eps_z3):
-    """u0 of (43), rad (g2 = 1)."""
+    """(43): the elevator command u0, rad (g2 = 1)."""
     return (-f3 - d3 - k31 * sat(z3, k31, eps_z3) - k32 * z3 ** 3.0
             - k33 * z3 + x3c_dot - z2) / g3
 
@@ -299,172 +311,246 @@ def fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, k31, k32, k33, a, b, eps_z3
 
 # ------------------------------------------------- the tick (backstepping.py)
 
+
+# ================================================= the parts on their named records
+
 @kernel
-def model_at(gp, x1, x2, x3, v, rho, throttle):
-    """(f1, g1, f3, g3) at the measured state with the thrust of `throttle`."""
-    m = L.G_MODEL
-    return terms(x1, x2, x3, v, rho, gp[m + 11] * throttle, gp[m], gp[m + 1], gp[m + 2],
-                 gp[m + 3], gp[m + 4], gp[m + 5], gp[m + 6], gp[m + 7], gp[m + 8], gp[m + 9],
-                 gp[m + 10])
+def model_at(m, x1, x2, x3, v, rho, throttle):
+    """(6): (f1, g1, f3, g3) at the measured state with the thrust of `throttle`; m: the
+    airframe record (ModelParams' fields)."""
+    return terms(x1, x2, x3, v, rho, m.thrust_max_n * throttle, m.wing_area_m2, m.mass_kg,
+                 m.CL0, m.CLalpha, m.chord_m, m.Cmalpha, m.Cm0, m.Cmq, m.Cmde, m.iyy_kgm2,
+                 m.g_mps2)
 
 
 @kernel
-def observer_correct(st, gp, i, x, drift_now, dt_s, started):
-    """Advance observer channel i to the new measurement x (drift_now: F_i at the new state
-    with the held command). The first tick starts s_i at x_i. Returns d_hat_i."""
+def observer_correct(o, p, i, x, drift_now, dt_s, started):
+    """Advance observer channel i (0, 1, 2) of state o (ObserverState) to the new
+    measurement x; drift_now: F_i at the new state with the held command; p: the tick's
+    parameters (observer_kind, adaptive, sign). The first tick starts s_i at x_i.
+    Returns d_hat_i."""
     if not started:
-        st[L.S_OBS_S + i] = x
-        st[L.S_OBS_D + i] = 0.0
-        if gp[L.G_OBS_KIND] == L.OBS_ADAPTIVE:
-            st[L.S_OBS_P + i] = 0.0
+        o.s[i] = x
+        o.d_hat[i] = 0.0
+        if p.observer_kind == OBS_ADAPTIVE:
+            o.p_hat[i] = 0.0
         else:
-            st[L.S_OBS_SIGMA + i] = 0.0
+            o.sigma[i] = 0.0
         return 0.0
-    o = L.G_OBS + 7 * i
-    if gp[L.G_OBS_KIND] == L.OBS_ADAPTIVE:
-        s, p, d = observer_heun(st[L.S_OBS_S + i], st[L.S_OBS_P + i], st[L.S_OBS_X + i],
-                                st[L.S_OBS_F + i], x, drift_now, dt_s, gp[o], gp[o + 1],
-                                gp[o + 2], gp[o + 3], gp[o + 4], gp[o + 5], gp[o + 6])
-        st[L.S_OBS_P + i] = p
+    if p.observer_kind == OBS_ADAPTIVE:
+        g = p.adaptive
+        s, ph, d = observer_heun(o.s[i], o.p_hat[i], o.x_prev[i], o.drift_prev[i], x,
+                                 drift_now, dt_s, g.l1[i], g.l2[i], g.l3[i], g.eps[i],
+                                 g.delta[i], g.a[i], g.b[i])
+        o.p_hat[i] = ph
     else:
-        s, sig, d = sign_observer_step(st[L.S_OBS_S + i], st[L.S_OBS_F + i], x, drift_now, dt_s,
-                                       gp[o], gp[o + 1], gp[o + 2])
-        st[L.S_OBS_SIGMA + i] = sig
-    st[L.S_OBS_S + i] = s
-    st[L.S_OBS_D + i] = d
+        g = p.sign
+        s, sig, d = sign_observer_step(o.s[i], o.drift_prev[i], x, drift_now, dt_s, g.k[i],
+                                       g.l[i], g.phi[i])
+        o.sigma[i] = sig
+    o.s[i] = s
+    o.d_hat[i] = d
     return d
 
 
 @kernel
-def filter_update(st, gp, at, gat, xd, dt_s, started):
-    """A dynamic-surface filter with state at st[at:at+3] (xc, xc', y) and gains at
-    gp[gat:gat+5]: the first tick starts at the input (y = 0). Returns (xc_k, xc'_k)."""
+def observer_commit(o, i, x, drift):
+    """Store channel i's measurement and the drift F_i(x_k, u_k) that acts until the next
+    tick."""
+    o.x_prev[i] = x
+    o.drift_prev[i] = drift
+
+
+@kernel
+def filter_update(f, fp, xd, dt_s, started):
+    """A dynamic-surface filter (state f: FilterState, parameters fp: FilterParams) takes
+    the input xd_k: the first tick starts at the input (y = 0). Returns (xc_k, xc'_k)."""
     if not started:
-        st[at], st[at + 1], st[at + 2] = xd, 0.0, 0.0
+        f.xc, f.xc_dot, f.y = xd, 0.0, 0.0
         return xd, 0.0
-    xc, xc_dot, y, state = filter_step(gp[gat], st[at], xd, dt_s, gp[gat + 1], gp[gat + 2],
-                                       gp[gat + 3], gp[gat + 4])
-    st[at], st[at + 1], st[at + 2] = state, xc_dot, y
+    if fp.method == FILTER_IMPLICIT_EULER or fp.method == FILTER_FORWARD_EULER:
+        xc, xc_dot, y, nxt = filter_step(fp.method, f.xc, xd, dt_s, fp.k1, fp.k2, fp.k3, fp.eps)
+    else:
+        xc, xc_dot, y, nxt = filter_step(fp.method, f.xc, xd, dt_s, fp.tau, 0.0, 0.0, 0.0)
+    f.xc, f.xc_dot, f.y = nxt, xc_dot, y
     return xc, xc_dot
 
 
 @kernel
-def law_alpha(gp, z1, f1, g1, d1, x1c_dot):
-    """The first virtual law x2d (rad) of the law in gp."""
-    k = L.G_LAW_GAINS
-    if gp[L.G_LAW] == L.LAW_PROPOSED:
-        return proposed_alpha(z1, f1, g1, d1, x1c_dot, gp[k], gp[k + 1], gp[k + 2], gp[k + 3],
-                              gp[k + 4])
-    return fractional_alpha(z1, f1, g1, d1, x1c_dot, gp[k], gp[k + 1], gp[k + 2], gp[k + 12],
-                            gp[k + 13], gp[k + 3])
-
-
-@kernel
-def law_q(gp, z1, z2, f2, g1, d2, x2c_dot):
-    """The second virtual law x3d (rad/s)."""
-    k = L.G_LAW_GAINS
-    if gp[L.G_LAW] == L.LAW_PROPOSED:
-        return proposed_q(z1, z2, f2, g1, d2, x2c_dot, gp[k + 5], gp[k + 6], gp[k + 7],
-                          gp[k + 8], gp[k + 9])
-    return fractional_q(z1, z2, f2, g1, d2, x2c_dot, gp[k + 4], gp[k + 5], gp[k + 6],
-                        gp[k + 12], gp[k + 13], gp[k + 7])
-
-
-@kernel
-def law_elevator(gp, z2, z3, f3, g3, d3, x3c_dot):
-    """The elevator law u0 (rad)."""
-    k = L.G_LAW_GAINS
-    if gp[L.G_LAW] == L.LAW_PROPOSED:
-        return proposed_elevator(z2, z3, f3, g3, d3, x3c_dot, gp[k + 10], gp[k + 11],
-                                 gp[k + 12], gp[k + 13])
-    return fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, gp[k + 8], gp[k + 9], gp[k + 10],
-                               gp[k + 12], gp[k + 13], gp[k + 11])
-
-
-@kernel
-def backstepping_tick(st, gp, x1, x2, x3, v, rho, elevator_rad, throttle,
-                      gamma_cmd_rad, airspeed_cmd_mps):
-    """One control tick of the observer-based backstepping loop (the order is the one of
-    controller/backstepping.py's docstring). st: the state array (updated in place), gp:
-    the gains array. x1, x2, x3 = gamma, alpha, q (rad, rad, rad/s); v airspeed (m/s); rho
-    (kg/m^3); elevator_rad, throttle: the observed surface and throttle. Returns
-    (elevator command rad, throttle command in [0, 1], `tick_diagnostics(st)` of this tick:
-    the internals come back with the command, no second call)."""
-    dt = gp[L.G_DT]
-    started = st[L.S_STARTED] != 0.0
-    mode = gp[L.G_INPUT]
+def prefilter_update(pre, pp, y_d, x0, dt_s, started):
+    """Advance the prefilter (state pre: PrefilterState, parameters pp) over the last period
+    with the previous y_d held, then take the new y_d. The first tick starts at x1c = x0
+    at rest. Returns (x1c, x1c')."""
+    second = pp.second_order != 0
     if not started:
-        st[L.S_THR_PREV] = throttle
-        st[L.S_U_PREV] = elevator_rad
-        if mode == L.INPUT_ACTUATOR_MODEL:
-            st[L.S_ACT_LAG] = elevator_rad
-            st[L.S_ACT_POS] = elevator_rad
-        st[L.S_HOLD_I] = throttle          # the hold's integrator starts at the trim throttle
-    # the elevator the observer's channel 3 sees now
-    if mode == L.INPUT_COMMAND:
-        u_obs = st[L.S_U_PREV]
-    elif mode == L.INPUT_SURFACE_SENSOR:
-        u_obs = elevator_rad
+        pre.x, pre.v = x0, 0.0
     else:
-        u_obs = st[L.S_ACT_POS]
-    integral, thr = hold_step(st[L.S_HOLD_I], airspeed_cmd_mps, v, dt, gp[L.G_HOLD],
-                              gp[L.G_HOLD + 1])
-    st[L.S_HOLD_I] = integral
-    f1, g1, f3, g3 = model_at(gp, x1, x2, x3, v, rho, st[L.S_THR_PREV])
-    # observer: channel 1, then 2 (its drift uses d_hat1), then 3 (held u)
-    use = gp[L.G_USE_OBS] != 0.0
+        pre.x, pre.v = prefilter_step(second, pp.w, pre.x, pre.v, pre.u_prev, dt_s)
+    pre.u_prev = y_d
+    return prefilter_output(second, pp.w, y_d, pre.x, pre.v)
+
+
+@kernel
+def hold_update(h, hg, airspeed_cmd_mps, airspeed_mps, throttle_now, dt_s, started):
+    """The airspeed hold (state h: HoldState, gains hg) over one tick; its integrator
+    starts at throttle_now. Returns the throttle command in [0, 1]."""
+    if not started:
+        h.integral = throttle_now
+    h.integral, thr = hold_step(h.integral, airspeed_cmd_mps, airspeed_mps, dt_s,
+                                hg.kp_per_mps, hg.ki_per_m)
+    return thr
+
+
+@kernel
+def actuator_update(a, ag, command_rad, dt_s):
+    """The servo model (state a: ActuatorState, numbers ag) over one control period with
+    the command held. Returns the position at its end, rad."""
+    a.lag, a.position = actuator_step(a.lag, a.position, command_rad, dt_s, ag.tau_s,
+                                      ag.rate_max_rad_s, ag.min_rad, ag.max_rad, ag.substeps)
+    return a.position
+
+
+# ================================================= the tick (order: backstepping.py)
+
+@kernel
+def observed_elevator(st, p, elevator_rad):
+    """The elevator the observer's channel 3 sees now (`observer_input`): the command held
+    over the period, the observed surface or the servo model's position, rad."""
+    if p.observer_input == INPUT_COMMAND:
+        return st.u_prev
+    if p.observer_input == INPUT_SURFACE_SENSOR:
+        return elevator_rad
+    return st.actuator.position
+
+
+@kernel
+def tick_observe(st, p, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad,
+                 airspeed_cmd_mps):
+    """Steps 1-3 of the tick up to the reference: the hold's throttle, the model terms,
+    the three observer channels and the prefilter. Returns (thr, f1, g1, f3, g3,
+    gdot_model, d1, d2, d3, x1c, x1c'); d_i = 0 when the observer is off (ablation)."""
+    dt = p.dt_s
+    started = st.started != 0
+    if not started:
+        st.thr_prev = throttle
+        st.u_prev = elevator_rad
+        if p.observer_input == INPUT_ACTUATOR_MODEL:
+            st.actuator.lag = elevator_rad
+            st.actuator.position = elevator_rad
+    u_obs = observed_elevator(st, p, elevator_rad)
+    thr = hold_update(st.hold, p.hold, airspeed_cmd_mps, v, throttle, dt, started)
+    f1, g1, f3, g3 = model_at(p.model, x1, x2, x3, v, rho, st.thr_prev)
+    # observer: channel 1, then 2 (its drift uses d_hat1), then 3 (the elevator u_obs)
+    use = p.use_observer != 0
+    o = st.observer
     drift1 = f1 + g1 * x2
-    d1 = observer_correct(st, gp, 0, x1, drift1, dt, started)
+    d1 = observer_correct(o, p, 0, x1, drift1, dt, started)
     gdot_model = drift1 + (d1 if use else 0.0)
-    drift2 = -gdot_model + x3
-    d2 = observer_correct(st, gp, 1, x2, drift2, dt, started)
-    d3 = observer_correct(st, gp, 2, x3, f3 + g3 * u_obs, dt, started)
+    d2 = observer_correct(o, p, 1, x2, -gdot_model + x3, dt, started)
+    d3 = observer_correct(o, p, 2, x3, f3 + g3 * u_obs, dt, started)
     if not use:
         d1 = d2 = d3 = 0.0
-    # reference, then the three steps with their filters
-    second = gp[L.G_PRE] != 0.0
-    w = gp[L.G_PRE + 1]
-    if not started:
-        st[L.S_PRE_X], st[L.S_PRE_V] = x1, 0.0
-    else:
-        st[L.S_PRE_X], st[L.S_PRE_V] = prefilter_step(second, w, st[L.S_PRE_X], st[L.S_PRE_V],
-                                                  st[L.S_PRE_U], dt)
-    st[L.S_PRE_U] = gamma_cmd_rad
-    x1c, x1c_dot = prefilter_output(second, w, gamma_cmd_rad, st[L.S_PRE_X], st[L.S_PRE_V])
-    z1 = x1 - x1c
-    x2d = law_alpha(gp, z1, f1, g1, d1, x1c_dot)
-    x2c, x2c_dot = filter_update(st, gp, L.S_F2, L.G_F2, x2d, dt, started)
-    z2 = x2 - x2c
-    x3d = law_q(gp, z1, z2, -gdot_model, g1, d2, x2c_dot)
-    x3c, x3c_dot = filter_update(st, gp, L.S_F3, L.G_F3, x3d, dt, started)
-    z3 = x3 - x3c
-    u0 = law_elevator(gp, z2, z3, f3, g3, d3, x3c_dot)
-    # drift for the next observer step, with the commands that now act
-    f1n, g1n, f3n, g3n = model_at(gp, x1, x2, x3, v, rho, thr)
-    u_next = u0 if mode == L.INPUT_COMMAND else u_obs
-    st[L.S_OBS_X], st[L.S_OBS_X + 1], st[L.S_OBS_X + 2] = x1, x2, x3
-    st[L.S_OBS_F], st[L.S_OBS_F + 1], st[L.S_OBS_F + 2] = f1n + g1n * x2, drift2, f3n + g3n * u_next
-    if mode == L.INPUT_ACTUATOR_MODEL:
-        a = L.G_ACT
-        st[L.S_ACT_LAG], st[L.S_ACT_POS] = actuator_step(
-            st[L.S_ACT_LAG], st[L.S_ACT_POS], u0, dt, gp[a], gp[a + 1], gp[a + 2], gp[a + 3],
-            int(gp[a + 4]))
-    st[L.S_U_PREV] = u0
-    st[L.S_THR_PREV] = thr
-    st[L.S_STARTED] = 1.0
-    st[L.S_X1C], st[L.S_X1C_DOT] = x1c, x1c_dot
-    st[L.S_Z], st[L.S_Z + 1], st[L.S_Z + 2] = z1, z2, z3
-    st[L.S_X2D], st[L.S_X3D] = x2d, x3d
+    x1c, x1c_dot = prefilter_update(st.prefilter, p.prefilter, gamma_cmd_rad, x1, dt, started)
+    return thr, f1, g1, f3, g3, gdot_model, d1, d2, d3, x1c, x1c_dot
+
+
+@kernel
+def tick_commit(st, p, x1, x2, x3, v, rho, elevator_rad, thr, gdot_model, u0, x1c, x1c_dot,
+                z1, z2, z3, x2d, x3d):
+    """Step 4 of the tick: the observer stores the drift with the commands that act until
+    the next tick, the servo model advances, the diagnostics are kept. Returns
+    (u0, thr, `tick_diagnostics(st)`)."""
+    u_obs = observed_elevator(st, p, elevator_rad)
+    f1n, g1n, f3n, g3n = model_at(p.model, x1, x2, x3, v, rho, thr)
+    u_next = u0 if p.observer_input == INPUT_COMMAND else u_obs
+    o = st.observer
+    observer_commit(o, 0, x1, f1n + g1n * x2)
+    observer_commit(o, 1, x2, -gdot_model + x3)
+    observer_commit(o, 2, x3, f3n + g3n * u_next)
+    if p.observer_input == INPUT_ACTUATOR_MODEL:
+        actuator_update(st.actuator, p.actuator, u0, p.dt_s)
+    st.u_prev = u0
+    st.thr_prev = thr
+    st.started = 1
+    st.x1c, st.x1c_dot = x1c, x1c_dot
+    st.z[0], st.z[1], st.z[2] = z1, z2, z3
+    st.x2d, st.x3d = x2d, x3d
     return u0, thr, tick_diagnostics(st)
 
 
 @kernel
+def proposed_tick(st, p, law, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad,
+                  airspeed_cmd_mps):
+    """One control tick of the proposed law: the fixed-time DSC steps (30) -> (37) ->
+    (36) -> (44) -> (43) between `tick_observe` and `tick_commit`. st: BacksteppingState
+    (updated in place), p: BacksteppingParams, law: the ProposedGains record. x1, x2, x3 =
+    gamma, alpha, q (rad, rad, rad/s); v airspeed (m/s); rho (kg/m^3); elevator_rad,
+    throttle: the observed surface and throttle. Returns (elevator command rad, throttle
+    command in [0, 1], `tick_diagnostics(st)` of this tick)."""
+    started = st.started != 0
+    thr, f1, g1, f3, g3, gdot_model, d1, d2, d3, x1c, x1c_dot = tick_observe(
+        st, p, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad, airspeed_cmd_mps)
+    z1 = x1 - x1c
+    x2d = proposed_alpha(z1, f1, g1, d1, x1c_dot, law.k11, law.k12, law.k13, law.eps_z1,
+                         law.kf23)
+    x2c, x2c_dot = filter_update(st.filter2, p.filter2, x2d, p.dt_s, started)
+    z2 = x2 - x2c
+    x3d = proposed_q(z1, z2, -gdot_model, g1, d2, x2c_dot, law.k21, law.k22, law.k23,
+                     law.eps_z2, law.kf33)
+    x3c, x3c_dot = filter_update(st.filter3, p.filter3, x3d, p.dt_s, started)
+    z3 = x3 - x3c
+    u0 = proposed_elevator(z2, z3, f3, g3, d3, x3c_dot, law.k31, law.k32, law.k33, law.eps_z3)
+    return tick_commit(st, p, x1, x2, x3, v, rho, elevator_rad, thr, gdot_model, u0, x1c,
+                       x1c_dot, z1, z2, z3, x2d, x3d)
+
+
+@kernel
+def fractional_tick(st, p, law, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad,
+                    airspeed_cmd_mps):
+    """One control tick of the fractional-power law (controller/fractional.py): its three
+    virtual laws with the first-order filters between `tick_observe` and `tick_commit`;
+    arguments and result as `proposed_tick` (law: the FractionalGains record)."""
+    started = st.started != 0
+    thr, f1, g1, f3, g3, gdot_model, d1, d2, d3, x1c, x1c_dot = tick_observe(
+        st, p, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad, airspeed_cmd_mps)
+    z1 = x1 - x1c
+    x2d = fractional_alpha(z1, f1, g1, d1, x1c_dot, law.k11, law.k12, law.k13, law.a, law.b,
+                           law.eps_z1)
+    x2c, x2c_dot = filter_update(st.filter2, p.filter2, x2d, p.dt_s, started)
+    z2 = x2 - x2c
+    x3d = fractional_q(z1, z2, -gdot_model, g1, d2, x2c_dot, law.k21, law.k22, law.k23,
+                       law.a, law.b, law.eps_z2)
+    x3c, x3c_dot = filter_update(st.filter3, p.filter3, x3d, p.dt_s, started)
+    z3 = x3 - x3c
+    u0 = fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, law.k31, law.k32, law.k33, law.a,
+                             law.b, law.eps_z3)
+    return tick_commit(st, p, x1, x2, x3, v, rho, elevator_rad, thr, gdot_model, u0, x1c,
+                       x1c_dot, z1, z2, z3, x2d, x3d)
+
+
+@kernel
+def proposed_tick_one(states, params, laws, x1, x2, x3, v, rho, elevator_rad, throttle,
+                      gamma_cmd_rad, airspeed_cmd_mps):
+    """`proposed_tick` on item 0 of record arrays (a record array crosses into compiled
+    code faster than a single record)."""
+    return proposed_tick(states[0], params[0], laws[0], x1, x2, x3, v, rho, elevator_rad,
+                         throttle, gamma_cmd_rad, airspeed_cmd_mps)
+
+
+@kernel
+def fractional_tick_one(states, params, laws, x1, x2, x3, v, rho, elevator_rad, throttle,
+                        gamma_cmd_rad, airspeed_cmd_mps):
+    """`fractional_tick` on item 0 of record arrays."""
+    return fractional_tick(states[0], params[0], laws[0], x1, x2, x3, v, rho, elevator_rad,
+                           throttle, gamma_cmd_rad, airspeed_cmd_mps)
+
+
+@kernel
 def tick_diagnostics(st):
-    """The internals of the last tick as stored in the state array st, in the order of
-    ftcbed.controller.base.Diagnostics: (started, x1c rad, x1c' rad/s, d_hat (3), p_hat (3), z (3),
-    y (y2, y3), x2d rad, x3d rad/s); started 0.0 before the first tick (the rest is then
-    what reset left). One call instead of reading the array item by item in Python."""
-    d, p, z = L.S_OBS_D, L.S_OBS_P, L.S_Z
-    return (st[L.S_STARTED], st[L.S_X1C], st[L.S_X1C_DOT], (st[d], st[d + 1], st[d + 2]),
-            (st[p], st[p + 1], st[p + 2]), (st[z], st[z + 1], st[z + 2]),
-            (st[L.S_F2 + 2], st[L.S_F3 + 2]), st[L.S_X2D], st[L.S_X3D])
+    """The internals of the last tick as stored in st, in the order of
+    ftcbed.controller.base.Diagnostics: (started, x1c rad, x1c' rad/s, d_hat (3), p_hat (3),
+    z (3), y (y2, y3), x2d rad, x3d rad/s); started 0 before the first tick."""
+    o = st.observer
+    return (st.started, st.x1c, st.x1c_dot, (o.d_hat[0], o.d_hat[1], o.d_hat[2]),
+            (o.p_hat[0], o.p_hat[1], o.p_hat[2]), (st.z[0], st.z[1], st.z[2]),
+            (st.filter2.y, st.filter3.y), st.x2d, st.x3d)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ftcbed.controller.record import record_of
 from ftcbed.fdm.paper_model import G0_MPS2  # noqa: E402
 
 
@@ -39,6 +40,10 @@ class ModelParams:
             chord_m=af.chord_m, CL0=af.CL0, CLalpha=af.CLalpha, Cm0=af.Cm0,
             Cmalpha=af.Cmalpha, Cmq=af.Cmq, Cmde=af.Cmde, thrust_max_n=af.thrust_max_n,
         )
+
+
+#: the airframe numbers as the kernels read them (ModelParams' fields)
+ModelRecord = record_of(ModelParams, name="ModelRecord")
 
 
 # the f_i, g_i of (6) are written once, in fdm/paper_model.py (the plants' d_true uses them too)

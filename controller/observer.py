@@ -12,10 +12,29 @@ so that pi' = d - d_hat (17). The observer is not stiff (pole ~ l1 + l2^2/eps =
 10.5 1/s with the paper's gains); the digital version integrates it with Heun's
 method (explicit trapezoid, 2nd order) over each control period, the drift F held
 with the command that acted over the period and evaluated at both ends.
+
+The equations are the kernels `observer_output` (15), `bound_rate` (16) and
+`observer_heun` / `observer_correct` ((14) and (16) over one tick) in
+controller/kernels.py; this module holds the gains and the observer's named state,
+`ObserverState`, which the kernels read and write (one record for the three channels,
+the adaptive observer and the sign observer of controller/sign_observer.py).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from ftcbed.controller.record import record, record_of
+
+Vec3 = tuple[float, float, float]
+
+#: which observer a law runs (`BacksteppingParams.observer_kind`): the paper's adaptive-bound
+#: observer (14)-(16) or the sign observer (controller/sign_observer.py)
+OBS_ADAPTIVE, OBS_SIGN = 0, 1
+
+#: what channel 3's drift f3 + g3 u uses for u (`observer_input`, controller/backstepping.py),
+#: in the order of the codes INPUT_*
+OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")
+INPUT_COMMAND, INPUT_ACTUATOR_MODEL, INPUT_SURFACE_SENSOR = 0, 1, 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,66 +58,36 @@ class ObserverGains:
                 raise ValueError(f"{k}: must be >= 0")
 
 
+#: the adaptive observer's gains as the kernels read them: ObserverGains' fields, one entry
+#: per channel (`g.l1[i]`)
+AdaptiveGains = record_of(ObserverGains, channels=3, name="AdaptiveGains")
+
+
 def observer_output(pi: float, p_hat: float, g: ObserverGains) -> float:
-    """D_i(pi, p_hat): the disturbance estimate (units of x_i'); the formula is the kernel
-    ftcbed.controller.kernels.observer_output."""
-    from ftcbed.controller import kernels
+    """D_i(pi, p_hat) of (15) with the gains g: the kernel
+    ftcbed.controller.kernels.observer_output (units of x_i')."""
+    from ftcbed.controller import kernels   # imports Numba: only once a law is flown
     return kernels.observer_output(pi, p_hat, g.l1, g.l2, g.l3, g.eps, g.delta)
 
 
 def bound_rate(pi: float, p_hat: float, g: ObserverGains) -> float:
-    """p_hat' of (16) (the kernel ftcbed.controller.kernels.bound_rate)."""
+    """p_hat' of (16) with the gains g (the kernel ftcbed.controller.kernels.bound_rate)."""
     from ftcbed.controller import kernels
     return kernels.bound_rate(pi, p_hat, g.a, g.b)
 
 
-class ObserverChannels:
-    """What every three-channel observer here shares: the stored state of the last tick
-    (x_prev, the drift F_i(x_k, u_k) acting until the next tick) and pi_i = x_i - s_i.
-    Subclasses define the slots s, _x_prev, _drift_prev, _started and `correct`."""
+@record
+class ObserverState:
+    """The three channels' state between ticks (entry i-1 is channel i).
 
-    __slots__ = ()
+    s: s_i of (14), units of x_i. p_hat: the adaptive bound of (16) (NaN for the sign
+    observer). d_hat: the estimate D_i of (15), units of x_i'. sigma: the sign observer's
+    sign value in [-1, 1]. x_prev: x_i at the last tick. drift_prev: the drift
+    F_i = f_i + g_i x_(i+1) acting from the last tick until the next one (units of x_i')."""
 
-    def commit(self, x: tuple[float, float, float], drift: tuple[float, float, float]) -> None:
-        """Store the state and the drift F_i(x_k, u_k) that acts until the next tick."""
-        self._x_prev = [x[0], x[1], x[2]]
-        self._drift_prev = [drift[0], drift[1], drift[2]]
-        self._started = True
-
-    def pi(self, i: int) -> float:
-        """Observer error pi_i = x_i - s_i at the last tick."""
-        return self._x_prev[i] - self.s[i]
-
-
-class DisturbanceObserver(ObserverChannels):
-    """Three-channel observer; states s (3,) and p_hat (3,)."""
-
-    __slots__ = ("gains", "s", "p_hat", "d_hat", "_x_prev", "_drift_prev", "_started")
-
-    def __init__(self, gains: tuple[ObserverGains, ObserverGains, ObserverGains]):
-        self.gains = gains
-        self.reset()
-
-    def reset(self) -> None:
-        self.s = [0.0, 0.0, 0.0]
-        self.p_hat = [0.0, 0.0, 0.0]
-        self.d_hat = [0.0, 0.0, 0.0]
-        self._x_prev = [0.0, 0.0, 0.0]
-        self._drift_prev = [0.0, 0.0, 0.0]
-        self._started = False
-
-    def correct(self, i: int, x: float, drift_now: float, dt_s: float) -> float:
-        """Advance channel i to the new measurement x_i; drift_now = F_i at the new
-        state with the held command. Returns d_hat_i."""
-        g = self.gains[i]
-        if not self._started:
-            self.s[i] = x
-            self.p_hat[i] = 0.0
-            self.d_hat[i] = 0.0
-            return 0.0
-        from ftcbed.controller import kernels
-        s, p, d = kernels.observer_heun(self.s[i], self.p_hat[i], self._x_prev[i],
-                                        self._drift_prev[i], x, drift_now, dt_s, g.l1, g.l2,
-                                        g.l3, g.eps, g.delta, g.a, g.b)
-        self.s[i], self.p_hat[i], self.d_hat[i] = s, p, d
-        return d
+    s: Vec3
+    p_hat: Vec3
+    d_hat: Vec3
+    sigma: Vec3
+    x_prev: Vec3
+    drift_prev: Vec3

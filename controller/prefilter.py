@@ -5,55 +5,100 @@ first_order: the paper's (55), x1c' = w (y_d - x1c) with w = 5 rad/s. Its deriva
 second_order: critically damped, x1c'' = w^2 (y_d - x1c) - 2 w x1c'; x1c' is
   continuous, so a step gives no spike.
 
-Both are discretised exactly for a reference held over the control period (ZOH).
+Both are discretised exactly for a reference held over the control period (ZOH): the
+kernel `prefilter_update` (with `prefilter_step`, `prefilter_output`) in
+controller/kernels.py, on the named state `PrefilterState`. `Prefilter` runs that same
+kernel for a law written in Python (controller/pid.py).
 """
 from __future__ import annotations
 
 from typing import Literal
 
+from ftcbed.controller.record import allocate, get, put, record
+
 PrefilterKind = Literal["first_order", "second_order"]
 
 
-class Prefilter:
-    """State x1c (rad) and, for second_order, x1c' (rad/s)."""
+@record
+class PrefilterState:
+    """x: x1c (rad); v: x1c' (rad/s, second_order only); u_prev: the reference y_d held
+    over the period now ending (rad)."""
 
-    __slots__ = ("kind", "w", "x", "v", "_u_prev", "_started")
+    x: float
+    v: float
+    u_prev: float
+
+
+@record
+class PrefilterParams:
+    """second_order: 1 for the second-order prefilter, 0 for (55); w: bandwidth, rad/s."""
+
+    second_order: int
+    w: float
+
+
+def check_kind(kind: str, bandwidth_rad_s: float) -> None:
+    """ValueError naming the key for an unknown kind or a bandwidth <= 0."""
+    if kind not in ("first_order", "second_order"):
+        raise ValueError(f"prefilter: unknown kind {kind!r}")
+    if not bandwidth_rad_s > 0.0:
+        raise ValueError("prefilter_bandwidth_rad_s: must be > 0")
+
+
+def prefilter_params(rec, kind: PrefilterKind, bandwidth_rad_s: float) -> None:
+    """Fill a PrefilterParams record."""
+    check_kind(kind, bandwidth_rad_s)
+    put(rec, "second_order", int(kind == "second_order"))
+    put(rec, "w", bandwidth_rad_s)
+
+
+def derivative(kind: PrefilterKind, w: float, y_d: float, x: float, v: float) -> tuple[float, float]:
+    """Continuous-time right-hand side (x', v') for a reference y_d (for ODE solvers)."""
+    if kind == "first_order":
+        return w * (y_d - x), 0.0
+    return v, w * w * (y_d - x) - 2.0 * w * v
+
+
+class Prefilter:
+    """The prefilter for a law written in Python: its state record and the kernel
+    `prefilter_update`, as the backstepping tick runs them."""
+
+    __slots__ = ("kind", "w", "_state", "_params", "_started", "_k")
 
     def __init__(self, kind: PrefilterKind = "first_order", bandwidth_rad_s: float = 5.0):
-        if kind not in ("first_order", "second_order"):
-            raise ValueError(f"prefilter: unknown kind {kind!r}")
-        if not bandwidth_rad_s > 0.0:
-            raise ValueError("prefilter_bandwidth_rad_s: must be > 0")
+        check_kind(kind, bandwidth_rad_s)
         self.kind = kind
         self.w = bandwidth_rad_s
         self.reset()
 
     def reset(self) -> None:
-        self.x = 0.0
-        self.v = 0.0
-        self._u_prev = 0.0
+        from ftcbed.controller import kernels     # imports Numba: only once a law is built
+        from ftcbed.fdm.jit import enabled
+        self._k = kernels
+        self._state = allocate(PrefilterState, enabled())
+        self._params = allocate(PrefilterParams, enabled())
+        prefilter_params(self._params[0], self.kind, self.w)
         self._started = False
 
-    def start(self, x0: float) -> None:
-        """Start at x1c = x0 at rest (called on the first tick with the measured gamma)."""
-        self.x, self.v, self._started = x0, 0.0, True
+    @property
+    def x(self) -> float:
+        """x1c after the last update, rad."""
+        return float(get(self._state[0], "x"))
+
+    @property
+    def v(self) -> float:
+        """x1c' state after the last update (second_order), rad/s."""
+        return float(get(self._state[0], "v"))
 
     def update(self, y_d: float, dt_s: float, x0: float) -> tuple[float, float]:
         """Advance over the last period (input held at the previous y_d), return (x1c, x1c')
-        with the derivative evaluated at the new input y_d."""
-        from ftcbed.controller import kernels
-        second = self.kind == "second_order"
-        if not self._started:
-            self.start(x0)
-        else:
-            self.x, self.v = kernels.prefilter_step(second, self.w, self.x, self.v,
-                                                    self._u_prev, dt_s)
-        self._u_prev = y_d
-        return kernels.prefilter_output(second, self.w, y_d, self.x, self.v)
+        with the derivative evaluated at the new input y_d; the first update starts at
+        x1c = x0 at rest."""
+        out = self._k.prefilter_update(self._state[0], self._params[0], y_d, x0, dt_s,
+                                       self._started)
+        self._started = True
+        return out
 
     def derivative(self, y_d: float, x: float, v: float) -> tuple[float, float]:
         """Continuous-time right-hand side (x', v') for a reference y_d (for ODE solvers)."""
-        w = self.w
-        if self.kind == "first_order":
-            return w * (y_d - x), 0.0
-        return v, w * w * (y_d - x) - 2.0 * w * v
+        return derivative(self.kind, self.w, y_d, x, v)

@@ -11,13 +11,14 @@ import math
 from dataclasses import dataclass, field
 
 from ftcbed.controller.actuator_model import ActuatorParams
-from ftcbed.controller.airspeed_hold import AirspeedHold, AirspeedHoldGains
-from ftcbed.controller.backstepping import OBSERVER_INPUTS, ObserverBackstepping
-from ftcbed.controller.fixed_time_filter import FilterGains, FixedTimeFilter
-from ftcbed.controller.kernel_layout import LAW_PROPOSED
+from ftcbed.controller.airspeed_hold import AirspeedHoldGains
+from ftcbed.controller.backstepping import ObserverBackstepping
+from ftcbed.controller.fixed_time_filter import METHODS, FilterGains, filter_params
 from ftcbed.controller.model import ModelParams
-from ftcbed.controller.observer import DisturbanceObserver, ObserverGains
-from ftcbed.controller.prefilter import Prefilter, PrefilterKind
+from ftcbed.controller.observer import OBSERVER_INPUTS, ObserverGains
+from ftcbed.controller.prefilter import PrefilterKind
+from ftcbed.controller.record import fill, get, record_of
+from ftcbed.controller.sign_observer import SignObserverGains
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,8 +79,13 @@ class ProposedConfig:
     use_observer: bool = True  # False: d_hat = 0 (ablation)
     observer_input: str = "command"   # command | actuator_model | surface_sensor
     actuator: ActuatorParams | None = None  # the servo model's numbers (actuator_model)
+    #: how filters (37), (44) are stepped (fixed_time_filter.METHODS): implicit_euler (the
+    #: design) or forward_euler (the stiffness demonstration)
+    filter_method: str = "implicit_euler"
 
     def __post_init__(self):
+        if self.filter_method not in METHODS:
+            raise ValueError(f"filter_method: unknown {self.filter_method!r} ({', '.join(METHODS)})")
         if self.observer_input not in OBSERVER_INPUTS:
             raise ValueError(f"observer_input: unknown {self.observer_input!r} "
                              f"({', '.join(OBSERVER_INPUTS)})")
@@ -109,34 +115,34 @@ def elevator_law(z2: float, z3: float, f3: float, g3: float, d3: float, x3c_dot:
     return kernels.proposed_elevator(z2, z3, f3, g3, d3, x3c_dot, g.k31, g.k32, g.k33, g.eps_z3)
 
 
+#: the law's gains as the tick reads them (ProposedGains' fields: `law.k11`)
+ProposedLaw = record_of(ProposedGains, name="ProposedLaw")
+
+
 class ProposedController(ObserverBackstepping):
     """Digital implementation of the paper's controller at a fixed control period."""
 
     name = "proposed"
+    law_record = ProposedLaw
+    tick_name = "proposed_tick"
 
     def __init__(self, params: ModelParams, config: ProposedConfig = ProposedConfig(),
-                 dt_s: float = 0.01, observer=None):
-        """observer: a DisturbanceObserver or a SignObserver (default: the paper's
-        adaptive-bound observer with config.observer); its gains are what the tick uses."""
+                 dt_s: float = 0.01, observer: SignObserverGains | None = None):
+        """observer: SignObserverGains to run the sign observer instead of the paper's
+        adaptive-bound one (default: config.observer on the three channels)."""
         self.config = config
-        g = config.gains
         super().__init__(
-            params, dt_s,
-            observer if observer is not None else DisturbanceObserver((config.observer,) * 3),
-            FixedTimeFilter(g.filter2), FixedTimeFilter(g.filter3),
-            Prefilter(config.prefilter, config.prefilter_bandwidth_rad_s),
-            AirspeedHold(config.airspeed_hold), config.use_observer,
-            config.observer_input, config.actuator)
+            params, dt_s, observer if observer is not None else config.observer,
+            config.prefilter, config.prefilter_bandwidth_rad_s, config.airspeed_hold,
+            config.use_observer, config.observer_input, config.actuator)
 
     @property
     def fixed_time_bound_s(self) -> float:
         """Theorem 12's settling bound 2/mu3 + 1/mu4 of these gains, s."""
         return self.config.gains.fixed_time_bound_s()
 
-    law_code = LAW_PROPOSED
-
-    def law_gains(self) -> tuple[float, ...]:
-        """The law's gains in the order of ftcbed.controller.kernel_layout.G_LAW_GAINS."""
+    def fill_law(self, p, law) -> None:
         g = self.config.gains
-        return (g.k11, g.k12, g.k13, g.eps_z1, g.kf23, g.k21, g.k22, g.k23, g.eps_z2, g.kf33,
-                g.k31, g.k32, g.k33, g.eps_z3)
+        filter_params(get(p, "filter2"), self.config.filter_method, g.filter2)
+        filter_params(get(p, "filter3"), self.config.filter_method, g.filter3)
+        fill(law, g)

@@ -55,15 +55,17 @@ Default design rule (docs/baselines.md):
   lambda_i1 + lambda_i2^2/eps_i of the paper's observer with its gains (54), so that the
   two observers differ by their nonlinear parts only.
 
-Same correct/commit interface as `controller.observer.DisturbanceObserver`, so the
-backstepping laws can swap observers; `p_hat` is NaN (this observer has no adaptive bound).
+The step is the kernel `sign_observer_step` (with `sign_implicit_step`) in
+controller/kernels.py, on the same named state as the adaptive observer
+(controller/observer.py: `ObserverState`; `p_hat` is NaN, this observer has no adaptive bound),
+so the backstepping laws can swap observers.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from ftcbed.controller.observer import ObserverChannels
+from ftcbed.controller.record import record_of
 
 
 def _finite_triple(name: str, v) -> None:
@@ -120,35 +122,5 @@ def implicit_step(a: float, l: float, k: float, phi: float, dt_s: float) -> tupl
     return kernels.sign_implicit_step(a, l, k, phi, dt_s)
 
 
-class SignObserver(ObserverChannels):
-    """Three-channel sign-function observer; states s (3,). Interface of DisturbanceObserver."""
-
-    __slots__ = ("gains", "s", "p_hat", "d_hat", "sigma", "_x_prev", "_drift_prev", "_started")
-
-    def __init__(self, gains: SignObserverGains = SignObserverGains()):
-        self.gains = gains
-        self.reset()
-
-    def reset(self) -> None:
-        self.s = [0.0, 0.0, 0.0]
-        self.p_hat = [math.nan, math.nan, math.nan]
-        self.d_hat = [0.0, 0.0, 0.0]
-        self.sigma = [0.0, 0.0, 0.0]
-        self._x_prev = [0.0, 0.0, 0.0]
-        self._drift_prev = [0.0, 0.0, 0.0]
-        self._started = False
-
-    def correct(self, i: int, x: float, drift_now: float, dt_s: float) -> float:
-        """Advance channel i to the new measurement x_i; drift_now = F_i at the new state
-        with the held command. Returns d_hat_i. First call: s_i = x_i, d_hat_i = 0."""
-        if not self._started:
-            self.s[i] = x
-            self.d_hat[i] = 0.0
-            self.sigma[i] = 0.0
-            return 0.0
-        g = self.gains
-        from ftcbed.controller import kernels
-        s, sig, d = kernels.sign_observer_step(self.s[i], self._drift_prev[i], x, drift_now,
-                                               dt_s, g.k[i], g.l[i], g.phi[i])
-        self.s[i], self.sigma[i], self.d_hat[i] = s, sig, d
-        return d
+#: the sign observer's gains as the kernels read them (k, l, phi: one entry per channel)
+SignGains = record_of(SignObserverGains, name="SignGains")

@@ -180,13 +180,12 @@ def _actuator(spec: ControllerSpec, setup: ControllerSetup):
 
 def _proposed(spec: ControllerSpec, setup: ControllerSetup):
     from ftcbed.controller.proposed import ProposedConfig, ProposedController
-    from ftcbed.controller.sign_observer import SignObserver
     kind = spec.effective_observer_kind
     cfg = ProposedConfig(gains=spec.gains, observer=spec.observer, prefilter=setup.prefilter,
                          prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
                          airspeed_hold=spec.airspeed_hold, use_observer=kind != "none",
                          observer_input=spec.observer_input, actuator=_actuator(spec, setup))
-    observer = SignObserver(spec.sign_observer) if kind == "sign" else None
+    observer = spec.sign_observer if kind == "sign" else None
     return ProposedController(setup.model, cfg, setup.period_s, observer=observer)
 
 
