@@ -48,10 +48,11 @@ class AirspeedHold:
 
     def reset(self) -> None:
         from ftcbed.controller import kernels     # imports Numba: only once a law is built
-        from ftcbed.fdm.jit import enabled
-        self._k = kernels
-        self._state = allocate(HoldState, enabled())
-        self._params = allocate(HoldGains, enabled())
+        # a law written in Python keeps this part's state in Python records and runs the
+        # kernel's Python source (a compiled kernel's `py_func`; its callees stay compiled)
+        self._k = getattr(kernels.hold_update, "py_func", kernels.hold_update)
+        self._state = allocate(HoldState, False)
+        self._params = allocate(HoldGains, False)
         fill(self._params[0], self.gains)
         self._started = False
 
@@ -59,7 +60,7 @@ class AirspeedHold:
                dt_s: float) -> float:
         """Throttle command in [0, 1]; the first update starts the integrator at
         throttle_now."""
-        out = self._k.hold_update(self._state[0], self._params[0], airspeed_cmd_mps,
+        out = self._k(self._state[0], self._params[0], airspeed_cmd_mps,
                                   airspeed_mps, throttle_now, dt_s, self._started)
         self._started = True
         return out

@@ -73,10 +73,11 @@ class Prefilter:
 
     def reset(self) -> None:
         from ftcbed.controller import kernels     # imports Numba: only once a law is built
-        from ftcbed.fdm.jit import enabled
-        self._k = kernels
-        self._state = allocate(PrefilterState, enabled())
-        self._params = allocate(PrefilterParams, enabled())
+        # a law written in Python keeps this part's state in Python records and runs the
+        # kernel's Python source (a compiled kernel's `py_func`; its callees stay compiled)
+        self._k = getattr(kernels.prefilter_update, "py_func", kernels.prefilter_update)
+        self._state = allocate(PrefilterState, False)
+        self._params = allocate(PrefilterParams, False)
         prefilter_params(self._params[0], self.kind, self.w)
         self._started = False
 
@@ -94,7 +95,7 @@ class Prefilter:
         """Advance over the last period (input held at the previous y_d), return (x1c, x1c')
         with the derivative evaluated at the new input y_d; the first update starts at
         x1c = x0 at rest."""
-        out = self._k.prefilter_update(self._state[0], self._params[0], y_d, x0, dt_s,
+        out = self._k(self._state[0], self._params[0], y_d, x0, dt_s,
                                        self._started)
         self._started = True
         return out

@@ -18,10 +18,10 @@ os.environ.setdefault("JSBSIM_DEBUG", "0")
 from ftcbed.controller.base import Controller, Reference  # noqa: E402
 from ftcbed.controller.fractional import (FractionalController, FractionalGains,  # noqa: E402
                                    dsig_frac, sig_frac, sig_pow)
-from ftcbed.controller.observer import DisturbanceObserver, ObserverGains  # noqa: E402
+from law_parts import Observer  # noqa: E402
 from ftcbed.controller.pid import PidConfig, PidController, PidGains  # noqa: E402
 from ftcbed.controller.proposed import ProposedController  # noqa: E402
-from ftcbed.controller.sign_observer import SignObserver, SignObserverGains, implicit_step  # noqa: E402
+from ftcbed.controller.sign_observer import SignObserverGains, implicit_step  # noqa: E402
 from ftcbed.fdm.jsbsim.airframe import load_airframe  # noqa: E402
 from ftcbed.fdm.plant import Observation  # noqa: E402
 from ftcbed.scenario.config import ConfigError  # noqa: E402
@@ -82,24 +82,25 @@ def _run_observer(obs, ch, n, i=1, kick=0.0):
         t = k * DT
         x = ch.x(t)
         d_hat = obs.correct(i, x, ch.F, DT)
-        drifts = [0.0, 0.0, 0.0]
-        drifts[i] = ch.F
-        xs = [0.0, 0.0, 0.0]
-        xs[i] = x
-        obs.commit(tuple(xs), tuple(drifts))
+        obs.commit(i, x, ch.F)
         if k == 0 and kick:
-            obs.s[i] -= kick
+            obs.shift_s(i, -kick)
         out.append((t, d_hat, obs.pi(i), ch.d(t)))
     return np.array(out)
 
 
 # --------------------------------------------------------------- sign-function observer
-def test_sign_observer_has_the_adaptive_observers_interface():
-    for name in ("reset", "correct", "commit", "pi"):
-        assert callable(getattr(SignObserver(), name))
-        assert callable(getattr(DisturbanceObserver((ObserverGains(),) * 3), name))
-    o = SignObserver()
-    assert len(o.d_hat) == 3 and all(math.isnan(p) for p in o.p_hat)
+def test_sign_observer_runs_on_the_adaptive_observers_state():
+    """The sign observer runs in the tick on the same ObserverState as the adaptive one;
+    the backstepping controller marks its p_hat NaN (no adaptive bound) and returns it so."""
+    sc = load_scenario(PAPER_CALM, ("controller.observer_kind=sign",))
+    c = build_controller(sc)
+    obs = _obs()
+    c.update(0.0, obs, Reference(0.05, 25.0))
+    c.update(0.01, obs, Reference(0.05, 25.0))
+    d = c.diagnostics
+    assert len(d.d_hat) == 3 and all(math.isnan(p) for p in d.p_hat)
+    assert all(math.isfinite(x) for x in d.d_hat)
 
 
 @pytest.mark.parametrize("phi", [0.0, 0.01, 0.5])
@@ -127,7 +128,7 @@ def test_sign_observer_exact_sign_reaches_and_holds_sliding():
     variation of d_hat is within 1 % of that of d."""
     ch = _Channel()
     g = SignObserverGains(k=(2.0, 2.0, 2.0), l=(0.0, 0.0, 0.0), phi=(0.0, 0.0, 0.0))
-    obs = SignObserver(g)
+    obs = Observer(g)
     kick = 0.05
     r = _run_observer(obs, ch, 600, kick=kick)
     n_reach = math.ceil(kick / ((g.k[1] - ch.bound) * DT))
@@ -153,7 +154,7 @@ def test_sign_observer_boundary_layer_error_bound():
     g = SignObserverGains(k=(2.0, 2.0, 2.0), l=(0.0, 0.0, 0.0), phi=(2 / 10.5,) * 3)
     lam = g.layer_pole(1)
     assert lam == pytest.approx(10.5)
-    obs = SignObserver(g)
+    obs = Observer(g)
     kick = 0.5
     r = _run_observer(obs, ch, 1000, kick=kick)
     phi = g.phi[1]
@@ -174,7 +175,7 @@ def test_sign_observer_estimate_never_exceeds_the_bound_it_was_given():
     assumption violated): 0.5 <= k=0.5 exactly, pi then drifts away."""
     ch = _Channel(d0=1.0, A=0.0)
     g = SignObserverGains(k=(0.5,) * 3, l=(0.0,) * 3, phi=(0.0,) * 3)
-    r = _run_observer(SignObserver(g), ch, 300)
+    r = _run_observer(Observer(g), ch, 300)
     assert np.abs(r[:, 1]).max() <= 0.5 + 1e-12
     assert r[-1, 2] > 1.0  # pi grows like (d - k) t: the estimate lost the disturbance
 
@@ -366,14 +367,14 @@ def test_controller_spec_selection_and_validation(tmp_path):
     sc = load_scenario(PAPER_CALM, ("controller={name: fractional, observer_kind: sign}",))
     assert sc.controller.name == "fractional" and sc.controller.observer_kind == "sign"
     c = build_controller(sc)
-    assert isinstance(c, FractionalController) and isinstance(c._obs, SignObserver)
+    assert isinstance(c, FractionalController) and isinstance(c._observer, SignObserverGains)
     assert isinstance(build_controller(sc, name="pid"), PidController)
     sc = load_scenario(PAPER_CALM, ("controller.name=pid",))
     assert isinstance(build_controller(sc), PidController)
     assert sc.controller.fixed_time_bound_s() is None
     sc = load_scenario(PAPER_CALM, ("controller.observer_kind=sign",))
     c = build_controller(sc)
-    assert isinstance(c, ProposedController) and isinstance(c._obs, SignObserver)
+    assert isinstance(c, ProposedController) and isinstance(c._observer, SignObserverGains)
     assert sc.controller.fixed_time_bound_s() == pytest.approx(2 / (math.sqrt(2) * 0.1) + 250)
     with pytest.raises(ConfigError, match="observer_kind"):
         load_scenario(PAPER_CALM, ("controller.name=pid", "controller.observer_kind=sign"))

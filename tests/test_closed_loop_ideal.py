@@ -234,7 +234,6 @@ def test_forward_euler_filters_chatter_in_the_loop():
     against 0.001 deg/s for the implicit law, which holds de at its trim -7.8 deg.
     Asserted: TV ratio > 100, |de| > 100 deg vs < 10 deg, > 90 % reversals, |e1| < 0.5 deg."""
     from ftcbed.controller.base import Reference
-    from ftcbed.controller.fixed_time_filter import FixedTimeFilter
     from ftcbed.controller.model import ModelParams
     from ftcbed.controller.proposed import ProposedController
     from ftcbed.fdm.ideal import IdealPlant
@@ -243,12 +242,8 @@ def test_forward_euler_filters_chatter_in_the_loop():
     def fly(forward_euler):
         plant = IdealPlant(sim_rate_hz=1000.0)
         obs = plant.reset(InitialCondition(), 0)
-        ctrl = ProposedController(ModelParams.from_airframe(plant.af), ProposedConfig(), 0.01)
-        if forward_euler:
-            assert isinstance(ctrl._f2, FixedTimeFilter) and isinstance(ctrl._f3, FixedTimeFilter)
-            ctrl._f2 = FixedTimeFilter(ctrl.config.gains.filter2, method="forward_euler")
-            ctrl._f3 = FixedTimeFilter(ctrl.config.gains.filter3, method="forward_euler")
-        ctrl.reset()
+        cfg = ProposedConfig(filter_method="forward_euler" if forward_euler else "implicit_euler")
+        ctrl = ProposedController(ModelParams.from_airframe(plant.af), cfg, 0.01)
         de, e1 = [], []
         for k in range(1001):
             cmd = ctrl.update(k / 100.0, obs, Reference(math.radians(3.0), 25.0))

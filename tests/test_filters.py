@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from ftcbed.controller.fixed_time_filter import FilterGains, FixedTimeFilter, implicit_euler_error
+from ftcbed.controller.fixed_time_filter import FilterGains, implicit_euler_error
 from ftcbed.controller.proposed import ProposedGains
+from law_parts import Filter
 
 PG = ProposedGains()
 F37, F44 = PG.filter2, PG.filter3
@@ -120,7 +121,7 @@ def test_implicit_euler_no_oscillation_forward_euler_limit_cycles_at_100hz(F):
     n = int(10.0 / dt)
     t = np.arange(n + 1) * dt
     xd = smooth_input(t)
-    flt = FixedTimeFilter(F)
+    flt = Filter(F)
     y_ie = []
     for v in xd:
         flt.update(float(v), dt)
@@ -147,11 +148,11 @@ def test_implicit_euler_no_oscillation_forward_euler_limit_cycles_at_100hz(F):
 
 def test_filter_first_update_starts_at_input_and_derivative_is_step_difference():
     """y(0) = 0 (start at the input); afterwards xc'_k = -h(y_k) = (xc_k - xc_{k-1})/dt."""
-    flt = FixedTimeFilter(F37)
+    flt = Filter(F37)
     assert flt.update(0.3, 0.01) == (0.3, 0.0)
     xc_prev = flt.xc
     xc, xc_dot = flt.update(0.35, 0.01)
     assert xc_dot == pytest.approx((xc - xc_prev) / 0.01, rel=1e-12)
     assert xc_dot == -F37.h(flt.y)
-    flt.reset()
+    flt = Filter(F37)
     assert flt.update(-1.0, 0.01) == (-1.0, 0.0)

@@ -87,15 +87,7 @@ def _args():
                                           0.9, 1.14, r.choice((0.0, 0.01))),
         "terms": lambda r: (z(r), z(r), z(r), pos(r, 15.0, 40.0), 1.2, pos(r, 0.0, 40.0), 0.8,
                             13.5, 0.3, 5.1, 0.3, -0.8, 0.05, -12.0, -1.1, 1.1, 9.80665),
-        "tick_diagnostics": lambda r: (_state_array(r, z),),
     }
-
-
-def _state_array(rng, z):
-    """A controller state array (kernel_layout.S_SIZE floats, started or not)."""
-    import numpy as np
-    from ftcbed.controller import kernel_layout as L
-    return np.array([rng.choice((0.0, 1.0))] + [z(rng) for _ in range(L.S_SIZE - 1)])
 
 
 def _gains(rng, n):
@@ -128,8 +120,10 @@ def test_every_kernel_of_the_module_is_covered():
     k = _kernels()
     assert enabled()
     scalar = {n for n, v in vars(k).items() if hasattr(v, "py_func")}
-    composite = {"model_at", "observer_correct", "filter_update", "law_alpha", "law_q",
-                 "law_elevator", "backstepping_tick"}   # covered by the closed-loop test
+    composite = {"model_at", "observer_correct", "observer_commit", "filter_update",
+                 "prefilter_update", "hold_update", "actuator_update", "observed_elevator",
+                 "tick_observe", "tick_commit", "proposed_tick", "fractional_tick",
+                 "proposed_tick_one", "fractional_tick_one", "tick_diagnostics"}   # covered by the closed-loop test
     assert scalar - composite == set(_args())
 
 
@@ -153,7 +147,7 @@ def _controller(case: dict, af, dt_s: float):
     from ftcbed.controller.fractional import FractionalConfig, FractionalController
     from ftcbed.controller.model import ModelParams
     from ftcbed.controller.proposed import ProposedConfig, ProposedController
-    from ftcbed.controller.sign_observer import SignObserver, SignObserverGains
+    from ftcbed.controller.sign_observer import SignObserverGains
     mp = ModelParams.from_airframe(af)
     act = (ActuatorParams(0.05, math.radians(60.0), math.radians(-25.0), math.radians(25.0))
            if case.get("observer_input") == "actuator_model" else None)
@@ -162,7 +156,7 @@ def _controller(case: dict, af, dt_s: float):
     if case.get("law") == "fractional":
         return FractionalController(mp, FractionalConfig(
             observer_kind=case.get("observer_kind", "adaptive"), **common), dt_s)
-    obs = SignObserver(SignObserverGains()) if case.get("observer_kind") == "sign" else None
+    obs = SignObserverGains() if case.get("observer_kind") == "sign" else None
     return ProposedController(mp, ProposedConfig(use_observer=case.get("use_observer", True),
                                                  **common), dt_s, observer=obs)
 
@@ -295,7 +289,9 @@ def _recording(entry, dispatcher, seen):
         got = entry(*args)
         assert (got is None and want is None) or _flat(got) == _flat(want)
         for a, c in zip(args, copies):
-            if isinstance(a, np.ndarray):
+            if isinstance(a, np.ndarray) and a.dtype.names:       # a record array: its bytes
+                assert a.tobytes() == c.tobytes()
+            elif isinstance(a, np.ndarray):
                 assert [_bits(v) for v in a] == [_bits(v) for v in c]
         return got
     return call
@@ -316,7 +312,7 @@ def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
                        ("sim_rate_hz=200", "control_rate_hz=100"))
     flight = assemble(sc, plant_name.split("-")[0])
     plant, ctrl = flight.plant, flight.controller
-    hot = [(ctrl, "_tick", kernels.backstepping_tick)]
+    hot = [(ctrl, "_tick", kernels.proposed_tick_one)]
     if plant_name == "ideal":
         hot += [(plant, "_step_k", ideal._step), (plant, "_advance_k", ideal._advance)]
     else:

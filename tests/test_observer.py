@@ -16,7 +16,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from ftcbed.controller.observer import DisturbanceObserver, ObserverGains, bound_rate, observer_output
+from ftcbed.controller.observer import ObserverGains, bound_rate, observer_output
+from ftcbed.controller.record import get
+from law_parts import Observer
 
 G = ObserverGains()
 LAM = G.l1 + G.l2 ** 2 / G.eps  # 10.5 1/s, the linearised observer pole
@@ -57,7 +59,7 @@ def simulate(d_fun, t_end, breaks=(), x0=0.2, t_eval=None, g=G):
 
 
 def _identity_residual(dt, t_end=3.0):
-    """The DIGITAL observer (DisturbanceObserver.correct/commit, channel 0) fed exact
+    """The DIGITAL observer (the tick's kernels observer_correct/commit, channel 0) fed exact
     samples x_k of the plant x' = F(t, x) + d(t), integrated independently (DOP853,
     rtol 1e-12), and F(t_k, x_k). (17), pi' = d - d_hat, integrated over a tick:
     (pi_{k+1} - pi_k)/dt = (1/dt) int d dt - (d_hat_k + d_hat_{k+1})/2 + O(dt^2)
@@ -70,14 +72,14 @@ def _identity_residual(dt, t_end=3.0):
     sol = solve_ivp(lambda tt, x: [F_known(tt, x[0]) + d_fun(tt)], (0.0, t_end), [0.2],
                     method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t)
     x = sol.y[0]
-    obs = DisturbanceObserver((G, G, G))
+    obs = Observer(G)
     pi, dh = np.empty(n + 1), np.empty(n + 1)
     for k in range(n + 1):
         f = F_known(t[k], x[k])
         dh[k] = obs.correct(0, x[k], f, dt)
-        obs.commit((x[k], 0.0, 0.0), (f, 0.0, 0.0))
+        obs.commit(0, x[k], f)
         pi[k] = obs.pi(0)
-        assert pi[k] == x[k] - obs.s[0]
+        assert pi[k] == x[k] - obs.field("s", 0)
     lhs = np.diff(pi) / dt
     rhs = np.array([(d_int(t[k + 1]) - d_int(t[k])) / dt for k in range(n)]) \
         - 0.5 * (dh[:-1] + dh[1:])
@@ -165,13 +167,13 @@ def test_sinusoidal_disturbance_tracked_like_first_order_filter():
 
 
 def _digital(Z_x, t_k, dt, g=G):
-    """The digital DisturbanceObserver (channel 0) fed the exact samples x_k and F(t_k, x_k)."""
-    obs = DisturbanceObserver((g, g, g))
+    """The digital observer (channel 0) fed the exact samples x_k and F(t_k, x_k)."""
+    obs = Observer(g)
     out = []
     for t, x in zip(t_k, Z_x):
         f = F_known(t, x)
         out.append(obs.correct(0, x, f, dt))
-        obs.commit((x, 0.0, 0.0), (f, 0.0, 0.0))
+        obs.commit(0, x, f)
     return np.array(out)
 
 
@@ -205,13 +207,13 @@ def test_digital_adaptive_bound_matches_fine_reference():
     t, x, s, p_ref, dh_ref, d = simulate(d_fun, T, breaks=(1.0,), t_eval=t_fine)
     errs = {}
     for m, dt in ((1, 0.01), (2, 0.02)):
-        obs = DisturbanceObserver((G, G, G))
+        obs = Observer(G)
         pd = []
         for tk, xk in zip(t[::m], x[::m]):
             f = F_known(tk, xk)
             obs.correct(0, xk, f, dt)
-            obs.commit((xk, 0.0, 0.0), (f, 0.0, 0.0))
-            pd.append(obs.p_hat[0])
+            obs.commit(0, xk, f)
+            pd.append(obs.field("p_hat", 0))
         errs[dt] = np.max(np.abs(np.array(pd) - p_ref[::m]))
     assert p_ref.max() > 0.005 and t[np.argmax(p_ref)] > 1.0
     assert errs[0.01] < 3e-5
@@ -219,18 +221,17 @@ def test_digital_adaptive_bound_matches_fine_reference():
 
 
 def test_digital_observer_first_tick_and_reset():
-    """First correct() after reset starts at the measurement: d_hat = 0 (returned and
-    stored: the controller reads obs.d_hat), pi = 0."""
-    obs = DisturbanceObserver((G, G, G))
-    obs.d_hat = [5.0, 5.0, 5.0]                # whatever a previous flight left
+    """The first correct() starts at the measurement: d_hat = 0 (returned and stored: the
+    tick's diagnostics read it), pi = 0, whatever a previous flight left in the state."""
+    obs = Observer(G)
+    for name in ("s", "p_hat", "d_hat"):
+        get(obs.state, name)[0] = 5.0          # whatever a previous flight left
     assert obs.correct(0, 0.3, 1.0, 0.01) == 0.0
-    assert obs.d_hat[0] == 0.0 and obs.p_hat[0] == 0.0 and obs.s[0] == 0.3
-    obs.commit((0.3, 0.0, 0.0), (1.0, 0.0, 0.0))
+    assert (obs.field("d_hat", 0), obs.field("p_hat", 0), obs.field("s", 0)) == (0.0, 0.0, 0.3)
+    obs.commit(0, 0.3, 1.0)
     assert obs.pi(0) == 0.0
     d = obs.correct(0, 0.32, 1.0, 0.01)
-    assert d != 0.0 and obs.d_hat[0] == d      # the stored estimate is the returned one
-    obs.reset()
-    assert obs.s == [0.0, 0.0, 0.0] and obs.p_hat == [0.0, 0.0, 0.0]
+    assert d != 0.0 and obs.field("d_hat", 0) == d      # the stored estimate is the returned one
 
 
 def test_gains_validation():

@@ -16,12 +16,13 @@ import numpy as np
 import pytest
 from scipy import signal as sps
 
-from ftcbed.controller.actuator_model import ActuatorModel, ActuatorParams
+from ftcbed.controller.actuator_model import ActuatorParams
 from ftcbed.fdm.plant import Observation
 from ftcbed.fdm.sensors import SIGNALS, SensorsConfig, SensorSpec, SensorSuite, SensorFaultEvent
 from ftcbed.cli.main import main
 from ftcbed.flight.runner import run
 from ftcbed.scenario.schema import load_scenario, scenario_from_text
+from law_parts import Actuator
 
 ROOT = Path(__file__).resolve().parent.parent
 DT = 0.01          # 100 Hz control
@@ -348,12 +349,12 @@ def test_actuator_model_rate_limit_and_lag():
     """Rate-limited step: the position moves at exactly the rate limit (lag tau -> 0);
     a small step with a slow lag follows 1 - exp(-t/tau) to the sub-step discretisation
     (exact exponential per sub-step: agreement to 1e-12)."""
-    m = ActuatorModel(ActuatorParams(0.0, 2.0, -0.5, 0.5, substeps=10))
+    m = Actuator(ActuatorParams(0.0, 2.0, -0.5, 0.5, substeps=10))
     m.start(0.0)
     p = [m.step(0.4, 0.01) for _ in range(30)]
     np.testing.assert_allclose(p[:19], 0.02 * np.arange(1, 20), atol=1e-12)
     assert p[-1] == pytest.approx(0.4, abs=1e-12)
-    m = ActuatorModel(ActuatorParams(0.05, 100.0, -0.5, 0.5, substeps=10))
+    m = Actuator(ActuatorParams(0.05, 100.0, -0.5, 0.5, substeps=10))
     m.start(0.0)
     p = np.array([m.step(0.01, 0.01) for _ in range(20)])
     np.testing.assert_allclose(p, 0.01 * (1 - np.exp(-np.arange(1, 21) * 0.01 / 0.05)), atol=1e-12)

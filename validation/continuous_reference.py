@@ -5,7 +5,7 @@ ordinary differential equation and integrated by scipy.integrate.solve_ivp with 
 implicit method (Radau by default) at tight tolerances. The control law is the controller's
 own code: `controller.proposed.virtual_alpha`, `virtual_q`, `elevator_law`,
 `controller.observer.observer_output`, `bound_rate`, `FilterGains.h`,
-`controller.prefilter.Prefilter.derivative` and `controller.model.model_terms`; only the
+`controller.prefilter.derivative` and `controller.model.model_terms`; only the
 integration differs from the digital controller (no sampling, no zero-order hold, no
 implicit-Euler/Heun/ZOH discretisation). It is the yardstick the digital controller at
 50 Hz - 1 kHz is measured against (tests/test_closed_loop_ideal.py, docs/controller.md);
@@ -60,7 +60,7 @@ from scipy.integrate import solve_ivp
 from ftcbed.controller.base import Reference
 from ftcbed.controller.model import ModelParams, model_terms
 from ftcbed.controller.observer import bound_rate, observer_output
-from ftcbed.controller.prefilter import Prefilter
+from ftcbed.controller import prefilter
 from ftcbed.controller.proposed import (ProposedConfig, ProposedController, elevator_law, virtual_alpha,
                                  virtual_q)
 from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe
@@ -104,7 +104,7 @@ class _Law:
         self.g = cfg.gains
         self.h2 = cfg.gains.filter2.h
         self.h3 = cfg.gains.filter3.h
-        self.pre = Prefilter(cfg.prefilter, cfg.prefilter_bandwidth_rad_s)
+        self.pre = (cfg.prefilter, cfg.prefilter_bandwidth_rad_s)
         self.second = cfg.prefilter == "second_order"
 
     def evaluate(self, y, yd: float, fault: FaultState):
@@ -127,7 +127,7 @@ class _Law:
         drift2 = -gdot_model + q
         d1u, d2u, d3u = (d1, d2, d3) if use else (0.0, 0.0, 0.0)  # what the law uses
         # reference prefilter (the same code as the digital one's ODE form)
-        x1c_dot, v1c_dot = self.pre.derivative(yd, x1c, v1c)
+        x1c_dot, v1c_dot = prefilter.derivative(*self.pre, yd, x1c, v1c)
         if not self.second:
             v1c_dot = -v1c  # unused state, stays 0 (keeps the Jacobian nonsingular)
         # backstepping + filters (37), (44)
