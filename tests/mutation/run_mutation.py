@@ -64,7 +64,8 @@ MODULES = {
                   "-m", "not slow"],
     }),
     # the formulas are kernels (controller/kernels.py), mutated as Python (FTCBED_JIT=0)
-    "observer": ("controller/kernels.py", ["observer_output", "bound_rate", "observer_heun"], {
+    "observer": ("controller/kernels.py", ["observer_output", "bound_rate", "observer_heun",
+                                          "observer_correct", "observer_commit"], {
         "before": ["tests/test_observer.py", "-k", "not closed_loop"],
         "after": ["tests/test_observer.py", "-k", "not closed_loop"],
     }),
