@@ -45,7 +45,7 @@ from ftcbed.controller.fractional import FractionalConfig, FractionalController,
 from ftcbed.controller.model import ModelParams  # noqa: E402
 from ftcbed.controller.pid import PidConfig, PidController, PidGains  # noqa: E402
 from ftcbed.controller.proposed import ProposedConfig, ProposedController, ProposedGains  # noqa: E402
-from ftcbed.controller.sign_observer import SignObserver, SignObserverGains  # noqa: E402
+from ftcbed.controller.sign_observer import SignObserverGains  # noqa: E402
 from ftcbed.fdm.jsbsim.airframe import load_airframe  # noqa: E402
 from ftcbed.fdm.ideal import IdealPlant  # noqa: E402
 from ftcbed.fdm.actuator import ElevatorActuator  # noqa: E402
@@ -177,7 +177,7 @@ def make_controller(law: str, x: dict, observer_kind: str = "adaptive", dt: floa
     if law == "proposed":
         g = dataclasses.replace(ProposedGains(), **x, **{f"k{i}2": x[f"k{i}1"] for i in (1, 2, 3)
                                                          if f"k{i}1" in x})
-        obs = SignObserver(SignObserverGains()) if observer_kind == "sign" else None
+        obs = SignObserverGains() if observer_kind == "sign" else None
         return ProposedController(mp, ProposedConfig(gains=g, use_observer=observer_kind != "none"),
                                   dt, observer=obs)
     raise ValueError(law)
