@@ -28,7 +28,8 @@ from ftcbed.controller.record import fill, put, record
 #: fractional law's first-order filter, controller/fractional.py)
 FILTER_IMPLICIT_EULER, FILTER_FORWARD_EULER, FILTER_FIRST_ORDER = 0, 1, 2
 
-#: what `FixedTimeFilter(method=...)` accepts: the design (implicit Euler) and forward Euler,
+#: the fixed-time filter methods (`filter_params`, `ProposedConfig.filter_method`): the design
+#: (implicit Euler) and forward Euler,
 #: kept to show in the closed loop why the design needs an implicit step (it chatters:
 #: tests/test_closed_loop_ideal.py)
 METHODS = ("implicit_euler", "forward_euler")

@@ -39,11 +39,13 @@ from ftcbed.fdm.jit import kernel
 terms = kernel(paper_model.terms)
 
 
-# ----------------------------------------------------------------- smooth sign (smooth.py)
+# ----------------------------------------------------------------- smooth sign
 
 @kernel
 def sat(z, k, eps):
-    """Smooth sign z / sqrt(z^2 + (eps/k)^2), dimensionless, in (-1, 1)."""
+    """The smooth sign of the laws and filters, sat(z; k, eps) = z / sqrt(z^2 + (eps/k)^2):
+    dimensionless, in (-1, 1); k sat(z; k, eps) -> k sign(z) for |z| >> eps/k, slope
+    k^2/eps at z = 0. No fractional power anywhere (the paper's point)."""
     w = eps / k
     return z / math.sqrt(z * z + w * w)
 
@@ -307,9 +309,6 @@ def fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, k31, k32, k33, a, b, eps_z3
     """u0 of the fractional law, rad (g2 = 1)."""
     return (-f3 - d3 - k31 * sig_frac(z3, a, eps_z3) - k32 * sig_pow(z3, b)
             - k33 * z3 + x3c_dot - z2) / g3
-
-
-# ------------------------------------------------- the tick (backstepping.py)
 
 
 # ================================================= the parts on their named records

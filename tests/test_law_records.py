@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ftcbed.controller import kernels
-from ftcbed.controller.backstepping import BacksteppingParams, BacksteppingState
+from ftcbed.controller.backstepping import BacksteppingState
 from ftcbed.controller.base import Reference
 from ftcbed.controller.model import ModelParams
 from ftcbed.controller.observer import AdaptiveGains, ObserverGains
