@@ -10,7 +10,7 @@ the fully resolved scenario (every field, defaults included: seed, plant.name,
 controller.name and the controller's gains are inside it), the plant and controller
 names, the code version (the ftcbed package version and a sha256 of every .py file of
 ftcbed/, fdm/, controller/), the sha256 of a 'module:Class' plug-in's source file, and
-the sha256 of the aircraft files (aircraft/**/*.xml).
+the sha256 of the aircraft files (aircraft/**/*.xml; ftcbed.provenance).
 The git commit is recorded in run.json but not hashed: a documentation commit does
 not make every run stale, a code change does (through the source hash).
 
@@ -39,8 +39,9 @@ import traceback
 from pathlib import Path
 
 from ftcbed.campaign.sweep import RunSpec, scenario_from_spec
+from ftcbed.provenance import (  # noqa: F401 (the key; package_roots, sources_sha256 re-exported)
+    aircraft_sha256, code_version, git_commit, package_roots, sources_sha256)
 
-ROOT = Path(__file__).resolve().parent.parent
 KEY_VERSION = 1                       # bump when the meaning of the key changes
 FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed")
 FINISHED_STATUSES = FLIGHT_STATUSES + ("plant_error",)
@@ -56,62 +57,6 @@ class StoreBusy(Exception):
 
 
 # ------------------------------------------------------------------ the key
-
-def package_roots() -> dict[str, Path]:
-    """The folder of each top package of the ftcbed namespace (a checkout maps fdm/ and
-    controller/ in; a wheel nests them)."""
-    import importlib
-    return {top: Path(importlib.import_module(top).__path__[0])
-            for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller")}
-
-
-def sources_sha256(roots: dict[str, Path]) -> str:
-    """sha256 over (dotted module name, bytes) of every .py file under `roots` (package name
-    -> folder), sorted by name; a module reachable from two roots counts once."""
-    found: dict[str, Path] = {}
-    for top, root in roots.items():
-        for f in Path(root).rglob("*.py"):
-            rel = f.relative_to(root).with_suffix("").parts
-            found.setdefault(".".join((top, *rel)).removesuffix(".__init__"), f)
-    h = hashlib.sha256()
-    for name, f in sorted(found.items()):
-        h.update(name.encode() + b"\0")
-        h.update(f.read_bytes() + b"\0")
-    return h.hexdigest()
-
-
-@functools.lru_cache(maxsize=1)
-def code_version() -> dict:
-    """The ftcbed version and a sha256 of the sources that decide a flight."""
-    import importlib.metadata as md
-    try:
-        ver = md.version("ftcbed")
-    except md.PackageNotFoundError:
-        ver = "not installed"
-    return {"ftcbed": ver, "sources_sha256": sources_sha256(package_roots())}
-
-
-@functools.lru_cache(maxsize=1)
-def aircraft_sha256() -> str:
-    from ftcbed.fdm.jsbsim.airframe import AIRCRAFT_ROOT
-    root = Path(AIRCRAFT_ROOT)
-    h = hashlib.sha256()
-    for f in sorted((root / "aircraft").rglob("*.xml")):
-        h.update(f.relative_to(root).as_posix().encode() + b"\0")
-        h.update(f.read_bytes() + b"\0")
-    return h.hexdigest()
-
-
-@functools.lru_cache(maxsize=1)
-def git_commit() -> str | None:
-    import subprocess
-    try:
-        r = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
-                           text=True, timeout=5)
-        return r.stdout.strip() if r.returncode == 0 else None
-    except (OSError, subprocess.SubprocessError):
-        return None
-
 
 @functools.lru_cache(maxsize=64)
 def plugin_sha256(name: str) -> str | None:
@@ -220,8 +165,7 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
     built or trimmed is the outcome plant_error; a run past timeout_s raises
     RunTimeout; anything else raises."""
     from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.assemble import assemble
-    from ftcbed.outputs.write import write_run_outputs
+    from ftcbed.flight.fly import fly
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -232,14 +176,13 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
         if timeout_s is not None and time.perf_counter() - t0 > timeout_s:
             raise RunTimeout(f"exceeded the per-run timeout of {timeout_s:g} s (wall) at "
                              f"t = {t_s:.1f} s of {duration_s:g} s")
-    try:
-        flight = assemble(sc, spec.plant)
-        res = flight.fly(progress=check, spool_dir=folder.parent)   # recorded to disk
+    try:   # recorded to disk beside the folder, then written into it
+        res = fly(sc, plant=spec.plant, progress=check, spool_dir=folder.parent,
+                  out=folder, figures=sc.outputs.figures)
     except PlantError as e:
         return {"status": "plant_error", "exit_time_s": None, "error": str(e), "metrics": {},
                 "wall_time_s": time.perf_counter() - t0}
-    written = write_run_outputs(folder, flight.scenario, res, figures=sc.outputs.figures)
-    m = written["metrics"]
+    m = res.outputs["metrics"]
     return {"status": m["exit_status"], "exit_time_s": m["exit_time_s"], "error": None,
             "metrics": flat_metrics(m), "wall_time_s": time.perf_counter() - t0}
 
