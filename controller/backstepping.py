@@ -38,11 +38,11 @@ from ftcbed.controller.airspeed_hold import AirspeedHoldGains, HoldGains, HoldSt
 from ftcbed.controller.base import Diagnostics, Reference, new_diagnostics
 from ftcbed.controller.fixed_time_filter import FilterParams, FilterState
 from ftcbed.controller.model import ModelParams, ModelRecord
-from ftcbed.controller.observer import (OBS_ADAPTIVE, OBS_SIGN, OBSERVER_INPUTS, AdaptiveGains,
-                                        ObserverGains, ObserverState, Vec3)
+from ftcbed.controller.observer import AdaptiveGains, ObserverGains, ObserverState, Vec3
 from ftcbed.controller.prefilter import PrefilterParams, PrefilterState, prefilter_params
 from ftcbed.controller.record import allocate, fill, get, put, record
 from ftcbed.controller.sign_observer import SignGains, SignObserverGains
+from ftcbed.controller.variants import OBS_ADAPTIVE, OBS_SIGN, OBSERVER_INPUTS
 from ftcbed.fdm.plant import Command, Observation, new_command
 
 _NAN3 = (math.nan,) * 3
@@ -78,7 +78,7 @@ class BacksteppingParams:
     """What the tick reads besides the law's gains. dt_s: control period, s; model: the
     airframe numbers of (6); observer_kind: OBS_ADAPTIVE (gains `adaptive`, per channel) or
     OBS_SIGN (`sign`); use_observer: 0 gives d_hat = 0 in the laws (ablation);
-    observer_input: INPUT_* (controller/observer.py); actuator: the servo model's numbers
+    observer_input: INPUT_* (controller/variants.py); actuator: the servo model's numbers
     (observer_input actuator_model); filter2, filter3: the two dynamic-surface filters."""
 
     dt_s: float

@@ -22,17 +22,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ftcbed.controller.record import fill, put, record
-
-#: `FilterParams.method`: the fixed-time filter with implicit Euler (the design), with forward
-#: Euler (the stiffness demonstration), and tau xc' = xd - xc with implicit Euler (the
-#: fractional law's first-order filter, controller/fractional.py)
-FILTER_IMPLICIT_EULER, FILTER_FORWARD_EULER, FILTER_FIRST_ORDER = 0, 1, 2
+from ftcbed.controller.variants import FILTER_FIRST_ORDER, FILTER_METHODS
 
 #: the fixed-time filter methods (`filter_params`, `ProposedConfig.filter_method`): the design
 #: (implicit Euler) and forward Euler,
 #: kept to show in the closed loop why the design needs an implicit step (it chatters:
 #: tests/test_closed_loop_ideal.py)
-METHODS = ("implicit_euler", "forward_euler")
+METHODS = tuple(FILTER_METHODS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,7 +81,7 @@ class FilterState:
 
 @record
 class FilterParams:
-    """method: FILTER_*; k1, k2, k3, eps: the gains of h (FilterGains); tau: the first-order
+    """method: FILTER_* (controller/variants.py); k1, k2, k3, eps: the gains of h (FilterGains); tau: the first-order
     filter's time constant, s."""
 
     method: int
@@ -106,5 +102,5 @@ def filter_params(rec, method: str | None, gains: FilterGains | None = None,
         return
     if method not in METHODS:
         raise ValueError(f"method: unknown {method!r} ({', '.join(METHODS)})")
-    put(rec, "method", FILTER_IMPLICIT_EULER if method == "implicit_euler" else FILTER_FORWARD_EULER)
+    put(rec, "method", FILTER_METHODS[method])
     fill(rec, gains)

@@ -49,10 +49,11 @@ from ftcbed.controller.airspeed_hold import AirspeedHoldGains
 from ftcbed.controller.backstepping import ObserverBackstepping
 from ftcbed.controller.fixed_time_filter import filter_params
 from ftcbed.controller.model import ModelParams
-from ftcbed.controller.observer import OBSERVER_INPUTS, ObserverGains
+from ftcbed.controller.observer import ObserverGains
 from ftcbed.controller.prefilter import PrefilterKind
 from ftcbed.controller.record import fill, get, record_of
 from ftcbed.controller.sign_observer import SignObserverGains
+from ftcbed.controller.variants import OBSERVER_INPUTS
 
 def sig_frac(z: float, a: float, eps: float) -> float:
     """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see module docstring; the

@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import math
 
-from ftcbed.controller.fixed_time_filter import FILTER_FORWARD_EULER, FILTER_IMPLICIT_EULER
-from ftcbed.controller.observer import (INPUT_ACTUATOR_MODEL, INPUT_COMMAND,
+from ftcbed.controller.variants import (FILTER_FORWARD_EULER, FILTER_IMPLICIT_EULER,
+                                        INPUT_ACTUATOR_MODEL, INPUT_COMMAND,
                                         INPUT_SURFACE_SENSOR, OBS_ADAPTIVE)
 from ftcbed.fdm import paper_model
 from ftcbed.fdm.jit import kernel

@@ -27,14 +27,6 @@ from ftcbed.controller.record import record, record_of
 
 Vec3 = tuple[float, float, float]
 
-#: which observer a law runs (`BacksteppingParams.observer_kind`): the paper's adaptive-bound
-#: observer (14)-(16) or the sign observer (controller/sign_observer.py)
-OBS_ADAPTIVE, OBS_SIGN = 0, 1
-
-#: what channel 3's drift f3 + g3 u uses for u (`observer_input`, controller/backstepping.py),
-#: in the order of the codes INPUT_*
-OBSERVER_INPUTS = ("command", "actuator_model", "surface_sensor")
-INPUT_COMMAND, INPUT_ACTUATOR_MODEL, INPUT_SURFACE_SENSOR = 0, 1, 2
 
 
 @dataclass(frozen=True, slots=True)

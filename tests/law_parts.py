@@ -10,9 +10,10 @@ from ftcbed.controller import kernels
 from ftcbed.controller.actuator_model import ActuatorGains, ActuatorParams, ActuatorState
 from ftcbed.controller.backstepping import BacksteppingParams
 from ftcbed.controller.fixed_time_filter import FilterGains, FilterParams, FilterState, filter_params
-from ftcbed.controller.observer import OBS_ADAPTIVE, OBS_SIGN, ObserverGains, ObserverState
+from ftcbed.controller.observer import ObserverGains, ObserverState
 from ftcbed.controller.record import allocate, fill, get, put
 from ftcbed.controller.sign_observer import SignObserverGains
+from ftcbed.controller.variants import OBS_ADAPTIVE, OBS_SIGN
 from ftcbed.fdm.jit import enabled
 
 
