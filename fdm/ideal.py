@@ -154,7 +154,7 @@ def _hypot_cpython(x: float, y: float) -> float:
 
 
 # the hypotenuse the kernels use: Python's own when they run as Python
-_hypot = _hypot_cpython if _jit.enabled() else math.hypot
+_hypot = kernel(_hypot_cpython, python=math.hypot)
 
 
 @kernel

@@ -5,47 +5,45 @@
     @kernel
     def sat(z, k, eps): ...
 
-`kernel` compiles a pure scalar/array function with `numba.njit(cache=True)` when kernels
-are compiled in this process, and otherwise returns the function unchanged, so the same
-source runs as plain Python. The two give the same floating-point numbers bit for bit when
-a kernel keeps to the operations known to agree (measured with Numba 0.68: +, -, *, /, abs,
-math.sqrt, tanh, exp, sin, cos, atan2 and `x ** 3.0`; an integer power `x ** 3` and
-`x ** 2.0` do not always agree: write `x ** 3.0` and `x * x`). tests/test_jit.py,
-test_ideal_kernel.py and test_jsbsim_kernel.py hold the two equal, so the choice changes
-speed, never a number.
+`kernel` marks a pure scalar/array function as a kernel. The process chooses once, at the
+first call of any kernel (or when `enabled()` or `entry_point` is asked), whether kernels
+are compiled (`numba.njit`, nopython, cached) or run as the plain Python function; until
+then defining and importing kernels imports no Numba. At the choice every kernel defined
+so far takes its chosen form in the module that defined it (the module's global is
+replaced, so kernels calling kernels call the chosen forms directly); a kernel defined
+later gets its form at once. The two forms give the same floating-point numbers bit for
+bit when a kernel keeps to the operations known to agree (docs/speed.md: +, -, *, /, abs,
+sqrt, tanh, exp, sin, cos, atan2, `x ** 3.0` and `x * x`, not `x ** 3`);
+tests/test_jit.py, test_ideal_kernel.py and test_jsbsim_kernel.py hold them equal.
 
-Whether this process compiles: the environment variable FTCBED_JIT.
+Whether this process compiles: the environment variable FTCBED_JIT (docs/cli.md).
 - `1`: compile (Numba must be installed);
 - `0`: run the kernels as Python;
-- `auto` or unset (the default): compile, unless the command said beforehand that it flies
-  less than AUTO_MIN_TICKS control ticks (`plan`). Numba costs a process about 1 s of CPU
-  (import, then setting up its cached code on the first call) and 120 MiB of memory; the
-  compiled kernels save 10-20 us per control tick, so a single 40-s flight is faster as
-  Python and a campaign, a long flight or a benchmark is faster compiled.
-The choice is made once per process, when the first kernel is defined (or `enabled()` is
-asked): the one process-wide setting of this package, like Numba's own configuration.
+- `auto` or unset (the default): compile, unless the command said beforehand (`plan`) that
+  it flies fewer than AUTO_MIN_TICKS control ticks (Numba's start-up costs more than it
+  saves there: docs/speed.md).
 
-Import kernel modules only where kernels are built (a run), never from what `ftcbed
-validate` or `list` import. The compiled code is cached (`cache_dir`: ~/.cache/ftcbed/numba/
-<fingerprint>), so only the first run after an install or a change compiles (5-12 s of CPU for ftcbed's
-kernels, measured on two machines).
-
-Numba's cache knows a kernel's own file, not the files of the kernels it calls: a change to
-fdm/paper_model.py alone would leave the JSBSim observation kernel (fdm/jsbsim/observation.py,
-which calls it) compiled with the old formulas. So the cache lives in a folder named after a
-fingerprint of every kernel source (`cache_dir`): any change to fdm/ or controller/ (an
-edit, an upgrade) starts a fresh cache, and the old one is never read again.
+The compiled code is cached in ftcbed's own folder (`cache_root()`: NUMBA_CACHE_DIR if set,
+else ~/.cache/ftcbed/numba), each kernel under a stamp of what it is compiled from
+(`source_stamp`: its own source, the values of the globals it reads and, recursively, the
+stamps of the kernels it calls), given to Numba through a cache locator of ftcbed's
+kernels only: an edit of a callee recompiles its callers, an edit anywhere else (another
+function's docstring) recompiles nothing, and Numba's settings (its CACHE_DIR, the caching
+of anyone else's @njit) are left as they are.
 
 Hot calls (once per plant step or control tick) go through `entry_point(kernel, signature)`:
-the compiled function itself, without the Numba dispatcher's type check of every argument
-on every call (0.25-1 us per call, more than some kernels take to run).
+the compiled function itself, without the dispatcher's type check of every argument.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
+import inspect
 import os
 import sys
 import tempfile
+import threading
+import types
 from pathlib import Path
 
 MODES = ("auto", "1", "0")
@@ -54,14 +52,16 @@ AUTO_MIN_TICKS = 50_000
 
 
 class _Switch:
-    """The process's decision: compiled (True), Python (False) or not made yet (None)."""
-
-    __slots__ = ("compiled", "numba", "planned_ticks")
+    """The process's decision: compiled (True), Python (False) or not made yet (None), and
+    the kernels defined before it (each with the namespace that defined it)."""
 
     def __init__(self):
         self.compiled = None
         self.numba = None
         self.planned_ticks = None
+        self.pending: list[tuple[Kernel, dict]] = []
+        self.forms: dict = {}            # Python function -> its compiled dispatcher
+        self.lock = threading.RLock()
 
 
 _SWITCH = _Switch()
@@ -76,100 +76,96 @@ def mode() -> str:
 
 
 def plan(control_ticks: int) -> None:
-    """A command's estimate of the control ticks it will fly, given before it builds any
-    part. With FTCBED_JIT=auto, fewer than AUTO_MIN_TICKS makes this process run the kernels
-    as Python. No effect once the choice is made, or with FTCBED_JIT=0/1."""
+    """A command's estimate of the control ticks it will fly, given before it flies. With
+    FTCBED_JIT=auto, fewer than AUTO_MIN_TICKS makes this process run the kernels as
+    Python. No effect once the choice is made, or with FTCBED_JIT=0/1."""
     if _SWITCH.compiled is None:
         _SWITCH.planned_ticks = int(control_ticks)
+
+
+class Kernel:
+    """A kernel whose form is not chosen yet: calling it makes the process's choice (then
+    it calls the chosen form). `py_func` is the Python source function."""
+
+    def __init__(self, fn, python=None):
+        functools.update_wrapper(self, fn)
+        self.py_func = fn
+        self.python = python if python is not None else fn
+        self.chosen = None
+
+    def __call__(self, *args):
+        fn = self.chosen
+        if fn is None:
+            _decide()
+            fn = self.chosen
+        return fn(*args)
+
+    def __repr__(self) -> str:
+        return f"<ftcbed kernel {self.py_func.__module__}.{self.py_func.__qualname__}>"
+
+
+def kernel(fn, python=None):
+    """fn as a kernel: compiled (nopython, cached) when this process compiles, else
+    `python` (default: fn itself). Before the process's choice: a `Kernel`, replaced in the
+    defining module's namespace by its chosen form when the choice is made."""
+    fn = getattr(fn, "py_func", fn)
+    with _SWITCH.lock:
+        if _SWITCH.compiled is None:
+            k = Kernel(fn, python)
+            _SWITCH.pending.append((k, sys._getframe(1).f_globals))
+            return k
+    return _form(fn, python)
+
+
+def _form(fn, python):
+    """The chosen form of the kernel with source fn (the choice is made)."""
+    if not _SWITCH.compiled:
+        return python if python is not None else fn
+    disp = _SWITCH.forms.get(fn)
+    if disp is None:
+        disp = _SWITCH.numba.njit(nogil=True)(fn)
+        cache = _cache_of(fn)
+        if cache is not None:
+            disp._cache = cache          # what Dispatcher.enable_caching does, ftcbed's locator
+        _SWITCH.forms[fn] = disp
+    return disp
 
 
 def _decide() -> bool:
     if _SWITCH.compiled is not None:
         return _SWITCH.compiled
-    m = mode()
-    want = m == "1" or (m == "auto" and (_SWITCH.planned_ticks is None
-                                         or _SWITCH.planned_ticks >= AUTO_MIN_TICKS))
-    if want:
-        try:
-            import numba
-        except ImportError:
-            if m == "1":
-                raise ImportError("FTCBED_JIT=1 but Numba is not installed") from None
-            numba = None
+    with _SWITCH.lock:
+        if _SWITCH.compiled is not None:
+            return _SWITCH.compiled
+        m = mode()
+        want = m == "1" or (m == "auto" and (_SWITCH.planned_ticks is None
+                                             or _SWITCH.planned_ticks >= AUTO_MIN_TICKS))
+        numba = None
+        if want:
+            try:
+                import numba      # lazy: the choice, not an import, decides whether Numba loads
+            except ImportError:
+                if m == "1":
+                    raise ImportError("FTCBED_JIT=1 but Numba is not installed") from None
         _SWITCH.numba = numba
-    if _SWITCH.numba is not None:
-        # before any kernel is defined: the cache folder of this source fingerprint
-        _SWITCH.numba.config.CACHE_DIR = cache_dir(_SWITCH.numba.__version__)
-    _SWITCH.compiled = _SWITCH.numba is not None
+        _SWITCH.compiled = numba is not None
+        if numba is not None:
+            _teach_numba_kernels(numba)
+        pending, _SWITCH.pending = _SWITCH.pending, []
+        for k, _ in pending:
+            k.chosen = _form(k.py_func, k.python)
+        for ns in {id(ns): ns for _, ns in pending}.values():
+            for name, v in list(ns.items()):
+                if isinstance(v, Kernel) and v.chosen is not None:
+                    ns[name] = v.chosen
     return _SWITCH.compiled
 
 
-#: the packages whose sources the kernels are compiled from (their fingerprint names the cache)
-KERNEL_PACKAGES = ("fdm", "controller")
-_ROOT = Path(__file__).resolve().parent.parent     # the folder holding KERNEL_PACKAGES
-
-
-def fingerprint(folders, numba_version: str) -> str:
-    """16 hex digits of SHA-256 over the .py files of `folders` (relative name and bytes,
-    sorted), the Numba version and Python's: what the compiled kernels were made from."""
-    h = hashlib.sha256(f"numba {numba_version}; python {sys.version}".encode())
-    for folder in folders:
-        folder = Path(folder)
-        for f in sorted(folder.glob("*.py")):
-            h.update(f"\0{folder.name}/{f.name}\0".encode())
-            h.update(f.read_bytes())
-    return h.hexdigest()[:16]
-
-
-def cache_folder() -> str | None:
-    """The folder this process caches its compiled kernels in (None: Python kernels)."""
-    return _SWITCH.numba.config.CACHE_DIR if _decide() else None
-
-
-def cache_is_cold() -> bool:
-    """True when this process compiles and no compiled kernel of this checkout is cached
-    yet (the first compiled run after an install, an edit of a kernel source or in a new
-    clone: 5-12 s of compiling). Numba files a source's kernels under a sub-folder named
-    after that source's folder path, so each checkout of the same sources has its own."""
-    folder = cache_folder()
-    if folder is None:
-        return False
-    subs = [_numba_subpath(_ROOT / pkg / "x.py") for pkg in KERNEL_PACKAGES]
-    if None in subs:      # a Numba without that locator: any compiled kernel in the folder
-        return not any(Path(folder).rglob("*.nbi"))
-    return not any(any((Path(folder) / sub).glob("*.nbi")) for sub in subs)
-
-
-def _numba_subpath(py_file: Path) -> str | None:
-    """The sub-folder Numba's cache keeps a source file's kernels in (its folder's name and
-    path hash: numba.core.caching's `_CacheLocator.get_suitable_cache_subpath`), None if
-    this Numba has no such function."""
-    try:
-        from numba.core.caching import _CacheLocator
-        return _CacheLocator.get_suitable_cache_subpath(str(py_file))
-    except (ImportError, AttributeError):
-        return None
-
-
-def cache_dir(numba_version: str) -> str:
-    """The folder Numba caches the compiled kernels in: <base>/<fingerprint>, base
-    NUMBA_CACHE_DIR if set, else ~/.cache/ftcbed/numba (XDG_CACHE_HOME respected), else (not
-    writable) a per-user folder in the temporary directory."""
-    fp = fingerprint([_ROOT / p for p in KERNEL_PACKAGES], numba_version)
-    bases = [os.environ.get("NUMBA_CACHE_DIR"),
-             Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftcbed" / "numba",
-             Path(tempfile.gettempdir()) / f"ftcbed-numba-{getattr(os, 'getuid', lambda: 0)()}"]
-    for base in bases:
-        if not base:
-            continue
-        d = Path(base) / fp
-        try:
-            d.mkdir(parents=True, exist_ok=True)
-            if os.access(d, os.W_OK):
-                return str(d)
-        except OSError:
-            continue
-    return str(Path(tempfile.mkdtemp(prefix="ftcbed-numba-")) / fp)
+def _teach_numba_kernels(numba) -> None:
+    """Let compiled code call a `Kernel` held somewhere its module did not replace (a name
+    imported from a kernel module before the choice): typed as its compiled form."""
+    from numba.extending import typeof_impl     # lazy: Numba only when compiling
+    typeof_impl.register(Kernel)(lambda val, c: numba.typeof(val.chosen, c.purpose))
 
 
 def enabled() -> bool:
@@ -187,11 +183,163 @@ def chosen() -> str | None:
     return backend() if _SWITCH.compiled is not None else None
 
 
-def kernel(fn):
-    """fn compiled (nopython, cached) when this process compiles, else fn itself."""
-    if not _decide():
-        return fn
-    return _SWITCH.numba.njit(cache=True, nogil=True)(fn)
+# --------------------------------------------------------------------------- the cache
+def cache_root() -> str:
+    """The folder ftcbed's compiled kernels are cached in: NUMBA_CACHE_DIR if set, else
+    ~/.cache/ftcbed/numba (XDG_CACHE_HOME respected), else (not writable) a per-user folder
+    in the temporary directory. Read, never written into Numba's configuration."""
+    bases = [os.environ.get("NUMBA_CACHE_DIR"),
+             Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftcbed" / "numba",
+             Path(tempfile.gettempdir()) / f"ftcbed-numba-{getattr(os, 'getuid', lambda: 0)()}"]
+    for base in bases:
+        if not base:
+            continue
+        try:
+            Path(base).mkdir(parents=True, exist_ok=True)
+            if os.access(base, os.W_OK):
+                return str(base)
+        except OSError:
+            continue
+    return tempfile.mkdtemp(prefix="ftcbed-numba-")
+
+
+def cache_folder() -> str | None:
+    """The folder this process caches its compiled kernels in (None: Python kernels)."""
+    return cache_root() if _decide() else None
+
+
+def source_stamp(fn) -> str:
+    """16 hex digits of SHA-256 over what kernel `fn` is compiled from: Numba's and Python's
+    versions, fn's source, and for each global name its code reads the value's stamp (a
+    kernel's or function's `source_stamp`, a number's or tuple's repr, an array's bytes,
+    ftcbed modules by the attributes read, other modules by name and version)."""
+    return _stamp(getattr(fn, "py_func", fn), {})
+
+
+def _stamp(fn, seen: dict) -> str:
+    if fn in seen:
+        return seen[fn] or f"recursive {fn.__qualname__}"
+    seen[fn] = None
+    numba = sys.modules.get("numba")
+    h = hashlib.sha256(f"numba {getattr(numba, '__version__', '-')}; python {sys.version}"
+                       .encode())
+    try:
+        h.update(inspect.getsource(fn).encode())
+    except (OSError, TypeError):
+        h.update(fn.__code__.co_code)
+    names = _names(fn.__code__)
+    g = fn.__globals__
+    for name in sorted(names):
+        if name in g:
+            h.update(f"\0{name}={_value_stamp(g[name], names, seen)}".encode())
+    for cell in fn.__closure__ or ():
+        h.update(f"\0cell={_value_stamp(cell.cell_contents, names, seen)}".encode())
+    seen[fn] = h.hexdigest()[:16]
+    return seen[fn]
+
+
+def _names(code) -> set[str]:
+    """The global and attribute names a code object (and the code nested in it) reads."""
+    out = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            out |= _names(c)
+    return out
+
+
+def _value_stamp(v, names: set[str], seen: dict) -> str:
+    if isinstance(v, (bool, int, float, complex, str, bytes, type(None))):
+        return repr(v)
+    if isinstance(v, tuple):
+        return "(" + ",".join(_value_stamp(x, names, seen) for x in v) + ")"
+    py = getattr(v, "py_func", None)
+    if isinstance(py, types.FunctionType):
+        return _stamp(py, seen)
+    if isinstance(v, types.FunctionType):
+        return _stamp(v, seen)
+    if isinstance(v, types.ModuleType):
+        if v.__name__.split(".")[0] != "ftcbed" or v in seen:
+            return f"{v.__name__} {getattr(v, '__version__', '')}"
+        seen[v] = v.__name__
+        return v.__name__ + "".join(f";{a}={_value_stamp(getattr(v, a), names, seen)}"
+                                    for a in sorted(names) if hasattr(v, a))
+    if type(v).__module__ == "numpy" and hasattr(v, "tobytes"):
+        return f"{v.dtype}{getattr(v, 'shape', ())}" + hashlib.sha256(v.tobytes()).hexdigest()
+    return f"{type(v).__module__}.{type(v).__qualname__}"
+
+
+def _index_name(fn) -> str:
+    """The file name of Numba's index of kernel fn's compiled code in cache_root()."""
+    mod = os.path.splitext(os.path.basename(inspect.getfile(fn)))[0]
+    name = f"{mod}.{fn.__qualname__}".replace("<", "").replace(">", "")
+    return (f"{name}-{source_stamp(fn)}.py{sys.version_info[0]}{sys.version_info[1]}"
+            f"{getattr(sys, 'abiflags', '')}.nbi")
+
+
+@functools.lru_cache(maxsize=1)
+def _cache_class():
+    """Numba's FunctionCache with one locator: cache_root(), the kernel's source_stamp as
+    its freshness and its file-name disambiguator. None if this Numba lacks the classes
+    (numba.core.caching: 0.59-0.68 have them): kernels are then compiled in every process."""
+    try:
+        from numba.core.caching import (  # lazy: Numba only when compiling
+            CompileResultCacheImpl, FunctionCache, _CacheLocator)
+    except ImportError:
+        return None
+
+    class KernelLocator(_CacheLocator):
+        def __init__(self, py_func, py_file):
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            self._stamp = source_stamp(py_func)
+            self._path = cache_root()
+
+        def get_cache_path(self):
+            return self._path
+
+        def get_source_stamp(self):
+            return self._stamp
+
+        def get_disambiguator(self):
+            return self._stamp
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            self = cls(py_func, py_file)
+            try:
+                self.ensure_cache_path()
+            except OSError:
+                return None
+            return self
+
+    class KernelCacheImpl(CompileResultCacheImpl):
+        _locator_classes = [KernelLocator]
+
+    class KernelCache(FunctionCache):
+        _impl_class = KernelCacheImpl
+
+    return KernelCache
+
+
+def _cache_of(fn):
+    cls = _cache_class()
+    if cls is None:
+        return None
+    try:
+        return cls(fn)
+    except RuntimeError:       # no writable folder: compiled, not cached
+        return None
+
+
+def cache_is_cold() -> bool:
+    """True when this process compiles and none of the kernels defined so far has compiled
+    code cached for its current source_stamp (the first compiled run after an install or
+    in a new Python: 5-12 s of compiling for all of ftcbed's; an edit recompiles only the
+    kernels it concerns, without this warning)."""
+    folder = cache_folder()
+    if folder is None:
+        return False
+    return not any((Path(folder) / _index_name(fn)).is_file() for fn in _SWITCH.forms)
 
 
 def entry_point(fn, signature: str):
@@ -208,11 +356,14 @@ def entry_point(fn, signature: str):
     an array or a tuple of another length raise TypeError/ValueError, an int for a float64 is
     converted. Numba 0.59-0.68 keep `Dispatcher.overloads` (keyed by the tuple of argument
     types) and `CompileResult.entry_point`; if either is missing, `fn` itself is returned
-    (the dispatcher: slower, same numbers). With Python kernels: `fn` itself.
+    (the dispatcher: slower, same numbers). With Python kernels: the Python form.
     """
+    if isinstance(fn, Kernel):
+        _decide()
+        fn = fn.chosen
     if not hasattr(fn, "overloads") or not hasattr(fn, "compile"):
         return fn                         # a Python kernel (or not a Numba dispatcher)
-    from numba.core import sigutils
+    from numba.core import sigutils      # lazy: Numba only when compiling
     args, _ = sigutils.normalize_signature(signature)
     fn.compile(signature)
     cres = fn.overloads.get(tuple(args))
