@@ -220,7 +220,7 @@ def discretise(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.n
     M[:n, :n] = -A
     M[:n, n:] = B @ B.T
     M[n:, n:] = A.T
-    from scipy import linalg  # imported on use: the scenario schema must load without scipy
+    from scipy import linalg  # lazy: scipy, optional heavy (the scenario schema loads without it)
     E = linalg.expm(M * h)
     Phi = E[n:, n:].T
     Qd = Phi @ E[:n, n:]
@@ -229,7 +229,7 @@ def discretise(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.n
 
 def stationary_covariance(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """P with A P + P A^T + B B^T = 0."""
-    from scipy import linalg
+    from scipy import linalg  # lazy: scipy, optional heavy (as above)
     P = linalg.solve_continuous_lyapunov(A, -(B @ B.T))
     return 0.5 * (P + P.T)
 
@@ -290,7 +290,7 @@ class ExactCascade:
             a = self.Phi[i, i]
             z[0, i] = z0
             if N1 > 1:
-                from scipy import signal
+                from scipy import signal  # lazy: scipy, optional heavy (as above)
                 z[1:, i] = signal.lfilter([1.0], [1.0, -a], g, zi=[a * z0])[0]
         return z
 

@@ -37,6 +37,7 @@ Validation follows ftcbed/scenario/config.py's convention: ValueError("field: me
 """
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, fields
 from operator import attrgetter
@@ -285,7 +286,6 @@ class FaultEvent:
     def __post_init__(self):
         info = FAULT_KINDS.get(self.kind)
         if info is None:
-            import difflib
             close = difflib.get_close_matches(self.kind.replace("-", "_"), FAULT_KINDS, 1, 0.6) \
                 if isinstance(self.kind, str) else []
             hint = f" (did you mean {close[0]!r}?)" if close else ""

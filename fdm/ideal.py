@@ -30,6 +30,8 @@ import numpy as np
 from ftcbed.fdm import jit as _jit
 from ftcbed.fdm.jsbsim.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, resolve_aircraft
 from ftcbed.fdm.jsbsim.airframe import Airframe, atmosphere_density_kgm3
+from ftcbed.fdm.jsbsim.identify import model_airframe
+from ftcbed.fdm.jsbsim.trim import TrimError
 from ftcbed.fdm.jit import kernel
 from ftcbed.fdm import paper_model
 from ftcbed.fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
@@ -480,7 +482,6 @@ class IdealPlant:
             raise PlantError(f"speed_model: unknown {speed_model!r} (constant, dynamic)")
         if not sim_rate_hz > 0:
             raise PlantError("sim_rate_hz: must be > 0")
-        from ftcbed.fdm.jsbsim.identify import model_airframe
         self.aircraft = aircraft
         self.actuators = actuators
         try:
@@ -521,8 +522,6 @@ class IdealPlant:
     def reset(self, initial_condition: InitialCondition, seed: int) -> Observation:
         ic = initial_condition
         if self.af is None or not resolve_aircraft(self.aircraft).native:
-            from ftcbed.fdm.jsbsim.identify import model_airframe
-            from ftcbed.fdm.jsbsim.trim import TrimError
             try:
                 self.af = model_airframe(self.aircraft, ic.airspeed_mps, ic.altitude_m,
                                          ic.gamma_rad, self.actuators, ic.latitude_deg,

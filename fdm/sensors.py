@@ -51,6 +51,7 @@ Presets from real parts, numbers and sources: docs/sensors.md.
 """
 from __future__ import annotations
 
+import difflib
 import math
 from collections import deque
 from dataclasses import dataclass, field, fields, replace
@@ -250,7 +251,6 @@ class SensorsConfig:
 
     def __post_init__(self):
         if self.preset is not None and self.preset not in PRESETS:
-            import difflib
             close = difflib.get_close_matches(self.preset, list(PRESETS), 1, 0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(f"preset: unknown {self.preset!r}{hint} (known: "

@@ -26,6 +26,7 @@ from typing import Callable, Literal, Optional
 import numpy as np
 
 from ftcbed.fdm import dryden
+from ftcbed.fdm.jsbsim.catalog import add_entry
 from ftcbed.fdm.plant import CALM, WindSample
 
 FT_M = dryden.FT_M
@@ -374,7 +375,6 @@ WIND_COMPONENTS: dict[str, WindComponent] = {}
 
 def register_wind_component(c: WindComponent) -> WindComponent:
     """Add a wind component (ValueError if the name is taken)."""
-    from ftcbed.fdm.jsbsim.catalog import add_entry
     return add_entry(WIND_COMPONENTS, c, "wind component")
 
 

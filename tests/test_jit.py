@@ -301,7 +301,7 @@ def _recording(entry, dispatcher, seen):
     return call
 
 
-@pytest.mark.parametrize("plant_name", ["ideal", "jsbsim", "jsbsim-bindings"])
+@pytest.mark.parametrize("plant_name", ["ideal", "jsbsim"])
 def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
     """The signatures given to ftcbed.fdm.jit.entry_point are the types the dispatcher would find
     for what the plant and the controller really pass (a short closed-loop flight, faults
@@ -314,20 +314,14 @@ def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
     from ftcbed.scenario.schema import load_scenario
     sc = load_scenario(ROOT / "scenarios" / "paper-case15.yaml",
                        ("sim_rate_hz=200", "control_rate_hz=100"))
-    flight = assemble(sc, plant_name.split("-")[0])
+    flight = assemble(sc, plant_name)
     plant, ctrl = flight.plant, flight.controller
     hot = [(ctrl, "_tick", kernels.backstepping_tick)]
     if plant_name == "ideal":
         hot += [(plant, "_step_k", ideal._step), (plant, "_advance_k", ideal._advance)]
     else:
-        # the kernel reads the nodes itself (fdm/jsbsim/direct.py), or the getters read them
-        direct = plant_name == "jsbsim"
-        assert plant.reads == "direct"
-        if not direct:
-            plant._reads = None
-        plant._observer(direct)          # made on first use: make it now, to wrap it
-        hot += [(plant._observers, direct,
-                 jsbsim_kernel.observe_nodes if direct else jsbsim_kernel.observe)]
+        plant._observe_fn = plant._observer()     # made at the first reset: make it now
+        hot += [(plant, "_observe_fn", jsbsim_kernel.observe)]
     seen = {}
     for obj, attr, dispatcher in hot:
         entry = obj[attr] if isinstance(obj, dict) else getattr(obj, attr)

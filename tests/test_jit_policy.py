@@ -82,79 +82,160 @@ def test_a_small_campaign_plans_before_it_builds_its_controllers(tmp_path):
     assert Record.load(records[0]).meta["versions"]["kernels"] == "python"
 
 
-# ----------------------------------------------------------------- the cache's folder
-def _tree(root: Path, files: dict) -> list[Path]:
-    for rel, text in files.items():
-        (root / rel).parent.mkdir(parents=True, exist_ok=True)
-        (root / rel).write_text(text)
-    return [root / "fdm", root / "controller"]
+# ----------------------------------------------------------------- when the choice is made
+_KERNEL_MODULES = ("ftcbed.fdm.ideal", "ftcbed.fdm.jsbsim.observation", "ftcbed.controller.kernels")
 
 
-def test_the_cache_folder_follows_every_kernel_source(tmp_path):
-    """The fingerprint naming the cache changes with any kernel source (a callee's file
-    too: Numba's own cache would keep a caller compiled with the old callee), with a file
-    moved between the packages and with Numba's version; not with anything else."""
-    from ftcbed.fdm.jit import fingerprint
-    base = {"fdm/a.py": "x = 1\n", "fdm/b.py": "y = 2\n", "controller/c.py": "z = 3\n"}
-    fp = fingerprint(_tree(tmp_path / "t0", base), "0.68.1")
-    assert fp == fingerprint(_tree(tmp_path / "t1", base), "0.68.1")   # same sources
-    assert len(fp) == 16 and int(fp, 16) >= 0
-    for change in ({"fdm/b.py": "y = 3\n"}, {"controller/c.py": "z = 3 \n"},
-                   {"fdm/new.py": ""}):
-        assert fingerprint(_tree(tmp_path / f"t{len(change)}{hash(str(change))}",
-                                 {**base, **change}), "0.68.1") != fp, change
-    moved = {"fdm/a.py": "x = 1\n", "controller/b.py": "y = 2\n", "controller/c.py": "z = 3\n"}
-    assert fingerprint(_tree(tmp_path / "t2", moved), "0.68.1") != fp
-    assert fingerprint(_tree(tmp_path / "t1", base), "0.69.0") != fp
-    (tmp_path / "t1" / "fdm" / "notes.txt").write_text("not a source")
-    assert fingerprint([tmp_path / "t1" / "fdm", tmp_path / "t1" / "controller"],
-                       "0.68.1") == fp
+@pytest.mark.parametrize("env_value, form", [("1", "CPUDispatcher"), ("0", "function")])
+def test_the_choice_is_made_at_the_first_kernel_call(env_value, form):
+    """Importing every kernel module imports no Numba and makes no choice; the first call of
+    a kernel makes it, and then every kernel of those modules is its chosen form in its
+    module (the compiled dispatcher, or the Python source function itself, the ideal
+    model's hypotenuse Python's math.hypot), so kernels call kernels without a detour."""
+    code = f"""
+import importlib, math, sys, types
+from ftcbed.fdm import jit
+mods = [importlib.import_module(m) for m in {_KERNEL_MODULES!r}]
+assert jit.chosen() is None and "numba" not in sys.modules, (jit.chosen(), "numba" in sys.modules)
+pending = {{(m.__name__, n): v.py_func for m in mods for n, v in vars(m).items()
+           if isinstance(v, jit.Kernel)}}
+assert len(pending) > 40, len(pending)
+from ftcbed.fdm import ideal
+assert ideal.__dict__["_clip"](5.0, 0.0, 1.0) == 1.0 and jit.chosen() is not None
+left = [k for m in mods for k, v in vars(m).items() if isinstance(v, jit.Kernel)]
+assert not left, left
+forms = {{type(getattr(sys.modules[m], n)).__name__ for (m, n) in pending if n != "_hypot"}}
+if jit.enabled():
+    assert all(getattr(sys.modules[m], n).py_func is f for (m, n), f in pending.items())
+else:
+    assert all(getattr(sys.modules[m], n) is f for (m, n), f in pending.items()
+               if n != "_hypot"), "a Python kernel is not its source function"
+    assert ideal._hypot is math.hypot
+print(",".join(sorted(forms)))
+"""
+    env = dict(os.environ, FTCBED_JIT=env_value, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-1] == form
 
 
-def test_a_compiling_process_caches_in_its_fingerprint_folder(tmp_path):
-    """NUMBA_CACHE_DIR is the base when set; the process's Numba caches in
-    <base>/<fingerprint of fdm/ and controller/>; an unwritable base is skipped."""
-    code = ("from ftcbed.fdm import jit; jit.enabled(); import numba; from pathlib import Path; "
-            "print(numba.config.CACHE_DIR); "
-            "print(jit.fingerprint([Path('fdm'), Path('controller')], numba.__version__))")
+# ----------------------------------------------------------------- the cache
+def _module(tmp_path, name: str, text: str):
+    """Import `text` as a fresh module `name` from tmp_path."""
+    import importlib.util
+    path = tmp_path / f"{name}.py"
+    path.write_text(text)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_SOURCE = """
+import math
+from const_{tag} import SCALE
+
+def helper(x):
+    return math.sqrt(x) * SCALE
+
+def caller(x):
+    return helper(x) + 1.0
+
+def unrelated():
+    \"\"\"{doc}\"\"\"
+    return 0
+"""
+
+
+def test_a_kernel_stamp_follows_what_it_is_compiled_from(tmp_path, monkeypatch):
+    """source_stamp changes with the kernel's source, a callee's source and a constant it
+    reads from another module; not with another function's docstring (Numba's own cache
+    would keep a caller compiled with an old callee; a fingerprint of every file would
+    recompile on any edit)."""
+    from ftcbed.fdm.jit import source_stamp
+    monkeypatch.syspath_prepend(str(tmp_path))
+
+    def stamp(tag, scale="2.0", doc="one", helper="math.sqrt(x) * SCALE", own="helper(x) + 1.0"):
+        _module(tmp_path, f"const_{tag}", f"SCALE = {scale}\n")
+        text = _SOURCE.format(tag=tag, doc=doc).replace("math.sqrt(x) * SCALE", helper) \
+            .replace("helper(x) + 1.0", own)
+        return source_stamp(_module(tmp_path, f"mod_{tag}", text).caller)
+
+    base = stamp("a")
+    assert len(base) == 16 and int(base, 16) >= 0
+    assert stamp("b") == base                       # the same sources
+    assert stamp("c", doc="another docstring") == base
+    assert stamp("d", scale="3.0") != base          # a constant the callee reads
+    assert stamp("e", helper="math.sqrt(x) * SCALE * 1.0") != base   # the callee's source
+    assert stamp("f", own="helper(x) + 2.0") != base                 # its own source
+
+
+def test_a_compiling_process_caches_in_ftcbed_folder_and_leaves_numba_alone(tmp_path):
+    """ftcbed's kernels are cached in <XDG_CACHE_HOME>/ftcbed/numba (NUMBA_CACHE_DIR when
+    set: a user's own @njit caches there too, as Numba reads it), one index per kernel
+    named after its stamp; Numba's own CACHE_DIR stays unset, so a user's own
+    @njit(cache=True) function caches where Numba puts it (beside its source), not in
+    ftcbed's folder; an unwritable base is skipped."""
+    user = tmp_path / "user"
+    user.mkdir()
+    (user / "mine.py").write_text("import numba\n\n@numba.njit(cache=True)\n"
+                                  "def twice(x):\n    return 2.0 * x\n")
+    code = ("import sys; sys.path.insert(0, %r)\n"
+            "from ftcbed.fdm import jit, ideal\n"
+            "assert ideal._clip(5.0, 0.0, 1.0) == 1.0\n"
+            "import numba, mine\n"
+            "assert mine.twice(2.0) == 4.0\n"
+            "print(repr(numba.config.CACHE_DIR), jit.cache_folder(), jit._index_name(ideal._clip.py_func))"
+            % str(user))
     ro = tmp_path / "ro"
     ro.mkdir()
-    for base, want_base in ((tmp_path / "nc", tmp_path / "nc"), (ro / "sub", None)):
-        if want_base is None:
+    for env_extra, want in (({"XDG_CACHE_HOME": str(tmp_path / "xdg")}, tmp_path / "xdg" / "ftcbed" / "numba"),
+                            ({"NUMBA_CACHE_DIR": str(tmp_path / "nc")}, tmp_path / "nc"),
+                            ({"XDG_CACHE_HOME": str(ro / "sub")}, None)):
+        env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+        env.update(env_extra, FTCBED_JIT="1", PYTHONPATH=str(ROOT))
+        if want is None:
             ro.chmod(0o500)
-        env = {**os.environ, "FTCBED_JIT": "1", "NUMBA_CACHE_DIR": str(base),
-               "PYTHONPATH": str(ROOT)}
         try:
             out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env,
-                                 capture_output=True, text=True, timeout=120)
+                                 capture_output=True, text=True, timeout=300)
         finally:
             ro.chmod(0o700)
         assert out.returncode == 0, out.stderr
-        used, fp = out.stdout.split()
-        assert Path(used).name == fp and Path(used).is_dir()
-        if want_base is not None:
-            assert Path(used).parent == want_base
-        elif os.geteuid() != 0:       # root writes anywhere: nothing to skip
-            assert not Path(used).is_relative_to(ro)
+        numba_dir, used, index = out.stdout.split()
+        assert (Path(used) / index).is_file()
+        if want is None:
+            if os.geteuid() != 0:       # root writes anywhere: nothing to skip
+                assert not Path(used).is_relative_to(ro)
+            continue
+        assert Path(used) == want
+        if "NUMBA_CACHE_DIR" in env_extra:
+            assert numba_dir.strip("'") == str(tmp_path / "nc")     # the user's own setting
+        else:
+            assert numba_dir == "''"                                  # not set by ftcbed
+            assert not any("mine" in p.name for p in Path(used).rglob("*"))
+            assert any(p.name.startswith("mine.twice") for p in (user / "__pycache__").iterdir())
 
 
-def test_a_cold_cache_is_one_without_compiled_kernels(tmp_path, monkeypatch):
-    """cache_is_cold: the process compiles and its folder holds no Numba index (.nbi) yet;
-    what `ftcbed run` announces before a 7-12 s compile, and the warm-up tells apart."""
+def test_a_cold_cache_is_one_without_any_kernel_index(tmp_path, monkeypatch):
+    """cache_is_cold: the process compiles and none of its kernels has an index (.nbi) for
+    its current stamp in the folder: what `ftcbed run` announces before a 5-12 s compile,
+    and the warm-up tells apart."""
     from ftcbed.fdm import jit
+    if not jit.enabled():
+        monkeypatch.setattr(jit, "cache_folder", lambda: None)
+        assert not jit.cache_is_cold()            # Python kernels: nothing to compile
+        return
+    from ftcbed.fdm import ideal
     monkeypatch.setattr(jit, "cache_folder", lambda: str(tmp_path))
     assert jit.cache_is_cold()
-    # another checkout of the same sources: its own sub-folder, not this one's kernels
-    other = tmp_path / jit._numba_subpath(tmp_path / "elsewhere" / "fdm" / "x.py")
-    other.mkdir()
-    (other / "ideal._step-12.py311.nbi").write_bytes(b"")
-    assert jit.cache_is_cold()
-    mine = tmp_path / jit._numba_subpath(ROOT / "fdm" / "x.py")
-    assert mine.name.startswith("fdm_") and mine != other
-    mine.mkdir()
-    (mine / "ideal._step-12.py311.nbc").write_bytes(b"")
-    assert jit.cache_is_cold()                   # machine code without its index: not usable
-    (mine / "ideal._step-12.py311.nbi").write_bytes(b"")
+    name = jit._index_name(ideal._clip.py_func)
+    (tmp_path / name.replace(jit.source_stamp(ideal._clip), "0" * 16)).write_bytes(b"")
+    assert jit.cache_is_cold()                    # another stamp's index: not this source's
+    (tmp_path / name.replace(".nbi", ".1.nbc")).write_bytes(b"")
+    assert jit.cache_is_cold()                    # machine code without its index: not usable
+    (tmp_path / name).write_bytes(b"")
     assert not jit.cache_is_cold()
-    monkeypatch.setattr(jit, "cache_folder", lambda: None)   # Python kernels: nothing to compile
+    monkeypatch.setattr(jit, "cache_folder", lambda: None)
     assert not jit.cache_is_cold()

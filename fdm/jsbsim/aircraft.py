@@ -41,6 +41,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import importlib.util
 import json
 import math
 import os
@@ -61,7 +62,6 @@ PROJECT_AIRCRAFT_DIR: Path = AIRCRAFT_ROOT / "aircraft"
 def _bundled_root() -> Path:
     """jsbsim.get_default_root_dir() (the installed package folder), found without importing
     jsbsim."""
-    import importlib.util
     spec = importlib.util.find_spec("jsbsim")
     if spec is None or not spec.submodule_search_locations:
         return Path("/nonexistent-jsbsim")
@@ -137,11 +137,11 @@ class Aircraft:
 
     def new_fdm(self, dt_s: float | None = None):
         """A silenced FGFDMExec with this aircraft loaded (dt set before load_model)."""
-        from ftcbed.fdm.jsbsim.airframe import _exec
+        from ftcbed.fdm.jsbsim.airframe import _exec  # lazy: jsbsim (start-up budget)
         if self.native:
             return _exec(AIRCRAFT_ROOT, "aircraft", "aircraft/engine", "aircraft/systems",
                          self.name, dt_s)
-        from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
+        from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced  # lazy: jsbsim (start-up)
         base = f"aircraft/{self.name}"
         with c_stdout_silenced():       # a foreign file's load-time warnings are not ours
             fdm = _exec(self.root, "aircraft", f"{base}/Engines", f"{base}/Systems", self.name,
@@ -400,7 +400,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
         (acdir / main_rel).write_text(_strip_outputs((acdir / main_rel).read_text(errors="replace")))
         probe = Aircraft(spec=str(folder), name=name, origin="probe", source_dir=folder,
                          native=False, sha256=digest, root=stage, n_engines=n_eng)
-        from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
+        from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced  # lazy: jsbsim (start-up)
         with c_stdout_silenced():
             emap = measure_elevator_map(probe)
         (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
@@ -839,9 +839,9 @@ def wingspan_m(spec: str) -> float:
     """The aircraft's reference span b (m), without trimming (the wind's pitch-rate gust)."""
     ac = resolve_aircraft(spec)
     if ac.native:
-        from ftcbed.fdm.jsbsim.airframe import load_airframe
+        from ftcbed.fdm.jsbsim.airframe import load_airframe  # lazy: jsbsim (start-up)
         return load_airframe(ac.name).span_m
-    from ftcbed.fdm.jsbsim.airframe import FT_M
+    from ftcbed.fdm.jsbsim.airframe import FT_M  # lazy: jsbsim (start-up budget)
     return float(ac.new_fdm()["metrics/bw-ft"]) * FT_M
 
 
@@ -873,7 +873,7 @@ def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
             ac = resolve_aircraft(n)
             row["engines"] = ac.n_engines
             if ac.native:
-                from ftcbed.fdm.jsbsim.airframe import load_airframe
+                from ftcbed.fdm.jsbsim.airframe import load_airframe  # lazy: jsbsim (start-up)
                 af = load_airframe(n)
                 row["elevator_min_rad"], row["elevator_max_rad"] = af.elevator_min_rad, \
                     af.elevator_max_rad
@@ -881,7 +881,7 @@ def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
                 row["elevator_min_rad"], row["elevator_max_rad"] = ac.elevator.min_rad, \
                     ac.elevator.max_rad
             if check_trim:
-                from ftcbed.fdm.jsbsim.identify import identify
+                from ftcbed.fdm.jsbsim.identify import identify  # lazy: jsbsim (start-up)
                 i = identify(n, airspeed_mps, altitude_m)
                 row["trim"] = (f"alpha {math.degrees(i.trim.alpha_rad):.1f} deg, throttle "
                                f"{i.trim.throttle:.2f} ({i.trim.method})")

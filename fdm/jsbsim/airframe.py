@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import io
 import os
 import sys
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import jsbsim
 
+from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
 from ftcbed.resources import jsbsim_root
 
 # The folder that contains ftcbed's aircraft/ (JSBSim's root directory).
@@ -53,7 +55,6 @@ def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec
     if not isinstance(aircraft, str):
         return aircraft.new_fdm(dt_s)
     if not (AIRCRAFT_ROOT / AIRCRAFT_PATH / aircraft / f"{aircraft}.xml").is_file():
-        from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
         try:
             return resolve_aircraft(aircraft).new_fdm(dt_s)
         except AircraftError as exc:
@@ -65,7 +66,6 @@ def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec
 def c_stdout_silenced():
     """Send the process's file descriptor 1 to /dev/null for the block (JSBSim's C++ output:
     trim messages, a foreign aircraft's load-time warnings)."""
-    import io
     sys.stdout.flush()
     with contextlib.redirect_stdout(io.StringIO()):  # what JSBSim's logger prints from Python
         try:

@@ -5,8 +5,6 @@ one tuple and calls `observation_fields` once: the unit conversions, the body ->
 gamma', alpha', the paper's d_true (`ftcbed.fdm.paper_model.terms` / `disturbances`, the formulas
 written once) and the north/east distances, compiled with Numba (plain Python with
 FTCBED_JIT=0; the two agree bit for bit, tests/test_jsbsim_kernel.py).
-
-Imported only when a JSBSim plant is built (it imports Numba).
 """
 from __future__ import annotations
 
@@ -15,7 +13,6 @@ import math
 from ftcbed.fdm import paper_model
 from ftcbed.fdm.jsbsim.airframe import FT_M, LBF_N, SLUGFT3_KGM3
 from ftcbed.fdm.jit import kernel
-from ftcbed.fdm.jsbsim.direct import read_nodes
 
 _terms = kernel(paper_model.terms)
 _disturbances = kernel(paper_model.disturbances)
@@ -114,18 +111,8 @@ def observe(raw, wind_prev_fps, site, model, u0_rad, k):
     """`observation_fields`, and what the plant keeps of the raw values: (fields,
     gamma_dot_rad_s, alpha_dot_rad_s, extras, wind_fps). extras: the raw values behind the
     Observation's `extra` (_OBSERVED[36:44], then qdot); wind_fps: JSBSim's total wind (N, E,
-    D) now, ft/s (the next step's wind_prev_fps). raw: a 44-tuple or a float64 vector."""
+    D) now, ft/s (the next step's wind_prev_fps). raw: the 44-tuple."""
     fields, gamma_dot, alpha_dot = observation_fields(raw, wind_prev_fps, site, model, u0_rad, k)
     extras = (raw[36], raw[37], raw[38], raw[39], raw[40], raw[41], raw[42], raw[43], raw[23])
     return fields, gamma_dot, alpha_dot, extras, (raw[20], raw[21], raw[22])
 
-
-if read_nodes is not None:
-    @kernel
-    def observe_nodes(getter, nodes, buf, wind_prev_fps, site, model, u0_rad, k):
-        """`observe` of the 44 property nodes read here, into buf (float64[44]), by
-        ftcbed.fdm.jsbsim.direct.read_nodes (compiled kernels only)."""
-        read_nodes(getter, nodes, buf)
-        return observe(buf, wind_prev_fps, site, model, u0_rad, k)
-else:
-    observe_nodes = None

@@ -27,12 +27,15 @@ from __future__ import annotations
 import math
 
 import jsbsim
-import numpy as np
 
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
+from ftcbed.fdm.jsbsim import observation
+from ftcbed.fdm.jsbsim.identify import identify, model_airframe
+from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, trim_aircraft
+from ftcbed.fdm.jit import entry_point
 from ftcbed.fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
                        PlantError, WindSample, new_observation)
 
@@ -187,16 +190,6 @@ _OBSERVED: tuple[str, ...] = (
     "q_aero", "turb_p", "turb_q", "turb_r")
 
 
-def _raw_reader(getters):
-    """read() -> the tuple (g0(), g1(), ...) of the bound getters, in order: one generated
-    tuple display (the calls inlined: no list, no loop; ~20 % cheaper than a comprehension)."""
-    env = {f"g{i}": g for i, g in enumerate(getters)}
-    src = ("def read():\n    return (" + ", ".join(f"g{i}()" for i in range(len(getters)))
-           + ",)\n")
-    exec(src, env)   # noqa: S102 (generated from the getters' count only)
-    return env["read"]
-
-
 class JSBSimPlant:
     """JSBSim-in-the-loop plant (see the module docstring).
 
@@ -226,16 +219,15 @@ class JSBSimPlant:
         try:
             self.ac = resolve_aircraft(aircraft)
             if self.ac.native:
-                from ftcbed.fdm.jsbsim.identify import model_airframe
                 self.af: Airframe | None = model_airframe(aircraft, 25.0, 1000.0,
                                                           actuators=actuators)
             else:
                 self.af = None     # identified at the trim point, in reset()
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
-        # the observation's arithmetic, compiled (imports Numba: only when a plant is built),
-        # called through ftcbed.fdm.jit.entry_point (no dispatch on each call); see `_observe`
-        self._observers: dict = {}
+        # the observation's kernel, called through ftcbed.fdm.jit.entry_point (no dispatch
+        # on each call; made on first use), see `_observe`
+        self._observe_fn = None
         self._build()          # validates every property name now
         self._fresh = True     # the exec has not been used yet
         self._trim: Command | None = None
@@ -286,16 +278,6 @@ class JSBSimPlant:
         self._set = {k: n.set_double_value for k, n in nodes.items()}
         self._run = self.fdm.run
         self._obs_get = tuple(self._get[k] for k in _OBSERVED)
-        self._read_raw = _raw_reader(self._obs_get)
-        # compiled kernels read the observed nodes themselves where that checks out
-        # (fdm/jsbsim/direct.py; None: through the bindings' getters, the same values)
-        from ftcbed.fdm.jsbsim.direct import direct_reads
-        observed = [nodes[k] for k in _OBSERVED]
-        self._observed_nodes = observed
-        self._reads = direct_reads(observed, lambda path: pm.get_node(path, False))
-        if self._reads is not None:
-            self._direct_args = (np.uintp(self._reads[0]), self._reads[1],
-                                 np.empty(len(observed)))
         self._wind_get = tuple(self._get[k] for k in ("wind_n", "wind_e", "wind_d"))
         s = self._set
         self._set_cmd = (s["elevator_cmd_in"], s["throttle_cmd"])
@@ -324,8 +306,6 @@ class JSBSimPlant:
         """Trim a wrapped aircraft (JSBSim's trim, then ftcbed.fdm.jsbsim.trim's solver), identify its
         model at that point (self.af, lateral hold gains), and start from the trim or the
         paper's x(0) = 0."""
-        from ftcbed.fdm.jsbsim.identify import identify
-        from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, trim_aircraft
         s = self._set
         s["turb_type"](0.0)
         s["seed_sim"](float(int(seed) % 2147483647))
@@ -473,12 +453,8 @@ class JSBSimPlant:
                                         af.chord_m, af.Cmalpha, af.Cm0, af.Cmq, af.Cmde,
                                         af.iyy_kgm2, G0_MPS2)))
         self._wind_prev = self._wind_ned_fps()
-        if self._reads is not None:
-            # the direct reads checked again on the trimmed state's values (else: getters)
-            from ftcbed.fdm.jsbsim.direct import agrees
-            if not agrees(self._reads, self._observed_nodes):
-                self._reads = None
-        self._observe_fn = self._observer(self._reads is not None)
+        if self._observe_fn is None:
+            self._observe_fn = self._observer()
         self._last_cmd = self._last_wind = None  # write every input on the first step
         self._last_u0 = self._trim.elevator_cmd_rad
         self._k_observed = -1
@@ -574,28 +550,13 @@ class JSBSimPlant:
         gn, ge, gd = self._wind_get
         return (gn(), ge(), gd())
 
-    @property
-    def reads(self) -> str:
-        """How the observed properties are read: "direct" (the compiled kernel calls
-        JSBSim's getter itself, fdm/jsbsim/direct.py) or "bindings" (Python getters)."""
-        return "bindings" if self._reads is None else "direct"
-
-    def _observer(self, direct: bool):
-        """The compiled entry point of the observation kernel for one way of reading
-        (ftcbed.fdm.jit.entry_point, made on first use): the nodes' addresses and a buffer, or the
-        44 raw floats; then the wind before (3), site (7), model (11), u0 and the step count
-        as floats (`_start` makes site and model floats)."""
-        fn = self._observers.get(direct)
-        if fn is None:
-            from ftcbed.fdm.jit import entry_point
-            from ftcbed.fdm.jsbsim import observation as jk
-            tail = ("UniTuple(float64, 3), UniTuple(float64, 7), UniTuple(float64, 11), "
-                    "float64, float64)")
-            fn = (entry_point(jk.observe_nodes, "(uintp, Array(uintp, 1, 'C'), float64[::1], "
-                              + tail) if direct else
-                  entry_point(jk.observe, "(UniTuple(float64, 44), " + tail))
-            self._observers[direct] = fn
-        return fn
+    @staticmethod
+    def _observer():
+        """The entry point of the observation kernel (ftcbed.fdm.jit.entry_point): the 44 raw
+        floats, the wind before (3), site (7), model (11), u0 and the step count as floats
+        (`_start` makes site and model floats)."""
+        return entry_point(observation.observe, "(UniTuple(float64, 44), UniTuple(float64, 3), "
+                           "UniTuple(float64, 7), UniTuple(float64, 11), float64, float64)")
 
     def _observe(self, u0: float) -> Observation:
         """Observation at the current JSBSim state, with d_true (see docs/aircraft.md).
@@ -604,15 +565,11 @@ class JSBSimPlant:
         JSBSim's density rho, true airspeed V, thrust T and standard g0, and u0 the applied
         elevator COMMAND (before the fault and the actuator). The arithmetic (gamma', alpha',
         d_true, distances) is the kernel ftcbed.fdm.jsbsim.observation.observe, on the _OBSERVED values
-        read by the kernel itself (`reads` "direct") or by the bindings' getters.
+        read by the bindings' getters.
         """
         k = self._k
-        if self._reads is not None:
-            out = self._observe_fn(*self._direct_args, self._wind_prev, self._site, self._model,
-                                   u0, float(k))
-        else:
-            out = self._observe_fn(self._read_raw(), self._wind_prev, self._site, self._model,
-                                   u0, float(k))
+        out = self._observe_fn(tuple([g() for g in self._obs_get]), self._wind_prev, self._site,
+                               self._model, u0, float(k))
         fields, gamma_dot, alpha_dot, ex, self._wind_prev = out
         self._k_observed = k
         # ex: _OBSERVED[36:44], then qdot (tests/test_jsbsim_kernel.py checks each key against

@@ -246,9 +246,7 @@ class RunMeta(Mapping):
                            "the checkout had uncommitted changes), aircraft XML "
                            "sha256, and `kernels`: `numba <version>` when the run's kernels "
                            "were compiled, `python` when they ran as Python (docs/cli.md "
-                           "\"Compiled kernels\"); on JSBSim `plant_reads`: `direct` when the "
-                           "compiled kernel read the observed properties itself, `bindings` "
-                           "through jsbsim's Python getters (docs/aircraft.md)")
+                           "\"Compiled kernels\")")
     wall_time_s: float | None = _meta(None, unit="s", meaning="wall-clock time of the flight")
     partial: bool = _meta(False, meaning="the flight was cut short by a signal (the record "
                           "holds what flew until then)")

@@ -446,14 +446,9 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
 
 
 def _versions(aircraft: str, plant) -> dict:
-    """The record's `versions` (ftcbed.provenance), with `plant_reads` for a plant that says
-    how it reads its state (the JSBSim plant's `reads`: "direct" or "bindings")."""
+    """The record's `versions` (ftcbed.provenance)."""
     from ftcbed.provenance import provenance
-    out = provenance(aircraft)
-    reads = getattr(plant, "reads", None)
-    if isinstance(reads, str):
-        out["plant_reads"] = reads
-    return out
+    return provenance(aircraft)
 
 
 def _controller_error(controller, t: float, e: Exception) -> str:
