@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from typing import Protocol, runtime_checkable
 
+from ftcbed.fdm.fast_construct import fast_constructor
+
 ZERO3: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
@@ -125,40 +127,8 @@ class Observation:
     extra: dict = field(default_factory=dict)  # plant-specific diagnostics (floats)
 
 
-def fast_constructor(cls):
-    """A fast constructor of the frozen slots dataclass `cls`: new(*values) -> a cls instance.
-
-    A frozen dataclass's __init__ stores each field through object.__setattr__ (0.5 us for a
-    Command, 3-5 us for the 27 fields of an Observation). The constructor returned here is a
-    private twin class with the same __slots__ (the same memory layout) whose generated
-    __init__ stores the values as plain attributes and then gives the instance the class
-    `cls` (a __class__ assignment, allowed between classes of one layout): 0.2-1 us. The
-    result is a `cls` like any other (frozen, ==, hash, dataclasses.replace, pickle; the twin
-    is not seen afterwards; tests/test_fast_constructor.py). Every field is given positionally, in the
-    dataclass's order: no default is applied (a default_factory field such as `extra` must
-    be passed), and a missing or extra value raises TypeError as the constructor would.
-    For the objects built once per step or tick (Observation, Command, Diagnostics, the
-    FaultState of a varying fault); `cls`
-    must have no __post_init__ (it would not run). The one copy of this construction.
-    """
-    names = tuple(f.name for f in fields(cls))
-    if tuple(getattr(cls, "__slots__", ())) != names or hasattr(cls, "__post_init__") \
-            or not cls.__dataclass_params__.frozen or {"self", "_target_cls"} & set(names):
-        raise TypeError(f"fast_constructor: {cls.__name__} is not a frozen slots dataclass "
-                        "without __post_init__")
-    source = (f"def __init__(self, {', '.join(names)}):\n"
-              + "".join(f"    self.{n} = {n}\n" for n in names)
-              + "    self.__class__ = _target_cls\n")
-    env = {"_target_cls": cls}
-    exec(source, env)   # noqa: S102 (generated from the dataclass's field names only)
-    init = env["__init__"]
-    init.__qualname__ = f"new_{cls.__name__}.__init__"
-    return type(f"new_{cls.__name__}", (), {
-        "__slots__": names, "__init__": init, "__module__": cls.__module__,
-        "__doc__": f"{cls.__name__}(*values) with every field given, in order, built fast "
-                   "(ftcbed.fdm.plant.fast_constructor): the instance is a " + cls.__name__ + "."})
-
-
+# the objects built once per step or tick (ftcbed.fdm.fast_construct: a speed trick with its
+# fallback, the dataclass itself)
 #: Observation(*values), every field given in order (t_s ... extra): for a plant's step
 new_observation = fast_constructor(Observation)
 #: Command(elevator_cmd_rad, throttle_cmd): for a controller's tick

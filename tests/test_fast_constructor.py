@@ -1,7 +1,8 @@
-"""ftcbed.fdm.plant.fast_constructor: the objects built once per step or tick (Observation, Command,
-Diagnostics, FaultState) through a twin class are the dataclass's own instances, indistinguishable from
-constructed ones (type, ==, hash, repr, frozen, dataclasses.replace, copy, pickle), and a
-class the trick does not fit is refused."""
+"""ftcbed.fdm.fast_construct.fast_constructor: the objects built once per step or tick
+(Observation, Command, Diagnostics, FaultState) through a twin class are the dataclass's own
+instances, indistinguishable from constructed ones (type, ==, hash, repr, frozen,
+dataclasses.replace, copy, pickle); so are those of its fallback (the dataclass itself,
+fast=False or a twin that does not check out); a class the trick does not fit is refused."""
 from __future__ import annotations
 
 import copy
@@ -12,11 +13,15 @@ import random
 import pytest
 
 from ftcbed.controller.base import Diagnostics, new_diagnostics
-from ftcbed.fdm.plant import (Command, FaultState, Observation, fast_constructor, new_command,
-                       new_fault_state, new_observation)
+from ftcbed.fdm import fast_construct
+from ftcbed.fdm.fast_construct import fast_constructor
+from ftcbed.fdm.plant import (Command, FaultState, Observation, new_command, new_fault_state,
+                              new_observation)
 
 TYPES = {"Observation": (Observation, new_observation), "Command": (Command, new_command),
          "Diagnostics": (Diagnostics, new_diagnostics), "FaultState": (FaultState, new_fault_state)}
+# the same checks on the fallback: the dataclass's own constructor
+TYPES.update({f"{k}-fallback": (c, fast_constructor(c, fast=False)) for k, (c, _) in list(TYPES.items())})
 
 
 def _values(cls, seed=0):
@@ -42,7 +47,9 @@ def test_fast_instance_is_the_constructed_instance(name):
     cls, new = TYPES[name]
     vals = _values(cls)
     fast, slow = new(*vals), cls(*vals)
-    assert type(fast) is cls and not isinstance(fast, new)
+    assert type(fast) is cls and (new is cls or not isinstance(fast, new))
+    if not name.endswith("-fallback"):
+        assert new is not cls                # the fast form is in use
     assert fast == slow and hash_or_none(fast) == hash_or_none(slow)
     assert repr(fast) == repr(slow)
     assert [getattr(fast, f.name) for f in dataclasses.fields(cls)] == vals
@@ -84,8 +91,9 @@ def test_fast_instance_is_frozen_replaceable_and_picklable(name):
 def test_fast_constructor_needs_every_field(name):
     cls, new = TYPES[name]
     vals = _values(cls, 2)
-    with pytest.raises(TypeError):
-        new(*vals[:-1])
+    if new is not cls:          # the fallback is the dataclass: it fills defaults in
+        with pytest.raises(TypeError):
+            new(*vals[:-1])
     with pytest.raises(TypeError):
         new(*vals, 0.0)
 
@@ -109,3 +117,24 @@ def test_a_class_the_trick_does_not_fit_is_refused():
     for cls in (NoSlots, Mutable, PostInit):
         with pytest.raises(TypeError):
             fast_constructor(cls)
+
+
+def test_a_twin_that_does_not_check_out_falls_back_to_the_dataclass(monkeypatch):
+    """When the twin's probe is not exactly a `cls` with its values (an interpreter that
+    refuses the __class__ assignment), fast_constructor returns the dataclass itself."""
+    real = fast_construct._twin
+
+    def no_class_swap(cls, names):
+        twin = real(cls, names)
+
+        class Broken(twin):
+            __slots__ = ()
+
+            def __init__(self, *values):
+                raise TypeError("__class__ assignment only supported for ...")
+        return Broken
+    monkeypatch.setattr(fast_construct, "_twin", no_class_swap)
+    assert fast_constructor(Command) is Command
+    monkeypatch.setattr(fast_construct, "_twin", lambda cls, names: type("Other", (), {
+        "__slots__": names, "__init__": lambda self, *v: None}))
+    assert fast_constructor(Command) is Command     # a probe that is not a Command
