@@ -14,7 +14,8 @@ N with the spread (min-max) over the repeats:
    - `dataclass`: Observation, Command, Diagnostics and FaultState built by their own
      constructors instead of `fast_constructor`, where the tree has it;
    - `rowgetter`: the record row read by attrgetters instead of the generated `put_row`,
-     where the tree generates one.
+     where the tree generates one; `rowloop`: its fallback in ftcbed.flight.rows (each
+     column's getter called in a loop), where the tree has it.
 2. the seven run figures of that flight (make + save as PNG): `as-is` against the PNG
    written by matplotlib's own writer (`fig.savefig(format="png")`), where the tree has its
    own writer.
@@ -25,6 +26,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
+import inspect
 import json
 import os
 import sys
@@ -131,9 +134,12 @@ def flight_variants(plant: str):
     plain = _plain_constructors()
     if plain:
         out["dataclass"] = lambda: fly(patches=plain)
-    if "exec(" in Path(sim.__file__).read_text():
+    if "exec(" in Path(inspect.getsourcefile(sim._RowBuffer)).read_text():
         out["rowgetter"] = lambda: fly(patches=[(sim, "_RowBuffer",
                                                  _attrgetter_rows(sim._RowBuffer))])
+    if "generated" in inspect.signature(sim._RowBuffer).parameters:
+        out["rowloop"] = lambda: fly(patches=[(sim, "_RowBuffer", functools.partial(
+            sim._RowBuffer, generated=False))])
     return out
 
 

@@ -42,17 +42,20 @@ def _empty(rows):
             for c in COLUMNS}
 
 
+@pytest.mark.parametrize("generated", [True, False])
 @pytest.mark.parametrize("sink", ["ram", "disk"])
-def test_block_recording_equals_per_column_assignment(sink, tmp_path):
+def test_block_recording_equals_per_column_assignment(sink, generated, tmp_path):
     """In RAM (_Arrays) and on disk (ColumnSpool: what a run with an output folder
-    records into) the same bytes. (Planted: the spool writing each block at the column's
-    start (offset 0): the disk case fails.)"""
+    records into) the same bytes, with the generated row reader and with its fallback, the
+    getters' loop (ftcbed.flight.rows). (Planted: the spool writing each block at the
+    column's start (offset 0): the disk case fails; the generated reader reading one
+    vector column's path for another: the generated cases fail.)"""
     n = 2 * _RowBuffer.BLOCK + 37           # two full blocks and a partial one
     rows = n + 5                             # the flight ended before its last rows
     want = _empty(rows)
     widths = {c.name: c.width for c in COLUMNS}
     store = _Arrays(widths, rows) if sink == "ram" else ColumnSpool(widths, tmp_path)
-    rec = _RowBuffer(COLUMNS, store)
+    rec = _RowBuffer(COLUMNS, store, generated=generated)
     sink_rows = []
     for k, tick in enumerate(_ticks(n)):
         for c in COLUMNS:
@@ -98,12 +101,14 @@ def test_constant_sample_is_what_sample_returns_everywhere():
     assert field(turbulence=TurbulenceConfig(intensity="light")).constant_sample() is None
 
 
-def test_a_column_of_the_wrong_width_is_named():
+@pytest.mark.parametrize("generated", [True, False])
+def test_a_column_of_the_wrong_width_is_named(generated):
     """A law whose diagnostics hold a vector of the wrong length (or a non-number) is
-    refused with the column's name, not written shifted into its neighbours."""
-    import pytest
+    refused with the column's name, not written shifted into its neighbours (either row
+    reader)."""
     tick = next(_ticks(1))
-    rec = _RowBuffer(COLUMNS, _empty(3))
+    rec = _RowBuffer(COLUMNS, _Arrays({c.name: c.width for c in COLUMNS}, 3),
+                     generated=generated)
     tick.diag = Diagnostics(d_hat=(0.1, 0.2))
     with pytest.raises(ValueError, match="record column d_hat: expected 3 floats"):
         rec.put(0, tick)

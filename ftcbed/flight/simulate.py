@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import struct
 import time
 from dataclasses import dataclass
 from enum import Enum
@@ -34,6 +33,7 @@ import numpy as np
 
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
 from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
+from ftcbed.flight.rows import RowBuffer as _RowBuffer
 
 
 class ExitStatus(str, Enum):
@@ -137,98 +137,6 @@ class _Arrays:
     def columns(self, n_rows: int) -> dict:
         """The columns' first n_rows rows (views)."""
         return {k: v[:n_rows] for k, v in self.a.items()}
-
-
-class _RowBuffer:
-    """Record rows, written per tick into a block of BLOCK rows and handed to the column
-    sink (`_Arrays` in RAM, or an ftcbed.flight.record.ColumnSpool on disk) a block at a time.
-    A row is one `struct.pack_into` of its floats into the block, its arguments read from
-    the tick by a function generated once from the column declarations (`source`:
-    `k_obs.gamma_rad` for the path "obs.gamma_rad", `*k_obs.d_true` for a vector,
-    `get_i(k)` for a column declared as a function). A float64 is packed as itself, so the
-    columns hold what `a[name][k] = column.get(tick)` gives, bit for bit."""
-
-    BLOCK = 1024
-
-    def __init__(self, columns, sink):
-        self.sink = sink
-        self.columns = [c for c in columns if c.get is not None]
-        self.order = [c.name for c in columns]
-        self.nan = {c.name: np.full(c.width, np.nan) for c in columns if c.get is None}
-        self.slots: dict[str, tuple[int, int]] = {}   # column -> [lo, hi) in a block row
-        env: dict = {}
-        heads: dict[str, str] = {}                   # tick attribute -> local name
-        args = []
-        lo = 0
-        for i, c in enumerate(self.columns):
-            if c.path is not None:
-                parts = c.path.split(".")
-                if not all(p.isidentifier() for p in parts):
-                    raise ValueError(f"column {c.name}: path {c.path!r} is not an attribute path")
-                expr = (f"{heads.setdefault(parts[0], 'k_' + parts[0])}."
-                        f"{'.'.join(parts[1:])}") if len(parts) > 1 else f"k.{parts[0]}"
-            else:
-                env[f"get_{i}"] = c.get
-                expr = f"get_{i}(k)"
-            args.append(expr if c.width == 1 else "*" + expr)
-            self.slots[c.name] = (lo, lo + c.width)
-            lo += c.width
-        self.row_bytes = 8 * lo
-        self.block = np.full((self.BLOCK, lo), np.nan)
-        env["pack"] = struct.Struct(f"@{lo}d").pack_into
-        self.source = ("def put_row(block, offset, k):\n"
-                       + "".join(f"    {v} = k.{h}\n" for h, v in heads.items())
-                       + f"    pack(block, offset, {', '.join(args)})\n")
-        exec(self.source, env)   # noqa: S102 (generated from the declarations above only)
-        self._put_row = env["put_row"]
-        self.start = 0  # row of a that block[0] will go to
-
-    def put(self, k: int, tick) -> None:
-        i = k - self.start
-        if i == self.BLOCK:
-            self.flush(k)
-            i = 0
-        try:
-            self._put_row(self.block, i * self.row_bytes, tick)
-        except struct.error:
-            raise ValueError(self._bad_value(tick)) from None
-
-    def _bad_value(self, tick) -> str:
-        """Which column of this tick is not `width` floats (the packing refused the row)."""
-        for c in self.columns:
-            v = c.get(tick)
-            try:
-                vals = (v,) if c.width == 1 else tuple(v)
-                ok = len(vals) == c.width and all(isinstance(float(x), float) for x in vals)
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
-                return (f"record column {c.name}: expected {c.width} float"
-                        f"{'s' if c.width > 1 else ''}, got {v!r}")
-        return "a record row could not be written"
-
-    def flush(self, n_rows: int) -> None:
-        """Hand the block's rows start..n_rows-1 to the sink, column by column."""
-        s, n = self.start, n_rows - self.start
-        if n > 0:
-            write, b = self.sink.write, self.block
-            for name, (lo, hi) in self.slots.items():
-                write(name, s, b[:n, lo] if hi - lo == 1 else b[:n, lo:hi])
-        self.start = n_rows
-
-    def row(self, k: int) -> dict:
-        """Row k (just put) as a dict column -> value, as the sinks get it."""
-        r = self.block[k - self.start]
-        out = {}
-        for name in self.order:
-            sl = self.slots.get(name)
-            if sl is None:
-                v = self.nan[name]
-                out[name] = v[0] if v.size == 1 else v.copy()
-            else:
-                lo, hi = sl
-                out[name] = r[lo] if hi - lo == 1 else r[lo:hi].copy()
-        return out
 
 
 def _check_period(controller, control_rate_hz: float) -> None:
