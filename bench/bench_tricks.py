@@ -166,7 +166,7 @@ def figure_variants():
         return Path(path)
 
     out = {"as-is": plot}
-    if hasattr(F, "png_bytes"):
+    if hasattr(F, "png_bytes") or hasattr(F, "save_png"):
         out["matplotlib-png"] = lambda: plot([(F, "save_figure", mpl_save)])
     return out
 

@@ -194,7 +194,7 @@ def _png_chunks(data: bytes) -> list[tuple[bytes, bytes]]:
 
 @pytest.mark.parametrize("dpi", [110.0, 57.0])
 def test_png_files_equal_pillows_but_for_the_compressed_rows(tmp_path, dpi):
-    """save_figure's PNG (png_bytes) against matplotlib's own PNG writer (Pillow) for the
+    """save_figure's PNG (ftcbed.outputs.png.png_bytes) against matplotlib's own PNG writer (Pillow) for the
     same figure and metadata (a non-Latin-1 value too): the same pixels, size, dpi and text
     chunks in the same order; only the deflated rows (IDAT) differ, and not in size by much."""
     from PIL import Image
@@ -217,3 +217,21 @@ def test_png_files_equal_pillows_but_for_the_compressed_rows(tmp_path, dpi):
     # several formats at once: the PNG from the same drawing as the vector files
     paths = plots.plot_run(a, meta, tmp_path / "all", formats="png,svg", figures=("fig_gamma",))
     assert [p.name for p in paths] == ["fig_gamma.png", "fig_gamma.svg"]
+
+
+def test_the_png_fallback_is_matplotlibs_own_file(tmp_path, monkeypatch):
+    """ftcbed.outputs.png.save_png's fallback (own=False, or a canvas that is not the
+    renderer's size) writes matplotlib's own PNG, byte for byte."""
+    from ftcbed.outputs import png
+    a, meta = synthetic_record()
+    fig = plots.run_figure("fig_gamma", a, meta)
+    md = plots.file_metadata("png", "fig_gamma", [meta])
+    fig.savefig(tmp_path / "pillow.png", dpi=57.0, format="png", metadata=md)
+    want = (tmp_path / "pillow.png").read_bytes()
+    png.save_png(fig, tmp_path / "asked.png", 57.0, md, own=False)
+    assert (tmp_path / "asked.png").read_bytes() == want
+    png.save_png(fig, tmp_path / "own.png", 57.0, md)
+    assert (tmp_path / "own.png").read_bytes() != want           # the own writer's rows
+    monkeypatch.setattr(png, "_canvas", lambda fig, dpi: None)   # a canvas of another size
+    plots.save_figure(fig, tmp_path / "odd.png", "png", 57.0, md)
+    assert (tmp_path / "odd.png").read_bytes() == want

@@ -51,11 +51,8 @@ never overlap each other or the data (`_layout_offscale`).
 """
 from __future__ import annotations
 
-import io
 import math
-import struct
 import sys
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -71,6 +68,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
+
+from ftcbed.outputs.png import save_png  # noqa: E402
 
 DPI = 110                                      # screen style default
 PAPER_DPI = 300                                # paper style default (raster formats)
@@ -955,65 +954,12 @@ def file_metadata(fmt: str, figure: str, metas: Sequence[dict], labels: Sequence
     raise ValueError(f"unknown format {fmt!r}")
 
 
-# PNG files: 8-bit RGBA rows without a filter, deflated at zlib level 5: the same pixels and
-# about the same size as Pillow's writer (which tries four filters on every row, half the
-# encoding time of a figure), in 256-row slices (memory bounded at any dpi)
-PNG_ZLIB_LEVEL = 5
-_PNG_ROWS_PER_SLICE = 256
-
-
-def _png_chunk(kind: bytes, data: bytes) -> bytes:
-    return (struct.pack(">I", len(data)) + kind + data
-            + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
-
-
-def png_bytes(rgba: np.ndarray, text: dict[str, str], dpi: float) -> bytes:
-    """A PNG file of the image rgba ((height, width, 4) uint8, top row first): the chunks
-    Pillow writes for matplotlib (IHDR, one tEXt per `text` entry, or iTXt when the value
-    is not Latin-1, pHYs from dpi, IDAT, IEND); the rows unfiltered, deflated at
-    PNG_ZLIB_LEVEL."""
-    h, w, _ = rgba.shape
-    out = [b"\x89PNG\r\n\x1a\n",
-           _png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))]
-    for key, value in text.items():
-        k = key.encode("latin-1")
-        try:
-            out.append(_png_chunk(b"tEXt", k + b"\0" + value.encode("latin-1")))
-        except UnicodeEncodeError:
-            out.append(_png_chunk(b"iTXt", k + b"\0\0\0\0\0" + value.encode("utf-8")))
-    ppm = int(dpi / 0.0254 + 0.5)
-    out.append(_png_chunk(b"pHYs", struct.pack(">IIB", ppm, ppm, 1)))
-    z = zlib.compressobj(PNG_ZLIB_LEVEL, zlib.DEFLATED, 15, 9)
-    rows = np.empty((min(h, _PNG_ROWS_PER_SLICE), 1 + 4 * w), dtype=np.uint8)
-    rows[:, 0] = 0                                   # filter type 0 (none) on every row
-    data = []
-    for r0 in range(0, h, _PNG_ROWS_PER_SLICE):
-        part = rgba[r0:r0 + _PNG_ROWS_PER_SLICE]
-        rows[:len(part), 1:] = part.reshape(len(part), 4 * w)
-        data.append(z.compress(rows[:len(part)].tobytes()))
-    data.append(z.flush())
-    out.append(_png_chunk(b"IDAT", b"".join(data)))
-    out.append(_png_chunk(b"IEND", b""))
-    return b"".join(out)
-
-
 def save_figure(fig: Figure, path: Path, fmt: str, dpi: float, metadata: dict | None = None) -> Path:
-    """fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata), a PNG written by
-    png_bytes from the canvas savefig draws (metadata as matplotlib's PNG writer takes it:
-    its Software entry first, entries with a None value left out)."""
-    if fmt != "png":
-        fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata)
-        return Path(path)
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=dpi, format="rgba")          # the canvas of a PNG save, unencoded
-    renderer = fig.canvas.renderer                    # the one that drew it (at dpi)
-    w, h = int(renderer.width), int(renderer.height)
-    if buf.tell() != 4 * w * h:
-        raise RuntimeError(f"save_figure: {buf.tell()} bytes drawn for a {w}x{h} canvas")
-    rgba = np.frombuffer(buf.getbuffer(), dtype=np.uint8).reshape(h, w, 4)
-    text = {"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/",
-            **(metadata or {})}
-    Path(path).write_bytes(png_bytes(rgba, {k: v for k, v in text.items() if v is not None}, dpi))
+    """fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata); a PNG through
+    ftcbed.outputs.png.save_png (the same file, written faster)."""
+    if fmt == "png":
+        return save_png(fig, path, dpi, metadata)
+    fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata)
     return Path(path)
 
 
