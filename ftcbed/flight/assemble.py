@@ -15,12 +15,25 @@ turbulence settings. What a plant cannot model of the scenario is said in `notes
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
+from ftcbed.controller.base import ControllerSetup
+from ftcbed.controller.model import ModelParams
+from ftcbed.controllers import build_controller
 from ftcbed.fdm.faults import FaultSchedule
+from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, resolve_aircraft,
+                                        wingspan_m)
+from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.plant import InitialCondition
+from ftcbed.fdm.sensors import SensorSuite
+from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
+                             paper56_as_physical)
 from ftcbed.flight.simulate import Envelope, RunContext, simulate
+from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of
+from ftcbed.registry import CONTROLLERS
+from ftcbed.scenario.reference import ReferenceSignal
 
 
 @dataclass
@@ -59,8 +72,6 @@ class Flight:
 def scenario_wind_field(scenario):
     """The scenario's wind field, realised once. ValueError 'wind...: ...' if it cannot be
     built."""
-    from ftcbed.fdm.jsbsim.aircraft import wingspan_m
-    from ftcbed.fdm.wind import build_wind_field
     ic = scenario.initial.initial_condition()
     span = wingspan_m(scenario.plant.aircraft)
     try:
@@ -79,7 +90,6 @@ def scenario_for_controller(scenario, name: str | None):
     scenario.yaml describe the law that flew)."""
     if name is None or scenario.controller.name == name:
         return scenario
-    from ftcbed.registry import CONTROLLERS
     cs = scenario.controller
     kw = {"name": name, "params": None}
     if name in CONTROLLERS.builtin_names() and \
@@ -93,8 +103,6 @@ def scenario_airframe(scenario):
     ones of a native aircraft (the Aerosonde), else identified from JSBSim at the scenario's
     initial condition (ftcbed.fdm.jsbsim.identify); the scenario's actuator settings included.
     AircraftError (ValueError) / TrimError (RuntimeError) when that cannot be done."""
-    import math
-    from ftcbed.fdm.jsbsim.identify import model_airframe
     ic = scenario.initial
     return model_airframe(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
                           math.radians(ic.gamma_deg), scenario.plant.actuators.to_fdm(),
@@ -105,8 +113,6 @@ def aircraft_meta(scenario, plant) -> dict:
     """What flew (record meta "aircraft"): the resolved aircraft (origin, source folder,
     sha256 of its files, wrapped or native) and the model parameters of the paper's model
     (declared for a native aircraft, identified at the trim point otherwise)."""
-    import math
-    from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
     try:
         ac = resolve_aircraft(scenario.plant.aircraft)
     except AircraftError:
@@ -119,7 +125,6 @@ def aircraft_meta(scenario, plant) -> dict:
         out["model_params"] = {f.name: getattr(af, f.name) for f in dataclasses.fields(af)
                                if f.name != "coefficients"}
     if ac.wrapped:
-        from ftcbed.fdm.jsbsim.identify import identify
         ic = scenario.initial
         out["identification"] = identify(
             scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m, math.radians(ic.gamma_deg),
@@ -131,8 +136,6 @@ def aircraft_meta(scenario, plant) -> dict:
 def controller_setup(scenario, model=None):
     """The ftcbed.controller.base.ControllerSetup of a scenario (its control period, the paper's
     model of its aircraft, surface travel and actuator, prefilter, airspeed hold)."""
-    from ftcbed.controller.base import ControllerSetup
-    from ftcbed.controller.model import ModelParams
     af = scenario_airframe(scenario)
     ref = scenario.reference
     return ControllerSetup(
@@ -147,7 +150,6 @@ def controller_setup(scenario, model=None):
 def controller_for(scenario, name: str | None = None):
     """The controller a scenario names (or `name`, with that law's sections of the
     scenario) at the scenario's control period."""
-    from ftcbed.controllers import build_controller
     sc = scenario_for_controller(scenario, name)
     return build_controller(sc.controller, controller_setup(sc))
 
@@ -164,13 +166,11 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
     turb = scenario.wind.turbulence
     if "six_dof" in capabilities and turb is not None and turb.source == "dryden" \
             and turb.pitch_rate_gust:
-        from ftcbed.fdm.jsbsim.aircraft import is_native, locate
         origin, _, xml = locate(scenario.plant.aircraft)
         if not (origin == "project" and is_native(xml)):
             notes.append("wind.turbulence.pitch_rate_gust: a wrapped aircraft's aerodynamics "
                          "read JSBSim's velocities/*-aero-rad_sec, which the rotational gust "
                          f"does not reach: the {plant_name} plant flies without it")
-    from ftcbed.fdm.wind import components_of
     for comp in components_of(scenario.wind):
         missing = comp.needs - capabilities
         if not missing or comp.fallback:
@@ -192,10 +192,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     Raises PlantError (a plant that cannot be built or trimmed), RegistryError (a plug-in
     that does not resolve), ValueError (a wind field that cannot be built).
     """
-    from ftcbed.fdm.wind import ReplayWind, paper56_as_physical
-    from ftcbed.plants import PlantSetup, build_plant, capabilities_of
-    from ftcbed.scenario.reference import ReferenceSignal
-    from ftcbed.controllers import build_controller
 
     if isinstance(controller, str):
         scenario = scenario_for_controller(scenario, controller)
@@ -205,7 +201,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     plant_name = plant if isinstance(plant, str) else (
         scenario.plant.name if plant is None else getattr(plant, "name", type(plant).__name__))
     if plant is None or isinstance(plant, str):
-        from ftcbed.plants import PLANTS
         caps = PLANTS.get(plant_name).capabilities
         setup = PlantSetup(scenario.plant.aircraft, scenario.sim_rate_hz,
                            getattr(field, "native_turbulence", None)
@@ -214,7 +209,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     else:
         plant_obj = plant
     caps = capabilities_of(plant_obj, plant_name)
-    from ftcbed.fdm.wind import WIND_COMPONENTS
     p56 = WIND_COMPONENTS["paper56"]
     if p56.present(scenario.wind) and not p56.needs <= caps and not isinstance(field, ReplayWind):
         # a plant with real aerodynamics gets the wind (56) stands for, physically
@@ -225,7 +219,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     if controller is None:
         spec = scenario.controller
         ctrl = build_controller(spec, controller_setup(scenario))
-        from ftcbed.registry import CONTROLLERS
         ctrl_name, params = spec.name, spec.parameters()
         ctrl_caps = CONTROLLERS.get(spec.name).capabilities
     else:
@@ -251,7 +244,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         aircraft=scenario.plant.aircraft)
     sensors = None
     if scenario.sensors is not None:
-        from ftcbed.fdm.sensors import SensorSuite
         sensors = SensorSuite(scenario.sensors, scenario.seed, 1.0 / scenario.control_rate_hz)
     return Flight(scenario=scenario, plant=plant_obj, controller=ctrl,
                   reference=ReferenceSignal(ref, v_cmd), wind_field=field,

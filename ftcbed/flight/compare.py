@@ -20,9 +20,22 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import json
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+
+from ftcbed.campaign.orchestrate import fly_runs, make_executor
+from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id
+from ftcbed.campaign.sweep import RunSpec, scenario_data, scenario_from_spec
+from ftcbed.fdm.wind import ReplayWind
+from ftcbed.flight.assemble import assemble, scenario_for_controller, scenario_wind_field  # noqa: F401
+from ftcbed.flight.metrics import flat_metrics
+from ftcbed.flight.record import Record
+from ftcbed.outputs.write import write_run_outputs
+from ftcbed.plants import PLANTS
 
 # record arrays compared run to run (docs/architecture.md names, SI)
 SIGNALS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "elevator_rad",
@@ -52,13 +65,10 @@ TABLE_METRICS = (
 )
 
 
-from ftcbed.flight.assemble import scenario_for_controller, scenario_wind_field  # noqa: E402,F401
-
 
 def replay_of(result, wind_field):
     """A ReplayWind of the total wind a (JSBSim) run applied, for the ideal model; None
     if the run recorded fewer than two rows."""
-    from ftcbed.fdm.wind import ReplayWind
     a = result.arrays
     t = np.asarray(a["t_s"], dtype=float)
     if t.size < 2:
@@ -98,8 +108,6 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
             wind_field=None) -> list[CompareRun]:
     """Fly every (plant, controller) pair in the same wind (module docstring). progress:
     callable(label) -> per-run progress callback (or None)."""
-    from ftcbed.flight.assemble import assemble
-    from ftcbed.plants import PLANTS
 
     wf = wind_field if wind_field is not None else scenario_wind_field(scenario)
     native = getattr(wf, "native_turbulence", None)
@@ -192,7 +200,6 @@ def signal_differences(a: dict, b: dict, signals=SIGNALS) -> dict:
 
 def _side_by_side(runs: list[CompareRun]) -> dict:
     """flat_metrics key -> {label: value}, every key of any run (in first-seen order)."""
-    from ftcbed.flight.metrics import flat_metrics
     flat = {r.label: flat_metrics(r.metrics or {}) for r in runs}
     keys = list(dict.fromkeys(k for f in flat.values() for k in f))
     return {k: {lab: f.get(k) for lab, f in flat.items()} for k in keys}
@@ -303,12 +310,7 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
     in the store is not flown again. Runs that need JSBSim's realised native turbulence
     replayed (ideal, with wind.turbulence.source jsbsim_*) fly afterwards in this process.
     on_run(label, status) after each run. Returns the runs in the order asked for."""
-    from pathlib import Path
 
-    from ftcbed.campaign.orchestrate import fly_runs, make_executor
-    from ftcbed.flight.record import Record
-    from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id
-    from ftcbed.campaign.sweep import RunSpec, scenario_data
     out = Path(out_dir)
     wf = scenario_wind_field(scenario)
     native = getattr(wf, "native_turbulence", None) is not None
@@ -349,21 +351,17 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
                 continue
             _link(out, labels[rid], rid)
             res = Record.load(store.folder(rid) / "record.npz")
-            import json
             metrics = json.loads((store.folder(rid) / "metrics.json").read_text())
             how = "shared field + JSBSim native turbulence" if native and s.plant == "jsbsim" \
                 else "the scenario's field, realised in the worker from the seed"
             r = CompareRun(labels[rid], s.plant, s.controller, s.scenario, res, how, metrics,
                            labels[rid])
-            from ftcbed.campaign.sweep import scenario_from_spec
             r.scenario = scenario_from_spec(s)
             runs.append(r)
             by[(s.controller, s.plant)] = r
         if failed:
             raise RuntimeError("; ".join(failed))
         # the replays: ideal runs in the wind JSBSim realised
-        from ftcbed.flight.assemble import assemble
-        from ftcbed.outputs.write import write_run_outputs
         for cname, sc in later:
             js = by.get((cname, "jsbsim"))
             rep = replay_of(js.result, wf) if js is not None else None
@@ -384,7 +382,6 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
 
 def _link(out, label: str, rid: str) -> None:
     """OUT/<label> -> runs/<rid> (a real folder of that name is left alone)."""
-    import os
     link = out / label
     target = os.path.join("runs", rid)
     if link.is_symlink():

@@ -27,6 +27,7 @@ import dataclasses
 import json
 import math
 import os
+import sys
 import tempfile
 import zipfile
 from collections.abc import Mapping
@@ -36,6 +37,8 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
+
+from ftcbed.fdm.sensors import SIGNALS
 
 
 class RecordError(ValueError):
@@ -153,7 +156,6 @@ def measured_column(signal: str) -> str:
 
 
 def _measured_columns() -> tuple[Column, ...]:
-    from ftcbed.fdm.sensors import SIGNALS
     truth = {c.name: c for c in COLUMNS}
     return tuple(Column(measured_column(s), 1, truth[s].unit, f"{truth[s].meaning}, as the "
                         "controller measured it (only in records of scenarios with a "
@@ -466,7 +468,7 @@ class Record(Mapping):
 
     @property
     def exit_status(self):
-        from ftcbed.flight.simulate import ExitStatus
+        from ftcbed.flight.simulate import ExitStatus  # lazy: import circle record <-> simulate (issue 22, rooms)
         return ExitStatus(self.meta.exit_status)
 
     @property
@@ -505,7 +507,7 @@ class Record(Mapping):
         component (`d_hat.d1 (rad/s)`-style names become `d_hat_0`...). Needs pandas
         (not a dependency of ftcbed)."""
         try:
-            import pandas as pd
+            import pandas as pd  # lazy: pandas, optional heavy
         except ImportError:
             raise ImportError("Record.to_pandas needs pandas (pip install pandas)") from None
         cols = {}
@@ -644,6 +646,5 @@ def load_record(path: str | Path, lazy: bool = False) -> tuple[Mapping[str, np.n
 
 
 if __name__ == "__main__":
-    import sys
     # docs/record.md's tables: the columns; with --meta, the meta keys
     print(meta_markdown_table() if sys.argv[1:] == ["--meta"] else markdown_table())

@@ -24,7 +24,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import signal
 import time
+import traceback
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -33,7 +35,10 @@ import numpy as np
 
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
 from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
+from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
+                                  measured_column, read_rows)
 from ftcbed.flight.rows import RowBuffer as _RowBuffer
+from ftcbed.provenance import provenance
 
 
 class ExitStatus(str, Enum):
@@ -171,8 +176,6 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     Rows and values are the same either way. ftcbed.flight.record.RecordWriteError if the disk
     refuses them.
     """
-    from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record,
-                               RunMeta, measured_column, read_rows)
 
     ratio = sim_rate_hz / control_rate_hz
     if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
@@ -312,8 +315,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                 else:
                     obs = step(cmd, wind)
     except KeyboardInterrupt as e:   # Ctrl-C / SIGTERM: keep what flew, marked partial
-        import signal as _signal
-        interrupted_by = _signal.Signals(getattr(e, "signum", _signal.SIGINT)).name
+        interrupted_by = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
         exit_status = ExitStatus.INTERRUPTED
     rec.flush(n_rec)
     wall = time.perf_counter() - t0
@@ -355,13 +357,11 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
 
 def _versions(aircraft: str, plant) -> dict:
     """The record's `versions` (ftcbed.provenance)."""
-    from ftcbed.provenance import provenance
     return provenance(aircraft)
 
 
 def _controller_error(controller, t: float, e: Exception) -> str:
     """One line: which law raised what at which time, and where in its code."""
-    import traceback
     frames = traceback.extract_tb(e.__traceback__)
     at = f" ({frames[-1].filename}:{frames[-1].lineno})" if frames else ""
     what = f"{type(e).__name__}: {e}"

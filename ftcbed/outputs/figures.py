@@ -53,9 +53,11 @@ from __future__ import annotations
 
 import math
 import sys
+from importlib.metadata import version
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
+import json
 
 import matplotlib
 
@@ -70,6 +72,7 @@ from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
 from ftcbed.outputs.png import save_png  # noqa: E402
+from ftcbed.flight.record import RecordError, load_record
 
 DPI = 110                                      # screen style default
 PAPER_DPI = 300                                # paper style default (raster formats)
@@ -932,7 +935,6 @@ def file_metadata(fmt: str, figure: str, metas: Sequence[dict], labels: Sequence
         desc = " | ".join(f"run {lab}: {_run_facts(m)}" for lab, m in zip(labels, metas))
     desc += " | " + _faults_line(metas)
     try:
-        from importlib.metadata import version
         soft = f"ftcbed {version('ftcbed')}, matplotlib {matplotlib.__version__}"
     except Exception:
         soft = f"ftcbed, matplotlib {matplotlib.__version__}"
@@ -1670,8 +1672,6 @@ def load_compare_folder(folder: Path) -> list[tuple[str, dict, dict]]:
     """The runs of a `ftcbed compare` folder, from its comparison.json (labels, order,
     sub-folders) and each sub-folder's record.npz: [(label, arrays, meta), ...].
     ValueError (one line) when the folder is not a complete comparison."""
-    import json
-    from ftcbed.flight.record import RecordError, load_record
     folder = Path(folder)
     path = folder / "comparison.json"
     try:

@@ -55,6 +55,8 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ftcbed.flight.record import read_rows
+
 __all__ = [
     "TelemetryConfig", "write_tlog", "stream_mavlink", "LiveMavlinkSink",
     "parse_udpout_url", "NAMED_VALUES", "TRUTH_NAMED_VALUES", "SLOW_RATE_HZ", "MESSAGE_GROUPS",
@@ -269,7 +271,7 @@ class _MsgType:
 @functools.lru_cache(maxsize=None)
 def _dialect():
     """pymavlink's ardupilotmega dialect (common + WIND), imported on first use."""
-    from pymavlink.dialects.v20 import ardupilotmega
+    from pymavlink.dialects.v20 import ardupilotmega  # lazy: pymavlink, only to encode (validate imports this module)
     return ardupilotmega
 
 
@@ -1018,7 +1020,6 @@ def _columns(record: Mapping[str, np.ndarray]) -> tuple[dict, np.ndarray]:
 def _record_batches(record, meta, encoder: _Encoder) -> Iterator[_Packets]:
     """Encode a whole record in chunks of ticks (bounded memory: a record on disk is read
     a chunk of rows at a time), then the exit."""
-    from ftcbed.flight.record import read_rows
     cols, t = _columns(record)
     meta = meta or {}
     n = t.size

@@ -19,6 +19,7 @@ and the current folder, is refused before flying.
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import json
 import os
 import shutil
@@ -30,6 +31,7 @@ import yaml
 
 from ftcbed.flight.metrics import compute_metrics
 from ftcbed.flight.record import save_record
+from ftcbed.outputs.telemetry import write_tlog
 
 
 MARKER = ".ftcbed-run"
@@ -46,7 +48,6 @@ class OutputError(OSError):
 def foreign_entries(folder: Path, files=RUN_FILES, patterns=RUN_PATTERNS, folders_ok=None) -> list[str]:
     """Entries of `folder` that ftcbed did not write there (names, sorted). folders_ok(path):
     True for a sub-folder that may be there (e.g. a compare folder's run folders)."""
-    import fnmatch
     out = []
     for p in sorted(Path(folder).iterdir()):
         n = p.name
@@ -188,10 +189,9 @@ def _write_files(out: Path, scenario, result, figures: bool = True,
     files.append(out / "scenario.yaml")
     tel = scenario.outputs.telemetry
     if tel.enabled:
-        from ftcbed.outputs.telemetry import write_tlog
         write_tlog(result.arrays, result.meta, out / "telemetry.tlog", tel)
         files.append(out / "telemetry.tlog")
     if figures:
-        from ftcbed.outputs.figures import plot_run
+        from ftcbed.outputs.figures import plot_run  # lazy: matplotlib, only when figures are drawn
         files.extend(plot_run(result.arrays, result.meta, out, **(figure_options or {})))
     return {"metrics": metrics, "files": files}

@@ -36,6 +36,7 @@ as the text written: no schema field is a datetime.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import re
 import stat
@@ -535,7 +536,6 @@ def _similar(a: str, b: str) -> bool:
         return True
     if abs(len(a) - len(b)) > 3:
         return False
-    import difflib
     return difflib.SequenceMatcher(None, a.lower(), b.lower()).ratio() >= 0.8
 
 
@@ -543,7 +543,6 @@ def _suggest(word: str, names) -> str | None:
     """The field name an unknown key most probably meant, or None: same name in another
     case, a unit suffix left out or mistyped (airspeed -> airspeed_mps, duration_sec ->
     duration_s), or a close spelling (magnitud -> magnitude)."""
-    import difflib
     w = word.lower().replace("-", "_")
     best, score = None, 0.0
     for n in names:

@@ -12,20 +12,27 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from ftcbed.controllers import ControllerSpec, resolve_params
 from ftcbed.fdm.faults import FaultEvent, check_conflicts
+from ftcbed.fdm.jsbsim.aircraft import Actuators, AircraftError, aircraft_ranges, is_native, locate
 from ftcbed.fdm.plant import InitialCondition
 from ftcbed.fdm.sensors import SensorsConfig
 from ftcbed.fdm.wind import WindConfig
-from ftcbed.controllers import ControllerSpec
-from ftcbed.scenario.config import ConfigError, _Tree, apply_override, from_data, load_yaml_file
 from ftcbed.flight.metrics import MetricsSpec
-from ftcbed.scenario.reference import ReferenceProfile
+from ftcbed.flight.record import COLUMNS
+from ftcbed.flight.simulate import Envelope
 from ftcbed.outputs.telemetry import TelemetryConfig
+from ftcbed.plants import PLANTS, PLANT_NAMES
+from ftcbed.registry import CONTROLLERS, RegistryError, add_search_paths
+from ftcbed.scenario.config import (ConfigError, _Tree, apply_override, from_data, load_yaml_file,
+                                    parse_yaml)
+from ftcbed.scenario.reference import ReferenceProfile
 
 
 @dataclass(frozen=True, slots=True)
@@ -119,7 +126,6 @@ class ActuatorsSpec:
 
     def to_fdm(self):
         """ftcbed.fdm.jsbsim.aircraft.Actuators in SI."""
-        from ftcbed.fdm.jsbsim.aircraft import Actuators
         e, t = self.elevator, self.throttle
         rad = (lambda v: None if v is None else math.radians(v))
         return Actuators(elevator_tau_s=e.tau_s, elevator_rate_max_rad_s=rad(e.rate_limit_deg_s),
@@ -141,11 +147,9 @@ class PlantSpec:
     actuators: ActuatorsSpec = field(default_factory=ActuatorsSpec)
 
     def __post_init__(self):
-        from ftcbed.plants import PLANT_NAMES, PLANTS
         if not PLANTS.is_known_form(self.name):
             raise ValueError(f"name: unknown plant {self.name!r} (built-in: "
                              f"{', '.join(PLANT_NAMES)}; or a plug-in 'module:Class')")
-        from ftcbed.fdm.jsbsim.aircraft import AircraftError, locate
         try:
             locate(self.aircraft)
         except AircraftError as e:
@@ -199,7 +203,6 @@ class EnvelopeSpec:
         """These limits with the ones left out taken from the aircraft."""
         if None not in (self.alpha_stall_deg, self.airspeed_min_mps, self.airspeed_max_mps):
             return self
-        from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges
         r = aircraft_ranges(aircraft)
         return dataclasses.replace(
             self,
@@ -212,7 +215,6 @@ class EnvelopeSpec:
 
     def to_envelope(self):
         """The runner's `Envelope` (SI) for these limits (resolved: see Scenario)."""
-        from ftcbed.flight.simulate import Envelope
         return Envelope(ground_altitude_m=self.ground_altitude_m,
                         alpha_stall_rad=math.radians(self.alpha_stall_deg),
                         airspeed_min_mps=self.airspeed_min_mps,
@@ -298,7 +300,6 @@ class Scenario:
             if g.start_s >= dur:
                 raise ValueError(f"wind.gusts.{i}.start_s: the gust starts at {g.start_s:g} s, "
                                  f"not before the run ends (duration_s = {dur:g} s)")
-        from ftcbed.fdm.jsbsim.aircraft import AircraftError
         try:
             env = self.envelope.resolved(self.plant.aircraft)
         except (AircraftError, RuntimeError) as e:
@@ -314,7 +315,6 @@ class Scenario:
                 raise ValueError(f"{path}: {tau:g} s is shorter than two plant steps "
                                  f"(sim_rate_hz = {self.sim_rate_hz:g}): use 0 for no lag")
         if act.throttle != ThrottleServoSpec():
-            from ftcbed.fdm.jsbsim.aircraft import is_native, locate
             origin, _, xml = locate(self.plant.aircraft)
             if origin == "project" and is_native(xml):
                 raise ValueError(f"plant.actuators.throttle: the {xml.stem}'s own ftcbed_fcs has "
@@ -378,7 +378,6 @@ def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
     an optional seed (before validation: they are checked like the file). Raises
     ConfigError ('file:line: key: what is wrong'; '--set: key: ...' for an override)."""
     data, tree = load_yaml_file(path)
-    from ftcbed.registry import add_search_paths
     add_search_paths(plugin_search_paths(str(path)))
     return scenario_from_data(data, tree, overrides, seed)
 
@@ -386,7 +385,6 @@ def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
 def scenario_from_text(text: str, source: str = "<text>", overrides: tuple[str, ...] = (),
                        seed: int | None = None) -> Scenario:
     """Like load_scenario, from YAML text (errors name `source`)."""
-    from ftcbed.scenario.config import parse_yaml
     data, tree = parse_yaml(text, source)
     return scenario_from_data(data, tree, overrides, seed)
 
@@ -413,7 +411,6 @@ def scenario_from_data(data, tree: _Tree, overrides: tuple[str, ...] = (),
 def plugin_search_paths(source: str) -> tuple[str, ...]:
     """Where a 'module:Class' plug-in is looked for besides sys.path: the scenario file's
     folder and the working directory."""
-    import os
     src = Path(source.rpartition(":")[0] if ":" in source and not Path(source).exists()
                else source)
     paths = [str(src.parent.resolve())] if src.parent and src.parent.exists() else []
@@ -423,8 +420,6 @@ def plugin_search_paths(source: str) -> tuple[str, ...]:
 def _resolve_plugin_controller(sc: Scenario, data: dict, tree: _Tree) -> Scenario:
     """Import the plug-in law and check its params through its Params dataclass (errors
     'file:line: controller.params.KEY: ...' like every other key)."""
-    from ftcbed.controllers import resolve_params
-    from ftcbed.registry import CONTROLLERS, RegistryError
     name = sc.controller.name
     try:
         entry = CONTROLLERS.get(name, plugin_search_paths(tree.source))
@@ -487,7 +482,6 @@ def _bytes(n: int) -> str:
 def run_estimate(scenario: Scenario) -> RunEstimate:
     """The RunEstimate of `scenario`; the record's columns are those declared in
     ftcbed.flight.record.COLUMNS (each its width), as ftcbed.flight.simulate allocates them."""
-    from ftcbed.flight.record import COLUMNS
     ticks = int(round(scenario.duration_s * scenario.control_rate_hz))
     return RunEstimate(rows=ticks + 1, columns=sum(c.width for c in COLUMNS),
                        plant_steps=ticks * scenario.steps_per_control)
