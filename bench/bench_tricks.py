@@ -18,7 +18,9 @@ N with the spread (min-max) over the repeats:
      column's getter called in a loop), where the tree has it.
 2. the seven run figures of that flight (make + save as PNG): `as-is` against the PNG
    written by matplotlib's own writer (`fig.savefig(format="png")`), where the tree has its
-   own writer.
+   own writer; and the encoding alone (`png_encode`: the same canvases encoded by
+   ftcbed.outputs.png.png_bytes and by Pillow as matplotlib calls it; `draw` is the rest of
+   the seven figures' cost).
 A variant the tree does not have is left out (the trick is gone: what the tree does is
 the plain alternative).
 """
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import io
 import functools
 import inspect
 import json
@@ -171,6 +174,44 @@ def figure_variants():
     return out
 
 
+def png_encode_variants():
+    """name -> a function encoding the canvases of the seven run figures of a paper-calm
+    flight on JSBSim (drawn once, before): `as-is` by ftcbed.outputs.png.png_bytes,
+    `pillow` as matplotlib's writer does (PIL.Image.fromarray(rgba).save(format="png")).
+    The whole-figure A/B above moves by more than the encoding under load; this isolates
+    it. Also `draw`: making and drawing the seven figures (the rest of their cost)."""
+    from PIL import Image
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.outputs import figures as F
+    from ftcbed.outputs import png
+    from ftcbed.scenario.schema import load_scenario
+    sc = load_scenario(SCEN, ("outputs.telemetry.enabled=false",))
+    rec = assemble(sc, "jsbsim").fly()
+    arrays, meta = rec.arrays, rec.meta.to_dict()
+    canvases = []
+
+    def draw():
+        c0 = time.process_time()
+        canvases.clear()
+        for stem in F.RUN_STEMS:
+            canvases.append(png._canvas(F.run_figure(stem, arrays, meta), F.DPI))
+        return time.process_time() - c0
+    draw()
+
+    def own():
+        c0 = time.process_time()
+        for rgba in canvases:
+            png.png_bytes(rgba, {"Software": "matplotlib"}, F.DPI)
+        return time.process_time() - c0
+
+    def pillow():
+        c0 = time.process_time()
+        for rgba in canvases:
+            Image.fromarray(rgba).save(io.BytesIO(), format="png", dpi=(F.DPI, F.DPI))
+        return time.process_time() - c0
+    return {"as-is": own, "pillow": pillow, "draw": draw}
+
+
 def interleaved(variants: dict, repeats: int) -> dict:
     times = {k: [] for k in variants}
     for k, fn in variants.items():      # once each, not timed: first-call costs
@@ -188,14 +229,17 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", default=None)
-    ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--only", choices=("flights", "figures", "png"), default=None)
     a = ap.parse_args(argv)
     from ftcbed.fdm import jit
     res = {"kernels": jit.backend(), "load_start": os.getloadavg()}
-    for plant in ("jsbsim", "ideal"):
-        res[f"flight_{plant}"] = interleaved(flight_variants(plant), a.repeats)
-    if not a.no_figures:
+    if a.only in (None, "flights"):
+        for plant in ("jsbsim", "ideal"):
+            res[f"flight_{plant}"] = interleaved(flight_variants(plant), a.repeats)
+    if a.only in (None, "figures"):
         res["figures"] = interleaved(figure_variants(), a.repeats)
+    if a.only in (None, "png"):
+        res["png_encode"] = interleaved(png_encode_variants(), a.repeats)
     res["load_end"] = os.getloadavg()
     for sect, v in res.items():
         if not isinstance(v, dict):
