@@ -23,8 +23,8 @@ from ftcbed.controller.base import ControllerSetup
 from ftcbed.controller.model import ModelParams
 from ftcbed.controllers import build_controller
 from ftcbed.fdm.faults import FaultSchedule
-from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, resolve_aircraft,
-                                        wingspan_m)
+from ftcbed.fdm.jsbsim.aircraft import AircraftError, is_native, locate, resolve_aircraft
+from ftcbed.fdm.jsbsim.airframe import wingspan_m
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.plant import InitialCondition
 from ftcbed.fdm.sensors import SensorSuite

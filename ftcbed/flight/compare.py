@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import math
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,10 +31,10 @@ from ftcbed.campaign.orchestrate import fly_runs, make_executor
 from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id
 from ftcbed.campaign.sweep import RunSpec, scenario_data, scenario_from_spec
 from ftcbed.fdm.wind import ReplayWind
-from ftcbed.flight.assemble import assemble, scenario_for_controller, scenario_wind_field  # noqa: F401
+from ftcbed.flight.assemble import scenario_for_controller, scenario_wind_field  # noqa: F401
+from ftcbed.flight.fly import fly
 from ftcbed.flight.metrics import flat_metrics
 from ftcbed.flight.record import Record
-from ftcbed.outputs.write import write_run_outputs
 from ftcbed.plants import PLANTS
 
 # record arrays compared run to run (docs/architecture.md names, SI)
@@ -63,7 +63,6 @@ TABLE_METRICS = (
     ("  at Hz", "run.limit_cycle_freq_hz", "{:.1f}"),
     ("  amplitude deg", "run.limit_cycle_amplitude_deg", "{:.2f}"),
 )
-
 
 
 def replay_of(result, wind_field):
@@ -133,10 +132,8 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
                     how = "shared field without JSBSim's native turbulence (no run to replay)"
             elif native:
                 how = "shared field + JSBSim native turbulence"
-            flight = assemble(sc, plant, wind_field=field_)
-            if envelope is not None:
-                flight.envelope = envelope
-            res = flight.fly(progress=progress(label) if progress is not None else None)
+            res = fly(sc, plant=plant, wind_field=field_, envelope=envelope,
+                      progress=progress(label) if progress is not None else None)
             if res.meta.partial:           # Ctrl-C / SIGTERM: keep what flew, fly no more
                 runs.append(CompareRun(label, plant, cname, sc, res, how))
                 return _in_asked_order(runs, plants, controllers)
@@ -365,9 +362,10 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
         for cname, sc in later:
             js = by.get((cname, "jsbsim"))
             rep = replay_of(js.result, wf) if js is not None else None
-            res = assemble(sc, "ideal", wind_field=rep if rep is not None else wf).fly()
             label = run_label("ideal", cname)
-            written = write_run_outputs(out / label, sc, res, figures=False)
+            res = fly(sc, plant="ideal", wind_field=rep if rep is not None else wf,
+                      out=out / label)
+            written = res.outputs
             runs.append(CompareRun(label, "ideal", cname, sc, res,
                                    "replay of the JSBSim run's realised wind", written["metrics"],
                                    label, written["files"]))

@@ -28,33 +28,17 @@ import signal
 import time
 import traceback
 from dataclasses import dataclass
-from enum import Enum
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
 from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
+from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
 from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
                                   measured_column, read_rows)
 from ftcbed.flight.rows import RowBuffer as _RowBuffer
 from ftcbed.provenance import provenance
-
-
-class ExitStatus(str, Enum):
-    """How a flight ended."""
-
-    COMPLETED = "completed"
-    DIVERGED = "diverged"          # non-finite state or command, runaway attitude/rates
-    GROUND_IMPACT = "ground_impact"
-    STALL = "stall"
-    OVERSPEED = "overspeed"
-    INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
-    CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
-
-    @property
-    def ok(self) -> bool:
-        return self is ExitStatus.COMPLETED
 
 
 @dataclass(frozen=True, slots=True)

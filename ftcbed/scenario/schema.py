@@ -8,6 +8,7 @@ MAX_PLANT_STEPS before flying.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -30,6 +31,7 @@ from ftcbed.flight.simulate import Envelope
 from ftcbed.outputs.telemetry import TelemetryConfig
 from ftcbed.plants import PLANTS, PLANT_NAMES
 from ftcbed.registry import CONTROLLERS, RegistryError, add_search_paths
+from ftcbed.resources import scenario_file
 from ftcbed.scenario.config import (ConfigError, _Tree, apply_override, from_data, load_yaml_file,
                                     parse_yaml)
 from ftcbed.scenario.reference import ReferenceProfile
@@ -376,7 +378,9 @@ def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
                   seed: int | None = None) -> Scenario:
     """Load and validate a scenario file, then apply `--set key=value` overrides and
     an optional seed (before validation: they are checked like the file). Raises
-    ConfigError ('file:line: key: what is wrong'; '--set: key: ...' for an override)."""
+    ConfigError ('file:line: key: what is wrong'; '--set: key: ...' for an override).
+    A bare name without such a file is the packaged scenario (ftcbed.resources.scenario_file)."""
+    path = scenario_file(path)
     data, tree = load_yaml_file(path)
     add_search_paths(plugin_search_paths(str(path)))
     return scenario_from_data(data, tree, overrides, seed)
@@ -406,6 +410,19 @@ def scenario_from_data(data, tree: _Tree, overrides: tuple[str, ...] = (),
     if sc.controller.is_plugin:
         sc = _resolve_plugin_controller(sc, data, tree)
     return sc
+
+
+def resolved_scenario(base_data, base_tree: _Tree, overrides: tuple[str, ...]):
+    """A Scenario from parsed base data (copied) and --set overrides."""
+    tree = _Tree(base_tree.source)
+    tree.lines = dict(base_tree.lines)
+    tree.merged = dict(base_tree.merged)
+    return scenario_from_data(copy.deepcopy(base_data), tree, overrides)
+
+
+def scenario_data(scenario) -> dict:
+    """A Scenario as plain JSON-able data (what a RunSpec carries)."""
+    return json.loads(json.dumps(scenario.to_dict(), default=str))
 
 
 def plugin_search_paths(source: str) -> tuple[str, ...]:
