@@ -41,6 +41,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import importlib.util
 import json
 import math
 import os
@@ -61,7 +62,6 @@ PROJECT_AIRCRAFT_DIR: Path = AIRCRAFT_ROOT / "aircraft"
 def _bundled_root() -> Path:
     """jsbsim.get_default_root_dir() (the installed package folder), found without importing
     jsbsim."""
-    import importlib.util
     spec = importlib.util.find_spec("jsbsim")
     if spec is None or not spec.submodule_search_locations:
         return Path("/nonexistent-jsbsim")
@@ -137,7 +137,7 @@ class Aircraft:
 
     def new_fdm(self, dt_s: float | None = None):
         """A silenced FGFDMExec with this aircraft loaded (dt set before load_model)."""
-        from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced, new_exec
+        from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced, new_exec  # lazy: jsbsim (start-up budget)
         if self.native:
             return new_exec(AIRCRAFT_ROOT, "aircraft", "aircraft/engine", "aircraft/systems",
                          self.name, dt_s)
@@ -399,7 +399,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
         (acdir / main_rel).write_text(_strip_outputs((acdir / main_rel).read_text(errors="replace")))
         probe = Aircraft(spec=str(folder), name=name, origin="probe", source_dir=folder,
                          native=False, sha256=digest, root=stage, n_engines=n_eng)
-        from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
+        from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: jsbsim (start-up budget)
         with c_stdout_silenced():
             emap = measure_elevator_map(probe)
         (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))

@@ -10,24 +10,26 @@ Python API fly through it.
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Callable, Iterable, Mapping
 
+import yaml
+
 from ftcbed.flight.assemble import assemble
 from ftcbed.flight.record import Record
+from ftcbed.outputs.write import write_run_outputs
+from ftcbed.scenario.schema import Scenario, load_scenario, scenario_from_text
 
 
 def scenario_of(path_or_scenario, set: Mapping | None = None, seed: int | None = None):
     """A Scenario from a path (with {dotted.key: value} overrides, as --set) or a Scenario
     (overrides applied by reloading its dict through the strict loader)."""
-    import yaml
-    from ftcbed.scenario.schema import Scenario, load_scenario, scenario_from_text
     overrides = tuple(f"{k}={yaml.safe_dump(v, default_flow_style=True).strip()}"
                       .replace("\n...", "") for k, v in (set or {}).items())
     if isinstance(path_or_scenario, Scenario):
         if not overrides and seed is None:
             return path_or_scenario
-        import json
         text = yaml.safe_dump(json.loads(json.dumps(path_or_scenario.to_dict(), default=str)))
         return scenario_from_text(text, f"<scenario {path_or_scenario.name}>", overrides, seed)
     return load_scenario(Path(path_or_scenario), overrides, seed=seed)
@@ -64,7 +66,6 @@ def fly(path_or_scenario, *, plant=None, controller=None, set: Mapping | None = 
             notes(note)
     rec = flight.fly(sinks=tuple(sinks), progress=progress, spool_dir=spool_dir)
     if out is not None:
-        from ftcbed.outputs.write import write_run_outputs
         rec.outputs = write_run_outputs(Path(out), flight.scenario, rec, figures=figures,
                                         figure_options=figure_options)
     return rec

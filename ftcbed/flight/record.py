@@ -27,6 +27,7 @@ import dataclasses
 import json
 import math
 import os
+import sys
 import tempfile
 import zipfile
 from collections.abc import Mapping
@@ -37,6 +38,8 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
+
+from ftcbed.fdm.sensors import SIGNALS
 
 
 class ExitStatus(str, Enum):
@@ -170,7 +173,6 @@ def measured_column(signal: str) -> str:
 
 
 def _measured_columns() -> tuple[Column, ...]:
-    from ftcbed.fdm.sensors import SIGNALS
     truth = {c.name: c for c in COLUMNS}
     return tuple(Column(measured_column(s), 1, truth[s].unit, f"{truth[s].meaning}, as the "
                         "controller measured it (only in records of scenarios with a "
@@ -263,9 +265,7 @@ class RunMeta(Mapping):
                            "the checkout had uncommitted changes), aircraft XML "
                            "sha256, and `kernels`: `numba <version>` when the run's kernels "
                            "were compiled, `python` when they ran as Python (docs/cli.md "
-                           "\"Compiled kernels\"); on JSBSim `plant_reads`: `direct` when the "
-                           "compiled kernel read the observed properties itself, `bindings` "
-                           "through jsbsim's Python getters (docs/aircraft.md)")
+                           "\"Compiled kernels\")")
     wall_time_s: float | None = _meta(None, unit="s", meaning="wall-clock time of the flight")
     partial: bool = _meta(False, meaning="the flight was cut short by a signal (the record "
                           "holds what flew until then)")
@@ -525,7 +525,7 @@ class Record(Mapping):
         component (`d_hat.d1 (rad/s)`-style names become `d_hat_0`...). Needs pandas
         (not a dependency of ftcbed)."""
         try:
-            import pandas as pd
+            import pandas as pd  # lazy: pandas, optional heavy
         except ImportError:
             raise ImportError("Record.to_pandas needs pandas (pip install pandas)") from None
         cols = {}
@@ -664,6 +664,5 @@ def load_record(path: str | Path, lazy: bool = False) -> tuple[Mapping[str, np.n
 
 
 if __name__ == "__main__":
-    import sys
     # docs/record.md's tables: the columns; with --meta, the meta keys
     print(meta_markdown_table() if sys.argv[1:] == ["--meta"] else markdown_table())
