@@ -149,6 +149,43 @@ def test_one_loop_in_the_product():
     assert not offenders, offenders
 
 
+def test_one_tick_in_the_loop():
+    """The tick is written once: inside ftcbed/flight/simulate.py the plant is stepped, its
+    faults applied and the envelope checked only in FlightStepper._ticks, which both
+    drivers (simulate, and ftcbed.gym's environments) go through; simulate itself only
+    calls the stepper; no other module of the product applies faults to a plant or checks
+    an envelope on a state."""
+    tree = ast.parse((ROOT / "ftcbed/flight/simulate.py").read_text())
+    where = {}
+    for fn in ast.walk(tree):
+        if isinstance(fn, ast.FunctionDef):
+            for node in ast.walk(fn):     # plant.step, ... called or bound to a local name
+                if isinstance(node, ast.Attribute) and "plant" in ast.unparse(node.value) and \
+                        node.attr in ("step", "advance", "advance_steps", "apply_faults"):
+                    where.setdefault(node.attr, set()).add(fn.name)
+    for attr in ("step", "advance", "apply_faults"):
+        assert where.get(attr) == {"_ticks"}, (attr, where)
+    sim = next(f for f in tree.body if isinstance(f, ast.FunctionDef) and f.name == "simulate")
+    names = {n.id for n in ast.walk(sim) if isinstance(n, ast.Name)} | \
+        {n.attr for n in ast.walk(sim) if isinstance(n, ast.Attribute)}
+    assert "FlightStepper" in names and not names & {"apply_faults", "advance", "check",
+                                                      "sample", "measure", "put"}, names
+    offenders = []
+    for folder in ("fdm", "controller", "ftcbed", "bench"):
+        for f in sorted((ROOT / folder).rglob("*.py")):
+            rel = f.relative_to(ROOT).as_posix()
+            if rel in {"ftcbed/flight/simulate.py", "fdm/actuator.py", "ftcbed/testing.py"}:
+                continue
+            for node in ast.walk(ast.parse(f.read_text())):
+                if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and (
+                        (node.func.attr == "apply_faults"
+                         and "plant" in ast.unparse(node.func.value))
+                        or (node.func.attr == "check"
+                            and "envelope" in ast.unparse(node.func.value))):
+                    offenders.append(f"{rel}:{node.lineno}")
+    assert not offenders, offenders
+
+
 # ------------------------------------------------------------------ the declared record
 def test_record_columns_are_the_declaration(pi_ideal, tmp_path):
     assert list(pi_ideal) == [c.name for c in COLUMNS]

@@ -4,7 +4,9 @@
                       sim_rate_hz=1000, control_rate_hz=100, duration_s=40)
 
 `ftcbed run`, `compare` (wind replay included), `campaign`, the live MAVLink stream, the
-benchmarks and the baseline tuning all fly through this function; `ftcbed.flight.assemble`
+benchmarks and the baseline tuning all fly through this function, which is the controller
+driving a `FlightStepper` (the tick, `step(command)` over one control period; ftcbed.gym
+drives the same stepper with an agent's commands); `ftcbed.flight.assemble`
 builds its arguments from a scenario. Per control tick k (t = k / control_rate_hz,
 t = 0 included): reference -> [sensors: measured = sensors.measure(t, truth)] ->
 controller.update(t, measured (or the truth without sensors), reference) -> one record
@@ -33,6 +35,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
+from ftcbed.controller.base import NO_DIAGNOSTICS
 from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
 
 
@@ -242,112 +245,133 @@ def _check_period(controller, control_rate_hz: float) -> None:
                               f"{period:g} s period, the loop's control period is {want:g} s")
 
 
-def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
-             faults: FaultSchedule | Sequence[FaultEvent], initial: InitialCondition, *,
-             sim_rate_hz: float, control_rate_hz: float, duration_s: float,
-             envelope: Envelope = Envelope(), seed: int = 0,
-             sinks: Iterable[Callable[[dict], None]] = (),
-             progress: Callable[[float, float], None] | None = None,
-             context: RunContext | None = None, sensors=None, spool_dir=None):
-    """Fly one flight and return its `ftcbed.flight.record.Record`.
+class FlightStepper:
+    """One flight stepped one control period at a time: the loop's tick, whoever drives it
+    (`simulate` with a controller, ftcbed.gym with an agent).
 
-    plant: an ftcbed.fdm.plant.Plant built at sim_rate_hz; controller: a ftcbed.controller.base.Controller
-    whose period_s is 1/control_rate_hz; reference(t_s) -> ftcbed.controller.base.Reference (the
-    raw command); wind_field: an ftcbed.fdm.wind.WindField; faults: a FaultSchedule (or events);
-    initial: where the flight starts; seed: the plant's reset seed (JSBSim's own turbulence).
-    sinks: callables given each record row as a dict (live telemetry); progress(t_s,
-    duration_s) about every simulated second. SimulationError if the parts do not fit.
-    sensors: an ftcbed.fdm.sensors.SensorSuite (None: the controller reads the plant's state).
-    spool_dir: record to disk (an ftcbed.flight.record.ColumnSpool of anonymous files in that
-    folder; RAM: a block of rows) and return a Record on disk (None: arrays in RAM).
-    Rows and values are the same either way. ftcbed.flight.record.RecordWriteError if the disk
-    refuses them.
+        stepper = FlightStepper(plant, reference, wind_field, faults, initial,
+                                sim_rate_hz=1000, control_rate_hz=100, duration_s=40)
+        tick = stepper.reset()        # tick.t, .obs (truth), .seen (measured), .ref at t = 0
+        while stepper.step(command_for(tick)) is None:
+            pass                      # the same `tick` now holds the next control time
+        record = stepper.finish()
+
+    step(command, diagnostics): the row of the current tick (its observation, this command,
+    the diagnostics, reference, wind, fault state) is recorded and handed to the sinks, the
+    envelope checked (and the command's finiteness); an ExitStatus ends the flight there
+    (COMPLETED at the last tick, t = duration_s). Otherwise the control period's plant steps
+    are flown (faults, wind, sub-steps: the module docstring) and None returned, `tick`
+    then at the next control time (its reference and, with sensors, measurement).
+    Arguments as `simulate`'s; SimulationError if the parts do not fit.
     """
-    from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record,
-                               RunMeta, measured_column, read_rows)
 
-    ratio = sim_rate_hz / control_rate_hz
-    if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
-        raise SimulationError(f"control_rate_hz {control_rate_hz:g} does not divide "
-                              f"sim_rate_hz {sim_rate_hz:g}")
-    if abs(plant.dt_s * sim_rate_hz - 1.0) > 1e-9:
-        raise SimulationError(f"plant {getattr(plant, 'name', '?')!r} steps {plant.dt_s:g} s, "
-                              f"the loop's plant step is {1.0 / sim_rate_hz:g} s")
-    _check_period(controller, control_rate_hz)
-    schedule = faults if isinstance(faults, FaultSchedule) else FaultSchedule(tuple(faults))
-    sinks = tuple(sinks)
-    ctx = context or RunContext()
+    def __init__(self, plant, reference: Callable[[float], Any], wind_field,
+                 faults: FaultSchedule | Sequence[FaultEvent], initial: InitialCondition, *,
+                 sim_rate_hz: float, control_rate_hz: float, duration_s: float,
+                 envelope: Envelope = Envelope(), seed: int = 0,
+                 sinks: Iterable[Callable[[dict], None]] = (),
+                 progress: Callable[[float, float], None] | None = None,
+                 sensors=None, spool_dir=None):
+        ratio = sim_rate_hz / control_rate_hz
+        if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
+            raise SimulationError(f"control_rate_hz {control_rate_hz:g} does not divide "
+                                  f"sim_rate_hz {sim_rate_hz:g}")
+        if abs(plant.dt_s * sim_rate_hz - 1.0) > 1e-9:
+            raise SimulationError(f"plant {getattr(plant, 'name', '?')!r} steps {plant.dt_s:g} s, "
+                                  f"the loop's plant step is {1.0 / sim_rate_hz:g} s")
+        self.plant, self.reference, self.wind_field = plant, reference, wind_field
+        self.schedule = faults if isinstance(faults, FaultSchedule) \
+            else FaultSchedule(tuple(faults))
+        self.initial, self.envelope, self.seed, self.sensors = initial, envelope, seed, sensors
+        self.sim_rate_hz, self.control_rate_hz = sim_rate_hz, control_rate_hz
+        self.duration_s = duration_s
+        self.steps_per_control = int(round(ratio))
+        self.n_ticks = int(round(duration_s * control_rate_hz))
+        self.sinks, self.progress, self.spool_dir = tuple(sinks), progress, spool_dir
+        self.tick = _Tick()
+        self.status: ExitStatus | None = None   # set when the flight has ended
+        self.n_rec = 0                          # rows recorded
+        self._send = None
 
-    controller.reset()
-    change_times = schedule.change_times()
-    varying = schedule.varying_intervals()  # re-evaluate every step only inside these
-    m = int(round(ratio))
-    rate = sim_rate_hz
-    n_ticks = int(round(duration_s * control_rate_hz))
-    rows = n_ticks + 1
-    columns = COLUMNS
-    if sensors is not None:
-        sensors.reset()
-        # what the controller measured: the tick's `seen` Observation, after the truth
-        columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
-                                             get=f"seen.{sig}") for sig in sensors.signals)
-    widths = {c.name: c.width for c in columns}
-    store = _Arrays(widths, rows) if spool_dir is None else ColumnSpool(widths, spool_dir)
-    rec = _RowBuffer(columns, store)
+    def reset(self) -> "_Tick":
+        """Start the flight (the plant's reset with the seed, sensors reset, an empty
+        record): the tick at t = 0."""
+        from ftcbed.flight.record import COLUMN_BY_NAME, COLUMNS, ColumnSpool, measured_column
+        columns = COLUMNS
+        if self.sensors is not None:
+            self.sensors.reset()
+            # what the controller measured: the tick's `seen` Observation, after the truth
+            columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
+                                                 get=f"seen.{sig}") for sig in self.sensors.signals)
+        widths = {c.name: c.width for c in columns}
+        rows = self.n_ticks + 1
+        self.store = _Arrays(widths, rows) if self.spool_dir is None \
+            else ColumnSpool(widths, self.spool_dir)
+        self.rec = _RowBuffer(columns, self.store)
+        self.status, self.n_rec = None, 0
+        self.t0 = time.perf_counter()
+        gen = self._ticks(self.plant.reset(self.initial, self.seed))
+        self._send = gen.send
+        next(gen)
+        return self.tick
 
-    obs = plant.reset(initial, seed)
-    t0 = time.perf_counter()
-    fault = NOMINAL
-    fault_until = -math.inf   # the schedule's state stays the same until then (constant_until)
-    plant.apply_faults(fault)
-    wind = wind_field.sample(0.0)
-    # a field that is the same at every time and altitude is sampled once (the same object
-    # every step, so a plant that skips unchanged inputs skips it)
-    steady = getattr(wind_field, "constant_sample", None)
-    steady = steady() if steady is not None else None
-    sample_wind = wind_field.sample
-    advance, step = plant.advance, plant.step
-    # optional: advance_steps(command, wind, n) == n x advance(command, wind), for the
-    # sub-steps of a tick in which neither the fault nor the wind changes
-    advance_steps = getattr(plant, "advance_steps", None)
-    n_changes = len(change_times)
-    next_change_t = change_times[0] if n_changes else math.inf
-    # a reference that says how long its value holds (ftcbed.scenario.reference.ReferenceSignal) is
-    # evaluated again only when that time is reached: the same object in between
-    ref_hold = getattr(reference, "constant_until", None)
-    ref_until = -math.inf
-    exit_status = ExitStatus.COMPLETED
-    next_change = 0
-    last_progress = -1.0
-    n_rec = 0
-    tick = _Tick()
-    interrupted_by = None
-    error = None
-    isfinite = math.isfinite
-    m1, substeps = m - 1, range(m)
-    check = envelope.check
-    try:
-        for k in range(rows):
+    def step(self, command, diagnostics=NO_DIAGNOSTICS) -> ExitStatus | None:
+        """Record this tick with `command` (an ftcbed.fdm.plant.Command) and fly one control
+        period: None, or the ExitStatus that ended the flight (see the class docstring)."""
+        if self.status is not None or self._send is None:
+            raise SimulationError("step() on a flight that has ended (or before reset())")
+        self.tick.diag = diagnostics
+        return self._send(command)
+
+    def _ticks(self, obs):
+        """The loop's tick as a generator: prepares each control tick, yields None, is sent
+        the command, then records, checks and flies the period; yields the ExitStatus that
+        ends the flight."""
+        plant, reference, wind_field = self.plant, self.reference, self.wind_field
+        schedule, sensors, sinks, progress = self.schedule, self.sensors, self.sinks, self.progress
+        control_rate_hz, duration_s, rec = self.control_rate_hz, self.duration_s, self.rec
+        change_times = schedule.change_times()
+        varying = schedule.varying_intervals()  # re-evaluate every step only inside these
+        m = self.steps_per_control
+        rate = self.sim_rate_hz
+        n_ticks = self.n_ticks
+        fault = NOMINAL
+        fault_until = -math.inf   # the schedule's state stays the same until then (constant_until)
+        plant.apply_faults(fault)
+        wind = wind_field.sample(0.0)
+        # a field that is the same at every time and altitude is sampled once (the same
+        # object every step, so a plant that skips unchanged inputs skips it)
+        steady = getattr(wind_field, "constant_sample", None)
+        steady = steady() if steady is not None else None
+        sample_wind = wind_field.sample
+        advance, step = plant.advance, plant.step
+        # optional: advance_steps(command, wind, n) == n x advance(command, wind), for the
+        # sub-steps of a tick in which neither the fault nor the wind changes
+        advance_steps = getattr(plant, "advance_steps", None)
+        n_changes = len(change_times)
+        next_change_t = change_times[0] if n_changes else math.inf
+        # a reference that says how long its value holds (ReferenceSignal) is evaluated
+        # again only when that time is reached: the same object in between
+        ref_hold = getattr(reference, "constant_until", None)
+        ref_until = -math.inf
+        next_change = 0
+        last_progress = -1.0
+        tick = self.tick
+        isfinite = math.isfinite
+        m1, substeps = m - 1, range(m)
+        check = self.envelope.check
+        for k in range(n_ticks + 1):
             t = k / control_rate_hz
             if t >= ref_until:
                 ref = reference(t)
                 ref_until = ref_hold(t) if ref_hold is not None else -math.inf
             seen = obs if sensors is None else sensors.measure(t, obs)
-            try:
-                cmd = controller.update(t, seen, ref)
-                cmd.elevator_cmd_rad, cmd.throttle_cmd      # a Command, not something else
-            except (OverflowError, ZeroDivisionError, ValueError):
-                # the law blew up on a runaway state: the flight has diverged
-                exit_status = ExitStatus.DIVERGED
-                break
-            except Exception as e:   # a bug in the law: end the flight, keep what flew, say so
-                exit_status = ExitStatus.CONTROLLER_ERROR
-                error = _controller_error(controller, t, e)
-                break
-            tick.t, tick.obs, tick.cmd, tick.diag = t, obs, cmd, controller.diagnostics
-            tick.ref, tick.wind, tick.fault, tick.seen = ref, wind, fault, seen
+            tick.t, tick.obs, tick.ref, tick.wind, tick.fault, tick.seen = \
+                t, obs, ref, wind, fault, seen
+            cmd = yield None                     # the driver's command for this tick
+            tick.cmd = cmd
             rec.put(k, tick)
-            n_rec = k + 1
+            self.n_rec = k + 1
             if sinks:
                 row = rec.row(k)
                 for sink in sinks:
@@ -359,11 +383,12 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             if status is None and not (isfinite(cmd.elevator_cmd_rad)
                                        and isfinite(cmd.throttle_cmd)):
                 status = ExitStatus.DIVERGED
+            if status is None and k == n_ticks:
+                status = ExitStatus.COMPLETED
             if status is not None:
-                exit_status = status
-                break
-            if k == n_ticks:
-                break
+                self.status = status
+                yield status
+                return
             base = k * m
             # the plant steps of this tick start at (base + j) / rate, j = 0..m-1 (exact grid
             # times, the same for every plant rate); the fault schedule is looked at only
@@ -403,46 +428,117 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                     advance(cmd, wind)
                 else:
                     obs = step(cmd, wind)
+
+    def finish(self, exit_status: ExitStatus | None = None, *, controller=None,
+               context: RunContext | None = None, interrupted_by: str | None = None,
+               error: str | None = None):
+        """The `ftcbed.flight.record.Record` of the rows flown. exit_status: how the flight
+        ended (None: the stepper's own, or `interrupted` with meta.partial for a flight
+        stopped before its end); controller: the law that flew (its name and
+        fixed_time_bound_s go into the meta)."""
+        from ftcbed.flight.record import CHUNK_ROWS, Record, RunMeta, read_rows
+        store, n_rec, plant, ctx = self.store, self.n_rec, self.plant, context or RunContext()
+        partial = interrupted_by is not None
+        if exit_status is None:
+            exit_status = self.status
+            if exit_status is None:
+                exit_status, partial = ExitStatus.INTERRUPTED, True
+        self.rec.flush(n_rec)
+        wall = time.perf_counter() - self.t0
+        # paper_wind_mps (declared without a getter) from the wind field, a chunk of rows at
+        # a time (series(t)[k] is sample(t[k]): the chunks do not change it)
+        recorded = store.columns(n_rec)
+        for lo in range(0, n_rec, CHUNK_ROWS):
+            t_chunk = read_rows(recorded, "t_s", lo, lo + CHUNK_ROWS)
+            store.write("paper_wind_mps", lo, _paper_wind(self.wind_field, t_chunk))
+        arrays = store.columns(n_rec)
+        exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
+        trim = plant.trim_command()
+        af = getattr(plant, "af", None)
+        limits = [getattr(af, "elevator_min_rad", math.nan),
+                  getattr(af, "elevator_max_rad", math.nan)]
+        bound = getattr(controller, "fixed_time_bound_s", None)
+        sensors, schedule = self.sensors, self.schedule
+        meta = RunMeta(
+            plant=ctx.plant_name or getattr(plant, "name", "?"),
+            controller=ctx.controller_name or getattr(controller, "name", "?"),
+            exit_status=exit_status.value, exit_time_s=exit_time,
+            duration_s=float(self.duration_s), sim_rate_hz=float(self.sim_rate_hz),
+            control_rate_hz=float(self.control_rate_hz), seed=int(self.seed),
+            scenario_name=ctx.scenario_name, scenario_description=ctx.scenario_description,
+            scenario_sha256=ctx.scenario_sha256, scenario=dict(ctx.scenario or {}),
+            controller_params=dict(ctx.controller_params or {}),
+            controller_capabilities=list(ctx.controller_capabilities),
+            fixed_time_bound_s=float(bound) if bound is not None else None,
+            plant_capabilities=list(ctx.plant_capabilities),
+            fault_events=[e.to_dict() for e in schedule.events],
+            sensed_signals=list(sensors.signals) if sensors is not None else [],
+            sensor_fault_events=[dataclasses.asdict(e) for e in sensors.config.faults]
+            if sensors is not None else [],
+            notes=list(ctx.notes), elevator_limits_rad=limits,
+            elevator_limits_enforced=bool(ctx.elevator_limits_enforced),
+            trim={"elevator_rad": trim.elevator_cmd_rad, "throttle": trim.throttle_cmd},
+            telemetry=dict(ctx.telemetry or {}), versions=_versions(ctx.aircraft, plant),
+            wall_time_s=wall, partial=partial, interrupted_by=interrupted_by,
+            error=error)
+        return Record(arrays, meta)
+
+
+def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
+             faults: FaultSchedule | Sequence[FaultEvent], initial: InitialCondition, *,
+             sim_rate_hz: float, control_rate_hz: float, duration_s: float,
+             envelope: Envelope = Envelope(), seed: int = 0,
+             sinks: Iterable[Callable[[dict], None]] = (),
+             progress: Callable[[float, float], None] | None = None,
+             context: RunContext | None = None, sensors=None, spool_dir=None):
+    """Fly one flight and return its `ftcbed.flight.record.Record`: the controller driving
+    a `FlightStepper` tick by tick.
+
+    plant: an ftcbed.fdm.plant.Plant built at sim_rate_hz; controller: a ftcbed.controller.base.Controller
+    whose period_s is 1/control_rate_hz; reference(t_s) -> ftcbed.controller.base.Reference (the
+    raw command); wind_field: an ftcbed.fdm.wind.WindField; faults: a FaultSchedule (or events);
+    initial: where the flight starts; seed: the plant's reset seed (JSBSim's own turbulence).
+    sinks: callables given each record row as a dict (live telemetry); progress(t_s,
+    duration_s) about every simulated second. SimulationError if the parts do not fit.
+    sensors: an ftcbed.fdm.sensors.SensorSuite (None: the controller reads the plant's state).
+    spool_dir: record to disk (an ftcbed.flight.record.ColumnSpool of anonymous files in that
+    folder; RAM: a block of rows) and return a Record on disk (None: arrays in RAM).
+    Rows and values are the same either way. ftcbed.flight.record.RecordWriteError if the disk
+    refuses them.
+    """
+    stepper = FlightStepper(plant, reference, wind_field, faults, initial,
+                            sim_rate_hz=sim_rate_hz, control_rate_hz=control_rate_hz,
+                            duration_s=duration_s, envelope=envelope, seed=seed, sinks=sinks,
+                            progress=progress, sensors=sensors, spool_dir=spool_dir)
+    _check_period(controller, control_rate_hz)
+    controller.reset()
+    exit_status = None
+    interrupted_by = None
+    error = None
+    update, step = controller.update, stepper.step
+    try:
+        tick = stepper.reset()
+        status = None
+        while status is None:
+            t = tick.t
+            try:
+                cmd = update(t, tick.seen, tick.ref)
+                cmd.elevator_cmd_rad, cmd.throttle_cmd      # a Command, not something else
+            except (OverflowError, ZeroDivisionError, ValueError):
+                # the law blew up on a runaway state: the flight has diverged
+                exit_status = ExitStatus.DIVERGED
+                break
+            except Exception as e:   # a bug in the law: end the flight, keep what flew, say so
+                exit_status = ExitStatus.CONTROLLER_ERROR
+                error = _controller_error(controller, t, e)
+                break
+            status = step(cmd, controller.diagnostics)
     except KeyboardInterrupt as e:   # Ctrl-C / SIGTERM: keep what flew, marked partial
         import signal as _signal
         interrupted_by = _signal.Signals(getattr(e, "signum", _signal.SIGINT)).name
         exit_status = ExitStatus.INTERRUPTED
-    rec.flush(n_rec)
-    wall = time.perf_counter() - t0
-    # paper_wind_mps (declared without a getter) from the wind field, a chunk of rows at a
-    # time (series(t)[k] is sample(t[k]): the chunks do not change it)
-    recorded = store.columns(n_rec)
-    for lo in range(0, n_rec, CHUNK_ROWS):
-        t_chunk = read_rows(recorded, "t_s", lo, lo + CHUNK_ROWS)
-        store.write("paper_wind_mps", lo, _paper_wind(wind_field, t_chunk))
-    arrays = store.columns(n_rec)
-    exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
-    trim = plant.trim_command()
-    af = getattr(plant, "af", None)
-    limits = [getattr(af, "elevator_min_rad", math.nan), getattr(af, "elevator_max_rad", math.nan)]
-    bound = getattr(controller, "fixed_time_bound_s", None)
-    meta = RunMeta(
-        plant=ctx.plant_name or getattr(plant, "name", "?"),
-        controller=ctx.controller_name or getattr(controller, "name", "?"),
-        exit_status=exit_status.value, exit_time_s=exit_time, duration_s=float(duration_s),
-        sim_rate_hz=float(sim_rate_hz), control_rate_hz=float(control_rate_hz), seed=int(seed),
-        scenario_name=ctx.scenario_name, scenario_description=ctx.scenario_description,
-        scenario_sha256=ctx.scenario_sha256, scenario=dict(ctx.scenario or {}),
-        controller_params=dict(ctx.controller_params or {}),
-        controller_capabilities=list(ctx.controller_capabilities),
-        fixed_time_bound_s=float(bound) if bound is not None else None,
-        plant_capabilities=list(ctx.plant_capabilities),
-        fault_events=[e.to_dict() for e in schedule.events],
-        sensed_signals=list(sensors.signals) if sensors is not None else [],
-        sensor_fault_events=[dataclasses.asdict(e) for e in sensors.config.faults]
-        if sensors is not None else [],
-        notes=list(ctx.notes), elevator_limits_rad=limits,
-        elevator_limits_enforced=bool(ctx.elevator_limits_enforced),
-        trim={"elevator_rad": trim.elevator_cmd_rad, "throttle": trim.throttle_cmd},
-        telemetry=dict(ctx.telemetry or {}), versions=_versions(ctx.aircraft, plant),
-        wall_time_s=wall, partial=interrupted_by is not None, interrupted_by=interrupted_by,
-        error=error)
-    return Record(arrays, meta)
+    return stepper.finish(exit_status, controller=controller, context=context,
+                          interrupted_by=interrupted_by, error=error)
 
 
 def _versions(aircraft: str, plant) -> dict:
