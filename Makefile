@@ -13,7 +13,7 @@ OUT    ?= out/paper-calm
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dask]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dask,gym]'
 	FTCBED_JIT=1 $(BIN)/python -m ftcbed.warmup
 	touch $(STAMP)
 

@@ -148,31 +148,40 @@ def _event(rng, draw: KindDraw, spec: SuiteSpec, run_duration_s: float) -> dict:
 def generate(spec: SuiteSpec, run_duration_s: float) -> list[list[dict]]:
     """The suite's cases: n lists of fault-event dicts (scenario `faults:` entries)."""
     import numpy as np
+    check_onsets(spec, run_duration_s)
+    rng = np.random.default_rng(spec.seed)
+    return [draw_case(rng, spec, run_duration_s) for _ in range(spec.n)]
 
-    from ftcbed.fdm.faults import FaultEvent, check_conflicts
+
+def check_onsets(spec: SuiteSpec, run_duration_s: float) -> None:
+    """ValueError 'onset_s: ...' unless every onset of spec falls before the run's end."""
     if spec.onset_s[1] >= run_duration_s:
         raise ValueError(f"onset_s: faults must start before the run ends "
                          f"(duration_s = {run_duration_s:g} s), got up to {spec.onset_s[1]:g} s")
-    rng = np.random.default_rng(spec.seed)
+
+
+def draw_case(rng, spec: SuiteSpec, run_duration_s: float) -> list[dict]:
+    """One case of the suite drawn from the numpy Generator rng (spec.n and spec.seed
+    unused): 1 to a few compatible fault-event dicts, sorted by onset. The suite's cases are
+    successive draws from one generator; ftcbed.gym draws one per episode from the
+    episode's seed."""
+    import numpy as np
+
+    from ftcbed.fdm.faults import FaultEvent, check_conflicts
     w = np.array([k.weight for k in spec.kinds], dtype=float)
     w /= w.sum()
-    cases = []
-    for _ in range(spec.n):
-        k = int(rng.integers(spec.events[0], spec.events[1] + 1))
-        for _attempt in range(1000):
-            evs = [_event(rng, spec.kinds[int(rng.choice(len(spec.kinds), p=w))], spec,
-                          run_duration_s) for _ in range(k)]
-            evs.sort(key=lambda e: (e["start_s"], e["target"], e["kind"]))
-            try:
-                check_conflicts(tuple(FaultEvent(**e) for e in evs))
-            except ValueError:
-                continue
-            break
-        else:
-            raise ValueError(f"events: could not draw {k} compatible faults in 1000 tries "
-                             "(too many events for the kinds given?)")
-        cases.append(evs)
-    return cases
+    k = int(rng.integers(spec.events[0], spec.events[1] + 1))
+    for _attempt in range(1000):
+        evs = [_event(rng, spec.kinds[int(rng.choice(len(spec.kinds), p=w))], spec,
+                      run_duration_s) for _ in range(k)]
+        evs.sort(key=lambda e: (e["start_s"], e["target"], e["kind"]))
+        try:
+            check_conflicts(tuple(FaultEvent(**e) for e in evs))
+        except ValueError:
+            continue
+        return evs
+    raise ValueError(f"events: could not draw {k} compatible faults in 1000 tries "
+                     "(too many events for the kinds given?)")
 
 
 def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ()) -> list[dict]:

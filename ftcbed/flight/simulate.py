@@ -323,6 +323,15 @@ class FlightStepper:
         self.tick.diag = diagnostics
         return self._send(command)
 
+    def outside_envelope(self) -> ExitStatus | None:
+        """The exit status the current tick's state forces (None: inside the Envelope);
+        the next `step` ends the flight with it."""
+        return self.envelope.check(self.tick.obs)
+
+    def at_end(self) -> bool:
+        """Whether the current tick is the last one (t = duration_s)."""
+        return self.n_rec == self.n_ticks
+
     def _ticks(self, obs):
         """The loop's tick as a generator: prepares each control tick, yields None, is sent
         the command, then records, checks and flies the period; yields the ExitStatus that

@@ -1,0 +1,263 @@
+"""`FlightEnv`: one scenario's flight as a Gymnasium environment, stepped by an agent.
+
+    import gymnasium, ftcbed.gym
+    env = gymnasium.make("ftcbed/Flight-v0", scenario="scenarios/paper-calm.yaml", plant="ideal")
+    env = gymnasium.make("ftcbed/Residual-v0", scenario=..., plant="jsbsim",
+                         faults={"onset_s": [5, 15], "kinds": [{"kind": "effectiveness",
+                                                                "magnitude": [0.3, 0.9]}]})
+
+The flight is the one `simulate` flies: ftcbed.flight.assemble builds it and the agent drives
+its `ftcbed.flight.simulate.FlightStepper` (faults, wind, sensors, sub-steps, record row,
+envelope), one control period per `step`. With mode "residual" and a zero action the
+episode's record is the scenario's record bit for bit (tests/test_gym.py).
+
+Action (Box [-1, 1], float64): mode "direct": elevator (and throttle) mapped linearly onto
+the surface travel [elevator_min_rad, elevator_max_rad] (throttle onto [0, 1]); mode
+"residual": the base law's command (`base`, the paper's law "proposed" by default) plus
+action x residual_scale x half the travel (throttle: x residual_scale x 0.5).
+Observation (Box, float64): the record columns named in `observation` (see
+OBSERVATION_DEFAULT): a signal of the plant is read from what the controller would read
+(the measured signal when the scenario has sensors), a reference column from the
+reference; fault columns (`fault_*`) only when named. The fault state is in `info`.
+Reward: `ftcbed.gym.reward`. Termination: the scenario's Envelope (or a non-finite
+command); truncation at duration_s. reset(seed) draws the episode: the scenario's seed
+(its wind realisation and sensor noise) and, with `faults=` a fault-suite mapping
+(ftcbed.campaign.fault_suite.SuiteSpec's keys: onset_s, events, duration_s, kinds; `n`
+given: a fixed suite of n cases, one picked per episode), the episode's faults.
+Pickling: the constructor's arguments, the episode's seed and the actions since reset;
+unpickled, the flight is rebuilt and the actions replayed (JSBSim's FGFDMExec cannot be
+pickled; the replay gives the same state bit for bit, on both plants).
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Mapping
+
+import gymnasium
+import numpy as np
+
+from ftcbed.controller.base import NO_DIAGNOSTICS
+from ftcbed.gym.reward import RewardTerms, reward_terms
+
+#: the observation's record columns by default
+OBSERVATION_DEFAULT = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps",
+                       "elevator_rad", "throttle", "gamma_cmd_rad", "airspeed_cmd_mps")
+MODES = ("direct", "residual")
+CHANNELS = ("elevator", "throttle")
+
+
+def _scenario(scenario):
+    from ftcbed.scenario.schema import Scenario, load_scenario
+    if isinstance(scenario, Scenario):
+        return scenario
+    return load_scenario(Path(scenario))
+
+
+def fault_distribution(faults):
+    """A fault-suite mapping (or SuiteSpec) -> SuiteSpec; None stays None. ConfigError
+    naming the key for a bad one (the campaign file's parser)."""
+    if faults is None:
+        return None
+    from ftcbed.campaign.fault_suite import SuiteSpec
+    if isinstance(faults, SuiteSpec):
+        return faults
+    from ftcbed.scenario.config import _Tree, from_data
+    data = dict(faults)
+    data.setdefault("n", 1)
+    return from_data(SuiteSpec, data, _Tree("<ftcbed.gym faults>"), ("faults",))
+
+
+def _column_reader(name: str):
+    """(head, attribute) a record column is read from in the tick: obs -> the measured
+    Observation `seen`, ref, fault. ValueError for a column an observation cannot hold."""
+    from ftcbed.flight.record import COLUMN_BY_NAME
+    c = COLUMN_BY_NAME.get(name)
+    ok = c is not None and c.width == 1 and isinstance(c.path, str) and \
+        c.path.split(".")[0] in ("obs", "ref", "fault")
+    if not ok:
+        allowed = [k for k, v in COLUMN_BY_NAME.items() if v.width == 1 and isinstance(v.path, str)
+                   and v.path.split(".")[0] in ("obs", "ref", "fault")]
+        raise ValueError(f"observation: {name!r} is not a scalar record column of the plant, "
+                         f"reference or fault state ({', '.join(allowed)})")
+    head, _, attr = c.path.partition(".")
+    return ("seen" if head == "obs" else head), attr
+
+
+class FlightEnv(gymnasium.Env):
+    """See the module docstring. Arguments: scenario (path or Scenario), plant (name or
+    None: the scenario's), mode ("direct" or "residual"), base (the residual's law name),
+    channels ("elevator" or ("elevator", "throttle"); direct mode without throttle holds
+    the trim throttle), observation (record column names), faults (fault-suite mapping,
+    None: the scenario's faults), reward (RewardTerms or its keyword mapping),
+    residual_scale (fraction of half the travel per unit action), duration_s (None: the
+    scenario's), record (keep the episode's Record: `flight_record()`)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario, plant: str | None = None, *, mode: str = "direct",
+                 base: str = "proposed", channels=("elevator",), observation=OBSERVATION_DEFAULT,
+                 faults: Mapping | None = None, reward: RewardTerms | Mapping | None = None,
+                 residual_scale: float = 0.25, duration_s: float | None = None,
+                 record: bool = False):
+        self._args = dict(scenario=scenario, plant=plant, mode=mode, base=base,
+                          channels=channels, observation=observation, faults=faults,
+                          reward=reward, residual_scale=residual_scale, duration_s=duration_s,
+                          record=record)
+        if mode not in MODES:
+            raise ValueError(f"mode: unknown {mode!r} ({', '.join(MODES)})")
+        channels = (channels,) if isinstance(channels, str) else tuple(channels)
+        if not channels or channels[0] != "elevator" or not set(channels) <= set(CHANNELS) \
+                or len(set(channels)) != len(channels):
+            raise ValueError(f"channels: 'elevator' first, then optionally 'throttle', got "
+                             f"{channels!r}")
+        sc = _scenario(scenario)
+        if duration_s is not None:
+            sc = dataclasses.replace(sc, duration_s=float(duration_s))
+        self.scenario, self.plant_name, self.mode, self.base = sc, plant, mode, base
+        self.channels = channels
+        self.readers = tuple(_column_reader(n) for n in observation)
+        self.observation_names = tuple(observation)
+        self.suite = fault_distribution(faults)
+        self._cases = None
+        if self.suite is not None:
+            from ftcbed.campaign.fault_suite import check_onsets, generate
+            check_onsets(self.suite, sc.duration_s)
+            fixed = isinstance(faults, Mapping) and "n" in faults
+            self._cases = generate(self.suite, sc.duration_s) if fixed else None
+        self.terms = reward_terms(reward)
+        self.residual_scale = float(residual_scale)
+        self.keep_record = record
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (len(channels),), np.float64)
+        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (len(observation),),
+                                                      np.float64)
+        self.stepper = None
+        self.flight = None
+        self._actions: list = []
+        self._episode_seed = None
+
+    # -- the episode ----------------------------------------------------------------
+    def episode_scenario(self, episode_seed: int):
+        """The scenario flown in the episode of this seed: the scenario's seed replaced by
+        it and, with a fault distribution, the faults drawn from it."""
+        from ftcbed.fdm.faults import FaultEvent
+        sc = dataclasses.replace(self.scenario, seed=int(episode_seed))
+        if self.suite is not None:
+            rng = np.random.default_rng([int(episode_seed), 0x6661756C74])
+            if self._cases is not None:
+                events = self._cases[int(rng.integers(len(self._cases)))]
+            else:
+                from ftcbed.campaign.fault_suite import draw_case
+                events = draw_case(rng, self.suite, sc.duration_s)
+            sc = dataclasses.replace(sc, faults=tuple(FaultEvent(**e) for e in events))
+        return sc
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        episode_seed = int(self.np_random.integers(2 ** 31))
+        return self._start(episode_seed)
+
+    def _start(self, episode_seed: int):
+        from ftcbed.flight.assemble import assemble
+        from ftcbed.flight.simulate import FlightStepper
+        sc = self.episode_scenario(episode_seed)
+        flight = assemble(sc, self.plant_name, self.base if self.mode == "residual" else None)
+        self.flight, self._episode_seed, self._actions = flight, episode_seed, []
+        flight.controller.reset()
+        self.stepper = FlightStepper(
+            flight.plant, flight.reference, flight.wind_field, flight.faults, flight.initial,
+            sim_rate_hz=sc.sim_rate_hz, control_rate_hz=sc.control_rate_hz,
+            duration_s=sc.duration_s, envelope=flight.envelope, seed=sc.seed,
+            sensors=flight.sensors)
+        self.tick = self.stepper.reset()
+        trim = flight.plant.trim_command()
+        af = getattr(flight.plant, "af", None)
+        lo, hi = af.elevator_min_rad, af.elevator_max_rad
+        self._de_mid, self._de_half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        self._trim = trim
+        self._prev_u = np.zeros(len(self.channels))
+        self.status = None
+        return self._observe(), self._info()
+
+    def step(self, action):
+        from ftcbed.fdm.plant import Command
+        from ftcbed.flight.simulate import ExitStatus
+        if self.stepper is None:
+            raise gymnasium.error.ResetNeeded("step() before reset()")
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(len(self.channels)), -1.0, 1.0)
+        self._actions.append(a.copy())
+        tick, ctrl = self.tick, self.flight.controller
+        diag = NO_DIAGNOSTICS
+        status = None
+        if self.mode == "residual":
+            try:
+                base = ctrl.update(tick.t, tick.seen, tick.ref)
+                de = base.elevator_cmd_rad + self.residual_scale * self._de_half * a[0]
+                thr = base.throttle_cmd + (self.residual_scale * 0.5 * a[1]
+                                           if len(a) > 1 else 0.0)
+                diag = ctrl.diagnostics
+            except (OverflowError, ZeroDivisionError, ValueError):
+                status = ExitStatus.DIVERGED       # the base law blew up on a runaway state
+        else:
+            de = self._de_mid + self._de_half * a[0]
+            thr = 0.5 * (a[1] + 1.0) if len(a) > 1 else self._trim.throttle_cmd
+        t = tick.t
+        if status is None:
+            cmd = Command(float(de), float(thr))
+            status = self.stepper.step(cmd, diag)
+            if status is None and (self.stepper.outside_envelope() is not None
+                                   or self.stepper.at_end()):
+                # the next tick ends the flight (envelope or duration): its row recorded
+                # with the command held
+                status = self.stepper.step(cmd, diag)
+        terminated = status is not None and status is not ExitStatus.COMPLETED
+        truncated = status is ExitStatus.COMPLETED
+        self.status = status
+        parts = self.terms.terms(self.tick, a, self._prev_u, self.scenario.control_rate_hz,
+                                 terminated)
+        self._prev_u = a
+        info = self._info()
+        info["reward_terms"] = parts
+        info["t_s_before"] = t
+        if status is not None:
+            info["exit_status"] = status.value
+        return self._observe(), float(sum(parts.values())), terminated, truncated, info
+
+    # -- what the agent sees ----------------------------------------------------------
+    def _observe(self) -> np.ndarray:
+        tick = self.tick
+        return np.array([getattr(getattr(tick, h), a) for h, a in self.readers],
+                        dtype=np.float64)
+
+    def _info(self) -> dict:
+        tick = self.tick
+        f = tick.fault
+        return {"t_s": tick.t, "episode_seed": self._episode_seed,
+                "fault": {k.name: getattr(f, k.name) for k in dataclasses.fields(f)},
+                "fault_events": [e.to_dict() for e in self.flight.faults.events],
+                "gamma_cmd_rad": tick.ref.gamma_cmd_rad,
+                "tracking_error_rad": tick.obs.gamma_rad - tick.ref.gamma_cmd_rad}
+
+    def flight_record(self):
+        """The `ftcbed.flight.record.Record` of the episode so far (interrupted while it
+        runs; its last row holds the episode's last command)."""
+        if self.stepper is None:
+            raise gymnasium.error.ResetNeeded("no episode yet")
+        return self.stepper.finish(controller=self.flight.controller,
+                                   context=self.flight.context)
+
+    # -- pickling: rebuild and replay ---------------------------------------------------
+    def __getstate__(self) -> dict:
+        return {"args": self._args, "np_random": self._np_random,
+                "episode_seed": self._episode_seed, "actions": list(self._actions)}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(**state["args"])
+        if state["episode_seed"] is not None:
+            self._start(state["episode_seed"])
+            for a in state["actions"]:
+                self.step(a)
+        self._np_random = state["np_random"]
+
+
+__all__ = ["FlightEnv", "OBSERVATION_DEFAULT", "fault_distribution"]

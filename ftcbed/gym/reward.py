@@ -1,0 +1,61 @@
+"""The reward of ftcbed.gym's environments: a weighted sum of documented terms per step.
+
+Per control period of length dt = 1 / control_rate_hz, after the step (the new tick):
+    tracking    -w_t (e / e_scale)^2 dt   e = gamma - gamma_cmd (rad), the truth against the
+                                          scenario's raw reference y_d; e_scale 1 deg
+    effort      -w_e |u|^2 dt             u: the action in [-1, 1] (residual mode: the residual)
+    variation   -w_v sum |u - u_prev|     the action's total variation over the step
+    termination -w_x                      once, when the Envelope (or a non-finite command)
+                                          ends the episode (not at truncation)
+A non-finite tracking error (a diverged state) contributes nothing but the termination
+penalty. Weights by keyword: reward={"tracking": 1, "effort": 0.01, ...}.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Mapping
+
+
+@dataclass(frozen=True, slots=True)
+class RewardTerms:
+    """Weights of the reward's terms (see the module docstring); tracking_scale_rad: the
+    tracking error that costs w_t per second."""
+
+    tracking: float = 1.0
+    effort: float = 0.0
+    variation: float = 0.0
+    termination: float = 100.0
+    tracking_scale_rad: float = math.radians(1.0)
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"reward.{f.name}: a finite weight >= 0, got {v!r}")
+        if not self.tracking_scale_rad > 0:
+            raise ValueError("reward.tracking_scale_rad: must be > 0")
+
+    def terms(self, tick, u, u_prev, control_rate_hz: float, terminated: bool) -> dict:
+        """The terms (floats, already weighted and signed) for the tick after a step."""
+        dt = 1.0 / control_rate_hz
+        e = (tick.obs.gamma_rad - tick.ref.gamma_cmd_rad) / self.tracking_scale_rad
+        out = {"tracking": -self.tracking * e * e * dt if math.isfinite(e) else 0.0,
+               "effort": -self.effort * float(sum(x * x for x in u)) * dt,
+               "variation": -self.variation * float(sum(abs(a - b) for a, b in zip(u, u_prev))),
+               "termination": -self.termination if terminated else 0.0}
+        return out
+
+
+def reward_terms(spec: RewardTerms | Mapping | None) -> RewardTerms:
+    """RewardTerms from None (the defaults), itself or a mapping of its fields (an unknown
+    key: ValueError naming it)."""
+    if spec is None:
+        return RewardTerms()
+    if isinstance(spec, RewardTerms):
+        return spec
+    names = {f.name for f in fields(RewardTerms)}
+    for k in spec:
+        if k not in names:
+            raise ValueError(f"reward.{k}: unknown term ({', '.join(sorted(names))})")
+    return RewardTerms(**{k: float(v) for k, v in spec.items()})
