@@ -112,6 +112,8 @@ class FlightEnv(gymnasium.Env):
             raise ValueError(f"channels: 'elevator' first, then optionally 'throttle', got "
                              f"{channels!r}")
         sc = _scenario(scenario)
+        if faults is not None:             # the distribution replaces the scenario's faults
+            sc = dataclasses.replace(sc, faults=())
         if duration_s is not None:
             sc = dataclasses.replace(sc, duration_s=float(duration_s))
         self.scenario, self.plant_name, self.mode, self.base = sc, plant, mode, base
@@ -175,6 +177,7 @@ class FlightEnv(gymnasium.Env):
         lo, hi = af.elevator_min_rad, af.elevator_max_rad
         self._de_mid, self._de_half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         self._trim = trim
+        self._fault_seen, self._events = None, [e.to_dict() for e in flight.faults.events]
         self._prev_u = np.zeros(len(self.channels))
         self.status = None
         return self._observe(), self._info()
@@ -232,9 +235,11 @@ class FlightEnv(gymnasium.Env):
     def _info(self) -> dict:
         tick = self.tick
         f = tick.fault
+        if f is not self._fault_seen:          # a new FaultState: its fields as a dict
+            self._fault_seen = f
+            self._fault_dict = {k.name: getattr(f, k.name) for k in dataclasses.fields(f)}
         return {"t_s": tick.t, "episode_seed": self._episode_seed,
-                "fault": {k.name: getattr(f, k.name) for k in dataclasses.fields(f)},
-                "fault_events": [e.to_dict() for e in self.flight.faults.events],
+                "fault": dict(self._fault_dict), "fault_events": self._events,
                 "gamma_cmd_rad": tick.ref.gamma_cmd_rad,
                 "tracking_error_rad": tick.obs.gamma_rad - tick.ref.gamma_cmd_rad}
 
