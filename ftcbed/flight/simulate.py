@@ -70,22 +70,43 @@ class Envelope:
 
     def check(self, o: Observation) -> ExitStatus | None:
         """The exit status this observation forces, None inside the envelope."""
-        fin = math.isfinite
-        g, al, q, v, h = o.gamma_rad, o.alpha_rad, o.q_rad_s, o.airspeed_mps, o.altitude_m
-        th = o.theta_rad
-        # a finite sum has no NaN or infinite term (the six checks only when it is not)
-        if not fin(g + al + q + th + v + h) and not (
-                fin(g) and fin(al) and fin(q) and fin(th) and fin(v) and fin(h)):
-            return ExitStatus.DIVERGED
-        if h <= self.ground_altitude_m or o.on_ground:
-            return ExitStatus.GROUND_IMPACT
-        if v > self.airspeed_max_mps:
-            return ExitStatus.OVERSPEED
-        if abs(al) > self.alpha_stall_rad or v < self.airspeed_min_mps:
-            return ExitStatus.STALL
-        if abs(g) > self.gamma_max_rad or abs(q) > self.rate_max_rad_s:
-            return ExitStatus.DIVERGED
-        return None
+        code = exit_code(o.gamma_rad, o.alpha_rad, o.q_rad_s, o.theta_rad, o.airspeed_mps,
+                         o.altitude_m, o.on_ground, self.ground_altitude_m,
+                         self.alpha_stall_rad, self.airspeed_min_mps, self.airspeed_max_mps,
+                         self.gamma_max_rad, self.rate_max_rad_s)
+        return EXIT_CODES[code] if code else None
+
+    def limits(self) -> tuple:
+        """The limits in exit_code's order (ground, alpha, airspeed min and max, gamma,
+        rate), for a caller that checks many states (ftcbed.flight.batch)."""
+        return (self.ground_altitude_m, self.alpha_stall_rad, self.airspeed_min_mps,
+                self.airspeed_max_mps, self.gamma_max_rad, self.rate_max_rad_s)
+
+
+#: exit_code's codes: 0 inside the envelope, else EXIT_CODES[code]
+EXIT_CODES = (None, ExitStatus.DIVERGED, ExitStatus.GROUND_IMPACT, ExitStatus.OVERSPEED,
+              ExitStatus.STALL)
+
+
+def exit_code(g, al, q, th, v, h, on_ground, ground_m, alpha_stall_rad, v_min, v_max,
+              gamma_max_rad, rate_max_rad_s):
+    """The Envelope's check on floats (the one copy: Envelope.check calls it as Python,
+    ftcbed.flight.batch compiles it): 0 inside, else an index of EXIT_CODES (1 diverged,
+    2 ground impact, 3 overspeed, 4 stall)."""
+    fin = math.isfinite
+    # a finite sum has no NaN or infinite term (the six checks only when it is not)
+    if not fin(g + al + q + th + v + h) and not (
+            fin(g) and fin(al) and fin(q) and fin(th) and fin(v) and fin(h)):
+        return 1
+    if h <= ground_m or on_ground:
+        return 2
+    if v > v_max:
+        return 3
+    if abs(al) > alpha_stall_rad or v < v_min:
+        return 4
+    if abs(g) > gamma_max_rad or abs(q) > rate_max_rad_s:
+        return 1
+    return 0
 
 
 class Interrupted(KeyboardInterrupt):
