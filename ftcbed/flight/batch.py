@@ -1,0 +1,229 @@
+"""The batched flight: N aircraft of the ideal model, each flown by the paper's
+observer-based backstepping law plus a residual, in one compiled call per control tick.
+
+    batch = IdealBatch(scenario, n=1024)
+    batch.start(i, episode_scenario)        # aircraft i: its own seed, wind and faults
+    batch.tick(residual)                    # (n, 2) in [-1, 1]: one control period for all
+
+Each aircraft is the flight `simulate` flies on the ideal plant (the law the scenario's
+controller section builds, its tick `ftcbed.controller.kernels.backstepping_tick`), from the
+same kernels: `ftcbed.fdm.ideal._advance` / `_observe` for the plant steps and the
+observation, `ftcbed.flight.simulate.exit_code` for the Envelope, compiled together into
+`batch_tick`, a loop over the aircraft. A residual of zero gives every aircraft's flight bit
+for bit as flown alone by `simulate` (tests/test_gym_batch.py); a residual r adds r x
+residual_scale x half the elevator travel (throttle: x residual_scale x 0.5) to the law's
+command, as ftcbed.gym's Residual-v0 does.
+
+Per aircraft and tick k (like the stepper): the law at the observation of tick k, the
+command, then m = sim_rate_hz / control_rate_hz plant steps, each with its fault state
+(changes at the plant step whose start time is the change time, as the loop finds them)
+and its wind sample (the wind field's `series` at the steps' start times, which is its
+`sample` there bit for bit), then the observation of tick k + 1 and its Envelope check.
+What the batch does not fly (ValueError on start): sensors, a varying fault (ramp,
+intermittent), a wind shear, a plant other than the ideal model, a law other than the
+observer-based backstepping ones. With `threads` > 1 the aircraft are split into that many
+contiguous blocks ticked in parallel (the kernels release the GIL).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ftcbed.controller import kernels as law_kernels
+from ftcbed.fdm import ideal
+from ftcbed.fdm.jit import kernel
+from ftcbed.flight import simulate as _sim
+
+#: obs columns: what the law reads and the agent sees of each aircraft
+OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
+               "rho_kgm3", "elevator_rad", "throttle")
+MAX_CHANGES = 8      # fault-state changes per flight the batch holds
+
+_exit_code = kernel(_sim.exit_code)
+_advance, _observe, _law = ideal._advance, ideal._observe, law_kernels.backstepping_tick
+
+
+@kernel
+def batch_tick(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, gp, gamma_cmd,
+               v_cmd, res, scale, lim, alive, k, obs, cmd, code):
+    """One control tick of every live aircraft i (alive[i] != 0), in place. st, par, flt,
+    wnd: the ideal plant's ST, PAR, FLT, WND vectors per aircraft (n, .); wind (n, steps,
+    6): the WND values at each plant step; chg_step (n, C) / chg_flt (n, C, 10): the plant
+    step of each fault change and the FLT vector from then on, chg_next (n,) the next one;
+    lst, gp: the law's state and gains (n, .); gamma_cmd, v_cmd (ticks,): the reference;
+    res (n, 2) the residual, scale (n, 2) its scale; lim: the Envelope's limits; k (n,) the
+    tick of each aircraft; obs (n, 9) OBS_COLUMNS at tick k (in: the law's input; out: the
+    next tick's), cmd (n, 2) the commands flown, code (n,) the exit code (0: flying)."""
+    n = st.shape[0]
+    n_chg = chg_step.shape[1]
+    for i in range(n):
+        if alive[i] == 0:
+            continue
+        kk = k[i]
+        o = obs[i]
+        u0, thr, _ = _law(lst[i], gp[i], o[0], o[1], o[2], o[4], o[6], o[7], o[8],
+                          gamma_cmd[kk], v_cmd[kk])
+        de = u0 + scale[i, 0] * res[i, 0]
+        th = thr + scale[i, 1] * res[i, 1]
+        cmd[i, 0] = de
+        cmd[i, 1] = th
+        if not (math.isfinite(de) and math.isfinite(th)):
+            code[i] = 1
+            alive[i] = 0
+            continue
+        for j in range(m):
+            s = kk * m + j
+            while chg_next[i] < n_chg and chg_step[i, chg_next[i]] <= s:
+                for c in range(flt.shape[1]):
+                    flt[i, c] = chg_flt[i, chg_next[i], c]
+                chg_next[i] += 1
+            for c in range(6):
+                wnd[i, c] = wind[i, s, c]
+            _advance(st[i], par[i], flt[i], wnd[i], de, th)
+        f, _thrust = _observe(st[i], par[i], wnd[i], de)
+        obs[i, 0], obs[i, 1], obs[i, 2], obs[i, 3], obs[i, 4] = f[1], f[2], f[3], f[4], f[5]
+        obs[i, 5], obs[i, 6], obs[i, 7], obs[i, 8] = f[6], f[8], f[9], f[10]
+        k[i] = kk + 1
+        c = _exit_code(f[1], f[2], f[3], f[4], f[5], f[6], False, lim[0], lim[1], lim[2],
+                       lim[3], lim[4], lim[5])
+        code[i] = c
+        if c != 0 or (kk + 1) * m >= wind.shape[1]:    # out of the envelope, or the end
+            alive[i] = 0
+
+
+class IdealBatch:
+    """n aircraft of one scenario on the ideal model (see the module docstring).
+    scenario: an ftcbed.scenario.schema.Scenario (its plant section's ideal-model settings,
+    controller, reference, envelope, rates and duration); residual_scale as Residual-v0's."""
+
+    def __init__(self, scenario, n: int, *, residual_scale: float = 0.25, threads: int = 1):
+        from ftcbed.flight.assemble import assemble
+        if n < 1:
+            raise ValueError("n: at least one aircraft")
+        self.scenario, self.n, self.threads = scenario, int(n), max(1, int(threads))
+        flight = assemble(dataclasses.replace(scenario, faults=()), "ideal")
+        plant, ctrl = flight.plant, flight.controller
+        if not hasattr(ctrl, "_gp") or not hasattr(ctrl, "_st"):
+            raise ValueError(f"controller: the batch flies the observer-based backstepping "
+                             f"laws, not {ctrl.name!r}")
+        obs0 = plant.reset(flight.initial, scenario.seed)
+        ctrl.reset()
+        self.m = int(round(scenario.sim_rate_hz / scenario.control_rate_hz))
+        self.n_ticks = int(round(scenario.duration_s * scenario.control_rate_hz))
+        self.n_steps = self.n_ticks * self.m
+        self.heading = (math.cos(flight.initial.heading_rad), math.sin(flight.initial.heading_rad))
+        self.envelope = flight.envelope
+        self.lim = np.array(flight.envelope.limits(), dtype=np.float64)
+        t = np.arange(self.n_ticks + 1) / scenario.control_rate_hz
+        refs = [flight.reference(float(x)) for x in t]
+        self.gamma_cmd = np.array([r.gamma_cmd_rad for r in refs])
+        self.v_cmd = np.array([r.airspeed_cmd_mps for r in refs])
+        self.t_steps = np.arange(self.n_steps) / scenario.sim_rate_hz
+        af = plant.af
+        half = 0.5 * (af.elevator_max_rad - af.elevator_min_rad)
+        self.scale0 = (float(residual_scale) * half, float(residual_scale) * 0.5)
+        # the templates every aircraft starts from (the plant after reset, the law after reset)
+        self._st0 = np.array(plant._st, dtype=np.float64)
+        self._par0 = np.array(plant._par, dtype=np.float64)
+        self._flt0 = np.array(ideal.fault_vector(_sim.NOMINAL), dtype=np.float64)
+        self._lst0 = np.array(ctrl._st, dtype=np.float64)
+        self._gp0 = np.array(ctrl._gp, dtype=np.float64)
+        self._obs0 = np.array([getattr(obs0, c) for c in OBS_COLUMNS], dtype=np.float64)
+        N = self.n
+        self.st = np.tile(self._st0, (N, 1))
+        self.par = np.tile(self._par0, (N, 1))
+        self.flt = np.tile(self._flt0, (N, 1))
+        self.wnd = np.zeros((N, 6))
+        self.wind = np.zeros((N, self.n_steps, 6))
+        self.chg_step = np.full((N, MAX_CHANGES), np.iinfo(np.int64).max, dtype=np.int64)
+        self.chg_flt = np.zeros((N, MAX_CHANGES, self._flt0.size))
+        self.chg_next = np.zeros(N, dtype=np.int64)
+        self.lst = np.tile(self._lst0, (N, 1))
+        self.gp = np.tile(self._gp0, (N, 1))
+        self.res = np.zeros((N, 2))
+        self.scale = np.tile(np.array(self.scale0), (N, 1))
+        self.alive = np.zeros(N, dtype=np.int64)
+        self.k = np.zeros(N, dtype=np.int64)
+        self.obs = np.tile(self._obs0, (N, 1))
+        self.cmd = np.zeros((N, 2))
+        self.code = np.zeros(N, dtype=np.int64)
+        self.faults = [None] * N
+
+    def start(self, i: int, scenario) -> None:
+        """Aircraft i starts the flight of `scenario` (this batch's scenario with another
+        seed and faults): the plant and law reset, its wind realised, its faults set."""
+        from ftcbed.fdm.faults import FaultSchedule
+        from ftcbed.flight.assemble import scenario_wind_field
+        if scenario.sensors is not None:
+            raise ValueError("sensors: the batch flies without sensor models")
+        if scenario.wind.shear is not None:
+            raise ValueError("wind.shear: the batch samples the wind by time only")
+        schedule = FaultSchedule(scenario.faults)
+        if schedule.varying_intervals():
+            raise ValueError("faults: the batch holds step faults only (no ramp, intermittent)")
+        field = scenario_wind_field(scenario)
+        ser = field.series(self.t_steps)
+        w, pd = ser["wind_ned_mps"], ser["paper_delta"]
+        wi = self.wind[i]
+        ch, sh = self.heading
+        wi[:, ideal.W_X] = w[:, 0] * ch + w[:, 1] * sh      # as IdealPlant._hold
+        wi[:, ideal.W_UP] = -w[:, 2]
+        wi[:, ideal.W_QG] = ser["gust_pqr_rad_s"][:, 1]
+        wi[:, ideal.W_DGAMMA], wi[:, ideal.W_DALPHA], wi[:, ideal.W_DQ] = pd.T
+        times = schedule.change_times()
+        if len(times) > MAX_CHANGES:
+            raise ValueError(f"faults: at most {MAX_CHANGES} changes of the fault state")
+        rate = scenario.sim_rate_hz
+        self.chg_step[i] = np.iinfo(np.int64).max
+        for c, tc in enumerate(times):
+            s = max(0, int(math.floor(tc * rate)) - 2)
+            while not tc <= s / rate + 1e-12:      # the loop's test at step start s / rate
+                s += 1
+            self.chg_step[i, c] = s
+            self.chg_flt[i, c] = ideal.fault_vector(schedule.state_at(s / rate))
+        self.chg_next[i] = 0
+        self.st[i], self.par[i], self.flt[i] = self._st0, self._par0, self._flt0
+        self.wnd[i] = 0.0
+        self.lst[i], self.obs[i] = self._lst0, self._obs0
+        self.k[i], self.code[i], self.alive[i] = 0, 0, 1
+        self.res[i] = 0.0
+        self.faults[i] = schedule
+
+    def tick(self, residual=None) -> None:
+        """One control period of every live aircraft; residual (n, 2) in [-1, 1] (None:
+        zero). Afterwards obs, cmd, code, k and alive describe the new tick."""
+        if residual is not None:
+            np.clip(residual, -1.0, 1.0, out=self.res)
+        else:
+            self.res[:] = 0.0
+        args = (self.st, self.par, self.flt, self.wnd, self.wind, self.m, self.chg_step,
+                self.chg_flt, self.chg_next, self.lst, self.gp, self.gamma_cmd, self.v_cmd,
+                self.res, self.scale, self.lim, self.alive, self.k, self.obs, self.cmd,
+                self.code)
+        if self.threads == 1 or self.n < 2 * self.threads:
+            batch_tick(*args)
+            return
+        from concurrent.futures import ThreadPoolExecutor
+        pool = getattr(self, "_pool", None)
+        if pool is None:
+            pool = self._pool = ThreadPoolExecutor(self.threads)
+        bounds = np.linspace(0, self.n, self.threads + 1).astype(int)
+        shared = {5, 11, 12, 15}       # m, gamma_cmd, v_cmd, lim: the same for every aircraft
+        jobs = [pool.submit(batch_tick, *[a if j in shared else a[lo:hi]
+                                          for j, a in enumerate(args)])
+                for lo, hi in zip(bounds[:-1], bounds[1:])]
+        for j in jobs:
+            j.result()
+
+    def status(self, i: int):
+        """The ExitStatus of aircraft i (None while it flies; COMPLETED at the duration)."""
+        if self.code[i]:
+            return _sim.EXIT_CODES[int(self.code[i])]
+        return _sim.ExitStatus.COMPLETED if self.k[i] >= self.n_ticks else None
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_pool", None)
+        return state
