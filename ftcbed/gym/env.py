@@ -216,8 +216,9 @@ class FlightEnv(gymnasium.Env):
         terminated = status is not None and status is not ExitStatus.COMPLETED
         truncated = status is ExitStatus.COMPLETED
         self.status = status
-        parts = self.terms.terms(self.tick, a, self._prev_u, self.scenario.control_rate_hz,
-                                 terminated)
+        parts = {k: float(v) for k, v in self.terms.terms(
+            self.tick.obs.gamma_rad, self.tick.ref.gamma_cmd_rad, a, self._prev_u,
+            self.scenario.control_rate_hz, terminated).items()}
         self._prev_u = a
         info = self._info()
         info["reward_terms"] = parts

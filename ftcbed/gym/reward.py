@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import Mapping
 
+import numpy as np
+
 
 @dataclass(frozen=True, slots=True)
 class RewardTerms:
@@ -36,15 +38,20 @@ class RewardTerms:
         if not self.tracking_scale_rad > 0:
             raise ValueError("reward.tracking_scale_rad: must be > 0")
 
-    def terms(self, tick, u, u_prev, control_rate_hz: float, terminated: bool) -> dict:
-        """The terms (floats, already weighted and signed) for the tick after a step."""
+    def terms(self, gamma_rad, gamma_cmd_rad, u, u_prev, control_rate_hz: float,
+              terminated) -> dict:
+        """The terms (weighted and signed) for the state after a step: gamma_rad and
+        gamma_cmd_rad the new tick's flight-path angle and raw command, u and u_prev the
+        action and the one before (last axis: the channels). Scalars for one environment,
+        arrays (n,) for n (ftcbed.gym.batch): the same arithmetic."""
         dt = 1.0 / control_rate_hz
-        e = (tick.obs.gamma_rad - tick.ref.gamma_cmd_rad) / self.tracking_scale_rad
-        out = {"tracking": -self.tracking * e * e * dt if math.isfinite(e) else 0.0,
-               "effort": -self.effort * float(sum(x * x for x in u)) * dt,
-               "variation": -self.variation * float(sum(abs(a - b) for a, b in zip(u, u_prev))),
-               "termination": -self.termination if terminated else 0.0}
-        return out
+        e = (np.asarray(gamma_rad) - gamma_cmd_rad) / self.tracking_scale_rad
+        e2 = np.where(np.isfinite(e), e * e, 0.0)
+        u, u_prev = np.asarray(u), np.asarray(u_prev)
+        return {"tracking": -self.tracking * e2 * dt,
+                "effort": -self.effort * np.sum(u * u, axis=-1) * dt,
+                "variation": -self.variation * np.sum(np.abs(u - u_prev), axis=-1),
+                "termination": np.where(terminated, -self.termination, 0.0)}
 
 
 def reward_terms(spec: RewardTerms | Mapping | None) -> RewardTerms:
