@@ -151,9 +151,9 @@ class IdealBatch:
         self.code = np.zeros(N, dtype=np.int64)
         self.faults = [None] * N
 
-    def start(self, i: int, scenario) -> None:
-        """Aircraft i starts the flight of `scenario` (this batch's scenario with another
-        seed and faults): the plant and law reset, its wind realised, its faults set."""
+    def prepare(self, scenario) -> tuple:
+        """The arrays of one case (its wind at every plant step, its fault changes), to
+        start several aircraft on (`start`) without realising its wind again."""
         from ftcbed.fdm.faults import FaultSchedule
         from ftcbed.flight.assemble import scenario_wind_field
         if scenario.sensors is not None:
@@ -163,10 +163,9 @@ class IdealBatch:
         schedule = FaultSchedule(scenario.faults)
         if schedule.varying_intervals():
             raise ValueError("faults: the batch holds step faults only (no ramp, intermittent)")
-        field = scenario_wind_field(scenario)
-        ser = field.series(self.t_steps)
+        ser = scenario_wind_field(scenario).series(self.t_steps)
         w, pd = ser["wind_ned_mps"], ser["paper_delta"]
-        wi = self.wind[i]
+        wi = np.empty((self.n_steps, 6))
         ch, sh = self.heading
         wi[:, ideal.W_X] = w[:, 0] * ch + w[:, 1] * sh      # as IdealPlant._hold
         wi[:, ideal.W_UP] = -w[:, 2]
@@ -176,13 +175,21 @@ class IdealBatch:
         if len(times) > MAX_CHANGES:
             raise ValueError(f"faults: at most {MAX_CHANGES} changes of the fault state")
         rate = scenario.sim_rate_hz
-        self.chg_step[i] = np.iinfo(np.int64).max
+        steps = np.full(MAX_CHANGES, np.iinfo(np.int64).max, dtype=np.int64)
+        flts = np.zeros((MAX_CHANGES, self._flt0.size))
         for c, tc in enumerate(times):
             s = max(0, int(math.floor(tc * rate)) - 2)
             while not tc <= s / rate + 1e-12:      # the loop's test at step start s / rate
                 s += 1
-            self.chg_step[i, c] = s
-            self.chg_flt[i, c] = ideal.fault_vector(schedule.state_at(s / rate))
+            steps[c] = s
+            flts[c] = ideal.fault_vector(schedule.state_at(s / rate))
+        return wi, steps, flts, schedule
+
+    def start(self, i: int, case) -> None:
+        """Aircraft i starts the flight of `case`: a scenario (this batch's scenario with
+        another seed and faults) or what `prepare` made of one; plant and law reset."""
+        wi, steps, flts, schedule = case if isinstance(case, tuple) else self.prepare(case)
+        self.wind[i], self.chg_step[i], self.chg_flt[i] = wi, steps, flts
         self.chg_next[i] = 0
         self.st[i], self.par[i], self.flt[i] = self._st0, self._par0, self._flt0
         self.wnd[i] = 0.0

@@ -22,6 +22,16 @@ from gymnasium.vector import AutoresetMode
 from ftcbed.gym.env import OBSERVATION_DEFAULT, FlightEnv, _scenario
 
 
+def observation(batch) -> np.ndarray:
+    """Residual-v0's default observation (OBSERVATION_DEFAULT) of every aircraft of an
+    ftcbed.flight.batch.IdealBatch at its current tick, (n, 9)."""
+    from ftcbed.flight.batch import OBS_COLUMNS
+    cols = [OBS_COLUMNS.index(c) for c in OBSERVATION_DEFAULT[:7]]
+    assert OBSERVATION_DEFAULT[7:] == ("gamma_cmd_rad", "airspeed_cmd_mps")
+    k = np.minimum(batch.k, batch.n_ticks)
+    return np.column_stack([batch.obs[:, cols], batch.gamma_cmd[k], batch.v_cmd[k]])
+
+
 class BatchIdealEnv(gymnasium.vector.VectorEnv):
     """See the module docstring. Keywords as FlightEnv's (scenario, faults, reward,
     residual_scale, channels, duration_s); threads: blocks of aircraft ticked in parallel."""
@@ -31,7 +41,7 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
     def __init__(self, num_envs: int = 1, *, scenario, faults=None, reward=None,
                  residual_scale: float = 0.25, channels=("elevator",), duration_s=None,
                  threads: int = 1, **ignored):
-        from ftcbed.flight.batch import OBS_COLUMNS, IdealBatch
+        from ftcbed.flight.batch import IdealBatch
         if ignored.keys() - {"plant", "mode"} or ignored.get("plant", "ideal") != "ideal" \
                 or ignored.get("mode", "residual") != "residual":
             raise ValueError(f"IdealBatch-v0 flies residual mode on the ideal plant; got "
@@ -52,8 +62,6 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
                                                                self.num_envs)
         self.observation_space = gymnasium.vector.utils.batch_space(
             self.single_observation_space, self.num_envs)
-        cols = {c: j for j, c in enumerate(OBS_COLUMNS)}
-        self._cols = [cols[c] for c in OBSERVATION_DEFAULT[:7]]
         self._rngs = [None] * self.num_envs
         self._seeds = np.zeros(self.num_envs, dtype=np.int64)
         self._done = np.zeros(self.num_envs, dtype=bool)
@@ -68,9 +76,7 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
         self._prev[i] = 0.0
 
     def _observe(self) -> np.ndarray:
-        b = self.batch
-        k = np.minimum(b.k, b.n_ticks)
-        return np.column_stack([b.obs[:, self._cols], b.gamma_cmd[k], b.v_cmd[k]])
+        return observation(self.batch)
 
     def reset(self, *, seed=None, options=None):
         from gymnasium.utils.seeding import np_random

@@ -1,0 +1,183 @@
+"""Benchmarks of ftcbed.gym (issue 27): the batched ideal model's aircraft-steps per second,
+one environment's step against `simulate`'s tick, and the JSBSim AsyncVectorEnv's scaling.
+
+    .venv/bin/python bench/bench_gym.py [--repeats N] [--n 512] [--json PATH]
+
+aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one 100 Hz
+  control tick of the paper's law with the 100 Hz fast-mode ideal plant (light-turbulence:
+  steady wind, light Dryden turbulence, a 1-cosine gust; an elevator effectiveness loss at
+  12 s), 1000 ticks after the first; threads 1 and 2 (blocks of aircraft in parallel).
+  Wall figures (what an agent gets on this shared machine) and CPU figures (aircraft-steps
+  per CPU second of this process: the machine's load does not enter); `start_ms`: the
+  episode start per aircraft (its Dryden realisation, fault schedule), not in the figure.
+single_env: Residual-v0 step (gymnasium.make, with its wrappers; and the bare env) per
+  control tick, against `simulate` per tick, same scenario (paper-calm 25 s), both plants.
+async_scaling: JSBSim Residual-v0 env-steps per wall second, AsyncVectorEnv of 2
+  sub-environments against a single env in this process.
+Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
+are run_bench.py's, kept) and the same to --json.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+
+def _turbulent(sim_rate_hz=100.0):
+    from ftcbed.api import _as_scenario
+    return _as_scenario(str(ROOT / "scenarios" / "light-turbulence.yaml"), {
+        "sim_rate_hz": sim_rate_hz, "plant.name": "ideal", "faults": [
+            {"target": "elevator", "kind": "effectiveness", "start_s": 12.0,
+             "magnitude": 0.5}]}, None)
+
+
+def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000) -> dict:
+    from ftcbed.flight.batch import IdealBatch
+    sc = _turbulent()
+    b = IdealBatch(sc, n, threads=threads)
+    c0, w0 = time.process_time(), time.perf_counter()
+    for i in range(n):
+        b.start(i, dataclasses.replace(sc, seed=i))
+    start_ms = (time.perf_counter() - w0) / n * 1e3
+    b.tick()                                     # compiles (or loads) the kernel
+    best_w = best_c = None
+    res = np.zeros((n, 2))
+    for _ in range(repeats):
+        for i in range(n):                       # the same episodes again, from t = 0
+            b.start(i, dataclasses.replace(sc, seed=i))
+        b.tick(res)
+        c0, w0 = time.process_time(), time.perf_counter()
+        for _ in range(ticks):
+            b.tick(res)
+        w, c = time.perf_counter() - w0, time.process_time() - c0
+        assert b.alive.all()
+        best_w = w if best_w is None else min(best_w, w)
+        best_c = c if best_c is None else min(best_c, c)
+    return {"n": n, "threads": threads, "ticks": ticks,
+            "aircraft_steps_per_s_wall": n * ticks / best_w,
+            "aircraft_steps_per_cpu_s": n * ticks / best_c, "start_ms": start_ms}
+
+
+def single_env(plant: str, repeats: int) -> dict:
+    import gymnasium
+
+    import ftcbed.gym  # noqa: F401
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.scenario.schema import load_scenario
+    sc = load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
+    ticks = int(round(sc.duration_s * sc.control_rate_hz))
+    out = {"plant": plant, "ticks": ticks}
+    best = None
+    for _ in range(repeats):
+        f = assemble(sc, plant)
+        c0 = time.process_time()
+        f.fly()
+        c = time.process_time() - c0
+        best = c if best is None else min(best, c)
+    out["simulate_us_per_tick"] = best / (ticks + 1) * 1e6
+    for name, make in (("env_us_per_step", lambda: gymnasium.make(
+            "ftcbed/Residual-v0", scenario=sc, plant=plant)), ("bare_env_us_per_step",
+                                                              lambda: ftcbed.gym.FlightEnv(
+                                                                  sc, plant, mode="residual"))):
+        best = None
+        zero = np.zeros(1)
+        for _ in range(repeats):
+            env = make()
+            env.reset(seed=0)
+            c0 = time.process_time()
+            n = 0
+            while True:
+                _, _, te, tr, _ = env.step(zero)
+                n += 1
+                if te or tr:
+                    break
+            c = time.process_time() - c0
+            best = c if best is None else min(best, c / n)
+        out[name] = best * 1e6
+    out["env_over_simulate"] = out["env_us_per_step"] / out["simulate_us_per_tick"]
+    out["bare_env_over_simulate"] = out["bare_env_us_per_step"] / out["simulate_us_per_tick"]
+    return out
+
+
+def _make_jsbsim():
+    import ftcbed.gym
+    from ftcbed.scenario.schema import load_scenario
+    sc = load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
+    return ftcbed.gym.FlightEnv(sc, "jsbsim", mode="residual")
+
+
+def async_scaling(repeats: int, steps: int = 1500) -> dict:
+    import gymnasium
+    rates = {}
+    for label, build in (("one_process", lambda: gymnasium.vector.SyncVectorEnv([_make_jsbsim])),
+                         ("async_2", lambda: gymnasium.vector.AsyncVectorEnv(
+                             [_make_jsbsim] * 2))):
+        best = None
+        for _ in range(repeats):
+            venv = build()
+            venv.reset(seed=0)
+            a = np.zeros((venv.num_envs, 1))
+            venv.step(a)
+            w0 = time.perf_counter()
+            for _ in range(steps):
+                venv.step(a)
+            w = time.perf_counter() - w0
+            venv.close()
+            r = venv.num_envs * steps / w
+            best = r if best is None else max(best, r)
+        rates[label] = best
+    return {"env_steps_per_s": rates, "steps": steps,
+            "speedup": rates["async_2"] / rates["one_process"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--n", type=int, default=512)
+    ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "gym.json"))
+    args = ap.parse_args(argv)
+    load0 = os.getloadavg()[0]
+    res = {"machine": {"python": platform.python_version(), "cores": os.cpu_count(),
+                       "load_average_start": load0},
+           "batch": [batch_rate(args.n, t, args.repeats) for t in (1, 2)],
+           "single_env": [single_env(p, args.repeats) for p in ("ideal", "jsbsim")],
+           "async_scaling": async_scaling(args.repeats)}
+    res["machine"]["load_average_end"] = os.getloadavg()[0]
+    best = max(res["batch"], key=lambda r: r["aircraft_steps_per_s_wall"])
+    res["aircraft_steps_per_s"] = best["aircraft_steps_per_s_wall"]
+    res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"] for r in res["batch"])
+    Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+    latest = ROOT / "bench" / "results" / "latest.json"
+    doc = json.loads(latest.read_text()) if latest.exists() else {}
+    doc["gym"] = res
+    doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
+    latest.write_text(json.dumps(doc, indent=2) + "\n")
+    for r in res["batch"]:
+        print(f"batch n={r['n']} threads={r['threads']}: {r['aircraft_steps_per_s_wall']:.3g} "
+              f"aircraft-steps/s wall, {r['aircraft_steps_per_cpu_s']:.3g} per CPU s; "
+              f"episode start {r['start_ms']:.2f} ms per aircraft")
+    for r in res["single_env"]:
+        print(f"{r['plant']}: simulate {r['simulate_us_per_tick']:.1f} us/tick, env step "
+              f"{r['env_us_per_step']:.1f} us ({r['env_over_simulate']:.2f}x; bare env "
+              f"{r['bare_env_us_per_step']:.1f} us, {r['bare_env_over_simulate']:.2f}x)")
+    a = res["async_scaling"]
+    print(f"JSBSim AsyncVectorEnv(2): {a['env_steps_per_s']['async_2']:.0f} env-steps/s against "
+          f"{a['env_steps_per_s']['one_process']:.0f} in one process: {a['speedup']:.2f}x; "
+          f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
