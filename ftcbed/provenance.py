@@ -1,4 +1,6 @@
-"""What ties a result to code and data (recorded in every run's meta)."""
+"""What ties a result to code and data: recorded in every run's meta (`provenance`) and
+keying the campaign run store (`code_version`, `aircraft_sha256`; ftcbed.campaign.store).
+One function each: the git commit, the aircraft files' hash, the sources' hash."""
 from __future__ import annotations
 
 import functools
@@ -37,12 +39,7 @@ def _provenance(aircraft: str) -> dict:
     commit = git_commit()
     if commit:
         out["git_commit"] = commit
-    h = hashlib.sha256()
-    root = aircraft_dir()
-    for f in sorted(root.rglob("*.xml")):
-        h.update(("aircraft/" + f.relative_to(root).as_posix()).encode())
-        h.update(f.read_bytes())
-    out["aircraft_xml_sha256"] = h.hexdigest()
+    out["aircraft_xml_sha256"] = aircraft_sha256()
     return out
 
 
@@ -61,3 +58,50 @@ def git_commit() -> str | None:
         return rev.stdout.strip() + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return None
+
+
+@functools.lru_cache(maxsize=1)
+def aircraft_sha256() -> str:
+    """sha256 over ftcbed's aircraft files (aircraft/**/*.xml, sorted): each file's path
+    relative to the JSBSim root ('aircraft/aerosonde/aerosonde.xml') and its bytes, each
+    followed by a NUL byte."""
+    h = hashlib.sha256()
+    root = aircraft_dir()
+    for f in sorted(root.rglob("*.xml")):
+        h.update(("aircraft/" + f.relative_to(root).as_posix()).encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def package_roots() -> dict[str, Path]:
+    """The folder of each top package of the ftcbed namespace (a checkout maps fdm/ and
+    controller/ in; a wheel nests them)."""
+    import importlib
+    return {top: Path(importlib.import_module(top).__path__[0])
+            for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller")}
+
+
+def sources_sha256(roots: dict[str, Path]) -> str:
+    """sha256 over (dotted module name, bytes) of every .py file under `roots` (package name
+    -> folder), sorted by name; a module reachable from two roots counts once."""
+    found: dict[str, Path] = {}
+    for top, root in roots.items():
+        for f in Path(root).rglob("*.py"):
+            rel = f.relative_to(root).with_suffix("").parts
+            found.setdefault(".".join((top, *rel)).removesuffix(".__init__"), f)
+    h = hashlib.sha256()
+    for name, f in sorted(found.items()):
+        h.update(name.encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> dict:
+    """{'ftcbed': the package version, 'sources_sha256': sources_sha256(package_roots())}:
+    what decides a flight, in the campaign run store's key."""
+    try:
+        ver = md.version("ftcbed")
+    except md.PackageNotFoundError:
+        ver = "not installed"
+    return {"ftcbed": ver, "sources_sha256": sources_sha256(package_roots())}
