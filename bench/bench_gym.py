@@ -35,8 +35,8 @@ import numpy as np  # noqa: E402
 
 
 def _turbulent(sim_rate_hz=100.0):
-    from ftcbed.api import _as_scenario
-    return _as_scenario(str(ROOT / "scenarios" / "light-turbulence.yaml"), {
+    from ftcbed.flight.fly import scenario_of
+    return scenario_of(str(ROOT / "scenarios" / "light-turbulence.yaml"), {
         "sim_rate_hz": sim_rate_hz, "plant.name": "ideal", "faults": [
             {"target": "elevator", "kind": "effectiveness", "start_s": 12.0,
              "magnitude": 0.5}]}, None)

@@ -16,14 +16,14 @@ import pytest
 gymnasium = pytest.importorskip("gymnasium")
 
 import ftcbed.gym  # noqa: E402,F401  (registers the environments)
-from ftcbed.api import _as_scenario  # noqa: E402
+from ftcbed.flight.fly import scenario_of  # noqa: E402
 from ftcbed.gym.env import FlightEnv  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = str(ROOT / "scenarios" / "paper-calm.yaml")
 # 3 s of the paper's flight with its step at 1 s and no faults of its own (the
 # distributions below give them)
-SHORT = _as_scenario(PAPER, {"duration_s": 3.0, "faults": [], "reference.segments": [
+SHORT = scenario_of(PAPER, {"duration_s": 3.0, "faults": [], "reference.segments": [
     {"kind": "step", "start_s": 1.0, "value_deg": 3.0}]}, None)
 SUITE = {"onset_s": [0.5, 1.5], "kinds": [
     {"kind": "effectiveness", "magnitude": [0.3, 0.6]},

@@ -14,7 +14,7 @@ gymnasium = pytest.importorskip("gymnasium")
 
 import ftcbed  # noqa: E402
 import ftcbed.gym  # noqa: E402,F401
-from ftcbed.api import _as_scenario  # noqa: E402
+from ftcbed.flight.fly import scenario_of  # noqa: E402
 from ftcbed.gym.env import FlightEnv  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,7 +27,7 @@ FAULTS = {"onset_s": [0.5, 3.0], "kinds": [
 def _scenario(sim_rate_hz):
     """light-turbulence (5 m/s steady wind, light Dryden turbulence, a gust) on the ideal
     model, 4 s, the step at 1 s."""
-    return _as_scenario(str(ROOT / "scenarios" / "light-turbulence.yaml"), {
+    return scenario_of(str(ROOT / "scenarios" / "light-turbulence.yaml"), {
         "duration_s": 4.0, "sim_rate_hz": sim_rate_hz, "plant.name": "ideal", "faults": [],
         "wind.gusts": [{"start_s": 2.0, "amplitude_mps": -3.0, "axis": "w", "duration_s": 1.0}],
         "reference.segments": [{"kind": "step", "start_s": 1.0, "value_deg": 3.0}]}, None)
@@ -92,7 +92,7 @@ def test_the_batch_refuses_what_it_cannot_fly():
     from ftcbed.flight.batch import IdealBatch
     sc = _scenario(100.0)
     b = IdealBatch(sc, 1)
-    ramp = _as_scenario(sc, {"faults": [{"target": "elevator", "kind": "bias",
+    ramp = scenario_of(sc, {"faults": [{"target": "elevator", "kind": "bias",
                                          "start_s": 1.0, "ramp_s": 1.0, "magnitude": 0.02}]},
                         None)
     with pytest.raises(ValueError, match="faults: the batch holds step faults"):

@@ -48,9 +48,9 @@ TRAIN_SEED0, EVAL_SEED0 = 1000, 9000          # training cases and held-out case
 def task(duration_s: float, sim_rate_hz: float):
     """The scenario: light-turbulence on the ideal model, no faults of its own (the
     distribution draws them), a 3 deg step at 2 s (or at a quarter of a short run)."""
-    from ftcbed.api import _as_scenario
+    from ftcbed.flight.fly import scenario_of
     step_s = min(2.0, duration_s / 4)
-    return _as_scenario(str(ROOT / "scenarios" / "light-turbulence.yaml"), {
+    return scenario_of(str(ROOT / "scenarios" / "light-turbulence.yaml"), {
         "duration_s": duration_s, "sim_rate_hz": sim_rate_hz, "plant.name": "ideal",
         "faults": [], "wind.gusts": [{"start_s": duration_s / 2, "amplitude_mps": -2.0,
                                       "axis": "w", "duration_s": min(2.0, duration_s / 4)}],
