@@ -219,3 +219,21 @@ def test_jsbsim_instances_in_one_process_do_not_interfere():
             done[i] = te or tr
     for i in range(2):
         assert np.concatenate(rows[i]).tobytes() == alone[i].tobytes()
+
+
+def test_with_sensors_the_observation_is_what_the_controller_measures():
+    """sensor-gyro-bias: the agent's q_rad_s is the measured pitch rate (the record's
+    meas_q_rad_s, biased after the fault), not the truth; the envelope reads the truth."""
+    sc = scenario_of(str(ROOT / "scenarios" / "sensor-gyro-bias.yaml"),
+                     {"duration_s": 12.0, "faults": [], "reference.segments": []}, None)
+    env = FlightEnv(sc, "ideal", mode="residual", observation=("q_rad_s", "gamma_rad"))
+    obs, _ = env.reset(seed=0)
+    seen = [obs]
+    for _ in range(1150):
+        obs, _, te, tr, _ = env.step(np.zeros(1))
+        seen.append(obs)
+        assert not te
+    rec = env.flight_record()
+    seen = np.array(seen[:rec.n_rows])
+    assert seen[:, 0].tobytes() == rec["meas_q_rad_s"][:len(seen)].tobytes()
+    assert np.abs(seen[:, 0] - rec["q_rad_s"][:len(seen)]).max() > 1e-3
