@@ -141,6 +141,21 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
             "speedup": rates["async_2"] / rates["one_process"]}
 
 
+def measure(repeats: int, n: int = 512) -> dict:
+    """Every figure of this script (the module docstring) as one dict."""
+    load0 = os.getloadavg()[0]
+    res = {"machine": {"python": platform.python_version(), "cores": os.cpu_count(),
+                       "load_average_start": load0},
+           "batch": [batch_rate(n, t, repeats) for t in (1, 2)],
+           "single_env": [single_env(p, repeats) for p in ("ideal", "jsbsim")],
+           "async_scaling": async_scaling(repeats)}
+    res["machine"]["load_average_end"] = os.getloadavg()[0]
+    best = max(res["batch"], key=lambda r: r["aircraft_steps_per_s_wall"])
+    res["aircraft_steps_per_s"] = best["aircraft_steps_per_s_wall"]
+    res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"] for r in res["batch"])
+    return res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -148,16 +163,8 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=512)
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "gym.json"))
     args = ap.parse_args(argv)
-    load0 = os.getloadavg()[0]
-    res = {"machine": {"python": platform.python_version(), "cores": os.cpu_count(),
-                       "load_average_start": load0},
-           "batch": [batch_rate(args.n, t, args.repeats) for t in (1, 2)],
-           "single_env": [single_env(p, args.repeats) for p in ("ideal", "jsbsim")],
-           "async_scaling": async_scaling(args.repeats)}
-    res["machine"]["load_average_end"] = os.getloadavg()[0]
-    best = max(res["batch"], key=lambda r: r["aircraft_steps_per_s_wall"])
-    res["aircraft_steps_per_s"] = best["aircraft_steps_per_s_wall"]
-    res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"] for r in res["batch"])
+    res = measure(args.repeats, args.n)
+    load0 = res["machine"]["load_average_start"]
     Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
     doc = json.loads(latest.read_text()) if latest.exists() else {}

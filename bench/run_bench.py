@@ -218,6 +218,14 @@ def main(argv=None) -> int:
                       "rss_end_mib": st.get("rss_end_mib", {}),
                       "anon_max_mib": st.get("anon_max_mib")}
     res["memory"] = mem
+    try:       # the Gymnasium figures (bench/bench_gym.py), with the optional extra `gym`
+        import gymnasium  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        import bench_gym
+        res["gym"] = bench_gym.measure(n)
+        res["aircraft_steps_per_s"] = res["gym"]["aircraft_steps_per_s"]
     res["peak_rss_bench_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     res["machine"]["load_average_end"] = os.getloadavg()
 
