@@ -237,3 +237,18 @@ def test_with_sensors_the_observation_is_what_the_controller_measures():
     seen = np.array(seen[:rec.n_rows])
     assert seen[:, 0].tobytes() == rec["meas_q_rad_s"][:len(seen)].tobytes()
     assert np.abs(seen[:, 0] - rec["q_rad_s"][:len(seen)]).max() > 1e-3
+
+
+def test_fault_state_is_observed_only_when_asked():
+    env = FlightEnv(SHORT, "ideal", mode="residual", faults=SUITE)
+    assert not any(n.startswith("fault_") for n in env.observation_names)
+    names = env.observation_names + ("fault_elevator_effectiveness", "fault_elevator_bias_rad")
+    env = FlightEnv(SHORT, "ideal", mode="residual", faults=SUITE, observation=names)
+    obs, info = env.reset(seed=2)
+    while env.tick.t < 1.6:                   # past every onset of SUITE
+        obs, _, _, _, info = env.step(np.zeros(1))
+    assert obs[-2] == info["fault"]["elevator_effectiveness"]
+    assert obs[-1] == info["fault"]["elevator_bias_rad"]
+    assert (obs[-2], obs[-1]) != (1.0, 0.0)
+    with pytest.raises(ValueError, match="observation: 'd_hat'"):
+        FlightEnv(SHORT, "ideal", observation=("d_hat",))

@@ -9,7 +9,11 @@ Keywords as FlightEnv's (scenario=..., plant=..., faults=..., reward=...); docs/
 """
 from __future__ import annotations
 
-import gymnasium
+try:
+    import gymnasium
+except ImportError as e:      # the optional extra is not installed
+    raise ImportError("ftcbed.gym needs Gymnasium: pip install 'ftcbed[gym]' "
+                      "(make install installs it)") from e
 
 from ftcbed.gym.env import OBSERVATION_DEFAULT, FlightEnv, fault_distribution
 from ftcbed.gym.reward import RewardTerms

@@ -183,7 +183,7 @@ class FlightEnv(gymnasium.Env):
         return self._observe(), self._info()
 
     def step(self, action):
-        from ftcbed.fdm.plant import Command
+        from ftcbed.fdm.plant import new_command
         from ftcbed.flight.simulate import ExitStatus
         if self.stepper is None:
             raise gymnasium.error.ResetNeeded("step() before reset()")
@@ -206,7 +206,7 @@ class FlightEnv(gymnasium.Env):
             thr = 0.5 * (a[1] + 1.0) if len(a) > 1 else self._trim.throttle_cmd
         t = tick.t
         if status is None:
-            cmd = Command(float(de), float(thr))
+            cmd = new_command(float(de), float(thr))   # Command(elevator, throttle)
             status = self.stepper.step(cmd, diag)
             if status is None and (self.stepper.outside_envelope() is not None
                                    or self.stepper.at_end()):
