@@ -21,6 +21,7 @@ and their sources: docs/sensors.md.
 """
 from __future__ import annotations
 
+import difflib
 import math
 from collections import deque
 from dataclasses import dataclass, field, fields, replace
@@ -220,7 +221,6 @@ class SensorsConfig:
 
     def __post_init__(self):
         if self.preset is not None and self.preset not in PRESETS:
-            import difflib
             close = difflib.get_close_matches(self.preset, list(PRESETS), 1, 0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(f"preset: unknown {self.preset!r}{hint} (known: "
