@@ -18,7 +18,11 @@ quiet() {  # run a pip step; its output only when it fails
 }
 
 say "building the wheel"
-quiet .venv/bin/python -m pip wheel --quiet --no-deps --wheel-dir "$TMP/dist" .
+# from a copy of the sources (tracked and new files, as a clone has them): no build/ or
+# egg-info left over from an earlier build can slip into the wheel
+mkdir "$TMP/src"
+git ls-files -z --cached --others --exclude-standard | tar --null --ignore-failed-read -T - -cf - 2>/dev/null | tar -xf - -C "$TMP/src"
+quiet .venv/bin/python -m pip wheel --quiet --no-deps --wheel-dir "$TMP/dist" "$TMP/src"
 WHEEL=$(ls "$TMP"/dist/ftcbed-*.whl)
 say "$(basename "$WHEEL"): $(.venv/bin/python -c "import zipfile,sys; n=zipfile.ZipFile(sys.argv[1]).namelist(); print(sum(f.endswith('.xml') for f in n), 'aircraft XML files,', sum(f.endswith('.yaml') for f in n), 'scenarios; top-level:', ' '.join(sorted({f.split('/')[0] for f in n if not f.split('/')[0].endswith(('.dist-info','.data'))})))" "$WHEEL")"
 
