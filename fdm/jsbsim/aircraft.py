@@ -70,7 +70,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 6          # part of the cache key: bump when the generated XML changes
+WRAPPER_VERSION = 7          # part of the cache key: bump when the generated XML changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -130,6 +130,8 @@ class Aircraft:
     elevator: ElevatorMap | None = None   # wrapped aircraft only
     alpha_max_rad: float | None = None    # <alphalimits><max> of the aerodynamics, if any
     ranges: "Ranges | None" = None        # envelope defaults (wrapped: stored in the cache)
+    # properties the aircraft reads that only FlightGear sets, created at 0 by the wrapper
+    neutral_properties: tuple[str, ...] = ()
 
     @property
     def wrapped(self) -> bool:
@@ -196,7 +198,14 @@ def locate(spec: str) -> tuple[str, Path, Path]:
     if not spec:
         raise AircraftError("aircraft: empty name")
     if _is_path(spec):
-        folder = Path(os.path.expanduser(spec)).resolve()
+        try:
+            folder = Path(os.path.expanduser(spec)).resolve(strict=True)
+        except RuntimeError:           # Python 3.11: "Symlink loop from ..."
+            raise AircraftError(f"aircraft {spec!r}: a symbolic-link loop") from None
+        except OSError as exc:
+            if exc.errno == 40:        # ELOOP
+                raise AircraftError(f"aircraft {spec!r}: a symbolic-link loop") from None
+            raise AircraftError(f"aircraft {spec!r}: no such folder") from None
         if not folder.is_dir():
             raise AircraftError(f"aircraft {spec!r}: no such folder")
         return "path", folder, _model_xml(folder)
@@ -253,6 +262,7 @@ def _referenced(xml: Path) -> list[tuple[str, str]]:
 def _collect(folder: Path, xml: Path) -> dict[str, Path]:
     """Files to copy: relative path in the copy -> source file. AircraftError when an
     engine, thruster or system file named by the aircraft cannot be found."""
+    check_xml(xml)
     files: dict[str, Path] = {}
     for f in sorted(folder.rglob("*.xml")):
         if f.is_file():
@@ -262,10 +272,13 @@ def _collect(folder: Path, xml: Path) -> dict[str, Path]:
             kind, sub = "engine", "Engines"
         elif elem == "system":
             kind, sub = "system", "Systems"
-        else:
-            continue     # other file= attributes are relative to the aircraft folder
-        if name in (WRAPPER_SYSTEM, WRAPPER_SYSTEM + ".xml", LATERAL_SYSTEM,
-                    LATERAL_SYSTEM + ".xml"):
+        else:            # other file= attributes are relative to the aircraft folder
+            for cand in (folder / name, folder / f"{name}.xml"):
+                if cand.is_file():
+                    check_xml(cand)
+                    break
+            continue
+        if name.removesuffix(".xml") in (WRAPPER_SYSTEM, LATERAL_SYSTEM, NEUTRAL_SYSTEM):
             continue
         dirs = _search_dirs(folder, kind)
         found = _find(name, dirs)
@@ -273,6 +286,7 @@ def _collect(folder: Path, xml: Path) -> dict[str, Path]:
             raise AircraftError(
                 f"aircraft {folder.name!r}: {elem} file {name!r} not found (looked in "
                 f"{', '.join(str(d) for d in dirs)})")
+        check_xml(found)
         try:
             rel = found.relative_to(folder).as_posix()
         except ValueError:
@@ -337,29 +351,31 @@ def resolve_aircraft(spec: str) -> Aircraft:
                                int(meta["elevator_sign"]))
             return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                             sha256=digest, root=target, n_engines=n_eng, elevator=emap,
-                            alpha_max_rad=_alpha_max(xml), ranges=Ranges(**meta["ranges"]))
+                            alpha_max_rad=_alpha_max(xml), ranges=Ranges(**meta["ranges"]),
+                            neutral_properties=tuple(meta["neutral_properties"]))
         except (ValueError, KeyError, OSError):
             pass          # a damaged cache entry is rebuilt below
     try:
-        emap, ranges = _build_wrapper(name, folder, xml, files, digest, target, n_eng)
+        emap, ranges, neutral = _build_wrapper(name, folder, xml, files, digest, target, n_eng)
     except AircraftError:
         raise
     except RuntimeError as exc:       # JSBSim refused the model (jsbsim.BaseError and kin)
         raise AircraftError(f"aircraft {name!r}: JSBSim: {' '.join(str(exc).split())}") from None
     return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                     sha256=digest, root=target, n_engines=n_eng, elevator=emap,
-                    alpha_max_rad=_alpha_max(xml), ranges=ranges)
+                    alpha_max_rad=_alpha_max(xml), ranges=ranges, neutral_properties=neutral)
 
 
-def _insert_system(text: str) -> str:
+def _insert_system(text: str, systems: tuple[str, ...] = (WRAPPER_SYSTEM, LATERAL_SYSTEM)
+                   ) -> str:
     """The main XML with `<system file="ftcbed_wrap"/>` and `<system file="ftcbed_lateral"/>`
-    (in that order: the wrapper passes on the hold's command of the previous run()) ahead of
-    the first system, autopilot or flight_control element (JSBSim runs FCS channels in load
-    order)."""
+    (in that order: the wrapper passes on the hold's command of the previous run()), or the
+    `systems` given, ahead of the first system, autopilot or flight_control element (JSBSim
+    runs FCS channels in load order)."""
     clean = _strip_comments(text)
     m = re.search(r"<(system|autopilot|flight_control)\b", clean)
-    line = (f'<system file="{WRAPPER_SYSTEM}"/> <!-- added by ftcbed (fdm/jsbsim/aircraft.py) -->\n  '
-            f'<system file="{LATERAL_SYSTEM}"/> <!-- added by ftcbed (fdm/jsbsim/aircraft.py) -->\n  ')
+    line = "".join(f'<system file="{n}"/> <!-- added by ftcbed (fdm/jsbsim/aircraft.py) -->\n  '
+                   for n in systems)
     if m:
         return text[:m.start()] + line + text[m.start():]
     end = clean.rfind("</fdm_config>")
@@ -368,18 +384,81 @@ def _insert_system(text: str) -> str:
     return text[:end] + "  " + line + text[end:]
 
 
-def _strip_outputs(text: str) -> str:
-    """The main XML without its top-level <output name=... type=...> directives (JSBSim would
-    write their files next to the copy; ftcbed writes its own record)."""
+_TAG = re.compile(r"<(/?)([A-Za-z_][\w.:-]*)\b[^>]*?(/?)>", flags=re.S)
+
+
+def _strip_io(text: str) -> tuple[str, list[str]]:
+    """The main XML without its top-level <input ...> and <output ...> directives (children
+    of <fdm_config>): an <input port=...> is a TCP/UDP listener taking property commands
+    from the network, an <output> a socket sender or a file JSBSim would write next to the
+    copy; ftcbed opens no socket unless asked (--mavlink) and writes its own record. The FCS
+    components' own <input> elements sit deeper and stay. Returns (text, what was removed)."""
     clean = _strip_comments(text)
-    spans = [m.span() for m in re.finditer(
-        r"<output\s+[^>]*\btype\s*=[^>]*?(/>|>.*?</output>)", clean, flags=re.S)]
+    spans, removed = [], []
+    depth, start, name = 0, None, None
+    for m in _TAG.finditer(clean):
+        closing, tag, selfclose = m.group(1) == "/", m.group(2), m.group(3) == "/"
+        if tag.startswith(("?", "!")):
+            continue
+        if closing:
+            depth -= 1
+            if start is not None and depth == 1 and tag == name:
+                spans.append((start, m.end()))
+                removed.append(" ".join(clean[start:clean.index(">", start) + 1].split()))
+                start = None
+            continue
+        if depth == 1 and start is None and tag in ("input", "output"):
+            if selfclose:
+                spans.append(m.span())
+                removed.append(" ".join(m.group(0).split()))
+                continue
+            start, name = m.start(), tag
+        if not selfclose:
+            depth += 1
     for a, b in reversed(spans):
-        text = text[:a] + "<!-- output directive removed by ftcbed -->" + text[b:]
-    return text
+        text = text[:a] + "<!-- network/output directive removed by ftcbed -->" + text[b:]
+    return text, removed
 
 
-def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -> ElevatorMap:
+def check_xml(path: Path, shown: Path | None = None) -> None:
+    """AircraftError (one line: the user's file, line and column) when `path` is not
+    well-formed XML; `shown` is the name to report (the user's file for a cache copy)."""
+    import xml.etree.ElementTree as ET
+    try:
+        ET.parse(path)
+    except ET.ParseError as exc:
+        line, col = exc.position
+        what = str(exc).rsplit(": line", 1)[0]
+        raise AircraftError(f"{shown or path}:{line}:{col + 1}: XML {what}") from None
+    except OSError as exc:
+        raise AircraftError(f"{shown or path}: cannot read ({exc.strerror or exc})") from None
+
+
+def _user_paths(message: str, stage: Path, name: str, files: dict[str, Path]) -> str:
+    """A JSBSim message with the cache copy's file names replaced by the user's."""
+    acdir = stage / "aircraft" / name
+    for rel, src in sorted(files.items(), key=lambda kv: -len(kv[0])):
+        message = message.replace(str(acdir / rel), str(src))
+    return message
+
+
+NEUTRAL_SYSTEM = "ftcbed_neutral"
+_MISSING = re.compile(r"The property (\S+) does not exist")
+_NEUTRAL_MAX = 40
+
+
+def neutral_system_xml(props: tuple[str, ...]) -> str:
+    """Properties the aircraft reads but neither it nor JSBSim defines (FlightGear sets them:
+    /sim/..., /controls/..., systems/... inputs), created at 0 (neutral: switch off, lever
+    at rest, nothing folded)."""
+    body = "\n".join(f'  <property value="0.0"> {p} </property>' for p in props)
+    return (f'<?xml version="1.0"?>\n<!-- Generated by ftcbed (fdm/jsbsim/aircraft.py): properties '
+            f'the aircraft reads that only FlightGear sets, at neutral values -->\n'
+            f'<system name="{NEUTRAL_SYSTEM}">\n{body}\n</system>\n')
+
+
+def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int
+                   ) -> tuple[ElevatorMap, "Ranges", tuple[str, ...]]:
     base = cache_dir()
     try:
         base.mkdir(parents=True, exist_ok=True)
@@ -397,22 +476,38 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
         (acdir / "Engines").mkdir(exist_ok=True)
         (acdir / "Systems").mkdir(exist_ok=True)
         main_rel = xml.relative_to(folder).as_posix()
-        (acdir / main_rel).write_text(_strip_outputs((acdir / main_rel).read_text(errors="replace")))
+        stripped, _ = _strip_io((acdir / main_rel).read_text(errors="replace"))
         probe = Aircraft(spec=str(folder), name=name, origin="probe", source_dir=folder,
                          native=False, sha256=digest, root=stage, n_engines=n_eng)
         from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
-        with c_stdout_silenced():
-            emap = measure_elevator_map(probe)
-        (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
-        shutil.copyfile(LATERAL_XML, acdir / f"{LATERAL_SYSTEM}.xml")
-        text = (acdir / main_rel).read_text(errors="replace")
-        (acdir / main_rel).write_text(_insert_system(text))
-        with c_stdout_silenced():
-            ranges = _compute_ranges(dataclasses.replace(probe, alpha_max_rad=_alpha_max(xml)))
+        neutral: list[str] = []
+        for _ in range(_NEUTRAL_MAX + 1):
+            # properties only FlightGear sets: each one JSBSim reports missing is created
+            # (neutral) and the copy loaded again
+            text = _insert_system(stripped, (NEUTRAL_SYSTEM,)) if neutral else stripped
+            (acdir / main_rel).write_text(text)
+            (acdir / f"{NEUTRAL_SYSTEM}.xml").write_text(neutral_system_xml(tuple(neutral)))
+            try:
+                with c_stdout_silenced():
+                    _probe_flight(probe)
+                    emap = measure_elevator_map(probe)
+                (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
+                shutil.copyfile(LATERAL_XML, acdir / f"{LATERAL_SYSTEM}.xml")
+                (acdir / main_rel).write_text(_insert_system(text))
+                with c_stdout_silenced():
+                    ranges = _compute_ranges(dataclasses.replace(probe,
+                                                                 alpha_max_rad=_alpha_max(xml)))
+                break
+            except RuntimeError as exc:
+                m = _MISSING.search(str(exc))
+                if m is None or m.group(1) in neutral or len(neutral) >= _NEUTRAL_MAX:
+                    raise RuntimeError(_user_paths(str(exc), stage, name, files)) from None
+                neutral.append(m.group(1))
         (stage / "ftcbed-wrapper.json").write_text(json.dumps({
             "ranges": dataclasses.asdict(ranges),
             "source": str(folder), "model": name, "sha256": digest, "engines": n_eng,
             "files": {k: str(v) for k, v in sorted(files.items())},
+            "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
             "elevator_sign": emap.sign}, indent=1))
         if target.exists() and not (target / "ftcbed-wrapper.json").is_file():
@@ -421,10 +516,38 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
             os.replace(stage, target)
         except OSError:       # another process won the race: its copy is the same
             shutil.rmtree(stage, ignore_errors=True)
-        return emap, ranges
+        return emap, ranges, tuple(neutral)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+
+
+def neutral_note(spec: str) -> str:
+    """The run's note naming the properties the wrapper created at neutral values ('' when
+    none or the aircraft is native)."""
+    origin, _, xml = locate(spec)
+    if origin == "project" and is_native(xml):
+        return ""
+    props = resolve_aircraft(spec).neutral_properties
+    if not props:
+        return ""
+    return (f"plant.aircraft: the {xml.stem} reads {len(props)} properties only FlightGear "
+            f"sets, created at 0 by ftcbed's wrapper: {', '.join(props)}")
+
+
+def _probe_flight(ac: "Aircraft") -> None:
+    """Load the copy and fly it a few steps (what the aircraft reads in flight, not only in
+    trim mode): JSBSim raises on a property that does not exist."""
+    try:
+        fdm = ac.new_fdm(1.0 / 120.0)
+    except RuntimeError as exc:
+        raise AircraftError(str(exc)) if not _MISSING.search(str(exc)) else exc
+    fdm["ic/h-sl-ft"] = 3000.0
+    fdm["ic/vt-fps"] = 150.0
+    if not fdm.run_ic():
+        raise AircraftError(f"aircraft {ac.name!r}: JSBSim run_ic failed")
+    for _ in range(5):
+        fdm.run()
 
 
 def measure_elevator_map(ac: Aircraft) -> ElevatorMap:

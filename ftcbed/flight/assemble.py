@@ -170,6 +170,11 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
             notes.append("wind.turbulence.pitch_rate_gust: a wrapped aircraft's aerodynamics "
                          "read JSBSim's velocities/*-aero-rad_sec, which the rotational gust "
                          f"does not reach: the {plant_name} plant flies without it")
+    if "six_dof" in capabilities:
+        from ftcbed.fdm.jsbsim.aircraft import neutral_note
+        note = neutral_note(scenario.plant.aircraft)
+        if note:
+            notes.append(note)
     from ftcbed.fdm.wind import components_of
     for comp in components_of(scenario.wind):
         missing = comp.needs - capabilities
