@@ -47,7 +47,7 @@ class TrimPoint:
     elevator_rad: float
     throttle: float
     residual: tuple[float, float, float]    # udot m/s^2, wdot m/s^2, qdot rad/s^2
-    method: str                              # "jsbsim" | "ftcbed"
+    method: str                              # "jsbsim" | "ftcbed" | "time-march"
 
 
 LATITUDE_DEG = 47.397742       # the scenario's default start (gravity depends on latitude)
@@ -205,7 +205,180 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
             release(fdm)
             return TrimPoint(float(x0[0]), float(x0[1]), float(x0[2]),
                              tuple(float(v) for v in r), "jsbsim")
-    tp = solve_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
-                    alpha_max_rad, throttle_limits, heading_rad, x0=x0)
+    try:
+        tp = solve_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
+                        alpha_max_rad, throttle_limits, heading_rad, x0=x0)
+    except TrimError as exc:
+        failed = str(exc)
+        try:
+            tp = march_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
+                            alpha_max_rad, throttle_limits, heading_rad)
+        except TrimError as exc2:
+            raise TrimError(f"{failed}; flown in time: {exc2}") from None
     release(fdm)
     return tp
+
+
+# ------------------------------------------------------------------ the time-marching trim
+
+MARCH_MAX_S = 400.0         # simulated time the stabilising loop may take
+# udot at the exact condition after the polish: the throttle is the loop's and the engine is
+# held as flown, so the polish cannot move udot; the lateral trim the loop flew (aileron,
+# rudder against the propeller's torque) is zeroed there, which moves udot by ~5e-3 m/s^2
+MARCH_UDOT_TOL_MPS2 = 1e-2
+MARCH_HOLD_S = 2.0          # the accelerations stay inside the tolerances this long
+PITCH_WN_RAD_S = 2.0        # the loop's pitch attitude dynamics (rad/s), damping 0.8
+PITCH_KI_1_S = 0.3          # integral of the attitude error on the elevator (the airframe's
+                            # own pitch stiffness is not in the proportional gain)
+ROLL_WN_RAD_S = 2.0
+GAMMA_KP, GAMMA_KI_1_S = 0.5, 0.1     # flight-path error -> pitch attitude (rad/rad, 1/s)
+ALT_TIME_S = 20.0           # altitude error closes at 1/ALT_TIME_S through gamma
+SPEED_KP_1_MPS, SPEED_KI_1_MPS_S = 0.1, 0.01     # throttle per m/s, per m s
+
+
+def _control_power(fdm, V, h, gamma, alpha, de, thr, heading):
+    """(M_de, M_alpha rad/s^2 per rad; L_da, N_dr rad/s^2 per unit norm) at a state: central
+    differences of JSBSim's accelerations (trim mode, nothing moves)."""
+    d = math.radians(1.0)
+    qp = evaluate(fdm, V, h, gamma, alpha, de + d, thr, heading, settle_engine=False)[2]
+    qm = evaluate(fdm, V, h, gamma, alpha, de - d, thr, heading, settle_engine=False)[2]
+    ap = evaluate(fdm, V, h, gamma, alpha + d, de, thr, heading, settle_engine=False)[2]
+    am = evaluate(fdm, V, h, gamma, alpha - d, de, thr, heading, settle_engine=False)[2]
+    out = [(qp - qm) / (2 * d), (ap - am) / (2 * d)]
+    for cmd, acc in (("fcs/aileron-cmd-norm", "accelerations/pdot-rad_sec2"),
+                     ("fcs/rudder-cmd-norm", "accelerations/rdot-rad_sec2")):
+        vals = []
+        for u in (0.05, -0.05):
+            evaluate(fdm, V, h, gamma, alpha, de, thr, heading, settle_engine=False,
+                     extra={cmd: u})
+            vals.append(fdm[acc])
+        fdm[cmd] = 0.0
+        out.append((vals[0] - vals[1]) / 0.1)
+    return tuple(out)
+
+
+def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
+               elevator_limits_rad: tuple[float, float], alpha_max_rad: float | None = None,
+               throttle_limits: tuple[float, float] = (0.0, 1.0), heading_rad: float = 0.0
+               ) -> TrimPoint:
+    """The third trim: fly to equilibrium in time, then polish.
+
+    From the condition (alpha 3 deg, the elevator mid-travel, half throttle), JSBSim
+    integrates with a stabilising loop: pitch attitude and rate on the elevator (gains from
+    the measured pitch control power, natural frequency PITCH_WN_RAD_S), the flight-path
+    error (and the altitude error through it) integrated into the attitude command, the
+    airspeed error PI on the throttle, wings level on aileron and rudder. The engines run as
+    they do in flight (an engine that only starts after steps starts). When udot, wdot and
+    qdot have stayed inside 10x the tolerances for MARCH_HOLD_S, the loop's alpha, elevator
+    and throttle are evaluated at the exact condition with the engine as flown (not settled
+    again) and polished by least squares on (alpha, elevator); the throttle is the loop's.
+    TrimError when the loop does not settle within MARCH_MAX_S (what it reached) or the
+    polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2)."""
+    from scipy.optimize import least_squares
+    a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
+    lo_de, hi_de = elevator_limits_rad
+    de = 0.0 if lo_de <= 0.0 <= hi_de else 0.5 * (lo_de + hi_de)
+    alpha0, thr = math.radians(3.0), 0.5
+    m_de, m_a, l_da, n_dr = _control_power(fdm, airspeed_mps, altitude_m, gamma_rad, alpha0, de,
+                                      thr, heading_rad)
+    if abs(m_de) < 1e-6:
+        raise TrimError(f"no pitch control power (dqdot/delevator {m_de:.3g} rad/s^2 per rad)")
+    # the airframe's own stiffness |M_alpha| is added: the attitude moves alpha first
+    k_th = (PITCH_WN_RAD_S ** 2 + abs(m_a)) / m_de
+    k_q = 2.0 * 0.8 * math.sqrt(PITCH_WN_RAD_S ** 2 + abs(m_a)) / m_de
+    k_phi = ROLL_WN_RAD_S ** 2 / l_da if abs(l_da) > 1e-6 else 0.0
+    k_p = 2.0 * 0.8 * ROLL_WN_RAD_S / l_da if abs(l_da) > 1e-6 else 0.0
+    k_r = 1.0 / n_dr if abs(n_dr) > 1e-6 else 0.0
+    # start flying: the condition as ICs, integration running, engines commanded on
+    _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, alpha0, heading_rad)
+    fdm["ftcbed/elevator-cmd-in-rad"] = de
+    fdm["fcs/throttle-cmd-norm"] = thr
+    fdm["fcs/aileron-cmd-norm"] = fdm["fcs/rudder-cmd-norm"] = 0.0
+    fdm.set_trim_status(False)
+    if fdm.integration_suspended():
+        fdm.resume_integration()
+    if not fdm.run_ic():
+        raise TrimError("JSBSim run_ic failed")
+    start_engines(fdm)
+    dt = fdm.get_delta_t()
+    t0 = fdm["simulation/sim-time-sec"]
+    theta0 = gamma_rad + alpha0
+    g_int = phi_int = 0.0
+    thr_int, de_int = thr, de
+    settled = 0.0
+    n = int(round(MARCH_MAX_S / dt))
+    sin_g = math.sin(gamma_rad)
+    tol_a, tol_q = 10 * ACCEL_TOL_MPS2, 10 * QDOT_TOL_RAD_S2
+    worst = None
+    for k in range(n):
+        t = k * dt
+        V = fdm["velocities/vt-fps"] * FT_M
+        h = fdm["position/h-sl-ft"] * FT_M
+        gam = fdm["flight-path/gamma-rad"]
+        alpha = fdm["aero/alpha-rad"]
+        phi = fdm["attitude/phi-rad"]
+        # flight path (and altitude through it) -> pitch attitude command, PI
+        h_ref = altitude_m + airspeed_mps * sin_g * t
+        g_ref = gamma_rad + max(-0.05, min(0.05, (h_ref - h) / (max(V, 1.0) * ALT_TIME_S)))
+        g_err = g_ref - gam
+        g_int = max(-0.3, min(0.3, g_int + GAMMA_KI_1_S * g_err * dt))
+        theta_c = theta0 + GAMMA_KP * g_err + g_int
+        th_err = fdm["attitude/theta-rad"] - theta_c
+        de_int = max(lo_de, min(hi_de, de_int - PITCH_KI_1_S * k_th * th_err * dt))
+        de_cmd = max(lo_de, min(hi_de, de_int - k_th * th_err - k_q * fdm["velocities/q-rad_sec"]))
+        # airspeed -> throttle, PI (anti-windup: the integral stays inside the limits)
+        v_err = airspeed_mps - V
+        thr_int = max(throttle_limits[0], min(throttle_limits[1],
+                                               thr_int + SPEED_KI_1_MPS_S * v_err * dt))
+        thr = max(throttle_limits[0], min(throttle_limits[1], thr_int + SPEED_KP_1_MPS * v_err))
+        # wings level (PID on bank: propeller torque and rigging) and a yaw damper
+        phi_int = max(-0.5, min(0.5, phi_int + phi * dt))
+        fdm["ftcbed/elevator-cmd-in-rad"] = de_cmd
+        fdm["fcs/throttle-cmd-norm"] = thr
+        fdm["fcs/aileron-cmd-norm"] = max(-1.0, min(1.0, -k_phi * (phi + 0.5 * phi_int)
+                                                    - k_p * fdm["velocities/p-rad_sec"]))
+        fdm["fcs/rudder-cmd-norm"] = max(-1.0, min(1.0, -k_r * fdm["velocities/r-rad_sec"]))
+        fdm.run()
+        acc = (fdm["accelerations/udot-ft_sec2"] * FT_M, fdm["accelerations/wdot-ft_sec2"] * FT_M,
+               fdm["accelerations/qdot-rad_sec2"])
+        if not all(math.isfinite(v) for v in acc):
+            raise TrimError(f"flown in time: the state went non-finite at {t:.1f} s")
+        worst = (t, V, gam, acc)
+        # udot inside the tolerance itself: the polish cannot move the throttle (the engine
+        # is held as flown there); wdot and qdot it polishes
+        ok = abs(acc[0]) <= ACCEL_TOL_MPS2 and abs(acc[1]) <= tol_a and abs(acc[2]) <= tol_q and \
+            abs(v_err) <= 0.01 and abs(gam - gamma_rad) <= math.radians(0.005)
+        settled = settled + dt if ok else 0.0
+        if settled >= MARCH_HOLD_S:
+            break
+    else:
+        t, V, gam, acc = worst
+        raise TrimError(
+            f"the stabilising loop did not settle in {MARCH_MAX_S:g} s (at the end: airspeed "
+            f"{V:.2f} m/s, gamma {math.degrees(gam):.2f} deg, udot {acc[0]:.3g}, wdot "
+            f"{acc[1]:.3g} m/s^2, qdot {acc[2]:.3g} rad/s^2, throttle {thr:.3f})")
+    x_m = (fdm["aero/alpha-rad"], fdm["ftcbed/elevator-cmd-in-rad"], fdm["fcs/throttle-cmd-norm"])
+    march_s = fdm["simulation/sim-time-sec"] - t0
+    fdm["fcs/aileron-cmd-norm"] = fdm["fcs/rudder-cmd-norm"] = 0.0
+    scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
+
+    def resid(x):
+        r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], x_m[2], heading_rad,
+                     settle_engine=False)
+        return np.asarray(r) / scale
+
+    lo = np.array([ALPHA_MIN_RAD, lo_de])
+    hi = np.array([a_hi, hi_de])
+    start = np.clip(np.array(x_m[:2]), lo + 1e-9, hi - 1e-9)
+    sol = least_squares(lambda x: resid(x)[1:], start, bounds=(lo, hi), x_scale=[0.05, 0.05],
+                        diff_step=1e-4, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=60)
+    x = (float(sol.x[0]), float(sol.x[1]), float(x_m[2]))
+    r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, *x, heading_rad, settle_engine=False)
+    if not (abs(r[0]) <= MARCH_UDOT_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2
+            and abs(r[2]) <= QDOT_TOL_RAD_S2):
+        raise TrimError(
+            f"settled after {march_s:.1f} s at alpha {math.degrees(x_m[0]):.2f} deg, elevator "
+            f"{math.degrees(x_m[1]):.2f} deg, throttle {x_m[2]:.3f}; polished residuals udot "
+            f"{r[0]:.3g} m/s^2, wdot {r[1]:.3g} m/s^2, qdot {r[2]:.3g} rad/s^2 outside the "
+            f"tolerances ({MARCH_UDOT_TOL_MPS2:g}, {ACCEL_TOL_MPS2:g}, {QDOT_TOL_RAD_S2:g})")
+    return TrimPoint(x[0], x[1], x[2], tuple(float(v) for v in r), "time-march")

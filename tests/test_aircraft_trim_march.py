@@ -1,0 +1,80 @@
+"""The third trim method: fly to equilibrium in time with a stabilising loop, then polish
+(ftcbed.fdm.jsbsim.trim.march_trim). Issue 24, item 2 and its must-show case: an aircraft
+whose engine only starts after steps, where JSBSim's trim and the least-squares trim fail."""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+
+import pytest
+
+os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
+
+from ftcbed.fdm.jsbsim import aircraft as acm  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced  # noqa: E402
+from ftcbed.fdm.jsbsim.trim import (ACCEL_TOL_MPS2, MARCH_UDOT_TOL_MPS2,  # noqa: E402
+                                    QDOT_TOL_RAD_S2, TrimError, solve_trim, trim_aircraft)
+
+LATE_START = """<?xml version="1.0"?>
+<system name="late start">
+  <channel name="fuel after 2 s">
+    <switch name="late/mixture">
+      <default value="0"/>
+      <test value="1"> simulation/sim-time-sec GE 2.0 </test>
+      <output>fcs/mixture-pos-norm</output>
+    </switch>
+  </channel>
+</system>
+"""
+V, H = 45.0, 1000.0
+
+
+def _late_pa28(tmp_path):
+    """JSBSim's pa28 whose mixture is 0 until 2 s of simulated time: in trim mode (time
+    stands still) its engine makes no power; flown, it runs from 2 s on."""
+    d = tmp_path / "latepa28"
+    shutil.copytree(acm.BUNDLED_ROOT / "aircraft" / "pa28", d)
+    (d / "pa28.xml").rename(d / "latepa28.xml")
+    (d / "Systems").mkdir(exist_ok=True)
+    (d / "Systems" / "late_start.xml").write_text(LATE_START)
+    main = d / "latepa28.xml"
+    main.write_text(main.read_text().replace(
+        "</fdm_config>", '  <system file="late_start"/>\n</fdm_config>'))
+    return d
+
+
+def _trim(ac, fdm):
+    with c_stdout_silenced():
+        return trim_aircraft(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                             ac.alpha_max_rad)
+
+
+def test_engine_that_starts_after_steps_trims_by_flying(tmp_path):
+    ac = acm.resolve_aircraft(str(_late_pa28(tmp_path)))
+    fdm = ac.new_fdm(1.0 / 120.0)
+    # the two static methods fail: JSBSim's trim, then least squares (no throttle helps)
+    with c_stdout_silenced():
+        with pytest.raises(Exception):
+            fdm.do_trim(0)
+        fdm.reset_to_initial_conditions(0)
+        with pytest.raises(TrimError, match="no trim"):
+            solve_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                       ac.alpha_max_rad)
+    fdm = ac.new_fdm(1.0 / 120.0)
+    tp = _trim(ac, fdm)
+    assert tp.method == "time-march"
+    r = tp.residual
+    assert abs(r[0]) <= MARCH_UDOT_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2 \
+        and abs(r[2]) <= QDOT_TOL_RAD_S2, r
+    assert fdm["propulsion/engine/set-running"] == 1.0
+    assert fdm["propulsion/engine/thrust-lbs"] > 100.0        # ~290 lbf at the trim
+    assert fdm["fcs/mixture-pos-norm"] == 1.0
+    # the same equilibrium as JSBSim's own trim of the unmodified pa28 (independent method)
+    ref_ac = acm.resolve_aircraft("pa28")
+    ref = _trim(ref_ac, ref_ac.new_fdm(1.0 / 120.0))
+    assert ref.method == "jsbsim"
+    assert abs(math.degrees(tp.alpha_rad - ref.alpha_rad)) < 0.1
+    assert abs(math.degrees(tp.elevator_rad - ref.elevator_rad)) < 0.2
+    assert abs(tp.throttle - ref.throttle) < 0.01
