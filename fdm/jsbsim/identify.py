@@ -124,8 +124,12 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
     b = fdm["metrics/bw-ft"] * FT_M
     a0, de0, thr0 = tp.alpha_rad, tp.elevator_rad, tp.throttle
 
+    # an engine trimmed by flying (time-march) is held as flown: its steady state from
+    # JSBSim's GetSteadyState is what the static methods could not use
+    settle = tp.method != "time-march"
+
     def at(alpha=a0, q=0.0, de=de0, thr=thr0, v=V, extra=None):
-        evaluate(fdm, v, h, gamma, alpha, de, thr, q_rad_s=q, extra=extra)
+        evaluate(fdm, v, h, gamma, alpha, de, thr, q_rad_s=q, extra=extra, settle_engine=settle)
         return _read(fdm, S, c)
 
     # forces/hold-down zeroes JSBSim's accelerations, hence aero/alphadot-rad_sec (computed
