@@ -91,8 +91,8 @@ def evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, elevator_rad, 
     if not fdm.run_ic():
         raise TrimError("JSBSim run_ic failed")
     fdm.suspend_integration()
-    start_engines(fdm)
-    if settle_engine:
+    if settle_engine:               # else: the engines as they are (flown), not re-initialised
+        start_engines(fdm)
         fdm.get_propulsion().get_steady_state()
     fdm.run()
     return (fdm["accelerations/udot-ft_sec2"] * FT_M, fdm["accelerations/wdot-ft_sec2"] * FT_M,
@@ -223,9 +223,10 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
 
 MARCH_MAX_S = 400.0         # simulated time the stabilising loop may take
 # udot at the exact condition after the polish: the throttle is the loop's and the engine is
-# held as flown, so the polish cannot move udot; the lateral trim the loop flew (aileron,
-# rudder against the propeller's torque) is zeroed there, which moves udot by ~5e-3 m/s^2
-MARCH_UDOT_TOL_MPS2 = 1e-2
+# held as flown, so the polish cannot move udot; what the loop flew and the exact condition
+# does not have (sideslip and bank against the propeller's torque, the last 0.01 m/s of
+# airspeed) moves udot by up to ~1.5e-2 m/s^2 (p51d): 0.002 g, 0.8 m/s over a 40 s flight
+MARCH_UDOT_TOL_MPS2 = 2e-2
 MARCH_HOLD_S = 2.0          # the accelerations stay inside the tolerances this long
 PITCH_WN_RAD_S = 2.0        # the loop's pitch attitude dynamics (rad/s), damping 0.8
 PITCH_KI_1_S = 0.3          # integral of the attitude error on the elevator (the airframe's
@@ -300,6 +301,12 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     if not fdm.run_ic():
         raise TrimError("JSBSim run_ic failed")
     start_engines(fdm)
+    # the engines as a pilot starts them: magnetos both, fuel on, the starter cranking until
+    # every engine runs (a piston engine whose propeller is at rest dies in init_running)
+    fdm["propulsion/magneto_cmd"] = 3.0
+    fdm["propulsion/cutoff_cmd"] = 0.0
+    fdm["propulsion/starter_cmd"] = 1.0
+    n_eng = fdm.get_propulsion().get_num_engines()
     dt = fdm.get_delta_t()
     t0 = fdm["simulation/sim-time-sec"]
     theta0 = gamma_rad + alpha0
@@ -339,6 +346,9 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
                                                     - k_p * fdm["velocities/p-rad_sec"]))
         fdm["fcs/rudder-cmd-norm"] = max(-1.0, min(1.0, -k_r * fdm["velocities/r-rad_sec"]))
         fdm.run()
+        if fdm["propulsion/starter_cmd"] and t >= 1.0 and all(
+                fdm[f"propulsion/engine[{i}]/set-running"] for i in range(n_eng)):
+            fdm["propulsion/starter_cmd"] = 0.0
         acc = (fdm["accelerations/udot-ft_sec2"] * FT_M, fdm["accelerations/wdot-ft_sec2"] * FT_M,
                fdm["accelerations/qdot-rad_sec2"])
         if not all(math.isfinite(v) for v in acc):
@@ -357,9 +367,9 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
             f"the stabilising loop did not settle in {MARCH_MAX_S:g} s (at the end: airspeed "
             f"{V:.2f} m/s, gamma {math.degrees(gam):.2f} deg, udot {acc[0]:.3g}, wdot "
             f"{acc[1]:.3g} m/s^2, qdot {acc[2]:.3g} rad/s^2, throttle {thr:.3f})")
+    fdm["propulsion/starter_cmd"] = 0.0
     x_m = (fdm["aero/alpha-rad"], fdm["ftcbed/elevator-cmd-in-rad"], fdm["fcs/throttle-cmd-norm"])
     march_s = fdm["simulation/sim-time-sec"] - t0
-    fdm["fcs/aileron-cmd-norm"] = fdm["fcs/rudder-cmd-norm"] = 0.0
     scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
 
     def resid(x):
@@ -381,4 +391,5 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
             f"{math.degrees(x_m[1]):.2f} deg, throttle {x_m[2]:.3f}; polished residuals udot "
             f"{r[0]:.3g} m/s^2, wdot {r[1]:.3g} m/s^2, qdot {r[2]:.3g} rad/s^2 outside the "
             f"tolerances ({MARCH_UDOT_TOL_MPS2:g}, {ACCEL_TOL_MPS2:g}, {QDOT_TOL_RAD_S2:g})")
+    fdm["fcs/aileron-cmd-norm"] = fdm["fcs/rudder-cmd-norm"] = 0.0
     return TrimPoint(x[0], x[1], x[2], tuple(float(v) for v in r), "time-march")
