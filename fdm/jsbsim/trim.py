@@ -352,7 +352,7 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
         acc = (fdm["accelerations/udot-ft_sec2"] * FT_M, fdm["accelerations/wdot-ft_sec2"] * FT_M,
                fdm["accelerations/qdot-rad_sec2"])
         if not all(math.isfinite(v) for v in acc):
-            raise TrimError(f"flown in time: the state went non-finite at {t:.1f} s")
+            raise TrimError(f"the state went non-finite at {t:.1f} s")
         worst = (t, V, gam, acc)
         # udot inside the tolerance itself: the polish cannot move the throttle (the engine
         # is held as flown there); wdot and qdot it polishes

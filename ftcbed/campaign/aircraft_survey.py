@@ -1,0 +1,245 @@
+"""The aircraft survey: every aircraft ftcbed can name, at a condition of its own, trimmed,
+identified and flown (docs/aircraft.md, "Survey"; `ftcbed aircraft survey`).
+
+For each aircraft (the project's and the pinned JSBSim's bundled ones; airships, rotorcraft,
+spacecraft and other non-aeroplanes are listed as excluded with what they are):
+
+1. the condition: ALTITUDE_M and the first airspeed of SPEED_FACTORS x the aircraft's 1-g
+   stall speed at that altitude (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges, scaled by the
+   density ratio) inside its envelope at which the trim (JSBSim's, least squares, flown in
+   time) and the identification succeed;
+2. the identified parameters' sanity: CLalpha > 0, Cmalpha < 0, Cmq < 0, Cmde < 0 (ftcbed's
+   elevator command is the surface, positive trailing edge down, through the measured map);
+3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
+   gamma_d 3 -> 5 deg at 20 s) at that condition; it flies when it completes with the
+   post-step max |e1| under FLY_E1_MAX_DEG.
+
+Every failure keeps its full reason. The survey is CPU-heavy (about 10 s an aircraft): it is
+run by hand, not by the unit tests (which fly two or three aircraft).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+ALTITUDE_M = 1000.0
+SPEED_FACTORS = (1.5, 1.8, 1.3, 2.2, 2.6, 1.2)
+FLY_E1_MAX_DEG = 6.0
+STEP_S = 20.0
+#: (label, controller spec): the paper's law and examples/pitch_pi.py's PI law
+LAWS = (("paper", "proposed"), ("pi", "pitch_pi:PitchPI"))
+_RHO0 = 1.225
+
+#: bundled models that are not fixed-wing aeroplanes (JSBSim 1.3.3): what each one is
+EXCLUDED = {
+    "ZLT-NT": "airship", "Submarine_Scout": "airship", "ah1s": "rotorcraft",
+    "F450": "multirotor", "Shuttle": "spacecraft (orbiter)", "J246": "launch vehicle",
+    "ball": "test object (sphere)", "ballx": "test object (sphere)", "blank": "empty template",
+    "mk82": "bomb", "weather-balloon": "balloon", "paraglider": "powered paraglider",
+}
+
+
+@dataclass
+class SurveyRow:
+    """One aircraft's survey result (SI; the reason of every failure in full)."""
+
+    name: str
+    origin: str
+    kind: str = "fixed-wing"                # or what an excluded model is
+    airspeed_mps: float | None = None
+    altitude_m: float | None = None
+    stall_speed_mps: float | None = None
+    trim_method: str | None = None
+    trim_residual: list | None = None      # udot m/s^2, wdot m/s^2, qdot rad/s^2
+    alpha_deg: float | None = None
+    elevator_deg: float | None = None
+    throttle: float | None = None
+    coefficients: dict = field(default_factory=dict)
+    sanity: list = field(default_factory=list)      # the sign checks that fail
+    neutral_properties: list = field(default_factory=list)
+    flights: dict = field(default_factory=dict)     # law -> {status, e1_max_deg, flies}
+    error: str | None = None
+
+    @property
+    def flies(self) -> bool:
+        return any(f.get("flies") for f in self.flights.values())
+
+
+def _names() -> list[tuple[str, str]]:
+    from ftcbed.fdm.jsbsim.aircraft import bundled_names, project_names
+    out = [(n, "project") for n in project_names()]
+    out += [(n, "bundled") for n in bundled_names() if n not in project_names()]
+    return out
+
+
+def _density_ratio(h_m: float) -> float:
+    """ISA troposphere density ratio at h (the stall speed's altitude scaling)."""
+    t = 1.0 - 2.25577e-5 * h_m
+    return t ** 4.2559
+
+
+def _sanity(c: dict) -> list[str]:
+    bad = []
+    for k, sign in (("CLalpha", 1), ("Cmalpha", -1), ("Cmq", -1), ("Cmde", -1)):
+        if not c[k] * sign > 0:
+            bad.append(f"{k} {c[k]:+.3g} ({'> 0' if sign > 0 else '< 0'} expected)")
+    return bad
+
+
+def _examples_on_path() -> None:
+    """examples/ (pitch_pi.py) importable, as `ftcbed run examples/pitch-pi.yaml` makes it."""
+    import sys
+    from ftcbed.resources import scenarios_dir
+    ex = Path(scenarios_dir()).parent / "examples"
+    if ex.is_dir() and str(ex) not in sys.path:
+        sys.path.insert(0, str(ex))
+
+
+def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str) -> dict:
+    """The survey's calm case of one aircraft with one law: {status, e1_max_deg, flies,
+    reason}."""
+    import ftcbed
+    from ftcbed.flight.metrics import window_metrics
+    from ftcbed.resources import scenarios_dir
+    _examples_on_path()
+    sets = {"plant.aircraft": name, "initial.airspeed_mps": airspeed_mps,
+            "initial.altitude_m": altitude_m, "faults": [], "controller.name": controller}
+    try:
+        rec = ftcbed.fly(Path(scenarios_dir()) / "paper-calm.yaml", set=sets)
+    except Exception as exc:        # one aircraft's failure is a row, not the end
+        return {"status": "error", "e1_max_deg": None, "flies": False,
+                "reason": f"{type(exc).__name__}: {' '.join(str(exc).split())}"}
+    status = rec.meta.exit_status
+    out = {"status": status, "e1_max_deg": None, "flies": False, "reason": ""}
+    if status != "completed":
+        out["reason"] = f"{status} at {rec.meta.exit_time_s:.1f} s"
+        return out
+    e1 = window_metrics(rec, STEP_S, rec["t_s"][-1] + 1e-9)["e1_max_abs_deg"]
+    out["e1_max_deg"] = float(e1)
+    out["flies"] = bool(e1 < FLY_E1_MAX_DEG)
+    if not out["flies"]:
+        out["reason"] = f"post-step max |e1| {e1:.2f} deg >= {FLY_E1_MAX_DEG:g}"
+    return out
+
+
+def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
+    """Condition, trim, identification and the calm case for one aircraft."""
+    from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges, resolve_aircraft
+    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify
+    row = SurveyRow(name, origin)
+    if name in EXCLUDED:
+        row.kind = EXCLUDED[name]
+        return row
+    try:
+        ac = resolve_aircraft(name)
+        row.neutral_properties = list(ac.neutral_properties)
+        rg = aircraft_ranges(name)
+    except Exception as exc:
+        row.error = " ".join(str(exc).split())
+        return row
+    vs = rg.airspeed_min_mps / math.sqrt(_density_ratio(ALTITUDE_M))
+    row.stall_speed_mps, row.altitude_m = vs, ALTITUDE_M
+    reasons, ident = [], None
+    for k in SPEED_FACTORS:
+        v = round(k * vs, 1)
+        if not rg.airspeed_min_mps < v < rg.airspeed_max_mps:
+            continue
+        try:
+            ident = identify(name, v, ALTITUDE_M)
+            row.airspeed_mps = v
+            break
+        except Exception as exc:
+            reasons.append(f"{v:g} m/s: {' '.join(str(exc).split())}")
+    if ident is None:
+        row.error = "no trim at " + "; ".join(reasons) if reasons else "no speed in its envelope"
+        return row
+    tp, af = ident.trim, ident.airframe
+    row.trim_method, row.trim_residual = tp.method, list(tp.residual)
+    row.alpha_deg, row.elevator_deg = math.degrees(tp.alpha_rad), math.degrees(tp.elevator_rad)
+    row.throttle = tp.throttle
+    row.coefficients = {k: getattr(af, k) for k in COEFFICIENTS}
+    row.sanity = _sanity(row.coefficients)
+    for label, spec in laws:
+        row.flights[label] = fly_calm(name, row.airspeed_mps, ALTITUDE_M, spec)
+    return row
+
+
+def survey(names: list[str] | None = None, progress=None) -> list[SurveyRow]:
+    """The survey over `names` (default: every aircraft), one row each."""
+    rows = []
+    for n, origin in _names():
+        if names and n not in names:
+            continue
+        rows.append(survey_one(n, origin))
+        if progress:
+            progress(rows[-1])
+    return rows
+
+
+def summary(rows: list[SurveyRow]) -> dict:
+    """Counts: fixed-wing aircraft, how many fly with at least one law, the excluded."""
+    fw = [r for r in rows if r.kind == "fixed-wing"]
+    flying = [r.name for r in fw if r.flies]
+    return {"fixed_wing": len(fw), "fly": len(flying),
+            "fly_share": len(flying) / len(fw) if fw else 0.0, "flying": flying,
+            "excluded": {r.name: r.kind for r in rows if r.kind != "fixed-wing"}}
+
+
+def to_json(rows: list[SurveyRow]) -> dict:
+    import jsbsim
+    return {"jsbsim": jsbsim.__version__, "altitude_m": ALTITUDE_M,
+            "fly_e1_max_deg": FLY_E1_MAX_DEG, "summary": summary(rows),
+            "rows": [asdict(r) | {"flies": r.flies} for r in rows]}
+
+
+def _cell(f: dict | None) -> str:
+    if not f:
+        return "-"
+    if f["flies"]:
+        return f"flies ({f['e1_max_deg']:.2f})"
+    return f["reason"].replace("|", "/")
+
+
+def markdown(rows: list[SurveyRow]) -> str:
+    """The survey table (one row per aircraft, the full reason of every failure)."""
+    import jsbsim
+    s = summary(rows)
+    lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m; the calm case flies when it "
+             f"completes with post-step max |e1| < {FLY_E1_MAX_DEG:g} deg (in brackets).",
+             "",
+             f"**{s['fly']} of {s['fixed_wing']} fixed-wing aircraft fly "
+             f"({100 * s['fly_share']:.0f} %)** with at least one of the two laws. Excluded "
+             "(not fixed-wing): " + ", ".join(f"{k} ({v})" for k, v in s["excluded"].items())
+             + ".", "",
+             "| aircraft | V m/s (stall) | trim | alpha / elevator deg, throttle | sanity "
+             "| paper's law | PI law | reason |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r.kind != "fixed-wing":
+            continue
+        if r.trim_method is None:
+            lines.append(f"| {r.name} | - ({r.stall_speed_mps or float('nan'):.1f}) | no | | | | "
+                         f"| {(r.error or '').replace('|', '/')} |")
+            continue
+        san = "ok" if not r.sanity else "; ".join(r.sanity)
+        neutral = (f" FlightGear-only properties created at 0: {', '.join(r.neutral_properties)}"
+                   if r.neutral_properties else "")
+        lines.append(
+            f"| {r.name} | {r.airspeed_mps:g} ({r.stall_speed_mps:.1f}) | {r.trim_method} "
+            f"| {r.alpha_deg:.2f} / {r.elevator_deg:.2f}, {r.throttle:.3f} | {san} "
+            f"| {_cell(r.flights.get('paper'))} | {_cell(r.flights.get('pi'))} |{neutral} |")
+    return "\n".join(lines) + "\n"
+
+
+BEGIN, END = "<!-- survey:begin (ftcbed aircraft survey --markdown docs/aircraft.md) -->", \
+    "<!-- survey:end -->"
+
+
+def write_markdown(path: Path, rows: list[SurveyRow]) -> None:
+    """Replace the survey section of `path` (between BEGIN and END) with the table."""
+    text = path.read_text()
+    a, b = text.find(BEGIN), text.find(END)
+    if a < 0 or b < a:
+        raise ValueError(f"{path}: no survey section ({BEGIN} ... {END})")
+    path.write_text(text[:a + len(BEGIN)] + "\n" + markdown(rows) + text[b:])

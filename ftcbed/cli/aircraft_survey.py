@@ -1,0 +1,48 @@
+"""`ftcbed aircraft survey`: every aircraft at a condition of its own, trimmed, identified and
+flown with the paper's law and the example PI law (ftcbed.campaign.aircraft_survey)."""
+from __future__ import annotations
+
+import sys
+
+
+def register(aircraft_sub) -> None:
+    """Add `survey` to the `ftcbed aircraft` actions (its own func)."""
+    p = aircraft_sub.add_parser(
+        "survey", help="trim, identify and fly every aircraft at its own condition",
+        description="For each aircraft (project and JSBSim's bundled ones; non-aeroplanes "
+                    "excluded with what they are): a speed between its stall and its limits "
+                    "at 1000 m, the trim (method, residuals), the identified parameters' signs, "
+                    "and the 40 s calm case with the paper's law and examples/pitch_pi.py's PI "
+                    "law. CPU-heavy: about 10 s an aircraft (docs/aircraft.md, Survey).")
+    p.add_argument("names", nargs="*", metavar="NAME", help="only these aircraft")
+    p.add_argument("--json", action="store_true", help="print the JSON document")
+    p.add_argument("--markdown", metavar="PATH",
+                   help="rewrite the survey section of PATH (docs/aircraft.md) with the table")
+    p.set_defaults(func=cmd_survey)
+
+
+def cmd_survey(args) -> int:
+    import json
+    from pathlib import Path
+    from ftcbed.campaign import aircraft_survey as sv
+    known = {n for n, _ in sv._names()}
+    unknown = [n for n in args.names if n not in known]
+    if unknown:
+        from ftcbed.cli.main import BadInput
+        raise BadInput(f"aircraft survey: unknown aircraft {', '.join(unknown)} "
+                       "('ftcbed aircraft list')")
+
+    def progress(r):
+        if not args.json:
+            state = "excluded: " + r.kind if r.kind != "fixed-wing" else \
+                ("flies" if r.flies else "does not fly")
+            print(f"{r.name}: {state}", file=sys.stderr, flush=True)
+
+    rows = sv.survey(args.names or None, progress)
+    if args.markdown:
+        sv.write_markdown(Path(args.markdown), rows)
+    if args.json:
+        print(json.dumps(sv.to_json(rows), indent=1, default=float))
+    else:
+        print(sv.markdown(rows), end="")
+    return 0
