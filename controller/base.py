@@ -89,6 +89,12 @@ class ControllerSetup:
     the actuator's first-order lag and rate limit (NaN when the plant has none).
     prefilter, prefilter_bandwidth_rad_s: the scenario's reference prefilter.
     airspeed_hold: the throttle loop's gains (ftcbed.controller.airspeed_hold.AirspeedHoldGains).
+    trim_point: the JSBSim trim of a wrapped aircraft at the scenario's condition
+    (ftcbed.fdm.jsbsim.trim.TrimPoint: alpha, elevator, throttle, method, residuals); None
+    for the native Aerosonde and the ideal model's own aircraft.
+    linear_model: a zero-argument callable giving the longitudinal linear model of JSBSim at
+    that trim (ftcbed.fdm.jsbsim.linearize.LinearModel: A, B, named states and inputs with
+    units), computed on the first call (about 0.5 s of JSBSim); None where trim_point is.
     """
 
     period_s: float
@@ -100,3 +106,5 @@ class ControllerSetup:
     prefilter: str = "first_order"
     prefilter_bandwidth_rad_s: float = 5.0
     airspeed_hold: object = None
+    trim_point: object = None
+    linear_model: object = None

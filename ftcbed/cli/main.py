@@ -1093,8 +1093,9 @@ def build_parser() -> argparse.ArgumentParser:
     ai.add_argument("--gamma-deg", type=float, default=0.0, metavar="G")
     ai.add_argument("--json", action="store_true", help="print JSON")
     ac.set_defaults(func=cmd_aircraft)
-    from ftcbed.cli import aircraft_survey
+    from ftcbed.cli import aircraft_linearize, aircraft_survey
     aircraft_survey.register(acs)
+    aircraft_linearize.register(acs)
     p.subcommand_parsers = {"aircraft": ac, "run": r, "compare": c, "validate": v, "plot": pl, "list": ls,
                             "export": e}
     return p

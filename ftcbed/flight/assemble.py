@@ -14,6 +14,8 @@ turbulence settings. What a plant cannot model of the scenario is said in `notes
 """
 from __future__ import annotations
 
+import math
+
 import dataclasses
 from dataclasses import dataclass
 from typing import Any
@@ -141,7 +143,31 @@ def controller_setup(scenario, model=None):
         elevator_min_rad=af.elevator_min_rad, elevator_max_rad=af.elevator_max_rad,
         elevator_tau_s=af.elevator_tau_s, elevator_rate_max_rad_s=af.elevator_rate_max_rad_s,
         prefilter=ref.prefilter, prefilter_bandwidth_rad_s=ref.prefilter_bandwidth_rad_s,
-        airspeed_hold=scenario.controller.airspeed_hold)
+        airspeed_hold=scenario.controller.airspeed_hold, **_linear_at_trim(scenario))
+
+
+def _linear_at_trim(scenario) -> dict:
+    """ControllerSetup's trim_point and linear_model of a wrapped aircraft (empty for the
+    native one: its model is declared)."""
+    from ftcbed.fdm.jsbsim.aircraft import is_native, locate
+    origin, _, xml = locate(scenario.plant.aircraft)
+    if origin == "project" and is_native(xml):
+        return {}
+    import functools
+    from ftcbed.fdm.jsbsim.identify import identify
+    ic = scenario.initial
+    ident = identify(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
+                     math.radians(ic.gamma_deg), scenario.plant.actuators.to_fdm(),
+                     ic.latitude_deg, ic.longitude_deg)
+
+    @functools.lru_cache(maxsize=1)
+    def linear_model():
+        from ftcbed.fdm.jsbsim.linearize import linearize
+        return linearize(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
+                         math.radians(ic.gamma_deg), latitude_deg=ic.latitude_deg,
+                         longitude_deg=ic.longitude_deg)
+
+    return {"trim_point": ident.trim, "linear_model": linear_model}
 
 
 def controller_for(scenario, name: str | None = None):
