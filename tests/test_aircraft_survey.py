@@ -1,0 +1,62 @@
+"""The aircraft survey on a few aircraft (the full survey is run by hand: docs/aircraft.md),
+and ControllerSetup's trim point and linear model (issue 24, items 3 and 8)."""
+from __future__ import annotations
+
+import os
+import tempfile
+
+import pytest
+
+os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
+
+from ftcbed.campaign import aircraft_survey as sv  # noqa: E402
+
+
+@pytest.mark.slow
+def test_survey_rows_and_table(tmp_path):
+    rows = [sv.survey_one("c172x", "bundled"), sv.survey_one("ball", "bundled")]
+    c, ball = rows
+    assert ball.kind == "test object (sphere)" and not ball.flights
+    # a condition of its own: between its stall speed and its envelope's maximum
+    assert c.stall_speed_mps < c.airspeed_mps < 3.5 * c.stall_speed_mps
+    assert c.trim_method == "jsbsim" and not c.sanity
+    assert set(c.flights) == {"paper", "pi"} and c.flies
+    for f in c.flights.values():
+        assert f["status"] == "completed" and f["e1_max_deg"] < sv.FLY_E1_MAX_DEG
+    s = sv.summary(rows)
+    assert s["fixed_wing"] == 1 and s["fly"] == 1 and s["excluded"] == {"ball": ball.kind}
+    doc = tmp_path / "a.md"
+    doc.write_text(f"# x\n{sv.BEGIN}\nold\n{sv.END}\ntail\n")
+    sv.write_markdown(doc, rows)
+    text = doc.read_text()
+    assert "old" not in text and text.endswith(f"{sv.END}\ntail\n")
+    assert "| c172x |" in text and "1 of 1 fixed-wing" in text
+
+
+def test_failure_reason_is_kept_whole():
+    long_reason = "x" * 500
+    row = sv.SurveyRow("a", "bundled", error=long_reason, stall_speed_mps=20.0)
+    assert long_reason in sv.markdown([row])
+    assert not row.flies
+
+
+def test_sanity_signs():
+    good = {"CLalpha": 5.0, "Cmalpha": -1.0, "Cmq": -10.0, "Cmde": -1.2}
+    assert sv._sanity(good) == []
+    assert sv._sanity({**good, "Cmalpha": 0.2}) == ["Cmalpha +0.2 (< 0 expected)"]
+
+
+@pytest.mark.slow
+def test_controller_setup_carries_trim_and_linear_model():
+    from ftcbed.flight.assemble import controller_setup
+    from ftcbed.resources import scenarios_dir
+    from ftcbed.scenario.schema import load_scenario
+    sc = load_scenario(scenarios_dir() / "j3cub-calm.yaml")
+    setup = controller_setup(sc)
+    assert setup.trim_point.method in ("jsbsim", "ftcbed", "time-march")
+    m = setup.linear_model()
+    assert m is setup.linear_model()                   # computed once
+    assert m.airspeed_mps == sc.initial.airspeed_mps and m.A.shape == (5, 5)
+    assert m.u0[0] == pytest.approx(setup.trim_point.elevator_rad, abs=1e-12)
+    native = controller_setup(load_scenario(scenarios_dir() / "paper-calm.yaml"))
+    assert native.trim_point is None and native.linear_model is None
