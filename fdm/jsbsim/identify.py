@@ -166,10 +166,11 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
     CDp = base["CD"] - K * cl_a * cl_a
     oswald = 1.0 / (math.pi * ar * K)
     T0 = base["T"]
-    if not thr0 > 0.0:
+    glider = tp.method == "glide"         # no engine: no thrust model to identify
+    if not thr0 > 0.0 and not glider:
         raise TrimError(f"the trim needs no throttle ({thr0:g}): the paper's thrust model "
                         "T = T_max throttle cannot be identified there")
-    thrust_max = T0 / thr0
+    thrust_max = 0.0 if glider else T0 / thr0
     full = at(thr=1.0)["T"]
     tp_, tm_ = at(thr=min(1.0, thr0 + D_THR)), at(thr=max(0.0, thr0 - D_THR))
     dT_dthr = (tp_["T"] - tm_["T"]) / (min(1.0, thr0 + D_THR) - max(0.0, thr0 - D_THR))

@@ -47,7 +47,7 @@ class TrimPoint:
     elevator_rad: float
     throttle: float
     residual: tuple[float, float, float]    # udot m/s^2, wdot m/s^2, qdot rad/s^2
-    method: str                              # "jsbsim" | "ftcbed" | "time-march"
+    method: str                              # "jsbsim" | "ftcbed" | "time-march" | "glide"
 
 
 LATITUDE_DEG = 47.397742       # the scenario's default start (gravity depends on latitude)
@@ -177,6 +177,11 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     off and integration resumed. Raises TrimError (one line) when there is no trim."""
     _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, 0.0, heading_rad, latitude_deg,
             longitude_deg)
+    if fdm.get_propulsion().get_num_engines() == 0:
+        tp = _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
+                          alpha_max_rad, heading_rad)
+        release(fdm)
+        return tp
     fdm["ftcbed/elevator-cmd-in-rad"] = 0.0
     fdm["fcs/pitch-trim-cmd-norm"] = 0.0
     fdm["fcs/throttle-cmd-norm"] = 0.5
@@ -217,6 +222,71 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
             raise TrimError(f"{failed}; flown in time: {exc2}") from None
     release(fdm)
     return tp
+
+
+# ------------------------------------------------------------------ gliders
+
+def _bounds(elevator_limits_rad, alpha_max_rad):
+    a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
+    return np.array([ALPHA_MIN_RAD, elevator_limits_rad[0]]), \
+        np.array([a_hi, elevator_limits_rad[1]])
+
+
+def glide_angle(fdm, airspeed_mps: float, altitude_m: float,
+                elevator_limits_rad: tuple[float, float], alpha_max_rad: float | None = None,
+                heading_rad: float = 0.0) -> float:
+    """The flight-path angle (rad, negative) of an aircraft without engines gliding steadily
+    at this airspeed: least squares on (alpha, elevator, gamma). TrimError when none."""
+    from scipy.optimize import least_squares
+    lo, hi = _bounds(elevator_limits_rad, alpha_max_rad)
+    lo, hi = np.append(lo, math.radians(-45.0)), np.append(hi, math.radians(5.0))
+    scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
+
+    def resid(x):
+        r = evaluate(fdm, airspeed_mps, altitude_m, x[2], x[0], x[1], 0.0, heading_rad,
+                     settle_engine=False)
+        return np.asarray(r) / scale
+
+    start = np.clip([math.radians(3.0), 0.0, math.radians(-3.0)], lo + 1e-9, hi - 1e-9)
+    sol = least_squares(resid, start, bounds=(lo, hi), x_scale=[0.05, 0.05, 0.05],
+                        diff_step=1e-4, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+    if not np.all(np.abs(sol.fun) <= 1.0):
+        r = sol.fun * scale
+        raise TrimError(f"no steady glide at {airspeed_mps:g} m/s: residuals udot {r[0]:.3g}, "
+                        f"wdot {r[1]:.3g} m/s^2, qdot {r[2]:.3g} rad/s^2 at alpha "
+                        f"{math.degrees(sol.x[0]):.2f} deg, elevator "
+                        f"{math.degrees(sol.x[1]):.2f} deg, gamma {math.degrees(sol.x[2]):.2f} deg")
+    return float(sol.x[2])
+
+
+def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
+                 alpha_max_rad, heading_rad) -> TrimPoint:
+    """An aircraft without engines: (alpha, elevator) at the given gamma, throttle 0; the
+    error names the glide angle at that speed when gamma is not it."""
+    from scipy.optimize import least_squares
+    lo, hi = _bounds(elevator_limits_rad, alpha_max_rad)
+    scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
+
+    def resid(x):
+        r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], 0.0, heading_rad,
+                     settle_engine=False)
+        return np.asarray(r) / scale
+
+    start = np.clip([math.radians(3.0), 0.0], lo + 1e-9, hi - 1e-9)
+    sol = least_squares(resid, start, bounds=(lo, hi), x_scale=[0.05, 0.05], diff_step=1e-4,
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+    r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, sol.x[0], sol.x[1], 0.0,
+                 heading_rad, settle_engine=False)
+    if abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2 and \
+            abs(r[2]) <= QDOT_TOL_RAD_S2:
+        return TrimPoint(float(sol.x[0]), float(sol.x[1]), 0.0, tuple(float(v) for v in r),
+                         "glide")
+    try:
+        g = f"its glide at {airspeed_mps:g} m/s is gamma {math.degrees(glide_angle(fdm, airspeed_mps, altitude_m, elevator_limits_rad, alpha_max_rad, heading_rad)):.2f} deg"
+    except TrimError as exc:
+        g = str(exc)
+    raise TrimError(f"a glider (no engine) has no steady flight at gamma "
+                    f"{math.degrees(gamma_rad):.2f} deg: {g} (initial.gamma_deg)")
 
 
 # ------------------------------------------------------------------ the time-marching trim

@@ -47,6 +47,8 @@ class SurveyRow:
     name: str
     origin: str
     kind: str = "fixed-wing"                # or what an excluded model is
+    glider: bool = False                   # no engine: flown on its glide
+    gamma_deg: float = 0.0                 # the condition's flight-path angle
     airspeed_mps: float | None = None
     altitude_m: float | None = None
     stall_speed_mps: float | None = None
@@ -96,15 +98,21 @@ def _examples_on_path() -> None:
         sys.path.insert(0, str(ex))
 
 
-def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str) -> dict:
+def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
+             gamma_deg: float = 0.0) -> dict:
     """The survey's calm case of one aircraft with one law: {status, e1_max_deg, flies,
-    reason}."""
+    reason}. A glider starts on its glide (gamma_deg) and the reference steps 2 deg steeper
+    at 20 s (the paper's +2 deg would ask for a glide it cannot sustain)."""
     import ftcbed
     from ftcbed.flight.metrics import window_metrics
     from ftcbed.resources import scenarios_dir
     _examples_on_path()
     sets = {"plant.aircraft": name, "initial.airspeed_mps": airspeed_mps,
             "initial.altitude_m": altitude_m, "faults": [], "controller.name": controller}
+    if gamma_deg:       # a glider: its glide, then 2 deg steeper (a shallower one it cannot hold)
+        sets.update({"initial.gamma_deg": gamma_deg, "reference.initial_deg": gamma_deg,
+                     "reference.segments": [{"kind": "step", "start_s": STEP_S,
+                                             "value_deg": -2.0}]})
     try:
         rec = ftcbed.fly(Path(scenarios_dir()) / "paper-calm.yaml", set=sets)
     except Exception as exc:        # one aircraft's failure is a row, not the end
@@ -141,13 +149,15 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     vs = rg.airspeed_min_mps / math.sqrt(_density_ratio(ALTITUDE_M))
     row.stall_speed_mps, row.altitude_m = vs, ALTITUDE_M
     reasons, ident = [], None
+    row.glider = ac.n_engines == 0
     for k in SPEED_FACTORS:
         v = round(k * vs, 1)
         if not rg.airspeed_min_mps < v < rg.airspeed_max_mps:
             continue
         try:
-            ident = identify(name, v, ALTITUDE_M)
-            row.airspeed_mps = v
+            gamma = _glide(ac, v) if row.glider else 0.0
+            ident = identify(name, v, ALTITUDE_M, gamma)
+            row.airspeed_mps, row.gamma_deg = v, math.degrees(gamma)
             break
         except Exception as exc:
             reasons.append(f"{v:g} m/s: {' '.join(str(exc).split())}")
@@ -161,8 +171,17 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     row.coefficients = {k: getattr(af, k) for k in COEFFICIENTS}
     row.sanity = _sanity(row.coefficients)
     for label, spec in laws:
-        row.flights[label] = fly_calm(name, row.airspeed_mps, ALTITUDE_M, spec)
+        row.flights[label] = fly_calm(name, row.airspeed_mps, ALTITUDE_M, spec, row.gamma_deg)
     return row
+
+
+def _glide(ac, airspeed_mps: float) -> float:
+    """A glider's steady glide angle (rad) at this airspeed and ALTITUDE_M."""
+    from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
+    from ftcbed.fdm.jsbsim.trim import glide_angle
+    with c_stdout_silenced():
+        return glide_angle(ac.new_fdm(1.0 / 120.0), airspeed_mps, ALTITUDE_M,
+                           (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
 
 
 def survey(names: list[str] | None = None, progress=None) -> list[SurveyRow]:
@@ -225,8 +244,9 @@ def markdown(rows: list[SurveyRow]) -> str:
         san = "ok" if not r.sanity else "; ".join(r.sanity)
         neutral = (f" FlightGear-only properties created at 0: {', '.join(r.neutral_properties)}"
                    if r.neutral_properties else "")
+        glide = f", glide {r.gamma_deg:.2f} deg" if r.glider else ""
         lines.append(
-            f"| {r.name} | {r.airspeed_mps:g} ({r.stall_speed_mps:.1f}) | {r.trim_method} "
+            f"| {r.name} | {r.airspeed_mps:g} ({r.stall_speed_mps:.1f}){glide} | {r.trim_method} "
             f"| {r.alpha_deg:.2f} / {r.elevator_deg:.2f}, {r.throttle:.3f} | {san} "
             f"| {_cell(r.flights.get('paper'))} | {_cell(r.flights.get('pi'))} |{neutral} |")
     return "\n".join(lines) + "\n"

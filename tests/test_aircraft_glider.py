@@ -1,0 +1,36 @@
+"""Gliders (issue 24, item 5): an aircraft without engines trims on its glide (throttle
+absent), the error at any other flight-path angle names the glide angle, and the glide is
+the equilibrium of an independent check: the steady glide's lift-to-drag ratio."""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+
+import pytest
+
+os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
+
+from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft  # noqa: E402
+from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced  # noqa: E402
+from ftcbed.fdm.jsbsim.identify import identify  # noqa: E402
+from ftcbed.fdm.jsbsim.trim import TrimError, glide_angle  # noqa: E402
+
+V, H = 21.1, 1000.0
+
+
+def test_glider_trims_on_its_glide():
+    ac = resolve_aircraft("sgs126")
+    assert ac.n_engines == 0 and ac.neutral_properties == ()
+    with c_stdout_silenced():
+        g = glide_angle(ac.new_fdm(1.0 / 120.0), V, H, (ac.elevator.min_rad, ac.elevator.max_rad),
+                        ac.alpha_max_rad)
+    assert math.radians(-6.0) < g < math.radians(-1.0)
+    with pytest.raises(TrimError, match=r"a glider \(no engine\).*its glide at 21.1 m/s is gamma"):
+        identify("sgs126", V, H, 0.0)
+    i = identify("sgs126", V, H, g)
+    assert i.trim.method == "glide" and i.trim.throttle == 0.0
+    assert i.airframe.thrust_max_n == 0.0
+    # steady glide, no thrust: tan(-gamma) = D / L along the flight path (to 1 %)
+    cl, cd = i.extra("CL_trim"), i.extra("CD_trim")
+    assert math.tan(-g) == pytest.approx(cd / cl, rel=0.01)
