@@ -23,7 +23,7 @@ def register(aircraft_sub) -> None:
 def cmd_linearize(args) -> int:
     import json
     import math
-    from ftcbed.cli.main import BadInput
+    from ftcbed.cli.common import BadInput
     from ftcbed.fdm.jsbsim.aircraft import AircraftError
     from ftcbed.fdm.jsbsim.linearize import linearize, unit_of
     from ftcbed.fdm.jsbsim.trim import TrimError

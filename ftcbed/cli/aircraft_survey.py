@@ -28,7 +28,7 @@ def cmd_survey(args) -> int:
     known = {n for n, _ in sv._names()}
     unknown = [n for n in args.names if n not in known]
     if unknown:
-        from ftcbed.cli.main import BadInput
+        from ftcbed.cli.common import BadInput
         raise BadInput(f"aircraft survey: unknown aircraft {', '.join(unknown)} "
                        "('ftcbed aircraft list')")
 
