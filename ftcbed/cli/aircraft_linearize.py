@@ -2,6 +2,8 @@
 (ftcbed.fdm.jsbsim.linearize)."""
 from __future__ import annotations
 
+from ftcbed.cli.common import ExitCode
+
 
 def register(aircraft_sub) -> None:
     """Add `linearize` to the `ftcbed aircraft` actions (its own func)."""
@@ -20,7 +22,7 @@ def register(aircraft_sub) -> None:
     p.set_defaults(func=cmd_linearize)
 
 
-def cmd_linearize(args) -> int:
+def cmd_linearize(args):
     import json
     import math
     from ftcbed.cli.common import BadInput
@@ -45,7 +47,7 @@ def cmd_linearize(args) -> int:
         d = m.as_dict()
         d["modes"] = [{"wn_rad_s": x["wn_rad_s"], "zeta": x["zeta"]} for x in m.modes()]
         print(json.dumps(d, indent=1))
-        return 0
+        return ExitCode.OK
     print(f"{m.aircraft} at {m.airspeed_mps:g} m/s, {m.altitude_m:g} m, gamma "
           f"{args.gamma_deg:g} deg (trim: {m.trim_method})")
     print("states: " + ", ".join(f"{s} [{unit_of(s)}]" for s in m.states))
@@ -56,4 +58,4 @@ def cmd_linearize(args) -> int:
             print("  " + " ".join(f"{v:+11.4e}" for v in r))
     for x in m.modes():
         print(f"mode: wn {x['wn_rad_s']:.4f} rad/s, zeta {x['zeta']:.4f}")
-    return 0
+    return ExitCode.OK

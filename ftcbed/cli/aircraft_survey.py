@@ -2,6 +2,8 @@
 flown with the paper's law and the example PI law (ftcbed.campaign.aircraft_survey)."""
 from __future__ import annotations
 
+from ftcbed.cli.common import ExitCode
+
 import sys
 
 
@@ -21,7 +23,7 @@ def register(aircraft_sub) -> None:
     p.set_defaults(func=cmd_survey)
 
 
-def cmd_survey(args) -> int:
+def cmd_survey(args):
     import json
     from pathlib import Path
     from ftcbed.campaign import aircraft_survey as sv
@@ -45,4 +47,4 @@ def cmd_survey(args) -> int:
         print(json.dumps(sv.to_json(rows), indent=1, default=float))
     else:
         print(sv.markdown(rows), end="")
-    return 0
+    return ExitCode.OK
