@@ -100,11 +100,27 @@ def evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, elevator_rad, 
 
 
 def start_engines(fdm) -> None:
-    """Every engine running (magnetos, fuel...): run_ic resets some engines to off."""
+    """Every engine running (magnetos, fuel...): run_ic resets some engines to off. Some
+    engines' InitRunning (the C130's turbines) suspend and resume the integration
+    themselves, which loses JSBSim's time step when it was suspended already: it is put
+    back."""
     prop = fdm.get_propulsion()
-    for i in range(prop.get_num_engines()):
-        if fdm[f"propulsion/engine[{i}]/set-running"] < 0.5:
-            prop.init_running(i)
+    todo = [i for i in range(prop.get_num_engines())
+            if fdm[f"propulsion/engine[{i}]/set-running"] < 0.5]
+    if not todo:
+        return
+    suspended = fdm.integration_suspended()
+    if suspended:
+        fdm.resume_integration()
+    dt = fdm.get_delta_t()
+    for i in todo:
+        prop.init_running(i)
+    if fdm.integration_suspended():
+        fdm.resume_integration()
+    if fdm.get_delta_t() != dt:
+        fdm.set_dt(dt)
+    if suspended:
+        fdm.suspend_integration()
 
 
 def release(fdm) -> None:
@@ -377,7 +393,11 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     fdm["propulsion/cutoff_cmd"] = 0.0
     fdm["propulsion/starter_cmd"] = 1.0
     n_eng = fdm.get_propulsion().get_num_engines()
+    if fdm.integration_suspended():     # an engine's InitRunning can leave it suspended
+        fdm.resume_integration()
     dt = fdm.get_delta_t()
+    if not dt > 0.0:
+        raise TrimError("flown in time: JSBSim's time step is 0")
     t0 = fdm["simulation/sim-time-sec"]
     theta0 = gamma_rad + alpha0
     g_int = phi_int = 0.0

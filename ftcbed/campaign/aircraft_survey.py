@@ -7,7 +7,8 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
 1. the condition: ALTITUDE_M and the first airspeed of SPEED_FACTORS x the aircraft's 1-g
    stall speed at that altitude (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges, scaled by the
    density ratio) inside its envelope at which the trim (JSBSim's, least squares, flown in
-   time) and the identification succeed;
+   time) and the identification succeed and a steady CLIMB_DEG climb trims too (the calm
+   case climbs); a glider on its glide;
 2. the identified parameters' sanity: CLalpha > 0, Cmalpha < 0, Cmq < 0, Cmde < 0 (ftcbed's
    elevator command is the surface, positive trailing edge down, through the measured map);
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
@@ -26,6 +27,7 @@ from pathlib import Path
 ALTITUDE_M = 1000.0
 SPEED_FACTORS = (1.5, 1.8, 1.3, 2.2, 2.6, 1.2)
 FLY_E1_MAX_DEG = 6.0
+CLIMB_DEG = 5.0          # the calm case's steepest reference above the start (3 then 5 deg)
 STEP_S = 20.0
 #: (label, controller spec): the paper's law and examples/pitch_pi.py's PI law
 LAWS = (("paper", "proposed"), ("pi", "pitch_pi:PitchPI"))
@@ -49,6 +51,7 @@ class SurveyRow:
     kind: str = "fixed-wing"                # or what an excluded model is
     glider: bool = False                   # no engine: flown on its glide
     gamma_deg: float = 0.0                 # the condition's flight-path angle
+    climb: str | None = None               # why no speed trims climbing CLIMB_DEG, if none
     airspeed_mps: float | None = None
     altitude_m: float | None = None
     stall_speed_mps: float | None = None
@@ -148,7 +151,7 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
         return row
     vs = rg.airspeed_min_mps / math.sqrt(_density_ratio(ALTITUDE_M))
     row.stall_speed_mps, row.altitude_m = vs, ALTITUDE_M
-    reasons, ident = [], None
+    reasons, ident, fallback = [], None, None
     row.glider = ac.n_engines == 0
     for k in SPEED_FACTORS:
         v = round(k * vs, 1)
@@ -157,10 +160,21 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
         try:
             gamma = _glide(ac, v) if row.glider else 0.0
             ident = identify(name, v, ALTITUDE_M, gamma)
-            row.airspeed_mps, row.gamma_deg = v, math.degrees(gamma)
-            break
         except Exception as exc:
             reasons.append(f"{v:g} m/s: {' '.join(str(exc).split())}")
+            continue
+        # the calm case climbs at up to CLIMB_DEG above the start: a steady climb must exist
+        climb = None if row.glider else _climb_trims(ac, v, gamma + math.radians(CLIMB_DEG))
+        if climb is None:
+            row.airspeed_mps, row.gamma_deg = v, math.degrees(gamma)
+            break
+        reasons.append(f"{v:g} m/s: trims level but not climbing {CLIMB_DEG:g} deg ({climb})")
+        fallback = fallback or (v, gamma, ident)
+        ident = None
+    if ident is None and fallback is not None:
+        v, gamma, ident = fallback          # the flight shows what a power-limited one does
+        row.airspeed_mps, row.gamma_deg = v, math.degrees(gamma)
+        row.climb = "; ".join(reasons)
     if ident is None:
         row.error = "no trim at " + "; ".join(reasons) if reasons else "no speed in its envelope"
         return row
@@ -175,9 +189,24 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     return row
 
 
+def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
+    """None when the aircraft trims at gamma_rad (the calm case's steepest climb), else why
+    not (one line)."""
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
+    from ftcbed.fdm.jsbsim.trim import trim_aircraft
+    fdm = ac.new_fdm(1.0 / 120.0)
+    try:
+        with c_stdout_silenced():
+            trim_aircraft(fdm, airspeed_mps, ALTITUDE_M, gamma_rad,
+                          (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
+    except Exception as exc:
+        return " ".join(str(exc).split())
+    return None
+
+
 def _glide(ac, airspeed_mps: float) -> float:
     """A glider's steady glide angle (rad) at this airspeed and ALTITUDE_M."""
-    from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
     from ftcbed.fdm.jsbsim.trim import glide_angle
     with c_stdout_silenced():
         return glide_angle(ac.new_fdm(1.0 / 120.0), airspeed_mps, ALTITUDE_M,
@@ -245,10 +274,15 @@ def markdown(rows: list[SurveyRow]) -> str:
         neutral = (f" FlightGear-only properties created at 0: {', '.join(r.neutral_properties)}"
                    if r.neutral_properties else "")
         glide = f", glide {r.gamma_deg:.2f} deg" if r.glider else ""
+        if r.climb:
+            neutral_climb = f" No speed trims climbing {CLIMB_DEG:g} deg (power-limited): {r.climb}."
+        else:
+            neutral_climb = ""
         lines.append(
             f"| {r.name} | {r.airspeed_mps:g} ({r.stall_speed_mps:.1f}){glide} | {r.trim_method} "
             f"| {r.alpha_deg:.2f} / {r.elevator_deg:.2f}, {r.throttle:.3f} | {san} "
-            f"| {_cell(r.flights.get('paper'))} | {_cell(r.flights.get('pi'))} |{neutral} |")
+            f"| {_cell(r.flights.get('paper'))} | {_cell(r.flights.get('pi'))} "
+            f"|{neutral}{neutral_climb} |")
     return "\n".join(lines) + "\n"
 
 
