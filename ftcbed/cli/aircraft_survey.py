@@ -35,10 +35,9 @@ def cmd_survey(args):
                        "('ftcbed aircraft list')")
 
     def progress(r):
-        if not args.json:
-            state = "excluded: " + r.kind if r.kind != "fixed-wing" else \
-                ("flies" if r.flies else "does not fly")
-            print(f"{r.name}: {state}", file=sys.stderr, flush=True)
+        state = "excluded: " + r.kind if r.kind != "fixed-wing" else \
+            ("flies" if r.flies else "does not fly")
+        print(f"{r.name}: {state}", file=sys.stderr, flush=True)
 
     rows = sv.survey(args.names or None, progress)
     if args.markdown:
