@@ -103,3 +103,21 @@ def test_python_control_state_space(long_model):
     assert isinstance(sys, control.StateSpace)
     assert sorted(np.round(control.poles(sys), 8), key=abs) == \
         sorted(np.round(np.linalg.eigvals(long_model.A), 8), key=abs)
+
+
+def test_cli_linearize(tmp_path, capsys):
+    import json
+    from ftcbed.cli.main import main
+    assert main(["aircraft", "linearize", "nonesuch", "--airspeed-mps", "40",
+                 "--altitude-m", "1000"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nonesuch" in err
+    npz = tmp_path / "m.npz"
+    assert main(["aircraft", "linearize", "pa28", "--airspeed-mps", str(V), "--altitude-m",
+                 str(H), "--json", "--npz", str(npz)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert [s["name"] for s in d["states"]] == list(LONG_STATES)
+    assert d["inputs"][0] == {"name": "elevator_rad", "unit": "rad"}
+    assert len(d["modes"]) == 2 and d["modes"][1]["wn_rad_s"] == pytest.approx(6.78, abs=0.02)
+    z = np.load(npz)
+    assert z["A"].shape == (5, 5) and list(z["states"]) == list(LONG_STATES)
