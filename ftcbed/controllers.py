@@ -230,14 +230,13 @@ def _actuator(p: _BacksteppingParams, setup: ControllerSetup):
 def proposed(setup: ControllerSetup, params: ProposedParams):
     """the paper's observer + fixed-time dynamic-surface backstepping"""
     from ftcbed.controller.proposed import ProposedConfig, ProposedController
-    from ftcbed.controller.sign_observer import SignObserver
     p = params if params is not None else ProposedParams()
     kind = p.effective_observer_kind
     cfg = ProposedConfig(gains=p.gains, observer=p.observer, prefilter=setup.prefilter,
                          prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
                          airspeed_hold=p.airspeed_hold, use_observer=kind != "none",
                          observer_input=p.observer_input, actuator=_actuator(p, setup))
-    observer = SignObserver(p.sign_observer) if kind == "sign" else None
+    observer = p.sign_observer if kind == "sign" else None
     return ProposedController(setup.model, cfg, setup.period_s, observer=observer)
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import jsbsim
 
+from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
 from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced, new_exec  # noqa: F401 (re-exported)
 from ftcbed.resources import jsbsim_root
 
@@ -51,7 +52,6 @@ def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec
     if not isinstance(aircraft, str):
         return aircraft.new_fdm(dt_s)
     if not (AIRCRAFT_ROOT / AIRCRAFT_PATH / aircraft / f"{aircraft}.xml").is_file():
-        from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
         try:
             return resolve_aircraft(aircraft).new_fdm(dt_s)
         except AircraftError as exc:
@@ -195,7 +195,6 @@ def _density(altitude_m: float, aircraft: str) -> float:
 @functools.lru_cache(maxsize=None)
 def wingspan_m(spec: str) -> float:
     """The aircraft's reference span b (m), without trimming (the wind's pitch-rate gust)."""
-    from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft
     ac = resolve_aircraft(spec)
     if ac.native:
         return load_airframe(ac.name).span_m
