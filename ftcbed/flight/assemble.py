@@ -24,7 +24,8 @@ from ftcbed.controller.base import ControllerSetup
 from ftcbed.controller.model import ModelParams
 from ftcbed.controllers import build_controller
 from ftcbed.fdm.faults import FaultSchedule
-from ftcbed.fdm.jsbsim.aircraft import AircraftError, is_native, locate, resolve_aircraft
+from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, neutral_note,
+                                        resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import wingspan_m
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.jsbsim.linearize import linearize
@@ -194,7 +195,6 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
                          "read JSBSim's velocities/*-aero-rad_sec, which the rotational gust "
                          f"does not reach: the {plant_name} plant flies without it")
     if "six_dof" in capabilities:
-        from ftcbed.fdm.jsbsim.aircraft import neutral_note
         note = neutral_note(scenario.plant.aircraft)
         if note:
             notes.append(note)
