@@ -49,6 +49,6 @@ def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
                 row["trim"] = (f"alpha {math.degrees(i.trim.alpha_rad):.1f} deg, throttle "
                                f"{i.trim.throttle:.2f} ({i.trim.method})")
         except Exception as exc:       # one aircraft's failure is a row, not the end of the list
-            row["error"] = " ".join(str(exc).split())[:100]
+            row["error"] = " ".join(str(exc).split())     # in full: the reason is the point
         rows.append(row)
     return rows
