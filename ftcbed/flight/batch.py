@@ -6,7 +6,8 @@ observer-based backstepping law plus a residual, in one compiled call per contro
     batch.tick(residual)                    # (n, 2) in [-1, 1]: one control period for all
 
 Each aircraft is the flight `simulate` flies on the ideal plant (the law the scenario's
-controller section builds, its tick `ftcbed.controller.kernels.backstepping_tick`), from the
+controller section builds, its tick `ftcbed.controller.kernels.proposed_tick` on the
+law's state, parameter and gain records), from the
 same kernels: `ftcbed.fdm.ideal._advance` / `_observe` for the plant steps and the
 observation, `ftcbed.flight.simulate.exit_code` for the Envelope, compiled together into
 `batch_tick`, a loop over the aircraft. A residual of zero gives every aircraft's flight bit
@@ -21,7 +22,7 @@ and its wind sample (the wind field's `series` at the steps' start times, which 
 `sample` there bit for bit), then the observation of tick k + 1 and its Envelope check.
 What the batch does not fly (ValueError on start): sensors, a varying fault (ramp,
 intermittent), a wind shear, a plant other than the ideal model, a law other than the
-observer-based backstepping ones. With `threads` > 1 the aircraft are split into that many
+proposed one (the fractional law's tick takes another gains record). With `threads` > 1 the aircraft are split into that many
 contiguous blocks ticked in parallel (the kernels release the GIL).
 """
 from __future__ import annotations
@@ -42,17 +43,19 @@ OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps",
 MAX_CHANGES = 8      # fault-state changes per flight the batch holds
 
 _exit_code = kernel(_sim.exit_code)
-_advance, _observe, _law = ideal._advance, ideal._observe, law_kernels.backstepping_tick
+_advance, _observe, _law = ideal._advance, ideal._observe, law_kernels.proposed_tick
 
 
 @kernel
-def batch_tick(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, gp, gamma_cmd,
-               v_cmd, res, scale, lim, alive, k, obs, cmd, code):
+def batch_tick(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpar, llaw,
+               gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code):
     """One control tick of every live aircraft i (alive[i] != 0), in place. st, par, flt,
     wnd: the ideal plant's ST, PAR, FLT, WND vectors per aircraft (n, .); wind (n, steps,
     6): the WND values at each plant step; chg_step (n, C) / chg_flt (n, C, 10): the plant
     step of each fault change and the FLT vector from then on, chg_next (n,) the next one;
-    lst, gp: the law's state and gains (n, .); gamma_cmd, v_cmd (ticks,): the reference;
+    lst, lpar, llaw: the law's state, parameters and gains records per aircraft
+    (ftcbed.controller.record arrays, as the controller holds one of each); gamma_cmd,
+    v_cmd (ticks,): the reference;
     res (n, 2) the residual, scale (n, 2) its scale; lim: the Envelope's limits; k (n,) the
     tick of each aircraft; obs (n, 9) OBS_COLUMNS at tick k (in: the law's input; out: the
     next tick's), cmd (n, 2) the commands flown, code (n,) the exit code (0: flying)."""
@@ -63,8 +66,8 @@ def batch_tick(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, gp,
             continue
         kk = k[i]
         o = obs[i]
-        u0, thr, _ = _law(lst[i], gp[i], o[0], o[1], o[2], o[4], o[6], o[7], o[8],
-                          gamma_cmd[kk], v_cmd[kk])
+        u0, thr, _ = _law(lst[i], lpar[i], llaw[i], o[0], o[1], o[2], o[4], o[6], o[7],
+                          o[8], gamma_cmd[kk], v_cmd[kk])
         de = u0 + scale[i, 0] * res[i, 0]
         th = thr + scale[i, 1] * res[i, 1]
         cmd[i, 0] = de
@@ -105,9 +108,9 @@ class IdealBatch:
         self.scenario, self.n, self.threads = scenario, int(n), max(1, int(threads))
         flight = assemble(dataclasses.replace(scenario, faults=()), "ideal")
         plant, ctrl = flight.plant, flight.controller
-        if not hasattr(ctrl, "_gp") or not hasattr(ctrl, "_st"):
-            raise ValueError(f"controller: the batch flies the observer-based backstepping "
-                             f"laws, not {ctrl.name!r}")
+        if getattr(ctrl, "tick_name", None) != "proposed_tick":
+            raise ValueError(f"controller: the batch flies the paper's law (proposed), not "
+                             f"{ctrl.name!r}")
         obs0 = plant.reset(flight.initial, scenario.seed)
         ctrl.reset()
         self.m = int(round(scenario.sim_rate_hz / scenario.control_rate_hz))
@@ -128,8 +131,9 @@ class IdealBatch:
         self._st0 = np.array(plant._st, dtype=np.float64)
         self._par0 = np.array(plant._par, dtype=np.float64)
         self._flt0 = np.array(ideal.fault_vector(_sim.NOMINAL), dtype=np.float64)
-        self._lst0 = np.array(ctrl._st, dtype=np.float64)
-        self._gp0 = np.array(ctrl._gp, dtype=np.float64)
+        # the law's records as the controller holds them after reset (item 0 of record
+        # arrays: structured arrays when compiled, lists of records in Python)
+        self._lst0, self._lpar0, self._llaw0 = ctrl._st, ctrl._p, ctrl._law
         self._obs0 = np.array([getattr(obs0, c) for c in OBS_COLUMNS], dtype=np.float64)
         N = self.n
         self.st = np.tile(self._st0, (N, 1))
@@ -140,8 +144,9 @@ class IdealBatch:
         self.chg_step = np.full((N, MAX_CHANGES), np.iinfo(np.int64).max, dtype=np.int64)
         self.chg_flt = np.zeros((N, MAX_CHANGES, self._flt0.size))
         self.chg_next = np.zeros(N, dtype=np.int64)
-        self.lst = np.tile(self._lst0, (N, 1))
-        self.gp = np.tile(self._gp0, (N, 1))
+        self.lst = self._records(self._lst0)
+        self.lpar = self._records(self._lpar0)
+        self.llaw = self._records(self._llaw0)
         self.res = np.zeros((N, 2))
         self.scale = np.tile(np.array(self.scale0), (N, 1))
         self.alive = np.zeros(N, dtype=np.int64)
@@ -193,7 +198,8 @@ class IdealBatch:
         self.chg_next[i] = 0
         self.st[i], self.par[i], self.flt[i] = self._st0, self._par0, self._flt0
         self.wnd[i] = 0.0
-        self.lst[i], self.obs[i] = self._lst0, self._obs0
+        self.lst[i] = self._record(self._lst0)
+        self.obs[i] = self._obs0
         self.k[i], self.code[i], self.alive[i] = 0, 0, 1
         self.res[i] = 0.0
         self.faults[i] = schedule
@@ -206,9 +212,9 @@ class IdealBatch:
         else:
             self.res[:] = 0.0
         args = (self.st, self.par, self.flt, self.wnd, self.wind, self.m, self.chg_step,
-                self.chg_flt, self.chg_next, self.lst, self.gp, self.gamma_cmd, self.v_cmd,
-                self.res, self.scale, self.lim, self.alive, self.k, self.obs, self.cmd,
-                self.code)
+                self.chg_flt, self.chg_next, self.lst, self.lpar, self.llaw, self.gamma_cmd,
+                self.v_cmd, self.res, self.scale, self.lim, self.alive, self.k, self.obs,
+                self.cmd, self.code)
         if self.threads == 1 or self.n < 2 * self.threads:
             batch_tick(*args)
             return
@@ -217,12 +223,27 @@ class IdealBatch:
         if pool is None:
             pool = self._pool = ThreadPoolExecutor(self.threads)
         bounds = np.linspace(0, self.n, self.threads + 1).astype(int)
-        shared = {5, 11, 12, 15}       # m, gamma_cmd, v_cmd, lim: the same for every aircraft
+        shared = {5, 12, 13, 16}       # m, gamma_cmd, v_cmd, lim: the same for every aircraft
         jobs = [pool.submit(batch_tick, *[a if j in shared else a[lo:hi]
                                           for j, a in enumerate(args)])
                 for lo, hi in zip(bounds[:-1], bounds[1:])]
         for j in jobs:
             j.result()
+
+    def _records(self, one):
+        """n copies of item 0 of a record array `one` (either form)."""
+        if isinstance(one, np.ndarray):
+            return np.repeat(one[:1], self.n)
+        import copy
+        return [copy.deepcopy(one[0]) for _ in range(self.n)]
+
+    @staticmethod
+    def _record(one):
+        """A fresh copy of item 0 of `one`, to assign to an item of `_records`."""
+        if isinstance(one, np.ndarray):
+            return one[0]
+        import copy
+        return copy.deepcopy(one[0])
 
     def status(self, i: int):
         """The ExitStatus of aircraft i (None while it flies; COMPLETED at the duration)."""
