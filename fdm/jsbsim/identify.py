@@ -124,8 +124,12 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
     b = fdm["metrics/bw-ft"] * FT_M
     a0, de0, thr0 = tp.alpha_rad, tp.elevator_rad, tp.throttle
 
+    # an engine trimmed by flying (time-march) is held as flown: its steady state from
+    # JSBSim's GetSteadyState is what the static methods could not use
+    settle = tp.method != "time-march"
+
     def at(alpha=a0, q=0.0, de=de0, thr=thr0, v=V, extra=None):
-        evaluate(fdm, v, h, gamma, alpha, de, thr, q_rad_s=q, extra=extra)
+        evaluate(fdm, v, h, gamma, alpha, de, thr, q_rad_s=q, extra=extra, settle_engine=settle)
         return _read(fdm, S, c)
 
     # forces/hold-down zeroes JSBSim's accelerations, hence aero/alphadot-rad_sec (computed
@@ -162,10 +166,11 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
     CDp = base["CD"] - K * cl_a * cl_a
     oswald = 1.0 / (math.pi * ar * K)
     T0 = base["T"]
-    if not thr0 > 0.0:
+    glider = tp.method == "glide"         # no engine: no thrust model to identify
+    if not thr0 > 0.0 and not glider:
         raise TrimError(f"the trim needs no throttle ({thr0:g}): the paper's thrust model "
                         "T = T_max throttle cannot be identified there")
-    thrust_max = T0 / thr0
+    thrust_max = 0.0 if glider else T0 / thr0
     full = at(thr=1.0)["T"]
     tp_, tm_ = at(thr=min(1.0, thr0 + D_THR)), at(thr=max(0.0, thr0 - D_THR))
     dT_dthr = (tp_["T"] - tm_["T"]) / (min(1.0, thr0 + D_THR) - max(0.0, thr0 - D_THR))
