@@ -12,6 +12,7 @@ limits (ftcbed.scenario.schema.run_estimate) is bad input unless --force. docs/c
 """
 from __future__ import annotations
 
+import argparse
 import os
 import signal
 import sys
@@ -46,6 +47,17 @@ Scenario files: docs/scenarios.md. This interface: docs/cli.md."""
 
 
 
+class _Version(argparse.Action):
+    """--version: 'ftcbed X.Y.Z', read from the installed metadata only when asked."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"ftcbed {ftcbed.__version__}")      # stdout, as argparse's version action
+        parser.exit()
+
+
 def build_parser() -> Parser:
     """The `ftcbed` parser: the top-level flags and one sub-parser per module of COMMANDS."""
     p = Parser(prog="ftcbed", formatter_class=Formatter, description=para(
@@ -53,7 +65,7 @@ def build_parser() -> Parser:
         "(YAML) on JSBSim or on the paper's ideal model, compare plants and controllers "
         "in the same wind, plot records and export MAVLink logs."),
         epilog=_MAIN_EPILOG)
-    p.add_argument("--version", action="version", version=f"ftcbed {ftcbed.__version__}")
+    p.add_argument("--version", action=_Version, help="show the version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser,
                            metavar="COMMAND", title="commands")
     for command in COMMANDS:
