@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ftcbed.controller import kernels
 from ftcbed.controller.record import allocate, fill, record, record_of
 
 
@@ -47,7 +48,6 @@ class AirspeedHold:
         self.reset()
 
     def reset(self) -> None:
-        from ftcbed.controller import kernels     # imports Numba: only once a law is built
         # a law written in Python keeps this part's state in Python records and runs the
         # kernel's Python source (a compiled kernel's `py_func`; its callees stay compiled)
         self._k = getattr(kernels.hold_update, "py_func", kernels.hold_update)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 
+from ftcbed.controller import kernels
 from ftcbed.controller.actuator_model import ActuatorGains, ActuatorParams, ActuatorState
 from ftcbed.controller.airspeed_hold import AirspeedHoldGains, HoldGains, HoldState
 from ftcbed.controller.base import Diagnostics, Reference, new_diagnostics
@@ -43,6 +44,7 @@ from ftcbed.controller.prefilter import PrefilterParams, PrefilterState, prefilt
 from ftcbed.controller.record import allocate, fill, get, put, record
 from ftcbed.controller.sign_observer import SignGains, SignObserverGains
 from ftcbed.controller.variants import OBS_ADAPTIVE, OBS_SIGN, OBSERVER_INPUTS
+from ftcbed.fdm.jit import enabled, entry_point
 from ftcbed.fdm.plant import Command, Observation, new_command
 
 _NAN3 = (math.nan,) * 3
@@ -125,8 +127,6 @@ class ObserverBackstepping:
                 and all(isinstance(g, ObserverGains) for g in observer))):
             raise TypeError(f"observer: ObserverGains (or 3 of them) or SignObserverGains, got "
                             f"{type(observer).__name__}")
-        from ftcbed.controller import kernels     # imports Numba: only when a controller is built
-        from ftcbed.fdm.jit import enabled, entry_point
         self._compiled = enabled()
         self._observer = observer
         self._input = observer_input

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ftcbed.controller import kernels
 from ftcbed.controller.record import fill, put, record
 from ftcbed.controller.variants import FILTER_FIRST_ORDER, FILTER_METHODS
 
@@ -42,17 +43,14 @@ class FilterGains:
 
     def h(self, y: float) -> float:
         """Right-hand side magnitude h(y), xc/s (the kernel ftcbed.controller.kernels.filter_h)."""
-        from ftcbed.controller import kernels
         return kernels.filter_h(y, self.k1, self.k2, self.k3, self.eps)
 
     def dh(self, y: float) -> float:
         """h'(y), 1/s."""
-        from ftcbed.controller import kernels
         return kernels.filter_dh(y, self.k1, self.k2, self.k3, self.eps)
 
     def slope_at_zero(self) -> float:
         """Linearised pole magnitude h'(0) = k1^2/eps + k3 (1/s)."""
-        from ftcbed.controller import kernels
         return kernels.filter_slope_at_zero(self.k1, self.k3, self.eps)
 
 
@@ -64,7 +62,6 @@ def implicit_euler_error(a: float, dt_s: float, g: FilterGains) -> float:
     step leaves it), started from the larger of the linear-region and saturated-region
     solutions; stops at round-off (relative change <= 4 ulp).
     """
-    from ftcbed.controller import kernels
     return kernels.implicit_euler_error(a, dt_s, g.k1, g.k2, g.k3, g.eps)
 
 

@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ftcbed.controller import kernels
 from ftcbed.controller.actuator_model import ActuatorParams
 from ftcbed.controller.airspeed_hold import AirspeedHoldGains
 from ftcbed.controller.backstepping import ObserverBackstepping
@@ -58,19 +59,16 @@ from ftcbed.controller.variants import OBSERVER_INPUTS
 def sig_frac(z: float, a: float, eps: float) -> float:
     """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see module docstring; the
     kernel ftcbed.controller.kernels.sig_frac)."""
-    from ftcbed.controller import kernels
     return kernels.sig_frac(z, a, eps)
 
 
 def dsig_frac(z: float, a: float, eps: float) -> float:
     """d/dz of `sig_frac` (inf at z = 0 when eps = 0 and a < 1)."""
-    from ftcbed.controller import kernels
     return kernels.dsig_frac(z, a, eps)
 
 
 def sig_pow(z: float, b: float) -> float:
     """|z|^b sign(z), b > 1 (C1, no patch needed)."""
-    from ftcbed.controller import kernels
     return kernels.sig_pow(z, b)
 
 

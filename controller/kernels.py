@@ -15,8 +15,8 @@ as Python with FTCBED_JIT=0):
 
 The documentation of each part is in the module of its gains and records (observer.py,
 sign_observer.py, fixed_time_filter.py, prefilter.py, airspeed_hold.py, actuator_model.py,
-proposed.py, fractional.py, backstepping.py). Import this module only where a controller is
-built (it imports Numba when kernels are compiled).
+proposed.py, fractional.py, backstepping.py), which import this one (it imports no part
+module: the codes it branches on are in controller/variants.py).
 
 Units: rad, rad/s, m/s, s. Bit-identity with the Python backend (tests/test_jit.py): only
 +, -, *, /, abs, sqrt, tanh, exp, cos, copysign and float powers are used; never an int

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ftcbed.controller import kernels
 from ftcbed.controller.record import record, record_of
 
 Vec3 = tuple[float, float, float]
@@ -58,13 +59,11 @@ AdaptiveGains = record_of(ObserverGains, channels=3, name="AdaptiveGains")
 def observer_output(pi: float, p_hat: float, g: ObserverGains) -> float:
     """D_i(pi, p_hat) of (15) with the gains g: the kernel
     ftcbed.controller.kernels.observer_output (units of x_i')."""
-    from ftcbed.controller import kernels   # imports Numba: only once a law is flown
     return kernels.observer_output(pi, p_hat, g.l1, g.l2, g.l3, g.eps, g.delta)
 
 
 def bound_rate(pi: float, p_hat: float, g: ObserverGains) -> float:
     """p_hat' of (16) with the gains g (the kernel ftcbed.controller.kernels.bound_rate)."""
-    from ftcbed.controller import kernels
     return kernels.bound_rate(pi, p_hat, g.a, g.b)
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import Literal
 
+from ftcbed.controller import kernels
 from ftcbed.controller.record import allocate, get, put, record
 
 PrefilterKind = Literal["first_order", "second_order"]
@@ -72,7 +73,6 @@ class Prefilter:
         self.reset()
 
     def reset(self) -> None:
-        from ftcbed.controller import kernels     # imports Numba: only once a law is built
         # a law written in Python keeps this part's state in Python records and runs the
         # kernel's Python source (a compiled kernel's `py_func`; its callees stay compiled)
         self._k = getattr(kernels.prefilter_update, "py_func", kernels.prefilter_update)

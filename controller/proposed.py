@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ftcbed.controller import kernels
 from ftcbed.controller.actuator_model import ActuatorParams
 from ftcbed.controller.airspeed_hold import AirspeedHoldGains
 from ftcbed.controller.backstepping import ObserverBackstepping
@@ -96,7 +97,6 @@ def virtual_alpha(z1: float, f1: float, g1: float, d1: float, x1c_dot: float,
                   g: ProposedGains) -> float:
     """x2d of (30), rad: x2d = (-f1 - d1 - k11 sat(z1; k11, eps_z1) - k12 z1^3
     - (k13/2 + g1^2/(2 kf23)) z1 + x1c') / g1 (the kernel ftcbed.controller.kernels.proposed_alpha)."""
-    from ftcbed.controller import kernels
     return kernels.proposed_alpha(z1, f1, g1, d1, x1c_dot, g.k11, g.k12, g.k13, g.eps_z1, g.kf23)
 
 
@@ -104,7 +104,6 @@ def virtual_q(z1: float, z2: float, f2: float, g1: float, d2: float, x2c_dot: fl
               g: ProposedGains) -> float:
     """x3d of (36), rad/s (g2 = 1): -f2 - d2 - k21 sat(z2; k21, eps_z2) - k22 z2^3
     - (k23/2 + 1/(2 kf33)) z2 + x2c' - g1 z1 (the kernel ftcbed.controller.kernels.proposed_q)."""
-    from ftcbed.controller import kernels
     return kernels.proposed_q(z1, z2, f2, g1, d2, x2c_dot, g.k21, g.k22, g.k23, g.eps_z2, g.kf33)
 
 
@@ -112,7 +111,6 @@ def elevator_law(z2: float, z3: float, f3: float, g3: float, d3: float, x3c_dot:
                  g: ProposedGains) -> float:
     """u0 of (43), rad (g2 = 1): (-f3 - d3 - k31 sat(z3; k31, eps_z3) - k32 z3^3 - k33 z3
     + x3c' - z2) / g3 (the kernel ftcbed.controller.kernels.proposed_elevator)."""
-    from ftcbed.controller import kernels
     return kernels.proposed_elevator(z2, z3, f3, g3, d3, x3c_dot, g.k31, g.k32, g.k33, g.eps_z3)
 
 

@@ -65,6 +65,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ftcbed.controller import kernels
 from ftcbed.controller.record import record_of
 
 
@@ -118,7 +119,6 @@ class SignObserverGains:
 def implicit_step(a: float, l: float, k: float, phi: float, dt_s: float) -> tuple[float, float]:
     """Solve (1 + l dt) pi + k dt sigma(pi) = a. Returns (pi, sigma), sigma in [-1, 1]
     (the kernel ftcbed.controller.kernels.sign_implicit_step)."""
-    from ftcbed.controller import kernels
     return kernels.sign_implicit_step(a, l, k, phi, dt_s)
 
 
