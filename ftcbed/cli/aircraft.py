@@ -33,6 +33,9 @@ def register(sub) -> None:
     ai.add_argument("--gamma-deg", type=float, default=0.0, metavar="G")
     ai.add_argument("--json", action="store_true", help="print JSON")
     ac.set_defaults(func=cmd_aircraft)
+    from ftcbed.cli import aircraft_linearize, aircraft_survey
+    aircraft_survey.register(acs)
+    aircraft_linearize.register(acs)
 
 
 def cmd_aircraft(args) -> ExitCode:

@@ -15,6 +15,7 @@ turbulence settings. What a plant cannot model of the scenario is said in `notes
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -23,9 +24,11 @@ from ftcbed.controller.base import ControllerSetup
 from ftcbed.controller.model import ModelParams
 from ftcbed.controllers import build_controller
 from ftcbed.fdm.faults import FaultSchedule
-from ftcbed.fdm.jsbsim.aircraft import AircraftError, is_native, locate, resolve_aircraft
+from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, neutral_note,
+                                        resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import wingspan_m
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
+from ftcbed.fdm.jsbsim.linearize import linearize
 from ftcbed.fdm.plant import InitialCondition
 from ftcbed.fdm.sensors import SensorSuite
 from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
@@ -144,7 +147,27 @@ def controller_setup(scenario, model=None):
         elevator_min_rad=af.elevator_min_rad, elevator_max_rad=af.elevator_max_rad,
         elevator_tau_s=af.elevator_tau_s, elevator_rate_max_rad_s=af.elevator_rate_max_rad_s,
         prefilter=ref.prefilter, prefilter_bandwidth_rad_s=ref.prefilter_bandwidth_rad_s,
-        airspeed_hold=scenario.controller.airspeed_hold)
+        airspeed_hold=scenario.controller.airspeed_hold, **_linear_at_trim(scenario))
+
+
+def _linear_at_trim(scenario) -> dict:
+    """ControllerSetup's trim_point and linear_model of a wrapped aircraft (empty for the
+    native one: its model is declared)."""
+    origin, _, xml = locate(scenario.plant.aircraft)
+    if origin == "project" and is_native(xml):
+        return {}
+    ic = scenario.initial
+    ident = identify(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
+                     math.radians(ic.gamma_deg), scenario.plant.actuators.to_fdm(),
+                     ic.latitude_deg, ic.longitude_deg)
+
+    @functools.lru_cache(maxsize=1)
+    def linear_model():
+        return linearize(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
+                         math.radians(ic.gamma_deg), latitude_deg=ic.latitude_deg,
+                         longitude_deg=ic.longitude_deg)
+
+    return {"trim_point": ident.trim, "linear_model": linear_model}
 
 
 def controller_for(scenario, name: str | None = None):
@@ -171,6 +194,10 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
             notes.append("wind.turbulence.pitch_rate_gust: a wrapped aircraft's aerodynamics "
                          "read JSBSim's velocities/*-aero-rad_sec, which the rotational gust "
                          f"does not reach: the {plant_name} plant flies without it")
+    if "six_dof" in capabilities:
+        note = neutral_note(scenario.plant.aircraft)
+        if note:
+            notes.append(note)
     for comp in components_of(scenario.wind):
         missing = comp.needs - capabilities
         if not missing or comp.fallback:
