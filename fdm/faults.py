@@ -1,7 +1,12 @@
 """Actuator fault events, the fault-kind registry, and the schedule that turns events
 into a `FaultState`.
 
-Kinds (target elevator or throttle; magnitude units by kind, docs/scenarios.md):
+Targets: `elevator`, `throttle` (the shared throttle of every engine), and on a plant with
+the `lateral_faults` capability `aileron`, `rudder` and `engine[i]` (one engine, 0 first; its
+own throttle after the shared one): the plant's `fault_targets` says which it has. A surface
+(aileron, rudder) takes every kind as the elevator does (bias in rad); an engine takes the
+throttle's kinds (hardover: full or idle; zero: flame-out, its throttle 0).
+Kinds (magnitude units by kind, docs/scenarios.md):
 - effectiveness: remaining effectiveness p1 in (0, 1] (the paper's p1); magnitude = p1.
 - bias: additive offset b_f1 (elevator: rad, |b| <= 30 deg; throttle: fraction of full
   throttle in [-1, 1]).
@@ -37,13 +42,15 @@ Validation follows ftcbed/scenario/config.py's convention: ValueError("field: me
 """
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
 from dataclasses import dataclass, fields
 from operator import attrgetter
-from typing import Callable, Literal
+from typing import Callable
 
 from ftcbed.fdm.jsbsim.catalog import add_entry
-from ftcbed.fdm.plant import NOMINAL, FaultState, new_fault_state
+from ftcbed.fdm.plant import NO_SURFACE_FAULT, NOMINAL, FaultState, new_fault_state
 
 MAX_ELEVATOR_BIAS_RAD = math.radians(30.0)  # more than any small-UAV elevator's travel
 
@@ -54,6 +61,37 @@ FAULT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(FaultState))
 _INDEX = {name: i for i, name in enumerate(FAULT_FIELDS)}
 _state_values = attrgetter(*FAULT_FIELDS)   # FaultState -> its values, in FAULT_FIELDS order
 _NOMINAL_VALUES = _state_values(NOMINAL)
+
+#: the targets of FaultState's own fields (every plant has them)
+LONGITUDINAL_TARGETS = frozenset({"elevator", "throttle"})
+#: control surfaces beyond the elevator (FaultState.surfaces; every kind of the elevator)
+SURFACE_TARGETS = frozenset({"aileron", "rudder"})
+_ENGINE = re.compile(r"engine\[(\d+)\]")
+
+
+def target_family(target) -> str | None:
+    """What a fault target is: 'elevator', 'throttle', 'aileron', 'rudder', 'engine' (for
+    'engine[i]'), None for a name that is no target."""
+    if not isinstance(target, str):
+        return None
+    if target in LONGITUDINAL_TARGETS or target in SURFACE_TARGETS:
+        return target
+    return "engine" if _ENGINE.fullmatch(target) else None
+
+
+def engine_index(target: str) -> int | None:
+    """i of 'engine[i]' (None: not an engine target)."""
+    m = _ENGINE.fullmatch(target)
+    return int(m.group(1)) if m else None
+
+
+def _channel(v, target: str, **changes) -> None:
+    """Set fields of target's SurfaceFault in the FaultState values `v` (FaultState.surfaces
+    kept sorted by target, so equal faults compare equal whatever the events' order)."""
+    i = _INDEX["surfaces"]
+    cur = dict(v[i])
+    cur[target] = dataclasses.replace(cur.get(target, NO_SURFACE_FAULT), **changes)
+    v[i] = tuple(sorted(cur.items()))
 
 
 @dataclass(frozen=True)
@@ -112,8 +150,13 @@ def _apply_from(set_values):
 
 
 def _at(event, elevator_field: str, throttle_field: str) -> int:
-    """The position (in FAULT_FIELDS) of the field the event's target uses."""
+    """The position (in FAULT_FIELDS) of the field the event's target uses (elevator or
+    throttle)."""
     return _INDEX[elevator_field if event.target == "elevator" else throttle_field]
+
+
+def _longitudinal(e) -> bool:
+    return e.target in LONGITUDINAL_TARGETS
 
 
 def _check_fraction(what: str):
@@ -127,12 +170,13 @@ def _check_fraction(what: str):
 
 def _check_bias(e):
     m = e.magnitude
-    if e.target == "elevator" and abs(m) > MAX_ELEVATOR_BIAS_RAD:
-        raise ValueError(f"magnitude: an elevator bias of {m:g} rad ({math.degrees(m):.0f} deg) "
+    if e.target not in ("throttle",) and engine_index(e.target) is None \
+            and abs(m) > MAX_ELEVATOR_BIAS_RAD:
+        raise ValueError(f"magnitude: an {e.target} bias of {m:g} rad ({math.degrees(m):.0f} deg) "
                          f"exceeds {math.degrees(MAX_ELEVATOR_BIAS_RAD):.0f} deg: the bias is "
                          f"in rad (was it given in degrees? {m:g} deg = "
                          f"{math.radians(m):.4f} rad)")
-    if e.target == "throttle" and abs(m) > 1.0:
+    if (e.target == "throttle" or engine_index(e.target) is not None) and abs(m) > 1.0:
         raise ValueError(f"magnitude: a throttle bias is a fraction of full throttle in "
                          f"[-1, 1], got {m:g}")
 
@@ -143,43 +187,67 @@ def _check_direction(e):
 
 
 # the built-in kinds' set_values(values, event, t_s, ramp) (FaultKind): the fields each sets
+# (a target beyond elevator and throttle: its SurfaceFault's field of the same meaning)
 def _effectiveness(v, e, t, ramp):
-    v[_at(e, "elevator_effectiveness", "throttle_effectiveness")] = \
-        1.0 + (e.magnitude - 1.0) * ramp
+    value = 1.0 + (e.magnitude - 1.0) * ramp
+    if _longitudinal(e):
+        v[_at(e, "elevator_effectiveness", "throttle_effectiveness")] = value
+    else:
+        _channel(v, e.target, effectiveness=value)
 
 
 def _bias(v, e, t, ramp):
-    v[_at(e, "elevator_bias_rad", "throttle_bias")] = e.magnitude * ramp
+    if _longitudinal(e):
+        v[_at(e, "elevator_bias_rad", "throttle_bias")] = e.magnitude * ramp
+    else:
+        _channel(v, e.target, bias=e.magnitude * ramp)
 
 
 def _rate_limit(v, e, t, ramp):
-    v[_INDEX["elevator_rate_limit_scale"]] = 1.0 + (e.magnitude - 1.0) * ramp
+    if _longitudinal(e):
+        v[_INDEX["elevator_rate_limit_scale"]] = 1.0 + (e.magnitude - 1.0) * ramp
+    else:
+        _channel(v, e.target, rate_limit_scale=1.0 + (e.magnitude - 1.0) * ramp)
 
 
 def _stuck(v, e, t, ramp):
-    v[_at(e, "elevator_stuck", "throttle_stuck")] = True
+    if _longitudinal(e):
+        v[_at(e, "elevator_stuck", "throttle_stuck")] = True
+    else:
+        _channel(v, e.target, stuck=True)
 
 
 def _hardover(v, e, t, ramp):
     if e.target == "elevator":
         v[_INDEX["elevator_hardover"]] = int(e.magnitude)
-    else:   # throttle runaway: full (+1) or idle (-1)
+    elif e.target == "throttle":   # throttle runaway: full (+1) or idle (-1)
         v[_INDEX["throttle_effectiveness"]] = 0.0
         v[_INDEX["throttle_bias"]] = 1.0 if e.magnitude > 0 else 0.0
+    elif engine_index(e.target) is not None:    # that engine to full or idle
+        _channel(v, e.target, effectiveness=0.0, bias=1.0 if e.magnitude > 0 else 0.0)
+    else:
+        _channel(v, e.target, hardover=int(e.magnitude))
 
 
 def _zero(v, e, t, ramp):
     if e.target == "elevator":
         v[_INDEX["elevator_zero"]] = True
-    else:   # engine out
+    elif e.target == "throttle":   # engine out
         v[_INDEX["throttle_effectiveness"]] = 0.0
         v[_INDEX["throttle_bias"]] = 0.0
+    elif engine_index(e.target) is not None:    # flame-out of that engine
+        _channel(v, e.target, effectiveness=0.0, bias=0.0)
+    else:
+        _channel(v, e.target, zero=True)
 
 
 def _intermittent(v, e, t, ramp):
     phase = ((t - e.start_s) % e.period_s) / e.period_s
     if phase < e.duty:
-        v[_at(e, "elevator_effectiveness", "throttle_effectiveness")] = e.magnitude
+        if _longitudinal(e):
+            v[_at(e, "elevator_effectiveness", "throttle_effectiveness")] = e.magnitude
+        else:
+            _channel(v, e.target, effectiveness=e.magnitude)
 
 
 def _intermittent_until(e, t: float) -> float:
@@ -202,7 +270,10 @@ def _intermittent_until(e, t: float) -> float:
 
 
 def _reversal(v, e, t, ramp):
-    v[_INDEX["elevator_effectiveness"]] = -e.magnitude
+    if _longitudinal(e):
+        v[_INDEX["elevator_effectiveness"]] = -e.magnitude
+    else:
+        _channel(v, e.target, effectiveness=-e.magnitude)
 
 
 MAX_RUNAWAY_RATE_RAD_S = 3.0     # below the Aerosonde actuator's 200 deg/s (3.49 rad/s)
@@ -217,11 +288,17 @@ def _check_runaway(e):
 
 
 def _runaway(v, e, t, ramp):
-    v[_INDEX["elevator_runaway_rate_rad_s"]] = float(e.magnitude)
+    if _longitudinal(e):
+        v[_INDEX["elevator_runaway_rate_rad_s"]] = float(e.magnitude)
+    else:
+        _channel(v, e.target, runaway_rate_rad_s=float(e.magnitude))
 
 
 def _position_limit(v, e, t, ramp):
-    v[_INDEX["elevator_limit_scale"]] = float(e.magnitude)
+    if _longitudinal(e):
+        v[_INDEX["elevator_limit_scale"]] = float(e.magnitude)
+    else:
+        _channel(v, e.target, limit_scale=float(e.magnitude))
 
 
 def _builtin(name, targets, magnitude, set_values, check=None, **kw) -> FaultKind:
@@ -230,7 +307,9 @@ def _builtin(name, targets, magnitude, set_values, check=None, **kw) -> FaultKin
                      set_values=set_values, **kw)
 
 
-_BOTH = frozenset({"elevator", "throttle"})
+# the targets of a kind ("engine": every engine[i])
+_BOTH = frozenset({"elevator", "throttle", "engine"}) | SURFACE_TARGETS
+_SURFACES = frozenset({"elevator"}) | SURFACE_TARGETS
 for _k in (
     _builtin("effectiveness", _BOTH, "remaining effectiveness p1 in (0, 1]", _effectiveness,
              _check_fraction("remaining effectiveness p1"), ramps=True,
@@ -243,7 +322,7 @@ for _k in (
              positional=True, description="elevator to a travel limit; throttle to full/idle"),
     _builtin("zero", _BOTH, None, _zero, positional=True,
              description="elevator floats to 0 rad; throttle: engine out"),
-    _builtin("rate_limit", frozenset({"elevator"}), "rate-limit scale in (0, 1]", _rate_limit,
+    _builtin("rate_limit", _SURFACES, "rate-limit scale in (0, 1]", _rate_limit,
              _check_fraction("rate-limit scale"), ramps=True,
              needs=frozenset({"actuator_dynamics"}),
              description="actuator rate limit x magnitude"),
@@ -251,15 +330,15 @@ for _k in (
              _check_fraction("remaining effectiveness p1"), varies=True,
              constant_until=_intermittent_until,
              description="effectiveness `magnitude` for the first `duty` of each `period_s`"),
-    _builtin("reversal", frozenset({"elevator"}), "reversed effectiveness in (0, 1]",
+    _builtin("reversal", _SURFACES, "reversed effectiveness in (0, 1]",
              _reversal, _check_fraction("reversed effectiveness"),
              description="surface = -magnitude x command (control reversal, GUAM's "
                          "negative pre-scale)"),
-    _builtin("runaway", frozenset({"elevator"}), "drift rate in rad/s (sign = direction)",
+    _builtin("runaway", _SURFACES, "drift rate in rad/s (sign = direction)",
              _runaway, _check_runaway, positional=True,
              description="the surface drifts from where it is at this rate to a travel "
                          "limit, whatever the command (GUAM's runaway)"),
-    _builtin("position_limit", frozenset({"elevator"}), "fraction of the travel limits in (0, 1]",
+    _builtin("position_limit", _SURFACES, "fraction of the travel limits in (0, 1]",
              _position_limit, _check_fraction("fraction of the travel limits"),
              description="both travel limits x magnitude (GUAM's position limits)"),
 ):
@@ -273,7 +352,7 @@ EFFECTIVENESS_KINDS = frozenset({"effectiveness", "intermittent", "reversal"})
 class FaultEvent:
     """One fault event on one actuator (see module docstring for units by kind)."""
 
-    target: Literal["elevator", "throttle"]
+    target: str     # "elevator", "throttle", "aileron", "rudder" or "engine[i]"
     kind: str
     start_s: float
     end_s: float | None = None
@@ -308,8 +387,13 @@ class FaultEvent:
         if self.end_s is not None and self.ramp_s > self.end_s - self.start_s:
             raise ValueError(f"ramp_s: {self.ramp_s} s is longer than the event "
                              f"({self.end_s - self.start_s:g} s)")
-        if self.target not in info.targets:
-            raise ValueError(f"kind: {self.kind} is an {'/'.join(sorted(info.targets))} fault")
+        family = target_family(self.target)
+        if family is None:
+            raise ValueError(f"target: must be one of elevator, throttle, aileron, rudder, "
+                             f"engine[i] (i = 0, 1, ...), got {self.target!r}")
+        if family not in info.targets:
+            names = sorted(t if t != "engine" else "engine[i]" for t in info.targets)
+            raise ValueError(f"kind: {self.kind} is an {'/'.join(names)} fault")
         if info.magnitude is not None and self.magnitude is None:
             raise ValueError(f"magnitude: required for kind {self.kind!r}")
         if info.magnitude is None and self.magnitude is not None:

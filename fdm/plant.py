@@ -6,7 +6,7 @@ once per plant step of length `dt_s` (fixed at construction).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from typing import Protocol, runtime_checkable
 
 ZERO3: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -32,10 +32,36 @@ class InitialCondition:
 
 @dataclass(frozen=True, slots=True)
 class Command:
-    """Actuator commands from a controller (before any fault)."""
+    """Actuator commands from a controller (before any fault).
+
+    elevator_cmd_rad: elevator (rad, trailing edge down +); throttle_cmd: shared throttle of
+    every engine in [0, 1]. The lateral and per-engine commands are optional: None leaves the
+    axis to the plant (its built-in lateral hold flies aileron and rudder; every engine gets
+    throttle_cmd), so a longitudinal law's commands are unchanged. A plant takes them only if
+    its capabilities say so (LATERAL_COMMANDS, ENGINE_COMMANDS).
+    aileron_cmd_rad: roll command (rad, + rolls right: right aileron trailing edge up);
+    rudder_cmd_rad: rudder (rad, + trailing edge left, yaws left);
+    engine_throttle_cmds: one throttle in [0, 1] per engine, engine 0 first (tuple).
+    """
 
     elevator_cmd_rad: float
     throttle_cmd: float  # [0, 1]
+    aileron_cmd_rad: float | None = None
+    rudder_cmd_rad: float | None = None
+    engine_throttle_cmds: tuple[float, ...] | None = None
+
+    @property
+    def lateral(self) -> bool:
+        """True when the command takes over the lateral axis (aileron or rudder given)."""
+        return self.aileron_cmd_rad is not None or self.rudder_cmd_rad is not None
+
+
+#: capability of a plant that takes Command.aileron_cmd_rad / rudder_cmd_rad
+LATERAL_COMMANDS = "lateral_commands"
+#: capability of a plant that takes Command.engine_throttle_cmds
+ENGINE_COMMANDS = "engine_commands"
+#: capability of a plant that applies faults to aileron, rudder and engine[i] targets
+LATERAL_FAULTS = "lateral_faults"
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,6 +83,29 @@ class WindSample:
 
 
 CALM = WindSample()
+
+
+@dataclass(frozen=True, slots=True)
+class SurfaceFault:
+    """The fault in force on one actuator beyond the elevator and the shared throttle (an
+    aileron, the rudder, an engine), with the meaning of FaultState's elevator fields:
+    surface (engine throttle) = effectiveness * command + bias (rad for a surface, a fraction
+    of full throttle for an engine); stuck: hold; hardover: +1/-1 to that travel limit (an
+    engine: full/idle), 0 off; zero: 0 rad (an engine: flame-out, throttle 0);
+    rate_limit_scale x the actuator rate limit; runaway_rate_rad_s: drift at this rate
+    (rad/s) to a travel limit; limit_scale x both travel limits."""
+
+    effectiveness: float = 1.0
+    bias: float = 0.0
+    stuck: bool = False
+    hardover: int = 0
+    zero: bool = False
+    rate_limit_scale: float = 1.0
+    runaway_rate_rad_s: float = 0.0
+    limit_scale: float = 1.0
+
+
+NO_SURFACE_FAULT = SurfaceFault()
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,6 +131,16 @@ class FaultState:
     throttle_stuck: bool = False
     elevator_runaway_rate_rad_s: float = 0.0   # != 0: the surface drifts at this rate
     elevator_limit_scale: float = 1.0          # travel limits x this (reduced position limits)
+    # the faults of the other targets ("aileron", "aileron_left", "aileron_right", "rudder",
+    # "engine[i]"): (target, SurfaceFault) pairs sorted by target, () when there are none
+    surfaces: tuple[tuple[str, SurfaceFault], ...] = ()
+
+    def surface(self, target: str) -> SurfaceFault:
+        """The fault in force on `target` (NO_SURFACE_FAULT: none)."""
+        for name, f in self.surfaces:
+            if name == target:
+                return f
+        return NO_SURFACE_FAULT
 
 
 NOMINAL = FaultState()
@@ -135,8 +194,9 @@ def fast_constructor(cls):
     `cls` (a __class__ assignment, allowed between classes of one layout): 0.2-1 us. The
     result is a `cls` like any other (frozen, ==, hash, dataclasses.replace, pickle; the twin
     is not seen afterwards; tests/test_fast_constructor.py). Every field is given positionally, in the
-    dataclass's order: no default is applied (a default_factory field such as `extra` must
-    be passed), and a missing or extra value raises TypeError as the constructor would.
+    dataclass's order; the trailing fields with a plain default may be left out (a
+    default_factory field such as `extra` must be passed, and so must every field before
+    it), and a missing or extra value raises TypeError as the constructor would.
     For the objects built once per step or tick (Observation, Command, Diagnostics, the
     FaultState of a varying fault); `cls`
     must have no __post_init__ (it would not run). The one copy of this construction.
@@ -146,10 +206,18 @@ def fast_constructor(cls):
             or not cls.__dataclass_params__.frozen or {"self", "_target_cls"} & set(names):
         raise TypeError(f"fast_constructor: {cls.__name__} is not a frozen slots dataclass "
                         "without __post_init__")
-    source = (f"def __init__(self, {', '.join(names)}):\n"
+    params = list(names)
+    for i in range(len(names) - 1, -1, -1):      # the trailing run of plain defaults
+        f = fields(cls)[i]
+        if f.default is MISSING:
+            break
+        params[i] = f"{names[i]}=_d{i}"
+    defaults = {f"_d{i}": fields(cls)[i].default for i in range(len(names))
+                if params[i] != names[i]}
+    source = (f"def __init__(self, {', '.join(params)}):\n"
               + "".join(f"    self.{n} = {n}\n" for n in names)
               + "    self.__class__ = _target_cls\n")
-    env = {"_target_cls": cls}
+    env = {"_target_cls": cls, **defaults}
     exec(source, env)   # noqa: S102 (generated from the dataclass's field names only)
     init = env["__init__"]
     init.__qualname__ = f"new_{cls.__name__}.__init__"
@@ -161,9 +229,9 @@ def fast_constructor(cls):
 
 #: Observation(*values), every field given in order (t_s ... extra): for a plant's step
 new_observation = fast_constructor(Observation)
-#: Command(elevator_cmd_rad, throttle_cmd): for a controller's tick
+#: Command(elevator_cmd_rad, throttle_cmd[, aileron, rudder, engines]): for a controller's tick
 new_command = fast_constructor(Command)
-#: FaultState(*values), all 11 fields in order: for ftcbed.fdm.faults.FaultSchedule.state_at
+#: FaultState(*values), all 12 fields in order: for ftcbed.fdm.faults.FaultSchedule.state_at
 new_fault_state = fast_constructor(FaultState)
 
 

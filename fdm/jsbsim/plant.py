@@ -33,8 +33,9 @@ from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftE
                           apply_actuators, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
-from ftcbed.fdm.plant import (CALM, NOMINAL, Command, FaultState, InitialCondition, Observation,
-                       PlantError, WindSample, new_observation)
+from ftcbed.fdm.plant import (CALM, ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, NOMINAL,
+                              NO_SURFACE_FAULT, Command, FaultState, InitialCondition,
+                              Observation, PlantError, WindSample, new_observation)
 
 # WGS84, for north/east distances from the start (local tangent plane at the start point).
 _WGS84_A = 6378137.0
@@ -156,6 +157,40 @@ PROPERTIES: dict[str, str] = {
 }
 
 
+def _surface_properties(s: str, actuator: str) -> dict[str, str]:
+    """The fault hooks of surface `s` (ftcbed.fdm.jsbsim.fcs `_fault_chain`) and its actuator's
+    malfunctions, keyed f_<s>_<hook>."""
+    f = f"ftcbed/fault/{s}"
+    return {f"f_{s}_eff": f"{f}-effectiveness", f"f_{s}_bias": f"{f}-bias-rad",
+            f"f_{s}_rate": f"{f}-rate-scale", f"f_{s}_hodir": f"{f}-hardover-dir",
+            f"f_{s}_limit": f"{f}-limit-scale", f"{s}_rate_max": f"ftcbed/{s}/rate-max-rad_sec",
+            f"f_{s}_stuck": f"{actuator}/malfunction/fail_stuck",
+            f"f_{s}_hardover": f"{actuator}/malfunction/fail_hardover",
+            f"f_{s}_zero": f"{actuator}/malfunction/fail_zero"}
+
+
+def _engine_properties(i: int) -> dict[str, str]:
+    """Engine i's fault hooks, command inputs and applied throttle (ftcbed.fdm.jsbsim.fcs
+    `_engine_chain`), keyed e<i>_<name>."""
+    e = f"ftcbed/engine{i}"
+    return {f"e{i}_eff": f"ftcbed/fault/engine{i}-effectiveness",
+            f"e{i}_bias": f"ftcbed/fault/engine{i}-bias",
+            f"e{i}_stuck": f"{e}/servo/malfunction/fail_stuck",
+            f"e{i}_cmd_on": f"{e}/cmd-on", f"e{i}_cmd": f"{e}/throttle-cmd-norm",
+            f"e{i}_applied": f"{e}/applied-norm"}
+
+
+#: the native (Aerosonde) FCS's lateral surfaces: fault hooks, the law's switch and command
+NATIVE_SURFACES: tuple[str, ...] = ("aileron", "rudder")
+NATIVE_LATERAL_PROPERTIES: dict[str, str] = {
+    "aileron_law_on": "ftcbed/aileron/law-on", "rudder_law_on": "ftcbed/rudder/law-on",
+    **_surface_properties("aileron", "fcs/aileron-actuator"),
+    **_surface_properties("rudder", "fcs/rudder-actuator")}
+_ELEVATOR_HOOKS = {"eff": "f_el_eff", "bias": "f_el_bias", "rate": "f_el_rate",
+                   "hodir": "f_el_hodir", "limit": "f_el_limit", "rate_max": "el_rate_max",
+                   "stuck": "f_el_stuck", "hardover": "f_el_hardover", "zero": "f_el_zero"}
+
+
 # A wrapped (foreign) aircraft: ftcbed_wrap's servos and the aircraft's own command inputs
 # (fdm/jsbsim/aircraft.py) instead of the Aerosonde's ftcbed_fcs names.
 WRAPPED_PROPERTIES: dict[str, str] = {
@@ -209,9 +244,12 @@ class JSBSimPlant:
     name = "jsbsim"
     # actuator_dynamics: servo lag, rate and position limits inside JSBSim's FCS;
     # native_turbulence: JSBSim's own Milspec/Tustin generators; elevator_limits: always;
-    # six_dof: full 6-DOF with lateral motion and a lateral hold.
+    # six_dof: full 6-DOF with lateral motion and a lateral hold; engine_commands and
+    # lateral_faults (engine[i]; the native aircraft also aileron and rudder) always;
+    # lateral_commands: the native aircraft (its surfaces in rad). Per instance: see
+    # `capabilities` and `fault_targets` after construction.
     capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
-                              "six_dof"})
+                              "six_dof", ENGINE_COMMANDS, LATERAL_FAULTS})
 
     def __init__(self, aircraft: str = "aerosonde", sim_rate_hz: float = 120.0,
                  native_turbulence: dict | None = None,
@@ -233,6 +271,13 @@ class JSBSimPlant:
                 self.af = None     # identified at the trim point, in reset()
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
+        self.n_engines = max(1, self.ac.n_engines)
+        self.surfaces: tuple[str, ...] = NATIVE_SURFACES if self.ac.native else ()
+        #: the fault targets this aircraft has (ftcbed.fdm.faults: elevator, throttle, ...)
+        self.fault_targets = frozenset({"elevator", "throttle", *self.surfaces,
+                                        *(f"engine[{i}]" for i in range(self.n_engines))})
+        self.capabilities = type(self).capabilities | (
+            {LATERAL_COMMANDS} if self.ac.native else set())
         # the observation's arithmetic, compiled (imports Numba: only when a plant is built),
         # called through ftcbed.fdm.jit.entry_point (no dispatch on each call); see `_observe`
         self._observers: dict = {}
@@ -275,6 +320,10 @@ class JSBSimPlant:
         pmap = dict(self.property_map())
         if self.ac.wrapped:
             pmap.update(WRAPPED_PROPERTIES)
+        else:
+            pmap.update(NATIVE_LATERAL_PROPERTIES)
+        for i in range(self.n_engines):
+            pmap.update(_engine_properties(i))
         for key, prop in pmap.items():
             node = pm.get_node(prop, False) if pm.hasNode(prop) else None
             if node is None:
@@ -299,6 +348,7 @@ class JSBSimPlant:
         self._wind_get = tuple(self._get[k] for k in ("wind_n", "wind_e", "wind_d"))
         s = self._set
         self._set_cmd = (s["elevator_cmd_in"], s["throttle_cmd"])
+        self._extra_cmd = (None, None, None)   # the lateral / engine commands in force
         self._set_wind = tuple(s[k] for k in ("gust_n", "gust_e", "gust_d",
                                               "gust_p", "gust_q", "gust_r"))
 
@@ -497,29 +547,90 @@ class JSBSimPlant:
         """
         if fault is self._fault or fault == self._fault:
             return             # already in force (the runner may call this every step)
+        self._write_surface(_ELEVATOR_HOOKS, fault.elevator_effectiveness,
+                            fault.elevator_bias_rad, fault.elevator_rate_limit_scale,
+                            fault.elevator_limit_scale, fault.elevator_hardover,
+                            fault.elevator_zero, fault.elevator_stuck,
+                            fault.elevator_runaway_rate_rad_s)
+        if fault.surfaces or self._fault.surfaces:
+            self._write_targets(fault)
         s = self._set
-        s["f_el_eff"](float(fault.elevator_effectiveness))
-        s["f_el_bias"](float(fault.elevator_bias_rad))
-        runaway = 0.0 if (fault.elevator_zero or fault.elevator_hardover) \
-            else float(fault.elevator_runaway_rate_rad_s)
-        if runaway:
-            # a runaway feeds the actuator +-1 rad (beyond the travel) through a rate
-            # limit of |rate|: the surface drifts from where it is at that rate to the limit
-            s["f_el_rate"](abs(runaway) / self._get["el_rate_max"]())
-        else:
-            s["f_el_rate"](float(fault.elevator_rate_limit_scale))
-        s["f_el_limit"](float(fault.elevator_limit_scale))
-        hardover = 0 if fault.elevator_zero else int(fault.elevator_hardover)
-        direction = hardover or (math.copysign(1.0, runaway) if runaway else 0.0)
-        s["f_el_hodir"](float(math.copysign(1.0, direction)) if direction else 0.0)
-        s["f_el_hardover"](1.0 if hardover else 0.0)
-        s["f_el_zero"](1.0 if fault.elevator_zero else 0.0)
-        s["f_el_stuck"](1.0 if fault.elevator_stuck else 0.0)
         s["f_th_eff"](float(fault.throttle_effectiveness))
         s["f_th_bias"](float(fault.throttle_bias))
         s["f_th_stuck"](1.0 if fault.throttle_stuck else 0.0)
         self._fault = fault
         self._fresh = False    # the next reset() must start from a clean exec
+
+    def _write_surface(self, keys: dict, eff, bias, rate_scale, limit_scale, hardover, zero,
+                       stuck, runaway_rate) -> None:
+        """One surface's fault hooks (keys: hook -> property key; see apply_faults)."""
+        s = self._set
+        s[keys["eff"]](float(eff))
+        s[keys["bias"]](float(bias))
+        runaway = 0.0 if (zero or hardover) else float(runaway_rate)
+        if runaway:
+            # a runaway feeds the actuator +-1 rad (beyond the travel) through a rate
+            # limit of |rate|: the surface drifts from where it is at that rate to the limit
+            s[keys["rate"]](abs(runaway) / self._get[keys["rate_max"]]())
+        else:
+            s[keys["rate"]](float(rate_scale))
+        s[keys["limit"]](float(limit_scale))
+        hardover = 0 if zero else int(hardover)
+        direction = hardover or (math.copysign(1.0, runaway) if runaway else 0.0)
+        s[keys["hodir"]](float(math.copysign(1.0, direction)) if direction else 0.0)
+        s[keys["hardover"]](1.0 if hardover else 0.0)
+        s[keys["zero"]](1.0 if zero else 0.0)
+        s[keys["stuck"]](1.0 if stuck else 0.0)
+
+    def _write_targets(self, fault: FaultState) -> None:
+        """The faults of the aileron, rudder and engine[i] targets (FaultState.surfaces)."""
+        s = self._set
+        given = dict(fault.surfaces)
+        unknown = set(given) - self.fault_targets
+        if unknown:
+            raise PlantError(f"the {self.ac.name} has no fault target "
+                             f"{', '.join(sorted(unknown))} (it has "
+                             f"{', '.join(sorted(self.fault_targets))})")
+        for name in self.surfaces:
+            f = given.get(name, NO_SURFACE_FAULT)
+            self._write_surface({h: f"f_{name}_{h}" if h != "rate_max" else f"{name}_rate_max"
+                                 for h in _ELEVATOR_HOOKS}, f.effectiveness, f.bias,
+                                f.rate_limit_scale, f.limit_scale, f.hardover, f.zero, f.stuck,
+                                f.runaway_rate_rad_s)
+        for i in range(self.n_engines):
+            f = given.get(f"engine[{i}]", NO_SURFACE_FAULT)
+            s[f"e{i}_eff"](float(f.effectiveness))
+            s[f"e{i}_bias"](float(f.bias))
+            s[f"e{i}_stuck"](1.0 if f.stuck else 0.0)
+
+    def _write_extra_commands(self, command: Command) -> None:
+        """The lateral and per-engine commands of `command` (None: the hold and the shared
+        throttle fly them): written only when they differ from those in force."""
+        new = (command.aileron_cmd_rad, command.rudder_cmd_rad, command.engine_throttle_cmds)
+        if new == self._extra_cmd:
+            return
+        s = self._set
+        if (new[0] is not None or new[1] is not None) and LATERAL_COMMANDS not in self.capabilities:
+            raise PlantError(f"the jsbsim plant takes no aileron or rudder command for the "
+                             f"wrapped {self.ac.name} (lateral commands: the native aircraft)")
+        for name, value in zip(("aileron", "rudder"), new[:2]):
+            if value is None:
+                if f"{name}_law_on" in s:
+                    s[f"{name}_law_on"](0.0)
+            else:
+                s[f"{name}_cmd"](float(value))
+                s[f"{name}_law_on"](1.0)
+        engines = new[2]
+        if engines is not None and len(engines) != self.n_engines:
+            raise PlantError(f"engine_throttle_cmds: {len(engines)} throttles for the "
+                             f"{self.ac.name}'s {self.n_engines} engine(s)")
+        for i in range(self.n_engines):
+            if engines is None:
+                s[f"e{i}_cmd_on"](0.0)
+            else:
+                s[f"e{i}_cmd"](float(engines[i]))
+                s[f"e{i}_cmd_on"](1.0)
+        self._extra_cmd = new
 
     def trim_command(self) -> Command:
         if self._trim is None:
@@ -546,6 +657,10 @@ class JSBSimPlant:
             set_el, set_th = self._set_cmd
             set_el(float(command.elevator_cmd_rad))
             set_th(float(command.throttle_cmd))
+            if command.aileron_cmd_rad is not None or command.rudder_cmd_rad is not None \
+                    or command.engine_throttle_cmds is not None or self._extra_cmd[0] is not None \
+                    or self._extra_cmd[1] is not None or self._extra_cmd[2] is not None:
+                self._write_extra_commands(command)
             self._last_cmd = command
         if wind is not self._last_wind:
             sn, se, sd, sp, sq, sr = self._set_wind

@@ -182,6 +182,33 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
     return notes
 
 
+def check_axes(scenario, plant, capabilities: frozenset, controller_capabilities: frozenset,
+               plant_name: str) -> None:
+    """PlantError (one line) when the scenario needs what the plant does not have: a fault
+    on a target beyond elevator and throttle (aileron, rudder, engine[i]) without the
+    `lateral_faults` capability or on a target the plant's `fault_targets` lacks; a law
+    with the `lateral_commands` or `engine_commands` capability on a plant without it."""
+    from ftcbed.fdm.faults import LONGITUDINAL_TARGETS
+    from ftcbed.fdm.plant import ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, PlantError
+    targets = getattr(plant, "fault_targets", None)
+    for i, e in enumerate(scenario.faults):
+        if e.target in LONGITUDINAL_TARGETS:
+            continue
+        if LATERAL_FAULTS not in capabilities:
+            raise PlantError(f"faults.{i}.target: the {plant_name} plant is longitudinal: it "
+                             f"has no {e.target} (lateral and engine faults need a 6-DOF "
+                             "plant: plant.name jsbsim)")
+        if targets is not None and e.target not in targets:
+            raise PlantError(f"faults.{i}.target: the {scenario.plant.aircraft} has no "
+                             f"{e.target} (its targets: {', '.join(sorted(targets))})")
+    for cap, what in ((LATERAL_COMMANDS, "aileron and rudder"),
+                      (ENGINE_COMMANDS, "per-engine throttle")):
+        if cap in controller_capabilities and cap not in capabilities:
+            raise PlantError(f"controller: the law commands the {what}, which the "
+                             f"{plant_name} plant does not take ({cap}; the ideal model is "
+                             "longitudinal)")
+
+
 def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Flight:
     """Build the flight of `scenario`.
 
@@ -234,6 +261,7 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         p = getattr(ctrl, "params", None)
         params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) else {}
         ctrl_caps = frozenset(getattr(ctrl, "capabilities", ()))
+    check_axes(scenario, plant_obj, caps, frozenset(ctrl_caps), plant_name)
     ref = scenario.reference
     v_cmd = ref.airspeed_mps if ref.airspeed_mps is not None else ic.airspeed_mps
     tel = scenario.outputs.telemetry
