@@ -33,11 +33,11 @@
   <property value="0.05"> ftcbed/elevator/tau-sec </property>
   <property value="-0.4363323129985824"> ftcbed/aileron/min-rad </property>
   <property value="0.4363323129985824"> ftcbed/aileron/max-rad </property>
-  <property value="1e9"> ftcbed/aileron/rate-max-rad_sec </property>
+  <property value="3.490658503988659"> ftcbed/aileron/rate-max-rad_sec </property>
   <property value="0.02"> ftcbed/aileron/tau-sec </property>
   <property value="-0.4363323129985824"> ftcbed/rudder/min-rad </property>
   <property value="0.4363323129985824"> ftcbed/rudder/max-rad </property>
-  <property value="1e9"> ftcbed/rudder/rate-max-rad_sec </property>
+  <property value="3.490658503988659"> ftcbed/rudder/rate-max-rad_sec </property>
   <property value="0.02"> ftcbed/rudder/tau-sec </property>
 
   <!-- fault hooks (written by the plant's apply_faults) -->

@@ -53,8 +53,8 @@ _DEG25 = math.radians(25.0)
 #: the Aerosonde's actuators (docs/aircraft.md)
 AEROSONDE_SERVOS = {
     "elevator": Servo(-_DEG25, _DEG25, 0.05, math.radians(200.0)),
-    "aileron": Servo(-_DEG25, _DEG25, 0.02),
-    "rudder": Servo(-_DEG25, _DEG25, 0.02),
+    "aileron": Servo(-_DEG25, _DEG25, 0.02, math.radians(200.0)),
+    "rudder": Servo(-_DEG25, _DEG25, 0.02, math.radians(200.0)),
 }
 #: the Aerosonde's lateral hold gains (the law: systems/ftcbed_lateral.xml)
 AEROSONDE_HOLD = (("hold-on", "0.0", "1: the hold flies"),
