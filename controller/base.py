@@ -18,10 +18,16 @@ class Reference:
 
     gamma_cmd_rad: the commanded flight-path angle y_d, rad.
     airspeed_cmd_mps: the airspeed the throttle loop holds, m/s.
+    heading_cmd_rad: the heading a lateral law holds, rad (NaN: none given).
+    bank_cmd_rad: a bank command, rad, in place of the heading hold (NaN: none).
+    sideslip_cmd_rad: the sideslip a lateral law holds, rad (0: coordinated).
     """
 
     gamma_cmd_rad: float
     airspeed_cmd_mps: float
+    heading_cmd_rad: float = float("nan")
+    bank_cmd_rad: float = float("nan")
+    sideslip_cmd_rad: float = 0.0
 
 
 NAN = float("nan")

@@ -22,6 +22,11 @@ observer_input (proposed, fractional): what elevator the observer's channel 3 us
 - surface_sensor: the measured surface position (the `sensors:` elevator_rad sensor, or
                   the plant's surface when none is configured).
 
+controller.lateral (optional; absent: the plant's own lateral hold flies aileron and rudder):
+`{name: hold | "module:Class", params: {...}}`, a lateral law of `ftcbed.registry.
+LATERAL_LAWS` flown with the longitudinal law (ftcbed.controller.lateral.FullAxis); the
+built-in `hold` is the bank/heading hold with yaw damper (params: LateralGains).
+
 Plug-ins: `name: "module:Class"` (or an entry-point name of the group
 `ftcbed.controllers`) with `params: {...}` checked through the class's `Params` dataclass;
 the class is built as `Class(setup, params)` (params None when it declares no Params).
@@ -40,7 +45,7 @@ from ftcbed.controller.observer import ObserverGains
 from ftcbed.controller.pid import PidGains
 from ftcbed.controller.proposed import ProposedGains
 from ftcbed.controller.sign_observer import SignObserverGains
-from ftcbed.registry import CONTROLLERS, PLUGIN, Entry, RegistryError
+from ftcbed.registry import CONTROLLERS, LATERAL_LAWS, PLUGIN, Entry, RegistryError
 
 OBSERVER_KINDS = ("adaptive", "sign", "none")
 
@@ -56,6 +61,23 @@ for _e in (
 ):
     CONTROLLERS.register(_e)
 CONTROLLER_NAMES = CONTROLLERS.builtin_names()
+LATERAL_LAWS.register(Entry("hold", "ftcbed.controller.lateral:LateralHold",
+                            spec=None, description="bank / heading hold with yaw damper"))
+
+
+@dataclass(frozen=True, slots=True)
+class LateralSpec:
+    """The lateral law a controller flies with: a LATERAL_LAWS name (`hold`) or a plug-in
+    'module:Class', and its params (checked through the law's Params dataclass)."""
+
+    name: str = "hold"
+    params: Any = None
+
+    def __post_init__(self):
+        if not LATERAL_LAWS.is_known_form(self.name):
+            raise ValueError(f"name: unknown lateral law {self.name!r} (built-in: "
+                             f"{', '.join(LATERAL_LAWS.builtin_names())}; or a plug-in "
+                             "'module:Class')")
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +97,7 @@ class ControllerSpec:
     sign_observer: SignObserverGains = field(default_factory=SignObserverGains)
     params: Any = None
     observer_input: Literal["command", "actuator_model", "surface_sensor"] = "command"
+    lateral: LateralSpec | None = None
 
     def __post_init__(self):
         if not CONTROLLERS.is_known_form(self.name):
@@ -110,6 +133,14 @@ class ControllerSpec:
 
     def parameters(self) -> dict:
         """The parameters of the law that flies (for the record's meta)."""
+        out = self._longitudinal_parameters()
+        if self.lateral is not None:
+            p = self.lateral.params
+            out = {**out, "lateral": {"name": self.lateral.name, "params": (
+                dataclasses.asdict(p) if dataclasses.is_dataclass(p) else p)}}
+        return out
+
+    def _longitudinal_parameters(self) -> dict:
         def d(x):
             return dataclasses.asdict(x) if dataclasses.is_dataclass(x) else x
         n = self.name
@@ -149,6 +180,42 @@ def resolve_params(entry: Entry, raw, convert) -> Any:
 def build_controller(spec: ControllerSpec, setup: ControllerSetup):
     """The controller of `spec` at setup.period_s (built-in or plug-in). RegistryError /
     ValueError for a plug-in that cannot be built or does not meet the protocol."""
+    ctrl = _build_longitudinal(spec, setup)
+    if spec.lateral is None:
+        return ctrl
+    from ftcbed.controller.lateral import FullAxis
+    return FullAxis(ctrl, build_lateral(spec.lateral, setup))
+
+
+def build_lateral(spec: LateralSpec, setup: ControllerSetup):
+    """The lateral law of `spec` (built-in or plug-in) as Class(setup, params); params a
+    dict is converted through the law's Params dataclass."""
+    entry = LATERAL_LAWS.get(spec.name)
+    cls = entry.load()
+    params = spec.params
+    pcls = getattr(cls, "Params", None)
+    if isinstance(params, dict):
+        if pcls is None:
+            raise RegistryError(f"lateral law {spec.name} declares no Params: it takes no params")
+        try:
+            params = pcls(**params)
+        except TypeError as e:
+            raise ValueError(f"controller.lateral.params: {e}") from None
+    try:
+        law = cls(setup, params)
+    except (RegistryError, ValueError):
+        raise
+    except Exception as e:
+        raise RegistryError(f"lateral law {spec.name}({type(e).__name__}): {e}") from None
+    for attr in ("reset", "update"):
+        if not callable(getattr(law, attr, None)):
+            raise RegistryError(f"lateral law {spec.name} has no {attr}() (ftcbed.controller."
+                                "lateral: reset(), update(t_s, obs, reference) -> "
+                                "(aileron_cmd_rad, rudder_cmd_rad))")
+    return law
+
+
+def _build_longitudinal(spec: ControllerSpec, setup: ControllerSetup):
     entry = CONTROLLERS.get(spec.name)
     if entry.builtin:
         return entry.load()(spec, setup)

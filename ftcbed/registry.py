@@ -170,10 +170,13 @@ class Registry:
 
 CONTROLLERS = Registry("controller", "ftcbed.controllers")
 PLANTS = Registry("plant", "ftcbed.plants")
+#: lateral-directional laws (aileron, rudder) a controller flies with (controller.lateral;
+#: ftcbed.controller.lateral): built as Class(setup, params) like a plug-in controller
+LATERAL_LAWS = Registry("lateral law", "ftcbed.lateral_laws")
 
 
 def add_search_paths(paths) -> None:
     """Folders where later 'module:Class' plug-ins are looked for too (ftcbed adds the folder
     of every scenario file it loads and the working directory)."""
-    for reg in (CONTROLLERS, PLANTS):
+    for reg in (CONTROLLERS, PLANTS, LATERAL_LAWS):
         reg.search_paths = reg.search_paths + tuple(p for p in paths if p not in reg.search_paths)

@@ -254,7 +254,8 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         ctrl = build_controller(spec, controller_setup(scenario))
         from ftcbed.registry import CONTROLLERS
         ctrl_name, params = spec.name, spec.parameters()
-        ctrl_caps = CONTROLLERS.get(spec.name).capabilities
+        ctrl_caps = CONTROLLERS.get(spec.name).capabilities | frozenset(
+            getattr(ctrl, "capabilities", ()))
     else:
         ctrl = controller
         ctrl_name = getattr(ctrl, "name", type(ctrl).__name__)
@@ -282,6 +283,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         from ftcbed.fdm.sensors import SensorSuite
         sensors = SensorSuite(scenario.sensors, scenario.seed, 1.0 / scenario.control_rate_hz)
     return Flight(scenario=scenario, plant=plant_obj, controller=ctrl,
-                  reference=ReferenceSignal(ref, v_cmd), wind_field=field,
+                  reference=ReferenceSignal(ref, v_cmd, ic.heading_rad), wind_field=field,
                   faults=FaultSchedule(scenario.faults), initial=ic,
                   envelope=scenario.envelope.to_envelope(), context=context, sensors=sensors)

@@ -98,6 +98,12 @@ class ReferenceProfile:
     prefilter: Literal["first_order", "second_order"] = "first_order"
     prefilter_bandwidth_rad_s: float = 5.0
     airspeed_mps: float | None = None  # None: hold the initial airspeed
+    # the lateral axis (for a law that flies it, controller.lateral; the plant's own hold
+    # keeps the initial heading whatever these say): heading to hold (None: the initial
+    # heading), a bank to hold instead (None: none), the sideslip to hold
+    heading_deg: float | None = None
+    bank_deg: float | None = None
+    sideslip_deg: float = 0.0
 
     def __post_init__(self):
         if not self.prefilter_bandwidth_rad_s > 0:
@@ -106,6 +112,12 @@ class ReferenceProfile:
             raise ValueError("airspeed_mps: must be > 0")
         if abs(self.initial_deg) > 45:
             raise ValueError("initial_deg: |gamma| > 45 deg is outside this testbed's envelope")
+        if self.heading_deg is not None and not -360.0 <= self.heading_deg <= 360.0:
+            raise ValueError(f"heading_deg: must be in [-360, 360], got {self.heading_deg:g}")
+        if self.bank_deg is not None and not abs(self.bank_deg) <= 60.0:
+            raise ValueError(f"bank_deg: |bank| <= 60 deg, got {self.bank_deg:g}")
+        if not abs(self.sideslip_deg) <= 20.0:
+            raise ValueError(f"sideslip_deg: |sideslip| <= 20 deg, got {self.sideslip_deg:g}")
 
     def gamma_cmd_rad(self, t_s: float) -> float:
         v = self.initial_deg
@@ -122,16 +134,23 @@ class ReferenceProfile:
 
 class ReferenceSignal:
     """The raw reference of a flight at a control tick: reference(t_s) ->
-    ftcbed.controller.base.Reference(gamma command of `profile`, airspeed_cmd_mps)."""
+    ftcbed.controller.base.Reference(gamma command of `profile`, airspeed_cmd_mps, and the
+    lateral references: the profile's heading (else initial_heading_rad), bank, sideslip)."""
 
-    __slots__ = ("profile", "airspeed_cmd_mps")
+    __slots__ = ("profile", "airspeed_cmd_mps", "_lateral")
 
-    def __init__(self, profile: ReferenceProfile, airspeed_cmd_mps: float):
+    def __init__(self, profile: ReferenceProfile, airspeed_cmd_mps: float,
+                 initial_heading_rad: float = math.nan):
         self.profile = profile
         self.airspeed_cmd_mps = float(airspeed_cmd_mps)
+        p = profile
+        self._lateral = (
+            math.radians(p.heading_deg) if p.heading_deg is not None else float(initial_heading_rad),
+            math.radians(p.bank_deg) if p.bank_deg is not None else math.nan,
+            math.radians(p.sideslip_deg))
 
     def __call__(self, t_s: float):
-        return Reference(self.profile.gamma_cmd_rad(t_s), self.airspeed_cmd_mps)
+        return Reference(self.profile.gamma_cmd_rad(t_s), self.airspeed_cmd_mps, *self._lateral)
 
     def constant_until(self, t_s: float) -> float:
         """self(t') equals self(t_s) for t_s <= t' < this time (the flight loop evaluates the
