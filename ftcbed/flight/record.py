@@ -76,6 +76,26 @@ def _wind_ned(k):
     return w if any(w) else k.wind.wind_ned_mps
 
 
+def _or_nan(v) -> float:
+    return math.nan if v is None else v
+
+
+def _aileron_cmd(k):
+    return _or_nan(k.cmd.aileron_cmd_rad)
+
+
+def _rudder_cmd(k):
+    return _or_nan(k.cmd.rudder_cmd_rad)
+
+
+def _aileron(k):
+    return k.obs.extra.get("aileron_rad", math.nan)
+
+
+def _rudder(k):
+    return k.obs.extra.get("rudder_rad", math.nan)
+
+
 _D = ("d1 (rad/s)", "d2 (rad/s)", "d3 (rad/s^2)")
 COLUMNS: tuple[Column, ...] = (
     Column("t_s", 1, "s", "time of the control tick (k / control_rate_hz)", "time", "t"),
@@ -112,6 +132,18 @@ COLUMNS: tuple[Column, ...] = (
            "cmd.throttle_cmd"),
     Column("throttle", 1, "1", "applied throttle in [0, 1]", "truth", "obs.throttle"),
     Column("thrust_n", 1, "N", "thrust", "truth", "obs.thrust_n"),
+    Column("aileron_cmd_rad", 1, "rad", "aileron command of a law that flies the lateral axis "
+           "(+ rolls right; NaN: the plant's own lateral hold flies it)", "command", _aileron_cmd),
+    Column("rudder_cmd_rad", 1, "rad", "rudder command of a law that flies the lateral axis "
+           "(+ yaws left; NaN: the plant's own hold)", "command", _rudder_cmd),
+    Column("aileron_rad", 1, "rad", "aileron surface the air sees (JSBSim's fcs/aileron-pos-rad, "
+           "a wrapped aircraft's left aileron; NaN: a plant without one)", "truth", _aileron),
+    Column("rudder_rad", 1, "rad", "rudder surface the air sees (fcs/rudder-pos-rad; NaN: none)",
+           "truth", _rudder),
+    Column("heading_cmd_rad", 1, "rad", "heading a lateral law holds (the initial heading unless "
+           "reference.heading_deg)", "reference", "ref.heading_cmd_rad"),
+    Column("bank_cmd_rad", 1, "rad", "bank command of reference.bank_deg (NaN: none: the "
+           "heading is held)", "reference", "ref.bank_cmd_rad"),
     Column("x2d_rad", 1, "rad", "virtual control x2d before filter (37) (NaN: none)",
            "controller", "diag.x2d_rad"),
     Column("x3d_rad_s", 1, "rad/s", "virtual control x3d before filter (44) (NaN: none)",
