@@ -12,14 +12,20 @@ controller: the protocol (name, period_s, reset, update, diagnostics); the perio
   sequence of observations around a trim point; units sanity at trim (elevator command within
   +-1 rad, i.e. not degrees; throttle in [0, 1]); reset determinism (the same sequence after
   reset() gives bit-identical commands); diagnostics shapes (d_hat, p_hat, z of 3 floats,
-  y of 2, scalars float; NaN allowed).
+  y of 2, scalars float; NaN allowed); the lateral and per-engine commands (the observations
+  also roll and yaw a little, the reference holds heading 0): each None or a finite float,
+  aileron and rudder within +-1 rad, engine throttles a tuple of floats in [0, 1], and part
+  of the reset determinism; a law with the `lateral_commands` capability commands at least
+  one lateral surface.
 plant: the protocol (name, dt_s, reset, apply_faults, step, advance, trim_command); finite
   observation at reset; units sanity at trim (airspeed and altitude as asked, |alpha| and
   |gamma| below 0.5 rad, trim throttle in [0, 1], trim elevator within +-1 rad; holding the trim
   command for 1 s keeps gamma within 1 deg of the request); reset determinism (two resets
   with the same seed, the same commands: bit-identical observations); advance == step (m - 1
   advance() then step() equals m step() calls, bit for bit); advance_steps (optional:
-  n sub-steps in one call) == n advance() calls, bit for bit.
+  n sub-steps in one call) == n advance() calls, bit for bit. A plant with the
+  `lateral_commands` capability: the same determinism and advance == step with an aileron
+  and rudder command, which must move the bank (the command is taken, not ignored).
 """
 from __future__ import annotations
 
@@ -74,10 +80,12 @@ def _script(n: int, period_s: float, base):
     for k in range(n):
         t = k * period_s
         s = math.sin(2 * math.pi * 0.5 * t)
+        c = math.cos(2 * math.pi * 0.5 * t)
         obs.append(dataclasses.replace(base, t_s=t, gamma_rad=base.gamma_rad + 0.01 * s,
                                        alpha_rad=base.alpha_rad + 0.005 * s,
                                        theta_rad=base.theta_rad + 0.015 * s,
-                                       q_rad_s=0.03 * math.cos(2 * math.pi * 0.5 * t)))
+                                       q_rad_s=0.03 * c, phi_rad=0.02 * s, p_rad_s=0.06 * c,
+                                       psi_rad=0.01 * s, r_rad_s=0.03 * c))
     return obs
 
 
@@ -99,7 +107,7 @@ def controller_problems(ctrl, *, period_s: float | None = None, observation=None
     if period_s is not None and abs(per - period_s) > 1e-9 * period_s:
         bad.append(f"period contract: built for {period_s:g} s but period_s is {per:g} s")
     base = observation or _trim_observation()
-    ref = Reference(base.gamma_rad, base.airspeed_mps)
+    ref = Reference(base.gamma_rad, base.airspeed_mps, heading_cmd_rad=0.0)
     seq = _script(n_ticks, per, base)
 
     def fly():
@@ -107,7 +115,9 @@ def controller_problems(ctrl, *, period_s: float | None = None, observation=None
         out = []
         for o in seq:
             c = ctrl.update(o.t_s, o, ref)
-            out.append((float(c.elevator_cmd_rad), float(c.throttle_cmd), ctrl.diagnostics))
+            out.append((float(c.elevator_cmd_rad), float(c.throttle_cmd),
+                        getattr(c, "aileron_cmd_rad", None), getattr(c, "rudder_cmd_rad", None),
+                        getattr(c, "engine_throttle_cmds", None), ctrl.diagnostics))
         return out
 
     try:
@@ -122,16 +132,38 @@ def controller_problems(ctrl, *, period_s: float | None = None, observation=None
         bad.append(f"units at trim: elevator command {first[0]:g} rad (> 1 rad: degrees?)")
     if not all(0.0 <= x[1] <= 1.0 for x in a if _finite(x[1])):
         bad.append("throttle command outside [0, 1]")
+    bad.extend(_lateral_problems(a, ctrl))
     try:
         b = fly()
     except Exception as e:
         bad.append(f"update raised after reset(): {type(e).__name__}: {e}")
         return bad
-    if [x[:2] for x in a] != [x[:2] for x in b]:
-        k = next(i for i, (x, y) in enumerate(zip(a, b)) if x[:2] != y[:2])
+    if [x[:5] for x in a] != [x[:5] for x in b]:
+        k = next(i for i, (x, y) in enumerate(zip(a, b)) if x[:5] != y[:5])
         bad.append(f"reset determinism: commands differ after reset() (first at tick {k})")
-    bad.extend(_diagnostics_problems(a[-1][2]))
+    bad.extend(_diagnostics_problems(a[-1][5]))
     return bad
+
+
+def _lateral_problems(ticks, ctrl) -> list[str]:
+    """The lateral and per-engine commands of (elevator, throttle, aileron, rudder, engines,
+    diagnostics) ticks (see the module docstring)."""
+    from ftcbed.fdm.plant import LATERAL_COMMANDS
+    out = []
+    for i, name in ((2, "aileron_cmd_rad"), (3, "rudder_cmd_rad")):
+        vals = [x[i] for x in ticks if x[i] is not None]
+        if any(not _finite(v) for v in vals):
+            out.append(f"{name}: non-finite on a calm scripted sequence")
+        elif vals and max(abs(float(v)) for v in vals) > 1.0:
+            out.append(f"units: {name} {max(vals, key=abs):g} rad (> 1 rad: degrees?)")
+    engines = [x[4] for x in ticks if x[4] is not None]
+    if any(not isinstance(e, tuple) or not all(_finite(v) and 0.0 <= v <= 1.0 for v in e)
+           for e in engines):
+        out.append("engine_throttle_cmds: must be a tuple of floats in [0, 1] (or None)")
+    if LATERAL_COMMANDS in frozenset(getattr(ctrl, "capabilities", ())) and \
+            all(x[2] is None and x[3] is None for x in ticks):
+        out.append("lateral_commands capability, but no aileron or rudder command was given")
+    return out
 
 
 def _diagnostics_problems(d) -> list[str]:
@@ -223,6 +255,27 @@ def plant_problems(plant, initial=None, *, seed: int = 0, steps_per_control: int
     except Exception as e:
         bad.append(f"stepping raised {type(e).__name__}: {e}")
         return bad
+    from ftcbed.fdm.plant import LATERAL_COMMANDS, Command
+    caps = frozenset(getattr(plant, "capabilities", ()))
+    if LATERAL_COMMANDS in caps:
+        untouched = a
+        trim = Command(trim.elevator_cmd_rad, trim.throttle_cmd, aileron_cmd_rad=0.02,
+                       rudder_cmd_rad=-0.01)
+        try:
+            la, lb, lc = fly(False), fly(False), fly(True)
+        except Exception as e:
+            bad.append(f"stepping with a lateral command raised {type(e).__name__}: {e}")
+            return bad
+        if la != lb:
+            bad.append("reset determinism: a lateral command gave different observations")
+        if [la[i] for i in range(m - 1, n, m)] != lc:
+            bad.append("advance == step: differ with a lateral command")
+        if not all(_finite(v) for v in la[-1].values()):
+            bad.append("non-finite observation under a lateral command")
+        elif la[-1].get("phi_rad") == untouched[-1].get("phi_rad"):
+            bad.append("lateral_commands capability, but an aileron command does not move the "
+                       "bank (ignored?)")
+        trim = plant.trim_command()
     if a != b:
         bad.append("reset determinism: the same seed and commands gave different observations")
     if [a[i] for i in range(m - 1, n, m)] != c:

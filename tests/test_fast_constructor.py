@@ -82,10 +82,20 @@ def test_fast_instance_is_frozen_replaceable_and_picklable(name):
 
 @pytest.mark.parametrize("name", sorted(TYPES))
 def test_fast_constructor_needs_every_field(name):
+    """Every field up to the trailing run of plain defaults is required (those may be left
+    out and then take their defaults, as the dataclass's own constructor does); one value
+    too many is a TypeError."""
     cls, new = TYPES[name]
     vals = _values(cls, 2)
-    with pytest.raises(TypeError):
-        new(*vals[:-1])
+    fs = dataclasses.fields(cls)
+    n_req = len(fs)
+    while n_req and fs[n_req - 1].default is not dataclasses.MISSING:
+        n_req -= 1
+    if n_req:
+        with pytest.raises(TypeError):
+            new(*vals[:n_req - 1])
+    if n_req < len(fs):
+        assert new(*vals[:n_req]) == cls(*vals[:n_req])
     with pytest.raises(TypeError):
         new(*vals, 0.0)
 

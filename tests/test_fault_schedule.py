@@ -107,7 +107,9 @@ def _random_events(r: random.Random, duration_s: float) -> tuple[FaultEvent, ...
     events: list[FaultEvent] = []
     for _ in range(r.randint(1, 7)):
         kind = r.choice(sorted(_MAGNITUDE))
-        target = r.choice(sorted(FAULT_KINDS[kind].targets))
+        # the longitudinal targets (FaultState's own fields, which the reference fold
+        # replaces); the other targets' fold: tests/test_surface_faults.py
+        target = r.choice(sorted(FAULT_KINDS[kind].targets & {"elevator", "throttle"}))
         start = r.choice([0.0, _time(r, 0.0, duration_s * 0.8)])
         end = None if r.random() < 0.3 else start + r.choice(
             [1e-3, 0.01, 0.3, _time(r, 0.0, duration_s)]) + 1e-3

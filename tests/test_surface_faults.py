@@ -233,3 +233,24 @@ def test_engine_out_on_a_twin_wrapped():
     rows = fly([FaultEvent("engine[0]", "effectiveness", ONSET_S, magnitude=0.5)], 1.0)
     assert rows[-1][0] == pytest.approx(0.5 * thr0, rel=1e-12) and rows[-1][1] == \
         pytest.approx(thr0, rel=1e-12)
+
+
+def test_surface_fold_by_target_and_order():
+    """The schedule folds events on the new targets into FaultState.surfaces: each target's
+    SurfaceFault has exactly the fields its events set (the longitudinal fields stay
+    nominal), the pairs are sorted by target whatever the events' order, a ramp is linear
+    (bias 0.1 rad over 2 s: 0.05 at 1 s), and an engine hard-over is effectiveness 0 with
+    bias 1 (full) as the throttle's is."""
+    from ftcbed.fdm.plant import NOMINAL, SurfaceFault
+    evs = (FaultEvent("rudder", "bias", 0.0, ramp_s=2.0, magnitude=0.1),
+           FaultEvent("aileron", "stuck", 0.0),
+           FaultEvent("engine[1]", "hardover", 0.0, magnitude=1))
+    a = FaultSchedule(evs).state_at(1.0)
+    b = FaultSchedule(evs[::-1]).state_at(1.0)
+    assert a == b and [t for t, _ in a.surfaces] == ["aileron", "engine[1]", "rudder"]
+    assert a.surface("aileron") == SurfaceFault(stuck=True)
+    assert a.surface("rudder") == SurfaceFault(bias=pytest.approx(0.05, abs=1e-15))
+    assert a.surface("engine[1]") == SurfaceFault(effectiveness=0.0, bias=1.0)
+    assert a.surface("engine[0]") == SurfaceFault()
+    from dataclasses import replace
+    assert replace(a, surfaces=()) == NOMINAL
