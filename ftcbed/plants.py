@@ -41,8 +41,10 @@ def _ideal(setup: PlantSetup, params=None):
 
 
 for _e in (
+    # (the native aircraft also has lateral_commands: the built plant's own capabilities)
     Entry("jsbsim", _jsbsim, capabilities=frozenset({"actuator_dynamics", "native_turbulence",
-                                                     "elevator_limits", "six_dof"}),
+                                                     "elevator_limits", "six_dof",
+                                                     "engine_commands", "lateral_faults"}),
           description="the aircraft flown by JSBSim (6-DOF, faults inside its FCS)"),
     Entry("ideal", _ideal, capabilities=frozenset({"paper56_terms"}),
           description="the paper's model (1)-(3) of the same airframe"),

@@ -119,3 +119,29 @@ def test_checker_on_plants_with_lateral_commands():
     check_plant(JSBSimPlant(sim_rate_hz=1000.0))
     bad = plant_problems(_IgnoresLateral(sim_rate_hz=1000.0))
     assert any("does not move the bank" in p for p in bad)
+
+
+def test_lateral_metrics_against_closed_forms():
+    """A synthetic record: heading 0.1 rad off a 0 command (error max = rms = 5.7296 deg),
+    bank 0.2 sin(t) (max on the 0.01 s grid: 0.2 sin(1.57)), a bank command of
+    0.1 rad on the second half (error max: max |0.1 - 0.2 sin t| over 5..10 s), a constant
+    aileron 0.1 rad held over 10 s (effort 10 x 5.7296^2 deg^2 s), no rudder column in
+    force (NaN), sideslip -0.05 rad, roll rate 0.2 cos(t)."""
+    from ftcbed.flight.metrics import lateral_metrics
+    t = np.arange(0, 1001) * 0.01
+    bank = np.where(t >= 5.0, 0.1, np.nan)
+    a = {"t_s": t, "phi_rad": 0.2 * np.sin(t), "psi_rad": np.full_like(t, 0.1),
+         "heading_cmd_rad": np.zeros_like(t), "bank_cmd_rad": bank,
+         "beta_rad": np.full_like(t, -0.05), "p_rad_s": 0.2 * np.cos(t),
+         "aileron_rad": np.full_like(t, 0.1), "rudder_rad": np.full_like(t, np.nan)}
+    m = lateral_metrics(a, np.ones(t.size, bool), t)
+    assert m["heading_error_max_abs_deg"] == pytest.approx(math.degrees(0.1), rel=1e-12)
+    assert m["heading_error_rms_deg"] == pytest.approx(math.degrees(0.1), rel=1e-12)
+    assert m["bank_max_abs_deg"] == pytest.approx(math.degrees(0.2 * math.sin(1.57)), rel=1e-12)
+    late = t >= 5.0
+    assert m["bank_error_max_abs_deg"] == pytest.approx(
+        math.degrees(np.max(np.abs(0.1 - 0.2 * np.sin(t[late])))), rel=1e-12)
+    assert m["sideslip_max_abs_deg"] == pytest.approx(math.degrees(0.05), rel=1e-12)
+    assert m["roll_rate_peak_deg_s"] == pytest.approx(math.degrees(0.2), rel=1e-12)
+    assert m["aileron_effort_deg2_s"] == pytest.approx(10.0 * math.degrees(0.1) ** 2, rel=1e-9)
+    assert math.isnan(m["rudder_effort_deg2_s"])

@@ -540,6 +540,49 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
     else:
         fq = aq = math.nan
     out["q_peak_hz"], out["q_peak_amplitude_deg_s"] = fq, aq
+    out.update(lateral_metrics(a, sel, tw))
+    return out
+
+
+LATERAL_KEYS = ("bank_max_abs_deg", "bank_error_max_abs_deg", "heading_error_max_abs_deg",
+                "heading_error_rms_deg", "sideslip_max_abs_deg", "roll_rate_peak_deg_s",
+                "aileron_max_abs_deg", "rudder_max_abs_deg", "aileron_effort_deg2_s",
+                "rudder_effort_deg2_s")
+
+
+def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray) -> dict:
+    """The lateral axis in one window (docs/metrics.md): bank |phi| max; bank error
+    |bank_cmd - phi| max where the reference commands a bank (NaN elsewhere); heading error
+    wrap(heading_cmd - psi) max |.| and rms; sideslip excursion |beta| max; roll-rate peak
+    |p| max; aileron / rudder surface max |.| and effort (integral of the surface^2, held
+    per tick, deg^2 s). NaN for a column the record lacks (older records, a plant without
+    the surface)."""
+    out: dict = {k: math.nan for k in LATERAL_KEYS}
+
+    def col(name):
+        return a[name][sel] if name in a else None
+
+    phi, psi, beta, p = col("phi_rad"), col("psi_rad"), col("beta_rad"), col("p_rad_s")
+    if phi is not None:
+        out["bank_max_abs_deg"] = _max_abs_deg(phi)
+        bank = col("bank_cmd_rad")
+        if bank is not None and np.isfinite(bank).any():
+            out["bank_error_max_abs_deg"] = _max_abs_deg((bank - phi)[np.isfinite(bank)])
+    head = col("heading_cmd_rad")
+    if psi is not None and head is not None and np.isfinite(head).any():
+        ok = np.isfinite(head)
+        e = np.degrees(np.arctan2(np.sin(head[ok] - psi[ok]), np.cos(head[ok] - psi[ok])))
+        out["heading_error_max_abs_deg"] = float(np.max(np.abs(e)))
+        out["heading_error_rms_deg"] = float(np.sqrt(np.mean(e ** 2)))
+    if beta is not None:
+        out["sideslip_max_abs_deg"] = _max_abs_deg(beta)
+    if p is not None:
+        out["roll_rate_peak_deg_s"] = _max_abs_deg(p)
+    for s in ("aileron", "rudder"):
+        u = col(f"{s}_rad")
+        if u is not None and np.isfinite(u).any():
+            out[f"{s}_max_abs_deg"] = _max_abs_deg(u)
+            out[f"{s}_effort_deg2_s"] = held_integral(tw, np.degrees(u) ** 2)
     return out
 
 
@@ -699,7 +742,7 @@ WINDOW_KEYS = ("t_start_s", "t_end_s", "e1_max_abs_deg", "e1_rms_deg", "iae_deg_
                "elevator_effort_deg2_s", "elevator_tv_deg_s", "elevator_saturated_s", "runaway_s",
                "runaway", "elevator_cmd_peak_hz", "elevator_cmd_peak_amplitude_deg", "limit_cycle",
                "limit_cycle_s", "limit_cycle_freq_hz", "limit_cycle_amplitude_deg", "q_peak_hz",
-               "q_peak_amplitude_deg_s")
+               "q_peak_amplitude_deg_s") + LATERAL_KEYS
 EVENT_KEYS = ("onset_s", "label", "recovery_time_s", "detection_time_s")
 _RMSE = ("observer_rmse_d1_rad_s", "observer_rmse_d2_rad_s", "observer_rmse_d3_rad_s2")
 
