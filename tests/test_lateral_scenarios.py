@@ -96,3 +96,34 @@ def test_ideal_model_refuses_the_lateral_axis(tmp_path, what):
     lines = [x for x in r.stderr.splitlines() if x.strip()]
     assert len(lines) == 1 and "Traceback" not in r.stderr
     assert ("faults.0.target" in lines[0]) if what == "fault" else ("aileron and rudder" in lines[0])
+
+
+def test_tlog_servo_channels_carry_aileron_and_rudder(tmp_path):
+    """The example's .tlog, read back with pymavlink: SERVO_OUTPUT_RAW servo1 (aileron) and
+    servo4 (rudder) are 1500 + 500 x command / 25 deg of the record's aileron_cmd_rad and
+    rudder_cmd_rad at the same tick (to the 0.5 us rounding); with the plant's own hold
+    (aileron-stuck.yaml: no lateral command) servo1 follows the surface aileron_rad."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from tlog_reader import read_tlog
+    for path, col in (("examples/aileron-stuck-rudder.yaml", "_cmd_rad"),
+                      ("scenarios/aileron-stuck.yaml", "_rad")):
+        out = tmp_path / Path(path).stem
+        r = subprocess.run([sys.executable, "-m", "ftcbed.cli", "run", str(ROOT / path),
+                            "--out", str(out), "--no-figures"], capture_output=True, text=True,
+                           cwd=ROOT)
+        assert r.returncode in (0, 1), r.stderr
+        rec = ftcbed.load(out / "record.npz")
+        msgs = [m for m in read_tlog(out / "telemetry.tlog")
+                if m.get_type() == "SERVO_OUTPUT_RAW"]
+        t = np.asarray(rec["t_s"])
+        t0 = msgs[0].time_usec
+        lim = math.radians(25.0)
+        n_checked = 0
+        for m in msgs[::25]:
+            k = int(np.argmin(np.abs(t - (m.time_usec - t0) * 1e-6 - t[0])))
+            for ch, name in (("servo1_raw", "aileron"), ("servo4_raw", "rudder")):
+                u = float(rec[name + col][k])
+                want = min(2000.0, max(1000.0, 1500.0 + 500.0 * u / lim))
+                assert abs(getattr(m, ch) - want) <= 0.5 + 1e-9, (path, ch, k)
+                n_checked += 1
+        assert n_checked > 20
