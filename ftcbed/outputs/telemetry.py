@@ -861,9 +861,18 @@ class _Encoder:
             "climb": _f32(climb), "heading": np.where(hdg_ok, _int(hdg_deg, 0, 360) % 360, 0),
             "throttle": _int(thr * 100.0, 0, 100)}, slot=_SLOTS["VFR_HUD"]))
 
-        # ArduPilot plane channel order: 1 aileron, 2 elevator, 3 throttle, 4 rudder
+        # ArduPilot plane channel order: 1 aileron, 2 elevator, 3 throttle, 4 rudder. The
+        # lateral channels: the law's command where it flies them, else the surface the
+        # plant's own hold moved (record columns aileron_cmd_rad / aileron_rad, ...), scaled
+        # by the elevator's travel (the Aerosonde's surfaces all travel +-25 deg); 0 (not
+        # driven) where the record has neither
+        lateral = {}
+        for ch, name in (("servo1_raw", "aileron"), ("servo4_raw", "rudder")):
+            u = c(f"{name}_cmd_rad")
+            lateral[ch] = pwm_from_elevator(np.where(np.isnan(u), c(f"{name}_rad"), u),
+                                            self.elev_limit_rad)
         parts.append(part("SERVO_OUTPUT_RAW", fields={
-            "time_usec": boot_us & _U32,
+            "time_usec": boot_us & _U32, **lateral,
             "servo2_raw": pwm_from_elevator(c("elevator_cmd_rad"), self.elev_limit_rad),
             "servo3_raw": pwm_from_throttle(c("throttle_cmd"))}, slot=_SLOTS["SERVO_OUTPUT_RAW"]))
 
