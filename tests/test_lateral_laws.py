@@ -145,3 +145,23 @@ def test_lateral_metrics_against_closed_forms():
     assert m["roll_rate_peak_deg_s"] == pytest.approx(math.degrees(0.2), rel=1e-12)
     assert m["aileron_effort_deg2_s"] == pytest.approx(10.0 * math.degrees(0.1) ** 2, rel=1e-9)
     assert math.isnan(m["rudder_effort_deg2_s"])
+
+
+def test_lateral_figure_only_for_flights_that_use_the_lateral_axis(tmp_path):
+    """plot_run writes fig_lateral for a record with a law's aileron command or a lateral
+    fault in its meta, and not for a longitudinal one (the paper's figures are unchanged)."""
+    from ftcbed.outputs.figures import LATERAL_FIGURE, plot_run, uses_lateral_axis
+    t = np.arange(0, 201) * 0.05
+    base = {"t_s": t, "phi_rad": 0.1 * np.sin(t), "psi_rad": 0.01 * t, "beta_rad": 0 * t,
+            "p_rad_s": 0.1 * np.cos(t), "heading_cmd_rad": 0 * t, "gamma_rad": 0 * t,
+            "aileron_rad": 0.01 + 0 * t, "rudder_rad": 0 * t}
+    nan = np.full(t.size, np.nan)
+    longitudinal = dict(base, aileron_cmd_rad=nan, rudder_cmd_rad=nan)
+    lateral = dict(base, aileron_cmd_rad=0.01 + 0 * t, rudder_cmd_rad=nan)
+    meta = {"scenario_name": "s", "plant": "jsbsim", "controller": "c", "exit_status": "completed"}
+    assert not uses_lateral_axis(longitudinal, meta) and uses_lateral_axis(lateral, meta)
+    assert uses_lateral_axis(longitudinal, dict(meta, faults=[{"target": "rudder", "kind": "zero",
+                                                               "start_s": 1.0}]))
+    for name, arrays in (("lon", longitudinal), ("lat", lateral)):
+        paths = plot_run(arrays, meta, tmp_path / name)
+        assert (LATERAL_FIGURE in [p.name for p in paths]) == (name == "lat")

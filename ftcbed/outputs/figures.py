@@ -88,6 +88,10 @@ RUN_STEMS = tuple(Path(n).stem for n in RUN_FIGURES)
 # (meas_alpha_rad, meas_q_rad_s, meas_theta_rad: a run with `sensors:`)
 SENSOR_FIGURE = "fig_sensors.png"
 SENSOR_STEM = Path(SENSOR_FIGURE).stem
+# the lateral figure, written only for records of flights that use the lateral axis (a law's
+# aileron or rudder command, or a fault on an aileron, rudder or engine)
+LATERAL_FIGURE = "fig_lateral.png"
+LATERAL_STEM = Path(LATERAL_FIGURE).stem
 COMPARE_FIGURES = ("gamma", "errors", "elevator", "disturbances", "airspeed")
 
 FIGSIZE_IN = {
@@ -99,6 +103,7 @@ FIGSIZE_IN = {
     "fig_wind": (10.0, 6.0),
     "fig_trajectory": (10.0, 4.6),
     "fig_sensors": (10.0, 7.2),
+    "fig_lateral": (10.0, 8.4),
     "gamma": (10.0, 4.6),
     "errors": (10.0, 7.2),
     "elevator": (10.0, 6.4),
@@ -1376,6 +1381,62 @@ def _fig_sensors(L, a, meta, t, iv, t_end):
     return fig
 
 
+def uses_lateral_axis(arrays: dict, meta: dict) -> bool:
+    """True for a record whose flight used the lateral axis: a law's aileron or rudder
+    command, or a fault on an aileron, rudder or engine target (fig_lateral is drawn)."""
+    for key in ("aileron_cmd_rad", "rudder_cmd_rad"):
+        y = arrays.get(key)
+        if y is not None and np.isfinite(np.asarray(y, dtype=float)).any():
+            return True
+    return any(str(f.get("target")) not in ("elevator", "throttle")
+               for f in (meta or {}).get("faults") or () if isinstance(f, dict))
+
+
+def _fig_lateral(L, a, meta, t, iv, t_end):
+    fig, axes = _new_fig(L, "fig_lateral", 4, title=_run_title(meta))
+    deg = 180.0 / np.pi
+    ax_phi, ax_psi, ax_beta, ax_u = axes
+    phi, bank = _get(a, "phi_rad", scale=deg), _get(a, "bank_cmd_rad", scale=deg)
+    _plot(ax_phi, t, bank, color="0.3", ls="--", lw=1.1, label="bank command")
+    _plot(ax_phi, t, phi, color="#1f77b4", lw=1.4, label="bank $\\phi$")
+    _set_ylim(ax_phi, [(t, phi, "#1f77b4"), (t, bank, "0.3")], unit="deg", min_span=2.0)
+    ax_phi.set_ylabel("bank [deg]")
+    _title(ax_phi, "Bank")
+    _legend(ax_phi, _extras(iv, meta, t))
+    psi, head = _get(a, "psi_rad"), _get(a, "heading_cmd_rad")
+    psi_deg = None if psi is None else np.degrees(np.unwrap(np.where(np.isfinite(psi), psi, 0.0)))
+    head_deg = None if head is None else np.degrees(head)
+    if psi_deg is not None and head_deg is not None and np.isfinite(head_deg).any():
+        # the command drawn on the heading's own turn count (both unwrapped together)
+        k = np.round((psi_deg - head_deg) / 360.0)
+        head_deg = head_deg + 360.0 * np.where(np.isfinite(k), k, 0.0)
+    _plot(ax_psi, t, head_deg, color="0.3", ls="--", lw=1.1, label="heading command")
+    _plot(ax_psi, t, psi_deg, color="#2ca02c", lw=1.4, label="heading $\\psi$")
+    _set_ylim(ax_psi, [(t, psi_deg, "#2ca02c"), (t, head_deg, "0.3")], unit="deg", min_span=2.0)
+    ax_psi.set_ylabel("heading [deg]")
+    _title(ax_psi, "Heading")
+    _legend(ax_psi)
+    beta, p = _get(a, "beta_rad", scale=deg), _get(a, "p_rad_s", scale=deg)
+    _plot(ax_beta, t, beta, color="#9467bd", lw=1.4, label="sideslip $\\beta$ [deg]")
+    _plot(ax_beta, t, p, color="#8c564b", lw=1.0, alpha=0.8, label="roll rate $p$ [deg/s]")
+    _set_ylim(ax_beta, [(t, beta, "#9467bd"), (t, p, "#8c564b")], unit="deg", min_span=2.0)
+    ax_beta.set_ylabel("deg, deg/s")
+    _title(ax_beta, "Sideslip and roll rate")
+    _legend(ax_beta)
+    ser = []
+    for name, c in (("aileron", "#d62728"), ("rudder", "#ff7f0e")):
+        u, uc = _get(a, f"{name}_rad", scale=deg), _get(a, f"{name}_cmd_rad", scale=deg)
+        _plot(ax_u, t, u, color=c, lw=1.4, label=f"{name} surface")
+        _plot(ax_u, t, uc, color=c, lw=1.0, ls="--", label=f"{name} command")
+        ser += [(t, u, c), (t, uc, c)]
+    _set_ylim(ax_u, ser, unit="deg", min_span=2.0)
+    ax_u.set_ylabel("deflection [deg]")
+    _title(ax_u, "Aileron and rudder (command dashed: a law that flies them)")
+    _legend(ax_u)
+    _finish(fig, list(axes), a, meta, t, iv, t_end)
+    return fig
+
+
 _RUN_BUILDERS = {
     "fig_gamma": _fig_gamma,
     "fig_errors": _fig_errors,
@@ -1385,6 +1446,7 @@ _RUN_BUILDERS = {
     "fig_wind": _fig_wind,
     "fig_trajectory": _fig_trajectory,
     "fig_sensors": _fig_sensors,
+    "fig_lateral": _fig_lateral,
 }
 
 
@@ -1423,12 +1485,13 @@ def plot_run(arrays: dict[str, np.ndarray], meta: dict, out_dir: Path, *,
     """
     L = make_look(formats, dpi, style)
     if figures is None:
-        figures = RUN_STEMS + ((SENSOR_STEM,) if _sensor_panels(arrays) else ())
+        figures = RUN_STEMS + ((SENSOR_STEM,) if _sensor_panels(arrays) else ()) + \
+            ((LATERAL_STEM,) if uses_lateral_axis(arrays, meta) else ())
     figures = [Path(f).stem for f in figures]
     for f in figures:
         if f not in _RUN_BUILDERS:
             raise ValueError(f"plot_run: unknown figure {f!r} (choose from "
-                             f"{', '.join(RUN_STEMS + (SENSOR_STEM,))})")
+                             f"{', '.join(RUN_STEMS + (SENSOR_STEM, LATERAL_STEM))})")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     meta = meta or {}
