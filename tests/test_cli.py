@@ -27,7 +27,8 @@ BROKEN = sorted((ROOT / "tests" / "broken_scenarios").glob("*.yaml"))
 CALM = ROOT / "scenarios" / "paper-calm.yaml"
 DOUBLET = ROOT / "scenarios" / "doublet-ideal.yaml"
 CRASH = ROOT / "scenarios" / "hardover-crash.yaml"
-EXPECTED_EXIT = {"hardover-crash.yaml": 1}       # every other example completes
+EXPECTED_EXIT = {"hardover-crash.yaml": 1, "aileron-stuck.yaml": 1,   # every other example
+                 "c310-engine-out.yaml": 1}                          # completes
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_scenario import expectation  # noqa: E402
