@@ -177,7 +177,7 @@ def test_estimate_is_what_the_runner_allocates():
 
 
 def test_huge_run_is_refused_with_its_estimate(capsys, tmp_path):
-    """20 kHz / 20 kHz / 3600 s: 72 000 001 rows x 59 columns = 31.7 GiB of record and 7.2e7
+    """20 kHz / 20 kHz / 3600 s: 72 000 001 rows x 65 columns = 34.9 GiB of record and 7.2e7
     plant steps. validate and run exit 2 with one line giving the estimate, nothing written;
     validate --force passes and prints the estimate. Planted: no check -> validate exits 0."""
     ncol = run_estimate(load_scenario(CALM)).columns
@@ -195,9 +195,9 @@ def test_huge_run_is_refused_with_its_estimate(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("sets, over", [
-    # 3600 s at 2 kHz control: 7.2e6 rows x 59 x 8 = 3.2 GiB > 2 GiB; 7.2e6 steps < 2e7
+    # 3600 s at 2 kHz control: 7.2e6 rows x 65 x 8 = 3.5 GiB > 2 GiB; 7.2e6 steps < 2e7
     (("sim_rate_hz=2000", "control_rate_hz=2000", "duration_s=3600"), "record"),
-    # 3600 s at 10 kHz plant, 100 Hz control: 3.6e7 steps > 2e7; record 170 MiB
+    # 3600 s at 10 kHz plant, 100 Hz control: 3.6e7 steps > 2e7; record 179 MiB
     (("sim_rate_hz=10000", "duration_s=3600"), "plant steps"),
 ])
 def test_each_limit_on_its_own(sets, over):
@@ -219,7 +219,7 @@ def test_validate_ok_line_shows_the_estimate(capsys):
     """Planted: the estimate left out of the ok line -> fails."""
     assert main(["validate", CALM]) == 0
     out = capsys.readouterr().out
-    assert out.strip().endswith("; record 1.8 MiB (4,001 rows x 59 columns x 8 bytes), "
+    assert out.strip().endswith("; record 1.98 MiB (4,001 rows x 65 columns x 8 bytes), "
                                 "40,000 plant steps)"), out
 
 
