@@ -160,8 +160,8 @@ def test_lateral_figure_only_for_flights_that_use_the_lateral_axis(tmp_path):
     lateral = dict(base, aileron_cmd_rad=0.01 + 0 * t, rudder_cmd_rad=nan)
     meta = {"scenario_name": "s", "plant": "jsbsim", "controller": "c", "exit_status": "completed"}
     assert not uses_lateral_axis(longitudinal, meta) and uses_lateral_axis(lateral, meta)
-    assert uses_lateral_axis(longitudinal, dict(meta, faults=[{"target": "rudder", "kind": "zero",
-                                                               "start_s": 1.0}]))
+    assert uses_lateral_axis(longitudinal, dict(meta, fault_events=[
+        {"target": "rudder", "kind": "zero", "start_s": 1.0}]))
     for name, arrays in (("lon", longitudinal), ("lat", lateral)):
         paths = plot_run(arrays, meta, tmp_path / name)
         assert (LATERAL_FIGURE in [p.name for p in paths]) == (name == "lat")

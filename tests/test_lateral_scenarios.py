@@ -73,7 +73,11 @@ def test_rudder_hardover_steady_sideslipping_turn():
 
 
 def test_c310_engine_out_yaws_right_and_stalls():
+    """... and its record is one the lateral figure is drawn for (a fault on engine[1], read
+    from the record's own meta as the outputs read it)."""
+    from ftcbed.outputs.figures import uses_lateral_axis
     rec = _fly("scenarios/c310-engine-out.yaml")
+    assert uses_lateral_axis(rec, rec.meta)
     assert rec.meta.exit_status == "stall"
     assert FAULT_S + 5.0 <= rec.meta.exit_time_s <= FAULT_S + 10.0
     psi = np.degrees(np.unwrap(_after(rec, FAULT_S, "psi_rad")))

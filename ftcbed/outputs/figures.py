@@ -1389,7 +1389,7 @@ def uses_lateral_axis(arrays: dict, meta: dict) -> bool:
         if y is not None and np.isfinite(np.asarray(y, dtype=float)).any():
             return True
     return any(str(f.get("target")) not in ("elevator", "throttle")
-               for f in (meta or {}).get("faults") or () if isinstance(f, dict))
+               for f in (meta or {}).get("fault_events") or () if isinstance(f, dict))
 
 
 def _fig_lateral(L, a, meta, t, iv, t_end):
