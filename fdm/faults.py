@@ -2,8 +2,9 @@
 into a `FaultState`.
 
 Targets: `elevator`, `throttle` (the shared throttle of every engine), and on a plant with
-the `lateral_faults` capability `aileron`, `rudder` and `engine[i]` (one engine, 0 first; its
-own throttle after the shared one): the plant's `fault_targets` says which it has. A surface
+the `lateral_faults` capability `aileron` (`aileron_left`, `aileron_right` where the aircraft
+has them separately), `rudder` and `engine[i]` (one engine, 0 first; its own throttle after
+the shared one): the plant's `fault_targets` says which it has. A surface
 (aileron, rudder) takes every kind as the elevator does (bias in rad); an engine takes the
 throttle's kinds (hardover: full or idle; zero: flame-out, its throttle 0).
 Kinds (magnitude units by kind, docs/scenarios.md):
@@ -64,18 +65,24 @@ _NOMINAL_VALUES = _state_values(NOMINAL)
 
 #: the targets of FaultState's own fields (every plant has them)
 LONGITUDINAL_TARGETS = frozenset({"elevator", "throttle"})
-#: control surfaces beyond the elevator (FaultState.surfaces; every kind of the elevator)
+#: control surfaces beyond the elevator (FaultState.surfaces; every kind of the elevator);
+#: aileron_left / aileron_right: one side where the aircraft has them separately ("aileron"
+#: then acts on both sides, a side's own fault in its place)
 SURFACE_TARGETS = frozenset({"aileron", "rudder"})
+AILERON_SIDES = frozenset({"aileron_left", "aileron_right"})
 _ENGINE = re.compile(r"engine\[(\d+)\]")
 
 
 def target_family(target) -> str | None:
-    """What a fault target is: 'elevator', 'throttle', 'aileron', 'rudder', 'engine' (for
-    'engine[i]'), None for a name that is no target."""
+    """What a fault target is: 'elevator', 'throttle', 'aileron' (also for 'aileron_left',
+    'aileron_right'), 'rudder', 'engine' (for 'engine[i]'), None for a name that is no
+    target."""
     if not isinstance(target, str):
         return None
     if target in LONGITUDINAL_TARGETS or target in SURFACE_TARGETS:
         return target
+    if target in AILERON_SIDES:
+        return "aileron"
     return "engine" if _ENGINE.fullmatch(target) else None
 
 
@@ -352,7 +359,7 @@ EFFECTIVENESS_KINDS = frozenset({"effectiveness", "intermittent", "reversal"})
 class FaultEvent:
     """One fault event on one actuator (see module docstring for units by kind)."""
 
-    target: str     # "elevator", "throttle", "aileron", "rudder" or "engine[i]"
+    target: str     # elevator, throttle, aileron(_left/_right), rudder or engine[i]
     kind: str
     start_s: float
     end_s: float | None = None
@@ -389,8 +396,9 @@ class FaultEvent:
                              f"({self.end_s - self.start_s:g} s)")
         family = target_family(self.target)
         if family is None:
-            raise ValueError(f"target: must be one of elevator, throttle, aileron, rudder, "
-                             f"engine[i] (i = 0, 1, ...), got {self.target!r}")
+            raise ValueError(f"target: must be one of elevator, throttle, aileron, "
+                             f"aileron_left, aileron_right, rudder, engine[i] (i = 0, 1, ...), "
+                             f"got {self.target!r}")
         if family not in info.targets:
             names = sorted(t if t != "engine" else "engine[i]" for t in info.targets)
             raise ValueError(f"kind: {self.kind} is an {'/'.join(names)} fault")

@@ -254,3 +254,54 @@ def test_surface_fold_by_target_and_order():
     assert a.surface("engine[0]") == SurfaceFault()
     from dataclasses import replace
     assert replace(a, surfaces=()) == NOMINAL
+
+
+@pytest.fixture(scope="module")
+def c310():
+    return JSBSimPlant("c310", sim_rate_hz=RATE_HZ)
+
+
+def _fly_wrapped(p, events, seconds):
+    """Fly the wrapped aircraft at its trim command (the plant's hold flies the ailerons);
+    rows of (left aileron, right aileron, rudder) from JSBSim's own positions."""
+    p.reset(InitialCondition(airspeed_mps=50.0), 0)
+    sched = FaultSchedule(tuple(events))
+    rows = []
+    for k in range(int(seconds * RATE_HZ)):
+        p.apply_faults(sched.state_at(k * DT))
+        p.step(p.trim_command(), CALM)
+        f = p.fdm
+        rows.append((f["fcs/left-aileron-pos-rad"], f["fcs/right-aileron-pos-rad"],
+                     f["fcs/rudder-pos-rad"]))
+    return rows
+
+
+def test_wrapped_separate_ailerons_and_rudder(c310):
+    """The c310 (wrapped, left and right ailerons, rudder faulted after its own FCS): a
+    rudder hard-over -1 at 0.5 s puts fcs/rudder-pos-rad at the rudder's measured lower
+    travel exactly (no ftcbed lag on a wrapped surface) and makes the hold move the ailerons;
+    aileron_left stuck at 0.5 s keeps the left surface at its value at the onset (to 1e-12)
+    while the right one moves by more than 0.5 deg; aileron_right zero puts only the right
+    one at 0; `aileron` effectiveness 0.5 halves both sides against the same flight
+    unfaulted (to 1e-9 rad: the surfaces are what the aerodynamics read, so the flights part
+    slowly; compared over the first step after the onset)."""
+    travel = {t: (lo, hi) for t, _, lo, hi in c310.ac.surfaces}
+    assert {"aileron_left", "aileron_right", "rudder"} <= set(travel)
+    hard = FaultEvent("rudder", "hardover", ONSET_S, magnitude=-1)
+    rows = _fly_wrapped(c310, [hard, FaultEvent("aileron_left", "stuck", ONSET_S)], 3.0)
+    k0 = int(ONSET_S * RATE_HZ)
+    assert all(r[2] == travel["rudder"][0] for r in rows[k0 + 1:])
+    held = [r[0] for r in rows[k0:]]
+    assert max(abs(v - held[0]) for v in held) <= 1e-12
+    right = [r[1] for r in rows[k0:]]
+    assert max(right) - min(right) > math.radians(0.5)
+    rows = _fly_wrapped(c310, [hard, FaultEvent("aileron_right", "zero", ONSET_S)], 3.0)
+    assert all(r[1] == 0.0 for r in rows[k0 + 1:])
+    assert max(abs(r[0]) for r in rows[k0 + 1:]) > math.radians(0.5)
+    base = _fly_wrapped(c310, [FaultEvent("rudder", "hardover", 0.0, magnitude=-1)], 2.0)
+    half = _fly_wrapped(c310, [FaultEvent("rudder", "hardover", 0.0, magnitude=-1),
+                               FaultEvent("aileron", "effectiveness", 1.5, magnitude=0.5)], 2.0)
+    k = int(1.5 * RATE_HZ)
+    assert abs(base[k][0]) > 1e-3 and abs(base[k][1]) > 1e-3
+    assert half[k][0] == pytest.approx(0.5 * base[k][0], abs=1e-9)
+    assert half[k][1] == pytest.approx(0.5 * base[k][1], abs=1e-9)

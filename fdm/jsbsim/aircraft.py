@@ -70,7 +70,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 7          # part of the cache key: bump when fdm/jsbsim/fcs.py's output changes
+WRAPPER_VERSION = 8          # part of the cache key: bump when fdm/jsbsim/fcs.py's output changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -130,6 +130,9 @@ class Aircraft:
     elevator: ElevatorMap | None = None   # wrapped aircraft only
     alpha_max_rad: float | None = None    # <alphalimits><max> of the aerodynamics, if any
     ranges: "Ranges | None" = None        # envelope defaults (wrapped: stored in the cache)
+    # wrapped: the surfaces ftcbed faults after the aircraft's own FCS, (target, position
+    # property, min_rad, max_rad) as measured (ftcbed.fdm.jsbsim.fcs.surface_fault_channel)
+    surfaces: tuple[tuple[str, str, float, float], ...] = ()
 
     @property
     def wrapped(self) -> bool:
@@ -337,18 +340,19 @@ def resolve_aircraft(spec: str) -> Aircraft:
                                int(meta["elevator_sign"]))
             return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                             sha256=digest, root=target, n_engines=n_eng, elevator=emap,
-                            alpha_max_rad=_alpha_max(xml), ranges=Ranges(**meta["ranges"]))
+                            alpha_max_rad=_alpha_max(xml), ranges=Ranges(**meta["ranges"]),
+                            surfaces=tuple(tuple(x) for x in meta["surfaces"]))
         except (ValueError, KeyError, OSError):
             pass          # a damaged cache entry is rebuilt below
     try:
-        emap, ranges = _build_wrapper(name, folder, xml, files, digest, target, n_eng)
+        emap, ranges, surfaces = _build_wrapper(name, folder, xml, files, digest, target, n_eng)
     except AircraftError:
         raise
     except RuntimeError as exc:       # JSBSim refused the model (jsbsim.BaseError and kin)
         raise AircraftError(f"aircraft {name!r}: JSBSim: {' '.join(str(exc).split())}") from None
     return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                     sha256=digest, root=target, n_engines=n_eng, elevator=emap,
-                    alpha_max_rad=_alpha_max(xml), ranges=ranges)
+                    alpha_max_rad=_alpha_max(xml), ranges=ranges, surfaces=surfaces)
 
 
 def _insert_system(text: str) -> str:
@@ -368,6 +372,57 @@ def _insert_system(text: str) -> str:
     return text[:end] + "  " + line + text[end:]
 
 
+def _insert_fcs_channel(text: str, channel: str) -> str:
+    """The main XML with ftcbed's surface-fault declarations and channel as the last part of
+    its <flight_control> (after every channel of the aircraft's own; a new <flight_control>
+    when it has none)."""
+    clean = _strip_comments(text)
+    end = clean.rfind("</flight_control>")
+    if end >= 0:
+        return text[:end] + channel + "  " + text[end:]
+    end = clean.rfind("</fdm_config>")
+    if end < 0:
+        raise AircraftError("the aircraft file has no </fdm_config>")
+    return text[:end] + '  <flight_control name="ftcbed">\n' + channel + \
+        "  </flight_control>\n" + text[end:]
+
+
+def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...]:
+    """The lateral surfaces of the aircraft and their travel (rad): for each position
+    property of ftcbed.fdm.jsbsim.fcs.WRAPPED_SURFACES the aircraft has (`aileron` only when
+    it has no separate left and right), the range it takes with fcs/aileron-cmd-norm or
+    fcs/rudder-cmd-norm over -1, 0, 1 through its own FCS (trim mode, integration
+    suspended, as measure_elevator_map)."""
+    from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES
+    fdm = ac.new_fdm(1.0 / 120.0)
+    fdm["ic/h-sl-ft"] = 3000.0
+    fdm["ic/vt-fps"] = 100.0
+    if not fdm.run_ic():
+        raise AircraftError(f"aircraft {ac.name!r}: JSBSim run_ic failed")
+    fdm.set_trim_status(True)
+    fdm.suspend_integration()
+    pm = fdm.get_property_manager()
+    has = {t: p for t, p in WRAPPED_SURFACES if pm.hasNode(p)}
+    if "aileron_left" in has or "aileron_right" in has:
+        has.pop("aileron", None)
+    out = []
+    for target, prop in has.items():
+        cmd = "fcs/rudder-cmd-norm" if target == "rudder" else "fcs/aileron-cmd-norm"
+        if not pm.hasNode(cmd):
+            continue
+        seen = []
+        for n in (-1.0, 0.0, 1.0):
+            fdm[cmd] = n
+            fdm.run()
+            seen.append(float(fdm[prop]))
+        fdm[cmd] = 0.0
+        fdm.run()
+        lo, hi = min(seen), max(seen)
+        if all(math.isfinite(v) for v in seen) and hi - lo > 1e-6:
+            out.append((target, prop, lo, hi))
+    return tuple(out)
+
+
 def _strip_outputs(text: str) -> str:
     """The main XML without its top-level <output name=... type=...> directives (JSBSim would
     write their files next to the copy; ftcbed writes its own record)."""
@@ -379,7 +434,7 @@ def _strip_outputs(text: str) -> str:
     return text
 
 
-def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -> ElevatorMap:
+def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
     base = cache_dir()
     try:
         base.mkdir(parents=True, exist_ok=True)
@@ -403,9 +458,13 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
         from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
         with c_stdout_silenced():
             emap = measure_elevator_map(probe)
+            surfaces = measure_surfaces(probe)
         (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
         shutil.copyfile(LATERAL_XML, acdir / f"{LATERAL_SYSTEM}.xml")
         text = (acdir / main_rel).read_text(errors="replace")
+        if surfaces:
+            from ftcbed.fdm.jsbsim.fcs import surface_fault_channel
+            text = _insert_fcs_channel(text, surface_fault_channel(list(surfaces)))
         (acdir / main_rel).write_text(_insert_system(text))
         with c_stdout_silenced():
             ranges = _compute_ranges(dataclasses.replace(probe, alpha_max_rad=_alpha_max(xml)))
@@ -414,14 +473,14 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int) -
             "source": str(folder), "model": name, "sha256": digest, "engines": n_eng,
             "files": {k: str(v) for k, v in sorted(files.items())},
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
-            "elevator_sign": emap.sign}, indent=1))
+            "elevator_sign": emap.sign, "surfaces": [list(x) for x in surfaces]}, indent=1))
         if target.exists() and not (target / "ftcbed-wrapper.json").is_file():
             shutil.rmtree(target, ignore_errors=True)       # a damaged entry: replace it
         try:
             os.replace(stage, target)
         except OSError:       # another process won the race: its copy is the same
             shutil.rmtree(stage, ignore_errors=True)
-        return emap, ranges
+        return emap, ranges, surfaces
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise

@@ -336,6 +336,31 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
             + _channel("ftcbed throttle", throttle) + "\n</system>\n")
 
 
+#: a wrapped aircraft's surfaces ftcbed can fault: (target, the aircraft's own position)
+WRAPPED_SURFACES = (("aileron_left", "fcs/left-aileron-pos-rad"),
+                    ("aileron_right", "fcs/right-aileron-pos-rad"),
+                    ("aileron", "fcs/aileron-pos-rad"),
+                    ("rudder", "fcs/rudder-pos-rad"))
+
+
+def surface_fault_channel(surfaces: list[tuple[str, str, float, float]]) -> str:
+    """The property declarations and the channel appended to a wrapped aircraft's own
+    <flight_control> (after all its channels): for each (target, position property, min_rad,
+    max_rad) the aircraft's own surface position goes through the fault chain (no lag, rate
+    limit 1e9 x rate scale, the travel min..max as measured x limit scale) and is written
+    back to that property, which the aerodynamics read."""
+    decl, parts = [], []
+    for s, prop, lo, hi in surfaces:
+        a = f"ftcbed/{s}"
+        decl += [_p(repr(lo), f"{a}/min-rad"), _p(repr(hi), f"{a}/max-rad"),
+                 _p(NO_RATE_LIMIT, f"{a}/rate-max-rad_sec")] + _fault_hooks(s)
+        parts.append(_fn(f"{a}-own-rad", _prop(prop)))
+        parts += _fault_chain(s, f"{a}-own-rad", f"{a}-fault-servo", prop, lagged=False,
+                              guarded_lag=False)
+    head = "  <!-- added by ftcbed (fdm/jsbsim/fcs.py): faults on the aircraft's own surfaces -->"
+    return "\n".join([head] + decl + [_channel("ftcbed surface faults", parts)]) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write aircraft/systems/ftcbed_fcs.xml from native_fcs_xml()."""
     from ftcbed.resources import aircraft_dir

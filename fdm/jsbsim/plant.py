@@ -29,6 +29,7 @@ import math
 import jsbsim
 import numpy as np
 
+from ftcbed.fdm.faults import AILERON_SIDES
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
@@ -272,9 +273,14 @@ class JSBSimPlant:
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
         self.n_engines = max(1, self.ac.n_engines)
-        self.surfaces: tuple[str, ...] = NATIVE_SURFACES if self.ac.native else ()
-        #: the fault targets this aircraft has (ftcbed.fdm.faults: elevator, throttle, ...)
+        # the surfaces with fault hooks: the native FCS's, a wrapped aircraft's measured ones
+        self.surfaces: tuple[str, ...] = NATIVE_SURFACES if self.ac.native else \
+            tuple(t for t, *_ in self.ac.surfaces)
+        sides = AILERON_SIDES & set(self.surfaces)
+        #: the fault targets this aircraft has (ftcbed.fdm.faults: elevator, throttle, ...;
+        #: "aileron" on an aircraft with separate sides acts on both)
         self.fault_targets = frozenset({"elevator", "throttle", *self.surfaces,
+                                        *(("aileron",) if sides else ()),
                                         *(f"engine[{i}]" for i in range(self.n_engines))})
         self.capabilities = type(self).capabilities | (
             {LATERAL_COMMANDS} if self.ac.native else set())
@@ -320,6 +326,8 @@ class JSBSimPlant:
         pmap = dict(self.property_map())
         if self.ac.wrapped:
             pmap.update(WRAPPED_PROPERTIES)
+            for name in self.surfaces:
+                pmap.update(_surface_properties(name, f"ftcbed/{name}-fault-servo"))
         else:
             pmap.update(NATIVE_LATERAL_PROPERTIES)
         for i in range(self.n_engines):
@@ -592,7 +600,8 @@ class JSBSimPlant:
                              f"{', '.join(sorted(unknown))} (it has "
                              f"{', '.join(sorted(self.fault_targets))})")
         for name in self.surfaces:
-            f = given.get(name, NO_SURFACE_FAULT)
+            f = given.get(name) or (given.get("aileron") if name in AILERON_SIDES else None) \
+                or NO_SURFACE_FAULT
             self._write_surface({h: f"f_{name}_{h}" if h != "rate_max" else f"{name}_rate_max"
                                  for h in _ELEVATOR_HOOKS}, f.effectiveness, f.bias,
                                 f.rate_limit_scale, f.limit_scale, f.hardover, f.zero, f.stuck,
