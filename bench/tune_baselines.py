@@ -45,7 +45,7 @@ from ftcbed.controller.fractional import FractionalConfig, FractionalController,
 from ftcbed.controller.model import ModelParams  # noqa: E402
 from ftcbed.controller.pid import PidConfig, PidController, PidGains  # noqa: E402
 from ftcbed.controller.proposed import ProposedConfig, ProposedController, ProposedGains  # noqa: E402
-from ftcbed.controller.sign_observer import SignObserver, SignObserverGains  # noqa: E402
+from ftcbed.controller.sign_observer import SignObserverGains  # noqa: E402
 from ftcbed.fdm.jsbsim.airframe import load_airframe  # noqa: E402
 from ftcbed.fdm.ideal import IdealPlant  # noqa: E402
 from ftcbed.fdm.actuator import ElevatorActuator  # noqa: E402
@@ -177,7 +177,7 @@ def make_controller(law: str, x: dict, observer_kind: str = "adaptive", dt: floa
     if law == "proposed":
         g = dataclasses.replace(ProposedGains(), **x, **{f"k{i}2": x[f"k{i}1"] for i in (1, 2, 3)
                                                          if f"k{i}1" in x})
-        obs = SignObserver(SignObserverGains()) if observer_kind == "sign" else None
+        obs = SignObserverGains() if observer_kind == "sign" else None
         return ProposedController(mp, ProposedConfig(gains=g, use_observer=observer_kind != "none"),
                                   dt, observer=obs)
     raise ValueError(law)
@@ -254,17 +254,17 @@ EVAL_RUNS = (("paper-calm", "ideal"), ("paper-calm", "jsbsim"), ("second-order-p
 
 
 def evaluate_scenarios(runs=EVAL_RUNS, configs=CONFIGS, log=print) -> list[dict]:
-    """Fly each configuration through the evaluation scenarios with ftcbed.flight.runner; one
+    """Fly each configuration through the evaluation scenarios with ftcbed.fly; one
     row per (scenario, plant, configuration) with the post-fault metrics."""
     from ftcbed.flight.metrics import compute_metrics
-    from ftcbed.flight.runner import run
+    from ftcbed import fly
     from ftcbed.scenario.schema import load_scenario
     root = Path(__file__).resolve().parent.parent / "scenarios"
     rows = []
     for scen, plant in runs:
         for label, ov in configs:
             sc = load_scenario(root / f"{scen}.yaml", ov)
-            r = run(sc, plant)
+            r = fly(sc, plant=plant)
             m = compute_metrics(r.arrays, r.meta, r.wall_time_s, r.meta.fixed_time_bound_s)
             w = m["windows"]["post_fault"] or {}
             obs = w.get("observer_rmse") or [None] * 3
@@ -315,7 +315,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="write the results as JSON here")
     ap.add_argument("--evaluate", action="store_true",
                     help="no tuning: J of the defaults on the tuning case, then the evaluation "
-                         "scenarios (ftcbed.flight.runner) for every configuration")
+                         "scenarios (ftcbed.fly) for every configuration")
     a = ap.parse_args(argv)
     if a.evaluate:
         out = {"tuning_case": tuning_case_costs(), "scenarios": evaluate_scenarios()}

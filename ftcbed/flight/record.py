@@ -27,15 +27,35 @@ import dataclasses
 import json
 import math
 import os
+import sys
 import tempfile
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from enum import Enum
 from operator import attrgetter
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
+
+from ftcbed.fdm.sensors import SIGNALS
+
+
+class ExitStatus(str, Enum):
+    """How a flight ended."""
+
+    COMPLETED = "completed"
+    DIVERGED = "diverged"          # non-finite state or command, runaway attitude/rates
+    GROUND_IMPACT = "ground_impact"
+    STALL = "stall"
+    OVERSPEED = "overspeed"
+    INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
+    CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
+
+    @property
+    def ok(self) -> bool:
+        return self is ExitStatus.COMPLETED
 
 
 class RecordError(ValueError):
@@ -185,7 +205,6 @@ def measured_column(signal: str) -> str:
 
 
 def _measured_columns() -> tuple[Column, ...]:
-    from ftcbed.fdm.sensors import SIGNALS
     truth = {c.name: c for c in COLUMNS}
     return tuple(Column(measured_column(s), 1, truth[s].unit, f"{truth[s].meaning}, as the "
                         "controller measured it (only in records of scenarios with a "
@@ -237,7 +256,7 @@ class RunMeta(Mapping):
     controller: str = _meta("?", meaning="the law that flew: a built-in name or `module:Class`")
     exit_status: str = _meta("completed", meaning="how the flight ended: completed, diverged, "
                              "ground_impact, stall, overspeed, interrupted (SIGINT / SIGTERM) "
-                             "or controller_error (`ftcbed.flight.simulate.ExitStatus`)")
+                             "or controller_error (`ftcbed.flight.record.ExitStatus`)")
     exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick")
     duration_s: float = _meta(0.0, unit="s", meaning="the scenario's duration")
     sim_rate_hz: float = _meta(0.0, unit="Hz", meaning="plant integration rate")
@@ -278,9 +297,7 @@ class RunMeta(Mapping):
                            "the checkout had uncommitted changes), aircraft XML "
                            "sha256, and `kernels`: `numba <version>` when the run's kernels "
                            "were compiled, `python` when they ran as Python (docs/cli.md "
-                           "\"Compiled kernels\"); on JSBSim `plant_reads`: `direct` when the "
-                           "compiled kernel read the observed properties itself, `bindings` "
-                           "through jsbsim's Python getters (docs/aircraft.md)")
+                           "\"Compiled kernels\")")
     wall_time_s: float | None = _meta(None, unit="s", meaning="wall-clock time of the flight")
     partial: bool = _meta(False, meaning="the flight was cut short by a signal (the record "
                           "holds what flew until then)")
@@ -466,6 +483,8 @@ class Record(Mapping):
     def __init__(self, arrays: Mapping[str, np.ndarray], meta: RunMeta | Mapping):
         self._a = arrays if isinstance(arrays, ColumnFiles) else dict(arrays)
         self.meta: RunMeta = meta if isinstance(meta, RunMeta) else RunMeta.from_dict(meta)
+        # {'metrics', 'files'} once `ftcbed.fly(..., out=)` wrote the run's outputs, else None
+        self.outputs: dict | None = None
 
     # mapping of columns
     def __getitem__(self, name: str) -> np.ndarray:
@@ -499,8 +518,7 @@ class Record(Mapping):
         return int(self.shape_of("t_s")[0]) if "t_s" in self._a else 0
 
     @property
-    def exit_status(self):
-        from ftcbed.flight.simulate import ExitStatus
+    def exit_status(self) -> ExitStatus:
         return ExitStatus(self.meta.exit_status)
 
     @property
@@ -539,7 +557,7 @@ class Record(Mapping):
         component (`d_hat.d1 (rad/s)`-style names become `d_hat_0`...). Needs pandas
         (not a dependency of ftcbed)."""
         try:
-            import pandas as pd
+            import pandas as pd  # lazy: pandas, optional heavy
         except ImportError:
             raise ImportError("Record.to_pandas needs pandas (pip install pandas)") from None
         cols = {}
@@ -678,6 +696,5 @@ def load_record(path: str | Path, lazy: bool = False) -> tuple[Mapping[str, np.n
 
 
 if __name__ == "__main__":
-    import sys
     # docs/record.md's tables: the columns; with --meta, the meta keys
     print(meta_markdown_table() if sys.argv[1:] == ["--meta"] else markdown_table())
