@@ -273,7 +273,7 @@ class JSBSimPlant:
         #: "aileron" on an aircraft with separate sides acts on both)
         self.fault_targets = frozenset({"elevator", "throttle", *self.surfaces,
                                         *(("aileron",) if sides else ()),
-                                        *(f"engine[{i}]" for i in range(self.n_engines))})
+                                        *(f"engine[{i}]" for i in range(self.ac.n_engines))})
         self.capabilities = type(self).capabilities | (
             {LATERAL_COMMANDS} if self.ac.native else set())
         # the observation's kernel, called through ftcbed.fdm.jit.entry_point (no dispatch
