@@ -89,11 +89,20 @@ def test_fast_instance_is_frozen_replaceable_and_picklable(name):
 
 @pytest.mark.parametrize("name", sorted(TYPES))
 def test_fast_constructor_needs_every_field(name):
+    """Every field up to the trailing run of plain defaults is required (those may be left
+    out and then take their defaults, as the dataclass's own constructor does); one value
+    too many is a TypeError."""
     cls, new = TYPES[name]
     vals = _values(cls, 2)
-    if new is not cls:          # the fallback is the dataclass: it fills defaults in
+    fs = dataclasses.fields(cls)
+    n_req = len(fs)
+    while n_req and fs[n_req - 1].default is not dataclasses.MISSING:
+        n_req -= 1
+    if new is not cls and n_req:        # the fallback is the dataclass: it fills defaults in
         with pytest.raises(TypeError):
-            new(*vals[:-1])
+            new(*vals[:n_req - 1])
+    if n_req < len(fs):
+        assert new(*vals[:n_req]) == cls(*vals[:n_req])
     with pytest.raises(TypeError):
         new(*vals, 0.0)
 
