@@ -14,7 +14,10 @@ takes the final sample):
   the end).
 An empty window (no sample inside it, e.g. after a terminated run's end) is null.
 
-Per window: e1 = gamma - gamma_ref (prefiltered reference), deg: max |e1|, RMS, IAE, ISE,
+Per window: e1 = gamma - x1c, deg, x1c the scenario's reference through the scenario's
+prefilter as ftcbed computes it (`common_reference`: the same for every law, whatever the
+law reports; a law's own reported x1c, the record's gamma_ref_rad, gives the extra
+e1_law_max_abs_deg and e1_law_rms_deg, null for a law that reports none): max |e1|, RMS, IAE, ISE,
 ITAE (trapezoid on the record grid over the window's samples, ITAE's time origin = the
 window's first sample); settling time (from the window start until |e1| is back inside the
 band for good; null if it is outside at the window's last sample); observer RMSE of
@@ -501,18 +504,25 @@ def limit_cycle(t: np.ndarray, u_deg: np.ndarray, spec: MetricsSpec,
 def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
                    spec: MetricsSpec | None = None,
                    limits_rad: tuple[float, float] | None = None,
-                   memo: dict | None = None) -> dict | None:
+                   memo: dict | None = None,
+                   reference_rad: np.ndarray | None = None) -> dict | None:
     """The metrics of one window [t_start, t_end) (module docstring; docs/metrics.md).
     limits_rad: the surface limits (min, max) for the saturation and runaway metrics
     (null without them). None if the window holds no sample. memo: shared by the windows
-    of one run (limit_cycle)."""
+    of one run (limit_cycle). reference_rad: x1c of every row (rad, shape (N,)) e1 is
+    measured against (compute_metrics passes `common_reference`; None: the law's reported
+    gamma_ref_rad, for callers without a scenario)."""
     spec = spec or MetricsSpec()
     band = spec.settling_band_deg
     t = a["t_s"]
     sel = _select(t, t_start, t_end)
     if not sel.any():
         return None
-    e1 = np.degrees(a["gamma_rad"][sel] - a["gamma_ref_rad"][sel])
+    g = a["gamma_rad"][sel]
+    law_ref = a["gamma_ref_rad"][sel]
+    e1 = np.degrees(g - (law_ref if reference_rad is None else reference_rad[sel]))
+    e1_law = np.degrees(g - law_ref)
+    law_ok = bool(np.isfinite(e1_law).all())      # the law reports x1c (else: null)
     tw = t[sel]
     err = a["d_hat"][sel] - a["d_true"][sel]
     rmse = np.sqrt(np.nanmean(err ** 2, axis=0)) if np.isfinite(err).any() else np.full(3, np.nan)
@@ -521,6 +531,8 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
         "t_start_s": float(tw[0]), "t_end_s": float(tw[-1]),
         "e1_max_abs_deg": float(np.max(np.abs(e1))),
         "e1_rms_deg": float(np.sqrt(np.mean(e1 ** 2))),
+        "e1_law_max_abs_deg": float(np.max(np.abs(e1_law))) if law_ok else math.nan,
+        "e1_law_rms_deg": float(np.sqrt(np.mean(e1_law ** 2))) if law_ok else math.nan,
         "settling_time_s": settling_time(tw, e1, band),
         "settling_band_deg": band,
         "observer_rmse": [float(v) for v in rmse],
@@ -529,8 +541,8 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
     out["ise_deg2_s"] = trapezoid(tw, e1 ** 2)
     out["itae_deg_s2"] = trapezoid(tw, (tw - tw[0]) * np.abs(e1))
     if not np.isfinite(e1).any():
-        # the law reports no reference x1c (Diagnostics.gamma_ref_rad NaN): no e1 metric
-        # is defined, and none may look like perfect tracking
+        # no reference x1c (an old record without its scenario and a law that reports
+        # none): no e1 metric is defined, and none may look like perfect tracking
         for k in ("e1_max_abs_deg", "e1_rms_deg", "settling_time_s", "iae_deg_s", "ise_deg2_s",
                   "itae_deg_s2"):
             out[k] = math.nan
@@ -624,6 +636,25 @@ def _settings(spec: MetricsSpec) -> dict:
                 if f == "windows" else getattr(spec, f)) for f in MetricsSpec.__dataclass_fields__}
 
 
+def common_reference(a: Mapping[str, np.ndarray], meta: Mapping) -> np.ndarray | None:
+    """x1c of every row (rad, shape (N,)): the record's raw command gamma_cmd_rad through
+    the prefilter of its scenario (meta['scenario']['reference']) at the control period,
+    started at the flight-path angle the controller measured at t = 0 (meas_gamma_rad
+    when gamma was sensed, else gamma_rad); ftcbed.scenario.reference.common_reference_rad.
+    None for a record without its scenario (then e1 uses the law's gamma_ref_rad)."""
+    from ftcbed.scenario.reference import common_reference_rad
+    ref = ((meta or {}).get("scenario") or {}).get("reference")
+    rate = (meta or {}).get("control_rate_hz")
+    t = a["t_s"]
+    if not isinstance(ref, Mapping) or not rate or t.size == 0 or "gamma_cmd_rad" not in a:
+        return None
+    g0 = a["meas_gamma_rad"] if "meas_gamma_rad" in a else a["gamma_rad"]
+    return common_reference_rad(a["gamma_cmd_rad"], float(g0[0]),
+                                ref.get("prefilter", "first_order"),
+                                float(ref.get("prefilter_bandwidth_rad_s", 5.0)),
+                                1.0 / float(rate))
+
+
 def compute_metrics(a: Mapping[str, np.ndarray], meta: dict, wall_time_s: float | None = None,
                     fixed_time_bound_s: float | None = None,
                     spec: MetricsSpec | None = None) -> dict:
@@ -641,10 +672,11 @@ def compute_metrics(a: Mapping[str, np.ndarray], meta: dict, wall_time_s: float 
 
     cache: dict = {}
     memo: dict = {}             # limit-cycle segments the windows share
+    x1c = common_reference(a, meta)
 
     def win(t0, t1):            # post_fault and the last event window often coincide
         if (t0, t1) not in cache:
-            cache[(t0, t1)] = window_metrics(a, t0, t1, spec, lim, memo)
+            cache[(t0, t1)] = window_metrics(a, t0, t1, spec, lim, memo, x1c)
         w = cache[(t0, t1)]
         return None if w is None else dict(w, observer_rmse=list(w["observer_rmse"]))
 
@@ -699,7 +731,7 @@ WINDOW_KEYS = ("t_start_s", "t_end_s", "e1_max_abs_deg", "e1_rms_deg", "iae_deg_
                "elevator_effort_deg2_s", "elevator_tv_deg_s", "elevator_saturated_s", "runaway_s",
                "runaway", "elevator_cmd_peak_hz", "elevator_cmd_peak_amplitude_deg", "limit_cycle",
                "limit_cycle_s", "limit_cycle_freq_hz", "limit_cycle_amplitude_deg", "q_peak_hz",
-               "q_peak_amplitude_deg_s")
+               "q_peak_amplitude_deg_s", "e1_law_max_abs_deg", "e1_law_rms_deg")
 EVENT_KEYS = ("onset_s", "label", "recovery_time_s", "detection_time_s")
 _RMSE = ("observer_rmse_d1_rad_s", "observer_rmse_d2_rad_s", "observer_rmse_d3_rad_s2")
 

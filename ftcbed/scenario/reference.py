@@ -137,3 +137,26 @@ class ReferenceSignal:
         """self(t') equals self(t_s) for t_s <= t' < this time (the flight loop evaluates the
         reference again only from there; ReferenceProfile.constant_until)."""
         return self.profile.constant_until(t_s)
+
+
+def common_reference_rad(gamma_cmd_rad, gamma0_rad: float, prefilter: str,
+                         bandwidth_rad_s: float, dt_s: float):
+    """The reference every law is measured against: the raw command y_d at each control
+    tick (gamma_cmd_rad, rad, shape (N,)) through the scenario's prefilter
+    (ftcbed.controller.prefilter.Prefilter, held over dt_s = the control period, s),
+    started at rest at gamma0_rad (the flight-path angle as the controller measured it at
+    t = 0, rad). Returns x1c, rad, shape (N,): what a built-in law reports as its
+    gamma_ref_rad, computed by ftcbed whatever the law reports. A non-finite command ends
+    the series (NaN from there on)."""
+    import numpy as np
+
+    from ftcbed.controller.prefilter import Prefilter
+    y = np.asarray(gamma_cmd_rad, dtype=float)
+    out = np.full(y.shape, np.nan)
+    pre = Prefilter(prefilter, bandwidth_rad_s)
+    x0 = float(gamma0_rad)
+    for k, y_k in enumerate(y.tolist()):
+        if not math.isfinite(y_k):
+            break
+        out[k] = pre.update(y_k, dt_s, x0)[0]
+    return out
