@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/paper-calm
 
-.PHONY: install run test test-fast bench mutation clean
+.PHONY: install run test test-fast bench benchmark-docs mutation clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +33,18 @@ test-fast: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_bench.py
+
+# the FTC benchmark's leaderboard (docs/benchmark.md): the built-in laws and the example
+# plug-in on the quick tier, then the report, docs/benchmark.md's tables and the page's
+# screenshot (needs Debian's chromium). BENCH_OUT keeps the run stores (resumable).
+BENCH_OUT ?= out/benchmark
+BENCH_LAWS ?= proposed fractional pid pitch_pi:PitchPI
+benchmark-docs: $(STAMP)
+	for law in $(BENCH_LAWS); do \
+	  PYTHONPATH=examples $(BIN)/ftcbed benchmark run ftc-uav-v1 --tier quick --jobs $(JOBS) \
+	    --controller $$law --out $(BENCH_OUT)/$$(echo $$law | tr : _) || exit $$?; done
+	$(BIN)/ftcbed benchmark report $(foreach l,$(BENCH_LAWS),$(BENCH_OUT)/$(subst :,_,$(l))) \
+	  --out $(BENCH_OUT)/report --docs docs/benchmark.md
 
 # mutation testing (docs/testing.md): MODULE=ideal|wind|observer|filter|metrics
 MODULE ?= ideal

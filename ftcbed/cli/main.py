@@ -1093,7 +1093,9 @@ def build_parser() -> argparse.ArgumentParser:
     ai.add_argument("--gamma-deg", type=float, default=0.0, metavar="G")
     ai.add_argument("--json", action="store_true", help="print JSON")
     ac.set_defaults(func=cmd_aircraft)
-    p.subcommand_parsers = {"aircraft": ac, "run": r, "compare": c, "validate": v, "plot": pl, "list": ls,
+    from ftcbed.cli import benchmark
+    bm = benchmark.register(sub)
+    p.subcommand_parsers = {"benchmark": bm, "aircraft": ac, "run": r, "compare": c, "validate": v, "plot": pl, "list": ls,
                             "export": e}
     return p
 

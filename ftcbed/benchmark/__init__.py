@@ -1,0 +1,1 @@
+"""The FTC benchmark: versioned suites, scoring, reports (docs/benchmark.md)."""

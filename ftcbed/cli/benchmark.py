@@ -1,0 +1,177 @@
+"""`ftcbed benchmark list|show|run|report|compare`: the FTC benchmark (docs/benchmark.md).
+
+The project's speed benchmarks are in bench/; this is the fault-tolerant-control one.
+"""
+from __future__ import annotations
+
+import argparse
+import enum
+import json
+import sys
+from pathlib import Path
+
+
+class Exit(enum.IntEnum):
+    OK = 0
+    INCOMPLETE = 1          # a run failed (timeout, error) or the run was stopped
+    BAD_INPUT = 2
+    INTERRUPTED = 130
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    b = subparsers.add_parser("benchmark", help="the FTC benchmark: versioned suites, "
+                              "score a law, reports, paired comparison",
+                              description=__doc__.splitlines()[0])
+    bs = b.add_subparsers(dest="benchmark_command", required=True, metavar="ACTION")
+    bs.add_parser("list", help="the packaged suites")
+    sh = bs.add_parser("show", help="a suite's parts, hash and tiers")
+    sh.add_argument("suite", metavar="SUITE", help="a packaged suite's name or a suite file")
+    sh.add_argument("--json", action="store_true", help="print JSON")
+    r = bs.add_parser("run", help="fly a tier for one law into a result folder (resumable)")
+    r.add_argument("suite", metavar="SUITE")
+    r.add_argument("--tier", default="quick", help="quick (default), standard or full")
+    r.add_argument("--controller", required=True, metavar="NAME",
+                   help="a built-in law or a module:Class plug-in (importable from the "
+                        "working directory)")
+    r.add_argument("--out", required=True, metavar="DIR", help="result folder (a run store)")
+    r.add_argument("--executor", choices=("local", "dask"), default="local")
+    r.add_argument("--jobs", type=int, default=1, metavar="N")
+    r.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address")
+    r.add_argument("--timeout-s", type=float, default=600.0, metavar="S",
+                   help="wall-clock limit per flight (a timeout is 'failed', not 'lost')")
+    r.add_argument("--force", action="store_true", help="fly every run again")
+    rp = bs.add_parser("report", help="tables, figures and the HTML page of result folders")
+    rp.add_argument("results", nargs="+", metavar="DIR")
+    rp.add_argument("--out", required=True, metavar="DIR")
+    rp.add_argument("--style", choices=("screen", "paper"), default="screen")
+    rp.add_argument("--format", default="png", metavar="LIST", help="png, pdf, svg")
+    rp.add_argument("--screenshot", metavar="PNG",
+                    help="also write a screenshot of the HTML page (headless Chromium)")
+    c = bs.add_parser("compare", help="paired comparison of two laws' results")
+    c.add_argument("a", metavar="A")
+    c.add_argument("b", metavar="B")
+    c.add_argument("--json", action="store_true")
+    b.set_defaults(func=main)
+    return b
+
+
+def _err(msg: str) -> int:
+    print(f"ftcbed: error: {msg}", file=sys.stderr)
+    return Exit.BAD_INPUT
+
+
+def main(args) -> int:
+    from ftcbed.benchmark import suite as S
+    from ftcbed.scenario.config import ConfigError
+    try:
+        return _ACTIONS[args.benchmark_command](args, S)
+    except ConfigError as e:
+        return _err(str(e).splitlines()[0])
+    except ValueError as e:
+        return _err(str(e))
+
+
+def _list(args, S) -> int:
+    for name in S.suite_names():
+        s = S.load_suite(name)
+        print(f"{name}  sha256 {s.sha256[:16]}  {s.file.scope}  tiers: {', '.join(s.tiers)}")
+    return Exit.OK
+
+
+def _show(args, S) -> int:
+    d = S.describe(S.load_suite(args.suite))
+    if args.json:
+        print(json.dumps(d, indent=1))
+        return Exit.OK
+    print(f"{d['name']} (version {d['version']}, sha256 {d['sha256']})\n{d['description']}")
+    print(f"scope: {d['scope']}\nairframes: {', '.join(d['airframes'])}")
+    print("faults:")
+    for k, v in d["faults"].items():
+        print(f"  {k}: {v}")
+    print(f"onsets: {', '.join(f'{o:g} s' for o in d['onsets_s'])}\n"
+          f"winds: {', '.join(d['winds'])}\nsensors: {', '.join(d['sensors'])}\ntiers:")
+    for k, t in d["tiers"].items():
+        print(f"  {k}: {t['cases']} cases, {t['flights_per_law']} flights per law "
+              f"({t['deterministic_cases']} deterministic cases flown once); {t['cost']}")
+    return Exit.OK
+
+
+def _run(args, S) -> int:
+    import signal
+
+    from ftcbed.benchmark.score import run_benchmark
+    from ftcbed.campaign.store import StoreBusy
+    from ftcbed.registry import RegistryError
+    if args.jobs < 1:
+        return _err("--jobs: must be >= 1")
+    s = S.load_suite(args.suite)
+    if ":" in args.controller:
+        sys.path.insert(0, str(Path.cwd()))
+    state = {"sig": None}
+
+    def on_signal(signum, frame):
+        state["sig"] = signum
+
+    old = {g: signal.signal(g, on_signal) for g in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        doc = run_benchmark(s, args.tier, args.controller, args.out, executor=args.executor,
+                            jobs=args.jobs, scheduler=args.scheduler, timeout_s=args.timeout_s,
+                            force=args.force, progress=True, stop=lambda: state["sig"] is not None)
+    except (StoreBusy, RegistryError) as e:
+        return _err(str(e))
+    finally:
+        for g, h in old.items():
+            signal.signal(g, h)
+    n = doc["counts"]
+    agg = doc["aggregate"]["score"]
+    print(f"{doc['controller']} on {doc['suite']} {doc['tier']}: score "
+          f"{'n/a' if agg is None else f'{agg:.2f}'}; {n['survived']} survived, {n['lost']} "
+          f"lost, {n['failed']} failed of {len(doc['rows'])} flights; "
+          f"result sha256 {doc['result_sha256']}; {doc['run']['wall_time_s']:.0f} s wall")
+    if state["sig"] is not None:
+        return Exit.INTERRUPTED
+    return Exit.OK if not n["failed"] else Exit.INCOMPLETE
+
+
+def _report(args, S) -> int:
+    from ftcbed.benchmark.report import write_report
+    from ftcbed.benchmark.score import load_result
+    results = [load_result(p) for p in args.results]
+    formats = tuple(f.strip() for f in args.format.split(","))
+    paths = write_report(results, args.out, style=args.style, formats=formats)
+    if args.screenshot:
+        from ftcbed.benchmark.browser import screenshot
+        screenshot(paths["benchmark.html"], Path(args.screenshot))
+        paths["screenshot"] = Path(args.screenshot)
+    for p in paths.values():
+        print(p)
+    return Exit.OK
+
+
+def _compare(args, S) -> int:
+    from ftcbed.benchmark.score import compare_results, load_result
+    d = compare_results(load_result(args.a), load_result(args.b))
+    if args.json:
+        print(json.dumps(d, indent=1))
+        return Exit.OK
+    sv = d["survival"]
+    print(f"{d['b']} vs {d['a']} on {d['suite']} {d['tier']}: {d['n_pairs']} pairs by "
+          f"(case, seed), {d['n_failed_pairs']} with a failed flight left out")
+    p = sv["sign_test_p"]
+    print(f"  survival: only {d['a']} survived {sv['only_a_survived']}, only {d['b']} "
+          f"{sv['only_b_survived']} (sign test p = {'n/a' if p is None else f'{p:.3g}'})")
+    print(f"  {'metric':24s} {'n':>4s} {'mean b-a':>10s} {'95 % bootstrap CI':>22s} "
+          f"{'b<a':>4s} {'b>a':>4s} {'sign p':>7s}")
+    for k, st in d["metrics"].items():
+        name = f"{st['label']} [{st['unit']}]"
+        if not st["n"]:
+            print(f"  {name:24s} {0:4d}")
+            continue
+        print(f"  {name:24s} {st['n']:4d} {st['mean_diff']:10.4g} "
+              f"[{st['ci_low']:9.4g}, {st['ci_high']:9.4g}] {st['b_lower']:4d} "
+              f"{st['b_higher']:4d} {st['sign_test_p']:7.3g}" if st["sign_test_p"] is not None
+              else f"  {name:24s} {st['n']:4d} {st['mean_diff']:10.4g} (all ties)")
+    return Exit.OK
+
+
+_ACTIONS = {"list": _list, "show": _show, "run": _run, "report": _report, "compare": _compare}
