@@ -12,7 +12,7 @@ from pathlib import Path
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run",
          "--disable-extensions", "--disable-dev-shm-usage", "--hide-scrollbars")
-CONSOLE = re.compile(r"CONSOLE\(\d+\)\]|Uncaught|console\.error", re.I)
+CONSOLE = re.compile(r"CONSOLE[:(]|Uncaught", re.I)
 TIMEOUT_S = 120.0
 
 

@@ -47,6 +47,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     rp.add_argument("--format", default="png", metavar="LIST", help="png, pdf, svg")
     rp.add_argument("--screenshot", metavar="PNG",
                     help="also write a screenshot of the HTML page (headless Chromium)")
+    rp.add_argument("--docs", metavar="MD",
+                    help="also rewrite the generated section of this Markdown file "
+                         "(docs/benchmark.md) and write benchmark-page.png beside it")
     c = bs.add_parser("compare", help="paired comparison of two laws' results")
     c.add_argument("a", metavar="A")
     c.add_argument("b", metavar="B")
@@ -67,7 +70,7 @@ def main(args) -> int:
         return _ACTIONS[args.benchmark_command](args, S)
     except ConfigError as e:
         return _err(str(e).splitlines()[0])
-    except ValueError as e:
+    except (ValueError, FileNotFoundError) as e:
         return _err(str(e))
 
 
@@ -143,6 +146,10 @@ def _report(args, S) -> int:
         from ftcbed.benchmark.browser import screenshot
         screenshot(paths["benchmark.html"], Path(args.screenshot))
         paths["screenshot"] = Path(args.screenshot)
+    if args.docs:
+        from ftcbed.benchmark.report import write_docs
+        for i, p in enumerate(write_docs(results, args.docs, paths["benchmark.html"])):
+            paths[f"docs{i}"] = p
     for p in paths.values():
         print(p)
     return Exit.OK
