@@ -108,10 +108,15 @@ axes:
         sc = yaml.safe_load((run / "scenario.yaml").read_text())
         assert sc["faults"][0]["magnitude"] == float(r["faults.0.magnitude"])
         assert sc["faults"][1]["magnitude"] == float(r["faults.1.magnitude"])
-        assert sc["controller"]["name"] == r["controller"] and sc["seed"] == int(r["seed"])
+        # calm air, no sensors: the seeds share one run, flown once with the first seed
+        assert sc["controller"]["name"] == r["controller"] and sc["seed"] == 1
         assert (out / r["label"]).resolve() == run.resolve()
     # the fault magnitude really changes the flight (calm air: the seed does not)
     assert len({r["post_fault.e1_rms_deg"] for r in rows if r["controller"] == "pid"}) == 4
+    assert len({r["run_id"] for r in rows}) == 8                  # 16 rows, 8 flights
+    doc = json.loads((out / "campaign.json").read_text())
+    assert all(g["n"] == 2 and g["n_flights"] == 1 and g["deterministic"]
+               for g in doc["groups"])
     z = campaign_file(tmp_path, """seeds: 1
 plants: [ideal]
 combine: zip

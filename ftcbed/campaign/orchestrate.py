@@ -17,7 +17,8 @@ Files in OUT/:
   Built from the stored run.json files only, so it is the same, bit for bit, whatever
   the executor, the number of jobs or how many times the campaign was interrupted.
 - campaign_summary.csv: per group (plant, controller, swept values: every run but the
-  seed) and metric: n, n_completed, survival = completed fraction with its 95 % Wilson
+  seed) and metric: n, n_flights (distinct runs: seeds of a deterministic case share one),
+  n_judged, n_completed, n_failed, survival = completed / judged with its 95 % Wilson
   interval, and over the completed runs: mean, std (ddof 1), median, 5/25/75/95th
   percentiles and a 95 % bootstrap interval of the mean (2000 resamples, seeded from
   the group's name: reproducible).
@@ -100,6 +101,11 @@ def metric_stats(v: np.ndarray, label: str) -> dict:
 # ------------------------------------------------------------------ rows
 
 BASE_COLUMNS = ("index", "run_id", "label")
+# flights that say something about the law: survival = completed / these; the others
+# (plant_error: no trim, error, timeout, worker_died) are failures of their own, never
+# "not surviving"
+JUDGED_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed",
+                   "controller_error")
 RUN_COLUMNS = ("seed", "plant", "controller", "status", "exit_time_s", "error")
 
 
@@ -215,13 +221,24 @@ def group_statistics(camp: Campaign, rows: list[dict]) -> list[dict]:
         label = "/".join(str(g[k]) for k in g)
         if camp.axes:
             g["point"] = first.get("point")
-        done = [r for r in rs if r["status"] == "completed"]
         g["n"] = len(rs)
-        g["n_completed"] = len(done)
         g["statuses"] = {s: sum(r["status"] == s for r in rs) for s in
                          sorted({r["status"] for r in rs})}
-        g["survival"] = len(done) / len(rs)
-        g["survival_ci_low"], g["survival_ci_high"] = wilson_interval(len(done), len(rs))
+        # seeds that share one run (a deterministic case: store.seed_matters) are one
+        # observation, not n: the statistics are over distinct flights
+        flights = list({r["run_id"]: r for r in rs}.values())
+        g["n_flights"] = len(flights)
+        g["deterministic"] = len(flights) < len(rs)
+        judged = [r for r in flights if r["status"] in JUDGED_STATUSES]
+        done = [r for r in judged if r["status"] == "completed"]
+        g["n_completed"] = len(done)
+        g["n_judged"] = len(judged)
+        g["n_failed"] = len(flights) - len(judged)      # timeout, error, ...: not judged
+        if judged:
+            g["survival"] = len(done) / len(judged)
+            g["survival_ci_low"], g["survival_ci_high"] = wilson_interval(len(done), len(judged))
+        else:
+            g["survival"] = g["survival_ci_low"] = g["survival_ci_high"] = math.nan
         g["metrics"] = {}
         for m in metric_cols:
             v = np.array([r[m] for r in done if isinstance(r.get(m), (int, float))], dtype=float)
@@ -236,8 +253,8 @@ SUMMARY_STATS = ("n_metric", "mean", "std", "median") + tuple(f"p{p:02d}" for p 
 
 def write_summary_csv(path: Path, camp: Campaign, groups: list[dict]) -> None:
     head = ["plant", "controller"] + (["point"] if camp.axes else []) + list(camp.axis_keys) + \
-        ["n", "n_completed", "survival", "survival_ci_low", "survival_ci_high", "metric"] + \
-        list(SUMMARY_STATS)
+        ["n", "n_flights", "n_judged", "n_completed", "n_failed", "survival", "survival_ci_low",
+         "survival_ci_high", "metric"] + list(SUMMARY_STATS)
     rows = []
     for g in groups:
         for m, st in g["metrics"].items():
@@ -267,7 +284,14 @@ def write_tables(camp: Campaign, store: Store, out: Path) -> dict:
            "statistics": {"survival_interval": "Wilson score, 95 %",
                           "mean_interval": f"percentile bootstrap, 95 %, {BOOTSTRAP_RESAMPLES} "
                                            "resamples, seeded from the group's name",
-                          "over": "completed runs"}}
+                          "over": "completed runs",
+                          "survival": "completed / judged flights (completed, diverged, "
+                                      "ground_impact, stall, overspeed, controller_error); "
+                                      "plant_error, error, timeout and worker_died are "
+                                      "failures (n_failed), not judged",
+                          "deterministic": "seeds of a scenario whose seed cannot change the "
+                                           "flight share one run (n_flights < n): one "
+                                           "observation"}}
     _atomic_write(out / "campaign.json", (json.dumps(_nan_to_null(doc), indent=1,
                                                       allow_nan=False, default=_json_safe)
                                            + "\n").encode())
@@ -491,7 +515,8 @@ HEADLINE = (("post_fault.e1_max_abs_deg", "post max|e1| deg"),
 
 
 def format_campaign(camp: Campaign, groups: list[dict], max_groups: int = 40) -> str:
-    """Survival and headline metrics (mean ± std over completed runs) per group."""
+    """Survival (completed / judged flights, 95 % Wilson interval) and headline metrics
+    (mean ± sample standard deviation over the completed flights) per group."""
     names = []
     for g in groups:
         def show(k, v):
@@ -506,7 +531,8 @@ def format_campaign(camp: Campaign, groups: list[dict], max_groups: int = 40) ->
     lines = [f"{'group':{w}s} {'n':>4s} {'survival [95% CI]':>19s} "
              + " ".join(f"{h:>18s}" for _, h in HEADLINE)]
     for name, g in list(zip(names, groups))[:max_groups]:
-        surv = f"{g['survival']:.2f} [{g['survival_ci_low']:.2f},{g['survival_ci_high']:.2f}]"
+        surv = (f"{g['survival']:.2f} [{g['survival_ci_low']:.2f},{g['survival_ci_high']:.2f}]"
+                if math.isfinite(g["survival"]) else "n/a (none judged)")
         cells = []
         for key, _ in HEADLINE:
             st = g["metrics"].get(key) or {}
@@ -515,7 +541,12 @@ def format_campaign(camp: Campaign, groups: list[dict], max_groups: int = 40) ->
                          else f"{st['mean']:>9.4g} (n=1)  ")
         bad = {k: v for k, v in g["statuses"].items() if k != "completed"}
         tail = f"  ({', '.join(f'{v} {k}' for k, v in bad.items())})" if bad else ""
+        if g.get("deterministic"):
+            tail += f"  ({g['n']} seeds, {g['n_flights']} flight: deterministic)"
         lines.append(f"{name:{w}s} {g['n']:>4d} {surv:>19s} " + " ".join(cells) + tail)
     if len(groups) > max_groups:
         lines.append(f"... {len(groups) - max_groups} more groups in campaign_summary.csv")
+    lines.append("survival: completed / judged flights (timeouts and errors are failures, "
+                 "not judged), 95 % Wilson interval; metrics: mean ± sample std over the "
+                 "completed flights")
     return "\n".join(lines)

@@ -10,7 +10,9 @@ the fully resolved scenario (every field, defaults included: seed, plant.name,
 controller.name and the controller's gains are inside it), the plant and controller
 names, the code version (the ftcbed package version and a sha256 of every .py file of
 ftcbed/, fdm/, controller/), the sha256 of a 'module:Class' plug-in's source file, and
-the sha256 of the aircraft files (aircraft/**/*.xml).
+the sha256 of the aircraft files (aircraft/**/*.xml). A scenario whose seed cannot change
+its flight (calm air, no sensors, a built-in plant: `seed_matters`) is keyed without its
+seed: its seeds share one run, flown once (the campaign table says so).
 The git commit is recorded in run.json but not hashed: a documentation commit does
 not make every run stale, a code change does (through the source hash).
 
@@ -125,9 +127,24 @@ def plugin_sha256(name: str) -> str | None:
         return None
 
 
+def seed_matters(scenario: dict) -> bool:
+    """Whether a run's seed can change its flight (conservative): it draws the wind's
+    turbulence, sensor noise and JSBSim's own turbulence, so a scenario in calm air
+    (wind model none), without a `sensors:` section, on a built-in plant flies the same
+    whatever the seed."""
+    wind = (scenario.get("wind") or {}).get("model", "none")
+    plant = (scenario.get("plant") or {}).get("name")
+    return wind != "none" or bool(scenario.get("sensors")) or plant not in ("jsbsim", "ideal")
+
+
 def run_key(spec: RunSpec) -> dict:
-    key = {"key_version": KEY_VERSION, "scenario": spec.scenario, "plant": spec.plant,
-           "controller": spec.controller, "seed": spec.seed, "code": code_version(),
+    """What decides a run. The seed of a scenario whose seed does not matter
+    (seed_matters) is left out: its seeds share one run id, flown once."""
+    sc, seed = spec.scenario, spec.seed
+    if not seed_matters(sc):
+        sc, seed = dict(sc, seed=None), None
+    key = {"key_version": KEY_VERSION, "scenario": sc, "plant": spec.plant,
+           "controller": spec.controller, "seed": seed, "code": code_version(),
            "aircraft_sha256": aircraft_sha256()}
     plugins = {n: plugin_sha256(n) for n in (spec.plant, spec.controller) if ":" in n}
     if plugins:
