@@ -173,30 +173,32 @@ def test_store_skips_finished_runs_and_redo_flies_again(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["campaign", str(c), "--out", str(out)]) == 0
     first = {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/run.json")}
-    assert len(first) == 2
+    assert len(first) == 1             # calm air: the two seeds are one flight
     capsys.readouterr()
     assert main(["campaign", str(c), "--out", str(out)]) == 0
-    assert "2 runs were in the store, 0 flown now" in capsys.readouterr().out
+    assert "1 runs were in the store, 0 flown now" in capsys.readouterr().out
     assert {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/run.json")} == first
     # a change of anything that decides the run (here a gain) is a new run
     assert main(["campaign", str(c), "--out", str(out), "--set", "controller.gains.k11=0.12"]) in (0, 1)
-    assert "0 runs were in the store, 2 flown now" in capsys.readouterr().out
+    assert "0 runs were in the store, 1 flown now" in capsys.readouterr().out
     assert main(["campaign", str(c), "--out", str(out), "--redo"]) == 0
-    assert "0 runs were in the store, 2 flown now" in capsys.readouterr().out
+    assert "0 runs were in the store, 1 flown now" in capsys.readouterr().out
     assert main(["campaign", str(c), "--out", str(out), "--force"]) == 0   # the issue's name
-    assert "0 runs were in the store, 2 flown now" in capsys.readouterr().out
+    assert "0 runs were in the store, 1 flown now" in capsys.readouterr().out
 
 
 def test_run_key_covers_what_decides_a_run():
-    """The id changes with the scenario, plant, controller, seed and the code version
-    and stays the same for the same spec."""
+    """The id changes with the scenario, plant, controller, seed (where it can change
+    the flight: turbulence here) and the code version and stays the same for the same
+    spec."""
     from ftcbed.campaign import store
     from ftcbed.campaign.sweep import expand
-    camp = expand(CALM, overrides=tuple(SHORT), seeds=(1, 2), plants=("ideal", "jsbsim"),
+    gusty = tuple(SHORT) + ("wind={model: physical, turbulence: {intensity: light}}",)
+    camp = expand(CALM, overrides=gusty, seeds=(1, 2), plants=("ideal", "jsbsim"),
                   controllers=("proposed", "pid"))
     ids = [store.run_id(s) for s in camp.specs]
     assert len(set(ids)) == 8
-    again = expand(CALM, overrides=tuple(SHORT), seeds=(1, 2), plants=("ideal", "jsbsim"),
+    again = expand(CALM, overrides=gusty, seeds=(1, 2), plants=("ideal", "jsbsim"),
                    controllers=("proposed", "pid"))
     assert [store.run_id(s) for s in again.specs] == ids
     store.code_version.cache_clear()

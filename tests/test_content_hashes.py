@@ -81,12 +81,22 @@ def _spec(**kw) -> RunSpec:
 
 
 @pytest.mark.parametrize("change", [
-    {"seed": 2}, {"plant": "ideal"}, {"controller": "fractional"},
+    {"plant": "ideal"}, {"controller": "fractional"},
     {"overrides": ("faults.0.magnitude=0.6",)}, {"overrides": ("duration_s=41.0",)},
     {"overrides": ("reference.prefilter_bandwidth_rad_s=4.0",)},
 ])
 def test_each_input_of_the_run_key_changes_the_run_id(change):
     assert store.run_id(_spec(**change)) != store.run_id(_spec())
+
+
+def test_the_seed_changes_the_run_id_only_where_it_can_change_the_flight():
+    """Turbulence draws from the seed: another seed is another run. Calm air without
+    sensors on a built-in plant flies the same for every seed: one run (issue 26)."""
+    gusty = ("wind={model: physical, turbulence: {intensity: light}}",)
+    assert store.run_id(_spec(seed=2, overrides=gusty)) != store.run_id(_spec(overrides=gusty))
+    noisy = ("sensors={preset: adis16470_ins}",)
+    assert store.run_id(_spec(seed=2, overrides=noisy)) != store.run_id(_spec(overrides=noisy))
+    assert store.run_id(_spec(seed=2)) == store.run_id(_spec())
 
 
 def test_the_run_id_is_a_pure_function_of_its_inputs():

@@ -285,9 +285,11 @@ def _versus(rows, doc, out_dir, formats, dpi, metric, paper=False) -> list[Path]
             a2.fill_between(xs, mlo, mhi, color=ln2.get_color(), alpha=0.15, lw=0)
         a1.set_ylabel("survival (completed / judged)")
         a1.set_ylim(-0.05, 1.05)
-        a1.set_title("survival, 95 % Wilson band over the seeds of each point")
+        a1.set_title("survival, 95 % Wilson band (seeds of a point)" if paper else
+                     "survival, 95 % Wilson band over the seeds of each point")
         a2.set_ylabel(label(metric))
-        a2.set_title("mean over completed runs, 95 % bootstrap band over the seeds")
+        a2.set_title("mean of completed, 95 % bootstrap band" if paper else
+                     "mean over completed runs, 95 % bootstrap band over the seeds")
         a2.set_xlabel(label(key))
         fig.legend(*a1.get_legend_handles_labels(), loc="outside lower center",
                    ncols=1 if paper else 2, fontsize=6 if paper else 8)
