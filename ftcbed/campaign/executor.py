@@ -167,6 +167,13 @@ class LocalExecutor:
 
 
 class DaskExecutor:
+    """Tasks on a Dask cluster: the scheduler's (`scheduler` address) or a LocalCluster of
+    `jobs` single-threaded worker processes. The local cluster's workers are forked from
+    this process where the platform can fork (`forks_local_workers`), so they start with
+    what the campaign preloaded (ftcbed.campaign.store.preload: imports, compiled kernels)
+    instead of paying it again in each fresh interpreter (the cost: docs/speed.md,
+    bench/bench_campaign.py); elsewhere Dask's default start method."""
+
     name = "dask"
 
     def __init__(self, scheduler: str | None = None, jobs: int = 1,
@@ -175,9 +182,23 @@ class DaskExecutor:
         self.jobs = max(1, int(jobs))
         self.timeout_s = timeout_s
 
+    @property
+    def forks_local_workers(self) -> bool:
+        import multiprocessing
+        return self.scheduler is None and "fork" in multiprocessing.get_all_start_methods()
+
+    def local_cluster(self):
+        import dask
+        from distributed import LocalCluster
+        conf = {"distributed.worker.multiprocessing-method": "fork"} \
+            if self.forks_local_workers else {}
+        with dask.config.set(conf):
+            return LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
+                                dashboard_address=None, silence_logs=40)
+
     def run(self, tasks: list[tuple], on_done: Callable[[Any, Outcome], None],
             on_start=None, stop: Callable[[], bool] = lambda: False) -> bool:
-        from distributed import Client, LocalCluster
+        from distributed import Client
         from distributed import wait as dask_wait
         try:
             from distributed.scheduler import KilledWorker
@@ -187,8 +208,7 @@ class DaskExecutor:
         if self.scheduler:
             client = Client(self.scheduler, timeout=30)
         else:
-            cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=40)
+            cluster = self.local_cluster()
             client = Client(cluster)
         futures = {}
         try:

@@ -404,6 +404,8 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
     from ftcbed.campaign import store as st
     by_id = {run_id(s): s for s in specs}
     if executor.name == "dask":
+        if getattr(executor, "forks_local_workers", False):
+            st.preload()                     # the forked local workers start warm
         tasks = [(rid, st.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
     else:
         st.preload()                         # the forked workers start warm
