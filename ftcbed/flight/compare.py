@@ -294,6 +294,14 @@ def format_comparison(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def uses_native_turbulence(scenario) -> bool:
+    """Whether the scenario's wind field exposes `native_turbulence` (JSBSim's own
+    generator, wind.turbulence.source jsbsim_*), told from the configuration without
+    building the field (tests/test_compare_native.py checks it against the built field)."""
+    turb = getattr(scenario.wind, "turbulence", None)
+    return turb is not None and str(turb.source).startswith("jsbsim")
+
+
 def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, executor: str = "local",
                      on_run=None, timeout_s: float | None = None) -> list[CompareRun]:
     """fly_all through the campaign executor and run store (`ftcbed compare --jobs N`):
@@ -310,8 +318,11 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
     from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id
     from ftcbed.campaign.sweep import RunSpec, scenario_data
     out = Path(out_dir)
-    wf = scenario_wind_field(scenario)
-    native = getattr(wf, "native_turbulence", None) is not None
+    # JSBSim's own turbulence (wind.turbulence.source jsbsim_*: ftcbed.fdm.wind exposes
+    # native_turbulence then) is the one case that needs the field here, for the replays;
+    # otherwise every worker builds its own and this process need not (paper56: seconds)
+    native = uses_native_turbulence(scenario)
+    wf = scenario_wind_field(scenario) if native else None
     store = Store(out)
     store.lock()
     try:
