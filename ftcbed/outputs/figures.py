@@ -1089,11 +1089,25 @@ def _finish(fig, axes, a, meta, t, iv, t_end):
     axes[-1].set_xlabel("time [s]")
 
 
+def _reference(a, meta):
+    """x1c as the metrics measure e1 against it (ftcbed.flight.metrics.common_reference:
+    the scenario's command through its prefilter); the law's gamma_ref_rad for a record
+    without its scenario."""
+    from ftcbed.flight.metrics import common_reference
+    x = common_reference(a, meta) if meta and "t_s" in a else None
+    return x if x is not None else _get(a, "gamma_ref_rad")
+
+
 def _fig_gamma(L, a, meta, t, iv, t_end):
     fig, (ax,) = _new_fig(L, "fig_gamma", 1, _run_title(meta))
-    g, gr, gc = (_deg(_get(a, k)) for k in ("gamma_rad", "gamma_ref_rad", "gamma_cmd_rad"))
+    g, gc = (_deg(_get(a, k)) for k in ("gamma_rad", "gamma_cmd_rad"))
+    gr = _deg(_reference(a, meta))
     _plot(ax, t, gc, color="0.45", ls="--", lw=1.1, label=r"$\gamma_{cmd}$ (raw $y_d$)")
     _plot(ax, t, gr, color="#ff7f0e", lw=1.6, label=r"$\gamma_{ref}$ (prefiltered $x_{1c}$)")
+    law = _deg(_get(a, "gamma_ref_rad"))
+    if law is not None and gr is not None and _finite(law) and not np.array_equal(law, gr):
+        _plot(ax, t, law, color="#d62728", ls=":", lw=1.1,
+              label=r"$\gamma_{ref}$ the law reports (not scored)")
     _plot(ax, t, g, color="#1f77b4", lw=1.4, label=r"$\gamma$ (flight)")
     ser = [(t, g, "#1f77b4"), (t, gr, "#ff7f0e"), (t, gc, "0.45")]
     gm = _measured(a, "gamma_rad", _deg)
@@ -1108,7 +1122,7 @@ def _fig_gamma(L, a, meta, t, iv, t_end):
 
 
 def _fig_errors(L, a, meta, t, iv, t_end):
-    g, gr = _get(a, "gamma_rad"), _get(a, "gamma_ref_rad")
+    g, gr = _get(a, "gamma_rad"), _reference(a, meta)
     e1 = None if g is None or gr is None else np.degrees(g - gr)
     e2, e3 = _deg(_get(a, "z", 1)), _deg(_get(a, "z", 2))
     spec = [(e1, "e1", r"$e_1 = \gamma - \gamma_{ref}$", "deg", 0.05, "#1f77b4"),
