@@ -153,8 +153,9 @@ def survival_figure(results: list[dict], look):
         ax.set_xticks(range(len(cols)), [" / ".join(str(x) for x in c) for c in cols],
                       fontsize=fs, rotation=35, ha="right", rotation_mode="anchor")
         ax.grid(False)
-        ax.set_title(f"{d['controller']}: survival (survived/judged; ! a flight failed)",
-                     fontsize=fs + 1)
+        ax.set_title(d["controller"], fontsize=fs + 1)
+    fig.suptitle("survival per cell: survived/judged flights (! a flight failed: not judged)",
+                 fontsize=fs + 1)
     cb = fig.colorbar(im, ax=list(axes), shrink=0.8, pad=0.01)
     cb.set_label("survival [fraction of judged flights]", fontsize=fs)
     cb.ax.tick_params(labelsize=fs)
