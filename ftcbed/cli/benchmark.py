@@ -5,17 +5,13 @@ The project's speed benchmarks are in bench/; this is the fault-tolerant-control
 from __future__ import annotations
 
 import argparse
-import enum
 import json
 import sys
 from pathlib import Path
 
+from ftcbed.cli.common import ExitCode as Exit
 
-class Exit(enum.IntEnum):
-    OK = 0
-    INCOMPLETE = 1          # a run failed (timeout, error) or the run was stopped
-    BAD_INPUT = 2
-    INTERRUPTED = 130
+# Exit.TERMINATED: a flight failed (timeout, error: not judged); Exit.SIGINT: stopped
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -132,8 +128,8 @@ def _run(args, S) -> int:
           f"lost, {n['failed']} failed of {len(doc['rows'])} flights; "
           f"result sha256 {doc['result_sha256']}; {doc['run']['wall_time_s']:.0f} s wall")
     if state["sig"] is not None:
-        return Exit.INTERRUPTED
-    return Exit.OK if not n["failed"] else Exit.INCOMPLETE
+        return Exit.SIGINT
+    return Exit.OK if not n["failed"] else Exit.TERMINATED
 
 
 def _report(args, S) -> int:
