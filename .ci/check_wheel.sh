@@ -4,7 +4,8 @@
 #   1. fly the packaged paper-calm on JSBSim by its bare name: the record's columns are
 #      the checkout's, bit for bit (validation/record_digests.py's column digests);
 #   2. `import fdm` and `import controller` fail (one namespace, ftcbed);
-#   3. a plug-in law in a file named controller.py beside its scenario flies.
+#   3. a plug-in law in a file named controller.py beside its scenario flies;
+#   4. the benchmark's packaged suite loads (ftcbed benchmark show).
 # Usage: .ci/check_wheel.sh  (from anywhere; uses .venv of the checkout for the reference)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -66,4 +67,7 @@ import ftcbed
 m = ftcbed.load('pi/record.npz').meta
 assert m.controller == 'controller:PitchPI' and m.exit_status == 'completed', (m.controller, m.exit_status)
 print('check_wheel:    controller:PitchPI flew', m.duration_s, 's:', m.exit_status)"
+
+say "4. the FTC benchmark's packaged suite loads (its file matches its locked sha256)"
+"$TMP/venv/bin/ftcbed" benchmark show ftc-uav-v1 | head -1
 say "ok"
