@@ -1540,7 +1540,7 @@ def _color(i: int) -> str:
 
 def _cmp_gamma(L, runs, iv, key):
     fig, (ax,) = _new_fig(L, key, 1, _cmp_title(runs))
-    refs = [_deg(_get(a, "gamma_ref_rad")) for _, a, _ in runs]
+    refs = [_deg(_reference(a, m)) for _, a, m in runs]        # what e1 is scored against
     cmds = [_deg(_get(a, "gamma_cmd_rad")) for _, a, _ in runs]
     shared = _same(refs) and _same(cmds)
     ser = []
@@ -1573,14 +1573,14 @@ def _cmp_errors(L, runs, iv, key):
     labels = (r"$e_1 = \gamma - \gamma_{ref}$", r"$e_2 = z_2$", r"$e_3 = z_3$")
     units = ("deg", "deg", "deg/s")
 
-    def err(a, j):
+    def err(a, j, m):
         if j == 0:
-            g, gr = _get(a, "gamma_rad"), _get(a, "gamma_ref_rad")
+            g, gr = _get(a, "gamma_rad"), _reference(a, m)
             return None if g is None or gr is None else np.degrees(g - gr)
         return _deg(_get(a, "z", j))
 
     # e2, e3 no run logs are left out
-    chans = [j for j in range(3) if j == 0 or any(_finite(err(a, j)) for _, a, _ in runs)]
+    chans = [j for j in range(3) if j == 0 or any(_finite(err(a, j, m)) for _, a, m in runs)]
     fig, axes = _new_fig(L, key, len(chans), _cmp_title(runs))
     missing_any = []
     for ax, j in zip(axes, chans):
@@ -1589,7 +1589,7 @@ def _cmp_errors(L, runs, iv, key):
         for i, (label, a, m) in enumerate(runs):
             c = _color(i)
             t = _t(a)
-            y = err(a, j)
+            y = err(a, j, m)
             if _plot(ax, t, y, color=c, zorder=_z(i, runs), lw=1.2, label=_run_label(label, m, t)):
                 ser.append((t, y, c))
                 _end_marker(ax, t, y, c, m)
