@@ -183,6 +183,12 @@ class DaskExecutor:
         self.timeout_s = timeout_s
 
     @property
+    def shares_store(self) -> bool:
+        """The workers run on this machine (a LocalCluster): they write into the store
+        themselves instead of sending every file back through the scheduler."""
+        return self.scheduler is None
+
+    @property
     def forks_local_workers(self) -> bool:
         import multiprocessing
         return self.scheduler is None and "fork" in multiprocessing.get_all_start_methods()

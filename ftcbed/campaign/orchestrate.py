@@ -403,12 +403,14 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
     after each (completion order). Returns (flown, failed, stopped)."""
     from ftcbed.campaign import store as st
     by_id = {run_id(s): s for s in specs}
-    if executor.name == "dask":
-        if getattr(executor, "forks_local_workers", False):
-            st.preload()                     # the forked local workers start warm
+    # workers that see this store (local processes, a Dask LocalCluster) write their runs
+    # into it; remote Dask workers send the files back
+    remote = executor.name == "dask" and not getattr(executor, "shares_store", False)
+    if remote:
         tasks = [(rid, st.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
     else:
-        st.preload()                         # the forked workers start warm
+        if executor.name != "dask" or getattr(executor, "forks_local_workers", False):
+            st.preload()                     # the forked workers start warm
         tasks = [(rid, st.local_task, (s.to_json(), str(store.root), timeout_s))
                  for rid, s in by_id.items()]
     stats = {"flown": 0, "failed": 0}
@@ -419,7 +421,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
 
     def done(rid, outcome):
         spec = by_id[rid]
-        if outcome.status == "ok" and executor.name == "dask":
+        if outcome.status == "ok" and remote:
             doc, files = outcome.value
             if doc["key"]["code"] != st.code_version() or \
                     doc["key"]["aircraft_sha256"] != st.aircraft_sha256():
