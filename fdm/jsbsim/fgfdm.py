@@ -4,6 +4,7 @@ module of fdm/jsbsim/: it imports nothing of ftcbed."""
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import sys
 
@@ -14,7 +15,6 @@ import jsbsim
 def c_stdout_silenced():
     """Send the process's file descriptor 1 to /dev/null for the block (JSBSim's C++ output:
     trim messages, a foreign aircraft's load-time warnings)."""
-    import io
     sys.stdout.flush()
     with contextlib.redirect_stdout(io.StringIO()):  # what JSBSim's logger prints from Python
         try:
