@@ -333,12 +333,17 @@ def _cache_of(fn):
 
 def cache_is_cold() -> bool:
     """True when this process compiles and none of the kernels defined so far has compiled
-    code cached for its current source_stamp (the first compiled run after an install or
-    in a new Python: 5-12 s of compiling for all of ftcbed's; an edit recompiles only the
-    kernels it concerns, without this warning)."""
+    code cached for its current source_stamp, or, before any kernel is defined (a command
+    asking before it builds anything), when the folder holds no compiled kernel for this
+    Python at all: the first compiled run after an install or in a new Python (5-12 s of
+    compiling for all of ftcbed's kernels). An edit recompiles only the kernels it
+    concerns, without this warning."""
     folder = cache_folder()
     if folder is None:
         return False
+    if not _SWITCH.forms:
+        tag = f".py{sys.version_info[0]}{sys.version_info[1]}{getattr(sys, 'abiflags', '')}.nbi"
+        return not any(p.name.endswith(tag) for p in Path(folder).glob("*.nbi"))
     return not any((Path(folder) / _index_name(fn)).is_file() for fn in _SWITCH.forms)
 
 

@@ -220,8 +220,9 @@ def test_a_compiling_process_caches_in_ftcbed_folder_and_leaves_numba_alone(tmp_
 
 def test_a_cold_cache_is_one_without_any_kernel_index(tmp_path, monkeypatch):
     """cache_is_cold: the process compiles and none of its kernels has an index (.nbi) for
-    its current stamp in the folder: what `ftcbed run` announces before a 5-12 s compile,
-    and the warm-up tells apart."""
+    its current stamp in the folder (before any kernel is defined: no index for this Python
+    at all): what `ftcbed run` announces before a 5-12 s compile, and the warm-up tells
+    apart."""
     from ftcbed.fdm import jit
     if not jit.enabled():
         monkeypatch.setattr(jit, "cache_folder", lambda: None)
@@ -239,3 +240,26 @@ def test_a_cold_cache_is_one_without_any_kernel_index(tmp_path, monkeypatch):
     assert not jit.cache_is_cold()
     monkeypatch.setattr(jit, "cache_folder", lambda: None)
     assert not jit.cache_is_cold()
+
+
+def test_a_command_asking_before_any_kernel_is_defined_hears_the_truth(tmp_path):
+    """`ftcbed run` asks cache_is_cold before it builds anything (no kernel defined yet): a
+    fresh cache folder is cold, one holding a compiled kernel of this Python is not, and a
+    compiled run on a warm cache prints no 'compiling' line."""
+    env = {k: v for k, v in os.environ.items() if k != "XDG_CACHE_HOME"}
+    env.update(FTCBED_JIT="1", PYTHONPATH=str(ROOT), NUMBA_CACHE_DIR=str(tmp_path / "nc"))
+    ask = "from ftcbed.fdm import jit; print(jit.cache_is_cold())"
+    cold = subprocess.run([sys.executable, "-c", ask], env=env, capture_output=True, text=True)
+    assert cold.stdout.split() == ["True"], cold.stderr
+    run = [sys.executable, "-m", "ftcbed.cli", "run", str(ROOT / "scenarios" / "paper-calm.yaml"),
+           "--plant", "ideal", "--no-figures", "--set", "duration_s=1",
+           "--set", "reference.segments=[]", "--set", "faults=[]",
+           "--set", "outputs.telemetry.enabled=false"]
+    first = subprocess.run(run + ["--out", str(tmp_path / "a")], env=env, capture_output=True,
+                           text=True, timeout=600)
+    assert first.returncode == 0 and "compiling the kernels" in first.stderr, first.stderr
+    warm = subprocess.run([sys.executable, "-c", ask], env=env, capture_output=True, text=True)
+    assert warm.stdout.split() == ["False"], warm.stderr
+    second = subprocess.run(run + ["--out", str(tmp_path / "b")], env=env, capture_output=True,
+                            text=True, timeout=600)
+    assert second.returncode == 0 and "compiling" not in second.stderr, second.stderr
