@@ -212,7 +212,8 @@ def source_stamp(fn) -> str:
     """16 hex digits of SHA-256 over what kernel `fn` is compiled from: Numba's and Python's
     versions, fn's source, and for each global name its code reads the value's stamp (a
     kernel's or function's `source_stamp`, a number's or tuple's repr, an array's bytes,
-    ftcbed modules by the attributes read, other modules by name and version)."""
+    an ftcbed class's source, ftcbed modules by the attributes read, other modules by name
+    and version)."""
     return _stamp(getattr(fn, "py_func", fn), {})
 
 
@@ -263,6 +264,12 @@ def _value_stamp(v, names: set[str], seen: dict) -> str:
         seen[v] = v.__name__
         return v.__name__ + "".join(f";{a}={_value_stamp(getattr(v, a), names, seen)}"
                                     for a in sorted(names) if hasattr(v, a))
+    if isinstance(v, type) and v.__module__.split(".")[0] == "ftcbed":
+        try:
+            return f"class {v.__qualname__}: " + hashlib.sha256(
+                inspect.getsource(v).encode()).hexdigest()
+        except (OSError, TypeError):
+            return f"class {v.__module__}.{v.__qualname__}"
     if type(v).__module__ == "numpy" and hasattr(v, "tobytes"):
         return f"{v.dtype}{getattr(v, 'shape', ())}" + hashlib.sha256(v.tobytes()).hexdigest()
     return f"{type(v).__module__}.{type(v).__qualname__}"
