@@ -3,14 +3,12 @@
 A suite is n cases; each case is one to a few fault events drawn from the kinds of
 `ftcbed.fdm.faults.FAULT_KINDS`: the kind (and its actuator) by weight, the onset uniform in
 `onset_s`, the magnitude uniform in the kind's range (direction kinds: a random sign),
-optionally a duration uniform in `duration_s` (none: to the end of the run). Events of
-a case that cannot hold together on one actuator (`check_conflicts`) are drawn again.
-Everything comes from one numpy PCG64 generator seeded with `seed`: the same spec gives
-the same suite, bit for bit. `write_suite` writes each case as an explicit scenario file
-(the base scenario, fully resolved, with that case's faults), so a suite is an artefact
-that can be flown, reviewed and cited without this generator.
+optionally a duration uniform in `duration_s`. Events of a case that cannot hold together
+on one actuator (`check_conflicts`) are drawn again. One numpy PCG64 generator seeded with
+`seed`: the same spec gives the same suite, bit for bit. `write_suite` writes each case as
+an explicit scenario file, an artefact that flies without this generator.
 
-In a campaign file:
+In a campaign file (docs/campaigns.md) the campaign sweeps `faults` over the n cases:
 
     fault_suite:
       n: 50
@@ -20,9 +18,6 @@ In a campaign file:
       kinds:                           # default: DEFAULT_KINDS
         - {kind: effectiveness, magnitude: [0.3, 0.98]}
         - {kind: runaway, magnitude: [0.05, 0.5], weight: 0.5}
-
-and the campaign sweeps `faults` over the n cases (one axis, column `faults`), writing
-the cases to OUT/fault_suite/case-NNN.yaml.
 
 As a command: python -m ftcbed.campaign.fault_suite BASE.yaml --n 20 --seed 1 --onset 5,15 --out DIR
 """
@@ -148,31 +143,40 @@ def _event(rng, draw: KindDraw, spec: SuiteSpec, run_duration_s: float) -> dict:
 def generate(spec: SuiteSpec, run_duration_s: float) -> list[list[dict]]:
     """The suite's cases: n lists of fault-event dicts (scenario `faults:` entries)."""
     import numpy as np
+    check_onsets(spec, run_duration_s)
+    rng = np.random.default_rng(spec.seed)
+    return [draw_case(rng, spec, run_duration_s) for _ in range(spec.n)]
 
-    from ftcbed.fdm.faults import FaultEvent, check_conflicts
+
+def check_onsets(spec: SuiteSpec, run_duration_s: float) -> None:
+    """ValueError 'onset_s: ...' unless every onset of spec falls before the run's end."""
     if spec.onset_s[1] >= run_duration_s:
         raise ValueError(f"onset_s: faults must start before the run ends "
                          f"(duration_s = {run_duration_s:g} s), got up to {spec.onset_s[1]:g} s")
-    rng = np.random.default_rng(spec.seed)
+
+
+def draw_case(rng, spec: SuiteSpec, run_duration_s: float) -> list[dict]:
+    """One case of the suite drawn from the numpy Generator rng (spec.n and spec.seed
+    unused): 1 to a few compatible fault-event dicts, sorted by onset. The suite's cases are
+    successive draws from one generator; ftcbed.gym draws one per episode from the
+    episode's seed."""
+    import numpy as np
+
+    from ftcbed.fdm.faults import FaultEvent, check_conflicts
     w = np.array([k.weight for k in spec.kinds], dtype=float)
     w /= w.sum()
-    cases = []
-    for _ in range(spec.n):
-        k = int(rng.integers(spec.events[0], spec.events[1] + 1))
-        for _attempt in range(1000):
-            evs = [_event(rng, spec.kinds[int(rng.choice(len(spec.kinds), p=w))], spec,
-                          run_duration_s) for _ in range(k)]
-            evs.sort(key=lambda e: (e["start_s"], e["target"], e["kind"]))
-            try:
-                check_conflicts(tuple(FaultEvent(**e) for e in evs))
-            except ValueError:
-                continue
-            break
-        else:
-            raise ValueError(f"events: could not draw {k} compatible faults in 1000 tries "
-                             "(too many events for the kinds given?)")
-        cases.append(evs)
-    return cases
+    k = int(rng.integers(spec.events[0], spec.events[1] + 1))
+    for _attempt in range(1000):
+        evs = [_event(rng, spec.kinds[int(rng.choice(len(spec.kinds), p=w))], spec,
+                      run_duration_s) for _ in range(k)]
+        evs.sort(key=lambda e: (e["start_s"], e["target"], e["kind"]))
+        try:
+            check_conflicts(tuple(FaultEvent(**e) for e in evs))
+        except ValueError:
+            continue
+        return evs
+    raise ValueError(f"events: could not draw {k} compatible faults in 1000 tries "
+                     "(too many events for the kinds given?)")
 
 
 def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ()) -> list[dict]:
