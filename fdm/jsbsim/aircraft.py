@@ -48,6 +48,7 @@ import os
 import re
 import shutil
 import tempfile
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -425,7 +426,6 @@ def _strip_io(text: str) -> tuple[str, list[str]]:
 def check_xml(path: Path, shown: Path | None = None) -> None:
     """AircraftError (one line: the user's file, line and column) when `path` is not
     well-formed XML; `shown` is the name to report (the user's file for a cache copy)."""
-    import xml.etree.ElementTree as ET
     try:
         ET.parse(path)
     except ET.ParseError as exc:

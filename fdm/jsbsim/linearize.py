@@ -24,7 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ftcbed.fdm.jsbsim.airframe import FT_M
+from ftcbed.fdm.jsbsim.aircraft import AircraftError, actuator_values, resolve_aircraft
+from ftcbed.fdm.jsbsim.airframe import FT_M, c_stdout_silenced
+from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, release, trim_aircraft
 
 LONG_STATES = ("u_mps", "w_mps", "q_rad_s", "theta_rad", "h_m")
 FULL_STATES = ("u_mps", "v_mps", "w_mps", "p_rad_s", "q_rad_s", "r_rad_s", "phi_rad",
@@ -98,7 +100,7 @@ class LinearModel:
 
     def to_control(self):
         """A python-control StateSpace (the optional extra `control`); ImportError if absent."""
-        import control
+        import control  # lazy: python-control, optional (the linearize command)
         return control.ss(self.A, self.B, self.C, self.D, states=list(self.states),
                           inputs=list(self.inputs), outputs=list(self.states))
 
@@ -148,9 +150,6 @@ def linearize(aircraft: str, airspeed_mps: float, altitude_m: float, gamma_rad: 
               longitude_deg: float | None = None) -> LinearModel:
     """The linear model of `aircraft` at its trim (module docstring). AircraftError /
     TrimError (one line) when it cannot be loaded or trimmed."""
-    from ftcbed.fdm.jsbsim.aircraft import AircraftError, actuator_values, resolve_aircraft
-    from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced
-    from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, release, trim_aircraft
     lat = LATITUDE_DEG if latitude_deg is None else latitude_deg
     lon = LONGITUDE_DEG if longitude_deg is None else longitude_deg
     ac = resolve_aircraft(aircraft)

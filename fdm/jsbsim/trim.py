@@ -253,7 +253,7 @@ def glide_angle(fdm, airspeed_mps: float, altitude_m: float,
                 heading_rad: float = 0.0) -> float:
     """The flight-path angle (rad, negative) of an aircraft without engines gliding steadily
     at this airspeed: least squares on (alpha, elevator, gamma). TrimError when none."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     lo, hi = _bounds(elevator_limits_rad, alpha_max_rad)
     lo, hi = np.append(lo, math.radians(-45.0)), np.append(hi, math.radians(5.0))
     scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
@@ -279,7 +279,7 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                  alpha_max_rad, heading_rad) -> TrimPoint:
     """An aircraft without engines: (alpha, elevator) at the given gamma, throttle 0; the
     error names the glide angle at that speed when gamma is not it."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     lo, hi = _bounds(elevator_limits_rad, alpha_max_rad)
     scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
 
@@ -361,7 +361,7 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     again) and polished by least squares on (alpha, elevator); the throttle is the loop's.
     TrimError when the loop does not settle within MARCH_MAX_S (what it reached) or the
     polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2)."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
     lo_de, hi_de = elevator_limits_rad
     de = 0.0 if lo_de <= 0.0 <= hi_de else 0.5 * (lo_de + hi_de)

@@ -27,15 +27,19 @@ contiguous blocks ticked in parallel (the kernels release the GIL).
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from ftcbed.controller import kernels as law_kernels
 from ftcbed.fdm import ideal
+from ftcbed.fdm.faults import FaultSchedule
 from ftcbed.fdm.jit import kernel
 from ftcbed.flight import simulate as _sim
+from ftcbed.flight.assemble import assemble, scenario_wind_field
 
 #: obs columns: what the law reads and the agent sees of each aircraft
 OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
@@ -102,7 +106,6 @@ class IdealBatch:
     controller, reference, envelope, rates and duration); residual_scale as Residual-v0's."""
 
     def __init__(self, scenario, n: int, *, residual_scale: float = 0.25, threads: int = 1):
-        from ftcbed.flight.assemble import assemble
         if n < 1:
             raise ValueError("n: at least one aircraft")
         self.scenario, self.n, self.threads = scenario, int(n), max(1, int(threads))
@@ -159,8 +162,6 @@ class IdealBatch:
     def prepare(self, scenario) -> tuple:
         """The arrays of one case (its wind at every plant step, its fault changes), to
         start several aircraft on (`start`) without realising its wind again."""
-        from ftcbed.fdm.faults import FaultSchedule
-        from ftcbed.flight.assemble import scenario_wind_field
         if scenario.sensors is not None:
             raise ValueError("sensors: the batch flies without sensor models")
         if scenario.wind.shear is not None:
@@ -218,7 +219,6 @@ class IdealBatch:
         if self.threads == 1 or self.n < 2 * self.threads:
             batch_tick(*args)
             return
-        from concurrent.futures import ThreadPoolExecutor
         pool = getattr(self, "_pool", None)
         if pool is None:
             pool = self._pool = ThreadPoolExecutor(self.threads)
@@ -234,7 +234,6 @@ class IdealBatch:
         """n copies of item 0 of a record array `one` (either form)."""
         if isinstance(one, np.ndarray):
             return np.repeat(one[:1], self.n)
-        import copy
         return [copy.deepcopy(one[0]) for _ in range(self.n)]
 
     @staticmethod
@@ -242,7 +241,6 @@ class IdealBatch:
         """A fresh copy of item 0 of `one`, to assign to an item of `_records`."""
         if isinstance(one, np.ndarray):
             return one[0]
-        import copy
         return copy.deepcopy(one[0])
 
     def status(self, i: int):
