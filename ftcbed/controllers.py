@@ -15,6 +15,11 @@ observer_kind pairs the backstepping laws with an observer: adaptive (the paper'
 observer's channel 3 uses: command (default), actuator_model or surface_sensor
 (docs/baselines.md, section 5).
 
+controller.lateral (optional; absent: the plant's own lateral hold flies aileron and rudder):
+`{name: hold | "module:Class", params: {...}}`, a lateral law of `ftcbed.registry.
+LATERAL_LAWS` flown with the longitudinal law (ftcbed.controller.lateral.FullAxis); the
+built-in `hold` is the bank/heading hold with yaw damper (params: LateralGains).
+
 Plug-ins: `name: "module:Class"` (or an entry-point name of the group
 `ftcbed.controllers`) with `params: {...}` checked through the class's `Params` dataclass;
 built as `Class(setup, params)` (params None when it declares no Params). docs/extending.md.
@@ -27,15 +32,33 @@ from typing import Any, Literal
 
 from ftcbed.controller.airspeed_hold import AirspeedHoldGains
 from ftcbed.controller.base import ControllerSetup
+from ftcbed.controller.lateral import LateralHold
 from ftcbed.controller.fractional import FractionalGains
 from ftcbed.controller.observer import ObserverGains
 from ftcbed.controller.pid import PidGains
 from ftcbed.controller.proposed import ProposedGains
 from ftcbed.controller.sign_observer import SignObserverGains
-from ftcbed.registry import CONTROLLERS, PLUGIN, Entry, RegistryError, entry_of  # noqa: F401
+from ftcbed.registry import (CONTROLLERS, LATERAL_LAWS, PLUGIN, Entry, RegistryError,  # noqa: F401
+                             entry_of)
 
 OBSERVER_KINDS = ("adaptive", "sign", "none")
 BUILTIN_LAWS = ("proposed", "fractional", "pid")     # registered at the end of this module
+
+
+@dataclass(frozen=True, slots=True)
+class LateralSpec:
+    """The lateral law a controller flies with: a LATERAL_LAWS name (`hold`) or a plug-in
+    'module:Class', and its params (checked through the law's Params dataclass)."""
+
+    name: str = "hold"
+    params: Any = None
+
+    def __post_init__(self):
+        if not LATERAL_LAWS.is_known_form(self.name):
+            raise ValueError(f"name: unknown lateral law {self.name!r} (built-in: "
+                             f"{', '.join(LATERAL_LAWS.builtin_names())}; or a plug-in "
+                             "'module:Class')")
+
 
 @dataclass(frozen=True, slots=True)
 class ControllerSpec:
@@ -54,6 +77,7 @@ class ControllerSpec:
     sign_observer: SignObserverGains = field(default_factory=SignObserverGains)
     params: Any = None
     observer_input: Literal["command", "actuator_model", "surface_sensor"] = "command"
+    lateral: LateralSpec | None = None
 
     def __post_init__(self):
         if not CONTROLLERS.is_known_form(self.name):
@@ -100,8 +124,14 @@ class ControllerSpec:
         """The parameters of the law that flies (for the record's meta)."""
         p = self.law_params()
         if hasattr(p, "meta"):
-            return p.meta()
-        return dataclasses.asdict(p) if dataclasses.is_dataclass(p) else (p or {})
+            out = p.meta()
+        else:
+            out = dataclasses.asdict(p) if dataclasses.is_dataclass(p) else (p or {})
+        if self.lateral is not None:
+            lp = self.lateral.params
+            out = {**out, "lateral": {"name": self.lateral.name, "params": (
+                dataclasses.asdict(lp) if dataclasses.is_dataclass(lp) else lp)}}
+        return out
 
     def fixed_time_bound_s(self) -> float | None:
         """Theorem 12's bound for laws that have one (None otherwise), s."""
@@ -119,9 +149,47 @@ def resolve_params(entry: Entry, raw, convert) -> Any:
 
 
 def build_controller(spec: ControllerSpec, setup: ControllerSetup):
-    """The controller of `spec` at setup.period_s, built as entry.factory(setup, params) for
-    built-in and plug-in laws alike. RegistryError / ValueError for a law that cannot be
-    built, does not meet the protocol or was built for another period."""
+    """The controller of `spec` at setup.period_s (built-in or plug-in). RegistryError /
+    ValueError for a plug-in that cannot be built or does not meet the protocol."""
+    ctrl = _build_longitudinal(spec, setup)
+    if spec.lateral is None:
+        return ctrl
+    from ftcbed.controller.lateral import FullAxis
+    return FullAxis(ctrl, build_lateral(spec.lateral, setup))
+
+
+def build_lateral(spec: LateralSpec, setup: ControllerSetup):
+    """The lateral law of `spec` (built-in or plug-in) as Class(setup, params); params a
+    dict is converted through the law's Params dataclass."""
+    entry = LATERAL_LAWS.get(spec.name)
+    cls = entry.load()
+    params = spec.params
+    pcls = getattr(cls, "Params", None)
+    if isinstance(params, dict):
+        if pcls is None:
+            raise RegistryError(f"lateral law {spec.name} declares no Params: it takes no params")
+        try:
+            params = pcls(**params)
+        except TypeError as e:
+            raise ValueError(f"controller.lateral.params: {e}") from None
+    try:
+        law = cls(setup, params)
+    except (RegistryError, ValueError):
+        raise
+    except Exception as e:
+        raise RegistryError(f"lateral law {spec.name}({type(e).__name__}): {e}") from None
+    for attr in ("reset", "update"):
+        if not callable(getattr(law, attr, None)):
+            raise RegistryError(f"lateral law {spec.name} has no {attr}() (ftcbed.controller."
+                                "lateral: reset(), update(t_s, obs, reference) -> "
+                                "(aileron_cmd_rad, rudder_cmd_rad))")
+    return law
+
+
+def _build_longitudinal(spec: ControllerSpec, setup: ControllerSetup):
+    """The longitudinal law of `spec` at setup.period_s, built as entry.factory(setup,
+    params) for built-in and plug-in laws alike. RegistryError / ValueError for a law that
+    cannot be built, does not meet the protocol or was built for another period."""
     entry = CONTROLLERS.get(spec.name)
     params = spec.law_params()
     if params is not None and entry.spec is not None and not isinstance(params, entry.spec):
@@ -268,3 +336,5 @@ pid.capabilities = frozenset()
 for _name, _law in zip(BUILTIN_LAWS, (proposed, fractional, pid)):
     CONTROLLERS.register(entry_of(_name, _law, builtin=True))
 CONTROLLER_NAMES = CONTROLLERS.builtin_names()
+# the built-in lateral law, registered as a plug-in lateral law is (its class, Params)
+LATERAL_LAWS.register(entry_of("hold", LateralHold, builtin=True))

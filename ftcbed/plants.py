@@ -60,8 +60,9 @@ def jsbsim(setup: PlantSetup, params: JSBSimParams | None = None):
 
 
 jsbsim.Params = JSBSimParams
+# (the native aircraft also has lateral_commands: the built plant's own capabilities)
 jsbsim.capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
-                                 "six_dof"})
+                                 "six_dof", "engine_commands", "lateral_faults"})
 
 
 def ideal(setup: PlantSetup, params: IdealParams | None = None):
