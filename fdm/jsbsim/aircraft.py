@@ -52,6 +52,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES, surface_fault_channel, wrapper_fcs_xml
 from ftcbed.resources import jsbsim_root
 
 # Light at import (the scenario schema uses locate / is_native / the native ranges without
@@ -414,7 +415,6 @@ def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...
     it has no separate left and right), the range it takes with fcs/aileron-cmd-norm or
     fcs/rudder-cmd-norm over -1, 0, 1 through its own FCS (trim mode, integration
     suspended, as measure_elevator_map)."""
-    from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES
     fdm = ac.new_fdm(1.0 / 120.0)
     fdm["ic/h-sl-ft"] = 3000.0
     fdm["ic/vt-fps"] = 100.0
@@ -585,7 +585,6 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
                 (acdir / f"{THROTTLE_SYSTEM}.xml").write_text(throttle_system_xml(n_eng))
                 wrapped = text
                 if surfaces:
-                    from ftcbed.fdm.jsbsim.fcs import surface_fault_channel
                     wrapped = _insert_fcs_channel(wrapped, surface_fault_channel(list(surfaces)))
                 (acdir / main_rel).write_text(_append_system(_insert_system(wrapped),
                                                              THROTTLE_SYSTEM))
@@ -720,7 +719,6 @@ def wrapper_system_xml(emap: ElevatorMap, n_engines: int) -> str:
     Servo parameters are properties (set by the plant from the scenario before the trim):
     tau 0 means no lag (the lagged branch is bypassed), the rate limits default to 1e9
     (none), the position limits to the aircraft's own travel."""
-    from ftcbed.fdm.jsbsim.fcs import wrapper_fcs_xml
     return wrapper_fcs_xml(list(zip(emap.rad, emap.norm)), (emap.min_rad, emap.max_rad),
                            n_engines, WRAPPER_VERSION, LATERAL_SYSTEM)
 

@@ -35,6 +35,8 @@ import math
 import sys
 from dataclasses import dataclass
 
+from ftcbed.resources import aircraft_dir
+
 NO_RATE_LIMIT = "1e9"       # rad/s (1/s for a throttle): never binds over a plant step
 
 
@@ -363,7 +365,6 @@ def surface_fault_channel(surfaces: list[tuple[str, str, float, float]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Write aircraft/systems/ftcbed_fcs.xml from native_fcs_xml()."""
-    from ftcbed.resources import aircraft_dir
     path = aircraft_dir() / "systems" / "ftcbed_fcs.xml"
     path.write_text(native_fcs_xml())
     print(f"wrote {path}")

@@ -23,13 +23,14 @@ from typing import Any
 from ftcbed.controller.base import ControllerSetup
 from ftcbed.controller.model import ModelParams
 from ftcbed.controllers import build_controller
-from ftcbed.fdm.faults import FaultSchedule
+from ftcbed.fdm.faults import LONGITUDINAL_TARGETS, FaultSchedule
 from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, neutral_note,
                                         resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import wingspan_m
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.jsbsim.linearize import linearize
-from ftcbed.fdm.plant import InitialCondition
+from ftcbed.fdm.plant import (ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, InitialCondition,
+                              PlantError)
 from ftcbed.fdm.sensors import SensorSuite
 from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
                              paper56_as_physical)
@@ -215,8 +216,6 @@ def check_axes(scenario, plant, capabilities: frozenset, controller_capabilities
     on a target beyond elevator and throttle (aileron, rudder, engine[i]) without the
     `lateral_faults` capability or on a target the plant's `fault_targets` lacks; a law
     with the `lateral_commands` or `engine_commands` capability on a plant without it."""
-    from ftcbed.fdm.faults import LONGITUDINAL_TARGETS
-    from ftcbed.fdm.plant import ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, PlantError
     targets = getattr(plant, "fault_targets", None)
     for i, e in enumerate(scenario.faults):
         if e.target in LONGITUDINAL_TARGETS:
