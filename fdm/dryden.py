@@ -27,7 +27,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
-FT_M = 0.3048  # exact
+from ftcbed.fdm.units import FT_M
 
 Form = Literal["mil-f-8785c", "mil-hdbk-1797"]
 

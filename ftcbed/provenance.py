@@ -47,6 +47,8 @@ def _provenance(aircraft: str) -> dict:
 def git_commit() -> str | None:
     """HEAD of the checkout ftcbed runs from ('+dirty' with uncommitted changes), None
     outside a git checkout."""
+    if not (REPO_ROOT / "pyproject.toml").is_file() or not (REPO_ROOT / "fdm").is_dir():
+        return None     # an installed wheel (site-packages): no checkout of ftcbed's own
     try:
         rev = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"],
                              capture_output=True, text=True, timeout=5)

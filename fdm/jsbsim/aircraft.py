@@ -53,6 +53,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES, surface_fault_channel, wrapper_fcs_xml
+from ftcbed.fdm.units import FT_M
 from ftcbed.resources import jsbsim_root
 
 # Light at import (the scenario schema uses locate / is_native / the native ranges without
@@ -859,7 +860,7 @@ def _compute_ranges(ac: Aircraft) -> Ranges:
     if not cl > 0.05:
         raise AircraftError(f"aircraft {spec!r}: no lift at its stall angle "
                             f"{math.degrees(a_st):.1f} deg (CL {cl:.3g})")
-    vs = math.sqrt(2.0 * w_lbf / (rho * fdm["metrics/Sw-sqft"] * cl)) * 0.3048
+    vs = math.sqrt(2.0 * w_lbf / (rho * fdm["metrics/Sw-sqft"] * cl)) * FT_M
     src = ("<alphalimits>" if ac.alpha_max_rad is not None else "18 deg default") + \
         f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level"
     return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src)

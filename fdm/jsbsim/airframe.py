@@ -31,14 +31,8 @@ ENGINE_PATH = "aircraft/engine"
 SYSTEMS_PATH = "aircraft/systems"
 
 # Exact conversion factors (definitions).
-FT_M = 0.3048
-LB_KG = 0.45359237
-G0_MPS2 = 9.80665
-SLUG_KG = LB_KG * G0_MPS2 / FT_M           # 14.593902937...
-LBF_N = LB_KG * G0_MPS2                     # 4.4482216152605
-SLUGFT2_KGM2 = SLUG_KG * FT_M * FT_M        # 1.3558179483...
-SQFT_M2 = FT_M * FT_M
-SLUGFT3_KGM3 = SLUG_KG / FT_M ** 3          # 515.3788...
+from ftcbed.fdm.units import (  # noqa: F401 (re-exported: the JSBSim side's units)
+    FT_M, G0_MPS2, LB_KG, LBF_N, SLUG_KG, SLUGFT2_KGM2, SLUGFT3_KGM3, SQFT_M2)
 
 
 def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec:

@@ -30,7 +30,7 @@ import numpy as np
 
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 
-FT_M = 0.3048
+from ftcbed.fdm.units import FT_M
 ACCEL_TOL_MPS2 = 1e-3     # |udot|, |wdot| at the trim: 1 mm/s of drift per second
 QDOT_TOL_RAD_S2 = 1e-3    # |qdot| at the trim
 ALPHA_MIN_RAD = math.radians(-10.0)

@@ -21,6 +21,7 @@ run by hand, not by the unit tests (which fly two or three aircraft).
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -92,13 +93,11 @@ def _sanity(c: dict) -> list[str]:
     return bad
 
 
-def _examples_on_path() -> None:
-    """examples/ (pitch_pi.py) importable, as `ftcbed run examples/pitch-pi.yaml` makes it."""
-    import sys
+def _examples_dir() -> Path | None:
+    """The checkout's examples/ (pitch_pi.py), None in an installed wheel (not shipped)."""
     from ftcbed.resources import scenarios_dir
     ex = Path(scenarios_dir()).parent / "examples"
-    if ex.is_dir() and str(ex) not in sys.path:
-        sys.path.insert(0, str(ex))
+    return ex if (ex / "pitch_pi.py").is_file() else None
 
 
 def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
@@ -109,18 +108,28 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
     import ftcbed
     from ftcbed.flight.metrics import window_metrics
     from ftcbed.resources import scenarios_dir
-    _examples_on_path()
+    examples = _examples_dir()
+    if controller.startswith("pitch_pi:") and examples is None:
+        return {"status": "error", "e1_max_deg": None, "flies": False,
+                "reason": "the example PI law (examples/pitch_pi.py) ships with the checkout, "
+                          "not the wheel: run the survey from a checkout"}
     sets = {"plant.aircraft": name, "initial.airspeed_mps": airspeed_mps,
             "initial.altitude_m": altitude_m, "faults": [], "controller.name": controller}
     if gamma_deg:       # a glider: its glide, then 2 deg steeper (a shallower one it cannot hold)
         sets.update({"initial.gamma_deg": gamma_deg, "reference.initial_deg": gamma_deg,
                      "reference.segments": [{"kind": "step", "start_s": STEP_S,
                                              "value_deg": -2.0}]})
+    added = examples is not None and str(examples) not in sys.path
+    if added:               # as `ftcbed run examples/pitch-pi.yaml` finds it; removed after
+        sys.path.insert(0, str(examples))
     try:
         rec = ftcbed.fly(Path(scenarios_dir()) / "paper-calm.yaml", set=sets)
     except Exception as exc:        # one aircraft's failure is a row, not the end
         return {"status": "error", "e1_max_deg": None, "flies": False,
                 "reason": f"{type(exc).__name__}: {' '.join(str(exc).split())}"}
+    finally:
+        if added:
+            sys.path.remove(str(examples))
     status = rec.meta.exit_status
     out = {"status": status, "e1_max_deg": None, "flies": False, "reason": ""}
     if status != "completed":
@@ -194,6 +203,14 @@ def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
     not (one line)."""
     from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
     from ftcbed.fdm.jsbsim.trim import trim_aircraft
+    if ac.elevator is None:      # ftcbed's own aircraft: trimmed through its own FCS
+        from ftcbed.fdm.jsbsim.identify import identify
+        try:
+            with c_stdout_silenced():
+                identify(ac.name, airspeed_mps, ALTITUDE_M, gamma_rad)
+        except Exception as exc:
+            return " ".join(str(exc).split())
+        return None
     fdm = ac.new_fdm(1.0 / 120.0)
     try:
         with c_stdout_silenced():
@@ -257,9 +274,10 @@ def markdown(rows: list[SurveyRow]) -> str:
              f"completes with post-step max |e1| < {FLY_E1_MAX_DEG:g} deg (in brackets).",
              "",
              f"**{s['fly']} of {s['fixed_wing']} fixed-wing aircraft fly "
-             f"({100 * s['fly_share']:.0f} %)** with at least one of the two laws. Excluded "
-             "(not fixed-wing): " + ", ".join(f"{k} ({v})" for k, v in s["excluded"].items())
-             + ".", "",
+             f"({100 * s['fly_share']:.0f} %)** with at least one of the two laws."
+             + (" Excluded (not fixed-wing): "
+                + ", ".join(f"{k} ({v})" for k, v in s["excluded"].items()) + "."
+                if s["excluded"] else ""), "",
              "| aircraft | V m/s (stall) | trim | alpha / elevator deg, throttle | sanity "
              "| paper's law | PI law | reason |",
              "|---|---|---|---|---|---|---|---|"]
@@ -290,10 +308,21 @@ BEGIN, END = "<!-- survey:begin (ftcbed aircraft survey --markdown docs/aircraft
     "<!-- survey:end -->"
 
 
-def write_markdown(path: Path, rows: list[SurveyRow]) -> None:
-    """Replace the survey section of `path` (between BEGIN and END) with the table."""
-    text = path.read_text()
+def check_markdown_target(path: Path) -> str:
+    """The text of `path` if it holds a survey section (BEGIN ... END); ValueError naming
+    what is wrong otherwise (checked before the survey flies, not after)."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     a, b = text.find(BEGIN), text.find(END)
     if a < 0 or b < a:
         raise ValueError(f"{path}: no survey section ({BEGIN} ... {END})")
+    return text
+
+
+def write_markdown(path: Path, rows: list[SurveyRow]) -> None:
+    """Replace the survey section of `path` (between BEGIN and END) with the table."""
+    text = check_markdown_target(path)
+    a, b = text.find(BEGIN), text.find(END)
     path.write_text(text[:a + len(BEGIN)] + "\n" + markdown(rows) + text[b:])

@@ -22,7 +22,7 @@ def register(sub) -> None:
                             metavar="ACTION")
     al = acs.add_parser("list", formatter_class=Formatter, help="what can fly")
     al.add_argument("--trim", action="store_true",
-                    help="also try to trim each one (slower: about 0.1 s an aircraft)")
+                    help="also try to trim each one (slower)")
     al.add_argument("--airspeed-mps", type=float, default=50.0, metavar="V",
                     help="with --trim: true airspeed (default 50)")
     al.add_argument("--altitude-m", type=float, default=1000.0, metavar="H",
@@ -44,6 +44,8 @@ def cmd_aircraft(args) -> ExitCode:
     """`ftcbed aircraft list` and `ftcbed aircraft identify NAME` (docs/aircraft.md)."""
     from ftcbed.fdm.jsbsim.aircraft import AircraftError
     from ftcbed.fdm.jsbsim.trim import TrimError
+    if not args.airspeed_mps > 0 or not args.altitude_m > -500:   # list --trim, identify
+        raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
     if args.aircraft_command == "list":
         from ftcbed.fdm.jsbsim.fleet import aircraft_list
         rows = aircraft_list(check_trim=args.trim, airspeed_mps=args.airspeed_mps,
@@ -65,8 +67,6 @@ def cmd_aircraft(args) -> ExitCode:
             print(line)
         return ExitCode.OK
     # identify
-    if not args.airspeed_mps > 0 or not args.altitude_m > -500:
-        raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
     from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify
     try:
         ident = identify(args.name, args.airspeed_mps, args.altitude_m,

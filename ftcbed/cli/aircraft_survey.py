@@ -39,11 +39,21 @@ def cmd_survey(args):
             ("flies" if r.flies else "does not fly")
         print(f"{r.name}: {state}", file=sys.stderr, flush=True)
 
-    rows = sv.survey(args.names or None, progress)
     if args.markdown:
-        sv.write_markdown(Path(args.markdown), rows)
+        try:
+            sv.check_markdown_target(Path(args.markdown))
+        except ValueError as exc:
+            from ftcbed.cli.common import BadInput
+            raise BadInput(f"aircraft survey: --markdown {exc}") from None
+    rows = sv.survey(args.names or None, progress)
     if args.json:
         print(json.dumps(sv.to_json(rows), indent=1, default=float))
     else:
         print(sv.markdown(rows), end="")
+    if args.markdown:
+        try:
+            sv.write_markdown(Path(args.markdown), rows)
+        except (OSError, ValueError) as exc:
+            print(f"ftcbed: error: aircraft survey: --markdown: {exc}", file=sys.stderr)
+            return ExitCode.OUTPUT
     return ExitCode.OK

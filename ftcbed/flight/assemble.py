@@ -249,6 +249,10 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     if isinstance(controller, str):
         scenario = scenario_for_controller(scenario, controller)
         controller = None
+    if isinstance(plant, str) and plant != scenario.plant.name:
+        # the record's meta and OUT/scenario.yaml describe the plant that flew
+        scenario = dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant,
+                                                                           name=plant))
     ic = scenario.initial.initial_condition()
     field = wind_field if wind_field is not None else scenario_wind_field(scenario)
     plant_name = plant if isinstance(plant, str) else (
