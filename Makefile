@@ -13,7 +13,7 @@ OUT    ?= out/paper-calm
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dask,gym]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dask,gym,control]'
 	FTCBED_JIT=1 $(BIN)/python -m ftcbed.warmup
 	touch $(STAMP)
 
@@ -25,8 +25,15 @@ run: $(STAMP)
 # JOBS: pytest-xdist workers (the suite is CPU-bound: one per core)
 JOBS ?= 2
 
+# the kernels' tests once more as Python (FTCBED_JIT=0): what the compiled run guards,
+# the Python source of the same kernels must pass too (a check in one mode only is a gap)
+KERNEL_TESTS := tests/test_observer.py tests/test_filters.py tests/test_law_records.py \
+	tests/test_baselines.py tests/test_ideal_kernel.py tests/test_jsbsim_kernel.py \
+	tests/test_fault_signs.py tests/test_gym_batch.py
+
 test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS)
+	FTCBED_JIT=0 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow" $(KERNEL_TESTS)
 
 test-fast: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow"

@@ -19,7 +19,6 @@ from __future__ import annotations
 import importlib
 import re
 import sys
-from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -82,14 +81,7 @@ def _import(target: str, extra_paths: tuple = ()):
             raise RegistryError(f"importing {mod_name!r} failed: {type(e).__name__}: {e}") from None
         for part in attr.split("."):
             if not hasattr(obj, part):
-                where = getattr(obj, "__file__", None) or ""
-                hint = ""
-                root = str(Path(__file__).resolve().parent.parent)   # ftcbed's own folders
-                if where and str(Path(where).resolve()).startswith(root) and \
-                        mod_name.split(".")[0] in ("fdm", "controller", "ftcbed"):
-                    hint = (f" ({mod_name!r} is ftcbed's own package {where}: rename your "
-                            "module, e.g. my_" + mod_name.split(".")[-1] + ".py)")
-                raise RegistryError(f"module {mod_name!r} has no {attr!r}{hint}")
+                raise RegistryError(f"module {mod_name!r} has no {attr!r}")
             obj = getattr(obj, part)
         return obj
     finally:

@@ -366,15 +366,14 @@ def test_plot_command_redraws_a_compare_folder_without_flying(tmp_path, capsys):
 
 
 def test_plot_command_dispatches_a_campaign_folder(tmp_path, capsys):
-    import importlib.util
+    """A folder with campaign.csv goes to the campaign figures (an empty table: their own
+    one-line error, exit 2, not the run figures' "no record.npz")."""
     from ftcbed.cli.main import main
     (tmp_path / "campaign.csv").write_text("plant,controller,seed\n")
     rc = main(["plot", str(tmp_path)])
-    if importlib.util.find_spec("ftcbed.campaign.figures") is None:
-        assert rc == 2
-        assert "campaign figures need ftcbed.campaign.figures" in capsys.readouterr().err
-    else:   # the module exists: it is called (an empty table is its own business)
-        assert rc in (0, 2)
+    err = capsys.readouterr().err
+    assert rc in (0, 2)
+    assert "record.npz" not in err
 
 
 @pytest.mark.slow

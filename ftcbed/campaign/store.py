@@ -118,38 +118,8 @@ def flat_metrics(metrics: dict) -> dict:
     pre_fault.x, observer_rmse -> observer_rmse_d1_rad_s, _d2_rad_s, _d3_rad_s2. Timing
     (wall time, real-time factor) is left out: it is not a property of the run and
     would make the table depend on the machine's load."""
-    try:                                   # the shared flattener, once it exists
-        from ftcbed.flight.metrics import flat_metrics as shared
-    except ImportError:
-        shared = None
-    if shared is not None:
-        out = dict(shared(metrics))
-    else:
-        out = {}
-        rmse_units = ("d1_rad_s", "d2_rad_s", "d3_rad_s2")
-        skip = {"exit_status", "exit_time_s", "plant", "controller", "scenario", "seed"}
-
-        def walk(prefix, v):
-            if isinstance(v, dict):
-                for k, x in v.items():
-                    walk(f"{prefix}{k}.", x)
-            elif isinstance(v, (list, tuple)):
-                names = rmse_units if prefix.endswith("observer_rmse.") and len(v) == 3 \
-                    else [str(i + 1) for i in range(len(v))]
-                for n, x in zip(names, v):
-                    walk(prefix[:-1] + "_" + n + ".", x)
-            elif v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)):
-                out[prefix[:-1]] = None if v is None else float(v)
-        for k, v in metrics.items():
-            if k in skip:
-                continue
-            if k == "windows":
-                for w, x in (v or {}).items():
-                    if x is None:
-                        continue
-                    walk(f"{w}.", x)
-            else:
-                walk(f"{k}.", v)
+    from ftcbed.flight.metrics import flat_metrics as shared  # lazy: metrics imports numpy-heavy code
+    out = dict(shared(metrics))
     for k in ("wall_time_s", "realtime_factor",      # timing: the machine's, not the run's
               "exit_status", "exit_time_s"):          # columns of their own in the table
         out.pop(k, None)

@@ -1,7 +1,6 @@
 """`ftcbed plot PATH`: redraw the figures of a stored run, comparison or campaign."""
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 from ftcbed.cli.common import (
@@ -46,8 +45,6 @@ def cmd_plot(args) -> ExitCode:
     else:
         kind = "run"
     if kind == "campaign":
-        if importlib.util.find_spec("ftcbed.campaign.figures") is None:
-            raise BadInput(f"{path}: campaign figures need ftcbed.campaign.figures")
         out = check_out(Path(path_flag(args.out, "--out") or path))
         from ftcbed.campaign.figures import plot_campaign
         try:
