@@ -52,17 +52,16 @@ class Entry:
     def build(self, kind: str, *args):
         """Call a plug-in's factory (class) with `args` and check the result against the
         `kind` protocol ("controller" or "plant"): RegistryError with one line otherwise."""
-        try:
-            obj = self.load()(*args)
-        except (RegistryError, ValueError):
-            raise
-        except Exception as e:
-            raise RegistryError(f"{self.name}({type(e).__name__}): {e}") from None
+        from ftcbed.flight.guard import PluginFailure, call, guard
         from ftcbed.testing import protocol_problems
-        bad = protocol_problems(obj, kind)
-        if bad:
-            raise RegistryError(f"{self.name} does not meet the {kind} protocol: {bad[0]}")
-        return obj
+        try:
+            obj = call(kind, self.name, "__init__()", self.load(), *args)
+            bad = call(kind, self.name, "the protocol check", protocol_problems, obj, kind)
+            if bad:
+                raise RegistryError(f"{self.name} does not meet the {kind} protocol: {bad[0]}")
+            return guard(obj, kind, self.name)   # every later call behind the guard
+        except PluginFailure as e:
+            raise RegistryError(e.line()) from None
 
 
 def _import(target: str, extra_paths: tuple = ()):
@@ -70,12 +69,18 @@ def _import(target: str, extra_paths: tuple = ()):
     added = [p for p in extra_paths if p and p not in sys.path]
     sys.path[:0] = added
     try:
-        try:
-            obj = importlib.import_module(mod_name)
-        except ImportError as e:
-            raise RegistryError(f"cannot import {mod_name!r} ({e})") from None
-        except Exception as e:  # a plug-in module that fails while importing
-            raise RegistryError(f"importing {mod_name!r} failed: {type(e).__name__}: {e}") from None
+        from ftcbed.flight.guard import PluginFailure, call
+        try:   # under the guard: SystemExit at import, a chdir, a print... stay the module's
+            obj = call("module", mod_name, "import", importlib.import_module, mod_name)
+        except PluginFailure as e:
+            if e.what.startswith(("ModuleNotFoundError", "ImportError")) and \
+                    f"No module named {mod_name.split('.')[0]!r}" in e.what:
+                where = list(dict.fromkeys(p for p in sys.path if p))[:4]
+                raise RegistryError(
+                    f"cannot import {mod_name!r}: no module of that name in the scenario's "
+                    f"folder, the working directory or sys.path ({', '.join(where)}, ...); "
+                    "add its folder to PYTHONPATH") from None
+            raise RegistryError(f"importing {mod_name!r} failed: {e.what}") from None
         for part in attr.split("."):
             if not hasattr(obj, part):
                 where = getattr(obj, "__file__", None) or ""

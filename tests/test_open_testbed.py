@@ -283,7 +283,7 @@ def test_an_installed_packages_entry_point_names_a_controller(tmp_path, monkeypa
     sc = load_scenario(MINI, ("controller.name=mylaw",))
     from ftcbed.flight.assemble import controller_for
     ctrl = controller_for(sc)
-    assert type(ctrl).__name__ == "PitchPI"
+    assert type(ctrl._inner).__name__ == "PitchPI"   # behind the guard
     with pytest.raises(ConfigError, match="unknown 'mylaww'"):
         load_scenario(MINI, ("controller.name=mylaww",))
 

@@ -59,7 +59,20 @@ def _load(path, sets=(), seed=None):
     try:
         return load_scenario(path, tuple(sets or ()), seed=seed)
     except ConfigError as e:
-        raise BadInput(str(e)) from None
+        text = str(e)
+        for s in sets or ():             # an override a flag made: the error names the flag
+            if isinstance(s, _FlagSet):
+                text = text.replace(f"--set: {s.partition('=')[0]}: ", f"{s.flag}: ")
+        raise BadInput(text) from None
+
+
+class _FlagSet(str):
+    """A --set override that a flag (`flag`, e.g. --controller) stands for."""
+
+    def __new__(cls, text: str, flag: str):
+        obj = super().__new__(cls, text)
+        obj.flag = flag
+        return obj
 
 
 def _check_cost(scenario, source, force: bool, runs: int = 1):
@@ -274,7 +287,7 @@ def _sets(args) -> tuple[str, ...]:
     controller.name=NAME and the file's plug-in params dropped (unless --set gives some)."""
     sets = tuple(args.set or ())
     if getattr(args, "controller", None):
-        sets += (f"controller.name={args.controller}",)
+        sets += (_FlagSet(f"controller.name={args.controller}", "--controller"),)
         if not any(a.split("=", 1)[0].strip().startswith("controller.params") for a in sets):
             sets += ("controller.params=null",)
     return sets
@@ -1115,6 +1128,10 @@ def main(argv: list[str] | None = None) -> int:
 
     old_term = signal.signal(signal.SIGTERM, on_term) \
         if threading_main() else None
+    # Ctrl-C as Interrupted too: a bare KeyboardInterrupt is then a plug-in's own (guard.py)
+    old_int = signal.signal(signal.SIGINT, on_term) \
+        if threading_main() and signal.getsignal(signal.SIGINT) is signal.default_int_handler \
+        else None
     try:
         from ftcbed.fdm import jit
         try:
@@ -1146,6 +1163,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
+        if old_int is not None:
+            signal.signal(signal.SIGINT, old_int)
 
 
 def threading_main() -> bool:

@@ -212,7 +212,8 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
                            if "native_turbulence" in caps else None, scenario.plant)
         plant_obj = build_plant(plant_name, setup)
     else:
-        plant_obj = plant
+        from ftcbed.flight.guard import guard, needs_guard
+        plant_obj = guard(plant, "plant", plant_name) if needs_guard(plant) else plant
     caps = capabilities_of(plant_obj, plant_name)
     from ftcbed.fdm.wind import WIND_COMPONENTS
     p56 = WIND_COMPONENTS["paper56"]
@@ -229,7 +230,10 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         ctrl_name, params = spec.name, spec.parameters()
         ctrl_caps = CONTROLLERS.get(spec.name).capabilities
     else:
+        from ftcbed.flight.guard import guard, needs_guard
         ctrl = controller
+        if needs_guard(ctrl):      # an object of the caller's own: behind the guard too
+            ctrl = guard(ctrl, "controller", getattr(ctrl, "name", type(ctrl).__name__))
         ctrl_name = getattr(ctrl, "name", type(ctrl).__name__)
         p = getattr(ctrl, "params", None)
         params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) else {}

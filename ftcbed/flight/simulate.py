@@ -16,7 +16,9 @@ tick where neither changes, a plant's optional `advance_steps(cmd, wind, m - 1)`
 sub-steps in one call (the same numbers as m - 1 `advance` calls).
 The flight ends early with an `ExitStatus` when the state leaves the `Envelope`, the law
 raises an arithmetic error or returns a non-finite command (diverged), or raises anything
-else (controller_error, with meta.error saying what and where); what was recorded is kept. A
+else (controller_error, with meta.error saying what and where; a plug-in runs behind
+ftcbed.flight.guard, whose failures name their status: controller_error, plant_error or
+diverged); what was recorded is kept. A
 KeyboardInterrupt (Ctrl-C, or SIGTERM delivered as `Interrupted` by the CLI) ends it too:
 the record of what flew is returned with exit status `interrupted` and meta.partial.
 """
@@ -33,7 +35,8 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
-from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
+from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
+from ftcbed.flight.guard import PluginFailure, describe
 
 
 class ExitStatus(str, Enum):
@@ -46,6 +49,7 @@ class ExitStatus(str, Enum):
     OVERSPEED = "overspeed"
     INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
     CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
+    PLANT_ERROR = "plant_error"    # a plug-in plant raised or broke its protocol (meta.error)
 
     @property
     def ok(self) -> bool:
@@ -278,7 +282,6 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     sinks = tuple(sinks)
     ctx = context or RunContext()
 
-    controller.reset()
     change_times = schedule.change_times()
     varying = schedule.varying_intervals()  # re-evaluate every step only inside these
     m = int(round(ratio))
@@ -295,11 +298,16 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     store = _Arrays(widths, rows) if spool_dir is None else ColumnSpool(widths, spool_dir)
     rec = _RowBuffer(columns, store)
 
-    obs = plant.reset(initial, seed)
     t0 = time.perf_counter()
     fault = NOMINAL
     fault_until = -math.inf   # the schedule's state stays the same until then (constant_until)
-    plant.apply_faults(fault)
+    try:                      # a guarded plug-in's failure (ftcbed.flight.guard) ends it named
+        controller.reset()
+        obs = plant.reset(initial, seed)
+        plant.apply_faults(fault)
+        failed = None
+    except PluginFailure as e:
+        failed, rows = e, 0
     wind = wind_field.sample(0.0)
     # a field that is the same at every time and altitude is sampled once (the same object
     # every step, so a plant that skips unchanged inputs skips it)
@@ -322,10 +330,13 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     n_rec = 0
     tick = _Tick()
     interrupted_by = None
-    error = None
+    error = None if failed is None else failed.line(0.0)
+    if failed is not None:
+        exit_status = ExitStatus(failed.status)
     isfinite = math.isfinite
     m1, substeps = m - 1, range(m)
     check = envelope.check
+    t = 0.0
     try:
         for k in range(rows):
             t = k / control_rate_hz
@@ -336,6 +347,9 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             try:
                 cmd = controller.update(t, seen, ref)
                 cmd.elevator_cmd_rad, cmd.throttle_cmd      # a Command, not something else
+            except PluginFailure as e:
+                exit_status, error = ExitStatus(e.status), e.line(t)
+                break
             except (OverflowError, ZeroDivisionError, ValueError):
                 # the law blew up on a runaway state: the flight has diverged
                 exit_status = ExitStatus.DIVERGED
@@ -407,6 +421,13 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         import signal as _signal
         interrupted_by = _signal.Signals(getattr(e, "signum", _signal.SIGINT)).name
         exit_status = ExitStatus.INTERRUPTED
+    except PluginFailure as e:       # a guarded plug-in plant (or the law's diagnostics)
+        exit_status, error = ExitStatus(e.status), e.line(t)
+    except (ArithmeticError, ValueError) as e:   # the plant's math on a runaway state
+        if isinstance(e, ValueError) and "math domain error" not in str(e):
+            raise
+        exit_status = ExitStatus.DIVERGED
+        error = f"the plant's arithmetic failed at t={t:.2f} s: {describe(e)}"
     rec.flush(n_rec)
     wall = time.perf_counter() - t0
     # paper_wind_mps (declared without a getter) from the wind field, a chunk of rows at a
@@ -417,7 +438,12 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         store.write("paper_wind_mps", lo, _paper_wind(wind_field, t_chunk))
     arrays = store.columns(n_rec)
     exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
-    trim = plant.trim_command()
+    try:   # (a plant whose reset failed has no trim)
+        trim = plant.trim_command() if failed is None else Command(math.nan, math.nan)
+    except PluginFailure as e:
+        trim = Command(math.nan, math.nan)
+        if error is None:
+            exit_status, error = ExitStatus(e.status), e.line(None)
     af = getattr(plant, "af", None)
     limits = [getattr(af, "elevator_min_rad", math.nan), getattr(af, "elevator_max_rad", math.nan)]
     bound = getattr(controller, "fixed_time_bound_s", None)

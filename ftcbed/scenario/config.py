@@ -499,8 +499,15 @@ def _build(cls, kwargs: dict, tree: _Tree, path: tuple, fields: dict, meant: set
         except ConfigError as e:
             errors.append(e)
             return None, errors
-        except (ValueError, TypeError) as e:
-            msg = str(e)
+        except (ValueError, TypeError, Exception, SystemExit, KeyboardInterrupt) as e:
+            if getattr(e, "signum", None) is not None:   # a real signal (the CLI's Interrupted)
+                raise
+            # anything else a plug-in's Params.__post_init__ raises: its type, at the key
+            msg = str(e) if isinstance(e, (ValueError, TypeError)) else \
+                f"{type(e).__name__}: {e}" if not isinstance(e, SystemExit) else \
+                f"sys.exit({e.code!r}) in __post_init__"
+            if isinstance(e, KeyboardInterrupt):
+                msg = "KeyboardInterrupt raised in __post_init__"
             err = error_at(tree, path, msg, fields)
             head, sep, _ = msg.partition(":")
             field = head.strip().split(".")[0] if sep and _DOTTED.match(head.strip()) else None

@@ -1,0 +1,293 @@
+"""The guard around a plug-in controller or plant: whatever it does, the flight ends named.
+
+    ctrl = guard(plugin_law, "controller", "pitch_pi:PitchPI")   # at build time, once
+    ctrl.update(t_s, obs, ref)    # raises PluginFailure instead of anything else
+
+Every method call of the wrapped object runs with ftcbed's process state kept: numpy's
+error state (`np.errstate(all="ignore")` inside, restored after), the working directory,
+`sys.stdout` / `sys.stderr` (what the plug-in prints goes to stderr, so that ftcbed's
+tables and JSON on stdout stay parseable). Anything the call raises, `SystemExit` and a
+`KeyboardInterrupt` raised by its code included (a real Ctrl-C / SIGTERM reaches the CLI as
+`ftcbed.flight.simulate.Interrupted`, which passes), and any result that does not meet the
+protocol (an update that is not a `Command` whose required fields are finite real numbers
+of at most MAX_ABS; diagnostics of the wrong type or shape; an observation that is not an
+`Observation`) become one `PluginFailure`, whose `line(t_s)` is the one line the CLI
+prints: "controller pitch_pi:PitchPI failed in update() at t=12.34 s: ValueError: ...
+(law.py:41)". `ftcbed.flight.simulate` turns it into the exit status it names
+(controller_error, plant_error, or diverged for an arithmetic error or a non-finite
+command) and keeps what flew. Optional fields left out (None, or a Diagnostics field a law
+does not have) are not failures.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import traceback
+
+import numpy as np
+
+#: |value| above which a required command field is refused as astronomically large
+MAX_ABS = 1.0e6
+
+_DIAG_WIDTHS = {"gamma_ref_rad": 1, "gamma_ref_dot_rad_s": 1, "d_hat": 3, "p_hat": 3,
+                "z": 3, "y": 2, "x2d_rad": 1, "x3d_rad_s": 1}
+
+
+class PluginFailure(Exception):
+    """A plug-in's method failed. role: "controller" / "plant"; name: its registry name;
+    method: e.g. "update()"; what: the exception or the protocol breach, one line;
+    status: the ExitStatus value the flight ends with."""
+
+    def __init__(self, role: str, name: str, method: str, what: str, status: str):
+        super().__init__(f"{role} {name} failed in {method}: {what}")
+        self.role, self.name, self.method, self.what, self.status = (role, name, method,
+                                                                     what, status)
+
+    def line(self, t_s: float | None = None) -> str:
+        at = f" at t={t_s:.2f} s" if t_s is not None else ""
+        return f"{self.role} {self.name} failed in {self.method}{at}: {self.what}"
+
+
+def describe(e: BaseException) -> str:
+    """'Type: message (file:line)' of an exception, the line being the deepest frame."""
+    frames = traceback.extract_tb(e.__traceback__)
+    at = f" ({frames[-1].filename}:{frames[-1].lineno})" if frames else ""
+    msg = str(e).splitlines()[0] if str(e) else ""
+    if isinstance(e, SystemExit):
+        msg = f"sys.exit({e.code!r})"
+    return f"{type(e).__name__}{': ' + msg if msg else ''}{at}"
+
+
+def _status_of(e: BaseException, role: str) -> str:
+    if isinstance(e, ArithmeticError) or (isinstance(e, ValueError)
+                                          and "math domain error" in str(e)):
+        return "diverged"        # the law or plant blew up on a runaway state
+    return f"{role}_error"
+
+
+class _Call:
+    """ftcbed's process state around one plug-in call (see the module docstring)."""
+
+    __slots__ = ("cwd", "out", "err", "np_err")
+
+    def __enter__(self):
+        self.cwd = os.getcwd()
+        self.out, self.err = sys.stdout, sys.stderr
+        sys.stdout = self.err
+        self.np_err = np.seterr(all="ignore")
+        return self
+
+    def __exit__(self, *exc):
+        np.seterr(**self.np_err)
+        sys.stdout, sys.stderr = self.out, self.err
+        try:
+            if os.getcwd() != self.cwd:
+                os.chdir(self.cwd)
+        except OSError:                  # the plug-in removed the folder it was in
+            os.chdir(self.cwd)
+        return False
+
+
+def call(role: str, name: str, method: str, fn, *args):
+    """fn(*args) under the guard: its result, or PluginFailure."""
+    from ftcbed.flight.simulate import Interrupted
+    try:
+        with _Call():
+            return fn(*args)
+    except Interrupted:
+        raise
+    except BaseException as e:           # noqa: B036 (SystemExit, KeyboardInterrupt: the plug-in's)
+        raise PluginFailure(role, name, method, describe(e), _status_of(e, role)) from None
+
+
+def _real(x) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+
+
+def check_command(cmd, name: str):
+    """cmd if it is a Command whose required fields are finite real numbers within
+    MAX_ABS (optional fields None or such numbers), else PluginFailure."""
+    import dataclasses
+    from ftcbed.fdm.plant import Command
+    if not isinstance(cmd, Command):
+        raise PluginFailure("controller", name, "update()",
+                            f"must return an ftcbed.fdm.plant.Command, got {type(cmd).__name__} "
+                            f"{_short(cmd)}", "controller_error")
+    for f in dataclasses.fields(cmd):
+        v = getattr(cmd, f.name)
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if v is None and not required:
+            continue
+        if not _real(v):
+            raise PluginFailure("controller", name, "update()",
+                                f"Command.{f.name} must be a real number, got "
+                                f"{type(v).__name__} {_short(v)}", "controller_error")
+        if not math.isfinite(v):
+            raise PluginFailure("controller", name, "update()",
+                                f"Command.{f.name} = {v!r} is not finite", "diverged")
+        if abs(v) > MAX_ABS:
+            raise PluginFailure("controller", name, "update()",
+                                f"Command.{f.name} = {v!r} is beyond +-{MAX_ABS:g}",
+                                "controller_error")
+    return cmd
+
+
+def check_diagnostics(d, name: str):
+    """d as an ftcbed.controller.base.Diagnostics (fields it lacks are NaN), or
+    PluginFailure for a field of the wrong type or shape."""
+    from ftcbed.controller.base import Diagnostics
+    if d is None:
+        return Diagnostics()
+    kw = {}
+    for field, width in _DIAG_WIDTHS.items():
+        if not hasattr(d, field):
+            continue
+        v = getattr(d, field)
+        items = (v,) if width == 1 else (tuple(v) if isinstance(v, (tuple, list, np.ndarray))
+                                         else None)
+        if items is None or len(items) != width or not all(_real(x) for x in items):
+            raise PluginFailure("controller", name, "diagnostics",
+                                f"Diagnostics.{field} must be {'a float' if width == 1 else f'{width} floats'}"
+                                f", got {type(v).__name__} {_short(v)}", "controller_error")
+        kw[field] = float(v) if width == 1 else tuple(float(x) for x in items)
+    extra = getattr(d, "extra", None)
+    if isinstance(extra, dict):
+        kw["extra"] = extra
+    return Diagnostics(**kw)
+
+
+def _short(v) -> str:
+    r = repr(v)
+    return r if len(r) <= 40 else r[:37] + "..."
+
+
+class GuardedController:
+    """A plug-in controller behind the guard (see the module docstring); name, period_s,
+    fixed_time_bound_s, capabilities and params are read and checked once, when built."""
+
+    guarded = True
+
+    def __init__(self, inner, name: str):
+        self._inner, self._label = inner, name
+        got = {a: call("controller", name, a, getattr, inner, a, None)
+               for a in ("name", "period_s", "fixed_time_bound_s", "capabilities", "params")}
+        self.name = got["name"] if isinstance(got["name"], str) else name
+        per = got["period_s"]
+        if not (_real(per) and math.isfinite(per) and per > 0):
+            raise PluginFailure("controller", name, "period_s",
+                                f"must be a positive number of seconds, got {_short(per)}",
+                                "controller_error")
+        self.period_s = float(per)
+        b = got["fixed_time_bound_s"]
+        if b is not None and not (_real(b) and math.isfinite(b) and b >= 0):
+            raise PluginFailure("controller", name, "fixed_time_bound_s",
+                                f"must be None or a finite number of seconds, got {_short(b)}",
+                                "controller_error")
+        self.fixed_time_bound_s = None if b is None else float(b)
+        self.capabilities = got["capabilities"] or ()
+        self.params = got["params"]
+
+    def reset(self) -> None:
+        call("controller", self._label, "reset()", self._inner.reset)
+
+    def update(self, t_s, observation, reference):
+        cmd = call("controller", self._label, "update()", self._inner.update, t_s,
+                   observation, reference)
+        return check_command(cmd, self._label)
+
+    @property
+    def diagnostics(self):
+        d = call("controller", self._label, "diagnostics", getattr, self._inner, "diagnostics")
+        return check_diagnostics(d, self._label)
+
+    def __getattr__(self, attr):          # anything else a caller asks of the law itself
+        return _forward("controller", self, attr)
+
+
+class GuardedPlant:
+    """A plug-in plant behind the guard: reset / step return an Observation, every method's
+    failure is PluginFailure (status plant_error)."""
+
+    guarded = True
+
+    def __init__(self, inner, name: str):
+        self._inner, self._label = inner, name
+        self.name = call("plant", name, "name", getattr, inner, "name", name)
+        dt = call("plant", name, "dt_s", getattr, inner, "dt_s", None)
+        if not (_real(dt) and math.isfinite(dt) and dt > 0):
+            raise PluginFailure("plant", name, "dt_s",
+                                f"must be a positive number of seconds, got {_short(dt)}",
+                                "plant_error")
+        self.dt_s = float(dt)
+        self.capabilities = call("plant", name, "capabilities", getattr, inner,
+                                 "capabilities", None)
+        if call("plant", name, "advance_steps", getattr, inner, "advance_steps", None) is None:
+            self.advance_steps = None
+
+    def _obs(self, method: str, obs):
+        from ftcbed.fdm.plant import Observation
+        if not isinstance(obs, Observation):
+            raise PluginFailure("plant", self._label, method,
+                                f"must return an ftcbed.fdm.plant.Observation, got "
+                                f"{type(obs).__name__} {_short(obs)}", "plant_error")
+        return obs
+
+    def reset(self, initial, seed):
+        return self._obs("reset()", call("plant", self._label, "reset()", self._inner.reset,
+                                         initial, seed))
+
+    def step(self, command, wind):
+        return self._obs("step()", call("plant", self._label, "step()", self._inner.step,
+                                        command, wind))
+
+    def advance(self, command, wind) -> None:
+        call("plant", self._label, "advance()", self._inner.advance, command, wind)
+
+    def advance_steps(self, command, wind, n: int) -> None:
+        call("plant", self._label, "advance_steps()", self._inner.advance_steps, command,
+             wind, n)
+
+    def apply_faults(self, fault) -> None:
+        call("plant", self._label, "apply_faults()", self._inner.apply_faults, fault)
+
+    def trim_command(self):
+        from ftcbed.fdm.plant import Command
+        c = call("plant", self._label, "trim_command()", self._inner.trim_command)
+        if not isinstance(c, Command):
+            raise PluginFailure("plant", self._label, "trim_command()",
+                                f"must return an ftcbed.fdm.plant.Command, got "
+                                f"{type(c).__name__}", "plant_error")
+        return c
+
+    def __getattr__(self, attr):
+        return _forward("plant", self, attr)
+
+
+_MISSING = object()
+
+
+def _forward(role: str, g, attr: str):
+    """The wrapped object's attribute (AttributeError stays AttributeError)."""
+    if attr.startswith("_"):
+        raise AttributeError(attr)
+    v = call(role, g._label, attr, getattr, g._inner, attr, _MISSING)
+    if v is _MISSING:
+        raise AttributeError(attr)
+    return v
+
+
+def guard(obj, kind: str, name: str):
+    """obj behind the guard of its kind ("controller" / "plant"); an object already guarded
+    is returned as it is. PluginFailure when what it declares (name, period_s, dt_s, ...)
+    cannot be read or is wrong."""
+    if getattr(type(obj), "guarded", False):
+        return obj
+    return (GuardedController if kind == "controller" else GuardedPlant)(obj, name)
+
+
+def needs_guard(obj) -> bool:
+    """True for an object that is not one of ftcbed's own classes (those are not guarded:
+    their failures are ftcbed's bugs and their calls are the hot path)."""
+    mod = type(obj).__module__ or ""
+    return not getattr(type(obj), "guarded", False) and not mod.startswith("ftcbed.")
