@@ -7,8 +7,10 @@
 completion order (not submission order). Outcome.status:
 - "ok": fn returned (Outcome.value is its return value);
 - "error": fn raised (Outcome.error: 'Type: message (file:line)');
-- "timeout": the task ran past timeout_s (+ grace) and was killed (local) — under Dask
-  the flight checks its own deadline (ftcbed.campaign.store.fly_one) and returns a timeout;
+- "timeout": the task ran past timeout_s (+ grace) and was killed: locally its process;
+  under Dask the task is cancelled and the worker process running it restarted (the
+  clock starts when its worker reports it executing; the flight also checks its
+  own deadline, ftcbed.campaign.store.fly_one, and returns a timeout where it can);
 - "worker_died": the process running it died (signal, os._exit, out of memory).
 A failed task never stops the others.
 
@@ -166,6 +168,43 @@ class LocalExecutor:
             self.children = []
 
 
+def _executing(dask_worker) -> list:
+    """(On a Dask worker) the keys of the tasks it is executing now, not those queued."""
+    return [ts.key for ts in dask_worker.state.executing]
+
+
+class SchedulerUnreachable(OSError):
+    """The Dask scheduler given could not be reached (one line)."""
+
+
+def check_scheduler(address: str, timeout_s: float = 3.0) -> None:
+    """SchedulerUnreachable unless a Dask client connects to `address` within timeout_s."""
+    import logging
+    from distributed import Client
+    quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client",
+                                             "distributed.comm", "tornado")]
+    import gc
+    import sys
+    levels = [lg.level for lg in quiet]
+    for lg in quiet:
+        lg.setLevel(logging.CRITICAL)
+    hook, sys.unraisablehook = sys.unraisablehook, lambda *a: None   # a failed Client's __del__
+    why = None
+    try:
+        client = Client(address, timeout=f"{timeout_s}s", set_as_default=False)
+        client.close()
+    except Exception as e:               # refused, timed out, not a scheduler, bad address
+        why = (str(e).splitlines()[0] if str(e) else "") or type(e).__name__
+    finally:
+        for lg, lv in zip(quiet, levels):
+            lg.setLevel(lv)
+        gc.collect()
+        sys.unraisablehook = hook
+    if why is not None:
+        raise SchedulerUnreachable(f"--scheduler {address}: cannot reach a Dask scheduler "
+                                   f"within {timeout_s:g} s ({why[:120]})")
+
+
 class DaskExecutor:
     name = "dask"
 
@@ -185,7 +224,7 @@ class DaskExecutor:
             from distributed import KilledWorker
         cluster = None
         if self.scheduler:
-            client = Client(self.scheduler, timeout=30)
+            client = Client(self.scheduler, timeout="10s")
         else:
             cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=40)
@@ -198,11 +237,16 @@ class DaskExecutor:
                 futures[f] = key
                 t0[key] = time.monotonic()
             left = set(futures)
+            started: dict = {}                   # future -> when it was first seen processing
+            limit = None if self.timeout_s is None else self.timeout_s + KILL_GRACE_S
             while left and not stop():
                 try:
                     done, _ = dask_wait(list(left), timeout=0.5, return_when="FIRST_COMPLETED")
                 except TimeoutError:
-                    continue
+                    done = set()
+                if limit is not None and left - set(done):
+                    left -= set(self._expire(client, left - set(done), started, limit,
+                                             futures, on_done))
                 for f in sorted(done, key=lambda f: f.key):
                     left.discard(f)
                     key = futures[f]
@@ -225,3 +269,36 @@ class DaskExecutor:
             client.close()
             if cluster is not None:
                 cluster.close()
+
+    def _expire(self, client, waiting, started, limit, futures, on_done) -> None:
+        """Cancel every task processing for longer than `limit` s and restart the worker
+        process running it (a hung flight never returns to check its own deadline);
+        report each as a timeout. Returns the expired futures."""
+        now = time.monotonic()
+        try:
+            processing = client.run(_executing)   # worker -> keys it is running now
+        except Exception:                         # the scheduler is busy: next time
+            return []
+        where = {k: w for w, keys in processing.items() for k in keys}
+        expired, workers = [], set()
+        for f in waiting:
+            if f.key not in where:
+                continue
+            t0 = started.setdefault(f, now)
+            if now - t0 > limit:
+                expired.append(f)
+                workers.add(where[f.key])
+        if not expired:
+            return []
+        client.cancel(expired, force=True)
+        try:
+            client.restart_workers(sorted(workers), raise_for_error=False)
+        except Exception:                         # a worker without a nanny: it stays
+            pass
+        for f in expired:
+            on_done(futures[f], Outcome("timeout", None,
+                                        f"cancelled after {now - started[f]:.1f} s on its Dask "
+                                        f"worker (per-run timeout {self.timeout_s:g} s + "
+                                        f"{KILL_GRACE_S:g} s grace); the worker was restarted",
+                                        now - started[f]))
+        return expired

@@ -10,9 +10,10 @@ as it finishes -> the table is rebuilt from the store for the whole plan.
 
 Files in OUT/:
 - campaign.csv (and campaign.parquet when pyarrow is installed): one row per run of
-  the plan that has a result, in plan order: index, run_id, label, the swept values
+  the plan, in plan order: index, run_id, label, the swept values
   (one column per axis key), seed, plant, controller, status (completed, diverged,
-  ground_impact, stall, overspeed, plant_error, error, timeout, worker_died),
+  ground_impact, stall, overspeed, controller_error, plant_error, error, timeout,
+  worker_died; not_flown for a run an interrupted campaign did not reach),
   exit_time_s, error, then every metric (`store.flat_metrics`: units in the names).
   Built from the stored run.json files only, so it is the same, bit for bit, whatever
   the executor, the number of jobs or how many times the campaign was interrupted.
@@ -116,9 +117,8 @@ def collect_rows(camp: Campaign, store: Store) -> list[dict]:
     labels = _labels(camp)
     for spec in camp.specs:
         rid = run_id(spec)
-        doc = store.read(rid)
-        if doc is None:
-            continue
+        doc = store.read(rid) or {"status": "not_flown", "exit_time_s": None,
+                                  "error": "no result in the store (not flown yet)"}
         row = {"index": spec.index, "run_id": rid, "label": labels[spec.index]}
         if camp.axes:
             row["point"] = spec.point_index
@@ -134,11 +134,15 @@ def collect_rows(camp: Campaign, store: Store) -> list[dict]:
 
 
 def _labels(camp: Campaign) -> dict[int, str]:
+    """index -> label '<plant>-<controller>[-p<point>]-s<seed>' (also the run's link name;
+    a plug-in's ':' as '.', ftcbed.flight.compare.run_label)."""
+    from ftcbed.flight.compare import run_label
     out = {}
     for s in camp.specs:
         pt = f"-p{s.point_index}" if camp.axes else ""
-        out[s.index] = f"{s.plant}-{s.controller}{pt}-s{s.seed}"
+        out[s.index] = f"{run_label(s.plant, s.controller)}{pt}-s{s.seed}"
     return out
+
 
 
 def table_columns(camp: Campaign, rows: list[dict]) -> list[str]:
@@ -362,6 +366,7 @@ class CampaignResult:
     n_failed: int
     interrupted: bool = False               # stop() became true before the end
     doc: dict = field(default_factory=dict)
+    damaged: dict = field(default_factory=dict)   # run id -> what was wrong (flown again)
 
 
 def make_executor(kind: str, jobs: int, timeout_s: float | None, scheduler: str | None = None):
@@ -448,6 +453,12 @@ def run_campaign(camp: Campaign, out_dir: str | Path, *, executor: str = "local"
         if force:
             for rid in dict.fromkeys(ids):
                 store.forget(rid)
+        damaged = {}                 # a stored run that does not check out: flown again
+        for rid in dict.fromkeys(ids):
+            why = store.verify(rid)
+            if why not in (None, "absent"):
+                damaged[rid] = why
+                store.forget(rid)
         todo, seen = [], set()
         for rid, s in zip(ids, camp.specs):
             if rid in seen or store.is_finished(rid):
@@ -477,7 +488,7 @@ def run_campaign(camp: Campaign, out_dir: str | Path, *, executor: str = "local"
             bar.finish()
             tables = write_tables(camp, store, out)
         res = CampaignResult(tables["rows"], tables["groups"], len(camp.specs), flown, skipped,
-                             failed, interrupted, tables["doc"])
+                             failed, interrupted, tables["doc"], damaged)
         return res
     finally:
         store.unlock()

@@ -9,17 +9,23 @@ run_id = the first 16 hex digits of sha256 over the canonical JSON of `run_key(s
 the fully resolved scenario (every field, defaults included: seed, plant.name,
 controller.name and the controller's gains are inside it), the plant and controller
 names, the code version (the ftcbed package version and a sha256 of every .py file of
-ftcbed/, fdm/, controller/), the sha256 of a 'module:Class' plug-in's source file, and
-the sha256 of the aircraft files (aircraft/**/*.xml).
+ftcbed/, fdm/, controller/), the sha256 of a 'module:Class' plug-in's source file and of
+every module it imports (transitively) from outside the standard library, site-packages
+and ftcbed (or, when the plug-in class declares `version`, that text instead of the
+imports), and the sha256 of the aircraft files (aircraft/**/*.xml).
 The git commit is recorded in run.json but not hashed: a documentation commit does
 not make every run stale, a code change does (through the source hash).
 
 A run is written into STORE/runs/.tmp-<run_id>-<pid>-<n>/ and renamed to
 STORE/runs/<run_id>/ when complete (rename is atomic on one file system): a run folder
-is either complete or absent, whatever kills the process. A run whose folder exists is
-finished and never flown again (unless --force). Flight outcomes are finished runs:
-completed, diverged, ground_impact, stall, overspeed and plant_error (e.g. no trim at
-that condition). Infrastructure failures (error: the code raised; timeout; worker_died)
+is either complete or absent, whatever kills the process. run.json lists
+the size and sha256 of every other file of the folder, recorded when it was written
+(`files`): a run counts as finished only when its folder, run.json and every listed file
+check out (`Store.verify`); a damaged one (truncated, emptied, garbage, a folder replaced
+by a file) is removed and flown again, and the campaign says how many. A run that checks
+out is never flown again (unless --force). Flight outcomes are finished runs:
+completed, diverged, ground_impact, stall, overspeed, controller_error (the law failed:
+error says what and where) and plant_error (e.g. no trim at that condition). Infrastructure failures (error: the code raised; timeout; worker_died)
 go to failures/ and are flown again by the next campaign on the store.
 
 `fly_one(spec, folder)` is the one place that flies a run and writes its outputs.
@@ -41,8 +47,9 @@ from pathlib import Path
 from ftcbed.campaign.sweep import RunSpec, scenario_from_spec
 
 ROOT = Path(__file__).resolve().parent.parent
-KEY_VERSION = 1                       # bump when the meaning of the key changes
-FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed")
+KEY_VERSION = 2                       # bump when the meaning of the key changes
+FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed",
+                   "controller_error")
 FINISHED_STATUSES = FLIGHT_STATUSES + ("plant_error",)
 FAILURE_STATUSES = ("error", "timeout", "worker_died")
 
@@ -108,21 +115,103 @@ def git_commit() -> str | None:
         return None
 
 
+def _excluded_roots() -> tuple[str, ...]:
+    """Folders whose modules are not the user's: the standard library, site-packages and
+    ftcbed's own sources (those are in code_version)."""
+    import site
+    import sysconfig
+    paths = sysconfig.get_paths()
+    roots = {paths[k] for k in ("stdlib", "platstdlib", "purelib", "platlib") if k in paths}
+    roots.update(getattr(site, "getsitepackages", lambda: [])())
+    roots.add(site.getusersitepackages() if hasattr(site, "getusersitepackages") else "")
+    for _, f in _package_sources():
+        roots.add(str(f.parent))
+    return tuple(sorted(os.path.realpath(r) + os.sep for r in roots if r))
+
+
+def plugin_sources(mod_name: str) -> list[tuple[str, Path]]:
+    """The source files of module `mod_name` and of every module it imports, transitively
+    (read from the import statements, so the list does not depend on what was imported
+    before), that live outside _excluded_roots(): (module name, file), sorted by name; []
+    if it cannot be found."""
+    import ast
+    import importlib.util
+    excluded = _excluded_roots()
+    seen: dict[str, Path] = {}
+    home: list[str] = []
+    todo = [mod_name]
+    while todo:
+        name = todo.pop()
+        if name in seen or not name:
+            continue
+        try:
+            spec = importlib.util.find_spec(name)
+            if spec is None and "." not in name and home:   # beside the plug-in itself
+                import importlib.machinery
+                spec = importlib.machinery.PathFinder.find_spec(name, home)
+        except (ImportError, ValueError, AttributeError):
+            spec = None
+        origin = getattr(spec, "origin", None)
+        if not origin or not origin.endswith(".py") or \
+                (os.path.realpath(origin) + os.sep).startswith(excluded) or \
+                any(os.path.realpath(origin).startswith(r) for r in excluded):
+            seen[name] = None
+            continue
+        path = Path(origin)
+        seen[name] = path
+        home = home or [str(path.parent)]
+        try:
+            tree = ast.parse(path.read_bytes())
+        except (OSError, SyntaxError, ValueError):
+            continue
+        pkg = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                todo.extend(a.name for a in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    parts = pkg.split(".") if pkg else []
+                    parts = parts[:len(parts) - node.level + 1] if node.level > 1 else parts
+                    base = ".".join(parts + ([base] if base else []))
+                todo.append(base)
+                todo.extend(f"{base}.{a.name}" for a in node.names if base)
+        if "." in name:
+            todo.append(name.rpartition(".")[0])
+    return sorted((n, p) for n, p in seen.items() if p is not None)
+
+
 @functools.lru_cache(maxsize=64)
 def plugin_sha256(name: str) -> str | None:
-    """sha256 of the source file of a 'module:Class' plug-in (None for a built-in name,
-    or when the module cannot be found: it then fails when the run is built)."""
+    """sha256 over a 'module:Class' plug-in's sources (plugin_sources: its module and the
+    user modules it imports), or over its declared `version` text when the class has one
+    (None for a built-in name, or when the module cannot be found: it then fails when the
+    run is built)."""
     if ":" not in name:
         return None
-    import importlib
     import sys
-    mod_name = name.split(":", 1)[0]
-    try:
-        mod = sys.modules.get(mod_name) or importlib.import_module(mod_name)
-        path = Path(mod.__file__)
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except (ImportError, AttributeError, OSError, TypeError):
+    mod_name, _, attr = name.partition(":")
+    mod = sys.modules.get(mod_name)
+    if mod is None:
+        from ftcbed.flight.guard import PluginFailure, call
+        try:
+            import importlib
+            mod = call("module", mod_name, "import", importlib.import_module, mod_name)
+        except PluginFailure:
+            mod = None
+    version = getattr(getattr(mod, attr, None), "version", None) if mod is not None else None
+    if isinstance(version, str) and version:
+        return hashlib.sha256(b"version\0" + version.encode()).hexdigest()
+    files = plugin_sources(mod_name)
+    if not files:
         return None
+    h = hashlib.sha256()
+    for n, f in files:
+        try:
+            h.update(n.encode() + b"\0" + f.read_bytes() + b"\0")
+        except OSError:
+            return None
+    return h.hexdigest()
 
 
 def run_key(spec: RunSpec) -> dict:
@@ -235,7 +324,7 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
                 "wall_time_s": time.perf_counter() - t0}
     written = write_run_outputs(folder, flight.scenario, res, figures=sc.outputs.figures)
     m = written["metrics"]
-    return {"status": m["exit_status"], "exit_time_s": m["exit_time_s"], "error": None,
+    return {"status": m["exit_status"], "exit_time_s": m["exit_time_s"], "error": res.meta.error,
             "metrics": flat_metrics(m), "wall_time_s": time.perf_counter() - t0}
 
 
@@ -274,6 +363,7 @@ class Store:
         self.runs = self.root / "runs"
         self.failures = self.root / "failures"
         self._lock_fd = None
+        self._ok: set[str] = set()          # run ids verified in this process
 
     # locking: one campaign per store at a time
     def lock(self) -> None:
@@ -310,20 +400,80 @@ class Store:
         return self.runs / rid
 
     def is_finished(self, rid: str) -> bool:
-        return (self.runs / rid / "run.json").is_file()
+        """The run's folder checks out (verify)."""
+        return self.verify(rid) is None
+
+    def verify(self, rid: str) -> str | None:
+        """None when runs/<rid>/ is a finished run whose files are those recorded in its
+        run.json (size and sha256), else what is wrong (one phrase); 'absent' if there is
+        nothing at all."""
+        if rid in self._ok:
+            return None
+        why = self._verify(rid)
+        if why is None:
+            self._ok.add(rid)
+        return why
+
+    def _verify(self, rid: str) -> str | None:
+        p = self.runs / rid
+        if not (p.exists() or p.is_symlink()):
+            return "absent"
+        if p.is_symlink() or not p.is_dir():
+            return "the run folder is not a folder"
+        try:
+            doc = json.loads((p / "run.json").read_bytes())
+        except FileNotFoundError:
+            return "run.json is missing"
+        except (OSError, ValueError) as e:
+            return f"run.json does not read as JSON ({type(e).__name__})"
+        if not isinstance(doc, dict) or doc.get("status") not in FINISHED_STATUSES or \
+                doc.get("run_id") != rid or not isinstance(doc.get("files"), dict):
+            return "run.json is not a finished run's record of this run"
+        listed = doc["files"]
+        for name, want in listed.items():
+            f = p / name
+            if "/" in name or f.is_symlink() or not f.is_file():
+                return f"{name} is missing or not a file"
+            if not isinstance(want, dict) or f.stat().st_size != want.get("size"):
+                return f"{name} has another size than recorded"
+            if _sha256_file(f) != want.get("sha256"):
+                return f"{name} has other contents than recorded"
+        return None
+
+    def damaged(self) -> list[tuple[str, str]]:
+        """(run id, what is wrong) of every entry of runs/ that does not check out."""
+        out = []
+        if not self.runs.is_dir():
+            return out
+        for p in sorted(self.runs.iterdir()):
+            if p.name.startswith("."):
+                continue
+            why = self.verify(p.name)
+            if why is not None:
+                out.append((p.name, why))
+        return out
 
     def read(self, rid: str) -> dict | None:
-        for p in (self.runs / rid / "run.json", self.failures / f"{rid}.json"):
+        """The run's document: run.json of a run that checks out, else its failure record
+        (None: neither, or one that is not a record)."""
+        paths = ((self.runs / rid / "run.json",) if self.verify(rid) is None else ()) + \
+            (self.failures / f"{rid}.json",)
+        for p in paths:
             try:
-                return json.loads(p.read_text())
+                doc = json.loads(p.read_text())
             except (OSError, ValueError):
                 continue
+            if isinstance(doc, dict) and isinstance(doc.get("status"), str):
+                return doc
         return None
 
     def forget(self, rid: str) -> None:
         """--force: drop a finished run (renamed away first, so a crash leaves no half)."""
+        self._ok.discard(rid)
         p = self.runs / rid
-        if p.exists():
+        if p.is_symlink() or p.is_file():
+            p.unlink()
+        elif p.exists():
             trash = self.runs / f".tmp-forget-{rid}-{os.getpid()}"
             os.rename(p, trash)
             shutil.rmtree(trash, ignore_errors=True)
@@ -340,8 +490,10 @@ class Store:
                 continue
         raise OSError(f"cannot create a temporary folder in {self.runs}")
 
-    def commit(self, tmp: Path, rid: str, doc: dict) -> None:
-        """Write run.json into tmp and rename tmp to runs/<rid> (atomic)."""
+    def commit(self, tmp: Path, rid: str, doc: dict) -> dict:
+        """Write run.json (with the size and sha256 of every other file of tmp: `files`)
+        into tmp and rename tmp to runs/<rid> (atomic); return the document written."""
+        doc = dict(doc, files=manifest(tmp))
         _write_json(tmp / "run.json", doc)
         _fsync_dir(tmp)
         dst = self.runs / rid
@@ -354,21 +506,39 @@ class Store:
                 raise
         _fsync_dir(self.runs)
         (self.failures / f"{rid}.json").unlink(missing_ok=True)
+        return doc
 
-    def commit_files(self, rid: str, files: dict[str, bytes], doc: dict) -> None:
+    def commit_files(self, rid: str, files: dict[str, bytes], doc: dict) -> dict:
         """Commit a run whose files came back from a remote worker."""
         tmp = self.temp_folder(rid)
         for name, data in files.items():
             if "/" in name or "\\" in name or name in ("", ".", ".."):
                 raise ValueError(f"bad file name from a worker: {name!r}")
             (tmp / name).write_bytes(data)
-        self.commit(tmp, rid, doc)
+        return self.commit(tmp, rid, doc)
 
     def record_failure(self, rid: str, doc: dict) -> None:
         self.failures.mkdir(parents=True, exist_ok=True)
         tmp = self.failures / f".{rid}.json.tmp"
         _write_json(tmp, doc)
         os.replace(tmp, self.failures / f"{rid}.json")
+
+
+def _sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def manifest(folder: Path) -> dict:
+    """{name: {size, sha256}} of the regular files of a run folder but run.json."""
+    out = {}
+    for f in sorted(Path(folder).iterdir()):
+        if f.name != "run.json" and f.is_file() and not f.is_symlink():
+            out[f.name] = {"size": f.stat().st_size, "sha256": _sha256_file(f)}
+    return out
 
 
 def _write_json(path: Path, doc: dict) -> None:
@@ -412,7 +582,7 @@ def local_task(spec_json: dict, root: str, timeout_s: float | None) -> dict:
     out = fly_outcome(spec, tmp, timeout_s)
     doc = run_document(spec, out)
     if out["status"] in FINISHED_STATUSES:
-        store.commit(tmp, rid, doc)
+        doc = store.commit(tmp, rid, doc)
     else:
         shutil.rmtree(tmp, ignore_errors=True)
         store.record_failure(rid, doc)

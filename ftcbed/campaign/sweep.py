@@ -336,6 +336,38 @@ def random_unit(n: int, d: int, seed: int):
     return np.random.default_rng(seed).random((n, d))
 
 
+def planned_size(axes: tuple[Axis, ...], combine: str, sample: Sample | None, n_seeds: int,
+                 n_plants: int, n_controllers: int) -> tuple[int, list[str]]:
+    """The number of runs a campaign plans, counted without building any, and its factors
+    as text ('faults.0.magnitude 5', 'seeds 100', ...)."""
+    grid = [a for a in axes if not a.sampled]
+    sizes = [len(a.values) if a.values is not None else (a.linspace or a.logspace).num
+             for a in grid]
+    factors = []
+    if grid and combine == "zip":
+        n_grid = min(sizes)
+        factors.append(f"zip({', '.join(a.key for a in grid)}) {n_grid}")
+    else:
+        n_grid = math.prod(sizes)
+        factors += [f"{a.key} {k}" for a, k in zip(grid, sizes)]
+    n_samp = sample.n if any(a.sampled for a in axes) and sample is not None else 1
+    if n_samp > 1 or any(a.sampled for a in axes):
+        factors.append(f"samples {n_samp}")
+    factors += [f"seeds {n_seeds}", f"plants {n_plants}", f"controllers {n_controllers}"]
+    return n_grid * n_samp * n_seeds * n_plants * n_controllers, factors
+
+
+def check_planned_size(axes, combine, sample, n_seeds, n_plants, n_controllers, source,
+                       max_runs=MAX_RUNS) -> int:
+    """The planned number of runs; ConfigError naming the axes and the count past max_runs
+    (None: no limit)."""
+    n, factors = planned_size(axes, combine, sample, n_seeds, n_plants, n_controllers)
+    if max_runs is not None and n > max_runs:
+        raise ConfigError(source, "", f"{n} runs planned ({' x '.join(factors)}): more than "
+                          f"{max_runs}; split the campaign, or pass --force to fly them all")
+    return n
+
+
 def sweep_points(axes: tuple[Axis, ...], combine: str, sample: Sample | None) -> list[tuple]:
     """The points ((key, value), ...) in axis order: grid axes combined by product or
     zip, crossed with the block of sampled points."""
@@ -427,20 +459,21 @@ def expand(base_path: str | Path, *, overrides: tuple[str, ...] = (),
            axes: tuple[Axis, ...] = (), combine: str = "product", sample: Sample | None = None,
            seeds: tuple[int, ...] | None = None, plants: tuple[str, ...] = (),
            controllers: tuple[str, ...] = (), timeout_s: float | None = None,
-           source: str = "flags", where=None) -> Campaign:
+           source: str = "flags", where=None, max_runs: int | None = MAX_RUNS) -> Campaign:
     """Resolve every run of the campaign (raises ConfigError on the first bad one).
     where(kind, index) -> (file:line, key) names the campaign-file entry of an axis
-    ('axes', i), 'plants'/'controllers' (i) for error messages."""
+    ('axes', i), 'plants'/'controllers' (i) for error messages. max_runs: the planned
+    number of runs is counted before anything is built and refused past it (None: no
+    limit, --force)."""
     base_path = Path(base_path)
     data, tree = load_yaml_file(base_path)
     base = resolved_scenario(data, tree, overrides)     # the base itself must be valid
     plants = tuple(plants) or (base.plant.name,)
     controllers = tuple(controllers) or (base.controller.name,)
     seeds = tuple(seeds) if seeds is not None else (base.seed,)
+    check_planned_size(axes, combine, sample, len(seeds), len(plants), len(controllers),
+                       source, max_runs)
     points = sweep_points(axes, combine, sample)
-    n = len(points) * len(seeds) * len(plants) * len(controllers)
-    if n > MAX_RUNS:
-        raise ConfigError(source, "", f"{n} runs: more than {MAX_RUNS} (split the campaign)")
     camp = Campaign(base_path, tuple(overrides), tuple(axes), points, seeds, plants, controllers,
                     combine, sample, timeout_s, source)
 
@@ -492,7 +525,8 @@ def expand(base_path: str | Path, *, overrides: tuple[str, ...] = (),
     return camp
 
 
-def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), **flag_overrides) -> Campaign:
+def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int | None = MAX_RUNS,
+                  **flag_overrides) -> Campaign:
     """Load a campaign file; keyword arguments given (not None) replace its entries
     (seeds, plants, controllers, axes, combine, sample, timeout_s, overrides); `quiet`
     overrides come first (the CLI's outputs.* defaults for campaigns)."""
@@ -534,7 +568,7 @@ def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), **flag_override
             raise error_at(tree, ("fault_suite",), str(e)) from None
         kw["axes"] = (Axis("faults", values=tuple(cases)),) + tuple(kw["axes"])
     try:
-        camp = expand(base, source=str(path), where=where, **kw)
+        camp = expand(base, source=str(path), where=where, max_runs=max_runs, **kw)
         camp.suite = suite
         return camp
     except ConfigError as e:

@@ -504,7 +504,8 @@ def _is_campaign_file(path: str) -> bool:
 def _campaign_from_args(args):
     """The Campaign of `ftcbed campaign` (a campaign file, or a scenario and flags)."""
     from ftcbed.scenario.config import ConfigError
-    from ftcbed.campaign.sweep import Sample, check_flag_combination, expand, load_campaign, parse_axis_flag
+    from ftcbed.campaign.sweep import (MAX_RUNS, Sample, check_flag_combination, expand,
+                                       load_campaign, parse_axis_flag)
     seeds = _seeds(args.seeds) if args.seeds is not None else None
     plants = tuple(s.strip() for s in args.plants.split(",")) if args.plants else None
     ctrls = tuple(s.strip() for s in args.controllers.split(",")) if args.controllers else None
@@ -533,7 +534,8 @@ def _campaign_from_args(args):
                 over = tuple(data.get("set") or ()) + tuple(args.set)
             camp = load_campaign(args.scenario, seeds=seeds, plants=plants, controllers=ctrls,
                                  axes=axes, combine=combine, sample=sample,
-                                 timeout_s=args.timeout_s, overrides=over, quiet=tuple(quiet))
+                                 timeout_s=args.timeout_s, overrides=over, quiet=tuple(quiet),
+                                 max_runs=None if args.force else MAX_RUNS)
         else:
             if axes:
                 check_flag_combination(axes, combine or "product", sample)
@@ -546,7 +548,8 @@ def _campaign_from_args(args):
             camp = expand(args.scenario, overrides=tuple(quiet) + tuple(args.set or ()),
                           axes=axes or (), combine=combine or "product", sample=sample,
                           seeds=seeds, plants=plants or (), controllers=ctrls or (),
-                          timeout_s=args.timeout_s, source="flags")
+                          timeout_s=args.timeout_s, source="flags",
+                          max_runs=None if args.force else MAX_RUNS)
     except ConfigError as e:
         raise BadInput(str(e)) from None
     except ValueError as e:
@@ -559,6 +562,16 @@ def cmd_campaign(args) -> int:
     from ftcbed.campaign.orchestrate import format_campaign, run_campaign
     from ftcbed.campaign.store import StoreBusy, code_version
 
+    from ftcbed.cli import campaign_store
+    if args.verify is not None:
+        return campaign_store.verify(args.verify)
+    if args.scenario is None:
+        raise BadInput("campaign: give a campaign or scenario FILE (or --verify DIR)")
+    out = Path(_path_flag(args.out, "--out")) if args.out is not None \
+        else Path("out") / Path(args.scenario).stem
+    why = campaign_store.check_campaign_out(out)
+    if why:
+        raise BadInput(f"--out {why}")
     camp = _campaign_from_args(args)
     if args.jobs is not None and args.jobs < 1:
         raise BadInput("--jobs: must be >= 1")
@@ -569,6 +582,12 @@ def cmd_campaign(args) -> int:
         if importlib.util.find_spec("distributed") is None:
             raise BadInput("--executor dask: the Dask extra is not installed "
                            "(pip install 'ftcbed[dask]')")
+        if args.scheduler:               # reached before anything is written, or exit 2
+            from ftcbed.campaign.executor import SchedulerUnreachable, check_scheduler
+            try:
+                check_scheduler(args.scheduler)
+            except SchedulerUnreachable as e:
+                raise BadInput(str(e)) from None
     if not camp.specs:
         raise BadInput("campaign: no runs")
     # the first run's wind field and every controller are built before anything flies
@@ -580,8 +599,6 @@ def cmd_campaign(args) -> int:
     # inherit the choice (fork)
     _plan_kernels(est, len(camp.specs))
     _prepare(first, camp.controllers, source=camp.source)
-    out = Path(_path_flag(args.out, "--out")) if args.out is not None \
-        else Path("out") / Path(args.scenario).stem
     _check_out(out)
     n_pts = len(camp.points)
     print(f"campaign: {len(camp.specs)} runs ({n_pts} point{'s' if n_pts != 1 else ''} x "
@@ -606,6 +623,8 @@ def cmd_campaign(args) -> int:
         for s, h in old.items():
             signal.signal(s, h)
     print(format_campaign(camp, res.groups))
+    if campaign_store.damaged_line(res.damaged):
+        print(f"ftcbed: note: {campaign_store.damaged_line(res.damaged)}", file=sys.stderr)
     print(f"{res.n_skipped} runs were in the store, {res.n_flown} flown now "
           f"({res.n_failed} failed); tables in {out}/: campaign.csv, campaign_summary.csv, "
           f"campaign.json" + (", campaign.parquet" if "campaign.parquet" in res.doc.get("files", ())
@@ -997,7 +1016,10 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_para("exit: 0 all runs completed, 1 a run was terminated or failed, 2 bad input "
                "(nothing flown), 130 / 143 stopped by SIGINT / SIGTERM (tables written for "
                "what finished)"))
-    cp.add_argument("scenario", metavar="FILE", help="campaign file, or a scenario YAML file")
+    cp.add_argument("scenario", metavar="FILE", nargs="?",
+                    help="campaign file, or a scenario YAML file")
+    cp.add_argument("--verify", metavar="DIR", help="check the run store in DIR without "
+                    "flying (exit 0 sound, 1 damaged runs, 2 not a store)")
     cp.add_argument("--seeds", metavar="LIST", help="e.g. 1-10 or 1,2,5 (replaces the file's)")
     cp.add_argument("--set", action="append", metavar="KEY=VALUE", help=_SET_HELP)
     cp.add_argument("--axis", action="append", metavar="KEY=VALUES",

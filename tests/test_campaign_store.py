@@ -1,0 +1,221 @@
+"""A store that checks itself (issue 23): every finished run's files are verified (size
+and sha256 recorded when written) before reuse, a damaged one is flown again and said so
+on both executors, the table has one row per planned run, `campaign --verify` checks
+without flying; the run hash covers a plug-in's own imports; the planned size is checked
+before anything is built; a campaign does not write next to a user's files; Dask: a hung
+run is cancelled at the timeout, an unreachable scheduler is exit 2 at once."""
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from ftcbed.cli.main import main
+
+ROOT = Path(__file__).resolve().parent.parent
+MINI = ROOT / "tests" / "data" / "mini.yaml"
+HAS_DASK = importlib.util.find_spec("distributed") is not None
+EXECUTORS = ["local", pytest.param("dask", marks=pytest.mark.skipif(
+    not HAS_DASK, reason="the dask extra is not installed"))]
+
+
+def _campaign(tmp_path, seeds="1-3", extra="") -> Path:
+    p = tmp_path / "c.yaml"
+    p.write_text(f"scenario: {MINI}\nset: [duration_s=1.0]\nseeds: {seeds}\nplants: [ideal]\n"
+                 + extra)
+    return p
+
+
+def _rows(out):
+    with open(out / "campaign.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _fly(c, out, executor="local", *more):
+    args = ["campaign", str(c), "--out", str(out), "--jobs", "1"]
+    if executor == "dask":
+        args += ["--executor", "dask"]
+    return main(args + list(more))
+
+
+def _truncate(run):
+    f = run / "record.npz"
+    f.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
+
+
+def _empty(run):
+    (run / "metrics.json").write_bytes(b"")
+
+
+def _garbage(run):
+    (run / "run.json").write_text("{not json")
+
+
+def _list(run):
+    (run / "run.json").write_text("[]")
+
+
+def _empty_object(run):
+    (run / "run.json").write_text("{}")
+
+
+def _same_size_other_bytes(run):
+    f = run / "metrics.json"
+    b = bytearray(f.read_bytes())
+    b[10] = ord("X") if b[10] != ord("X") else ord("Y")
+    f.write_bytes(bytes(b))
+
+
+def _replaced_by_file(run):
+    import shutil
+    shutil.rmtree(run)
+    run.write_text("not a run\n")
+
+
+DAMAGE = [_truncate, _empty, _garbage, _list, _empty_object, _same_size_other_bytes,
+          _replaced_by_file]
+
+
+@pytest.mark.parametrize("executor", EXECUTORS)
+@pytest.mark.parametrize("damage", DAMAGE, ids=lambda f: f.__name__.strip("_"))
+def test_a_damaged_run_is_flown_again_and_said_so(tmp_path, capsys, executor, damage):
+    c = _campaign(tmp_path)
+    out = tmp_path / "o"
+    assert _fly(c, out, executor) == 0
+    before = _rows(out)
+    assert len(before) == 3
+    capsys.readouterr()
+    victim = out / "runs" / before[1]["run_id"]
+    damage(victim)
+    assert main(["campaign", "--verify", str(out)]) == 1
+    said = capsys.readouterr().out
+    assert before[1]["run_id"] in said and "2 of 3 stored runs check out" in said, said
+    assert _fly(c, out, executor) == 0
+    err = capsys.readouterr().err
+    assert "1 run re-flown: record damaged" in err, err
+    after = _rows(out)
+    assert after == before                     # one row per run, the same numbers
+    assert main(["campaign", "--verify", str(out)]) == 0
+
+
+def test_every_planned_run_has_a_row(tmp_path):
+    """A campaign stopped before flying anything still tabulates its whole plan."""
+    from ftcbed.campaign.orchestrate import run_campaign
+    from ftcbed.campaign.sweep import load_campaign
+    camp = load_campaign(_campaign(tmp_path, seeds="1-4"))
+    res = run_campaign(camp, tmp_path / "o", stop=lambda: True)
+    rows = _rows(tmp_path / "o")
+    assert len(rows) == len(res.rows) == 4 and {r["status"] for r in rows} == {"not_flown"}
+
+
+def test_verify_refuses_a_folder_that_is_no_store(tmp_path, capsys):
+    assert main(["campaign", "--verify", str(tmp_path)]) == 2
+    assert "not a campaign store" in capsys.readouterr().err
+
+
+def test_a_campaign_refuses_a_folder_of_the_users_files(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    assert _fly(_campaign(tmp_path), out) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "notes.txt" in err[0], err
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+def test_the_planned_size_is_checked_before_anything_is_built(tmp_path, capsys, monkeypatch):
+    c = _campaign(tmp_path, seeds="1-1000", extra=(
+        "axes:\n  - {key: duration_s, linspace: {start: 1, stop: 2, num: 1000}}\n"
+        "  - {key: reference.initial_deg, linspace: {start: 0, stop: 1, num: 1000}}\n"))
+    t0 = time.monotonic()
+    assert _fly(c, tmp_path / "o") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert time.monotonic() - t0 < 20 and len(err) == 1, err
+    assert "1000000000 runs planned" in err[0] and "duration_s 1000" in err[0] \
+        and "reference.initial_deg 1000" in err[0] and "seeds 1000" in err[0], err
+    assert not (tmp_path / "o").exists()
+    # --force goes past the limit (the limit lowered so that the campaign is small)
+    import ftcbed.campaign.sweep as sweep
+    monkeypatch.setattr(sweep, "MAX_RUNS", 2)
+    assert _fly(_campaign(tmp_path, seeds="1-3"), tmp_path / "o2") == 2
+    assert _fly(_campaign(tmp_path, seeds="1-3"), tmp_path / "o2", "local", "--force") == 0
+    assert len(_rows(tmp_path / "o2")) == 3
+
+
+def test_the_run_hash_covers_what_a_plugin_imports(tmp_path, monkeypatch):
+    from ftcbed.campaign import store
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "h23_gains.py").write_text("KP = 1.0\n")
+    (tmp_path / "h23_law.py").write_text("import json\nimport numpy\nfrom h23_gains import KP\n"
+                                         "class Law:\n    pass\n")
+    (tmp_path / "h23_pinned.py").write_text("import h23_gains\nclass Law:\n    version = '1'\n")
+    names = [n for n, _ in store.plugin_sources("h23_law")]
+    assert names == ["h23_gains", "h23_law"]          # not json (stdlib), not numpy (site)
+    a = store.plugin_sha256("h23_law:Law")
+    pinned = store.plugin_sha256("h23_pinned:Law")
+    store.plugin_sha256.cache_clear()
+    (tmp_path / "h23_gains.py").write_text("KP = 2.0\n")
+    assert store.plugin_sha256("h23_law:Law") != a    # the helper changed: another run
+    assert store.plugin_sha256("h23_pinned:Law") == pinned   # a declared version decides
+    store.plugin_sha256.cache_clear()
+
+
+def test_a_controller_error_run_says_what_and_where_in_the_table(tmp_path, monkeypatch):
+    (tmp_path / "bad23_law.py").write_text(
+        "from ftcbed.fdm.plant import Command\nfrom ftcbed.controller.base import Diagnostics\n"
+        "class Law:\n    def __init__(self, setup, params=None):\n"
+        "        self.period_s, self.name = setup.period_s, 'bad'\n"
+        "    def reset(self):\n        pass\n"
+        "    def update(self, t, o, ref):\n        if t > 0.3:\n"
+        "            raise ZeroDivisionError('planted')\n        return Command(-0.05, 0.5)\n"
+        "    diagnostics = Diagnostics()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    c = _campaign(tmp_path, seeds="1", extra="controllers: ['bad23_law:Law']\n")
+    assert _fly(c, tmp_path / "o") == 1
+    (row,) = _rows(tmp_path / "o")
+    assert row["label"] == "ideal-bad23_law.Law-s1"          # no ':' in the run's link
+    assert (tmp_path / "o" / row["label"]).is_symlink()
+    assert row["status"] == "diverged" and "failed in update()" in row["error"] \
+        and "bad23_law.py:10" in row["error"], row
+
+
+@pytest.mark.skipif(not HAS_DASK, reason="the dask extra is not installed")
+def test_an_unreachable_scheduler_is_exit_2_at_once_nothing_written(tmp_path, capsys):
+    t0 = time.monotonic()
+    rc = _fly(_campaign(tmp_path), tmp_path / "o", "local", "--executor", "dask",
+              "--scheduler", "tcp://127.0.0.1:1")
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and time.monotonic() - t0 < 10, (rc, err)
+    assert len(err) == 1 and "cannot reach a Dask scheduler" in err[0], err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(not HAS_DASK, reason="the dask extra is not installed")
+def test_the_timeout_holds_on_a_dask_worker(tmp_path, monkeypatch):
+    """A law that hangs inside update() (it never returns to let the flight check its
+    deadline): the task is cancelled, the worker restarted, and the next run flies."""
+    (tmp_path / "hang23_law.py").write_text(
+        "import time\nfrom ftcbed.fdm.plant import Command\n"
+        "from ftcbed.controller.base import Diagnostics\n"
+        "class Law:\n    def __init__(self, setup, params=None):\n"
+        "        self.period_s, self.name = setup.period_s, 'hang'\n"
+        "    def reset(self):\n        pass\n"
+        "    def update(self, t, o, ref):\n"
+        "        if t > 0.3 and o.t_s >= 0 and self.seed == 1:\n            time.sleep(3600)\n"
+        "        return Command(-0.05, 0.5)\n"
+        "    seed = 1\n    diagnostics = Diagnostics()\n")
+    monkeypatch.setenv("PYTHONPATH", f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    c = _campaign(tmp_path, seeds="1", extra="controllers: ['hang23_law:Law', pid]\n")
+    t0 = time.monotonic()
+    rc = _fly(c, tmp_path / "o", "dask", "--timeout-s", "8")
+    rows = {r["controller"]: r for r in _rows(tmp_path / "o")}
+    assert rc == 1 and time.monotonic() - t0 < 90
+    assert rows["hang23_law:Law"]["status"] == "timeout", rows
+    assert "worker was restarted" in rows["hang23_law:Law"]["error"]
+    assert rows["pid"]["status"] == "completed"
