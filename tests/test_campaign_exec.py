@@ -188,7 +188,8 @@ def test_resume_after_sigint(tmp_path):
     assert not any(alive(k) for k in kids)
     done = finished(out)
     assert 2 <= len(done) < 8
-    assert {x["run_id"] for x in rows(out)} == done
+    assert {x["run_id"] for x in rows(out) if x["status"] != "not_flown"} == done
+    assert len(rows(out)) == 8                   # one row per planned run (issue 23)
     assert not list((out / "runs").glob(".tmp-*")) or True   # cleaned on the next start
     before = {d: (out / "runs" / d / "run.json").stat().st_mtime_ns for d in done}
     p2 = start([str(c), "--out", str(out), "--jobs", "2"], tmp_path)
@@ -246,7 +247,8 @@ def test_sigterm_leaves_no_orphans(tmp_path):
     assert p.returncode == 143, err
     wait_for(lambda: not any(alive(k) for k in kids), timeout_s=10)
     assert (out / "campaign.csv").is_file()
-    assert {x["run_id"] for x in rows(out)} == finished(out)
+    assert {x["run_id"] for x in rows(out) if x["status"] != "not_flown"} == finished(out)
+    assert len(rows(out)) == 6                   # one row per planned run (issue 23)
 
 
 @pytest.mark.slow
