@@ -184,8 +184,28 @@ def _check_run_out(path: Path, flag: str = "--out") -> Path:
 
 
 def _check_out(path: Path, flag: str = "--out") -> Path:
-    """The output folder must be a folder we can write (existing or creatable)."""
+    """The output folder must be a folder we can write (existing or creatable); a path the
+    system refuses (name too long, ...) is OutputError (exit 3) before anything flies."""
     path = Path(path)
+    try:
+        return _check_out_path(path, flag)
+    except OSError as e:
+        from ftcbed.outputs.write import OutputError
+        if isinstance(e, OutputError):
+            raise
+        raise OutputError(f"{flag} {_short_path(path)}: {e.strerror or e}") from None
+
+
+def _short_path(path) -> str:
+    """A path for a one-line message (a name over the system's limit is cut)."""
+    text = str(path)
+    return text if len(text) <= 120 else text[:60] + "..." + text[-40:]
+
+
+def _check_out_path(path: Path, flag: str) -> Path:
+    if len(path.name.encode()) > 255 or len(os.fsencode(os.path.abspath(path))) >= 4096:
+        import errno
+        raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG), str(path))
     if path.exists():
         if not path.is_dir():
             raise BadInput(f"{flag} {path}: exists and is not a folder")
@@ -203,10 +223,26 @@ def _check_out(path: Path, flag: str = "--out") -> Path:
 
 
 def _check_file_out(path: Path, flag: str) -> Path:
+    """An output file: never a folder, a device, a FIFO or a socket (ftcbed never writes
+    through or replaces anything but a regular file or a symlink it replaces)."""
+    import stat
     path = Path(path)
-    if path.is_dir():
-        raise BadInput(f"{flag} {path}: is a folder")
     _check_out(path.parent if str(path.parent) else Path("."), flag)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return path
+    except OSError as e:
+        from ftcbed.outputs.write import OutputError
+        raise OutputError(f"{flag} {_short_path(path)}: {e.strerror or e}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise BadInput(f"{flag} {path}: is a folder")
+    if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
+        kind = ("a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a socket"
+                if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        raise BadInput(f"{flag} {path}: is {kind}, not a regular file: ftcbed does not write "
+                       "to it or replace it (even with --force)")
     return path
 
 
@@ -433,23 +469,24 @@ def cmd_compare(args) -> int:
             raise BadInput(f"{args.scenario}: {e}") from None
         finally:
             prog.clear()
-        # every run flew: now write
-        t_write = time.time()
-        for r in runs:
-            sub = out / r.label
-            written = write_run_outputs(sub, r.scenario, r.result, figures=figures,
-                                        figure_options=fig_opts)
-            r.metrics, r.folder, r.files = written["metrics"], r.label, written["files"]
-    doc = comparison_document(scenario, runs)
-    files = []
-    if figures:
-        from ftcbed.outputs.figures import plot_compare
-        files = plot_compare([(r.label, r.result.arrays, r.result.meta) for r in runs], out,
-                             prefix="compare", **fig_opts)
-        doc["figures"] = [p.name for p in files]
-    (out / "comparison.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
-    _note_stale(out, t_write, _fig_patterns(fig_opts, "compare_"))
-    _remove_stale_runs(out, {r.label for r in runs})
+    if args.jobs is None or args.jobs <= 1:
+        # every run flew: now write, as a unit (a temporary folder swapped in for --out)
+        from ftcbed.outputs.write import OutputError, output_folder
+        try:
+            with output_folder(out) as tmp:
+                for r in runs:
+                    written = write_run_outputs(tmp / r.label, r.scenario, r.result,
+                                                figures=figures, figure_options=fig_opts)
+                    r.metrics, r.folder, r.files = written["metrics"], r.label, written["files"]
+                doc, files = _write_comparison(tmp, scenario, runs, figures, fig_opts)
+        except OSError as e:
+            why = e.strerror or str(e) or type(e).__name__
+            raise OutputError(f"could not write the outputs to {out}/: {why} (nothing was "
+                              "changed there)") from None
+    else:
+        doc, files = _write_comparison(out, scenario, runs, figures, fig_opts)
+        _note_stale(out, t_write, _fig_patterns(fig_opts, "compare_"))
+        _remove_stale_runs(out, {r.label for r in runs})
     print(format_comparison(doc))
     print(f"outputs in {out}/: comparison.json, " + ", ".join(
         [r.label + "/" for r in runs] + sorted(p.name for p in files)))
@@ -461,6 +498,22 @@ def cmd_compare(args) -> int:
               file=sys.stderr)
         return EXIT_SIGTERM if by == "SIGTERM" else EXIT_SIGINT
     return EXIT_OK if all(r.result.exit_status.ok for r in runs) else EXIT_TERMINATED
+
+
+def _write_comparison(folder: Path, scenario, runs, figures: bool, fig_opts: dict):
+    """comparison.json and the compare_* figures of `runs` into `folder`: (doc, files)."""
+    import json
+    from ftcbed.flight.compare import comparison_document
+    doc = comparison_document(scenario, runs)
+    files = []
+    if figures:
+        from ftcbed.outputs.figures import plot_compare
+        files = plot_compare([(r.label, r.result.arrays, r.result.meta) for r in runs], folder,
+                             prefix="compare", **fig_opts)
+        doc["figures"] = [p.name for p in files]
+    (folder / "comparison.json").write_text(json.dumps(doc, indent=2, default=_json_default)
+                                            + "\n")
+    return doc, files
 
 
 def _remove_stale_runs(out: Path, labels: set) -> None:
@@ -764,10 +817,22 @@ def _load_record(path):
     """(columns, meta) of a record file, its columns read from the file when asked for
     (ftcbed.flight.record.Record.open: a long record is never all in RAM)."""
     from ftcbed.flight.record import RecordError, load_record
+    _input_path(path)
     try:
         return load_record(path, lazy=True)
     except RecordError as e:
         raise BadInput(str(e)) from None
+
+
+def _input_path(path) -> None:
+    """BadInput (exit 2, one line) for an input path the system refuses (a name over its
+    limit, a loop of symlinks, no permission); a missing one is left to the reader."""
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise BadInput(f"{_short_path(path)}: {e.strerror or e}") from None
 
 
 def cmd_plot(args) -> int:
@@ -776,6 +841,7 @@ def cmd_plot(args) -> int:
     campaign folder (campaign.csv: ftcbed.campaign.figures.plot_campaign)."""
     path = Path(args.record)
     opts = _figure_options(args)
+    _input_path(path)
     if not path.exists():
         raise BadInput(f"{path}: no such file or folder")
     if path.is_dir():
@@ -796,8 +862,10 @@ def cmd_plot(args) -> int:
             raise BadInput(f"{path}: campaign figures need ftcbed.campaign.figures")
         out = _check_out(Path(_path_flag(args.out, "--out") or path))
         from ftcbed.campaign.figures import plot_campaign
+        from ftcbed.outputs.write import files_into
         try:
-            files = plot_campaign(path, out, **opts)
+            with files_into(out) as tmp:
+                files = [out / p.name for p in plot_campaign(path, tmp, **opts)]
         except ValueError as e:
             raise BadInput(f"{path}: {e}") from None
         print(f"wrote {len(files)} campaign figures in {out}/: " + ", ".join(p.name for p in files))
@@ -811,14 +879,18 @@ def cmd_plot(args) -> int:
         except ValueError as e:
             raise BadInput(str(e)) from None
         out = _check_out(Path(_path_flag(args.out, "--out") or path))
-        files = plot_compare(runs, out, prefix="compare", **opts)
+        from ftcbed.outputs.write import files_into
+        with files_into(out) as tmp:
+            files = [out / p.name for p in plot_compare(runs, tmp, prefix="compare", **opts)]
         print(f"wrote {len(files)} compare figures of {len(runs)} runs in {out}/: "
               + ", ".join(p.name for p in files))
         return EXIT_OK
     arrays, meta = _load_record(path)
     out = _check_out(Path(_path_flag(args.out, "--out") or path.parent))
     from ftcbed.outputs.figures import plot_run
-    files = plot_run(arrays, meta, out, **opts)
+    from ftcbed.outputs.write import files_into
+    with files_into(out) as tmp:     # all figures or none: no partial PNG on a full disk
+        files = [out / p.name for p in plot_run(arrays, meta, tmp, **opts)]
     print(f"wrote {len(files)} figures in {out}/: " + ", ".join(p.name for p in files))
     return EXIT_OK
 
@@ -860,15 +932,26 @@ def cmd_export(args) -> int:
                            "give another file")
         if not args.force:
             raise BadInput(f"--tlog {out}: exists (use --force to replace it)")
-    try:
-        counts = write_tlog(arrays, meta, out, cfg)
+    import tempfile
+    tmp = None
+    try:                                 # a temporary file beside it, renamed over it
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name[:200]}.", suffix=".tmp",
+                                   dir=out.parent if str(out.parent) else ".")
+        os.close(fd)
+        counts = write_tlog(arrays, meta, Path(tmp), cfg)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, out)             # a symlink at --tlog is replaced, not written through
+        tmp = None
     except ValueError as e:              # a record the writer cannot read (t_s, shapes)
         raise BadInput(f"{args.record}: {e}") from None
     except (OSError, MemoryError) as e:  # exit 3: the outputs could not be written
         from ftcbed.outputs.write import OutputError
         why = getattr(e, "strerror", None) or str(e) or type(e).__name__
-        raise OutputError(f"--tlog {out}: could not write it ({why}); "
+        raise OutputError(f"--tlog {_short_path(out)}: could not write it ({why}); "
                           "nothing was written") from None
+    finally:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
     print(f"wrote {out}: {sum(counts.values())} messages "
           f"({', '.join(f'{k} {v}' for k, v in sorted(counts.items()))})")
     return EXIT_OK
@@ -1173,9 +1256,11 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as e:
         from ftcbed.outputs.write import OutputError
         from ftcbed.flight.record import RecordWriteError
-        if not isinstance(e, (OutputError, RecordWriteError)):
-            raise
-        print(f"ftcbed: error: {e}", file=sys.stderr)
+        if isinstance(e, (OutputError, RecordWriteError)):
+            print(f"ftcbed: error: {e}", file=sys.stderr)
+        else:                            # any other OSError escaping: the output side's
+            where = f"{_short_path(e.filename)}: " if e.filename else ""
+            print(f"ftcbed: error: {where}{e.strerror or e}", file=sys.stderr)
         return EXIT_OUTPUT
     except KeyboardInterrupt as e:
         by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"

@@ -133,6 +133,40 @@ def output_folder(out: Path, *, partial_note: str | None = None):
         raise
 
 
+@contextlib.contextmanager
+def files_into(out: Path, what: str = "the figures"):
+    """Yield a fresh temporary folder inside the existing folder `out` (`ftcbed plot`
+    redrawing a run's figures beside its record); on success move each file written there
+    into `out` (os.replace: a symlink or file of the same name is replaced, never written
+    through), on failure remove it: no partial file is left. A name in `out` that is not
+    a regular file (a folder, a device, a FIFO) is refused before anything moves.
+    OutputError (exit 3, one line) when the disk refuses."""
+    out = Path(out)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=".ftcbed-", suffix=".tmp", dir=out))
+    except OSError as e:
+        raise OutputError(f"could not write {what} to {out}/: {e.strerror or e}") from None
+    try:
+        yield tmp
+        names = sorted(p.name for p in tmp.iterdir())
+        for n in names:
+            dst = out / n
+            if (dst.exists() or dst.is_symlink()) and not dst.is_symlink() and not dst.is_file():
+                raise OutputError(f"could not write {what} to {out}/: {n} there is not a "
+                                  "regular file (left as it is; nothing was written)")
+        for n in names:
+            os.chmod(tmp / n, 0o644)
+            os.replace(tmp / n, out / n)
+    except OutputError:
+        raise
+    except (OSError, MemoryError) as e:
+        why = e.strerror if isinstance(e, OSError) and e.strerror else type(e).__name__
+        raise OutputError(f"could not write {what} to {out}/: {why} (nothing was "
+                          "written)") from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def _swap(tmp: Path, out: Path) -> None:
     held = {signal.SIGINT, signal.SIGTERM}
     old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, held)
