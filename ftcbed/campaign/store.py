@@ -129,8 +129,7 @@ def _excluded_roots() -> tuple[str, ...]:
     roots = {paths[k] for k in ("stdlib", "platstdlib", "purelib", "platlib") if k in paths}
     roots.update(getattr(site, "getsitepackages", lambda: [])())
     roots.add(site.getusersitepackages() if hasattr(site, "getusersitepackages") else "")
-    for _, f in _package_sources():
-        roots.add(str(f.parent))
+    roots.update(str(r) for r in package_roots().values())
     return tuple(sorted(os.path.realpath(r) + os.sep for r in roots if r))
 
 
