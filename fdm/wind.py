@@ -897,7 +897,7 @@ class ReplayWind(WindField):
 
 
 def paper56_as_physical(field: "WindField", *, duration_s: float, heading_rad: float = 0.0,
-                        rate_hz: float = 1000.0) -> "ReplayWind":
+                        rate_hz: float = 1000.0) -> "Paper56Physical":
     """The wind the paper's (56) stands for, as a physical wind for a plant that flies
     real aerodynamics (JSBSim), which ignores `paper_delta`.
 
@@ -906,17 +906,97 @@ def paper56_as_physical(field: "WindField", *, duration_s: float, heading_rad: f
     positive); they are added to the field's own physical wind and rotated to NED with
     the heading. Sampled on a grid of rate_hz (linear interpolation between points:
     the (56) signals are smooth sines or smoothed Dryden, so 1 kHz is exact to well
-    below 1e-6 m/s). paper_delta is zero in the result.
+    below 1e-6 m/s). paper_delta is zero in the result. The grid is evaluated a block at a
+    time as the flight reaches it (Paper56Physical): memory does not grow with the flight.
     """
-    n = int(math.ceil(duration_s * rate_hz)) + 2
-    t = np.arange(n) / rate_hz
-    t = np.minimum(t, getattr(field, "_t_max", duration_s))
-    s = field.series(t)
-    if "paper_wind_x_mps" not in s:
-        raise ValueError("model: paper56_as_physical needs a paper56 wind field")
-    wx, wh = s["paper_wind_x_mps"], s["paper_wind_h_mps"]
-    w = np.array(s["wind_ned_mps"], dtype=float)
-    w[:, 0] += wx * math.cos(heading_rad)
-    w[:, 1] += wx * math.sin(heading_rad)
-    w[:, 2] -= wh
-    return ReplayWind(t, w, s["gust_pqr_rad_s"])
+    return Paper56Physical(field, duration_s=duration_s, heading_rad=heading_rad,
+                           rate_hz=rate_hz)
+
+
+class Paper56Physical(WindField):
+    """paper56_as_physical's field: the same samples as a ReplayWind (linear) of the grid
+    t_k = min(k / rate_hz, the field's _t_max), k = 0..n-1 (n = ceil(duration_s rate_hz) + 2),
+    of the physical wind, built BLOCK grid intervals at a time from field.series (which is
+    elementwise in t, so a block holds the numbers the whole grid would): one block is held
+    at a time, so memory and set-up time do not grow with the flight."""
+
+    BLOCK = 4096
+
+    def __init__(self, field: "WindField", *, duration_s: float, heading_rad: float,
+                 rate_hz: float):
+        self._field, self._rate = field, float(rate_hz)
+        self._cos, self._sin = math.cos(heading_rad), math.sin(heading_rad)
+        self._n = int(math.ceil(duration_s * rate_hz)) + 2
+        self._cap = getattr(field, "_t_max", duration_s)
+        probe = field.series(np.zeros(1))
+        if "paper_wind_x_mps" not in probe:
+            raise ValueError("model: paper56_as_physical needs a paper56 wind field")
+        t_last = min((self._n - 1) / self._rate, self._cap)
+        t_prev = min((self._n - 2) / self._rate, self._cap)
+        if not t_last > t_prev:
+            raise ValueError("t_s: need at least 2 finite, strictly increasing times")
+        self._t0, self._t1 = 0.0, t_last
+        self._t_max = t_last + (t_last - t_prev)
+        self.duration_s = t_last
+        self.native_turbulence = None
+        self.info = {"model": "replay", "interpolation": "linear", "n": self._n}
+        self._block = -1
+        self._bt: list = []
+        self._rows: list = []
+
+    def _load(self, b: int) -> None:
+        """Grid points b*BLOCK .. b*BLOCK + BLOCK (one shared with the next block)."""
+        lo = b * self.BLOCK
+        hi = min(lo + self.BLOCK, self._n - 1) + 1
+        t = np.minimum(np.arange(lo, hi) / self._rate, self._cap)
+        s = self._field.series(t)
+        wx, wh = s["paper_wind_x_mps"], s["paper_wind_h_mps"]
+        w = np.array(s["wind_ned_mps"], dtype=float).reshape(-1, 3)
+        w[:, 0] += wx * self._cos
+        w[:, 1] += wx * self._sin
+        w[:, 2] -= wh
+        g = np.asarray(s["gust_pqr_rad_s"], dtype=float).reshape(-1, 3)
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(g))):
+            raise ValueError("wind_ned_mps: must be finite")
+        zero = (0.0, 0.0, 0.0)
+        self._bt = t.tolist()
+        self._rows = [(tuple(a), tuple(c), zero) for a, c in zip(w.tolist(), g.tolist())]
+        self._block = b
+
+    def _row(self, k: int):
+        b = min(k // self.BLOCK, (self._n - 2) // self.BLOCK)
+        if b != self._block:
+            self._load(b)
+        return self._rows[k - b * self.BLOCK]
+
+    def sample(self, t_s: float, altitude_m: Optional[float] = None) -> WindSample:
+        if t_s <= self._t0:
+            return WindSample(*self._row(0))
+        if t_s >= self._t1:
+            if t_s > self._t_max:
+                raise ValueError(f"t_s: {t_s} beyond the recorded wind (ends {self._t1} s)")
+            return WindSample(*self._row(self._n - 1))
+        bt = self._bt
+        if not (self._block >= 0 and bt[0] <= t_s < bt[-1]):
+            b = min(int(t_s * self._rate) // self.BLOCK, (self._n - 2) // self.BLOCK)
+            if self._block >= 0 and t_s >= bt[-1] and b <= self._block:
+                b = self._block + 1            # the next block (a time at a block's end)
+            self._load(b)
+            while t_s < self._bt[0]:
+                self._load(self._block - 1)
+            while t_s >= self._bt[-1]:
+                self._load(self._block + 1)
+            bt = self._bt
+        j = bisect.bisect_right(bt, t_s) - 1
+        r0, r1 = self._rows[j], self._rows[j + 1]
+        f = (t_s - bt[j]) / (bt[j + 1] - bt[j])
+        return WindSample(*(tuple(a + f * (b - a) for a, b in zip(v0, v1))
+                            for v0, v1 in zip(r0, r1)))
+
+    def series(self, t_s) -> dict[str, np.ndarray]:
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        rows = [self.sample(float(x)) for x in t]
+        return {"t_s": t,
+                "wind_ned_mps": np.array([r.wind_ned_mps for r in rows]).reshape(-1, 3),
+                "gust_pqr_rad_s": np.array([r.gust_pqr_rad_s for r in rows]).reshape(-1, 3),
+                "paper_delta": np.array([r.paper_delta for r in rows]).reshape(-1, 3)}
