@@ -10,9 +10,6 @@ and `list` stay fast).
 
 __all__ = ["fly", "compare", "load", "Comparison"]
 
-
-def __getattr__(name):
-    if name in __all__:
-        from ftcbed import api
-        return getattr(api, name)
-    raise AttributeError(f"module 'ftcbed' has no attribute {name!r}")
+# set on the package itself (ftcbed.api imports nothing heavy): no submodule of that name
+# can ever shadow them, whatever is imported in which order
+from ftcbed.api import Comparison, compare, fly, load  # noqa: E402

@@ -175,9 +175,12 @@ class Axis:
         if r.num == 1:
             return [float(r.start)]
         if self.linspace is not None:
-            return [float(r.start + (r.stop - r.start) * i / (r.num - 1)) for i in range(r.num)]
-        a, b = math.log(r.start), math.log(r.stop)
-        return [float(math.exp(a + (b - a) * i / (r.num - 1))) for i in range(r.num)]
+            vals = [r.start + (r.stop - r.start) * i / (r.num - 1) for i in range(r.num)]
+        else:
+            a, b = math.log(r.start), math.log(r.stop)
+            vals = [math.exp(a + (b - a) * i / (r.num - 1)) for i in range(r.num)]
+        vals[0], vals[-1] = float(r.start), float(r.stop)
+        return [_decimal(v) for v in vals]
 
     def from_unit(self, u: float) -> float:
         """The sampled value at quantile u in [0, 1)."""
@@ -185,6 +188,12 @@ class Axis:
             return float(self.uniform.low + (self.uniform.high - self.uniform.low) * u)
         lo, hi = math.log(self.loguniform.low), math.log(self.loguniform.high)
         return float(math.exp(lo + (hi - lo) * u))
+
+
+def _decimal(x: float) -> float:
+    """x rounded to 12 significant digits: a grid point of decimal end points is the
+    decimal it stands for (lin(-0.15, 0.15, 5) gives 0.075, not 0.07499999999999998)."""
+    return float(f"{x:.12g}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -586,7 +595,7 @@ def parse_axis_flag(text: str) -> Axis:
 
     from ftcbed.scenario.config import parse_yaml
     if "=" not in text:
-        raise ConfigError("--axis", text, "expected KEY=VALUES, e.g. --axis faults.0.magnitude=lin(0.2,1.0,5)")
+        raise ConfigError("--axis", text, "expected KEY=VALUES, e.g. --axis 'faults.0.magnitude=lin(0.2,1.0,5)'")
     key, _, spec = text.partition("=")
     key, spec = key.strip(), spec.strip()
     m = re.fullmatch(r"(lin|linspace|log|logspace|uniform|loguniform)\((.*)\)", spec)

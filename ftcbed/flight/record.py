@@ -503,7 +503,8 @@ class Record(Mapping):
         return cls(arrays, meta)
 
     def to_pandas(self):
-        """A pandas DataFrame indexed by t_s, one column per scalar and per vector
+        """A pandas DataFrame indexed by t_s (the index only: reset_index() gives it back
+        as a column), one column per scalar and per vector
         component (`d_hat.d1 (rad/s)`-style names become `d_hat_0`...). Needs pandas
         (not a dependency of ftcbed)."""
         try:
@@ -523,7 +524,7 @@ class Record(Mapping):
                     cols[f"{name}.{comp.split(' ')[0]}"] = a[:, i]
         df = pd.DataFrame(cols)
         df.attrs["meta"] = self.meta.to_dict()
-        return df.set_index("t_s", drop=False)
+        return df.set_index("t_s")             # t_s the index only (not also a column)
 
 
 def save_record(path: str | Path, arrays: Mapping[str, np.ndarray], meta: Mapping) -> Path:

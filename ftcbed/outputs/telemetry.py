@@ -668,6 +668,7 @@ class _Encoder:
         if not isinstance(config, TelemetryConfig):
             raise TypeError(f"config: must be a TelemetryConfig, got {type(config).__name__}")
         self.config = config
+        self.unreported: frozenset = frozenset()   # internals not sent (unreported_internals)
         self.rates = np.array([SLOW_RATE_HZ, config.rate_hz, config.named_value_rate_hz])
         self.start_us = config.start_time_unix_us
         self.events = _events_from(fault_events)
@@ -791,10 +792,11 @@ class _Encoder:
             names, values, slots = [], [], []
             for i, (name, col, j) in enumerate(NAMED_VALUES):
                 if not col:  # e1
-                    if not (c.has("gamma_rad") and c.has("gamma_ref_rad")):
+                    if not (c.has("gamma_rad") and c.has("gamma_ref_rad")) or \
+                            "gamma_ref_rad" in self.unreported:
                         continue
                     v = c.sensed("gamma_rad") - c("gamma_ref_rad")
-                elif not c.has(col):
+                elif not c.has(col) or col in self.unreported:
                     continue
                 else:
                     v = c(col, j) if j is not None else c.sensed(col)
@@ -1140,10 +1142,26 @@ def write_tlog(record: Mapping[str, np.ndarray], meta: dict, path, config: Telem
     """
     encoder = _Encoder(config, (meta or {}).get("fault_events") or ())
     _columns(record)                       # bad records raise before any file exists
+    encoder.unreported = unreported_internals(record)
     with _AtomicFile(Path(path)) as f:
         for pk in _record_batches(record, meta, encoder):
             f.write(pk.tlog_bytes())
     return dict(sorted(encoder.counts.items()))
+
+
+#: the controller internals among NAMED_VALUES (ftcbed.controller.base.Diagnostics): a law
+#: that reports one not at all (all NaN in the record) does not get it sent
+INTERNAL_COLUMNS = ("gamma_ref_rad", "x2d_rad", "x3d_rad_s", "z", "d_hat", "p_hat")
+
+
+def unreported_internals(record: Mapping) -> frozenset:
+    """The internal columns of a record that are NaN in every row: a law that reports no
+    internals gets no all-NaN NAMED_VALUE_FLOAT for them (nor e1 without a reference)."""
+    empty = set()
+    for name in INTERNAL_COLUMNS:
+        if name in record and np.all(np.isnan(np.asarray(record[name], dtype=float))):
+            empty.add(name)
+    return frozenset(empty)
 
 
 def _check_speedup(speedup) -> float:

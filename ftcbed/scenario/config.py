@@ -454,9 +454,14 @@ def from_data(cls, data, tree: _Tree, path: tuple = ()):
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     errors: list[ConfigError] = []
     meant: set[str] = set()        # fields an unknown key was probably meant to set
+    unknown = [k for k in data if k not in fields]
+    missing = [n for n, f in fields.items() if n not in data
+               and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
     for k in data:
         if k not in fields:
             close = _suggest(k, fields)
+            if close is None and len(unknown) == 1 and len(missing) == 1:
+                close = missing[0]  # the one unknown key is the one required key left out
             hint = f" (did you mean {close!r}?)" if close else ""
             if close:
                 meant.add(close)
