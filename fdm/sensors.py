@@ -60,6 +60,9 @@ import numpy as np
 
 from ftcbed.fdm.plant import Observation
 
+#: the smallest quantisation step (resolution) of a sensor, in its unit: below it s / step
+#: overflows for the values a flight holds
+MIN_RESOLUTION = 1.0e-12
 SENSOR_STREAM_ID = 0x5E550  # separates sensor streams from every other user of the seed
 SIGNALS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
            "elevator_rad")
@@ -105,6 +108,10 @@ class SensorSpec:
                 raise ValueError(f"{name}: must be >= 0, got {v:g}")
         if self.noise_sigma is not None and self.noise_density is not None:
             raise ValueError("noise_density: give noise_sigma or noise_density, not both")
+        if self.resolution is not None and 0.0 < self.resolution < MIN_RESOLUTION:
+            raise ValueError(f"resolution: {self.resolution:g} is below {MIN_RESOLUTION:g} of the "
+                             "signal's unit (a step that small cannot be computed with; 0 "
+                             "turns quantisation off)")
         if self.rate_hz is not None and not self.rate_hz > 0.0:
             raise ValueError(f"rate_hz: must be > 0, got {self.rate_hz:g}")
         if self.dropout_prob is not None and not self.dropout_prob < 1.0:

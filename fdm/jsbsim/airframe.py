@@ -62,24 +62,38 @@ def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec
 
 
 @contextlib.contextmanager
-def c_stdout_silenced():
-    """Send the process's file descriptor 1 to /dev/null for the block (JSBSim's C++ output:
-    trim messages, a foreign aircraft's load-time warnings)."""
+def c_stdout_silenced(captured: list | None = None):
+    """Send the process's file descriptor 1 away for the block (JSBSim's C++ output: trim
+    messages, a foreign aircraft's load-time warnings): to /dev/null, or, with `captured`
+    (a list), to a temporary file whose text is appended to it at the end (e.g. the reason
+    JSBSim gives for a failed trim)."""
     import io
+    import tempfile
     sys.stdout.flush()
-    with contextlib.redirect_stdout(io.StringIO()):  # what JSBSim's logger prints from Python
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):  # what JSBSim's logger prints from Python
         try:
             fd = sys.__stdout__.fileno()
         except (AttributeError, OSError, ValueError):  # no real stdout: nothing more to do
-            yield
+            try:
+                yield
+            finally:
+                if captured is not None:
+                    captured.append(buf.getvalue())
             return
         saved = os.dup(fd)
+        sink = tempfile.TemporaryFile("w+") if captured is not None else open(os.devnull, "w")
         try:
-            with open(os.devnull, "w") as null:
-                os.dup2(null.fileno(), fd)
-                yield
+            with sink:
+                os.dup2(sink.fileno(), fd)
+                try:
+                    yield
+                finally:
+                    os.dup2(saved, fd)
+                    if captured is not None:
+                        sink.seek(0)
+                        captured.append(buf.getvalue() + sink.read(65536))
         finally:
-            os.dup2(saved, fd)
             os.close(saved)
 
 

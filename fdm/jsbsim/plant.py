@@ -197,6 +197,24 @@ def _raw_reader(getters):
     return env["read"]
 
 
+def _trim_reason(text: str) -> str:
+    """What JSBSim printed about a failed trim, as ' (...)' for a one-line error: the
+    controls it ran out of and the axes it could not zero ('' when it said nothing)."""
+    import re
+    lines = [" ".join(x.split()) for x in re.sub(r"\x1b\[[0-9;]*m", "", text).splitlines()]
+    keep = [x for x in lines if x and re.search(r"(?i)limit|trimmable|fail|not|cannot|sorry", x)]
+    if not keep:
+        return ""
+    out = "; ".join(dict.fromkeys(keep))
+    meaning = {"wdot": "no angle of attack within the limits makes lift balance weight: "
+                       "too slow (near or below the stall speed) or too heavy",
+               "udot": "the throttle cannot balance drag along the path",
+               "qdot": "the elevator cannot balance the pitching moment"}
+    why = [m for axis, m in meaning.items() if re.search(rf"\b{axis}\b", out)]
+    out = out + (": " + "; ".join(why) if why else "")
+    return f" ({out[:300]}{'...' if len(out) > 300 else ''})"
+
+
 class JSBSimPlant:
     """JSBSim-in-the-loop plant (see the module docstring).
 
@@ -395,14 +413,16 @@ class JSBSimPlant:
         s["throttle_cmd"](0.5)
         if not self.fdm.run_ic():
             raise PlantError("JSBSim run_ic failed")
+        said: list = []
         try:
-            with _c_stdout_silenced():  # JSBSim prints "Sorry, ... not trimmable" on stdout
+            with _c_stdout_silenced(said):  # JSBSim says why a trim fails on stdout
                 self.fdm.do_trim(0)    # longitudinal trim: alpha, throttle, pitch trim
         except jsbsim.TrimFailureError as exc:
             raise PlantError(
                 f"JSBSim cannot trim the {self.aircraft} at {ic.airspeed_mps:g} m/s, "
                 f"{ic.altitude_m:g} m, gamma {math.degrees(ic.gamma_rad):g} deg "
-                f"(initial.airspeed_mps / altitude_m / gamma_deg): {exc}") from exc
+                f"(initial.airspeed_mps / altitude_m / gamma_deg): {exc}"
+                f"{_trim_reason(''.join(said))}") from exc
         # Move the trimmed pitch-trim into the radian command, bit-exactly:
         # u0 = in + (norm + trim) * max  and  (0 + t) * max == t * max.
         u0_trim = g["pitch_trim_norm"]() * g["elevator_max"]()

@@ -423,11 +423,11 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         exit_status = ExitStatus.INTERRUPTED
     except PluginFailure as e:       # a guarded plug-in plant (or the law's diagnostics)
         exit_status, error = ExitStatus(e.status), e.line(t)
-    except (ArithmeticError, ValueError) as e:   # the plant's math on a runaway state
+    except (ArithmeticError, ValueError) as e:   # e.g. the plant's math on a runaway state
         if isinstance(e, ValueError) and "math domain error" not in str(e):
             raise
         exit_status = ExitStatus.DIVERGED
-        error = f"the plant's arithmetic failed at t={t:.2f} s: {describe(e)}"
+        error = f"the flight's arithmetic failed at t={t:.2f} s: {describe(e)}"
     rec.flush(n_rec)
     wall = time.perf_counter() - t0
     # paper_wind_mps (declared without a getter) from the wind field, a chunk of rows at a

@@ -390,9 +390,14 @@ def _convert(value, tp, tree: _Tree, path: tuple):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             hint = ""
             if isinstance(value, str) and _LOOKS_NUMERIC.match(value.strip()):
-                if re.match(r"^[-+]?\d+[eE]", value.strip()):
+                v = value.strip()
+                if re.match(r"^[-+]?\d+[eE]", v):
                     hint = (" (text, not a number: YAML 1.1 needs a dot in exponent "
                             "notation, e.g. 1.0e+3)")
+                elif re.match(r"^[-+]?(\d+\.\d*|\.\d+)[eE]\d", v):
+                    signed = re.sub(r"([eE])", r"\1+", v, count=1)
+                    hint = (" (YAML 1.1 reads an exponent without its sign as text: write "
+                            f"{signed}, or remove the quotes if there are some)")
                 else:
                     hint = " (text, not a number: remove the quotes)"
             raise ConfigError(where, key, f"must be a number, got {_show(value)}{hint or _quote_hint(value)}")
