@@ -19,6 +19,15 @@ instead of blocking it). Measured (seed 20261215, 2000 variants): 229 valid, 314
 on the shared 2-core machine at load average 12 that was 123 s of wall time, hence `slow`.
 FTCBED_FUZZ_N and FTCBED_FUZZ_SEED run more or other variants.
 
+Issue 23 adds two fuzzers that run in the fast suite: `test_plugin_behaviour_fuzz`
+(FTCBED_FUZZ_PLUGIN_N = 40 seeded plug-in laws, each misbehaving in one method in one way:
+an exception of any kind, SystemExit, KeyboardInterrupt, an odd return value, an odd Command
+field, odd diagnostics, a chdir, a print, numpy's error state, sys.stdout = None) through
+`ftcbed run`: exit 0, 1 or 2, no traceback, a terminated flight with its outputs and one
+line naming the method, the process state ftcbed's; and `test_campaign_file_fuzz`
+(FTCBED_FUZZ_CAMPAIGN_N = 300 mutants of scenarios/campaigns/envelope-case15.yaml through
+`load_campaign`: a Campaign or ConfigError naming the file, each under the time bound).
+
 It found two defects, both fixed: a control character (DEL, 0x7f) escaped as PyYAML's
 ReaderError (a traceback: the reader checks the text when the loader is created, outside
 the old try), and a 5000-item list printed whole in an error message.
@@ -273,3 +282,149 @@ def test_validate_fuzz(tmp_path):
           f"({slowest[1]}); {time.process_time() - cpu0:.1f} s CPU in all")
     # the generator must exercise both outcomes, or it tests nothing
     assert n_valid > N_VARIANTS // 50 and outcomes[2] > N_VARIANTS // 20
+
+
+# ------------------------------------------------------------------ plug-in behaviour (issue 23)
+
+MINI = ROOT / "tests" / "data" / "mini.yaml"
+N_PLUGIN = int(os.environ.get("FTCBED_FUZZ_PLUGIN_N", "40"))
+N_CAMPAIGN = int(os.environ.get("FTCBED_FUZZ_CAMPAIGN_N", "300"))
+CAMPAIGN_SEED = ROOT / "scenarios" / "campaigns" / "envelope-case15.yaml"
+_EXC = ["ValueError('x')", "RuntimeError('x')", "KeyError('x')", "SystemExit(0)",
+        "SystemExit('bye')", "KeyboardInterrupt()", "GeneratorExit()", "MemoryError()",
+        "ZeroDivisionError()", "OverflowError()", "RecursionError()", "StopIteration()",
+        "AttributeError('elevator_cmd_rad')", "TypeError('x')", "Exception()"]
+_ODD = ["None", "'up'", "(-0.05, 0.5)", "[1.0]", "{}", "float('nan')", "float('inf')",
+        "-1e300", "1e308", "True", "2 ** 80", "np.float64(-0.05)", "np.array([1.0, 2.0])",
+        "object()", "-0.0", "5e-324"]
+_SIDE = ["os.chdir('/')", "print('plug-in output')", "np.seterr(all='raise')",
+         "np.float64(1e308) * 10", "sys.stdout = None", "warnings.warn('plug-in warns')",
+         "sys.stderr.write('plug-in stderr\\n')"]
+
+
+def _plugin_source(rng: random.Random) -> str:
+    """A law whose one method misbehaves in one way (module docstring of guard.py)."""
+    method = rng.choice(["at_import", "init", "reset", "update", "diagnostics"])
+    how = rng.choice(["raise", "return", "side", "command"])
+    body = {"at_import": "", "init": "pass", "reset": "pass", "update": "pass",
+            "diagnostics": "pass"}
+    if how == "raise":
+        code = f"raise {rng.choice(_EXC)}"
+    elif how == "side":
+        code = rng.choice(_SIDE)
+    elif how == "command" and method == "update":
+        code = f"return Command({rng.choice(_ODD)}, {rng.choice(_ODD + ['0.5'])})"
+    elif method == "diagnostics":
+        code = rng.choice([f"return {v}" for v in _ODD] + [
+            f"return Diagnostics(d_hat={rng.choice(_ODD)})",
+            f"return Diagnostics(gamma_ref_rad={rng.choice(_ODD)})"])
+    else:
+        code = f"return {rng.choice(_ODD)}"
+    if method in ("at_import",) and code.startswith("return"):
+        code = "pass"
+    body[method] = code
+    return (
+        "import math, os, sys, warnings\nimport numpy as np\n"
+        "from ftcbed.fdm.plant import Command\nfrom ftcbed.controller.base import Diagnostics\n"
+        f"{body['at_import']}\n"
+        "class Law:\n"
+        "    def __init__(self, setup, params=None):\n"
+        "        self.period_s, self.name = setup.period_s, 'fuzz'\n"
+        f"        {body['init'] if not body['init'].startswith('return') else 'pass'}\n"
+        "    def reset(self):\n"
+        f"        {body['reset']}\n"
+        "    def update(self, t, o, ref):\n"
+        "        if t > 0.2:\n"
+        f"            {body['update']}\n"
+        "        return Command(-0.05, 0.5)\n"
+        "    @property\n"
+        "    def diagnostics(self):\n"
+        "        if self.ticks > 5:\n"
+        f"            {body['diagnostics']}\n"
+        "        self.ticks += 1\n"
+        "        return Diagnostics()\n"
+        "    ticks = 0\n")
+
+
+def test_plugin_behaviour_fuzz(tmp_path, monkeypatch):
+    """Seeded misbehaving laws through `ftcbed run`: exit 0, 1 or 2, never a traceback;
+    a terminated flight has its outputs and one error line naming the method; the working
+    directory, numpy's error state, sys.stdout and sys.stderr stay ftcbed's."""
+    import numpy as np
+    import sys
+    import warnings
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    rng = random.Random(SEED)
+    seen = {0: 0, 1: 0, 2: 0}
+    for k in range(N_PLUGIN):
+        name = f"fuzzlaw_{os.getpid()}_{k}"
+        src = _plugin_source(rng)
+        (tmp_path / f"{name}.py").write_text(src)
+        out, err = io.StringIO(), io.StringIO()
+        before = (os.getcwd(), np.geterr())
+        try:
+            with _hang_guard(HANG_S), warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                    real = (sys.stdout, sys.stderr)
+                    rc = main(["run", str(MINI), "--controller", f"{name}:Law", "--set",
+                               "duration_s=1", "--out", f"o{k}", "--no-figures"])
+                    assert (sys.stdout, sys.stderr) == real, "stdout/stderr replaced"
+        except BaseException as e:
+            raise AssertionError(f"law {k} ({type(e).__name__}: {e}):\n{src}") from e
+        e, o = err.getvalue(), out.getvalue()
+        assert rc in (0, 1, 2), (rc, e, src)
+        assert "Traceback" not in e + o, (e, src)
+        assert (os.getcwd(), np.geterr()) == before, src
+        assert "plug-in output" not in o, src            # a plug-in's print is not stdout
+        errors = [ln for ln in e.splitlines() if ln.startswith("ftcbed: error:")]
+        if rc == 1:
+            assert (tmp_path / f"o{k}" / "record.npz").is_file(), src
+            assert len(errors) == 1 and ("failed in" in errors[0]), (e, src)
+        if rc == 2:
+            assert len(errors) == 1 and not (tmp_path / f"o{k}").exists(), (e, src)
+        seen[rc] += 1
+    assert seen[1] and seen[2], seen                     # both kinds of failure exercised
+
+
+def test_campaign_file_fuzz(tmp_path):
+    """Mutants of a campaign file through load_campaign: a Campaign or ConfigError naming the
+    file, nothing else, each under the time bound (the planned size is counted first)."""
+    from ftcbed.campaign.sweep import Campaign, load_campaign
+    text0 = CAMPAIGN_SEED.read_text().replace("../paper-case15.yaml", str(MINI))
+    text0 = text0.replace("set: [duration_s=35]", "set: [duration_s=4]")
+    data0 = yaml.safe_load(text0)
+    rng = random.Random(SEED + 1)
+    n_ok = n_err = 0
+    for k in range(N_CAMPAIGN):
+        if rng.random() < 0.6:
+            data = copy.deepcopy(data0)
+            for _ in range(rng.randint(1, 3)):
+                data = _mutate_data(rng, data)
+            try:
+                text = yaml.safe_dump(data, sort_keys=False)
+            except (yaml.YAMLError, RecursionError):
+                text = text0
+        else:
+            text = text0
+            for _ in range(rng.randint(1, 3)):
+                text = _mutate_text(rng, text)
+        path = tmp_path / f"c{k:04d}.yaml"
+        path.write_text(text, encoding="utf-8", errors="replace")
+        t0 = time.process_time()
+        try:
+            with _hang_guard(HANG_S):
+                camp = load_campaign(path)
+            assert isinstance(camp, Campaign)
+            n_ok += 1
+        except ConfigError as e:
+            assert all(x.where.startswith((str(path), "--", "flags", "<")) or
+                       x.where.startswith(str(MINI)) for x in e.errors), str(e)
+            n_err += 1
+        except BaseException as e:
+            raise AssertionError(f"campaign variant {k} ({type(e).__name__}: {e}):\n"
+                                 f"{text[:3000]}") from e
+        dt = time.process_time() - t0
+        assert dt < 4 * PER_VARIANT_S, f"campaign variant {k} took {dt:.2f} s:\n{text[:3000]}"
+    assert n_ok and n_err, (n_ok, n_err)
