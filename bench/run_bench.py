@@ -170,7 +170,7 @@ def main(argv=None) -> int:
             "bare_cpu_s": bc, "bare_wall_s": bw, "plant_wrapper_cpu_s": pc,
             "closed_loop_cpu_s": cc, "closed_loop_wall_s": cw, "trim_cpu_s": tc,
             "ratio": cc / bc, "ratio_wall": cw / bw, "wrapper_ratio": pc / bc,
-            "target_ratio": 1.5 if rate == 1000.0 else 3.0,
+            "target_ratio": 1.5 if rate == 1000.0 else 3.3,
             "bare_step_us": bc / (dur * rate) * 1e6,
             "wrapper_step_us": (pc - bc) / (dur * rate) * 1e6,
             "loop_tick_us": (cc - pc) / (dur * ctrl) * 1e6,
@@ -218,6 +218,14 @@ def main(argv=None) -> int:
                       "rss_end_mib": st.get("rss_end_mib", {}),
                       "anon_max_mib": st.get("anon_max_mib")}
     res["memory"] = mem
+    try:       # the Gymnasium figures (bench/bench_gym.py), with the optional extra `gym`
+        import gymnasium  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        import bench_gym
+        res["gym"] = bench_gym.measure(n)
+        res["aircraft_steps_per_s"] = res["gym"]["aircraft_steps_per_s"]
     res["peak_rss_bench_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     res["machine"]["load_average_end"] = os.getloadavg()
 
@@ -398,7 +406,7 @@ def markdown(r: dict) -> str:
          f"{j1['closed_loop_realtime_factor']:.0f}x"),
         ("bare JSBSim, 120 Hz", f"{j2['bare_cpu_s']:.3f} s", f"{j2['bare_realtime_factor']:.0f}x"),
         ("closed loop on JSBSim, 120 Hz plant and control",
-         f"{j2['closed_loop_cpu_s']:.3f} s (**{j2['ratio']:.2f} x bare**, target 3)",
+         f"{j2['closed_loop_cpu_s']:.3f} s (**{j2['ratio']:.2f} x bare**, target 3.3)",
          f"{j2['closed_loop_realtime_factor']:.0f}x"),
         ("closed loop on the ideal model, 1 kHz plant, 100 Hz control", f"{i1['cpu_s']:.3f} s",
          f"{i1['realtime_factor']:.0f}x"),

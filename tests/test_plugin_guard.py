@@ -170,7 +170,7 @@ def test_the_process_state_stays_ftcbeds(tmp_path, capsys):
 
 
 PLANT = '''
-from ftcbed.plants import _ideal
+from ftcbed.plants import ideal as _ideal
 class P:
     def __init__(self, setup, params=None):
         self._p = _ideal(setup)

@@ -13,15 +13,14 @@ actually flies, which is what both plants must share.
 """
 from __future__ import annotations
 
-import contextlib
 import functools
-import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import jsbsim
 
+from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
+from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced, new_exec  # noqa: F401 (re-exported)
 from ftcbed.resources import jsbsim_root
 
 # The folder that contains ftcbed's aircraft/ (JSBSim's root directory).
@@ -53,67 +52,11 @@ def new_fdm(aircraft="aerosonde", dt_s: float | None = None) -> jsbsim.FGFDMExec
     if not isinstance(aircraft, str):
         return aircraft.new_fdm(dt_s)
     if not (AIRCRAFT_ROOT / AIRCRAFT_PATH / aircraft / f"{aircraft}.xml").is_file():
-        from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
         try:
             return resolve_aircraft(aircraft).new_fdm(dt_s)
         except AircraftError as exc:
             raise RuntimeError(str(exc)) from None
-    return _exec(AIRCRAFT_ROOT, AIRCRAFT_PATH, ENGINE_PATH, SYSTEMS_PATH, aircraft, dt_s)
-
-
-@contextlib.contextmanager
-def c_stdout_silenced(captured: list | None = None):
-    """Send the process's file descriptor 1 away for the block (JSBSim's C++ output: trim
-    messages, a foreign aircraft's load-time warnings): to /dev/null, or, with `captured`
-    (a list), to a temporary file whose text is appended to it at the end (e.g. the reason
-    JSBSim gives for a failed trim)."""
-    import io
-    import tempfile
-    sys.stdout.flush()
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):  # what JSBSim's logger prints from Python
-        try:
-            fd = sys.__stdout__.fileno()
-        except (AttributeError, OSError, ValueError):  # no real stdout: nothing more to do
-            try:
-                yield
-            finally:
-                if captured is not None:
-                    captured.append(buf.getvalue())
-            return
-        saved = os.dup(fd)
-        sink = tempfile.TemporaryFile("w+") if captured is not None else open(os.devnull, "w")
-        try:
-            with sink:
-                os.dup2(sink.fileno(), fd)
-                try:
-                    yield
-                finally:
-                    os.dup2(saved, fd)
-                    if captured is not None:
-                        sink.seek(0)
-                        captured.append(buf.getvalue() + sink.read(65536))
-        finally:
-            os.close(saved)
-
-
-def _exec(root, aircraft_path: str, engine_path: str, systems_path: str, model: str,
-          dt_s: float | None) -> jsbsim.FGFDMExec:
-    """The only FGFDMExec constructor (silenced; dt before load_model)."""
-    # JSBSim prints its banner from the constructor unless JSBSIM_DEBUG says otherwise;
-    # set_debug_level(0) then silences everything else.
-    os.environ.setdefault("JSBSIM_DEBUG", "0")
-    jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner on stdout (it is the CLI's)
-    fdm = jsbsim.FGFDMExec(str(root), None)
-    fdm.set_debug_level(0)
-    fdm.set_aircraft_path(aircraft_path)
-    fdm.set_engine_path(engine_path)
-    fdm.set_systems_path(systems_path)
-    if dt_s is not None:
-        fdm.set_dt(float(dt_s))
-    if not fdm.load_model(model):
-        raise RuntimeError(f"JSBSim could not load aircraft {model!r} from {root}")
-    return fdm
+    return new_exec(AIRCRAFT_ROOT, AIRCRAFT_PATH, ENGINE_PATH, SYSTEMS_PATH, aircraft, dt_s)
 
 
 @dataclass(frozen=True)
@@ -247,3 +190,12 @@ def _density(altitude_m: float, aircraft: str) -> float:
     if not fdm.run_ic():
         raise RuntimeError("JSBSim run_ic failed while reading the atmosphere")
     return float(fdm["atmosphere/rho-slugs_ft3"]) * SLUGFT3_KGM3
+
+
+@functools.lru_cache(maxsize=None)
+def wingspan_m(spec: str) -> float:
+    """The aircraft's reference span b (m), without trimming (the wind's pitch-rate gust)."""
+    ac = resolve_aircraft(spec)
+    if ac.native:
+        return load_airframe(ac.name).span_m
+    return float(ac.new_fdm()["metrics/bw-ft"]) * FT_M

@@ -89,6 +89,9 @@ class _Call:
         return False
 
 
+ProcessState = _Call     # the context manager, for a call made outside `call`
+
+
 def call(role: str, name: str, method: str, fn, *args):
     """fn(*args) under the guard: its result, or PluginFailure."""
     from ftcbed.flight.simulate import Interrupted
