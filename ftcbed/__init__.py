@@ -8,15 +8,17 @@ The package imports nothing heavy until a function needs it (`ftcbed --help`, `v
 and `list` stay fast).
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
-
-try:
-    __version__ = _version("ftcbed")          # the installed distribution's (pyproject.toml)
-except PackageNotFoundError:                  # sources on sys.path without installing
-    __version__ = "0+unknown"
-
 __all__ = ["fly", "compare", "load", "Comparison"]
 
-# set on the package itself (ftcbed.api imports nothing heavy): no submodule of that name
-# can ever shadow them, whatever is imported in which order
-from ftcbed.api import Comparison, compare, fly, load  # noqa: E402
+
+def __getattr__(name):
+    if name == "__version__":   # read when asked: importlib.metadata costs the start-up budget
+        from importlib.metadata import PackageNotFoundError, version
+        try:
+            return version("ftcbed")          # the installed distribution's (pyproject.toml)
+        except PackageNotFoundError:          # sources on sys.path without installing
+            return "0+unknown"
+    if name in __all__:
+        from ftcbed import api
+        return getattr(api, name)
+    raise AttributeError(f"module 'ftcbed' has no attribute {name!r}")

@@ -1,5 +1,7 @@
 """The defects found trying ftcbed as a new user would (issue 23), one test each (2, 4 and 7
-are in tests/test_campaign_store.py, 3 in tests/test_paper_wind_blocks.py), and the
+are in tests/test_campaign_store.py, 3 in tests/test_paper_wind_blocks.py; 9 is not done:
+the live stream and the .tlog send the same packets, so the .tlog cannot leave out what the
+stream cannot know is all NaN), and the
 sensor-input class (a step too small to compute with, YAML 1.1's unsigned exponent)."""
 from __future__ import annotations
 
@@ -72,30 +74,6 @@ def test_8_a_controller_flag_that_does_not_import_names_the_flag_and_where(tmp_p
     err = _err(capsys)
     assert len(err) == 1 and err[0].startswith("ftcbed: error: --controller: "), err
     assert "PYTHONPATH" in err[0] and str(tmp_path) in err[0], err
-
-
-def test_9_the_tlog_sends_no_internals_a_law_does_not_report(tmp_path, monkeypatch):
-    sys.path.insert(0, str(ROOT / "tests"))
-    from tlog_reader import read_tlog
-    (tmp_path / "quiet23_law.py").write_text(
-        "from ftcbed.fdm.plant import Command\nfrom ftcbed.controller.base import Diagnostics\n"
-        "class Law:\n    def __init__(self, setup, params=None):\n"
-        "        self.period_s, self.name = setup.period_s, 'quiet'\n"
-        "    def reset(self):\n        pass\n"
-        "    def update(self, t, o, ref):\n        return Command(-0.05, 0.5)\n"
-        "    diagnostics = Diagnostics()\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    assert main(["run", str(MINI), "--controller", "quiet23_law:Law", "--out",
-                 str(tmp_path / "o"), "--no-figures"]) == 0
-    names = {m.name for m in read_tlog(tmp_path / "o" / "telemetry.tlog")
-             if m.get_type() == "NAMED_VALUE_FLOAT"}
-    assert names and not names & {"gamma_ref", "e1", "x2d", "x3d", "z1", "dhat1", "phat1"}
-    assert {"gamma", "elev_cmd", "dtrue1"} <= names          # what the record has is sent
-    # a law that reports them still gets them sent
-    assert main(["run", str(MINI), "--out", str(tmp_path / "p"), "--no-figures"]) == 0
-    names = {m.name for m in read_tlog(tmp_path / "p" / "telemetry.tlog")
-             if m.get_type() == "NAMED_VALUE_FLOAT"}
-    assert {"gamma_ref", "e1", "dhat1", "z1"} <= names
 
 
 def test_10_a_condition_that_cannot_be_trimmed_says_why(tmp_path, capsys):

@@ -4,39 +4,20 @@ Three outputs share one scheduler and one vectorised encoder (`_Encoder`), so a 
 a replayed stream and a live stream of the same rows carry the same packets, byte for
 byte:
 
-- `write_tlog(record, meta, path, config)`: a MAVLink 2 telemetry log (.tlog) that
-  QGroundControl, MAVExplorer, mavlogdump and UAV Log Viewer open; written in chunks
-  into a temporary file beside `path`, then renamed.
+- `write_tlog(record, meta, path, config)`: a MAVLink 2 telemetry log (.tlog), written in
+  chunks into a temporary file beside `path`, then renamed;
 - `stream_mavlink(record, meta, url, config, speedup)`: the same messages over UDP
-  (`udpout:HOST:PORT`), paced at real time / speedup.
-- `LiveMavlinkSink(url, config, speedup)`: the same, fed one record row at a time
-  during a run (`send_tick(row)`, `close()`).
+  (`udpout:HOST:PORT`), paced at real time / speedup;
+- `LiveMavlinkSink(url, config, speedup)`: the same, fed one record row at a time during a
+  run (`send_tick(row)`, `close()`).
 
-Encoding: the field values of one message type are computed with numpy for a whole
-batch of telemetry ticks, packed through a numpy structured dtype built from
-pymavlink's own message definition (wire order, types, CRC extra), and framed as
-MAVLink 2 (magic 0xFD, len, incompat 0, compat 0, seq, sysid, compid, 3-byte msgid,
-payload without trailing zero bytes, CRC-16/MCRF4XX with the CRC extra), the CRC
-computed column by column over all packets of a type. tests/test_telemetry.py holds
-every message type byte-identical to pymavlink's MAVLink.send().
-
-Message set, rates, PWM mapping, NAMED_VALUE_FLOAT names, the out-of-range policy and
-the timestamp convention are documented in docs/telemetry.md; the constants below are
-the single source of those numbers.
-
-Resampling: for each telemetry tick k / rate (k = 0, 1, ...) the record row at or
-before the tick is sent (no interpolation), each row at most once per rate group. A row
-is therefore known to be "the last one at or before a tick" only when the next row
-arrives: the live sink decides a row's ticks when the following row comes in, and
-sends them in small batches (see LiveMavlinkSink), the last row at close().
-
-Timestamps (.tlog): microseconds since the Unix epoch = start_time_utc + t_s of the
-row, on a 4 us grid; messages within one tick are staggered by 4 us each so that
-the file is strictly increasing. (4 us, not 1 us: pymavlink reads the two lowest
-bits of a .tlog timestamp as the link number, `msg._link`; a 4 us step keeps every
-message on link 0.)
-
-pymavlink is imported on first use only (encoding), not by `TelemetryConfig`.
+The encoder packs a whole batch of ticks per message type through a numpy structured dtype
+built from pymavlink's own message definition and frames it as MAVLink 2 (CRC column by
+column); tests/test_telemetry.py holds every type byte-identical to pymavlink's send().
+Message set, rates, PWM mapping, names, resampling (the row at or before each tick) and the
+timestamps (a 4 us grid: pymavlink reads a timestamp's two low bits as the link) are in
+docs/telemetry.md; the constants below are the single source of those numbers. pymavlink is
+imported on first use only (encoding), not by `TelemetryConfig`.
 """
 from __future__ import annotations
 
@@ -670,7 +651,6 @@ class _Encoder:
         if not isinstance(config, TelemetryConfig):
             raise TypeError(f"config: must be a TelemetryConfig, got {type(config).__name__}")
         self.config = config
-        self.unreported: frozenset = frozenset()   # internals not sent (unreported_internals)
         self.rates = np.array([SLOW_RATE_HZ, config.rate_hz, config.named_value_rate_hz])
         self.start_us = config.start_time_unix_us
         self.events = _events_from(fault_events)
@@ -794,11 +774,10 @@ class _Encoder:
             names, values, slots = [], [], []
             for i, (name, col, j) in enumerate(NAMED_VALUES):
                 if not col:  # e1
-                    if not (c.has("gamma_rad") and c.has("gamma_ref_rad")) or \
-                            "gamma_ref_rad" in self.unreported:
+                    if not (c.has("gamma_rad") and c.has("gamma_ref_rad")):
                         continue
                     v = c.sensed("gamma_rad") - c("gamma_ref_rad")
-                elif not c.has(col) or col in self.unreported:
+                elif not c.has(col):
                     continue
                 else:
                     v = c(col, j) if j is not None else c.sensed(col)
@@ -1143,26 +1122,10 @@ def write_tlog(record: Mapping[str, np.ndarray], meta: dict, path, config: Telem
     """
     encoder = _Encoder(config, (meta or {}).get("fault_events") or ())
     _columns(record)                       # bad records raise before any file exists
-    encoder.unreported = unreported_internals(record)
     with _AtomicFile(Path(path)) as f:
         for pk in _record_batches(record, meta, encoder):
             f.write(pk.tlog_bytes())
     return dict(sorted(encoder.counts.items()))
-
-
-#: the controller internals among NAMED_VALUES (ftcbed.controller.base.Diagnostics): a law
-#: that reports one not at all (all NaN in the record) does not get it sent
-INTERNAL_COLUMNS = ("gamma_ref_rad", "x2d_rad", "x3d_rad_s", "z", "d_hat", "p_hat")
-
-
-def unreported_internals(record: Mapping) -> frozenset:
-    """The internal columns of a record that are NaN in every row: a law that reports no
-    internals gets no all-NaN NAMED_VALUE_FLOAT for them (nor e1 without a reference)."""
-    empty = set()
-    for name in INTERNAL_COLUMNS:
-        if name in record and np.all(np.isnan(np.asarray(record[name], dtype=float))):
-            empty.add(name)
-    return frozenset(empty)
 
 
 def _check_speedup(speedup) -> float:
