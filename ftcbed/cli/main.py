@@ -12,8 +12,11 @@ limits (ftcbed.scenario.schema.run_estimate) is bad input unless --force. docs/c
 """
 from __future__ import annotations
 
+import argparse
 import os
+import signal
 import sys
+import threading
 
 import ftcbed
 from ftcbed.cli import aircraft, campaign, compare, export, plot, run, validate
@@ -44,6 +47,17 @@ Scenario files: docs/scenarios.md. This interface: docs/cli.md."""
 
 
 
+class _Version(argparse.Action):
+    """--version: 'ftcbed X.Y.Z', read from the installed metadata only when asked."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"ftcbed {ftcbed.__version__}")      # stdout, as argparse's version action
+        parser.exit()
+
+
 def build_parser() -> Parser:
     """The `ftcbed` parser: the top-level flags and one sub-parser per module of COMMANDS."""
     p = Parser(prog="ftcbed", formatter_class=Formatter, description=para(
@@ -51,7 +65,7 @@ def build_parser() -> Parser:
         "(YAML) on JSBSim or on the paper's ideal model, compare plants and controllers "
         "in the same wind, plot records and export MAVLink logs."),
         epilog=_MAIN_EPILOG)
-    p.add_argument("--version", action="version", version=f"ftcbed {ftcbed.__version__}")
+    p.add_argument("--version", action=_Version, help="show the version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser,
                            metavar="COMMAND", title="commands")
     for command in COMMANDS:
@@ -70,7 +84,6 @@ def main(argv: list[str] | None = None) -> ExitCode:
     except SystemExit as e:          # --help, --version (0) or a bad flag (2)
         return ExitCode(e.code) if isinstance(e.code, int) else ExitCode.BAD_INPUT
     from ftcbed.flight.simulate import Interrupted
-    import signal
 
     def on_term(signum, frame):
         raise Interrupted(signum)
@@ -121,7 +134,6 @@ def main(argv: list[str] | None = None) -> ExitCode:
 
 def threading_main() -> bool:
     """Signal handlers can only be installed from the main thread."""
-    import threading
     return threading.current_thread() is threading.main_thread()
 
 
