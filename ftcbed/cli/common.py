@@ -46,10 +46,24 @@ def load(path, sets=(), seed=None):
     """The scenario, or BadInput holding every error of the file (one per line)."""
     from ftcbed.scenario.config import ConfigError
     from ftcbed.scenario.schema import load_scenario
+    input_path(path)
     try:
         return load_scenario(path, tuple(sets or ()), seed=seed)
     except ConfigError as e:
-        raise BadInput(str(e)) from None
+        text = str(e)
+        for s in sets or ():             # an override a flag made: the error names the flag
+            if isinstance(s, FlagSet):
+                text = text.replace(f"--set: {s.partition('=')[0]}: ", f"{s.flag}: ")
+        raise BadInput(text) from None
+
+
+class FlagSet(str):
+    """A --set override that a flag (`flag`, e.g. --controller) stands for."""
+
+    def __new__(cls, text: str, flag: str):
+        obj = super().__new__(cls, text)
+        obj.flag = flag
+        return obj
 
 
 def check_cost(scenario, source, force: bool, runs: int = 1):
@@ -142,8 +156,28 @@ def controller_names(text, scenario):
 
 
 def check_out(path: Path, flag: str = "--out") -> Path:
-    """The output folder must be a folder we can write (existing or creatable)."""
+    """The output folder must be a folder we can write (existing or creatable); a path the
+    system refuses (name too long, ...) is OutputError (exit 3) before anything flies."""
     path = Path(path)
+    try:
+        return _check_out_path(path, flag)
+    except OSError as e:
+        from ftcbed.outputs.write import OutputError
+        if isinstance(e, OutputError):
+            raise
+        raise OutputError(f"{flag} {short_path(path)}: {e.strerror or e}") from None
+
+
+def short_path(path) -> str:
+    """A path for a one-line message (a name over the system's limit is cut)."""
+    text = str(path)
+    return text if len(text) <= 120 else text[:60] + "..." + text[-40:]
+
+
+def _check_out_path(path: Path, flag: str) -> Path:
+    if len(os.fsencode(path.name)) > 255 or len(os.fsencode(os.path.abspath(path))) >= 4096:
+        import errno
+        raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG), str(path))
     if path.exists():
         if not path.is_dir():
             raise BadInput(f"{flag} {path}: exists and is not a folder")
@@ -161,10 +195,26 @@ def check_out(path: Path, flag: str = "--out") -> Path:
 
 
 def check_file_out(path: Path, flag: str) -> Path:
+    """An output file: never a folder, a device, a FIFO or a socket (ftcbed never writes
+    through or replaces anything but a regular file or a symlink it replaces)."""
+    import stat
     path = Path(path)
-    if path.is_dir():
-        raise BadInput(f"{flag} {path}: is a folder")
     check_out(path.parent if str(path.parent) else Path("."), flag)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return path
+    except OSError as e:
+        from ftcbed.outputs.write import OutputError
+        raise OutputError(f"{flag} {short_path(path)}: {e.strerror or e}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise BadInput(f"{flag} {path}: is a folder")
+    if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
+        kind = ("a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a socket"
+                if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        raise BadInput(f"{flag} {path}: is {kind}, not a regular file: ftcbed does not write "
+                       "to it or replace it (even with --force)")
     return path
 
 
@@ -258,10 +308,22 @@ def load_record(path):
     """(columns, meta) of a record file, its columns read from the file when asked for
     (ftcbed.flight.record.Record.open: a long record is never all in RAM)."""
     from ftcbed.flight.record import RecordError, load_record
+    input_path(path)
     try:
         return load_record(path, lazy=True)
     except RecordError as e:
         raise BadInput(str(e)) from None
+
+
+def input_path(path) -> None:
+    """BadInput (exit 2, one line) for an input path the system refuses (a name over its
+    limit, a loop of symlinks, no permission); a missing one is left to the reader."""
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise BadInput(f"{short_path(path)}: {e.strerror or e}") from None
 
 
 SET_HELP = ("override a scenario field before validation, e.g. --set duration_s=20, "

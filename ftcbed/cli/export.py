@@ -47,15 +47,27 @@ def cmd_export(args) -> ExitCode:
                            "give another file")
         if not args.force:
             raise BadInput(f"--tlog {out}: exists (use --force to replace it)")
-    try:
-        counts = write_tlog(arrays, meta, out, cfg)
+    import tempfile
+    from ftcbed.cli.common import short_path
+    tmp = None
+    try:                                 # a temporary file beside it, renamed over it
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name[:200]}.", suffix=".tmp",
+                                   dir=out.parent if str(out.parent) else ".")
+        os.close(fd)
+        counts = write_tlog(arrays, meta, Path(tmp), cfg)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, out)             # a symlink at --tlog is replaced, not written through
+        tmp = None
     except ValueError as e:              # a record the writer cannot read (t_s, shapes)
         raise BadInput(f"{args.record}: {e}") from None
     except (OSError, MemoryError) as e:  # exit 3: the outputs could not be written
         from ftcbed.outputs.write import OutputError
         why = getattr(e, "strerror", None) or str(e) or type(e).__name__
-        raise OutputError(f"--tlog {out}: could not write it ({why}); "
+        raise OutputError(f"--tlog {short_path(out)}: could not write it ({why}); "
                           "nothing was written") from None
+    finally:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
     print(f"wrote {out}: {sum(counts.values())} messages "
           f"({', '.join(f'{k} {v}' for k, v in sorted(counts.items()))})")
     return ExitCode.OK

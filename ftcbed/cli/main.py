@@ -90,6 +90,10 @@ def main(argv: list[str] | None = None) -> ExitCode:
 
     old_term = signal.signal(signal.SIGTERM, on_term) \
         if threading_main() else None
+    # Ctrl-C as Interrupted too: a bare KeyboardInterrupt is then a plug-in's own (guard.py)
+    old_int = signal.signal(signal.SIGINT, on_term) \
+        if threading_main() and signal.getsignal(signal.SIGINT) is signal.default_int_handler \
+        else None
     try:
         from ftcbed.fdm import jit
         try:
@@ -109,9 +113,12 @@ def main(argv: list[str] | None = None) -> ExitCode:
     except OSError as e:
         from ftcbed.outputs.write import OutputError
         from ftcbed.flight.record import RecordWriteError
-        if not isinstance(e, (OutputError, RecordWriteError)):
-            raise
-        print(f"ftcbed: error: {e}", file=sys.stderr)
+        if isinstance(e, (OutputError, RecordWriteError)):
+            print(f"ftcbed: error: {e}", file=sys.stderr)
+        else:                            # any other OSError escaping: the output side's
+            from ftcbed.cli.common import short_path
+            where = f"{short_path(e.filename)}: " if e.filename else ""
+            print(f"ftcbed: error: {where}{e.strerror or e}", file=sys.stderr)
         return ExitCode.OUTPUT
     except KeyboardInterrupt as e:
         by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"
@@ -121,6 +128,8 @@ def main(argv: list[str] | None = None) -> ExitCode:
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
+        if old_int is not None:
+            signal.signal(signal.SIGINT, old_int)
 
 
 def threading_main() -> bool:

@@ -30,6 +30,8 @@ def cmd_plot(args) -> ExitCode:
     campaign folder (campaign.csv: ftcbed.campaign.figures.plot_campaign)."""
     path = Path(args.record)
     opts = figure_options(args)
+    from ftcbed.cli.common import input_path
+    input_path(path)
     if not path.exists():
         raise BadInput(f"{path}: no such file or folder")
     if path.is_dir():
@@ -47,8 +49,10 @@ def cmd_plot(args) -> ExitCode:
     if kind == "campaign":
         out = check_out(Path(path_flag(args.out, "--out") or path))
         from ftcbed.campaign.figures import plot_campaign
+        from ftcbed.outputs.write import files_into
         try:
-            files = plot_campaign(path, out, **opts)
+            with files_into(out) as tmp:
+                files = [out / p.name for p in plot_campaign(path, tmp, **opts)]
         except ValueError as e:
             raise BadInput(f"{path}: {e}") from None
         print(f"wrote {len(files)} campaign figures in {out}/: " + ", ".join(p.name for p in files))
@@ -62,13 +66,17 @@ def cmd_plot(args) -> ExitCode:
         except ValueError as e:
             raise BadInput(str(e)) from None
         out = check_out(Path(path_flag(args.out, "--out") or path))
-        files = plot_compare(runs, out, prefix="compare", **opts)
+        from ftcbed.outputs.write import files_into
+        with files_into(out) as tmp:
+            files = [out / p.name for p in plot_compare(runs, tmp, prefix="compare", **opts)]
         print(f"wrote {len(files)} compare figures of {len(runs)} runs in {out}/: "
               + ", ".join(p.name for p in files))
         return ExitCode.OK
     arrays, meta = load_record(path)
     out = check_out(Path(path_flag(args.out, "--out") or path.parent))
     from ftcbed.outputs.figures import plot_run
-    files = plot_run(arrays, meta, out, **opts)
+    from ftcbed.outputs.write import files_into
+    with files_into(out) as tmp:     # all figures or none: no partial PNG on a full disk
+        files = [out / p.name for p in plot_run(arrays, meta, tmp, **opts)]
     print(f"wrote {len(files)} figures in {out}/: " + ", ".join(p.name for p in files))
     return ExitCode.OK

@@ -8,7 +8,7 @@ from pathlib import Path
 from ftcbed.cli.common import (
     BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, figure_args,
     figure_options, figures_available, load, para, path_flag, plan_kernels, plant_names, prepare,
-    scenario_args)
+    scenario_args, FlagSet)
 
 
 def register(sub) -> None:
@@ -52,7 +52,7 @@ def _sets(args) -> tuple[str, ...]:
     controller.name=NAME and the file's plug-in params dropped (unless --set gives some)."""
     sets = tuple(args.set or ())
     if getattr(args, "controller", None):
-        sets += (f"controller.name={args.controller}",)
+        sets += (FlagSet(f"controller.name={args.controller}", "--controller"),)
         if not any(a.split("=", 1)[0].strip().startswith("controller.params") for a in sets):
             sets += ("controller.params=null",)
     return sets

@@ -52,6 +52,7 @@ class ExitStatus(str, Enum):
     OVERSPEED = "overspeed"
     INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
     CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
+    PLANT_ERROR = "plant_error"    # a plug-in plant raised or broke its protocol (meta.error)
 
     @property
     def ok(self) -> bool:
@@ -553,7 +554,8 @@ class Record(Mapping):
         return cls(arrays, meta)
 
     def to_pandas(self):
-        """A pandas DataFrame indexed by t_s, one column per scalar and per vector
+        """A pandas DataFrame indexed by t_s (the index only: reset_index() gives it back
+        as a column), one column per scalar and per vector
         component (`d_hat.d1 (rad/s)`-style names become `d_hat_0`...). Needs pandas
         (not a dependency of ftcbed)."""
         try:
@@ -573,7 +575,7 @@ class Record(Mapping):
                     cols[f"{name}.{comp.split(' ')[0]}"] = a[:, i]
         df = pd.DataFrame(cols)
         df.attrs["meta"] = self.meta.to_dict()
-        return df.set_index("t_s", drop=False)
+        return df.set_index("t_s")             # t_s the index only (not also a column)
 
 
 def save_record(path: str | Path, arrays: Mapping[str, np.ndarray], meta: Mapping) -> Path:

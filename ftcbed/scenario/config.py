@@ -372,9 +372,14 @@ def _convert(value, tp, tree: _Tree, path: tuple):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             hint = ""
             if isinstance(value, str) and _LOOKS_NUMERIC.match(value.strip()):
-                if re.match(r"^[-+]?\d+[eE]", value.strip()):
+                v = value.strip()
+                if re.match(r"^[-+]?\d+[eE]", v):
                     hint = (" (text, not a number: YAML 1.1 needs a dot in exponent "
                             "notation, e.g. 1.0e+3)")
+                elif re.match(r"^[-+]?(\d+\.\d*|\.\d+)[eE]\d", v):
+                    signed = re.sub(r"([eE])", r"\1+", v, count=1)
+                    hint = (" (YAML 1.1 reads an exponent without its sign as text: write "
+                            f"{signed}, or remove the quotes if there are some)")
                 else:
                     hint = " (text, not a number: remove the quotes)"
             raise ConfigError(where, key, f"must be a number, got {_show(value)}{hint or _quote_hint(value)}")
@@ -436,9 +441,14 @@ def from_data(cls, data, tree: _Tree, path: tuple = ()):
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     errors: list[ConfigError] = []
     meant: set[str] = set()        # fields an unknown key was probably meant to set
+    unknown = [k for k in data if k not in fields]
+    missing = [n for n, f in fields.items() if n not in data
+               and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
     for k in data:
         if k not in fields:
             close = _suggest(k, fields)
+            if close is None and len(unknown) == 1 and len(missing) == 1:
+                close = missing[0]  # the one unknown key is the one required key left out
             hint = f" (did you mean {close!r}?)" if close else ""
             if close:
                 meant.add(close)
@@ -481,8 +491,15 @@ def _build(cls, kwargs: dict, tree: _Tree, path: tuple, fields: dict, meant: set
         except ConfigError as e:
             errors.append(e)
             return None, errors
-        except (ValueError, TypeError) as e:
-            msg = str(e)
+        except (ValueError, TypeError, Exception, SystemExit, KeyboardInterrupt) as e:
+            if getattr(e, "signum", None) is not None:   # a real signal (the CLI's Interrupted)
+                raise
+            # anything else a plug-in's Params.__post_init__ raises: its type, at the key
+            msg = str(e) if isinstance(e, (ValueError, TypeError)) else \
+                f"{type(e).__name__}: {e}" if not isinstance(e, SystemExit) else \
+                f"sys.exit({e.code!r}) in __post_init__"
+            if isinstance(e, KeyboardInterrupt):
+                msg = "KeyboardInterrupt raised in __post_init__"
             err = error_at(tree, path, msg, fields)
             head, sep, _ = msg.partition(":")
             field = head.strip().split(".")[0] if sep and _DOTTED.match(head.strip()) else None
