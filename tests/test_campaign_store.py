@@ -26,7 +26,9 @@ EXECUTORS = ["local", pytest.param("dask", marks=pytest.mark.skipif(
 
 def _campaign(tmp_path, seeds="1-3", extra="") -> Path:
     p = tmp_path / "c.yaml"
-    p.write_text(f"scenario: {MINI}\nset: [duration_s=1.0]\nseeds: {seeds}\nplants: [ideal]\n"
+    # light turbulence: each seed is its own flight (a calm case's seeds share one run)
+    p.write_text(f"scenario: {MINI}\nset: [duration_s=1.0, 'wind={{model: physical, "
+                 f"turbulence: {{intensity: light}}}}']\nseeds: {seeds}\nplants: [ideal]\n"
                  + extra)
     return p
 
