@@ -128,8 +128,8 @@ def loop_costs(repeats: int = 5, short_s: float = 4.0, control_rate_hz: float = 
         for case, (faults, long_s) in cases.items():
             for m in (1, 10):
                 for dur in (short_s, long_s):
-                    c = _cpu(1, lambda: fly_stub(dur, control_rate_hz * m, control_rate_hz,
-                                                 faults))
+                    c = _cpu(1, lambda: fly_stub(dur, control_rate_hz * m, control_rate_hz,  # noqa: B023 (called at once by _cpu)
+                                                 faults))  # noqa: B023 (called at once by _cpu)
                     key = (case, m, dur)
                     best[key] = min(best.get(key, math.inf), c)
     out = {}

@@ -214,7 +214,7 @@ def png_encode_variants():
 
 def interleaved(variants: dict, repeats: int) -> dict:
     times = {k: [] for k in variants}
-    for k, fn in variants.items():      # once each, not timed: first-call costs
+    for _k, fn in variants.items():     # once each, not timed: first-call costs
         fn()
     for _ in range(repeats):
         for k, fn in variants.items():

@@ -64,7 +64,7 @@ def table(rates=(100.0, 200.0, 500.0, 1000.0), scenarios=("paper-calm", "paper-c
     for name in scenarios:
         runs = {r: fly(name, r, repeats) for r in rates}
         ref = runs[max(rates)]["post_fault"]
-        for r, v in runs.items():
+        for _r, v in runs.items():
             v["rel_change"] = {k: rel(v["post_fault"][k], ref[k]) for k in KEYS}
             changes = [abs(x) for x in v["rel_change"].values() if x is not None]
             v["max_abs_rel_change"] = max(changes) if changes else None

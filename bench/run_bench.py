@@ -145,7 +145,7 @@ def main(argv=None) -> int:
     # 1. ideal plant
     for key, over in (("ideal_1000hz", ()), ("ideal_100hz_fast", ("sim_rate_hz=100",))):
         s = load_scenario(SCEN, over)
-        c, w, r = best_of(n, lambda: fly_timed(s, "ideal"))
+        c, w, r = best_of(n, lambda: fly_timed(s, "ideal"))  # noqa: B023 (called at once by best_of)
         res[key] = {"cpu_s": c, "wall_s": w, "realtime_factor": dur / c,
                     "realtime_factor_wall": dur / w, "exit": r.meta.exit_status,
                     "sim_rate_hz": s.sim_rate_hz, "control_rate_hz": s.control_rate_hz,

@@ -8,7 +8,6 @@ nothing here holds a coefficient.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from ftcbed.controller.record import record_of

@@ -6,7 +6,7 @@ once per plant step of length `dt_s` (fixed at construction).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 from ftcbed.fdm.fast_construct import fast_constructor

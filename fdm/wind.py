@@ -529,22 +529,31 @@ class SyntheticWind(WindField):
             j = i + 1
             if self._turb is not None:
                 tn, te, td = self._turb
-                a = tn[i]; n = n + (a + f * (tn[j] - a))
-                a = te[i]; e = e + (a + f * (te[j] - a))
-                a = td[i]; d = d + (a + f * (td[j] - a))
+                a = tn[i]
+                n = n + (a + f * (tn[j] - a))
+                a = te[i]
+                e = e + (a + f * (te[j] - a))
+                a = td[i]
+                d = d + (a + f * (td[j] - a))
             if self._q is not None:
-                a = self._q[i]; qg = a + f * (self._q[j] - a)
+                a = self._q[i]
+                qg = a + f * (self._q[j] - a)
             if self._pd is not None:
                 p0, p1, p2 = self._pd
-                a = p0[i]; dg = a + f * (p0[j] - a)
-                a = p1[i]; da = a + f * (p1[j] - a)
-                a = p2[i]; dq = a + f * (p2[j] - a)
+                a = p0[i]
+                dg = a + f * (p0[j] - a)
+                a = p1[i]
+                da = a + f * (p1[j] - a)
+                a = p2[i]
+                dq = a + f * (p2[j] - a)
         for g in self._gusts:
             if t_s >= g.start_s:
                 k = g.factor(t_s)
                 if k != 0.0:
                     hn, he, hd = g.half_ned
-                    n += k * hn; e += k * he; d += k * hd
+                    n += k * hn
+                    e += k * he
+                    d += k * hd
         if self._paper:
             wxd = 0.0
             for amp, om, ph in self._px_sines:
@@ -615,8 +624,12 @@ class SyntheticWind(WindField):
             for k in range(N):
                 c = g.factor(float(t[k]))
                 if c != 0.0:
-                    wind[k, 0] += c * hn; wind[k, 1] += c * he; wind[k, 2] += c * hd
-                    gust[k, 0] += c * hn; gust[k, 1] += c * he; gust[k, 2] += c * hd
+                    wind[k, 0] += c * hn
+                    wind[k, 1] += c * he
+                    wind[k, 2] += c * hd
+                    gust[k, 0] += c * hn
+                    gust[k, 1] += c * he
+                    gust[k, 2] += c * hd
         if self._paper:
             sx = np.zeros((N, 2))
             sh_ = np.zeros((N, 2))

@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import re
 
-import pytest
 
 from ftcbed.fdm.jsbsim import aircraft as acm
 

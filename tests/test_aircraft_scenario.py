@@ -12,7 +12,7 @@ os.environ.setdefault("JSBSIM_DEBUG", "0")
 os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
 
 from ftcbed.scenario.config import ConfigError  # noqa: E402
-from ftcbed.scenario.schema import load_scenario, scenario_from_text  # noqa: E402
+from ftcbed.scenario.schema import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CALM = ROOT / "scenarios" / "paper-calm.yaml"

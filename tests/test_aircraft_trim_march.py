@@ -56,7 +56,7 @@ def test_engine_that_starts_after_steps_trims_by_flying(tmp_path):
     fdm = ac.new_fdm(1.0 / 120.0)
     # the two static methods fail: JSBSim's trim, then least squares (no throttle helps)
     with c_stdout_silenced():
-        with pytest.raises(Exception):
+        with pytest.raises(RuntimeError):
             fdm.do_trim(0)
         fdm.reset_to_initial_conditions(0)
         with pytest.raises(TrimError, match="no trim"):

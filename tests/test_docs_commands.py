@@ -15,7 +15,6 @@ every other one must exit 0. Placeholders in synopses
 from __future__ import annotations
 
 import glob
-import os
 import re
 import shlex
 import sys

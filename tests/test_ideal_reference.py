@@ -23,7 +23,7 @@ from scipy.integrate import solve_ivp
 
 from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe
 from ftcbed.fdm.ideal import G0_MPS2, IdealParams, IdealPlant, dynamics, trim
-from ftcbed.fdm.plant import CALM, Command, InitialCondition, WindSample
+from ftcbed.fdm.plant import CALM, Command, InitialCondition
 
 AF = load_airframe()
 RHO = atmosphere_density_kgm3(1000.0)

@@ -332,5 +332,5 @@ def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
         seen[attr, "sig"] = sig
     rec = flight.fly()
     assert rec.meta.exit_status == "completed" and len(rec.arrays["t_s"]) > 1000
-    for obj, attr, _ in hot:
+    for _obj, attr, _ in hot:
         assert seen[attr] == {seen[attr, "sig"]}, (attr, seen[attr], seen[attr, "sig"])

@@ -11,7 +11,6 @@ Statistics: 600 s at 25 m/s; the vertical gust's correlation time L_w / V is ~4 
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest

@@ -158,7 +158,7 @@ def test_sinusoidal_disturbance_tracked_like_first_order_filter():
     A = 1.0
     for w in (2.0, 0.2):
         t_end = 2.0 + 2 * (2 * math.pi / w)
-        t, x, s, p, dh, d = simulate(lambda t: A * math.sin(w * t), t_end)
+        t, x, s, p, dh, d = simulate(lambda t: A * math.sin(w * t), t_end)  # noqa: B023 (simulate calls it before the loop moves on)
         late = t >= 2.0
         err = np.max(np.abs(dh[late] - d[late]))
         pred = A * w / math.sqrt(w * w + LAM * LAM)

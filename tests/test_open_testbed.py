@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbed.controller.base import Command, Diagnostics, Reference
+from ftcbed.controller.base import Command, Diagnostics
 from ftcbed.cli.main import main
 from ftcbed.scenario.config import ConfigError
 from ftcbed.flight.record import COLUMNS, Record, RunMeta, markdown_table, meta_markdown_table
@@ -621,7 +621,6 @@ def test_wind_components_are_a_registry_with_capabilities():
 def test_a_wind_of_your_own_adds_to_the_scenarios():
     """ftcbed.fdm.wind.SumWind: the scenario's wind plus a steady 2 m/s updraft of the user's: the
     recorded wind is the sum, and the ideal plant's alpha rises by atan(2/25) at once."""
-    import ftcbed
     from ftcbed.fdm.plant import WindSample
     from ftcbed.fdm.wind import SumWind
     from ftcbed.flight.assemble import assemble, scenario_wind_field

@@ -6,7 +6,6 @@ the vector columns given slots one float off in the block: fails.)"""
 from __future__ import annotations
 
 import random
-from types import SimpleNamespace
 
 import numpy as np
 import pytest

@@ -133,13 +133,13 @@ def test_parameters_follow_mil_f_8785c_formulas():
 
 def test_sigma_q_closed_form_matches_quadrature():
     for sw, L, v, b in ((1.5, 533.4, 25.0, B), (1.0, 30.0, 60.0, 11.0), (2.0, 100.0, 25.0, 2.0)):
-        num = math.sqrt(integrate.quad(lambda w: dryden.psd_q(w, sw, L, v, b), 0, np.inf,
+        num = math.sqrt(integrate.quad(lambda w: dryden.psd_q(w, sw, L, v, b), 0, np.inf,  # noqa: B023 (quad calls it at once)
                                        limit=2000)[0])
         # quad's own accuracy (~1e-10) dominates
         assert math.isclose(dryden.sigma_q_rad_s(sw, L, v, b), num, rel_tol=1e-8)
     # the spectra integrate to sigma^2 (normalisation check of psd_u / psd_vw)
     for f in (dryden.psd_u, dryden.psd_vw):
-        assert math.isclose(integrate.quad(lambda w: f(w, 2.0, 300.0, 25.0), 0, np.inf,
+        assert math.isclose(integrate.quad(lambda w: f(w, 2.0, 300.0, 25.0), 0, np.inf,  # noqa: B023 (quad calls it at once)
                                            limit=500)[0], 4.0, rel_tol=1e-7)
 
 

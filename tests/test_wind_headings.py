@@ -27,7 +27,7 @@ import pytest
 
 from ftcbed.fdm.ideal import IdealPlant
 from ftcbed.fdm.jsbsim.plant import JSBSimPlant
-from ftcbed.fdm.plant import CALM, InitialCondition, WindSample
+from ftcbed.fdm.plant import InitialCondition, WindSample
 from ftcbed.fdm.wind import Paper56Config, Paper56Signal, WindConfig, build_wind_field, paper56_as_physical
 
 HEADINGS_DEG = (0.0, 90.0, 180.0, 270.0, 30.0)

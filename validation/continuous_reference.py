@@ -65,7 +65,7 @@ from ftcbed.controller.proposed import (ProposedConfig, ProposedController, elev
                                  virtual_q)
 from ftcbed.fdm.jsbsim.airframe import atmosphere_density_kgm3, load_airframe
 from ftcbed.fdm.ideal import IdealParams, IdealPlant, air_relative, dynamics, surface, trim
-from ftcbed.fdm.plant import CALM, NOMINAL, FaultState, InitialCondition
+from ftcbed.fdm.plant import NOMINAL, FaultState, InitialCondition
 from ftcbed.flight.metrics import window_metrics
 
 N_STATE = 13

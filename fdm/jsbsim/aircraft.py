@@ -575,7 +575,9 @@ def _probe_flight(ac: "Aircraft") -> None:
     try:
         fdm = ac.new_fdm(1.0 / 120.0)
     except RuntimeError as exc:
-        raise AircraftError(str(exc)) if not _MISSING.search(str(exc)) else exc
+        if _MISSING.search(str(exc)):
+            raise
+        raise AircraftError(str(exc)) from exc
     fdm["ic/h-sl-ft"] = 3000.0
     fdm["ic/vt-fps"] = 150.0
     if not fdm.run_ic():

@@ -412,7 +412,6 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
         V = fdm["velocities/vt-fps"] * FT_M
         h = fdm["position/h-sl-ft"] * FT_M
         gam = fdm["flight-path/gamma-rad"]
-        alpha = fdm["aero/alpha-rad"]
         phi = fdm["attitude/phi-rad"]
         # flight path (and altitude through it) -> pitch attitude command, PI
         h_ref = altitude_m + airspeed_mps * sin_g * t

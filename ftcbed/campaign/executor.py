@@ -157,7 +157,7 @@ class LocalExecutor:
                                              now - t0))
             return not stop()
         finally:
-            for p, conn, _, _ in running.values():   # interrupted: no worker outlives us
+            for p, _conn, _, _ in running.values():  # interrupted: no worker outlives us
                 if p.is_alive():
                     p.kill()
             for p, conn, _, _ in running.values():

@@ -207,7 +207,7 @@ def group_statistics(camp: Campaign, rows: list[dict]) -> list[dict]:
         key = (r["plant"], r["controller"]) + tuple(json.dumps(r.get(k)) for k in camp.axis_keys)
         groups.setdefault(key, []).append(r)
     out = []
-    for key, rs in groups.items():
+    for _key, rs in groups.items():
         first = rs[0]
         g = {"plant": first["plant"], "controller": first["controller"]}
         for k in camp.axis_keys:
@@ -498,7 +498,7 @@ def format_campaign(camp: Campaign, groups: list[dict], max_groups: int = 40) ->
             if isinstance(v, float):
                 return f"{k}={v:.4g}"
             if isinstance(v, str) and v[:1] in "[{":       # a fault schedule, a mapping
-                return f"{k}=case {g.get('point')}"
+                return f"{k}=case {g.get('point')}"  # noqa: B023 (show is called in this iteration only)
             return f"{k}={v}"
         pt = ", ".join(show(k, g[k]) for k in camp.axis_keys)
         names.append(f"{g['plant']}/{g['controller']}" + (f" {pt}" if pt else ""))

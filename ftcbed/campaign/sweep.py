@@ -97,7 +97,7 @@ def parse_seeds(text) -> tuple[int, ...]:
     if n > MAX_SEEDS:
         raise ValueError(f"{n} seeds: more than {MAX_SEEDS} (split the campaign)")
     srt = sorted(parts)
-    for (a0, a1), (b0, b1) in zip(srt, srt[1:]):
+    for (_a0, a1), (b0, _b1) in zip(srt, srt[1:]):
         if b0 <= a1:
             raise ValueError(f"seed {b0} given twice")
     out: list[int] = []

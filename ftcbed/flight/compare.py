@@ -17,7 +17,6 @@ d vectors per component). A terminated run contributes only its recorded part.
 """
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import json
 import math
@@ -285,7 +284,7 @@ def format_comparison(doc: dict) -> str:
         sig = d["signals"]
 
         def deg(name):
-            v = sig.get(name, {})
+            v = sig.get(name, {})  # noqa: B023 (deg is called in this iteration only)
             return (_f(None if v.get("max_abs") is None else math.degrees(v["max_abs"]), "{:.3f}"),
                     _f(None if v.get("rms") is None else math.degrees(v["rms"]), "{:.3f}"))
         g, el = deg("gamma_rad"), deg("elevator_rad")

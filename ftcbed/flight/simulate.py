@@ -214,7 +214,6 @@ class FlightStepper:
     def reset(self) -> "_Tick":
         """Start the flight (the plant's reset with the seed, sensors reset, an empty
         record): the tick at t = 0."""
-        from ftcbed.flight.record import COLUMN_BY_NAME, COLUMNS, ColumnSpool, measured_column
         columns = COLUMNS
         if self.sensors is not None:
             self.sensors.reset()
@@ -363,7 +362,6 @@ class FlightStepper:
         ended (None: the stepper's own, or `interrupted` with meta.partial for a flight
         stopped before its end); controller: the law that flew (its name and
         fixed_time_bound_s go into the meta)."""
-        from ftcbed.flight.record import CHUNK_ROWS, Record, RunMeta, read_rows
         store, n_rec, plant, ctx = self.store, self.n_rec, self.plant, context or RunContext()
         partial = interrupted_by is not None
         if exit_status is None:
@@ -450,7 +448,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             t = tick.t
             try:
                 cmd = update(t, tick.seen, tick.ref)
-                cmd.elevator_cmd_rad, cmd.throttle_cmd      # a Command, not something else
+                cmd.elevator_cmd_rad, cmd.throttle_cmd  # noqa: B018 (a Command, not something else)
             except (OverflowError, ZeroDivisionError, ValueError):
                 # the law blew up on a runaway state: the flight has diverged
                 exit_status = ExitStatus.DIVERGED

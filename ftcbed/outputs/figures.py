@@ -429,7 +429,7 @@ def _layout_offscale(fig, L: Look) -> None:
                 when = f" {_unit_text(g[0][4])} at {', '.join(times)} s".replace("  ", " ")
                 chunks = ([("▲ " if side == "hi" else "▼ ", "0.3")] + nums + [(when, "0.3")])
                 widths = []
-                for text, color in chunks:
+                for text, _color in chunks:
                     tx = base.text(0, 0, text, fontsize=L.annot_pt)
                     widths.append(tx.get_window_extent(renderer).width)
                     tx.remove()
@@ -437,7 +437,7 @@ def _layout_offscale(fig, L: Look) -> None:
                 x_px = base.transData.transform((t_s, 0.0))[0] + 2.0 * pt_px
                 x_px = max(min(x_px, bbox.x1 - w - 1.0), bbox.x0 + 1.0)
                 rows = placed[side]
-                for r, row in enumerate(rows):
+                for _r, row in enumerate(rows):
                     if all(x_px + w + gap_px <= a or x_px >= b + gap_px for a, b in row):
                         row.append((x_px, x_px + w))
                         break
@@ -1585,7 +1585,7 @@ def _cmp_disturbances(L, runs, iv, key):
     for ax, j in zip(axes, chans):
         ser = []
         # all true values first (underneath), then all estimates on top
-        for i, (label, a, m) in enumerate(runs):
+        for i, (_label, a, _m) in enumerate(runs):
             c = _color(i)
             t = _t(a)
             dt_ = _get(a, "d_true", j)

@@ -811,7 +811,8 @@ class _Encoder:
             if not names:
                 return []
             m = len(names)     # tick-major: all names of a tick together
-            rep = lambda a: np.repeat(a, m)
+            def rep(a):
+                return np.repeat(a, m)
             return [self._part("NAMED_VALUE_FLOAT", n * m, {
                 "time_boot_ms": rep(boot_ms), "value": _f32(np.stack(values, axis=1).ravel()),
                 "name": np.tile(np.array(names, dtype="S10"), n)},
@@ -946,7 +947,8 @@ class _Encoder:
         if not parts:
             return _Packets(np.zeros(0, np.uint8), np.zeros(0, np.int64),
                             np.zeros(0, np.int64), np.zeros(0))
-        cat = lambda name: np.concatenate([getattr(pt, name) for pt in parts])
+        def cat(name):
+            return np.concatenate([getattr(pt, name) for pt in parts])
         pos, slot, sub, group = cat("pos"), cat("slot"), cat("sub"), cat("group")
         order = np.lexsort((sub, slot, pos))
         m = order.size

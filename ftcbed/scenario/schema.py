@@ -129,7 +129,8 @@ class ActuatorsSpec:
     def to_fdm(self):
         """ftcbed.fdm.jsbsim.aircraft.Actuators in SI."""
         e, t = self.elevator, self.throttle
-        rad = (lambda v: None if v is None else math.radians(v))
+        def rad(v):
+            return None if v is None else math.radians(v)
         return Actuators(elevator_tau_s=e.tau_s, elevator_rate_max_rad_s=rad(e.rate_limit_deg_s),
                          elevator_min_rad=rad(e.min_deg), elevator_max_rad=rad(e.max_deg),
                          throttle_tau_s=t.tau_s, throttle_rate_max_1_s=t.rate_limit_per_s,
