@@ -2,18 +2,19 @@
 #   make run   - set up .venv, install, fly the paper scenario, print where outputs went
 #   make test  - set up .venv if needed and run the whole test suite
 #   make test-fast - the same without the tests marked slow (the inner loop)
+#   make lint  - ruff over the tree, mypy over the product packages (.ci/typecheck.sh)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/paper-calm
 
-.PHONY: install run test test-fast bench mutation clean
+.PHONY: install run test test-fast lint bench mutation clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dask,gym]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dask,gym,lint]'
 	FTCBED_JIT=1 $(BIN)/python -m ftcbed.warmup
 	touch $(STAMP)
 
@@ -30,6 +31,11 @@ test: $(STAMP)
 
 test-fast: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow"
+
+# ruff over everything, mypy over the product packages (settings: pyproject.toml)
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	MYPY=$(BIN)/mypy .ci/typecheck.sh
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_bench.py

@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 top=$PWD
-MYPY=${MYPY:-$top/.venv/bin/mypy}
+MYPY=$(realpath "${MYPY:-$top/.venv/bin/mypy}")
 root=build/typecheck
 rm -rf "$root/ftcbed"            # the tree only: mypy's cache (build/typecheck/.mypy_cache) stays
 mkdir -p "$root/ftcbed"

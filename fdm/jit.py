@@ -342,10 +342,10 @@ def cache_is_cold() -> bool:
     return not any((Path(folder) / _index_name(fn)).is_file() for fn in _SWITCH.forms)
 
 
-def entry_point(fn, signature: str):
+def entry_point(fn, signature: str | tuple):
     """The direct entry point of kernel `fn` compiled for `signature`, to call once per step.
 
-    signature: the argument types as Numba writes them, e.g. "(float64[::1], float64,
+    signature: the argument types as Numba writes them (or a tuple of Numba types), e.g. "(float64[::1], float64,
     UniTuple(float64, 3))" (a C-contiguous float64 vector, a float, a 3-tuple of floats):
     exactly the types the dispatcher would find for the arguments passed (`numba.typeof`).
     With compiled kernels: `fn` is compiled for that signature (or loaded from the cache)

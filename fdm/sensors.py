@@ -364,9 +364,9 @@ class _Sensor:
         self.walk = 0.0
         self.markov = (m.markov_sigma * float(self.rng[_SRC["markov"]].standard_normal())
                        if m.markov_sigma > 0 else 0.0)
-        self.y = None
+        self.y: float | None = None
         self.held = math.nan
-        self.line = deque(maxlen=m.delay_ticks + 1)
+        self.line: deque[float] = deque(maxlen=m.delay_ticks + 1)
 
     def step(self, k: int, t_s: float, x: float, gnss_v: tuple[float, float] | None) -> float:
         if self.y is None or self.a_lag == 1.0:     # no lag: exactly the truth

@@ -257,7 +257,7 @@ def write_tables(camp: Campaign, store: Store, out: Path) -> dict:
     parquet = write_parquet(out / "campaign.parquet", cols, rows)
     groups = group_statistics(camp, rows)
     write_summary_csv(out / "campaign_summary.csv", camp, groups)
-    counts = {}
+    counts: dict = {}
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     doc = {"campaign": camp.describe(), "n_planned": len(camp.specs), "n_in_table": len(rows),

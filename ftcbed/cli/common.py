@@ -26,6 +26,8 @@ class BadInput(Exception):
 
 
 class Parser(argparse.ArgumentParser):
+    subcommand_parsers: dict  # name -> its sub-parser (build_parser sets it on the top parser)
+
     def error(self, message):  # argparse exits 2 already; keep its format short
         self.print_usage(sys.stderr)
         self.exit(ExitCode.BAD_INPUT, f"{self.prog}: error: {message}\n")

@@ -51,8 +51,8 @@ def cmd_compare(args) -> ExitCode:
     if len(plants) * len(controllers) < 2:
         raise BadInput("compare needs at least two runs: give two plants (--plants "
                        "jsbsim,ideal) or two controllers (--controllers a,b)")
-    runs = len(plants) * len(controllers)
-    plan_kernels(check_cost(scenario, args.scenario, args.force, runs=runs), runs)
+    n_runs = len(plants) * len(controllers)
+    plan_kernels(check_cost(scenario, args.scenario, args.force, runs=n_runs), n_runs)
     out = check_out(Path(path_flag(args.out, "--out")))
     from ftcbed.outputs.write import ensure_compare_folder
     try:

@@ -118,7 +118,7 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
     runs: list[CompareRun] = []
     for cname in controllers:
         sc = scenario_for_controller(scenario, cname)
-        src = None
+        src: Record | None = None
         for plant in order:
             label = run_label(plant, cname)
             field_ = wf
@@ -180,7 +180,7 @@ def signal_differences(a: dict, b: dict, signals=SIGNALS) -> dict:
     """Per-signal max |a - b| and RMS(a - b) on a common time grid (module docstring)."""
     ta, tb = np.asarray(a["t_s"], float), np.asarray(b["t_s"], float)
     grid = _grid(ta, tb) if ta.size and tb.size else None
-    out = {"t_start_s": None, "t_end_s": None, "n_samples": 0, "signals": {}}
+    out: dict = {"t_start_s": None, "t_end_s": None, "n_samples": 0, "signals": {}}
     if grid is None:
         return out
     out.update(t_start_s=float(grid[0]), t_end_s=float(grid[-1]), n_samples=int(grid.size))
@@ -313,7 +313,9 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
     store = Store(out)
     store.lock()
     try:
-        specs, labels, later = [], {}, []
+        specs: list = []
+        labels: dict = {}
+        later: list = []
         for cname in controllers:
             sc = scenario_for_controller(scenario, cname)
             for plant in plants:

@@ -363,7 +363,7 @@ def _set_ylim(ax, series: Sequence[tuple], *, unit: str = "", **kw) -> tuple[flo
 def _groups(items, x_tol: float):
     """Off-scale items of one side grouped by time (within x_tol, same unit): one label
     per group, its numbers coloured by series."""
-    out = []
+    out: list = []
     for it in sorted(items, key=lambda i: i[1]):
         g = out[-1] if out else None
         if g is not None and it[1] - g[0][1] <= x_tol and it[4] == g[0][4] and len(g) < 3:
@@ -411,7 +411,7 @@ def _layout_offscale(fig, L: Look) -> None:
         bbox = base.get_window_extent(renderer)
         x0, x1 = base.get_xlim()
         x_tol = 0.015 * (x1 - x0)
-        placed = {"hi": [], "lo": []}    # rows of [(px_left, px_right)]
+        placed: dict[str, list] = {"hi": [], "lo": []}    # rows of [(px_left, px_right)]
         labels = []                      # (side, row, px_left, chunks)
         for side in ("hi", "lo"):
             items = [it + (ax,) for ax in group for it in ax._ftc_off.items if it[0] == side]
@@ -733,7 +733,7 @@ def _new_fig(L: Look, name: str, nrows: int, title: str, height_ratios=None,
                               hspace=_GAP_IN / mean_ax_in, height_ratios=ratios)
     fig._ftc_look = L
     fig._ftc_handles = []
-    axes = []
+    axes: list = []
     for i in range(nrows):
         axes.append(fig.add_subplot(gs[i, 0], sharex=axes[0] if axes else None))
     for ax in axes[:-1]:
