@@ -85,7 +85,7 @@ def record_of(datacls, channels: int | None = None, name: str | None = None):
     for f in dataclasses.fields(datacls):
         tp = hints[f.name]
         if channels is not None and tp is float:
-            tp = tuple[(float,) * channels]
+            tp = tuple[(float,) * channels]  # type: ignore[misc]  # a tuple type built at run time
         out[f.name] = tp
     return _make(name or f"{datacls.__name__}Record", f"Kernel record of {datacls.__name__}.",
                  datacls.__module__, out)

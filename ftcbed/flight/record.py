@@ -297,7 +297,7 @@ class RunMeta(Mapping):
     def __len__(self) -> int:
         return len(self.to_dict())
 
-    __hash__ = None  # mutable
+    __hash__ = None  # type: ignore[assignment]  # mutable: unhashable
 
 
 def meta_markdown_table() -> str:
@@ -327,7 +327,7 @@ def _read_into(fd: int, out: np.ndarray, offset: int) -> None:
     """Fill the contiguous array `out` with the bytes of file `fd` from `offset`."""
     if out.size == 0:
         return
-    view = memoryview(out.reshape(-1)).cast("B")
+    view = memoryview(out.reshape(-1)).cast("B")  # type: ignore[arg-type]  # numpy's stubs: ndarray is a Buffer on Python >= 3.12 only
     done = 0
     while done < view.nbytes:
         n = os.preadv(fd, [view[done:]], offset + done)
@@ -421,7 +421,7 @@ class ColumnSpool:
         data = np.ascontiguousarray(values, dtype=np.float64)
         if data.size == 0:
             return
-        view = memoryview(data.reshape(-1)).cast("B")
+        view = memoryview(data.reshape(-1)).cast("B")  # type: ignore[arg-type]  # numpy's stubs: ndarray is a Buffer on Python >= 3.12 only
         fd = self._files[name].fileno()
         offset = start * 8 * self.widths[name]
         try:
@@ -645,7 +645,7 @@ def load_record(path: str | Path, lazy: bool = False) -> tuple[Mapping[str, np.n
             if not hasattr(z, "files"):
                 raise RecordError(f"{path}: not an ftcbed record (a single array, not an .npz)")
             names = [k for k in z.files if k != "meta"]
-            arrays = _npz_columns(path, names) if lazy else None
+            arrays: Mapping[str, np.ndarray] | None = _npz_columns(path, names) if lazy else None
             if arrays is None:
                 arrays = {k: z[k] for k in names}
             if "meta" not in z.files:

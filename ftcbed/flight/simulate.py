@@ -119,15 +119,15 @@ class RunContext:
     scenario_name: str = ""
     scenario_description: str = ""
     scenario_sha256: str = ""
-    scenario: Mapping = None
+    scenario: Mapping | None = None
     plant_name: str = ""
     plant_capabilities: tuple = ()
     controller_name: str = ""
-    controller_params: Mapping = None
+    controller_params: Mapping | None = None
     controller_capabilities: tuple = ()
     notes: tuple = ()
     elevator_limits_enforced: bool = True
-    telemetry: Mapping = None
+    telemetry: Mapping | None = None
     aircraft: str = "aerosonde"
 
 
@@ -135,6 +135,14 @@ class _Tick:
     """The values one record row is read from (see ftcbed.flight.record.Column.get)."""
 
     __slots__ = ("t", "obs", "cmd", "diag", "ref", "wind", "fault", "seen")
+    t: float                  # s
+    obs: Observation          # the plant's true state
+    seen: Observation         # what the law sees (obs through the sensors)
+    cmd: Any                  # the law's Command
+    diag: Mapping             # the law's diagnostics
+    ref: Any                  # the reference's value at t
+    wind: Any                 # the WindSample
+    fault: Any                # the fault state
 
 
 class _Arrays:

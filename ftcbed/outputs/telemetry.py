@@ -282,7 +282,7 @@ def _msg_type(name: str) -> _MsgType:
     items = re.findall(r"(\d*)([a-zA-Z])", cls.unpacker.format.lstrip("<>="))
     if len(items) != len(cls.ordered_fieldnames):
         raise RuntimeError(f"{name}: cannot map {cls.unpacker.format} to fields")
-    fields = []
+    fields: list[tuple] = []
     for (count, code), fname in zip(items, cls.ordered_fieldnames):
         if code == "s":
             fields.append((fname, f"S{count}"))
@@ -484,7 +484,7 @@ class _Packets:
 
     def tlog_bytes(self) -> memoryview:
         """The .tlog records of the batch (a view, no copy)."""
-        return memoryview(self.data)
+        return memoryview(self.data)  # type: ignore[arg-type]  # numpy's stubs: ndarray is a Buffer on Python >= 3.12 only
 
     def packets(self) -> list[bytes]:
         """The MAVLink packets alone (UDP datagrams)."""
@@ -581,7 +581,7 @@ class _Scheduler:
 
     def __init__(self, rates: Sequence[float]):
         self.rates = np.asarray(rates, dtype=np.float64)
-        self._pending = None
+        self._pending: tuple | None = None
         self._prev = None
 
     def push(self, t: float, row):
@@ -1089,7 +1089,7 @@ class _Pacer:
         self.speedup = speedup
         self.clock = clock
         self.sleep = sleep
-        self._t0 = None
+        self._t0: float | None = None
         self._w0 = 0.0
 
     def start(self, t: float) -> None:

@@ -318,7 +318,7 @@ def load_yaml_file(path: str | Path) -> tuple[Any, _Tree]:
     return parse_yaml(text, str(p))
 
 
-def _dotted(path: tuple) -> str:
+def _dotted(path: tuple | list) -> str:
     return ".".join(str(k) for k in path)
 
 
@@ -347,13 +347,13 @@ def _convert(value, tp, tree: _Tree, path: tuple):
         rest = [a for a in args if a is not type(None)]
         if len(rest) == 1:
             return _convert(value, rest[0], tree, path)
-        errors = []
+        messages = []
         for a in rest:
             try:
                 return _convert(value, a, tree, path)
             except ConfigError as e:
-                errors.append(e.message)
-        raise ConfigError(where, key, "; ".join(errors))
+                messages.append(e.message)
+        raise ConfigError(where, key, "; ".join(messages))
     if origin is Literal:
         allowed = get_args(tp)
         ok = any(value == a and type(value) is type(a) for a in allowed)
@@ -376,7 +376,8 @@ def _convert(value, tp, tree: _Tree, path: tuple):
             raise ConfigError(where, key, f"must be a list of {len(args)} values, got {len(value)}")
         else:
             items = list(zip(value, args))
-        out, errors = [], []
+        out: list = []
+        errors: list[ConfigError] = []
         for i, (v, a) in enumerate(items):       # every item's errors, not only the first
             try:
                 out.append(_convert(v, a, tree, path + (i,)))
