@@ -45,6 +45,7 @@ import tempfile
 import threading
 import types
 from pathlib import Path
+from typing import Any, Callable
 
 MODES = ("auto", "1", "0")
 #: with FTCBED_JIT=auto, a command flying fewer control ticks than this runs Python kernels
@@ -56,9 +57,9 @@ class _Switch:
     the kernels defined before it (each with the namespace that defined it)."""
 
     def __init__(self):
-        self.compiled = None
-        self.numba = None
-        self.planned_ticks = None
+        self.compiled: bool | None = None
+        self.numba: Any = None            # the numba module once compiled kernels are chosen
+        self.planned_ticks: int | None = None
         self.pending: list[tuple[Kernel, dict]] = []
         self.forms: dict = {}            # Python function -> its compiled dispatcher
         self.lock = threading.RLock()
@@ -91,14 +92,14 @@ class Kernel:
         functools.update_wrapper(self, fn)
         self.py_func = fn
         self.python = python if python is not None else fn
-        self.chosen = None
+        self.chosen: Callable | None = None   # the compiled or the Python form, once decided
 
     def __call__(self, *args):
         fn = self.chosen
         if fn is None:
             _decide()
             fn = self.chosen
-        return fn(*args)
+        return fn(*args)  # type: ignore[misc]  # _decide() sets chosen
 
     def __repr__(self) -> str:
         return f"<ftcbed kernel {self.py_func.__module__}.{self.py_func.__qualname__}>"

@@ -18,7 +18,7 @@ def c_stdout_silenced():
     sys.stdout.flush()
     with contextlib.redirect_stdout(io.StringIO()):  # what JSBSim's logger prints from Python
         try:
-            fd = sys.__stdout__.fileno()
+            fd = sys.__stdout__.fileno()  # type: ignore[union-attr]  # None: the AttributeError below
         except (AttributeError, OSError, ValueError):  # no real stdout: nothing more to do
             yield
             return

@@ -67,7 +67,7 @@ def _child(conn, parent_pid, fn, args):
     _die_with_parent(parent_pid)
     try:
         value = fn(*args)
-        msg = ("ok", value, None)
+        msg: tuple = ("ok", value, None)
     except BaseException as e:                 # noqa: BLE001 - reported, not swallowed
         msg = ("error", None, _error_text(e))
     try:

@@ -221,7 +221,7 @@ class Store:
         self.root = Path(root)
         self.runs = self.root / "runs"
         self.failures = self.root / "failures"
-        self._lock_fd = None
+        self._lock_fd: int | None = None
 
     # locking: one campaign per store at a time
     def lock(self) -> None:

@@ -22,6 +22,7 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
+from typing import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -95,7 +96,7 @@ class CompareRun:
     plant: str
     controller: str
     scenario: object
-    result: object
+    result: Record
     wind: str                       # how the wind was given to this run
     metrics: dict | None = None
     folder: str | None = None
@@ -176,7 +177,7 @@ def _stat(x: np.ndarray):
     return [c[0] for c in cols], [c[1] for c in cols]
 
 
-def signal_differences(a: dict, b: dict, signals=SIGNALS) -> dict:
+def signal_differences(a: Mapping, b: Mapping, signals=SIGNALS) -> dict:
     """Per-signal max |a - b| and RMS(a - b) on a common time grid (module docstring)."""
     ta, tb = np.asarray(a["t_s"], float), np.asarray(b["t_s"], float)
     grid = _grid(ta, tb) if ta.size and tb.size else None

@@ -624,7 +624,7 @@ def _settings(spec: MetricsSpec) -> dict:
                 if f == "windows" else getattr(spec, f)) for f in MetricsSpec.__dataclass_fields__}
 
 
-def compute_metrics(a: Mapping[str, np.ndarray], meta: dict, wall_time_s: float | None = None,
+def compute_metrics(a: Mapping[str, np.ndarray], meta: Mapping, wall_time_s: float | None = None,
                     fixed_time_bound_s: float | None = None,
                     spec: MetricsSpec | None = None) -> dict:
     """metrics.json of a run: arrays (column -> ndarray) and meta of its record. spec: the
