@@ -711,7 +711,7 @@ def flat_metrics(metrics: dict) -> dict[str, float | bool | str | None]:
     fault, empty) still has its columns, all None, so runs of one scenario share columns."""
     out: dict = {k: metrics.get(k) for k in TOP_KEYS}
     for name, w in (metrics.get("windows") or {}).items():
-        keys = WINDOW_KEYS
+        keys: tuple[str, ...] = WINDOW_KEYS
         if name.startswith("event_"):
             keys = keys + EVENT_KEYS
         elif name == "post_fault":

@@ -484,7 +484,7 @@ class _Packets:
 
     def tlog_bytes(self) -> memoryview:
         """The .tlog records of the batch (a view, no copy)."""
-        return memoryview(self.data)  # type: ignore[arg-type]  # numpy's stubs: ndarray is a Buffer on Python >= 3.12 only
+        return memoryview(self.data)
 
     def packets(self) -> list[bytes]:
         """The MAVLink packets alone (UDP datagrams)."""
