@@ -62,7 +62,7 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
                                                                self.num_envs)
         self.observation_space = gymnasium.vector.utils.batch_space(
             self.single_observation_space, self.num_envs)
-        self._rngs = [None] * self.num_envs
+        self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._seeds = np.zeros(self.num_envs, dtype=np.int64)
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._prev = np.zeros((self.num_envs, self.n_channels))
@@ -81,7 +81,7 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
     def reset(self, *, seed=None, options=None):
         from gymnasium.utils.seeding import np_random
         if seed is None:
-            seeds = [None] * self.num_envs
+            seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int):
             seeds = [seed + i for i in range(self.num_envs)]
         else:

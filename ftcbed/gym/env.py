@@ -32,13 +32,17 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 import gymnasium
 import numpy as np
 
 from ftcbed.controller.base import NO_DIAGNOSTICS
 from ftcbed.gym.reward import RewardTerms, reward_terms
+
+if TYPE_CHECKING:                    # imported where used (the start-up budget)
+    from ftcbed.flight.assemble import Flight
+    from ftcbed.flight.simulate import FlightStepper
 
 #: the observation's record columns by default
 OBSERVATION_DEFAULT = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps",
@@ -133,10 +137,10 @@ class FlightEnv(gymnasium.Env):
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (len(channels),), np.float64)
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (len(observation),),
                                                       np.float64)
-        self.stepper = None
-        self.flight = None
+        self.stepper: FlightStepper | None = None
+        self.flight: Flight | None = None
         self._actions: list = []
-        self._episode_seed = None
+        self._episode_seed: int | None = None
 
     # -- the episode ----------------------------------------------------------------
     def episode_scenario(self, episode_seed: int):
