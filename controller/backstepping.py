@@ -40,7 +40,7 @@ from ftcbed.controller.base import Diagnostics, Reference, new_diagnostics
 from ftcbed.controller.fixed_time_filter import FilterParams, FilterState
 from ftcbed.controller.model import ModelParams, ModelRecord
 from ftcbed.controller.observer import AdaptiveGains, ObserverGains, ObserverState, Vec3
-from ftcbed.controller.prefilter import PrefilterParams, PrefilterState, prefilter_params
+from ftcbed.controller.prefilter import PrefilterKind, PrefilterParams, PrefilterState, prefilter_params
 from ftcbed.controller.record import allocate, fill, get, put, record
 from ftcbed.controller.sign_observer import SignGains, SignObserverGains
 from ftcbed.controller.variants import OBS_ADAPTIVE, OBS_SIGN, OBSERVER_INPUTS
@@ -108,7 +108,7 @@ class ObserverBackstepping:
 
     def __init__(self, params: ModelParams, dt_s: float,
                  observer: ObserverGains | tuple | SignObserverGains,
-                 prefilter: str, prefilter_bandwidth_rad_s: float, hold: AirspeedHoldGains,
+                 prefilter: PrefilterKind, prefilter_bandwidth_rad_s: float, hold: AirspeedHoldGains,
                  use_observer: bool, observer_input: str = "command",
                  actuator: ActuatorParams | None = None):
         """observer: the adaptive observer's gains (one ObserverGains for the three

@@ -7,9 +7,13 @@ passes t_s), no jsbsim. State lives in the controller object and is cleared by
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from ftcbed.fdm.plant import Command, Observation, fast_constructor
+
+if TYPE_CHECKING:                                  # annotations only
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.prefilter import PrefilterKind
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,12 +102,12 @@ class ControllerSetup:
     """
 
     period_s: float
-    model: object
+    model: ModelParams
     elevator_min_rad: float
     elevator_max_rad: float
     elevator_tau_s: float = NAN
     elevator_rate_max_rad_s: float = NAN
-    prefilter: str = "first_order"
+    prefilter: PrefilterKind = "first_order"
     prefilter_bandwidth_rad_s: float = 5.0
     airspeed_hold: object = None
     trim_point: object = None

@@ -141,7 +141,7 @@ def _decide() -> bool:
         m = mode()
         want = m == "1" or (m == "auto" and (_SWITCH.planned_ticks is None
                                              or _SWITCH.planned_ticks >= AUTO_MIN_TICKS))
-        numba = None
+        numba: types.ModuleType | None = None
         if want:
             try:
                 import numba      # lazy: the choice, not an import, decides whether Numba loads

@@ -167,7 +167,7 @@ def entry_of(name: str, obj, builtin: bool) -> Entry:
     docstring. Built-ins and plug-ins are described this way alike."""
     if not callable(obj):
         raise RegistryError(f"{name!r} is not a class or factory")
-    spec = getattr(obj, "Params", None)
+    spec: type | None = getattr(obj, "Params", None)
     import dataclasses
     if spec is not None and not dataclasses.is_dataclass(spec):
         raise RegistryError(f"{name}.Params must be a dataclass")
