@@ -12,18 +12,19 @@ that stay"; bench/bench_tricks.py, `dataclass`).
 The fallback is the dataclass itself: `fast_constructor(cls, fast=False)`, and whenever
 the twin's probe instance is not exactly a `cls` with the values given (an interpreter that
 refuses the __class__ assignment), `cls` is returned, the same constructor called the same
-way (every field positional, in order), slower (it fills a missing field's default in,
-where the twin raises TypeError).
+way (every field positional, in order), slower (it fills any missing field's default in,
+where the twin fills only the trailing ones and raises TypeError).
 """
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import MISSING, fields
 
 
 def fast_constructor(cls, *, fast: bool = True):
     """new(*values) -> a `cls` instance, every field given positionally in the dataclass's
-    order (no default applied: a default_factory field such as `extra` must be passed; a
-    missing or extra value raises TypeError as the constructor would). `cls` must be a
+    order; the trailing fields with a plain default may be left out (a default_factory
+    field such as `extra` must be passed, and so must every field before it); a missing or
+    extra value raises TypeError as the constructor would. `cls` must be a
     frozen slots dataclass without __post_init__ (TypeError otherwise). fast=False, or a
     twin that does not check out: `cls` itself."""
     names = tuple(f.name for f in fields(cls))
@@ -40,10 +41,17 @@ def fast_constructor(cls, *, fast: bool = True):
 def _twin(cls, names: tuple[str, ...]):
     """The twin class of `cls`: same __slots__, an __init__ storing the fields in order and
     then setting __class__ to cls."""
-    source = (f"def __init__(self, {', '.join(names)}):\n"
+    fs = fields(cls)
+    params = list(names)
+    for i in range(len(names) - 1, -1, -1):      # the trailing run of plain defaults
+        if fs[i].default is MISSING:
+            break
+        params[i] = f"{names[i]}=_d{i}"
+    defaults = {f"_d{i}": fs[i].default for i in range(len(names)) if params[i] != names[i]}
+    source = (f"def __init__(self, {', '.join(params)}):\n"
               + "".join(f"    self.{n} = {n}\n" for n in names)
               + "    self.__class__ = _target_cls\n")
-    env = {"_target_cls": cls}
+    env = {"_target_cls": cls, **defaults}
     exec(source, env)   # noqa: S102 (generated from the dataclass's field names only)
     init = env["__init__"]
     init.__qualname__ = f"new_{cls.__name__}.__init__"

@@ -28,7 +28,7 @@ of the next run() while ftcbed/lateral/hold-on is 1 (gains: zeros the plant repl
     (its summer, aerosurface_scale, actuator) -> fcs/elevator-pos-rad
 
     fcs/throttle-cmd-norm -> fault -> servo -> ftcbed/throttle-applied-norm
-    -> fcs/throttle-pos-norm[i] of every engine
+    -> engine i's fault (or the law's own throttle of engine i) -> fcs/throttle-pos-norm[i]
 
 The static map fcs/elevator-cmd-norm -> fcs/elevator-pos-rad (sign, asymmetric travel, gain,
 bias, clips) is measured through JSBSim itself on the copy before the wrapper is added (FCS
@@ -70,7 +70,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 9          # part of the cache key: bump when the generated XML changes
+WRAPPER_VERSION = 10         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -133,6 +133,9 @@ class Aircraft:
     ranges: "Ranges | None" = None        # envelope defaults (wrapped: stored in the cache)
     # properties the aircraft reads that only FlightGear sets, created at 0 by the wrapper
     neutral_properties: tuple[str, ...] = ()
+    # wrapped: the surfaces ftcbed faults after the aircraft's own FCS, (target, position
+    # property, min_rad, max_rad) as measured (ftcbed.fdm.jsbsim.fcs.surface_fault_channel)
+    surfaces: tuple[tuple[str, str, float, float], ...] = ()
 
     @property
     def wrapped(self) -> bool:
@@ -354,18 +357,21 @@ def resolve_aircraft(spec: str) -> Aircraft:
                             sha256=digest, root=target, n_engines=n_eng, elevator=emap,
                             alpha_max_rad=_alpha_max(xml), ranges=Ranges(**meta["ranges"]),
                             neutral_properties=tuple(p for p in meta["neutral_properties"]
-                                                     if p != "fcs/throttle-cmd-norm"))
+                                                     if p != "fcs/throttle-cmd-norm"),
+                            surfaces=tuple(tuple(x) for x in meta["surfaces"]))
         except (ValueError, KeyError, OSError):
             pass          # a damaged cache entry is rebuilt below
     try:
-        emap, ranges, neutral = _build_wrapper(name, folder, xml, files, digest, target, n_eng)
+        emap, ranges, neutral, surfaces = _build_wrapper(name, folder, xml, files, digest,
+                                                         target, n_eng)
     except AircraftError:
         raise
     except RuntimeError as exc:       # JSBSim refused the model (jsbsim.BaseError and kin)
         raise AircraftError(f"aircraft {name!r}: JSBSim: {' '.join(str(exc).split())}") from None
     return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                     sha256=digest, root=target, n_engines=n_eng, elevator=emap,
-                    alpha_max_rad=_alpha_max(xml), ranges=ranges, neutral_properties=neutral)
+                    alpha_max_rad=_alpha_max(xml), ranges=ranges, neutral_properties=neutral,
+                    surfaces=surfaces)
 
 
 def _insert_system(text: str, systems: tuple[str, ...] = (WRAPPER_SYSTEM, LATERAL_SYSTEM)
@@ -384,6 +390,57 @@ def _insert_system(text: str, systems: tuple[str, ...] = (WRAPPER_SYSTEM, LATERA
     if end < 0:
         raise AircraftError("the aircraft file has no </fdm_config>")
     return text[:end] + "  " + line + text[end:]
+
+
+def _insert_fcs_channel(text: str, channel: str) -> str:
+    """The main XML with ftcbed's surface-fault declarations and channel as the last part of
+    its <flight_control> (after every channel of the aircraft's own; a new <flight_control>
+    when it has none)."""
+    clean = _strip_comments(text)
+    end = clean.rfind("</flight_control>")
+    if end >= 0:
+        return text[:end] + channel + "  " + text[end:]
+    end = clean.rfind("</fdm_config>")
+    if end < 0:
+        raise AircraftError("the aircraft file has no </fdm_config>")
+    return text[:end] + '  <flight_control name="ftcbed">\n' + channel + \
+        "  </flight_control>\n" + text[end:]
+
+
+def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...]:
+    """The lateral surfaces of the aircraft and their travel (rad): for each position
+    property of ftcbed.fdm.jsbsim.fcs.WRAPPED_SURFACES the aircraft has (`aileron` only when
+    it has no separate left and right), the range it takes with fcs/aileron-cmd-norm or
+    fcs/rudder-cmd-norm over -1, 0, 1 through its own FCS (trim mode, integration
+    suspended, as measure_elevator_map)."""
+    from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES
+    fdm = ac.new_fdm(1.0 / 120.0)
+    fdm["ic/h-sl-ft"] = 3000.0
+    fdm["ic/vt-fps"] = 100.0
+    if not fdm.run_ic():
+        raise AircraftError(f"aircraft {ac.name!r}: JSBSim run_ic failed")
+    fdm.set_trim_status(True)
+    fdm.suspend_integration()
+    pm = fdm.get_property_manager()
+    has = {t: p for t, p in WRAPPED_SURFACES if pm.hasNode(p)}
+    if "aileron_left" in has or "aileron_right" in has:
+        has.pop("aileron", None)
+    out = []
+    for target, prop in has.items():
+        cmd = "fcs/rudder-cmd-norm" if target == "rudder" else "fcs/aileron-cmd-norm"
+        if not pm.hasNode(cmd):
+            continue
+        seen = []
+        for n in (-1.0, 0.0, 1.0):
+            fdm[cmd] = n
+            fdm.run()
+            seen.append(float(fdm[prop]))
+        fdm[cmd] = 0.0
+        fdm.run()
+        lo, hi = min(seen), max(seen)
+        if all(math.isfinite(v) for v in seen) and hi - lo > 1e-6:
+            out.append((target, prop, lo, hi))
+    return tuple(out)
 
 
 _TAG = re.compile(r"<(/?)([A-Za-z_][\w.:-]*)\b[^>]*?(/?)>", flags=re.S)
@@ -453,20 +510,21 @@ THROTTLE_SYSTEM = "ftcbed_throttle"
 
 
 def throttle_system_xml(n_engines: int) -> str:
-    """The last system of a wrapped aircraft: ftcbed's applied throttle written once more into
-    every engine's fcs/throttle-pos-norm[i] after the aircraft's own systems ran (an
+    """The last system of a wrapped aircraft: each engine's applied throttle (ftcbed's, after
+    that engine's fault: ftcbed/engine<i>/applied-norm, ftcbed.fdm.jsbsim.fcs) written once
+    more into its fcs/throttle-pos-norm[i] after the aircraft's own systems ran (an
     aircraft's autothrottle or FlightGear lever mapping, such as the p51d's, would otherwise
     overwrite it: the FCS runs its channels in load order, then the engines read)."""
-    outs = "\n".join(f"      <output>fcs/throttle-pos-norm[{i}]</output>"
-                     for i in range(max(1, n_engines)))
+    outs = "\n".join(f'    <fcs_function name="ftcbed/engine{i}/throttle-last-norm">\n'
+                     f"      <function><property>ftcbed/engine{i}/applied-norm</property>"
+                     f"</function>\n      <output>fcs/throttle-pos-norm[{i}]</output>\n"
+                     "    </fcs_function>" for i in range(max(1, n_engines)))
     # a glider: JSBSim defines no propulsive force without engines; ftcbed reads it (0)
     glider = '  <property value="0.0"> forces/fbx-prop-lbs </property>\n' if n_engines == 0 else ""
     return (f'<?xml version="1.0"?>\n<!-- Generated by ftcbed (fdm/jsbsim/aircraft.py): the '
             f'throttle the engines see is ftcbed\'s -->\n<system name="{THROTTLE_SYSTEM}">\n'
             f'{glider}  <channel name="ftcbed throttle last">\n'
-            f'    <fcs_function name="ftcbed/throttle-last-norm">\n'
-            f'      <function><property>ftcbed/throttle-applied-norm</property></function>\n'
-            f'{outs}\n    </fcs_function>\n  </channel>\n</system>\n')
+            f'{outs}\n  </channel>\n</system>\n')
 
 
 def _append_system(text: str, name: str) -> str:
@@ -488,8 +546,7 @@ def neutral_system_xml(props: tuple[str, ...]) -> str:
             f'<system name="{NEUTRAL_SYSTEM}">\n{body}\n</system>\n')
 
 
-def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int
-                   ) -> tuple[ElevatorMap, "Ranges", tuple[str, ...]]:
+def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
     base = cache_dir()
     try:
         base.mkdir(parents=True, exist_ok=True)
@@ -522,10 +579,15 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int
                 with c_stdout_silenced():
                     _probe_flight(probe)
                     emap = measure_elevator_map(probe)
+                    surfaces = measure_surfaces(probe)
                 (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
                 shutil.copyfile(LATERAL_XML, acdir / f"{LATERAL_SYSTEM}.xml")
                 (acdir / f"{THROTTLE_SYSTEM}.xml").write_text(throttle_system_xml(n_eng))
-                (acdir / main_rel).write_text(_append_system(_insert_system(text),
+                wrapped = text
+                if surfaces:
+                    from ftcbed.fdm.jsbsim.fcs import surface_fault_channel
+                    wrapped = _insert_fcs_channel(wrapped, surface_fault_channel(list(surfaces)))
+                (acdir / main_rel).write_text(_append_system(_insert_system(wrapped),
                                                              THROTTLE_SYSTEM))
                 with c_stdout_silenced():
                     ranges = _compute_ranges(dataclasses.replace(probe,
@@ -542,7 +604,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int
             "files": {k: str(v) for k, v in sorted(files.items())},
             "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
-            "elevator_sign": emap.sign}, indent=1))
+            "elevator_sign": emap.sign, "surfaces": [list(x) for x in surfaces]}, indent=1))
         if target.exists() and not (target / "ftcbed-wrapper.json").is_file():
             shutil.rmtree(target, ignore_errors=True)       # a damaged entry: replace it
         try:
@@ -550,7 +612,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int
         except OSError:       # another process won the race: its copy is the same
             shutil.rmtree(stage, ignore_errors=True)
         # ftcbed's own throttle input is no FlightGear property (a glider defines none)
-        return emap, ranges, tuple(p for p in neutral if p != "fcs/throttle-cmd-norm")
+        return emap, ranges, tuple(p for p in neutral if p != "fcs/throttle-cmd-norm"), surfaces
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
@@ -654,210 +716,15 @@ def measure_elevator_map(ac: Aircraft) -> ElevatorMap:
 
 
 def wrapper_system_xml(emap: ElevatorMap, n_engines: int) -> str:
-    """ftcbed's fault-and-actuator system for a wrapped aircraft (see the module docstring).
+    """ftcbed's fault-and-actuator system for a wrapped aircraft (see the module docstring),
+    generated by ftcbed.fdm.jsbsim.fcs (the one source of both FCS files).
 
     Servo parameters are properties (set by the plant from the scenario before the trim):
     tau 0 means no lag (the lagged branch is bypassed), the rate limits default to 1e9
     (none), the position limits to the aircraft's own travel."""
-    table = "\n".join(f"          {r!r} {n!r}" for r, n in zip(emap.rad, emap.norm))
-    thr_out = "\n".join(f"      <output>fcs/throttle-pos-norm[{i}]</output>"
-                        for i in range(max(1, n_engines)))
-    return f"""<?xml version="1.0"?>
-<!-- Generated by ftcbed (fdm/jsbsim/aircraft.py, wrapper v{WRAPPER_VERSION}): do not edit; delete the
-     cache folder to rebuild. Faults and servos between ftcbed's commands and the aircraft's
-     own command inputs. -->
-<system name="{WRAPPER_SYSTEM}">
-  <property value="{emap.min_rad!r}"> ftcbed/elevator/min-rad </property>
-  <property value="{emap.max_rad!r}"> ftcbed/elevator/max-rad </property>
-  <property value="1e9"> ftcbed/elevator/rate-max-rad_sec </property>
-  <property value="0.0"> ftcbed/elevator/tau-sec </property>
-  <property value="0.0"> ftcbed/throttle/min </property>
-  <property value="1.0"> ftcbed/throttle/max </property>
-  <property value="1e9"> ftcbed/throttle/rate-max-1_sec </property>
-  <property value="0.0"> ftcbed/throttle/tau-sec </property>
-
-  <property value="1.0"> ftcbed/fault/elevator-effectiveness </property>
-  <property value="0.0"> ftcbed/fault/elevator-bias-rad </property>
-  <property value="1.0"> ftcbed/fault/elevator-rate-scale </property>
-  <property value="0.0"> ftcbed/fault/elevator-hardover-dir </property>
-  <property value="1.0"> ftcbed/fault/elevator-limit-scale </property>
-  <property value="1.0"> ftcbed/fault/throttle-effectiveness </property>
-  <property value="0.0"> ftcbed/fault/throttle-bias </property>
-
-  <property value="0.0"> ftcbed/elevator-cmd-in-rad </property>
-  <property value="0.0"> ftcbed/gust/p-rad_sec </property>
-  <property value="0.0"> ftcbed/gust/q-rad_sec </property>
-  <property value="0.0"> ftcbed/gust/r-rad_sec </property>
-
-  <!-- lateral hold ({LATERAL_SYSTEM}.xml): off until the plant switches it on after the trim;
-       gains 0 until the plant places them; normalised commands -->
-  <property value="0.0">   ftcbed/lateral/hold-on </property>
-  <property value="0.0">   ftcbed/lateral/k-phi </property>
-  <property value="0.0">   ftcbed/lateral/k-p </property>
-  <property value="1.0">   ftcbed/lateral/k-psi </property>
-  <property value="0.35">  ftcbed/lateral/phi-max-rad </property>
-  <property value="-0.35"> ftcbed/lateral/phi-min-rad </property>
-  <property value="0.0">   ftcbed/lateral/k-r </property>
-  <property value="0.0">   ftcbed/lateral/ki-kphi </property>
-  <property value="1.0">   ftcbed/lateral/max-cmd </property>
-  <property value="-1.0">  ftcbed/lateral/min-cmd </property>
-  <property value="0.0">   ftcbed/lateral/aileron-cmd </property>
-  <property value="0.0">   ftcbed/lateral/rudder-cmd </property>
-
-  <!-- first: the hold's command of the previous run() while it is on; off, the aircraft's
-       command inputs keep what was written to them (a copy of themselves) -->
-  <channel name="ftcbed lateral">
-    <fcs_function name="ftcbed/lateral/aileron-in-norm">
-      <function>
-        <ifthen>
-          <nq><property>ftcbed/lateral/hold-on</property><value>0.0</value></nq>
-          <property>ftcbed/lateral/aileron-cmd</property>
-          <property>fcs/aileron-cmd-norm</property>
-        </ifthen>
-      </function>
-      <output>fcs/aileron-cmd-norm</output>
-    </fcs_function>
-    <fcs_function name="ftcbed/lateral/rudder-in-norm">
-      <function>
-        <ifthen>
-          <nq><property>ftcbed/lateral/hold-on</property><value>0.0</value></nq>
-          <property>ftcbed/lateral/rudder-cmd</property>
-          <property>fcs/rudder-cmd-norm</property>
-        </ifthen>
-      </function>
-      <output>fcs/rudder-cmd-norm</output>
-    </fcs_function>
-  </channel>
-
-  <channel name="ftcbed elevator">
-    <fcs_function name="ftcbed/elevator-cmd-rad">
-      <function><property>ftcbed/elevator-cmd-in-rad</property></function>
-      <output>ftcbed/elevator-cmd-rad</output>
-    </fcs_function>
-    <fcs_function name="ftcbed/elevator-faulted-cmd-rad">
-      <function>
-        <ifthen>
-          <nq><property>ftcbed/fault/elevator-hardover-dir</property><value>0.0</value></nq>
-          <property>ftcbed/fault/elevator-hardover-dir</property>
-          <sum>
-            <product>
-              <property>ftcbed/fault/elevator-effectiveness</property>
-              <property>ftcbed/elevator-cmd-rad</property>
-            </product>
-            <property>ftcbed/fault/elevator-bias-rad</property>
-          </sum>
-        </ifthen>
-      </function>
-      <output>ftcbed/elevator-faulted-cmd-rad</output>
-    </fcs_function>
-    <fcs_function name="ftcbed/elevator/rate-limit-rad_sec">
-      <function><product><property>ftcbed/elevator/rate-max-rad_sec</property>
-        <property>ftcbed/fault/elevator-rate-scale</property></product></function>
-      <output>ftcbed/elevator/rate-limit-rad_sec</output>
-    </fcs_function>
-    <fcs_function name="ftcbed/elevator/lag-1_sec">
-      <function><quotient><value>1.0</value>
-        <max><property>ftcbed/elevator/tau-sec</property><value>1e-6</value></max></quotient></function>
-      <output>ftcbed/elevator/lag-1_sec</output>
-    </fcs_function>
-    <actuator name="ftcbed/elevator-lag">
-      <input>ftcbed/elevator-faulted-cmd-rad</input>
-      <lag>ftcbed/elevator/lag-1_sec</lag>
-      <output>ftcbed/elevator-lagged-rad</output>
-    </actuator>
-    <fcs_function name="ftcbed/elevator-servo-in-rad">
-      <function>
-        <ifthen>
-          <gt><property>ftcbed/elevator/tau-sec</property><value>0.0</value></gt>
-          <property>ftcbed/elevator-lagged-rad</property>
-          <property>ftcbed/elevator-faulted-cmd-rad</property>
-        </ifthen>
-      </function>
-      <output>ftcbed/elevator-servo-in-rad</output>
-    </fcs_function>
-    <!-- reduced position limits (the position_limit fault): travel x limit-scale -->
-    <fcs_function name="ftcbed/elevator/fault-min-rad">
-      <function><product><property>ftcbed/elevator/min-rad</property>
-        <property>ftcbed/fault/elevator-limit-scale</property></product></function>
-      <output>ftcbed/elevator/fault-min-rad</output>
-    </fcs_function>
-    <fcs_function name="ftcbed/elevator/fault-max-rad">
-      <function><product><property>ftcbed/elevator/max-rad</property>
-        <property>ftcbed/fault/elevator-limit-scale</property></product></function>
-      <output>ftcbed/elevator/fault-max-rad</output>
-    </fcs_function>
-    <actuator name="ftcbed/elevator-servo">
-      <input>ftcbed/elevator-servo-in-rad</input>
-      <rate_limit>ftcbed/elevator/rate-limit-rad_sec</rate_limit>
-      <clipto>
-        <min>ftcbed/elevator/fault-min-rad</min>
-        <max>ftcbed/elevator/fault-max-rad</max>
-      </clipto>
-      <output>ftcbed/elevator-servo-rad</output>
-    </actuator>
-    <!-- the inverse of the aircraft's own map fcs/elevator-cmd-norm -> fcs/elevator-pos-rad -->
-    <fcs_function name="ftcbed/elevator-cmd-norm">
-      <function>
-        <table>
-          <independentVar>ftcbed/elevator-servo-rad</independentVar>
-          <tableData>
-{table}
-          </tableData>
-        </table>
-      </function>
-      <output>fcs/elevator-cmd-norm</output>
-    </fcs_function>
-  </channel>
-
-  <channel name="ftcbed throttle">
-    <fcs_function name="ftcbed/throttle-faulted-cmd-norm">
-      <function>
-        <sum>
-          <product>
-            <property>ftcbed/fault/throttle-effectiveness</property>
-            <property>fcs/throttle-cmd-norm</property>
-          </product>
-          <property>ftcbed/fault/throttle-bias</property>
-        </sum>
-      </function>
-      <output>ftcbed/throttle-faulted-cmd-norm</output>
-    </fcs_function>
-    <fcs_function name="ftcbed/throttle/lag-1_sec">
-      <function><quotient><value>1.0</value>
-        <max><property>ftcbed/throttle/tau-sec</property><value>1e-6</value></max></quotient></function>
-      <output>ftcbed/throttle/lag-1_sec</output>
-    </fcs_function>
-    <actuator name="ftcbed/throttle-lag">
-      <input>ftcbed/throttle-faulted-cmd-norm</input>
-      <lag>ftcbed/throttle/lag-1_sec</lag>
-      <output>ftcbed/throttle-lagged-norm</output>
-    </actuator>
-    <fcs_function name="ftcbed/throttle-servo-in-norm">
-      <function>
-        <ifthen>
-          <gt><property>ftcbed/throttle/tau-sec</property><value>0.0</value></gt>
-          <property>ftcbed/throttle-lagged-norm</property>
-          <property>ftcbed/throttle-faulted-cmd-norm</property>
-        </ifthen>
-      </function>
-      <output>ftcbed/throttle-servo-in-norm</output>
-    </fcs_function>
-    <actuator name="ftcbed/throttle-servo">
-      <input>ftcbed/throttle-servo-in-norm</input>
-      <rate_limit>ftcbed/throttle/rate-max-1_sec</rate_limit>
-      <clipto>
-        <min>ftcbed/throttle/min</min>
-        <max>ftcbed/throttle/max</max>
-      </clipto>
-      <output>ftcbed/throttle-applied-norm</output>
-    </actuator>
-    <fcs_function name="ftcbed/throttle-pos-norm">
-      <function><property>ftcbed/throttle-applied-norm</property></function>
-{thr_out}
-    </fcs_function>
-  </channel>
-</system>
-"""
+    from ftcbed.fdm.jsbsim.fcs import wrapper_fcs_xml
+    return wrapper_fcs_xml(list(zip(emap.rad, emap.norm)), (emap.min_rad, emap.max_rad),
+                           n_engines, WRAPPER_VERSION, LATERAL_SYSTEM)
 
 
 # ------------------------------------------------------------------ actuators
