@@ -213,7 +213,8 @@ def source_stamp(fn) -> str:
     """16 hex digits of SHA-256 over what kernel `fn` is compiled from: Numba's and Python's
     versions, fn's source, and for each global name its code reads the value's stamp (a
     kernel's or function's `source_stamp`, a number's or tuple's repr, an array's bytes,
-    ftcbed modules by the attributes read, other modules by name and version)."""
+    an ftcbed class's source, ftcbed modules by the attributes read, other modules by name
+    and version)."""
     return _stamp(getattr(fn, "py_func", fn), {})
 
 
@@ -264,6 +265,12 @@ def _value_stamp(v, names: set[str], seen: dict) -> str:
         seen[v] = v.__name__
         return v.__name__ + "".join(f";{a}={_value_stamp(getattr(v, a), names, seen)}"
                                     for a in sorted(names) if hasattr(v, a))
+    if isinstance(v, type) and v.__module__.split(".")[0] == "ftcbed":
+        try:
+            return f"class {v.__qualname__}: " + hashlib.sha256(
+                inspect.getsource(v).encode()).hexdigest()
+        except (OSError, TypeError):
+            return f"class {v.__module__}.{v.__qualname__}"
     if type(v).__module__ == "numpy" and hasattr(v, "tobytes"):
         return f"{v.dtype}{getattr(v, 'shape', ())}" + hashlib.sha256(v.tobytes()).hexdigest()
     return f"{type(v).__module__}.{type(v).__qualname__}"
@@ -334,12 +341,17 @@ def _cache_of(fn):
 
 def cache_is_cold() -> bool:
     """True when this process compiles and none of the kernels defined so far has compiled
-    code cached for its current source_stamp (the first compiled run after an install or
-    in a new Python: 5-12 s of compiling for all of ftcbed's; an edit recompiles only the
-    kernels it concerns, without this warning)."""
+    code cached for its current source_stamp, or, before any kernel is defined (a command
+    asking before it builds anything), when the folder holds no compiled kernel for this
+    Python at all: the first compiled run after an install or in a new Python (5-12 s of
+    compiling for all of ftcbed's kernels). An edit recompiles only the kernels it
+    concerns, without this warning."""
     folder = cache_folder()
     if folder is None:
         return False
+    if not _SWITCH.forms:
+        tag = f".py{sys.version_info[0]}{sys.version_info[1]}{getattr(sys, 'abiflags', '')}.nbi"
+        return not any(p.name.endswith(tag) for p in Path(folder).glob("*.nbi"))
     return not any((Path(folder) / _index_name(fn)).is_file() for fn in _SWITCH.forms)
 
 

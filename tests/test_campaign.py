@@ -108,10 +108,15 @@ axes:
         sc = yaml.safe_load((run / "scenario.yaml").read_text())
         assert sc["faults"][0]["magnitude"] == float(r["faults.0.magnitude"])
         assert sc["faults"][1]["magnitude"] == float(r["faults.1.magnitude"])
-        assert sc["controller"]["name"] == r["controller"] and sc["seed"] == int(r["seed"])
+        # calm air, no sensors: the seeds share one run, flown once with the first seed
+        assert sc["controller"]["name"] == r["controller"] and sc["seed"] == 1
         assert (out / r["label"]).resolve() == run.resolve()
     # the fault magnitude really changes the flight (calm air: the seed does not)
     assert len({r["post_fault.e1_rms_deg"] for r in rows if r["controller"] == "pid"}) == 4
+    assert len({r["run_id"] for r in rows}) == 8                  # 16 rows, 8 flights
+    doc = json.loads((out / "campaign.json").read_text())
+    assert all(g["n"] == 2 and g["n_flights"] == 1 and g["deterministic"]
+               for g in doc["groups"])
     z = campaign_file(tmp_path, """seeds: 1
 plants: [ideal]
 combine: zip
@@ -168,30 +173,32 @@ def test_store_skips_finished_runs_and_redo_flies_again(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["campaign", str(c), "--out", str(out)]) == 0
     first = {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/run.json")}
-    assert len(first) == 2
+    assert len(first) == 1             # calm air: the two seeds are one flight
     capsys.readouterr()
     assert main(["campaign", str(c), "--out", str(out)]) == 0
-    assert "2 runs were in the store, 0 flown now" in capsys.readouterr().out
+    assert "1 runs were in the store, 0 flown now" in capsys.readouterr().out
     assert {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/run.json")} == first
     # a change of anything that decides the run (here a gain) is a new run
     assert main(["campaign", str(c), "--out", str(out), "--set", "controller.gains.k11=0.12"]) in (0, 1)
-    assert "0 runs were in the store, 2 flown now" in capsys.readouterr().out
+    assert "0 runs were in the store, 1 flown now" in capsys.readouterr().out
     assert main(["campaign", str(c), "--out", str(out), "--redo"]) == 0
-    assert "0 runs were in the store, 2 flown now" in capsys.readouterr().out
+    assert "0 runs were in the store, 1 flown now" in capsys.readouterr().out
     assert main(["campaign", str(c), "--out", str(out), "--force"]) == 0   # the issue's name
-    assert "0 runs were in the store, 2 flown now" in capsys.readouterr().out
+    assert "0 runs were in the store, 1 flown now" in capsys.readouterr().out
 
 
 def test_run_key_covers_what_decides_a_run():
-    """The id changes with the scenario, plant, controller, seed and the code version
-    and stays the same for the same spec."""
+    """The id changes with the scenario, plant, controller, seed (where it can change
+    the flight: turbulence here) and the code version and stays the same for the same
+    spec."""
     from ftcbed.campaign import store
     from ftcbed.campaign.sweep import expand
-    camp = expand(CALM, overrides=tuple(SHORT), seeds=(1, 2), plants=("ideal", "jsbsim"),
+    gusty = tuple(SHORT) + ("wind={model: physical, turbulence: {intensity: light}}",)
+    camp = expand(CALM, overrides=gusty, seeds=(1, 2), plants=("ideal", "jsbsim"),
                   controllers=("proposed", "pid"))
     ids = [store.run_id(s) for s in camp.specs]
     assert len(set(ids)) == 8
-    again = expand(CALM, overrides=tuple(SHORT), seeds=(1, 2), plants=("ideal", "jsbsim"),
+    again = expand(CALM, overrides=gusty, seeds=(1, 2), plants=("ideal", "jsbsim"),
                    controllers=("proposed", "pid"))
     assert [store.run_id(s) for s in again.specs] == ids
     store.code_version.cache_clear()

@@ -1,5 +1,5 @@
 """Command-line interface: `ftcbed run | compare | campaign | validate | plot | list | export
-| aircraft`, one module per command in ftcbed/cli/ (each `register(subparsers)` adds its
+| aircraft | benchmark`, one module per command in ftcbed/cli/ (each `register(subparsers)` adds its
 sub-parser and sets `func`, a thin handler over the public API).
 
 Exit codes (`ftcbed.cli.common.ExitCode`): 0 completed, 1 flight terminated (diverged,
@@ -19,12 +19,12 @@ import sys
 import threading
 
 import ftcbed
-from ftcbed.cli import aircraft, campaign, compare, export, plot, run, validate
+from ftcbed.cli import aircraft, benchmark, campaign, compare, export, plot, run, validate
 from ftcbed.cli import list as list_
 from ftcbed.cli.common import BadInput, ExitCode, Formatter, Parser, para, print_error
 
 # the commands, in the order of `ftcbed --help`; each module has register(subparsers)
-COMMANDS = (run, compare, campaign, validate, plot, list_, export, aircraft)
+COMMANDS = (run, compare, campaign, validate, plot, list_, export, aircraft, benchmark)
 
 _MAIN_EPILOG = """\
 exit codes:

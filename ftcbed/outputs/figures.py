@@ -1010,11 +1010,25 @@ def _finish(fig, axes, a, meta, t, iv, t_end):
     axes[-1].set_xlabel("time [s]")
 
 
+def _reference(a, meta):
+    """x1c as the metrics measure e1 against it (ftcbed.flight.metrics.common_reference:
+    the scenario's command through its prefilter); the law's gamma_ref_rad for a record
+    without its scenario."""
+    from ftcbed.flight.metrics import common_reference
+    x = common_reference(a, meta) if meta and "t_s" in a else None
+    return x if x is not None else _get(a, "gamma_ref_rad")
+
+
 def _fig_gamma(L, a, meta, t, iv, t_end):
     fig, (ax,) = _new_fig(L, "fig_gamma", 1, _run_title(meta))
-    g, gr, gc = (_deg(_get(a, k)) for k in ("gamma_rad", "gamma_ref_rad", "gamma_cmd_rad"))
+    g, gc = (_deg(_get(a, k)) for k in ("gamma_rad", "gamma_cmd_rad"))
+    gr = _deg(_reference(a, meta))
     _plot(ax, t, gc, color="0.45", ls="--", lw=1.1, label=r"$\gamma_{cmd}$ (raw $y_d$)")
     _plot(ax, t, gr, color="#ff7f0e", lw=1.6, label=r"$\gamma_{ref}$ (prefiltered $x_{1c}$)")
+    law = _deg(_get(a, "gamma_ref_rad"))
+    if law is not None and gr is not None and _finite(law) and not np.array_equal(law, gr):
+        _plot(ax, t, law, color="#d62728", ls=":", lw=1.1,
+              label=r"$\gamma_{ref}$ the law reports (not scored)")
     _plot(ax, t, g, color="#1f77b4", lw=1.4, label=r"$\gamma$ (flight)")
     ser = [(t, g, "#1f77b4"), (t, gr, "#ff7f0e"), (t, gc, "0.45")]
     gm = _measured(a, "gamma_rad", _deg)
@@ -1029,7 +1043,7 @@ def _fig_gamma(L, a, meta, t, iv, t_end):
 
 
 def _fig_errors(L, a, meta, t, iv, t_end):
-    g, gr = _get(a, "gamma_rad"), _get(a, "gamma_ref_rad")
+    g, gr = _get(a, "gamma_rad"), _reference(a, meta)
     e1 = None if g is None or gr is None else np.degrees(g - gr)
     e2, e3 = _deg(_get(a, "z", 1)), _deg(_get(a, "z", 2))
     spec = [(e1, "e1", r"$e_1 = \gamma - \gamma_{ref}$", "deg", 0.05, "#1f77b4"),
@@ -1505,7 +1519,7 @@ def _color(i: int) -> str:
 
 def _cmp_gamma(L, runs, iv, key):
     fig, (ax,) = _new_fig(L, key, 1, _cmp_title(runs))
-    refs = [_deg(_get(a, "gamma_ref_rad")) for _, a, _ in runs]
+    refs = [_deg(_reference(a, m)) for _, a, m in runs]        # what e1 is scored against
     cmds = [_deg(_get(a, "gamma_cmd_rad")) for _, a, _ in runs]
     shared = _same(refs) and _same(cmds)
     ser = []
@@ -1538,14 +1552,14 @@ def _cmp_errors(L, runs, iv, key):
     labels = (r"$e_1 = \gamma - \gamma_{ref}$", r"$e_2 = z_2$", r"$e_3 = z_3$")
     units = ("deg", "deg", "deg/s")
 
-    def err(a, j):
+    def err(a, j, m):
         if j == 0:
-            g, gr = _get(a, "gamma_rad"), _get(a, "gamma_ref_rad")
+            g, gr = _get(a, "gamma_rad"), _reference(a, m)
             return None if g is None or gr is None else np.degrees(g - gr)
         return _deg(_get(a, "z", j))
 
     # e2, e3 no run logs are left out
-    chans = [j for j in range(3) if j == 0 or any(_finite(err(a, j)) for _, a, _ in runs)]
+    chans = [j for j in range(3) if j == 0 or any(_finite(err(a, j, m)) for _, a, m in runs)]
     fig, axes = _new_fig(L, key, len(chans), _cmp_title(runs))
     missing_any = []
     for ax, j in zip(axes, chans):
@@ -1554,7 +1568,7 @@ def _cmp_errors(L, runs, iv, key):
         for i, (label, a, m) in enumerate(runs):
             c = _color(i)
             t = _t(a)
-            y = err(a, j)
+            y = err(a, j, m)
             if _plot(ax, t, y, color=c, zorder=_z(i, runs), lw=1.2, label=_run_label(label, m, t)):
                 ser.append((t, y, c))
                 _end_marker(ax, t, y, c, m)
