@@ -31,7 +31,7 @@ ENGINE_PATH = "aircraft/engine"
 SYSTEMS_PATH = "aircraft/systems"
 
 # Exact conversion factors (definitions).
-from ftcbed.fdm.units import (  # noqa: F401 (re-exported: the JSBSim side's units)
+from ftcbed.fdm.units import (  # noqa: F401, E402 (re-exported: the JSBSim side's units)
     FT_M, G0_MPS2, LB_KG, LBF_N, SLUG_KG, SLUGFT2_KGM2, SLUGFT3_KGM3, SQFT_M2)
 
 
