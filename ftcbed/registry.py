@@ -19,7 +19,6 @@ from __future__ import annotations
 import importlib
 import re
 import sys
-from pathlib import Path
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -53,20 +52,27 @@ class Entry:
     def build(self, kind: str, *args):
         """Call a plug-in's factory (class) with `args` and check the result against the
         `kind` protocol ("controller" or "plant"): RegistryError with one line otherwise."""
-        try:
-            obj = self.load()(*args)
-        except (RegistryError, ValueError):
-            raise
-        except Exception as e:
-            from ftcbed.fdm.plant import PlantError
-            if isinstance(e, PlantError):     # a plant that cannot be built or trimmed
-                raise
-            raise RegistryError(f"{self.name}({type(e).__name__}): {e}") from None
+        from ftcbed.fdm.plant import PlantError
+        from ftcbed.flight.guard import PluginFailure, ProcessState, call, describe, guard
+        from ftcbed.flight.simulate import Interrupted
         from ftcbed.testing import protocol_problems
-        bad = protocol_problems(obj, kind)
-        if bad:
-            raise RegistryError(f"{self.name} does not meet the {kind} protocol: {bad[0]}")
-        return obj
+        try:
+            with ProcessState():          # ftcbed's cwd, stdout and numpy state kept
+                obj = self.load()(*args)
+        except (RegistryError, ValueError, PlantError, Interrupted):
+            raise          # a bad parameter, a plant that cannot be built or trimmed, a signal
+        except BaseException as e:  # noqa: B036 (SystemExit, KeyboardInterrupt: the plug-in's)
+            raise RegistryError(f"{kind} {self.name} failed in __init__(): {describe(e)}") \
+                from None
+        try:
+            bad = call(kind, self.name, "the protocol check", protocol_problems, obj, kind)
+            if bad:
+                raise RegistryError(f"{self.name} does not meet the {kind} protocol: {bad[0]}")
+            if self.builtin:                   # ftcbed's own: its failures are ftcbed's bugs
+                return obj
+            return guard(obj, kind, self.name)   # every later call behind the guard
+        except PluginFailure as e:
+            raise RegistryError(e.line()) from None
 
 
 def _import(target: str, extra_paths: tuple = ()):
@@ -74,22 +80,21 @@ def _import(target: str, extra_paths: tuple = ()):
     added = [p for p in extra_paths if p and p not in sys.path]
     sys.path[:0] = added
     try:
-        try:
-            obj = importlib.import_module(mod_name)
-        except ImportError as e:
-            raise RegistryError(f"cannot import {mod_name!r} ({e})") from None
-        except Exception as e:  # a plug-in module that fails while importing
-            raise RegistryError(f"importing {mod_name!r} failed: {type(e).__name__}: {e}") from None
+        from ftcbed.flight.guard import PluginFailure, call
+        try:   # under the guard: SystemExit at import, a chdir, a print... stay the module's
+            obj = call("module", mod_name, "import", importlib.import_module, mod_name)
+        except PluginFailure as e:
+            if e.what.startswith(("ModuleNotFoundError", "ImportError")) and \
+                    f"No module named {mod_name.split('.')[0]!r}" in e.what:
+                where = list(dict.fromkeys(p for p in sys.path if p))[:4]
+                raise RegistryError(
+                    f"cannot import {mod_name!r}: no module of that name in the scenario's "
+                    f"folder, the working directory or sys.path ({', '.join(where)}, ...); "
+                    "add its folder to PYTHONPATH") from None
+            raise RegistryError(f"importing {mod_name!r} failed: {e.what}") from None
         for part in attr.split("."):
             if not hasattr(obj, part):
-                where = getattr(obj, "__file__", None) or ""
-                hint = ""
-                root = str(Path(__file__).resolve().parent.parent)   # ftcbed's own folders
-                if where and str(Path(where).resolve()).startswith(root) and \
-                        mod_name.split(".")[0] in ("fdm", "controller", "ftcbed"):
-                    hint = (f" ({mod_name!r} is ftcbed's own package {where}: rename your "
-                            "module, e.g. my_" + mod_name.split(".")[-1] + ".py)")
-                raise RegistryError(f"module {mod_name!r} has no {attr!r}{hint}")
+                raise RegistryError(f"module {mod_name!r} has no {attr!r}")
             obj = getattr(obj, part)
         return obj
     finally:

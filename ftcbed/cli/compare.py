@@ -42,7 +42,7 @@ def register(sub) -> None:
 
 def cmd_compare(args) -> ExitCode:
     from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.compare import comparison_document, fly_all, format_comparison
+    from ftcbed.flight.compare import fly_all, format_comparison
     from ftcbed.outputs.write import write_run_outputs
     from ftcbed.registry import RegistryError
 
@@ -104,23 +104,24 @@ def cmd_compare(args) -> ExitCode:
             raise BadInput(f"{args.scenario}: {e}") from None
         finally:
             prog.clear()
-        # every run flew: now write
-        t_write = time.time()
-        for r in runs:
-            sub = out / r.label
-            written = write_run_outputs(sub, r.scenario, r.result, figures=figures,
-                                        figure_options=fig_opts)
-            r.metrics, r.folder, r.files = written["metrics"], r.label, written["files"]
-    doc = comparison_document(scenario, runs)
-    files = []
-    if figures:
-        from ftcbed.outputs.figures import plot_compare
-        files = plot_compare([(r.label, r.result.arrays, r.result.meta) for r in runs], out,
-                             prefix="compare", **fig_opts)
-        doc["figures"] = [p.name for p in files]
-    (out / "comparison.json").write_text(json.dumps(doc, indent=2, default=json_default) + "\n")
-    note_stale(out, t_write, fig_patterns(fig_opts, "compare_"))
-    _remove_stale_runs(out, {r.label for r in runs})
+    if args.jobs is None or args.jobs <= 1:
+        # every run flew: now write, as a unit (a temporary folder swapped in for --out)
+        from ftcbed.outputs.write import OutputError, output_folder
+        try:
+            with output_folder(out) as tmp:
+                for r in runs:
+                    written = write_run_outputs(tmp / r.label, r.scenario, r.result,
+                                                figures=figures, figure_options=fig_opts)
+                    r.metrics, r.folder, r.files = written["metrics"], r.label, written["files"]
+                doc, files = _write_comparison(tmp, scenario, runs, figures, fig_opts)
+        except OSError as e:
+            why = e.strerror or str(e) or type(e).__name__
+            raise OutputError(f"could not write the outputs to {out}/: {why} (nothing was "
+                              "changed there)") from None
+    else:
+        doc, files = _write_comparison(out, scenario, runs, figures, fig_opts)
+        note_stale(out, t_write, fig_patterns(fig_opts, "compare_"))
+        _remove_stale_runs(out, {r.label for r in runs})
     print(format_comparison(doc))
     print(f"outputs in {out}/: comparison.json, " + ", ".join(
         [r.label + "/" for r in runs] + sorted(p.name for p in files)))
@@ -132,6 +133,21 @@ def cmd_compare(args) -> ExitCode:
               file=sys.stderr)
         return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
     return ExitCode.OK if all(r.result.exit_status.ok for r in runs) else ExitCode.TERMINATED
+
+
+def _write_comparison(folder: Path, scenario, runs, figures: bool, fig_opts: dict):
+    """comparison.json and the compare_* figures of `runs` into `folder`: (doc, files)."""
+    from ftcbed.flight.compare import comparison_document
+    doc = comparison_document(scenario, runs)
+    files = []
+    if figures:
+        from ftcbed.outputs.figures import plot_compare
+        files = plot_compare([(r.label, r.result.arrays, r.result.meta) for r in runs], folder,
+                             prefix="compare", **fig_opts)
+        doc["figures"] = [p.name for p in files]
+    (folder / "comparison.json").write_text(json.dumps(doc, indent=2, default=json_default)
+                                            + "\n")
+    return doc, files
 
 
 def _remove_stale_runs(out: Path, labels: set) -> None:

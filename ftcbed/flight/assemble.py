@@ -264,7 +264,8 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
                            if "native_turbulence" in caps else None, scenario.plant)
         plant_obj = build_plant(plant_name, setup)
     else:
-        plant_obj = plant
+        from ftcbed.flight.guard import guard, needs_guard
+        plant_obj = guard(plant, "plant", plant_name) if needs_guard(plant) else plant
     caps = capabilities_of(plant_obj, plant_name)
     p56 = WIND_COMPONENTS["paper56"]
     if p56.present(scenario.wind) and not p56.needs <= caps and not isinstance(field, ReplayWind):
@@ -280,7 +281,10 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         ctrl_caps = CONTROLLERS.get(spec.name).capabilities | frozenset(
             getattr(ctrl, "capabilities", ()))
     else:
+        from ftcbed.flight.guard import guard, needs_guard
         ctrl = controller
+        if needs_guard(ctrl):      # an object of the caller's own: behind the guard too
+            ctrl = guard(ctrl, "controller", getattr(ctrl, "name", type(ctrl).__name__))
         ctrl_name = getattr(ctrl, "name", type(ctrl).__name__)
         p = getattr(ctrl, "params", None)
         params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) else {}

@@ -18,7 +18,9 @@ tick where neither changes, a plant's optional `advance_steps(cmd, wind, m - 1)`
 sub-steps in one call (the same numbers as m - 1 `advance` calls).
 The flight ends early with an `ExitStatus` when the state leaves the `Envelope`, the law
 raises an arithmetic error or returns a non-finite command (diverged), or raises anything
-else (controller_error, with meta.error saying what and where); what was recorded is kept. A
+else (controller_error, with meta.error saying what and where; a plug-in runs behind
+ftcbed.flight.guard, whose failures name their status: controller_error, plant_error or
+diverged); what was recorded is kept. A
 KeyboardInterrupt (Ctrl-C, or SIGTERM delivered as `Interrupted` by the CLI) ends it too:
 the record of what flew is returned with exit status `interrupted` and meta.partial.
 """
@@ -36,7 +38,8 @@ import numpy as np
 
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
 from ftcbed.controller.base import NO_DIAGNOSTICS
-from ftcbed.fdm.plant import NOMINAL, InitialCondition, Observation
+from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
+from ftcbed.flight.guard import PluginFailure, describe
 from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
 from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
                                   measured_column, read_rows)
@@ -386,7 +389,16 @@ class FlightStepper:
             store.write("paper_wind_mps", lo, _paper_wind(self.wind_field, t_chunk))
         arrays = store.columns(n_rec)
         exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
-        trim = plant.trim_command()
+        try:
+            trim = plant.trim_command()
+        except PluginFailure as e:
+            trim = Command(math.nan, math.nan)
+            if error is None:
+                exit_status, error = ExitStatus(e.status), e.line(None)
+        except Exception:
+            if n_rec:
+                raise
+            trim = Command(math.nan, math.nan)   # a plant whose reset failed has no trim
         af = getattr(plant, "af", None)
         limits = [getattr(af, "elevator_min_rad", math.nan),
                   getattr(af, "elevator_max_rad", math.nan)]
@@ -444,19 +456,23 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                             duration_s=duration_s, envelope=envelope, seed=seed, sinks=sinks,
                             progress=progress, sensors=sensors, spool_dir=spool_dir)
     _check_period(controller, control_rate_hz)
-    controller.reset()
     exit_status = None
     interrupted_by = None
     error = None
     update, step = controller.update, stepper.step
-    try:
+    t = 0.0
+    try:       # a guarded plug-in's failure (ftcbed.flight.guard) ends the flight named
         tick = stepper.reset()
+        controller.reset()
         status = None
         while status is None:
             t = tick.t
             try:
                 cmd = update(t, tick.seen, tick.ref)
                 cmd.elevator_cmd_rad, cmd.throttle_cmd  # noqa: B018 (a Command, not something else)
+            except PluginFailure as e:
+                exit_status, error = ExitStatus(e.status), e.line(t)
+                break
             except (OverflowError, ZeroDivisionError, ValueError):
                 # the law blew up on a runaway state: the flight has diverged
                 exit_status = ExitStatus.DIVERGED
@@ -469,6 +485,13 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     except KeyboardInterrupt as e:   # Ctrl-C / SIGTERM: keep what flew, marked partial
         interrupted_by = signal.Signals(getattr(e, "signum", signal.SIGINT)).name
         exit_status = ExitStatus.INTERRUPTED
+    except PluginFailure as e:       # a guarded plug-in plant (or the law's diagnostics)
+        exit_status, error = ExitStatus(e.status), e.line(t)
+    except (ArithmeticError, ValueError) as e:   # e.g. the plant's math on a runaway state
+        if isinstance(e, ValueError) and "math domain error" not in str(e):
+            raise
+        exit_status = ExitStatus.DIVERGED
+        error = f"the flight's arithmetic failed at t={t:.2f} s: {describe(e)}"
     return stepper.finish(exit_status, controller=controller, context=context,
                           interrupted_by=interrupted_by, error=error)
 
