@@ -296,7 +296,7 @@ class DaskExecutor:
             if cluster is not None:
                 cluster.close()
 
-    def _expire(self, client, waiting, started, limit, futures, on_done) -> None:
+    def _expire(self, client, waiting, started, limit, futures, on_done) -> list:
         """Cancel every task processing for longer than `limit` s and restart the worker
         process running it (a hung flight never returns to check its own deadline);
         report each as a timeout. Returns the expired futures."""

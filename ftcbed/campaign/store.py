@@ -376,7 +376,7 @@ class Store:
 
     def damaged(self) -> list[tuple[str, str]]:
         """(run id, what is wrong) of every entry of runs/ that does not check out."""
-        out = []
+        out: list[tuple[str, str]] = []
         if not self.runs.is_dir():
             return out
         for p in sorted(self.runs.iterdir()):

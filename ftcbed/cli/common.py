@@ -62,6 +62,8 @@ def load(path, sets=(), seed=None):
 class FlagSet(str):
     """A --set override that a flag (`flag`, e.g. --controller) stands for."""
 
+    flag: str
+
     def __new__(cls, text: str, flag: str):
         obj = super().__new__(cls, text)
         obj.flag = flag
