@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 import ftcbed
-from ftcbed.controller.base import Diagnostics
 from ftcbed.flight.assemble import assemble
 from ftcbed.flight.metrics import common_reference, compute_metrics
 from ftcbed.resources import scenarios_dir

@@ -3,7 +3,6 @@ named status, its outputs and one line saying which method failed where; ftcbed'
 directory, numpy error state and stdout stay ftcbed's (ftcbed/flight/guard.py)."""
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
@@ -112,7 +111,7 @@ def test_a_command_of_the_wrong_kind_is_named(tmp_path, capsys, ret, status, tex
     law = _law(tmp_path, in_update=ret)
     rc, out, err = _run(tmp_path, capsys, "--controller", law, "--out", "o")
     assert rc == 1
-    assert any(f"failed in update() at t=0.51 s" in e and text in e for e in err), err
+    assert any("failed in update() at t=0.51 s" in e and text in e for e in err), err
     rec = Record.load(tmp_path / "o" / "record.npz")
     assert rec.meta.exit_status == status and rec.meta.exit_time_s == pytest.approx(0.5)
 
@@ -214,7 +213,6 @@ def test_a_plugin_plant_failure_is_plant_error(tmp_path, capsys, where, code, te
 
 def test_the_ideal_models_math_on_a_huge_command_is_a_named_termination():
     """simulate() with an unguarded law whose command makes the ideal model's math raise."""
-    import ftcbed
     from ftcbed.fdm.plant import Command
     from ftcbed.flight.assemble import assemble
     from ftcbed.flight.simulate import simulate

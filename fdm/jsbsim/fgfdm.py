@@ -22,7 +22,7 @@ def c_stdout_silenced(captured: list | None = None):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):  # what JSBSim's logger prints from Python
         try:
-            fd = sys.__stdout__.fileno()
+            fd = sys.__stdout__.fileno()  # type: ignore[union-attr]  # None: the AttributeError below
         except (AttributeError, OSError, ValueError):  # no real stdout: nothing more to do
             try:
                 yield

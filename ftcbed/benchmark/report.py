@@ -127,7 +127,7 @@ def survival_figure(results: list[dict], look):
     cols = list(dict.fromkeys(tuple(c[k] for k in vary) for d in results for c in d["cells"]))
     n = len(results)
     paper = look.paper
-    w_in = 3.5 if paper else max(5.0, 1.0 + 0.55 * len(cols)) 
+    w_in = 3.5 if paper else max(5.0, 1.0 + 0.55 * len(cols))
     panel_h = 0.16 * len(rows) + 0.9 if paper else 0.3 * len(rows) + 1.2
     fig = Figure(figsize=(w_in, panel_h * n + (0.5 if paper else 0.6)), layout="constrained")
     axes = fig.subplots(n, 1, squeeze=False)[:, 0]

@@ -69,7 +69,7 @@ def _child(conn, parent_pid, fn, args):
     _die_with_parent(parent_pid)
     try:
         value = fn(*args)
-        msg = ("ok", value, None)
+        msg: tuple = ("ok", value, None)
     except BaseException as e:                 # noqa: BLE001 - reported, not swallowed
         msg = ("error", None, _error_text(e))
     try:
@@ -159,7 +159,7 @@ class LocalExecutor:
                                              now - t0))
             return not stop()
         finally:
-            for p, conn, _, _ in running.values():   # interrupted: no worker outlives us
+            for p, _conn, _, _ in running.values():  # interrupted: no worker outlives us
                 if p.is_alive():
                     p.kill()
             for p, conn, _, _ in running.values():
@@ -296,7 +296,7 @@ class DaskExecutor:
             if cluster is not None:
                 cluster.close()
 
-    def _expire(self, client, waiting, started, limit, futures, on_done) -> None:
+    def _expire(self, client, waiting, started, limit, futures, on_done) -> list:
         """Cancel every task processing for longer than `limit` s and restart the worker
         process running it (a hung flight never returns to check its own deadline);
         report each as a timeout. Returns the expired futures."""

@@ -210,7 +210,7 @@ def group_statistics(camp: Campaign, rows: list[dict]) -> list[dict]:
         key = (r["plant"], r["controller"]) + tuple(json.dumps(r.get(k)) for k in camp.axis_keys)
         groups.setdefault(key, []).append(r)
     out = []
-    for key, rs in groups.items():
+    for _key, rs in groups.items():
         first = rs[0]
         g = {"plant": first["plant"], "controller": first["controller"]}
         for k in camp.axis_keys:
@@ -271,7 +271,7 @@ def write_tables(camp: Campaign, store: Store, out: Path) -> dict:
     parquet = write_parquet(out / "campaign.parquet", cols, rows)
     groups = group_statistics(camp, rows)
     write_summary_csv(out / "campaign_summary.csv", camp, groups)
-    counts = {}
+    counts: dict = {}
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     doc = {"campaign": camp.describe(), "n_planned": len(camp.specs), "n_in_table": len(rows),
@@ -531,7 +531,7 @@ def format_campaign(camp: Campaign, groups: list[dict], max_groups: int = 40) ->
             if isinstance(v, float):
                 return f"{k}={v:.4g}"
             if isinstance(v, str) and v[:1] in "[{":       # a fault schedule, a mapping
-                return f"{k}=case {g.get('point')}"
+                return f"{k}=case {g.get('point')}"  # noqa: B023 (show is called in this iteration only)
             return f"{k}={v}"
         pt = ", ".join(show(k, g[k]) for k in camp.axis_keys)
         names.append(f"{g['plant']}/{g['controller']}" + (f" {pt}" if pt else ""))

@@ -296,7 +296,7 @@ class Store:
         self.root = Path(root)
         self.runs = self.root / "runs"
         self.failures = self.root / "failures"
-        self._lock_fd = None
+        self._lock_fd: int | None = None
         self._ok: set[str] = set()          # run ids verified in this process
 
     # locking: one campaign per store at a time
@@ -376,7 +376,7 @@ class Store:
 
     def damaged(self) -> list[tuple[str, str]]:
         """(run id, what is wrong) of every entry of runs/ that does not check out."""
-        out = []
+        out: list[tuple[str, str]] = []
         if not self.runs.is_dir():
             return out
         for p in sorted(self.runs.iterdir()):

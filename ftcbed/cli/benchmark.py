@@ -165,7 +165,7 @@ def _compare(args, S) -> int:
           f"{sv['only_b_survived']} (sign test p = {'n/a' if p is None else f'{p:.3g}'})")
     print(f"  {'metric':24s} {'n':>4s} {'mean b-a':>10s} {'95 % bootstrap CI':>22s} "
           f"{'b<a':>4s} {'b>a':>4s} {'sign p':>7s}")
-    for k, st in d["metrics"].items():
+    for _k, st in d["metrics"].items():
         name = f"{st['label']} [{st['unit']}]"
         if not st["n"]:
             print(f"  {name:24s} {0:4d}")

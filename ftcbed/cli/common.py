@@ -28,6 +28,8 @@ class BadInput(Exception):
 
 
 class Parser(argparse.ArgumentParser):
+    subcommand_parsers: dict  # name -> its sub-parser (build_parser sets it on the top parser)
+
     def error(self, message):  # argparse exits 2 already; keep its format short
         self.print_usage(sys.stderr)
         self.exit(ExitCode.BAD_INPUT, f"{self.prog}: error: {message}\n")
@@ -59,6 +61,8 @@ def load(path, sets=(), seed=None):
 
 class FlagSet(str):
     """A --set override that a flag (`flag`, e.g. --controller) stands for."""
+
+    flag: str
 
     def __new__(cls, text: str, flag: str):
         obj = super().__new__(cls, text)

@@ -42,7 +42,7 @@ def register(sub) -> None:
 
 def cmd_compare(args) -> ExitCode:
     from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.compare import comparison_document, fly_all, format_comparison
+    from ftcbed.flight.compare import fly_all, format_comparison
     from ftcbed.outputs.write import write_run_outputs
     from ftcbed.registry import RegistryError
 
@@ -52,8 +52,8 @@ def cmd_compare(args) -> ExitCode:
     if len(plants) * len(controllers) < 2:
         raise BadInput("compare needs at least two runs: give two plants (--plants "
                        "jsbsim,ideal) or two controllers (--controllers a,b)")
-    runs = len(plants) * len(controllers)
-    plan_kernels(check_cost(scenario, args.scenario, args.force, runs=runs), runs)
+    n_runs = len(plants) * len(controllers)
+    plan_kernels(check_cost(scenario, args.scenario, args.force, runs=n_runs), n_runs)
     out = check_out(Path(path_flag(args.out, "--out")))
     from ftcbed.outputs.write import ensure_compare_folder
     try:
@@ -137,7 +137,6 @@ def cmd_compare(args) -> ExitCode:
 
 def _write_comparison(folder: Path, scenario, runs, figures: bool, fig_opts: dict):
     """comparison.json and the compare_* figures of `runs` into `folder`: (doc, files)."""
-    import json
     from ftcbed.flight.compare import comparison_document
     doc = comparison_document(scenario, runs)
     files = []

@@ -17,12 +17,12 @@ d vectors per component). A terminated run contributes only its recorded part.
 """
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import json
 import math
 import os
 from dataclasses import dataclass, field
+from typing import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -96,7 +96,7 @@ class CompareRun:
     plant: str
     controller: str
     scenario: object
-    result: object
+    result: Record
     wind: str                       # how the wind was given to this run
     metrics: dict | None = None
     folder: str | None = None
@@ -119,7 +119,7 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
     runs: list[CompareRun] = []
     for cname in controllers:
         sc = scenario_for_controller(scenario, cname)
-        src = None
+        src: Record | None = None
         for plant in order:
             label = run_label(plant, cname)
             field_ = wf
@@ -177,11 +177,11 @@ def _stat(x: np.ndarray):
     return [c[0] for c in cols], [c[1] for c in cols]
 
 
-def signal_differences(a: dict, b: dict, signals=SIGNALS) -> dict:
+def signal_differences(a: Mapping, b: Mapping, signals=SIGNALS) -> dict:
     """Per-signal max |a - b| and RMS(a - b) on a common time grid (module docstring)."""
     ta, tb = np.asarray(a["t_s"], float), np.asarray(b["t_s"], float)
     grid = _grid(ta, tb) if ta.size and tb.size else None
-    out = {"t_start_s": None, "t_end_s": None, "n_samples": 0, "signals": {}}
+    out: dict = {"t_start_s": None, "t_end_s": None, "n_samples": 0, "signals": {}}
     if grid is None:
         return out
     out.update(t_start_s=float(grid[0]), t_end_s=float(grid[-1]), n_samples=int(grid.size))
@@ -285,7 +285,7 @@ def format_comparison(doc: dict) -> str:
         sig = d["signals"]
 
         def deg(name):
-            v = sig.get(name, {})
+            v = sig.get(name, {})  # noqa: B023 (deg is called in this iteration only)
             return (_f(None if v.get("max_abs") is None else math.degrees(v["max_abs"]), "{:.3f}"),
                     _f(None if v.get("rms") is None else math.degrees(v["rms"]), "{:.3f}"))
         g, el = deg("gamma_rad"), deg("elevator_rad")
@@ -325,7 +325,9 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
     store = Store(out)
     store.lock()
     try:
-        specs, labels, later = [], {}, []
+        specs: list = []
+        labels: dict = {}
+        later: list = []
         for cname in controllers:
             sc = scenario_for_controller(scenario, cname)
             for plant in plants:

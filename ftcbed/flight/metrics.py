@@ -22,7 +22,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
@@ -685,7 +685,7 @@ def common_reference(a: Mapping[str, np.ndarray], meta: Mapping) -> np.ndarray |
                                 1.0 / float(rate))
 
 
-def compute_metrics(a: Mapping[str, np.ndarray], meta: dict, wall_time_s: float | None = None,
+def compute_metrics(a: Mapping[str, np.ndarray], meta: Mapping, wall_time_s: float | None = None,
                     fixed_time_bound_s: float | None = None,
                     spec: MetricsSpec | None = None) -> dict:
     """metrics.json of a run: arrays (column -> ndarray) and meta of its record. spec: the
@@ -773,7 +773,7 @@ def flat_metrics(metrics: dict) -> dict[str, float | bool | str | None]:
     fault, empty) still has its columns, all None, so runs of one scenario share columns."""
     out: dict = {k: metrics.get(k) for k in TOP_KEYS}
     for name, w in (metrics.get("windows") or {}).items():
-        keys = WINDOW_KEYS
+        keys: tuple[str, ...] = WINDOW_KEYS
         if name.startswith("event_"):
             keys = keys + EVENT_KEYS
         elif name == "post_fault":

@@ -122,15 +122,15 @@ class RunContext:
     scenario_name: str = ""
     scenario_description: str = ""
     scenario_sha256: str = ""
-    scenario: Mapping = None
+    scenario: Mapping | None = None
     plant_name: str = ""
     plant_capabilities: tuple = ()
     controller_name: str = ""
-    controller_params: Mapping = None
+    controller_params: Mapping | None = None
     controller_capabilities: tuple = ()
     notes: tuple = ()
     elevator_limits_enforced: bool = True
-    telemetry: Mapping = None
+    telemetry: Mapping | None = None
     aircraft: str = "aerosonde"
 
 
@@ -138,6 +138,14 @@ class _Tick:
     """The values one record row is read from (see ftcbed.flight.record.Column.get)."""
 
     __slots__ = ("t", "obs", "cmd", "diag", "ref", "wind", "fault", "seen")
+    t: float                  # s
+    obs: Observation          # the plant's true state
+    seen: Observation         # what the law sees (obs through the sensors)
+    cmd: Any                  # the law's Command
+    diag: Mapping             # the law's diagnostics
+    ref: Any                  # the reference's value at t
+    wind: Any                 # the WindSample
+    fault: Any                # the fault state
 
 
 class _Arrays:
@@ -461,7 +469,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             t = tick.t
             try:
                 cmd = update(t, tick.seen, tick.ref)
-                cmd.elevator_cmd_rad, cmd.throttle_cmd      # a Command, not something else
+                cmd.elevator_cmd_rad, cmd.throttle_cmd  # noqa: B018 (a Command, not something else)
             except PluginFailure as e:
                 exit_status, error = ExitStatus(e.status), e.line(t)
                 break

@@ -336,7 +336,7 @@ def _set_ylim(ax, series: Sequence[tuple], *, unit: str = "", **kw) -> tuple[flo
 def _groups(items, x_tol: float):
     """Off-scale items of one side grouped by time (within x_tol, same unit): one label
     per group, its numbers coloured by series."""
-    out = []
+    out: list = []
     for it in sorted(items, key=lambda i: i[1]):
         g = out[-1] if out else None
         if g is not None and it[1] - g[0][1] <= x_tol and it[4] == g[0][4] and len(g) < 3:
@@ -384,7 +384,7 @@ def _layout_offscale(fig, L: Look) -> None:
         bbox = base.get_window_extent(renderer)
         x0, x1 = base.get_xlim()
         x_tol = 0.015 * (x1 - x0)
-        placed = {"hi": [], "lo": []}    # rows of [(px_left, px_right)]
+        placed: dict[str, list] = {"hi": [], "lo": []}    # rows of [(px_left, px_right)]
         labels = []                      # (side, row, px_left, chunks)
         for side in ("hi", "lo"):
             items = [it + (ax,) for ax in group for it in ax._ftc_off.items if it[0] == side]
@@ -402,7 +402,7 @@ def _layout_offscale(fig, L: Look) -> None:
                 when = f" {_unit_text(g[0][4])} at {', '.join(times)} s".replace("  ", " ")
                 chunks = ([("▲ " if side == "hi" else "▼ ", "0.3")] + nums + [(when, "0.3")])
                 widths = []
-                for text, color in chunks:
+                for text, _color in chunks:
                     tx = base.text(0, 0, text, fontsize=L.annot_pt)
                     widths.append(tx.get_window_extent(renderer).width)
                     tx.remove()
@@ -410,7 +410,7 @@ def _layout_offscale(fig, L: Look) -> None:
                 x_px = base.transData.transform((t_s, 0.0))[0] + 2.0 * pt_px
                 x_px = max(min(x_px, bbox.x1 - w - 1.0), bbox.x0 + 1.0)
                 rows = placed[side]
-                for r, row in enumerate(rows):
+                for _r, row in enumerate(rows):
                     if all(x_px + w + gap_px <= a or x_px >= b + gap_px for a, b in row):
                         row.append((x_px, x_px + w))
                         break
@@ -706,7 +706,7 @@ def _new_fig(L: Look, name: str, nrows: int, title: str, height_ratios=None,
                               hspace=_GAP_IN / mean_ax_in, height_ratios=ratios)
     fig._ftc_look = L
     fig._ftc_handles = []
-    axes = []
+    axes: list = []
     for i in range(nrows):
         axes.append(fig.add_subplot(gs[i, 0], sharex=axes[0] if axes else None))
     for ax in axes[:-1]:
@@ -1630,7 +1630,7 @@ def _cmp_disturbances(L, runs, iv, key):
     for ax, j in zip(axes, chans):
         ser = []
         # all true values first (underneath), then all estimates on top
-        for i, (label, a, m) in enumerate(runs):
+        for i, (_label, a, _m) in enumerate(runs):
             c = _color(i)
             t = _t(a)
             dt_ = _get(a, "d_true", j)

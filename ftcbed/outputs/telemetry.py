@@ -263,7 +263,7 @@ def _msg_type(name: str) -> _MsgType:
     items = re.findall(r"(\d*)([a-zA-Z])", cls.unpacker.format.lstrip("<>="))
     if len(items) != len(cls.ordered_fieldnames):
         raise RuntimeError(f"{name}: cannot map {cls.unpacker.format} to fields")
-    fields = []
+    fields: list[tuple] = []
     for (count, code), fname in zip(items, cls.ordered_fieldnames):
         if code == "s":
             fields.append((fname, f"S{count}"))
@@ -562,7 +562,7 @@ class _Scheduler:
 
     def __init__(self, rates: Sequence[float]):
         self.rates = np.asarray(rates, dtype=np.float64)
-        self._pending = None
+        self._pending: tuple | None = None
         self._prev = None
 
     def push(self, t: float, row):
@@ -792,7 +792,8 @@ class _Encoder:
             if not names:
                 return []
             m = len(names)     # tick-major: all names of a tick together
-            rep = lambda a: np.repeat(a, m)
+            def rep(a):
+                return np.repeat(a, m)
             return [self._part("NAMED_VALUE_FLOAT", n * m, {
                 "time_boot_ms": rep(boot_ms), "value": _f32(np.stack(values, axis=1).ravel()),
                 "name": np.tile(np.array(names, dtype="S10"), n)},
@@ -936,7 +937,8 @@ class _Encoder:
         if not parts:
             return _Packets(np.zeros(0, np.uint8), np.zeros(0, np.int64),
                             np.zeros(0, np.int64), np.zeros(0))
-        cat = lambda name: np.concatenate([getattr(pt, name) for pt in parts])
+        def cat(name):
+            return np.concatenate([getattr(pt, name) for pt in parts])
         pos, slot, sub, group = cat("pos"), cat("slot"), cat("sub"), cat("group")
         order = np.lexsort((sub, slot, pos))
         m = order.size
@@ -1077,7 +1079,7 @@ class _Pacer:
         self.speedup = speedup
         self.clock = clock
         self.sleep = sleep
-        self._t0 = None
+        self._t0: float | None = None
         self._w0 = 0.0
 
     def start(self, t: float) -> None:
