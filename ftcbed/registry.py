@@ -17,6 +17,7 @@ names). Code asks `entry.capabilities`, never the name. docs/extending.md walks 
 from __future__ import annotations
 
 import importlib
+import os
 import re
 import sys
 from dataclasses import dataclass
@@ -27,6 +28,22 @@ PLUGIN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 
 class RegistryError(ValueError):
     """A name that does not resolve (unknown, import error, not the right kind of object)."""
+
+
+def _own_package_hint(mod_name: str, module) -> str:
+    """A hint when `mod_name` resolved to one of ftcbed's own package folders (a checkout's
+    fdm/ or controller/ on sys.path, e.g. the working directory), not to the user's file."""
+    where = getattr(module, "__file__", None)
+    if not where:
+        return ""
+    here = os.path.realpath(where)
+    for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller"):
+        root = os.path.realpath(importlib.import_module(top).__path__[0])
+        if here == root or here.startswith(root + os.sep):
+            return (f" ({mod_name!r} is ftcbed's own package {where}, found first on the "
+                    f"path: rename your module, e.g. my_{mod_name.split('.')[-1]}.py, or "
+                    "run from another folder)")
+    return ""
 
 
 @dataclass(frozen=True)
@@ -94,7 +111,8 @@ def _import(target: str, extra_paths: tuple = ()):
             raise RegistryError(f"importing {mod_name!r} failed: {e.what}") from None
         for part in attr.split("."):
             if not hasattr(obj, part):
-                raise RegistryError(f"module {mod_name!r} has no {attr!r}")
+                raise RegistryError(f"module {mod_name!r} has no {attr!r}"
+                                    f"{_own_package_hint(mod_name, obj)}")
             obj = getattr(obj, part)
         return obj
     finally:

@@ -286,6 +286,11 @@ def test_diverging_run_streams_live_to_its_end_and_keeps_its_outputs(tmp_path):
                "--set", "outputs.telemetry.rate_hz=100.0", "--telemetry-rate", "100"])
     stop.set()
     th.join()
+    while True:            # what the listener had not read when the run returned
+        try:
+            packets.append(sock.recv(65535))
+        except socket.timeout:
+            break
     sock.close()
     assert rc == 1
     arrays, meta = load_record(out / "record.npz")

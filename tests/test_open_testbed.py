@@ -525,19 +525,19 @@ class _NoRef(_Good):
     """A law that reports no reference (default Diagnostics)."""
 
 
-def test_a_law_without_a_reference_gets_no_e1_metrics_not_zero():
-    """Before: IAE 0.000, settling 0.00 s, recovery 0.0 s (NaN e1 read as 'inside the
-    band'); now every e1 metric is null."""
+def test_a_law_without_a_reference_is_scored_against_the_scenarios_reference():
+    """A law that reports no x1c (gamma_ref_rad NaN) is scored against the scenario's own
+    reference through its prefilter like every law (issue 26): finite e1 metrics, never the
+    0.000 that NaN read as 'inside the band' once gave; its own e1_law_* are null."""
+    import math
     import ftcbed
     from ftcbed.flight.metrics import compute_metrics
     rec = ftcbed.fly(MINI, controller=_NoRef(0.01))
     m = compute_metrics(rec, rec.meta)
-    for w in ("pre_fault", "run"):
-        win = m["windows"][w]
-        if win is None:
-            continue
-        for k in ("e1_max_abs_deg", "settling_time_s", "iae_deg_s", "ise_deg2_s", "itae_deg_s2"):
-            assert win[k] is None, (w, k, win[k])
+    win = m["windows"]["run"]
+    for k in ("e1_max_abs_deg", "iae_deg_s", "ise_deg2_s", "itae_deg_s2"):
+        assert win[k] is not None and math.isfinite(win[k]) and win[k] > 0.0, (k, win[k])
+    assert win["e1_law_max_abs_deg"] is None and win["e1_law_rms_deg"] is None
 
 
 class _Raises(_Good):

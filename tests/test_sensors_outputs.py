@@ -130,7 +130,9 @@ def test_the_measured_overlay_changes_only_records_with_meas_columns(flown, tmp_
     with_meas = plots.plot_run(a, meta, tmp_path / "2", formats=("svg",), figures=("fig_gamma",))
     assert p1[0].read_bytes() != with_meas[0].read_bytes()
     fig = plots.run_figure("fig_gamma", bare, meta)
-    assert [ln.get_label() for ln in fig.axes[0].get_lines()][:3] == [
+    # (a law whose own reported x1c differs from the scored one gets a fourth, dashed line)
+    assert [ln.get_label() for ln in fig.axes[0].get_lines()
+            if "not scored" not in ln.get_label()][:3] == [
         r"$\gamma_{cmd}$ (raw $y_d$)", r"$\gamma_{ref}$ (prefiltered $x_{1c}$)", r"$\gamma$ (flight)"]
 
 

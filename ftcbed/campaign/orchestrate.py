@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_document, run_id
-from ftcbed.campaign.sweep import Campaign
+from ftcbed.campaign.sweep import Campaign, run_label
 
 BOOTSTRAP_RESAMPLES = 2000
 BOOTSTRAP_SEED = 20240229
@@ -134,8 +134,7 @@ def collect_rows(camp: Campaign, store: Store) -> list[dict]:
 
 def _labels(camp: Campaign) -> dict[int, str]:
     """index -> label '<plant>-<controller>[-p<point>]-s<seed>' (also the run's link name;
-    a plug-in's ':' as '.', ftcbed.flight.compare.run_label)."""
-    from ftcbed.flight.compare import run_label
+    a plug-in's ':' as '.', ftcbed.campaign.sweep.run_label)."""
     out = {}
     for s in camp.specs:
         pt = f"-p{s.point_index}" if camp.axes else ""

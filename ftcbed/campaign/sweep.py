@@ -250,6 +250,12 @@ class CampaignFile:
 
 # ------------------------------------------------------------------ the plan
 
+def run_label(plant: str, controller: str) -> str:
+    """The label (and sub-folder name) of one run: '<plant>-<controller>', with the ':' of a
+    plug-in's 'module:Class' as '.' (folder names stay portable)."""
+    return f"{plant}-{controller}".replace(":", ".")
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """Everything that decides one run. `scenario` is the fully resolved scenario

@@ -29,7 +29,8 @@ import numpy as np
 
 from ftcbed.campaign.orchestrate import fly_runs, make_executor
 from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id
-from ftcbed.campaign.sweep import RunSpec, scenario_data, scenario_from_spec
+from ftcbed.campaign.sweep import (RunSpec, run_label, scenario_data,  # noqa: F401
+                                   scenario_from_spec)
 from ftcbed.fdm.wind import ReplayWind
 from ftcbed.flight.assemble import scenario_for_controller, scenario_wind_field  # noqa: F401
 from ftcbed.flight.fly import fly
@@ -82,12 +83,6 @@ def replay_of(result, wind_field):
         w, g = np.vstack([w, w[-1]]), np.vstack([g, g[-1]])
         pd = np.vstack([pd, np.asarray(wind_field.series([t_end])["paper_delta"])])
     return ReplayWind(t, w, g, pd, interpolation="linear")
-
-
-def run_label(plant: str, controller: str) -> str:
-    """The label (and sub-folder name) of one run: '<plant>-<controller>', with the ':' of a
-    plug-in's 'module:Class' as '.' (folder names stay portable)."""
-    return f"{plant}-{controller}".replace(":", ".")
 
 
 @dataclass

@@ -8,7 +8,7 @@ error state (`np.errstate(all="ignore")` inside, restored after), the working di
 `sys.stdout` / `sys.stderr` (what the plug-in prints goes to stderr, so that ftcbed's
 tables and JSON on stdout stay parseable). Anything the call raises, `SystemExit` and a
 `KeyboardInterrupt` raised by its code included (a real Ctrl-C / SIGTERM reaches the CLI as
-`ftcbed.flight.simulate.Interrupted`, which passes), and any result that does not meet the
+`Interrupted`, which passes), and any result that does not meet the
 protocol (an update that is not a `Command` whose required fields are finite real numbers
 of at most MAX_ABS; diagnostics of the wrong type or shape; an observation that is not an
 `Observation`) become one `PluginFailure`, whose `line(t_s)` is the one line the CLI
@@ -89,12 +89,19 @@ class _Call:
         return False
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM (or another signal) delivered as an interrupt; signum names it."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
 ProcessState = _Call     # the context manager, for a call made outside `call`
 
 
 def call(role: str, name: str, method: str, fn, *args):
     """fn(*args) under the guard: its result, or PluginFailure."""
-    from ftcbed.flight.simulate import Interrupted
     try:
         with _Call():
             return fn(*args)

@@ -39,7 +39,7 @@ import numpy as np
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
 from ftcbed.controller.base import NO_DIAGNOSTICS
 from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
-from ftcbed.flight.guard import PluginFailure, describe
+from ftcbed.flight.guard import Interrupted, PluginFailure, describe  # noqa: F401 (Interrupted re-exported)
 from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
 from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
                                   measured_column, read_rows)
@@ -99,14 +99,6 @@ def exit_code(g, al, q, th, v, h, on_ground, ground_m, alpha_stall_rad, v_min, v
     if abs(g) > gamma_max_rad or abs(q) > rate_max_rad_s:
         return 1
     return 0
-
-
-class Interrupted(KeyboardInterrupt):
-    """SIGTERM (or another signal) delivered as an interrupt; signum names it."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
 
 
 class SimulationError(ValueError):

@@ -136,17 +136,21 @@ def output_folder(out: Path, *, partial_note: str | None = None):
 
 @contextlib.contextmanager
 def files_into(out: Path, what: str = "the figures"):
-    """Yield a fresh temporary folder inside the existing folder `out` (`ftcbed plot`
-    redrawing a run's figures beside its record); on success move each file written there
+    """Yield a fresh temporary folder inside the folder `out` (made when absent, and
+    removed again if nothing could be written; `ftcbed plot` redrawing a run's figures); on success move each file written there
     into `out` (os.replace: a symlink or file of the same name is replaced, never written
     through), on failure remove it: no partial file is left. A name in `out` that is not
     a regular file (a folder, a device, a FIFO) is refused before anything moves.
     OutputError (exit 3, one line) when the disk refuses."""
     out = Path(out)
+    made = not out.exists() and not out.is_symlink()     # a new folder: removed on failure
     try:
+        if made:
+            out.mkdir(parents=True)
         tmp = Path(tempfile.mkdtemp(prefix=".ftcbed-", suffix=".tmp", dir=out))
     except OSError as e:
         raise OutputError(f"could not write {what} to {out}/: {e.strerror or e}") from None
+    ok = False
     try:
         yield tmp
         names = sorted(p.name for p in tmp.iterdir())
@@ -158,6 +162,7 @@ def files_into(out: Path, what: str = "the figures"):
         for n in names:
             os.chmod(tmp / n, 0o644)
             os.replace(tmp / n, out / n)
+        ok = True
     except OutputError:
         raise
     except (OSError, MemoryError) as e:
@@ -166,6 +171,8 @@ def files_into(out: Path, what: str = "the figures"):
                           "written)") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        if made and not ok:
+            shutil.rmtree(out, ignore_errors=True)
 
 
 def _swap(tmp: Path, out: Path) -> None:
