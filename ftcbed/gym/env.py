@@ -119,7 +119,12 @@ class FlightEnv(gymnasium.Env):
         if faults is not None:             # the distribution replaces the scenario's faults
             sc = dataclasses.replace(sc, faults=())
         if duration_s is not None:
-            sc = dataclasses.replace(sc, duration_s=float(duration_s))
+            try:
+                sc = dataclasses.replace(sc, duration_s=float(duration_s))
+            except ValueError as exc:      # the scenario's own events must fit the episode
+                raise ValueError(f"duration_s={duration_s}: {exc} (the scenario's reference "
+                                 "segments and faults must start before the episode ends)") \
+                    from None
         self.scenario, self.plant_name, self.mode, self.base = sc, plant, mode, base
         self.channels = channels
         self.readers = tuple(_column_reader(n) for n in observation)
