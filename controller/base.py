@@ -104,7 +104,7 @@ class ControllerSetup:
     for the native Aerosonde and the ideal model's own aircraft.
     linear_model: a zero-argument callable giving the longitudinal linear model of JSBSim at
     that trim (ftcbed.fdm.jsbsim.linearize.LinearModel: A, B, named states and inputs with
-    units), computed on the first call (about 0.5 s of JSBSim); None where trim_point is.
+    units), computed on the first call (it flies JSBSim); None where trim_point is.
     """
 
     period_s: float

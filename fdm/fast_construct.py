@@ -1,7 +1,7 @@
 """Building the frozen dataclasses of every step and tick without their slow constructor.
 
-A frozen dataclass's __init__ stores each field through object.__setattr__ (3-5 us for the
-27 fields of an Observation). `fast_constructor(cls)` returns new(*values) -> a `cls`
+A frozen dataclass's __init__ stores each field through object.__setattr__, field by field
+(its cost: docs/speed.md). `fast_constructor(cls)` returns new(*values) -> a `cls`
 instance built by a twin class with the same __slots__ (the same memory layout), whose
 __init__ (generated from the field names) stores the values as plain attributes and then
 gives the instance the class `cls` (a __class__ assignment, allowed between classes of one

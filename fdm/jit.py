@@ -343,8 +343,8 @@ def cache_is_cold() -> bool:
     """True when this process compiles and none of the kernels defined so far has compiled
     code cached for its current source_stamp, or, before any kernel is defined (a command
     asking before it builds anything), when the folder holds no compiled kernel for this
-    Python at all: the first compiled run after an install or in a new Python (5-12 s of
-    compiling for all of ftcbed's kernels). An edit recompiles only the kernels it
+    Python at all: the first compiled run after an install or in a new Python (every kernel
+    compiled; docs/cli.md says how long). An edit recompiles only the kernels it
     concerns, without this warning."""
     folder = cache_folder()
     if folder is None:

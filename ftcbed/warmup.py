@@ -2,9 +2,9 @@
 
     python -m ftcbed.warmup        # `make install` runs it: fills Numba's cache
 
-A process that compiles its kernels (ftcbed.fdm.jit) pays Numba once: ~6 s to compile each kernel
-the first time after an install or a change (cached beside the source afterwards), and
-~0.4-0.8 s per process to load the cached code at the first call. `warm_up` pays it by
+A process that compiles its kernels (ftcbed.fdm.jit) pays Numba once: compiling each kernel
+the first time after an install or a change (cached afterwards), and loading the cached
+code in each process at the first call (docs/speed.md). `warm_up` pays it by
 flying one second of paper-calm on the ideal model and on JSBSim with the proposed law,
 through the one loop: a campaign calls it before its workers fork (they inherit the loaded
 kernels), `make install` calls it so that the first campaign does not compile. Nothing is

@@ -15,7 +15,7 @@ def register(aircraft_sub) -> None:
                     "excluded with what they are): a speed between its stall and its limits "
                     "at 1000 m, the trim (method, residuals), the identified parameters' signs, "
                     "and the 40 s calm case with the paper's law and examples/pitch_pi.py's PI "
-                    "law. CPU-heavy: about 10 s an aircraft (docs/aircraft.md, Survey).")
+                    "law. CPU-heavy: it flies two calm cases an aircraft (docs/aircraft.md, Survey).")
     p.add_argument("names", nargs="*", metavar="NAME", help="only these aircraft")
     p.add_argument("--json", action="store_true", help="print the JSON document")
     p.add_argument("--markdown", metavar="PATH",

@@ -1,7 +1,7 @@
 """PNG files of the figures, written from the canvas matplotlib draws.
 
-matplotlib saves a PNG through Pillow, which tries four row filters on every row: about
-half the time of saving a run figure. `save_png` asks matplotlib for the same canvas
+matplotlib saves a PNG through Pillow, which tries four row filters on every row (what that
+costs a figure: docs/speed.md). `save_png` asks matplotlib for the same canvas
 unencoded (`savefig(format="rgba")`) and writes it here (`png_bytes`): 8-bit RGBA rows
 without a filter, deflated at zlib level 5 in 256-row slices (memory bounded at any dpi);
 the same pixels, text chunks and dpi as Pillow's file, about its size (tests/

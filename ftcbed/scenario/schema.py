@@ -455,7 +455,7 @@ def _resolve_plugin_controller(sc: Scenario, data: dict, tree: _Tree) -> Scenari
 # ------------------------------------------------------------------ cost of a run
 
 MAX_RECORD_BYTES = 2 << 30        # 2 GiB of record arrays, allocated before the flight
-MAX_PLANT_STEPS = 20_000_000      # about 10 min at the ~32 000 JSBSim steps/s measured
+MAX_PLANT_STEPS = 20_000_000      # plant steps a run may take without --force (docs/cli.md)
 
 
 @dataclass(frozen=True, slots=True)
