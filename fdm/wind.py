@@ -354,6 +354,17 @@ class WindField(ABC):
         what `sample` returns at those times."""
 
 
+def series_of_samples(field: WindField, t_s) -> dict[str, np.ndarray]:
+    """`WindField.series` built from `field.sample` at each time of t_s (1-D), for fields
+    whose samples are the definition (a replay, a grid interpolated in time)."""
+    t = np.asarray(t_s, dtype=float).reshape(-1)
+    rows = [field.sample(float(x)) for x in t]
+    return {"t_s": t,
+            "wind_ned_mps": np.array([r.wind_ned_mps for r in rows]).reshape(-1, 3),
+            "gust_pqr_rad_s": np.array([r.gust_pqr_rad_s for r in rows]).reshape(-1, 3),
+            "paper_delta": np.array([r.paper_delta for r in rows]).reshape(-1, 3)}
+
+
 # =============================================================== wind components
 
 @dataclass(frozen=True)
@@ -901,12 +912,7 @@ class ReplayWind(WindField):
                             for v0, v1 in zip(r0, r1)))
 
     def series(self, t_s) -> dict[str, np.ndarray]:
-        t = np.asarray(t_s, dtype=float).reshape(-1)
-        rows = [self.sample(float(x)) for x in t]
-        return {"t_s": t,
-                "wind_ned_mps": np.array([r.wind_ned_mps for r in rows]).reshape(-1, 3),
-                "gust_pqr_rad_s": np.array([r.gust_pqr_rad_s for r in rows]).reshape(-1, 3),
-                "paper_delta": np.array([r.paper_delta for r in rows]).reshape(-1, 3)}
+        return series_of_samples(self, t_s)
 
 
 def paper56_as_physical(field: "WindField", *, duration_s: float, heading_rad: float = 0.0,
@@ -1007,9 +1013,4 @@ class Paper56Physical(WindField):
                             for v0, v1 in zip(r0, r1)))
 
     def series(self, t_s) -> dict[str, np.ndarray]:
-        t = np.asarray(t_s, dtype=float).reshape(-1)
-        rows = [self.sample(float(x)) for x in t]
-        return {"t_s": t,
-                "wind_ned_mps": np.array([r.wind_ned_mps for r in rows]).reshape(-1, 3),
-                "gust_pqr_rad_s": np.array([r.gust_pqr_rad_s for r in rows]).reshape(-1, 3),
-                "paper_delta": np.array([r.paper_delta for r in rows]).reshape(-1, 3)}
+        return series_of_samples(self, t_s)

@@ -410,12 +410,10 @@ def _insert_fcs_channel(text: str, channel: str) -> str:
         "  </flight_control>\n" + text[end:]
 
 
-def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...]:
-    """The lateral surfaces of the aircraft and their travel (rad): for each position
-    property of ftcbed.fdm.jsbsim.fcs.WRAPPED_SURFACES the aircraft has (`aileron` only when
-    it has no separate left and right), the range it takes with fcs/aileron-cmd-norm or
-    fcs/rudder-cmd-norm over -1, 0, 1 through its own FCS (trim mode, integration
-    suspended, as measure_elevator_map)."""
+def _frozen_probe(ac: "Aircraft"):
+    """The aircraft loaded at 3000 ft, 100 ft/s, in trim mode with integration suspended: its
+    FCS runs, nothing moves (where the surface maps are measured). RuntimeError if JSBSim
+    refuses the model, AircraftError if its initial condition fails."""
     fdm = ac.new_fdm(1.0 / 120.0)
     fdm["ic/h-sl-ft"] = 3000.0
     fdm["ic/vt-fps"] = 100.0
@@ -423,6 +421,16 @@ def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...
         raise AircraftError(f"aircraft {ac.name!r}: JSBSim run_ic failed")
     fdm.set_trim_status(True)
     fdm.suspend_integration()
+    return fdm
+
+
+def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...]:
+    """The lateral surfaces of the aircraft and their travel (rad): for each position
+    property of ftcbed.fdm.jsbsim.fcs.WRAPPED_SURFACES the aircraft has (`aileron` only when
+    it has no separate left and right), the range it takes with fcs/aileron-cmd-norm or
+    fcs/rudder-cmd-norm over -1, 0, 1 through its own FCS (trim mode, integration
+    suspended, as measure_elevator_map)."""
+    fdm = _frozen_probe(ac)
     pm = fdm.get_property_manager()
     has = {t: p for t, p in WRAPPED_SURFACES if pm.hasNode(p)}
     if "aileron_left" in has or "aileron_right" in has:
@@ -652,15 +660,9 @@ def measure_elevator_map(ac: Aircraft) -> ElevatorMap:
     """fcs/elevator-cmd-norm -> fcs/elevator-pos-rad through the aircraft's own FCS (trim
     mode: actuators pass through; integration suspended: nothing moves)."""
     try:
-        fdm = ac.new_fdm(1.0 / 120.0)
+        fdm = _frozen_probe(ac)
     except RuntimeError as exc:
         raise AircraftError(str(exc)) from None
-    fdm["ic/h-sl-ft"] = 3000.0
-    fdm["ic/vt-fps"] = 100.0
-    if not fdm.run_ic():
-        raise AircraftError(f"aircraft {ac.name!r}: JSBSim run_ic failed")
-    fdm.set_trim_status(True)
-    fdm.suspend_integration()
     pm = fdm.get_property_manager()
     if not pm.hasNode("fcs/elevator-pos-rad"):
         raise AircraftError(f"aircraft {ac.name!r}: no elevator (fcs/elevator-pos-rad)")
