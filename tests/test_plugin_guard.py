@@ -50,7 +50,9 @@ class Law:
 
 RAISES = {"ValueError": "raise ValueError('planted')", "RuntimeError": "raise RuntimeError('planted')",
           "SystemExit": "sys.exit(0)", "KeyboardInterrupt": "raise KeyboardInterrupt",
-          "AttributeError": "raise AttributeError('planted')"}
+          "AttributeError": "raise AttributeError('planted')",
+          # the law's own arithmetic on a healthy state is its failure, not a divergence
+          "ZeroDivisionError": "1 / 0", "OverflowError": "math.exp(1000.0)"}
 _n = [0]
 
 

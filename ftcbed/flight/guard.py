@@ -14,7 +14,7 @@ of at most MAX_ABS; diagnostics of the wrong type or shape; an observation that 
 `Observation`) become one `PluginFailure`, whose `line(t_s)` is the one line the CLI
 prints: "controller pitch_pi:PitchPI failed in update() at t=12.34 s: ValueError: ...
 (law.py:41)". `ftcbed.flight.simulate` turns it into the exit status it names
-(controller_error, plant_error, or diverged for an arithmetic error or a non-finite
+(controller_error or plant_error for an exception, diverged for a non-finite
 command) and keeps what flew. Optional fields left out (None, or a Diagnostics field a law
 does not have) are not failures.
 """
@@ -60,9 +60,10 @@ def describe(e: BaseException) -> str:
 
 
 def _status_of(e: BaseException, role: str) -> str:
-    if isinstance(e, ArithmeticError) or (isinstance(e, ValueError)
-                                          and "math domain error" in str(e)):
-        return "diverged"        # the law or plant blew up on a runaway state
+    """Any exception raised inside a plug-in is that plug-in's failure (its error line says
+    what and where), an arithmetic one too: `diverged` is for a state or a command that ran
+    away (non-finite or outside the envelope), which the loop judges itself."""
+    del e
     return f"{role}_error"
 
 
