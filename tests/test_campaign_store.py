@@ -181,7 +181,7 @@ def test_a_controller_error_run_says_what_and_where_in_the_table(tmp_path, monke
     (row,) = _rows(tmp_path / "o")
     assert row["label"] == "ideal-bad23_law.Law-s1"          # no ':' in the run's link
     assert (tmp_path / "o" / row["label"]).is_symlink()
-    assert row["status"] == "diverged" and "failed in update()" in row["error"] \
+    assert row["status"] == "controller_error" and "failed in update()" in row["error"] \
         and "bad23_law.py:10" in row["error"], row
 
 
