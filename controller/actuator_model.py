@@ -13,8 +13,8 @@ The numbers come in through `ActuatorParams` (from the aircraft's servo: tau, ra
 travel), never from the aircraft file here. The model knows nothing of a fault: a stuck
 or floating surface still looks like a healthy servo to it (docs/baselines.md).
 
-The step is the kernel `actuator_step` in controller/kernels.py, on the named state
-`ActuatorState` and the record `ActuatorGains` of `ActuatorParams`.
+The step is the kernel `actuator_step`; the tick calls `actuator_update` on the named
+state `ActuatorState` and the record `ActuatorGains` of `ActuatorParams`.
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 from ftcbed.controller.record import record, record_of
+from ftcbed.fdm.jit import kernel
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,3 +60,25 @@ class ActuatorState:
 
     lag: float
     position: float
+
+
+@kernel
+def actuator_step(lag, pos, command_rad, dt_s, tau_s, rate_max_rad_s, min_rad, max_rad, substeps):
+    """One control period of the servo model in `substeps` sub-steps. Returns (lag, pos)."""
+    h = dt_s / substeps
+    a = 1.0 - math.exp(-h / tau_s) if tau_s > 0.0 else 1.0
+    dmax = rate_max_rad_s * h
+    for _ in range(substeps):
+        lag += a * (command_rad - lag)
+        pos += min(max(lag - pos, -dmax), dmax)
+        pos = min(max(pos, min_rad), max_rad)
+    return lag, pos
+
+
+@kernel
+def actuator_update(a, ag, command_rad, dt_s):
+    """The servo model (state a: ActuatorState, numbers ag) over one control period with
+    the command held. Returns the position at its end, rad."""
+    a.lag, a.position = actuator_step(a.lag, a.position, command_rad, dt_s, ag.tau_s,
+                                      ag.rate_max_rad_s, ag.min_rad, ag.max_rad, ag.substeps)
+    return a.position

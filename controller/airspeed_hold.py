@@ -5,15 +5,15 @@ throttle = trim + kp e + ki * integral(e), e = V_cmd - V (m/s), clipped to [0, 1
 the integrator starts at the observed (trim) throttle and stops integrating while
 the output is saturated in the direction of the error.
 
-The step is the kernel `hold_update` (with `hold_step`) in controller/kernels.py, on the
-named state `HoldState`; `AirspeedHold` runs that same kernel for a law written in Python.
+The step is the kernel `hold_update` (with `hold_step`), on the named state `HoldState`;
+`AirspeedHold` runs that same kernel for a law written in Python.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ftcbed.controller import kernels
 from ftcbed.controller.record import allocate, fill, record, record_of
+from ftcbed.fdm.jit import kernel
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +50,7 @@ class AirspeedHold:
     def reset(self) -> None:
         # a law written in Python keeps this part's state in Python records and runs the
         # kernel's Python source (a compiled kernel's `py_func`; its callees stay compiled)
-        self._k = getattr(kernels.hold_update, "py_func", kernels.hold_update)
+        self._k = getattr(hold_update, "py_func", hold_update)
         self._state = allocate(HoldState, False)
         self._params = allocate(HoldGains, False)
         fill(self._params[0], self.gains)
@@ -60,7 +60,30 @@ class AirspeedHold:
                dt_s: float) -> float:
         """Throttle command in [0, 1]; the first update starts the integrator at
         throttle_now."""
-        out = self._k(self._state[0], self._params[0], airspeed_cmd_mps,
-                                  airspeed_mps, throttle_now, dt_s, self._started)
+        out = self._k(self._state[0], self._params[0], airspeed_cmd_mps, airspeed_mps,
+                      throttle_now, dt_s, self._started)
         self._started = True
         return out
+
+
+@kernel
+def hold_step(integral, airspeed_cmd_mps, airspeed_mps, dt_s, kp, ki):
+    """PI with clamping anti-windup. Returns (integral, throttle in [0, 1])."""
+    e = airspeed_cmd_mps - airspeed_mps
+    raw = integral + kp * e
+    cand = integral + ki * e * dt_s
+    if not ((raw >= 1.0 and e > 0) or (raw <= 0.0 and e < 0)):
+        integral = cand
+    out = integral + kp * e
+    return integral, (0.0 if out < 0.0 else 1.0 if out > 1.0 else out)
+
+
+@kernel
+def hold_update(h, hg, airspeed_cmd_mps, airspeed_mps, throttle_now, dt_s, started):
+    """The airspeed hold (state h: HoldState, gains hg) over one tick; its integrator
+    starts at throttle_now. Returns the throttle command in [0, 1]."""
+    if not started:
+        h.integral = throttle_now
+    h.integral, thr = hold_step(h.integral, airspeed_cmd_mps, airspeed_mps, dt_s,
+                                hg.kp_per_mps, hg.ki_per_m)
+    return thr

@@ -23,28 +23,35 @@ With an applied-surface input, d_hat3 estimates x3' - f3 - g3 delta (delta the s
 instead of x3' - f3 - g3 u0: a surface that clips, rate-limits or sticks is then no
 disturbance for the observer to cancel, so the command does not wind up through d_hat3.
 
-Implementation: the tick is one kernel of (state, params, law gains, measurements),
-`proposed_tick` or `fractional_tick` in controller/kernels.py (compiled with Numba through
-ftcbed.fdm.jit, plain Python with FTCBED_JIT=0), on named records
+Implementation: the tick is one kernel of (state, params, law gains, measurements), in
+the law's module (`proposed_tick` in controller/proposed.py, `fractional_tick` in
+controller/fractional.py): steps 1-3 up to the reference are `tick_observe` here, then
+the law's own steps, then step 4, `tick_commit` here. Kernels are compiled with Numba
+through ftcbed.fdm.jit (plain Python with FTCBED_JIT=0) and run on named records
 (ftcbed.controller.record): `BacksteppingState` (zeros at reset), `BacksteppingParams` and the
 law's gains record, built at reset from the gains dataclasses field by field, by name.
 """
 from __future__ import annotations
 
 import math
+import sys
 
-from ftcbed.controller import kernels
-from ftcbed.controller.actuator_model import ActuatorGains, ActuatorParams, ActuatorState
-from ftcbed.controller.airspeed_hold import AirspeedHoldGains, HoldGains, HoldState
+from ftcbed.controller.actuator_model import (ActuatorGains, ActuatorParams, ActuatorState,
+                                              actuator_update)
+from ftcbed.controller.airspeed_hold import AirspeedHoldGains, HoldGains, HoldState, hold_update
 from ftcbed.controller.base import Diagnostics, Reference, new_diagnostics
 from ftcbed.controller.fixed_time_filter import FilterParams, FilterState
-from ftcbed.controller.model import ModelParams, ModelRecord
-from ftcbed.controller.observer import AdaptiveGains, ObserverGains, ObserverState, Vec3
-from ftcbed.controller.prefilter import PrefilterKind, PrefilterParams, PrefilterState, prefilter_params
+from ftcbed.controller.model import ModelParams, ModelRecord, model_at
+from ftcbed.controller.observer import (AdaptiveGains, ObserverGains, ObserverState, Vec3,
+                                        observer_commit, observer_correct)
+from ftcbed.controller.prefilter import (PrefilterKind, PrefilterParams, PrefilterState,
+                                         prefilter_params, prefilter_update)
 from ftcbed.controller.record import allocate, fill, get, put, record
 from ftcbed.controller.sign_observer import SignGains, SignObserverGains
-from ftcbed.controller.variants import OBS_ADAPTIVE, OBS_SIGN, OBSERVER_INPUTS
-from ftcbed.fdm.jit import enabled, entry_point
+from ftcbed.controller.variants import (INPUT_ACTUATOR_MODEL, INPUT_COMMAND,
+                                        INPUT_SURFACE_SENSOR, OBS_ADAPTIVE, OBS_SIGN,
+                                        OBSERVER_INPUTS)
+from ftcbed.fdm.jit import enabled, entry_point, kernel
 from ftcbed.fdm.plant import Command, Observation, new_command
 
 _NAN3 = (math.nan,) * 3
@@ -99,7 +106,8 @@ class BacksteppingParams:
 
 class ObserverBackstepping:
     """Base of the backstepping controllers. Subclasses give `name`, `law_record` (the
-    record of their gains), `tick_name` (their kernel in controller/kernels.py) and
+    record of their gains), `tick_name` (the name of their tick kernel, defined in their
+    own module with `<tick_name>_one`, the tick on item 0 of record arrays) and
     `fill_law(params, law)` (their filters and gains into the records)."""
 
     name = "backstepping"
@@ -137,7 +145,7 @@ class ObserverBackstepping:
         self.params = params
         self.dt_s = dt_s
         self.reset()
-        fn = getattr(kernels, self.tick_name + "_one")
+        fn = getattr(sys.modules[type(self).__module__], self.tick_name + "_one")
         if self._compiled:
             # the compiled tick called directly (ftcbed.fdm.jit.entry_point): the types of
             # the three record arrays and of the nine measurements (floats)
@@ -186,7 +194,7 @@ class ObserverBackstepping:
             fill(get(p, "actuator"), self._actuator)
         self.fill_law(p, la[0])
         self._st, self._p, self._law = st, pa, la
-        self._tick_diag = None     # kernels.tick_diagnostics of the last tick (None: none yet)
+        self._tick_diag = None     # tick_diagnostics of the last tick (None: none yet)
 
     @property
     def diagnostics(self) -> Diagnostics:
@@ -206,3 +214,82 @@ class ObserverBackstepping:
             o.rho_kgm3, o.elevator_rad, o.throttle, reference.gamma_cmd_rad,
             reference.airspeed_cmd_mps)
         return new_command(u0, thr)       # Command(elevator_cmd_rad=u0, throttle_cmd=thr)
+
+
+# ================================================= the steps both laws share (order above)
+
+@kernel
+def observed_elevator(st, p, elevator_rad):
+    """The elevator the observer's channel 3 sees now (`observer_input`): the command held
+    over the period, the observed surface or the servo model's position, rad."""
+    if p.observer_input == INPUT_COMMAND:
+        return st.u_prev
+    if p.observer_input == INPUT_SURFACE_SENSOR:
+        return elevator_rad
+    return st.actuator.position
+
+
+@kernel
+def tick_observe(st, p, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad,
+                 airspeed_cmd_mps):
+    """Steps 1-3 of the tick up to the reference: the hold's throttle, the model terms,
+    the three observer channels and the prefilter. Returns (thr, f1, g1, f3, g3,
+    gdot_model, d1, d2, d3, x1c, x1c'); d_i = 0 when the observer is off (ablation)."""
+    dt = p.dt_s
+    started = st.started != 0
+    if not started:
+        st.thr_prev = throttle
+        st.u_prev = elevator_rad
+        if p.observer_input == INPUT_ACTUATOR_MODEL:
+            st.actuator.lag = elevator_rad
+            st.actuator.position = elevator_rad
+    u_obs = observed_elevator(st, p, elevator_rad)
+    thr = hold_update(st.hold, p.hold, airspeed_cmd_mps, v, throttle, dt, started)
+    f1, g1, f3, g3 = model_at(p.model, x1, x2, x3, v, rho, st.thr_prev)
+    # observer: channel 1, then 2 (its drift uses d_hat1), then 3 (the elevator u_obs)
+    use = p.use_observer != 0
+    o = st.observer
+    drift1 = f1 + g1 * x2
+    d1 = observer_correct(o, p, 0, x1, drift1, dt, started)
+    gdot_model = drift1 + (d1 if use else 0.0)
+    d2 = observer_correct(o, p, 1, x2, -gdot_model + x3, dt, started)
+    d3 = observer_correct(o, p, 2, x3, f3 + g3 * u_obs, dt, started)
+    if not use:
+        d1 = d2 = d3 = 0.0
+    x1c, x1c_dot = prefilter_update(st.prefilter, p.prefilter, gamma_cmd_rad, x1, dt, started)
+    return thr, f1, g1, f3, g3, gdot_model, d1, d2, d3, x1c, x1c_dot
+
+
+@kernel
+def tick_commit(st, p, x1, x2, x3, v, rho, elevator_rad, thr, gdot_model, u0, x1c, x1c_dot,
+                z1, z2, z3, x2d, x3d):
+    """Step 4 of the tick: the observer stores the drift with the commands that act until
+    the next tick, the servo model advances, the diagnostics are kept. Returns
+    (u0, thr, `tick_diagnostics(st)`)."""
+    u_obs = observed_elevator(st, p, elevator_rad)
+    f1n, g1n, f3n, g3n = model_at(p.model, x1, x2, x3, v, rho, thr)
+    u_next = u0 if p.observer_input == INPUT_COMMAND else u_obs
+    o = st.observer
+    observer_commit(o, 0, x1, f1n + g1n * x2)
+    observer_commit(o, 1, x2, -gdot_model + x3)
+    observer_commit(o, 2, x3, f3n + g3n * u_next)
+    if p.observer_input == INPUT_ACTUATOR_MODEL:
+        actuator_update(st.actuator, p.actuator, u0, p.dt_s)
+    st.u_prev = u0
+    st.thr_prev = thr
+    st.started = 1
+    st.x1c, st.x1c_dot = x1c, x1c_dot
+    st.z[0], st.z[1], st.z[2] = z1, z2, z3
+    st.x2d, st.x3d = x2d, x3d
+    return u0, thr, tick_diagnostics(st)
+
+
+@kernel
+def tick_diagnostics(st):
+    """The internals of the last tick as stored in st, in the order of
+    ftcbed.controller.base.Diagnostics: (started, x1c rad, x1c' rad/s, d_hat (3), p_hat (3),
+    z (3), y (y2, y3), x2d rad, x3d rad/s); started 0 before the first tick."""
+    o = st.observer
+    return (st.started, st.x1c, st.x1c_dot, (o.d_hat[0], o.d_hat[1], o.d_hat[2]),
+            (o.p_hat[0], o.p_hat[1], o.p_hat[2]), (st.z[0], st.z[1], st.z[2]),
+            (st.filter2.y, st.filter3.y), st.x2d, st.x3d)

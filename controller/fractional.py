@@ -37,39 +37,74 @@ step per control tick with the new input held, exactly as the proposed law's
 fixed-time filters (controller/fixed_time_filter.py) are:
 x2c_k = (x2c_{k-1} + (dt/tau) x2d_k) / (1 + dt/tau),  x2c'_k = (x2d_k - x2c_k)/tau
 = (x2c_k - x2c_{k-1})/dt. The observer (adaptive or sign) is advanced exactly as in
-the proposed controller.
+the proposed controller. The kernels: `fractional_alpha`, `fractional_q`,
+`fractional_elevator` (the three laws above, with `sig_frac`, `sig_pow`), chained by
+`fractional_tick` between the steps both backstepping laws share
+(controller/backstepping.py).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 
-from ftcbed.controller import kernels
 from ftcbed.controller.actuator_model import ActuatorParams
 from ftcbed.controller.airspeed_hold import AirspeedHoldGains
-from ftcbed.controller.backstepping import ObserverBackstepping
-from ftcbed.controller.fixed_time_filter import filter_params
+from ftcbed.controller.backstepping import ObserverBackstepping, tick_commit, tick_observe
+from ftcbed.controller.fixed_time_filter import filter_params, filter_update
 from ftcbed.controller.model import ModelParams
 from ftcbed.controller.observer import ObserverGains
 from ftcbed.controller.prefilter import PrefilterKind
 from ftcbed.controller.record import fill, get, record_of
 from ftcbed.controller.sign_observer import SignObserverGains
 from ftcbed.controller.variants import OBSERVER_INPUTS
-
-def sig_frac(z: float, a: float, eps: float) -> float:
-    """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see module docstring; the
-    kernel ftcbed.controller.kernels.sig_frac)."""
-    return kernels.sig_frac(z, a, eps)
+from ftcbed.fdm.jit import kernel
 
 
-def dsig_frac(z: float, a: float, eps: float) -> float:
+@kernel
+def sig_frac(z, a, eps):
+    """|z|^a sign(z) with the C1 quadratic patch on |z| < eps (see the module docstring)."""
+    az = abs(z)
+    if az >= eps:
+        return math.copysign(az ** a, z) if az > 0.0 else 0.0
+    return (2.0 - a) * eps ** (a - 1.0) * z + (a - 1.0) * eps ** (a - 2.0) * z * az
+
+
+@kernel
+def dsig_frac(z, a, eps):
     """d/dz of `sig_frac` (inf at z = 0 when eps = 0 and a < 1)."""
-    return kernels.dsig_frac(z, a, eps)
+    az = abs(z)
+    if az >= eps:
+        if az > 0.0:
+            return a * az ** (a - 1.0)
+        return math.inf if a < 1.0 else (1.0 if a == 1.0 else 0.0)
+    return (2.0 - a) * eps ** (a - 1.0) + 2.0 * (a - 1.0) * eps ** (a - 2.0) * az
 
 
-def sig_pow(z: float, b: float) -> float:
+@kernel
+def sig_pow(z, b):
     """|z|^b sign(z), b > 1 (C1, no patch needed)."""
-    return kernels.sig_pow(z, b)
+    return math.copysign(abs(z) ** b, z)
+
+
+@kernel
+def fractional_alpha(z1, f1, g1, d1, x1c_dot, k11, k12, k13, a, b, eps_z1):
+    """x2d of the fractional law, rad."""
+    return (-f1 - d1 - k11 * sig_frac(z1, a, eps_z1) - k12 * sig_pow(z1, b)
+            - k13 * z1 + x1c_dot) / g1
+
+
+@kernel
+def fractional_q(z1, z2, f2, g1, d2, x2c_dot, k21, k22, k23, a, b, eps_z2):
+    """x3d of the fractional law, rad/s (g2 = 1)."""
+    return (-f2 - d2 - k21 * sig_frac(z2, a, eps_z2) - k22 * sig_pow(z2, b)
+            - k23 * z2 + x2c_dot - g1 * z1)
+
+
+@kernel
+def fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, k31, k32, k33, a, b, eps_z3):
+    """u0 of the fractional law, rad (g2 = 1)."""
+    return (-f3 - d3 - k31 * sig_frac(z3, a, eps_z3) - k32 * sig_pow(z3, b)
+            - k33 * z3 + x3c_dot - z2) / g3
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,3 +214,35 @@ class FractionalController(ObserverBackstepping):
         filter_params(get(p, "filter2"), None, tau_s=g.tau2)
         filter_params(get(p, "filter3"), None, tau_s=g.tau3)
         fill(law, g)
+
+
+@kernel
+def fractional_tick(st, p, law, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad,
+                    airspeed_cmd_mps):
+    """One control tick of the fractional-power law: its three virtual laws with the
+    first-order filters between `tick_observe` and `tick_commit`; arguments and result as
+    ftcbed.controller.proposed.proposed_tick (law: the FractionalLaw record)."""
+    started = st.started != 0
+    thr, f1, g1, f3, g3, gdot_model, d1, d2, d3, x1c, x1c_dot = tick_observe(
+        st, p, x1, x2, x3, v, rho, elevator_rad, throttle, gamma_cmd_rad, airspeed_cmd_mps)
+    z1 = x1 - x1c
+    x2d = fractional_alpha(z1, f1, g1, d1, x1c_dot, law.k11, law.k12, law.k13, law.a, law.b,
+                           law.eps_z1)
+    x2c, x2c_dot = filter_update(st.filter2, p.filter2, x2d, p.dt_s, started)
+    z2 = x2 - x2c
+    x3d = fractional_q(z1, z2, -gdot_model, g1, d2, x2c_dot, law.k21, law.k22, law.k23,
+                       law.a, law.b, law.eps_z2)
+    x3c, x3c_dot = filter_update(st.filter3, p.filter3, x3d, p.dt_s, started)
+    z3 = x3 - x3c
+    u0 = fractional_elevator(z2, z3, f3, g3, d3, x3c_dot, law.k31, law.k32, law.k33, law.a,
+                             law.b, law.eps_z3)
+    return tick_commit(st, p, x1, x2, x3, v, rho, elevator_rad, thr, gdot_model, u0, x1c,
+                       x1c_dot, z1, z2, z3, x2d, x3d)
+
+
+@kernel
+def fractional_tick_one(states, params, laws, x1, x2, x3, v, rho, elevator_rad, throttle,
+                        gamma_cmd_rad, airspeed_cmd_mps):
+    """`fractional_tick` on item 0 of record arrays."""
+    return fractional_tick(states[0], params[0], laws[0], x1, x2, x3, v, rho, elevator_rad,
+                           throttle, gamma_cmd_rad, airspeed_cmd_mps)

@@ -4,14 +4,20 @@
 
 with x = (gamma, alpha, q) in rad, rad, rad/s and u0 the elevator command (rad).
 The numbers come from `ModelParams.from_airframe`, i.e. from the aircraft XML;
-nothing here holds a coefficient.
+nothing here holds a coefficient. The terms f_i, g_i of (6) are written once, in
+ftcbed.fdm.paper_model (the plants use them as Python); `terms` is that function as a
+kernel and `model_at` the tick's call of it on the airframe record.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from ftcbed.controller.record import record_of
-from ftcbed.fdm.paper_model import G0_MPS2  # noqa: E402
+from ftcbed.fdm import paper_model
+from ftcbed.fdm.jit import kernel
+from ftcbed.fdm.paper_model import G0_MPS2, ModelTerms, model_terms
+
+__all__ = ["ModelParams", "ModelRecord", "ModelTerms", "model_terms", "terms", "model_at"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,5 +51,14 @@ class ModelParams:
 ModelRecord = record_of(ModelParams, name="ModelRecord")
 
 
-# the f_i, g_i of (6) are written once, in fdm/paper_model.py (the plants' d_true uses them too)
-from ftcbed.fdm.paper_model import ModelTerms, model_terms  # noqa: E402,F401
+#: f1, g1, f3, g3 of (6): ftcbed.fdm.paper_model.terms, compiled for the tick
+terms = kernel(paper_model.terms)
+
+
+@kernel
+def model_at(m, x1, x2, x3, v, rho, throttle):
+    """(6): (f1, g1, f3, g3) at the measured state with the thrust of `throttle`; m: the
+    airframe record (ModelParams' fields)."""
+    return terms(x1, x2, x3, v, rho, m.thrust_max_n * throttle, m.wing_area_m2, m.mass_kg,
+                 m.CL0, m.CLalpha, m.chord_m, m.Cmalpha, m.Cm0, m.Cmq, m.Cmde, m.iyy_kgm2,
+                 m.g_mps2)

@@ -6,16 +6,17 @@ second_order: critically damped, x1c'' = w^2 (y_d - x1c) - 2 w x1c'; x1c' is
   continuous, so a step gives no spike.
 
 Both are discretised exactly for a reference held over the control period (ZOH): the
-kernel `prefilter_update` (with `prefilter_step`, `prefilter_output`) in
-controller/kernels.py, on the named state `PrefilterState`. `Prefilter` runs that same
-kernel for a law written in Python (controller/pid.py).
+kernel `prefilter_update` (with `prefilter_step`, `prefilter_output`), on the named state
+`PrefilterState`. `Prefilter` runs that same kernel for a law written in Python
+(controller/pid.py).
 """
 from __future__ import annotations
 
+import math
 from typing import Literal
 
-from ftcbed.controller import kernels
 from ftcbed.controller.record import allocate, get, put, record
+from ftcbed.fdm.jit import kernel
 
 PrefilterKind = Literal["first_order", "second_order"]
 
@@ -75,7 +76,7 @@ class Prefilter:
     def reset(self) -> None:
         # a law written in Python keeps this part's state in Python records and runs the
         # kernel's Python source (a compiled kernel's `py_func`; its callees stay compiled)
-        self._k = getattr(kernels.prefilter_update, "py_func", kernels.prefilter_update)
+        self._k = getattr(prefilter_update, "py_func", prefilter_update)
         self._state = allocate(PrefilterState, False)
         self._params = allocate(PrefilterParams, False)
         prefilter_params(self._params[0], self.kind, self.w)
@@ -95,11 +96,45 @@ class Prefilter:
         """Advance over the last period (input held at the previous y_d), return (x1c, x1c')
         with the derivative evaluated at the new input y_d; the first update starts at
         x1c = x0 at rest."""
-        out = self._k(self._state[0], self._params[0], y_d, x0, dt_s,
-                                       self._started)
+        out = self._k(self._state[0], self._params[0], y_d, x0, dt_s, self._started)
         self._started = True
         return out
 
     def derivative(self, y_d: float, x: float, v: float) -> tuple[float, float]:
         """Continuous-time right-hand side (x', v') for a reference y_d (for ODE solvers)."""
         return derivative(self.kind, self.w, y_d, x, v)
+
+
+@kernel
+def prefilter_step(second_order, w, x, v, u, dt_s):
+    """(55), or its critically damped second-order version: advance (x1c, x1c') over one
+    period with the input u held (exact ZOH). Returns (x, v); v stays as given for the
+    first-order filter."""
+    ew = math.exp(-w * dt_s)
+    if not second_order:
+        return u + (x - u) * ew, v
+    e0, v0 = x - u, v
+    c = v0 + w * e0
+    return u + (e0 + c * dt_s) * ew, (v0 - w * c * dt_s) * ew
+
+
+@kernel
+def prefilter_output(second_order, w, y_d, x, v):
+    """(x1c, x1c') with the derivative at the new input y_d."""
+    if not second_order:
+        return x, w * (y_d - x)
+    return x, v
+
+
+@kernel
+def prefilter_update(pre, pp, y_d, x0, dt_s, started):
+    """Advance the prefilter (state pre: PrefilterState, parameters pp) over the last period
+    with the previous y_d held, then take the new y_d. The first tick starts at x1c = x0
+    at rest. Returns (x1c, x1c')."""
+    second = pp.second_order != 0
+    if not started:
+        pre.x, pre.v = x0, 0.0
+    else:
+        pre.x, pre.v = prefilter_step(second, pp.w, pre.x, pre.v, pre.u_prev, dt_s)
+    pre.u_prev = y_d
+    return prefilter_output(second, pp.w, y_d, pre.x, pre.v)

@@ -55,18 +55,18 @@ Default design rule (docs/baselines.md):
   lambda_i1 + lambda_i2^2/eps_i of the paper's observer with its gains (54), so that the
   two observers differ by their nonlinear parts only.
 
-The step is the kernel `sign_observer_step` (with `sign_implicit_step`) in
-controller/kernels.py, on the same named state as the adaptive observer
-(controller/observer.py: `ObserverState`; `p_hat` is NaN, this observer has no adaptive bound),
-so the backstepping laws can swap observers.
+The step is the kernel `sign_observer_step` (with `sign_implicit_step`) below; the tick
+(controller/observer.py: `observer_correct`) runs it on the same named state as the adaptive
+observer (`ObserverState`; `p_hat` is NaN, this observer has no adaptive bound), so the
+backstepping laws can swap observers.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from ftcbed.controller import kernels
 from ftcbed.controller.record import record_of
+from ftcbed.fdm.jit import kernel
 
 
 def _finite_triple(name: str, v) -> None:
@@ -116,11 +116,30 @@ class SignObserverGains:
         return max(abs(pi0) - self.phi[i], 0.0) / (self.k[i] - d_bound)
 
 
-def implicit_step(a: float, l: float, k: float, phi: float, dt_s: float) -> tuple[float, float]:
-    """Solve (1 + l dt) pi + k dt sigma(pi) = a. Returns (pi, sigma), sigma in [-1, 1]
-    (the kernel ftcbed.controller.kernels.sign_implicit_step)."""
-    return kernels.sign_implicit_step(a, l, k, phi, dt_s)
-
-
 #: the sign observer's gains as the kernels read them (k, l, phi: one entry per channel)
 SignGains = record_of(SignObserverGains, name="SignGains")
+
+
+@kernel
+def sign_implicit_step(a, l, k, phi, dt_s):
+    """Solve (1 + l dt) pi + k dt sigma(pi) = a for pi (the closed form above). Returns
+    (pi, sigma), pi in the unit of x_i, sigma in [-1, 1]."""
+    c = 1.0 + l * dt_s
+    w = k * dt_s
+    if abs(a) <= c * phi + w:
+        if phi == 0.0:
+            return 0.0, a / w
+        pi = a / (c + w / phi)
+        return pi, pi / phi
+    sg = 1.0 if a > 0.0 else -1.0
+    return (a - w * sg) / c, sg
+
+
+@kernel
+def sign_observer_step(s0, drift_prev, x, drift_now, dt_s, k, l, phi):
+    """One tick of one channel: from s0 (the last tick, drift F_(k-1) = drift_prev) to the
+    new measurement x (drift F_k = drift_now), the implicit step above. Returns (s, sigma,
+    d_hat), d_hat in the unit of x_i per s."""
+    a = x - s0 - 0.5 * dt_s * (drift_prev + drift_now)
+    pi, sig = sign_implicit_step(a, l, k, phi, dt_s)
+    return x - pi, sig, (a - pi) / dt_s

@@ -1,6 +1,6 @@
 """The variants the backstepping tick switches between, as the integer codes its parameter
-records hold (controller/kernels.py branches on them; controller/backstepping.py and the
-parts' `*_params` functions write them). Plain numbers: no Numba, no kernel import.
+records hold (the parts' kernels branch on them; controller/backstepping.py and the parts'
+`*_params` functions write them). Plain numbers: no Numba, no kernel import.
 
 - `FilterParams.method`: the fixed-time filter (37)/(44) stepped by implicit Euler (the
   design) or by forward Euler (the stiffness demonstration), or the first-order filter

@@ -32,7 +32,7 @@ class ModelTerms:
 def terms(gamma_rad, alpha_rad, q_rad_s, airspeed_mps, rho_kgm3, thrust_n, wing_area_m2,
           mass_kg, CL0, CLalpha, chord_m, Cmalpha, Cm0, Cmq, Cmde, iyy_kgm2, g_mps2):
     """(f1, g1, f3, g3) of (6) at a state, from plain floats: the formula, written once.
-    Scalar-only, so that controller/kernels.py compiles this same function for the
+    Scalar-only, so that controller/model.py compiles this same function for the
     controller's tick (ftcbed.fdm.jit.kernel); `model_terms` calls it as Python."""
     v = airspeed_mps
     qbar_s = 0.5 * rho_kgm3 * v * v * wing_area_m2

@@ -1,12 +1,12 @@
-"""Parts of the backstepping law run on their own, for the tests: the kernels of
-controller/kernels.py that the tick calls (`observer_correct`, `observer_commit`,
-`filter_update`, `actuator_update`), on records allocated for this process's kernels
+"""Parts of the backstepping law run on their own, for the tests: the kernels the tick
+calls (`observer_correct`, `observer_commit` of controller/observer.py, `filter_update` of
+controller/fixed_time_filter.py, `actuator_update` of controller/actuator_model.py), on records allocated for this process's kernels
 (compiled: NumPy records; Python: record objects). Only the binding of a record to its
 kernel is here, no formula.
 """
 from __future__ import annotations
 
-from ftcbed.controller import kernels
+from ftcbed.controller import actuator_model, fixed_time_filter, observer
 from ftcbed.controller.actuator_model import ActuatorGains, ActuatorParams, ActuatorState
 from ftcbed.controller.backstepping import BacksteppingParams
 from ftcbed.controller.fixed_time_filter import FilterGains, FilterParams, FilterState, filter_params
@@ -18,7 +18,7 @@ from ftcbed.fdm.jit import enabled
 
 
 class Observer:
-    """The three observer channels of the tick (kernels.observer_correct/observer_commit)
+    """The three observer channels of the tick (observer.observer_correct/observer_commit)
     with the adaptive observer's gains (one ObserverGains for all channels) or the sign
     observer's."""
 
@@ -36,14 +36,14 @@ class Observer:
         self.started = False
 
     def correct(self, i: int, x: float, drift_now: float, dt_s: float) -> float:
-        """Channel i to the new measurement x (kernels.observer_correct). Returns d_hat_i."""
-        return kernels.observer_correct(self.state, self.params, i, x, drift_now, dt_s,
-                                        self.started)
+        """Channel i to the new measurement x (observer.observer_correct). Returns d_hat_i."""
+        return observer.observer_correct(self.state, self.params, i, x, drift_now, dt_s,
+                                         self.started)
 
     def commit(self, i: int, x: float, drift: float) -> None:
         """Store channel i's x and the drift acting until the next tick; later ticks are
         started ones."""
-        kernels.observer_commit(self.state, i, x, drift)
+        observer.observer_commit(self.state, i, x, drift)
         self.started = True
 
     def field(self, name: str, i: int) -> float:
@@ -59,7 +59,7 @@ class Observer:
 
 
 class Filter:
-    """One dynamic-surface filter of the tick (kernels.filter_update): fixed-time with
+    """One dynamic-surface filter of the tick (fixed_time_filter.filter_update): fixed-time with
     FilterGains (method implicit_euler or forward_euler) or first-order (tau_s)."""
 
     def __init__(self, gains: FilterGains | None = None, method: str | None = "implicit_euler",
@@ -71,7 +71,7 @@ class Filter:
         self.started = False
 
     def update(self, xd: float, dt_s: float) -> tuple[float, float]:
-        out = kernels.filter_update(self.state, self.params, xd, dt_s, self.started)
+        out = fixed_time_filter.filter_update(self.state, self.params, xd, dt_s, self.started)
         self.started = True
         return out
 
@@ -85,7 +85,7 @@ class Filter:
 
 
 class Actuator:
-    """The servo model of observer_input actuator_model (kernels.actuator_update)."""
+    """The servo model of observer_input actuator_model (actuator_model.actuator_update)."""
 
     def __init__(self, params: ActuatorParams):
         c = enabled()
@@ -98,4 +98,4 @@ class Actuator:
         put(self.state, "position", position_rad)
 
     def step(self, command_rad: float, dt_s: float) -> float:
-        return kernels.actuator_update(self.state, self.params, command_rad, dt_s)
+        return actuator_model.actuator_update(self.state, self.params, command_rad, dt_s)

@@ -21,7 +21,7 @@ from ftcbed.controller.fractional import (FractionalController, FractionalGains,
 from law_parts import Observer  # noqa: E402
 from ftcbed.controller.pid import PidConfig, PidController, PidGains  # noqa: E402
 from ftcbed.controller.proposed import ProposedController  # noqa: E402
-from ftcbed.controller.sign_observer import SignObserverGains, implicit_step  # noqa: E402
+from ftcbed.controller.sign_observer import SignObserverGains, sign_implicit_step  # noqa: E402
 from ftcbed.fdm.jsbsim.airframe import load_airframe  # noqa: E402
 from ftcbed.fdm.plant import Observation  # noqa: E402
 from ftcbed.scenario.config import ConfigError  # noqa: E402
@@ -110,7 +110,7 @@ def test_implicit_step_solves_the_inclusion(phi, l):
     sat(pi/phi): residual < 1e-15, sigma consistent with pi."""
     k = 2.0
     for a in np.linspace(-0.2, 0.2, 81):
-        pi, sig = implicit_step(float(a), l, k, phi, DT)
+        pi, sig = sign_implicit_step(float(a), l, k, phi, DT)
         assert abs((1 + l * DT) * pi + k * DT * sig - a) < 1e-15
         assert -1.0 <= sig <= 1.0
         if phi == 0.0:

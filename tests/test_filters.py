@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from ftcbed.controller.fixed_time_filter import FilterGains, implicit_euler_error
+from ftcbed.controller.fixed_time_filter import FilterGains
 from ftcbed.controller.proposed import ProposedGains
 from law_parts import Filter
 
@@ -74,7 +74,7 @@ def test_digital_filter_settling_is_bounded_too(F, nb):
         for y0 in Y0S:
             y, k = y0, 0
             while abs(y) > nb:
-                y = implicit_euler_error(y, dt, F)
+                y = F.implicit_euler_error(y, dt)
                 k += 1
                 assert k < 10_000
             Ts.append(k * dt)
@@ -89,7 +89,7 @@ def test_implicit_euler_step_exact_monotone_and_contracting(F, dt):
     of the terms: |y + dt h(y) - a| <= 4 eps_mach (|a| + |y| + dt |h(y)|) (~1e-15 relative);
     sign(y) = sign(a), |y| <= |a|, and y(a) non-decreasing in a (h increasing)."""
     a = np.concatenate([-np.geomspace(1e3, 1e-12, 300), [0.0], np.geomspace(1e-12, 1e3, 300)])
-    ys = np.array([implicit_euler_error(float(ai), dt, F) for ai in a])
+    ys = np.array([F.implicit_euler_error(float(ai), dt) for ai in a])
     eps = np.finfo(float).eps
     for ai, yi in zip(a, ys):
         hy = F.h(yi)
@@ -98,7 +98,7 @@ def test_implicit_euler_step_exact_monotone_and_contracting(F, dt):
         assert abs(yi) <= abs(ai)
         assert yi == 0.0 if ai == 0.0 else math.copysign(1.0, yi) == math.copysign(1.0, ai)
     assert np.all(np.diff(ys) >= 0.0)
-    assert implicit_euler_error(0.0, dt, F) == 0.0
+    assert F.implicit_euler_error(0.0, dt) == 0.0
 
 
 def smooth_input(t):

@@ -1,8 +1,8 @@
 """The compiled kernels (ftcbed.fdm.jit, Numba) give the same numbers as the same source run as
 Python (FTCBED_JIT=0), bit for bit, and a diverging input still diverges with either.
 
-1. every scalar kernel of controller/kernels.py against its own `.py_func` on randomised
-   inputs (bitwise, NaN = NaN);
+1. every scalar kernel of the laws (the kernels of ftcbed.controller's modules) against its
+   own `.py_func` on randomised inputs (bitwise, NaN = NaN);
 2. whole controllers (proposed and fractional, every observer kind and observer input,
    both prefilters, the ablation) flown in closed loop on the ideal plant, in this
    process and in a child with FTCBED_JIT=0: every command and every diagnostic, bitwise;
@@ -96,18 +96,31 @@ def _gains(rng, n):
     return tuple(10.0 ** rng.uniform(-3.0, 2.0) for _ in range(n))
 
 
-def _kernels():
-    from ftcbed.controller import kernels
+def _kernels() -> dict:
+    """name -> compiled kernel, for every kernel defined in a module of ftcbed.controller."""
+    import importlib
+    import pkgutil
+
+    import ftcbed.controller
     from ftcbed.fdm import jit
     if not jit.enabled():
         pytest.skip("Numba is off (FTCBED_JIT=0 or not installed): nothing compiled to compare")
-    return kernels
+    out = {}
+    for info in pkgutil.iter_modules(ftcbed.controller.__path__):
+        mod = importlib.import_module(f"ftcbed.controller.{info.name}")
+        for name, v in vars(mod).items():
+            py = getattr(v, "py_func", None)
+            # the laws' kernels, and the model terms (6) compiled from ftcbed.fdm.paper_model
+            if py is not None and py.__module__.startswith(("ftcbed.controller",
+                                                            "ftcbed.fdm.paper_model")):
+                assert name not in out or out[name] is v, name
+                out[name] = v
+    return out
 
 
 @pytest.mark.parametrize("name", sorted(_args()))
 def test_each_kernel_equals_its_python_source_bitwise(name):
-    k = _kernels()
-    fn = getattr(k, name)
+    fn = _kernels()[name]
     gen = _args()[name]
     rng = random.Random(name)
     for _ in range(3000):
@@ -117,9 +130,8 @@ def test_each_kernel_equals_its_python_source_bitwise(name):
 
 def test_every_kernel_of_the_module_is_covered():
     from ftcbed.fdm.jit import enabled
-    k = _kernels()
+    scalar = set(_kernels())
     assert enabled()
-    scalar = {n for n, v in vars(k).items() if hasattr(v, "py_func")}
     composite = {"model_at", "observer_correct", "observer_commit", "filter_update",
                  "prefilter_update", "hold_update", "actuator_update", "observed_elevator",
                  "tick_observe", "tick_commit", "proposed_tick", "fractional_tick",
@@ -303,7 +315,7 @@ def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
     for what the plant and the controller really pass (a short closed-loop flight, faults
     included), and the entry points give the dispatcher's numbers at every call."""
     _kernels()
-    from ftcbed.controller import kernels
+    from ftcbed.controller.proposed import proposed_tick_one
     from ftcbed.fdm import ideal
     from ftcbed.fdm.jsbsim import observation as jsbsim_kernel
     from ftcbed.flight.assemble import assemble
@@ -312,7 +324,7 @@ def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
                        ("sim_rate_hz=200", "control_rate_hz=100"))
     flight = assemble(sc, plant_name)
     plant, ctrl = flight.plant, flight.controller
-    hot = [(ctrl, "_tick", kernels.proposed_tick_one)]
+    hot = [(ctrl, "_tick", proposed_tick_one)]
     if plant_name == "ideal":
         hot += [(plant, "_step_k", ideal._step), (plant, "_advance_k", ideal._advance)]
     else:

@@ -83,7 +83,11 @@ def test_a_small_campaign_plans_before_it_builds_its_controllers(tmp_path):
 
 
 # ----------------------------------------------------------------- when the choice is made
-_KERNEL_MODULES = ("ftcbed.fdm.ideal", "ftcbed.fdm.jsbsim.observation", "ftcbed.controller.kernels")
+_KERNEL_MODULES = ("ftcbed.fdm.ideal", "ftcbed.fdm.jsbsim.observation",
+                   *(f"ftcbed.controller.{m}" for m in (
+                       "smooth_sign", "model", "observer", "sign_observer", "fixed_time_filter",
+                       "prefilter", "airspeed_hold", "actuator_model", "backstepping", "proposed",
+                       "fractional")))
 
 
 @pytest.mark.parametrize("env_value, form", [("1", "CPUDispatcher"), ("0", "function")])

@@ -10,12 +10,12 @@ import math
 import numpy as np
 import pytest
 
-from ftcbed.controller import kernels
 from ftcbed.controller.backstepping import BacksteppingState
 from ftcbed.controller.base import Reference
 from ftcbed.controller.model import ModelParams
 from ftcbed.controller.observer import AdaptiveGains, ObserverGains
-from ftcbed.controller.proposed import ProposedConfig, ProposedController, ProposedGains, ProposedLaw
+from ftcbed.controller.proposed import (ProposedConfig, ProposedController, ProposedGains,
+                                        ProposedLaw, proposed_tick)
 from ftcbed.controller.record import allocate, dtype_of, fields_of, fill, get
 from ftcbed.fdm.ideal import IdealPlant
 from ftcbed.fdm.jit import enabled
@@ -70,7 +70,7 @@ def test_a_batch_on_one_record_array_equals_separate_controllers_bitwise():
             ref = Reference(math.radians(1.0 + i), 25.0)
             cmd = ctrls[i].update(k / 100.0, obs[i], ref)
             o = obs[i]
-            u0, thr, diag = kernels.proposed_tick(
+            u0, thr, diag = proposed_tick(
                 states[i], params[i], laws[i], o.gamma_rad, o.alpha_rad, o.q_rad_s,
                 o.airspeed_mps, o.rho_kgm3, o.elevator_rad, o.throttle, ref.gamma_cmd_rad,
                 ref.airspeed_cmd_mps)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from ftcbed.controller.observer import ObserverGains, bound_rate, observer_output
+from ftcbed.controller.observer import ObserverGains
 from ftcbed.controller.record import get
 from law_parts import Observer
 
@@ -39,7 +39,7 @@ def simulate(d_fun, t_end, breaks=(), x0=0.2, t_eval=None, g=G):
         x, s, p = z
         pi = x - s
         f = F_known(t, x)
-        return [f + d_fun(t), observer_output(pi, p, g) + f, bound_rate(pi, p, g)]
+        return [f + d_fun(t), g.output(pi, p) + f, g.bound_rate(pi, p)]
 
     cuts = [0.0, *[b for b in breaks if 0 < b < t_end], t_end]
     z = [x0, x0, 0.0]  # the observer starts at the measurement: pi(0) = 0
@@ -53,7 +53,7 @@ def simulate(d_fun, t_end, breaks=(), x0=0.2, t_eval=None, g=G):
         Z[:, sel] = sol.y[:, :sel.sum()]
         z = sol.y[:, -1]
     x, s, p = Z
-    dh = np.array([observer_output(xi - si, pi_, g) for xi, si, pi_ in zip(x, s, p)])
+    dh = np.array([g.output(xi - si, pi_) for xi, si, pi_ in zip(x, s, p)])
     d = np.array([d_fun(t) for t in t_eval])
     return t_eval, x, s, p, dh, d
 
@@ -110,8 +110,8 @@ def test_observer_output_and_bound_rate_are_the_papers_15_16(pi, p):
     l1, l2, l3, eps, delta, a, b = 10.0, 0.5, 0.5, 0.5, 0.5, 10.0, 0.01
     D = (l1 * pi + l2 * pi / math.sqrt(pi * pi + (eps / l2) ** 2) + l3 * pi ** 3
          + p * math.tanh(p * pi / delta))
-    assert observer_output(pi, p, G) == pytest.approx(D, rel=1e-12, abs=1e-15)
-    assert bound_rate(pi, p, G) == pytest.approx(abs(pi) - a * p - b * p ** 3, rel=1e-12,
+    assert G.output(pi, p) == pytest.approx(D, rel=1e-12, abs=1e-15)
+    assert G.bound_rate(pi, p) == pytest.approx(abs(pi) - a * p - b * p ** 3, rel=1e-12,
                                                  abs=1e-15)
 
 

@@ -4,7 +4,7 @@ The closed loop "ideal plant (ftcbed.fdm.ideal.dynamics) + proposed controller" 
 ordinary differential equation and integrated by scipy.integrate.solve_ivp with a stiff,
 implicit method (Radau by default) at tight tolerances. The control law is the controller's
 own code: `controller.proposed.virtual_alpha`, `virtual_q`, `elevator_law`,
-`controller.observer.observer_output`, `bound_rate`, `FilterGains.h`,
+`controller.observer.ObserverGains.output`, `.bound_rate`, `FilterGains.h`,
 `controller.prefilter.derivative` and `controller.model.model_terms`; only the
 integration differs from the digital controller (no sampling, no zero-order hold, no
 implicit-Euler/Heun/ZOH discretisation). It is the yardstick the digital controller at
@@ -59,7 +59,6 @@ from scipy.integrate import solve_ivp
 
 from ftcbed.controller.base import Reference
 from ftcbed.controller.model import ModelParams, model_terms
-from ftcbed.controller.observer import bound_rate, observer_output
 from ftcbed.controller import prefilter
 from ftcbed.controller.proposed import (ProposedConfig, ProposedController, elevator_law, virtual_alpha,
                                  virtual_q)
@@ -118,9 +117,9 @@ class _Law:
         mt = model_terms(gamma, alpha, q, va, self.rho, self.thrust, self.mp)
         pi1, pi2, pi3 = gamma - y[_S1], alpha - y[_S2], q - y[_S3]
         p1, p2, p3 = y[_P1], y[_P2], y[_P3]
-        d1 = observer_output(pi1, p1, og)
-        d2 = observer_output(pi2, p2, og)
-        d3 = observer_output(pi3, p3, og)
+        d1 = og.output(pi1, p1)
+        d2 = og.output(pi2, p2)
+        d3 = og.output(pi3, p3)
         use = self.cfg.use_observer
         drift1 = mt.f1 + mt.g1 * alpha
         gdot_model = drift1 + (d1 if use else 0.0)
@@ -151,7 +150,7 @@ class _Law:
                       (de, self.thrust, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), self.ip)
         ydot = [xd[0], xd[1], xd[2], x1c_dot, v1c_dot, x2c_dot, x3c_dot,
                 s1_dot, s2_dot, s3_dot,
-                bound_rate(pi1, p1, og), bound_rate(pi2, p2, og), bound_rate(pi3, p3, og)]
+                og.bound_rate(pi1, p1), og.bound_rate(pi2, p2), og.bound_rate(pi3, p3)]
         nan3 = (math.nan,) * 3  # as the digital diagnostics without observer
         return ydot, (alpha, mt, u0, de, xd, x1c_dot, x2d, x3d, y2, y3, z1, z2, z3,
                       (d1, d2, d3) if use else nan3, (p1, p2, p3) if use else nan3)

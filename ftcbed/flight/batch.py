@@ -6,7 +6,7 @@ observer-based backstepping law plus a residual, in one compiled call per contro
     batch.tick(residual)                    # (n, 2) in [-1, 1]: one control period for all
 
 Each aircraft is the flight `simulate` flies on the ideal plant (the law the scenario's
-controller section builds, its tick `ftcbed.controller.kernels.proposed_tick` on the
+controller section builds, its tick `ftcbed.controller.proposed.proposed_tick` on the
 law's state, parameter and gain records), from the
 same kernels: `ftcbed.fdm.ideal._advance` / `_observe` for the plant steps and the
 observation, `ftcbed.flight.simulate.exit_code` for the Envelope, compiled together into
@@ -34,7 +34,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ftcbed.controller import kernels as law_kernels
+from ftcbed.controller.proposed import proposed_tick
 from ftcbed.fdm import ideal
 from ftcbed.fdm.faults import FaultSchedule
 from ftcbed.fdm.jit import kernel
@@ -47,7 +47,7 @@ OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps",
 MAX_CHANGES = 8      # fault-state changes per flight the batch holds
 
 _exit_code = kernel(_sim.exit_code)
-_advance, _observe, _law = ideal._advance, ideal._observe, law_kernels.proposed_tick
+_advance, _observe, _law = ideal._advance, ideal._observe, proposed_tick
 
 
 @kernel

@@ -1,4 +1,4 @@
-"""The surviving mutants of the kernel controller/kernels.py: implicit_euler_error,
+"""The surviving mutants of the kernel controller/fixed_time_filter.py: implicit_euler_error,
 measured against the unmutated solver (docs/testing.md, "Equivalent mutants").
 
     .venv/bin/python tests/mutation/filter_equivalence.py
@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 import ftcbed.controller.fixed_time_filter as F  # noqa: E402
-from ftcbed.controller import kernels as K  # noqa: E402  (run with FTCBED_JIT=0 for the Python source)
+from ftcbed.controller import fixed_time_filter as K  # noqa: E402  (run with FTCBED_JIT=0 for the Python source)
 
 MUTANTS = {   # as printed by run_mutation.py filter --sample 20 (seed 17)
     "start 1 + dt h'(0) -> 1 - dt h'(0)": ("y = aa / (1.0 + dt_s * filter_slope_at_zero(",
@@ -54,7 +54,7 @@ def _solver(old: str = "", new: str = ""):
 
 def main() -> None:
     cases = [(a, dt, g) for g in GAINS for dt in DTS for a in A]
-    ref = [F.implicit_euler_error(a, dt, g) for a, dt, g in cases]
+    ref = [g.implicit_euler_error(a, dt) for a, dt, g in cases]
     res = max(abs(y + dt * g.h(y) - a) / abs(a) for y, (a, dt, g) in zip(ref, cases))
     print(f"unmutated: max residual {res:.2e} over {len(cases)} cases")
     for name, (old, new) in MUTANTS.items():

@@ -63,13 +63,13 @@ MODULES = {
         "after": ["tests/test_wind_headings.py", "tests/test_wind_sample.py", "tests/test_wind.py",
                   "-m", "not slow"],
     }),
-    # the formulas are kernels (controller/kernels.py), mutated as Python (FTCBED_JIT=0)
-    "observer": ("controller/kernels.py", ["observer_output", "bound_rate", "observer_heun",
+    # the formulas are kernels (each in its part's module), mutated as Python (FTCBED_JIT=0)
+    "observer": ("controller/observer.py", ["observer_output", "bound_rate", "observer_heun",
                                           "observer_correct", "observer_commit"], {
         "before": ["tests/test_observer.py", "-k", "not closed_loop"],
         "after": ["tests/test_observer.py", "-k", "not closed_loop"],
     }),
-    "filter": ("controller/kernels.py", ["filter_h", "filter_dh", "filter_slope_at_zero",
+    "filter": ("controller/fixed_time_filter.py", ["filter_h", "filter_dh", "filter_slope_at_zero",
                                          "implicit_euler_error", "filter_step"], {
         "before": ["tests/test_filters.py"],
         "after": ["tests/test_filters.py"],
