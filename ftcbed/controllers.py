@@ -27,16 +27,19 @@ built as `Class(setup, params)` (params None when it declares no Params). docs/e
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, get_type_hints
 
+from ftcbed.controller.actuator_model import ActuatorParams
 from ftcbed.controller.airspeed_hold import AirspeedHoldGains
 from ftcbed.controller.base import ControllerSetup
-from ftcbed.controller.lateral import LateralHold
-from ftcbed.controller.fractional import FractionalGains
+from ftcbed.controller.fractional import FractionalConfig, FractionalController, FractionalGains
+from ftcbed.controller.lateral import FullAxis, LateralHold
 from ftcbed.controller.observer import ObserverGains
-from ftcbed.controller.pid import PidGains
-from ftcbed.controller.proposed import ProposedGains
+from ftcbed.controller.pid import PidConfig, PidController, PidGains
+from ftcbed.controller.proposed import ProposedConfig, ProposedController, ProposedGains
 from ftcbed.controller.sign_observer import SignObserverGains
 from ftcbed.registry import (CONTROLLERS, LATERAL_LAWS, PLUGIN, Entry, RegistryError,  # noqa: F401
                              entry_of)
@@ -60,51 +63,49 @@ class LateralSpec:
                              "'module:Class')")
 
 
-@dataclass(frozen=True, slots=True)
-class ControllerSpec:
-    """Which controller flies, with gain overrides (proposed defaults: the paper's (54);
-    fractional and pid defaults: tuned by bench/tune_baselines.py); `params` for a
-    plug-in law (checked through its Params dataclass)."""
+class ControllerSpecBase:
+    """What every `ControllerSpec` has besides the sections (the class itself is derived from
+    the registry at the end of this module: `derive_controller_spec`).
 
-    name: str = "proposed"
-    observer_kind: Literal["adaptive", "sign", "none"] = "adaptive"
-    gains: ProposedGains = field(default_factory=ProposedGains)
-    observer: ObserverGains = field(default_factory=ObserverGains)
-    use_observer: bool = True
-    airspeed_hold: AirspeedHoldGains = field(default_factory=AirspeedHoldGains)
-    fractional: FractionalGains = field(default_factory=FractionalGains)
-    pid: PidGains = field(default_factory=PidGains)
-    sign_observer: SignObserverGains = field(default_factory=SignObserverGains)
-    params: Any = None
-    observer_input: Literal["command", "actuator_model", "surface_sensor"] = "command"
-    lateral: LateralSpec | None = None
+    name: a built-in law or a plug-in 'module:Class'; params: a plug-in law's Params (from
+    `params:`); lateral: the lateral law. The sections: every field of every built-in law's
+    Params (`gains`, `observer`, `pid`, ...; a section of the same name in two laws is one
+    section), each converted and checked through its type as a plug-in's `params` are; the
+    law that flies builds its Params from the sections of its fields (`law_params`)."""
+
+    __slots__ = ()
+    name: str
+    params: Any
+    lateral: LateralSpec | None
+
+    if TYPE_CHECKING:        # what the derived dataclass adds, as the type checker sees it
+        __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]
+
+        def __getattr__(self, section: str) -> Any: ...
 
     def __post_init__(self):
         if not CONTROLLERS.is_known_form(self.name):
-            import difflib
-            close = difflib.get_close_matches(self.name, BUILTIN_LAWS, 1, 0.6)
+            close = difflib.get_close_matches(self.name, CONTROLLERS.builtin_names(), 1, 0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(f"name: unknown {self.name!r}{hint} (built-in: "
-                             f"{', '.join(BUILTIN_LAWS)}; or a plug-in 'module:Class')")
-        if self.observer_kind not in OBSERVER_KINDS:
-            raise ValueError(f"observer_kind: unknown {self.observer_kind!r} "
-                             f"({', '.join(OBSERVER_KINDS)})")
-        if not self.use_observer and self.observer_kind == "sign":
-            raise ValueError("use_observer: false contradicts observer_kind 'sign' "
-                             "(use observer_kind: none)")
-        if self.name == "pid" and self.observer_kind == "sign":
-            raise ValueError("observer_kind: the pid law uses no disturbance observer")
-        if self.observer_input != "command" and self.name not in ("proposed", "fractional"):
-            raise ValueError(f"observer_input: only for the observer-based laws (proposed, "
-                             f"fractional), not {self.name!r}")
-        if self.name in BUILTIN_LAWS and self.params is not None:
+                             f"{', '.join(CONTROLLERS.builtin_names())}; or a plug-in "
+                             "'module:Class')")
+        if self.is_plugin:
+            return
+        own = {f.name for f in dataclasses.fields(CONTROLLERS.get(self.name).spec)}
+        if self.observer_kind == "sign" and "observer_kind" not in own:
+            raise ValueError(f"observer_kind: the {self.name} law uses no disturbance observer")
+        if self.observer_input != "command" and "observer_input" not in own:
+            raise ValueError(f"observer_input: only for the observer-based laws, not "
+                             f"{self.name!r}")
+        if self.params is not None:
             raise ValueError(f"params: the built-in law {self.name!r} takes its parameters in "
-                             "its own sections (gains, observer, fractional, pid, ...), "
-                             "not in params")
+                             f"its own sections ({', '.join(sorted(own))}), not in params")
+        self.law_params()          # its Params' own checks, at the key they name
 
     @property
     def is_plugin(self) -> bool:
-        return self.name not in BUILTIN_LAWS
+        return self.name not in CONTROLLERS.builtin_names()
 
     @property
     def effective_observer_kind(self) -> str:
@@ -134,8 +135,47 @@ class ControllerSpec:
         return out
 
     def fixed_time_bound_s(self) -> float | None:
-        """Theorem 12's bound for laws that have one (None otherwise), s."""
-        return self.gains.fixed_time_bound_s() if self.name == "proposed" else None
+        """The law's fixed-time settling bound, s, for a built-in law whose Params give one
+        (`fixed_time_bound_s()`: the proposed law's Theorem 12), else None."""
+        if self.is_plugin:
+            return None
+        bound = getattr(self.law_params(), "fixed_time_bound_s", None)
+        return bound() if bound is not None else None
+
+
+def derive_controller_spec(registry=CONTROLLERS) -> type:
+    """The `controller:` section's dataclass: name, then every field of the built-in laws'
+    Params in registration order (a field two laws share must have the same type and
+    default), then params and lateral; methods and checks from ControllerSpecBase."""
+    sections: dict[str, tuple] = {}
+    for law in registry.builtin_names():
+        spec = registry.get(law).spec
+        hints = get_type_hints(spec)
+        for f in dataclasses.fields(spec):
+            default = (field(default_factory=f.default_factory)
+                       if f.default_factory is not dataclasses.MISSING else field(default=f.default))
+            got = sections.get(f.name)
+            if got is not None:
+                same_default = (got[2].default_factory is f.default_factory
+                                if f.default_factory is not dataclasses.MISSING
+                                else got[2].default == f.default)
+                if got[1] != hints[f.name] or not same_default:
+                    raise TypeError(f"controller section {f.name!r}: the laws {got[0]!r} and "
+                                    f"{law!r} declare it differently")
+                continue
+            sections[f.name] = (law, hints[f.name], default)
+    fields: list[tuple[str, Any, Any]] = [("name", str, field(default="proposed"))]
+    fields += [(n, tp, d) for n, (_, tp, d) in sections.items()]
+    fields += [("params", Any, field(default=None)),
+               ("lateral", LateralSpec | None, field(default=None))]
+    cls = dataclasses.make_dataclass("ControllerSpec", fields, bases=(ControllerSpecBase,),
+                                     frozen=True, slots=True)
+    cls.__module__ = __name__
+    cls.__doc__ = ("Which controller flies, with gain overrides (proposed defaults: the "
+                   "paper's (54); fractional and pid defaults: tuned by "
+                   "bench/tune_baselines.py); `params` for a plug-in law. Derived from the "
+                   "registry: ControllerSpecBase.")
+    return cls
 
 
 def resolve_params(entry: Entry, raw, convert) -> Any:
@@ -154,7 +194,6 @@ def build_controller(spec: ControllerSpec, setup: ControllerSetup):
     ctrl = _build_longitudinal(spec, setup)
     if spec.lateral is None:
         return ctrl
-    from ftcbed.controller.lateral import FullAxis
     return FullAxis(ctrl, build_lateral(spec.lateral, setup))
 
 
@@ -229,6 +268,14 @@ class _BacksteppingParams:
     observer_input: Literal["command", "actuator_model", "surface_sensor"] = "command"
     airspeed_hold: AirspeedHoldGains = field(default_factory=AirspeedHoldGains)
 
+    def __post_init__(self):
+        if self.observer_kind not in OBSERVER_KINDS:
+            raise ValueError(f"observer_kind: unknown {self.observer_kind!r} "
+                             f"({', '.join(OBSERVER_KINDS)})")
+        if not self.use_observer and self.observer_kind == "sign":
+            raise ValueError("use_observer: false contradicts observer_kind 'sign' "
+                             "(use observer_kind: none)")
+
     @property
     def effective_observer_kind(self) -> str:
         """observer_kind with the legacy use_observer: false folded in."""
@@ -240,6 +287,10 @@ class ProposedParams(_BacksteppingParams):
     """The proposed law's parameters; `gains` are (54) by default."""
 
     gains: ProposedGains = field(default_factory=ProposedGains)
+
+    def fixed_time_bound_s(self) -> float:
+        """Theorem 12's settling bound of the gains, s."""
+        return self.gains.fixed_time_bound_s()
 
     def meta(self) -> dict:
         return {"observer_kind": self.effective_observer_kind,
@@ -276,8 +327,6 @@ def _actuator(p: _BacksteppingParams, setup: ControllerSetup):
     """The servo model's numbers for observer_input: actuator_model (else None)."""
     if p.observer_input != "actuator_model":
         return None
-    import math
-    from ftcbed.controller.actuator_model import ActuatorParams
     if not (math.isfinite(setup.elevator_tau_s) and math.isfinite(setup.elevator_rate_max_rad_s)):
         raise ValueError("observer_input: actuator_model needs the aircraft's elevator servo "
                          "(tau, rate limit), and this setup has none")
@@ -287,7 +336,6 @@ def _actuator(p: _BacksteppingParams, setup: ControllerSetup):
 
 def proposed(setup: ControllerSetup, params: ProposedParams):
     """the paper's observer + fixed-time dynamic-surface backstepping"""
-    from ftcbed.controller.proposed import ProposedConfig, ProposedController
     p = params if params is not None else ProposedParams()
     kind = p.effective_observer_kind
     cfg = ProposedConfig(gains=p.gains, observer=p.observer, prefilter=setup.prefilter,
@@ -304,7 +352,6 @@ proposed.capabilities = frozenset({"observer", "fixed_time_bound", "model_based"
 
 def fractional(setup: ControllerSetup, params: FractionalParams):
     """fixed-time backstepping with fractional powers (ref. [21] class)"""
-    from ftcbed.controller.fractional import FractionalConfig, FractionalController
     p = params if params is not None else FractionalParams()
     cfg = FractionalConfig(gains=p.fractional, observer_kind=p.effective_observer_kind,
                            observer=p.observer, sign_observer=p.sign_observer,
@@ -321,7 +368,6 @@ fractional.capabilities = frozenset({"observer", "model_based"})
 
 def pid(setup: ControllerSetup, params: PidParams):
     """cascaded gamma -> pitch -> elevator PID"""
-    from ftcbed.controller.pid import PidConfig, PidController
     p = params if params is not None else PidParams()
     cfg = PidConfig(gains=p.pid, prefilter=setup.prefilter,
                     prefilter_bandwidth_rad_s=setup.prefilter_bandwidth_rad_s,
@@ -336,5 +382,10 @@ pid.capabilities = frozenset()
 for _name, _law in zip(BUILTIN_LAWS, (proposed, fractional, pid)):
     CONTROLLERS.register(entry_of(_name, _law, builtin=True))
 CONTROLLER_NAMES = CONTROLLERS.builtin_names()
+if TYPE_CHECKING:
+    ControllerSpec = ControllerSpecBase      # for the type checker: the sections are Any
+else:
+    #: the `controller:` section, its sections derived from the built-in laws' Params
+    ControllerSpec = derive_controller_spec()
 # the built-in lateral law, registered as a plug-in lateral law is (its class, Params)
 LATERAL_LAWS.register(entry_of("hold", LateralHold, builtin=True))
