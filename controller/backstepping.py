@@ -6,30 +6,19 @@ One control tick, in this order (all on the model (5)-(6), g2 = 1):
 1. airspeed hold -> throttle; model terms f1, g1, f3, g3 at the measured state with
    the thrust of the throttle that acted over the last period;
 2. observer channels 1, 2, 3 advanced to the new measurement (channel 2's drift uses
-   gamma'_model = f1 + g1 x2 + d_hat1, so f2 = -gamma'_model; channel 3's drift the
-   elevator command held over the period);
+   gamma'_model = f1 + g1 x2 + d_hat1, so f2 = -gamma'_model);
 3. prefilter -> x1c, x1c'; z1 -> x2d -> filter 2 -> x2c, x2c'; z2 -> x3d -> filter 3
    -> x3c, x3c'; z3 -> u0;
 4. the observer stores the drift with the commands that act until the next tick.
 
-Observer input (`observer_input`): what channel 3's drift f3 + g3 u uses for u.
-- command (default, the paper's design): the elevator command held over the period;
-- surface_sensor: the surface position in the observation (`elevator_rad`: the
-  surface-position sensor when one is configured, else the plant's surface), at both ends
-  of the period (Heun: u_{k-1} then u_k);
-- actuator_model: the position of a servo model (controller/actuator_model.py) driven by
-  the command, at both ends of the period.
-With an applied-surface input, d_hat3 estimates x3' - f3 - g3 delta (delta the surface)
-instead of x3' - f3 - g3 u0: a surface that clips, rate-limits or sticks is then no
-disturbance for the observer to cancel, so the command does not wind up through d_hat3.
+`observer_input` says what channel 3's drift f3 + g3 u uses for u: the command (default,
+the paper's design), the surface in the observation, or a servo model's position
+(docs/controller.md, "How controller/backstepping.py works").
 
-Implementation: the tick is one kernel of (state, params, law gains, measurements), in
-the law's module (`proposed_tick` in controller/proposed.py, `fractional_tick` in
-controller/fractional.py): steps 1-3 up to the reference are `tick_observe` here, then
-the law's own steps, then step 4, `tick_commit` here. Kernels are compiled with Numba
-through ftcbed.fdm.jit (plain Python with FTCBED_JIT=0) and run on named records
-(ftcbed.controller.record): `BacksteppingState` (zeros at reset), `BacksteppingParams` and the
-law's gains record, built at reset from the gains dataclasses field by field, by name.
+Steps 1-3 up to the reference are the kernel `tick_observe`, step 4 `tick_commit`; each
+law's tick (`proposed_tick`, `fractional_tick`, in the law's module) runs its own steps
+between them on named records (ftcbed.controller.record): `BacksteppingState`,
+`BacksteppingParams` and the law's gains record, built at reset field by field, by name.
 """
 from __future__ import annotations
 
@@ -149,7 +138,7 @@ class ObserverBackstepping:
         if self._compiled:
             # the compiled tick called directly (ftcbed.fdm.jit.entry_point): the types of
             # the three record arrays and of the nine measurements (floats)
-            import numba      # present: the kernels are compiled
+            import numba  # lazy: optional at run time: only when the kernels are compiled
             sig = tuple(numba.typeof(a) for a in (self._st, self._p, self._law)) + (
                 numba.float64,) * 9
             self._tick = entry_point(fn, sig)

@@ -1,45 +1,21 @@
 """Conventional fixed-time dynamic-surface backstepping with fractional powers (the
 paper's ref. [21] class), on the same strict-feedback model (5)-(6) as the proposed law.
 
-Errors z1 = x1 - x1c, z2 = x2 - x2c, z3 = x3 - x3c (x1c the prefiltered gamma_d), the
-fractional-power terms sig(z)^a = |z|^a sign(z) with 0 < a < 1 < b:
+Errors z1 = x1 - x1c, z2 = x2 - x2c, z3 = x3 - x3c, sig(z)^a = |z|^a sign(z), 0 < a < 1 < b:
 
     x2d = [ -f1 - d1_hat - k11 sig_eps(z1)^a - k12 sig(z1)^b - k13 z1 + x1c' ] / g1
     x3d =   -f2 - d2_hat - k21 sig_eps(z2)^a - k22 sig(z2)^b - k23 z2 + x2c' - g1 z1
     u0  = [ -f3 - d3_hat - k31 sig_eps(z3)^a - k32 sig(z3)^b - k33 z3 + x3c' - z2 ] / g3
 
-(g2 = 1, f2 = -gamma' taken as the model value -(f1 + g1 x2 + d1_hat), as in
-controller/proposed.py), with FIRST-ORDER dynamic-surface filters
+(g2 = 1, f2 = -gamma' as in controller/proposed.py), with first-order dynamic-surface
+filters tau2 x2c' = x2d - x2c, tau3 x3c' = x3d - x3c, each stepped by one implicit Euler
+step per tick. sig_eps is |z|^a sign(z) with a C1 odd quadratic patch on |z| < eps
+(`sig_frac`: finite slope (2 - a) eps^(a-1) at 0; eps = 0 is the raw power). Why the patch,
+and why only the z-subsystem is fixed-time: docs/baselines.md ("How
+controller/fractional.py works").
 
-    tau2 x2c' = x2d - x2c,     tau3 x3c' = x3d - x3c      (x2c(0) = x2d(0), x3c(0) = x3d(0)).
-
-With d_hat = d and no filter errors, V = sum z_i^2 / 2 obeys
-V' <= -mu1 V^((1+a)/2) - mu2 V^((1+b)/2): fixed-time stable (Lemma 3) for the z-subsystem;
-the first-order filters are only uniformly ultimately bounded, so the closed loop as a
-whole has no fixed-time bound (`FractionalGains.fixed_time_bound_s` is the z-subsystem's).
-
-The singularity. d/dz sig(z)^a = a |z|^(a-1) is unbounded at z = 0 when a < 1. A
-classical (non-DSC) backstepping differentiates x2d, x3d analytically and meets that
-infinity; here the filters supply x2c', x3c', so nothing is differentiated. The law
-itself still has an infinite gain at z = 0, which a sampled controller turns into a
-limit cycle around 0. What is implemented (`sig_frac`): for |z| >= eps the exact
-|z|^a sign(z); for |z| < eps the C1 odd quadratic patch
-
-    sig_eps(z)^a = (2 - a) eps^(a-1) z + (a - 1) eps^(a-2) z |z|
-
-which matches value (eps^a) and slope (a eps^(a-1)) at |z| = eps, is strictly increasing,
-and has the finite slope (2 - a) eps^(a-1) at z = 0. eps = 0 gives the raw, unpatched
-power (for demonstration). Widths eps_z1, eps_z2 (rad), eps_z3 (rad/s).
-sig(z)^b with b > 1 is C1 (slope 0 at 0) and needs no patch.
-
-Digital implementation: the filters are integrated with one implicit (backward) Euler
-step per control tick with the new input held, exactly as the proposed law's
-fixed-time filters (controller/fixed_time_filter.py) are:
-x2c_k = (x2c_{k-1} + (dt/tau) x2d_k) / (1 + dt/tau),  x2c'_k = (x2d_k - x2c_k)/tau
-= (x2c_k - x2c_{k-1})/dt. The observer (adaptive or sign) is advanced exactly as in
-the proposed controller. The kernels: `fractional_alpha`, `fractional_q`,
-`fractional_elevator` (the three laws above, with `sig_frac`, `sig_pow`), chained by
-`fractional_tick` between the steps both backstepping laws share
+The kernels: `fractional_alpha`, `fractional_q`, `fractional_elevator` (with `sig_frac`,
+`sig_pow`), chained by `fractional_tick` between the steps both backstepping laws share
 (controller/backstepping.py).
 """
 from __future__ import annotations

@@ -3,28 +3,19 @@
 Outer loop (flight-path angle -> pitch command), all angles rad:
 
     e_g      = x1c - gamma                        (x1c: the same prefiltered reference)
-    theta_c* = x1c + alpha_0 + kp_g e_g + I_g - kd_g gdot_f
-    theta_c  = clip(theta_c*, -theta_lim, +theta_lim)
-    I_g'     = ki_g e_g, frozen (conditional integration / clamping) while theta_c is
-               clipped or the elevator is saturated, in the direction that deepens it
+    theta_c  = clip(x1c + alpha_0 + kp_g e_g + I_g - kd_g gdot_f, +-theta_lim)
 
-with alpha_0 the angle of attack of the first observation (trim feed-forward: at trim
-theta = gamma + alpha_0), and gdot_f the measured gamma differentiated and low-passed
-(derivative on measurement, dirty derivative with time constant tau_d):
-gdot_f_k = (tau_d gdot_f_{k-1} + gamma_k - gamma_{k-1}) / (tau_d + dt).
+with alpha_0 the angle of attack of the first observation (trim feed-forward) and gdot_f
+the measured gamma differentiated and low-passed (derivative on measurement).
 
 Inner loop (pitch attitude with pitch-rate damping -> elevator):
 
-    v*   = kp_t (theta_c - theta) + I_t - kq q    (nose-up effort, rad of elevator;
-                                                   derivative on measurement: q = theta')
-    de*  = de_0 + s v*,   s = sign(Cm_de)         (Cm_de < 0: nose-up is negative de)
-    de0  = clip(de*, de_min, de_max)               (the airframe's elevator limits)
-    I_t' = ki_t (theta_c - theta) + kt (v - v*),   v = s (de0 - de_0)   (back-calculation)
+    v*  = kp_t (theta_c - theta) + I_t - kq q,   de0 = clip(de_0 + sign(Cm_de) v*, travel)
 
-with de_0 the elevator of the first observation (trim feed-forward). Integrators are
-advanced by forward Euler after the output is formed (I_k+1 = I_k + dt * rate_k).
-Throttle: the same airspeed hold as the other laws (controller/airspeed_hold.py).
-Defaults: tuned by bench/tune_baselines.py (docs/baselines.md).
+with de_0 the elevator of the first observation. Anti-windup: conditional integration
+outside, back-calculation inside. The full equations (integrators, the dirty derivative):
+docs/baselines.md ("How controller/pid.py works"). Throttle: the same airspeed hold as the
+other laws (controller/airspeed_hold.py). Defaults: tuned by bench/tune_baselines.py.
 """
 from __future__ import annotations
 

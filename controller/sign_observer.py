@@ -1,64 +1,23 @@
 """Sign-function (first-order sliding-mode) disturbance observer: the paper's ref. [31] class.
 
-Remark 9 of the paper says what [31] is: an observer of the same structure as (14)-(15)
-whose switching term is a sign function with a gain that must exceed the (known in
-advance) bound of the disturbance, where the paper puts its adaptive p_hat tanh(.) term.
-The standard form of that observer, implemented here, is, for each channel i = 1, 2, 3
-(F_i = f_i + g_i x_{i+1} the model drift, x4 = u0):
+Remark 9 of the paper: an observer of the structure of (14)-(15) whose switching term is a
+sign function with a gain above the (known in advance) bound of the disturbance, where the
+paper puts its adaptive p_hat tanh(.) term. For each channel i = 1, 2, 3 (F_i = f_i +
+g_i x_{i+1} the model drift, x4 = u0):
 
-    pi_i   = x_i - s_i
+    pi_i    = x_i - s_i
     d_hat_i = l_i pi_i + k_i sign(pi_i)
-    s_i'   = F_i + d_hat_i                      so that   pi_i' = d_i - l_i pi_i - k_i sign(pi_i)
+    s_i'    = F_i + d_hat_i          so that   pi_i' = d_i - l_i pi_i - k_i sign(pi_i)
 
-Needs in advance: a bound D_i >= |d_i| (choose k_i > D_i: then pi_i reaches 0 in a finite
-time <= |pi_i(0)| / (k_i - D_i) and stays there; d_hat_i equals d_i in the equivalent-
-control sense only), and a bound L_i >= |d_i'| to size the boundary layer (below).
+Digital implementation: each tick is one implicit (backward) Euler step of the correction
+term with the drift integrated by the trapezoid rule, solved in closed form
+(`sign_implicit_step`), with sigma the set-valued sign (phi = 0) or its boundary-layer
+version sat(pi/phi): no chattering. Its properties, the error bounds and the default
+design rule (k, l, phi): docs/baselines.md ("How controller/sign_observer.py works").
 
-Digital implementation (why it does not chatter). A sign evaluated at the sampled pi and
-integrated forward makes pi oscillate around 0 with amplitude ~ k dt and d_hat switch
-between +-k at every tick. Instead each tick is ONE IMPLICIT (backward) EULER STEP of the
-correction term, the known drift integrated with the trapezoid rule (held command, both
-ends, as controller/observer.py does):
-
-    a_k = x_k - s_{k-1} - dt (F_{k-1} + F_k) / 2         (the "predicted" pi)
-    solve  (1 + l dt) pi_k + k dt sigma(pi_k) = a_k       for pi_k   (unique: monotone)
-    s_k = x_k - pi_k,        d_hat_k = l pi_k + k sigma(pi_k) = (a_k - pi_k) / dt
-
-with sigma the set-valued sign (phi = 0) or its boundary-layer version sat(pi/phi)
-(phi > 0, linear for |pi| <= phi). Closed form, c = 1 + l dt, w = k dt:
-
-    |a| <= c phi + w :  pi = a / (c + w/phi)   (phi = 0: pi = 0, sigma = a/w in [-1, 1])
-    otherwise         :  pi = (a - w sign(a)) / c,   sigma = sign(a)
-
-Properties (a_k - pi_{k-1} = dt * dbar_k, dbar_k the mean of d over the step plus the
-trapezoid error of the drift; |dbar| <= D < k, |dbar_k - dbar_{k-1}| <= L dt):
-- outside the layer |pi| falls by at least (k - D) dt per tick: the layer (phi = 0: the
-  sliding set pi = 0) is reached within (|pi_0| - phi) / ((k - D) dt) ticks and is
-  invariant (it needs only D <= l phi + k);
-- phi = 0: in sliding d_hat_k = dbar_k exactly (no chattering), so
-  |d_hat_k - d(t_k)| <= L dt / 2;
-- phi > 0: in the layer d_hat_k = rho d_hat_{k-1} + (1 - rho) dbar_k, a first-order
-  low-pass with pole lam = l + k/phi (rho = 1/(1 + lam dt)), so after its transient
-  |d_hat_k - d(t_k)| <= L / lam + L dt / 2   (`SignObserverGains.error_bound`).
-
-The boundary layer is a design choice, documented as such: it trades the deadbeat
-(finite-difference) estimate of phi = 0 for a bandwidth lam, which matters when the plant
-has unmodelled actuator lag or sensor noise (on JSBSim, with its 0.05 s servo, phi -> 0
-makes the ELEVATOR chatter although the observer itself does not: docs/baselines.md).
-Default design rule (docs/baselines.md):
-- k = (0.2 rad/s, 0.2 rad/s, 6 rad/s^2): the bounds known in advance. k3 covers the
-  fault envelope designed for, |d3| <= |g3| ((1 - p1) |de0|max + |b_f1|) with p1 >= 0.5,
-  |b_f1| <= 0.1 rad, |de0| <= 25 deg: 16 x 0.32 = 5.1 rad/s^2 at 25 m/s, plus margin;
-  k1, k2 cover the calm/turbulent-air d1, d2 seen on the ideal and JSBSim plants;
-- l = 0: the pure sliding-mode form, d_hat = k sat(pi/phi), |d_hat| <= k always;
-- phi = k / 10.5: the in-layer pole k/phi = 10.5 1/s equals the small-signal pole
-  lambda_i1 + lambda_i2^2/eps_i of the paper's observer with its gains (54), so that the
-  two observers differ by their nonlinear parts only.
-
-The step is the kernel `sign_observer_step` (with `sign_implicit_step`) below; the tick
-(controller/observer.py: `observer_correct`) runs it on the same named state as the adaptive
-observer (`ObserverState`; `p_hat` is NaN, this observer has no adaptive bound), so the
-backstepping laws can swap observers.
+The step is the kernel `sign_observer_step`; the tick (controller/observer.py:
+`observer_correct`) runs it on the same named state as the adaptive observer
+(`ObserverState`; `p_hat` is NaN), so the backstepping laws can swap observers.
 """
 from __future__ import annotations
 

@@ -8,31 +8,18 @@
 `kernel` marks a pure scalar/array function as a kernel. The process chooses once, at the
 first call of any kernel (or when `enabled()` or `entry_point` is asked), whether kernels
 are compiled (`numba.njit`, nopython, cached) or run as the plain Python function; until
-then defining and importing kernels imports no Numba. At the choice every kernel defined
-so far takes its chosen form in the module that defined it (the module's global is
-replaced, so kernels calling kernels call the chosen forms directly); a kernel defined
-later gets its form at once. The two forms give the same floating-point numbers bit for
-bit when a kernel keeps to the operations known to agree (docs/speed.md: +, -, *, /, abs,
-sqrt, tanh, exp, sin, cos, atan2, `x ** 3.0` and `x * x`, not `x ** 3`);
-tests/test_jit.py, test_ideal_kernel.py and test_jsbsim_kernel.py hold them equal.
+then importing kernels imports no Numba. At the choice every kernel defined so far takes
+its chosen form in the modules that hold it. The two forms give the same bits when a
+kernel keeps to the operations known to agree (docs/speed.md).
 
-Whether this process compiles: the environment variable FTCBED_JIT (docs/cli.md).
-- `1`: compile (Numba must be installed);
-- `0`: run the kernels as Python;
-- `auto` or unset (the default): compile, unless the command said beforehand (`plan`) that
-  it flies fewer than AUTO_MIN_TICKS control ticks (Numba's start-up costs more than it
-  saves there: docs/speed.md).
+FTCBED_JIT (docs/cli.md): `1` compile, `0` Python, `auto` (default) compile unless the
+command said beforehand (`plan`) that it flies fewer than AUTO_MIN_TICKS control ticks.
 
-The compiled code is cached in ftcbed's own folder (`cache_root()`: NUMBA_CACHE_DIR if set,
-else ~/.cache/ftcbed/numba), each kernel under a stamp of what it is compiled from
-(`source_stamp`: its own source, the values of the globals it reads and, recursively, the
-stamps of the kernels it calls), given to Numba through a cache locator of ftcbed's
-kernels only: an edit of a callee recompiles its callers, an edit anywhere else (another
-function's docstring) recompiles nothing, and Numba's settings (its CACHE_DIR, the caching
-of anyone else's @njit) are left as they are.
-
-Hot calls (once per plant step or control tick) go through `entry_point(kernel, signature)`:
-the compiled function itself, without the dispatcher's type check of every argument.
+The compiled code is cached in ftcbed's own folder (`cache_root()`), each kernel under a
+stamp of what it is compiled from (`source_stamp`), through a cache locator of ftcbed's
+kernels only: Numba's own settings are left as they are (docs/speed.md, "How fdm/jit.py
+works"). Hot calls go through `entry_point(kernel, signature)`: the compiled function
+itself, without the dispatcher's type check of every argument.
 """
 from __future__ import annotations
 

@@ -12,11 +12,16 @@ outputs).
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 
+from ftcbed.flight.compare import comparison_document, fly_all
 from ftcbed.flight.fly import fly, scenario_of
+from ftcbed.flight.metrics import compute_metrics
+from ftcbed.flight.record import Record
+from ftcbed.outputs.write import write_run_outputs
 
 
 @dataclass
@@ -33,14 +38,11 @@ def compare(path_or_scenario, *, plants=("jsbsim", "ideal"), controllers=None,
             out: str | Path | None = None) -> Comparison:
     """Fly a scenario on several plants / controllers in the same wind (as `ftcbed
     compare`) and return the records and the comparison document."""
-    from ftcbed.flight.compare import comparison_document, fly_all
-    from ftcbed.flight.metrics import compute_metrics
     sc = scenario_of(path_or_scenario, set, seed)
     controllers = tuple(controllers or (sc.controller.name,))
     runs = fly_all(sc, tuple(plants), controllers)
     for r in runs:
         if out is not None:
-            from ftcbed.outputs.write import write_run_outputs
             w = write_run_outputs(Path(out) / r.label, r.scenario, r.result, figures=False)
             r.metrics, r.folder = w["metrics"], r.label
         else:
@@ -48,14 +50,12 @@ def compare(path_or_scenario, *, plants=("jsbsim", "ideal"), controllers=None,
                                         r.result.meta.fixed_time_bound_s)
     doc = comparison_document(sc, runs)
     if out is not None:
-        import json
         (Path(out) / "comparison.json").write_text(json.dumps(doc, indent=2, default=str) + "\n")
     return Comparison({r.label: r.result for r in runs}, doc)
 
 
 def load(path: str | Path):
     """A saved record.npz as a Record."""
-    from ftcbed.flight.record import Record
     return Record.load(path)
 
 

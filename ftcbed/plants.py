@@ -52,7 +52,7 @@ class IdealParams:
 
 def jsbsim(setup: PlantSetup, params: JSBSimParams | None = None):
     """the aircraft flown by JSBSim (6-DOF, faults inside its FCS)"""
-    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant  # lazy: start-up budget: loads jsbsim only when used
     act = params.actuators.to_fdm() if params is not None and params.actuators is not None \
         else None
     return JSBSimPlant(setup.aircraft, setup.sim_rate_hz, native_turbulence=setup.native_turbulence,
@@ -67,7 +67,7 @@ jsbsim.capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elev
 
 def ideal(setup: PlantSetup, params: IdealParams | None = None):
     """the paper's model (1)-(3) of the same airframe"""
-    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.ideal import IdealPlant  # lazy: start-up budget: loads jsbsim only when used
     p = params if params is not None else IdealParams()
     kw = {"actuators": p.actuators.to_fdm()} if p.actuators is not None else {}
     return IdealPlant(setup.aircraft, setup.sim_rate_hz, p.speed_model, p.elevator_limits, **kw)

@@ -7,8 +7,8 @@ import functools
 import hashlib
 import importlib.metadata as md
 import platform
-import sys
 import subprocess
+import sys
 from pathlib import Path
 
 from ftcbed.resources import aircraft_dir
@@ -78,7 +78,7 @@ def aircraft_sha256() -> str:
 def package_roots() -> dict[str, Path]:
     """The folder of each top package of the ftcbed namespace (a checkout maps fdm/ and
     controller/ in; a wheel nests them)."""
-    import importlib
+    import importlib  # lazy: start-up budget: `ftcbed validate` imports this module, not this import
     return {top: Path(importlib.import_module(top).__path__[0])
             for top in ("ftcbed", "ftcbed.fdm", "ftcbed.controller")}
 

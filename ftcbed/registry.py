@@ -16,12 +16,17 @@ names). Code asks `entry.capabilities`, never the name. docs/extending.md walks 
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import os
 import re
 import sys
 from dataclasses import dataclass
 from typing import Any, Callable
+
+from ftcbed.fdm.plant import PlantError
+from ftcbed.flight.guard import PluginFailure, ProcessState, call, describe, guard
+from ftcbed.flight.simulate import Interrupted
 
 PLUGIN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 
@@ -69,10 +74,7 @@ class Entry:
     def build(self, kind: str, *args):
         """Call a plug-in's factory (class) with `args` and check the result against the
         `kind` protocol ("controller" or "plant"): RegistryError with one line otherwise."""
-        from ftcbed.fdm.plant import PlantError
-        from ftcbed.flight.guard import PluginFailure, ProcessState, call, describe, guard
-        from ftcbed.flight.simulate import Interrupted
-        from ftcbed.testing import protocol_problems
+        from ftcbed.testing import protocol_problems  # lazy: start-up budget: `ftcbed validate` imports this module, not this import
         try:
             with ProcessState():          # ftcbed's cwd, stdout and numpy state kept
                 obj = self.load()(*args)
@@ -97,7 +99,6 @@ def _import(target: str, extra_paths: tuple = ()):
     added = [p for p in extra_paths if p and p not in sys.path]
     sys.path[:0] = added
     try:
-        from ftcbed.flight.guard import PluginFailure, call
         try:   # under the guard: SystemExit at import, a chdir, a print... stay the module's
             obj = call("module", mod_name, "import", importlib.import_module, mod_name)
         except PluginFailure as e:
@@ -148,7 +149,7 @@ class Registry:
         """name -> 'module:attr' of the installed entry points of this group; a name two
         packages register differently maps to None (ambiguous: get() says so)."""
         try:
-            from importlib.metadata import entry_points
+            from importlib.metadata import entry_points  # lazy: start-up budget: `ftcbed validate` imports this module, not this import
             out: dict = {}
             for ep in entry_points(group=self.group):
                 if ep.name in out and out[ep.name] != ep.value:
@@ -191,7 +192,6 @@ def entry_of(name: str, obj, builtin: bool) -> Entry:
     if not callable(obj):
         raise RegistryError(f"{name!r} is not a class or factory")
     spec: type | None = getattr(obj, "Params", None)
-    import dataclasses
     if spec is not None and not dataclasses.is_dataclass(spec):
         raise RegistryError(f"{name}.Params must be a dataclass")
     caps = getattr(obj, "capabilities", ())

@@ -5,32 +5,24 @@
     check_plant(MyPlant(setup, None))
 
 ftcbed runs them over every registered implementation and the examples (tests/
-test_conformance.py); researchers call them in their own tests. What they check:
+test_conformance.py); researchers call them in their own tests.
 
-controller: the protocol (name, period_s, reset, update, diagnostics); the period contract
-  (period_s equals the control period it was built for); finite commands on a scripted
-  sequence of observations around a trim point; units sanity at trim (elevator command within
-  +-1 rad, i.e. not degrees; throttle in [0, 1]); reset determinism (the same sequence after
-  reset() gives bit-identical commands); diagnostics shapes (d_hat, p_hat, z of 3 floats,
-  y of 2, scalars float; NaN allowed); the lateral and per-engine commands (the observations
-  also roll and yaw a little, the reference holds heading 0): each None or a finite float,
-  aileron and rudder within +-1 rad, engine throttles a tuple of floats in [0, 1], and part
-  of the reset determinism; a law with the `lateral_commands` capability commands at least
-  one lateral surface.
-plant: the protocol (name, dt_s, reset, apply_faults, step, advance, trim_command); finite
-  observation at reset; units sanity at trim (airspeed and altitude as asked, |alpha| and
-  |gamma| below 0.5 rad, trim throttle in [0, 1], trim elevator within +-1 rad; holding the trim
-  command for 1 s keeps gamma within 1 deg of the request); reset determinism (two resets
-  with the same seed, the same commands: bit-identical observations); advance == step (m - 1
-  advance() then step() equals m step() calls, bit for bit); advance_steps (optional:
-  n sub-steps in one call) == n advance() calls, bit for bit. A plant with the
-  `lateral_commands` capability: the same determinism and advance == step with an aileron
-  and rudder command, which must move the bank (the command is taken, not ignored).
+controller: the protocol, the period contract, finite commands around a trim point, units
+  sanity at trim, reset determinism, diagnostics shapes, the lateral and per-engine
+  commands.
+plant: the protocol, a finite observation at reset, units sanity at trim, reset
+  determinism, advance == step and advance_steps == n advance() bit for bit, and with the
+  `lateral_commands` capability the same with an aileron and rudder command.
+Every check in detail: docs/extending.md ("How ftcbed/testing.py checks").
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import fields, is_dataclass
+
+from ftcbed.controller.base import Reference
+from ftcbed.fdm.plant import CALM, InitialCondition, Command, LATERAL_COMMANDS, Observation
 
 _CONTROLLER_ATTRS = ("name", "period_s", "reset", "update", "diagnostics")
 _PLANT_ATTRS = ("name", "dt_s", "reset", "apply_faults", "step", "advance", "trim_command")
@@ -66,7 +58,6 @@ def _finite(x) -> bool:
 
 
 def _trim_observation(airspeed_mps=25.0, alpha_rad=0.105, throttle=0.38):
-    from ftcbed.fdm.plant import Observation
     return Observation(t_s=0.0, gamma_rad=0.0, alpha_rad=alpha_rad, q_rad_s=0.0,
                        theta_rad=alpha_rad, airspeed_mps=airspeed_mps, altitude_m=1000.0,
                        north_m=0.0, rho_kgm3=1.1117, elevator_rad=-0.126, throttle=throttle,
@@ -75,7 +66,6 @@ def _trim_observation(airspeed_mps=25.0, alpha_rad=0.105, throttle=0.38):
 
 def _script(n: int, period_s: float, base):
     """Observations around `base`: a small pitch oscillation and gamma drift."""
-    import dataclasses
     obs = []
     for k in range(n):
         t = k * period_s
@@ -94,7 +84,6 @@ def controller_problems(ctrl, *, period_s: float | None = None, observation=None
     """Every problem check_controller finds (empty: conformant). period_s: the control
     period it was built for (default: its own period_s); observation: a trim observation
     of its airframe (default: an Aerosonde-like trim at 25 m/s)."""
-    from ftcbed.controller.base import Reference
     bad = protocol_problems(ctrl, "controller")
     if bad:
         return bad
@@ -148,7 +137,6 @@ def controller_problems(ctrl, *, period_s: float | None = None, observation=None
 def _lateral_problems(ticks, ctrl) -> list[str]:
     """The lateral and per-engine commands of (elevator, throttle, aileron, rudder, engines,
     diagnostics) ticks (see the module docstring)."""
-    from ftcbed.fdm.plant import LATERAL_COMMANDS
     out = []
     for i, name in ((2, "aileron_cmd_rad"), (3, "rudder_cmd_rad")):
         vals = [x[i] for x in ticks if x[i] is not None]
@@ -196,7 +184,6 @@ def check_controller(ctrl, **kw) -> None:
 def plant_problems(plant, initial=None, *, seed: int = 0, steps_per_control: int = 10) -> list[str]:
     """Every problem check_plant finds (empty: conformant). initial: the
     ftcbed.fdm.plant.InitialCondition to reset to (default: trimmed level flight at 25 m/s, 1000 m)."""
-    from ftcbed.fdm.plant import CALM, InitialCondition
     bad = protocol_problems(plant, "plant")
     if bad:
         return bad
@@ -255,7 +242,6 @@ def plant_problems(plant, initial=None, *, seed: int = 0, steps_per_control: int
     except Exception as e:
         bad.append(f"stepping raised {type(e).__name__}: {e}")
         return bad
-    from ftcbed.fdm.plant import LATERAL_COMMANDS, Command
     caps = frozenset(getattr(plant, "capabilities", ()))
     if LATERAL_COMMANDS in caps:
         untouched = a

@@ -15,18 +15,18 @@ from __future__ import annotations
 import sys
 import time
 
+from ftcbed.fdm import jit
 from ftcbed.resources import scenarios_dir
+from ftcbed.scenario.schema import load_scenario
 
 PAPER_CALM = scenarios_dir() / "paper-calm.yaml"
 
 
 def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
     """Fly 1 s of paper-calm on each plant if kernels are compiled; CPU seconds spent."""
-    from ftcbed.fdm import jit
     if not jit.enabled():
         return 0.0
-    from ftcbed.flight.assemble import assemble
-    from ftcbed.scenario.schema import load_scenario
+    from ftcbed.flight.assemble import assemble  # lazy: start-up budget: loads jsbsim only when used
     c0 = time.process_time()
     sc = load_scenario(PAPER_CALM, ("duration_s=1", "reference.segments=[]", "faults=[]",
                                     "outputs.figures=false", "outputs.telemetry.enabled=false"))
@@ -36,7 +36,6 @@ def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
 
 
 def main() -> int:
-    from ftcbed.fdm import jit
     cold = jit.cache_is_cold()
     s = warm_up()
     print((f"ftcbed: kernels {jit.backend()}: compiled in {s:.1f} s CPU, cached in "

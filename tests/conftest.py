@@ -11,11 +11,18 @@ that checks them (a fixture's result must not be modified by a test).
 """
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+# the checkout is not on the session's path (`python -m pytest` puts the working directory
+# there): `fdm` and `controller` are ftcbed.fdm and ftcbed.controller, never top-level
+# names; the checkout's scripts load by their file path (tests/scripts.py)
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != ROOT]
+
+from scripts import load_script  # noqa: E402  (tests/ is on the path: pytest's rootdir insertion)
 
 
 def pytest_configure(config):
@@ -31,34 +38,29 @@ T_END_S = 40.0
 
 @pytest.fixture(scope="session")
 def paper_continuous():
-    from validation.continuous_reference import simulate_continuous
-    return simulate_continuous(T_END_S)
+    return load_script("validation/continuous_reference.py").simulate_continuous(T_END_S)
 
 
 @pytest.fixture(scope="session")
 def paper_continuous_zero():
-    from validation.continuous_reference import simulate_continuous
-    return simulate_continuous(T_END_S, start="zero")
+    return load_script("validation/continuous_reference.py").simulate_continuous(T_END_S, start="zero")
 
 
 @pytest.fixture(scope="session")
 def paper_continuous_second():
     from ftcbed.controller.proposed import ProposedConfig
-    from validation.continuous_reference import simulate_continuous
-    return simulate_continuous(T_END_S, config=ProposedConfig(prefilter="second_order"))
+    return load_script("validation/continuous_reference.py").simulate_continuous(T_END_S, config=ProposedConfig(prefilter="second_order"))
 
 
 @pytest.fixture(scope="session")
 def paper_digital():
-    from validation.continuous_reference import simulate_digital_ideal
-    return simulate_digital_ideal(T_END_S, control_rate_hz=100.0, sim_rate_hz=1000.0)
+    return load_script("validation/continuous_reference.py").simulate_digital_ideal(T_END_S, control_rate_hz=100.0, sim_rate_hz=1000.0)
 
 
 @pytest.fixture(scope="session")
 def paper_digital_second():
     from ftcbed.controller.proposed import ProposedConfig
-    from validation.continuous_reference import simulate_digital_ideal
-    return simulate_digital_ideal(T_END_S, control_rate_hz=100.0, sim_rate_hz=1000.0,
+    return load_script("validation/continuous_reference.py").simulate_digital_ideal(T_END_S, control_rate_hz=100.0, sim_rate_hz=1000.0,
                                   config=ProposedConfig(prefilter="second_order"))
 
 

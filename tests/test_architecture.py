@@ -14,6 +14,8 @@ functions count, so a lazy import cannot hide a dependency):
 from __future__ import annotations
 
 import ast
+import importlib.util
+import re
 from pathlib import Path
 
 import pytest
@@ -187,9 +189,73 @@ def test_nothing_imports_top_level_fdm_or_controller():
     assert not bad, "\n".join(bad)
 
 
+def test_the_checkout_folders_are_not_packages_in_the_test_session():
+    """`import fdm` and `import controller` fail here too (tests import ftcbed.* only; the
+    checkout's scripts load by path, tests/scripts.py): a test cannot pass by reaching a
+    module under a second name."""
+    for name in ("fdm", "controller", "validation", "bench", "examples"):
+        assert importlib.util.find_spec(name) is None, name
+
+
 def _module_of(f: Path) -> str | None:
     for top, folder in PACKAGES.items():
         if f.is_relative_to(folder):
             rel = f.relative_to(folder).with_suffix("").parts
             return ".".join((top, *rel))
     return None
+
+
+def local_imports_without_reason(path: Path) -> list[int]:
+    """Lines of the imports inside functions of `path` whose statement carries no
+    `# lazy: <reason>` comment (an optional dependency or the start-up budget)."""
+    text = path.read_text()
+    lines = text.splitlines()
+    out = []
+
+    def visit(node, in_function: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            inside = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef))
+            if in_function and isinstance(child, (ast.Import, ast.ImportFrom)):
+                seg = lines[child.lineno - 1:child.end_lineno]
+                if not any(re.search(r"# lazy: \S", s) for s in seg):
+                    out.append(child.lineno)
+            visit(child, inside)
+
+    visit(ast.parse(text, str(path)), False)
+    return out
+
+
+def test_every_local_import_says_why_it_is_local(tmp_path):
+    """An import inside a function of the product packages carries `# lazy: <reason>`;
+    every other import is at the top of its module (docs/architecture.md)."""
+    planted = tmp_path / "m.py"
+    planted.write_text("import os\n\ndef f():\n    import json  # lazy: start-up budget\n"
+                       "    import csv\n    return os, json, csv\n")
+    assert local_imports_without_reason(planted) == [5]
+    bad = [f"{path.relative_to(ROOT)}:{line}" for path in modules().values()
+           for line in local_imports_without_reason(path)]
+    assert not bad, "local imports without a `# lazy:` reason: " + ", ".join(bad)
+
+
+MAX_MODULE_DOCSTRING_LINES = 25     # "a screen at most" (house rule 6)
+
+
+def long_module_docstrings(paths) -> list[str]:
+    """'file: n lines' for each module whose docstring is over MAX_MODULE_DOCSTRING_LINES."""
+    out = []
+    for path in paths:
+        doc = ast.get_docstring(ast.parse(path.read_text(), str(path)), clean=False)
+        n = len(doc.splitlines()) if doc else 0
+        if n > MAX_MODULE_DOCSTRING_LINES:
+            out.append(f"{path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}: {n} lines")
+    return out
+
+
+def test_module_docstrings_are_a_screen_at_most(tmp_path):
+    """Every module of the product packages has a docstring of at most 25 lines (the detail
+    and any measurement go to docs/)."""
+    planted = tmp_path / "long.py"
+    planted.write_text('"""' + "line\n" * 26 + '"""\n')
+    assert long_module_docstrings([planted]) == [f"{planted}: 26 lines"]
+    bad = long_module_docstrings(modules().values())
+    assert not bad, "module docstrings over a screen: " + ", ".join(bad)

@@ -16,12 +16,17 @@ import numpy as np
 import pytest
 
 from ftcbed.controller.proposed import ProposedConfig
-from validation.continuous_reference import (arguments_from_scenario, elevator_tv_deg, simulate_continuous,
-                               simulate_digital_ideal)
+from scripts import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 T_END, T_F = 40.0, 20.0
 SPIKE = ((T_F, T_F + 0.1),)  # the window that holds the first-order prefilter's spike
+
+_ref = load_script("validation/continuous_reference.py")
+arguments_from_scenario = _ref.arguments_from_scenario
+elevator_tv_deg = _ref.elevator_tv_deg
+simulate_continuous = _ref.simulate_continuous
+simulate_digital_ideal = _ref.simulate_digital_ideal
 
 
 # the flights are the session fixtures of tests/conftest.py (shared with test_observer.py)

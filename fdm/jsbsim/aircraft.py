@@ -1,40 +1,18 @@
 """Aircraft from anywhere: resolve `plant.aircraft` and wrap a foreign JSBSim aircraft.
 
-`plant.aircraft` is one of
-- a name in the project's `aircraft/` folder (e.g. `aerosonde`),
-- a name of JSBSim's bundled aircraft (`jsbsim.get_default_root_dir()/aircraft`, e.g. `c172x`),
-- a path to a user's aircraft folder (anything with a `/`, or starting with `.` or `~`):
-  the folder holds `<folder name>.xml` (or a single `fdm_config` XML) and may hold its own
-  `Engines/` and `Systems/`; engines and systems are also looked up in the JSBSim root the
-  folder sits in (`<root>/aircraft/<name>` -> `<root>/engine`, `<root>/systems`) and last in
-  JSBSim's bundled `engine/` and `systems/`.
+`plant.aircraft` is a name in the project's `aircraft/` folder (e.g. `aerosonde`), a name
+of JSBSim's bundled aircraft (e.g. `c172x`), or a path to a user's aircraft folder
+(anything with a `/`, or starting with `.` or `~`).
 
 A *native* aircraft (the project's Aerosonde) includes `aircraft/systems/ftcbed_fcs.xml`
-itself: it is loaded as it is (its numbers, its records, bit for bit).
-
-Any other aircraft is *wrapped*, never edited: its XML files (and the engine, thruster and
-system files it names, wherever they were found) are copied into a cache folder keyed by the
-sha256 of those files (`$FTCBED_CACHE_DIR` or `~/.cache/ftcbed`, then `aircraft/<name>-<hash>`),
-and the copy of the main file gets two extra lines, `<system file="ftcbed_wrap"/>` and
-`<system file="ftcbed_lateral"/>`, ahead of its own systems and flight control. The generated
-system (`ftcbed_wrap.xml`, see `wrapper_system_xml`) sits between ftcbed's commands and the
-aircraft's own command inputs; ftcbed_lateral.xml (aircraft/systems/, copied as it is) is the
-lateral hold, whose commands the wrapper passes to fcs/{aileron,rudder}-cmd-norm at the start
-of the next run() while ftcbed/lateral/hold-on is 1 (gains: zeros the plant replaces):
-
-    ftcbed/elevator-cmd-in-rad -> fault (effectiveness, bias, hardover) -> servo (lag, rate
-    limit, position limits, stuck / hardover / zero malfunctions) -> ftcbed/elevator-servo-rad
-    -> inverse of the aircraft's own static map -> fcs/elevator-cmd-norm -> the aircraft's FCS
-    (its summer, aerosurface_scale, actuator) -> fcs/elevator-pos-rad
-
-    fcs/throttle-cmd-norm -> fault -> servo -> ftcbed/throttle-applied-norm
-    -> engine i's fault (or the law's own throttle of engine i) -> fcs/throttle-pos-norm[i]
-
-The static map fcs/elevator-cmd-norm -> fcs/elevator-pos-rad (sign, asymmetric travel, gain,
-bias, clips) is measured through JSBSim itself on the copy before the wrapper is added (FCS
-run in trim mode, actuators bypassed, integration suspended), so whatever the aircraft's FCS
-does to the elevator command, the radian command ftcbed sends is the surface it gets in the
-steady state. The aircraft's own actuator dynamics, hysteresis and autopilot inputs stay.
+itself and is loaded as it is. Any other aircraft is *wrapped*, never edited: its files are
+copied into a cache folder keyed by their sha256 and the copy of the main file gets ftcbed's
+generated system (`ftcbed_wrap.xml`, ftcbed.fdm.jsbsim.fcs) and the lateral hold ahead of
+its own systems. The wrapper sits between ftcbed's commands and the aircraft's own command
+inputs, through the inverse of the aircraft's static elevator map, measured through JSBSim
+itself on the copy: the radian command ftcbed sends is the surface it gets in the steady
+state. The search order, the chains and how the map is measured: docs/aircraft.md ("How
+fdm/jsbsim/aircraft.py works").
 """
 from __future__ import annotations
 

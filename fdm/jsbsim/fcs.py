@@ -12,22 +12,11 @@ Every fault acts here, inside JSBSim's FCS, through one chain per actuator (`_fa
             -> the surface (rad)
 
 with its hooks `ftcbed/fault/<surface>-{effectiveness,bias-rad,rate-scale,hardover-dir,
-limit-scale}` written by the plant (ftcbed.fdm.jsbsim.plant.JSBSimPlant.apply_faults). An
-engine's chain (`_engine_chain`) takes the shared throttle after its own fault and servo (or
-the law's own throttle for that engine, `ftcbed/engine<i>/cmd-on`), applies
-`ftcbed/fault/engine<i>-{effectiveness,bias}` and a clip 0..1 with fail_stuck.
-
-The Aerosonde (native): elevator, shared throttle and engine 0, aileron and rudder (each
-with the whole chain); the lateral surfaces are flown by the lateral hold (systems/
-ftcbed_lateral.xml) while `ftcbed/lateral/hold-on` is 1 and `ftcbed/<surface>/law-on` is 0,
-else by the law's `ftcbed/<surface>-cmd-rad`. A wrapped aircraft: elevator (servo, then the
-inverse of its own static map into fcs/elevator-cmd-norm), shared throttle, one engine chain
-per engine into fcs/throttle-pos-norm[i]; its aileron and rudder stay its own (the hold's
-normalised command). With the nominal hooks every chain passes its command on bit for bit
-(x * 1.0 + 0.0, a clip that does not bind, a rate limit of 1e9), so records do not change.
-
-`python -m ftcbed.fdm.jsbsim.fcs` rewrites aircraft/systems/ftcbed_fcs.xml; a test holds the
-file equal to `native_fcs_xml()`.
+limit-scale}` written by the plant (JSBSimPlant.apply_faults); engines have their own
+chain (`_engine_chain`). With the nominal hooks every chain passes its command on bit for
+bit. Which surfaces each kind of aircraft gets: docs/aircraft.md ("How fdm/jsbsim/fcs.py
+works"). `python -m ftcbed.fdm.jsbsim.fcs` rewrites aircraft/systems/ftcbed_fcs.xml; a test
+holds the file equal to `native_fcs_xml()`.
 """
 from __future__ import annotations
 

@@ -7,6 +7,7 @@ import contextlib
 import io
 import os
 import sys
+import tempfile
 
 import jsbsim
 
@@ -17,7 +18,6 @@ def c_stdout_silenced(captured: list | None = None):
     messages, a foreign aircraft's load-time warnings): to /dev/null, or, with `captured`
     (a list), to a temporary file whose text is appended to it at the end (e.g. the reason
     JSBSim gives for a failed trim)."""
-    import tempfile
     sys.stdout.flush()
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):  # what JSBSim's logger prints from Python

@@ -1,31 +1,19 @@
 """The paper's model parameters of any aircraft, identified from JSBSim itself at a trim point.
 
-At the trim (ftcbed.fdm.jsbsim.trim.trim_aircraft) of (airspeed, altitude, gamma), JSBSim's forces and
-moments are read at the trimmed state and at central perturbations of alpha, q and the
-elevator, each set through the initial-condition / property route and evaluated with the
-engine settled and the integration suspended (ftcbed.fdm.jsbsim.trim.evaluate):
+At the trim (ftcbed.fdm.jsbsim.trim.trim_aircraft) of (airspeed, altitude, gamma), JSBSim's
+forces and moments are read at the trimmed state and at central perturbations of alpha, q
+and the elevator, each evaluated with the engine settled and the integration suspended
+(ftcbed.fdm.jsbsim.trim.evaluate):
 
     CL = (Fx sin a - Fz cos a) / (qbar S),  CD = -(Fx cos a + Fz sin a) / (qbar S)
-         with Fx, Fz = forces/fb{x,z}-aero-lbs (body axes)
-    Cm = moments/m-total-lbsft / (qbar S c)   (aero + thrust line about the CG: the paper's
-                                               model has no other pitching moment)
-    T  = forces/fbx-prop-lbs
+    Cm = moments/m-total-lbsft / (qbar S c),  T = forces/fbx-prop-lbs
 
-    C_La, C_ma, C_Da = d/dalpha (+-0.25 deg); C_Lq, C_mq = d/d(q c/2V) (+-0.1 rad/s);
-    C_Lde, C_mde, C_Dde = d/d(elevator) (+-0.25 deg);
-    C_L0 = CL - C_La a - C_Lde de,  C_m0 = Cm - C_ma a - C_mde de    (at the trim a, de);
-    drag polar CD = C_Dp + K (C_L0 + C_La a)^2 tangent to JSBSim's CD at the trim:
-      K = C_Da / (2 CL_a C_La) with CL_a = C_L0 + C_La a, C_Dp = CD - K CL_a^2,
-      oswald e = 1 / (pi AR K);
-    thrust_max_n = T / throttle at the trim (the paper's T = T_max dT passes through the trim);
-    extras: T at full throttle, dT/dthrottle, dT/dV, and for the lateral hold of wrapped
-    aircraft L_p, L_da = dl/dp, dl/d(aileron norm) over I_xx and N_r, N_dr over I_zz.
-The derivatives are taken with forces/hold-down set (JSBSim's accelerations held at zero, so
-aero/alphadot-rad_sec is 0): static derivatives, no alpha-dot terms.
-
-Central differences are exact for the Aerosonde's linear lift and moment and its quadratic
-polar, so there the identified numbers equal the declared ones to rounding
-(tests/test_aircraft_identify.py).
+and differenced into C_La, C_ma, C_Lq, C_mq, C_Lde, C_mde, C_L0, C_m0, a drag polar tangent
+at the trim and thrust_max_n = T / throttle (static derivatives: forces/hold-down set, no
+alpha-dot terms). The steps and the extras (lateral derivatives of wrapped aircraft):
+docs/aircraft.md ("How fdm/jsbsim/identify.py works"). Central differences are exact for
+the Aerosonde's linear lift and moment and its quadratic polar, so there the identified
+numbers equal the declared ones to rounding (tests/test_aircraft_identify.py).
 """
 from __future__ import annotations
 

@@ -25,18 +25,19 @@ Conventions (see docs/aircraft.md for the full story):
 from __future__ import annotations
 
 import math
+import re
 
 import jsbsim
 
 from ftcbed.fdm.faults import AILERON_SIDES
+from ftcbed.fdm.jit import entry_point
+from ftcbed.fdm.jsbsim import observation
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
-from ftcbed.fdm.jsbsim import observation
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, trim_aircraft
-from ftcbed.fdm.jit import entry_point
 from ftcbed.fdm.plant import (CALM, ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, NOMINAL,
                               NO_SURFACE_FAULT, Command, FaultState, InitialCondition,
                               Observation, PlantError, WindSample, new_observation)
@@ -229,7 +230,6 @@ _OBSERVED: tuple[str, ...] = (
 def _trim_reason(text: str) -> str:
     """What JSBSim printed about a failed trim, as ' (...)' for a one-line error: the
     controls it ran out of and the axes it could not zero ('' when it said nothing)."""
-    import re
     lines = [" ".join(x.split()) for x in re.sub(r"\x1b\[[0-9;]*m", "", text).splitlines()]
     keep = [x for x in lines if x and re.search(r"(?i)limit|trimmable|fail|not|cannot|sorry", x)]
     if not keep:

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ftcbed.benchmark.browser import find_chromium, screenshot
 from ftcbed.benchmark.score import CELL_KEYS, SCORED
 
 LEADER_COLUMNS = ("controller", "score", "survived", "lost", "failed", "cells",
@@ -119,7 +120,7 @@ def _luminance(rgba) -> float:
 def survival_figure(results: list[dict], look):
     """Heat maps of survival (Figure): one panel per law, rows fault x severity, columns
     airframe x wind (x onset x sensors when the tier has several)."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: start-up budget: loads matplotlib only when used
     keys_r = ("fault", "severity")
     vary = [k for k in ("airframe", "wind", "onset_s", "sensors")
             if len({c[k] for d in results for c in d["cells"]}) > 1] or ["airframe"]
@@ -131,7 +132,7 @@ def survival_figure(results: list[dict], look):
     panel_h = 0.16 * len(rows) + 0.9 if paper else 0.3 * len(rows) + 1.2
     fig = Figure(figsize=(w_in, panel_h * n + (0.5 if paper else 0.6)), layout="constrained")
     axes = fig.subplots(n, 1, squeeze=False)[:, 0]
-    import matplotlib
+    import matplotlib  # lazy: start-up budget: loads matplotlib only when used
     cmap = matplotlib.colormaps["viridis"]
     fs = 5.5 if paper else 7.5
     for ax, d in zip(axes, results):
@@ -170,7 +171,7 @@ def recovery_figure(results: list[dict], look):
     """Empirical CDF of the post-fault recovery time per law (Figure): over all flights,
     a lost or never-recovered flight counted at +inf; distinct line styles and markers,
     so that identical curves stay visible."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: start-up budget: loads matplotlib only when used
     paper = look.paper
     fig = Figure(figsize=(3.5, 2.4) if paper else (6.5, 3.8), layout="constrained")
     ax = fig.subplots()
@@ -208,7 +209,7 @@ def recovery_figure(results: list[dict], look):
 
 
 def _png_bytes(fig, dpi) -> bytes:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: start-up budget: loads matplotlib only when used
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
@@ -301,9 +302,9 @@ def write_report(results: list[dict], out_dir, *, style: str = "screen",
                  formats=("png",), dpi: float | None = None,
                  title: str = "ftcbed FTC benchmark") -> dict[str, Path]:
     """Write every report file for results of one suite and tier (ValueError otherwise)."""
-    import matplotlib
+    import matplotlib  # lazy: start-up budget: loads matplotlib only when used
 
-    from ftcbed.outputs.figures import make_look
+    from ftcbed.outputs.figures import make_look  # lazy: start-up budget: loads matplotlib only when used
     if not results:
         raise ValueError("no results to report")
     keys = {(d["suite_sha256"], d["tier"]) for d in results}
@@ -324,8 +325,8 @@ def write_report(results: list[dict], out_dir, *, style: str = "screen",
     with matplotlib.rc_context(look.rc):
         for stem, make in FIGURES.items():
             fig = make(results, look)
-            from ftcbed.outputs.figures import save_figure
-            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from ftcbed.outputs.figures import save_figure  # lazy: start-up budget: loads matplotlib only when used
+            from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: start-up budget: loads matplotlib only when used
             FigureCanvasAgg(fig)
             for fmt in look.formats:
                 paths[f"{stem}.{fmt}"] = save_figure(fig, out / f"{stem}.{fmt}", fmt, look.dpi)
@@ -394,7 +395,6 @@ def docs_section(results: list[dict]) -> str:
 def write_docs(results: list[dict], docs_path, html_path) -> list[Path]:
     """Replace the generated section of docs_path (between BEGIN and END; appended when
     absent) and write the page's screenshot next to it (benchmark-page.png)."""
-    from ftcbed.benchmark.browser import find_chromium, screenshot
     docs_path = Path(docs_path)
     text = docs_path.read_text() if docs_path.exists() else "# The FTC benchmark\n\n"
     sec = docs_section(results)

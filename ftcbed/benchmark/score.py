@@ -1,34 +1,18 @@
 """Scoring a law on a suite tier: fly through the run store, tabulate, score, compare.
 
 `run_benchmark(suite, tier, controller, out)` flies what the store OUT/ lacks (the
-campaign engine: ftcbed.campaign.orchestrate.fly_runs, local processes or Dask) and
-writes OUT/benchmark.json: the suite's name and sha256, the tier, the law, one row per
-flight (case parts, seed, status, outcome, the scored metrics) and the scorecard.
-`result_sha256` hashes the rows (without the run ids, which hash the code) and the
-suite's hash (canonical JSON; no wall time, no host): the same suite, law and numbers
-give the same hash on a rerun, on any machine, from any commit that flies the same.
+campaign engine: ftcbed.campaign.orchestrate.fly_runs) and writes OUT/benchmark.json: the
+suite's name and sha256, the tier, the law, one row per flight and the scorecard.
+`result_sha256` hashes the rows and the suite's hash (no wall time, no host): the same
+suite, law and numbers give the same hash on any machine.
 
-Outcomes: `survived` (completed); `lost` (the flight ended early: diverged,
-ground_impact, stall, overspeed, or the law raised: controller_error); `failed` (the
-flight could not be judged: timeout, error, worker_died, plant_error, interrupted) --
-never counted as not surviving: survival = survived / (survived + lost), and a cell
-with a failed run says so.
-
-Scorecard: one cell per (airframe, fault, severity, onset, wind, sensors); the seeds are
-its replications (a deterministic cell has one flight, flagged). Per cell: survival with
-its 95 % Wilson interval, and over the surviving flights the median of each scored
-metric (SCORED). CIs are per cell, never pooled over a design axis.
-
-Aggregate (one number, documented in docs/benchmark.md):
-    score = 100 x mean over cells of  s_c / (1 + r_c / 1 deg)
-s_c the cell's survival, r_c its median post-fault RMS e1 (deg; a cell without a
-survivor contributes 0). Weakness: every cell weighs the same (the suite's design
-decides the weights), and tracking is traded against survival at one fixed rate; effort,
-recovery time and saturation are not in it (they are in the scorecard).
-
-Paired comparison (`compare_results(a, b)`): flights paired by (case, seed); per metric
-the mean of the differences b - a over pairs where both survived, its 95 % percentile
-bootstrap interval (seeded: reproducible) and a two-sided exact sign test.
+Outcomes: `survived` (completed); `lost` (the flight ended early or the law raised);
+`failed` (the flight could not be judged), never counted as not surviving.
+Scorecard: one cell per (airframe, fault, severity, onset, wind, sensors), the seeds its
+replications: survival with its 95 % Wilson interval and the median of each scored metric
+(SCORED) over the surviving flights. The aggregate score and the paired comparison
+(`compare_results(a, b)`: bootstrap interval and exact sign test): docs/benchmark.md
+("How ftcbed/benchmark/score.py works").
 """
 from __future__ import annotations
 
@@ -41,6 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from ftcbed.benchmark.suite import Suite, canonical_json, expand
+from ftcbed.campaign.orchestrate import ProgressLine, fly_runs, make_executor
+from ftcbed.campaign.orchestrate import bootstrap_mean_interval, wilson_interval
+from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id, aircraft_sha256, code_version
 
 RESULT_FILE = "benchmark.json"
 LOST = ("diverged", "ground_impact", "stall", "overspeed", "controller_error")
@@ -73,8 +60,6 @@ def run_benchmark(s: Suite, tier: str, controller: str, out, *, executor: str = 
                   force: bool = False, progress: bool = False, stop=lambda: False) -> dict:
     """Fly the tier for `controller` into the store OUT (what it has is not flown again
     unless force) and write OUT/benchmark.json; return its document."""
-    from ftcbed.campaign.orchestrate import ProgressLine, fly_runs, make_executor
-    from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     plan = expand(s, tier, controller, work_dir=out)
@@ -134,7 +119,6 @@ def _num(v):
 
 
 def result_document(s: Suite, tier: str, controller: str, rows: list[dict]) -> dict:
-    from ftcbed.campaign.store import aircraft_sha256, code_version
     cells = scorecard(rows)
     # the hash covers what was flown and what came out, not the code's run ids: the
     # same numbers from another commit give the same hash (the code version is beside it)
@@ -155,7 +139,6 @@ CELL_KEYS = ("airframe", "fault", "severity", "onset_s", "wind", "sensors")
 def scorecard(rows: list[dict]) -> list[dict]:
     """One cell per case (CELL_KEYS), in the rows' order: n flights, outcomes, survival
     and its Wilson interval over survived + lost, medians of SCORED over the survivors."""
-    from ftcbed.campaign.orchestrate import wilson_interval
     cells: dict[tuple, list[dict]] = {}
     for r in rows:
         cells.setdefault(tuple(r[k] for k in CELL_KEYS), []).append(r)
@@ -233,7 +216,6 @@ def compare_results(a: dict, b: dict) -> dict:
     """Pair b against a by (case, seed) (same suite and tier required: ValueError).
     Survival: pairs where one survived and the other was lost; metrics: b - a where both
     survived (negative: b lower)."""
-    from ftcbed.campaign.orchestrate import bootstrap_mean_interval
     if (a["suite_sha256"], a["tier"]) != (b["suite_sha256"], b["tier"]):
         raise ValueError(f"results of different suites or tiers: {a['suite']} {a['tier']} "
                          f"({a['suite_sha256'][:12]}) and {b['suite']} {b['tier']} "

@@ -21,12 +21,15 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from ftcbed.campaign.sweep import RunSpec, expand as expand_campaign, parse_seeds
+from ftcbed.fdm.faults import FAULT_KINDS
 from ftcbed.scenario.config import ConfigError, _Tree, apply_override, from_data, parse_yaml
 
 SUITES_DIR = Path(__file__).resolve().parent / "suites"
@@ -62,7 +65,6 @@ class FaultKind:
     severities: tuple[Severity, ...]
 
     def __post_init__(self):
-        from ftcbed.fdm.faults import FAULT_KINDS
         if self.kind not in FAULT_KINDS:
             raise ValueError(f"kind: unknown {self.kind!r} ({', '.join(FAULT_KINDS)})")
         if not self.severities:
@@ -234,7 +236,6 @@ def _fault_choices(s: Suite, tier: Tier, where: str) -> list[tuple[FaultKind, Se
 
 def cases(s: Suite, tier_name: str, tree: _Tree | None = None) -> list[Case]:
     """The tier's cases in a fixed order (airframe, fault, severity, onset, wind, sensors)."""
-    from ftcbed.campaign.sweep import parse_seeds
     if tier_name not in s.tiers:
         raise ConfigError(str(s.path), "tiers", f"no tier {tier_name!r} (has: {', '.join(s.tiers)})")
     t = s.tiers[tier_name]
@@ -290,10 +291,7 @@ def expand(s: Suite, tier: str, controller: str, plant: str = "jsbsim",
     """The RunSpecs of a tier for one controller (ftcbed.campaign.sweep.expand of each case's
     scenario, written to work_dir/cases/ as explicit scenario files: an artefact that can
     be flown and cited without the suite)."""
-    import tempfile
 
-    from ftcbed.campaign.sweep import RunSpec
-    from ftcbed.campaign.sweep import expand as expand_campaign
     plan = Plan(s, tier, controller, cases(s, tier))
     tmp = None
     if work_dir is None:

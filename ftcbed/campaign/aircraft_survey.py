@@ -25,6 +25,12 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import ftcbed
+from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges, resolve_aircraft
+from ftcbed.fdm.jsbsim.aircraft import bundled_names, project_names
+from ftcbed.flight.metrics import window_metrics
+from ftcbed.resources import scenarios_dir
+
 ALTITUDE_M = 1000.0
 SPEED_FACTORS = (1.5, 1.8, 1.3, 2.2, 2.6, 1.2)
 FLY_E1_MAX_DEG = 6.0
@@ -73,7 +79,6 @@ class SurveyRow:
 
 
 def _names() -> list[tuple[str, str]]:
-    from ftcbed.fdm.jsbsim.aircraft import bundled_names, project_names
     out = [(n, "project") for n in project_names()]
     out += [(n, "bundled") for n in bundled_names() if n not in project_names()]
     return out
@@ -95,7 +100,6 @@ def _sanity(c: dict) -> list[str]:
 
 def _examples_dir() -> Path | None:
     """The checkout's examples/ (pitch_pi.py), None in an installed wheel (not shipped)."""
-    from ftcbed.resources import scenarios_dir
     ex = Path(scenarios_dir()).parent / "examples"
     return ex if (ex / "pitch_pi.py").is_file() else None
 
@@ -105,9 +109,6 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
     """The survey's calm case of one aircraft with one law: {status, e1_max_deg, flies,
     reason}. A glider starts on its glide (gamma_deg) and the reference steps 2 deg steeper
     at 20 s (the paper's +2 deg would ask for a glide it cannot sustain)."""
-    import ftcbed
-    from ftcbed.flight.metrics import window_metrics
-    from ftcbed.resources import scenarios_dir
     examples = _examples_dir()
     if controller.startswith("pitch_pi:") and examples is None:
         return {"status": "error", "e1_max_deg": None, "flies": False,
@@ -145,8 +146,7 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
 
 def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     """Condition, trim, identification and the calm case for one aircraft."""
-    from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges, resolve_aircraft
-    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify
+    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify  # lazy: start-up budget: loads jsbsim only when used
     row = SurveyRow(name, origin)
     if name in EXCLUDED:
         row.kind = EXCLUDED[name]
@@ -201,10 +201,10 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
 def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
     """None when the aircraft trims at gamma_rad (the calm case's steepest climb), else why
     not (one line)."""
-    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
-    from ftcbed.fdm.jsbsim.trim import trim_aircraft
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import trim_aircraft  # lazy: start-up budget: loads jsbsim only when used
     if ac.elevator is None:      # ftcbed's own aircraft: trimmed through its own FCS
-        from ftcbed.fdm.jsbsim.identify import identify
+        from ftcbed.fdm.jsbsim.identify import identify  # lazy: start-up budget: loads jsbsim only when used
         try:
             with c_stdout_silenced():
                 identify(ac.name, airspeed_mps, ALTITUDE_M, gamma_rad)
@@ -223,8 +223,8 @@ def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
 
 def _glide(ac, airspeed_mps: float) -> float:
     """A glider's steady glide angle (rad) at this airspeed and ALTITUDE_M."""
-    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
-    from ftcbed.fdm.jsbsim.trim import glide_angle
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import glide_angle  # lazy: start-up budget: loads jsbsim only when used
     with c_stdout_silenced():
         return glide_angle(ac.new_fdm(1.0 / 120.0), airspeed_mps, ALTITUDE_M,
                            (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
@@ -252,7 +252,7 @@ def summary(rows: list[SurveyRow]) -> dict:
 
 
 def to_json(rows: list[SurveyRow]) -> dict:
-    import jsbsim
+    import jsbsim  # lazy: start-up budget: loads jsbsim only when used
     return {"jsbsim": jsbsim.__version__, "altitude_m": ALTITUDE_M,
             "fly_e1_max_deg": FLY_E1_MAX_DEG, "summary": summary(rows),
             "rows": [asdict(r) | {"flies": r.flies} for r in rows]}
@@ -268,7 +268,7 @@ def _cell(f: dict | None) -> str:
 
 def markdown(rows: list[SurveyRow]) -> str:
     """The survey table (one row per aircraft, the full reason of every failure)."""
-    import jsbsim
+    import jsbsim  # lazy: start-up budget: loads jsbsim only when used
     s = summary(rows)
     lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m; the calm case flies when it "
              f"completes with post-step max |e1| < {FLY_E1_MAX_DEG:g} deg (in brackets).",

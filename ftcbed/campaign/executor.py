@@ -25,9 +25,14 @@ default 3) and then reported as worker_died (KilledWorker).
 """
 from __future__ import annotations
 
+import ctypes
+import gc
+import logging
 import multiprocessing as mp
+import multiprocessing
 import os
 import signal
+import sys
 import time
 import traceback
 from dataclasses import dataclass
@@ -54,7 +59,6 @@ def _error_text(e: BaseException) -> str:
 
 def _die_with_parent(parent_pid: int) -> None:
     try:
-        import ctypes
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGKILL)          # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
@@ -179,12 +183,9 @@ class SchedulerUnreachable(OSError):
 
 def check_scheduler(address: str, timeout_s: float = 3.0) -> None:
     """SchedulerUnreachable unless a Dask client connects to `address` within timeout_s."""
-    import logging
-    from distributed import Client
+    from distributed import Client  # lazy: optional dependency distributed (extra dask)
     quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client",
                                              "distributed.comm", "tornado")]
-    import gc
-    import sys
     levels = [lg.level for lg in quiet]
     for lg in quiet:
         lg.setLevel(logging.CRITICAL)
@@ -229,12 +230,11 @@ class DaskExecutor:
 
     @property
     def forks_local_workers(self) -> bool:
-        import multiprocessing
         return self.scheduler is None and "fork" in multiprocessing.get_all_start_methods()
 
     def local_cluster(self):
-        import dask
-        from distributed import LocalCluster
+        import dask  # lazy: optional dependency dask (extra dask)
+        from distributed import LocalCluster  # lazy: optional dependency distributed (extra dask)
         conf = {"distributed.worker.multiprocessing-method": "fork"} \
             if self.forks_local_workers else {}
         with dask.config.set(conf):
@@ -243,12 +243,12 @@ class DaskExecutor:
 
     def run(self, tasks: list[tuple], on_done: Callable[[Any, Outcome], None],
             on_start=None, stop: Callable[[], bool] = lambda: False) -> bool:
-        from distributed import Client
-        from distributed import wait as dask_wait
+        from distributed import Client  # lazy: optional dependency distributed (extra dask)
+        from distributed import wait as dask_wait  # lazy: optional dependency distributed (extra dask)
         try:
-            from distributed.scheduler import KilledWorker
+            from distributed.scheduler import KilledWorker  # lazy: optional dependency distributed (extra dask)
         except ImportError:                      # pragma: no cover - older distributed
-            from distributed import KilledWorker
+            from distributed import KilledWorker  # lazy: optional dependency distributed (extra dask)
         cluster = None
         if self.scheduler:
             client = Client(self.scheduler, timeout="10s")

@@ -23,10 +23,21 @@ As a command: python -m ftcbed.campaign.fault_suite BASE.yaml --n 20 --seed 1 --
 """
 from __future__ import annotations
 
+import argparse
+import copy
+import dataclasses
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
+
+import numpy as np
+import yaml
+
+from ftcbed.fdm.faults import FAULT_KINDS, FaultEvent, check_conflicts
+from ftcbed.scenario.config import ConfigError, _Tree, load_yaml_file
+from ftcbed.scenario.schema import resolved_scenario, scenario_data, scenario_from_data
 
 MAX_CASES = 100_000
 
@@ -45,7 +56,6 @@ class KindDraw:
     duty: tuple[float, float] | None = None        # intermittent
 
     def __post_init__(self):
-        from ftcbed.fdm.faults import FAULT_KINDS
         info = FAULT_KINDS.get(self.kind)
         if info is None:
             raise ValueError(f"kind: unknown {self.kind!r} ({', '.join(FAULT_KINDS)})")
@@ -142,7 +152,6 @@ def _event(rng, draw: KindDraw, spec: SuiteSpec, run_duration_s: float) -> dict:
 
 def generate(spec: SuiteSpec, run_duration_s: float) -> list[list[dict]]:
     """The suite's cases: n lists of fault-event dicts (scenario `faults:` entries)."""
-    import numpy as np
     check_onsets(spec, run_duration_s)
     rng = np.random.default_rng(spec.seed)
     return [draw_case(rng, spec, run_duration_s) for _ in range(spec.n)]
@@ -160,9 +169,7 @@ def draw_case(rng, spec: SuiteSpec, run_duration_s: float) -> list[dict]:
     unused): 1 to a few compatible fault-event dicts, sorted by onset. The suite's cases are
     successive draws from one generator; ftcbed.gym draws one per episode from the
     episode's seed."""
-    import numpy as np
 
-    from ftcbed.fdm.faults import FaultEvent, check_conflicts
     w = np.array([k.weight for k in spec.kinds], dtype=float)
     w /= w.sum()
     k = int(rng.integers(spec.events[0], spec.events[1] + 1))
@@ -181,10 +188,7 @@ def draw_case(rng, spec: SuiteSpec, run_duration_s: float) -> list[dict]:
 
 def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ()) -> list[dict]:
     """The base scenario (resolved) once per case, as plain data."""
-    import copy
 
-    from ftcbed.scenario.config import load_yaml_file
-    from ftcbed.scenario.schema import resolved_scenario, scenario_data, scenario_from_data
     data, tree = load_yaml_file(base_path)
     base = resolved_scenario(data, tree, overrides)
     cases = generate(spec, base.duration_s)
@@ -197,7 +201,6 @@ def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ())
                             f"{spec.seed}, onset {spec.onset_s[0]:g}-{spec.onset_s[1]:g} s) on "
                             f"{base.name}.")
         d["faults"] = faults
-        from ftcbed.scenario.config import _Tree
         scenario_from_data(copy.deepcopy(d), _Tree(f"suite case {i}"))   # valid as written
         out.append(d)
     return out
@@ -206,9 +209,7 @@ def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ())
 def write_suite(base_path, spec: SuiteSpec, out_dir, overrides: tuple[str, ...] = ()) -> list[Path]:
     """Write each case as an explicit scenario file out_dir/case-NNN.yaml (and
     suite.json: the spec and the cases); return the scenario paths."""
-    import dataclasses
 
-    import yaml
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scenarios = suite_scenarios(base_path, spec, overrides)
@@ -224,10 +225,7 @@ def write_suite(base_path, spec: SuiteSpec, out_dir, overrides: tuple[str, ...] 
 
 
 def main(argv=None) -> int:
-    import argparse
-    import sys
 
-    from ftcbed.scenario.config import ConfigError
     ap = argparse.ArgumentParser(prog="python -m ftcbed.campaign.fault_suite",
                                  description="Write a seeded random fault suite as scenario files.")
     ap.add_argument("base", help="base scenario YAML")

@@ -3,28 +3,16 @@ no flight is flown again.
 
     plot_campaign(folder, out_dir, formats=("png",), dpi=None, style=None) -> [paths]
 
-- campaign_envelope_survival.<fmt>: for the first two swept numeric axes with more than
-  one value, one heatmap per plant/controller of the survival rate (completed fraction
-  over the seeds of the cell), the value written in each cell; a cell with a terminated
-  flight is marked x, a cell with an infrastructure failure (error, timeout,
-  worker_died) is marked !.
-- campaign_envelope_<metric>.<fmt>: the same grid coloured by the metric's mean over the
-  completed runs of the cell (default metric post_fault.e1_max_abs_deg); an empty
-  (grey) cell had no completed run.
-- campaign_vs_<axis>.<fmt>: for each swept numeric axis, survival (95 % Wilson band)
-  and the metric's mean (95 % bootstrap band) against that axis, one line per
-  plant/controller and value of the other swept axes (bands over the seeds of one
-  point, never pooled over a design axis); each line its own style and marker.
-Survival everywhere is completed / judged flights (a failed run, timeout or error, is
-not judged: marked !); seeds sharing one run (a deterministic case) count once. Labels
-carry units ('post-fault max |e1| [deg]', `label`); cell values are written in black or
-white by the cell's luminance.
-- campaign_distributions.<fmt>: per plant/controller, box plots of headline metrics over
-  the completed runs, with the survival rate in the labels.
+campaign_envelope_survival.<fmt> (survival heatmaps over the first two swept numeric
+axes), campaign_envelope_<metric>.<fmt> (the same grid coloured by a metric's mean),
+campaign_vs_<axis>.<fmt> (survival and the metric against each swept axis, with 95 %
+bands over the seeds of one point) and campaign_distributions.<fmt> (box plots of the
+headline metrics). Survival everywhere is completed / judged flights. What each figure
+marks: docs/campaigns.md ("How ftcbed/campaign/figures.py works").
 
 Rendering uses matplotlib's object API (Figure + Agg canvas), never pyplot; `style` is
-ftcbed's "screen" (default) or "paper" look (ftcbed.outputs.figures.make_look, as `ftcbed plot
---style`), or a matplotlib style name or file, applied in a context (no rcParams leak).
+ftcbed's "screen" (default) or "paper" look (ftcbed.outputs.figures.make_look), or a
+matplotlib style name or file, applied in a context (no rcParams leak).
 """
 from __future__ import annotations
 
@@ -34,6 +22,8 @@ import math
 from pathlib import Path
 
 import numpy as np
+
+from ftcbed.campaign.orchestrate import bootstrap_mean_interval, wilson_interval
 
 DEFAULT_METRIC = "post_fault.e1_max_abs_deg"
 HEADLINE = ("post_fault.e1_max_abs_deg", "post_fault.e1_rms_deg", "elevator_tv_deg_s",
@@ -95,9 +85,9 @@ def _cells(rows, *keys) -> dict[tuple, list[dict]]:
 
 
 def _save(fig, out_dir: Path, stem: str, formats, dpi) -> list[Path]:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: start-up budget: loads matplotlib only when used
 
-    from ftcbed.outputs.figures import save_figure
+    from ftcbed.outputs.figures import save_figure  # lazy: start-up budget: loads matplotlib only when used
     FigureCanvasAgg(fig)
     return [save_figure(fig, out_dir / f"{stem}.{fmt}", fmt, dpi or DPI) for fmt in formats]
 
@@ -149,8 +139,8 @@ MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 
 
 def _envelope(rows, doc, out_dir, formats, dpi, metric, paper=False) -> list[Path]:
-    import matplotlib
-    from matplotlib.figure import Figure
+    import matplotlib  # lazy: start-up budget: loads matplotlib only when used
+    from matplotlib.figure import Figure  # lazy: start-up budget: loads matplotlib only when used
     ax_keys = _axes(rows, doc)
     if len(ax_keys) < 2:
         return []
@@ -235,9 +225,8 @@ def _versus(rows, doc, out_dir, formats, dpi, metric, paper=False) -> list[Path]
     """Survival and the metric against each swept axis: one line per plant/controller
     and value of the other swept axes (a confidence band is over the seeds of one cell,
     never pooled over a design axis)."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: start-up budget: loads matplotlib only when used
 
-    from ftcbed.campaign.orchestrate import bootstrap_mean_interval, wilson_interval
     paths = []
     axes = _axes(rows, doc)
     for key in axes:
@@ -298,7 +287,7 @@ def _versus(rows, doc, out_dir, formats, dpi, metric, paper=False) -> list[Path]
 
 
 def _distributions(rows, out_dir, formats, dpi, paper=False) -> list[Path]:
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: start-up budget: loads matplotlib only when used
     groups = _groups(rows)
     metrics = [m for m in HEADLINE if any(isinstance(r.get(m), float) for r in rows)]
     if not metrics or not groups:
@@ -332,8 +321,8 @@ def plot_campaign(folder, out_dir=None, formats=("png",), dpi=None, style=None,
                   metric: str = DEFAULT_METRIC) -> list[Path]:
     """Draw the campaign figures of `folder` into out_dir (default: folder); return the
     paths written. CampaignPlotError if the folder holds no campaign table."""
-    import matplotlib
-    import matplotlib.style
+    import matplotlib  # lazy: start-up budget: loads matplotlib only when used
+    import matplotlib.style  # lazy: start-up budget: loads matplotlib only when used
     folder = Path(folder)
     out = Path(out_dir) if out_dir else folder
     out.mkdir(parents=True, exist_ok=True)
@@ -344,7 +333,7 @@ def plot_campaign(folder, out_dir=None, formats=("png",), dpi=None, style=None,
         raise CampaignPlotError(f"metric {metric!r} is not a column of campaign.csv")
     if style is None or style in ("screen", "paper"):
         # the run figures' looks (ftcbed.outputs.figures: sizes, fonts, dpi of 'screen' and 'paper')
-        from ftcbed.outputs.figures import make_look
+        from ftcbed.outputs.figures import make_look  # lazy: start-up budget: loads matplotlib only when used
         look = make_look(formats, dpi, style or "screen")
         formats, dpi = look.formats, look.dpi
         ctx = matplotlib.rc_context(look.rc)

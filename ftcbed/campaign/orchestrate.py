@@ -27,6 +27,7 @@ import io
 import json
 import math
 import os
+import shutil
 import sys
 import time
 import zlib
@@ -35,6 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ftcbed.campaign import store as campaign_store
+from ftcbed.campaign.executor import DaskExecutor, LocalExecutor
+from ftcbed.campaign.fault_suite import write_suite
 from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_document, run_id
 from ftcbed.campaign.sweep import Campaign, run_label
 
@@ -174,8 +178,8 @@ def write_csv(path: Path, cols: list[str], rows: list[dict]) -> None:
 
 def write_parquet(path: Path, cols: list[str], rows: list[dict]) -> bool:
     try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        import pyarrow as pa  # lazy: optional dependency pyarrow (extra parquet)
+        import pyarrow.parquet as pq  # lazy: optional dependency pyarrow (extra parquet)
     except ImportError:
         return False
     arrays = {}
@@ -386,7 +390,6 @@ class CampaignResult:
 
 
 def make_executor(kind: str, jobs: int, timeout_s: float | None, scheduler: str | None = None):
-    from ftcbed.campaign.executor import DaskExecutor, LocalExecutor
     if kind == "local":
         return LocalExecutor(jobs, timeout_s)
     if kind == "dask":
@@ -398,17 +401,16 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
              on_run=None, stop=lambda: False) -> tuple[int, int, bool]:
     """Fly the specs (distinct run ids) through `executor` into `store`; on_run(spec, doc)
     after each (completion order). Returns (flown, failed, stopped)."""
-    from ftcbed.campaign import store as st
     by_id = {run_id(s): s for s in specs}
     # workers that see this store (local processes, a Dask LocalCluster) write their runs
     # into it; remote Dask workers send the files back
     remote = executor.name == "dask" and not getattr(executor, "shares_store", False)
     if remote:
-        tasks = [(rid, st.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
+        tasks = [(rid, campaign_store.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
     else:
         if executor.name != "dask" or getattr(executor, "forks_local_workers", False):
-            st.preload()                     # the forked workers start warm
-        tasks = [(rid, st.local_task, (s.to_json(), str(store.root), timeout_s))
+            campaign_store.preload()                     # the forked workers start warm
+        tasks = [(rid, campaign_store.local_task, (s.to_json(), str(store.root), timeout_s))
                  for rid, s in by_id.items()]
     stats = {"flown": 0, "failed": 0}
     pids: dict[str, int] = {}
@@ -420,12 +422,12 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
         spec = by_id[rid]
         if outcome.status == "ok" and remote:
             doc, files = outcome.value
-            if doc["key"]["code"] != st.code_version() or \
-                    doc["key"]["aircraft_sha256"] != st.aircraft_sha256():
+            if doc["key"]["code"] != campaign_store.code_version() or \
+                    doc["key"]["aircraft_sha256"] != campaign_store.aircraft_sha256():
                 doc = dict(doc, status="error", metrics={}, error=(
                     f"the worker on {doc.get('host')} runs other code or aircraft files "
                     f"(sources {doc['key']['code']['sources_sha256'][:12]}, here "
-                    f"{st.code_version()['sources_sha256'][:12]}): install the same checkout "
+                    f"{campaign_store.code_version()['sources_sha256'][:12]}): install the same checkout "
                     "on every worker"))
                 files = {}
             if doc["status"] in FINISHED_STATUSES:
@@ -440,7 +442,6 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
                                       "wall_time_s": outcome.wall_time_s})
             store.record_failure(rid, doc)
             if rid in pids:                  # the dead worker's unfinished folder
-                import shutil
                 for p in store.runs.glob(f".tmp-{rid}-{pids[rid]}-*"):
                     shutil.rmtree(p, ignore_errors=True)
         stats["flown"] += 1
@@ -467,7 +468,6 @@ def run_campaign(camp: Campaign, out_dir: str | Path, *, executor: str = "local"
     timeout_s = timeout_s if timeout_s is not None else camp.timeout_s
     try:
         if camp.suite is not None:           # the suite as explicit scenario files
-            from ftcbed.campaign.fault_suite import write_suite
             write_suite(camp.base_path, camp.suite, out / "fault_suite", camp.overrides)
         ids = [run_id(s) for s in camp.specs]
         if force:

@@ -5,50 +5,46 @@
     STORE/failures/<run_id>.json  a run that raised, timed out or lost its worker
     STORE/.lock               held (flock) by the campaign writing into the store
 
-run_id = the first 16 hex digits of sha256 over the canonical JSON of `run_key(spec)`:
-the fully resolved scenario (every field, defaults included: seed, plant.name,
-controller.name and the controller's gains are inside it), the plant and controller
-names, the code version (the ftcbed package version and a sha256 of every .py file of
-ftcbed/, fdm/, controller/), the sha256 of a 'module:Class' plug-in's source file and of
-every module it imports (transitively) from outside the standard library, site-packages
-and ftcbed (or, when the plug-in class declares `version`, that text instead of the
-imports), and the sha256 of the aircraft files (aircraft/**/*.xml; ftcbed.provenance).
-A scenario whose seed cannot change its flight (calm air, no sensors, a built-in plant:
-`seed_matters`) is keyed without its seed: its seeds share one run, flown once.
-The git commit is recorded in run.json but not hashed: a documentation commit does
-not make every run stale, a code change does (through the source hash).
-
-A run is written into STORE/runs/.tmp-<run_id>-<pid>-<n>/ and renamed to
-STORE/runs/<run_id>/ when complete (rename is atomic on one file system): a run folder
-is either complete or absent, whatever kills the process. run.json lists
-the size and sha256 of every other file of the folder, recorded when it was written
-(`files`): a run counts as finished only when its folder, run.json and every listed file
-check out (`Store.verify`); a damaged one (truncated, emptied, garbage, a folder replaced
-by a file) is removed and flown again, and the campaign says how many. A run that checks
-out is never flown again (unless --force). Flight outcomes are finished runs:
-completed, diverged, ground_impact, stall, overspeed, controller_error (the law failed:
-error says what and where) and plant_error (e.g. no trim at that condition). Infrastructure failures (error: the code raised; timeout; worker_died)
-go to failures/ and are flown again by the next campaign on the store.
+run_id = the first 16 hex digits of sha256 over the canonical JSON of `run_key(spec)`: the
+fully resolved scenario, the plant and controller names, the code version, a plug-in's
+sources and the aircraft files (a seed that cannot change the flight is left out). A run
+is written into a temporary folder and renamed when complete; run.json lists the size and
+sha256 of every other file, checked before reuse (`Store.verify`): a damaged run is flown
+again. Flight outcomes are finished runs; infrastructure failures (error, timeout,
+worker_died) go to failures/ and are flown again by the next campaign. What the key holds
+and why: docs/campaigns.md ("How ftcbed/campaign/store.py works").
 
 `fly_one(spec, folder)` is the one place that flies a run and writes its outputs.
 """
 from __future__ import annotations
 
+import ast
 import fcntl
 import functools
 import hashlib
+import importlib.machinery
+import importlib.util
 import json
 import math
 import os
 import shutil
+import site
 import socket
+import sys
+import sysconfig
+import tempfile
 import time
 import traceback
 from pathlib import Path
 
+import numpy as np
+
 from ftcbed.campaign.sweep import RunSpec, scenario_from_spec
+from ftcbed.fdm.plant import PlantError
+from ftcbed.flight.guard import PluginFailure, call
 from ftcbed.provenance import (  # noqa: F401 (the key; package_roots, sources_sha256 re-exported)
     aircraft_sha256, code_version, git_commit, package_roots, sources_sha256)
+from ftcbed.warmup import warm_up
 
 KEY_VERSION = 2                       # bump when the meaning of the key changes
 FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed",
@@ -70,8 +66,6 @@ class StoreBusy(Exception):
 def _excluded_roots() -> tuple[str, ...]:
     """Folders whose modules are not the user's: the standard library, site-packages and
     ftcbed's own sources (those are in code_version)."""
-    import site
-    import sysconfig
     paths = sysconfig.get_paths()
     roots = {paths[k] for k in ("stdlib", "platstdlib", "purelib", "platlib") if k in paths}
     roots.update(getattr(site, "getsitepackages", lambda: [])())
@@ -85,8 +79,6 @@ def plugin_sources(mod_name: str) -> list[tuple[str, Path]]:
     (read from the import statements, so the list does not depend on what was imported
     before), that live outside _excluded_roots(): (module name, file), sorted by name; []
     if it cannot be found."""
-    import ast
-    import importlib.util
     excluded = _excluded_roots()
     seen: dict[str, Path] = {}
     home: list[str] = []
@@ -98,7 +90,6 @@ def plugin_sources(mod_name: str) -> list[tuple[str, Path]]:
         try:
             spec = importlib.util.find_spec(name)
             if spec is None and "." not in name and home:   # beside the plug-in itself
-                import importlib.machinery
                 spec = importlib.machinery.PathFinder.find_spec(name, home)
         except (ImportError, ValueError, AttributeError):
             spec = None
@@ -140,13 +131,10 @@ def plugin_sha256(name: str) -> str | None:
     run is built)."""
     if ":" not in name:
         return None
-    import sys
     mod_name, _, attr = name.partition(":")
     mod = sys.modules.get(mod_name)
     if mod is None:
-        from ftcbed.flight.guard import PluginFailure, call
         try:
-            import importlib
             mod = call("module", mod_name, "import", importlib.import_module, mod_name)
         except PluginFailure:
             mod = None
@@ -221,15 +209,14 @@ def preload() -> None:
     """Import what a flight needs (scipy.signal alone takes seconds): called once in the
     campaign's process before the local executor forks its workers, so that each fresh
     worker starts warm instead of importing it again."""
-    import scipy.signal  # noqa: F401
-    import ftcbed.fdm.dryden  # noqa: F401
-    import ftcbed.fdm.ideal  # noqa: F401
-    import ftcbed.fdm.jsbsim.plant  # noqa: F401
-    import ftcbed.fdm.wind  # noqa: F401
-    import ftcbed.flight.assemble  # noqa: F401
-    import ftcbed.flight.metrics  # noqa: F401
-    import ftcbed.outputs.write  # noqa: F401
-    from ftcbed.warmup import warm_up
+    import scipy.signal  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.fdm.dryden  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.fdm.ideal  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.fdm.jsbsim.plant  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.fdm.wind  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.flight.assemble  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.flight.metrics  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.outputs.write  # lazy: preloaded before the workers fork  # noqa: F401
     warm_up()                # compiled kernels loaded once here, not ~0.5 s per fresh worker
     git_commit()
 
@@ -239,8 +226,7 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
     {status, exit_time_s, error, metrics (flat), wall_time_s}. A plant that cannot be
     built or trimmed is the outcome plant_error; a run past timeout_s raises
     RunTimeout; anything else raises."""
-    from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.fly import fly
+    from ftcbed.flight.fly import fly  # lazy: start-up budget: loads jsbsim only when used
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -482,12 +468,8 @@ def _write_json(path: Path, doc: dict) -> None:
 def _json_safe(x):
     if isinstance(x, float) and not math.isfinite(x):
         return None
-    try:
-        import numpy as np
-        if isinstance(x, np.generic):
-            return x.item()
-    except ImportError:
-        pass
+    if isinstance(x, np.generic):
+        return x.item()
     raise TypeError(f"not JSON: {type(x).__name__}")
 
 
@@ -526,7 +508,6 @@ def local_task(spec_json: dict, root: str, timeout_s: float | None) -> dict:
 def remote_task(spec_json: dict, timeout_s: float | None) -> tuple[dict, dict]:
     """A worker anywhere (Dask): fly into a local temporary folder and return the run
     document and the run's files (name -> bytes); the client commits them."""
-    import tempfile
     spec = RunSpec.from_json(spec_json)
     with tempfile.TemporaryDirectory(prefix="ftcbed-run-") as d:
         out = fly_outcome(spec, Path(d), timeout_s)

@@ -28,12 +28,18 @@ import dataclasses
 import itertools
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from ftcbed.scenario.config import ConfigError, _Tree, error_at, from_data, load_yaml_file
+import numpy as np
+
+from ftcbed.campaign.fault_suite import SuiteSpec, generate
+from ftcbed.scenario.config import ConfigError, _Tree, error_at, from_data, load_yaml_file, _DOTTED
+from ftcbed.scenario.config import parse_yaml
 from ftcbed.scenario.schema import resolved_scenario, scenario_data  # noqa: F401 (re-exported)
+from ftcbed.scenario.schema import scenario_from_data
 
 MAX_SEEDS = 100_000
 MAX_RUNS = 1_000_000
@@ -133,7 +139,6 @@ class Axis:
     loguniform: Bounds | None = None
 
     def __post_init__(self):
-        from ftcbed.scenario.config import _DOTTED
         if not _DOTTED.match(self.key):
             raise ValueError(f"key: {self.key!r} is not a dotted scenario key (the --set path, "
                              "e.g. faults.0.magnitude)")
@@ -328,7 +333,6 @@ def _seed_text(seeds) -> str:
 def lhs_unit(n: int, d: int, seed: int):
     """n points of a d-dimensional Latin hypercube in [0, 1)^d: each axis is cut into n
     equal strata and every stratum holds exactly one point (numpy's PCG64 from seed)."""
-    import numpy as np
     rng = np.random.default_rng(seed)
     u = np.empty((n, d))
     for j in range(d):
@@ -337,7 +341,6 @@ def lhs_unit(n: int, d: int, seed: int):
 
 
 def random_unit(n: int, d: int, seed: int):
-    import numpy as np
     return np.random.default_rng(seed).random((n, d))
 
 
@@ -432,7 +435,7 @@ def run_scenario(scenario, plant: str, controller: str):
     """The scenario as flown by `plant` and `controller`: controller.name set the way
     `ftcbed.flight.assemble.scenario_for_controller` does (a plug-in's params dropped for another
     law), plant.name set; validated again (ValueError)."""
-    from ftcbed.flight.assemble import scenario_for_controller
+    from ftcbed.flight.assemble import scenario_for_controller  # lazy: start-up budget: loads jsbsim only when used
     sc = scenario_for_controller(scenario, controller)
     if sc.plant.name != plant:
         sc = dataclasses.replace(sc, plant=dataclasses.replace(sc.plant, name=plant))
@@ -441,8 +444,6 @@ def run_scenario(scenario, plant: str, controller: str):
 
 def scenario_from_spec(spec: RunSpec):
     """Rebuild the Scenario of a spec (in a worker)."""
-    from ftcbed.scenario.config import _Tree
-    from ftcbed.scenario.schema import scenario_from_data
     return scenario_from_data(copy.deepcopy(spec.scenario), _Tree(f"<run {spec.index}>"))
 
 
@@ -528,7 +529,6 @@ def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int |
                           "(scenario: ..., axes: ...), see docs/campaigns.md")
     suite = None
     if isinstance(data.get("fault_suite"), dict):      # typed here: a nested schema
-        from ftcbed.campaign.fault_suite import SuiteSpec
         suite = from_data(SuiteSpec, data["fault_suite"], tree, ("fault_suite",))
     cf = from_data(CampaignFile, data, tree)
     base = Path(cf.scenario)
@@ -551,7 +551,6 @@ def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int |
         w = tree.where(p + (("key",) if kind == "axes" else ()))
         return w, ".".join(map(str, p))
     if suite is not None:
-        from ftcbed.campaign.fault_suite import generate
         try:
             sc = resolved_scenario(*load_yaml_file(base), tuple(kw["overrides"]))
             cases = generate(suite, sc.duration_s)
@@ -573,9 +572,7 @@ def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int |
 def parse_axis_flag(text: str) -> Axis:
     """--axis KEY=SPEC: SPEC is a YAML list '[0.2, 0.5]', 'a,b,c', 'lin(start,stop,num)',
     'log(start,stop,num)', 'uniform(low,high)' or 'loguniform(low,high)'."""
-    import re
 
-    from ftcbed.scenario.config import parse_yaml
     if "=" not in text:
         raise ConfigError("--axis", text, "expected KEY=VALUES, e.g. --axis 'faults.0.magnitude=lin(0.2,1.0,5)'")
     key, _, spec = text.partition("=")

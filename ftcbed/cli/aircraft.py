@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import json
 import math
+
+from ftcbed.cli import aircraft_linearize, aircraft_survey
 from ftcbed.cli.common import (
     BadInput, ExitCode, Formatter, Parser, json_default, para)
 
@@ -35,19 +37,18 @@ def register(sub) -> None:
     ai.add_argument("--gamma-deg", type=float, default=0.0, metavar="G")
     ai.add_argument("--json", action="store_true", help="print JSON")
     ac.set_defaults(func=cmd_aircraft)
-    from ftcbed.cli import aircraft_linearize, aircraft_survey
     aircraft_survey.register(acs)
     aircraft_linearize.register(acs)
 
 
 def cmd_aircraft(args) -> ExitCode:
     """`ftcbed aircraft list` and `ftcbed aircraft identify NAME` (docs/aircraft.md)."""
-    from ftcbed.fdm.jsbsim.aircraft import AircraftError
-    from ftcbed.fdm.jsbsim.trim import TrimError
+    from ftcbed.fdm.jsbsim.aircraft import AircraftError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.fdm.jsbsim.trim import TrimError  # lazy: start-up budget: loads jsbsim only when used
     if not args.airspeed_mps > 0 or not args.altitude_m > -500:   # list --trim, identify
         raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
     if args.aircraft_command == "list":
-        from ftcbed.fdm.jsbsim.fleet import aircraft_list
+        from ftcbed.fdm.jsbsim.fleet import aircraft_list  # lazy: start-up budget: loads jsbsim only when used
         rows = aircraft_list(check_trim=args.trim, airspeed_mps=args.airspeed_mps,
                              altitude_m=args.altitude_m)
         width = max(len(r["name"]) for r in rows)
@@ -67,7 +68,7 @@ def cmd_aircraft(args) -> ExitCode:
             print(line)
         return ExitCode.OK
     # identify
-    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify
+    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify  # lazy: start-up budget: loads jsbsim only when used
     try:
         ident = identify(args.name, args.airspeed_mps, args.altitude_m,
                          math.radians(args.gamma_deg))

@@ -2,7 +2,9 @@
 (ftcbed.fdm.jsbsim.linearize)."""
 from __future__ import annotations
 
-from ftcbed.cli.common import ExitCode
+import math
+
+from ftcbed.cli.common import ExitCode, BadInput
 
 
 def register(aircraft_sub) -> None:
@@ -23,12 +25,10 @@ def register(aircraft_sub) -> None:
 
 
 def cmd_linearize(args):
-    import json
-    import math
-    from ftcbed.cli.common import BadInput
-    from ftcbed.fdm.jsbsim.aircraft import AircraftError
-    from ftcbed.fdm.jsbsim.linearize import linearize, unit_of
-    from ftcbed.fdm.jsbsim.trim import TrimError
+    import json  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.fdm.jsbsim.aircraft import AircraftError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.fdm.jsbsim.linearize import linearize, unit_of  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import TrimError  # lazy: start-up budget: loads jsbsim only when used
     if not args.airspeed_mps > 0 or not args.altitude_m > -500:
         raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
     try:

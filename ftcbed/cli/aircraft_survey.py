@@ -2,9 +2,9 @@
 flown with the paper's law and the example PI law (ftcbed.campaign.aircraft_survey)."""
 from __future__ import annotations
 
-from ftcbed.cli.common import ExitCode
-
 import sys
+
+from ftcbed.cli.common import ExitCode, BadInput
 
 
 def register(aircraft_sub) -> None:
@@ -24,13 +24,12 @@ def register(aircraft_sub) -> None:
 
 
 def cmd_survey(args):
-    import json
-    from pathlib import Path
-    from ftcbed.campaign import aircraft_survey as sv
+    import json  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from pathlib import Path  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.campaign import aircraft_survey as sv  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     known = {n for n, _ in sv._names()}
     unknown = [n for n in args.names if n not in known]
     if unknown:
-        from ftcbed.cli.common import BadInput
         raise BadInput(f"aircraft survey: unknown aircraft {', '.join(unknown)} "
                        "('ftcbed aircraft list')")
 
@@ -43,7 +42,6 @@ def cmd_survey(args):
         try:
             sv.check_markdown_target(Path(args.markdown))
         except ValueError as exc:
-            from ftcbed.cli.common import BadInput
             raise BadInput(f"aircraft survey: --markdown {exc}") from None
     rows = sv.survey(args.names or None, progress)
     if args.json:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -60,8 +61,8 @@ def _err(msg: str) -> int:
 
 
 def main(args) -> int:
-    from ftcbed.benchmark import suite as S
-    from ftcbed.scenario.config import ConfigError
+    from ftcbed.benchmark import suite as S  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.scenario.config import ConfigError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
         return _ACTIONS[args.benchmark_command](args, S)
     except ConfigError as e:
@@ -96,11 +97,10 @@ def _show(args, S) -> int:
 
 
 def _run(args, S) -> int:
-    import signal
 
-    from ftcbed.benchmark.score import run_benchmark
-    from ftcbed.campaign.store import StoreBusy
-    from ftcbed.registry import RegistryError
+    from ftcbed.benchmark.score import run_benchmark  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.campaign.store import StoreBusy  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     if args.jobs < 1:
         return _err("--jobs: must be >= 1")
     s = S.load_suite(args.suite)
@@ -133,17 +133,17 @@ def _run(args, S) -> int:
 
 
 def _report(args, S) -> int:
-    from ftcbed.benchmark.report import write_report
-    from ftcbed.benchmark.score import load_result
+    from ftcbed.benchmark.report import write_report  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.benchmark.score import load_result  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     results = [load_result(p) for p in args.results]
     formats = tuple(f.strip() for f in args.format.split(","))
     paths = write_report(results, args.out, style=args.style, formats=formats)
     if args.screenshot:
-        from ftcbed.benchmark.browser import screenshot
+        from ftcbed.benchmark.browser import screenshot  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         screenshot(paths["benchmark.html"], Path(args.screenshot))
         paths["screenshot"] = Path(args.screenshot)
     if args.docs:
-        from ftcbed.benchmark.report import write_docs
+        from ftcbed.benchmark.report import write_docs  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         for i, p in enumerate(write_docs(results, args.docs, paths["benchmark.html"])):
             paths[f"docs{i}"] = p
     for p in paths.values():
@@ -152,7 +152,7 @@ def _report(args, S) -> int:
 
 
 def _compare(args, S) -> int:
-    from ftcbed.benchmark.score import compare_results, load_result
+    from ftcbed.benchmark.score import compare_results, load_result  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     d = compare_results(load_result(args.a), load_result(args.b))
     if args.json:
         print(json.dumps(d, indent=1))

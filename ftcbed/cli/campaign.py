@@ -75,7 +75,7 @@ def register(sub) -> None:
 def _seeds(text: str) -> tuple[int, ...]:
     """'1-10' or '1,4,7' or '3' -> seeds (each in [0, 2^32)); ranges are counted before
     any list is built (ftcbed.campaign.sweep.parse_seeds)."""
-    from ftcbed.campaign.sweep import parse_seeds
+    from ftcbed.campaign.sweep import parse_seeds  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
         return parse_seeds(text)
     except ValueError as e:
@@ -84,7 +84,7 @@ def _seeds(text: str) -> tuple[int, ...]:
 
 def _is_campaign_file(path: str) -> bool:
     """A campaign file has a top-level `scenario:` key (a scenario never has one)."""
-    from ftcbed.scenario.config import ConfigError, load_yaml_file
+    from ftcbed.scenario.config import ConfigError, load_yaml_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
         data, _ = load_yaml_file(path)
     except ConfigError:                  # broken YAML: say what the file looks like
@@ -98,9 +98,9 @@ def _is_campaign_file(path: str) -> bool:
 
 def _campaign_from_args(args):
     """The Campaign of `ftcbed campaign` (a campaign file, or a scenario and flags)."""
-    from ftcbed.scenario.config import ConfigError
+    from ftcbed.scenario.config import ConfigError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.campaign.sweep import (MAX_RUNS, Sample, check_flag_combination, expand,
-                                       load_campaign, parse_axis_flag)
+                                       load_campaign, parse_axis_flag)  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     seeds = _seeds(args.seeds) if args.seeds is not None else None
     plants = tuple(s.strip() for s in args.plants.split(",")) if args.plants else None
     ctrls = tuple(s.strip() for s in args.controllers.split(",")) if args.controllers else None
@@ -125,7 +125,7 @@ def _campaign_from_args(args):
         if _is_campaign_file(args.scenario):
             over = None
             if args.set:
-                from ftcbed.scenario.config import load_yaml_file
+                from ftcbed.scenario.config import load_yaml_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
                 data, _ = load_yaml_file(args.scenario)
                 over = tuple(data.get("set") or ()) + tuple(args.set)
             camp = load_campaign(args.scenario, seeds=seeds, plants=plants, controllers=ctrls,
@@ -154,10 +154,10 @@ def _campaign_from_args(args):
 
 
 def cmd_campaign(args) -> ExitCode:
-    from ftcbed.campaign.orchestrate import format_campaign, run_campaign
-    from ftcbed.campaign.store import StoreBusy, code_version
+    from ftcbed.campaign.orchestrate import format_campaign, run_campaign  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.campaign.store import StoreBusy, code_version  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
 
-    from ftcbed.cli import campaign_store
+    from ftcbed.cli import campaign_store  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     if args.verify is not None:
         return ExitCode(campaign_store.verify(args.verify))
     if args.scenario is None:
@@ -177,7 +177,7 @@ def cmd_campaign(args) -> ExitCode:
             raise BadInput("--executor dask: the Dask extra is not installed "
                            "(pip install 'ftcbed[dask]')")
         if args.scheduler:               # reached before anything is written, or exit 2
-            from ftcbed.campaign.executor import SchedulerUnreachable, check_scheduler
+            from ftcbed.campaign.executor import SchedulerUnreachable, check_scheduler  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
             try:
                 check_scheduler(args.scheduler)
             except SchedulerUnreachable as e:
@@ -185,7 +185,7 @@ def cmd_campaign(args) -> ExitCode:
     if not camp.specs:
         raise BadInput("campaign: no runs")
     # the first run's wind field and every controller are built before anything flies
-    from ftcbed.campaign.sweep import scenario_from_spec
+    from ftcbed.campaign.sweep import scenario_from_spec  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     first = scenario_from_spec(camp.specs[0])
     jobs = args.jobs or os.cpu_count() or 1
     est = check_cost(first, camp.source, args.force, runs=min(jobs, len(camp.specs)))

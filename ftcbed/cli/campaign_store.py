@@ -16,6 +16,8 @@ import os
 import sys
 from pathlib import Path
 
+from ftcbed.campaign.store import Store
+
 #: what a campaign writes into its folder (anything else there is the user's)
 CAMPAIGN_FILES = (".lock", "campaign.csv", "campaign.parquet", "campaign_summary.csv",
                   "campaign.json")
@@ -71,7 +73,6 @@ def damaged_line(damaged: dict) -> str | None:
 
 def verify(folder) -> int:
     """`ftcbed campaign --verify DIR`: exit status (module docstring)."""
-    from ftcbed.campaign.store import Store
     root = Path(folder)
     if not (root / "runs").is_dir():
         print(f"ftcbed: error: --verify {root}: not a campaign store (no runs/ folder)",

@@ -46,8 +46,8 @@ def para(text: str) -> str:
 
 def load(path, sets=(), seed=None):
     """The scenario, or BadInput holding every error of the file (one per line)."""
-    from ftcbed.scenario.config import ConfigError
-    from ftcbed.scenario.schema import load_scenario
+    from ftcbed.scenario.config import ConfigError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.scenario.schema import load_scenario  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     input_path(path)
     try:
         return load_scenario(path, tuple(sets or ()), seed=seed)
@@ -74,7 +74,7 @@ def check_cost(scenario, source, force: bool, runs: int = 1):
     """The run's estimate (ftcbed.scenario.schema.run_estimate); BadInput, one line with the
     estimate, past MAX_RECORD_BYTES (the records of `runs` runs held at once) or
     MAX_PLANT_STEPS, unless --force."""
-    from ftcbed.scenario.schema import run_estimate
+    from ftcbed.scenario.schema import run_estimate  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     est = run_estimate(scenario)
     over = est.beyond_limits(runs)
     if over and not force:
@@ -86,7 +86,7 @@ def check_cost(scenario, source, force: bool, runs: int = 1):
 def plan_kernels(est, runs: int = 1) -> None:
     """Tell ftcbed.fdm.jit how many control ticks this command flies (FTCBED_JIT=auto compiles the
     kernels only when that pays for Numba's start-up; the numbers are the same either way)."""
-    from ftcbed.fdm import jit
+    from ftcbed.fdm import jit  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     jit.plan(runs * est.rows)
     if jit.enabled() and jit.cache_is_cold():
         print(f"ftcbed: compiling the kernels for this source tree (once: 5-12 s of CPU; "
@@ -108,7 +108,7 @@ def path_flag(value, flag: str):
 def prepare(scenario, controllers=None, source=None):
     """Everything a run needs that can fail on bad input, built before any output is
     written: the wind field and the controllers. Returns (wind_field, {name: controller})."""
-    from ftcbed.flight.assemble import scenario_wind_field
+    from ftcbed.flight.assemble import scenario_wind_field  # lazy: start-up budget: loads jsbsim only when used
     try:
         wf = scenario_wind_field(scenario)
     except ValueError as e:
@@ -119,9 +119,9 @@ def prepare(scenario, controllers=None, source=None):
 def prepare_controllers(scenario, names, source=None) -> dict:
     """Build each controller once (as the flight will), so that a law that cannot be built,
     does not meet the protocol or was built for another period is exit 2 before flying."""
-    from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.assemble import controller_for
-    from ftcbed.registry import RegistryError
+    from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.flight.assemble import controller_for  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     ctrls = {}
     for name in names:
         try:
@@ -150,12 +150,12 @@ def _names(text: str | None, registry, flag: str, default: tuple) -> tuple[str, 
 
 
 def plant_names(text, default=("jsbsim", "ideal"), flag="--plants"):
-    from ftcbed.plants import PLANTS
+    from ftcbed.plants import PLANTS  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     return _names(text, PLANTS, flag, default)
 
 
 def controller_names(text, scenario):
-    from ftcbed.controllers import CONTROLLERS
+    from ftcbed.controllers import CONTROLLERS  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     return _names(text, CONTROLLERS, "--controllers", (scenario.controller.name,))
 
 
@@ -166,7 +166,7 @@ def check_out(path: Path, flag: str = "--out") -> Path:
     try:
         return _check_out_path(path, flag)
     except OSError as e:
-        from ftcbed.outputs.write import OutputError
+        from ftcbed.outputs.write import OutputError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         if isinstance(e, OutputError):
             raise
         raise OutputError(f"{flag} {short_path(path)}: {e.strerror or e}") from None
@@ -180,7 +180,7 @@ def short_path(path) -> str:
 
 def _check_out_path(path: Path, flag: str) -> Path:
     if len(os.fsencode(path.name)) > 255 or len(os.fsencode(os.path.abspath(path))) >= 4096:
-        import errno
+        import errno  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG), str(path))
     if path.exists():
         if not path.is_dir():
@@ -201,7 +201,7 @@ def _check_out_path(path: Path, flag: str) -> Path:
 def check_file_out(path: Path, flag: str) -> Path:
     """An output file: never a folder, a device, a FIFO or a socket (ftcbed never writes
     through or replaces anything but a regular file or a symlink it replaces)."""
-    import stat
+    import stat  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     path = Path(path)
     check_out(path.parent if str(path.parent) else Path("."), flag)
     try:
@@ -209,7 +209,7 @@ def check_file_out(path: Path, flag: str) -> Path:
     except FileNotFoundError:
         return path
     except OSError as e:
-        from ftcbed.outputs.write import OutputError
+        from ftcbed.outputs.write import OutputError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         raise OutputError(f"{flag} {short_path(path)}: {e.strerror or e}") from None
     if stat.S_ISDIR(st.st_mode):
         raise BadInput(f"{flag} {path}: is a folder")
@@ -236,7 +236,7 @@ def figure_options(args) -> dict:
     fmt = getattr(args, "format", None) or "png"
     style = getattr(args, "style", None) or "screen"
     try:
-        from ftcbed.outputs.figures import make_look
+        from ftcbed.outputs.figures import make_look  # lazy: start-up budget: loads matplotlib only when used
     except ImportError:  # figures unavailable: figures_available says so
         return {"formats": (fmt,), "dpi": args.dpi, "style": style}
     try:
@@ -300,7 +300,7 @@ def note_stale(out: Path, since: float, patterns) -> None:
 
 
 def json_default(o):
-    import numpy as np
+    import numpy as np  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     if isinstance(o, np.generic):
         return o.item()
     if isinstance(o, np.ndarray):
@@ -311,7 +311,7 @@ def json_default(o):
 def load_record(path):
     """(columns, meta) of a record file, its columns read from the file when asked for
     (ftcbed.flight.record.Record.open: a long record is never all in RAM)."""
-    from ftcbed.flight.record import RecordError, load_record
+    from ftcbed.flight.record import RecordError, load_record  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     input_path(path)
     try:
         return load_record(path, lazy=True)

@@ -41,10 +41,10 @@ def register(sub) -> None:
 
 
 def cmd_compare(args) -> ExitCode:
-    from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.compare import fly_all, format_comparison
-    from ftcbed.outputs.write import write_run_outputs
-    from ftcbed.registry import RegistryError
+    from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.flight.compare import fly_all, format_comparison  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.outputs.write import write_run_outputs  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
 
     scenario = load(args.scenario, args.set, args.seed)
     plants = plant_names(args.plants)
@@ -55,15 +55,15 @@ def cmd_compare(args) -> ExitCode:
     n_runs = len(plants) * len(controllers)
     plan_kernels(check_cost(scenario, args.scenario, args.force, runs=n_runs), n_runs)
     out = check_out(Path(path_flag(args.out, "--out")))
-    from ftcbed.outputs.write import ensure_compare_folder
+    from ftcbed.outputs.write import ensure_compare_folder  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
         ensure_compare_folder(out)
     except ValueError as e:
         raise BadInput(f"--out {e}") from None
     wind, _ = prepare(scenario, controllers, source=args.scenario)
     fig_opts = figure_options(args)
-    from ftcbed.flight.assemble import plant_notes
-    from ftcbed.plants import PLANTS
+    from ftcbed.flight.assemble import plant_notes  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.plants import PLANTS  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     for p in plants:
         try:
             caps = PLANTS.get(p).capabilities
@@ -77,8 +77,8 @@ def cmd_compare(args) -> ExitCode:
     t_write = time.time()
     if args.jobs is not None and args.jobs > 1:
         # through the campaign executor and store: each run written as it completes
-        from ftcbed.flight.compare import fly_all_parallel
-        from ftcbed.campaign.store import StoreBusy
+        from ftcbed.flight.compare import fly_all_parallel  # lazy: start-up budget: loads jsbsim only when used
+        from ftcbed.campaign.store import StoreBusy  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         t0 = time.perf_counter()
 
         def said(label, status):
@@ -91,7 +91,7 @@ def cmd_compare(args) -> ExitCode:
         except (RuntimeError, PlantError, RegistryError) as e:
             raise BadInput(f"{args.scenario}: {e}") from None
         if figures:
-            from ftcbed.outputs.figures import plot_run
+            from ftcbed.outputs.figures import plot_run  # lazy: start-up budget: loads matplotlib only when used
             for r in runs:
                 r.files = list(r.files) + plot_run(r.result.arrays, r.result.meta,
                                                    out / r.label, **fig_opts)
@@ -106,7 +106,7 @@ def cmd_compare(args) -> ExitCode:
             prog.clear()
     if args.jobs is None or args.jobs <= 1:
         # every run flew: now write, as a unit (a temporary folder swapped in for --out)
-        from ftcbed.outputs.write import OutputError, output_folder
+        from ftcbed.outputs.write import OutputError, output_folder  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         try:
             with output_folder(out) as tmp:
                 for r in runs:
@@ -137,11 +137,11 @@ def cmd_compare(args) -> ExitCode:
 
 def _write_comparison(folder: Path, scenario, runs, figures: bool, fig_opts: dict):
     """comparison.json and the compare_* figures of `runs` into `folder`: (doc, files)."""
-    from ftcbed.flight.compare import comparison_document
+    from ftcbed.flight.compare import comparison_document  # lazy: start-up budget: loads jsbsim only when used
     doc = comparison_document(scenario, runs)
     files = []
     if figures:
-        from ftcbed.outputs.figures import plot_compare
+        from ftcbed.outputs.figures import plot_compare  # lazy: start-up budget: loads matplotlib only when used
         files = plot_compare([(r.label, r.result.arrays, r.result.meta) for r in runs], folder,
                              prefix="compare", **fig_opts)
         doc["figures"] = [p.name for p in files]
@@ -153,7 +153,7 @@ def _write_comparison(folder: Path, scenario, runs, figures: bool, fig_opts: dic
 def _remove_stale_runs(out: Path, labels: set) -> None:
     """Remove run folders an earlier compare left in `out` that this one did not write (so
     the folder never mixes two comparisons); only folders holding nothing but run outputs."""
-    from ftcbed.outputs.write import MARKER, foreign_entries
+    from ftcbed.outputs.write import MARKER, foreign_entries  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     for p in out.iterdir():
         if p.is_dir() and not p.is_symlink() and p.name not in labels and \
                 p.name not in ("runs", "failures") and (p / MARKER).exists() and \

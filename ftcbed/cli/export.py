@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 from ftcbed.cli.common import (
     BadInput, ExitCode, Formatter, check_file_out, load_record, para)
+from ftcbed.cli.common import short_path
 
 
 def register(sub) -> None:
@@ -25,7 +27,7 @@ def register(sub) -> None:
 
 
 def cmd_export(args) -> ExitCode:
-    from ftcbed.outputs.telemetry import TelemetryConfig, write_tlog
+    from ftcbed.outputs.telemetry import TelemetryConfig, write_tlog  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     arrays, meta = load_record(args.record)
     flags = {"rate_hz": "--rate-hz", "named_value_rate_hz": "--telemetry-rate"}
     overrides = {k: v for k, v in (("rate_hz", args.rate_hz),
@@ -47,8 +49,6 @@ def cmd_export(args) -> ExitCode:
                            "give another file")
         if not args.force:
             raise BadInput(f"--tlog {out}: exists (use --force to replace it)")
-    import tempfile
-    from ftcbed.cli.common import short_path
     tmp = None
     try:                                 # a temporary file beside it, renamed over it
         fd, tmp = tempfile.mkstemp(prefix=f".{out.name[:200]}.", suffix=".tmp",
@@ -61,7 +61,7 @@ def cmd_export(args) -> ExitCode:
     except ValueError as e:              # a record the writer cannot read (t_s, shapes)
         raise BadInput(f"{args.record}: {e}") from None
     except (OSError, MemoryError) as e:  # exit 3: the outputs could not be written
-        from ftcbed.outputs.write import OutputError
+        from ftcbed.outputs.write import OutputError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         why = getattr(e, "strerror", None) or str(e) or type(e).__name__
         raise OutputError(f"--tlog {short_path(out)}: could not write it ({why}); "
                           "nothing was written") from None

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ftcbed.cli.common import (
     BadInput, ExitCode, Formatter)
+from ftcbed.resources import scenarios_dir
 
 
 def register(sub) -> None:
@@ -23,13 +24,12 @@ def _scenario_dir() -> Path:
     here = Path("scenarios")
     if here.is_dir():
         return here
-    from ftcbed.resources import scenarios_dir
     return scenarios_dir()
 
 
 def cmd_list(args) -> ExitCode:
-    from ftcbed.scenario.config import ConfigError
-    from ftcbed.scenario.schema import load_scenario
+    from ftcbed.scenario.config import ConfigError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.scenario.schema import load_scenario  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     folder = Path(args.dir) if args.dir else _scenario_dir()
     if not folder.is_dir():
         raise BadInput(f"--dir {folder}: no such folder")

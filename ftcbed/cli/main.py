@@ -21,7 +21,7 @@ import threading
 import ftcbed
 from ftcbed.cli import aircraft, benchmark, campaign, compare, export, plot, run, validate
 from ftcbed.cli import list as list_
-from ftcbed.cli.common import BadInput, ExitCode, Formatter, Parser, para, print_error
+from ftcbed.cli.common import BadInput, ExitCode, Formatter, Parser, para, print_error, short_path
 
 # the commands, in the order of `ftcbed --help`; each module has register(subparsers)
 COMMANDS = (run, compare, campaign, validate, plot, list_, export, aircraft, benchmark)
@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> ExitCode:
             sub.error(f"unrecognized arguments: {' '.join(extra)}")
     except SystemExit as e:          # --help, --version (0) or a bad flag (2)
         return ExitCode(e.code) if isinstance(e.code, int) else ExitCode.BAD_INPUT
-    from ftcbed.flight.simulate import Interrupted
+    from ftcbed.flight.simulate import Interrupted  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
 
     def on_term(signum, frame):
         raise Interrupted(signum)
@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> ExitCode:
         if threading_main() and signal.getsignal(signal.SIGINT) is signal.default_int_handler \
         else None
     try:
-        from ftcbed.fdm import jit
+        from ftcbed.fdm import jit  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         try:
             jit.mode()
         except ValueError as e:
@@ -111,12 +111,11 @@ def main(argv: list[str] | None = None) -> ExitCode:
             pass
         return ExitCode.OK
     except OSError as e:
-        from ftcbed.outputs.write import OutputError
-        from ftcbed.flight.record import RecordWriteError
+        from ftcbed.outputs.write import OutputError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+        from ftcbed.flight.record import RecordWriteError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         if isinstance(e, (OutputError, RecordWriteError)):
             print(f"ftcbed: error: {e}", file=sys.stderr)
         else:                            # any other OSError escaping: the output side's
-            from ftcbed.cli.common import short_path
             where = f"{short_path(e.filename)}: " if e.filename else ""
             print(f"ftcbed: error: {where}{e.strerror or e}", file=sys.stderr)
         return ExitCode.OUTPUT

@@ -6,6 +6,7 @@ from pathlib import Path
 from ftcbed.cli.common import (
     BadInput, ExitCode, Formatter, check_out, figure_args, figure_options, figures_available,
     load_record, para, path_flag)
+from ftcbed.cli.common import input_path
 
 
 def register(sub) -> None:
@@ -30,7 +31,6 @@ def cmd_plot(args) -> ExitCode:
     campaign folder (campaign.csv: ftcbed.campaign.figures.plot_campaign)."""
     path = Path(args.record)
     opts = figure_options(args)
-    from ftcbed.cli.common import input_path
     input_path(path)
     if not path.exists():
         raise BadInput(f"{path}: no such file or folder")
@@ -48,8 +48,8 @@ def cmd_plot(args) -> ExitCode:
         kind = "run"
     if kind == "campaign":
         out = check_out(Path(path_flag(args.out, "--out") or path))
-        from ftcbed.campaign.figures import plot_campaign
-        from ftcbed.outputs.write import files_into
+        from ftcbed.campaign.figures import plot_campaign  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+        from ftcbed.outputs.write import files_into  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         try:
             with files_into(out) as tmp:
                 files = [out / p.name for p in plot_campaign(path, tmp, **opts)]
@@ -60,13 +60,13 @@ def cmd_plot(args) -> ExitCode:
     if not figures_available(True):
         raise BadInput("plot: ftcbed.outputs.figures is not available")
     if kind == "compare":
-        from ftcbed.outputs.figures import load_compare_folder, plot_compare
+        from ftcbed.outputs.figures import load_compare_folder, plot_compare  # lazy: start-up budget: loads matplotlib only when used
         try:
             runs = load_compare_folder(path)
         except ValueError as e:
             raise BadInput(str(e)) from None
         out = check_out(Path(path_flag(args.out, "--out") or path))
-        from ftcbed.outputs.write import files_into
+        from ftcbed.outputs.write import files_into  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         with files_into(out) as tmp:
             files = [out / p.name for p in plot_compare(runs, tmp, prefix="compare", **opts)]
         print(f"wrote {len(files)} compare figures of {len(runs)} runs in {out}/: "
@@ -74,8 +74,8 @@ def cmd_plot(args) -> ExitCode:
         return ExitCode.OK
     arrays, meta = load_record(path)
     out = check_out(Path(path_flag(args.out, "--out") or path.parent))
-    from ftcbed.outputs.figures import plot_run
-    from ftcbed.outputs.write import files_into
+    from ftcbed.outputs.figures import plot_run  # lazy: start-up budget: loads matplotlib only when used
+    from ftcbed.outputs.write import files_into  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     with files_into(out) as tmp:     # all figures or none: no partial PNG on a full disk
         files = [out / p.name for p in plot_run(arrays, meta, tmp, **opts)]
     print(f"wrote {len(files)} figures in {out}/: " + ", ".join(p.name for p in files))

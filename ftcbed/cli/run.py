@@ -64,7 +64,7 @@ def _telemetry_rate_sets(args) -> tuple[str, ...]:
     rate = getattr(args, "telemetry_rate", None)
     if rate is None:
         return sets
-    from ftcbed.outputs.telemetry import TelemetryConfig
+    from ftcbed.outputs.telemetry import TelemetryConfig  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
         TelemetryConfig(named_value_rate_hz=rate)
     except ValueError as e:
@@ -75,10 +75,10 @@ def _telemetry_rate_sets(args) -> tuple[str, ...]:
 def cmd_run(args) -> ExitCode:
     """Check everything that can be bad input, then fly through `ftcbed.fly` (which writes
     the outputs) and print the metrics table."""
-    from ftcbed.fdm.plant import PlantError
-    from ftcbed.flight.fly import fly
-    from ftcbed.outputs.summary import format_summary
-    from ftcbed.registry import RegistryError
+    from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.flight.fly import fly  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.outputs.summary import format_summary  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
 
     scenario = load(args.scenario, _telemetry_rate_sets(args), args.seed)
     plan_kernels(check_cost(scenario, args.scenario, args.force))
@@ -99,7 +99,7 @@ def cmd_run(args) -> ExitCode:
     spool = _spool_dir(out)   # recorded to disk beside the output folder (RAM holds a block)
     live = None
     if args.mavlink:
-        from ftcbed.outputs.telemetry import LiveMavlinkSink
+        from ftcbed.outputs.telemetry import LiveMavlinkSink  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         try:
             live = LiveMavlinkSink(args.mavlink, scenario.outputs.telemetry, args.speedup or 1.0,
                                    fault_events=scenario.faults)
@@ -141,7 +141,7 @@ def _interrupted_exit(result, out) -> ExitCode:
 def _check_run_out(path: Path, flag: str = "--out") -> Path:
     """A run's output folder: writable, and new, empty or an ftcbed output folder (it is
     replaced as a unit)."""
-    from ftcbed.outputs.write import ensure_replaceable
+    from ftcbed.outputs.write import ensure_replaceable  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     path = check_out(path, flag)
     try:
         ensure_replaceable(path)
@@ -153,7 +153,7 @@ def _check_run_out(path: Path, flag: str = "--out") -> Path:
 def _spool_dir(out: Path) -> Path:
     """Where a run with output folder `out` records its flight: the folder `out` will be
     written into (created; the same file system). OutputError if it cannot be created."""
-    from ftcbed.outputs.write import OutputError
+    from ftcbed.outputs.write import OutputError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     parent = Path(os.path.abspath(out)).parent
     try:
         parent.mkdir(parents=True, exist_ok=True)

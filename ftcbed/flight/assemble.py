@@ -34,6 +34,7 @@ from ftcbed.fdm.plant import (ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS,
 from ftcbed.fdm.sensors import SensorSuite
 from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
                              paper56_as_physical)
+from ftcbed.flight.guard import guard, needs_guard
 from ftcbed.flight.simulate import Envelope, RunContext, simulate
 from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of
 from ftcbed.registry import CONTROLLERS
@@ -264,7 +265,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
                            if "native_turbulence" in caps else None, scenario.plant)
         plant_obj = build_plant(plant_name, setup)
     else:
-        from ftcbed.flight.guard import guard, needs_guard
         plant_obj = guard(plant, "plant", plant_name) if needs_guard(plant) else plant
     caps = capabilities_of(plant_obj, plant_name)
     p56 = WIND_COMPONENTS["paper56"]
@@ -281,7 +281,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         ctrl_caps = CONTROLLERS.get(spec.name).capabilities | frozenset(
             getattr(ctrl, "capabilities", ()))
     else:
-        from ftcbed.flight.guard import guard, needs_guard
         ctrl = controller
         if needs_guard(ctrl):      # an object of the caller's own: behind the guard too
             ctrl = guard(ctrl, "controller", getattr(ctrl, "name", type(ctrl).__name__))

@@ -22,8 +22,7 @@ and its wind sample (the wind field's `series` at the steps' start times, which 
 `sample` there bit for bit), then the observation of tick k + 1 and its Envelope check.
 What the batch does not fly (ValueError on start): sensors, a varying fault (ramp,
 intermittent), a wind shear, a plant other than the ideal model, a law other than the
-proposed one (the fractional law's tick takes another gains record). With `threads` > 1 the aircraft are split into that many
-contiguous blocks ticked in parallel (the kernels release the GIL).
+proposed one. `threads` > 1: contiguous blocks of aircraft ticked in parallel (docs/rl.md).
 """
 from __future__ import annotations
 

@@ -20,12 +20,16 @@ does not have) are not failures.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import sys
 import traceback
 
 import numpy as np
+
+from ftcbed.controller.base import Diagnostics
+from ftcbed.fdm.plant import Command, Observation
 
 #: |value| above which a required command field is refused as astronomically large
 MAX_ABS = 1.0e6
@@ -119,8 +123,6 @@ def _real(x) -> bool:
 def check_command(cmd, name: str):
     """cmd if it is a Command whose required fields are finite real numbers within
     MAX_ABS (optional fields None or such numbers), else PluginFailure."""
-    import dataclasses
-    from ftcbed.fdm.plant import Command
     if not isinstance(cmd, Command):
         raise PluginFailure("controller", name, "update()",
                             f"must return an ftcbed.fdm.plant.Command, got {type(cmd).__name__} "
@@ -147,7 +149,6 @@ def check_command(cmd, name: str):
 def check_diagnostics(d, name: str):
     """d as an ftcbed.controller.base.Diagnostics (fields it lacks are NaN), or
     PluginFailure for a field of the wrong type or shape."""
-    from ftcbed.controller.base import Diagnostics
     if d is None:
         return Diagnostics()
     kw = {}
@@ -237,7 +238,6 @@ class GuardedPlant:
             self.advance_steps = None
 
     def _obs(self, method: str, obs):
-        from ftcbed.fdm.plant import Observation
         if not isinstance(obs, Observation):
             raise PluginFailure("plant", self._label, method,
                                 f"must return an ftcbed.fdm.plant.Observation, got "
@@ -263,7 +263,6 @@ class GuardedPlant:
         call("plant", self._label, "apply_faults()", self._inner.apply_faults, fault)
 
     def trim_command(self):
-        from ftcbed.fdm.plant import Command
         c = call("plant", self._label, "trim_command()", self._inner.trim_command)
         if not isinstance(c, Command):
             raise PluginFailure("plant", self._label, "trim_command()",

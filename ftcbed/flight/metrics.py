@@ -27,6 +27,8 @@ from typing import Mapping
 
 import numpy as np
 
+from ftcbed.scenario.reference import common_reference_rad
+
 SETTLING_BAND_DEG = 0.1
 
 _WINDOW_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -672,7 +674,6 @@ def common_reference(a: Mapping[str, np.ndarray], meta: Mapping) -> np.ndarray |
     started at the flight-path angle the controller measured at t = 0 (meas_gamma_rad
     when gamma was sensed, else gamma_rad); ftcbed.scenario.reference.common_reference_rad.
     None for a record without its scenario (then e1 uses the law's gamma_ref_rad)."""
-    from ftcbed.scenario.reference import common_reference_rad
     ref = ((meta or {}).get("scenario") or {}).get("reference")
     rate = (meta or {}).get("control_rate_hz")
     t = a["t_s"]

@@ -17,15 +17,17 @@ from __future__ import annotations
 
 import gymnasium
 import numpy as np
+from gymnasium.utils.seeding import np_random
 from gymnasium.vector import AutoresetMode
 
+from ftcbed.flight.simulate import EXIT_CODES
 from ftcbed.gym.env import OBSERVATION_DEFAULT, FlightEnv, _scenario
 
 
 def observation(batch) -> np.ndarray:
     """Residual-v0's default observation (OBSERVATION_DEFAULT) of every aircraft of an
     ftcbed.flight.batch.IdealBatch at its current tick, (n, 9)."""
-    from ftcbed.flight.batch import OBS_COLUMNS
+    from ftcbed.flight.batch import OBS_COLUMNS  # lazy: start-up budget: loads jsbsim only when used
     cols = [OBS_COLUMNS.index(c) for c in OBSERVATION_DEFAULT[:7]]
     assert OBSERVATION_DEFAULT[7:] == ("gamma_cmd_rad", "airspeed_cmd_mps")
     k = np.minimum(batch.k, batch.n_ticks)
@@ -41,7 +43,7 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
     def __init__(self, num_envs: int = 1, *, scenario, faults=None, reward=None,
                  residual_scale: float = 0.25, channels=("elevator",), duration_s=None,
                  threads: int = 1, **ignored):
-        from ftcbed.flight.batch import IdealBatch
+        from ftcbed.flight.batch import IdealBatch  # lazy: start-up budget: loads jsbsim only when used
         if ignored.keys() - {"plant", "mode"} or ignored.get("plant", "ideal") != "ideal" \
                 or ignored.get("mode", "residual") != "residual":
             raise ValueError(f"IdealBatch-v0 flies residual mode on the ideal plant; got "
@@ -79,7 +81,6 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
         return observation(self.batch)
 
     def reset(self, *, seed=None, options=None):
-        from gymnasium.utils.seeding import np_random
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int):
@@ -94,7 +95,6 @@ class BatchIdealEnv(gymnasium.vector.VectorEnv):
         return self._observe(), {"episode_seed": self._seeds.copy()}
 
     def step(self, actions):
-        from ftcbed.flight.simulate import EXIT_CODES
         b = self.batch
         a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs,
                                                                   self.n_channels), -1.0, 1.0)

@@ -7,26 +7,16 @@
                                                                 "magnitude": [0.3, 0.9]}]})
 
 The flight is the one `simulate` flies: ftcbed.flight.assemble builds it and the agent drives
-its `ftcbed.flight.simulate.FlightStepper` (faults, wind, sensors, sub-steps, record row,
-envelope), one control period per `step`. With mode "residual" and a zero action the
-episode's record is the scenario's record bit for bit (tests/test_gym.py).
+its `ftcbed.flight.simulate.FlightStepper`, one control period per `step`. With mode
+"residual" and a zero action the episode's record is the scenario's record bit for bit.
 
 Action (Box [-1, 1], float64): mode "direct": elevator (and throttle) mapped linearly onto
-the surface travel [elevator_min_rad, elevator_max_rad] (throttle onto [0, 1]); mode
-"residual": the base law's command (`base`, the paper's law "proposed" by default) plus
-action x residual_scale x half the travel (throttle: x residual_scale x 0.5).
-Observation (Box, float64): the record columns named in `observation` (see
-OBSERVATION_DEFAULT): a signal of the plant is read from what the controller would read
-(the measured signal when the scenario has sensors), a reference column from the
-reference; fault columns (`fault_*`) only when named. The fault state is in `info`.
-Reward: `ftcbed.gym.reward`. Termination: the scenario's Envelope (or a non-finite
-command); truncation at duration_s. reset(seed) draws the episode: the scenario's seed
-(its wind realisation and sensor noise) and, with `faults=` a fault-suite mapping
-(ftcbed.campaign.fault_suite.SuiteSpec's keys: onset_s, events, duration_s, kinds; `n`
-given: a fixed suite of n cases, one picked per episode), the episode's faults.
-Pickling: the constructor's arguments, the episode's seed and the actions since reset;
-unpickled, the flight is rebuilt and the actions replayed (JSBSim's FGFDMExec cannot be
-pickled; the replay gives the same state bit for bit, on both plants).
+the travel; mode "residual": the base law's command plus action x residual_scale x half the
+travel. Observation (Box, float64): the record columns named in `observation`
+(OBSERVATION_DEFAULT). Reward: `ftcbed.gym.reward`. Termination: the scenario's Envelope
+(or a non-finite command); truncation at duration_s. reset(seed) draws the episode's seed
+and, with `faults=`, its faults. Pickling replays the actions since reset. The details:
+docs/rl.md ("How ftcbed/gym/env.py works").
 """
 from __future__ import annotations
 
@@ -37,8 +27,15 @@ from typing import TYPE_CHECKING, Mapping
 import gymnasium
 import numpy as np
 
+from ftcbed.campaign.fault_suite import SuiteSpec, check_onsets, generate, draw_case
 from ftcbed.controller.base import NO_DIAGNOSTICS
+from ftcbed.fdm.faults import FaultEvent
+from ftcbed.fdm.plant import new_command
+from ftcbed.flight.record import COLUMN_BY_NAME
+from ftcbed.flight.simulate import ExitStatus, FlightStepper
 from ftcbed.gym.reward import RewardTerms, reward_terms
+from ftcbed.scenario.config import _Tree, from_data
+from ftcbed.scenario.schema import Scenario, load_scenario
 
 if TYPE_CHECKING:                    # imported where used (the start-up budget)
     from ftcbed.flight.assemble import Flight
@@ -52,7 +49,6 @@ CHANNELS = ("elevator", "throttle")
 
 
 def _scenario(scenario):
-    from ftcbed.scenario.schema import Scenario, load_scenario
     if isinstance(scenario, Scenario):
         return scenario
     return load_scenario(Path(scenario))
@@ -63,10 +59,8 @@ def fault_distribution(faults):
     naming the key for a bad one (the campaign file's parser)."""
     if faults is None:
         return None
-    from ftcbed.campaign.fault_suite import SuiteSpec
     if isinstance(faults, SuiteSpec):
         return faults
-    from ftcbed.scenario.config import _Tree, from_data
     data = dict(faults)
     data.setdefault("n", 1)
     return from_data(SuiteSpec, data, _Tree("<ftcbed.gym faults>"), ("faults",))
@@ -75,7 +69,6 @@ def fault_distribution(faults):
 def _column_reader(name: str):
     """(head, attribute) a record column is read from in the tick: obs -> the measured
     Observation `seen`, ref, fault. ValueError for a column an observation cannot hold."""
-    from ftcbed.flight.record import COLUMN_BY_NAME
     c = COLUMN_BY_NAME.get(name)
     ok = c is not None and c.width == 1 and isinstance(c.path, str) and \
         c.path.split(".")[0] in ("obs", "ref", "fault")
@@ -132,7 +125,6 @@ class FlightEnv(gymnasium.Env):
         self.suite = fault_distribution(faults)
         self._cases = None
         if self.suite is not None:
-            from ftcbed.campaign.fault_suite import check_onsets, generate
             check_onsets(self.suite, sc.duration_s)
             fixed = isinstance(faults, Mapping) and "n" in faults
             self._cases = generate(self.suite, sc.duration_s) if fixed else None
@@ -151,14 +143,12 @@ class FlightEnv(gymnasium.Env):
     def episode_scenario(self, episode_seed: int):
         """The scenario flown in the episode of this seed: the scenario's seed replaced by
         it and, with a fault distribution, the faults drawn from it."""
-        from ftcbed.fdm.faults import FaultEvent
         sc = dataclasses.replace(self.scenario, seed=int(episode_seed))
         if self.suite is not None:
             rng = np.random.default_rng([int(episode_seed), 0x6661756C74])
             if self._cases is not None:
                 events = self._cases[int(rng.integers(len(self._cases)))]
             else:
-                from ftcbed.campaign.fault_suite import draw_case
                 events = draw_case(rng, self.suite, sc.duration_s)
             sc = dataclasses.replace(sc, faults=tuple(FaultEvent(**e) for e in events))
         return sc
@@ -169,8 +159,7 @@ class FlightEnv(gymnasium.Env):
         return self._start(episode_seed)
 
     def _start(self, episode_seed: int):
-        from ftcbed.flight.assemble import assemble
-        from ftcbed.flight.simulate import FlightStepper
+        from ftcbed.flight.assemble import assemble  # lazy: start-up budget: loads jsbsim only when used
         sc = self.episode_scenario(episode_seed)
         flight = assemble(sc, self.plant_name, self.base if self.mode == "residual" else None)
         self.flight, self._episode_seed, self._actions = flight, episode_seed, []
@@ -192,8 +181,6 @@ class FlightEnv(gymnasium.Env):
         return self._observe(), self._info()
 
     def step(self, action):
-        from ftcbed.fdm.plant import new_command
-        from ftcbed.flight.simulate import ExitStatus
         if self.stepper is None:
             raise gymnasium.error.ResetNeeded("step() before reset()")
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(len(self.channels)), -1.0, 1.0)

@@ -39,8 +39,9 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
+from ftcbed.flight.metrics import common_reference  # noqa: E402
+from ftcbed.flight.record import RecordError, load_record  # noqa: E402
 from ftcbed.outputs.png import save_png  # noqa: E402
-from ftcbed.flight.record import RecordError, load_record
 
 DPI = 110                                      # screen style default
 PAPER_DPI = 300                                # paper style default (raster formats)
@@ -1014,7 +1015,6 @@ def _reference(a, meta):
     """x1c as the metrics measure e1 against it (ftcbed.flight.metrics.common_reference:
     the scenario's command through its prefilter); the law's gamma_ref_rad for a record
     without its scenario."""
-    from ftcbed.flight.metrics import common_reference
     x = common_reference(a, meta) if meta and "t_s" in a else None
     return x if x is not None else _get(a, "gamma_ref_rad")
 

@@ -13,7 +13,10 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
 from ftcbed.controller.base import Reference
+from ftcbed.controller.prefilter import Prefilter
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,9 +170,7 @@ def common_reference_rad(gamma_cmd_rad, gamma0_rad: float, prefilter: str,
     t = 0, rad). Returns x1c, rad, shape (N,): what a built-in law reports as its
     gamma_ref_rad, computed by ftcbed whatever the law reports. A non-finite command ends
     the series (NaN from there on)."""
-    import numpy as np
 
-    from ftcbed.controller.prefilter import Prefilter
     y = np.asarray(gamma_cmd_rad, dtype=float)
     out = np.full(y.shape, np.nan)
     pre = Prefilter(prefilter, bandwidth_rad_s)
