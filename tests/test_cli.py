@@ -318,6 +318,22 @@ def test_validate(capsys):
     assert f"{good}: ok" in cap.out and bad in cap.err and "1 of 2" in cap.err
 
 
+def test_validate_campaign_file(capsys, tmp_path):
+    """A campaign file is checked as `campaign` would expand it: its run count, and the
+    first error of a broken one as file:line, not the scenario schema's errors."""
+    camp = ROOT / "scenarios" / "campaigns" / "envelope-case15.yaml"
+    assert main(["validate", str(camp)]) == 0
+    out = capsys.readouterr().out
+    assert f"{camp}: ok (campaign over paper-case15.yaml: 150 runs;" in out
+    bad = tmp_path / "c.yaml"
+    bad.write_text(f"scenario: {CALM}\nseeds: '1-2'\naxes:\n"
+                   "  - key: faults.0.magnitude\n    valuez: [0.1]\n")
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"ftcbed: error: {bad}:5: axes.0.valuez: unknown key (did you mean "
+                   "'values'?); allowed: key, linspace, logspace, loguniform, uniform, values"]
+
+
 def test_list(capsys):
     assert main(["list", "--dir", str(ROOT / "scenarios")]) == 0
     out = capsys.readouterr().out

@@ -28,6 +28,7 @@ import dataclasses
 import itertools
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -514,6 +515,20 @@ def expand(base_path: str | Path, *, overrides: tuple[str, ...] = (),
                     idx += 1
     # every seed must give a valid scenario (seed is range-checked by the schema)
     return camp
+
+
+def is_campaign_file(path: str | Path) -> bool:
+    """True when `path` is a campaign file: a top-level `scenario:` key (a scenario never has
+    one). A file whose YAML does not parse is judged by its text."""
+    try:
+        data, _ = load_yaml_file(Path(path))
+    except ConfigError:
+        try:
+            text = Path(path).read_text(errors="replace")
+        except OSError:
+            return False
+        return re.search(r"^scenario\s*:", text, re.M) is not None
+    return isinstance(data, dict) and "scenario" in data
 
 
 def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int | None = MAX_RUNS,

@@ -82,25 +82,11 @@ def _seeds(text: str) -> tuple[int, ...]:
         raise BadInput(f"--seeds {text!r}: {e}") from None
 
 
-def _is_campaign_file(path: str) -> bool:
-    """A campaign file has a top-level `scenario:` key (a scenario never has one)."""
-    from ftcbed.scenario.config import ConfigError, load_yaml_file
-    try:
-        data, _ = load_yaml_file(path)
-    except ConfigError:                  # broken YAML: say what the file looks like
-        try:
-            text = Path(path).read_text(errors="replace")
-        except OSError:
-            return False
-        return re.search(r"^scenario\s*:", text, re.M) is not None
-    return isinstance(data, dict) and "scenario" in data
-
-
 def _campaign_from_args(args):
     """The Campaign of `ftcbed campaign` (a campaign file, or a scenario and flags)."""
     from ftcbed.scenario.config import ConfigError
     from ftcbed.campaign.sweep import (MAX_RUNS, Sample, check_flag_combination, expand,
-                                       load_campaign, parse_axis_flag)
+                                       is_campaign_file, load_campaign, parse_axis_flag)
     seeds = _seeds(args.seeds) if args.seeds is not None else None
     plants = tuple(s.strip() for s in args.plants.split(",")) if args.plants else None
     ctrls = tuple(s.strip() for s in args.controllers.split(",")) if args.controllers else None
@@ -122,7 +108,7 @@ def _campaign_from_args(args):
         args.scenario = str(scenario_file(args.scenario))   # a bare name: the packaged one
         if not Path(args.scenario).is_file():
             raise BadInput(f"{args.scenario}: no such file")
-        if _is_campaign_file(args.scenario):
+        if is_campaign_file(args.scenario):
             over = None
             if args.set:
                 from ftcbed.scenario.config import load_yaml_file

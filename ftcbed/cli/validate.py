@@ -1,7 +1,10 @@
-"""`ftcbed validate SCENARIO...`: check scenario files without flying them."""
+"""`ftcbed validate FILE...`: check scenario and campaign files without flying them."""
 from __future__ import annotations
 
 import sys
+
+from ftcbed.campaign.sweep import MAX_RUNS, is_campaign_file, load_campaign
+from ftcbed.scenario.config import ConfigError, load_yaml_file
 
 from ftcbed.cli.common import (
     BadInput, ExitCode, FORCE_HELP, Formatter, SET_HELP, check_cost, load, para,
@@ -12,12 +15,15 @@ def register(sub) -> None:
     """Add `validate` to the sub-parsers."""
     v = sub.add_parser(
         "validate", formatter_class=Formatter,
-        help="check scenario files without flying them",
+        help="check scenario and campaign files without flying them",
         description=para("Load and check each scenario (schema, ranges, times, fault conflicts, "
-                    "wind, controller) exactly as 'run' does, without flying. Prints "
-                    "'FILE: ok (...)' or 'file:line: key: what is wrong'."),
+                    "wind, controller) exactly as 'run' does, and each campaign file (a "
+                    "top-level 'scenario:' key) as 'campaign' does, expanding every run, "
+                    "without flying. Prints 'FILE: ok (...)' or "
+                    "'file:line: key: what is wrong'."),
         epilog=para("exit: 0 all valid, 2 at least one invalid (all are checked)"))
-    v.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario YAML files")
+    v.add_argument("scenarios", nargs="+", metavar="FILE",
+                   help="scenario or campaign YAML files")
     v.add_argument("--seed", type=int, metavar="N", help="seed override to validate too")
     v.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
     v.add_argument("--force", action="store_true", help=FORCE_HELP)
@@ -28,6 +34,9 @@ def cmd_validate(args) -> ExitCode:
     bad = 0
     for path in args.scenarios:
         try:
+            if is_campaign_file(path):
+                _validate_campaign(path, args)
+                continue
             s = load(path, args.set, args.seed)   # schema, ranges, plug-ins and their params
             if s.controller.is_plugin:             # a plug-in is built as run builds it
                 prepare_controllers(s, (s.controller.name,), path)
@@ -42,3 +51,24 @@ def cmd_validate(args) -> ExitCode:
     if bad and len(args.scenarios) > 1:
         print(f"ftcbed: {bad} of {len(args.scenarios)} scenarios are invalid", file=sys.stderr)
     return ExitCode.BAD_INPUT if bad else ExitCode.OK
+
+
+def _validate_campaign(path: str, args) -> None:
+    """Expand a campaign file as `ftcbed campaign` does (every run's scenario checked, the
+    planned size against MAX_RUNS unless --force); BadInput on the first error."""
+    if args.seed is not None:
+        raise BadInput(f"{path}: --seed: a campaign file gives its seeds (seeds:)")
+    over = None
+    if args.set:
+        data, _ = load_yaml_file(path)
+        over = tuple(data.get("set") or ()) + tuple(args.set)
+    try:
+        camp = load_campaign(path, overrides=over, max_runs=None if args.force else MAX_RUNS)
+    except ConfigError as e:
+        raise BadInput(str(e)) from None
+    except ValueError as e:
+        raise BadInput(f"{path}: campaign: {e}") from None
+    names = ", ".join(a.key for a in camp.axes) or "no axes"
+    print(f"{path}: ok (campaign over {camp.base_path.name}: {len(camp.specs)} runs; "
+          f"axes {names}; {len(camp.seeds)} seed{'s' if len(camp.seeds) != 1 else ''}, "
+          f"plants {','.join(camp.plants)}, controllers {','.join(camp.controllers)})")
