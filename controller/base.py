@@ -62,6 +62,10 @@ class Diagnostics:
 
 
 NO_DIAGNOSTICS = Diagnostics()
+#: the Diagnostics fields a law can declare it reports (its `diagnostics_fields`: the
+#: record columns and named values of the others stay NaN / are not sent)
+REPORTABLE_DIAGNOSTICS: frozenset = frozenset(
+    f for f in Diagnostics.__dataclass_fields__ if f != "extra")
 #: Diagnostics(*values) with every field given in order (gamma_ref_rad ... extra), built fast
 #: (ftcbed.fdm.plant.fast_constructor): for a controller's `diagnostics` asked every tick
 new_diagnostics = fast_constructor(Diagnostics)

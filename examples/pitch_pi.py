@@ -44,6 +44,8 @@ class PitchPI:
 
     Params = Params
     name = "pitch_pi:PitchPI"
+    # the Diagnostics fields it fills (the .tlog and the live stream send their named values)
+    diagnostics_fields = frozenset({"gamma_ref_rad", "z"})
 
     def __init__(self, setup, params: Params | None = None):
         self.params = params or Params()

@@ -261,20 +261,67 @@ class ExactCascade:
     def run(self, eps: np.ndarray) -> np.ndarray:
         """States z[0..N] (shape (N+1, n)) from standard normals eps (shape (N+1, n)):
         z[0] = L0 eps[0] (stationary start), z[k+1] = Phi z[k] + L eps[k+1]."""
+        return CascadeStream(self).next_block(eps)
+
+
+def rows_dot(X: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """X @ v (X: (m, k), v: (k,)) with the same bits for every row whatever m is: numpy
+    computes a one-row product as a plain dot and more rows with BLAS's gemv (which may
+    fuse multiply-adds), so one row is computed as two."""
+    if X.shape[0] == 1:
+        return (np.concatenate([X, X]) @ v)[:1]
+    return X @ v
+
+
+class CascadeStream:
+    """An ExactCascade run a block of grid points at a time: `next_block(eps)` gives the
+    states of the next eps.shape[0] points (the first block starts at z[0] = L0 eps[0]).
+    The state carried across blocks (the last z and each row's filter state) makes the
+    blocks, concatenated, the numbers of one `ExactCascade.run` over the whole grid, bit
+    for bit; `state` / `restore` save and resume it."""
+
+    def __init__(self, cascade: ExactCascade):
+        self.c = cascade
+        self._z_last: np.ndarray | None = None     # z of the last point given
+        self._zf: list = [None] * cascade.n        # lfilter state of each row after it
+
+    @property
+    def state(self) -> tuple:
+        return (None if self._z_last is None else self._z_last.copy(), list(self._zf))
+
+    def restore(self, state: tuple) -> None:
+        z, zf = state
+        self._z_last, self._zf = (None if z is None else z.copy()), list(zf)
+
+    def next_block(self, eps: np.ndarray) -> np.ndarray:
+        """States (shape (m, n)) of the next m = eps.shape[0] points from their standard
+        normals eps (m, n)."""
+        c = self.c
         eps = np.asarray(eps, dtype=float)
-        N1 = eps.shape[0]
-        z = np.empty((N1, self.n))
-        for i in range(self.n):
-            z0 = float(self.L0[i, :i + 1] @ eps[0, :i + 1])
-            g = eps[1:, :i + 1] @ self.L[i, :i + 1]
+        m = eps.shape[0]
+        z = np.empty((m, c.n))
+        if m == 0:
+            return z
+        first = self._z_last is None
+        from scipy import signal  # lazy: scipy, optional heavy (the scenario schema loads without it)
+        for i in range(c.n):
+            a = c.Phi[i, i]
+            if first:          # z[0] = L0 eps[0]; the steps from eps[1:]
+                z0 = float(c.L0[i, :i + 1] @ eps[0, :i + 1])
+                z[0, i] = z0
+                steps, prev, zi, out = eps[1:], z[:-1], [a * z0], z[1:, i]
+            else:
+                steps, zi, out = eps, self._zf[i], z[:, i]
+                prev = np.concatenate([self._z_last[None, :], z[:-1]])
+            if steps.shape[0] == 0:
+                self._zf[i] = zi
+                continue
+            g = rows_dot(steps[:, :i + 1], c.L[i, :i + 1])
             for j in range(i):
-                if self.Phi[i, j] != 0.0:
-                    g = g + self.Phi[i, j] * z[:-1, j]
-            a = self.Phi[i, i]
-            z[0, i] = z0
-            if N1 > 1:
-                from scipy import signal  # lazy: scipy, optional heavy (as above)
-                z[1:, i] = signal.lfilter([1.0], [1.0, -a], g, zi=[a * z0])[0]
+                if c.Phi[i, j] != 0.0:
+                    g = g + c.Phi[i, j] * prev[:, j]
+            out[:], self._zf[i] = signal.lfilter([1.0], [1.0, -a], g, zi=zi)
+        self._z_last = z[-1].copy()
         return z
 
 

@@ -479,12 +479,24 @@ class _Gust:
             return 1.0 - math.cos(self.omega * (t - self.start_s))
         return 2.0 if self.ramp else 0.0
 
+    def factors(self, t: np.ndarray) -> np.ndarray:
+        """`factor` at each time of t (the same arithmetic, element by element)."""
+        c = np.zeros(t.size)
+        inside = (t >= self.start_s) & (t <= self.end_s)
+        arg = (self.omega * (t[inside] - self.start_s)).tolist()
+        c[inside] = 1.0 - np.fromiter(map(math.cos, arg), float, len(arg))
+        if self.ramp:
+            c[t > self.end_s] = 2.0
+        return c
+
 
 class SyntheticWind(WindField):
     """A wind field synthesised from a WindConfig (see build_wind_field).
 
-    Grid channels (turbulence in NED, q_g, the paper's Dryden terms) are stored as
-    Python lists and linearly interpolated: with x = t * rate_hz, i = int(x),
+    Grid channels (turbulence in NED, q_g, the paper's Dryden terms) come from a
+    `_Grid`, which realises them a segment of grid points at a time as they are asked
+    for (memory does not grow with the flight); `sample` holds one window of them as
+    Python lists and interpolates linearly: with x = t * rate_hz, i = int(x),
     f = x - i: y = y[i] + f * (y[i+1] - y[i]). Analytic parts (steady, shear, gusts,
     sines) are evaluated at t exactly. Sum order: steady + grid + gusts.
     """
@@ -499,6 +511,10 @@ class SyntheticWind(WindField):
         self._rate = 1.0
         self._n_grid = 0
         self._t_max = 0.0
+        self._grid: Optional[_Grid] = None
+        # the window of the grid `sample` reads (points _wlo .. _wlo + SEGMENT), as lists
+        self._wb = -1
+        self._wlo = 0
         self._turb: Optional[tuple[list, list, list]] = None
         self._q: Optional[list] = None
         self._pd: Optional[tuple[list, list, list]] = None
@@ -511,7 +527,25 @@ class SyntheticWind(WindField):
         self._px_offset = 0.0
         self._ph_offset = 0.0
         self._has_grid = False
-        self._extra: dict[str, list] = {}
+
+    def _window(self, b: int) -> None:
+        """Make grid window b (points b*SEGMENT .. b*SEGMENT + SEGMENT) the one `sample`
+        reads."""
+        w = self._grid.window(b)
+        self._turb = (w["tn"].tolist(), w["te"].tolist(), w["td"].tolist()) \
+            if "tn" in w else None
+        self._q = w["q"].tolist() if "q" in w else None
+        self._pd = (w["p0"].tolist(), w["p1"].tolist(), w["p2"].tolist()) \
+            if "p0" in w else None
+        self._wb, self._wlo = b, b * _Grid.SEGMENT
+
+    def grid_values(self, name: str) -> np.ndarray:
+        """The whole grid of one channel (n_grid,): 'turbulence_uvw_{u,v,w}_mps', 'q_g_rad_s',
+        'paper_{x,h}_dryden_mps', 'paper_{x,h}_dryden_rate_mps2' (for analysis and tests:
+        it holds the whole grid, which a flight never does)."""
+        if self._grid is None:
+            raise KeyError(name)
+        return self._grid.values(name)
 
     def constant_sample(self) -> Optional[WindSample]:
         """A steady wind alone (no grid, gust, paper56 sine or shear) is constant."""
@@ -537,6 +571,9 @@ class SyntheticWind(WindField):
             if i >= self._n_grid - 1:
                 i = self._n_grid - 2
             f = x - i
+            if i // _SEGMENT != self._wb:
+                self._window(i // _SEGMENT)
+            i -= self._wlo
             j = i + 1
             if self._turb is not None:
                 tn, te, td = self._turb
@@ -589,10 +626,18 @@ class SyntheticWind(WindField):
         return v, d
 
     # ---- vectorised
-    def _grid_interp(self, ch: list, i: np.ndarray, f: np.ndarray) -> np.ndarray:
-        y = np.asarray(ch)
-        a = y[i]
-        return a + f * (y[i + 1] - a)
+    @staticmethod
+    def _sines_v(terms, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(sum of sines, its derivative) at each time of t: `_sines`' arithmetic element
+        by element (math.sin / math.cos, the same operations in the same order), so equal
+        to it to the last bit."""
+        v = np.zeros(t.size)
+        d = np.zeros(t.size)
+        for amp, om, ph in terms:
+            arg = (om * t + ph).tolist()
+            v = v + amp * np.fromiter(map(math.sin, arg), float, t.size)
+            d = d + amp * om * np.fromiter(map(math.cos, arg), float, t.size)
+        return v, d
 
     def series(self, t_s, altitude_m=None) -> dict[str, np.ndarray]:
         t = np.asarray(t_s, dtype=float).reshape(-1)
@@ -611,53 +656,43 @@ class SyntheticWind(WindField):
         qg = np.zeros(N)
         pd = np.zeros((N, 3))
         out: dict[str, np.ndarray] = {"t_s": t}
-        if self._has_grid:
+        if self._grid is not None:
             x = t * self._rate
             i = x.astype(np.int64)
             i = np.minimum(i, self._n_grid - 2)
             f = x - i
-            if self._turb is not None:
-                for c in range(3):
-                    turb[:, c] = self._grid_interp(self._turb[c], i, f)
-            if self._q is not None:
-                qg = self._grid_interp(self._q, i, f)
-            if self._pd is not None:
-                for c in range(3):
-                    pd[:, c] = self._grid_interp(self._pd[c], i, f)
-            for name, ch in self._extra.items():
-                out[name] = self._grid_interp(ch, i, f)
-        # analytic parts element by element with the same scalar code as sample():
+            g = self._grid.interpolate(i, f)
+            if "tn" in g:
+                turb[:, 0], turb[:, 1], turb[:, 2] = g.pop("tn"), g.pop("te"), g.pop("td")
+            if "q" in g:
+                qg = g.pop("q")
+            if "p0" in g:
+                pd[:, 0], pd[:, 1], pd[:, 2] = g.pop("p0"), g.pop("p1"), g.pop("p2")
+            out.update(g)
+        # analytic parts with the scalar arithmetic of sample(), element by element:
         # series(t)[k] == sample(t[k]) to the last bit.
         wind = steady + turb
         gust = np.zeros((N, 3))
-        for g in self._gusts:
-            hn, he, hd = g.half_ned
-            for k in range(N):
-                c = g.factor(float(t[k]))
-                if c != 0.0:
-                    wind[k, 0] += c * hn
-                    wind[k, 1] += c * he
-                    wind[k, 2] += c * hd
-                    gust[k, 0] += c * hn
-                    gust[k, 1] += c * he
-                    gust[k, 2] += c * hd
+        for gu in self._gusts:
+            hn, he, hd = gu.half_ned
+            c = gu.factors(t)
+            on = c != 0.0
+            for col, half in enumerate((hn, he, hd)):
+                wind[on, col] += c[on] * half
+                gust[on, col] += c[on] * half
         if self._paper:
-            sx = np.zeros((N, 2))
-            sh_ = np.zeros((N, 2))
-            for k in range(N):
-                tk = float(t[k])
-                sx[k] = self._sines(self._px_sines, tk)
-                sh_[k] = self._sines(self._ph_sines, tk)
-                wxd, whd = sx[k, 1], sh_[k, 1]
-                pd[k, 0] = pd[k, 0] + whd
-                pd[k, 1] = pd[k, 1] + (whd - wxd) * self._inv_v
-                pd[k, 2] = pd[k, 2] + wxd
-            out["paper_wind_x_mps"] = (self._px_offset + sx[:, 0]
+            sx = self._sines_v(self._px_sines, t)
+            sh_ = self._sines_v(self._ph_sines, t)
+            wxd, whd = sx[1], sh_[1]
+            pd[:, 0] = pd[:, 0] + whd
+            pd[:, 1] = pd[:, 1] + (whd - wxd) * self._inv_v
+            pd[:, 2] = pd[:, 2] + wxd
+            out["paper_wind_x_mps"] = (self._px_offset + sx[0]
                                        + out.pop("paper_x_dryden_mps", 0.0))
-            out["paper_wind_h_mps"] = (self._ph_offset + sh_[:, 0]
+            out["paper_wind_h_mps"] = (self._ph_offset + sh_[0]
                                        + out.pop("paper_h_dryden_mps", 0.0))
-            out["paper_wind_x_rate_mps2"] = sx[:, 1] + out.pop("paper_x_dryden_rate_mps2", 0.0)
-            out["paper_wind_h_rate_mps2"] = sh_[:, 1] + out.pop("paper_h_dryden_rate_mps2", 0.0)
+            out["paper_wind_x_rate_mps2"] = sx[1] + out.pop("paper_x_dryden_rate_mps2", 0.0)
+            out["paper_wind_h_rate_mps2"] = sh_[1] + out.pop("paper_h_dryden_rate_mps2", 0.0)
         if "turbulence_uvw_u_mps" in out:
             out["turbulence_uvw_mps"] = np.column_stack(
                 [out.pop("turbulence_uvw_u_mps"), out.pop("turbulence_uvw_v_mps"),
@@ -671,22 +706,22 @@ class SyntheticWind(WindField):
         return out
 
 
-def _fade(n_grid: int, rate: float, start_s: float, fade_s: float) -> np.ndarray:
-    """Envelope on the grid: 0 before start_s, (1 - cos(pi (t - start)/fade))/2 over
-    fade_s, then 1."""
-    t = np.arange(n_grid) / rate
+def _fade(k: np.ndarray, rate: float, start_s: float, fade_s: float) -> np.ndarray:
+    """Envelope at grid points k (t = k / rate): 0 before start_s,
+    (1 - cos(pi (t - start)/fade))/2 over fade_s, then 1."""
+    t = k / rate
     if fade_s <= 0.0:
         return (t >= start_s).astype(float)
     x = np.clip((t - start_s) / fade_s, 0.0, 1.0)
     return 0.5 * (1.0 - np.cos(np.pi * x))
 
 
-def _fade_rate(n_grid: int, rate: float, start_s: float, fade_s: float) -> np.ndarray:
-    """d/dt of `_fade` (1/s): (pi / (2 fade)) sin(pi (t - start)/fade) inside the fade,
-    0 elsewhere (a step, fade_s = 0, has no finite rate: 0 is returned)."""
-    t = np.arange(n_grid) / rate
+def _fade_rate(k: np.ndarray, rate: float, start_s: float, fade_s: float) -> np.ndarray:
+    """d/dt of `_fade` (1/s) at grid points k: (pi / (2 fade)) sin(pi (t - start)/fade)
+    inside the fade, 0 elsewhere (a step, fade_s = 0, has no finite rate: 0 is returned)."""
+    t = k / rate
     if fade_s <= 0.0:
-        return np.zeros(n_grid)
+        return np.zeros(k.size)
     x = (t - start_s) / fade_s
     inside = (x > 0.0) & (x < 1.0)
     return np.where(inside, 0.5 * np.pi / fade_s * np.sin(np.pi * np.clip(x, 0.0, 1.0)), 0.0)
@@ -756,13 +791,15 @@ def build_wind_field(config: WindConfig, *, seed: int, duration_s: float,
     if rates:
         rate = float(rates[0])
         n_grid = int(math.ceil((duration_s + GRID_MARGIN_S) * rate)) + 1
-        wf._rate, wf._n_grid, wf._has_grid = rate, n_grid, True
+        wf._rate, wf._n_grid = rate, n_grid
         wf._t_max = (n_grid - 1) / rate
         h = 1.0 / rate
     else:
         rate = n_grid = h = None
         wf._t_max = duration_s + GRID_MARGIN_S
-    extra: dict[str, list] = {}
+    sources: list = []        # the grid's cascades: (ExactCascade, ((generator, columns), ...))
+    turb_part = None
+    paper_parts: list = []
 
     if turb is not None:
         w20, sev = turb.resolved
@@ -770,37 +807,30 @@ def build_wind_field(config: WindConfig, *, seed: int, duration_s: float,
             par = dryden.dryden_parameters(altitude_m, w20, sev, turb.form)
             info["dryden"] = {k: getattr(par, k) for k in par.__slots__}
             Lu, Lv, Lw = par.spectral_lengths_m
-            A, B, C = dryden.u_system(par.sigma_u_mps, Lu, airspeed_mps)
-            u = dryden.realise(A, B, h, [dryden.standard_normals(streams[_STREAMS["u"]], n_grid, 1)]) @ C
-            A, B, C = dryden.vw_system(par.sigma_v_mps, Lv, airspeed_mps)
-            v = dryden.realise(A, B, h, [dryden.standard_normals(streams[_STREAMS["v"]], n_grid, 2)]) @ C
+            A, B, Cu = dryden.u_system(par.sigma_u_mps, Lu, airspeed_mps)
+            sources.append((dryden.ExactCascade(A, B, h), ((streams[_STREAMS["u"]], 1),)))
+            A, B, Cv = dryden.vw_system(par.sigma_v_mps, Lv, airspeed_mps)
+            sources.append((dryden.ExactCascade(A, B, h), ((streams[_STREAMS["v"]], 2),)))
             A, B, Cw = dryden.vw_system(par.sigma_w_mps, Lw, airspeed_mps)
-            eps_w = dryden.standard_normals(streams[_STREAMS["w"]], n_grid, 2)
+            noise_w: tuple = ((streams[_STREAMS["w"]], 2),)
             if turb.pitch_rate_gust:
                 b = turb.wingspan_m if turb.wingspan_m is not None else wingspan_m
                 if b is None:
                     raise ValueError("turbulence: pitch_rate_gust needs the wingspan: set "
                                      "turbulence.wingspan_m or pass wingspan_m= (airframe)")
                 tq = dryden.q_time_constant_s(b, airspeed_mps)
-                A3, B3 = dryden.append_lag_of_derivative(A, B, Cw, -1.0 / airspeed_mps, tq)
-                z = dryden.realise(A3, B3, h, [eps_w, dryden.standard_normals(
-                    streams[_STREAMS["q"]], n_grid, 1)])
-                w = z[:, :2] @ Cw
-                wf._q = z[:, 2].tolist()
+                A, B = dryden.append_lag_of_derivative(A, B, Cw, -1.0 / airspeed_mps, tq)
+                noise_w += ((streams[_STREAMS["q"]], 1),)
                 info["dryden"]["wingspan_m"] = b
                 info["dryden"]["sigma_q_rad_s"] = dryden.sigma_q_rad_s(
                     par.sigma_w_mps, Lw, airspeed_mps, b)
-            else:
-                w = dryden.realise(A, B, h, [eps_w]) @ Cw
-            if turb.start_s > 0.0 or turb.fade_in_s > 0.0:
-                env = _fade(n_grid, rate, turb.start_s, turb.fade_in_s)
-                u, v, w = u * env, v * env, w * env
-                if wf._q is not None:
-                    wf._q = (np.asarray(wf._q) * env).tolist()
-                info["dryden"]["start_s"], info["dryden"]["fade_in_s"] = turb.start_s, turb.fade_in_s
-            wf._turb = ((ch * u - sh * v).tolist(), (sh * u + ch * v).tolist(), w.tolist())
-            extra.update({"turbulence_uvw_u_mps": u.tolist(), "turbulence_uvw_v_mps": v.tolist(),
-                          "turbulence_uvw_w_mps": w.tolist()})
+            sources.append((dryden.ExactCascade(A, B, h), noise_w))
+            fade = (turb.start_s, turb.fade_in_s) \
+                if turb.start_s > 0.0 or turb.fade_in_s > 0.0 else None
+            if fade is not None:
+                info["dryden"]["start_s"], info["dryden"]["fade_in_s"] = fade
+            turb_part = _TurbulencePart(len(sources) - 3, Cu, Cv, Cw, turb.pitch_rate_gust,
+                                        fade, ch, sh)
         else:
             wf.native_turbulence = {"type": "milspec" if turb.source == "jsbsim_milspec" else "tustin",
                                     "severity": sev, "w20_mps": w20}
@@ -817,13 +847,10 @@ def build_wind_field(config: WindConfig, *, seed: int, duration_s: float,
         wf._px_offset = paper.horizontal.offset_mps
         wf._ph_offset = paper.vertical.offset_mps
         info["paper56_airspeed_mps"] = v_paper
-        pd = [np.zeros(n_grid) for _ in range(3)] if n_grid else None
-        any_dryden = False
         for name, sig, stream, is_h in (("x", paper.horizontal, "paper_x", False),
                                         ("h", paper.vertical, "paper_h", True)):
             if sig.turbulence is None:
                 continue
-            any_dryden = True
             w20, sev = sig.turbulence.resolved
             par = dryden.dryden_parameters(altitude_m, w20, sev, sig.turbulence.form)
             Lu, Lv, Lw = par.spectral_lengths_m
@@ -833,32 +860,186 @@ def build_wind_field(config: WindConfig, *, seed: int, duration_s: float,
             else:
                 A, B, C = dryden.u_system(par.sigma_u_mps, Lu, airspeed_mps)
                 A2, B2 = dryden.append_lag(A, B, C, 1.0, sig.smoothing_s)
-            n = A2.shape[0]
-            z = dryden.realise(A2, B2, h, [dryden.standard_normals(streams[_STREAMS[stream]], n_grid, n)])
-            raw = (z[:, :n - 1] @ C) * (-1.0 if is_h else 1.0)
-            smooth = z[:, n - 1]
-            rate_ = (raw - smooth) / sig.smoothing_s   # exact derivative of the smoother state
+            sources.append((dryden.ExactCascade(A2, B2, h),
+                            ((streams[_STREAMS[stream]], A2.shape[0]),)))
             tb = sig.turbulence
-            if tb.start_s > 0.0 or tb.fade_in_s > 0.0:
-                # the component fades in like the physical turbulence does: w = e(t) s(t),
-                # w' = e'(t) s(t) + e(t) s'(t), both exact on the grid
-                env = _fade(n_grid, rate, tb.start_s, tb.fade_in_s)
-                env_rate = _fade_rate(n_grid, rate, tb.start_s, tb.fade_in_s)
-                smooth, rate_ = env * smooth, env_rate * smooth + env * rate_
-            extra[f"paper_{name}_dryden_mps"] = smooth.tolist()
-            extra[f"paper_{name}_dryden_rate_mps2"] = rate_.tolist()
-            if is_h:
-                pd[0] += rate_
-                pd[1] += rate_ / v_paper
-            else:
-                pd[1] -= rate_ / v_paper
-                pd[2] += rate_
+            # the component fades in like the physical turbulence does: w = e(t) s(t),
+            # w' = e'(t) s(t) + e(t) s'(t), both exact on the grid
+            fade = (tb.start_s, tb.fade_in_s) if tb.start_s > 0.0 or tb.fade_in_s > 0.0 else None
+            paper_parts.append(_PaperPart(name, len(sources) - 1, C, is_h, sig.smoothing_s,
+                                          fade, v_paper))
             info[f"paper56_{name}_dryden"] = {k: getattr(par, k) for k in par.__slots__}
-        if any_dryden:
-            wf._pd = tuple(p.tolist() for p in pd)
-    wf._extra = extra
+    if sources:
+        wf._grid = _Grid(n_grid, rate, sources, turb_part, tuple(paper_parts))
+    wf._has_grid = wf._grid is not None
     wf.info = info
     return wf
+
+
+_SEGMENT = 4096      # grid points realised at a time (_Grid)
+
+
+@dataclass(frozen=True)
+class _TurbulencePart:
+    """How the grid's turbulence channels are made from the u, v, w cascades (sources
+    first .. first + 2): u = z_u C_u, v = z_v C_v, w = z_w C_w (q_g: the w cascade's
+    third state), faded in by fade = (start_s, fade_in_s) or None, rotated to NED with
+    the heading's (cos, sin)."""
+
+    first: int
+    Cu: np.ndarray
+    Cv: np.ndarray
+    Cw: np.ndarray
+    pitch: bool
+    fade: Optional[tuple[float, float]]
+    ch: float
+    sh: float
+
+
+@dataclass(frozen=True)
+class _PaperPart:
+    """How one (56) Dryden term is made from its cascade (source): the smoothed velocity
+    (last state) and its exact rate (raw - smooth) / smoothing_s, raw = +-z C; is_h: the
+    vertical one (w filter, up positive)."""
+
+    name: str
+    source: int
+    C: np.ndarray
+    is_h: bool
+    smoothing_s: float
+    fade: Optional[tuple[float, float]]
+    v_paper: float
+
+
+class _Grid:
+    """The grid channels of a SyntheticWind, realised SEGMENT grid points at a time: each
+    cascade (ftcbed.fdm.dryden.CascadeStream) and each noise generator carries its state
+    from one segment to the next, and the state at every segment start is kept, so a
+    segment asked for again is realised again with the same bits; the noise is drawn in
+    the order of one draw of the whole grid, so the channels are, to the last bit, those
+    of the whole grid realised at once. At most CACHE segments are held.
+
+    Channels: 'tn', 'te', 'td' (turbulence NED, m/s), 'q' (q_g, rad/s), 'p0'..'p2' (the
+    (56) Dryden terms' sum in paper_delta) and the named ones of `grid_values`."""
+
+    SEGMENT = _SEGMENT
+    CACHE = 3
+
+    def __init__(self, n_grid: int, rate: float, sources: list,
+                 turbulence: Optional[_TurbulencePart], papers: tuple):
+        self.n_grid, self.rate = n_grid, rate
+        self._noise = [noise for _, noise in sources]
+        self._streams = [dryden.CascadeStream(c) for c, _ in sources]
+        self._turbulence, self._papers = turbulence, papers
+        self._saved = [self._state()]           # the state at each segment start reached
+        self._cache: dict[int, dict[str, np.ndarray]] = {}
+
+    def _state(self) -> list:
+        return [(st.state, [g.bit_generator.state for g, _ in noise])
+                for st, noise in zip(self._streams, self._noise)]
+
+    def _restore(self, state: list) -> None:
+        for st, noise, (s, gs) in zip(self._streams, self._noise, state):
+            st.restore(s)
+            for (g, _), gstate in zip(noise, gs):
+                g.bit_generator.state = gstate
+
+    def segment(self, s: int) -> dict[str, np.ndarray]:
+        """Channels of grid points s*SEGMENT .. min((s+1)*SEGMENT, n_grid) - 1."""
+        got = self._cache.get(s)
+        if got is not None:
+            return got
+        k = min(s, len(self._saved) - 1)
+        self._restore(self._saved[k])
+        while True:
+            lo = k * self.SEGMENT
+            hi = min(lo + self.SEGMENT, self.n_grid)
+            zs = [st.next_block(np.concatenate([g.standard_normal((hi - lo, c))
+                                                for g, c in noise], axis=1))
+                  for st, noise in zip(self._streams, self._noise)]
+            if k + 1 == len(self._saved) and hi < self.n_grid:
+                self._saved.append(self._state())
+            if k == s:
+                break
+            k += 1
+        got = self._channels(zs, np.arange(lo, hi))
+        if len(self._cache) >= self.CACHE:
+            del self._cache[next(iter(self._cache))]
+        self._cache[s] = got
+        return got
+
+    def window(self, b: int) -> dict[str, np.ndarray]:
+        """Channels of grid points b*SEGMENT .. b*SEGMENT + SEGMENT (one point of the next
+        segment, for the interpolation), or to the grid's end."""
+        a = self.segment(b)
+        if (b + 1) * self.SEGMENT >= self.n_grid:
+            return a
+        nxt = self.segment(b + 1)
+        return {k: np.concatenate([v, nxt[k][:1]]) for k, v in a.items()}
+
+    def values(self, name: str) -> np.ndarray:
+        """One channel over the whole grid (SyntheticWind.grid_values)."""
+        name = {"q_g_rad_s": "q"}.get(name, name)
+        n_seg = -(-self.n_grid // self.SEGMENT)
+        return np.concatenate([self.segment(s)[name] for s in range(n_seg)])
+
+    def interpolate(self, i: np.ndarray, f: np.ndarray) -> dict[str, np.ndarray]:
+        """Every channel at grid positions i + f (i <= n_grid - 2, 0 <= f <= 1):
+        y[i] + f (y[i+1] - y[i])."""
+        out: dict[str, np.ndarray] = {}
+        seg = i // self.SEGMENT
+        for b in np.unique(seg).tolist():
+            sel = seg == b
+            w = self.window(b)
+            k = i[sel] - b * self.SEGMENT
+            fk = f[sel]
+            for name, y in w.items():
+                a = y[k]
+                out.setdefault(name, np.empty(i.size))[sel] = a + fk * (y[k + 1] - a)
+        return out
+
+    def _channels(self, zs: list, k: np.ndarray) -> dict[str, np.ndarray]:
+        """The channels at grid points k from the cascades' states zs there."""
+        out: dict[str, np.ndarray] = {}
+        T, rate = self._turbulence, self.rate
+        if T is not None:
+            zw = zs[T.first + 2]
+            u = dryden.rows_dot(zs[T.first], T.Cu)
+            v = dryden.rows_dot(zs[T.first + 1], T.Cv)
+            w = dryden.rows_dot(zw[:, :2], T.Cw) if T.pitch else dryden.rows_dot(zw, T.Cw)
+            q = zw[:, 2] if T.pitch else None
+            if T.fade is not None:
+                env = _fade(k, rate, *T.fade)
+                u, v, w = u * env, v * env, w * env
+                if q is not None:
+                    q = q * env
+            out.update(tn=T.ch * u - T.sh * v, te=T.sh * u + T.ch * v, td=w,
+                       turbulence_uvw_u_mps=u, turbulence_uvw_v_mps=v,
+                       turbulence_uvw_w_mps=w)
+            if q is not None:
+                out["q"] = q
+        if self._papers:
+            pd = [np.zeros(k.size) for _ in range(3)]
+            for P in self._papers:
+                z = zs[P.source]
+                n = z.shape[1]
+                raw = dryden.rows_dot(z[:, :n - 1], P.C) * (-1.0 if P.is_h else 1.0)
+                smooth = z[:, n - 1]
+                rate_ = (raw - smooth) / P.smoothing_s  # exact derivative of the smoother state
+                if P.fade is not None:
+                    env = _fade(k, rate, *P.fade)
+                    env_rate = _fade_rate(k, rate, *P.fade)
+                    smooth, rate_ = env * smooth, env_rate * smooth + env * rate_
+                out[f"paper_{P.name}_dryden_mps"] = smooth
+                out[f"paper_{P.name}_dryden_rate_mps2"] = rate_
+                if P.is_h:
+                    pd[0] += rate_
+                    pd[1] += rate_ / P.v_paper
+                else:
+                    pd[1] -= rate_ / P.v_paper
+                    pd[2] += rate_
+            out.update(p0=pd[0], p1=pd[1], p2=pd[2])
+        return out
 
 
 class ReplayWind(WindField):

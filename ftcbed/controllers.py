@@ -300,6 +300,9 @@ def proposed(setup: ControllerSetup, params: ProposedParams):
 
 proposed.Params = ProposedParams
 proposed.capabilities = frozenset({"observer", "fixed_time_bound", "model_based"})
+_BACKSTEPPING_DIAGNOSTICS = frozenset({"gamma_ref_rad", "gamma_ref_dot_rad_s", "d_hat", "p_hat",
+                                       "z", "y", "x2d_rad", "x3d_rad_s"})
+proposed.diagnostics_fields = _BACKSTEPPING_DIAGNOSTICS
 
 
 def fractional(setup: ControllerSetup, params: FractionalParams):
@@ -317,6 +320,7 @@ def fractional(setup: ControllerSetup, params: FractionalParams):
 
 fractional.Params = FractionalParams
 fractional.capabilities = frozenset({"observer", "model_based"})
+fractional.diagnostics_fields = _BACKSTEPPING_DIAGNOSTICS
 
 
 def pid(setup: ControllerSetup, params: PidParams):
@@ -332,6 +336,7 @@ def pid(setup: ControllerSetup, params: PidParams):
 
 pid.Params = PidParams
 pid.capabilities = frozenset()
+pid.diagnostics_fields = frozenset({"gamma_ref_rad", "gamma_ref_dot_rad_s", "z"})
 
 for _name, _law in zip(BUILTIN_LAWS, (proposed, fractional, pid)):
     CONTROLLERS.register(entry_of(_name, _law, builtin=True))

@@ -23,6 +23,8 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from ftcbed.controller.base import REPORTABLE_DIAGNOSTICS
+
 PLUGIN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 
 
@@ -51,7 +53,10 @@ class Entry:
     """One implementation. factory: a callable or "module:attr" text (imported on first use),
     called as factory(setup, params). spec: the parameter dataclass (None: takes no params).
     capabilities: what it can do (e.g. "actuator_dynamics", "native_turbulence",
-    "paper56_terms", "fixed_time_bound", "observer"). builtin: shipped with ftcbed."""
+    "paper56_terms", "fixed_time_bound", "observer"). diagnostics: the fields of
+    `ftcbed.controller.base.Diagnostics` a law reports (its `diagnostics_fields`; empty: it
+    reports no internals, and the .tlog and the live stream send none of them).
+    builtin: shipped with ftcbed."""
 
     name: str
     factory: Any
@@ -59,6 +64,7 @@ class Entry:
     capabilities: frozenset = frozenset()
     description: str = ""
     builtin: bool = True
+    diagnostics: frozenset = frozenset()
 
     def load(self) -> Callable:
         f = self.factory
@@ -186,7 +192,8 @@ class Registry:
 
 def entry_of(name: str, obj, builtin: bool) -> Entry:
     """The entry of a class or factory `obj` built as `obj(setup, params)`: its `Params`
-    dataclass (optional), its `capabilities` (optional names) and the first line of its
+    dataclass (optional), its `capabilities` (optional names), its `diagnostics_fields`
+    (optional names of Diagnostics fields it reports) and the first line of its
     docstring. Built-ins and plug-ins are described this way alike."""
     if not callable(obj):
         raise RegistryError(f"{name!r} is not a class or factory")
@@ -198,7 +205,26 @@ def entry_of(name: str, obj, builtin: bool) -> Entry:
     if isinstance(caps, str):
         caps = (caps,)
     return Entry(name, obj, spec, frozenset(caps), (obj.__doc__ or "").strip().split("\n")[0],
-                 builtin=builtin)
+                 builtin=builtin, diagnostics=diagnostics_fields_of(name, obj))
+
+
+def diagnostics_fields_of(name: str, obj) -> frozenset:
+    """The `diagnostics_fields` that `obj` (a law's class, factory or instance) declares,
+    checked against the fields of ftcbed.controller.base.Diagnostics (RegistryError naming
+    an unknown one); empty when it declares none."""
+    fields = getattr(obj, "diagnostics_fields", ())
+    if isinstance(fields, str):
+        fields = (fields,)
+    try:
+        fields = frozenset(fields)
+    except TypeError:
+        raise RegistryError(f"{name}.diagnostics_fields must be a set of names, got "
+                            f"{type(fields).__name__}") from None
+    bad = sorted(str(f) for f in fields - REPORTABLE_DIAGNOSTICS)
+    if bad:
+        raise RegistryError(f"{name}.diagnostics_fields: unknown field {bad[0]!r} (the fields "
+                            f"of Diagnostics: {', '.join(sorted(REPORTABLE_DIAGNOSTICS))})")
+    return fields
 
 
 CONTROLLERS = Registry("controller", "ftcbed.controllers")

@@ -34,9 +34,8 @@ def turb_field(*, altitude_m, rate_hz=200.0, duration_s=60.0, seed=1, q=False,
 
 def grid_uvwq(wf):
     """The generator's grid values (the realisation itself)."""
-    e = wf._extra
-    u, v, w = (np.asarray(e[f"turbulence_uvw_{c}_mps"]) for c in "uvw")
-    q = np.asarray(wf._q) if wf._q is not None else None
+    u, v, w = (wf.grid_values(f"turbulence_uvw_{c}_mps") for c in "uvw")
+    q = wf.grid_values("q_g_rad_s") if "q" in wf._grid.segment(0) else None
     return u, v, w, q
 
 

@@ -100,9 +100,13 @@ def cmd_run(args) -> ExitCode:
     live = None
     if args.mavlink:
         from ftcbed.outputs.telemetry import LiveMavlinkSink
+        from ftcbed.registry import CONTROLLERS
         try:
             live = LiveMavlinkSink(args.mavlink, scenario.outputs.telemetry, args.speedup or 1.0,
-                                   fault_events=scenario.faults)
+                                   fault_events=scenario.faults,
+                                   reports=CONTROLLERS.get(scenario.controller.name).diagnostics)
+        except RegistryError as e:
+            raise BadInput(f"{args.scenario}: {e}") from None
         except (ValueError, OSError) as e:
             raise BadInput(f"--mavlink {args.mavlink}: {e}") from None
     prog = Progress(args.progress)

@@ -36,7 +36,7 @@ from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, comp
                              paper56_as_physical)
 from ftcbed.flight.simulate import Envelope, RunContext, simulate
 from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of
-from ftcbed.registry import CONTROLLERS
+from ftcbed.registry import CONTROLLERS, diagnostics_fields_of
 from ftcbed.scenario.reference import ReferenceSignal
 
 
@@ -280,6 +280,7 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         ctrl_name, params = spec.name, spec.parameters()
         ctrl_caps = CONTROLLERS.get(spec.name).capabilities | frozenset(
             getattr(ctrl, "capabilities", ()))
+        ctrl_diag = CONTROLLERS.get(spec.name).diagnostics
     else:
         from ftcbed.flight.guard import guard, needs_guard
         ctrl = controller
@@ -289,6 +290,7 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         p = getattr(ctrl, "params", None)
         params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) else {}
         ctrl_caps = frozenset(getattr(ctrl, "capabilities", ()))
+        ctrl_diag = diagnostics_fields_of(ctrl_name, controller)
     check_axes(scenario, plant_obj, caps, frozenset(ctrl_caps), plant_name)
     ref = scenario.reference
     v_cmd = ref.airspeed_mps if ref.airspeed_mps is not None else ic.airspeed_mps
@@ -299,6 +301,7 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
         plant_name=plant_name, plant_capabilities=tuple(sorted(caps)),
         controller_name=ctrl_name, controller_params=params,
         controller_capabilities=tuple(sorted(ctrl_caps)),
+        controller_diagnostics=tuple(sorted(ctrl_diag)),
         notes=tuple(plant_notes(scenario, caps, plant_name)),
         elevator_limits_enforced="elevator_limits" in caps,
         telemetry={"start_time_utc": tel.start_time_utc,

@@ -272,6 +272,11 @@ class RunMeta(Mapping):
                                     "parameter dataclass)")
     controller_capabilities: list = _meta(factory=list, meaning="what the law declares "
                                           "(e.g. observer, fixed_time_bound)")
+    controller_diagnostics: list | None = _meta(None, meaning="the Diagnostics fields the law "
+                                                "declares it reports (its `diagnostics_fields`): "
+                                                "the .tlog and the live stream send the named "
+                                                "values of these only; null in records made "
+                                                "before it was recorded (then all are sent)")
     fixed_time_bound_s: float | None = _meta(None, unit="s", meaning="the law's fixed-time "
                                              "convergence bound, only for laws that declare "
                                              "one (the proposed law's Theorem 12), else null")

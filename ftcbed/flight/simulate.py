@@ -120,6 +120,7 @@ class RunContext:
     controller_name: str = ""
     controller_params: Mapping | None = None
     controller_capabilities: tuple = ()
+    controller_diagnostics: tuple | None = None
     notes: tuple = ()
     elevator_limits_enforced: bool = True
     telemetry: Mapping | None = None
@@ -406,6 +407,8 @@ class FlightStepper:
             scenario_sha256=ctx.scenario_sha256, scenario=dict(ctx.scenario or {}),
             controller_params=dict(ctx.controller_params or {}),
             controller_capabilities=list(ctx.controller_capabilities),
+            controller_diagnostics=None if ctx.controller_diagnostics is None
+            else list(ctx.controller_diagnostics),
             fixed_time_bound_s=float(bound) if bound is not None else None,
             plant_capabilities=list(ctx.plant_capabilities),
             fault_events=[e.to_dict() for e in schedule.events],

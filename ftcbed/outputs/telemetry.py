@@ -36,7 +36,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from ftcbed.flight.record import read_rows
+from ftcbed.flight.record import COLUMN_BY_NAME, read_rows
 
 __all__ = [
     "TelemetryConfig", "write_tlog", "stream_mavlink", "LiveMavlinkSink",
@@ -79,8 +79,9 @@ _NORMAL_EXITS = frozenset({"completed"})
 
 # NAMED_VALUE_FLOAT: (name <= 10 chars, record column, component index or None).
 # "e1" is computed: gamma_rad - gamma_ref_rad. Sent at named_value_rate_hz; a name
-# whose column is absent from the record (or the live rows) is not sent at all; NaN
-# is sent as NaN.
+# whose column is absent from the record (or the live rows) is not sent at all, nor one
+# of the law's internals (a column of source "controller") that the law does not declare
+# in its `diagnostics_fields` (`law_reports`); NaN is sent as NaN.
 NAMED_VALUES: tuple[tuple[str, str, int | None], ...] = (
     ("gamma", "gamma_rad", None),
     ("gamma_d", "gamma_cmd_rad", None),
@@ -104,6 +105,22 @@ NAMED_VALUES: tuple[tuple[str, str, int | None], ...] = (
     ("fault_thr", "fault_throttle_effectiveness", None),
 )
 assert all(len(n) <= 10 for n, _, _ in NAMED_VALUES)
+
+
+def _law_field(column: str) -> str | None:
+    """The Diagnostics field a named value's record column comes from (None: not the law's
+    internals). "e1" ("" here) is computed from gamma_ref_rad."""
+    c = COLUMN_BY_NAME[column or "gamma_ref_rad"]
+    if c.source != "controller" or c.path is None:
+        return None
+    return c.path.removeprefix("diag.")
+
+
+def law_reports(meta: Mapping | None) -> frozenset | None:
+    """The Diagnostics fields a record's law declares it reports (meta
+    `controller_diagnostics`); None for a record that does not say (all are sent)."""
+    d = (meta or {}).get("controller_diagnostics")
+    return None if d is None else frozenset(d)
 
 # Records of runs with sensors (fdm/sensors.py) hold meas_<signal> next to each sensed
 # truth column. Every message field and named value of a sensed signal then carries
@@ -647,10 +664,15 @@ class _Encoder:
     """Turns batches of telemetry ticks into framed packets; keeps the state that runs
     across batches (MAVLink sequence number, last timestamp, pending events, counts)."""
 
-    def __init__(self, config: TelemetryConfig, fault_events=()):
+    def __init__(self, config: TelemetryConfig, fault_events=(), reports: frozenset | None = None):
         if not isinstance(config, TelemetryConfig):
             raise TypeError(f"config: must be a TelemetryConfig, got {type(config).__name__}")
         self.config = config
+        # the named values this stream may send, decided before the first tick from what
+        # the law declares (reports: Diagnostics fields; None: every one)
+        self.named = tuple((i, name, col, j) for i, (name, col, j) in enumerate(NAMED_VALUES)
+                           if reports is None or _law_field(col) is None
+                           or _law_field(col) in reports)
         self.rates = np.array([SLOW_RATE_HZ, config.rate_hz, config.named_value_rate_hz])
         self.start_us = config.start_time_unix_us
         self.events = _events_from(fault_events)
@@ -772,7 +794,7 @@ class _Encoder:
 
         if which == "named":
             names, values, slots = [], [], []
-            for i, (name, col, j) in enumerate(NAMED_VALUES):
+            for i, name, col, j in self.named:
                 if not col:  # e1
                     if not (c.has("gamma_rad") and c.has("gamma_ref_rad")):
                         continue
@@ -1131,7 +1153,7 @@ def write_tlog(record: Mapping[str, np.ndarray], meta: dict, path, config: Telem
     error the temporary file is removed and `path` is left as it was. A zero-row
     record gives a valid log: HEARTBEAT, the exit STATUSTEXT, HEARTBEAT.
     """
-    encoder = _Encoder(config, (meta or {}).get("fault_events") or ())
+    encoder = _Encoder(config, (meta or {}).get("fault_events") or (), law_reports(meta))
     _columns(record)                       # bad records raise before any file exists
     with _AtomicFile(Path(path)) as f:
         for pk in _record_batches(record, meta, encoder):
@@ -1155,7 +1177,7 @@ def stream_mavlink(record: Mapping[str, np.ndarray], meta: dict, url: str,
     """Replay a record over UDP (`udpout:HOST:PORT`) at real time / speedup
     (speedup=math.inf: as fast as possible). Returns message counts per type."""
     speedup = _check_speedup(speedup)
-    encoder = _Encoder(config, (meta or {}).get("fault_events") or ())
+    encoder = _Encoder(config, (meta or {}).get("fault_events") or (), law_reports(meta))
     sink = _UdpSink(url)
     pacer = _Pacer(speedup, clock, sleep)
     try:
@@ -1204,10 +1226,14 @@ class LiveMavlinkSink:
     meta: alternatively a meta-like dict; its "fault_events" are used when
     fault_events is not given, and its "exit_status" / "exit_time_s", read at
     close() time, when close() gets none.
+    reports: the Diagnostics fields the law declares it reports (the registry entry's
+    `diagnostics`, as the record's meta `controller_diagnostics`): the law's named values
+    sent are those, as in the run's .tlog; None: meta's "controller_diagnostics", else all.
     """
 
     def __init__(self, url: str, config: TelemetryConfig, speedup: float = 1.0, *,
                  fault_events=None, meta: Mapping | None = None,
+                 reports: frozenset | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  sleep: Callable[[float], Any] = time.sleep):
         speedup = _check_speedup(speedup)
@@ -1216,7 +1242,10 @@ class LiveMavlinkSink:
         self._meta = meta
         if fault_events is None:
             fault_events = (meta or {}).get("fault_events") or ()
-        self._encoder = _Encoder(config, fault_events)
+        if reports is None:
+            reports = law_reports(meta)
+        self._encoder = _Encoder(config, fault_events,
+                                 None if reports is None else frozenset(reports))
         self._sink = _UdpSink(url)
         self._pacer = _Pacer(speedup, clock, sleep)
         self._sched = _Scheduler(self._encoder.rates)
