@@ -35,7 +35,9 @@ Wall times are reported next to them. The load average is printed at the start a
    the long run on JSBSim at the scenario's rates (1 kHz / 100 Hz, no figures: ~30 s), whose
    outputs against its flight are the issue's "small fraction". Each peak is split at the
    end into what the process allocated and the mapped library files resident (the latter
-   depends on the page cache, not on ftcbed: compare runs of one bench).
+   depends on the page cache, not on ftcbed: compare runs of one bench). And paper-case15
+   (the paper's wind (56) with Dryden) on JSBSim for a tenth of --long-s and for --long-s,
+   the same kernels in both: the ratio of the peaks (issue 23: within 1.10).
 """
 from __future__ import annotations
 
@@ -218,6 +220,8 @@ def main(argv=None) -> int:
                       "rss_end_mib": st.get("rss_end_mib", {}),
                       "anon_max_mib": st.get("anon_max_mib")}
     res["memory"] = mem
+    import bench_paper_wind
+    res["memory_paper_wind"] = bench_paper_wind.measure(args.long_s / 10.0, args.long_s)
     try:       # the Gymnasium figures (bench/bench_gym.py), with the optional extra `gym`
         import gymnasium  # noqa: F401
     except ImportError:
@@ -380,6 +384,11 @@ def summary(r: dict) -> str:
                  f"means these differences stay small next to the rows' 472 B each "
                  f"({(n_b - n_a) * 472 / 2**20:.0f} MiB more rows here)")
     return "\n".join(L)
+
+
+def bench_paper_wind_line(pw: dict) -> str:
+    import bench_paper_wind
+    return bench_paper_wind.line(pw)
 
 
 def outputs_vs_flight(stages: dict) -> dict:

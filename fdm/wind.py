@@ -877,6 +877,7 @@ def build_wind_field(config: WindConfig, *, seed: int, duration_s: float,
 
 
 _SEGMENT = 4096      # grid points realised at a time (_Grid)
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -1142,7 +1143,7 @@ class Paper56Physical(WindField):
         self.info = {"model": "replay", "interpolation": "linear", "n": self._n}
         self._block = -1
         self._bt: list = []
-        self._rows: list = []
+        self._cols: tuple = ()          # the block's wind (n, e, d) and gust (p, q, r) lists
 
     def _load(self, b: int) -> None:
         """Grid points b*BLOCK .. b*BLOCK + BLOCK (one shared with the next block)."""
@@ -1158,16 +1159,18 @@ class Paper56Physical(WindField):
         g = np.asarray(s["gust_pqr_rad_s"], dtype=float).reshape(-1, 3)
         if not (np.all(np.isfinite(w)) and np.all(np.isfinite(g))):
             raise ValueError("wind_ned_mps: must be finite")
-        zero = (0.0, 0.0, 0.0)
         self._bt = t.tolist()
-        self._rows = [(tuple(a), tuple(c), zero) for a, c in zip(w.tolist(), g.tolist())]
+        self._cols = tuple(w[:, c].tolist() for c in range(3)) + \
+            tuple(g[:, c].tolist() for c in range(3))
         self._block = b
 
     def _row(self, k: int):
         b = min(k // self.BLOCK, (self._n - 2) // self.BLOCK)
         if b != self._block:
             self._load(b)
-        return self._rows[k - b * self.BLOCK]
+        j = k - b * self.BLOCK
+        c = self._cols
+        return ((c[0][j], c[1][j], c[2][j]), (c[3][j], c[4][j], c[5][j]), _ZERO3)
 
     def sample(self, t_s: float, altitude_m: Optional[float] = None) -> WindSample:
         if t_s <= self._t0:
@@ -1188,10 +1191,24 @@ class Paper56Physical(WindField):
                 self._load(self._block + 1)
             bt = self._bt
         j = bisect.bisect_right(bt, t_s) - 1
-        r0, r1 = self._rows[j], self._rows[j + 1]
-        f = (t_s - bt[j]) / (bt[j + 1] - bt[j])
-        return WindSample(*(tuple(a + f * (b - a) for a, b in zip(v0, v1))
-                            for v0, v1 in zip(r0, r1)))
+        k = j + 1
+        f = (t_s - bt[j]) / (bt[k] - bt[j])
+        # ReplayWind's interpolation, a + f (b - a) per component, written out; paper_delta
+        # is zero (0 + f * 0 = 0)
+        wn, we, wd, gp, gq, gr = self._cols
+        a = wn[j]
+        n = a + f * (wn[k] - a)
+        a = we[j]
+        e = a + f * (we[k] - a)
+        a = wd[j]
+        d = a + f * (wd[k] - a)
+        a = gp[j]
+        p = a + f * (gp[k] - a)
+        a = gq[j]
+        q = a + f * (gq[k] - a)
+        a = gr[j]
+        r = a + f * (gr[k] - a)
+        return WindSample((n, e, d), (p, q, r), _ZERO3)
 
     def series(self, t_s) -> dict[str, np.ndarray]:
         return series_of_samples(self, t_s)

@@ -63,4 +63,4 @@ def test_a_long_flight_holds_one_block_and_builds_at_once():
     for t in np.linspace(0.0, 3600.0, 40):
         wind.sample(float(t))
     assert max(sizes) <= Paper56Physical.BLOCK + 1
-    assert len(wind._rows) <= Paper56Physical.BLOCK + 1
+    assert len(wind._bt) <= Paper56Physical.BLOCK + 1
