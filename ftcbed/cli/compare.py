@@ -61,7 +61,6 @@ def cmd_compare(args) -> ExitCode:
     except ValueError as e:
         raise BadInput(f"--out {e}") from None
     wind, _ = prepare(scenario, controllers, source=args.scenario)
-    fig_opts = figure_options(args)
     from ftcbed.flight.assemble import plant_notes
     from ftcbed.plants import PLANTS
     for p in plants:
@@ -72,6 +71,8 @@ def cmd_compare(args) -> ExitCode:
         for note in plant_notes(scenario, caps, p):
             print(f"ftcbed: note: {note}", file=sys.stderr)
     figures = figures_available(not args.no_figures and scenario.outputs.figures)
+    # the figure flags are checked where figures are drawn: matplotlib only then
+    fig_opts = figure_options(args) if figures else {}
     if args.jobs is not None and args.jobs < 1:
         raise BadInput("--jobs: must be >= 1")
     t_write = time.time()

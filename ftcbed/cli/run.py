@@ -94,8 +94,9 @@ def cmd_run(args) -> ExitCode:
     if args.speedup is not None and not args.mavlink:
         raise BadInput("--speedup paces the live MAVLink stream: it needs --mavlink URL")
     wind, _ = prepare(scenario, source=args.scenario)
-    fig_opts = figure_options(args)
     figures = figures_available(not args.no_figures and scenario.outputs.figures)
+    # the figure flags are checked where figures are drawn: matplotlib only then
+    fig_opts = figure_options(args) if figures else {}
     spool = _spool_dir(out)   # recorded to disk beside the output folder (RAM holds a block)
     live = None
     if args.mavlink:

@@ -306,7 +306,8 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
     """fly_all through the campaign executor and run store (`ftcbed compare --jobs N`):
     each (plant, controller) run flies in its own worker, which rebuilds the scenario's
     wind field from the seed (the same realisation as the shared field of fly_all), and
-    is written to OUT/runs/<run_id>/ (link OUT/<label>) as it completes; a run already
+    is written to OUT/runs/<run_id>/ (link OUT/<label>) as it completes, without figures
+    (the command draws them afterwards, with its own figure options); a run already
     in the store is not flown again. Runs that need JSBSim's realised native turbulence
     replayed (ideal, with wind.turbulence.source jsbsim_*) fly afterwards in this process.
     on_run(label, status) after each run. Returns the runs in the order asked for."""
@@ -331,6 +332,8 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
                     continue
                 d = scenario_data(sc)
                 d["plant"]["name"] = plant
+                # the run's figures are drawn here, with the command's options, if at all
+                d["outputs"]["figures"] = False
                 spec = RunSpec(len(specs), (), sc.seed, plant, cname, d)
                 specs.append(spec)
                 labels[run_id(spec)] = run_label(plant, cname)
