@@ -407,7 +407,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
         tasks = [(rid, st.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
     else:
         if executor.name != "dask" or getattr(executor, "forks_local_workers", False):
-            st.preload()                     # the forked workers start warm
+            st.preload(specs)                # the forked workers start warm
         tasks = [(rid, st.local_task, (s.to_json(), str(store.root), timeout_s))
                  for rid, s in by_id.items()]
     stats = {"flown": 0, "failed": 0}

@@ -217,10 +217,17 @@ def flat_metrics(metrics: dict) -> dict:
 
 # ------------------------------------------------------------------ flying one run
 
-def preload() -> None:
-    """Import what a flight needs (scipy.signal alone takes seconds): called once in the
-    campaign's process before the local executor forks its workers, so that each fresh
-    worker starts warm instead of importing it again."""
+PRELOAD_WINDS = 8                     # distinct wind configurations pre-built by preload
+
+
+def preload(specs=()) -> None:
+    """Import what a flight needs (scipy.signal alone takes seconds) and load the compiled
+    kernels of the built-in plants the specs fly (both when they fly none): called once in
+    the campaign's process before its workers fork, so that each fresh worker starts warm
+    instead of paying it again. For each distinct wind of the specs (at most PRELOAD_WINDS)
+    one wind field is built here and dropped: what a build with the same parameters reuses
+    whatever the seed (the Dryden filters' exact discretisation, cached by parameter in
+    ftcbed.fdm.dryden) is then inherited by every worker; no seed's realisation is shared."""
     import scipy.signal  # noqa: F401
     import ftcbed.fdm.dryden  # noqa: F401
     import ftcbed.fdm.ideal  # noqa: F401
@@ -229,9 +236,25 @@ def preload() -> None:
     import ftcbed.flight.assemble  # noqa: F401
     import ftcbed.flight.metrics  # noqa: F401
     import ftcbed.outputs.write  # noqa: F401
+    from ftcbed.flight.assemble import scenario_wind_field
     from ftcbed.warmup import warm_up
-    warm_up()                # compiled kernels loaded once here, not ~0.5 s per fresh worker
+    flown = {s.plant for s in specs}
+    warm_up(tuple(p for p in ("ideal", "jsbsim") if p in flown or not flown & {"ideal", "jsbsim"}))
     git_commit()
+    seen: set[str] = set()
+    for spec in specs:
+        sc = spec.scenario
+        key = json.dumps([sc.get(k) for k in ("wind", "initial", "duration_s", "plant")],
+                         sort_keys=True, default=str)
+        if key in seen:
+            continue
+        if len(seen) == PRELOAD_WINDS:
+            break
+        seen.add(key)
+        try:
+            scenario_wind_field(scenario_from_spec(spec))
+        except ValueError:           # a bad wind: the run itself reports it
+            pass
 
 
 def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict:
