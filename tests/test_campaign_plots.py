@@ -64,6 +64,9 @@ def test_compare_jobs_equals_the_sequential_compare(tmp_path, capsys):
     def numbers(doc):
         return {k: v for k, v in doc["side_by_side"].items() if k not in timing}
     assert numbers(a) == numbers(b) and a["differences"] == b["differences"]
+    # --no-figures holds for the workers too (they drew every run's PNGs, unasked, in 3x
+    # the flights' CPU of paper-case14)
+    assert not sorted((tmp_path / "b").rglob("*.png")), sorted((tmp_path / "b").rglob("*.png"))
     # again into the same folder: the store's files are ftcbed's, the runs are not flown again
     assert main(args + ["--out", str(tmp_path / "b"), "--jobs", "2"]) == 0
     assert "ideal-pid: completed" not in capsys.readouterr().err

@@ -441,3 +441,20 @@ def test_cli_flies_what_the_runner_flies(tmp_path, capsys):
     assert set(a) == set(r.arrays)
     for k in a:
         np.testing.assert_array_equal(a[k], r.arrays[k], err_msg=k)
+
+
+def test_a_run_without_figures_imports_no_matplotlib(tmp_path):
+    """`ftcbed run --no-figures` checks the figure flags only where figures are drawn, so
+    it never imports matplotlib (0.4 s CPU of start-up); with figures the flags are still
+    bad input (exit 2)."""
+    code = ("import sys; from ftcbed.cli.main import main; code = main(sys.argv[1:]); "
+            "print(code, 'matplotlib' in sys.modules)")
+    args = [str(ROOT / "scenarios" / "paper-calm.yaml"), "--plant", "ideal", "--set",
+            "duration_s=0.5", "--set", "outputs.telemetry.enabled=false", "--set",
+            "reference.segments=[]", "--set", "faults=[]"]
+    r = subprocess.run([sys.executable, "-c", code, "run", *args, "--no-figures", "--out",
+                        str(tmp_path / "a")], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split()[-2:] == ["0", "False"], r.stdout
+    assert main(["run", *args, "--dpi", "5", "--out", str(tmp_path / "b")]) == 2
