@@ -16,11 +16,15 @@ round, --rounds rounds: the spread across rounds is reported, the machine's load
 4. one turbulent run: `ftcbed run scenarios/paper-case15.yaml --no-figures` wall against
    its flight's wall.
 Wall clock on whatever else the machine is doing (2 cores shared): read the spread.
-3 and 4 are also measured in CPU seconds (bench/flight_cpu.py logs each flight's own CPU,
+Every variant is a fresh `ftcbed` process (bench/timed_cli.py), so start-up and imports
+count. 3 and 4 are also measured in CPU seconds (bench/flight_cpu.py logs each flight's own CPU,
 the loop without its trim, from whichever process flies it; the campaign's CPU is this
 process's plus its reaped children's), which the load does not inflate: the ratios
-"..._cpu" are the issue's targets as CPU shares. Each measurement records the 1-minute
-load average before it.
+"..._cpu" are the issue's targets as CPU shares. "..._cpu_bound": the speed-up two free
+cores would give (sequential CPU over the parallel command's own CPU plus half of its
+workers'): with the kernel's autogroup scheduling, a loaded machine gives a command's
+process group its share whatever its number of processes, so the wall-clock speed-ups of
+1 and 2 are load-limited there. Each measurement records the 1-minute load average before.
 """
 from __future__ import annotations
 
@@ -39,107 +43,84 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
 import flight_cpu  # noqa: E402
 
-# a command as `python -m ftcbed.cli ARGS`, with each flight's CPU logged to argv[1]
-RUNNER = ("import sys; sys.path.insert(0, {bench!r}); import flight_cpu; "
-          "flight_cpu.install(sys.argv[1]); from ftcbed.cli.main import main; "
-          "sys.exit(main(sys.argv[2:]))").format(bench=str(ROOT / "bench"))
-
-
-def _cpu_now() -> float:
-    """CPU seconds of this process and of its reaped children."""
-    s = resource.getrusage(resource.RUSAGE_SELF)
-    c = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
-
 
 def _children_cpu() -> float:
     c = resource.getrusage(resource.RUSAGE_CHILDREN)
     return c.ru_utime + c.ru_stime
 
 
-def _campaign(seeds: int, executor: str, jobs: int, fork: bool | None) -> dict:
-    from ftcbed.campaign import executor as ex_mod
-    from ftcbed.campaign.orchestrate import run_campaign
-    from ftcbed.campaign.sweep import expand
-    camp = expand(ROOT / "scenarios" / "paper-case15.yaml", seeds=tuple(range(1, seeds + 1)),
-                  overrides=("outputs.telemetry.enabled=false", "outputs.figures=false"),
-                  plants=("jsbsim",), controllers=("proposed",))
-    # fork False: the executor before issue 26 (spawned workers, every file sent back
-    # through the scheduler); True: forked from the preloaded process, writing the store
-    saved = ex_mod.DaskExecutor.forks_local_workers, ex_mod.DaskExecutor.shares_store
-    if fork is not None:
-        ex_mod.DaskExecutor.forks_local_workers = property(lambda self: fork)
-        ex_mod.DaskExecutor.shares_store = property(lambda self: fork)
+def _command(args: list[str], tmp: str, env: dict | None = None) -> dict:
+    """`ftcbed ARGS` in a fresh process (bench/timed_cli.py): wall and CPU seconds (the
+    command and its workers; "self_cpu_s" the command's own process), and the flights it
+    flew ("flights": bench/flight_cpu.py's lines of the workers; "own_flights": those of
+    the command's process, e.g. a campaign's warm-up)."""
+    log = str(Path(tmp) / "flights.jsonl")
     load = os.getloadavg()[0]
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            log = str(Path(tmp) / "flights.jsonl")
-            flight_cpu.install(log)
-            c0, k0 = _cpu_now(), _children_cpu()
-            t0 = time.perf_counter()
-            res = run_campaign(camp, Path(tmp) / "store", executor=executor, jobs=jobs)
-            wall = time.perf_counter() - t0
-            cpu, child_cpu = _cpu_now() - c0, _children_cpu() - k0
-            assert res.n_flown == seeds and res.n_failed == 0, res
-            flights = []
-            for p in Path(tmp, "store", "runs").glob("*/metrics.json"):
-                flights.append(json.loads(p.read_text())["wall_time_s"])
-            logged = [x for x in flight_cpu.read(log) if x["pid"] != os.getpid()]
-    finally:
-        ex_mod.DaskExecutor.forks_local_workers, ex_mod.DaskExecutor.shares_store = saved
-    fl_cpu = [x["flight_cpu_s"] for x in logged]
-    out = {"wall_s": wall, "runs_per_min": seeds / wall * 60.0, "load_before": load,
-           "flight_wall_s_mean": statistics.fmean(flights), "cpu_s": cpu,
-           "children_cpu_s": child_cpu, "flights_logged": len(logged)}
-    if len(logged) == seeds:
-        f = statistics.fmean(fl_cpu)
+    k0 = _children_cpu()
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, str(ROOT / "bench" / "timed_cli.py"), log] + args,
+                       cwd=ROOT, capture_output=True, text=True,
+                       env=None if env is None else dict(os.environ, **env))
+    wall = time.perf_counter() - t0
+    cpu = _children_cpu() - k0
+    if r.returncode not in (0, 1):
+        raise SystemExit(f"ftcbed {' '.join(args)}: exit {r.returncode}\n{r.stderr[-800:]}")
+    me = json.loads(Path(log + ".cpu").read_text())
+    fl = flight_cpu.read(log)
+    return {"wall_s": wall, "cpu_s": cpu, "self_cpu_s": me["self_cpu_s"], "load_before": load,
+            "flights": [x for x in fl if x["pid"] != me["pid"]],
+            "own_flights": [x for x in fl if x["pid"] == me["pid"]]}
+
+
+def _campaign(seeds: int, executor: str, jobs: int, before: bool) -> dict:
+    """`ftcbed campaign paper-case15 --seeds 1-N --plants jsbsim --controllers proposed`
+    (no telemetry, no figures: the campaign's defaults), a fresh process and store."""
+    with tempfile.TemporaryDirectory() as tmp:
+        c = _command(["campaign", "scenarios/paper-case15.yaml", "--seeds", f"1-{seeds}",
+                      "--plants", "jsbsim", "--controllers", "proposed", "--jobs", str(jobs),
+                      "--executor", executor, "--out", str(Path(tmp) / "store")], tmp,
+                     env={"FTCBED_BENCH_DASK_BEFORE": "1" if before else "0"})
+        flights = [json.loads(p.read_text())["wall_time_s"]
+                   for p in Path(tmp, "store", "runs").glob("*/metrics.json")]
+    assert len(flights) == seeds, (len(flights), seeds)
+    out = {"wall_s": c["wall_s"], "runs_per_min": seeds / c["wall_s"] * 60.0,
+           "load_before": c["load_before"], "flight_wall_s_mean": statistics.fmean(flights),
+           "cpu_s": c["cpu_s"], "command_self_cpu_s": c["self_cpu_s"],
+           "flights_logged": len(c["flights"])}
+    if len(c["flights"]) == seeds:    # (the Dask "before" workers are spawned: not logged)
+        f = statistics.fmean(x["flight_cpu_s"] for x in c["flights"])
         out.update(flight_cpu_s_mean=f,
-                   trim_cpu_s_mean=statistics.fmean(x["trim_cpu_s"] for x in logged),
-                   # per run: all the campaign's CPU (its own start, preload, tables too)
-                   non_flight_share_cpu=(cpu / seeds - f) / f,
+                   trim_cpu_s_mean=statistics.fmean(x["trim_cpu_s"] for x in c["flights"]),
+                   # per run: all of the command's CPU (start-up, imports, preload, tables)
+                   non_flight_share_cpu=(c["cpu_s"] / seeds - f) / f,
                    # per run, the workers only (fork, wind field, trim, metrics, store)
-                   non_flight_share_worker_cpu=(child_cpu / seeds - f) / f)
+                   non_flight_share_worker_cpu=((c["cpu_s"] - c["self_cpu_s"]) / seeds - f) / f)
     return out
 
 
-def _command(args: list[str], log: str) -> tuple[float, float]:
-    """(wall, CPU) seconds of `ftcbed ARGS` in a fresh process (CPU: it and its children)."""
-    k0 = _children_cpu()
-    t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-c", RUNNER, log] + args, cwd=ROOT,
-                       capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    if r.returncode not in (0, 1):
-        raise SystemExit(f"ftcbed {' '.join(args)}: exit {r.returncode}\n{r.stderr[-800:]}")
-    return wall, _children_cpu() - k0
-
-
 def _compare(jobs: int) -> dict:
-    load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
-        wall, cpu = _command(["compare", "scenarios/paper-case14.yaml",
-                              "--controllers", "proposed,fractional,pid", "--jobs", str(jobs),
-                              "--out", str(Path(tmp) / "c"), "--no-figures"],
-                             str(Path(tmp) / "flights.jsonl"))
-        fl = flight_cpu.read(str(Path(tmp) / "flights.jsonl"))
-    return {"wall_s": wall, "cpu_s": cpu, "load_before": load,
-            "flight_cpu_s": sum(x["flight_cpu_s"] for x in fl if x["simulate_wall_s"] > 0.0),
-            "flights_logged": len(fl)}
+        c = _command(["compare", "scenarios/paper-case14.yaml",
+                      "--controllers", "proposed,fractional,pid", "--jobs", str(jobs),
+                      "--out", str(Path(tmp) / "c"), "--no-figures"], tmp)
+    fl = c["flights"] + c["own_flights"]
+    return {"wall_s": c["wall_s"], "cpu_s": c["cpu_s"], "self_cpu_s": c["self_cpu_s"],
+            "load_before": c["load_before"], "flights_logged": len(fl),
+            "flight_cpu_s": sum(x["flight_cpu_s"] for x in fl),
+            "workers_cpu_s": c["cpu_s"] - c["self_cpu_s"]}
 
 
 def _single_run() -> dict:
-    load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "r"
-        log = str(Path(tmp) / "flights.jsonl")
-        wall, cpu = _command(["run", "scenarios/paper-case15.yaml", "--no-figures", "--out",
-                              str(out)], log)
+        c = _command(["run", "scenarios/paper-case15.yaml", "--no-figures", "--out", str(out)],
+                     tmp)
         flight = json.loads((out / "metrics.json").read_text())["wall_time_s"]
-        (fl,) = flight_cpu.read(log)
-    return {"command_wall_s": wall, "flight_wall_s": flight, "ratio": wall / flight,
-            "command_cpu_s": cpu, "flight_cpu_s": fl["flight_cpu_s"],
-            "trim_cpu_s": fl["trim_cpu_s"], "ratio_cpu": cpu / fl["flight_cpu_s"],
-            "load_before": load}
+    (fl,) = c["own_flights"]
+    return {"command_wall_s": c["wall_s"], "flight_wall_s": flight, "ratio": c["wall_s"] / flight,
+            "command_cpu_s": c["cpu_s"], "flight_cpu_s": fl["flight_cpu_s"],
+            "trim_cpu_s": fl["trim_cpu_s"], "ratio_cpu": c["cpu_s"] / fl["flight_cpu_s"],
+            "load_before": c["load_before"]}
 
 
 def _spread(v: list[float]) -> dict:
@@ -157,16 +138,16 @@ def main(argv=None) -> int:
                     help="the campaign variants flown (comma-separated)")
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "throughput.json"))
     args = ap.parse_args(argv)
-    variants = {"local_1": ("local", 1, None), "local_2": ("local", 2, None),
-                "dask_2_before": ("dask", 2, False), "dask_2_after": ("dask", 2, True)}
+    variants = {"local_1": ("local", 1, False), "local_2": ("local", 2, False),
+                "dask_2_before": ("dask", 2, True), "dask_2_after": ("dask", 2, False)}
     variants = {k: v for k, v in variants.items() if k in args.variants.split(",")}
     camp = {k: [] for k in variants}
     cmp1, cmp2, single = [], [], []
     for rnd in range(args.rounds):
-        for k, (ex, jobs, fork) in variants.items():
+        for k, (ex, jobs, before) in variants.items():
             if args.only == "commands":
                 break
-            camp[k].append(_campaign(args.seeds, ex, jobs, fork))
+            camp[k].append(_campaign(args.seeds, ex, jobs, before))
             print(f"round {rnd}: campaign {k:13s} {camp[k][-1]['wall_s']:6.1f} s "
                   f"({camp[k][-1]['runs_per_min']:.1f} runs/min)", flush=True)
         if args.only == "campaign":
@@ -198,6 +179,18 @@ def main(argv=None) -> int:
                                                        for a, b in zip(cmp1, cmp2)]),
                       "compare_jobs2_cpu_over_jobs1_cpu": spread([b["cpu_s"] / a["cpu_s"]
                                                                  for a, b in zip(cmp1, cmp2)]),
+                      # what 2 free cores would give: the sequential CPU over the parallel
+                      # command's own CPU plus half its workers' (perfectly shared)
+                      "compare_jobs2_speedup_cpu_bound": spread(
+                          [a["cpu_s"] / (b["self_cpu_s"] + b["workers_cpu_s"] / 2.0)
+                           for a, b in zip(cmp1, cmp2)]),
+                      "local_2_over_local_1_cpu_bound": spread(
+                          [a["cpu_s"] / (b["command_self_cpu_s"]
+                                         + (b["cpu_s"] - b["command_self_cpu_s"]) / 2.0)
+                           for a, b in zip(camp.get("local_1", []), camp.get("local_2", []))]),
+                      "dask_after_over_local_2_cpu": spread(
+                          [b["cpu_s"] / a["cpu_s"] for a, b in
+                           zip(camp.get("dask_2_after", []), camp.get("local_2", []))]),
                       "campaign_non_flight_share_of_flight": spread(overhead),
                       "campaign_non_flight_share_cpu": spread(
                           [c["non_flight_share_cpu"] for c in camp.get("local_1", [])
