@@ -1,7 +1,7 @@
 """Throughput ratios of issue 26, measured in one run, interleaved (each variant once per
 round, --rounds rounds: the spread across rounds is reported, the machine's load moves).
 
-    .venv/bin/python bench/bench_throughput.py [--rounds 2] [--seeds 8] [--json FILE]
+    .venv/bin/python bench/bench_throughput.py [--rounds 2] [--seeds 8] [--base DIR] [--json FILE]
 
 1. campaign runs per minute, paper-case15 (40 s, JSBSim, the paper's (56) wind: every
    seed a new flight): local jobs 1, local jobs 2, Dask LocalCluster 2 workers as before
@@ -37,6 +37,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -44,12 +45,19 @@ sys.path.insert(0, str(ROOT / "bench"))
 import flight_cpu  # noqa: E402
 
 
+@dataclass(frozen=True)
+class Tree:
+    """A checkout to measure: its Python (its own venv) and its folder (the cwd)."""
+    python: str
+    root: Path
+
+
 def _children_cpu() -> float:
     c = resource.getrusage(resource.RUSAGE_CHILDREN)
     return c.ru_utime + c.ru_stime
 
 
-def _command(args: list[str], tmp: str, env: dict | None = None) -> dict:
+def _command(tree: Tree, args: list[str], tmp: str, env: dict | None = None) -> dict:
     """`ftcbed ARGS` in a fresh process (bench/timed_cli.py): wall and CPU seconds (the
     command and its workers; "self_cpu_s" the command's own process), and the flights it
     flew ("flights": bench/flight_cpu.py's lines of the workers; "own_flights": those of
@@ -58,8 +66,8 @@ def _command(args: list[str], tmp: str, env: dict | None = None) -> dict:
     load = os.getloadavg()[0]
     k0 = _children_cpu()
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, str(ROOT / "bench" / "timed_cli.py"), log] + args,
-                       cwd=ROOT, capture_output=True, text=True,
+    r = subprocess.run([tree.python, str(ROOT / "bench" / "timed_cli.py"), log] + args,
+                       cwd=tree.root, capture_output=True, text=True,
                        env=None if env is None else dict(os.environ, **env))
     wall = time.perf_counter() - t0
     cpu = _children_cpu() - k0
@@ -72,11 +80,11 @@ def _command(args: list[str], tmp: str, env: dict | None = None) -> dict:
             "own_flights": [x for x in fl if x["pid"] == me["pid"]]}
 
 
-def _campaign(seeds: int, executor: str, jobs: int, before: bool) -> dict:
+def _campaign(tree: Tree, seeds: int, executor: str, jobs: int, before: bool) -> dict:
     """`ftcbed campaign paper-case15 --seeds 1-N --plants jsbsim --controllers proposed`
     (no telemetry, no figures: the campaign's defaults), a fresh process and store."""
     with tempfile.TemporaryDirectory() as tmp:
-        c = _command(["campaign", "scenarios/paper-case15.yaml", "--seeds", f"1-{seeds}",
+        c = _command(tree, ["campaign", "scenarios/paper-case15.yaml", "--seeds", f"1-{seeds}",
                       "--plants", "jsbsim", "--controllers", "proposed", "--jobs", str(jobs),
                       "--executor", executor, "--out", str(Path(tmp) / "store")], tmp,
                      env={"FTCBED_BENCH_DASK_BEFORE": "1" if before else "0"})
@@ -98,9 +106,9 @@ def _campaign(seeds: int, executor: str, jobs: int, before: bool) -> dict:
     return out
 
 
-def _compare(jobs: int) -> dict:
+def _compare(tree: Tree, jobs: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        c = _command(["compare", "scenarios/paper-case14.yaml",
+        c = _command(tree, ["compare", "scenarios/paper-case14.yaml",
                       "--controllers", "proposed,fractional,pid", "--jobs", str(jobs),
                       "--out", str(Path(tmp) / "c"), "--no-figures"], tmp)
     fl = c["flights"] + c["own_flights"]
@@ -110,10 +118,10 @@ def _compare(jobs: int) -> dict:
             "workers_cpu_s": c["cpu_s"] - c["self_cpu_s"]}
 
 
-def _single_run() -> dict:
+def _single_run(tree: Tree) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "r"
-        c = _command(["run", "scenarios/paper-case15.yaml", "--no-figures", "--out", str(out)],
+        c = _command(tree, ["run", "scenarios/paper-case15.yaml", "--no-figures", "--out", str(out)],
                      tmp)
         flight = json.loads((out / "metrics.json").read_text())["wall_time_s"]
     (fl,) = c["own_flights"]
@@ -127,6 +135,47 @@ def _spread(v: list[float]) -> dict:
     return {"values": v, "min": min(v), "max": max(v), "median": statistics.median(v)}
 
 
+def _ratios(camp: dict, cmp1: list, cmp2: list, single: list, seeds: int) -> dict:
+    """The issue's ratios (and their CPU forms) over the rounds of one tree."""
+    def spread(v):
+        return _spread(v) if v else None
+
+    def pairs(a, b):
+        return list(zip(camp.get(a, []), camp.get(b, [])))
+    return {
+        "local_2_over_local_1": spread([y["runs_per_min"] / x["runs_per_min"]
+                                        for x, y in pairs("local_1", "local_2")]),
+        # what 2 free cores would give: the sequential CPU over the parallel command's own
+        # CPU plus half of its workers' (shared perfectly)
+        "local_2_over_local_1_cpu_bound": spread(
+            [x["cpu_s"] / (y["command_self_cpu_s"] + (y["cpu_s"] - y["command_self_cpu_s"]) / 2)
+             for x, y in pairs("local_1", "local_2")]),
+        "dask_after_over_local_2": spread([x["runs_per_min"] / y["runs_per_min"]
+                                           for x, y in pairs("dask_2_after", "local_2")]),
+        "dask_after_over_local_2_cpu": spread([y["cpu_s"] / x["cpu_s"]
+                                               for x, y in pairs("dask_2_after", "local_2")]),
+        "dask_before_over_local_2": spread([x["runs_per_min"] / y["runs_per_min"]
+                                            for x, y in pairs("dask_2_before", "local_2")]),
+        "compare_jobs2_speedup": spread([a["wall_s"] / b["wall_s"] for a, b in zip(cmp1, cmp2)]),
+        "compare_jobs2_cpu_over_jobs1_cpu": spread([b["cpu_s"] / a["cpu_s"]
+                                                    for a, b in zip(cmp1, cmp2)]),
+        "compare_jobs2_speedup_cpu_bound": spread(
+            [a["cpu_s"] / (b["self_cpu_s"] + b["workers_cpu_s"] / 2.0)
+             for a, b in zip(cmp1, cmp2)]),
+        "campaign_non_flight_share_of_flight": spread(
+            [(c["wall_s"] / seeds - c["flight_wall_s_mean"]) / c["flight_wall_s_mean"]
+             for c in camp.get("local_1", [])]),
+        "campaign_non_flight_share_cpu": spread(
+            [c["non_flight_share_cpu"] for c in camp.get("local_1", [])
+             if "non_flight_share_cpu" in c]),
+        "campaign_non_flight_share_worker_cpu": spread(
+            [c["non_flight_share_worker_cpu"] for c in camp.get("local_1", [])
+             if "non_flight_share_worker_cpu" in c]),
+        "single_turbulent_run_command_over_flight": spread([s["ratio"] for s in single]),
+        "single_turbulent_run_command_over_flight_cpu": spread([s["ratio_cpu"] for s in single]),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -136,77 +185,51 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--variants", default="local_1,local_2,dask_2_before,dask_2_after",
                     help="the campaign variants flown (comma-separated)")
+    ap.add_argument("--base", metavar="DIR",
+                    help="also measure the checkout DIR (its own .venv), interleaved with this "
+                         "one: each measurement runs here, then there (before/after)")
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "throughput.json"))
     args = ap.parse_args(argv)
     variants = {"local_1": ("local", 1, False), "local_2": ("local", 2, False),
                 "dask_2_before": ("dask", 2, True), "dask_2_after": ("dask", 2, False)}
     variants = {k: v for k, v in variants.items() if k in args.variants.split(",")}
-    camp = {k: [] for k in variants}
-    cmp1, cmp2, single = [], [], []
+    trees = {"this": Tree(sys.executable, ROOT)}
+    if args.base:
+        base = Path(args.base).resolve()
+        trees["base"] = Tree(str(base / ".venv" / "bin" / "python"), base)
+    res = {t: {"campaign": {k: [] for k in variants}, "compare_1": [], "compare_2": [],
+               "single": []} for t in trees}
     for rnd in range(args.rounds):
         for k, (ex, jobs, before) in variants.items():
             if args.only == "commands":
                 break
-            camp[k].append(_campaign(args.seeds, ex, jobs, before))
-            print(f"round {rnd}: campaign {k:13s} {camp[k][-1]['wall_s']:6.1f} s "
-                  f"({camp[k][-1]['runs_per_min']:.1f} runs/min)", flush=True)
+            for t, tree in trees.items():
+                c = _campaign(tree, args.seeds, ex, jobs, before)
+                res[t]["campaign"][k].append(c)
+                print(f"round {rnd} {t:4s}: campaign {k:13s} {c['wall_s']:6.1f} s "
+                      f"({c['runs_per_min']:.1f} runs/min, {c['cpu_s']:.1f} s CPU, load "
+                      f"{c['load_before']:.1f})", flush=True)
         if args.only == "campaign":
             continue
-        cmp1.append(_compare(1))
-        cmp2.append(_compare(2))
-        single.append(_single_run())
-        print(f"round {rnd}: compare jobs 1 {cmp1[-1]['wall_s']:.1f} s "
-              f"({cmp1[-1]['cpu_s']:.1f} s CPU), jobs 2 {cmp2[-1]['wall_s']:.1f} s "
-              f"({cmp2[-1]['cpu_s']:.1f} s CPU); run {single[-1]['command_wall_s']:.1f} s "
-              f"({single[-1]['command_cpu_s']:.1f} s CPU) for a "
-              f"{single[-1]['flight_wall_s']:.2f} s flight ({single[-1]['flight_cpu_s']:.2f} s "
-              "CPU, trim excluded)", flush=True)
-
-    def ratio(a, b):
-        v = [x["runs_per_min"] / y["runs_per_min"] for x, y in zip(camp.get(a, []), camp.get(b, []))]
-        return _spread(v) if v else None
-
-    def spread(v):
-        return _spread(v) if v else None
-    overhead = [(c["wall_s"] / args.seeds - c["flight_wall_s_mean"]) / c["flight_wall_s_mean"]
-                for c in camp.get("local_1", [])]
+        for what, fn in (("compare_1", lambda tr: _compare(tr, 1)),
+                         ("compare_2", lambda tr: _compare(tr, 2)), ("single", _single_run)):
+            for t, tree in trees.items():
+                m = fn(tree)
+                res[t][what].append(m)
+                wall = m.get("wall_s", m.get("command_wall_s"))
+                cpu = m.get("cpu_s", m.get("command_cpu_s"))
+                print(f"round {rnd} {t:4s}: {what:9s} {wall:6.1f} s ({cpu:.1f} s CPU, flights "
+                      f"{m['flight_cpu_s']:.2f} s CPU, load {m['load_before']:.1f})", flush=True)
     out = {"cpus": os.cpu_count(), "load_avg_at_end": os.getloadavg(), "rounds": args.rounds,
-           "seeds": args.seeds, "campaign": camp,
-           "ratios": {"local_2_over_local_1": ratio("local_2", "local_1"),
-                      "dask_after_over_local_2": ratio("dask_2_after", "local_2"),
-                      "dask_before_over_local_2": ratio("dask_2_before", "local_2"),
-                      "compare_jobs2_speedup": spread([a["wall_s"] / b["wall_s"]
-                                                       for a, b in zip(cmp1, cmp2)]),
-                      "compare_jobs2_cpu_over_jobs1_cpu": spread([b["cpu_s"] / a["cpu_s"]
-                                                                 for a, b in zip(cmp1, cmp2)]),
-                      # what 2 free cores would give: the sequential CPU over the parallel
-                      # command's own CPU plus half its workers' (perfectly shared)
-                      "compare_jobs2_speedup_cpu_bound": spread(
-                          [a["cpu_s"] / (b["self_cpu_s"] + b["workers_cpu_s"] / 2.0)
-                           for a, b in zip(cmp1, cmp2)]),
-                      "local_2_over_local_1_cpu_bound": spread(
-                          [a["cpu_s"] / (b["command_self_cpu_s"]
-                                         + (b["cpu_s"] - b["command_self_cpu_s"]) / 2.0)
-                           for a, b in zip(camp.get("local_1", []), camp.get("local_2", []))]),
-                      "dask_after_over_local_2_cpu": spread(
-                          [b["cpu_s"] / a["cpu_s"] for a, b in
-                           zip(camp.get("dask_2_after", []), camp.get("local_2", []))]),
-                      "campaign_non_flight_share_of_flight": spread(overhead),
-                      "campaign_non_flight_share_cpu": spread(
-                          [c["non_flight_share_cpu"] for c in camp.get("local_1", [])
-                           if "non_flight_share_cpu" in c]),
-                      "campaign_non_flight_share_worker_cpu": spread(
-                          [c["non_flight_share_worker_cpu"] for c in camp.get("local_1", [])
-                           if "non_flight_share_worker_cpu" in c]),
-                      "single_turbulent_run_command_over_flight":
-                          spread([s["ratio"] for s in single]),
-                      "single_turbulent_run_command_over_flight_cpu":
-                          spread([s["ratio_cpu"] for s in single])},
-           "compare": {"jobs_1": cmp1, "jobs_2": cmp2}, "single_run": single}
-    for k, v in out["ratios"].items():
-        if v is None:
-            continue
-        print(f"{k:45s} median {v['median']:.2f} (min {v['min']:.2f}, max {v['max']:.2f})")
+           "seeds": args.seeds, "trees": {t: str(tr.root) for t, tr in trees.items()},
+           "results": res,
+           "ratios": {t: _ratios(r["campaign"], r["compare_1"], r["compare_2"], r["single"],
+                                 args.seeds) for t, r in res.items()}}
+    for t, rs in out["ratios"].items():
+        for k, v in rs.items():
+            if v is not None:
+                print(f"{t:4s} {k:45s} median {v['median']:.2f} (min {v['min']:.2f}, "
+                      f"max {v['max']:.2f})")
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.json}")
