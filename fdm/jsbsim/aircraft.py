@@ -73,7 +73,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 10         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) changes
+WRAPPER_VERSION = 11         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -87,8 +87,9 @@ class AircraftError(ValueError):
 
 @dataclass(frozen=True)
 class ElevatorMap:
-    """The aircraft's static elevator map fcs/elevator-cmd-norm -> fcs/elevator-pos-rad
-    (measured), as strictly increasing (rad, norm) pairs, and the travel it allows."""
+    """A static surface map (measured): the aircraft's elevator fcs/elevator-cmd-norm ->
+    fcs/elevator-pos-rad, or a lateral command's (measure_lateral_maps), as strictly
+    increasing (rad, norm) pairs, and the travel it allows."""
 
     rad: tuple[float, ...]
     norm: tuple[float, ...]
@@ -139,6 +140,9 @@ class Aircraft:
     # wrapped: the surfaces ftcbed faults after the aircraft's own FCS, (target, position
     # property, min_rad, max_rad) as measured (ftcbed.fdm.jsbsim.fcs.surface_fault_channel)
     surfaces: tuple[tuple[str, str, float, float], ...] = ()
+    # wrapped: the static maps of the lateral commands, ("aileron" | "rudder", SurfaceMap)
+    # (measure_lateral_maps); a law's radian command goes through their inverse
+    lateral_maps: tuple[tuple[str, "ElevatorMap"], ...] = ()
 
     @property
     def wrapped(self) -> bool:
@@ -361,12 +365,15 @@ def resolve_aircraft(spec: str) -> Aircraft:
                             alpha_max_rad=_alpha_max(xml), ranges=Ranges(**meta["ranges"]),
                             neutral_properties=tuple(p for p in meta["neutral_properties"]
                                                      if p != "fcs/throttle-cmd-norm"),
-                            surfaces=tuple(tuple(x) for x in meta["surfaces"]))
+                            surfaces=tuple(tuple(x) for x in meta["surfaces"]),
+                            lateral_maps=tuple(
+                                (k, ElevatorMap(tuple(r), tuple(n), int(sg)))
+                                for k, r, n, sg in meta["lateral_maps"]))
         except (ValueError, KeyError, OSError):
             pass          # a damaged cache entry is rebuilt below
     try:
-        emap, ranges, neutral, surfaces = _build_wrapper(name, folder, xml, files, digest,
-                                                         target, n_eng)
+        emap, ranges, neutral, surfaces, lat_maps = _build_wrapper(name, folder, xml, files,
+                                                                   digest, target, n_eng)
     except AircraftError:
         raise
     except RuntimeError as exc:       # JSBSim refused the model (jsbsim.BaseError and kin)
@@ -374,7 +381,7 @@ def resolve_aircraft(spec: str) -> Aircraft:
     return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                     sha256=digest, root=target, n_engines=n_eng, elevator=emap,
                     alpha_max_rad=_alpha_max(xml), ranges=ranges, neutral_properties=neutral,
-                    surfaces=surfaces)
+                    surfaces=surfaces, lateral_maps=lat_maps)
 
 
 def _insert_system(text: str, systems: tuple[str, ...] = (WRAPPER_SYSTEM, LATERAL_SYSTEM)
@@ -589,7 +596,9 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
                     _probe_flight(probe)
                     emap = measure_elevator_map(probe)
                     surfaces = measure_surfaces(probe)
-                (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng))
+                    lat_maps = measure_lateral_maps(probe, surfaces)
+                (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng,
+                                                                                lat_maps))
                 shutil.copyfile(LATERAL_XML, acdir / f"{LATERAL_SYSTEM}.xml")
                 (acdir / f"{THROTTLE_SYSTEM}.xml").write_text(throttle_system_xml(n_eng))
                 wrapped = text
@@ -612,7 +621,9 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             "files": {k: str(v) for k, v in sorted(files.items())},
             "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
-            "elevator_sign": emap.sign, "surfaces": [list(x) for x in surfaces]}, indent=1))
+            "elevator_sign": emap.sign, "surfaces": [list(x) for x in surfaces],
+            "lateral_maps": [[k, list(m.rad), list(m.norm), m.sign] for k, m in lat_maps]},
+            indent=1))
         if target.exists() and not (target / "ftcbed-wrapper.json").is_file():
             shutil.rmtree(target, ignore_errors=True)       # a damaged entry: replace it
         try:
@@ -620,7 +631,8 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
         except OSError:       # another process won the race: its copy is the same
             shutil.rmtree(stage, ignore_errors=True)
         # ftcbed's own throttle input is no FlightGear property (a glider defines none)
-        return emap, ranges, tuple(p for p in neutral if p != "fcs/throttle-cmd-norm"), surfaces
+        return (emap, ranges, tuple(p for p in neutral if p != "fcs/throttle-cmd-norm"), surfaces,
+                lat_maps)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
@@ -667,16 +679,50 @@ def measure_elevator_map(ac: Aircraft) -> ElevatorMap:
     if not pm.hasNode("fcs/elevator-pos-rad"):
         raise AircraftError(f"aircraft {ac.name!r}: no elevator (fcs/elevator-pos-rad)")
     fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+    return _measure_map(fdm, ac.name, "elevator", "fcs/elevator-cmd-norm", "fcs/elevator-pos-rad")
+
+
+#: a wrapped aircraft's lateral command inputs and the surface position a radian command
+#: means (the first the aircraft has): the record's aileron_rad / rudder_rad are the same
+LATERAL_COMMAND_MAPS = (("aileron", "fcs/aileron-cmd-norm",
+                         ("fcs/left-aileron-pos-rad", "fcs/aileron-pos-rad")),
+                        ("rudder", "fcs/rudder-cmd-norm", ("fcs/rudder-pos-rad",)))
+
+
+def measure_lateral_maps(ac: Aircraft, surfaces) -> tuple[tuple[str, ElevatorMap], ...]:
+    """The static maps fcs/{aileron,rudder}-cmd-norm -> the surface of LATERAL_COMMAND_MAPS
+    (the left aileron where the aircraft has separate ones: + trailing edge down, rolls
+    right; the rudder: + trailing edge left) through the aircraft's own FCS, as
+    measure_elevator_map; only the surfaces measure_surfaces found move (`surfaces`)."""
+    fdm = _frozen_probe(ac)
+    pm = fdm.get_property_manager()
+    moving = {p for _, p, _, _ in surfaces}
+    out = []
+    for what, cmd, positions in LATERAL_COMMAND_MAPS:
+        pos = next((p for p in positions if pm.hasNode(p)), None)
+        if pos is None or pos not in moving or not pm.hasNode(cmd):
+            continue
+        try:
+            out.append((what, _measure_map(fdm, ac.name, what, cmd, pos)))
+        except AircraftError:
+            continue            # not invertible: the law cannot command this surface
+    return tuple(out)
+
+
+def _measure_map(fdm, name: str, what: str, cmd: str, pos: str) -> ElevatorMap:
+    """The static map `cmd` (norm, -1..1) -> `pos` (rad) in a frozen probe (trim mode,
+    integration suspended), its travel ends found by bisection: AircraftError when the
+    surface does not move or the map is not monotonic."""
 
     def f(n: float) -> float:
         # run the FCS until the surface is steady: a gearing scheduled on the surface's own
         # position (the X-15's pitch gain) is a feedback, its steady state the static map
-        fdm["fcs/elevator-cmd-norm"] = n
+        fdm[cmd] = n
         fdm.run()
-        prev = float(fdm["fcs/elevator-pos-rad"])
+        prev = float(fdm[pos])
         for _ in range(_MAP_SETTLE_RUNS):
             fdm.run()
-            now = float(fdm["fcs/elevator-pos-rad"])
+            now = float(fdm[pos])
             if now == prev:
                 break
             prev = now
@@ -686,8 +732,8 @@ def measure_elevator_map(ac: Aircraft) -> ElevatorMap:
     rs = [f(n) for n in ns]
     f(0.0)
     if not all(math.isfinite(r) for r in rs) or max(rs) - min(rs) < 1e-6:
-        raise AircraftError(f"aircraft {ac.name!r}: no elevator: fcs/elevator-cmd-norm does not "
-                            "move fcs/elevator-pos-rad through its flight control system")
+        raise AircraftError(f"aircraft {name!r}: no {what}: {cmd} does not "
+                            f"move {pos} through its flight control system")
     sign = 1 if rs[-1] > rs[0] else -1
     # exact ends of the travel (clip kinks) by bisection from the saturated ends
     pts = dict(zip(ns, rs))
@@ -712,12 +758,13 @@ def measure_elevator_map(ac: Aircraft) -> ElevatorMap:
     norm = [best[r] for r in rad]
     mono = all((norm[i + 1] - norm[i]) * sign > 0 for i in range(len(norm) - 1))
     if not mono:
-        raise AircraftError(f"aircraft {ac.name!r}: the elevator map fcs/elevator-cmd-norm -> "
-                            "fcs/elevator-pos-rad is not monotonic: ftcbed cannot invert it")
+        raise AircraftError(f"aircraft {name!r}: the {what} map {cmd} -> "
+                            f"{pos} is not monotonic: ftcbed cannot invert it")
     return ElevatorMap(tuple(rad), tuple(norm), sign)
 
 
-def wrapper_system_xml(emap: ElevatorMap, n_engines: int) -> str:
+def wrapper_system_xml(emap: ElevatorMap, n_engines: int,
+                       lateral_maps: tuple[tuple[str, ElevatorMap], ...] = ()) -> str:
     """ftcbed's fault-and-actuator system for a wrapped aircraft (see the module docstring),
     generated by ftcbed.fdm.jsbsim.fcs (the one source of both FCS files).
 
@@ -725,7 +772,8 @@ def wrapper_system_xml(emap: ElevatorMap, n_engines: int) -> str:
     tau 0 means no lag (the lagged branch is bypassed), the rate limits default to 1e9
     (none), the position limits to the aircraft's own travel."""
     return wrapper_fcs_xml(list(zip(emap.rad, emap.norm)), (emap.min_rad, emap.max_rad),
-                           n_engines, WRAPPER_VERSION, LATERAL_SYSTEM)
+                           n_engines, WRAPPER_VERSION, LATERAL_SYSTEM,
+                           {k: list(zip(m.rad, m.norm)) for k, m in lateral_maps})
 
 
 # ------------------------------------------------------------------ actuators

@@ -22,8 +22,9 @@ with the whole chain); the lateral surfaces are flown by the lateral hold (syste
 ftcbed_lateral.xml) while `ftcbed/lateral/hold-on` is 1 and `ftcbed/<surface>/law-on` is 0,
 else by the law's `ftcbed/<surface>-cmd-rad`. A wrapped aircraft: elevator (servo, then the
 inverse of its own static map into fcs/elevator-cmd-norm), shared throttle, one engine chain
-per engine into fcs/throttle-pos-norm[i]; its aileron and rudder stay its own (the hold's
-normalised command). With the nominal hooks every chain passes its command on bit for bit
+per engine into fcs/throttle-pos-norm[i]; its aileron and rudder stay its own, commanded
+by the hold's normalised command or, while ftcbed/<surface>/law-on is 1, by the law's
+ftcbed/<surface>-cmd-rad through the inverse of the surface's measured static map. With the nominal hooks every chain passes its command on bit for bit
 (x * 1.0 + 0.0, a clip that does not bind, a rate limit of 1e9), so records do not change.
 
 `python -m ftcbed.fdm.jsbsim.fcs` rewrites aircraft/systems/ftcbed_fcs.xml; a test holds the
@@ -269,16 +270,27 @@ def native_fcs_xml(servos: dict[str, Servo] | None = None) -> str:
             + _channel("lateral", lateral) + "\n\n</system>\n")
 
 
+def _table(independent: str, rows: list[tuple[float, float]]) -> str:
+    """A JSBSim 1-D table of `independent` (clamped at its ends) as a function body."""
+    data = "\n".join(f"          {r!r} {m!r}" for r, m in rows)
+    return (f"\n        <table>\n          <independentVar>{independent}</independentVar>\n"
+            f"          <tableData>\n{data}\n          </tableData>\n        </table>\n      ")
+
+
 def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: tuple[float, float],
-                    n_engines: int, version: int, lateral_system: str) -> str:
+                    n_engines: int, version: int, lateral_system: str,
+                    lateral_tables: dict[str, list[tuple[float, float]]] | None = None) -> str:
     """A wrapped aircraft's FCS (ftcbed_wrap.xml): its elevator servo (tau 0 = no lag, rate
     1e9 = none, travel its own) and the inverse `elevator_table` (rad, norm) of its static
     map into fcs/elevator-cmd-norm; the shared throttle's fault and servo, then one engine
     chain per engine into fcs/throttle-pos-norm[i]; the lateral hold's command passed to
-    fcs/{aileron,rudder}-cmd-norm while it is on (gains 0 until the plant places them)."""
+    fcs/{aileron,rudder}-cmd-norm while it is on (gains 0 until the plant places them), or,
+    for a surface in `lateral_tables` ({"aileron" | "rudder": (rad, norm) rows, the inverse
+    of its measured static map}), the law's ftcbed/<s>-cmd-rad through that table while
+    ftcbed/<s>/law-on is 1."""
     lo, hi = elevator_travel
     n = max(1, n_engines)
-    table = "\n".join(f"          {r!r} {m!r}" for r, m in elevator_table)
+    tables = lateral_tables or {}
     decl = [_p(repr(lo), "ftcbed/elevator/min-rad"), _p(repr(hi), "ftcbed/elevator/max-rad"),
             _p(NO_RATE_LIMIT, "ftcbed/elevator/rate-max-rad_sec"),
             _p("0.0", "ftcbed/elevator/tau-sec"), _p("0.0", "ftcbed/throttle/min"),
@@ -294,17 +306,21 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
         ("hold-on", "0.0"), ("k-phi", "0.0"), ("k-p", "0.0"), ("k-psi", "1.0"),
         ("phi-max-rad", "0.35"), ("phi-min-rad", "-0.35"), ("k-r", "0.0"), ("ki-kphi", "0.0"),
         ("max-cmd", "1.0"), ("min-cmd", "-1.0"), ("aileron-cmd", "0.0"), ("rudder-cmd", "0.0"))]
-    lateral = [_fn(f"fcs/{s}-cmd-norm", _select("ftcbed/lateral/hold-on",
-                                                _prop(f"ftcbed/lateral/{s}-cmd"),
-                                                _prop(f"fcs/{s}-cmd-norm")),
-                   name=f"ftcbed/lateral/{s}-in-norm") for s in LATERAL_SURFACES]
+    lateral = []
+    for s in LATERAL_SURFACES:
+        held = _select("ftcbed/lateral/hold-on", _prop(f"ftcbed/lateral/{s}-cmd"),
+                       _prop(f"fcs/{s}-cmd-norm"))
+        if s in tables:     # the law's radian command, through the inverse static map
+            inputs += [_p("0.0", f"ftcbed/{s}-cmd-rad"),
+                       _p("0.0", f"ftcbed/{s}/law-on", f"1: the law flies the {s}")]
+            lateral.append(_fn(f"ftcbed/{s}-law-norm", _table(f"ftcbed/{s}-cmd-rad", tables[s])))
+            held = _select(f"ftcbed/{s}/law-on", _prop(f"ftcbed/{s}-law-norm"), held)
+        lateral.append(_fn(f"fcs/{s}-cmd-norm", held, name=f"ftcbed/lateral/{s}-in-norm"))
     elevator = [_fn("ftcbed/elevator-cmd-rad", _prop("ftcbed/elevator-cmd-in-rad"))]
     elevator += _fault_chain("elevator", "ftcbed/elevator-cmd-rad", "ftcbed/elevator-servo",
                              "ftcbed/elevator-servo-rad", lagged=True, guarded_lag=True)
     elevator.append(_fn("fcs/elevator-cmd-norm",
-                        "\n        <table>\n          <independentVar>ftcbed/elevator-servo-rad"
-                        "</independentVar>\n          <tableData>\n" + table +
-                        "\n          </tableData>\n        </table>\n      ",
+                        _table("ftcbed/elevator-servo-rad", elevator_table),
                         name="ftcbed/elevator-cmd-norm"))
     thr = "ftcbed/throttle"
     throttle = [_throttle_fault(),

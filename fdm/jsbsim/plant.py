@@ -32,6 +32,7 @@ from ftcbed.fdm.faults import AILERON_SIDES
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
+from ftcbed.fdm.units import LBF_N
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 from ftcbed.fdm.jsbsim import observation
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
@@ -188,6 +189,7 @@ def _engine_properties(i: int) -> dict[str, str]:
 NATIVE_SURFACES: tuple[str, ...] = ("aileron", "rudder")
 NATIVE_LATERAL_PROPERTIES: dict[str, str] = {
     "aileron_law_on": "ftcbed/aileron/law-on", "rudder_law_on": "ftcbed/rudder/law-on",
+    "aileron_law_cmd": "ftcbed/aileron-cmd-rad", "rudder_law_cmd": "ftcbed/rudder-cmd-rad",
     **_surface_properties("aileron", "fcs/aileron-actuator"),
     **_surface_properties("rudder", "fcs/rudder-actuator")}
 _ELEVATOR_HOOKS = {"eff": "f_el_eff", "bias": "f_el_bias", "rate": "f_el_rate",
@@ -258,7 +260,8 @@ class JSBSimPlant:
     # native_turbulence: JSBSim's own Milspec/Tustin generators; elevator_limits: always;
     # six_dof: full 6-DOF with lateral motion and a lateral hold; engine_commands and
     # lateral_faults (engine[i]; the native aircraft also aileron and rudder) always;
-    # lateral_commands: the native aircraft (its surfaces in rad). Per instance: see
+    # lateral_commands: the native aircraft and a wrapped one whose aileron and rudder maps
+    # were measured (radian commands through their inverse). Per instance: see
     # `capabilities` and `fault_targets` after construction.
     capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
                               "six_dof", ENGINE_COMMANDS, LATERAL_FAULTS})
@@ -292,8 +295,12 @@ class JSBSimPlant:
         self.fault_targets = frozenset({"elevator", "throttle", *self.surfaces,
                                         *(("aileron",) if sides else ()),
                                         *(f"engine[{i}]" for i in range(self.ac.n_engines))})
+        # lateral commands: the native FCS's radian inputs, or a wrapped aircraft whose
+        # aileron and rudder maps were measured (the wrapper's inverse tables)
+        self._lateral_maps = {k for k, _ in self.ac.lateral_maps}
         self.capabilities = type(self).capabilities | (
-            {LATERAL_COMMANDS} if self.ac.native else set())
+            {LATERAL_COMMANDS} if self.ac.native or {"aileron", "rudder"} <= self._lateral_maps
+            else set())
         # the observation's kernel, called through ftcbed.fdm.jit.entry_point (no dispatch
         # on each call; made on first use), see `_observe`
         self._observe_fn = None
@@ -336,12 +343,17 @@ class JSBSimPlant:
         pmap = dict(self.property_map())
         if self.ac.wrapped:
             pmap.update(WRAPPED_PROPERTIES)
+            for name in self._lateral_maps:
+                pmap.update({f"{name}_law_cmd": f"ftcbed/{name}-cmd-rad",
+                             f"{name}_law_on": f"ftcbed/{name}/law-on"})
             for name in self.surfaces:
                 pmap.update(_surface_properties(name, f"ftcbed/{name}-fault-servo"))
         else:
             pmap.update(NATIVE_LATERAL_PROPERTIES)
         for i in range(self.n_engines):
             pmap.update(_engine_properties(i))
+            if self.n_engines > 1:    # a twin's engines, each in the observation's extra
+                pmap[f"e{i}_thrust"] = f"propulsion/engine[{i}]/thrust-lbs"
         for key, prop in pmap.items():
             node = pm.get_node(prop, False) if pm.hasNode(prop) else None
             if node is None:
@@ -354,6 +366,12 @@ class JSBSimPlant:
         self._run = self.fdm.run
         self._obs_get = tuple(self._get[k] for k in _OBSERVED)
         self._wind_get = tuple(self._get[k] for k in ("wind_n", "wind_e", "wind_d"))
+        #: (extra key, getter, factor to SI) of each engine of a twin: applied throttle, thrust
+        self._engine_get = tuple(
+            (key, self._get[f"e{i}_{src}"], f) for i in range(self.n_engines)
+            for key, src, f in ((f"engine{i}_throttle", "applied", 1.0),
+                                (f"engine{i}_thrust_n", "thrust", LBF_N))) \
+            if self.n_engines > 1 else ()
         s = self._set
         self._set_cmd = (s["elevator_cmd_in"], s["throttle_cmd"])
         self._extra_cmd = (None, None, None)   # the lateral / engine commands in force
@@ -617,13 +635,14 @@ class JSBSimPlant:
         s = self._set
         if (new[0] is not None or new[1] is not None) and LATERAL_COMMANDS not in self.capabilities:
             raise PlantError(f"the jsbsim plant takes no aileron or rudder command for the "
-                             f"wrapped {self.ac.name} (lateral commands: the native aircraft)")
+                             f"wrapped {self.ac.name}: its fcs/aileron-cmd-norm and "
+                             "fcs/rudder-cmd-norm do not both move a surface ftcbed could map")
         for name, value in zip(("aileron", "rudder"), new[:2]):
             if value is None:
                 if f"{name}_law_on" in s:
                     s[f"{name}_law_on"](0.0)
             else:
-                s[f"{name}_cmd"](float(value))
+                s[f"{name}_law_cmd"](float(value))
                 s[f"{name}_law_on"](1.0)
         engines = new[2]
         if engines is not None and len(engines) != self.n_engines:
@@ -718,7 +737,7 @@ class JSBSimPlant:
         self._k_observed = k
         # ex: _OBSERVED[36:44], then qdot (tests/test_jsbsim_kernel.py checks each key against
         # its property)
-        return new_observation(*fields, {
+        extra = {
             "elevator_cmd_rad": ex[0],
             "elevator_faulted_cmd_rad": ex[1],
             "aileron_rad": ex[2],
@@ -730,4 +749,7 @@ class JSBSimPlant:
             "gamma_dot_rad_s": gamma_dot,
             "alpha_dot_rad_s": alpha_dot,
             "q_dot_rad_s2": ex[8],
-        })
+        }
+        for key, get, factor in self._engine_get:
+            extra[key] = get() * factor
+        return new_observation(*fields, extra)
