@@ -8,43 +8,49 @@ plant's own hold flies that surface), built as `Class(setup, params)` like a con
 law's elevator and throttle and the lateral law's aileron and rudder; it has the
 `lateral_commands` capability (a plant without it refuses the flight, exit 2).
 
-LateralHold (the built-in `hold`): the structure of the plant's hold inside JSBSim's FCS
-(aircraft/systems/ftcbed_lateral.xml), computed at the control rate from the observation:
-
-    e_psi   = wrap(psi_ref - psi)                                        (rad)
-    phi_cmd = clip(k_psi e_psi, +-phi_max)   (or the reference's bank command, if given)
-    aileron = k_phi (phi_cmd - phi) - k_p p + integral,  integral' = ki_phi (phi_cmd - phi)
-    rudder  = k_r r                                                      (yaw damper)
-
+LateralHold (the built-in `hold`): the plant's hold inside JSBSim's FCS as a law, the same
+steps (ftcbed.fdm.lateral_hold.LAW, the one statement of the law, which also generates
+aircraft/systems/ftcbed_lateral.xml) evaluated at the control rate on the observation, the
+bank command replaced by the reference's bank_cmd_rad when it gives one. Its gains
+(LateralGains) default to the Aerosonde's, ftcbed.fdm.lateral_hold.GAINS.
 Signs are JSBSim's: + aileron rolls right, + rudder yaws left (so k_r > 0 damps yaw).
-Defaults: the Aerosonde's gains of ftcbed_fcs.xml (docs/aircraft.md).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from ftcbed.fdm import lateral_hold
 from ftcbed.fdm.plant import LATERAL_COMMANDS, Command
+
+
+def _aerosonde(name: str):
+    """A LateralGains field defaulting to the Aerosonde's value in lateral_hold.GAINS (read
+    when the gains are made, so GAINS is the one place of the number)."""
+    return field(default_factory=lambda: lateral_hold.aerosonde(name))
 
 
 @dataclass(frozen=True)
 class LateralGains:
-    """Gains of LateralHold: k_phi rad aileron per rad bank error, k_p rad per rad/s of roll
-    rate, k_psi rad bank per rad heading error, phi_max_rad the bank limit, k_r rad rudder
-    per rad/s of yaw rate, ki_phi_1_s rad aileron per rad s of bank error."""
+    """Gains of LateralHold (ftcbed.fdm.lateral_hold.GAINS: the property and unit of each):
+    k_phi rad aileron per rad bank error, k_p rad per rad/s of roll rate, k_psi rad bank per
+    rad heading error, phi_max_rad the bank limit, k_r rad rudder per rad/s of yaw rate,
+    ki_phi_1_s rad aileron per rad s of bank error, max_cmd_rad the clip of the integral and
+    of each command (1e9: none)."""
 
-    k_phi: float = 0.2
-    k_p: float = 0.02
-    k_psi: float = 1.0
-    phi_max_rad: float = 0.35
-    k_r: float = 0.1
-    ki_phi_1_s: float = 0.0
+    k_phi: float = _aerosonde("k_phi")
+    k_p: float = _aerosonde("k_p")
+    k_psi: float = _aerosonde("k_psi")
+    phi_max_rad: float = _aerosonde("phi_max_rad")
+    k_r: float = _aerosonde("k_r")
+    ki_phi_1_s: float = _aerosonde("ki_phi_1_s")
+    max_cmd: float = _aerosonde("max_cmd")
 
     def __post_init__(self):
-        for name in ("k_phi", "k_p", "k_psi", "phi_max_rad", "k_r", "ki_phi_1_s"):
-            v = getattr(self, name)
+        for g in lateral_hold.GAINS:
+            v = getattr(self, g.field)
             if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
+                raise ValueError(f"{g.field}: must be finite and >= 0, got {v!r}")
 
 
 def wrap_rad(a: float) -> float:
@@ -61,7 +67,10 @@ def bank_command_rad(reference, psi_rad: float, k_psi: float, phi_max_rad: float
     heading = getattr(reference, "heading_cmd_rad", math.nan)
     if not math.isfinite(heading):
         return 0.0
-    return min(max(k_psi * wrap_rad(heading - psi_rad), -phi_max_rad), phi_max_rad)
+    h = lateral_hold      # the hold's heading loop (its first steps)
+    return h.evaluate({h.HEADING_REF: heading, h.PSI: psi_rad, h.P + "k-psi": k_psi,
+                       h.P + "phi-max-rad": phi_max_rad, h.P + "phi-min-rad": -phi_max_rad},
+                      until=h.PHI_CMD)[h.PHI_CMD]
 
 
 class LateralHold:
@@ -73,16 +82,23 @@ class LateralHold:
     def __init__(self, setup, params: LateralGains | None = None):
         self.params = params or LateralGains()
         self.period_s = setup.period_s
+        self._gains = lateral_hold.gain_values(self.params)
         self.reset()
 
     def reset(self) -> None:
         self._integral = 0.0
 
     def update(self, t_s: float, obs, reference) -> tuple[float, float]:
-        g = self.params
-        e_phi = bank_command_rad(reference, obs.psi_rad, g.k_psi, g.phi_max_rad) - obs.phi_rad
-        self._integral += g.ki_phi_1_s * e_phi * self.period_s
-        return g.k_phi * e_phi - g.k_p * obs.p_rad_s + self._integral, g.k_r * obs.r_rad_s
+        h = lateral_hold
+        heading = getattr(reference, "heading_cmd_rad", math.nan)
+        bank = getattr(reference, "bank_cmd_rad", math.nan)
+        given = bank if math.isfinite(bank) else (None if math.isfinite(heading) else 0.0)
+        out = h.evaluate({**self._gains, h.HEADING_REF: heading, h.DT: self.period_s,
+                          h.INTEGRAL: self._integral, h.PSI: obs.psi_rad, h.PHI: obs.phi_rad,
+                          h.P_RATE: obs.p_rad_s, h.R_RATE: obs.r_rad_s},
+                         None if given is None else {h.PHI_CMD: given})
+        self._integral = out[h.INTEGRAL]
+        return out[h.AILERON], out[h.RUDDER]
 
 
 class FullAxis:

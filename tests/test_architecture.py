@@ -24,7 +24,8 @@ PACKAGES = {"ftcbed": ROOT / "ftcbed", "ftcbed.fdm": ROOT / "fdm",
             "ftcbed.controller": ROOT / "controller"}
 # ftcbed.fdm.jit: the compiled-or-Python kernel decorator the laws' kernels share with the
 # plants' (it imports nothing of ftcbed but ftcbed.resources)
-CONTROLLER_MAY_IMPORT = ("ftcbed.controller", "ftcbed.fdm.paper_model", "ftcbed.fdm.plant",
+CONTROLLER_MAY_IMPORT = ("ftcbed.controller", "ftcbed.fdm.paper_model", "ftcbed.fdm.lateral_hold",
+                         "ftcbed.fdm.plant",
                          "ftcbed.resources", "ftcbed.fdm.jit")
 FDM_MAY_IMPORT = ("ftcbed.fdm", "ftcbed.resources")
 SCRIPT_FOLDERS = ("ftcbed", "fdm", "controller", "tests", "examples", "bench", "validation")

@@ -19,10 +19,9 @@
                -> ftcbed/{aileron,rudder}-in-rad -> fault -> fcs/{aileron,rudder}-actuator
                -> fcs/{aileron,rudder}-pos-rad
 
-  The lateral hold gains: bank 0.2 rad aileron per rad, roll damping 0.02 rad per rad/s,
-  heading 1 rad bank per rad up to 0.35 rad, yaw damper 0.1 rad rudder per rad/s; no bank
-  integral and no command clip (the actuators clip). With Cl_da = 0.17 at 25 m/s the roll
-  loop has wn ~ 4.8 rad/s, zeta ~ 1.
+  The lateral hold's gains are declared below, from ftcbed.fdm.lateral_hold.GAINS (the
+  law and its gains written once: fdm/lateral_hold.py); no bank integral and no command
+  clip (the actuators clip).
 -->
 <system name="ftcbed_fcs">
 
@@ -75,11 +74,11 @@
   <property value="0.2"> ftcbed/lateral/k-phi </property>   <!-- rad aileron / rad bank -->
   <property value="0.02"> ftcbed/lateral/k-p </property>   <!-- rad aileron / (rad/s) -->
   <property value="1.0"> ftcbed/lateral/k-psi </property>   <!-- rad bank / rad heading -->
-  <property value="0.35"> ftcbed/lateral/phi-max-rad </property>
+  <property value="0.35"> ftcbed/lateral/phi-max-rad </property>   <!-- rad -->
   <property value="-0.35"> ftcbed/lateral/phi-min-rad </property>
   <property value="0.1"> ftcbed/lateral/k-r </property>   <!-- rad rudder / (rad/s) -->
-  <property value="0.0"> ftcbed/lateral/ki-kphi </property>   <!-- no bank integral -->
-  <property value="1e9"> ftcbed/lateral/max-cmd </property>   <!-- no command clip -->
+  <property value="0.0"> ftcbed/lateral/ki-kphi </property>   <!-- rad aileron / (rad s) -->
+  <property value="1e9"> ftcbed/lateral/max-cmd </property>   <!-- rad (command clip; 1e9: none) -->
   <property value="-1e9"> ftcbed/lateral/min-cmd </property>
   <property value="0.0"> ftcbed/lateral/aileron-cmd </property>   <!-- outputs of the hold -->
   <property value="0.0"> ftcbed/lateral/rudder-cmd </property>

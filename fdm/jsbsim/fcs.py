@@ -36,6 +36,8 @@ import math
 import sys
 from dataclasses import dataclass
 
+from ftcbed.fdm import lateral_hold
+from ftcbed.fdm.lateral_hold import gain_values
 from ftcbed.resources import aircraft_dir
 
 NO_RATE_LIMIT = "1e9"       # rad/s (1/s for a throttle): never binds over a plant step
@@ -59,16 +61,33 @@ AEROSONDE_SERVOS = {
     "aileron": Servo(-_DEG25, _DEG25, 0.02, math.radians(200.0)),
     "rudder": Servo(-_DEG25, _DEG25, 0.02, math.radians(200.0)),
 }
-#: the Aerosonde's lateral hold gains (the law: systems/ftcbed_lateral.xml)
-AEROSONDE_HOLD = (("hold-on", "0.0", "1: the hold flies"),
-                  ("k-phi", "0.2", "rad aileron / rad bank"),
-                  ("k-p", "0.02", "rad aileron / (rad/s)"),
-                  ("k-psi", "1.0", "rad bank / rad heading"),
-                  ("phi-max-rad", "0.35", ""), ("phi-min-rad", "-0.35", ""),
-                  ("k-r", "0.1", "rad rudder / (rad/s)"),
-                  ("ki-kphi", "0.0", "no bank integral"),
-                  ("max-cmd", "1e9", "no command clip"), ("min-cmd", "-1e9", ""),
-                  ("aileron-cmd", "0.0", "outputs of the hold"), ("rudder-cmd", "0.0", ""))
+
+
+def _number(v: float) -> str:
+    """A property value as XML text: repr, 1e9 for the 'no clip' bounds."""
+    return repr(v) if abs(v) < 1e6 else f"{v:.0e}".replace("e+0", "e").replace("e+", "e")
+
+
+def hold_declarations(values: dict[str, float]) -> list[str]:
+    """The lateral hold's switch, gains (values: field -> value of
+    ftcbed.fdm.lateral_hold.GAINS, the lower bounds negated) and outputs as property
+    declarations: the consumer's side of systems/ftcbed_lateral.xml."""
+    out = [_p("0.0", lateral_hold.P + "hold-on", "1: the hold flies")]
+    for name, v in gain_values(values).items():
+        unit = next((g.unit for g in lateral_hold.GAINS if g.prop == name), "")
+        out.append(_p(_number(v), name, unit))
+    return out + [_p("0.0", lateral_hold.AILERON, "outputs of the hold"),
+                  _p("0.0", lateral_hold.RUDDER)]
+
+
+def aerosonde_hold() -> dict[str, float]:
+    """The Aerosonde's lateral hold gains (ftcbed.fdm.lateral_hold.GAINS), field -> value."""
+    return {g.field: g.aerosonde for g in lateral_hold.GAINS}
+
+
+#: a wrapped aircraft's hold gains before the plant places them (the loops' 0, commands
+#: normalised: clipped at +-1); the heading loop's are the Aerosonde's
+WRAPPED_HOLD_PLACED = {"k_phi": 0.0, "k_p": 0.0, "k_r": 0.0, "ki_phi_1_s": 0.0, "max_cmd": 1.0}
 LATERAL_SURFACES = ("aileron", "rudder")
 
 
@@ -205,10 +224,9 @@ _NATIVE_HEADER = """<?xml version="1.0"?>
                -> ftcbed/{aileron,rudder}-in-rad -> fault -> fcs/{aileron,rudder}-actuator
                -> fcs/{aileron,rudder}-pos-rad
 
-  The lateral hold gains: bank 0.2 rad aileron per rad, roll damping 0.02 rad per rad/s,
-  heading 1 rad bank per rad up to 0.35 rad, yaw damper 0.1 rad rudder per rad/s; no bank
-  integral and no command clip (the actuators clip). With Cl_da = 0.17 at 25 m/s the roll
-  loop has wn ~ 4.8 rad/s, zeta ~ 1.
+  The lateral hold's gains are declared below, from ftcbed.fdm.lateral_hold.GAINS (the
+  law and its gains written once: fdm/lateral_hold.py); no bank integral and no command
+  clip (the actuators clip).
 -->
 """
 
@@ -235,7 +253,7 @@ def native_fcs_xml(servos: dict[str, Servo] | None = None) -> str:
     for s in LATERAL_SURFACES:
         inputs += [_p("0.0", f"ftcbed/{s}-cmd-rad"),
                    _p("0.0", f"ftcbed/{s}/law-on", f"1: the law flies the {s}")]
-    hold = [_p(v, f"ftcbed/lateral/{k}", note) for k, v, note in AEROSONDE_HOLD]
+    hold = hold_declarations(aerosonde_hold())
     gust = [_p("0.0", f"ftcbed/gust/{c}-rad_sec") for c in "pqr"]
     u0 = ("<sum>" + _prop("ftcbed/elevator-cmd-in-rad") + _product(
         "<sum>" + _prop("fcs/elevator-cmd-norm") + _prop("fcs/pitch-trim-cmd-norm") + "</sum>",
@@ -302,10 +320,7 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
         hooks += _engine_hooks(i)
     inputs = [_p("0.0", "ftcbed/elevator-cmd-in-rad")] + \
         [_p("0.0", f"ftcbed/gust/{c}-rad_sec") for c in "pqr"]
-    hold = [_p(v, f"ftcbed/lateral/{k}") for k, v in (
-        ("hold-on", "0.0"), ("k-phi", "0.0"), ("k-p", "0.0"), ("k-psi", "1.0"),
-        ("phi-max-rad", "0.35"), ("phi-min-rad", "-0.35"), ("k-r", "0.0"), ("ki-kphi", "0.0"),
-        ("max-cmd", "1.0"), ("min-cmd", "-1.0"), ("aileron-cmd", "0.0"), ("rudder-cmd", "0.0"))]
+    hold = hold_declarations({**aerosonde_hold(), **WRAPPED_HOLD_PLACED})
     lateral = []
     for s in LATERAL_SURFACES:
         held = _select("ftcbed/lateral/hold-on", _prop(f"ftcbed/lateral/{s}-cmd"),

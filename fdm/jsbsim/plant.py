@@ -13,9 +13,10 @@ Conventions (see docs/aircraft.md for the full story):
   these). JSBSim's own turbulence, if asked for, is added by JSBSim on top; the total it applies
   is reported in `Observation.wind_ned_mps`.
 - Lateral "pilot" (not the studied controller): a wings-level + heading hold on aileron and
-  rudder, evaluated by JSBSim's FCS in every run() (aircraft/systems/ftcbed_lateral.xml, the one
-  copy of the law; gains: the Aerosonde's in ftcbed_fcs.xml, a wrapped aircraft's placed here
-  from its identified roll and yaw control power). The plant only switches it on after the
+  rudder, evaluated by JSBSim's FCS in every run() (aircraft/systems/ftcbed_lateral.xml,
+  generated from ftcbed.fdm.lateral_hold, the one statement of the law; gains: the
+  Aerosonde's declared in ftcbed_fcs.xml from the same module, a wrapped aircraft's placed
+  here from its identified roll and yaw control power). The plant only switches it on after the
   trim (ftcbed/lateral/hold-on) and sets its heading reference, dt and (wrapped) gains.
 - Timing inside JSBSim: a run() first integrates, then evaluates every model at the new state.
   So after a run() the state, alpha, the surface and the state derivatives all belong to the same
