@@ -379,6 +379,16 @@ class JSBSimPlant:
         self._set_wind = tuple(s[k] for k in ("gust_n", "gust_e", "gust_d",
                                               "gust_p", "gust_q", "gust_r"))
 
+    @property
+    def lateral_limits_rad(self) -> dict[str, tuple[float, float]]:
+        """The travel (min, max) rad of the surfaces the Observation's aileron_rad and
+        rudder_rad are: the native FCS's actuators (ftcbed/<s>/{min,max}-rad), a wrapped
+        aircraft's left aileron (or its one aileron) and rudder as measured."""
+        if self.ac.native:
+            return {s: (float(self.fdm[f"ftcbed/{s}/min-rad"]), float(self.fdm[f"ftcbed/{s}/max-rad"]))
+                    for s in NATIVE_SURFACES}
+        return {k: (m.min_rad, m.max_rad) for k, m in self.ac.lateral_maps}
+
     @classmethod
     def property_map(cls) -> dict[str, str]:
         """The property names the plant resolves (override in a subclass to test)."""

@@ -492,13 +492,15 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
                    spec: MetricsSpec | None = None,
                    limits_rad: tuple[float, float] | None = None,
                    memo: dict | None = None,
-                   reference_rad: np.ndarray | None = None) -> dict | None:
+                   reference_rad: np.ndarray | None = None,
+                   lateral_limits_rad: Mapping | None = None) -> dict | None:
     """The metrics of one window [t_start, t_end) (module docstring; docs/metrics.md).
     limits_rad: the surface limits (min, max) for the saturation and runaway metrics
     (null without them). None if the window holds no sample. memo: shared by the windows
     of one run (limit_cycle). reference_rad: x1c of every row (rad, shape (N,)) e1 is
     measured against (compute_metrics passes `common_reference`; None: the law's reported
-    gamma_ref_rad, for callers without a scenario)."""
+    gamma_ref_rad, for callers without a scenario). lateral_limits_rad: the aileron and
+    rudder travel for their saturation (lateral_metrics)."""
     spec = spec or MetricsSpec()
     band = spec.settling_band_deg
     t = a["t_s"]
@@ -539,23 +541,34 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
     else:
         fq = aq = math.nan
     out["q_peak_hz"], out["q_peak_amplitude_deg_s"] = fq, aq
-    out.update(lateral_metrics(a, sel, tw))
+    out.update(lateral_metrics(a, sel, tw, lateral_limits_rad))
+    out.update(engine_metrics(a, sel))
     return out
 
 
 LATERAL_KEYS = ("bank_max_abs_deg", "bank_error_max_abs_deg", "heading_error_max_abs_deg",
                 "heading_error_rms_deg", "sideslip_max_abs_deg", "roll_rate_peak_deg_s",
                 "aileron_max_abs_deg", "rudder_max_abs_deg", "aileron_effort_deg2_s",
-                "rudder_effort_deg2_s")
+                "rudder_effort_deg2_s", "aileron_saturated_s", "aileron_saturated_fraction",
+                "rudder_saturated_s", "rudder_saturated_fraction")
+ENGINE_KEYS = ("engine_thrust_asymmetry_max_n", "engine_throttle_cmd_asymmetry_max")
+#: a surface within this fraction of its travel (max - min) of a limit is at the limit (a
+#: hard-over's lag approaches the stop asymptotically: the Aerosonde's rudder is within
+#: 0.1 % of its 50 deg travel 0.14 s after the fault, within 1e-6 rad only after 0.27 s)
+AT_LIMIT_FRACTION = 1e-3
 
 
-def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray) -> dict:
+def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray,
+                    limits_rad: Mapping | None = None) -> dict:
     """The lateral axis in one window (docs/metrics.md): bank |phi| max; bank error
     |bank_cmd - phi| max where the reference commands a bank (NaN elsewhere); heading error
     wrap(heading_cmd - psi) max |.| and rms; sideslip excursion |beta| max; roll-rate peak
     |p| max; aileron / rudder surface max |.| and effort (integral of the surface^2, held
-    per tick, deg^2 s). NaN for a column the record lacks (older records, a plant without
-    the surface)."""
+    per tick, deg^2 s); saturation: the time the surface is at a travel limit of
+    `limits_rad` ({"aileron" | "rudder": (min, max) rad}, the record's meta
+    lateral_limits_rad; within AT_LIMIT_FRACTION of the travel), held per tick (s), and that time over the
+    window's. NaN for a column the record lacks (older records, a plant without the
+    surface) and for saturation without the surface's limits."""
     out: dict = {k: math.nan for k in LATERAL_KEYS}
 
     def col(name):
@@ -582,6 +595,34 @@ def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray
         if u is not None and np.isfinite(u).any():
             out[f"{s}_max_abs_deg"] = _max_abs_deg(u)
             out[f"{s}_effort_deg2_s"] = held_integral(tw, np.degrees(u) ** 2)
+            lim = (limits_rad or {}).get(s)
+            if lim is not None and all(v is not None and math.isfinite(v) for v in lim):
+                tol = AT_LIMIT_FRACTION * (lim[1] - lim[0])
+                with np.errstate(invalid="ignore"):
+                    at = ((u >= lim[1] - tol) | (u <= lim[0] + tol))
+                at = np.where(np.isfinite(u), at.astype(float), np.nan)
+                sat, span = held_integral(tw, at), held_integral(tw, np.isfinite(u) * 1.0)
+                out[f"{s}_saturated_s"] = sat
+                out[f"{s}_saturated_fraction"] = sat / span if span > 0 else math.nan
+    return out
+
+
+def engine_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray) -> dict:
+    """A record with per-engine columns (ftcbed.flight.record.engine_columns: a plant with
+    several engines) in one window: the largest thrust spread between the engines
+    max_i T_i - min_i T_i over the window (N), and the same of the engines' throttle
+    commands (1). NaN without those columns."""
+    from ftcbed.flight.record import engine_count
+    n = engine_count(a)
+    out: dict = {k: math.nan for k in ENGINE_KEYS}
+    if n < 2:
+        return out
+    for key, col in (("engine_thrust_asymmetry_max_n", "thrust_n"),
+                     ("engine_throttle_cmd_asymmetry_max", "throttle_cmd")):
+        x = np.stack([a[f"engine{i}_{col}"][sel] for i in range(n)], axis=1)
+        ok = np.isfinite(x).all(axis=1)
+        if ok.any():
+            out[key] = float(np.max(np.ptp(x[ok], axis=1)))
     return out
 
 
@@ -699,6 +740,8 @@ def compute_metrics(a: Mapping[str, np.ndarray], meta: Mapping, wall_time_s: flo
         v is not None and math.isfinite(float(v)) for v in lim) else None
     de = a["elevator_cmd_rad"]
     sim_time = float(t[-1]) if t.size else 0.0
+    lat_lim = {k: (float(v[0]), float(v[1])) for k, v in
+               (meta.get("lateral_limits_rad") or {}).items() if v is not None and len(v) == 2}
 
     cache: dict = {}
     memo: dict = {}             # limit-cycle segments the windows share
@@ -706,7 +749,7 @@ def compute_metrics(a: Mapping[str, np.ndarray], meta: Mapping, wall_time_s: flo
 
     def win(t0, t1):            # post_fault and the last event window often coincide
         if (t0, t1) not in cache:
-            cache[(t0, t1)] = window_metrics(a, t0, t1, spec, lim, memo, x1c)
+            cache[(t0, t1)] = window_metrics(a, t0, t1, spec, lim, memo, x1c, lat_lim)
         w = cache[(t0, t1)]
         return None if w is None else dict(w, observer_rmse=list(w["observer_rmse"]))
 
@@ -761,7 +804,8 @@ WINDOW_KEYS = ("t_start_s", "t_end_s", "e1_max_abs_deg", "e1_rms_deg", "iae_deg_
                "elevator_effort_deg2_s", "elevator_tv_deg_s", "elevator_saturated_s", "runaway_s",
                "runaway", "elevator_cmd_peak_hz", "elevator_cmd_peak_amplitude_deg", "limit_cycle",
                "limit_cycle_s", "limit_cycle_freq_hz", "limit_cycle_amplitude_deg", "q_peak_hz",
-               "q_peak_amplitude_deg_s", "e1_law_max_abs_deg", "e1_law_rms_deg") + LATERAL_KEYS
+               "q_peak_amplitude_deg_s", "e1_law_max_abs_deg", "e1_law_rms_deg") + LATERAL_KEYS \
+    + ENGINE_KEYS
 EVENT_KEYS = ("onset_s", "label", "recovery_time_s", "detection_time_s")
 _RMSE = ("observer_rmse_d1_rad_s", "observer_rmse_d2_rad_s", "observer_rmse_d3_rad_s2")
 

@@ -215,19 +215,83 @@ def _measured_columns() -> tuple[Column, ...]:
 
 # what the controller measured, next to the truth of the same name (docs/sensors.md)
 MEASURED_COLUMNS: tuple[Column, ...] = _measured_columns()
+
+#: the per-engine columns, one of each for every engine i = 0..n-1 of a plant with several
+#: engines (plant.n_engines > 1; absent from a single-engine or ideal record, whose
+#: throttle_cmd / throttle / thrust_n are the one engine's): `<i>` stands for i
+ENGINE_COLUMN_TEMPLATES: tuple[Column, ...] = (
+    Column("engine<i>_throttle_cmd", 1, "1", "engine i's throttle command in [0, 1] before "
+           "its fault: the law's own (Command.engine_throttle_cmds[i]) or the shared "
+           "throttle_cmd (only in records of plants with several engines)", "command"),
+    Column("engine<i>_throttle", 1, "1", "engine i's applied throttle in [0, 1], after the "
+           "shared and its own faults (JSBSim's ftcbed/engine<i>/applied-norm; only with "
+           "several engines)", "truth"),
+    Column("engine<i>_thrust_n", 1, "N", "engine i's thrust (JSBSim's propulsion/engine[i]/"
+           "thrust-lbs; only with several engines)", "truth"),
+)
+
+
+def _engine_cmd(i: int):
+    def get(k):
+        e = k.cmd.engine_throttle_cmds
+        return k.cmd.throttle_cmd if e is None else e[i]
+    return get
+
+
+def _engine_extra(key: str):
+    return lambda k: k.obs.extra.get(key, math.nan)
+
+
+def engine_columns(n_engines: int) -> tuple[Column, ...]:
+    """The per-engine columns of a plant with `n_engines` (ENGINE_COLUMN_TEMPLATES for each
+    engine, engine 0 first; () for one engine)."""
+    if n_engines <= 1:
+        return ()
+    out = []
+    for i in range(n_engines):
+        for c in ENGINE_COLUMN_TEMPLATES:
+            name = c.name.replace("<i>", str(i))
+            get = _engine_cmd(i) if c.source == "command" else _engine_extra(name)
+            out.append(dataclasses.replace(c, name=name,
+                                           meaning=c.meaning.replace("engine i", f"engine {i}"),
+                                           get=get))
+    return tuple(out)
+
+
+def engine_count(names) -> int:
+    """How many engines a record's columns describe (0: no per-engine columns)."""
+    n = 0
+    while f"engine{n}_thrust_n" in names:
+        n += 1
+    return n
+
+
 COLUMN_BY_NAME: dict[str, Column] = {c.name: c for c in COLUMNS + MEASURED_COLUMNS}
+
+
+def column_of(name: str) -> Column | None:
+    """The declaration of a column by name (a per-engine one's from its template), None for
+    an undeclared one."""
+    c = COLUMN_BY_NAME.get(name)
+    if c is not None:
+        return c
+    import re
+    m = re.fullmatch(r"engine(\d+)_(.+)", name)
+    if m:
+        return next((t for t in engine_columns(int(m.group(1)) + 2) if t.name == name), None)
+    return None
 
 
 def unit_of(name: str) -> str:
     """The declared unit of a column ('' for an undeclared one)."""
-    c = COLUMN_BY_NAME.get(name)
+    c = column_of(name)
     return c.unit if c else ""
 
 
 def markdown_table() -> str:
     """The record table of docs/record.md, generated from COLUMNS."""
     lines = ["| column | shape | unit | source | meaning |", "|---|---|---|---|---|"]
-    for c in COLUMNS + MEASURED_COLUMNS:
+    for c in COLUMNS + MEASURED_COLUMNS + ENGINE_COLUMN_TEMPLATES:
         comp = f" Components: {', '.join(c.components)}." if c.components else ""
         lines.append(f"| `{c.name}` | {c.shape} | {c.unit} | {c.source} | {c.meaning}.{comp} |")
     return "\n".join(lines)
@@ -287,6 +351,10 @@ class RunMeta(Mapping):
     elevator_limits_rad: list = _meta(factory=lambda: [math.nan, math.nan], unit="rad",
                                       meaning="elevator travel [min, max] of the aircraft "
                                       "(NaN where the plant declares none)")
+    lateral_limits_rad: dict = _meta(factory=dict, unit="rad", meaning="travel [min, max] "
+                                     "of the surfaces the record's aileron_rad and rudder_rad "
+                                     "show, by name (`aileron`, `rudder`); empty where the "
+                                     "plant declares none (the ideal model)")
     elevator_limits_enforced: bool = _meta(True, meaning="whether the plant clips the elevator "
                                            "to those limits")
     trim: dict = _meta(factory=dict, unit="rad, 1", meaning="the trim the flight started from: "
@@ -532,8 +600,8 @@ class Record(Mapping):
         out = []
         for k in self._a:
             sh = self.shape_of(k)
-            out.append(COLUMN_BY_NAME.get(k) or Column(k, 1 if len(sh) == 1 else sh[1], "", "",
-                                                       "unknown"))
+            out.append(column_of(k) or Column(k, 1 if len(sh) == 1 else sh[1], "", "",
+                                              "unknown"))
         return tuple(out)
 
     def save(self, path: str | Path) -> Path:

@@ -42,7 +42,7 @@ from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
 from ftcbed.flight.guard import Interrupted, PluginFailure, describe  # noqa: F401 (Interrupted re-exported)
 from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
 from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
-                                  measured_column, read_rows)
+                                  engine_columns, measured_column, read_rows)
 from ftcbed.flight.rows import RowBuffer as _RowBuffer
 from ftcbed.provenance import provenance
 
@@ -223,6 +223,8 @@ class FlightStepper:
             # what the controller measured: the tick's `seen` Observation, after the truth
             columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
                                                  get=f"seen.{sig}") for sig in self.sensors.signals)
+        # a plant with several engines: each engine's command, applied throttle and thrust
+        columns += engine_columns(int(getattr(self.plant, "n_engines", 1) or 1))
         widths = {c.name: c.width for c in columns}
         rows = self.n_ticks + 1
         self.store = _Arrays(widths, rows) if self.spool_dir is None \
@@ -413,6 +415,8 @@ class FlightStepper:
             sensor_fault_events=[dataclasses.asdict(e) for e in sensors.config.faults]
             if sensors is not None else [],
             notes=list(ctx.notes), elevator_limits_rad=limits,
+            lateral_limits_rad={k: [float(lo), float(hi)] for k, (lo, hi) in
+                                getattr(plant, "lateral_limits_rad", {}).items()},
             elevator_limits_enforced=bool(ctx.elevator_limits_enforced),
             trim={"elevator_rad": trim.elevator_cmd_rad, "throttle": trim.throttle_cmd},
             telemetry=dict(ctx.telemetry or {}), versions=_versions(ctx.aircraft, plant),

@@ -40,7 +40,7 @@ from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
 from ftcbed.outputs.png import save_png  # noqa: E402
-from ftcbed.flight.record import RecordError, load_record
+from ftcbed.flight.record import RecordError, engine_count, load_record
 
 DPI = 110                                      # screen style default
 PAPER_DPI = 300                                # paper style default (raster formats)
@@ -1323,9 +1323,10 @@ def uses_lateral_axis(arrays: dict, meta: dict) -> bool:
 
 
 def _fig_lateral(L, a, meta, t, iv, t_end):
-    fig, axes = _new_fig(L, "fig_lateral", 4, title=_run_title(meta))
+    n_eng = engine_count(a)          # a twin's record: a fifth panel, the engines
+    fig, axes = _new_fig(L, "fig_lateral", 5 if n_eng > 1 else 4, title=_run_title(meta))
     deg = 180.0 / np.pi
-    ax_phi, ax_psi, ax_beta, ax_u = axes
+    ax_phi, ax_psi, ax_beta, ax_u = axes[:4]
     phi, bank = _get(a, "phi_rad", scale=deg), _get(a, "bank_cmd_rad", scale=deg)
     _plot(ax_phi, t, bank, color="0.3", ls="--", lw=1.1, label="bank command")
     _plot(ax_phi, t, phi, color="#1f77b4", lw=1.4, label="bank $\\phi$")
@@ -1363,6 +1364,21 @@ def _fig_lateral(L, a, meta, t, iv, t_end):
     ax_u.set_ylabel("deflection [deg]")
     _title(ax_u, "Aileron and rudder (command dashed: a law that flies them)")
     _legend(ax_u)
+    if n_eng > 1:
+        ax_e = axes[4]
+        colors = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd")
+        ser = []
+        for i in range(n_eng):
+            c = colors[i % len(colors)]
+            thrust = _get(a, f"engine{i}_thrust_n", scale=1e-3)
+            cmd = _get(a, f"engine{i}_throttle_cmd")
+            _plot(ax_e, t, thrust, color=c, lw=1.4, label=f"engine {i} thrust [kN]")
+            _plot(ax_e, t, cmd, color=c, lw=1.0, ls="--", label=f"engine {i} throttle command")
+            ser += [(t, thrust, c), (t, cmd, c)]
+        _set_ylim(ax_e, ser, unit="", min_span=0.2)
+        ax_e.set_ylabel("kN, 1")
+        _title(ax_e, "Engines (throttle command dashed)")
+        _legend(ax_e)
     _finish(fig, list(axes), a, meta, t, iv, t_end)
     return fig
 

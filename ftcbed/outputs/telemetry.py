@@ -855,6 +855,11 @@ class _Encoder:
             u = c(f"{name}_cmd_rad")
             lateral[ch] = pwm_from_elevator(np.where(np.isnan(u), c(f"{name}_rad"), u),
                                             self.elev_limit_rad)
+        # a twin's engines (record columns engine<i>_throttle_cmd): servo5.. servo8, engine
+        # 0 first (ArduPilot's throttle left / right are assigned to channels by the user)
+        for i in range(4):
+            if c.has(f"engine{i}_throttle_cmd"):
+                lateral[f"servo{5 + i}_raw"] = pwm_from_throttle(c(f"engine{i}_throttle_cmd"))
         parts.append(part("SERVO_OUTPUT_RAW", fields={
             "time_usec": boot_us & _U32, **lateral,
             "servo2_raw": pwm_from_elevator(c("elevator_cmd_rad"), self.elev_limit_rad),
