@@ -102,9 +102,11 @@ class ControllerSetup:
     trim_point: the JSBSim trim of a wrapped aircraft at the scenario's condition
     (ftcbed.fdm.jsbsim.trim.TrimPoint: alpha, elevator, throttle, method, residuals); None
     for the native Aerosonde and the ideal model's own aircraft.
-    linear_model: a zero-argument callable giving the longitudinal linear model of JSBSim at
-    that trim (ftcbed.fdm.jsbsim.linearize.LinearModel: A, B, named states and inputs with
-    units), computed on the first call (it flies JSBSim); None where trim_point is.
+    linear_model: a callable `linear_model(full=False)` giving the linear model of JSBSim's
+    aircraft at the scenario's trim (ftcbed.fdm.jsbsim.linearize.LinearModel: A, B, named
+    states and inputs with units; longitudinal, or with full=True all six degrees of freedom
+    and the radian aileron and rudder commands), computed on the first call (it flies
+    JSBSim); for the scenario's aircraft, native or wrapped, whichever plant flies it.
     """
 
     period_s: float

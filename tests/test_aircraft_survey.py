@@ -59,4 +59,7 @@ def test_controller_setup_carries_trim_and_linear_model():
     assert m.airspeed_mps == sc.initial.airspeed_mps and m.A.shape == (5, 5)
     assert m.u0[0] == pytest.approx(setup.trim_point.elevator_rad, abs=1e-12)
     native = controller_setup(load_scenario(scenarios_dir() / "paper-calm.yaml"))
-    assert native.trim_point is None and native.linear_model is None
+    assert native.trim_point is None
+    full = native.linear_model(full=True)         # the Aerosonde's, radian lateral inputs
+    assert full.aircraft == "aerosonde" and full.A.shape == (10, 10)
+    assert full.inputs[2:] == ("aileron_rad", "rudder_rad") and full is native.linear_model(full=True)

@@ -42,8 +42,9 @@ def test_aileron_stuck_under_the_plants_hold_rolls_away():
 
 
 def test_aileron_stuck_flown_by_the_rudder_assist_example():
-    """The bank error (the example's own bank command from the heading error, k_psi 0.5,
-    +-0.35 rad, minus the bank) is under 10 deg from 10 s after the fault to the end, the
+    """The example's lateral LQR (designed on the Aerosonde's linear model): the bank error
+    (its bank command from the heading error, k_psi 0.5, +-0.35 rad, minus the bank) is
+    under 10 deg from 10 s after the fault to the end, the
     aileron stays stuck where it was (JSBSim's fcs/aileron-pos-rad, from the record's
     aileron_rad) and the rudder carries a steady deflection."""
     rec = _fly("examples/aileron-stuck-rudder.yaml")

@@ -10,12 +10,16 @@ flown. States and inputs (SI, deviations from the trim):
 
     longitudinal x = (u_mps, w_mps, q_rad_s, theta_rad, h_m), u = (elevator_rad, throttle)
     full x = (u_mps, v_mps, w_mps, p_rad_s, q_rad_s, r_rad_s, phi_rad, theta_rad, psi_rad,
-              h_m), u = (elevator_rad, throttle, aileron_norm, rudder_norm)
+              h_m), u = (elevator_rad, throttle, aileron_rad, rudder_rad)
 
 u, v, w are body-axis velocities (x forward, z down), p, q, r body rates, phi, theta, psi
 Euler angles, h the altitude. The elevator is ftcbed's radian command (the surface, positive
-trailing edge down, through the measured map); aileron and rudder JSBSim's normalised
-commands. C is the identity (y = x) and D zero.
+trailing edge down, through the measured map); aileron and rudder the lateral commands a law
+gives (Command.aileron_cmd_rad, rudder_cmd_rad: the Aerosonde's surfaces, a wrapped
+aircraft's left aileron and rudder through their measured maps), or JSBSim's normalised
+commands (aileron_norm, rudder_norm) on a wrapped aircraft that takes no radian lateral
+command. C is the identity (y = x) and D zero. The native Aerosonde is trimmed by the same
+route as a wrapped aircraft (ftcbed.fdm.jsbsim.trim.trim_aircraft).
 """
 from __future__ import annotations
 
@@ -32,12 +36,14 @@ LONG_STATES = ("u_mps", "w_mps", "q_rad_s", "theta_rad", "h_m")
 FULL_STATES = ("u_mps", "v_mps", "w_mps", "p_rad_s", "q_rad_s", "r_rad_s", "phi_rad",
                "theta_rad", "psi_rad", "h_m")
 LONG_INPUTS = ("elevator_rad", "throttle")
-FULL_INPUTS = ("elevator_rad", "throttle", "aileron_norm", "rudder_norm")
+FULL_INPUTS = ("elevator_rad", "throttle", "aileron_rad", "rudder_rad")
+#: the full inputs of a wrapped aircraft without radian lateral commands (no measured map)
+FULL_INPUTS_NORM = ("elevator_rad", "throttle", "aileron_norm", "rudder_norm")
 #: central-difference steps (SI): velocities, rates, angles, altitude, inputs
 STEP = {"u_mps": 0.1, "v_mps": 0.1, "w_mps": 0.1, "p_rad_s": 0.01, "q_rad_s": 0.01,
         "r_rad_s": 0.01, "phi_rad": 0.01, "theta_rad": 0.01, "psi_rad": 0.01, "h_m": 5.0,
         "elevator_rad": math.radians(0.25), "throttle": 0.02, "aileron_norm": 0.02,
-        "rudder_norm": 0.02}
+        "rudder_norm": 0.02, "aileron_rad": math.radians(0.25), "rudder_rad": math.radians(0.25)}
 
 _IC = {"u_mps": ("ic/u-fps", 1 / FT_M), "v_mps": ("ic/v-fps", 1 / FT_M),
        "w_mps": ("ic/w-fps", 1 / FT_M), "p_rad_s": ("ic/p-rad_sec", 1.0),
@@ -54,7 +60,10 @@ _DOT = {"u_mps": ("accelerations/udot-ft_sec2", FT_M), "v_mps": ("accelerations/
         "theta_rad": ("velocities/thetadot-rad_sec", 1.0),
         "psi_rad": ("velocities/psidot-rad_sec", 1.0), "h_m": ("velocities/h-dot-fps", FT_M)}
 _INPUT = {"elevator_rad": "ftcbed/elevator-cmd-in-rad", "throttle": "fcs/throttle-cmd-norm",
-          "aileron_norm": "fcs/aileron-cmd-norm", "rudder_norm": "fcs/rudder-cmd-norm"}
+          "aileron_norm": "fcs/aileron-cmd-norm", "rudder_norm": "fcs/rudder-cmd-norm",
+          "aileron_rad": "ftcbed/aileron-cmd-rad", "rudder_rad": "ftcbed/rudder-cmd-rad"}
+#: the switch that makes a law's radian lateral command fly the surface (fdm/jsbsim/fcs.py)
+_LAW_ON = {"aileron_rad": "ftcbed/aileron/law-on", "rudder_rad": "ftcbed/rudder/law-on"}
 _UNITS = {"mps": "m/s", "rad_s": "rad/s", "rad": "rad", "m": "m", "norm": "1", "throttle": "1"}
 
 
@@ -153,11 +162,8 @@ def linearize(aircraft: str, airspeed_mps: float, altitude_m: float, gamma_rad: 
     lat = LATITUDE_DEG if latitude_deg is None else latitude_deg
     lon = LONGITUDE_DEG if longitude_deg is None else longitude_deg
     ac = resolve_aircraft(aircraft)
-    if ac.native:
-        raise AircraftError(f"aircraft {aircraft!r}: linearize flies wrapped aircraft (the "
-                            "native Aerosonde trims through its own FCS; its model is "
-                            "declared: docs/aircraft.md)")
     fdm = ac.new_fdm(1.0 / 120.0)
+    radian = ac.native or {"aileron", "rudder"} <= {k for k, _ in ac.lateral_maps}
     vals = actuator_values(fdm)
     with c_stdout_silenced():
         tp = trim_aircraft(fdm, airspeed_mps, altitude_m, gamma_rad,
@@ -166,13 +172,17 @@ def linearize(aircraft: str, airspeed_mps: float, altitude_m: float, gamma_rad: 
                                               vals.get("throttle_max", 1.0)), 0.0, lat, lon)
         release(fdm)
         states = FULL_STATES if full else LONG_STATES
-        inputs = FULL_INPUTS if full else LONG_INPUTS
+        inputs = (FULL_INPUTS if radian else FULL_INPUTS_NORM) if full else LONG_INPUTS
+        for name in inputs:
+            if name in _LAW_ON:
+                fdm[_LAW_ON[name]] = 1.0
         x0 = {"u_mps": fdm["velocities/u-fps"] * FT_M, "v_mps": fdm["velocities/v-fps"] * FT_M,
               "w_mps": fdm["velocities/w-fps"] * FT_M, "p_rad_s": 0.0, "q_rad_s": 0.0,
               "r_rad_s": 0.0, "phi_rad": 0.0, "theta_rad": fdm["attitude/theta-rad"],
               "psi_rad": fdm["attitude/psi-rad"], "h_m": altitude_m}
         u0 = {"elevator_rad": tp.elevator_rad, "throttle": tp.throttle, "aileron_norm": 0.0,
-              "rudder_norm": 0.0}
+              "rudder_norm": 0.0, "aileron_rad": 0.0, "rudder_rad": 0.0}
+        u0 = {k: u0[k] for k in inputs}         # only the inputs the aircraft has
         settle = tp.method != "time-march"
         A = np.zeros((len(states), len(states)))
         B = np.zeros((len(states), len(inputs)))

@@ -152,22 +152,22 @@ def controller_setup(scenario, model=None):
 
 
 def _linear_at_trim(scenario) -> dict:
-    """ControllerSetup's trim_point and linear_model of a wrapped aircraft (empty for the
-    native one: its model is declared)."""
+    """ControllerSetup's linear_model (either aircraft) and trim_point (a wrapped aircraft;
+    the native one's model is declared, and its trim is the plant's own)."""
+    ic = scenario.initial
+
+    @functools.lru_cache(maxsize=2)
+    def linear_model(full: bool = False):
+        return linearize(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
+                         math.radians(ic.gamma_deg), full=full, latitude_deg=ic.latitude_deg,
+                         longitude_deg=ic.longitude_deg)
+
     origin, _, xml = locate(scenario.plant.aircraft)
     if origin == "project" and is_native(xml):
-        return {}
-    ic = scenario.initial
+        return {"linear_model": linear_model}
     ident = identify(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
                      math.radians(ic.gamma_deg), scenario.plant.actuators.to_fdm(),
                      ic.latitude_deg, ic.longitude_deg)
-
-    @functools.lru_cache(maxsize=1)
-    def linear_model():
-        return linearize(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m,
-                         math.radians(ic.gamma_deg), latitude_deg=ic.latitude_deg,
-                         longitude_deg=ic.longitude_deg)
-
     return {"trim_point": ident.trim, "linear_model": linear_model}
 
 
