@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ftcbed.fdm.jsbsim.aircraft import AircraftError, actuator_values, resolve_aircraft
+from ftcbed.fdm.jsbsim.aircraft import actuator_values, resolve_aircraft
 from ftcbed.fdm.jsbsim.airframe import FT_M, c_stdout_silenced
 from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, release, trim_aircraft
 
