@@ -42,7 +42,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# path, scope (functions/methods mutated; None = the whole file), test sets
+# path, scope (functions/methods mutated; None = the whole file), test sets: "after" is the
+# targeted fast subset of today's tests (the cheap, most targeted tests first: `-x` stops at
+# the first failure, so a kill costs little and a survivor costs the whole subset);
+# "before", where there is one, the set of an earlier revision (--rev).
+LAW_KERNELS = ["sat", "dsat_dz", "sign_implicit_step", "sign_observer_step", "prefilter_step",
+               "prefilter_output", "hold_step", "actuator_step", "proposed_alpha", "proposed_q",
+               "proposed_elevator", "sig_frac", "dsig_frac", "sig_pow", "fractional_alpha",
+               "fractional_q", "fractional_elevator", "model_at", "filter_update",
+               "prefilter_update", "hold_update", "actuator_update", "observed_elevator",
+               "tick_observe", "tick_commit", "proposed_tick", "fractional_tick"]
 MODULES = {
     "ideal": ("fdm/ideal.py", ["air_relative", "dynamics", "trim", "_rk4"], {
         "before": ["tests/test_fly.py::test_advance_equals_step",
@@ -78,6 +87,52 @@ MODULES = {
         "before": ["tests/test_campaign.py::test_campaign_rows_and_statistics"],
         "after": ["tests/test_metrics.py"],
     }),
+    # --- issue 28: the modules that hold the physics, laws, faults, sensors, store, metrics
+    #     and telemetry; the kernels' modules mutated as Python (FTCBED_JIT=0, as all are)
+    "laws": ("controller/kernels.py", LAW_KERNELS, {"after": [
+        ["tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag",
+         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"],
+        ["tests/test_baselines.py", "-m", "not slow"]]}),
+    "prefilter": ("controller/prefilter.py", None, {"after": [
+        "tests/test_prefilter.py",
+        "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction"]}),
+    "pid": ("controller/pid.py", None, {"after": ["tests/test_baselines.py", "-k", "pid"]}),
+    "paper_model": ("fdm/paper_model.py", None, {"after": [
+        "tests/test_ideal_reference.py",
+        "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+        "tests/test_jsbsim_plant.py::test_d_true_recovery_in_calm_air"]}),
+    "actuator": ("fdm/actuator.py", None, {"after": [
+        ["tests/test_open_testbed.py::test_capabilities_decide_notes_not_names"],
+        ["tests/test_fault_signs.py", "-k", "ideal"]]}),
+    "faults": ("fdm/faults.py", None, {"after": [
+        ["tests/test_fault_schedule.py", "tests/test_ideal_kernel.py::test_surface_fault_model",
+         "tests/test_ideal_kernel.py::test_thrust_fault_model"],
+        ["tests/test_scenario.py", "-k", "fault or intermittent or conflicts or bias"],
+        ["tests/test_fault_signs.py"]]}),
+    "sensors": ("fdm/sensors.py", None, {"after": [
+        "tests/test_sensors.py", "-k", "not scenarios and not exit_2 and not actuator_model "
+        "and not applied_surface and not command_input"]}),
+    "dryden": ("fdm/dryden.py", None, {"after": [
+        ["tests/test_wind.py", "-m", "not slow", "-k",
+         "parameters or sigma_q or discretisation or psd or sigma_within or stationary or seed "
+         "or plant_step or gust_sign or fades_in"],
+        ["tests/test_native_turbulence_regimes.py"]]}),
+    "trim": ("fdm/jsbsim/trim.py", None, {"after": [
+        "tests/test_jsbsim_plant.py::test_trim_matches_the_analytic_trim",
+        "tests/test_jsbsim_plant.py::test_open_loop_from_trim_holds_altitude",
+        "tests/test_aircraft_glider.py", "tests/test_aircraft_trim_march.py",
+        "tests/test_aircraft_engines.py"]}),
+    "store": ("ftcbed/campaign/store.py", None, {"after": [
+        ["tests/test_content_hashes.py", "tests/test_properties.py::"
+         "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
+        ["tests/test_campaign_store.py", "-k", "not scheduler and not dask"]]}),
+    "telemetry": ("ftcbed/outputs/telemetry.py", None, {"after": [
+        "tests/test_telemetry.py", "-k", "not live and not stream and not mavlogdump",
+        ]}),
+    "schema": ("ftcbed/scenario/schema.py", None, {"after": [
+        "tests/test_scenario.py", "tests/test_config_limits.py", "-k",
+        "not fresh_process and not fifo and not dev_zero"]}),
 }
 
 # imported once by the parent (the children inherit them); never a project module
@@ -139,20 +194,100 @@ def mutated(path: str, source: str, mid) -> str:
     return mutate(Context(source=source, mutation_id=mid, filename=path))[0]
 
 
-def run_tests(work: Path, args: list[str], timeout_s: float) -> tuple[str, float]:
-    """Fork; the child runs pytest on `args` in `work`. Returns (status, seconds)."""
+def package_dirs(work: Path) -> dict[str, Path]:
+    """The package -> folder map of the copy's pyproject.toml ([tool.setuptools.package-dir]:
+    ftcbed.fdm is fdm/, ftcbed.controller is controller/, ...)."""
+    import tomllib
+    pd = tomllib.loads((work / "pyproject.toml").read_text())["tool"]["setuptools"]["package-dir"]
+    return {name: work / folder for name, folder in pd.items()}
+
+
+class _CopyFinder:
+    """Finds the packages of package-dir in the scratch copy. Without it the editable install's
+    finder (setuptools' __editable__ finder, on sys.meta_path) maps ftcbed.fdm and
+    ftcbed.controller to the working tree, and every mutant of fdm/ or controller/ would be
+    tested against the unmutated source (it would survive)."""
+
+    def __init__(self, dirs: dict[str, Path]):
+        self.dirs = dirs
+
+    def find_spec(self, fullname, path=None, target=None):
+        d = self.dirs.get(fullname)
+        if d is None:
+            return None
+        import importlib.util
+        init = d / "__init__.py"
+        if init.is_file():
+            return importlib.util.spec_from_file_location(fullname, init,
+                                                          submodule_search_locations=[str(d)])
+        from importlib.machinery import ModuleSpec
+        spec = ModuleSpec(fullname, None, is_package=True)
+        spec.submodule_search_locations = [str(d)]
+        return spec
+
+
+def import_from(work: Path) -> None:
+    """In a child: every project package is imported from `work` (none is imported yet)."""
+    sys.meta_path.insert(0, _CopyFinder(package_dirs(work)))
+
+
+def module_name(work: Path, path: str) -> str:
+    """The import name of the file `path` of the copy (fdm/ideal.py -> ftcbed.fdm.ideal)."""
+    f = (work / path).resolve()
+    for name, d in sorted(package_dirs(work).items(), key=lambda kv: -len(str(kv[1]))):
+        try:
+            rel = f.relative_to(d.resolve())
+        except ValueError:
+            continue
+        return ".".join([name, *rel.with_suffix("").parts])
+    raise SystemExit(f"{path}: in no package of pyproject.toml's package-dir")
+
+
+def check_resolution(work: Path, path: str) -> None:
+    """Stop unless a child imports the module under test from the copy's file."""
+    name = module_name(work, path)
+    pid = os.fork()
+    if pid == 0:
+        try:
+            os.chdir(work)
+            sys.path.insert(0, str(work))
+            import_from(work)
+            import importlib
+            f = Path(importlib.import_module(name).__file__).resolve()
+            os._exit(0 if f == (work / path).resolve() else 3)
+        except BaseException:
+            os._exit(4)
+    _, status = os.waitpid(pid, 0)
+    code = os.waitstatus_to_exitcode(status)
+    if code:
+        raise SystemExit(f"{name} is not imported from the scratch copy (child exit {code})")
+
+
+def groups(tests) -> list[list[str]]:
+    """A test set as pytest command lines: a list of arguments is one, a list of lists is
+    several, run in turn (pytest takes one -k and one -m per command line)."""
+    return [list(g) for g in tests] if tests and isinstance(tests[0], list) else [list(tests)]
+
+
+def run_tests(work: Path, args, timeout_s: float) -> tuple[str, float]:
+    """Fork; the child runs pytest on the test set `args` in `work` (`groups`), stopping at
+    the first failure. Returns (status, seconds)."""
     t0 = time.monotonic()
     pid = os.fork()
     if pid == 0:  # child
         try:
             os.chdir(work)
             sys.path.insert(0, str(work))
+            import_from(work)
             fd = os.open(os.devnull, os.O_WRONLY)
             os.dup2(fd, 1)
             os.dup2(fd, 2)
             import pytest
-            rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", *args])
-            os._exit(0 if int(rc) == 0 else 1)
+            for group in groups(args):
+                rc = pytest.main(["-x", "-q", "-p", "no:cacheprovider", *group])
+                if int(rc) != 0:
+                    os._exit(1)
+            os._exit(0)
         except BaseException:
             os._exit(1)
     while True:
@@ -167,30 +302,14 @@ def run_tests(work: Path, args: list[str], timeout_s: float) -> tuple[str, float
         time.sleep(0.02)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("module", choices=sorted(MODULES))
-    ap.add_argument("--rev", help="mutate this git revision (e.g. the commit before the tests)")
-    ap.add_argument("--tests", default=None, choices=("before", "after"),
-                    help="test set (default: before with --rev, after without)")
-    ap.add_argument("--json", help="also write the result here")
-    ap.add_argument("--sample", type=int, default=0,
-                    help="test only N mutants drawn at random (seeded, --sample-seed; the "
-                         "same N for the same source, so before and after compare)")
-    ap.add_argument("--sample-seed", type=int, default=17)
-    a = ap.parse_args(argv)
-    path, scope, sets = MODULES[a.module]
-    tests = sets[a.tests or ("before" if a.rev else "after")]
-    sys.dont_write_bytecode = True
-    os.environ["PYTHONDONTWRITEBYTECODE"] = "1"
-    os.environ["FTCBED_JIT"] = "0"   # the kernels as Python: a mutant is not recompiled
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    os.environ.setdefault("JSBSIM_DEBUG", "0")
-    for m in PRELOAD:
-        __import__(m)
-    with tempfile.TemporaryDirectory(prefix=f"ftcbed-mutation-{a.module}-") as d:
+def run_module(name: str, a) -> dict | None:
+    """Mutate module `name` in a fresh scratch copy; the result (None: the unmutated tests fail)."""
+    path, scope, sets = MODULES[name]
+    tests = sets.get(a.tests or ("before" if a.rev else "after"), sets["after"])
+    with tempfile.TemporaryDirectory(prefix=f"ftcbed-mutation-{name}-") as d:
         work = Path(d)
         scratch_copy(work, a.rev)
+        check_resolution(work, path)
         target = work / path
         source = target.read_text()
         mids = list_mutants(path, source, scope)
@@ -199,15 +318,20 @@ def main(argv=None) -> int:
             import random
             pick = sorted(random.Random(a.sample_seed).sample(range(n_all), a.sample))
             mids = [mids[i] for i in pick]
-        print(f"{path}: {len(mids)} of {n_all} mutants in scope {scope or 'whole file'}; "
-              f"tests: {' '.join(tests)}", flush=True)
+        print(f"[{name}] {path}: {len(mids)} of {n_all} mutants in scope "
+              f"{scope or 'whole file'}; tests: "
+              f"{' | '.join(' '.join(g) for g in groups(tests))}", flush=True)
+        if a.list:
+            return {"module": path, "mutants_in_scope": n_all}
         base, t_base = run_tests(work, tests, 1e9)
         if base != "survived":
-            print("the tests fail without any mutant: fix them first", file=sys.stderr)
-            return 1
-        timeout = max(3.0 * t_base, t_base + 15.0)  # a diverging mutant is a kill
+            print(f"[{name}] the tests fail without any mutant: fix them first", file=sys.stderr)
+            return None
+        timeout = max(3.0 * t_base, t_base + 15.0)  # a hanging or diverging mutant is a kill
+        print(f"[{name}] unmutated tests pass in {t_base:.1f} s; timeout {timeout:.0f} s a mutant",
+              flush=True)
         count = {"killed": 0, "survived": 0, "timeout": 0}
-        survivors = []
+        survivors, timeouts = [], []
         t_start = time.monotonic()
         for k, mid in enumerate(mids):
             new = mutated(path, source, mid)
@@ -215,24 +339,65 @@ def main(argv=None) -> int:
             status, _ = run_tests(work, tests, timeout)
             target.write_text(source)
             count[status] += 1
-            if status == "survived":
+            if status != "killed":
                 new_line = new.split("\n")[mid.line_number]
-                survivors.append({"line": mid.line_number + 1, "from": mid.line.strip(),
-                                  "to": new_line.strip()})
-                print(f"  SURVIVED line {mid.line_number + 1}: {mid.line.strip()}  ->  "
+                entry = {"line": mid.line_number + 1, "from": mid.line.strip(),
+                         "to": new_line.strip()}
+                (survivors if status == "survived" else timeouts).append(entry)
+                print(f"  {status.upper()} line {mid.line_number + 1}: {mid.line.strip()}  ->  "
                       f"{new_line.strip()}", flush=True)
             if (k + 1) % 10 == 0:
                 print(f"  {k + 1}/{len(mids)} ({time.monotonic() - t_start:.0f} s)", flush=True)
         tested = sum(count.values())
         score = (count["killed"] + count["timeout"]) / tested if tested else float("nan")
-        res = {"module": path, "scope": scope, "tests": tests, "rev": a.rev, **count,
-               "mutants": tested, "mutants_in_scope": n_all, "sample_seed":
-               a.sample_seed if a.sample else None, "score": round(score, 4), "baseline_s": round(t_base, 2),
-               "wall_s": round(time.monotonic() - t_start, 1), "survivors": survivors}
-        print(json.dumps({k: v for k, v in res.items() if k != "survivors"}), flush=True)
-        if a.json:
+        res = {"name": name, "module": path, "scope": scope, "tests": tests, "rev": a.rev,
+               **count, "mutants": tested, "mutants_in_scope": n_all,
+               "sample_seed": a.sample_seed if a.sample else None, "score": round(score, 4),
+               "baseline_s": round(t_base, 2), "timeout_s": round(timeout, 1),
+               "wall_s": round(time.monotonic() - t_start, 1), "survivors": survivors,
+               "timeouts": timeouts}
+        print(json.dumps({k: v for k, v in res.items()
+                          if k not in ("survivors", "timeouts", "tests")}), flush=True)
+        return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("module", nargs="+", choices=sorted(MODULES) + ["all"],
+                    help="one or more keys of MODULES (all: every one), measured one at a time")
+    ap.add_argument("--rev", help="mutate this git revision (e.g. the commit before the tests)")
+    ap.add_argument("--tests", default=None, choices=("before", "after"),
+                    help="test set (default: before with --rev, after without)")
+    ap.add_argument("--json", help="also write the result here (one module)")
+    ap.add_argument("--out-dir", help="also write each module's result to DIR/NAME.json")
+    ap.add_argument("--list", action="store_true", help="count the mutants only, test nothing")
+    ap.add_argument("--sample", type=int, default=0,
+                    help="test only N mutants drawn at random (seeded, --sample-seed; the "
+                         "same N for the same source, so before and after compare)")
+    ap.add_argument("--sample-seed", type=int, default=17)
+    a = ap.parse_args(argv)
+    names = list(MODULES) if "all" in a.module else a.module
+    sys.dont_write_bytecode = True
+    os.environ["PYTHONDONTWRITEBYTECODE"] = "1"
+    os.environ["FTCBED_JIT"] = "0"   # the kernels as Python: a mutant is not recompiled
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    os.environ.setdefault("JSBSIM_DEBUG", "0")
+    for m in PRELOAD:
+        __import__(m)
+    failed = 0
+    for name in names:
+        res = run_module(name, a)
+        if res is None:
+            failed += 1
+            continue
+        if a.list:
+            continue
+        if a.json and len(names) == 1:
             Path(a.json).write_text(json.dumps(res, indent=1) + "\n")
-    return 0
+        if a.out_dir:
+            Path(a.out_dir).mkdir(parents=True, exist_ok=True)
+            (Path(a.out_dir) / f"{name}.json").write_text(json.dumps(res, indent=1) + "\n")
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
