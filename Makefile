@@ -9,7 +9,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/paper-calm
 
-.PHONY: install run test test-fast lint bench benchmark-docs mutation clean
+.PHONY: install run test test-fast test-timings lint bench benchmark-docs mutation clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,11 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow"
 
+# the wall times of test-fast and of test's two passes, each with the load average before
+# and after, and the 20 slowest tests as markdown (docs/testing.md, "Suite speed")
+test-timings: $(STAMP)
+	$(BIN)/python tests/timings.py --jobs $(JOBS)
+
 # ruff over everything, mypy over the product packages (settings: pyproject.toml)
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -59,11 +64,16 @@ benchmark-docs: $(STAMP)
 	$(BIN)/ftcbed benchmark report $(foreach l,$(BENCH_LAWS),$(BENCH_OUT)/$(subst :,_,$(l))) \
 	  --out $(BENCH_OUT)/report --docs docs/benchmark.md
 
-# mutation testing (docs/testing.md): MODULE=ideal|wind|observer|filter|metrics
+# mutation testing (docs/testing.md): MODULE is one or more keys of MODULES in
+# tests/mutation/run_mutation.py (ideal wind observer filter metrics laws prefilter pid
+# paper_model actuator faults sensors dryden trim store telemetry schema) or all; SAMPLE
+# mutants each (seeded); one module at a time, niced: hours of CPU for all
 MODULE ?= ideal
+SAMPLE ?= 30
 mutation: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[mutation]'
-	$(BIN)/python tests/mutation/run_mutation.py $(MODULE)
+	nice -n 10 $(BIN)/python tests/mutation/run_mutation.py $(MODULE) --sample $(SAMPLE) \
+	  --out-dir out/mutation
 
 clean:
 	rm -rf $(VENV) out

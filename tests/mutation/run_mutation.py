@@ -90,10 +90,10 @@ MODULES = {
     # --- issue 28: the modules that hold the physics, laws, faults, sensors, store, metrics
     #     and telemetry; the kernels' modules mutated as Python (FTCBED_JIT=0, as all are)
     "laws": ("controller/kernels.py", LAW_KERNELS, {"after": [
-        ["tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag",
-         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
-         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"],
-        ["tests/test_baselines.py", "-m", "not slow"]]}),
+        ["tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
+        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
+        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
     "prefilter": ("controller/prefilter.py", None, {"after": [
         "tests/test_prefilter.py",
         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction"]}),
@@ -103,8 +103,8 @@ MODULES = {
         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
         "tests/test_jsbsim_plant.py::test_d_true_recovery_in_calm_air"]}),
     "actuator": ("fdm/actuator.py", None, {"after": [
-        ["tests/test_open_testbed.py::test_capabilities_decide_notes_not_names"],
-        ["tests/test_fault_signs.py", "-k", "ideal"]]}),
+        ["tests/test_actuator.py", "tests/test_open_testbed.py::test_capabilities_decide_notes_not_names",
+         "tests/test_open_testbed.py::test_every_plant_conforms[ideal+actuator]"]]}),
     "faults": ("fdm/faults.py", None, {"after": [
         ["tests/test_fault_schedule.py", "tests/test_ideal_kernel.py::test_surface_fault_model",
          "tests/test_ideal_kernel.py::test_thrust_fault_model"],
@@ -327,7 +327,7 @@ def run_module(name: str, a) -> dict | None:
         if base != "survived":
             print(f"[{name}] the tests fail without any mutant: fix them first", file=sys.stderr)
             return None
-        timeout = max(3.0 * t_base, t_base + 15.0)  # a hanging or diverging mutant is a kill
+        timeout = max(2.5 * t_base, t_base + 10.0)  # a hanging or diverging mutant is a kill
         print(f"[{name}] unmutated tests pass in {t_base:.1f} s; timeout {timeout:.0f} s a mutant",
               flush=True)
         count = {"killed": 0, "survived": 0, "timeout": 0}
