@@ -99,7 +99,7 @@ MODULES = {
         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction"]}),
     "pid": ("controller/pid.py", None, {"after": ["tests/test_baselines.py", "-k", "pid"]}),
     "paper_model": ("fdm/paper_model.py", None, {"after": [
-        "tests/test_ideal_reference.py",
+        "tests/test_paper_model.py",
         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
         "tests/test_jsbsim_plant.py::test_d_true_recovery_in_calm_air"]}),
     "actuator": ("fdm/actuator.py", None, {"after": [
