@@ -119,3 +119,26 @@ def test_inner_plant_flies_the_surface_and_d3_is_referred_to_the_command():
         assert o.d_true[2] == pytest.approx(t.d_true[2] + g3 * (o.elevator_rad - u0),
                                             rel=1e-12, abs=1e-12)
     assert abs(o.elevator_rad - u0) > 1e-3   # the lag is still visible: the term is tested
+
+
+@pytest.mark.parametrize("rate", [50.0, -50.0])
+def test_a_fast_runaway_is_the_lag_towards_one_radian(rate):
+    """As in the FCS, a runaway drives the surface towards +-1 rad (the rate's sign) through
+    the lag and a rate limit of |rate|: at 50 rad/s the limit (0.05 rad a step) is above the
+    lag's step, so the surface follows the lag to +-1 rad until the travel clips it."""
+    p, x0, thr = _wrapped()
+    p.apply_faults(FaultState(elevator_runaway_rate_rad_s=rate))
+    got = _surfaces(p, x0, thr, 3)
+    x, target = x0, math.copysign(1.0, rate)
+    for g in got:
+        x = _lag_then_rate(x, target, abs(rate) * DT)
+        assert g == pytest.approx(x, abs=1e-12)
+
+
+def test_the_wrapper_is_named_after_its_plant_and_checks_its_numbers():
+    p, _, _ = _wrapped()
+    assert p.name == "ideal+actuator"     # the plant name the record and the outputs carry
+    for bad in ((-0.01, 1.0, LO, HI), (TAU_S, 0.0, LO, HI), (TAU_S, 1.0, HI, HI),
+                (TAU_S, 1.0, HI, LO)):
+        with pytest.raises(ValueError, match="rate_max_rad_s > 0"):
+            ElevatorActuator(IdealPlant(sim_rate_hz=1000.0), *bad)

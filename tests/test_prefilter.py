@@ -104,3 +104,39 @@ def test_validation():
         Prefilter("third_order")
     with pytest.raises(ValueError, match="bandwidth"):
         Prefilter("first_order", 0.0)
+
+
+@pytest.mark.parametrize("kind", ["first_order", "second_order"])
+def test_continuous_derivative_integrates_to_the_analytic_step_response(kind):
+    """The right-hand side `derivative` (what the continuous reference integrates) is the
+    filter's ODE: integrated by DOP853 (rtol 1e-12) from (x0, v0) = (0.02, -0.03) towards
+    y_d = 3 deg for 0.1 .. 2 s it gives the analytic step response to 1e-9 (rad, rad/s);
+    for first_order the second component is 0 (no state)."""
+    from scipy.integrate import solve_ivp
+    u, x0, v0 = math.radians(3.0), 0.02, (-0.03 if kind == "second_order" else 0.0)
+    pf = Prefilter(kind, W)
+    ts = [0.1, 0.5, 1.0, 2.0]
+    sol = solve_ivp(lambda t, y: pf.derivative(u, y[0], y[1]), (0.0, 2.0), [x0, v0],
+                    method="DOP853", rtol=1e-12, atol=1e-14, t_eval=ts)
+    for k, t in enumerate(ts):
+        xa, va = analytic(kind, t, u, x0, v0)
+        assert sol.y[0, k] == pytest.approx(xa, abs=1e-9)
+        if kind == "second_order":
+            assert sol.y[1, k] == pytest.approx(va, abs=1e-9)
+        else:
+            assert pf.derivative(u, sol.y[0, k], 0.0) == (pytest.approx(va, abs=1e-9), 0.0)
+
+
+def test_default_is_the_papers_55_and_the_state_is_readable():
+    """Prefilter() is (55): first order at 5 rad/s, tick for tick; x and v read the state
+    the last update left (x = the returned x1c; v = 0 for first_order)."""
+    a, b = Prefilter(), Prefilter("first_order", 5.0)
+    for k in range(50):
+        ya = a.update(math.radians(3.0), 0.01, 0.01)
+        assert ya == b.update(math.radians(3.0), 0.01, 0.01)
+        assert a.x == ya[0]
+        assert a.v == 0.0
+    s = Prefilter("second_order", W)
+    for k in range(50):
+        x, v = s.update(math.radians(3.0), 0.01, 0.0)
+        assert (s.x, s.v) == (x, v)
