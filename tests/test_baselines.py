@@ -274,6 +274,29 @@ def _pid(kt=None):
     return PidController(af.elevator_min_rad, af.elevator_max_rad, af.Cmde, PidConfig(gains=g), DT)
 
 
+def test_pid_gains_and_period_are_checked_as_documented():
+    """PidGains' ranges at their edges: tau_d_s > 0; theta_cmd_limit_deg in [2, 90], a value
+    below 2 deg hinted as radians; kt dt < 1 (back-calculation pole 1 - kt dt >= 0 is
+    refused at 0, as the message says); the default period is the 100 Hz control tick."""
+    with pytest.raises(ValueError, match="tau_d_s"):
+        PidGains(tau_d_s=0.0)
+    for ok in (2.0, 90.0):
+        assert PidGains(theta_cmd_limit_deg=ok).theta_cmd_limit_deg == ok
+    with pytest.raises(ValueError, match=r"theta_cmd_limit_deg: .*got 1.99 \(is it in radians\?\)$"):
+        PidGains(theta_cmd_limit_deg=1.99)
+    with pytest.raises(ValueError, match=r"got 90.5$"):
+        PidGains(theta_cmd_limit_deg=90.5)
+    af = load_airframe()
+    with pytest.raises(ValueError, match="kt dt < 1"):
+        PidController(af.elevator_min_rad, af.elevator_max_rad, af.Cmde,
+                      PidConfig(gains=PidGains(kt=100.0)), 0.01)     # kt dt = 1 exactly
+    c = PidController(af.elevator_min_rad, af.elevator_max_rad, af.Cmde)
+    assert c.period_s == 0.01
+    d = c.diagnostics                          # before the first update: all NaN, (3,), (2,)
+    assert (len(d.d_hat), len(d.p_hat), len(d.z), len(d.y)) == (3, 3, 3, 2)
+    assert all(math.isnan(v) for v in (*d.d_hat, *d.p_hat, *d.z, *d.y, d.gamma_ref_rad))
+
+
 def test_pid_back_calculation_bounds_the_integrator_and_recovers():
     """The pitch attitude held 20 deg below the command for 5 s saturates the elevator
     (nose-up limit -25 deg). With back-calculation (kt = 1.51 1/s) the inner integrator
