@@ -156,3 +156,22 @@ def test_filter_first_update_starts_at_input_and_derivative_is_step_difference()
     assert xc_dot == -F37.h(flt.y)
     flt = Filter(F37)
     assert flt.update(-1.0, 0.01) == (-1.0, 0.0)
+
+
+@pytest.mark.parametrize("F", [F37, F44], ids=["f37", "f44"])
+def test_the_slopes_are_the_derivatives_of_sat_and_h(F):
+    """dsat_dz and h' (Newton's slope in the implicit step) against central differences of
+    sat and h, from inside the smooth sign's width w to far outside it (relative step
+    1e-5 of max(|y|, w): truncation ~1e-10 relative), and sat's own limits: sat -> sign
+    for |y| >> w, slope 1/w at 0."""
+    from ftcbed.controller import kernels as K
+    w = F.eps / F.k1
+    for y in w * np.array([-30.0, -1.0, -0.1, 0.0, 0.02, 0.5, 1.0, 3.0, 100.0]):
+        h = 1e-5 * max(abs(y), w)
+        num_sat = (K.sat(y + h, F.k1, F.eps) - K.sat(y - h, F.k1, F.eps)) / (2 * h)
+        assert K.dsat_dz(y, F.k1, F.eps) == pytest.approx(num_sat, rel=1e-7)
+        num_h = (F.h(y + h) - F.h(y - h)) / (2 * h)
+        assert F.dh(y) == pytest.approx(num_h, rel=1e-7)
+    assert K.dsat_dz(0.0, F.k1, F.eps) == pytest.approx(1.0 / w, rel=1e-14)
+    assert K.sat(1e6 * w, F.k1, F.eps) == pytest.approx(1.0, abs=1e-11)
+    assert K.sat(-1e6 * w, F.k1, F.eps) == pytest.approx(-1.0, abs=1e-11)
