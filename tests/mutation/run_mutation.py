@@ -92,7 +92,7 @@ MODULES = {
     "laws": ("controller/kernels.py", LAW_KERNELS, {"after": [
         ["tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag",
          "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
-         "tests/test_airspeed_hold.py"],
+         "tests/test_airspeed_hold.py", "tests/test_backstepping_design.py"],
         ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
         ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
          "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),

@@ -1,0 +1,96 @@
+"""The backstepping laws' virtual controls do what the design says (paper (30), (36), (43);
+controller/fractional.py for the fractional ones): put into the model (6) with the
+disturbance estimate equal to the disturbance, each step's error obeys its designed
+dynamics
+
+    z1' = f1 + g1 x2d + d1 - x1c'  = -k11 sat(z1) - k12 z1^3 - (k13/2 + g1^2/(2 kf23)) z1
+    z2' = f2 + x3d + d2 - x2c'     = -k21 sat(z2) - k22 z2^3 - (k23/2 + 1/(2 kf33)) z2 - g1 z1
+    z3' = f3 + g3 u0 + d3 - x3c'   = -k31 sat(z3) - k32 z3^3 - k33 z3 - z2
+
+(fractional: sig^a and sig^b in place of sat and the cube, k13 z1 alone). Checked on 300
+random draws of every argument (signs of f, g, d and z both ways) to 1e-9 relative of the
+largest term: a sign or factor slip in any term breaks the cancellation."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftcbed.controller import kernels as K
+
+RNG = np.random.default_rng(28)
+
+
+def _draws(n=300):
+    for _ in range(n):
+        z1, z2, z3 = RNG.uniform(-0.5, 0.5, 3)
+        f1, f2, f3, d1, d2, d3, x1cd, x2cd, x3cd = RNG.uniform(-3.0, 3.0, 9)
+        g1 = RNG.uniform(0.5, 8.0)
+        g3 = RNG.choice([-1.0, 1.0]) * RNG.uniform(5.0, 60.0)
+        k = RNG.uniform(0.1, 10.0, 9)
+        eps = RNG.uniform(1e-3, 0.2, 3)
+        kf = RNG.uniform(0.5, 5.0, 2)
+        yield z1, z2, z3, f1, f2, f3, g1, g3, d1, d2, d3, x1cd, x2cd, x3cd, k, eps, kf
+
+
+def _close(lhs, rhs, *terms):
+    scale = max(abs(t) for t in (lhs, rhs, *terms))
+    assert lhs == pytest.approx(rhs, rel=0.0, abs=1e-9 * scale)
+
+
+def test_proposed_virtual_controls_give_the_designed_error_dynamics():
+    for (z1, z2, z3, f1, f2, f3, g1, g3, d1, d2, d3, x1cd, x2cd, x3cd, k, eps,
+         kf) in _draws():
+        x2d = K.proposed_alpha(z1, f1, g1, d1, x1cd, k[0], k[1], k[2], eps[0], kf[0])
+        s1 = K.sat(z1, k[0], eps[0])
+        _close(f1 + g1 * x2d + d1 - x1cd,
+               -k[0] * s1 - k[1] * z1 ** 3 - (k[2] / 2 + g1 * g1 / (2 * kf[0])) * z1, f1, d1,
+               x1cd, g1 * x2d)
+        x3d = K.proposed_q(z1, z2, f2, g1, d2, x2cd, k[3], k[4], k[5], eps[1], kf[1])
+        s2 = K.sat(z2, k[3], eps[1])
+        _close(f2 + x3d + d2 - x2cd,
+               -k[3] * s2 - k[4] * z2 ** 3 - (k[5] / 2 + 1 / (2 * kf[1])) * z2 - g1 * z1,
+               f2, d2, x2cd, x3d)
+        u0 = K.proposed_elevator(z2, z3, f3, g3, d3, x3cd, k[6], k[7], k[8], eps[2])
+        s3 = K.sat(z3, k[6], eps[2])
+        _close(f3 + g3 * u0 + d3 - x3cd, -k[6] * s3 - k[7] * z3 ** 3 - k[8] * z3 - z2,
+               f3, d3, x3cd, g3 * u0)
+
+
+def test_fractional_virtual_controls_give_the_designed_error_dynamics():
+    a, b, ez = 0.7, 1.4, 0.01
+    for (z1, z2, z3, f1, f2, f3, g1, g3, d1, d2, d3, x1cd, x2cd, x3cd, k, _eps,
+         _kf) in _draws():
+        x2d = K.fractional_alpha(z1, f1, g1, d1, x1cd, k[0], k[1], k[2], a, b, ez)
+        _close(f1 + g1 * x2d + d1 - x1cd,
+               -k[0] * K.sig_frac(z1, a, ez) - k[1] * K.sig_pow(z1, b) - k[2] * z1,
+               f1, d1, x1cd, g1 * x2d)
+        x3d = K.fractional_q(z1, z2, f2, g1, d2, x2cd, k[3], k[4], k[5], a, b, ez)
+        _close(f2 + x3d + d2 - x2cd,
+               -k[3] * K.sig_frac(z2, a, ez) - k[4] * K.sig_pow(z2, b) - k[5] * z2 - g1 * z1,
+               f2, d2, x2cd, x3d)
+        u0 = K.fractional_elevator(z2, z3, f3, g3, d3, x3cd, k[6], k[7], k[8], a, b, ez)
+        _close(f3 + g3 * u0 + d3 - x3cd,
+               -k[6] * K.sig_frac(z3, a, ez) - k[7] * K.sig_pow(z3, b) - k[8] * z3 - z2,
+               f3, d3, x3cd, g3 * u0)
+
+
+@pytest.mark.parametrize("a", [0.5, 0.7, 0.9])
+def test_fractional_powers_are_what_they_say(a):
+    """sig_pow = |z|^b sign(z); sig_frac = |z|^a sign(z) outside the patch |z| < eps, and
+    inside it the C1 quadratic: equal value and slope at |z| = eps, odd, 0 at 0;
+    dsig_frac is its derivative (central differences)."""
+    eps = 0.01
+    for z in (-2.0, -0.3, 0.05, 1.7):
+        assert K.sig_frac(z, a, eps) == pytest.approx(np.sign(z) * abs(z) ** a, rel=1e-14)
+        assert K.sig_pow(z, 1.4) == pytest.approx(np.sign(z) * abs(z) ** 1.4, rel=1e-14)
+    for side in (1.0, -1.0):
+        e = side * eps
+        assert K.sig_frac(e * (1 - 1e-12), a, eps) == pytest.approx(K.sig_frac(e, a, eps),
+                                                                   rel=1e-9)
+        assert K.dsig_frac(e * (1 - 1e-12), a, eps) == pytest.approx(K.dsig_frac(e, a, eps),
+                                                                    rel=1e-9)
+    assert K.sig_frac(0.0, a, eps) == 0.0
+    for z in (-0.5, -eps / 2, eps / 3, 0.02, 0.8):
+        h = 1e-6 * max(abs(z), eps)
+        num = (K.sig_frac(z + h, a, eps) - K.sig_frac(z - h, a, eps)) / (2 * h)
+        assert K.dsig_frac(z, a, eps) == pytest.approx(num, rel=1e-6)
