@@ -131,12 +131,12 @@ def test_default_is_the_papers_55_and_the_state_is_readable():
     """Prefilter() is (55): first order at 5 rad/s, tick for tick; x and v read the state
     the last update left (x = the returned x1c; v = 0 for first_order)."""
     a, b = Prefilter(), Prefilter("first_order", 5.0)
-    for k in range(50):
+    for _ in range(50):
         ya = a.update(math.radians(3.0), 0.01, 0.01)
         assert ya == b.update(math.radians(3.0), 0.01, 0.01)
         assert a.x == ya[0]
         assert a.v == 0.0
     s = Prefilter("second_order", W)
-    for k in range(50):
+    for _ in range(50):
         x, v = s.update(math.radians(3.0), 0.01, 0.0)
         assert (s.x, s.v) == (x, v)
