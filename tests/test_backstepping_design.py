@@ -12,6 +12,8 @@ random draws of every argument (signs of f, g, d and z both ways) to 1e-9 relati
 largest term: a sign or factor slip in any term breaks the cancellation."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -90,6 +92,10 @@ def test_fractional_powers_are_what_they_say(a):
         assert K.dsig_frac(e * (1 - 1e-12), a, eps) == pytest.approx(K.dsig_frac(e, a, eps),
                                                                     rel=1e-9)
     assert K.sig_frac(0.0, a, eps) == 0.0
+    # without the patch (eps = 0): the slope at 0 is inf below a = 1, 1 at 1, 0 above
+    assert K.dsig_frac(0.0, a, 0.0) == math.inf
+    assert K.dsig_frac(0.0, 1.0, 0.0) == 1.0
+    assert K.dsig_frac(0.0, 1.0 + a, 0.0) == 0.0
     for z in (-0.5, -eps / 2, eps / 3, 0.02, 0.8):
         h = 1e-6 * max(abs(z), eps)
         num = (K.sig_frac(z + h, a, eps) - K.sig_frac(z - h, a, eps)) / (2 * h)

@@ -147,13 +147,17 @@ def test_implicit_euler_no_oscillation_forward_euler_limit_cycles_at_100hz(F):
 
 
 def test_filter_first_update_starts_at_input_and_derivative_is_step_difference():
-    """y(0) = 0 (start at the input); afterwards xc'_k = -h(y_k) = (xc_k - xc_{k-1})/dt."""
+    """y(0) = 0 (start at the input); afterwards xc'_k = -h(y_k) = (xc_k - xc_{k-1})/dt; the
+    state FilterState holds the xc' returned (0 at the first tick)."""
+    from ftcbed.controller.record import get
     flt = Filter(F37)
     assert flt.update(0.3, 0.01) == (0.3, 0.0)
+    assert (flt.xc, get(flt.state, "xc_dot"), flt.y) == (0.3, 0.0, 0.0)   # the stored state
     xc_prev = flt.xc
     xc, xc_dot = flt.update(0.35, 0.01)
     assert xc_dot == pytest.approx((xc - xc_prev) / 0.01, rel=1e-12)
     assert xc_dot == -F37.h(flt.y)
+    assert get(flt.state, "xc_dot") == xc_dot
     flt = Filter(F37)
     assert flt.update(-1.0, 0.01) == (-1.0, 0.0)
 
