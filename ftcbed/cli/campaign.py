@@ -4,7 +4,6 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
-import re
 import signal
 import sys
 from pathlib import Path
