@@ -409,7 +409,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
         tasks = [(rid, campaign_store.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
     else:
         if executor.name != "dask" or getattr(executor, "forks_local_workers", False):
-            campaign_store.preload()                     # the forked workers start warm
+            campaign_store.preload(specs)                # the forked workers start warm
         tasks = [(rid, campaign_store.local_task, (s.to_json(), str(store.root), timeout_s))
                  for rid, s in by_id.items()]
     stats = {"flown": 0, "failed": 0}

@@ -517,6 +517,20 @@ def expand(base_path: str | Path, *, overrides: tuple[str, ...] = (),
     return camp
 
 
+def is_campaign_file(path: str | Path) -> bool:
+    """True when `path` is a campaign file: a top-level `scenario:` key (a scenario never has
+    one). A file whose YAML does not parse is judged by its text."""
+    try:
+        data, _ = load_yaml_file(Path(path))
+    except ConfigError:
+        try:
+            text = Path(path).read_text(errors="replace")
+        except OSError:
+            return False
+        return re.search(r"^scenario\s*:", text, re.M) is not None
+    return isinstance(data, dict) and "scenario" in data
+
+
 def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int | None = MAX_RUNS,
                   **flag_overrides) -> Campaign:
     """Load a campaign file; keyword arguments given (not None) replace its entries
