@@ -394,10 +394,10 @@ class FaultEvent:
         if self.kind == "intermittent":
             if self.period_s is None or not self.period_s > 0:
                 raise ValueError("period_s: intermittent needs period_s > 0")
-            if self.duty is None:
-                object.__setattr__(self, "duty", 0.5)
-            if not 0.0 < self.duty < 1.0:
-                raise ValueError(f"duty: must be in (0, 1), got {self.duty:g}")
+            duty = 0.5 if self.duty is None else self.duty
+            object.__setattr__(self, "duty", duty)
+            if not 0.0 < duty < 1.0:
+                raise ValueError(f"duty: must be in (0, 1), got {duty:g}")
         else:
             if self.period_s is not None:
                 raise ValueError(f"period_s: only for intermittent, not {self.kind}")

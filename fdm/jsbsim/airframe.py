@@ -109,9 +109,10 @@ _LONGITUDINAL = ("CL0", "CLalpha", "CLq", "CLde", "CDp", "oswald", "Cm0", "Cmalp
 
 def _read(fdm: jsbsim.FGFDMExec, name: str) -> float:
     pm = fdm.get_property_manager()
-    if not pm.hasNode(name):
+    node = pm.get_node(name) if pm.hasNode(name) else None
+    if node is None:
         raise RuntimeError(f"the JSBSim model declares no property {name!r}")
-    return float(pm.get_node(name).get_double_value())
+    return float(node.get_double_value())
 
 
 def load_airframe(name: str = "aerosonde") -> Airframe:

@@ -42,6 +42,7 @@ def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
                 row["elevator_min_rad"], row["elevator_max_rad"] = af.elevator_min_rad, \
                     af.elevator_max_rad
             else:
+                assert ac.elevator is not None       # a wrapped aircraft has its map
                 row["elevator_min_rad"], row["elevator_max_rad"] = ac.elevator.min_rad, \
                     ac.elevator.max_rad
             if check_trim:

@@ -21,6 +21,7 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from ftcbed.fdm.jsbsim.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values, \
     apply_actuators, resolve_aircraft
@@ -208,7 +209,7 @@ def model_airframe(aircraft: str, airspeed_mps: float, altitude_m: float, gamma_
     if ac.native:
         af = load_airframe(ac.name)
         g = actuators.given()
-        repl = {k: v for k, v in g.items() if k.startswith("elevator_")}
+        repl: dict[str, Any] = {k: v for k, v in g.items() if k.startswith("elevator_")}
         return dataclasses.replace(af, **repl) if repl else af
     return identify(aircraft, airspeed_mps, altitude_m, gamma_rad, actuators, latitude_deg,
                     longitude_deg).airframe

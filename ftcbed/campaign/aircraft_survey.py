@@ -136,7 +136,11 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
     if status != "completed":
         out["reason"] = f"{status} at {rec.meta.exit_time_s:.1f} s"
         return out
-    e1 = window_metrics(rec, STEP_S, rec["t_s"][-1] + 1e-9)["e1_max_abs_deg"]
+    win = window_metrics(rec, STEP_S, rec["t_s"][-1] + 1e-9)
+    if win is None:                 # no sample after the step: nothing to judge
+        out["reason"] = "no sample after the step"
+        return out
+    e1 = win["e1_max_abs_deg"]
     out["e1_max_deg"] = float(e1)
     out["flies"] = bool(e1 < FLY_E1_MAX_DEG)
     if not out["flies"]:
@@ -193,6 +197,7 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     row.throttle = tp.throttle
     row.coefficients = {k: getattr(af, k) for k in COEFFICIENTS}
     row.sanity = _sanity(row.coefficients)
+    assert row.airspeed_mps is not None         # set with the trim above
     for label, spec in laws:
         row.flights[label] = fly_calm(name, row.airspeed_mps, ALTITUDE_M, spec, row.gamma_deg)
     return row

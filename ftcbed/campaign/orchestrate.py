@@ -405,6 +405,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
     # workers that see this store (local processes, a Dask LocalCluster) write their runs
     # into it; remote Dask workers send the files back
     remote = executor.name == "dask" and not getattr(executor, "shares_store", False)
+    tasks: list[tuple]
     if remote:
         tasks = [(rid, campaign_store.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
     else:

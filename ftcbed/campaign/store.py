@@ -80,7 +80,7 @@ def plugin_sources(mod_name: str) -> list[tuple[str, Path]]:
     before), that live outside _excluded_roots(): (module name, file), sorted by name; []
     if it cannot be found."""
     excluded = _excluded_roots()
-    seen: dict[str, Path] = {}
+    seen: dict[str, Path | None] = {}
     home: list[str] = []
     todo = [mod_name]
     while todo:
@@ -166,7 +166,8 @@ def seed_matters(scenario: dict) -> bool:
 def run_key(spec: RunSpec) -> dict:
     """What decides a run. The seed of a scenario whose seed does not matter
     (seed_matters) is left out: its seeds share one run id, flown once."""
-    sc, seed = spec.scenario, spec.seed
+    sc = spec.scenario
+    seed: int | None = spec.seed
     if not seed_matters(sc):
         sc, seed = dict(sc, seed=None), None
     key = {"key_version": KEY_VERSION, "scenario": sc, "plant": spec.plant,
@@ -266,6 +267,7 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
     except PlantError as e:
         return {"status": "plant_error", "exit_time_s": None, "error": str(e), "metrics": {},
                 "wall_time_s": time.perf_counter() - t0}
+    assert res.outputs is not None      # fly(out=folder) wrote them
     m = res.outputs["metrics"]
     return {"status": m["exit_status"], "exit_time_s": m["exit_time_s"], "error": res.meta.error,
             "metrics": flat_metrics(m), "wall_time_s": time.perf_counter() - t0}

@@ -126,6 +126,7 @@ def cmd_run(args) -> ExitCode:
     if live is not None:  # the ground station sees the exit, as in the .tlog
         live.close(result.exit_status.value, result.meta.exit_time_s)
     written = result.outputs
+    assert written is not None      # fly(out=...) wrote them
     if result.meta.error:
         print(f"ftcbed: error: {result.meta.error}", file=sys.stderr)
     print(format_summary(written["metrics"], scenario.name, plant, scenario.duration_s))

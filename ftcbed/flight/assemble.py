@@ -287,7 +287,8 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
             ctrl = guard(ctrl, "controller", getattr(ctrl, "name", type(ctrl).__name__))
         ctrl_name = getattr(ctrl, "name", type(ctrl).__name__)
         p = getattr(ctrl, "params", None)
-        params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) else {}
+        params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) and not isinstance(p, type) \
+            else {}
         ctrl_caps = frozenset(getattr(ctrl, "capabilities", ()))
         ctrl_diag = diagnostics_fields_of(ctrl_name, controller)
     check_axes(scenario, plant_obj, caps, frozenset(ctrl_caps), plant_name)

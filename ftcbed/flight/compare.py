@@ -121,7 +121,7 @@ def fly_all(scenario, plants, controllers, *, envelope=None, progress=None,
             how = "shared field"
             if native and not flies_native(plant):
                 rep = replay_of(src, wf) if src is not None else None
-                if rep is not None:
+                if rep is not None and src is not None:
                     field_, how = rep, f"replay of the {src.meta.plant} run's realised wind"
                 else:
                     how = "shared field without JSBSim's native turbulence (no run to replay)"
@@ -377,6 +377,7 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
             res = fly(sc, plant="ideal", wind_field=rep if rep is not None else wf,
                       out=out / label)
             written = res.outputs
+            assert written is not None      # fly(out=...) wrote them
             runs.append(CompareRun(label, "ideal", cname, sc, res,
                                    "replay of the JSBSim run's realised wind", written["metrics"],
                                    label, written["files"]))
