@@ -515,6 +515,7 @@ class SyntheticWind(WindField):
         # the window of the grid `sample` reads (points _wlo .. _wlo + SEGMENT), as lists
         self._wb = -1
         self._wlo = 0
+        self._seg = 1                    # the grid's segment length (points)
         self._turb: Optional[tuple[list, list, list]] = None
         self._q: Optional[list] = None
         self._pd: Optional[tuple[list, list, list]] = None
@@ -537,7 +538,7 @@ class SyntheticWind(WindField):
         self._q = w["q"].tolist() if "q" in w else None
         self._pd = (w["p0"].tolist(), w["p1"].tolist(), w["p2"].tolist()) \
             if "p0" in w else None
-        self._wb, self._wlo = b, b * _Grid.SEGMENT
+        self._wb, self._wlo = b, b * self._seg
 
     def grid_values(self, name: str) -> np.ndarray:
         """The whole grid of one channel (n_grid,): 'turbulence_uvw_{u,v,w}_mps', 'q_g_rad_s',
@@ -571,8 +572,8 @@ class SyntheticWind(WindField):
             if i >= self._n_grid - 1:
                 i = self._n_grid - 2
             f = x - i
-            if i // _SEGMENT != self._wb:
-                self._window(i // _SEGMENT)
+            if i // self._seg != self._wb:
+                self._window(i // self._seg)
             i -= self._wlo
             j = i + 1
             if self._turb is not None:
@@ -871,6 +872,7 @@ def build_wind_field(config: WindConfig, *, seed: int, duration_s: float,
             info[f"paper56_{name}_dryden"] = {k: getattr(par, k) for k in par.__slots__}
     if sources:
         wf._grid = _Grid(n_grid, rate, sources, turb_part, tuple(paper_parts))
+        wf._seg = wf._grid.seg
     wf._has_grid = wf._grid is not None
     wf.info = info
     return wf
@@ -929,6 +931,7 @@ class _Grid:
     def __init__(self, n_grid: int, rate: float, sources: list,
                  turbulence: Optional[_TurbulencePart], papers: tuple):
         self.n_grid, self.rate = n_grid, rate
+        self.seg = self.SEGMENT                 # fixed for this grid
         self._noise = [noise for _, noise in sources]
         self._streams = [dryden.CascadeStream(c) for c, _ in sources]
         self._turbulence, self._papers = turbulence, papers
@@ -953,8 +956,8 @@ class _Grid:
         k = min(s, len(self._saved) - 1)
         self._restore(self._saved[k])
         while True:
-            lo = k * self.SEGMENT
-            hi = min(lo + self.SEGMENT, self.n_grid)
+            lo = k * self.seg
+            hi = min(lo + self.seg, self.n_grid)
             zs = [st.next_block(np.concatenate([g.standard_normal((hi - lo, c))
                                                 for g, c in noise], axis=1))
                   for st, noise in zip(self._streams, self._noise)]
@@ -973,7 +976,7 @@ class _Grid:
         """Channels of grid points b*SEGMENT .. b*SEGMENT + SEGMENT (one point of the next
         segment, for the interpolation), or to the grid's end."""
         a = self.segment(b)
-        if (b + 1) * self.SEGMENT >= self.n_grid:
+        if (b + 1) * self.seg >= self.n_grid:
             return a
         nxt = self.segment(b + 1)
         return {k: np.concatenate([v, nxt[k][:1]]) for k, v in a.items()}
@@ -981,18 +984,18 @@ class _Grid:
     def values(self, name: str) -> np.ndarray:
         """One channel over the whole grid (SyntheticWind.grid_values)."""
         name = {"q_g_rad_s": "q"}.get(name, name)
-        n_seg = -(-self.n_grid // self.SEGMENT)
+        n_seg = -(-self.n_grid // self.seg)
         return np.concatenate([self.segment(s)[name] for s in range(n_seg)])
 
     def interpolate(self, i: np.ndarray, f: np.ndarray) -> dict[str, np.ndarray]:
         """Every channel at grid positions i + f (i <= n_grid - 2, 0 <= f <= 1):
         y[i] + f (y[i+1] - y[i])."""
         out: dict[str, np.ndarray] = {}
-        seg = i // self.SEGMENT
+        seg = i // self.seg
         for b in np.unique(seg).tolist():
             sel = seg == b
             w = self.window(b)
-            k = i[sel] - b * self.SEGMENT
+            k = i[sel] - b * self.seg
             fk = f[sel]
             for name, y in w.items():
                 a = y[k]

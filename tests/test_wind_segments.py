@@ -66,12 +66,15 @@ def _whole_grid(fade: bool, seed=3):
 @pytest.mark.parametrize("fade", [False, True])
 @pytest.mark.parametrize("segment", [7, 6200, 4096])   # 6200: a last segment of one point
 def test_segments_give_the_whole_grid_bit_for_bit(monkeypatch, fade, segment):
+    default = _field(fade)
     monkeypatch.setattr(wind._Grid, "SEGMENT", segment)
     f = _field(fade)
     assert f._n_grid == 6201
     for name, want in _whole_grid(fade).items():
         got = f.grid_values(name)
         assert got.shape == want.shape and got.tobytes() == want.tobytes(), name
+    t = np.sort(np.random.default_rng(1).uniform(0.0, DURATION, 300))
+    assert all(f.sample(float(x)) == default.sample(float(x)) for x in t)
 
 
 def test_segments_asked_for_in_any_order_are_the_same():
