@@ -100,3 +100,43 @@ def test_fractional_powers_are_what_they_say(a):
         h = 1e-6 * max(abs(z), eps)
         num = (K.sig_frac(z + h, a, eps) - K.sig_frac(z - h, a, eps)) / (2 * h)
         assert K.dsig_frac(z, a, eps) == pytest.approx(num, rel=1e-6)
+
+
+def _tick_inputs(law: str):
+    """One first tick of a built-in law away from trim (alpha 0.2 rad at gamma 0: the
+    model's gamma' = f1 + g1 alpha + d1 is far from 0), and the terms the tick must use."""
+    from ftcbed.controller.base import Reference
+    from ftcbed.controller.fractional import FractionalController
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.proposed import ProposedController
+    from ftcbed.fdm.jsbsim.airframe import load_airframe
+    from ftcbed.fdm.paper_model import model_terms
+    from ftcbed.fdm.plant import Observation
+    mp = ModelParams.from_airframe(load_airframe())
+    ctrl = (FractionalController if law == "fractional" else ProposedController)(mp)
+    o = Observation(t_s=0.0, gamma_rad=0.0, alpha_rad=0.2, q_rad_s=0.1, theta_rad=0.2,
+                    airspeed_mps=25.0, altitude_m=1000.0, north_m=0.0, rho_kgm3=1.11,
+                    elevator_rad=-0.05, throttle=0.4)
+    ctrl.update(0.0, o, Reference(0.05, 25.0))
+    d = ctrl.diagnostics
+    mt = model_terms(o.gamma_rad, o.alpha_rad, o.q_rad_s, o.airspeed_mps, o.rho_kgm3,
+                     mp.thrust_max_n * o.throttle, mp)
+    gdot = mt.f1 + mt.g1 * o.alpha_rad + d.d_hat[0]
+    return ctrl.config.gains, d, mt, gdot
+
+
+@pytest.mark.parametrize("law", ["proposed", "fractional"])
+def test_the_tick_feeds_f2_as_minus_the_models_gamma_rate(law):
+    """In the tick, (36)'s f2 is -gamma' of the model (6) with the estimate d1 (g2 = 1): the
+    tick's x3d equals the virtual law evaluated by hand with f2 = -(f1 + g1 alpha + d1)
+    (first tick: the filters start at their inputs, x2c' = 0)."""
+    g, d, mt, gdot = _tick_inputs(law)
+    assert abs(gdot) > 0.1
+    z1, z2, _ = d.z
+    if law == "fractional":
+        want = K.fractional_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
+                              g.a, g.b, g.eps_z2)
+    else:
+        want = K.proposed_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
+                            g.eps_z2, g.kf33)
+    assert d.x3d_rad_s == pytest.approx(want, rel=1e-12)

@@ -48,11 +48,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast-only", action="store_true", help="time make test-fast only")
     ap.add_argument("--jobs", default="2", help="pytest-xdist workers (the Makefile's JOBS)")
+    ap.add_argument("--slowest", type=int, default=20, help="how many slowest tests to list")
     a = ap.parse_args(argv)
     n = ["-n", a.jobs]
-    runs = [("make test-fast", [*n, "-m", "not slow", "--durations=20"], {})]
+    dur = f"--durations={a.slowest}"
+    runs = [("make test-fast", [*n, "-m", "not slow", dur], {})]
     if not a.fast_only:
-        runs += [("make test (1/2: all tests, compiled)", [*n, "--durations=20"], {}),
+        runs += [("make test (1/2: all tests, compiled)", [*n, dur], {}),
                  ("make test (2/2: kernel tests as Python)",
                   [*n, "-m", "not slow", *KERNEL_TESTS], {"FTCBED_JIT": "0"})]
     print(f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} CPUs, "
@@ -69,7 +71,7 @@ def main(argv=None) -> int:
     for r in results:
         if not r["slowest"]:
             continue
-        print(f"\n20 slowest of `{r['label']}` (pytest --durations=20; load "
+        print(f"\n{len(r['slowest'])} slowest of `{r['label']}` (pytest --durations; load "
               f"{r['load_before']} -> {r['load_after']}):\n")
         print("| # | s | phase | test |\n|---|---|---|---|")
         for k, (s, phase, test) in enumerate(r["slowest"], 1):
