@@ -30,7 +30,8 @@ JOBS ?= 2
 # the Python source of the same kernels must pass too (a check in one mode only is a gap)
 KERNEL_TESTS := tests/test_observer.py tests/test_filters.py tests/test_law_records.py \
 	tests/test_baselines.py tests/test_ideal_kernel.py tests/test_jsbsim_kernel.py \
-	tests/test_fault_signs.py tests/test_gym_batch.py
+	tests/test_fault_signs.py tests/test_gym_batch.py tests/test_airspeed_hold.py \
+	tests/test_backstepping_design.py
 
 test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS)
