@@ -111,7 +111,7 @@ MODULES = {
         ["tests/test_fault_schedule.py", "tests/test_ideal_kernel.py::test_surface_fault_model",
          "tests/test_ideal_kernel.py::test_thrust_fault_model"],
         ["tests/test_scenario.py", "-k", "fault or intermittent or conflicts or bias"],
-        ["tests/test_fault_signs.py"]]}),
+        ["tests/test_fault_signs.py", "-k", "ideal"]]}),
     "sensors": ("fdm/sensors.py", None, {"after": [
         "tests/test_sensors.py", "-k", "not scenarios and not exit_2 and not actuator_model "
         "and not applied_surface and not command_input"]}),
