@@ -285,3 +285,17 @@ def test_a_schedule_pickles():
     assert back.events == sched.events
     for k in range(300):
         assert _bits(back.state_at(k / 100)) == _bits(sched.state_at(k / 100))
+
+
+def test_every_documented_target_has_its_family_and_nothing_else_does():
+    """target_family as its docstring and docs/scenarios.md list the targets: each side of
+    the aileron is an aileron, engine[i] an engine with index i; any other name is none."""
+    from ftcbed.fdm.faults import engine_index, target_family
+    want = {"elevator": "elevator", "throttle": "throttle", "aileron": "aileron",
+            "aileron_left": "aileron", "aileron_right": "aileron", "rudder": "rudder",
+            "engine[0]": "engine", "engine[12]": "engine"}
+    assert {t: target_family(t) for t in want} == want
+    for t in ("aileron_centre", "Elevator", "engine[x]", "engine[-1]", "engine[0] ", "", None, 3):
+        assert target_family(t) is None
+    assert (engine_index("engine[0]"), engine_index("engine[12]"), engine_index("rudder")) == (
+        0, 12, None)
