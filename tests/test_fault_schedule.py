@@ -299,3 +299,41 @@ def test_every_documented_target_has_its_family_and_nothing_else_does():
         assert target_family(t) is None
     assert (engine_index("engine[0]"), engine_index("engine[12]"), engine_index("rudder")) == (
         0, 12, None)
+
+
+@pytest.mark.parametrize("target", ["aileron", "aileron_left", "rudder", "engine[1]"])
+def test_each_kind_sets_its_field_of_a_surface_or_engine(target):
+    """On a target beyond the elevator and the throttle every kind of FaultKind.targets
+    writes the SurfaceFault field of its meaning (docs/scenarios.md): effectiveness p1,
+    bias b, stuck, zero (an engine: effectiveness 0 and bias 0, flame-out), hardover +-1 (an
+    engine: effectiveness 0, bias 1 full or 0 idle); the elevator-only kinds are refused on
+    an engine."""
+    engine = target.startswith("engine")
+
+    def at(kind, magnitude=None):
+        ev = FaultEvent(target, kind, 1.0, magnitude=magnitude)
+        return FaultSchedule((ev,)).state_at(2.0).surface(target)
+
+    assert at("effectiveness", 0.4).effectiveness == 0.4
+    assert at("bias", 0.05).bias == 0.05
+    assert at("stuck").stuck is True
+    z = at("zero")
+    assert (z.effectiveness, z.bias) == (0.0, 0.0) if engine else z.zero is True
+    for d in (1.0, -1.0):
+        h = at("hardover", d)
+        assert ((h.effectiveness, h.bias) == (0.0, 1.0 if d > 0 else 0.0)) if engine \
+            else h.hardover == int(d)
+    for kind, m in (("runaway", 0.2), ("position_limit", 0.5), ("reversal", 0.5)):
+        if engine:
+            with pytest.raises(ValueError):
+                at(kind, m)
+        else:
+            at(kind, m)
+
+
+def test_a_runaway_rate_is_checked_and_a_degree_slip_hinted():
+    with pytest.raises(ValueError, match=r"got 0$"):
+        FaultEvent("elevator", "runaway", 1.0, magnitude=0.0)
+    with pytest.raises(ValueError, match=r"got 5 \(in deg/s\?\)$"):
+        FaultEvent("elevator", "runaway", 1.0, magnitude=5.0)
+    assert FaultEvent("elevator", "runaway", 1.0, magnitude=-3.0).magnitude == -3.0
