@@ -29,19 +29,24 @@ def test_saturation_against_closed_forms():
     """t = 0..10 s at 0.01 s: aileron at +25 deg on [2, 4) s and at -25 deg on [7, 7.5) s,
     elsewhere 10 deg: 2.5 s at the limit, fraction 0.25; a rudder 1e-5 rad inside its stop
     all along: 0 s (the margin: 0.1 % of the travel, 8.7e-4 rad; 1e-3 rad inside: 0 s).
-    Without limits: NaN."""
+    Without limits: NaN. A sideslip command of 0.02 rad against beta -0.05 rad: error max
+    0.07 rad; without the command column: NaN."""
     t = np.arange(0, 1001) * 0.01
     ail = np.full_like(t, math.radians(10.0))
     ail[(t >= 2.0 - 1e-9) & (t < 4.0 - 1e-9)] = LIM
     ail[(t >= 7.0 - 1e-9) & (t < 7.5 - 1e-9)] = -LIM
-    a = {"t_s": t, "aileron_rad": ail, "rudder_rad": np.full_like(t, LIM - 1e-3)}
+    a = {"t_s": t, "aileron_rad": ail, "rudder_rad": np.full_like(t, LIM - 1e-3),
+         "beta_rad": np.full_like(t, -0.05), "sideslip_cmd_rad": np.full_like(t, 0.02)}
     lim = {"aileron": (-LIM, LIM), "rudder": (-LIM, LIM)}
     m = lateral_metrics(a, np.ones(t.size, bool), t, lim)
     assert m["aileron_saturated_s"] == pytest.approx(2.5, abs=1e-9)
     assert m["aileron_saturated_fraction"] == pytest.approx(0.25, abs=1e-9)
     assert m["rudder_saturated_s"] == 0.0 and m["rudder_saturated_fraction"] == 0.0
+    assert m["sideslip_error_max_abs_deg"] == pytest.approx(math.degrees(0.07), rel=1e-12)
     m = lateral_metrics(a, np.ones(t.size, bool), t)
     assert math.isnan(m["aileron_saturated_s"]) and math.isnan(m["rudder_saturated_fraction"])
+    del a["sideslip_cmd_rad"]
+    assert math.isnan(lateral_metrics(a, np.ones(t.size, bool), t)["sideslip_error_max_abs_deg"])
 
 
 def test_engine_columns_declared_once_and_metrics():
@@ -115,3 +120,15 @@ def test_twin_engine_columns_metrics_and_tlog(tmp_path):
             assert abs(getattr(msg, ch) - want) <= 0.5 + 1e-9
             n += 1
     assert n > 20
+
+
+def test_sideslip_command_recorded():
+    """reference.sideslip_deg 3 on the ideal model (5 s): the record's sideslip_cmd_rad is
+    radians(3) on every row (the reference as the law got it); paper-calm's default 0."""
+    rec = ftcbed.fly(ROOT / "scenarios/paper-calm.yaml", plant="ideal",
+                     set={"reference.sideslip_deg": 3.0, "duration_s": 5.0, "faults": [],
+                          "reference.segments": []})
+    assert np.all(np.asarray(rec["sideslip_cmd_rad"]) == math.radians(3.0))
+    rec = ftcbed.fly(ROOT / "scenarios/paper-calm.yaml", plant="ideal",
+                     set={"duration_s": 1.0, "faults": [], "reference.segments": []})
+    assert np.all(np.asarray(rec["sideslip_cmd_rad"]) == 0.0)

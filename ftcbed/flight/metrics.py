@@ -547,7 +547,8 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
 
 
 LATERAL_KEYS = ("bank_max_abs_deg", "bank_error_max_abs_deg", "heading_error_max_abs_deg",
-                "heading_error_rms_deg", "sideslip_max_abs_deg", "roll_rate_peak_deg_s",
+                "heading_error_rms_deg", "sideslip_max_abs_deg", "sideslip_error_max_abs_deg",
+                "roll_rate_peak_deg_s",
                 "aileron_max_abs_deg", "rudder_max_abs_deg", "aileron_effort_deg2_s",
                 "rudder_effort_deg2_s", "aileron_saturated_s", "aileron_saturated_fraction",
                 "rudder_saturated_s", "rudder_saturated_fraction")
@@ -562,7 +563,8 @@ def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray
                     limits_rad: Mapping | None = None) -> dict:
     """The lateral axis in one window (docs/metrics.md): bank |phi| max; bank error
     |bank_cmd - phi| max where the reference commands a bank (NaN elsewhere); heading error
-    wrap(heading_cmd - psi) max |.| and rms; sideslip excursion |beta| max; roll-rate peak
+    wrap(heading_cmd - psi) max |.| and rms; sideslip excursion |beta| max and error
+    |sideslip_cmd - beta| max (records with the sideslip command); roll-rate peak
     |p| max; aileron / rudder surface max |.| and effort (integral of the surface^2, held
     per tick, deg^2 s); saturation: the time the surface is at a travel limit of
     `limits_rad` ({"aileron" | "rudder": (min, max) rad}, the record's meta
@@ -588,6 +590,9 @@ def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray
         out["heading_error_rms_deg"] = float(np.sqrt(np.mean(e ** 2)))
     if beta is not None:
         out["sideslip_max_abs_deg"] = _max_abs_deg(beta)
+        cmd = col("sideslip_cmd_rad")
+        if cmd is not None and np.isfinite(cmd).any():
+            out["sideslip_error_max_abs_deg"] = _max_abs_deg((cmd - beta)[np.isfinite(cmd)])
     if p is not None:
         out["roll_rate_peak_deg_s"] = _max_abs_deg(p)
     for s in ("aileron", "rudder"):

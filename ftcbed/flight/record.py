@@ -165,6 +165,8 @@ COLUMNS: tuple[Column, ...] = (
            "reference.heading_deg)", "reference", "ref.heading_cmd_rad"),
     Column("bank_cmd_rad", 1, "rad", "bank command of reference.bank_deg (NaN: none: the "
            "heading is held)", "reference", "ref.bank_cmd_rad"),
+    Column("sideslip_cmd_rad", 1, "rad", "sideslip a lateral law holds (reference.sideslip_deg; "
+           "0: coordinated)", "reference", "ref.sideslip_cmd_rad"),
     Column("x2d_rad", 1, "rad", "virtual control x2d before filter (37) (NaN: none)",
            "controller", "diag.x2d_rad"),
     Column("x3d_rad_s", 1, "rad/s", "virtual control x3d before filter (44) (NaN: none)",

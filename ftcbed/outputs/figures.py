@@ -1348,6 +1348,9 @@ def _fig_lateral(L, a, meta, t, iv, t_end):
     _title(ax_psi, "Heading")
     _legend(ax_psi)
     beta, p = _get(a, "beta_rad", scale=deg), _get(a, "p_rad_s", scale=deg)
+    beta_c = _get(a, "sideslip_cmd_rad", scale=deg)
+    if beta_c is not None and np.any(beta_c[np.isfinite(beta_c)] != 0.0):
+        _plot(ax_beta, t, beta_c, color="0.3", ls="--", lw=1.1, label="sideslip command [deg]")
     _plot(ax_beta, t, beta, color="#9467bd", lw=1.4, label="sideslip $\\beta$ [deg]")
     _plot(ax_beta, t, p, color="#8c564b", lw=1.0, alpha=0.8, label="roll rate $p$ [deg/s]")
     _set_ylim(ax_beta, [(t, beta, "#9467bd"), (t, p, "#8c564b")], unit="deg", min_span=2.0)
