@@ -75,7 +75,8 @@ def test_rudder_hardover_saturation():
     JSBSim's fcs/rudder-pos-rad; within 0.1 % of the travel) 0.14 s after the fault at 10 s
     (200 deg/s rate limit, then the lag) and stays: post_fault saturated 29.85..29.87 s of
     30 s, pre_fault 0 s; the aileron never at a stop. The Aerosonde
-    has no per-engine columns (one engine)."""
+    has no per-engine columns (one engine). The summary `ftcbed run` prints has the lateral
+    line (paper-calm's, longitudinal, has none)."""
     rec = ftcbed.fly(ROOT / "scenarios/rudder-hardover.yaml")
     assert rec.meta.lateral_limits_rad == {"aileron": [-LIM, LIM], "rudder": [-LIM, LIM]}
     m = compute_metrics(rec, rec.meta)
@@ -84,6 +85,13 @@ def test_rudder_hardover_saturation():
     assert post["rudder_saturated_fraction"] == pytest.approx(29.86 / 30.0, abs=0.0004)
     assert pre["rudder_saturated_s"] == 0.0 and post["aileron_saturated_s"] == 0.0
     assert engine_count(rec) == 0 and post["engine_thrust_asymmetry_max_n"] is None
+    # the run's summary prints the lateral line for a flight that used the lateral axis
+    from ftcbed.outputs.summary import format_summary
+    assert m["lateral_axis"] is True
+    assert "rudder max 25.0 deg, saturated 29.8" in format_summary(m, "rudder-hardover", "jsbsim")
+    calm = ftcbed.fly(ROOT / "scenarios/paper-calm.yaml", plant="ideal")
+    mc = compute_metrics(calm, calm.meta)
+    assert mc["lateral_axis"] is False and "bank max" not in format_summary(mc, "c", "ideal")
 
 
 def test_twin_engine_columns_metrics_and_tlog(tmp_path):

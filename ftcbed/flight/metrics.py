@@ -612,6 +612,18 @@ def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray
     return out
 
 
+def uses_lateral_axis(arrays: Mapping, meta: Mapping | None) -> bool:
+    """True for a record whose flight used the lateral axis: a law's aileron or rudder
+    command, or a fault on an aileron, rudder or engine target (fig_lateral is drawn, the
+    summary prints the lateral line)."""
+    for key in ("aileron_cmd_rad", "rudder_cmd_rad"):
+        y = arrays.get(key) if key in arrays else None
+        if y is not None and np.isfinite(np.asarray(y, dtype=float)).any():
+            return True
+    return any(str(f.get("target")) not in ("elevator", "throttle")
+               for f in (meta or {}).get("fault_events") or () if isinstance(f, dict))
+
+
 def engine_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray) -> dict:
     """A record with per-engine columns (ftcbed.flight.record.engine_columns: a plant with
     several engines) in one window: the largest thrust spread between the engines
@@ -788,6 +800,7 @@ def compute_metrics(a: Mapping[str, np.ndarray], meta: Mapping, wall_time_s: flo
         "elevator_surface_max_abs_deg": _max_abs_deg(a["elevator_rad"]),
         "elevator_tv_deg_s": _tv_deg_s(t, de),
         "elevator_limits_deg": [math.degrees(v) for v in lim] if lim else None,
+        "lateral_axis": uses_lateral_axis(a, meta),
         "settings": _settings(spec),
         "fixed_time_bound_s": fixed_time_bound_s,
         "simulated_time_s": sim_time,

@@ -40,6 +40,7 @@ from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
 from ftcbed.outputs.png import save_png  # noqa: E402
+from ftcbed.flight.metrics import uses_lateral_axis
 from ftcbed.flight.record import RecordError, engine_count, load_record
 
 DPI = 110                                      # screen style default
@@ -1309,17 +1310,6 @@ def _fig_sensors(L, a, meta, t, iv, t_end):
     _title(axes[0], "Sensed attitude signals: true (solid) and measured (dotted)")
     _finish(fig, axes, a, meta, t, iv, t_end)
     return fig
-
-
-def uses_lateral_axis(arrays: dict, meta: dict) -> bool:
-    """True for a record whose flight used the lateral axis: a law's aileron or rudder
-    command, or a fault on an aileron, rudder or engine target (fig_lateral is drawn)."""
-    for key in ("aileron_cmd_rad", "rudder_cmd_rad"):
-        y = arrays.get(key)
-        if y is not None and np.isfinite(np.asarray(y, dtype=float)).any():
-            return True
-    return any(str(f.get("target")) not in ("elevator", "throttle")
-               for f in (meta or {}).get("fault_events") or () if isinstance(f, dict))
 
 
 def _fig_lateral(L, a, meta, t, iv, t_end):

@@ -75,6 +75,13 @@ def format_summary(m: dict, scenario: str, plant: str, duration_s: float | None 
                  + f", surface {_f(m.get('elevator_surface_max_abs_deg'), '{:.1f}')} deg, "
                  f"TV {_f(m.get('elevator_tv_deg_s'), '{:.1f}')} deg/s, saturated "
                  f"{_f(run.get('elevator_saturated_s'), '{:.2f}')} s")
+    if m.get("lateral_axis"):        # a lateral law or fault: the lateral axis in the run
+        sat = [f"{s} max {_f(run.get(f'{s}_max_abs_deg'), '{:.1f}')} deg, saturated "
+               f"{_f(run.get(f'{s}_saturated_s'), '{:.2f}')} s" for s in ("aileron", "rudder")]
+        lines.append(f"  bank max {_f(run.get('bank_max_abs_deg'), '{:.1f}')} deg, heading error "
+                     f"max {_f(run.get('heading_error_max_abs_deg'), '{:.1f}')} deg, sideslip "
+                     f"max {_f(run.get('sideslip_max_abs_deg'), '{:.1f}')} deg, "
+                     + ", ".join(sat))
     lines.append(f"  wall {_f(m.get('wall_time_s'), '{:.3g}')} s, real-time factor "
                  f"{_f(m.get('realtime_factor'), '{:.0f}')}x, fixed-time bound "
                  f"{_f(m.get('fixed_time_bound_s'), '{:.0f}')} s")
