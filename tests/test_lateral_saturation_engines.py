@@ -29,19 +29,24 @@ def test_saturation_against_closed_forms():
     """t = 0..10 s at 0.01 s: aileron at +25 deg on [2, 4) s and at -25 deg on [7, 7.5) s,
     elsewhere 10 deg: 2.5 s at the limit, fraction 0.25; a rudder 1e-5 rad inside its stop
     all along: 0 s (the margin: 0.1 % of the travel, 8.7e-4 rad; 1e-3 rad inside: 0 s).
-    Without limits: NaN."""
+    Without limits: NaN. A sideslip command of 0.02 rad against beta -0.05 rad: error max
+    0.07 rad; without the command column: NaN."""
     t = np.arange(0, 1001) * 0.01
     ail = np.full_like(t, math.radians(10.0))
     ail[(t >= 2.0 - 1e-9) & (t < 4.0 - 1e-9)] = LIM
     ail[(t >= 7.0 - 1e-9) & (t < 7.5 - 1e-9)] = -LIM
-    a = {"t_s": t, "aileron_rad": ail, "rudder_rad": np.full_like(t, LIM - 1e-3)}
+    a = {"t_s": t, "aileron_rad": ail, "rudder_rad": np.full_like(t, LIM - 1e-3),
+         "beta_rad": np.full_like(t, -0.05), "sideslip_cmd_rad": np.full_like(t, 0.02)}
     lim = {"aileron": (-LIM, LIM), "rudder": (-LIM, LIM)}
     m = lateral_metrics(a, np.ones(t.size, bool), t, lim)
     assert m["aileron_saturated_s"] == pytest.approx(2.5, abs=1e-9)
     assert m["aileron_saturated_fraction"] == pytest.approx(0.25, abs=1e-9)
     assert m["rudder_saturated_s"] == 0.0 and m["rudder_saturated_fraction"] == 0.0
+    assert m["sideslip_error_max_abs_deg"] == pytest.approx(math.degrees(0.07), rel=1e-12)
     m = lateral_metrics(a, np.ones(t.size, bool), t)
     assert math.isnan(m["aileron_saturated_s"]) and math.isnan(m["rudder_saturated_fraction"])
+    del a["sideslip_cmd_rad"]
+    assert math.isnan(lateral_metrics(a, np.ones(t.size, bool), t)["sideslip_error_max_abs_deg"])
 
 
 def test_engine_columns_declared_once_and_metrics():
@@ -70,7 +75,8 @@ def test_rudder_hardover_saturation():
     JSBSim's fcs/rudder-pos-rad; within 0.1 % of the travel) 0.14 s after the fault at 10 s
     (200 deg/s rate limit, then the lag) and stays: post_fault saturated 29.85..29.87 s of
     30 s, pre_fault 0 s; the aileron never at a stop. The Aerosonde
-    has no per-engine columns (one engine)."""
+    has no per-engine columns (one engine). The summary `ftcbed run` prints has the lateral
+    line (paper-calm's, longitudinal, has none)."""
     rec = ftcbed.fly(ROOT / "scenarios/rudder-hardover.yaml")
     assert rec.meta.lateral_limits_rad == {"aileron": [-LIM, LIM], "rudder": [-LIM, LIM]}
     m = compute_metrics(rec, rec.meta)
@@ -79,6 +85,13 @@ def test_rudder_hardover_saturation():
     assert post["rudder_saturated_fraction"] == pytest.approx(29.86 / 30.0, abs=0.0004)
     assert pre["rudder_saturated_s"] == 0.0 and post["aileron_saturated_s"] == 0.0
     assert engine_count(rec) == 0 and post["engine_thrust_asymmetry_max_n"] is None
+    # the run's summary prints the lateral line for a flight that used the lateral axis
+    from ftcbed.outputs.summary import format_summary
+    assert m["lateral_axis"] is True
+    assert "rudder max 25.0 deg, saturated 29.8" in format_summary(m, "rudder-hardover", "jsbsim")
+    calm = ftcbed.fly(ROOT / "scenarios/paper-calm.yaml", plant="ideal")
+    mc = compute_metrics(calm, calm.meta)
+    assert mc["lateral_axis"] is False and "bank max" not in format_summary(mc, "c", "ideal")
 
 
 def test_twin_engine_columns_metrics_and_tlog(tmp_path):
@@ -115,3 +128,15 @@ def test_twin_engine_columns_metrics_and_tlog(tmp_path):
             assert abs(getattr(msg, ch) - want) <= 0.5 + 1e-9
             n += 1
     assert n > 20
+
+
+def test_sideslip_command_recorded():
+    """reference.sideslip_deg 3 on the ideal model (5 s): the record's sideslip_cmd_rad is
+    radians(3) on every row (the reference as the law got it); paper-calm's default 0."""
+    rec = ftcbed.fly(ROOT / "scenarios/paper-calm.yaml", plant="ideal",
+                     set={"reference.sideslip_deg": 3.0, "duration_s": 5.0, "faults": [],
+                          "reference.segments": []})
+    assert np.all(np.asarray(rec["sideslip_cmd_rad"]) == math.radians(3.0))
+    rec = ftcbed.fly(ROOT / "scenarios/paper-calm.yaml", plant="ideal",
+                     set={"duration_s": 1.0, "faults": [], "reference.segments": []})
+    assert np.all(np.asarray(rec["sideslip_cmd_rad"]) == 0.0)

@@ -40,6 +40,7 @@ from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
 from ftcbed.outputs.png import save_png  # noqa: E402
+from ftcbed.flight.metrics import uses_lateral_axis
 from ftcbed.flight.record import RecordError, engine_count, load_record
 
 DPI = 110                                      # screen style default
@@ -1311,17 +1312,6 @@ def _fig_sensors(L, a, meta, t, iv, t_end):
     return fig
 
 
-def uses_lateral_axis(arrays: dict, meta: dict) -> bool:
-    """True for a record whose flight used the lateral axis: a law's aileron or rudder
-    command, or a fault on an aileron, rudder or engine target (fig_lateral is drawn)."""
-    for key in ("aileron_cmd_rad", "rudder_cmd_rad"):
-        y = arrays.get(key)
-        if y is not None and np.isfinite(np.asarray(y, dtype=float)).any():
-            return True
-    return any(str(f.get("target")) not in ("elevator", "throttle")
-               for f in (meta or {}).get("fault_events") or () if isinstance(f, dict))
-
-
 def _fig_lateral(L, a, meta, t, iv, t_end):
     n_eng = engine_count(a)          # a twin's record: a fifth panel, the engines
     fig, axes = _new_fig(L, "fig_lateral", 5 if n_eng > 1 else 4, title=_run_title(meta))
@@ -1348,6 +1338,9 @@ def _fig_lateral(L, a, meta, t, iv, t_end):
     _title(ax_psi, "Heading")
     _legend(ax_psi)
     beta, p = _get(a, "beta_rad", scale=deg), _get(a, "p_rad_s", scale=deg)
+    beta_c = _get(a, "sideslip_cmd_rad", scale=deg)
+    if beta_c is not None and np.any(beta_c[np.isfinite(beta_c)] != 0.0):
+        _plot(ax_beta, t, beta_c, color="0.3", ls="--", lw=1.1, label="sideslip command [deg]")
     _plot(ax_beta, t, beta, color="#9467bd", lw=1.4, label="sideslip $\\beta$ [deg]")
     _plot(ax_beta, t, p, color="#8c564b", lw=1.0, alpha=0.8, label="roll rate $p$ [deg/s]")
     _set_ylim(ax_beta, [(t, beta, "#9467bd"), (t, p, "#8c564b")], unit="deg", min_span=2.0)
