@@ -1,12 +1,16 @@
 """Benchmarks of ftcbed.gym (issue 27): the batched ideal model's aircraft-steps per second,
 one environment's step against `simulate`'s tick, and the JSBSim AsyncVectorEnv's scaling.
 
-    .venv/bin/python bench/bench_gym.py [--repeats N] [--n 512] [--json PATH]
+    .venv/bin/python bench/bench_gym.py [--repeats N] [--n 512] [--json PATH] [--parts batch,...]
 
 aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one 100 Hz
   control tick of the paper's law with the 100 Hz fast-mode ideal plant (light-turbulence:
   steady wind, light Dryden turbulence, a 1-cosine gust; an elevator effectiveness loss at
-  12 s), 1000 ticks after the first; threads 1 and 2 (blocks of aircraft in parallel).
+  12 s), 1000 ticks after the first; threads 1 and 2 (blocks of aircraft in parallel);
+  mode "tick" (one call per tick: an agent in the loop) and "run" (`IdealBatch.run`: the
+  1000 ticks in one compiled call per block, no agent: campaigns). The headline
+  `aircraft_steps_per_s` is the best 2-thread wall figure; `aircraft_steps_per_s_one_thread`
+  the best 1-thread one.
   Wall figures (what an agent gets on this shared machine) and CPU figures (aircraft-steps
   per CPU second of this process: the machine's load does not enter); `start_ms`: the
   episode start per aircraft (its Dryden realisation, fault schedule), not in the figure.
@@ -42,7 +46,10 @@ def _turbulent(sim_rate_hz=100.0):
              "magnitude": 0.5}]}, None)
 
 
-def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000) -> dict:
+def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000,
+               mode: str = "tick") -> dict:
+    """mode "tick": one `IdealBatch.tick` call per control tick (an agent in the loop);
+    "run": `IdealBatch.run(ticks)`, all ticks in one compiled call per block of aircraft."""
     from ftcbed.flight.batch import IdealBatch
     sc = _turbulent()
     b = IdealBatch(sc, n, threads=threads)
@@ -50,7 +57,8 @@ def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000) -> dict:
     for i in range(n):
         b.start(i, dataclasses.replace(sc, seed=i))
     start_ms = (time.perf_counter() - w0) / n * 1e3
-    b.tick()                                     # compiles (or loads) the kernel
+    b.tick()                                     # compiles (or loads) the kernels
+    b.run(1)
     best_w = best_c = None
     res = np.zeros((n, 2))
     for _ in range(repeats):
@@ -58,15 +66,19 @@ def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000) -> dict:
             b.start(i, dataclasses.replace(sc, seed=i))
         b.tick(res)
         c0, w0 = time.process_time(), time.perf_counter()
-        for _ in range(ticks):
-            b.tick(res)
+        if mode == "run":
+            b.run(ticks, res)
+        else:
+            for _ in range(ticks):
+                b.tick(res)
         w, c = time.perf_counter() - w0, time.process_time() - c0
-        assert b.alive.all()
+        assert b.alive.all() and (b.k == ticks + 1).all()
         best_w = w if best_w is None else min(best_w, w)
         best_c = c if best_c is None else min(best_c, c)
-    return {"n": n, "threads": threads, "ticks": ticks,
+    return {"n": n, "threads": threads, "mode": mode, "ticks": ticks,
             "aircraft_steps_per_s_wall": n * ticks / best_w,
-            "aircraft_steps_per_cpu_s": n * ticks / best_c, "start_ms": start_ms}
+            "aircraft_steps_per_cpu_s": n * ticks / best_c, "start_ms": start_ms,
+            "load_average_after": os.getloadavg()[0]}
 
 
 def single_env(plant: str, repeats: int) -> dict:
@@ -141,18 +153,27 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
             "speedup": rates["async_2"] / rates["one_process"]}
 
 
-def measure(repeats: int, n: int = 512) -> dict:
-    """Every figure of this script (the module docstring) as one dict."""
+def measure(repeats: int, n: int = 512, parts=("batch", "single_env", "async")) -> dict:
+    """Every figure of this script (the module docstring) as one dict (`parts` of it)."""
     load0 = os.getloadavg()[0]
     res = {"machine": {"python": platform.python_version(), "cores": os.cpu_count(),
-                       "load_average_start": load0},
-           "batch": [batch_rate(n, t, repeats) for t in (1, 2)],
-           "single_env": [single_env(p, repeats) for p in ("ideal", "jsbsim")],
-           "async_scaling": async_scaling(repeats)}
+                       "load_average_start": load0}}
+    if "batch" in parts:
+        res["batch"] = [batch_rate(n, t, repeats, mode=m) for m in ("tick", "run")
+                        for t in (1, 2)]
+    if "single_env" in parts:
+        res["single_env"] = [single_env(p, repeats) for p in ("ideal", "jsbsim")]
+    if "async" in parts:
+        res["async_scaling"] = async_scaling(repeats)
     res["machine"]["load_average_end"] = os.getloadavg()[0]
-    best = max(res["batch"], key=lambda r: r["aircraft_steps_per_s_wall"])
-    res["aircraft_steps_per_s"] = best["aircraft_steps_per_s_wall"]
-    res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"] for r in res["batch"])
+    if "batch" in parts:
+        two = [r for r in res["batch"] if r["threads"] == 2]
+        best = max(two, key=lambda r: r["aircraft_steps_per_s_wall"])
+        res["aircraft_steps_per_s"] = best["aircraft_steps_per_s_wall"]
+        res["aircraft_steps_per_s_one_thread"] = max(
+            r["aircraft_steps_per_s_wall"] for r in res["batch"] if r["threads"] == 1)
+        res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"]
+                                              for r in res["batch"])
     return res
 
 
@@ -162,27 +183,32 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--n", type=int, default=512)
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "gym.json"))
+    ap.add_argument("--parts", default="batch,single_env,async",
+                    help="comma-separated: batch, single_env, async (default: all)")
     args = ap.parse_args(argv)
-    res = measure(args.repeats, args.n)
+    res = measure(args.repeats, args.n, tuple(args.parts.split(",")))
     load0 = res["machine"]["load_average_start"]
     Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
     doc = json.loads(latest.read_text()) if latest.exists() else {}
-    doc["gym"] = res
-    doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
+    doc["gym"] = dict(doc.get("gym", {}), **res)
+    if "aircraft_steps_per_s" in res:
+        doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
     latest.write_text(json.dumps(doc, indent=2) + "\n")
-    for r in res["batch"]:
-        print(f"batch n={r['n']} threads={r['threads']}: {r['aircraft_steps_per_s_wall']:.3g} "
-              f"aircraft-steps/s wall, {r['aircraft_steps_per_cpu_s']:.3g} per CPU s; "
-              f"episode start {r['start_ms']:.2f} ms per aircraft")
-    for r in res["single_env"]:
+    for r in res.get("batch", ()):
+        print(f"batch n={r['n']} threads={r['threads']} {r['mode']}: "
+              f"{r['aircraft_steps_per_s_wall']:.3g} aircraft-steps/s wall, "
+              f"{r['aircraft_steps_per_cpu_s']:.3g} per CPU s; episode start "
+              f"{r['start_ms']:.2f} ms per aircraft; load {r['load_average_after']:.1f}")
+    for r in res.get("single_env", ()):
         print(f"{r['plant']}: simulate {r['simulate_us_per_tick']:.1f} us/tick, env step "
               f"{r['env_us_per_step']:.1f} us ({r['env_over_simulate']:.2f}x; bare env "
               f"{r['bare_env_us_per_step']:.1f} us, {r['bare_env_over_simulate']:.2f}x)")
-    a = res["async_scaling"]
-    print(f"JSBSim AsyncVectorEnv(2): {a['env_steps_per_s']['async_2']:.0f} env-steps/s against "
-          f"{a['env_steps_per_s']['one_process']:.0f} in one process: {a['speedup']:.2f}x; "
-          f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
+    a = res.get("async_scaling")
+    if a:
+        print(f"JSBSim AsyncVectorEnv(2): {a['env_steps_per_s']['async_2']:.0f} env-steps/s against "
+              f"{a['env_steps_per_s']['one_process']:.0f} in one process: {a['speedup']:.2f}x")
+    print(f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
     return 0
 
 

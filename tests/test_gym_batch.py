@@ -97,3 +97,35 @@ def test_the_batch_refuses_what_it_cannot_fly():
                         None)
     with pytest.raises(ValueError, match="faults: the batch holds step faults"):
         b.start(0, ramp)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_run_is_the_ticks_and_each_log_is_simulate(threads):
+    """`IdealBatch.run` (many ticks in one compiled call per block of aircraft) flies what
+    `tick` flies, bit for bit, and its log holds each aircraft's record columns as
+    `ftcbed.fly` records them (the observation of every tick, the commands flown)."""
+    from ftcbed.flight.batch import OBS_COLUMNS, IdealBatch
+    sc = _scenario(100.0)
+    proto = FlightEnv(sc, "ideal", mode="residual", faults=FAULTS)
+    cases = [proto.episode_scenario(s) for s in (21, 22, 23, 24, 25)]
+    a, b = IdealBatch(sc, len(cases)), IdealBatch(sc, len(cases), threads=threads)
+    for i, c in enumerate(cases):
+        a.start(i, c)
+        b.start(i, c)
+    while a.alive.any():
+        a.tick()
+    log = b.run(log=True)
+    for name in ("st", "flt", "obs", "cmd", "k", "code", "alive"):
+        assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
+    assert repr(list(a.lst)) == repr(list(b.lst))      # the law's states (either form)
+    for i, c in enumerate(cases):
+        rec = ftcbed.fly(c, plant="ideal")
+        rows = len(rec["gamma_rad"])
+        assert rows == b.k[i] + 1 and np.isnan(log[i, rows:]).all()
+        for j, col in enumerate(OBS_COLUMNS):
+            if col == "rho_kgm3":            # not a record column: the plant's constant
+                assert (log[i, :rows, j] == b.par[i, 0]).all()
+                continue
+            assert log[i, :rows, j].tobytes() == rec[col].tobytes(), (i, col)
+        assert log[i, :rows - 1, 9].tobytes() == rec["elevator_cmd_rad"][:-1].tobytes()
+        assert log[i, :rows - 1, 10].tobytes() == rec["throttle_cmd"][:-1].tobytes()

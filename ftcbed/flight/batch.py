@@ -4,6 +4,7 @@ observer-based backstepping law plus a residual, in one compiled call per contro
     batch = IdealBatch(scenario, n=1024)
     batch.start(i, episode_scenario)        # aircraft i: its own seed, wind and faults
     batch.tick(residual)                    # (n, 2) in [-1, 1]: one control period for all
+    log = batch.run(log=True)               # or every tick to the end in one compiled call
 
 Each aircraft is the flight `simulate` flies on the ideal plant (the law the scenario's
 controller section builds, its tick `ftcbed.controller.kernels.proposed_tick` on the
@@ -22,8 +23,14 @@ and its wind sample (the wind field's `series` at the steps' start times, which 
 `sample` there bit for bit), then the observation of tick k + 1 and its Envelope check.
 What the batch does not fly (ValueError on start): sensors, a varying fault (ramp,
 intermittent), a wind shear, a plant other than the ideal model, a law other than the
-proposed one (the fractional law's tick takes another gains record). With `threads` > 1 the aircraft are split into that many
-contiguous blocks ticked in parallel (the kernels release the GIL).
+proposed one (the fractional law's tick takes another gains record).
+
+`aircraft_tick` is that tick of one aircraft; `batch_tick` calls it for every aircraft (one
+call per control tick: an agent in the loop), `batch_run` calls it tick after tick for one
+aircraft, then the next (no agent in the loop: campaigns, benchmarks; each aircraft's state
+stays in cache and no return to Python between ticks). With `threads` > 1 the aircraft are
+split into that many contiguous blocks flown in parallel (the kernels release the GIL;
+`run` needs no synchronisation between ticks, the aircraft being independent).
 """
 from __future__ import annotations
 
@@ -45,9 +52,52 @@ from ftcbed.flight.assemble import assemble, scenario_wind_field
 OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
                "rho_kgm3", "elevator_rad", "throttle")
 MAX_CHANGES = 8      # fault-state changes per flight the batch holds
+#: the positions of the arguments of `batch_tick` / `batch_run` that are the same for every
+#: aircraft (m, gamma_cmd, v_cmd, lim; batch_run's ticks): not split into blocks
+_SHARED = frozenset({5, 12, 13, 16, 22})
 
 _exit_code = kernel(_sim.exit_code)
 _advance, _observe, _law = ideal._advance, ideal._observe, law_kernels.proposed_tick
+
+
+@kernel
+def aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpar, llaw,
+                  gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code):
+    """One control tick of aircraft i (alive[i] != 0), in place: the law at obs[i] (tick
+    k[i]), the command, m plant steps, the observation of tick k[i] + 1 and its Envelope
+    check. Arguments: `batch_tick`'s."""
+    n_chg = chg_step.shape[1]
+    kk = k[i]
+    o = obs[i]
+    u0, thr, _ = _law(lst[i], lpar[i], llaw[i], o[0], o[1], o[2], o[4], o[6], o[7],
+                      o[8], gamma_cmd[kk], v_cmd[kk])
+    de = u0 + scale[i, 0] * res[i, 0]
+    th = thr + scale[i, 1] * res[i, 1]
+    cmd[i, 0] = de
+    cmd[i, 1] = th
+    if not (math.isfinite(de) and math.isfinite(th)):
+        code[i] = 1
+        alive[i] = 0
+        return
+    sti, pari, flti, wndi = st[i], par[i], flt[i], wnd[i]
+    for j in range(m):
+        s = kk * m + j
+        while chg_next[i] < n_chg and chg_step[i, chg_next[i]] <= s:
+            for c in range(flti.shape[0]):
+                flti[c] = chg_flt[i, chg_next[i], c]
+            chg_next[i] += 1
+        for c in range(6):
+            wndi[c] = wind[i, s, c]
+        _advance(sti, pari, flti, wndi, de, th)
+    f, _thrust = _observe(sti, pari, wndi, de)
+    o[0], o[1], o[2], o[3], o[4] = f[1], f[2], f[3], f[4], f[5]
+    o[5], o[6], o[7], o[8] = f[6], f[8], f[9], f[10]
+    k[i] = kk + 1
+    c = _exit_code(f[1], f[2], f[3], f[4], f[5], f[6], False, lim[0], lim[1], lim[2],
+                   lim[3], lim[4], lim[5])
+    code[i] = c
+    if c != 0 or (kk + 1) * m >= wind.shape[1]:    # out of the envelope, or the end
+        alive[i] = 0
 
 
 @kernel
@@ -63,41 +113,39 @@ def batch_tick(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpa
     res (n, 2) the residual, scale (n, 2) its scale; lim: the Envelope's limits; k (n,) the
     tick of each aircraft; obs (n, 9) OBS_COLUMNS at tick k (in: the law's input; out: the
     next tick's), cmd (n, 2) the commands flown, code (n,) the exit code (0: flying)."""
-    n = st.shape[0]
-    n_chg = chg_step.shape[1]
-    for i in range(n):
-        if alive[i] == 0:
-            continue
-        kk = k[i]
-        o = obs[i]
-        u0, thr, _ = _law(lst[i], lpar[i], llaw[i], o[0], o[1], o[2], o[4], o[6], o[7],
-                          o[8], gamma_cmd[kk], v_cmd[kk])
-        de = u0 + scale[i, 0] * res[i, 0]
-        th = thr + scale[i, 1] * res[i, 1]
-        cmd[i, 0] = de
-        cmd[i, 1] = th
-        if not (math.isfinite(de) and math.isfinite(th)):
-            code[i] = 1
-            alive[i] = 0
-            continue
-        for j in range(m):
-            s = kk * m + j
-            while chg_next[i] < n_chg and chg_step[i, chg_next[i]] <= s:
-                for c in range(flt.shape[1]):
-                    flt[i, c] = chg_flt[i, chg_next[i], c]
-                chg_next[i] += 1
-            for c in range(6):
-                wnd[i, c] = wind[i, s, c]
-            _advance(st[i], par[i], flt[i], wnd[i], de, th)
-        f, _thrust = _observe(st[i], par[i], wnd[i], de)
-        obs[i, 0], obs[i, 1], obs[i, 2], obs[i, 3], obs[i, 4] = f[1], f[2], f[3], f[4], f[5]
-        obs[i, 5], obs[i, 6], obs[i, 7], obs[i, 8] = f[6], f[8], f[9], f[10]
-        k[i] = kk + 1
-        c = _exit_code(f[1], f[2], f[3], f[4], f[5], f[6], False, lim[0], lim[1], lim[2],
-                       lim[3], lim[4], lim[5])
-        code[i] = c
-        if c != 0 or (kk + 1) * m >= wind.shape[1]:    # out of the envelope, or the end
-            alive[i] = 0
+    for i in range(st.shape[0]):
+        if alive[i] != 0:
+            aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst,
+                          lpar, llaw, gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd,
+                          code)
+
+
+@kernel
+def batch_run(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpar, llaw,
+              gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code, ticks, log):
+    """Up to `ticks` control ticks of every live aircraft with the residual res held, in
+    one call: aircraft after aircraft (each flies its ticks while its state is in cache),
+    each tick `aircraft_tick`, so aircraft i ends as after `ticks` calls of `batch_tick`.
+    log (n, L, 11), L = 0 or more than the last tick: when L > 0, row k[i] of aircraft i
+    gets OBS_COLUMNS at tick k[i] and the commands (2) flown from it (NaN: not flown).
+    Arguments otherwise `batch_tick`'s."""
+    keep = log.shape[1] > 0
+    for i in range(st.shape[0]):
+        for _ in range(ticks):
+            if alive[i] == 0:
+                break
+            kk = k[i]
+            if keep:
+                for c in range(9):
+                    log[i, kk, c] = obs[i, c]
+            aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst,
+                          lpar, llaw, gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd,
+                          code)
+            if keep:
+                log[i, kk, 9], log[i, kk, 10] = cmd[i, 0], cmd[i, 1]
+                if alive[i] == 0 and k[i] > kk:
+                    for c in range(9):
+                        log[i, kk + 1, c] = obs[i, c]
 
 
 class IdealBatch:
@@ -205,30 +253,52 @@ class IdealBatch:
         self.res[i] = 0.0
         self.faults[i] = schedule
 
-    def tick(self, residual=None) -> None:
-        """One control period of every live aircraft; residual (n, 2) in [-1, 1] (None:
-        zero). Afterwards obs, cmd, code, k and alive describe the new tick."""
-        if residual is not None:
-            np.clip(residual, -1.0, 1.0, out=self.res)
-        else:
-            self.res[:] = 0.0
-        args = (self.st, self.par, self.flt, self.wnd, self.wind, self.m, self.chg_step,
+    def _args(self) -> tuple:
+        return (self.st, self.par, self.flt, self.wnd, self.wind, self.m, self.chg_step,
                 self.chg_flt, self.chg_next, self.lst, self.lpar, self.llaw, self.gamma_cmd,
                 self.v_cmd, self.res, self.scale, self.lim, self.alive, self.k, self.obs,
                 self.cmd, self.code)
+
+    def _call(self, fn, args: tuple) -> None:
+        """fn(*args) on all aircraft: in one call, or with threads > 1 on that many
+        contiguous blocks of aircraft in parallel (the kernels release the GIL)."""
         if self.threads == 1 or self.n < 2 * self.threads:
-            batch_tick(*args)
+            fn(*args)
             return
         pool = getattr(self, "_pool", None)
         if pool is None:
             pool = self._pool = ThreadPoolExecutor(self.threads)
         bounds = np.linspace(0, self.n, self.threads + 1).astype(int)
-        shared = {5, 12, 13, 16}       # m, gamma_cmd, v_cmd, lim: the same for every aircraft
-        jobs = [pool.submit(batch_tick, *[a if j in shared else a[lo:hi]
-                                          for j, a in enumerate(args)])
+        jobs = [pool.submit(fn, *[a if j in _SHARED else a[lo:hi]
+                                  for j, a in enumerate(args)])
                 for lo, hi in zip(bounds[:-1], bounds[1:])]
         for j in jobs:
             j.result()
+
+    def tick(self, residual=None) -> None:
+        """One control period of every live aircraft; residual (n, 2) in [-1, 1] (None:
+        zero). Afterwards obs, cmd, code, k and alive describe the new tick."""
+        self._set_residual(residual)
+        self._call(batch_tick, self._args())
+
+    def run(self, ticks: int | None = None, residual=None, log: bool = False):
+        """Up to `ticks` control periods (None: to the end) of every live aircraft with
+        `residual` (n, 2) held (None: zero), in one compiled call per block of aircraft
+        (`batch_run`): the same flights as that many `tick` calls, without a return to
+        Python between ticks (no agent in the loop: campaigns, benchmarks). log: return
+        (n, n_ticks + 1, 11) with OBS_COLUMNS and the commands per tick (see `batch_run`;
+        rows before the aircraft's current tick or after its end NaN); else None."""
+        self._set_residual(residual)
+        ticks = self.n_ticks if ticks is None else int(ticks)
+        out = np.full((self.n, self.n_ticks + 1 if log else 0, 11), np.nan)
+        self._call(batch_run, self._args() + (ticks, out))
+        return out if log else None
+
+    def _set_residual(self, residual) -> None:
+        if residual is not None:
+            np.clip(residual, -1.0, 1.0, out=self.res)
+        else:
+            self.res[:] = 0.0
 
     def _records(self, one):
         """n copies of item 0 of a record array `one` (either form)."""
