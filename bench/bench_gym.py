@@ -17,7 +17,8 @@ aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one
 single_env: Residual-v0 step (gymnasium.make, with its wrappers; and the bare env) per
   control tick, against `simulate` per tick, same scenario (paper-calm 25 s), both plants.
 async_scaling: JSBSim Residual-v0 env-steps per wall second, AsyncVectorEnv of 2
-  sub-environments against a single env in this process.
+  sub-environments against SyncVectorEnv(1) in this process, for info="full" and
+  "minimal", with the per-step cost breakdown (`async_scaling`'s docstring).
 Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
 are run_bench.py's, kept) and the same to --json.
 """
@@ -122,35 +123,111 @@ def single_env(plant: str, repeats: int) -> dict:
     return out
 
 
-def _make_jsbsim():
+def _make_jsbsim(info="full"):
     import ftcbed.gym
     from ftcbed.scenario.schema import load_scenario
     sc = load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
-    return ftcbed.gym.FlightEnv(sc, "jsbsim", mode="residual")
+    return ftcbed.gym.FlightEnv(sc, "jsbsim", mode="residual", info=info)
+
+
+class _Replay:
+    """A JSBSim Residual-v0's spaces, one observation and one step's info, returned without
+    flying: what a vector env costs beside the flight (IPC, info aggregation)."""
+
+    def __new__(cls, info="full"):
+        import gymnasium
+
+        class Replay(gymnasium.Env):
+            def __init__(self):
+                e = _make_jsbsim(info)
+                self.action_space, self.observation_space = e.action_space, e.observation_space
+                self.o, self.i0 = e.reset(seed=0)
+                self.step_out = e.step(np.zeros(1))
+
+            def reset(self, *, seed=None, options=None):
+                return self.o, self.i0
+
+            def step(self, action):
+                return self.step_out
+        return Replay()
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process pid so far (/proc, clock-tick resolution)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _vector_rate(build, steps: int, repeats: int) -> dict:
+    """Best of `repeats`: wall, parent-process CPU and worker CPU (each, mean) us per
+    vector step, env-steps/s, the workers' thread counts."""
+    best = None
+    for _ in range(repeats):
+        venv = build()
+        venv.reset(seed=0)
+        a = np.zeros((venv.num_envs, 1))
+        venv.step(a)
+        procs = [p.pid for p in getattr(venv, "processes", ())]
+        k0 = [_cpu_s(p) for p in procs]
+        w0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(steps):
+            venv.step(a)
+        w, c = time.perf_counter() - w0, time.process_time() - c0
+        k = [_cpu_s(p) - q for p, q in zip(procs, k0)]
+        threads = [len(os.listdir(f"/proc/{p}/task")) for p in procs]
+        venv.close()
+        r = {"wall_us_per_step": w / steps * 1e6, "parent_cpu_us_per_step": c / steps * 1e6,
+             "worker_cpu_us_per_step": float(np.mean(k)) / steps * 1e6 if k else None,
+             "env_steps_per_s": venv.num_envs * steps / w, "worker_threads": threads}
+        if best is None or r["env_steps_per_s"] > best["env_steps_per_s"]:
+            best = r
+    return best
 
 
 def async_scaling(repeats: int, steps: int = 1500) -> dict:
+    """The JSBSim AsyncVectorEnv(2) against one process (SyncVectorEnv(1)), for each info
+    level, with the cost breakdown: the env's step in this process (CPU), what a vector
+    env adds per step without the flight (a `_Replay` env: Sync's info aggregation; Async's
+    pipes, pickling and aggregation: CPU of the parent and of each worker), and the bound
+    those CPU costs put on the speed-up on 2 idle cores: 2 t1 / max(t_env + t_worker,
+    (2 (t_env + t_worker) + t_parent) / 2), t1 one process's CPU per env step (the env's
+    step and Sync's aggregation). On a loaded machine the wall time adds the wake-up
+    latency of each pipe round trip (the replay's wall_us_per_step)."""
     import gymnasium
-    rates = {}
-    for label, build in (("one_process", lambda: gymnasium.vector.SyncVectorEnv([_make_jsbsim])),
-                         ("async_2", lambda: gymnasium.vector.AsyncVectorEnv(
-                             [_make_jsbsim] * 2))):
+    from functools import partial
+    out = {"steps": steps}
+    for info in ("full", "minimal"):
+        make = partial(_make_jsbsim, info)
+        env = make()
+        env.reset(seed=0)
+        zero = np.zeros(1)
         best = None
         for _ in range(repeats):
-            venv = build()
-            venv.reset(seed=0)
-            a = np.zeros((venv.num_envs, 1))
-            venv.step(a)
-            w0 = time.perf_counter()
+            c0 = time.process_time()
             for _ in range(steps):
-                venv.step(a)
-            w = time.perf_counter() - w0
-            venv.close()
-            r = venv.num_envs * steps / w
-            best = r if best is None else max(best, r)
-        rates[label] = best
-    return {"env_steps_per_s": rates, "steps": steps,
-            "speedup": rates["async_2"] / rates["one_process"]}
+                env.step(zero)
+            c = time.process_time() - c0
+            best = c if best is None else min(best, c)
+        t_env = best / steps * 1e6
+        one = _vector_rate(lambda: gymnasium.vector.SyncVectorEnv([make]), steps, repeats)
+        two = _vector_rate(lambda: gymnasium.vector.AsyncVectorEnv([make] * 2), steps, repeats)
+        replay = partial(_Replay, info)
+        sync_replay = _vector_rate(lambda: gymnasium.vector.SyncVectorEnv([replay]), steps,
+                                   repeats)
+        async_replay = _vector_rate(lambda: gymnasium.vector.AsyncVectorEnv([replay] * 2),
+                                    4 * steps, repeats)
+        t1 = t_env + sync_replay["parent_cpu_us_per_step"]
+        t_parent = async_replay["parent_cpu_us_per_step"]
+        t_worker = async_replay["worker_cpu_us_per_step"]
+        bound = 2 * t1 / max(t_env + t_worker, (2 * (t_env + t_worker) + t_parent) / 2)
+        out[info] = {"env_step_cpu_us": t_env, "one_process": one, "async_2": two,
+                     "replay_sync_1": sync_replay, "replay_async_2": async_replay,
+                     "speedup": two["env_steps_per_s"] / one["env_steps_per_s"],
+                     "speedup_bound_2_cores": bound}
+    out["speedup"] = max(out[i]["speedup"] for i in ("full", "minimal"))
+    out["env_steps_per_s"] = {"one_process": out["minimal"]["one_process"]["env_steps_per_s"],
+                              "async_2": out["minimal"]["async_2"]["env_steps_per_s"]}
+    return out
 
 
 def measure(repeats: int, n: int = 512, parts=("batch", "single_env", "async")) -> dict:
@@ -205,9 +282,17 @@ def main(argv=None) -> int:
               f"{r['env_us_per_step']:.1f} us ({r['env_over_simulate']:.2f}x; bare env "
               f"{r['bare_env_us_per_step']:.1f} us, {r['bare_env_over_simulate']:.2f}x)")
     a = res.get("async_scaling")
-    if a:
-        print(f"JSBSim AsyncVectorEnv(2): {a['env_steps_per_s']['async_2']:.0f} env-steps/s against "
-              f"{a['env_steps_per_s']['one_process']:.0f} in one process: {a['speedup']:.2f}x")
+    for info in ("full", "minimal") if a else ():
+        r = a[info]
+        print(f"JSBSim AsyncVectorEnv(2), info={info}: {r['async_2']['env_steps_per_s']:.0f} "
+              f"env-steps/s against {r['one_process']['env_steps_per_s']:.0f} in one process: "
+              f"{r['speedup']:.2f}x (bound {r['speedup_bound_2_cores']:.2f}x); env step "
+              f"{r['env_step_cpu_us']:.0f} us CPU; without the flight: Sync(1) "
+              f"{r['replay_sync_1']['parent_cpu_us_per_step']:.0f} us, Async(2) parent "
+              f"{r['replay_async_2']['parent_cpu_us_per_step']:.0f} us CPU, workers "
+              f"{r['replay_async_2']['worker_cpu_us_per_step']:.0f} us CPU each, "
+              f"{r['replay_async_2']['wall_us_per_step']:.0f} us wall per vector step; "
+              f"worker threads {r['async_2']['worker_threads']}")
     print(f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
     return 0
 

@@ -252,3 +252,22 @@ def test_fault_state_is_observed_only_when_asked():
     assert (obs[-2], obs[-1]) != (1.0, 0.0)
     with pytest.raises(ValueError, match="observation: 'd_hat'"):
         FlightEnv(SHORT, "ideal", observation=("d_hat",))
+
+
+def test_minimal_info_holds_the_time_and_the_end_only():
+    """info="minimal" (what a vector env aggregates cheaply): {t_s} per step, exit_status
+    at the end; the episode itself (observations, rewards) is info="full"'s bit for bit."""
+    full = FlightEnv(SHORT, "ideal", mode="residual", faults=SUITE)
+    lean = FlightEnv(SHORT, "ideal", mode="residual", faults=SUITE, info="minimal")
+    assert _episode(full, 3).tobytes() == _episode(lean, 3).tobytes()
+    _, info = lean.reset(seed=3)
+    assert info == {"t_s": 0.0}
+    _, _, _, _, info = lean.step(np.zeros(1))
+    assert info == {"t_s": 0.01}
+    while True:
+        _, _, te, tr, info = lean.step(np.zeros(1))
+        if te or tr:
+            break
+    assert info == {"t_s": SHORT.duration_s, "exit_status": "completed"}
+    with pytest.raises(ValueError, match="info: unknown 'some'"):
+        FlightEnv(SHORT, "ideal", info="some")

@@ -48,6 +48,11 @@ if TYPE_CHECKING:                    # imported where used (the start-up budget)
 OBSERVATION_DEFAULT = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps",
                        "elevator_rad", "throttle", "gamma_cmd_rad", "airspeed_cmd_mps")
 MODES = ("direct", "residual")
+#: what `info` holds: "full" (t_s, episode_seed, fault, fault_events, gamma_cmd_rad,
+#: tracking_error_rad; after a step reward_terms, t_s_before, exit_status at the end) or
+#: "minimal" (t_s; exit_status at the end): a vector env aggregates every key of every
+#: sub-environment's info in its parent process at each step (docs/rl.md: its cost)
+INFO_LEVELS = ("full", "minimal")
 CHANNELS = ("elevator", "throttle")
 
 
@@ -95,7 +100,8 @@ class FlightEnv(gymnasium.Env):
     the trim throttle), observation (record column names), faults (fault-suite mapping,
     None: the scenario's faults), reward (RewardTerms or its keyword mapping),
     residual_scale (fraction of half the travel per unit action), duration_s (None: the
-    scenario's), record (keep the episode's Record: `flight_record()`)."""
+    scenario's), record (keep the episode's Record: `flight_record()`), info (INFO_LEVELS:
+    how much `info` holds)."""
 
     metadata = {"render_modes": []}
 
@@ -103,13 +109,16 @@ class FlightEnv(gymnasium.Env):
                  base: str = "proposed", channels=("elevator",), observation=OBSERVATION_DEFAULT,
                  faults: Mapping | None = None, reward: RewardTerms | Mapping | None = None,
                  residual_scale: float = 0.25, duration_s: float | None = None,
-                 record: bool = False):
+                 record: bool = False, info: str = "full"):
         self._args = dict(scenario=scenario, plant=plant, mode=mode, base=base,
                           channels=channels, observation=observation, faults=faults,
                           reward=reward, residual_scale=residual_scale, duration_s=duration_s,
-                          record=record)
+                          record=record, info=info)
         if mode not in MODES:
             raise ValueError(f"mode: unknown {mode!r} ({', '.join(MODES)})")
+        if info not in INFO_LEVELS:
+            raise ValueError(f"info: unknown {info!r} ({', '.join(INFO_LEVELS)})")
+        self.info_level = info
         channels = (channels,) if isinstance(channels, str) else tuple(channels)
         if not channels or channels[0] != "elevator" or not set(channels) <= set(CHANNELS) \
                 or len(set(channels)) != len(channels):
@@ -230,8 +239,9 @@ class FlightEnv(gymnasium.Env):
             self.scenario.control_rate_hz, terminated).items()}
         self._prev_u = a
         info = self._info()
-        info["reward_terms"] = parts
-        info["t_s_before"] = t
+        if self.info_level == "full":
+            info["reward_terms"] = parts
+            info["t_s_before"] = t
         if status is not None:
             info["exit_status"] = status.value
         return self._observe(), float(sum(parts.values())), terminated, truncated, info
@@ -244,6 +254,8 @@ class FlightEnv(gymnasium.Env):
 
     def _info(self) -> dict:
         tick = self.tick
+        if self.info_level == "minimal":
+            return {"t_s": tick.t}
         f = tick.fault
         if f is not self._fault_seen:          # a new FaultState: its fields as a dict
             self._fault_seen = f
@@ -275,4 +287,4 @@ class FlightEnv(gymnasium.Env):
         self._np_random = state["np_random"]
 
 
-__all__ = ["FlightEnv", "OBSERVATION_DEFAULT", "fault_distribution"]
+__all__ = ["FlightEnv", "INFO_LEVELS", "OBSERVATION_DEFAULT", "fault_distribution"]
