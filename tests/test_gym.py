@@ -271,3 +271,44 @@ def test_minimal_info_holds_the_time_and_the_end_only():
     assert info == {"t_s": SHORT.duration_s, "exit_status": "completed"}
     with pytest.raises(ValueError, match="info: unknown 'some'"):
         FlightEnv(SHORT, "ideal", info="some")
+
+
+def test_lateral_and_engine_channels_where_the_plant_takes_them():
+    """channels="all" on the JSBSim plant's native Aerosonde: elevator, throttle, aileron,
+    rudder (one engine). Direct mode maps +1 onto the surface's travel; +aileron rolls
+    right (phi grows), +rudder yaws left (r < 0): the sign convention of Command. The ideal
+    model stays longitudinal; engine[i] must name every engine of the aircraft."""
+    from gymnasium.utils.env_checker import check_env
+    sc = scenario_of(PAPER, {"duration_s": 2.0, "faults": [], "reference.segments": []}, None)
+    env = FlightEnv(sc, "jsbsim", mode="direct", channels="all")
+    assert env.channels == ("elevator", "throttle", "aileron", "rudder")
+    assert env.action_space.shape == (4,)
+    check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    lo, hi = env.flight.plant.surface_travel_rad("aileron")
+    assert hi == pytest.approx(math.radians(25.0), rel=1e-12) and lo == -hi
+    for _ in range(30):
+        env.step(np.array([0.0, 0.0, 0.5, 0.0]))
+    rec = env.flight_record()
+    assert (rec["aileron_cmd_rad"][:30] == 0.5 * hi).all()
+    assert rec["phi_rad"][29] > math.radians(5.0) and np.all(np.diff(rec["phi_rad"][5:30]) > 0)
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(np.array([0.0, 0.0, 0.0, 1.0]))
+    rec = env.flight_record()
+    assert (rec["rudder_cmd_rad"][:30] == hi).all() and rec["r_rad_s"][29] < -0.05
+    with pytest.raises(ValueError, match="the ideal plant takes no aileron command"):
+        FlightEnv(sc, "ideal", channels=("elevator", "aileron"))
+    with pytest.raises(ValueError, match=r"'engine\[1\]'"):
+        FlightEnv(sc, "jsbsim", channels=("elevator", "engine[1]"))
+    with pytest.raises(ValueError, match="without 'throttle'"):
+        FlightEnv(sc, "jsbsim", channels=("elevator", "throttle", "engine[0]"))
+    # one engine: engine[0]'s residual is the throttle's, command for command
+    runs = []
+    for ch in (("elevator", "throttle"), ("elevator", "engine[0]")):
+        e = FlightEnv(sc, "jsbsim", mode="residual", channels=ch)
+        e.reset(seed=1)
+        for a in (0.4, -0.2, 0.1):
+            e.step(np.array([0.1, a]))
+        runs.append(e.flight_record()["throttle_cmd"][:3])
+    assert runs[0].tobytes() == runs[1].tobytes()

@@ -11,10 +11,15 @@ its `ftcbed.flight.simulate.FlightStepper` (faults, wind, sensors, sub-steps, re
 envelope), one control period per `step`. With mode "residual" and a zero action the
 episode's record is the scenario's record bit for bit (tests/test_gym.py).
 
-Action (Box [-1, 1], float64): mode "direct": elevator (and throttle) mapped linearly onto
-the surface travel [elevator_min_rad, elevator_max_rad] (throttle onto [0, 1]); mode
-"residual": the base law's command (`base`, the paper's law "proposed" by default) plus
-action x residual_scale x half the travel (throttle: x residual_scale x 0.5).
+Action (Box [-1, 1], float64), one entry per channel (`action_channels`: elevator first,
+then throttle, aileron, rudder, engine[i], or "all" the plant takes): mode "direct":
+elevator mapped linearly onto the surface travel [elevator_min_rad, elevator_max_rad]
+(throttle and each engine[i] onto [0, 1]); mode "residual": the base law's command (`base`,
+the paper's law "proposed" by default) plus action x residual_scale x half the travel
+(throttle, engine[i]: the law's throttle + action x residual_scale x 0.5). Aileron and
+rudder (the JSBSim plant's native aircraft: LATERAL_COMMANDS) are mapped onto their travel
+in both modes (the base law is longitudinal): given, they take the lateral axis from the
+plant's own hold. The ideal model is longitudinal: elevator and throttle only.
 Observation (Box, float64): the record columns named in `observation` (see
 OBSERVATION_DEFAULT): a signal of the plant is read from what the controller would read
 (the measured signal when the scenario has sensors), a reference column from the
@@ -48,12 +53,15 @@ if TYPE_CHECKING:                    # imported where used (the start-up budget)
 OBSERVATION_DEFAULT = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps",
                        "elevator_rad", "throttle", "gamma_cmd_rad", "airspeed_cmd_mps")
 MODES = ("direct", "residual")
+#: the longitudinal action channels every plant takes (elevator first, always)
+CHANNELS = ("elevator", "throttle")
+#: the lateral channels, where the plant takes them (ftcbed.fdm.plant.LATERAL_COMMANDS)
+LATERAL_CHANNELS = ("aileron", "rudder")
 #: what `info` holds: "full" (t_s, episode_seed, fault, fault_events, gamma_cmd_rad,
 #: tracking_error_rad; after a step reward_terms, t_s_before, exit_status at the end) or
 #: "minimal" (t_s; exit_status at the end): a vector env aggregates every key of every
 #: sub-environment's info in its parent process at each step (docs/rl.md: its cost)
 INFO_LEVELS = ("full", "minimal")
-CHANNELS = ("elevator", "throttle")
 
 
 def _scenario(scenario):
@@ -77,6 +85,55 @@ def fault_distribution(faults):
     return from_data(SuiteSpec, data, _Tree("<ftcbed.gym faults>"), ("faults",))
 
 
+def action_channels(channels, scenario, plant: str | None) -> tuple[str, ...]:
+    """The action's channels, checked against what the plant takes: "elevator" first, then
+    any of "throttle", "aileron", "rudder" (LATERAL_COMMANDS) and "engine[i]" (one throttle
+    per engine, every engine, ENGINE_COMMANDS; not with "throttle"); or "all": every
+    channel the plant takes (engine[i] for a multi-engine aircraft, else throttle).
+    ValueError naming the channel otherwise."""
+    if channels == "all" or (not isinstance(channels, str) and set(channels) - set(CHANNELS)):
+        caps, n_eng = _plant_commands(scenario, plant)
+    else:
+        caps, n_eng = frozenset(), 1
+    if channels == "all":
+        out = ["elevator"] + ([f"engine[{i}]" for i in range(n_eng)]
+                              if "engine_commands" in caps and n_eng > 1 else ["throttle"])
+        if "lateral_commands" in caps:
+            out += list(LATERAL_CHANNELS)
+        return tuple(out)
+    channels = (channels,) if isinstance(channels, str) else tuple(channels)
+    engines = tuple(f"engine[{i}]" for i in range(n_eng))
+    known = CHANNELS + LATERAL_CHANNELS + engines
+    if not channels or channels[0] != "elevator" or len(set(channels)) != len(channels):
+        raise ValueError(f"channels: 'elevator' first, each channel once, got {channels!r}")
+    for c in channels:
+        if c not in known and not c.startswith("engine["):
+            raise ValueError(f"channels: unknown {c!r} ({', '.join(CHANNELS + LATERAL_CHANNELS)}"
+                             f", engine[i], or 'all')")
+        if c in LATERAL_CHANNELS and "lateral_commands" not in caps:
+            raise ValueError(f"channels: the {plant or scenario.plant.name} plant takes no "
+                             f"{c} command for this aircraft (lateral commands: the JSBSim "
+                             "plant's native aircraft)")
+        if c.startswith("engine[") and (c not in engines or "engine_commands" not in caps):
+            raise ValueError(f"channels: {c!r}: the plant takes "
+                             + (f"engine[0] ... engine[{n_eng - 1}]" if "engine_commands" in caps
+                                else "no per-engine throttle"))
+    given = [c for c in channels if c.startswith("engine[")]
+    if given and (set(given) != set(engines) or "throttle" in channels):
+        raise ValueError(f"channels: one engine[i] per engine ({', '.join(engines)}), "
+                         "without 'throttle'")
+    return channels
+
+
+def _plant_commands(scenario, plant: str | None) -> tuple[frozenset, int]:
+    """(capabilities, engines) of the plant the scenario builds (built to ask; not reset)."""
+    from ftcbed.plants import PlantSetup, build_plant, capabilities_of
+    name = plant or scenario.plant.name
+    p = build_plant(name, PlantSetup(scenario.plant.aircraft, scenario.sim_rate_hz, None,
+                                     scenario.plant))
+    return frozenset(capabilities_of(p, name)), int(getattr(p, "n_engines", 1))
+
+
 def _column_reader(name: str):
     """(head, attribute) a record column is read from in the tick: obs -> the measured
     Observation `seen`, ref, fault. ValueError for a column an observation cannot hold."""
@@ -96,8 +153,7 @@ def _column_reader(name: str):
 class FlightEnv(gymnasium.Env):
     """See the module docstring. Arguments: scenario (path or Scenario), plant (name or
     None: the scenario's), mode ("direct" or "residual"), base (the residual's law name),
-    channels ("elevator" or ("elevator", "throttle"); direct mode without throttle holds
-    the trim throttle), observation (record column names), faults (fault-suite mapping,
+    channels (`action_channels`; direct mode without throttle holds the trim throttle), observation (record column names), faults (fault-suite mapping,
     None: the scenario's faults), reward (RewardTerms or its keyword mapping),
     residual_scale (fraction of half the travel per unit action), duration_s (None: the
     scenario's), record (keep the episode's Record: `flight_record()`), info (INFO_LEVELS:
@@ -119,12 +175,8 @@ class FlightEnv(gymnasium.Env):
         if info not in INFO_LEVELS:
             raise ValueError(f"info: unknown {info!r} ({', '.join(INFO_LEVELS)})")
         self.info_level = info
-        channels = (channels,) if isinstance(channels, str) else tuple(channels)
-        if not channels or channels[0] != "elevator" or not set(channels) <= set(CHANNELS) \
-                or len(set(channels)) != len(channels):
-            raise ValueError(f"channels: 'elevator' first, then optionally 'throttle', got "
-                             f"{channels!r}")
         sc = _scenario(scenario)
+        channels = action_channels(channels, sc, plant)
         if faults is not None:             # the distribution replaces the scenario's faults
             sc = dataclasses.replace(sc, faults=())
         if duration_s is not None:
@@ -148,6 +200,9 @@ class FlightEnv(gymnasium.Env):
         self.terms = reward_terms(reward)
         self.residual_scale = float(residual_scale)
         self.keep_record = record
+        self._throttle_index = channels.index("throttle") if "throttle" in channels else None
+        eng = [i for i, c in enumerate(channels) if c.startswith("engine[")]
+        self._engine_index = tuple(eng) if eng else None
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (len(channels),), np.float64)
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (len(observation),),
                                                       np.float64)
@@ -194,6 +249,13 @@ class FlightEnv(gymnasium.Env):
         af = getattr(flight.plant, "af", None)
         lo, hi = af.elevator_min_rad, af.elevator_max_rad
         self._de_mid, self._de_half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        self._lateral = []          # (action index, mid, half) of aileron, rudder (or None)
+        for name in LATERAL_CHANNELS:
+            if name in self.channels:
+                lo, hi = flight.plant.surface_travel_rad(name)
+                self._lateral.append((self.channels.index(name), 0.5 * (lo + hi), 0.5 * (hi - lo)))
+            else:
+                self._lateral.append(None)
         self._trim = trim
         self._fault_seen, self._events = None, [e.to_dict() for e in flight.faults.events]
         self._prev_u = np.zeros(len(self.channels))
@@ -210,21 +272,30 @@ class FlightEnv(gymnasium.Env):
         tick, ctrl = self.tick, self.flight.controller
         diag = NO_DIAGNOSTICS
         status = None
+        ith, ieng = self._throttle_index, self._engine_index
         if self.mode == "residual":
             try:
                 base = ctrl.update(tick.t, tick.seen, tick.ref)
                 de = base.elevator_cmd_rad + self.residual_scale * self._de_half * a[0]
-                thr = base.throttle_cmd + (self.residual_scale * 0.5 * a[1]
-                                           if len(a) > 1 else 0.0)
+                thr = base.throttle_cmd + (self.residual_scale * 0.5 * a[ith]
+                                           if ith is not None else 0.0)
+                engines = None if ieng is None else tuple(
+                    float(base.throttle_cmd + self.residual_scale * 0.5 * a[i]) for i in ieng)
                 diag = ctrl.diagnostics
             except (OverflowError, ZeroDivisionError, ValueError):
                 status = ExitStatus.DIVERGED       # the base law blew up on a runaway state
         else:
             de = self._de_mid + self._de_half * a[0]
-            thr = 0.5 * (a[1] + 1.0) if len(a) > 1 else self._trim.throttle_cmd
+            thr = 0.5 * (a[ith] + 1.0) if ith is not None else self._trim.throttle_cmd
+            engines = None if ieng is None else tuple(float(0.5 * (a[i] + 1.0)) for i in ieng)
         t = tick.t
         if status is None:
-            cmd = new_command(float(de), float(thr))   # Command(elevator, throttle)
+            ail, rud = (None if m is None else float(m[1] + m[2] * a[m[0]])
+                        for m in self._lateral)
+            if engines is not None:               # the shared throttle: the engines' mean
+                thr = sum(engines) / len(engines)
+            # Command(elevator, throttle, aileron, rudder, engine throttles)
+            cmd = new_command(float(de), float(thr), ail, rud, engines)
             status = self.stepper.step(cmd, diag)
             if status is None and (self.stepper.outside_envelope() is not None
                                    or self.stepper.at_end()):
@@ -287,4 +358,4 @@ class FlightEnv(gymnasium.Env):
         self._np_random = state["np_random"]
 
 
-__all__ = ["FlightEnv", "INFO_LEVELS", "OBSERVATION_DEFAULT", "fault_distribution"]
+__all__ = ["FlightEnv", "INFO_LEVELS", "action_channels", "OBSERVATION_DEFAULT", "fault_distribution"]
