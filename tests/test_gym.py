@@ -312,3 +312,27 @@ def test_lateral_and_engine_channels_where_the_plant_takes_them():
             e.step(np.array([0.1, a]))
         runs.append(e.flight_record()["throttle_cmd"][:3])
     assert runs[0].tobytes() == runs[1].tobytes()
+
+
+def test_the_reward_is_chosen_in_the_scenario_or_by_keyword(tmp_path):
+    """A scenario's `reward:` section sets the weights (strict: an unknown key or a bad
+    weight is an error naming its file:line); the `reward=` keyword replaces it; a
+    scenario without the section hashes as before it existed."""
+    from ftcbed.flight.reward import RewardTerms
+    from ftcbed.scenario.config import ConfigError
+    from ftcbed.scenario.schema import load_scenario
+    base = Path(PAPER).read_text()
+    f = tmp_path / "rw.yaml"
+    f.write_text(base + "reward:\n  tracking: 2.0\n  effort: 0.5\n")
+    sc = load_scenario(f)
+    assert sc.reward == RewardTerms(tracking=2.0, effort=0.5)
+    assert FlightEnv(sc, "ideal").terms == sc.reward
+    assert FlightEnv(sc, "ideal", reward={"tracking": 3.0}).terms == RewardTerms(tracking=3.0)
+    assert "reward" not in load_scenario(PAPER).to_dict()
+    line = base.count("\n") + 3
+    f.write_text(base + "reward:\n  tracking: 2.0\n  effortt: 0.5\n")
+    with pytest.raises(ConfigError, match=rf"rw.yaml:{line}: reward.effortt: unknown key"):
+        load_scenario(f)
+    f.write_text(base + "reward:\n  tracking: 2.0\n  effort: -0.5\n")
+    with pytest.raises(ConfigError, match=rf"rw.yaml:{line}: reward.effort: a finite weight"):
+        load_scenario(f)

@@ -7,7 +7,7 @@ seeds on both plants (docs/rl.md).
 Task: light-turbulence's air (steady wind, light Dryden turbulence, a gust) at 100 Hz
 (the ideal model in fast mode for training), a 3 deg flight-path step at 2 s, and an
 elevator effectiveness loss drawn per episode (remaining 0.2-0.5, onset 1-6 s) by
-ftcbed.gym's fault distribution. Reward: ftcbed.gym.reward's tracking term (the squared
+ftcbed.gym's fault distribution. Reward: ftcbed.flight.reward's tracking term (the squared
 error of gamma against the raw command, per second, in units of 1 deg) plus a small
 effort term.
 Policy: the elevator residual a = tanh(w0 e / 0.05 + w1 q / 0.3 + w2), e = gamma - gamma_cmd

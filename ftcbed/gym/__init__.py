@@ -16,7 +16,7 @@ except ImportError as e:      # the optional extra is not installed
                       "(make install installs it)") from e
 
 from ftcbed.gym.env import OBSERVATION_DEFAULT, FlightEnv, fault_distribution
-from ftcbed.gym.reward import RewardTerms
+from ftcbed.flight.reward import RewardTerms
 
 
 def _register() -> None:

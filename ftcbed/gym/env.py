@@ -24,7 +24,8 @@ Observation (Box, float64): the record columns named in `observation` (see
 OBSERVATION_DEFAULT): a signal of the plant is read from what the controller would read
 (the measured signal when the scenario has sensors), a reference column from the
 reference; fault columns (`fault_*`) only when named. The fault state is in `info`.
-Reward: `ftcbed.gym.reward`. Termination: the scenario's Envelope (or a non-finite
+Reward: `ftcbed.flight.reward` (the scenario's `reward:` section unless `reward=` is
+given). Termination: the scenario's Envelope (or a non-finite
 command); truncation at duration_s. reset(seed) draws the episode: the scenario's seed
 (its wind realisation and sensor noise) and, with `faults=` a fault-suite mapping
 (ftcbed.campaign.fault_suite.SuiteSpec's keys: onset_s, events, duration_s, kinds; `n`
@@ -43,7 +44,7 @@ import gymnasium
 import numpy as np
 
 from ftcbed.controller.base import NO_DIAGNOSTICS
-from ftcbed.gym.reward import RewardTerms, reward_terms
+from ftcbed.flight.reward import RewardTerms, reward_terms
 
 if TYPE_CHECKING:                    # imported where used (the start-up budget)
     from ftcbed.flight.assemble import Flight
@@ -154,7 +155,8 @@ class FlightEnv(gymnasium.Env):
     """See the module docstring. Arguments: scenario (path or Scenario), plant (name or
     None: the scenario's), mode ("direct" or "residual"), base (the residual's law name),
     channels (`action_channels`; direct mode without throttle holds the trim throttle), observation (record column names), faults (fault-suite mapping,
-    None: the scenario's faults), reward (RewardTerms or its keyword mapping),
+    None: the scenario's faults), reward (RewardTerms or its keyword mapping; None: the
+    scenario's `reward:` section, or the defaults without one),
     residual_scale (fraction of half the travel per unit action), duration_s (None: the
     scenario's), record (keep the episode's Record: `flight_record()`), info (INFO_LEVELS:
     how much `info` holds)."""
@@ -197,7 +199,7 @@ class FlightEnv(gymnasium.Env):
             check_onsets(self.suite, sc.duration_s)
             fixed = isinstance(faults, Mapping) and "n" in faults
             self._cases = generate(self.suite, sc.duration_s) if fixed else None
-        self.terms = reward_terms(reward)
+        self.terms = reward_terms(reward if reward is not None else sc.reward)
         self.residual_scale = float(residual_scale)
         self.keep_record = record
         self._throttle_index = channels.index("throttle") if "throttle" in channels else None

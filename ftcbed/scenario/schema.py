@@ -27,6 +27,7 @@ from ftcbed.fdm.sensors import SensorsConfig
 from ftcbed.fdm.wind import WindConfig
 from ftcbed.flight.metrics import MetricsSpec
 from ftcbed.flight.record import COLUMNS
+from ftcbed.flight.reward import RewardTerms
 from ftcbed.flight.simulate import Envelope
 from ftcbed.outputs.telemetry import TelemetryConfig
 from ftcbed.plants import PLANTS, PLANT_NAMES
@@ -247,6 +248,7 @@ class Scenario:
     envelope: EnvelopeSpec = field(default_factory=EnvelopeSpec)
     outputs: Outputs = field(default_factory=Outputs)
     metrics: MetricsSpec = field(default_factory=MetricsSpec)
+    reward: RewardTerms | None = None      # ftcbed.gym's reward (ftcbed.flight.reward)
 
     def __post_init__(self):
         # the fields with defaults first, then the two required ones (name, duration_s):
@@ -367,7 +369,12 @@ class Scenario:
         return int(round(self.sim_rate_hz / self.control_rate_hz))
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """Every field as plain data; without `reward` when the scenario has no reward
+        section (so the hash of a scenario without one is what it was before the section)."""
+        d = dataclasses.asdict(self)
+        if d["reward"] is None:
+            del d["reward"]
+        return d
 
     def sha256(self) -> str:
         """Hash of the fully resolved scenario (defaults and overrides included)."""

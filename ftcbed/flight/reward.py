@@ -1,4 +1,6 @@
-"""The reward of ftcbed.gym's environments: a weighted sum of documented terms per step.
+"""The reward of ftcbed.gym's environments: a weighted sum of documented terms per step,
+chosen in the scenario's `reward:` section (strict: an unknown key is an error naming its
+file:line) or by the environment's `reward=` keyword (which replaces the section).
 
 Per control period of length dt = 1 / control_rate_hz, after the step (the new tick):
     tracking    -w_t (e / e_scale)^2 dt   e = gamma - gamma_cmd (rad), the truth against the
@@ -8,7 +10,11 @@ Per control period of length dt = 1 / control_rate_hz, after the step (the new t
     termination -w_x                      once, when the Envelope (or a non-finite command)
                                           ends the episode (not at truncation)
 A non-finite tracking error (a diverged state) contributes nothing but the termination
-penalty. Weights by keyword: reward={"tracking": 1, "effort": 0.01, ...}.
+penalty. In a scenario:
+    reward: {tracking: 1.0, effort: 0.01, variation: 0.0, termination: 100.0,
+             tracking_scale_rad: 0.0174532925199}
+(every key optional: the defaults of RewardTerms); by keyword: reward={"tracking": 1, ...}.
+Gymnasium-free (the scenario schema reads it without the optional extra).
 """
 from __future__ import annotations
 
@@ -34,9 +40,9 @@ class RewardTerms:
         for f in fields(self):
             v = getattr(self, f.name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"reward.{f.name}: a finite weight >= 0, got {v!r}")
+                raise ValueError(f"{f.name}: a finite weight >= 0, got {v!r}")
         if not self.tracking_scale_rad > 0:
-            raise ValueError("reward.tracking_scale_rad: must be > 0")
+            raise ValueError("tracking_scale_rad: must be > 0")
 
     def terms(self, gamma_rad, gamma_cmd_rad, u, u_prev, control_rate_hz: float,
               terminated) -> dict:
@@ -65,4 +71,7 @@ def reward_terms(spec: RewardTerms | Mapping | None) -> RewardTerms:
     for k in spec:
         if k not in names:
             raise ValueError(f"reward.{k}: unknown term ({', '.join(sorted(names))})")
-    return RewardTerms(**{k: float(v) for k, v in spec.items()})
+    try:
+        return RewardTerms(**{k: float(v) for k, v in spec.items()})
+    except ValueError as e:
+        raise ValueError(f"reward.{e}") from None
