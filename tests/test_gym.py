@@ -252,3 +252,87 @@ def test_fault_state_is_observed_only_when_asked():
     assert (obs[-2], obs[-1]) != (1.0, 0.0)
     with pytest.raises(ValueError, match="observation: 'd_hat'"):
         FlightEnv(SHORT, "ideal", observation=("d_hat",))
+
+
+def test_minimal_info_holds_the_time_and_the_end_only():
+    """info="minimal" (what a vector env aggregates cheaply): {t_s} per step, exit_status
+    at the end; the episode itself (observations, rewards) is info="full"'s bit for bit."""
+    full = FlightEnv(SHORT, "ideal", mode="residual", faults=SUITE)
+    lean = FlightEnv(SHORT, "ideal", mode="residual", faults=SUITE, info="minimal")
+    assert _episode(full, 3).tobytes() == _episode(lean, 3).tobytes()
+    _, info = lean.reset(seed=3)
+    assert info == {"t_s": 0.0}
+    _, _, _, _, info = lean.step(np.zeros(1))
+    assert info == {"t_s": 0.01}
+    while True:
+        _, _, te, tr, info = lean.step(np.zeros(1))
+        if te or tr:
+            break
+    assert info == {"t_s": SHORT.duration_s, "exit_status": "completed"}
+    with pytest.raises(ValueError, match="info: unknown 'some'"):
+        FlightEnv(SHORT, "ideal", info="some")
+
+
+def test_lateral_and_engine_channels_where_the_plant_takes_them():
+    """channels="all" on the JSBSim plant's native Aerosonde: elevator, throttle, aileron,
+    rudder (one engine). Direct mode maps +1 onto the surface's travel; +aileron rolls
+    right (phi grows), +rudder yaws left (r < 0): the sign convention of Command. The ideal
+    model stays longitudinal; engine[i] must name every engine of the aircraft."""
+    from gymnasium.utils.env_checker import check_env
+    sc = scenario_of(PAPER, {"duration_s": 2.0, "faults": [], "reference.segments": []}, None)
+    env = FlightEnv(sc, "jsbsim", mode="direct", channels="all")
+    assert env.channels == ("elevator", "throttle", "aileron", "rudder")
+    assert env.action_space.shape == (4,)
+    check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    lo, hi = env.flight.plant.surface_travel_rad("aileron")
+    assert hi == pytest.approx(math.radians(25.0), rel=1e-12) and lo == -hi
+    for _ in range(30):
+        env.step(np.array([0.0, 0.0, 0.5, 0.0]))
+    rec = env.flight_record()
+    assert (rec["aileron_cmd_rad"][:30] == 0.5 * hi).all()
+    assert rec["phi_rad"][29] > math.radians(5.0) and np.all(np.diff(rec["phi_rad"][5:30]) > 0)
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(np.array([0.0, 0.0, 0.0, 1.0]))
+    rec = env.flight_record()
+    assert (rec["rudder_cmd_rad"][:30] == hi).all() and rec["r_rad_s"][29] < -0.05
+    with pytest.raises(ValueError, match="the ideal plant takes no aileron command"):
+        FlightEnv(sc, "ideal", channels=("elevator", "aileron"))
+    with pytest.raises(ValueError, match=r"'engine\[1\]'"):
+        FlightEnv(sc, "jsbsim", channels=("elevator", "engine[1]"))
+    with pytest.raises(ValueError, match="without 'throttle'"):
+        FlightEnv(sc, "jsbsim", channels=("elevator", "throttle", "engine[0]"))
+    # one engine: engine[0]'s residual is the throttle's, command for command
+    runs = []
+    for ch in (("elevator", "throttle"), ("elevator", "engine[0]")):
+        e = FlightEnv(sc, "jsbsim", mode="residual", channels=ch)
+        e.reset(seed=1)
+        for a in (0.4, -0.2, 0.1):
+            e.step(np.array([0.1, a]))
+        runs.append(e.flight_record()["throttle_cmd"][:3])
+    assert runs[0].tobytes() == runs[1].tobytes()
+
+
+def test_the_reward_is_chosen_in_the_scenario_or_by_keyword(tmp_path):
+    """A scenario's `reward:` section sets the weights (strict: an unknown key or a bad
+    weight is an error naming its file:line); the `reward=` keyword replaces it; a
+    scenario without the section hashes as before it existed."""
+    from ftcbed.flight.reward import RewardTerms
+    from ftcbed.scenario.config import ConfigError
+    from ftcbed.scenario.schema import load_scenario
+    base = Path(PAPER).read_text()
+    f = tmp_path / "rw.yaml"
+    f.write_text(base + "reward:\n  tracking: 2.0\n  effort: 0.5\n")
+    sc = load_scenario(f)
+    assert sc.reward == RewardTerms(tracking=2.0, effort=0.5)
+    assert FlightEnv(sc, "ideal").terms == sc.reward
+    assert FlightEnv(sc, "ideal", reward={"tracking": 3.0}).terms == RewardTerms(tracking=3.0)
+    assert "reward" not in load_scenario(PAPER).to_dict()
+    line = base.count("\n") + 3
+    f.write_text(base + "reward:\n  tracking: 2.0\n  effortt: 0.5\n")
+    with pytest.raises(ConfigError, match=rf"rw.yaml:{line}: reward.effortt: unknown key"):
+        load_scenario(f)
+    f.write_text(base + "reward:\n  tracking: 2.0\n  effort: -0.5\n")
+    with pytest.raises(ConfigError, match=rf"rw.yaml:{line}: reward.effort: a finite weight"):
+        load_scenario(f)
