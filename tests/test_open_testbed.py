@@ -51,7 +51,7 @@ def test_example_flies_from_its_scenario_file(pi_ideal):
     rec = pi_ideal
     assert rec.meta.controller == "pitch_pi:PitchPI"
     assert rec.meta.controller_params == {"kp": 4.0, "ki_per_s": 2.0, "kq_s": 0.5,
-                                          "bandwidth_rad_s": 5.0}
+                                          "bandwidth_rad_s": 5.0, "design": "fixed"}
     assert rec.meta.fixed_time_bound_s is None and rec.exit_status.ok
     e1 = np.degrees(rec["gamma_rad"] - rec["gamma_ref_rad"])
     assert np.max(np.abs(e1[rec["t_s"] >= 20.0])) < 3.5

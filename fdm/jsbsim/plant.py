@@ -411,17 +411,18 @@ class JSBSimPlant:
         ex = dict(ident.extras)
         lda, lp = ex["Lda_rad_s2"], ex["Lp_1_s"]
         ndr = ex["Ndr_rad_s2"]
-        if abs(lda) < 1e-6 or abs(ndr) < 1e-6:
-            raise PlantError(f"the {self.ac.name} has no roll or yaw control power at the trim "
-                             f"(L_da {lda:.3g}, N_dr {ndr:.3g} rad/s^2 per unit command): the "
-                             "lateral hold needs fcs/aileron-cmd-norm and fcs/rudder-cmd-norm")
+        if abs(lda) < 1e-6:
+            raise PlantError(f"the {self.ac.name} has no roll control power at the trim "
+                             f"(L_da {lda:.3g} rad/s^2 per unit command): the lateral hold "
+                             "needs fcs/aileron-cmd-norm")
         k_phi = ROLL_WN_RAD_S ** 2 / lda
         k_p = (2.0 * ROLL_ZETA * ROLL_WN_RAD_S + lp) / lda
         if k_p * lda < 0.0:
             k_p = 0.0                     # the airframe alone damps the roll enough
         s["k_phi"](k_phi)
         s["k_p"](k_p)
-        s["k_r"](-YAW_DAMPING_1_S / ndr)
+        # no yaw control power (the Wright Flyer's rudder input moves nothing): no yaw damper
+        s["k_r"](-YAW_DAMPING_1_S / ndr if abs(ndr) >= 1e-6 else 0.0)
         # integral action holds the bank against propeller torque and rigging (which a
         # proportional loop would leave as a heading drift); the commands are normalised
         s["ki_kphi"](ROLL_KI_1_S * k_phi)

@@ -95,8 +95,26 @@ def evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, elevator_rad, 
         start_engines(fdm)
         fdm.get_propulsion().get_steady_state()
     fdm.run()
+    settle_surface(fdm)
     return (fdm["accelerations/udot-ft_sec2"] * FT_M, fdm["accelerations/wdot-ft_sec2"] * FT_M,
             fdm["accelerations/qdot-rad_sec2"])
+
+
+SURFACE_SETTLE_RUNS = 200     # FCS runs at most until the elevator is steady (as its map is)
+
+
+def settle_surface(fdm) -> None:
+    """Run the FCS (integration suspended: nothing else moves) until fcs/elevator-pos-rad is
+    steady: a gearing scheduled on the surface's own position (the X-15's pitch gain) is a
+    feedback whose one run() is not yet the surface the command asks for. An aircraft
+    without such a loop is steady after one more run()."""
+    prev = fdm["fcs/elevator-pos-rad"]
+    for _ in range(SURFACE_SETTLE_RUNS):
+        fdm.run()
+        now = fdm["fcs/elevator-pos-rad"]
+        if now == prev:
+            return
+        prev = now
 
 
 def start_engines(fdm) -> None:
@@ -193,7 +211,7 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     off and integration resumed. Raises TrimError (one line) when there is no trim."""
     _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, 0.0, heading_rad, latitude_deg,
             longitude_deg)
-    if fdm.get_propulsion().get_num_engines() == 0:
+    if fdm.get_propulsion().get_num_engines() == 0 or unpowered_rockets(fdm):
         tp = _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                           alpha_max_rad, heading_rad)
         release(fdm)
@@ -275,6 +293,30 @@ def glide_angle(fdm, airspeed_mps: float, altitude_m: float,
     return float(sol.x[2])
 
 
+def unpowered_rockets(fdm) -> bool:
+    """True when every engine is a rocket (it has propulsion/engine[i]/oxi-flow-rate-pps) and
+    none gives thrust at full throttle, started and settled: its propellant tanks are empty
+    (JSBSim's bundled X15 and x24b carry no oxidizer). Such an aircraft is a glider. The
+    exec is left at its initial conditions."""
+    pm = fdm.get_property_manager()
+    n = fdm.get_propulsion().get_num_engines()
+    if n == 0 or not all(pm.hasNode(f"propulsion/engine[{i}]/oxi-flow-rate-pps")
+                         for i in range(n)):
+        return False
+    fdm["fcs/throttle-cmd-norm"] = 1.0
+    if fdm.integration_suspended():
+        fdm.resume_integration()
+    if not fdm.run_ic():
+        raise TrimError("JSBSim run_ic failed")
+    start_engines(fdm)
+    for _ in range(3):                  # the rocket burns from its first frames
+        fdm["fcs/throttle-cmd-norm"] = 1.0
+        fdm.run()
+    thrust = [fdm[f"propulsion/engine[{i}]/thrust-lbs"] for i in range(n)]
+    fdm.reset_to_initial_conditions(0)
+    return all(t == 0.0 for t in thrust)
+
+
 def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                  alpha_max_rad, heading_rad) -> TrimPoint:
     """An aircraft without engines: (alpha, elevator) at the given gamma, throttle 0; the
@@ -301,7 +343,7 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
         g = f"its glide at {airspeed_mps:g} m/s is gamma {math.degrees(glide_angle(fdm, airspeed_mps, altitude_m, elevator_limits_rad, alpha_max_rad, heading_rad)):.2f} deg"
     except TrimError as exc:
         g = str(exc)
-    raise TrimError(f"a glider (no engine) has no steady flight at gamma "
+    raise TrimError(f"a glider (no engine, or rockets without propellant) has no steady flight at gamma "
                     f"{math.degrees(gamma_rad):.2f} deg: {g} (initial.gamma_deg)")
 
 

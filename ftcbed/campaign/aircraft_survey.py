@@ -4,16 +4,21 @@ identified and flown (docs/aircraft.md, "Survey"; `ftcbed aircraft survey`).
 For each aircraft (the project's and the pinned JSBSim's bundled ones; airships, rotorcraft,
 spacecraft and other non-aeroplanes are listed as excluded with what they are):
 
-1. the condition: ALTITUDE_M and the first airspeed of SPEED_FACTORS x the aircraft's 1-g
+1. the condition: ALTITUDE_M (a glider GLIDER_ALTITUDE_M) and the first airspeed of
+   SPEED_FACTORS (the paper's aircraft: the paper's airspeed) x the aircraft's 1-g
    stall speed at that altitude (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges, scaled by the
    density ratio) inside its envelope at which the trim (JSBSim's, least squares, flown in
    time) and the identification succeed and a steady CLIMB_DEG climb trims too (the calm
-   case climbs); a glider on its glide;
+   case climbs); a glider on its glide; an aircraft with no rockets' propellant is a glider;
+   a power-limited one (no speed climbs CLIMB_DEG) at the first speed that trims level,
+   its reference starting at the first of POWER_LIMITED_STARTS_DEG it can climb STEP_DEG
+   above;
 2. the identified parameters' sanity: CLalpha > 0, Cmalpha < 0, Cmq < 0, Cmde < 0 (ftcbed's
    elevator command is the surface, positive trailing edge down, through the measured map);
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
-   gamma_d 3 -> 5 deg at 20 s) at that condition; it flies when it completes with the
-   post-step max |e1| under FLY_E1_MAX_DEG.
+   gamma_d 3 -> 5 deg at 20 s) at that condition, examples/pitch_pi.py's gains placed on
+   the identified model (`design: model`); it flies when it completes with the post-step
+   max |e1| under FLY_E1_MAX_DEG.
 
 Every failure keeps its full reason. The survey is CPU-heavy (about 10 s an aircraft): it is
 run by hand, not by the unit tests (which fly two or three aircraft).
@@ -26,12 +31,23 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 ALTITUDE_M = 1000.0
+#: a glider starts higher: the X-15 glides at -12 deg, 25 m/s down, 1000 m in 40 s
+GLIDER_ALTITUDE_M = 3000.0
 SPEED_FACTORS = (1.5, 1.8, 1.3, 2.2, 2.6, 1.2)
 FLY_E1_MAX_DEG = 6.0
 CLIMB_DEG = 5.0          # the calm case's steepest reference above the start (3 then 5 deg)
 STEP_S = 20.0
-#: (label, controller spec): the paper's law and examples/pitch_pi.py's PI law
-LAWS = (("paper", "proposed"), ("pi", "pitch_pi:PitchPI"))
+STEP_DEG = 2.0           # the paper's step (3 -> 5 deg)
+#: a power-limited aircraft (no steady CLIMB_DEG climb): the reference starts here instead
+#: of 3 deg (the first whose climb STEP_DEG above trims), then the paper's step: a +2 deg
+#: step it can hold, not a climb its engine cannot sustain
+POWER_LIMITED_STARTS_DEG = (1.0, -1.0, -2.0)   # the last ends level: it trims
+#: (label, controller spec, params): the paper's law and examples/pitch_pi.py's PI law with
+#: its gains placed on the aircraft's identified model (the Aerosonde's fixed gains move an
+#: airliner's nose 30 times less)
+LAWS = (("paper", "proposed", None), ("pi", "pitch_pi:PitchPI", {"design": "model"}))
+#: the paper's aircraft is surveyed at the paper's condition (scenarios/paper-calm.yaml)
+PAPER_AIRCRAFT = "aerosonde"
 _RHO0 = 1.225
 
 #: bundled models that are not fixed-wing aeroplanes (JSBSim 1.3.3): what each one is
@@ -50,9 +66,10 @@ class SurveyRow:
     name: str
     origin: str
     kind: str = "fixed-wing"                # or what an excluded model is
-    glider: bool = False                   # no engine: flown on its glide
+    glider: bool = False                   # no engine (or rockets without propellant): glides
     gamma_deg: float = 0.0                 # the condition's flight-path angle
     climb: str | None = None               # why no speed trims climbing CLIMB_DEG, if none
+    reference_deg: float | None = None     # power-limited: the reference before the step
     airspeed_mps: float | None = None
     altitude_m: float | None = None
     stall_speed_mps: float | None = None
@@ -101,10 +118,12 @@ def _examples_dir() -> Path | None:
 
 
 def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
-             gamma_deg: float = 0.0) -> dict:
+             gamma_deg: float = 0.0, params: dict | None = None,
+             reference_deg: float | None = None) -> dict:
     """The survey's calm case of one aircraft with one law: {status, e1_max_deg, flies,
     reason}. A glider starts on its glide (gamma_deg) and the reference steps 2 deg steeper
-    at 20 s (the paper's +2 deg would ask for a glide it cannot sustain)."""
+    at 20 s (the paper's +2 deg would ask for a glide it cannot sustain). reference_deg: a
+    power-limited aircraft's reference before the paper's +2 deg step (instead of 3 deg)."""
     import ftcbed
     from ftcbed.flight.metrics import window_metrics
     from ftcbed.resources import scenarios_dir
@@ -115,6 +134,10 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
                           "not the wheel: run the survey from a checkout"}
     sets = {"plant.aircraft": name, "initial.airspeed_mps": airspeed_mps,
             "initial.altitude_m": altitude_m, "faults": [], "controller.name": controller}
+    if params:
+        sets["controller.params"] = dict(params)
+    if reference_deg is not None:
+        sets["reference.initial_deg"] = reference_deg
     if gamma_deg:       # a glider: its glide, then 2 deg steeper (a shallower one it cannot hold)
         sets.update({"initial.gamma_deg": gamma_deg, "reference.initial_deg": gamma_deg,
                      "reference.segments": [{"kind": "step", "start_s": STEP_S,
@@ -158,17 +181,20 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     except Exception as exc:
         row.error = " ".join(str(exc).split())
         return row
-    vs = rg.airspeed_min_mps / math.sqrt(_density_ratio(ALTITUDE_M))
-    row.stall_speed_mps, row.altitude_m = vs, ALTITUDE_M
+    row.glider = ac.n_engines == 0 or _unpowered(ac)
+    h = GLIDER_ALTITUDE_M if row.glider else ALTITUDE_M
+    vs = rg.airspeed_min_mps / math.sqrt(_density_ratio(h))
+    row.stall_speed_mps, row.altitude_m = vs, h
     reasons, ident, fallback = [], None, None
-    row.glider = ac.n_engines == 0
-    for k in SPEED_FACTORS:
-        v = round(k * vs, 1)
+    speeds = [round(k * vs, 1) for k in SPEED_FACTORS]
+    if name == PAPER_AIRCRAFT:
+        speeds = [_paper_airspeed_mps()]
+    for v in speeds:
         if not rg.airspeed_min_mps < v < rg.airspeed_max_mps:
             continue
         try:
-            gamma = _glide(ac, v) if row.glider else 0.0
-            ident = identify(name, v, ALTITUDE_M, gamma)
+            gamma = _glide(ac, v, h) if row.glider else 0.0
+            ident = identify(name, v, h, gamma)
         except Exception as exc:
             reasons.append(f"{v:g} m/s: {' '.join(str(exc).split())}")
             continue
@@ -184,6 +210,13 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
         v, gamma, ident = fallback          # the flight shows what a power-limited one does
         row.airspeed_mps, row.gamma_deg = v, math.degrees(gamma)
         row.climb = "; ".join(reasons)
+        # the paper's +2 deg step from a lower start, if the aircraft can climb that steeply
+        for start in POWER_LIMITED_STARTS_DEG:
+            why = _climb_trims(ac, v, math.radians(start + STEP_DEG))
+            if why is None:
+                row.reference_deg = start
+                break
+            row.climb += f"; not climbing {start + STEP_DEG:g} deg either ({why})"
     if ident is None:
         row.error = "no trim at " + "; ".join(reasons) if reasons else "no speed in its envelope"
         return row
@@ -193,9 +226,18 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     row.throttle = tp.throttle
     row.coefficients = {k: getattr(af, k) for k in COEFFICIENTS}
     row.sanity = _sanity(row.coefficients)
-    for label, spec in laws:
-        row.flights[label] = fly_calm(name, row.airspeed_mps, ALTITUDE_M, spec, row.gamma_deg)
+    for label, spec, params in laws:
+        row.flights[label] = fly_calm(name, row.airspeed_mps, h, spec, row.gamma_deg,
+                                      params, row.reference_deg)
     return row
+
+
+def _paper_airspeed_mps() -> float:
+    """The paper's airspeed: scenarios/paper-calm.yaml's initial.airspeed_mps."""
+    from ftcbed.resources import scenarios_dir
+    from ftcbed.scenario.config import load_yaml_file
+    data, _ = load_yaml_file(Path(scenarios_dir()) / "paper-calm.yaml")
+    return float(data["initial"]["airspeed_mps"])
 
 
 def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
@@ -221,12 +263,25 @@ def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
     return None
 
 
-def _glide(ac, airspeed_mps: float) -> float:
-    """A glider's steady glide angle (rad) at this airspeed and ALTITUDE_M."""
+def _unpowered(ac) -> bool:
+    """Rockets only, and no propellant (ftcbed.fdm.jsbsim.trim.unpowered_rockets)."""
     from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
-    from ftcbed.fdm.jsbsim.trim import glide_angle
+    from ftcbed.fdm.jsbsim.trim import unpowered_rockets
+    if ac.elevator is None:
+        return False
     with c_stdout_silenced():
-        return glide_angle(ac.new_fdm(1.0 / 120.0), airspeed_mps, ALTITUDE_M,
+        return unpowered_rockets(ac.new_fdm(1.0 / 120.0))
+
+
+def _glide(ac, airspeed_mps: float, altitude_m: float) -> float:
+    """A glider's steady glide angle (rad) at this airspeed and altitude."""
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
+    from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, glide_angle
+    fdm = ac.new_fdm(1.0 / 120.0)
+    fdm["ic/lat-geod-deg"] = LATITUDE_DEG      # where the flight starts: gravity as it flies
+    fdm["ic/long-gc-deg"] = LONGITUDE_DEG
+    with c_stdout_silenced():
+        return glide_angle(fdm, airspeed_mps, altitude_m,
                            (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
 
 
@@ -254,6 +309,7 @@ def summary(rows: list[SurveyRow]) -> dict:
 def to_json(rows: list[SurveyRow]) -> dict:
     import jsbsim
     return {"jsbsim": jsbsim.__version__, "altitude_m": ALTITUDE_M,
+            "glider_altitude_m": GLIDER_ALTITUDE_M,
             "fly_e1_max_deg": FLY_E1_MAX_DEG, "summary": summary(rows),
             "rows": [asdict(r) | {"flies": r.flies} for r in rows]}
 
@@ -270,7 +326,8 @@ def markdown(rows: list[SurveyRow]) -> str:
     """The survey table (one row per aircraft, the full reason of every failure)."""
     import jsbsim
     s = summary(rows)
-    lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m; the calm case flies when it "
+    lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m (gliders {GLIDER_ALTITUDE_M:g} m); "
+             "the calm case flies when it "
              f"completes with post-step max |e1| < {FLY_E1_MAX_DEG:g} deg (in brackets).",
              "",
              f"**{s['fly']} of {s['fixed_wing']} fixed-wing aircraft fly "
@@ -293,7 +350,10 @@ def markdown(rows: list[SurveyRow]) -> str:
                    if r.neutral_properties else "")
         glide = f", glide {r.gamma_deg:.2f} deg" if r.glider else ""
         if r.climb:
-            neutral_climb = f" No speed trims climbing {CLIMB_DEG:g} deg (power-limited): {r.climb}."
+            start = (f" Flown from a reference of {r.reference_deg:g} deg, stepping "
+                     f"{STEP_DEG:g} deg at {STEP_S:g} s." if r.reference_deg is not None else "")
+            neutral_climb = (f" No speed trims climbing {CLIMB_DEG:g} deg (power-limited): "
+                             f"{r.climb}.{start}")
         else:
             neutral_climb = ""
         lines.append(
