@@ -14,7 +14,7 @@ os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-c
 from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft  # noqa: E402
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced  # noqa: E402
 from ftcbed.fdm.jsbsim.identify import identify  # noqa: E402
-from ftcbed.fdm.jsbsim.trim import TrimError, glide_angle  # noqa: E402
+from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, TrimError, glide_angle, unpowered_rockets  # noqa: E402
 
 V, H = 21.1, 1000.0
 
@@ -26,7 +26,7 @@ def test_glider_trims_on_its_glide():
         g = glide_angle(ac.new_fdm(1.0 / 120.0), V, H, (ac.elevator.min_rad, ac.elevator.max_rad),
                         ac.alpha_max_rad)
     assert math.radians(-6.0) < g < math.radians(-1.0)
-    with pytest.raises(TrimError, match=r"a glider \(no engine\).*its glide at 21.1 m/s is gamma"):
+    with pytest.raises(TrimError, match=r"a glider \(no engine.*its glide at 21.1 m/s is gamma"):
         identify("sgs126", V, H, 0.0)
     i = identify("sgs126", V, H, g)
     assert i.trim.method == "glide" and i.trim.throttle == 0.0
@@ -34,3 +34,27 @@ def test_glider_trims_on_its_glide():
     # steady glide, no thrust: tan(-gamma) = D / L along the flight path (to 1 %)
     cl, cd = i.extra("CL_trim"), i.extra("CD_trim")
     assert math.tan(-g) == pytest.approx(cd / cl, rel=0.01)
+
+
+@pytest.mark.slow
+def test_rocket_without_propellant_is_a_glider():
+    """JSBSim's X15 carries no oxidizer: its rocket gives no thrust at full throttle, so it is
+    flown as a glider; the x24b's full tanks make it a powered rocket, the c172x no rocket.
+    Its glide (3000 m, 136.2 m/s) trims with the elevator settled through its pitch gain
+    scheduled on the surface itself: the glide's L/D is its D/L to 1 % (as the sgs126's)."""
+    with c_stdout_silenced():
+        flags = {n: unpowered_rockets(resolve_aircraft(n).new_fdm(1.0 / 120.0))
+                 for n in ("X15", "x24b", "c172x")}
+    assert flags == {"X15": True, "x24b": False, "c172x": False}
+    ac = resolve_aircraft("X15")
+    v, h = 136.2, 3000.0
+    fdm = ac.new_fdm(1.0 / 120.0)
+    fdm["ic/lat-geod-deg"] = LATITUDE_DEG
+    with c_stdout_silenced():
+        g = glide_angle(fdm, v, h, (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
+    i = identify("X15", v, h, g)
+    assert i.trim.method == "glide" and i.airframe.thrust_max_n == 0.0
+    assert max(abs(r) for r in i.trim.residual) <= 1e-3
+    cl, cd = i.extra("CL_trim"), i.extra("CD_trim")
+    assert math.tan(-g) == pytest.approx(cd / cl, rel=0.01)
+    assert i.airframe.Cmde < 0.0
