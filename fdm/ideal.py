@@ -471,13 +471,15 @@ class IdealPlant:
     @property
     def capabilities(self) -> frozenset:
         """paper56_terms: adds WindSample.paper_delta to its derivatives; elevator_limits:
-        clips the surface to its travel (only with elevator_limits=True). No actuator
+        clips the surface to its travel (elevator_limits True, or None for an identified
+        aircraft). No actuator
         dynamics, no native turbulence, no ground contact model."""
         return frozenset({"paper56_terms"} | ({"elevator_limits"} if self._elevator_limits else set()))
 
     def __init__(self, aircraft: str = "aerosonde", sim_rate_hz: float = 1000.0,
                  speed_model: Literal["constant", "dynamic"] = "constant",
-                 elevator_limits: bool = False, actuators: Actuators = NO_ACTUATOR_CHANGE):
+                 elevator_limits: bool | None = None,
+                 actuators: Actuators = NO_ACTUATOR_CHANGE):
         if speed_model not in ("constant", "dynamic"):
             raise PlantError(f"speed_model: unknown {speed_model!r} (constant, dynamic)")
         if not sim_rate_hz > 0:
@@ -494,7 +496,9 @@ class IdealPlant:
             raise PlantError(str(exc)) from None
         self.dt_s = 1.0 / sim_rate_hz
         self._speed_model = speed_model
-        self._elevator_limits = elevator_limits
+        # the same aircraft on both plants: an identified aircraft's surface stops at its
+        # JSBSim travel; the native Aerosonde's paper model has no limits (unless asked)
+        self._elevator_limits = (not ac.native) if elevator_limits is None else elevator_limits
         self.params: IdealParams | None = None
         self._st = None     # ST vector, None before reset
         self._wind = None   # the WindSample whose numbers WND holds (None: none yet)

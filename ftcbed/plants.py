@@ -43,10 +43,11 @@ class JSBSimParams:
 @dataclass(frozen=True)
 class IdealParams:
     """speed_model: constant or dynamic airspeed; elevator_limits: clip the elevator to the
-    aircraft's travel; actuators: servo overrides (ftcbed.scenario.schema.ActuatorsSpec)."""
+    aircraft's travel (None: an identified aircraft yes, the native one no);
+    actuators: servo overrides (ftcbed.scenario.schema.ActuatorsSpec)."""
 
     speed_model: str = "constant"
-    elevator_limits: bool = False
+    elevator_limits: bool | None = None
     actuators: Any = None
 
 

@@ -199,6 +199,8 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
         note = neutral_note(scenario.plant.aircraft)
         if note:
             notes.append(note)
+    else:
+        notes += _ideal_of_wrapped_notes(scenario, plant_name)
     for comp in components_of(scenario.wind):
         missing = comp.needs - capabilities
         if not missing or comp.fallback:
@@ -208,6 +210,30 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
                      f"{plant_name} plant flies without it ('ftcbed compare' replays the realised "
                      "wind of a plant that has it)")
     return notes
+
+
+def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
+    """What the ideal model of a wrapped (identified) aircraft shares with its JSBSim plant
+    and what it does not: the same surface travel (unless plant.elevator_limits is false),
+    neither the servo's lag and rate nor the aircraft's own actuator."""
+    origin, _, xml = locate(scenario.plant.aircraft)
+    if origin == "project" and is_native(xml):
+        return []
+    from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft
+    ac = resolve_aircraft(scenario.plant.aircraft)
+    e = scenario.plant.actuators.elevator
+    lo = e.min_deg if e.min_deg is not None else math.degrees(ac.elevator.min_rad)
+    hi = e.max_deg if e.max_deg is not None else math.degrees(ac.elevator.max_rad)
+    clip = scenario.plant.elevator_limits is not False
+    servo = [f"lag {e.tau_s:g} s" if e.tau_s else "",
+             f"rate limit {e.rate_limit_deg_s:g} deg/s" if e.rate_limit_deg_s else ""]
+    servo = " and ".join(x for x in servo if x)
+    return [f"plant.aircraft: the {plant_name} plant flies the {ac.name}'s model identified at "
+            "the trim" + (f", its surface clipped at the {ac.name}'s travel {lo:.2f}..{hi:.2f} "
+                          "deg as on JSBSim" if clip else ", its surface unclipped "
+                          "(plant.elevator_limits: false)")
+            + "; not modelled there: ftcbed's elevator servo" + (f" ({servo})" if servo else "")
+            + f", the {ac.name}'s own FCS actuator, and the lateral axes"]
 
 
 def check_axes(scenario, plant, capabilities: frozenset, controller_capabilities: frozenset,

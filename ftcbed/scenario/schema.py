@@ -139,14 +139,16 @@ class ActuatorsSpec:
 
 @dataclass(frozen=True, slots=True)
 class PlantSpec:
-    """Which plant. speed_model and elevator_limits apply to the ideal model only.
+    """Which plant. speed_model and elevator_limits apply to the ideal model only
+    (elevator_limits left out: the aircraft's, clipped for an identified aircraft as its
+    JSBSim surface is, not for the native Aerosonde: the paper's model has no limits).
     aircraft: a name in the project's aircraft/, a JSBSim bundled aircraft, or a folder path
     (see docs/aircraft.md)."""
 
     name: str = "jsbsim"
     aircraft: str = "aerosonde"
     speed_model: Literal["constant", "dynamic"] = "constant"
-    elevator_limits: bool = False
+    elevator_limits: bool | None = None
     actuators: ActuatorsSpec = field(default_factory=ActuatorsSpec)
 
     def __post_init__(self):
