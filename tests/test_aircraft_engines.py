@@ -3,8 +3,11 @@ aircraft that has it trims with the engine reporting running and nonzero thrust.
 c172x (JSBSim's trim) and p51d (its propeller is at rest after init_running and its
 autothrottle writes the throttle: trimmed by flying), turbine: T37, turboprop: DHC6,
 electric: JSBSim bundles no fixed-wing with a working electric engine (the Pterosaur's
-'dummy' has 0 W), so the pa28 with JSBSim's electric147kW. Rocket: the bundled X15 and x24b
-carry empty propellant tanks (gliders as bundled): not here."""
+'dummy' has 0 W), so the pa28 with JSBSim's electric147kW. Rocket: the bundled X15 carries
+no oxidizer (a glider as bundled); a copy with its tanks filled burns in flight, its thrust
+the rocket equation's. A rocket has no trim: JSBSim's static evaluation (integration
+suspended, dt 0) has no propellant flow, and in flight the X-15 loses 197 lb/s at full
+throttle (its mass 0.6 % a second)."""
 from __future__ import annotations
 
 import os
@@ -78,3 +81,44 @@ def test_electric_engine_runs_at_the_trim(tmp_path):
     # draws power
     assert fdm["propulsion/engine/thrust-lbs"] * LBF_N > 100.0
     assert fdm["propulsion/engine/power-hp"] > 10.0
+
+
+def test_rocket_burns_with_its_tanks_filled(tmp_path):
+    """The X15 with its tanks filled (a copy): after start_engines, in flight at full
+    throttle, thrust = Isp (fuel + oxidizer flow) - p_ambient A_exit (FGRocket with the
+    XLR-99's nozzle, 8.04 ft^2) to 1e-9, the flows the engine file's sea-level maxima;
+    below the rocket's minimum throttle (0.4) no thrust."""
+    import math
+    from ftcbed.fdm.jsbsim.trim import _set_ic, start_engines
+    d = tmp_path / "X15f"
+    shutil.copytree(acm.BUNDLED_ROOT / "aircraft" / "X15", d)
+    text = (d / "X15.xml").read_text()
+    for cap, old in (("9470", "0"), ("8236", "6")):
+        was = f'<capacity unit="LBS"> {cap} </capacity>\n            <contents unit="LBS"> {old} </contents>'
+        assert was in text
+        text = text.replace(was, was.replace(f"> {old} </contents>", f"> {cap} </contents>"))
+    (d / "X15f.xml").write_text(text)
+    (d / "X15.xml").unlink()
+    ac = acm.resolve_aircraft(str(d))
+    assert _engine_type(ac) == "rocket_engine"
+
+    def burn(throttle):
+        fdm = ac.new_fdm(1.0 / 120.0)
+        _set_ic(fdm, 200.0, 3000.0, math.radians(30.0), math.radians(3.0))
+        with c_stdout_silenced():
+            assert fdm.run_ic()
+            start_engines(fdm)
+            for _ in range(120):
+                fdm["fcs/throttle-cmd-norm"] = throttle
+                fdm.run()
+        return fdm
+
+    fdm = burn(1.0)
+    e = "propulsion/engine/"
+    flow = fdm[e + "fuel-flow-rate-pps"] + fdm[e + "oxi-flow-rate-pps"]
+    assert fdm[e + "fuel-flow-rate-pps"] == pytest.approx(91.5, rel=1e-9)
+    assert fdm[e + "oxi-flow-rate-pps"] == pytest.approx(105.2, rel=1e-9)
+    expect_lbf = 260.0 * flow - fdm["atmosphere/P-psf"] * 8.04
+    assert fdm[e + "thrust-lbs"] == pytest.approx(expect_lbf, rel=1e-9)
+    assert fdm[e + "thrust-lbs"] * LBF_N > 1.5e5
+    assert burn(0.3)[e + "thrust-lbs"] == 0.0
