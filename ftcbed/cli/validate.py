@@ -3,9 +3,6 @@ from __future__ import annotations
 
 import sys
 
-from ftcbed.campaign.sweep import MAX_RUNS, is_campaign_file, load_campaign
-from ftcbed.scenario.config import ConfigError, load_yaml_file
-
 from ftcbed.cli.common import (
     BadInput, ExitCode, FORCE_HELP, Formatter, SET_HELP, check_cost, load, para,
     prepare_controllers, print_error)
@@ -31,6 +28,7 @@ def register(sub) -> None:
 
 
 def cmd_validate(args) -> ExitCode:
+    from ftcbed.campaign.sweep import is_campaign_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     bad = 0
     for path in args.scenarios:
         try:
@@ -56,6 +54,8 @@ def cmd_validate(args) -> ExitCode:
 def _validate_campaign(path: str, args) -> None:
     """Expand a campaign file as `ftcbed campaign` does (every run's scenario checked, the
     planned size against MAX_RUNS unless --force); BadInput on the first error."""
+    from ftcbed.campaign.sweep import MAX_RUNS, load_campaign  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.scenario.config import ConfigError, load_yaml_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     if args.seed is not None:
         raise BadInput(f"{path}: --seed: a campaign file gives its seeds (seeds:)")
     over = None
