@@ -337,3 +337,37 @@ def test_a_runaway_rate_is_checked_and_a_degree_slip_hinted():
     with pytest.raises(ValueError, match=r"got 5 \(in deg/s\?\)$"):
         FaultEvent("elevator", "runaway", 1.0, magnitude=5.0)
     assert FaultEvent("elevator", "runaway", 1.0, magnitude=-3.0).magnitude == -3.0
+
+
+def test_back_to_back_events_do_not_conflict_in_either_order():
+    """Events are half-open [start, end): one ending when the other starts does not overlap,
+    whichever is listed first; overlapping by 1 ms does."""
+    first = FaultEvent("elevator", "stuck", 1.0, end_s=2.0)
+    second = FaultEvent("elevator", "hardover", 2.0, end_s=3.0, magnitude=-1.0)
+    check_conflicts((first, second))
+    check_conflicts((second, first))
+    late = FaultEvent("elevator", "hardover", 1.999, end_s=3.0, magnitude=-1.0)
+    for evs in ((first, late), (late, first)):
+        with pytest.raises(ValueError, match="overlaps"):
+            check_conflicts(evs)
+
+
+def test_change_times_and_varying_intervals_bound_where_the_state_changes():
+    """What the loop relies on to re-evaluate the state only where it changes: the step
+    times (starts, ends, the end of each ramp, sub-second ramps included) and the
+    intervals of continuous change (ramps); between two change
+    times and outside those intervals the folded state is constant (checked every 5 ms)."""
+    evs = (FaultEvent("elevator", "effectiveness", 1.0, ramp_s=0.5, magnitude=0.5),
+           FaultEvent("throttle", "bias", 2.0, end_s=3.25, magnitude=0.1),
+           FaultEvent("rudder", "bias", 4.0, ramp_s=0.25, end_s=6.0, magnitude=0.02),
+           FaultEvent("aileron", "bias", 6.5, ramp_s=0.4, end_s=7.0, magnitude=0.02))
+    s = FaultSchedule(evs)
+    assert s.change_times() == [1.0, 1.5, 2.0, 3.25, 4.0, 4.25, 6.0, 6.5, 6.9, 7.0]
+    assert s.varying_intervals() == [(1.0, 1.5), (4.0, 4.25), (6.5, 6.9)]
+    ct = [0.0, *s.change_times(), 10.0]
+    for a, b in zip(ct[:-1], ct[1:]):
+        for k in range(1, int((b - a) / 0.005)):
+            t = a + k * 0.005
+            if not s.varies_continuously(t):
+                assert s.state_at(t) == s.state_at(a), (a, t)
+    assert s.state_at(1.25) != s.state_at(1.0) and s.varies_continuously(1.25)
