@@ -386,3 +386,28 @@ def test_command_input_is_the_default_and_unchanged():
     b = fly(load_scenario(ROOT / "scenarios" / "paper-calm.yaml",
                           sets + ("controller.observer_input=command",)), plant="ideal").arrays
     np.testing.assert_array_equal(a["elevator_cmd_rad"], b["elevator_cmd_rad"])
+
+
+@pytest.mark.parametrize("signal", ["gamma_rad", "alpha_rad", "theta_rad", "elevator_rad"])
+def test_an_angle_in_degrees_is_caught_on_every_angle_signal(signal):
+    """Every angle signal (gamma, alpha, theta, the elevator) refuses a noise, bias or bias
+    sigma over 0.5 rad (29 deg) and a sensor fault's bias or noise over it, with the degree
+    hint; the same numbers on a non-angle signal (q, m/s) are accepted."""
+    for key in ("noise_sigma", "bias", "bias_sigma"):
+        with pytest.raises(ValueError, match=f"{signal}.{key}: 2 rad .*degrees"):
+            SensorsConfig(**{signal: SensorSpec(**{key: 2.0})})
+        SensorsConfig(**{signal: SensorSpec(**{key: 0.4})})
+    for kind in ("bias", "noise"):
+        with pytest.raises(ValueError, match="is it in degrees"):
+            SensorFaultEvent(sensor=signal, kind=kind, start_s=1.0, magnitude=2.0)
+        SensorFaultEvent(sensor="q_rad_s", kind=kind, start_s=1.0, magnitude=2.0)
+    SensorsConfig(airspeed_mps=SensorSpec(bias=2.0))
+
+
+def test_a_gnss_gamma_without_a_velocity_sigma_is_the_truth():
+    """source gnss_velocity with no velocity_sigma_mps: the velocity is perfect (sigma 0, the
+    model's default), so the measured gamma is the true one, sample for sample."""
+    cfg = SensorsConfig(gamma_rad=SensorSpec(source="gnss_velocity"))
+    assert cfg.models()["gamma_rad"].velocity_sigma_mps == 0.0
+    truth = np.linspace(-0.1, 0.1, 200)
+    assert np.array_equal(series(cfg, "gamma_rad", truth), truth)
