@@ -411,3 +411,34 @@ def test_a_gnss_gamma_without_a_velocity_sigma_is_the_truth():
     assert cfg.models()["gamma_rad"].velocity_sigma_mps == 0.0
     truth = np.linspace(-0.1, 0.1, 200)
     assert np.array_equal(series(cfg, "gamma_rad", truth), truth)
+
+
+def test_overlapping_sensor_faults_of_different_kinds_add():
+    """A drift, a bias and a noise fault in force together on one sensor add (listed in
+    that order: a fault later in the list never replaces an earlier one's error)."""
+    t = np.arange(600) * DT
+    faults = (SensorFaultEvent(sensor="q_rad_s", kind="drift", start_s=1.0, magnitude=0.002),
+              SensorFaultEvent(sensor="q_rad_s", kind="bias", start_s=2.0, magnitude=0.01),
+              SensorFaultEvent(sensor="q_rad_s", kind="noise", start_s=4.0, magnitude=1e-3))
+    y = series(SensorsConfig(q_rad_s=SensorSpec(enabled=True), faults=faults), "q_rad_s",
+               np.zeros(600))
+    want = np.where(t >= 1.0 - 1e-9, 0.002 * (t - 1.0), 0.0) + np.where(t >= 2.0 - 1e-9, 0.01, 0.0)
+    np.testing.assert_allclose(y[:400], want[:400], atol=1e-12)
+    resid = y[400:] - want[400:]
+    assert np.std(resid) == pytest.approx(1e-3, rel=0.25)
+    assert abs(np.mean(resid)) < 4 * 1e-3 / math.sqrt(200)
+
+
+def test_gauss_markov_error_has_its_sigma_and_correlation_time():
+    """First-order Gauss-Markov error (sigma 0.01, tau 0.5 s, sampled every 10 ms), started
+    stationary: over 64 seeds x 2000 ticks its std is sigma (within 3 %) from the first
+    tick, and its lag-k autocorrelation exp(-k dt / tau) (k = 10, 50: 0.819, 0.368,
+    within 0.03)."""
+    sigma, tau = 0.01, 0.5
+    cfg = SensorsConfig(q_rad_s=SensorSpec(markov_sigma=sigma, markov_tau_s=tau))
+    runs = np.array([series(cfg, "q_rad_s", np.zeros(2000), seed=s) for s in range(64)])
+    assert np.std(runs[:, 0]) == pytest.approx(sigma, rel=0.25)      # 64 draws at t = 0
+    assert np.std(runs) == pytest.approx(sigma, rel=0.03)
+    for k in (10, 50):
+        r = np.mean(runs[:, :-k] * runs[:, k:]) / np.mean(runs * runs)
+        assert r == pytest.approx(math.exp(-k * DT / tau), abs=0.03)

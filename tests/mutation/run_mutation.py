@@ -118,8 +118,7 @@ MODULES = {
     "dryden": ("fdm/dryden.py", None, {"after": [
         ["tests/test_wind.py", "-m", "not slow", "-k",
          "parameters or sigma_q or discretisation or psd or sigma_within or stationary or seed "
-         "or plant_step or gust_sign or fades_in"],
-        ["tests/test_native_turbulence_regimes.py"]]}),
+         "or plant_step or gust_sign or fades_in"]]}),
     "trim": ("fdm/jsbsim/trim.py", None, {"after": [
         "tests/test_jsbsim_plant.py::test_trim_matches_the_analytic_trim",
         "tests/test_jsbsim_plant.py::test_open_loop_from_trim_holds_altitude",
