@@ -442,3 +442,4 @@ def test_gauss_markov_error_has_its_sigma_and_correlation_time():
     for k in (10, 50):
         r = np.mean(runs[:, :-k] * runs[:, k:]) / np.mean(runs * runs)
         assert r == pytest.approx(math.exp(-k * DT / tau), abs=0.03)
+
