@@ -127,7 +127,8 @@ MODULES = {
     "store": ("ftcbed/campaign/store.py", None, {"after": [
         ["tests/test_content_hashes.py", "tests/test_properties.py::"
          "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
-        ["tests/test_campaign_store.py", "-k", "not scheduler and not dask"]]}),
+        ["tests/test_campaign_store.py", "-k", "verify_refuses or users_files or planned_size "
+         "or covers_what"]]}),
     "telemetry": ("ftcbed/outputs/telemetry.py", None, {"after": [
         "tests/test_telemetry.py", "-k", "not live and not stream and not mavlogdump",
         ]}),
