@@ -101,3 +101,16 @@ def test_the_seed_changes_the_run_id_only_where_it_can_change_the_flight():
 
 def test_the_run_id_is_a_pure_function_of_its_inputs():
     assert store.run_id(_spec()) == store.run_id(_spec())
+
+
+def test_a_plugin_module_that_does_not_parse_still_leaves_the_others_hashed(tmp_path, monkeypatch):
+    """plugin_sources walks every module a plug-in imports: one that is no valid Python (its
+    file is still listed, so editing it changes the hash) does not end the walk; the
+    modules after it are listed too."""
+    from ftcbed.campaign.store import plugin_sources
+    (tmp_path / "mut28_plugin.py").write_text("import mut28_good\nimport mut28_broken\n")
+    (tmp_path / "mut28_good.py").write_text("X = 1\n")
+    (tmp_path / "mut28_broken.py").write_text("def (:\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    names = [n for n, _ in plugin_sources("mut28_plugin")]
+    assert names == ["mut28_broken", "mut28_good", "mut28_plugin"]
