@@ -114,3 +114,19 @@ def test_a_plugin_module_that_does_not_parse_still_leaves_the_others_hashed(tmp_
     monkeypatch.syspath_prepend(str(tmp_path))
     names = [n for n, _ in plugin_sources("mut28_plugin")]
     assert names == ["mut28_broken", "mut28_good", "mut28_plugin"]
+
+
+def test_a_plugins_relative_imports_resolve_at_each_level(tmp_path, monkeypatch):
+    """`from . import x` and `from .. import y` in a plug-in inside a package: the modules
+    they name (x beside it, y one package up) are among its sources."""
+    from ftcbed.campaign.store import plugin_sources
+    sub = tmp_path / "mut28pkg" / "sub"
+    sub.mkdir(parents=True)
+    (tmp_path / "mut28pkg" / "__init__.py").write_text("")
+    (tmp_path / "mut28pkg" / "up.py").write_text("Y = 2\n")
+    (sub / "__init__.py").write_text("")
+    (sub / "beside.py").write_text("X = 1\n")
+    (sub / "law.py").write_text("from . import beside\nfrom .. import up\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    names = [n for n, _ in plugin_sources("mut28pkg.sub.law")]
+    assert {"mut28pkg.sub.beside", "mut28pkg.up", "mut28pkg.sub.law"} <= set(names)
