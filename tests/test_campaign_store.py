@@ -220,3 +220,24 @@ def test_the_timeout_holds_on_a_dask_worker(tmp_path, monkeypatch):
     assert rows["hang23_law:Law"]["status"] == "timeout", rows
     assert "worker was restarted" in rows["hang23_law:Law"]["error"]
     assert rows["pid"]["status"] == "completed"
+
+
+def test_flat_metrics_keep_the_results_and_drop_the_settings_and_timing():
+    """A campaign row holds what the run did: the window bounds (t_start_s, t_end_s), the
+    settling band (settings of the metrics, the same for every run of a scenario) and the
+    wall time / real-time factor / exit columns (the machine's, or columns of their own)
+    are not metric columns; every window result is."""
+    from ftcbed.campaign.store import flat_metrics
+    from ftcbed.flight.metrics import WINDOW_KEYS
+    m = {"windows": {"pre_fault": {"t_start_s": 0.0, "t_end_s": 20.0, "iae_deg_s": 1.5,
+                                   "settling_band_deg": 0.1},
+                     "event_0": {"t_start_s": 20.0, "t_end_s": 40.0, "e1_rms_deg": 0.3}},
+         "wall_time_s": 3.0, "realtime_factor": 90.0, "exit_status": "completed",
+         "exit_time_s": 40.0}
+    out = flat_metrics(m)
+    assert out["pre_fault.iae_deg_s"] == 1.5 and out["event_0.e1_rms_deg"] == 0.3
+    bad = [k for k in out if k.endswith(("t_start_s", "t_end_s", "settling_band_deg"))
+           or k in ("wall_time_s", "realtime_factor", "exit_status", "exit_time_s")]
+    assert bad == []
+    kept = {k.split(".", 1)[1] for k in out if k.startswith("pre_fault.")}
+    assert kept == set(WINDOW_KEYS) - {"t_start_s", "t_end_s"}

@@ -128,7 +128,7 @@ MODULES = {
         ["tests/test_content_hashes.py", "tests/test_properties.py::"
          "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
         ["tests/test_campaign_store.py", "-k", "verify_refuses or users_files or planned_size "
-         "or covers_what"]]}),
+         "or covers_what or flat_metrics"]]}),
     "telemetry": ("ftcbed/outputs/telemetry.py", None, {"after": [
         "tests/test_telemetry.py", "-k", "not live and not stream and not mavlogdump",
         ]}),
