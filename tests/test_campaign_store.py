@@ -241,3 +241,18 @@ def test_flat_metrics_keep_the_results_and_drop_the_settings_and_timing():
     assert bad == []
     kept = {k.split(".", 1)[1] for k in out if k.startswith("pre_fault.")}
     assert kept == set(WINDOW_KEYS) - {"t_start_s", "t_end_s"}
+
+
+
+def test_a_failed_runs_error_text_names_the_innermost_frame(tmp_path, monkeypatch):
+    """The table's error text: the exception's type, message and where it was raised (the
+    innermost frame: file name and line), not a frame it passed through."""
+    import importlib
+    from ftcbed.campaign.store import _error_text
+    (tmp_path / "mut28_outer.py").write_text("import mut28_inner\n\ndef go():\n    mut28_inner.f()\n")
+    (tmp_path / "mut28_inner.py").write_text("def f():\n    x = 1\n    raise KeyError('w')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    outer = importlib.import_module("mut28_outer")
+    with pytest.raises(KeyError) as ei:
+        outer.go()
+    assert _error_text(ei.value) == "KeyError: 'w' (mut28_inner.py:3)"
