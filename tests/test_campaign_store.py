@@ -256,3 +256,26 @@ def test_a_failed_runs_error_text_names_the_innermost_frame(tmp_path, monkeypatc
     with pytest.raises(KeyError) as ei:
         outer.go()
     assert _error_text(ei.value) == "KeyError: 'w' (mut28_inner.py:3)"
+
+
+def test_a_runs_failure_becomes_its_outcome(monkeypatch, tmp_path):
+    """fly_outcome turns a run's timeout into status "timeout" and any other exception into
+    status "error" with its text, no exit time and no metrics, and always a wall time;
+    the campaign goes on (nothing is raised)."""
+    from ftcbed.campaign import store
+
+    def timeout(*_a):
+        raise store.RunTimeout("over 5 s")
+
+    def bug(*_a):
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr(store, "fly_one", timeout)
+    out = store.fly_outcome(None, tmp_path, 5.0)
+    assert {k: out[k] for k in ("status", "exit_time_s", "error", "metrics")} == {
+        "status": "timeout", "exit_time_s": None, "error": "over 5 s", "metrics": {}}
+    monkeypatch.setattr(store, "fly_one", bug)
+    out = store.fly_outcome(None, tmp_path, None)
+    assert (out["status"], out["exit_time_s"], out["metrics"]) == ("error", None, {})
+    assert out["error"].startswith("ZeroDivisionError: division by zero (test_campaign_store.py:")
+    assert out["wall_time_s"] >= 0.0
