@@ -279,3 +279,19 @@ def test_a_runs_failure_becomes_its_outcome(monkeypatch, tmp_path):
     assert (out["status"], out["exit_time_s"], out["metrics"]) == ("error", None, {})
     assert out["error"].startswith("ZeroDivisionError: division by zero (test_campaign_store.py:")
     assert out["wall_time_s"] >= 0.0
+
+
+def test_a_committed_run_lives_in_its_folder_and_reads_back(tmp_path):
+    """A run committed from a worker's files is the folder runs/<run id> (Store.folder),
+    holds those files byte for byte, checks out, and reads back as its document."""
+    from ftcbed.campaign.store import Store
+    st = Store(tmp_path / "store")
+    st.lock()
+    try:
+        doc = {"run_id": "r28", "status": "completed"}
+        st.commit_files("r28", {"metrics.json": b'{"a": 1}', "log.txt": b"x"}, doc)
+        assert st.folder("r28") == tmp_path / "store" / "runs" / "r28"
+        assert (st.folder("r28") / "metrics.json").read_bytes() == b'{"a": 1}'
+        assert st.is_finished("r28") and st.read("r28")["status"] == "completed"
+    finally:
+        st.unlock()
