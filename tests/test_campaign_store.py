@@ -295,3 +295,21 @@ def test_a_committed_run_lives_in_its_folder_and_reads_back(tmp_path):
         assert st.is_finished("r28") and st.read("r28")["status"] == "completed"
     finally:
         st.unlock()
+
+
+def test_a_run_folder_that_is_a_symlink_or_a_file_is_not_a_run(tmp_path):
+    """verify: a run folder that is a symlink (even to a good run) or a plain file is
+    refused with its reason; a real folder with the same files checks out."""
+    from ftcbed.campaign.store import Store
+    st = Store(tmp_path / "store")
+    st.lock()
+    try:
+        st.commit_files("good", {"a.txt": b"1"}, {"run_id": "good", "status": "completed"})
+        (st.runs / "link").symlink_to(st.folder("good"), target_is_directory=True)
+        (st.runs / "plain").write_text("x")
+        assert Store(tmp_path / "store").verify("good") is None
+        for rid in ("link", "plain"):
+            assert Store(tmp_path / "store").verify(rid) == "the run folder is not a folder"
+        assert Store(tmp_path / "store").verify("none") == "absent"
+    finally:
+        st.unlock()
