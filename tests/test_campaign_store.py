@@ -299,7 +299,8 @@ def test_a_committed_run_lives_in_its_folder_and_reads_back(tmp_path):
 
 def test_a_run_folder_that_is_a_symlink_or_a_file_is_not_a_run(tmp_path):
     """verify: a run folder that is a symlink (even to a good run) or a plain file is
-    refused with its reason; a real folder with the same files checks out."""
+    refused with its reason, and so is a folder whose run.json is another run's; a real
+    folder with its own record checks out."""
     from ftcbed.campaign.store import Store
     st = Store(tmp_path / "store")
     st.lock()
@@ -311,5 +312,8 @@ def test_a_run_folder_that_is_a_symlink_or_a_file_is_not_a_run(tmp_path):
         for rid in ("link", "plain"):
             assert Store(tmp_path / "store").verify(rid) == "the run folder is not a folder"
         assert Store(tmp_path / "store").verify("none") == "absent"
+        st.commit_files("other", {"a.txt": b"1"}, {"run_id": "good", "status": "completed"})
+        assert Store(tmp_path / "store").verify("other") == (
+            "run.json is not a finished run's record of this run")
     finally:
         st.unlock()
