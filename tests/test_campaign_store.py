@@ -317,3 +317,14 @@ def test_a_run_folder_that_is_a_symlink_or_a_file_is_not_a_run(tmp_path):
             "run.json is not a finished run's record of this run")
     finally:
         st.unlock()
+
+
+def test_a_failure_record_is_written_whole_and_read_back(tmp_path):
+    """record_failure writes failures/<run id>.json through a temporary file renamed into
+    place (nothing else is left in the folder) and read() returns it for a run that has no
+    finished folder."""
+    from ftcbed.campaign.store import Store
+    st = Store(tmp_path / "store")
+    st.record_failure("r9", {"run_id": "r9", "status": "error", "error": "boom"})
+    assert [p.name for p in st.failures.iterdir()] == ["r9.json"]
+    assert st.read("r9") == {"run_id": "r9", "status": "error", "error": "boom"}
