@@ -561,3 +561,48 @@ def test_paper56_dryden_component_fades_in():
         altitude_m=1000.0).series(t)["paper_wind_x_mps"]
     late = t >= 5.0
     np.testing.assert_array_equal(s["paper_wind_x_mps"][late], unfaded[late])
+
+
+# MIL-F-8785C figure 7 (medium/high altitude rms intensity, ft/s, by probability of
+# exceedance 2e-1 .. 1e-6) as other implementations tabulate it (MathWorks Aerospace
+# Blockset's Dryden block, sigma_vec; the RotorS Gazebo wind plugin's POE table), at
+# 500, 1750, 3750, 7500, 15000, 25000, 35000, 45000, 55000, 65000, 75000, 80000 ft
+FIG7_FPS = {
+    1: (3.2, 2.2, 1.5, 0, 0, 0, 0, 0, 0, 0, 0, 0),
+    2: (4.2, 3.6, 3.3, 1.6, 0, 0, 0, 0, 0, 0, 0, 0),
+    3: (6.6, 6.9, 7.4, 6.7, 4.6, 2.7, 0.4, 0, 0, 0, 0, 0),
+    4: (8.6, 9.6, 10.6, 10.1, 8.0, 6.6, 5.0, 4.2, 2.7, 0, 0, 0),
+    5: (11.8, 13.0, 16.0, 15.1, 11.6, 9.7, 8.1, 8.2, 7.9, 4.9, 3.2, 2.1),
+    6: (15.6, 17.6, 23.0, 23.6, 22.1, 20.0, 16.0, 15.1, 12.1, 7.9, 6.2, 5.1),
+    7: (18.7, 21.5, 28.4, 30.2, 30.7, 31.0, 25.2, 23.1, 17.5, 10.7, 8.4, 7.2),
+}
+FIG7_FT = (500, 1750, 3750, 7500, 15000, 25000, 35000, 45000, 55000, 65000, 75000, 80000)
+
+
+def test_high_altitude_intensity_is_the_standards_figure_7():
+    """exceedance_sigma_mps at every tabulated altitude and severity equals the figure's
+    value (ft/s -> m/s, 1e-12), halfway between two points the mean of the two, and
+    beyond the ends the end values."""
+    ft = 0.3048
+    for sev, row in FIG7_FPS.items():
+        for h, s in zip(FIG7_FT, row):
+            assert dryden.exceedance_sigma_mps(h * ft, sev) == pytest.approx(s * ft, abs=1e-12)
+        for (h0, s0), (h1, s1) in zip(zip(FIG7_FT, row), zip(FIG7_FT[1:], row[1:])):
+            mid = dryden.exceedance_sigma_mps(0.5 * (h0 + h1) * ft, sev)
+            assert mid == pytest.approx(0.5 * (s0 + s1) * ft, abs=1e-12)
+        assert dryden.exceedance_sigma_mps(10.0, sev) == pytest.approx(row[0] * ft, abs=1e-12)
+        assert dryden.exceedance_sigma_mps(40000.0, sev) == pytest.approx(row[-1] * ft,
+                                                                           abs=1e-12)
+
+
+@pytest.mark.parametrize("ratio", [1.0, 1.0 + 1e-9, 0.999])
+def test_sigma_q_integral_at_the_removable_singularity(ratio):
+    """The closed form I(a, c) of sigma_q at and next to c = a (its partial fractions are
+    singular there: the code nudges c by 1e-6) against quadrature of the integrand: within
+    2e-4 (measured 6.5e-5 at c = a: the partial fractions cancel to that at d = c^2 - a^2 =
+    2e-6 a^2; 4e-11 at c = 0.999 a)."""
+    a = 2.0
+    c = a * ratio
+    f = lambda w: w * w * (a * a + 3 * w * w) / ((a * a + w * w) ** 2 * (c * c + w * w))  # noqa: E731
+    ref = integrate.quad(f, 0.0, np.inf, epsabs=0.0, epsrel=1e-12, limit=400)[0]
+    assert dryden._integral_q(a, c) == pytest.approx(ref, rel=2e-4)
