@@ -815,3 +815,20 @@ def test_live_sink_meta_keyword():
     texts = [m.text for m in apm.MAVLink(None).parse_buffer(b"".join(packets))
              if m.get_type() == "STATUSTEXT"]
     assert texts == ["FAULT ON elevator stuck t=0.050s", "EXIT diverged t=0.100s"]
+
+
+def test_config_ranges_hold_at_both_ends():
+    """Each documented interval of TelemetryConfig at its ends: a closed end accepted, just
+    past it refused, an open end refused."""
+    edges = {"rate_hz": ((1e-9, 1000.0), (0.0, 1000.001)),
+             "named_value_rate_hz": ((0.0, 1000.0), (-1e-9, 1000.001)),
+             "origin_lat_deg": ((-89.999, 89.999), (-90.0, 90.0)),
+             "origin_lon_deg": ((-180.0, 180.0), (-180.001, 180.001)),
+             "origin_alt_m": ((-1000.0, 100000.0), (-1000.001, 100000.001)),
+             "elevator_limit_deg": ((2.0, 90.0), (1.999, 90.001))}
+    for name, (good, bad) in edges.items():
+        for v in good:
+            assert getattr(TelemetryConfig(**{name: v}), name) == v
+        for v in bad:
+            with pytest.raises(ValueError, match=f"^{name}:"):
+                TelemetryConfig(**{name: v})
