@@ -800,7 +800,8 @@ def test_live_sink_rejects_time_going_back():
 
 
 def test_live_sink_meta_keyword():
-    """The meta= form: events from meta, exit status read from it at close()."""
+    """The meta= form: events from meta, exit status and time read from it at close() (a
+    time between ticks, 0.095 s, not the last tick's 0.1 s)."""
     rx = RawReceiver()
     meta = {"fault_events": [{"target": "elevator", "kind": "stuck", "start_s": 0.05,
                               "end_s": None, "magnitude": None}], "exit_status": None}
@@ -809,12 +810,12 @@ def test_live_sink_meta_keyword():
     for i in range(11):
         sink.send_tick({"t_s": i / 100.0, "theta_rad": np.float64(0.1),
                         "wind_ned_mps": np.array([1.0, 0.0, 0.0])})
-    meta["exit_status"], meta["exit_time_s"] = "diverged", 0.1
+    meta["exit_status"], meta["exit_time_s"] = "diverged", 0.095
     counts = sink.close()
     packets = rx.stop(sum(counts.values()))
     texts = [m.text for m in apm.MAVLink(None).parse_buffer(b"".join(packets))
              if m.get_type() == "STATUSTEXT"]
-    assert texts == ["FAULT ON elevator stuck t=0.050s", "EXIT diverged t=0.100s"]
+    assert texts == ["FAULT ON elevator stuck t=0.050s", "EXIT diverged t=0.095s"]
 
 
 def test_config_ranges_hold_at_both_ends():
