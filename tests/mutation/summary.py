@@ -1,6 +1,7 @@
 """The mutation scores table of docs/testing.md from run_mutation.py's results.
 
-    .venv/bin/python tests/mutation/summary.py DIR     (DIR: run_mutation.py --out-dir)
+    .venv/bin/python tests/mutation/summary.py [DIR]   (DIR: run_mutation.py --out-dir;
+                                                        default bench/results/mutation)
 
 For each DIR/NAME.json: mutants tested, killed (a timeout counts as killed: a mutant that
 hangs or slows the tests 2.5x is caught), survived, equivalent (a survivor listed in
@@ -30,7 +31,7 @@ def kills() -> dict[str, list[dict]]:
 
 
 def main(argv: list[str]) -> int:
-    d = Path(argv[0]) if argv else Path("out/mutation")
+    d = Path(argv[0]) if argv else HERE.parents[1] / "bench" / "results" / "mutation"
     eq, ka = verdicts(), kills()
     rows, notes, unexplained = [], [], 0
     for f in sorted(d.glob("*.json")):
