@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from ftcbed.controller.fixed_time_filter import FilterGains, implicit_euler_error
+from ftcbed.controller.fixed_time_filter import FilterGains
 from ftcbed.controller.proposed import ProposedGains
 from law_parts import Filter
 
@@ -74,7 +74,7 @@ def test_digital_filter_settling_is_bounded_too(F, nb):
         for y0 in Y0S:
             y, k = y0, 0
             while abs(y) > nb:
-                y = implicit_euler_error(y, dt, F)
+                y = F.implicit_euler_error(y, dt)
                 k += 1
                 assert k < 10_000
             Ts.append(k * dt)
@@ -89,7 +89,7 @@ def test_implicit_euler_step_exact_monotone_and_contracting(F, dt):
     of the terms: |y + dt h(y) - a| <= 4 eps_mach (|a| + |y| + dt |h(y)|) (~1e-15 relative);
     sign(y) = sign(a), |y| <= |a|, and y(a) non-decreasing in a (h increasing)."""
     a = np.concatenate([-np.geomspace(1e3, 1e-12, 300), [0.0], np.geomspace(1e-12, 1e3, 300)])
-    ys = np.array([implicit_euler_error(float(ai), dt, F) for ai in a])
+    ys = np.array([F.implicit_euler_error(float(ai), dt) for ai in a])
     eps = np.finfo(float).eps
     for ai, yi in zip(a, ys):
         hy = F.h(yi)
@@ -98,7 +98,7 @@ def test_implicit_euler_step_exact_monotone_and_contracting(F, dt):
         assert abs(yi) <= abs(ai)
         assert yi == 0.0 if ai == 0.0 else math.copysign(1.0, yi) == math.copysign(1.0, ai)
     assert np.all(np.diff(ys) >= 0.0)
-    assert implicit_euler_error(0.0, dt, F) == 0.0
+    assert F.implicit_euler_error(0.0, dt) == 0.0
 
 
 def smooth_input(t):
@@ -147,12 +147,35 @@ def test_implicit_euler_no_oscillation_forward_euler_limit_cycles_at_100hz(F):
 
 
 def test_filter_first_update_starts_at_input_and_derivative_is_step_difference():
-    """y(0) = 0 (start at the input); afterwards xc'_k = -h(y_k) = (xc_k - xc_{k-1})/dt."""
+    """y(0) = 0 (start at the input); afterwards xc'_k = -h(y_k) = (xc_k - xc_{k-1})/dt; the
+    state FilterState holds the xc' returned (0 at the first tick)."""
+    from ftcbed.controller.record import get
     flt = Filter(F37)
     assert flt.update(0.3, 0.01) == (0.3, 0.0)
+    assert (flt.xc, get(flt.state, "xc_dot"), flt.y) == (0.3, 0.0, 0.0)   # the stored state
     xc_prev = flt.xc
     xc, xc_dot = flt.update(0.35, 0.01)
     assert xc_dot == pytest.approx((xc - xc_prev) / 0.01, rel=1e-12)
     assert xc_dot == -F37.h(flt.y)
+    assert get(flt.state, "xc_dot") == xc_dot
     flt = Filter(F37)
     assert flt.update(-1.0, 0.01) == (-1.0, 0.0)
+
+
+@pytest.mark.parametrize("F", [F37, F44], ids=["f37", "f44"])
+def test_the_slopes_are_the_derivatives_of_sat_and_h(F):
+    """dsat_dz and h' (Newton's slope in the implicit step) against central differences of
+    sat and h, from inside the smooth sign's width w to far outside it (relative step
+    1e-5 of max(|y|, w): truncation ~1e-10 relative), and sat's own limits: sat -> sign
+    for |y| >> w, slope 1/w at 0."""
+    from ftcbed.controller import kernels as K
+    w = F.eps / F.k1
+    for y in w * np.array([-30.0, -1.0, -0.1, 0.0, 0.02, 0.5, 1.0, 3.0, 100.0]):
+        h = 1e-5 * max(abs(y), w)
+        num_sat = (K.sat(y + h, F.k1, F.eps) - K.sat(y - h, F.k1, F.eps)) / (2 * h)
+        assert K.dsat_dz(y, F.k1, F.eps) == pytest.approx(num_sat, rel=1e-7)
+        num_h = (F.h(y + h) - F.h(y - h)) / (2 * h)
+        assert F.dh(y) == pytest.approx(num_h, rel=1e-7)
+    assert K.dsat_dz(0.0, F.k1, F.eps) == pytest.approx(1.0 / w, rel=1e-14)
+    assert K.sat(1e6 * w, F.k1, F.eps) == pytest.approx(1.0, abs=1e-11)
+    assert K.sat(-1e6 * w, F.k1, F.eps) == pytest.approx(-1.0, abs=1e-11)

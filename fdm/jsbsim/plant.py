@@ -13,9 +13,10 @@ Conventions (see docs/aircraft.md for the full story):
   these). JSBSim's own turbulence, if asked for, is added by JSBSim on top; the total it applies
   is reported in `Observation.wind_ned_mps`.
 - Lateral "pilot" (not the studied controller): a wings-level + heading hold on aileron and
-  rudder, evaluated by JSBSim's FCS in every run() (aircraft/systems/ftcbed_lateral.xml, the one
-  copy of the law; gains: the Aerosonde's in ftcbed_fcs.xml, a wrapped aircraft's placed here
-  from its identified roll and yaw control power). The plant only switches it on after the
+  rudder, evaluated by JSBSim's FCS in every run() (aircraft/systems/ftcbed_lateral.xml,
+  generated from ftcbed.fdm.lateral_hold, the one statement of the law; gains: the
+  Aerosonde's declared in ftcbed_fcs.xml from the same module, a wrapped aircraft's placed
+  here from its identified roll and yaw control power). The plant only switches it on after the
   trim (ftcbed/lateral/hold-on) and sets its heading reference, dt and (wrapped) gains.
 - Timing inside JSBSim: a run() first integrates, then evaluates every model at the new state.
   So after a run() the state, alpha, the surface and the state derivatives all belong to the same
@@ -31,7 +32,8 @@ import jsbsim
 from ftcbed.fdm.faults import AILERON_SIDES
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
-from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
+from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, _read, new_fdm
+from ftcbed.fdm.units import LBF_N
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 from ftcbed.fdm.jsbsim import observation
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
@@ -188,6 +190,7 @@ def _engine_properties(i: int) -> dict[str, str]:
 NATIVE_SURFACES: tuple[str, ...] = ("aileron", "rudder")
 NATIVE_LATERAL_PROPERTIES: dict[str, str] = {
     "aileron_law_on": "ftcbed/aileron/law-on", "rudder_law_on": "ftcbed/rudder/law-on",
+    "aileron_law_cmd": "ftcbed/aileron-cmd-rad", "rudder_law_cmd": "ftcbed/rudder-cmd-rad",
     **_surface_properties("aileron", "fcs/aileron-actuator"),
     **_surface_properties("rudder", "fcs/rudder-actuator")}
 _ELEVATOR_HOOKS = {"eff": "f_el_eff", "bias": "f_el_bias", "rate": "f_el_rate",
@@ -258,7 +261,8 @@ class JSBSimPlant:
     # native_turbulence: JSBSim's own Milspec/Tustin generators; elevator_limits: always;
     # six_dof: full 6-DOF with lateral motion and a lateral hold; engine_commands and
     # lateral_faults (engine[i]; the native aircraft also aileron and rudder) always;
-    # lateral_commands: the native aircraft (its surfaces in rad). Per instance: see
+    # lateral_commands: the native aircraft and a wrapped one whose aileron and rudder maps
+    # were measured (radian commands through their inverse). Per instance: see
     # `capabilities` and `fault_targets` after construction.
     capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
                               "six_dof", ENGINE_COMMANDS, LATERAL_FAULTS})
@@ -292,8 +296,12 @@ class JSBSimPlant:
         self.fault_targets = frozenset({"elevator", "throttle", *self.surfaces,
                                         *(("aileron",) if sides else ()),
                                         *(f"engine[{i}]" for i in range(self.ac.n_engines))})
+        # lateral commands: the native FCS's radian inputs, or a wrapped aircraft whose
+        # aileron and rudder maps were measured (the wrapper's inverse tables)
+        self._lateral_maps = {k for k, _ in self.ac.lateral_maps}
         self.capabilities = type(self).capabilities | (
-            {LATERAL_COMMANDS} if self.ac.native else set())
+            {LATERAL_COMMANDS} if self.ac.native or {"aileron", "rudder"} <= self._lateral_maps
+            else set())
         # the observation's kernel, called through ftcbed.fdm.jit.entry_point (no dispatch
         # on each call; made on first use), see `_observe`
         self._observe_fn = None
@@ -336,12 +344,17 @@ class JSBSimPlant:
         pmap = dict(self.property_map())
         if self.ac.wrapped:
             pmap.update(WRAPPED_PROPERTIES)
+            for name in self._lateral_maps:
+                pmap.update({f"{name}_law_cmd": f"ftcbed/{name}-cmd-rad",
+                             f"{name}_law_on": f"ftcbed/{name}/law-on"})
             for name in self.surfaces:
                 pmap.update(_surface_properties(name, f"ftcbed/{name}-fault-servo"))
         else:
             pmap.update(NATIVE_LATERAL_PROPERTIES)
         for i in range(self.n_engines):
             pmap.update(_engine_properties(i))
+            if self.n_engines > 1:    # a twin's engines, each in the observation's extra
+                pmap[f"e{i}_thrust"] = f"propulsion/engine[{i}]/thrust-lbs"
         for key, prop in pmap.items():
             node = pm.get_node(prop, False) if pm.hasNode(prop) else None
             if node is None:
@@ -354,11 +367,27 @@ class JSBSimPlant:
         self._run = self.fdm.run
         self._obs_get = tuple(self._get[k] for k in _OBSERVED)
         self._wind_get = tuple(self._get[k] for k in ("wind_n", "wind_e", "wind_d"))
+        #: (extra key, getter, factor to SI) of each engine of a twin: applied throttle, thrust
+        self._engine_get = tuple(
+            (key, self._get[f"e{i}_{src}"], f) for i in range(self.n_engines)
+            for key, src, f in ((f"engine{i}_throttle", "applied", 1.0),
+                                (f"engine{i}_thrust_n", "thrust", LBF_N))) \
+            if self.n_engines > 1 else ()
         s = self._set
         self._set_cmd = (s["elevator_cmd_in"], s["throttle_cmd"])
         self._extra_cmd = (None, None, None)   # the lateral / engine commands in force
         self._set_wind = tuple(s[k] for k in ("gust_n", "gust_e", "gust_d",
                                               "gust_p", "gust_q", "gust_r"))
+
+    @property
+    def lateral_limits_rad(self) -> dict[str, tuple[float, float]]:
+        """The travel (min, max) rad of the surfaces the Observation's aileron_rad and
+        rudder_rad are: the native FCS's actuators (ftcbed/<s>/{min,max}-rad), a wrapped
+        aircraft's left aileron (or its one aileron) and rudder as measured."""
+        if self.ac.native:
+            return {s: (float(self.fdm[f"ftcbed/{s}/min-rad"]), float(self.fdm[f"ftcbed/{s}/max-rad"]))
+                    for s in NATIVE_SURFACES}
+        return {k: (m.min_rad, m.max_rad) for k, m in self.ac.lateral_maps}
 
     @classmethod
     def property_map(cls) -> dict[str, str]:
@@ -411,17 +440,18 @@ class JSBSimPlant:
         ex = dict(ident.extras)
         lda, lp = ex["Lda_rad_s2"], ex["Lp_1_s"]
         ndr = ex["Ndr_rad_s2"]
-        if abs(lda) < 1e-6 or abs(ndr) < 1e-6:
-            raise PlantError(f"the {self.ac.name} has no roll or yaw control power at the trim "
-                             f"(L_da {lda:.3g}, N_dr {ndr:.3g} rad/s^2 per unit command): the "
-                             "lateral hold needs fcs/aileron-cmd-norm and fcs/rudder-cmd-norm")
+        if abs(lda) < 1e-6:
+            raise PlantError(f"the {self.ac.name} has no roll control power at the trim "
+                             f"(L_da {lda:.3g} rad/s^2 per unit command): the lateral hold "
+                             "needs fcs/aileron-cmd-norm")
         k_phi = ROLL_WN_RAD_S ** 2 / lda
         k_p = (2.0 * ROLL_ZETA * ROLL_WN_RAD_S + lp) / lda
         if k_p * lda < 0.0:
             k_p = 0.0                     # the airframe alone damps the roll enough
         s["k_phi"](k_phi)
         s["k_p"](k_p)
-        s["k_r"](-YAW_DAMPING_1_S / ndr)
+        # no yaw control power (the Wright Flyer's rudder input moves nothing): no yaw damper
+        s["k_r"](-YAW_DAMPING_1_S / ndr if abs(ndr) >= 1e-6 else 0.0)
         # integral action holds the bank against propeller torque and rigging (which a
         # proportional loop would leave as a heading drift); the commands are normalised
         s["ki_kphi"](ROLL_KI_1_S * k_phi)
@@ -617,13 +647,14 @@ class JSBSimPlant:
         s = self._set
         if (new[0] is not None or new[1] is not None) and LATERAL_COMMANDS not in self.capabilities:
             raise PlantError(f"the jsbsim plant takes no aileron or rudder command for the "
-                             f"wrapped {self.ac.name} (lateral commands: the native aircraft)")
+                             f"wrapped {self.ac.name}: its fcs/aileron-cmd-norm and "
+                             "fcs/rudder-cmd-norm do not both move a surface ftcbed could map")
         for name, value in zip(("aileron", "rudder"), new[:2]):
             if value is None:
                 if f"{name}_law_on" in s:
                     s[f"{name}_law_on"](0.0)
             else:
-                s[f"{name}_cmd"](float(value))
+                s[f"{name}_law_cmd"](float(value))
                 s[f"{name}_law_on"](1.0)
         engines = new[2]
         if engines is not None and len(engines) != self.n_engines:
@@ -636,6 +667,16 @@ class JSBSimPlant:
                 s[f"e{i}_cmd"](float(engines[i]))
                 s[f"e{i}_cmd_on"](1.0)
         self._extra_cmd = new
+
+    def surface_travel_rad(self, surface: str) -> tuple[float, float]:
+        """(min, max) travel (rad) of the "aileron" or "rudder" the plant takes commands for
+        (LATERAL_COMMANDS: the native aircraft's FCS, ftcbed/<surface>/{min,max}-rad).
+        PlantError for another surface or a plant without lateral commands."""
+        if surface not in ("aileron", "rudder") or LATERAL_COMMANDS not in self.capabilities:
+            raise PlantError(f"the jsbsim plant takes no {surface} command for the "
+                             f"{self.ac.name} (lateral commands: the native aircraft)")
+        return (_read(self.fdm, f"ftcbed/{surface}/min-rad"),
+                _read(self.fdm, f"ftcbed/{surface}/max-rad"))
 
     def trim_command(self) -> Command:
         if self._trim is None:
@@ -718,7 +759,7 @@ class JSBSimPlant:
         self._k_observed = k
         # ex: _OBSERVED[36:44], then qdot (tests/test_jsbsim_kernel.py checks each key against
         # its property)
-        return new_observation(*fields, {
+        extra = {
             "elevator_cmd_rad": ex[0],
             "elevator_faulted_cmd_rad": ex[1],
             "aileron_rad": ex[2],
@@ -730,4 +771,7 @@ class JSBSimPlant:
             "gamma_dot_rad_s": gamma_dot,
             "alpha_dot_rad_s": alpha_dot,
             "q_dot_rad_s2": ex[8],
-        })
+        }
+        for key, get, factor in self._engine_get:
+            extra[key] = get() * factor
+        return new_observation(*fields, extra)

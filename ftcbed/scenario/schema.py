@@ -27,6 +27,7 @@ from ftcbed.fdm.sensors import SensorsConfig
 from ftcbed.fdm.wind import WindConfig
 from ftcbed.flight.metrics import MetricsSpec
 from ftcbed.flight.record import COLUMNS
+from ftcbed.flight.reward import RewardTerms
 from ftcbed.flight.simulate import Envelope
 from ftcbed.outputs.telemetry import TelemetryConfig
 from ftcbed.plants import PLANTS, PLANT_NAMES
@@ -139,14 +140,16 @@ class ActuatorsSpec:
 
 @dataclass(frozen=True, slots=True)
 class PlantSpec:
-    """Which plant. speed_model and elevator_limits apply to the ideal model only.
+    """Which plant. speed_model and elevator_limits apply to the ideal model only
+    (elevator_limits left out: the aircraft's, clipped for an identified aircraft as its
+    JSBSim surface is, not for the native Aerosonde: the paper's model has no limits).
     aircraft: a name in the project's aircraft/, a JSBSim bundled aircraft, or a folder path
     (see docs/aircraft.md)."""
 
     name: str = "jsbsim"
     aircraft: str = "aerosonde"
     speed_model: Literal["constant", "dynamic"] = "constant"
-    elevator_limits: bool = False
+    elevator_limits: bool | None = None
     actuators: ActuatorsSpec = field(default_factory=ActuatorsSpec)
 
     def __post_init__(self):
@@ -247,6 +250,7 @@ class Scenario:
     envelope: EnvelopeSpec = field(default_factory=EnvelopeSpec)
     outputs: Outputs = field(default_factory=Outputs)
     metrics: MetricsSpec = field(default_factory=MetricsSpec)
+    reward: RewardTerms | None = None      # ftcbed.gym's reward (ftcbed.flight.reward)
 
     def __post_init__(self):
         # the fields with defaults first, then the two required ones (name, duration_s):
@@ -367,7 +371,12 @@ class Scenario:
         return int(round(self.sim_rate_hz / self.control_rate_hz))
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """Every field as plain data; without `reward` when the scenario has no reward
+        section (so the hash of a scenario without one is what it was before the section)."""
+        d = dataclasses.asdict(self)
+        if d["reward"] is None:
+            del d["reward"]
+        return d
 
     def sha256(self) -> str:
         """Hash of the fully resolved scenario (defaults and overrides included)."""
