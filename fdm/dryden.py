@@ -302,17 +302,17 @@ class CascadeStream:
         z = np.empty((m, c.n))
         if m == 0:
             return z
-        first = self._z_last is None
+        last = self._z_last             # None: this is the first block
         from scipy import signal  # lazy: scipy, optional heavy (the scenario schema loads without it)
         for i in range(c.n):
             a = c.Phi[i, i]
-            if first:          # z[0] = L0 eps[0]; the steps from eps[1:]
+            if last is None:   # z[0] = L0 eps[0]; the steps from eps[1:]
                 z0 = float(c.L0[i, :i + 1] @ eps[0, :i + 1])
                 z[0, i] = z0
                 steps, prev, zi, out = eps[1:], z[:-1], [a * z0], z[1:, i]
             else:
                 steps, zi, out = eps, self._zf[i], z[:, i]
-                prev = np.concatenate([self._z_last[None, :], z[:-1]])
+                prev = np.concatenate([last[None, :], z[:-1]])
             if steps.shape[0] == 0:
                 self._zf[i] = zi
                 continue
