@@ -220,3 +220,100 @@ def test_the_timeout_holds_on_a_dask_worker(tmp_path, monkeypatch):
     assert rows["hang23_law:Law"]["status"] == "timeout", rows
     assert "worker was restarted" in rows["hang23_law:Law"]["error"]
     assert rows["pid"]["status"] == "completed"
+
+
+def test_flat_metrics_keep_the_results_and_drop_the_settings_and_timing():
+    """A campaign row holds what the run did: the window bounds (t_start_s, t_end_s), the
+    settling band (settings of the metrics, the same for every run of a scenario) and the
+    wall time / real-time factor / exit columns (the machine's, or columns of their own)
+    are not metric columns; every window result is."""
+    from ftcbed.campaign.store import flat_metrics
+    from ftcbed.flight.metrics import WINDOW_KEYS
+    m = {"windows": {"pre_fault": {"t_start_s": 0.0, "t_end_s": 20.0, "iae_deg_s": 1.5,
+                                   "settling_band_deg": 0.1},
+                     "event_0": {"t_start_s": 20.0, "t_end_s": 40.0, "e1_rms_deg": 0.3}},
+         "wall_time_s": 3.0, "realtime_factor": 90.0, "exit_status": "completed",
+         "exit_time_s": 40.0}
+    out = flat_metrics(m)
+    assert out["pre_fault.iae_deg_s"] == 1.5 and out["event_0.e1_rms_deg"] == 0.3
+    bad = [k for k in out if k.endswith(("t_start_s", "t_end_s", "settling_band_deg"))
+           or k in ("wall_time_s", "realtime_factor", "exit_status", "exit_time_s")]
+    assert bad == []
+    kept = {k.split(".", 1)[1] for k in out if k.startswith("pre_fault.")}
+    assert kept == set(WINDOW_KEYS) - {"t_start_s", "t_end_s"}
+
+
+
+def test_a_failed_runs_error_text_names_the_innermost_frame(tmp_path, monkeypatch):
+    """The table's error text: the exception's type, message and where it was raised (the
+    innermost frame: file name and line), not a frame it passed through."""
+    import importlib
+    from ftcbed.campaign.store import _error_text
+    (tmp_path / "mut28_outer.py").write_text("import mut28_inner\n\ndef go():\n    mut28_inner.f()\n")
+    (tmp_path / "mut28_inner.py").write_text("def f():\n    x = 1\n    raise KeyError('w')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    outer = importlib.import_module("mut28_outer")
+    with pytest.raises(KeyError) as ei:
+        outer.go()
+    assert _error_text(ei.value) == "KeyError: 'w' (mut28_inner.py:3)"
+
+
+def test_a_runs_failure_becomes_its_outcome(monkeypatch, tmp_path):
+    """fly_outcome turns a run's timeout into status "timeout" and any other exception into
+    status "error" with its text, no exit time and no metrics, and always a wall time;
+    the campaign goes on (nothing is raised)."""
+    from ftcbed.campaign import store
+
+    def timeout(*_a):
+        raise store.RunTimeout("over 5 s")
+
+    def bug(*_a):
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr(store, "fly_one", timeout)
+    out = store.fly_outcome(None, tmp_path, 5.0)
+    assert {k: out[k] for k in ("status", "exit_time_s", "error", "metrics")} == {
+        "status": "timeout", "exit_time_s": None, "error": "over 5 s", "metrics": {}}
+    monkeypatch.setattr(store, "fly_one", bug)
+    out = store.fly_outcome(None, tmp_path, None)
+    assert (out["status"], out["exit_time_s"], out["metrics"]) == ("error", None, {})
+    assert out["error"].startswith("ZeroDivisionError: division by zero (test_campaign_store.py:")
+    assert out["wall_time_s"] >= 0.0
+
+
+def test_a_committed_run_lives_in_its_folder_and_reads_back(tmp_path):
+    """A run committed from a worker's files is the folder runs/<run id> (Store.folder),
+    holds those files byte for byte, checks out, and reads back as its document."""
+    from ftcbed.campaign.store import Store
+    st = Store(tmp_path / "store")
+    st.lock()
+    try:
+        doc = {"run_id": "r28", "status": "completed"}
+        st.commit_files("r28", {"metrics.json": b'{"a": 1}', "log.txt": b"x"}, doc)
+        assert st.folder("r28") == tmp_path / "store" / "runs" / "r28"
+        assert (st.folder("r28") / "metrics.json").read_bytes() == b'{"a": 1}'
+        assert st.is_finished("r28") and st.read("r28")["status"] == "completed"
+    finally:
+        st.unlock()
+
+
+def test_a_run_folder_that_is_a_symlink_or_a_file_is_not_a_run(tmp_path):
+    """verify: a run folder that is a symlink (even to a good run) or a plain file is
+    refused with its reason, and so is a folder whose run.json is another run's; a real
+    folder with its own record checks out."""
+    from ftcbed.campaign.store import Store
+    st = Store(tmp_path / "store")
+    st.lock()
+    try:
+        st.commit_files("good", {"a.txt": b"1"}, {"run_id": "good", "status": "completed"})
+        (st.runs / "link").symlink_to(st.folder("good"), target_is_directory=True)
+        (st.runs / "plain").write_text("x")
+        assert Store(tmp_path / "store").verify("good") is None
+        for rid in ("link", "plain"):
+            assert Store(tmp_path / "store").verify(rid) == "the run folder is not a folder"
+        assert Store(tmp_path / "store").verify("none") == "absent"
+        st.commit_files("other", {"a.txt": b"1"}, {"run_id": "good", "status": "completed"})
+        assert Store(tmp_path / "store").verify("other") == (
+            "run.json is not a finished run's record of this run")
+    finally:
+        st.unlock()

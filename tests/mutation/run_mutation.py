@@ -118,8 +118,7 @@ MODULES = {
     "dryden": ("fdm/dryden.py", None, {"after": [
         ["tests/test_wind.py", "-m", "not slow", "-k",
          "parameters or sigma_q or discretisation or psd or sigma_within or stationary or seed "
-         "or plant_step or gust_sign or fades_in"],
-        ["tests/test_native_turbulence_regimes.py"]]}),
+         "or plant_step or gust_sign or fades_in"]]}),
     "trim": ("fdm/jsbsim/trim.py", None, {"after": [
         "tests/test_jsbsim_plant.py::test_trim_matches_the_analytic_trim",
         "tests/test_jsbsim_plant.py::test_open_loop_from_trim_holds_altitude",
@@ -128,7 +127,8 @@ MODULES = {
     "store": ("ftcbed/campaign/store.py", None, {"after": [
         ["tests/test_content_hashes.py", "tests/test_properties.py::"
          "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
-        ["tests/test_campaign_store.py", "-k", "not scheduler and not dask"]]}),
+        ["tests/test_campaign_store.py", "-k", "verify_refuses or users_files or planned_size "
+         "or covers_what or flat_metrics"]]}),
     "telemetry": ("ftcbed/outputs/telemetry.py", None, {"after": [
         "tests/test_telemetry.py", "-k", "not live and not stream and not mavlogdump",
         ]}),
