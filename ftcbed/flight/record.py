@@ -27,6 +27,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import zipfile
@@ -277,7 +278,6 @@ def column_of(name: str) -> Column | None:
     c = COLUMN_BY_NAME.get(name)
     if c is not None:
         return c
-    import re
     m = re.fullmatch(r"engine(\d+)_(.+)", name)
     if m:
         return next((t for t in engine_columns(int(m.group(1)) + 2) if t.name == name), None)
