@@ -244,8 +244,8 @@ def preload(specs=()) -> None:
     seen: set[str] = set()
     for spec in specs:
         sc = spec.scenario
-        key = json.dumps([sc.get(k) for k in ("wind", "initial", "duration_s", "plant")],
-                         sort_keys=True, default=str)
+        key = json.dumps([sc.get(k) for k in ("wind", "initial", "duration_s")]
+                         + [(sc.get("plant") or {}).get("aircraft")], sort_keys=True, default=str)
         if key in seen:
             continue
         if len(seen) == PRELOAD_WINDS:
