@@ -22,8 +22,9 @@ with the whole chain); the lateral surfaces are flown by the lateral hold (syste
 ftcbed_lateral.xml) while `ftcbed/lateral/hold-on` is 1 and `ftcbed/<surface>/law-on` is 0,
 else by the law's `ftcbed/<surface>-cmd-rad`. A wrapped aircraft: elevator (servo, then the
 inverse of its own static map into fcs/elevator-cmd-norm), shared throttle, one engine chain
-per engine into fcs/throttle-pos-norm[i]; its aileron and rudder stay its own (the hold's
-normalised command). With the nominal hooks every chain passes its command on bit for bit
+per engine into fcs/throttle-pos-norm[i]; its aileron and rudder stay its own, commanded
+by the hold's normalised command or, while ftcbed/<surface>/law-on is 1, by the law's
+ftcbed/<surface>-cmd-rad through the inverse of the surface's measured static map. With the nominal hooks every chain passes its command on bit for bit
 (x * 1.0 + 0.0, a clip that does not bind, a rate limit of 1e9), so records do not change.
 
 `python -m ftcbed.fdm.jsbsim.fcs` rewrites aircraft/systems/ftcbed_fcs.xml; a test holds the
@@ -35,6 +36,8 @@ import math
 import sys
 from dataclasses import dataclass
 
+from ftcbed.fdm import lateral_hold
+from ftcbed.fdm.lateral_hold import gain_values
 from ftcbed.resources import aircraft_dir
 
 NO_RATE_LIMIT = "1e9"       # rad/s (1/s for a throttle): never binds over a plant step
@@ -58,16 +61,33 @@ AEROSONDE_SERVOS = {
     "aileron": Servo(-_DEG25, _DEG25, 0.02, math.radians(200.0)),
     "rudder": Servo(-_DEG25, _DEG25, 0.02, math.radians(200.0)),
 }
-#: the Aerosonde's lateral hold gains (the law: systems/ftcbed_lateral.xml)
-AEROSONDE_HOLD = (("hold-on", "0.0", "1: the hold flies"),
-                  ("k-phi", "0.2", "rad aileron / rad bank"),
-                  ("k-p", "0.02", "rad aileron / (rad/s)"),
-                  ("k-psi", "1.0", "rad bank / rad heading"),
-                  ("phi-max-rad", "0.35", ""), ("phi-min-rad", "-0.35", ""),
-                  ("k-r", "0.1", "rad rudder / (rad/s)"),
-                  ("ki-kphi", "0.0", "no bank integral"),
-                  ("max-cmd", "1e9", "no command clip"), ("min-cmd", "-1e9", ""),
-                  ("aileron-cmd", "0.0", "outputs of the hold"), ("rudder-cmd", "0.0", ""))
+
+
+def _number(v: float) -> str:
+    """A property value as XML text: repr, 1e9 for the 'no clip' bounds."""
+    return repr(v) if abs(v) < 1e6 else f"{v:.0e}".replace("e+0", "e").replace("e+", "e")
+
+
+def hold_declarations(values: dict[str, float]) -> list[str]:
+    """The lateral hold's switch, gains (values: field -> value of
+    ftcbed.fdm.lateral_hold.GAINS, the lower bounds negated) and outputs as property
+    declarations: the consumer's side of systems/ftcbed_lateral.xml."""
+    out = [_p("0.0", lateral_hold.P + "hold-on", "1: the hold flies")]
+    for name, v in gain_values(values).items():
+        unit = next((g.unit for g in lateral_hold.GAINS if g.prop == name), "")
+        out.append(_p(_number(v), name, unit))
+    return out + [_p("0.0", lateral_hold.AILERON, "outputs of the hold"),
+                  _p("0.0", lateral_hold.RUDDER)]
+
+
+def aerosonde_hold() -> dict[str, float]:
+    """The Aerosonde's lateral hold gains (ftcbed.fdm.lateral_hold.GAINS), field -> value."""
+    return {g.field: g.aerosonde for g in lateral_hold.GAINS}
+
+
+#: a wrapped aircraft's hold gains before the plant places them (the loops' 0, commands
+#: normalised: clipped at +-1); the heading loop's are the Aerosonde's
+WRAPPED_HOLD_PLACED = {"k_phi": 0.0, "k_p": 0.0, "k_r": 0.0, "ki_phi_1_s": 0.0, "max_cmd": 1.0}
 LATERAL_SURFACES = ("aileron", "rudder")
 
 
@@ -204,10 +224,9 @@ _NATIVE_HEADER = """<?xml version="1.0"?>
                -> ftcbed/{aileron,rudder}-in-rad -> fault -> fcs/{aileron,rudder}-actuator
                -> fcs/{aileron,rudder}-pos-rad
 
-  The lateral hold gains: bank 0.2 rad aileron per rad, roll damping 0.02 rad per rad/s,
-  heading 1 rad bank per rad up to 0.35 rad, yaw damper 0.1 rad rudder per rad/s; no bank
-  integral and no command clip (the actuators clip). With Cl_da = 0.17 at 25 m/s the roll
-  loop has wn ~ 4.8 rad/s, zeta ~ 1.
+  The lateral hold's gains are declared below, from ftcbed.fdm.lateral_hold.GAINS (the
+  law and its gains written once: fdm/lateral_hold.py); no bank integral and no command
+  clip (the actuators clip).
 -->
 """
 
@@ -234,7 +253,7 @@ def native_fcs_xml(servos: dict[str, Servo] | None = None) -> str:
     for s in LATERAL_SURFACES:
         inputs += [_p("0.0", f"ftcbed/{s}-cmd-rad"),
                    _p("0.0", f"ftcbed/{s}/law-on", f"1: the law flies the {s}")]
-    hold = [_p(v, f"ftcbed/lateral/{k}", note) for k, v, note in AEROSONDE_HOLD]
+    hold = hold_declarations(aerosonde_hold())
     gust = [_p("0.0", f"ftcbed/gust/{c}-rad_sec") for c in "pqr"]
     u0 = ("<sum>" + _prop("ftcbed/elevator-cmd-in-rad") + _product(
         "<sum>" + _prop("fcs/elevator-cmd-norm") + _prop("fcs/pitch-trim-cmd-norm") + "</sum>",
@@ -269,16 +288,27 @@ def native_fcs_xml(servos: dict[str, Servo] | None = None) -> str:
             + _channel("lateral", lateral) + "\n\n</system>\n")
 
 
+def _table(independent: str, rows: list[tuple[float, float]]) -> str:
+    """A JSBSim 1-D table of `independent` (clamped at its ends) as a function body."""
+    data = "\n".join(f"          {r!r} {m!r}" for r, m in rows)
+    return (f"\n        <table>\n          <independentVar>{independent}</independentVar>\n"
+            f"          <tableData>\n{data}\n          </tableData>\n        </table>\n      ")
+
+
 def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: tuple[float, float],
-                    n_engines: int, version: int, lateral_system: str) -> str:
+                    n_engines: int, version: int, lateral_system: str,
+                    lateral_tables: dict[str, list[tuple[float, float]]] | None = None) -> str:
     """A wrapped aircraft's FCS (ftcbed_wrap.xml): its elevator servo (tau 0 = no lag, rate
     1e9 = none, travel its own) and the inverse `elevator_table` (rad, norm) of its static
     map into fcs/elevator-cmd-norm; the shared throttle's fault and servo, then one engine
     chain per engine into fcs/throttle-pos-norm[i]; the lateral hold's command passed to
-    fcs/{aileron,rudder}-cmd-norm while it is on (gains 0 until the plant places them)."""
+    fcs/{aileron,rudder}-cmd-norm while it is on (gains 0 until the plant places them), or,
+    for a surface in `lateral_tables` ({"aileron" | "rudder": (rad, norm) rows, the inverse
+    of its measured static map}), the law's ftcbed/<s>-cmd-rad through that table while
+    ftcbed/<s>/law-on is 1."""
     lo, hi = elevator_travel
     n = max(1, n_engines)
-    table = "\n".join(f"          {r!r} {m!r}" for r, m in elevator_table)
+    tables = lateral_tables or {}
     decl = [_p(repr(lo), "ftcbed/elevator/min-rad"), _p(repr(hi), "ftcbed/elevator/max-rad"),
             _p(NO_RATE_LIMIT, "ftcbed/elevator/rate-max-rad_sec"),
             _p("0.0", "ftcbed/elevator/tau-sec"), _p("0.0", "ftcbed/throttle/min"),
@@ -290,21 +320,22 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
         hooks += _engine_hooks(i)
     inputs = [_p("0.0", "ftcbed/elevator-cmd-in-rad")] + \
         [_p("0.0", f"ftcbed/gust/{c}-rad_sec") for c in "pqr"]
-    hold = [_p(v, f"ftcbed/lateral/{k}") for k, v in (
-        ("hold-on", "0.0"), ("k-phi", "0.0"), ("k-p", "0.0"), ("k-psi", "1.0"),
-        ("phi-max-rad", "0.35"), ("phi-min-rad", "-0.35"), ("k-r", "0.0"), ("ki-kphi", "0.0"),
-        ("max-cmd", "1.0"), ("min-cmd", "-1.0"), ("aileron-cmd", "0.0"), ("rudder-cmd", "0.0"))]
-    lateral = [_fn(f"fcs/{s}-cmd-norm", _select("ftcbed/lateral/hold-on",
-                                                _prop(f"ftcbed/lateral/{s}-cmd"),
-                                                _prop(f"fcs/{s}-cmd-norm")),
-                   name=f"ftcbed/lateral/{s}-in-norm") for s in LATERAL_SURFACES]
+    hold = hold_declarations({**aerosonde_hold(), **WRAPPED_HOLD_PLACED})
+    lateral = []
+    for s in LATERAL_SURFACES:
+        held = _select("ftcbed/lateral/hold-on", _prop(f"ftcbed/lateral/{s}-cmd"),
+                       _prop(f"fcs/{s}-cmd-norm"))
+        if s in tables:     # the law's radian command, through the inverse static map
+            inputs += [_p("0.0", f"ftcbed/{s}-cmd-rad"),
+                       _p("0.0", f"ftcbed/{s}/law-on", f"1: the law flies the {s}")]
+            lateral.append(_fn(f"ftcbed/{s}-law-norm", _table(f"ftcbed/{s}-cmd-rad", tables[s])))
+            held = _select(f"ftcbed/{s}/law-on", _prop(f"ftcbed/{s}-law-norm"), held)
+        lateral.append(_fn(f"fcs/{s}-cmd-norm", held, name=f"ftcbed/lateral/{s}-in-norm"))
     elevator = [_fn("ftcbed/elevator-cmd-rad", _prop("ftcbed/elevator-cmd-in-rad"))]
     elevator += _fault_chain("elevator", "ftcbed/elevator-cmd-rad", "ftcbed/elevator-servo",
                              "ftcbed/elevator-servo-rad", lagged=True, guarded_lag=True)
     elevator.append(_fn("fcs/elevator-cmd-norm",
-                        "\n        <table>\n          <independentVar>ftcbed/elevator-servo-rad"
-                        "</independentVar>\n          <tableData>\n" + table +
-                        "\n          </tableData>\n        </table>\n      ",
+                        _table("ftcbed/elevator-servo-rad", elevator_table),
                         name="ftcbed/elevator-cmd-norm"))
     thr = "ftcbed/throttle"
     throttle = [_throttle_fault(),
