@@ -266,3 +266,27 @@ def test_same_table_for_jobs_1_jobs_2_and_dask(tmp_path):
     assert len(rows(tmp_path / "o0")) == 8
     assert len({x["post_fault.e1_rms_deg"] for x in rows(tmp_path / "o0")}) == 8
     assert tables[0] == tables[1] == tables[2]
+
+
+def _start_method(_x):
+    import dask
+    return dask.config.get("distributed.worker.multiprocessing-method")
+
+
+@pytest.mark.skipif(not HAS_DASK, reason="the dask extra is not installed")
+def test_local_dask_workers_are_forked_for_the_clusters_life():
+    """Dask reads the start method each time a nanny starts a worker, also when it
+    restarts one after a timeout: the fork method holds for the whole run (a worker
+    restarted cold, spawned, paid its imports inside the next run's timeout)."""
+    import multiprocessing
+    import dask
+    import distributed  # noqa: F401 (its configuration keys)
+    from ftcbed.campaign.executor import DaskExecutor
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("this platform cannot fork")
+    before = dask.config.get("distributed.worker.multiprocessing-method")
+    seen = []
+    ok = DaskExecutor(jobs=1).run([("a", _start_method, (0,)), ("b", _start_method, (1,))],
+                                  lambda key, out: seen.append((out.value, _start_method(0))))
+    assert ok and seen == [("fork", "fork"), ("fork", "fork")], seen
+    assert dask.config.get("distributed.worker.multiprocessing-method") == before

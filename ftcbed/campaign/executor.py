@@ -233,13 +233,20 @@ class DaskExecutor:
         return self.scheduler is None and "fork" in multiprocessing.get_all_start_methods()
 
     def local_cluster(self):
-        import dask
+        """The LocalCluster (its workers started as `worker_start_method` says; run()
+        holds that for the cluster's life, so that a worker restarted after a timeout is
+        forked warm too, not spawned cold)."""
         from distributed import LocalCluster
-        conf = {"distributed.worker.multiprocessing-method": "fork"} \
-            if self.forks_local_workers else {}
-        with dask.config.set(conf):
+        with self.worker_start_method():
             return LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                 dashboard_address=None, silence_logs=40)
+
+    def worker_start_method(self):
+        """A dask.config context: fork the local workers where they fork (Dask reads the
+        method each time a nanny starts a worker process)."""
+        import dask
+        return dask.config.set({"distributed.worker.multiprocessing-method": "fork"}
+                               if self.forks_local_workers else {})
 
     def run(self, tasks: list[tuple], on_done: Callable[[Any, Outcome], None],
             on_start=None, stop: Callable[[], bool] = lambda: False) -> bool:
@@ -249,6 +256,10 @@ class DaskExecutor:
             from distributed.scheduler import KilledWorker
         except ImportError:                      # pragma: no cover - older distributed
             from distributed import KilledWorker
+        with self.worker_start_method():     # for the cluster's life (restarts included)
+            return self._run(tasks, on_done, stop, Client, dask_wait, KilledWorker)
+
+    def _run(self, tasks, on_done, stop, Client, dask_wait, KilledWorker) -> bool:
         cluster = None
         if self.scheduler:
             client = Client(self.scheduler, timeout="10s")
