@@ -209,8 +209,9 @@ class DaskExecutor:
     """Tasks on a Dask cluster: the scheduler's (`scheduler` address) or a LocalCluster of
     `jobs` single-threaded worker processes. The local cluster's workers are forked from
     this process where the platform can fork (`forks_local_workers`), so they start with
-    what the campaign preloaded (ftcbed.campaign.store.preload: imports, compiled kernels)
-    instead of paying it again in each fresh interpreter (the cost: docs/speed.md,
+    what the campaign preloaded (ftcbed.campaign.store.preload: imports, compiled kernels),
+    also when one is restarted after a timeout, instead of paying it again in each fresh
+    interpreter (the cost: docs/speed.md,
     bench/bench_campaign.py); elsewhere Dask's default start method."""
 
     name = "dask"
