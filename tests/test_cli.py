@@ -318,6 +318,22 @@ def test_validate(capsys):
     assert f"{good}: ok" in cap.out and bad in cap.err and "1 of 2" in cap.err
 
 
+def test_validate_campaign_file(capsys, tmp_path):
+    """A campaign file is checked as `campaign` would expand it: its run count, and the
+    first error of a broken one as file:line, not the scenario schema's errors."""
+    camp = ROOT / "scenarios" / "campaigns" / "envelope-case15.yaml"
+    assert main(["validate", str(camp)]) == 0
+    out = capsys.readouterr().out
+    assert f"{camp}: ok (campaign over paper-case15.yaml: 150 runs;" in out
+    bad = tmp_path / "c.yaml"
+    bad.write_text(f"scenario: {CALM}\nseeds: '1-2'\naxes:\n"
+                   "  - key: faults.0.magnitude\n    valuez: [0.1]\n")
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"ftcbed: error: {bad}:5: axes.0.valuez: unknown key (did you mean "
+                   "'values'?); allowed: key, linspace, logspace, loguniform, uniform, values"]
+
+
 def test_list(capsys):
     assert main(["list", "--dir", str(ROOT / "scenarios")]) == 0
     out = capsys.readouterr().out
@@ -441,3 +457,20 @@ def test_cli_flies_what_the_runner_flies(tmp_path, capsys):
     assert set(a) == set(r.arrays)
     for k in a:
         np.testing.assert_array_equal(a[k], r.arrays[k], err_msg=k)
+
+
+def test_a_run_without_figures_imports_no_matplotlib(tmp_path):
+    """`ftcbed run --no-figures` checks the figure flags only where figures are drawn, so
+    it never imports matplotlib (0.4 s CPU of start-up); with figures the flags are still
+    bad input (exit 2)."""
+    code = ("import sys; from ftcbed.cli.main import main; code = main(sys.argv[1:]); "
+            "print(code, 'matplotlib' in sys.modules)")
+    args = [str(ROOT / "scenarios" / "paper-calm.yaml"), "--plant", "ideal", "--set",
+            "duration_s=0.5", "--set", "outputs.telemetry.enabled=false", "--set",
+            "reference.segments=[]", "--set", "faults=[]"]
+    r = subprocess.run([sys.executable, "-c", code, "run", *args, "--no-figures", "--out",
+                        str(tmp_path / "a")], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split()[-2:] == ["0", "False"], r.stdout
+    assert main(["run", *args, "--dpi", "5", "--out", str(tmp_path / "b")]) == 2

@@ -94,15 +94,20 @@ def cmd_run(args) -> ExitCode:
     if args.speedup is not None and not args.mavlink:
         raise BadInput("--speedup paces the live MAVLink stream: it needs --mavlink URL")
     wind, _ = prepare(scenario, source=args.scenario)
-    fig_opts = figure_options(args)
     figures = figures_available(not args.no_figures and scenario.outputs.figures)
+    # the figure flags are checked where figures are drawn: matplotlib only then
+    fig_opts = figure_options(args) if figures else {}
     spool = _spool_dir(out)   # recorded to disk beside the output folder (RAM holds a block)
     live = None
     if args.mavlink:
         from ftcbed.outputs.telemetry import LiveMavlinkSink
+        from ftcbed.registry import CONTROLLERS
         try:
             live = LiveMavlinkSink(args.mavlink, scenario.outputs.telemetry, args.speedup or 1.0,
-                                   fault_events=scenario.faults)
+                                   fault_events=scenario.faults,
+                                   reports=CONTROLLERS.get(scenario.controller.name).diagnostics)
+        except RegistryError as e:
+            raise BadInput(f"{args.scenario}: {e}") from None
         except (ValueError, OSError) as e:
             raise BadInput(f"--mavlink {args.mavlink}: {e}") from None
     prog = Progress(args.progress)

@@ -40,7 +40,8 @@ from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
 from ftcbed.outputs.png import save_png  # noqa: E402
-from ftcbed.flight.record import RecordError, load_record
+from ftcbed.flight.metrics import uses_lateral_axis
+from ftcbed.flight.record import RecordError, engine_count, load_record
 
 DPI = 110                                      # screen style default
 PAPER_DPI = 300                                # paper style default (raster formats)
@@ -1311,21 +1312,11 @@ def _fig_sensors(L, a, meta, t, iv, t_end):
     return fig
 
 
-def uses_lateral_axis(arrays: dict, meta: dict) -> bool:
-    """True for a record whose flight used the lateral axis: a law's aileron or rudder
-    command, or a fault on an aileron, rudder or engine target (fig_lateral is drawn)."""
-    for key in ("aileron_cmd_rad", "rudder_cmd_rad"):
-        y = arrays.get(key)
-        if y is not None and np.isfinite(np.asarray(y, dtype=float)).any():
-            return True
-    return any(str(f.get("target")) not in ("elevator", "throttle")
-               for f in (meta or {}).get("fault_events") or () if isinstance(f, dict))
-
-
 def _fig_lateral(L, a, meta, t, iv, t_end):
-    fig, axes = _new_fig(L, "fig_lateral", 4, title=_run_title(meta))
+    n_eng = engine_count(a)          # a twin's record: a fifth panel, the engines
+    fig, axes = _new_fig(L, "fig_lateral", 5 if n_eng > 1 else 4, title=_run_title(meta))
     deg = 180.0 / np.pi
-    ax_phi, ax_psi, ax_beta, ax_u = axes
+    ax_phi, ax_psi, ax_beta, ax_u = axes[:4]
     phi, bank = _get(a, "phi_rad", scale=deg), _get(a, "bank_cmd_rad", scale=deg)
     _plot(ax_phi, t, bank, color="0.3", ls="--", lw=1.1, label="bank command")
     _plot(ax_phi, t, phi, color="#1f77b4", lw=1.4, label="bank $\\phi$")
@@ -1347,6 +1338,9 @@ def _fig_lateral(L, a, meta, t, iv, t_end):
     _title(ax_psi, "Heading")
     _legend(ax_psi)
     beta, p = _get(a, "beta_rad", scale=deg), _get(a, "p_rad_s", scale=deg)
+    beta_c = _get(a, "sideslip_cmd_rad", scale=deg)
+    if beta_c is not None and np.any(beta_c[np.isfinite(beta_c)] != 0.0):
+        _plot(ax_beta, t, beta_c, color="0.3", ls="--", lw=1.1, label="sideslip command [deg]")
     _plot(ax_beta, t, beta, color="#9467bd", lw=1.4, label="sideslip $\\beta$ [deg]")
     _plot(ax_beta, t, p, color="#8c564b", lw=1.0, alpha=0.8, label="roll rate $p$ [deg/s]")
     _set_ylim(ax_beta, [(t, beta, "#9467bd"), (t, p, "#8c564b")], unit="deg", min_span=2.0)
@@ -1363,6 +1357,21 @@ def _fig_lateral(L, a, meta, t, iv, t_end):
     ax_u.set_ylabel("deflection [deg]")
     _title(ax_u, "Aileron and rudder (command dashed: a law that flies them)")
     _legend(ax_u)
+    if n_eng > 1:
+        ax_e = axes[4]
+        colors = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd")
+        ser = []
+        for i in range(n_eng):
+            c = colors[i % len(colors)]
+            thrust = _get(a, f"engine{i}_thrust_n", scale=1e-3)
+            cmd = _get(a, f"engine{i}_throttle_cmd")
+            _plot(ax_e, t, thrust, color=c, lw=1.4, label=f"engine {i} thrust [kN]")
+            _plot(ax_e, t, cmd, color=c, lw=1.0, ls="--", label=f"engine {i} throttle command")
+            ser += [(t, thrust, c), (t, cmd, c)]
+        _set_ylim(ax_e, ser, unit="", min_span=0.2)
+        ax_e.set_ylabel("kN, 1")
+        _title(ax_e, "Engines (throttle command dashed)")
+        _legend(ax_e)
     _finish(fig, list(axes), a, meta, t, iv, t_end)
     return fig
 
