@@ -1,19 +1,24 @@
 """Benchmarks of ftcbed.gym (issue 27): the batched ideal model's aircraft-steps per second,
 one environment's step against `simulate`'s tick, and the JSBSim AsyncVectorEnv's scaling.
 
-    .venv/bin/python bench/bench_gym.py [--repeats N] [--n 512] [--json PATH]
+    .venv/bin/python bench/bench_gym.py [--repeats N] [--n 512] [--json PATH] [--parts batch,...]
 
 aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one 100 Hz
   control tick of the paper's law with the 100 Hz fast-mode ideal plant (light-turbulence:
   steady wind, light Dryden turbulence, a 1-cosine gust; an elevator effectiveness loss at
-  12 s), 1000 ticks after the first; threads 1 and 2 (blocks of aircraft in parallel).
+  12 s), 1000 ticks after the first; threads 1 and 2 (blocks of aircraft in parallel);
+  mode "tick" (one call per tick: an agent in the loop) and "run" (`IdealBatch.run`: the
+  1000 ticks in one compiled call per block, no agent: campaigns). The headline
+  `aircraft_steps_per_s` is the best 2-thread wall figure; `aircraft_steps_per_s_one_thread`
+  the best 1-thread one.
   Wall figures (what an agent gets on this shared machine) and CPU figures (aircraft-steps
   per CPU second of this process: the machine's load does not enter); `start_ms`: the
   episode start per aircraft (its Dryden realisation, fault schedule), not in the figure.
 single_env: Residual-v0 step (gymnasium.make, with its wrappers; and the bare env) per
   control tick, against `simulate` per tick, same scenario (paper-calm 25 s), both plants.
 async_scaling: JSBSim Residual-v0 env-steps per wall second, AsyncVectorEnv of 2
-  sub-environments against a single env in this process.
+  sub-environments against SyncVectorEnv(1) in this process, for info="full" and
+  "minimal", with the per-step cost breakdown (`async_scaling`'s docstring).
 Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
 are run_bench.py's, kept) and the same to --json.
 """
@@ -42,7 +47,10 @@ def _turbulent(sim_rate_hz=100.0):
              "magnitude": 0.5}]}, None)
 
 
-def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000) -> dict:
+def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000,
+               mode: str = "tick") -> dict:
+    """mode "tick": one `IdealBatch.tick` call per control tick (an agent in the loop);
+    "run": `IdealBatch.run(ticks)`, all ticks in one compiled call per block of aircraft."""
     from ftcbed.flight.batch import IdealBatch
     sc = _turbulent()
     b = IdealBatch(sc, n, threads=threads)
@@ -50,7 +58,8 @@ def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000) -> dict:
     for i in range(n):
         b.start(i, dataclasses.replace(sc, seed=i))
     start_ms = (time.perf_counter() - w0) / n * 1e3
-    b.tick()                                     # compiles (or loads) the kernel
+    b.tick()                                     # compiles (or loads) the kernels
+    b.run(1)
     best_w = best_c = None
     res = np.zeros((n, 2))
     for _ in range(repeats):
@@ -58,15 +67,19 @@ def batch_rate(n: int, threads: int, repeats: int, ticks: int = 1000) -> dict:
             b.start(i, dataclasses.replace(sc, seed=i))
         b.tick(res)
         c0, w0 = time.process_time(), time.perf_counter()
-        for _ in range(ticks):
-            b.tick(res)
+        if mode == "run":
+            b.run(ticks, res)
+        else:
+            for _ in range(ticks):
+                b.tick(res)
         w, c = time.perf_counter() - w0, time.process_time() - c0
-        assert b.alive.all()
+        assert b.alive.all() and (b.k == ticks + 1).all()
         best_w = w if best_w is None else min(best_w, w)
         best_c = c if best_c is None else min(best_c, c)
-    return {"n": n, "threads": threads, "ticks": ticks,
+    return {"n": n, "threads": threads, "mode": mode, "ticks": ticks,
             "aircraft_steps_per_s_wall": n * ticks / best_w,
-            "aircraft_steps_per_cpu_s": n * ticks / best_c, "start_ms": start_ms}
+            "aircraft_steps_per_cpu_s": n * ticks / best_c, "start_ms": start_ms,
+            "load_average_after": os.getloadavg()[0]}
 
 
 def single_env(plant: str, repeats: int) -> dict:
@@ -110,49 +123,134 @@ def single_env(plant: str, repeats: int) -> dict:
     return out
 
 
-def _make_jsbsim():
+def _make_jsbsim(info="full"):
     import ftcbed.gym
     from ftcbed.scenario.schema import load_scenario
     sc = load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
-    return ftcbed.gym.FlightEnv(sc, "jsbsim", mode="residual")
+    return ftcbed.gym.FlightEnv(sc, "jsbsim", mode="residual", info=info)
+
+
+class _Replay:
+    """A JSBSim Residual-v0's spaces, one observation and one step's info, returned without
+    flying: what a vector env costs beside the flight (IPC, info aggregation)."""
+
+    def __new__(cls, info="full"):
+        import gymnasium
+
+        class Replay(gymnasium.Env):
+            def __init__(self):
+                e = _make_jsbsim(info)
+                self.action_space, self.observation_space = e.action_space, e.observation_space
+                self.o, self.i0 = e.reset(seed=0)
+                self.step_out = e.step(np.zeros(1))
+
+            def reset(self, *, seed=None, options=None):
+                return self.o, self.i0
+
+            def step(self, action):
+                return self.step_out
+        return Replay()
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process pid so far (/proc, clock-tick resolution)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _vector_rate(build, steps: int, repeats: int) -> dict:
+    """Best of `repeats`: wall, parent-process CPU and worker CPU (each, mean) us per
+    vector step, env-steps/s, the workers' thread counts."""
+    best = None
+    for _ in range(repeats):
+        venv = build()
+        venv.reset(seed=0)
+        a = np.zeros((venv.num_envs, 1))
+        venv.step(a)
+        procs = [p.pid for p in getattr(venv, "processes", ())]
+        k0 = [_cpu_s(p) for p in procs]
+        w0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(steps):
+            venv.step(a)
+        w, c = time.perf_counter() - w0, time.process_time() - c0
+        k = [_cpu_s(p) - q for p, q in zip(procs, k0)]
+        threads = [len(os.listdir(f"/proc/{p}/task")) for p in procs]
+        venv.close()
+        r = {"wall_us_per_step": w / steps * 1e6, "parent_cpu_us_per_step": c / steps * 1e6,
+             "worker_cpu_us_per_step": float(np.mean(k)) / steps * 1e6 if k else None,
+             "env_steps_per_s": venv.num_envs * steps / w, "worker_threads": threads}
+        if best is None or r["env_steps_per_s"] > best["env_steps_per_s"]:
+            best = r
+    return best
 
 
 def async_scaling(repeats: int, steps: int = 1500) -> dict:
+    """The JSBSim AsyncVectorEnv(2) against one process (SyncVectorEnv(1)), for each info
+    level, with the cost breakdown: the env's step in this process (CPU), what a vector
+    env adds per step without the flight (a `_Replay` env: Sync's info aggregation; Async's
+    pipes, pickling and aggregation: CPU of the parent and of each worker), and the bound
+    those CPU costs put on the speed-up on 2 idle cores: 2 t1 / max(t_env + t_worker,
+    (2 (t_env + t_worker) + t_parent) / 2), t1 one process's CPU per env step (the env's
+    step and Sync's aggregation). On a loaded machine the wall time adds the wake-up
+    latency of each pipe round trip (the replay's wall_us_per_step)."""
     import gymnasium
-    rates = {}
-    for label, build in (("one_process", lambda: gymnasium.vector.SyncVectorEnv([_make_jsbsim])),
-                         ("async_2", lambda: gymnasium.vector.AsyncVectorEnv(
-                             [_make_jsbsim] * 2))):
+    from functools import partial
+    out = {"steps": steps}
+    for info in ("full", "minimal"):
+        make = partial(_make_jsbsim, info)
+        env = make()
+        env.reset(seed=0)
+        zero = np.zeros(1)
         best = None
         for _ in range(repeats):
-            venv = build()
-            venv.reset(seed=0)
-            a = np.zeros((venv.num_envs, 1))
-            venv.step(a)
-            w0 = time.perf_counter()
+            c0 = time.process_time()
             for _ in range(steps):
-                venv.step(a)
-            w = time.perf_counter() - w0
-            venv.close()
-            r = venv.num_envs * steps / w
-            best = r if best is None else max(best, r)
-        rates[label] = best
-    return {"env_steps_per_s": rates, "steps": steps,
-            "speedup": rates["async_2"] / rates["one_process"]}
+                env.step(zero)
+            c = time.process_time() - c0
+            best = c if best is None else min(best, c)
+        t_env = best / steps * 1e6
+        one = _vector_rate(lambda: gymnasium.vector.SyncVectorEnv([make]), steps, repeats)
+        two = _vector_rate(lambda: gymnasium.vector.AsyncVectorEnv([make] * 2), steps, repeats)
+        replay = partial(_Replay, info)
+        sync_replay = _vector_rate(lambda: gymnasium.vector.SyncVectorEnv([replay]), steps,
+                                   repeats)
+        async_replay = _vector_rate(lambda: gymnasium.vector.AsyncVectorEnv([replay] * 2),
+                                    4 * steps, repeats)
+        t1 = t_env + sync_replay["parent_cpu_us_per_step"]
+        t_parent = async_replay["parent_cpu_us_per_step"]
+        t_worker = async_replay["worker_cpu_us_per_step"]
+        bound = 2 * t1 / max(t_env + t_worker, (2 * (t_env + t_worker) + t_parent) / 2)
+        out[info] = {"env_step_cpu_us": t_env, "one_process": one, "async_2": two,
+                     "replay_sync_1": sync_replay, "replay_async_2": async_replay,
+                     "speedup": two["env_steps_per_s"] / one["env_steps_per_s"],
+                     "speedup_bound_2_cores": bound}
+    out["speedup"] = max(out[i]["speedup"] for i in ("full", "minimal"))
+    out["env_steps_per_s"] = {"one_process": out["minimal"]["one_process"]["env_steps_per_s"],
+                              "async_2": out["minimal"]["async_2"]["env_steps_per_s"]}
+    return out
 
 
-def measure(repeats: int, n: int = 512) -> dict:
-    """Every figure of this script (the module docstring) as one dict."""
+def measure(repeats: int, n: int = 512, parts=("batch", "single_env", "async")) -> dict:
+    """Every figure of this script (the module docstring) as one dict (`parts` of it)."""
     load0 = os.getloadavg()[0]
     res = {"machine": {"python": platform.python_version(), "cores": os.cpu_count(),
-                       "load_average_start": load0},
-           "batch": [batch_rate(n, t, repeats) for t in (1, 2)],
-           "single_env": [single_env(p, repeats) for p in ("ideal", "jsbsim")],
-           "async_scaling": async_scaling(repeats)}
+                       "load_average_start": load0}}
+    if "batch" in parts:
+        res["batch"] = [batch_rate(n, t, repeats, mode=m) for m in ("tick", "run")
+                        for t in (1, 2)]
+    if "single_env" in parts:
+        res["single_env"] = [single_env(p, repeats) for p in ("ideal", "jsbsim")]
+    if "async" in parts:
+        res["async_scaling"] = async_scaling(repeats)
     res["machine"]["load_average_end"] = os.getloadavg()[0]
-    best = max(res["batch"], key=lambda r: r["aircraft_steps_per_s_wall"])
-    res["aircraft_steps_per_s"] = best["aircraft_steps_per_s_wall"]
-    res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"] for r in res["batch"])
+    if "batch" in parts:
+        two = [r for r in res["batch"] if r["threads"] == 2]
+        best = max(two, key=lambda r: r["aircraft_steps_per_s_wall"])
+        res["aircraft_steps_per_s"] = best["aircraft_steps_per_s_wall"]
+        res["aircraft_steps_per_s_one_thread"] = max(
+            r["aircraft_steps_per_s_wall"] for r in res["batch"] if r["threads"] == 1)
+        res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"]
+                                              for r in res["batch"])
     return res
 
 
@@ -162,27 +260,40 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--n", type=int, default=512)
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "gym.json"))
+    ap.add_argument("--parts", default="batch,single_env,async",
+                    help="comma-separated: batch, single_env, async (default: all)")
     args = ap.parse_args(argv)
-    res = measure(args.repeats, args.n)
+    res = measure(args.repeats, args.n, tuple(args.parts.split(",")))
     load0 = res["machine"]["load_average_start"]
     Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
     doc = json.loads(latest.read_text()) if latest.exists() else {}
-    doc["gym"] = res
-    doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
+    doc["gym"] = dict(doc.get("gym", {}), **res)
+    if "aircraft_steps_per_s" in res:
+        doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
     latest.write_text(json.dumps(doc, indent=2) + "\n")
-    for r in res["batch"]:
-        print(f"batch n={r['n']} threads={r['threads']}: {r['aircraft_steps_per_s_wall']:.3g} "
-              f"aircraft-steps/s wall, {r['aircraft_steps_per_cpu_s']:.3g} per CPU s; "
-              f"episode start {r['start_ms']:.2f} ms per aircraft")
-    for r in res["single_env"]:
+    for r in res.get("batch", ()):
+        print(f"batch n={r['n']} threads={r['threads']} {r['mode']}: "
+              f"{r['aircraft_steps_per_s_wall']:.3g} aircraft-steps/s wall, "
+              f"{r['aircraft_steps_per_cpu_s']:.3g} per CPU s; episode start "
+              f"{r['start_ms']:.2f} ms per aircraft; load {r['load_average_after']:.1f}")
+    for r in res.get("single_env", ()):
         print(f"{r['plant']}: simulate {r['simulate_us_per_tick']:.1f} us/tick, env step "
               f"{r['env_us_per_step']:.1f} us ({r['env_over_simulate']:.2f}x; bare env "
               f"{r['bare_env_us_per_step']:.1f} us, {r['bare_env_over_simulate']:.2f}x)")
-    a = res["async_scaling"]
-    print(f"JSBSim AsyncVectorEnv(2): {a['env_steps_per_s']['async_2']:.0f} env-steps/s against "
-          f"{a['env_steps_per_s']['one_process']:.0f} in one process: {a['speedup']:.2f}x; "
-          f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
+    a = res.get("async_scaling")
+    for info in ("full", "minimal") if a else ():
+        r = a[info]
+        print(f"JSBSim AsyncVectorEnv(2), info={info}: {r['async_2']['env_steps_per_s']:.0f} "
+              f"env-steps/s against {r['one_process']['env_steps_per_s']:.0f} in one process: "
+              f"{r['speedup']:.2f}x (bound {r['speedup_bound_2_cores']:.2f}x); env step "
+              f"{r['env_step_cpu_us']:.0f} us CPU; without the flight: Sync(1) "
+              f"{r['replay_sync_1']['parent_cpu_us_per_step']:.0f} us, Async(2) parent "
+              f"{r['replay_async_2']['parent_cpu_us_per_step']:.0f} us CPU, workers "
+              f"{r['replay_async_2']['worker_cpu_us_per_step']:.0f} us CPU each, "
+              f"{r['replay_async_2']['wall_us_per_step']:.0f} us wall per vector step; "
+              f"worker threads {r['async_2']['worker_threads']}")
+    print(f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
     return 0
 
 

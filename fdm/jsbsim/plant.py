@@ -26,19 +26,20 @@ Conventions (see docs/aircraft.md for the full story):
 from __future__ import annotations
 
 import math
+import re
 
 import jsbsim
 
 from ftcbed.fdm.faults import AILERON_SIDES
+from ftcbed.fdm.jit import entry_point
+from ftcbed.fdm.jsbsim import observation
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
-from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
+from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, _read, new_fdm
 from ftcbed.fdm.units import LBF_N
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
-from ftcbed.fdm.jsbsim import observation
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, trim_aircraft
-from ftcbed.fdm.jit import entry_point
 from ftcbed.fdm.plant import (CALM, ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, NOMINAL,
                               NO_SURFACE_FAULT, Command, FaultState, InitialCondition,
                               Observation, PlantError, WindSample, new_observation)
@@ -232,7 +233,6 @@ _OBSERVED: tuple[str, ...] = (
 def _trim_reason(text: str) -> str:
     """What JSBSim printed about a failed trim, as ' (...)' for a one-line error: the
     controls it ran out of and the axes it could not zero ('' when it said nothing)."""
-    import re
     lines = [" ".join(x.split()) for x in re.sub(r"\x1b\[[0-9;]*m", "", text).splitlines()]
     keep = [x for x in lines if x and re.search(r"(?i)limit|trimmable|fail|not|cannot|sorry", x)]
     if not keep:
@@ -440,17 +440,18 @@ class JSBSimPlant:
         ex = dict(ident.extras)
         lda, lp = ex["Lda_rad_s2"], ex["Lp_1_s"]
         ndr = ex["Ndr_rad_s2"]
-        if abs(lda) < 1e-6 or abs(ndr) < 1e-6:
-            raise PlantError(f"the {self.ac.name} has no roll or yaw control power at the trim "
-                             f"(L_da {lda:.3g}, N_dr {ndr:.3g} rad/s^2 per unit command): the "
-                             "lateral hold needs fcs/aileron-cmd-norm and fcs/rudder-cmd-norm")
+        if abs(lda) < 1e-6:
+            raise PlantError(f"the {self.ac.name} has no roll control power at the trim "
+                             f"(L_da {lda:.3g} rad/s^2 per unit command): the lateral hold "
+                             "needs fcs/aileron-cmd-norm")
         k_phi = ROLL_WN_RAD_S ** 2 / lda
         k_p = (2.0 * ROLL_ZETA * ROLL_WN_RAD_S + lp) / lda
         if k_p * lda < 0.0:
             k_p = 0.0                     # the airframe alone damps the roll enough
         s["k_phi"](k_phi)
         s["k_p"](k_p)
-        s["k_r"](-YAW_DAMPING_1_S / ndr)
+        # no yaw control power (the Wright Flyer's rudder input moves nothing): no yaw damper
+        s["k_r"](-YAW_DAMPING_1_S / ndr if abs(ndr) >= 1e-6 else 0.0)
         # integral action holds the bank against propeller torque and rigging (which a
         # proportional loop would leave as a heading drift); the commands are normalised
         s["ki_kphi"](ROLL_KI_1_S * k_phi)
@@ -666,6 +667,16 @@ class JSBSimPlant:
                 s[f"e{i}_cmd"](float(engines[i]))
                 s[f"e{i}_cmd_on"](1.0)
         self._extra_cmd = new
+
+    def surface_travel_rad(self, surface: str) -> tuple[float, float]:
+        """(min, max) travel (rad) of the "aileron" or "rudder" the plant takes commands for
+        (LATERAL_COMMANDS: the native aircraft's FCS, ftcbed/<surface>/{min,max}-rad).
+        PlantError for another surface or a plant without lateral commands."""
+        if surface not in ("aileron", "rudder") or LATERAL_COMMANDS not in self.capabilities:
+            raise PlantError(f"the jsbsim plant takes no {surface} command for the "
+                             f"{self.ac.name} (lateral commands: the native aircraft)")
+        return (_read(self.fdm, f"ftcbed/{surface}/min-rad"),
+                _read(self.fdm, f"ftcbed/{surface}/max-rad"))
 
     def trim_command(self) -> Command:
         if self._trim is None:

@@ -34,6 +34,7 @@ from ftcbed.fdm.plant import (ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS,
 from ftcbed.fdm.sensors import SensorSuite
 from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
                              paper56_as_physical)
+from ftcbed.flight.guard import guard, needs_guard
 from ftcbed.flight.simulate import Envelope, RunContext, simulate
 from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of
 from ftcbed.registry import CONTROLLERS, diagnostics_fields_of
@@ -199,6 +200,8 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
         note = neutral_note(scenario.plant.aircraft)
         if note:
             notes.append(note)
+    else:
+        notes += _ideal_of_wrapped_notes(scenario, plant_name)
     for comp in components_of(scenario.wind):
         missing = comp.needs - capabilities
         if not missing or comp.fallback:
@@ -208,6 +211,30 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
                      f"{plant_name} plant flies without it ('ftcbed compare' replays the realised "
                      "wind of a plant that has it)")
     return notes
+
+
+def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
+    """What the ideal model of a wrapped (identified) aircraft shares with its JSBSim plant
+    and what it does not: the same surface travel (unless plant.elevator_limits is false),
+    neither the servo's lag and rate nor the aircraft's own actuator."""
+    origin, _, xml = locate(scenario.plant.aircraft)
+    if origin == "project" and is_native(xml):
+        return []
+    ac = resolve_aircraft(scenario.plant.aircraft)
+    assert ac.elevator is not None        # a wrapped aircraft has its measured map
+    e = scenario.plant.actuators.elevator
+    lo = e.min_deg if e.min_deg is not None else math.degrees(ac.elevator.min_rad)
+    hi = e.max_deg if e.max_deg is not None else math.degrees(ac.elevator.max_rad)
+    clip = scenario.plant.elevator_limits is not False
+    parts = [f"lag {e.tau_s:g} s" if e.tau_s else "",
+             f"rate limit {e.rate_limit_deg_s:g} deg/s" if e.rate_limit_deg_s else ""]
+    servo = " and ".join(x for x in parts if x)
+    return [f"plant.aircraft: the {plant_name} plant flies the {ac.name}'s model identified at "
+            "the trim" + (f", its surface clipped at the {ac.name}'s travel {lo:.2f}..{hi:.2f} "
+                          "deg as on JSBSim" if clip else ", its surface unclipped "
+                          "(plant.elevator_limits: false)")
+            + "; not modelled there: ftcbed's elevator servo" + (f" ({servo})" if servo else "")
+            + f", the {ac.name}'s own FCS actuator, and the lateral axes"]
 
 
 def check_axes(scenario, plant, capabilities: frozenset, controller_capabilities: frozenset,
@@ -264,7 +291,6 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
                            if "native_turbulence" in caps else None, scenario.plant)
         plant_obj = build_plant(plant_name, setup)
     else:
-        from ftcbed.flight.guard import guard, needs_guard
         plant_obj = guard(plant, "plant", plant_name) if needs_guard(plant) else plant
     caps = capabilities_of(plant_obj, plant_name)
     p56 = WIND_COMPONENTS["paper56"]
@@ -282,13 +308,13 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
             getattr(ctrl, "capabilities", ()))
         ctrl_diag = CONTROLLERS.get(spec.name).diagnostics
     else:
-        from ftcbed.flight.guard import guard, needs_guard
         ctrl = controller
         if needs_guard(ctrl):      # an object of the caller's own: behind the guard too
             ctrl = guard(ctrl, "controller", getattr(ctrl, "name", type(ctrl).__name__))
         ctrl_name = getattr(ctrl, "name", type(ctrl).__name__)
         p = getattr(ctrl, "params", None)
-        params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) else {}
+        params = dataclasses.asdict(p) if dataclasses.is_dataclass(p) and not isinstance(p, type) \
+            else {}
         ctrl_caps = frozenset(getattr(ctrl, "capabilities", ()))
         ctrl_diag = diagnostics_fields_of(ctrl_name, controller)
     check_axes(scenario, plant_obj, caps, frozenset(ctrl_caps), plant_name)

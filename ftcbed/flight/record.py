@@ -27,6 +27,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import zipfile
@@ -165,6 +166,8 @@ COLUMNS: tuple[Column, ...] = (
            "reference.heading_deg)", "reference", "ref.heading_cmd_rad"),
     Column("bank_cmd_rad", 1, "rad", "bank command of reference.bank_deg (NaN: none: the "
            "heading is held)", "reference", "ref.bank_cmd_rad"),
+    Column("sideslip_cmd_rad", 1, "rad", "sideslip a lateral law holds (reference.sideslip_deg; "
+           "0: coordinated)", "reference", "ref.sideslip_cmd_rad"),
     Column("x2d_rad", 1, "rad", "virtual control x2d before filter (37) (NaN: none)",
            "controller", "diag.x2d_rad"),
     Column("x3d_rad_s", 1, "rad/s", "virtual control x3d before filter (44) (NaN: none)",
@@ -275,7 +278,6 @@ def column_of(name: str) -> Column | None:
     c = COLUMN_BY_NAME.get(name)
     if c is not None:
         return c
-    import re
     m = re.fullmatch(r"engine(\d+)_(.+)", name)
     if m:
         return next((t for t in engine_columns(int(m.group(1)) + 2) if t.name == name), None)
