@@ -17,7 +17,9 @@ import math
 import numpy as np
 import pytest
 
-from ftcbed.controller import kernels as K
+from ftcbed.controller import fractional as FR
+from ftcbed.controller import proposed as PR
+from ftcbed.controller import smooth_sign as SS
 
 RNG = np.random.default_rng(28)
 
@@ -42,18 +44,18 @@ def _close(lhs, rhs, *terms):
 def test_proposed_virtual_controls_give_the_designed_error_dynamics():
     for (z1, z2, z3, f1, f2, f3, g1, g3, d1, d2, d3, x1cd, x2cd, x3cd, k, eps,
          kf) in _draws():
-        x2d = K.proposed_alpha(z1, f1, g1, d1, x1cd, k[0], k[1], k[2], eps[0], kf[0])
-        s1 = K.sat(z1, k[0], eps[0])
+        x2d = PR.proposed_alpha(z1, f1, g1, d1, x1cd, k[0], k[1], k[2], eps[0], kf[0])
+        s1 = SS.sat(z1, k[0], eps[0])
         _close(f1 + g1 * x2d + d1 - x1cd,
                -k[0] * s1 - k[1] * z1 ** 3 - (k[2] / 2 + g1 * g1 / (2 * kf[0])) * z1, f1, d1,
                x1cd, g1 * x2d)
-        x3d = K.proposed_q(z1, z2, f2, g1, d2, x2cd, k[3], k[4], k[5], eps[1], kf[1])
-        s2 = K.sat(z2, k[3], eps[1])
+        x3d = PR.proposed_q(z1, z2, f2, g1, d2, x2cd, k[3], k[4], k[5], eps[1], kf[1])
+        s2 = SS.sat(z2, k[3], eps[1])
         _close(f2 + x3d + d2 - x2cd,
                -k[3] * s2 - k[4] * z2 ** 3 - (k[5] / 2 + 1 / (2 * kf[1])) * z2 - g1 * z1,
                f2, d2, x2cd, x3d)
-        u0 = K.proposed_elevator(z2, z3, f3, g3, d3, x3cd, k[6], k[7], k[8], eps[2])
-        s3 = K.sat(z3, k[6], eps[2])
+        u0 = PR.proposed_elevator(z2, z3, f3, g3, d3, x3cd, k[6], k[7], k[8], eps[2])
+        s3 = SS.sat(z3, k[6], eps[2])
         _close(f3 + g3 * u0 + d3 - x3cd, -k[6] * s3 - k[7] * z3 ** 3 - k[8] * z3 - z2,
                f3, d3, x3cd, g3 * u0)
 
@@ -62,17 +64,17 @@ def test_fractional_virtual_controls_give_the_designed_error_dynamics():
     a, b, ez = 0.7, 1.4, 0.01
     for (z1, z2, z3, f1, f2, f3, g1, g3, d1, d2, d3, x1cd, x2cd, x3cd, k, _eps,
          _kf) in _draws():
-        x2d = K.fractional_alpha(z1, f1, g1, d1, x1cd, k[0], k[1], k[2], a, b, ez)
+        x2d = FR.fractional_alpha(z1, f1, g1, d1, x1cd, k[0], k[1], k[2], a, b, ez)
         _close(f1 + g1 * x2d + d1 - x1cd,
-               -k[0] * K.sig_frac(z1, a, ez) - k[1] * K.sig_pow(z1, b) - k[2] * z1,
+               -k[0] * FR.sig_frac(z1, a, ez) - k[1] * FR.sig_pow(z1, b) - k[2] * z1,
                f1, d1, x1cd, g1 * x2d)
-        x3d = K.fractional_q(z1, z2, f2, g1, d2, x2cd, k[3], k[4], k[5], a, b, ez)
+        x3d = FR.fractional_q(z1, z2, f2, g1, d2, x2cd, k[3], k[4], k[5], a, b, ez)
         _close(f2 + x3d + d2 - x2cd,
-               -k[3] * K.sig_frac(z2, a, ez) - k[4] * K.sig_pow(z2, b) - k[5] * z2 - g1 * z1,
+               -k[3] * FR.sig_frac(z2, a, ez) - k[4] * FR.sig_pow(z2, b) - k[5] * z2 - g1 * z1,
                f2, d2, x2cd, x3d)
-        u0 = K.fractional_elevator(z2, z3, f3, g3, d3, x3cd, k[6], k[7], k[8], a, b, ez)
+        u0 = FR.fractional_elevator(z2, z3, f3, g3, d3, x3cd, k[6], k[7], k[8], a, b, ez)
         _close(f3 + g3 * u0 + d3 - x3cd,
-               -k[6] * K.sig_frac(z3, a, ez) - k[7] * K.sig_pow(z3, b) - k[8] * z3 - z2,
+               -k[6] * FR.sig_frac(z3, a, ez) - k[7] * FR.sig_pow(z3, b) - k[8] * z3 - z2,
                f3, d3, x3cd, g3 * u0)
 
 
@@ -83,23 +85,23 @@ def test_fractional_powers_are_what_they_say(a):
     dsig_frac is its derivative (central differences)."""
     eps = 0.01
     for z in (-2.0, -0.3, 0.05, 1.7):
-        assert K.sig_frac(z, a, eps) == pytest.approx(np.sign(z) * abs(z) ** a, rel=1e-14)
-        assert K.sig_pow(z, 1.4) == pytest.approx(np.sign(z) * abs(z) ** 1.4, rel=1e-14)
+        assert FR.sig_frac(z, a, eps) == pytest.approx(np.sign(z) * abs(z) ** a, rel=1e-14)
+        assert FR.sig_pow(z, 1.4) == pytest.approx(np.sign(z) * abs(z) ** 1.4, rel=1e-14)
     for side in (1.0, -1.0):
         e = side * eps
-        assert K.sig_frac(e * (1 - 1e-12), a, eps) == pytest.approx(K.sig_frac(e, a, eps),
+        assert FR.sig_frac(e * (1 - 1e-12), a, eps) == pytest.approx(FR.sig_frac(e, a, eps),
                                                                    rel=1e-9)
-        assert K.dsig_frac(e * (1 - 1e-12), a, eps) == pytest.approx(K.dsig_frac(e, a, eps),
+        assert FR.dsig_frac(e * (1 - 1e-12), a, eps) == pytest.approx(FR.dsig_frac(e, a, eps),
                                                                     rel=1e-9)
-    assert K.sig_frac(0.0, a, eps) == 0.0
+    assert FR.sig_frac(0.0, a, eps) == 0.0
     # without the patch (eps = 0): the slope at 0 is inf below a = 1, 1 at 1, 0 above
-    assert K.dsig_frac(0.0, a, 0.0) == math.inf
-    assert K.dsig_frac(0.0, 1.0, 0.0) == 1.0
-    assert K.dsig_frac(0.0, 1.0 + a, 0.0) == 0.0
+    assert FR.dsig_frac(0.0, a, 0.0) == math.inf
+    assert FR.dsig_frac(0.0, 1.0, 0.0) == 1.0
+    assert FR.dsig_frac(0.0, 1.0 + a, 0.0) == 0.0
     for z in (-0.5, -eps / 2, eps / 3, 0.02, 0.8):
         h = 1e-6 * max(abs(z), eps)
-        num = (K.sig_frac(z + h, a, eps) - K.sig_frac(z - h, a, eps)) / (2 * h)
-        assert K.dsig_frac(z, a, eps) == pytest.approx(num, rel=1e-6)
+        num = (FR.sig_frac(z + h, a, eps) - FR.sig_frac(z - h, a, eps)) / (2 * h)
+        assert FR.dsig_frac(z, a, eps) == pytest.approx(num, rel=1e-6)
 
 
 def _tick_inputs(law: str):
@@ -134,9 +136,9 @@ def test_the_tick_feeds_f2_as_minus_the_models_gamma_rate(law):
     assert abs(gdot) > 0.1
     z1, z2, _ = d.z
     if law == "fractional":
-        want = K.fractional_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
+        want = FR.fractional_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
                               g.a, g.b, g.eps_z2)
     else:
-        want = K.proposed_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
+        want = PR.proposed_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
                             g.eps_z2, g.kf33)
     assert d.x3d_rad_s == pytest.approx(want, rel=1e-12)

@@ -168,7 +168,7 @@ def test_the_slopes_are_the_derivatives_of_sat_and_h(F):
     sat and h, from inside the smooth sign's width w to far outside it (relative step
     1e-5 of max(|y|, w): truncation ~1e-10 relative), and sat's own limits: sat -> sign
     for |y| >> w, slope 1/w at 0."""
-    from ftcbed.controller import kernels as K
+    from ftcbed.controller import smooth_sign as K
     w = F.eps / F.k1
     for y in w * np.array([-30.0, -1.0, -0.1, 0.0, 0.02, 0.5, 1.0, 3.0, 100.0]):
         h = 1e-5 * max(abs(y), w)

@@ -46,12 +46,6 @@ ROOT = Path(__file__).resolve().parents[2]
 # targeted fast subset of today's tests (the cheap, most targeted tests first: `-x` stops at
 # the first failure, so a kill costs little and a survivor costs the whole subset);
 # "before", where there is one, the set of an earlier revision (--rev).
-LAW_KERNELS = ["sat", "dsat_dz", "sign_implicit_step", "sign_observer_step", "prefilter_step",
-               "prefilter_output", "hold_step", "actuator_step", "proposed_alpha", "proposed_q",
-               "proposed_elevator", "sig_frac", "dsig_frac", "sig_pow", "fractional_alpha",
-               "fractional_q", "fractional_elevator", "model_at", "filter_update",
-               "prefilter_update", "hold_update", "actuator_update", "observed_elevator",
-               "tick_observe", "tick_commit", "proposed_tick", "fractional_tick"]
 MODULES = {
     "ideal": ("fdm/ideal.py", ["air_relative", "dynamics", "trim", "_rk4"], {
         "before": ["tests/test_fly.py::test_advance_equals_step",
@@ -89,13 +83,31 @@ MODULES = {
     }),
     # --- issue 28: the modules that hold the physics, laws, faults, sensors, store, metrics
     #     and telemetry; the kernels' modules mutated as Python (FTCBED_JIT=0, as all are)
-    "laws": ("controller/kernels.py", LAW_KERNELS, {"after": [
-        ["tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag",
+    # the laws' equations and ticks (in controller/kernels.py until 1340760, measured there as
+    # "laws"; now each in its concept module)
+    "proposed": ("controller/proposed.py", None, {"after": [
+        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
          "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
-         "tests/test_airspeed_hold.py", "tests/test_backstepping_design.py"],
+         "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
         ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
         ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
          "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
+    "fractional": ("controller/fractional.py", None, {"after": [
+        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
+         "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
+         "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
+        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
+        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
+    "smooth_sign": ("controller/smooth_sign.py", None, {"after": [
+        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
+         "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
+         "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
+        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
+        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
+    "airspeed_hold": ("controller/airspeed_hold.py", None, {"after": [
+        ["tests/test_airspeed_hold.py"], ["tests/test_baselines.py", "-k", "pid"]]}),
     "prefilter": ("controller/prefilter.py", None, {"after": [
         "tests/test_prefilter.py",
         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction"]}),
