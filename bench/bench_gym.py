@@ -209,13 +209,12 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
             c = time.process_time() - c0
             best = c if best is None else min(best, c)
         t_env = best / steps * 1e6
-        one = _vector_rate(lambda: gymnasium.vector.SyncVectorEnv([make]), steps, repeats)
-        two = _vector_rate(lambda: gymnasium.vector.AsyncVectorEnv([make] * 2), steps, repeats)
         replay = partial(_Replay, info)
-        sync_replay = _vector_rate(lambda: gymnasium.vector.SyncVectorEnv([replay]), steps,
-                                   repeats)
-        async_replay = _vector_rate(lambda: gymnasium.vector.AsyncVectorEnv([replay] * 2),
-                                    4 * steps, repeats)
+        sync, async_ = gymnasium.vector.SyncVectorEnv, gymnasium.vector.AsyncVectorEnv
+        one = _vector_rate(partial(sync, [make]), steps, repeats)
+        two = _vector_rate(partial(async_, [make] * 2), steps, repeats)
+        sync_replay = _vector_rate(partial(sync, [replay]), steps, repeats)
+        async_replay = _vector_rate(partial(async_, [replay] * 2), 4 * steps, repeats)
         t1 = t_env + sync_replay["parent_cpu_us_per_step"]
         t_parent = async_replay["parent_cpu_us_per_step"]
         t_worker = async_replay["worker_cpu_us_per_step"]
