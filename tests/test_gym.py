@@ -285,7 +285,7 @@ def test_lateral_and_engine_channels_where_the_plant_takes_them():
     assert env.action_space.shape == (4,)
     check_env(env, skip_render_check=True)
     env.reset(seed=0)
-    lo, hi = env.flight.plant.surface_travel_rad("aileron")
+    lo, hi = env.flight.plant.lateral_limits_rad["aileron"]
     assert hi == pytest.approx(math.radians(25.0), rel=1e-12) and lo == -hi
     for _ in range(30):
         env.step(np.array([0.0, 0.0, 0.5, 0.0]))

@@ -35,7 +35,7 @@ from ftcbed.fdm.jit import entry_point
 from ftcbed.fdm.jsbsim import observation
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
-from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, _read, new_fdm
+from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from ftcbed.fdm.units import LBF_N
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
@@ -667,16 +667,6 @@ class JSBSimPlant:
                 s[f"e{i}_cmd"](float(engines[i]))
                 s[f"e{i}_cmd_on"](1.0)
         self._extra_cmd = new
-
-    def surface_travel_rad(self, surface: str) -> tuple[float, float]:
-        """(min, max) travel (rad) of the "aileron" or "rudder" the plant takes commands for
-        (LATERAL_COMMANDS: the native aircraft's FCS, ftcbed/<surface>/{min,max}-rad).
-        PlantError for another surface or a plant without lateral commands."""
-        if surface not in ("aileron", "rudder") or LATERAL_COMMANDS not in self.capabilities:
-            raise PlantError(f"the jsbsim plant takes no {surface} command for the "
-                             f"{self.ac.name} (lateral commands: the native aircraft)")
-        return (_read(self.fdm, f"ftcbed/{surface}/min-rad"),
-                _read(self.fdm, f"ftcbed/{surface}/max-rad"))
 
     def trim_command(self) -> Command:
         if self._trim is None:

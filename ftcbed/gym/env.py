@@ -103,8 +103,8 @@ def action_channels(channels, scenario, plant: str | None) -> tuple[str, ...]:
                              f", engine[i], or 'all')")
         if c in LATERAL_CHANNELS and "lateral_commands" not in caps:
             raise ValueError(f"channels: the {plant or scenario.plant.name} plant takes no "
-                             f"{c} command for this aircraft (lateral commands: the JSBSim "
-                             "plant's native aircraft)")
+                             f"{c} command for this aircraft (lateral commands: a JSBSim "
+                             "aircraft whose aileron and rudder the plant drives)")
         if c.startswith("engine[") and (c not in engines or "engine_commands" not in caps):
             raise ValueError(f"channels: {c!r}: the plant takes "
                              + (f"engine[0] ... engine[{n_eng - 1}]" if "engine_commands" in caps
@@ -238,7 +238,7 @@ class FlightEnv(gymnasium.Env):
         self._lateral = []          # (action index, mid, half) of aileron, rudder (or None)
         for name in LATERAL_CHANNELS:
             if name in self.channels:
-                lo, hi = flight.plant.surface_travel_rad(name)
+                lo, hi = flight.plant.lateral_limits_rad[name]
                 self._lateral.append((self.channels.index(name), 0.5 * (lo + hi), 0.5 * (hi - lo)))
             else:
                 self._lateral.append(None)
