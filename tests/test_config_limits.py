@@ -177,7 +177,7 @@ def test_estimate_is_what_the_runner_allocates():
 
 
 def test_huge_run_is_refused_with_its_estimate(capsys, tmp_path):
-    """20 kHz / 20 kHz / 3600 s: 72 000 001 rows x 65 columns = 34.9 GiB of record and 7.2e7
+    """20 kHz / 20 kHz / 3600 s: 72 000 001 rows x 66 columns = 35.4 GiB of record and 7.2e7
     plant steps. validate and run exit 2 with one line giving the estimate, nothing written;
     validate --force passes and prints the estimate. Planted: no check -> validate exits 0."""
     ncol = run_estimate(load_scenario(CALM)).columns
@@ -219,7 +219,7 @@ def test_validate_ok_line_shows_the_estimate(capsys):
     """Planted: the estimate left out of the ok line -> fails."""
     assert main(["validate", CALM]) == 0
     out = capsys.readouterr().out
-    assert out.strip().endswith("; record 1.98 MiB (4,001 rows x 65 columns x 8 bytes), "
+    assert out.strip().endswith("; record 2.01 MiB (4,001 rows x 66 columns x 8 bytes), "
                                 "40,000 plant steps)"), out
 
 

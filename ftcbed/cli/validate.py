@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from ftcbed.cli.common import (
     BadInput, ExitCode, FORCE_HELP, Formatter, SET_HELP, check_cost, load, para,
@@ -32,7 +33,7 @@ def cmd_validate(args) -> ExitCode:
     bad = 0
     for path in args.scenarios:
         try:
-            if is_campaign_file(path):
+            if Path(path).is_file() and is_campaign_file(path):   # a FIFO is read once, by load
                 _validate_campaign(path, args)
                 continue
             s = load(path, args.set, args.seed)   # schema, ranges, plug-ins and their params
