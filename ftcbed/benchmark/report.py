@@ -178,13 +178,13 @@ def recovery_figure(results: list[dict], look):
     t_max = 0.0
     curves = []
     for d in results:
-        rec = []
+        times = []
         for r in d["rows"]:
             if r["outcome"] == "failed":
                 continue
             v = r.get("post_fault.recovery_time_s")
-            rec.append(v if (r["outcome"] == "survived" and v is not None) else math.inf)
-        rec = np.sort(np.array(rec, dtype=float))
+            times.append(v if (r["outcome"] == "survived" and v is not None) else math.inf)
+        rec = np.sort(np.array(times, dtype=float))
         fin = rec[np.isfinite(rec)]
         t_max = max(t_max, float(fin.max()) if fin.size else 0.0)
         curves.append((d["controller"], rec))
