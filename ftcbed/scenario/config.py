@@ -456,21 +456,30 @@ def from_data(cls, data, tree: _Tree, path: tuple = ()):
             errors.append(ConfigError(tree.where(path + (k,)), _dotted(path + (k,)),
                                       f"unknown key{hint}; allowed: {', '.join(sorted(fields))}"))
     kwargs = {}
-    complete = True                # every field converted: __post_init__ may run
+    complete = True                # every required field converted: __post_init__ may run
+    rejected: set[str] = set()     # fields with a default whose value was rejected
     for name, f in fields.items():
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         if name in data:
             try:
                 kwargs[name] = _convert(data[name], hints[name], tree, path + (name,))
             except ConfigError as e:
                 errors.append(e)
-                complete = False
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                if required:
+                    complete = False
+                else:
+                    rejected.add(name)
+        elif required:
             if name not in meant:  # else the unknown key's error says it
                 errors.append(ConfigError(where, _dotted(path + (name,)), "required key is missing"))
             complete = False
     obj = None
     if complete:
-        obj, post = _build(cls, kwargs, tree, path, fields, meant)
+        # a rejected field is left at its default: of __post_init__'s errors then, only
+        # those of one plain field that name no other field (a range, the seed) are kept
+        obj, post = _build(cls, kwargs, tree, path, fields, meant | rejected)
+        if rejected:
+            post = [e for e in post if _independent(e, path, fields, hints)]
         errors.extend(post)
     if errors:
         raise ConfigError.of(errors)
@@ -515,6 +524,18 @@ def _build(cls, kwargs: dict, tree: _Tree, path: tuple, fields: dict, meant: set
             f = fields[field]
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 return None, errors
+
+
+def _independent(err: ConfigError, path: tuple, fields: dict, hints: dict) -> bool:
+    """Whether `err` (of a __post_init__ of the mapping at `path`) is about one plain
+    (not a section) field alone: it names that field and mentions no other one."""
+    head = err.key.split(".")
+    if head[:len(path)] != [str(p) for p in path] or len(head) != len(path) + 1:
+        return False
+    name = head[-1]
+    if name not in fields or dataclasses.is_dataclass(hints.get(name)):
+        return False
+    return not any(re.search(rf"\b{re.escape(n)}\b", err.message) for n in fields if n != name)
 
 
 def error_at(tree: _Tree, path: tuple, msg: str, fields=None) -> ConfigError:
