@@ -9,7 +9,7 @@ import pytest
 
 from ftcbed.cli.main import main
 from ftcbed.scenario.config import ConfigError
-from ftcbed.scenario.schema import scenario_from_text
+from ftcbed.scenario.schema import load_scenario, scenario_from_text
 
 ROOT = Path(__file__).resolve().parent.parent
 CALM = ROOT / "scenarios" / "paper-calm.yaml"
@@ -35,3 +35,15 @@ def test_4_a_rejected_field_gives_no_cascade_from_its_default():
                            "initial: {airspeed_mps: 45.0}\nplant: {name: 3}\n", "m.yaml")
     keys = [x.key for x in e.value.errors]
     assert keys == ["seed", "sim_rate_hz", "plant.name"], keys
+
+
+def test_5_a_cross_field_mistake_of_a_set_names_the_set(capsys):
+    with pytest.raises(ConfigError) as e:
+        load_scenario(CALM, ("sim_rate_hz=333",))
+    assert e.value.where == "--set sim_rate_hz=333" and e.value.key == "control_rate_hz"
+    assert main(["validate", str(CALM), "--set", "sim_rate_hz=333"]) == 2
+    assert _err(capsys)[0].startswith("ftcbed: error: --set sim_rate_hz=333: control_rate_hz: ")
+    # the file's own mistake still names its line
+    with pytest.raises(ConfigError) as e:
+        load_scenario(CALM, ("control_rate_hz=333",))
+    assert e.value.where == "--set" and e.value.key == "control_rate_hz"

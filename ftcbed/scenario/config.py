@@ -89,6 +89,7 @@ class _Tree:
         self.lines: dict[tuple, str] = {}
         self.merged: dict[int, int] = {}
         self.nodes = 0                           # nodes constructed so far (MAX_NODES)
+        self.overrides: dict[tuple, str] = {}    # path -> the --set assignment that gave it
         self.active: set[int] = set()            # ids of the collections being built
 
     def where(self, path: tuple) -> str:
@@ -540,15 +541,32 @@ def _independent(err: ConfigError, path: tuple, fields: dict, hints: dict) -> bo
 
 def error_at(tree: _Tree, path: tuple, msg: str, fields=None) -> ConfigError:
     """A ConfigError for message `msg` raised about the mapping at `path`, following the
-    'field[.sub...]: message' convention (see the module docstring)."""
+    'field[.sub...]: message' convention (see the module docstring). When the key named is
+    the file's but the message names a field of the mapping that a `--set` gave, the error
+    is that override's ('--set sim_rate_hz=333: control_rate_hz: ...'): it is what changed."""
     head, sep, rest = msg.partition(":")
     head = head.strip()
     if sep and rest.strip() and _DOTTED.match(head):
         parts = tuple(int(p) if p.isdigit() else p for p in head.split("."))
         if fields is None or parts[0] in fields:
             sub = path + parts
-            return ConfigError(tree.where(sub), _dotted(sub), rest.strip())
+            return ConfigError(_blamed(tree, path, sub, rest, fields), _dotted(sub), rest.strip())
     return ConfigError(tree.where(path), _dotted(path) or "(top level)", msg)
+
+
+def _blamed(tree: _Tree, path: tuple, sub: tuple, msg: str, fields) -> str:
+    """Where the error about `sub` (message `msg`, of the mapping at `path`) comes from: the
+    key's own place, or the --set assignment of another field of the mapping that `msg`
+    names when the key itself is the file's."""
+    where = tree.where(sub)
+    if where == OVERRIDE_SOURCE or not fields or not tree.overrides:
+        return where
+    for name in fields:
+        given = tree.overrides.get(path + (name,))
+        if given is not None and name != sub[len(path)] \
+                and re.search(rf"\b{re.escape(name)}\b", msg):
+            return f"{OVERRIDE_SOURCE} {given}"
+    return where
 
 
 def _similar(a: str, b: str) -> bool:
@@ -640,3 +658,7 @@ def apply_override(data: dict, tree: _Tree, assignment: str) -> None:
         if k[:len(target)] == target:
             del tree.lines[k]
     tree.lines[target] = src
+    for k in list(tree.overrides):
+        if k[:len(target)] == target:
+            del tree.overrides[k]
+    tree.overrides[target] = f"{dotted}={text.strip()}"
