@@ -60,7 +60,23 @@ def jsbsim(setup: PlantSetup, params: JSBSimParams | None = None):
                        **({"actuators": act} if act is not None else {}))
 
 
+def _jsbsim_axes(setup: PlantSetup) -> tuple[frozenset, frozenset]:
+    """The capabilities and fault targets the jsbsim plant of `setup.aircraft` will have,
+    from the resolved aircraft (without building or trimming the plant)."""
+    from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.plant import aircraft_capabilities, aircraft_fault_targets  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: loads jsbsim only when used
+    try:
+        ac = resolve_aircraft(setup.aircraft)
+    except (AircraftError, RuntimeError) as e:
+        raise PlantError(str(e)) from e
+    return jsbsim.capabilities | aircraft_capabilities(ac), aircraft_fault_targets(ac)
+
+
 jsbsim.Params = JSBSimParams
+#: a factory's optional `axes(setup) -> (capabilities, fault_targets)`: what its plant will
+#: have, known before it is built (ftcbed.flight.assemble.check_plant_axes)
+jsbsim.axes = _jsbsim_axes
 # (the native aircraft also has lateral_commands: the built plant's own capabilities)
 jsbsim.capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
                                  "six_dof", "engine_commands", "lateral_faults"})

@@ -47,3 +47,41 @@ def test_5_a_cross_field_mistake_of_a_set_names_the_set(capsys):
     with pytest.raises(ConfigError) as e:
         load_scenario(CALM, ("control_rate_hz=333",))
     assert e.value.where == "--set" and e.value.key == "control_rate_hz"
+
+
+C172 = ("name: c172-ail\nduration_s: 30.0\ninitial: {altitude_m: 1000.0, airspeed_mps: 45.0}\n"
+        "reference: {initial_deg: 0.0}\nplant: {name: jsbsim, aircraft: c172x}\nfaults:\n"
+        "  - {target: aileron, kind: stuck, start_s: 5.0}\n"
+        "  - {target: rudder, kind: hardover, magnitude: 1, start_s: 10.0}\n"
+        "  - {target: \"engine[0]\", kind: effectiveness, magnitude: 0.5, start_s: 15.0}\n")
+
+
+@pytest.mark.parametrize("sets, line", [
+    (["plant.name=ideal"], "{f}:7: faults.0.target: the ideal plant is longitudinal: it has no "
+                           "aileron"),
+    (["faults.2.target=engine[1]"], "--set: faults.2.target: the c172x has no engine[1] "),
+    (["faults.0.target=aileron_left", "plant.aircraft=aerosonde"],
+     "--set: faults.0.target: the aerosonde has no aileron_left "),
+])
+def test_1_validate_refuses_what_the_plant_refuses_naming_the_key(tmp_path, capsys, sets, line):
+    f = tmp_path / "c172-ail.yaml"
+    f.write_text(C172)
+    assert main(["validate", str(f)]) == 0
+    capsys.readouterr()
+    args = [a for s in sets for a in ("--set", s)]
+    assert main(["validate", str(f), *args]) == 2
+    err = _err(capsys)
+    assert len(err) == 1 and err[0].startswith("ftcbed: error: " + line.format(f=f)), err
+    # run refuses it the same way, before writing anything
+    out = tmp_path / "out"
+    assert main(["run", str(f), *args, "--out", str(out), "--no-figures"]) == 2
+    assert _err(capsys) == err and not out.exists()
+
+
+@pytest.mark.parametrize("aircraft", ["aerosonde", "c172x"])
+def test_1_the_axes_known_before_building_are_the_built_plants(aircraft):
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+    from ftcbed.plants import PLANTS, PlantSetup
+    caps, targets = PLANTS.get("jsbsim").load().axes(PlantSetup(aircraft, 120.0))
+    plant = JSBSimPlant(aircraft, 120.0)
+    assert (caps, targets) == (plant.capabilities, plant.fault_targets)

@@ -194,6 +194,31 @@ NATIVE_LATERAL_PROPERTIES: dict[str, str] = {
     "aileron_law_cmd": "ftcbed/aileron-cmd-rad", "rudder_law_cmd": "ftcbed/rudder-cmd-rad",
     **_surface_properties("aileron", "fcs/aileron-actuator"),
     **_surface_properties("rudder", "fcs/rudder-actuator")}
+
+def fault_surfaces(ac) -> tuple[str, ...]:
+    """The lateral surfaces of resolved aircraft `ac` (ftcbed.fdm.jsbsim.aircraft) that have
+    fault hooks: the native FCS's, a wrapped aircraft's measured ones."""
+    return NATIVE_SURFACES if ac.native else tuple(t for t, *_ in ac.surfaces)
+
+
+def aircraft_fault_targets(ac) -> frozenset:
+    """The fault targets (ftcbed.fdm.faults: elevator, throttle, surfaces, engine[i]) the
+    plant of resolved aircraft `ac` has; "aileron" on an aircraft with separate sides acts
+    on both. Known without building or trimming the plant."""
+    surfaces = fault_surfaces(ac)
+    sides = AILERON_SIDES & set(surfaces)
+    return frozenset({"elevator", "throttle", *surfaces, *(("aileron",) if sides else ()),
+                      *(f"engine[{i}]" for i in range(ac.n_engines))})
+
+
+def aircraft_capabilities(ac) -> frozenset:
+    """The capabilities the plant of resolved aircraft `ac` has beyond the class's:
+    lateral_commands for the native FCS's radian inputs, or a wrapped aircraft whose aileron
+    and rudder maps were measured (the wrapper's inverse tables)."""
+    maps = {k for k, _ in ac.lateral_maps}
+    return frozenset({LATERAL_COMMANDS} if ac.native or {"aileron", "rudder"} <= maps else ())
+
+
 _ELEVATOR_HOOKS = {"eff": "f_el_eff", "bias": "f_el_bias", "rate": "f_el_rate",
                    "hodir": "f_el_hodir", "limit": "f_el_limit", "rate_max": "el_rate_max",
                    "stuck": "f_el_stuck", "hardover": "f_el_hardover", "zero": "f_el_zero"}
@@ -287,21 +312,11 @@ class JSBSimPlant:
         except (AircraftError, RuntimeError) as exc:
             raise PlantError(str(exc)) from exc
         self.n_engines = max(1, self.ac.n_engines)
-        # the surfaces with fault hooks: the native FCS's, a wrapped aircraft's measured ones
-        self.surfaces: tuple[str, ...] = NATIVE_SURFACES if self.ac.native else \
-            tuple(t for t, *_ in self.ac.surfaces)
-        sides = AILERON_SIDES & set(self.surfaces)
-        #: the fault targets this aircraft has (ftcbed.fdm.faults: elevator, throttle, ...;
-        #: "aileron" on an aircraft with separate sides acts on both)
-        self.fault_targets = frozenset({"elevator", "throttle", *self.surfaces,
-                                        *(("aileron",) if sides else ()),
-                                        *(f"engine[{i}]" for i in range(self.ac.n_engines))})
-        # lateral commands: the native FCS's radian inputs, or a wrapped aircraft whose
-        # aileron and rudder maps were measured (the wrapper's inverse tables)
+        self.surfaces: tuple[str, ...] = fault_surfaces(self.ac)
+        #: the fault targets this aircraft has (aircraft_fault_targets)
+        self.fault_targets = aircraft_fault_targets(self.ac)
         self._lateral_maps = {k for k, _ in self.ac.lateral_maps}
-        self.capabilities = type(self).capabilities | (
-            {LATERAL_COMMANDS} if self.ac.native or {"aileron", "rudder"} <= self._lateral_maps
-            else set())
+        self.capabilities = type(self).capabilities | aircraft_capabilities(self.ac)
         # the observation's kernel, called through ftcbed.fdm.jit.entry_point (no dispatch
         # on each call; made on first use), see `_observe`
         self._observe_fn = None

@@ -59,6 +59,41 @@ def load(path, sets=(), seed=None):
         raise BadInput(text) from None
 
 
+def check_plant(scenario, plant_name, path, sets=(), seed=None, flag=None) -> None:
+    """BadInput, 'file:line: faults.0.target: the ideal plant is longitudinal: ...', when the
+    plant `plant_name` cannot take the scenario's faults or its law's commands
+    (ftcbed.flight.assemble.check_plant_axes: from the registry and the resolved aircraft,
+    without flying). The line is the offending key's in the file `path` read with `sets`
+    and `seed` as `load` read it ('--set' for one the command line gave); `flag` (e.g.
+    '--plant ideal') names a plant the command line chose."""
+    from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.flight.assemble import check_plant_axes  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    try:
+        check_plant_axes(scenario, plant_name)
+    except RegistryError as e:
+        raise BadInput(f"{path}: plant {plant_name}: {e}") from None
+    except PlantError as e:
+        raise BadInput(_at_key(str(e), path, sets, seed) + (f" ({flag})" if flag else "")) \
+            from None
+
+
+def _at_key(msg: str, path, sets=(), seed=None) -> str:
+    """'file:line: key: ...' for a message 'key: ...' about scenario file `path` read with
+    `sets` and `seed` ('--set: key: ...' when the command line gave the key)."""
+    from ftcbed.resources import scenario_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.scenario.config import ConfigError, apply_override, error_at, load_yaml_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    try:
+        data, tree = load_yaml_file(scenario_file(path))
+        for s in sets or ():
+            apply_override(data, tree, s)
+    except ConfigError:            # it loaded a moment ago: no line to give then
+        return f"{path}: {msg}"
+    if seed is not None:
+        tree.lines[("seed",)] = "--seed"
+    return error_at(tree, (), msg).text
+
+
 class FlagSet(str):
     """A --set override that a flag (`flag`, e.g. --controller) stands for."""
 

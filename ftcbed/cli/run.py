@@ -6,7 +6,8 @@ import sys
 from pathlib import Path
 
 from ftcbed.cli.common import (
-    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, figure_args,
+    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, check_plant,
+    figure_args,
     figure_options, figures_available, load, para, path_flag, plan_kernels, plant_names, prepare,
     scenario_args, FlagSet)
 
@@ -85,6 +86,8 @@ def cmd_run(args) -> ExitCode:
     plant = args.plant or scenario.plant.name
     if args.plant:
         plant_names(args.plant, flag="--plant")
+    check_plant(scenario, plant, args.scenario, _telemetry_rate_sets(args), args.seed,
+                flag=f"--plant {args.plant}" if args.plant else None)
     out = Path(path_flag(args.out, "--out")) if args.out is not None \
         else Path("out") / f"{scenario.name}-{plant}"
     _check_run_out(out)

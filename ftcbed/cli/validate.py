@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from ftcbed.cli.common import (
-    BadInput, ExitCode, FORCE_HELP, Formatter, SET_HELP, check_cost, load, para,
+    BadInput, ExitCode, FORCE_HELP, Formatter, SET_HELP, check_cost, check_plant, load, para,
     prepare_controllers, print_error)
 
 
@@ -15,6 +15,7 @@ def register(sub) -> None:
         "validate", formatter_class=Formatter,
         help="check scenario and campaign files without flying them",
         description=para("Load and check each scenario (schema, ranges, times, fault conflicts, "
+                    "the plant's fault targets and command axes, "
                     "wind, controller) exactly as 'run' does, and each campaign file (a "
                     "top-level 'scenario:' key) as 'campaign' does, expanding every run, "
                     "without flying. Prints 'FILE: ok (...)' or "
@@ -39,6 +40,7 @@ def cmd_validate(args) -> ExitCode:
             s = load(path, args.set, args.seed)   # schema, ranges, plug-ins and their params
             if s.controller.is_plugin:             # a plug-in is built as run builds it
                 prepare_controllers(s, (s.controller.name,), path)
+            check_plant(s, s.plant.name, path, args.set, args.seed)   # as run checks it
             est = check_cost(s, path, args.force)
             nf = len(s.faults)
             print(f"{path}: ok ({s.name}: {s.duration_s:g} s on {s.plant.name}, "

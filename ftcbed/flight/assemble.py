@@ -237,13 +237,29 @@ def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
             + f", the {ac.name}'s own FCS actuator, and the lateral axes"]
 
 
-def check_axes(scenario, plant, capabilities: frozenset, controller_capabilities: frozenset,
+def check_plant_axes(scenario, plant_name: str | None = None) -> None:
+    """check_axes before flying: the plant `plant_name` (None: the scenario's) as its
+    registry entry and its factory's `axes(setup)` (ftcbed.plants: the jsbsim plant's from
+    the resolved aircraft) say it will be, the law's capabilities from its entry. Builds and
+    trims nothing. PlantError (one line, 'faults.0.target: ...'); RegistryError."""
+    name = plant_name or scenario.plant.name
+    entry = PLANTS.get(name)
+    caps, targets = entry.capabilities, None
+    axes = getattr(entry.load(), "axes", None)
+    if axes is not None:
+        caps, targets = axes(PlantSetup(scenario.plant.aircraft, scenario.sim_rate_hz, None,
+                                        scenario.plant))
+    check_axes(scenario, targets, frozenset(caps),
+               CONTROLLERS.get(scenario.controller.name).capabilities, name)
+
+
+def check_axes(scenario, targets, capabilities: frozenset, controller_capabilities: frozenset,
                plant_name: str) -> None:
     """PlantError (one line) when the scenario needs what the plant does not have: a fault
     on a target beyond elevator and throttle (aileron, rudder, engine[i]) without the
-    `lateral_faults` capability or on a target the plant's `fault_targets` lacks; a law
-    with the `lateral_commands` or `engine_commands` capability on a plant without it."""
-    targets = getattr(plant, "fault_targets", None)
+    `lateral_faults` capability or on a target not in `targets` (the plant's
+    `fault_targets`; None: not known); a law with the `lateral_commands` or
+    `engine_commands` capability on a plant without it."""
     for i, e in enumerate(scenario.faults):
         if e.target in LONGITUDINAL_TARGETS:
             continue
@@ -317,7 +333,8 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
             else {}
         ctrl_caps = frozenset(getattr(ctrl, "capabilities", ()))
         ctrl_diag = diagnostics_fields_of(ctrl_name, controller)
-    check_axes(scenario, plant_obj, caps, frozenset(ctrl_caps), plant_name)
+    check_axes(scenario, getattr(plant_obj, "fault_targets", None), caps, frozenset(ctrl_caps),
+               plant_name)
     ref = scenario.reference
     v_cmd = ref.airspeed_mps if ref.airspeed_mps is not None else ic.airspeed_mps
     tel = scenario.outputs.telemetry
