@@ -85,3 +85,37 @@ def test_1_the_axes_known_before_building_are_the_built_plants(aircraft):
     caps, targets = PLANTS.get("jsbsim").load().axes(PlantSetup(aircraft, 120.0))
     plant = JSBSimPlant(aircraft, 120.0)
     assert (caps, targets) == (plant.capabilities, plant.fault_targets)
+
+
+MINI = ROOT / "tests" / "data" / "mini.yaml"
+
+
+def _aileron_campaign(tmp_path, plants="[ideal]"):
+    p = tmp_path / "c.yaml"
+    p.write_text(f"scenario: {MINI}\nset: [duration_s=1.0, "
+                 "'faults=[{target: aileron, kind: stuck, start_s: 0.5}]']\n"
+                 f"seeds: 1-2\nplants: {plants}\n")
+    return p
+
+
+def test_2_a_campaign_no_run_of_which_can_fly_is_bad_input(tmp_path, capsys):
+    c = _aileron_campaign(tmp_path)
+    out = tmp_path / "o"
+    assert main(["campaign", str(c), "--out", str(out), "--jobs", "1"]) == 2
+    err = _err(capsys)
+    assert len(err) == 1 and "no run can fly" in err[0] and \
+        "faults.0.target: the ideal plant is longitudinal: it has no aileron" in err[0], err
+    assert not out.exists()
+    assert main(["validate", str(c)]) == 2
+    assert "no run can fly" in _err(capsys)[0]
+
+
+def test_2_runs_ending_in_plant_error_count_as_failed(tmp_path):
+    from ftcbed.campaign.orchestrate import is_failure, run_campaign
+    from ftcbed.campaign.sweep import load_campaign
+    camp = load_campaign(_aileron_campaign(tmp_path))
+    res = run_campaign(camp, tmp_path / "o")        # the API flies it: each is plant_error
+    assert {r["status"] for r in res.rows} == {"plant_error"}
+    assert res.n_flown == 1 and res.n_failed == 1    # the seeds share one calm flight
+    assert is_failure("controller_error") and is_failure("timeout")
+    assert not is_failure("completed") and not is_failure("diverged")

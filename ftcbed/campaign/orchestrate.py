@@ -105,6 +105,40 @@ BASE_COLUMNS = ("index", "run_id", "label")
 JUDGED_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed",
                    "controller_error")
 RUN_COLUMNS = ("seed", "plant", "controller", "status", "exit_time_s", "error")
+# finished runs that are failures all the same: the plant or the law broke (counted as
+# failed in the summary line, the progress line and the exit code)
+ERROR_STATUSES = ("plant_error", "controller_error")
+
+
+def is_failure(status: str) -> bool:
+    """Whether a run of this status failed: it did not finish (error, timeout,
+    worker_died) or finished in ERROR_STATUSES."""
+    return status not in FINISHED_STATUSES or status in ERROR_STATUSES
+
+
+def plant_refusals(specs) -> dict[int, str]:
+    """{spec index: why} for the runs whose plant cannot take their faults or their law's
+    commands (ftcbed.flight.assemble.check_plant_axes: from the registry and the resolved
+    aircraft, nothing flown); one check per distinct (plant, controller, aircraft, fault
+    targets)."""
+    from ftcbed.campaign.sweep import scenario_from_spec  # lazy: loads jsbsim only when used
+    from ftcbed.fdm.plant import PlantError  # lazy: loads jsbsim only when used
+    from ftcbed.flight.assemble import check_plant_axes  # lazy: loads jsbsim only when used
+    seen: dict[tuple, str | None] = {}
+    out = {}
+    for spec in specs:
+        sc = spec.scenario
+        key = (spec.plant, spec.controller, json.dumps(sc.get("plant"), sort_keys=True),
+               tuple((f or {}).get("target") for f in sc.get("faults") or ()))
+        if key not in seen:
+            try:
+                check_plant_axes(scenario_from_spec(spec), spec.plant)
+                seen[key] = None
+            except PlantError as e:
+                seen[key] = str(e)
+        if seen[key] is not None:
+            out[spec.index] = seen[key]
+    return out
 
 
 def _cell(v):
@@ -446,7 +480,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
                 for p in store.runs.glob(f".tmp-{rid}-{pids[rid]}-*"):
                     shutil.rmtree(p, ignore_errors=True)
         stats["flown"] += 1
-        if doc["status"] not in FINISHED_STATUSES:
+        if is_failure(doc["status"]):
             stats["failed"] += 1
         if on_run:
             on_run(spec, doc)
@@ -493,7 +527,7 @@ def run_campaign(camp: Campaign, out_dir: str | Path, *, executor: str = "local"
 
         def on_run(spec, doc):
             count["done"] += 1
-            if doc["status"] not in FINISHED_STATUSES:
+            if is_failure(doc["status"]):
                 count["failed"] += 1
             bar.update(count["done"], count["failed"])
 

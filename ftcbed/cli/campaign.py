@@ -138,6 +138,18 @@ def _campaign_from_args(args):
     return camp
 
 
+def check_flyable(camp) -> None:
+    """BadInput (one line) when the plant of every run refuses it (a fault target or a
+    law's command axis it does not have: ftcbed.campaign.orchestrate.plant_refusals)."""
+    from ftcbed.campaign.orchestrate import plant_refusals  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    refused = plant_refusals(camp.specs)
+    if camp.specs and len(refused) == len(camp.specs):
+        first = camp.specs[0]
+        raise BadInput(f"{camp.source}: no run can fly: the plant refuses each of the "
+                       f"{len(camp.specs)} runs, e.g. run {first.index} (plant {first.plant}): "
+                       f"{refused[first.index]}")
+
+
 def cmd_campaign(args) -> ExitCode:
     from ftcbed.campaign.orchestrate import format_campaign, run_campaign  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.campaign.store import StoreBusy, code_version  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
@@ -178,6 +190,7 @@ def cmd_campaign(args) -> ExitCode:
     # inherit the choice (fork)
     plan_kernels(est, len(camp.specs))
     prepare(first, camp.controllers, source=camp.source)
+    check_flyable(camp)
     check_out(out)
     n_pts = len(camp.points)
     print(f"campaign: {len(camp.specs)} runs ({n_pts} point{'s' if n_pts != 1 else ''} x "

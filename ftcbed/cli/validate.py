@@ -71,6 +71,8 @@ def _validate_campaign(path: str, args) -> None:
         raise BadInput(str(e)) from None
     except ValueError as e:
         raise BadInput(f"{path}: campaign: {e}") from None
+    from ftcbed.cli.campaign import check_flyable  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    check_flyable(camp)                               # as campaign checks it
     names = ", ".join(a.key for a in camp.axes) or "no axes"
     print(f"{path}: ok (campaign over {camp.base_path.name}: {len(camp.specs)} runs; "
           f"axes {names}; {len(camp.seeds)} seed{'s' if len(camp.seeds) != 1 else ''}, "
