@@ -119,3 +119,21 @@ def test_2_runs_ending_in_plant_error_count_as_failed(tmp_path):
     assert res.n_flown == 1 and res.n_failed == 1    # the seeds share one calm flight
     assert is_failure("controller_error") and is_failure("timeout")
     assert not is_failure("completed") and not is_failure("diverged")
+
+
+def test_3_the_stop_message_counts_the_runs_that_have_a_result(tmp_path, capsys, monkeypatch):
+    import os
+    import signal
+    from ftcbed.campaign import orchestrate
+    real = orchestrate.run_campaign
+
+    def signalled(*args, **kw):     # SIGTERM before anything flies: no run has a result
+        os.kill(os.getpid(), signal.SIGTERM)
+        return real(*args, **kw)
+    monkeypatch.setattr(orchestrate, "run_campaign", signalled)
+    c = tmp_path / "c.yaml"
+    c.write_text(f"scenario: {MINI}\nset: [duration_s=1.0, 'wind={{model: physical, "
+                 "turbulence: {intensity: light}}']\nseeds: 1-3\nplants: [ideal]\n")
+    assert main(["campaign", str(c), "--out", str(tmp_path / "o"), "--jobs", "1"]) == 143
+    err = capsys.readouterr().err
+    assert "campaign stopped by SIGTERM: 0 of 3 runs have a result" in err, err

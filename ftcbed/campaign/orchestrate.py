@@ -422,6 +422,11 @@ class CampaignResult:
     doc: dict = field(default_factory=dict)
     damaged: dict = field(default_factory=dict)   # run id -> what was wrong (flown again)
 
+    @property
+    def n_with_result(self) -> int:
+        """Planned runs (rows) that have a result: every status but not_flown."""
+        return sum(1 for r in self.rows if r["status"] != "not_flown")
+
 
 def make_executor(kind: str, jobs: int, timeout_s: float | None, scheduler: str | None = None):
     if kind == "local":

@@ -223,7 +223,7 @@ def cmd_campaign(args) -> ExitCode:
                               else ""))
     if state["sig"] is not None:
         name = signal.Signals(state["sig"]).name
-        print(f"ftcbed: campaign stopped by {name}: {len(res.rows)} of {len(camp.specs)} runs "
+        print(f"ftcbed: campaign stopped by {name}: {res.n_with_result} of {len(camp.specs)} runs "
               "have a result; the same command flies only the rest", file=sys.stderr)
         return ExitCode(128 + state["sig"])
     ok = all(r["status"] == "completed" for r in res.rows)
