@@ -137,3 +137,42 @@ def test_3_the_stop_message_counts_the_runs_that_have_a_result(tmp_path, capsys,
     assert main(["campaign", str(c), "--out", str(tmp_path / "o"), "--jobs", "1"]) == 143
     err = capsys.readouterr().err
     assert "campaign stopped by SIGTERM: 0 of 3 runs have a result" in err, err
+
+
+def _start_grandchild(path, hang):
+    import subprocess
+    import time
+    g = subprocess.Popen(["sleep", "60"])
+    Path(path).write_text(str(g.pid))
+    if hang:
+        time.sleep(60)
+    return g.pid
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+@pytest.mark.parametrize("hang", [False, True])
+def test_3_nothing_a_worker_started_outlives_its_task_or_a_stop(tmp_path, hang):
+    import time
+    from ftcbed.campaign.executor import LocalExecutor
+    mark = tmp_path / "pid"
+    ex = LocalExecutor(jobs=1)
+    got = []
+    t0 = time.monotonic()
+    # hang: the worker is still running when stop() turns true; else it returns, leaving
+    # its own child behind
+    done = ex.run([("a", _start_grandchild, (str(mark), hang))], lambda k, o: got.append(o),
+                  stop=lambda: hang and mark.exists())
+    assert done is (not hang) and time.monotonic() - t0 < 30
+    pid = int(mark.read_text())
+    deadline = time.monotonic() + 5
+    while _alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(pid), f"the worker's child {pid} outlived it"
+    assert ex.children == [] and (hang or got[0].status == "ok")

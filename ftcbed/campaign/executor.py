@@ -17,8 +17,10 @@ A failed task never stops the others.
 LocalExecutor: one fresh process per task (fork where available), at most `jobs` at
 once, its own bookkeeping (no pool to break): a dead process is that task's failure
 only. Children ignore SIGINT (the parent decides), die with the parent
-(PR_SET_PDEATHSIG on Linux) and are SIGKILLed by the parent when it is interrupted,
-so no worker outlives the campaign. DaskExecutor: `distributed.Client(scheduler)`, or a
+(PR_SET_PDEATHSIG on Linux), each leads a process group of its own, and that group
+(the worker and whatever it started) is SIGKILLed by the parent when the task ends,
+times out or the parent is interrupted, so nothing a worker started outlives its task
+or the campaign. DaskExecutor: `distributed.Client(scheduler)`, or a
 LocalCluster of `jobs` single-threaded worker processes when no address is given; a
 task whose worker dies is retried by Dask (distributed.scheduler.allowed-failures,
 default 3) and then reported as worker_died (KilledWorker).
@@ -67,9 +69,30 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
+def _own_group(pid: int) -> None:
+    """Make process `pid` the leader of a process group of its own (called by both the
+    parent and the child, whichever runs first: the usual idiom against the race)."""
+    try:
+        os.setpgid(pid, pid)
+    except OSError:          # already so, or (spawn) the child has exec'd: its own then
+        pass
+
+
+def _kill_group(p) -> None:
+    """SIGKILL worker `p`'s process group (the worker and what it started), then `p`
+    itself should it not lead one."""
+    try:
+        os.killpg(p.pid, signal.SIGKILL)
+    except OSError:          # no such group (gone, or setpgid failed)
+        pass
+    if p.exitcode is None and p.is_alive():
+        p.kill()
+
+
 def _child(conn, parent_pid, fn, args):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _own_group(0)
     _die_with_parent(parent_pid)
     try:
         value = fn(*args)
@@ -114,6 +137,7 @@ class LocalExecutor:
                     r, w = ctx.Pipe(duplex=False)
                     p = ctx.Process(target=_child, args=(w, me, fn, args), daemon=False)
                     p.start()
+                    _own_group(p.pid)
                     w.close()
                     running[key] = [p, r, time.monotonic(), None]
                     self.children = [v[0].pid for v in running.values()]
@@ -137,6 +161,7 @@ class LocalExecutor:
                             msg = None
                     if p.exitcode is not None or (msg is not None and not p.is_alive()):
                         p.join()
+                        _kill_group(p)         # what the finished worker left running
                         conn.close()
                         del running[key]
                         self.children = [v[0].pid for v in running.values()]
@@ -152,7 +177,7 @@ class LocalExecutor:
                                                  f"the worker process (pid {p.pid}) {how} "
                                                  "before the run finished", wall))
                     elif limit is not None and now - t0 > limit:
-                        p.kill()
+                        _kill_group(p)
                         p.join()
                         conn.close()
                         del running[key]
@@ -164,8 +189,7 @@ class LocalExecutor:
             return not stop()
         finally:
             for p, _conn, _, _ in running.values():  # interrupted: no worker outlives us
-                if p.is_alive():
-                    p.kill()
+                _kill_group(p)
             for p, conn, _, _ in running.values():
                 p.join()
                 conn.close()
