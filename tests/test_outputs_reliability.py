@@ -216,3 +216,44 @@ def test_ctrl_c_stops_a_compare_and_keeps_what_flew(tmp_path):
     assert "interrupted (SIGINT) during ideal-proposed" in err
     assert Record.load(out / "ideal-proposed" / "record.npz").meta.partial
     assert not (out / "ideal-pid").exists()
+
+
+def _signalling_writer(monkeypatch, signals):
+    """write_run_outputs that sends itself `signals` (one after another) before writing,
+    as a signal landing just after the flight's 100 % would."""
+    import ftcbed.flight.fly as fly_mod
+    real = fly_mod.write_run_outputs
+
+    def writer(*a, **kw):
+        for s in signals:
+            os.kill(os.getpid(), s)
+        return real(*a, **kw)
+    monkeypatch.setattr(fly_mod, "write_run_outputs", writer)
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_after_the_flight_lets_its_outputs_be_written(tmp_path, monkeypatch, capsys,
+                                                              sig, code):
+    """Before: a signal after the flight (while the record was finished and the folder
+    written) abandoned the write: no output folder of a flight that had completed. Now the
+    first such signal waits for the outputs, which are complete (no PARTIAL), then exits."""
+    _signalling_writer(monkeypatch, [sig])
+    out = tmp_path / "o"
+    assert _run("run", MINI, "--plant", "ideal", "--out", out, "--no-figures") == code
+    assert "Traceback" not in capsys.readouterr().err
+    rec = Record.load(out / "record.npz")
+    assert rec.meta.exit_status == "completed" and not rec.meta.partial
+    assert not (out / "PARTIAL").exists() and (out / "metrics.json").is_file()
+
+
+def test_a_second_signal_after_the_flight_abandons_the_write(tmp_path, monkeypatch, capsys):
+    """docs/cli.md: a second signal while the files are being written abandons the write:
+    the earlier folder stays as it was."""
+    out = tmp_path / "o"
+    assert _run("run", MINI, "--plant", "ideal", "--out", out, "--no-figures") == 0
+    before = (out / "record.npz").read_bytes()
+    _signalling_writer(monkeypatch, [signal.SIGTERM, signal.SIGTERM])
+    assert _run("run", MINI, "--plant", "ideal", "--out", out, "--no-figures",
+                "--set", "duration_s=2") == 143
+    assert "nothing more was written" in capsys.readouterr().err
+    assert (out / "record.npz").read_bytes() == before

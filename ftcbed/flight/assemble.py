@@ -60,16 +60,16 @@ class Flight:
     def notes(self) -> tuple[str, ...]:
         return self.context.notes
 
-    def fly(self, sinks=(), progress=None, spool_dir=None):
+    def fly(self, sinks=(), progress=None, spool_dir=None, after_loop=None):
         """Fly it: the `ftcbed.flight.record.Record` of the flight (spool_dir: recorded to disk
-        there, ftcbed.flight.simulate.simulate)."""
+        there; after_loop: called when the loop ends; ftcbed.flight.simulate.simulate)."""
         sc = self.scenario
         rec = simulate(self.plant, self.controller, self.reference, self.wind_field,
                        self.faults, self.initial, sim_rate_hz=sc.sim_rate_hz,
                        control_rate_hz=sc.control_rate_hz, duration_s=sc.duration_s,
                        envelope=self.envelope, seed=sc.seed, sinks=sinks, progress=progress,
                        context=self.context, sensors=self.sensors,
-                       spool_dir=spool_dir)
+                       spool_dir=spool_dir, after_loop=after_loop)
         rec.meta.extra["aircraft"] = aircraft_meta(sc, self.plant)
         return rec
 

@@ -17,6 +17,7 @@ from typing import Callable, Iterable, Mapping
 import yaml
 
 from ftcbed.flight.assemble import assemble
+from ftcbed.flight.interrupts import AfterFlightSignals
 from ftcbed.flight.record import Record
 from ftcbed.outputs.write import write_run_outputs
 from ftcbed.scenario.schema import Scenario, load_scenario, scenario_from_text
@@ -64,8 +65,11 @@ def fly(path_or_scenario, *, plant=None, controller=None, set: Mapping | None = 
     if notes is not None:
         for note in flight.notes:
             notes(note)
-    rec = flight.fly(sinks=tuple(sinks), progress=progress, spool_dir=spool_dir)
-    if out is not None:
+    if out is None:
+        return flight.fly(sinks=tuple(sinks), progress=progress, spool_dir=spool_dir)
+    with AfterFlightSignals() as after:    # a signal once the flight is over: written first
+        rec = flight.fly(sinks=tuple(sinks), progress=progress, spool_dir=spool_dir,
+                         after_loop=after.arm)
         rec.outputs = write_run_outputs(Path(out), flight.scenario, rec, figures=figures,
                                         figure_options=figure_options)
     return rec

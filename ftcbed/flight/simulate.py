@@ -434,7 +434,8 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
              envelope: Envelope = Envelope(), seed: int = 0,
              sinks: Iterable[Callable[[dict], None]] = (),
              progress: Callable[[float, float], None] | None = None,
-             context: RunContext | None = None, sensors=None, spool_dir=None):
+             context: RunContext | None = None, sensors=None, spool_dir=None,
+             after_loop: Callable[[], None] | None = None):
     """Fly one flight and return its `ftcbed.flight.record.Record`: the controller driving
     a `FlightStepper` tick by tick.
 
@@ -448,7 +449,8 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     spool_dir: record to disk (an ftcbed.flight.record.ColumnSpool of anonymous files in that
     folder; RAM: a block of rows) and return a Record on disk (None: arrays in RAM).
     Rows and values are the same either way. ftcbed.flight.record.RecordWriteError if the disk
-    refuses them.
+    refuses them. after_loop(): called once the loop has ended, before the record is finished
+    (ftcbed.flight.interrupts.AfterFlightSignals.arm).
     """
     stepper = FlightStepper(plant, reference, wind_field, faults, initial,
                             sim_rate_hz=sim_rate_hz, control_rate_hz=control_rate_hz,
@@ -491,6 +493,8 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
             raise
         exit_status = ExitStatus.DIVERGED
         error = f"the flight's arithmetic failed at t={t:.2f} s: {describe(e)}"
+    if after_loop is not None:
+        after_loop()
     return stepper.finish(exit_status, controller=controller, context=context,
                           interrupted_by=interrupted_by, error=error)
 
