@@ -221,13 +221,15 @@ def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
         return []
     from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft
     ac = resolve_aircraft(scenario.plant.aircraft)
+    if ac.elevator is None:          # ftcbed's own FCS: not identified, nothing differs
+        return []
     e = scenario.plant.actuators.elevator
     lo = e.min_deg if e.min_deg is not None else math.degrees(ac.elevator.min_rad)
     hi = e.max_deg if e.max_deg is not None else math.degrees(ac.elevator.max_rad)
     clip = scenario.plant.elevator_limits is not False
-    servo = [f"lag {e.tau_s:g} s" if e.tau_s else "",
+    parts = [f"lag {e.tau_s:g} s" if e.tau_s else "",
              f"rate limit {e.rate_limit_deg_s:g} deg/s" if e.rate_limit_deg_s else ""]
-    servo = " and ".join(x for x in servo if x)
+    servo = " and ".join(x for x in parts if x)
     return [f"plant.aircraft: the {plant_name} plant flies the {ac.name}'s model identified at "
             "the trim" + (f", its surface clipped at the {ac.name}'s travel {lo:.2f}..{hi:.2f} "
                           "deg as on JSBSim" if clip else ", its surface unclipped "
