@@ -21,6 +21,8 @@ import math
 import sys
 from dataclasses import dataclass
 
+from ftcbed.resources import aircraft_dir
+
 P = "ftcbed/lateral/"
 
 
@@ -235,7 +237,6 @@ def system_xml() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Write aircraft/systems/ftcbed_lateral.xml from system_xml()."""
-    from ftcbed.resources import aircraft_dir
     path = aircraft_dir() / "systems" / "ftcbed_lateral.xml"
     path.write_text(system_xml())
     print(f"wrote {path}")

@@ -30,6 +30,13 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import ftcbed
+from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges, resolve_aircraft
+from ftcbed.fdm.jsbsim.aircraft import bundled_names, project_names
+from ftcbed.flight.metrics import window_metrics
+from ftcbed.resources import scenarios_dir
+from ftcbed.scenario.config import load_yaml_file
+
 ALTITUDE_M = 1000.0
 #: a glider starts higher: the X-15 glides at -12 deg, 25 m/s down, 1000 m in 40 s
 GLIDER_ALTITUDE_M = 3000.0
@@ -90,7 +97,6 @@ class SurveyRow:
 
 
 def _names() -> list[tuple[str, str]]:
-    from ftcbed.fdm.jsbsim.aircraft import bundled_names, project_names
     out = [(n, "project") for n in project_names()]
     out += [(n, "bundled") for n in bundled_names() if n not in project_names()]
     return out
@@ -112,7 +118,6 @@ def _sanity(c: dict) -> list[str]:
 
 def _examples_dir() -> Path | None:
     """The checkout's examples/ (pitch_pi.py), None in an installed wheel (not shipped)."""
-    from ftcbed.resources import scenarios_dir
     ex = Path(scenarios_dir()).parent / "examples"
     return ex if (ex / "pitch_pi.py").is_file() else None
 
@@ -124,9 +129,6 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
     reason}. A glider starts on its glide (gamma_deg) and the reference steps 2 deg steeper
     at 20 s (the paper's +2 deg would ask for a glide it cannot sustain). reference_deg: a
     power-limited aircraft's reference before the paper's +2 deg step (instead of 3 deg)."""
-    import ftcbed
-    from ftcbed.flight.metrics import window_metrics
-    from ftcbed.resources import scenarios_dir
     examples = _examples_dir()
     if controller.startswith("pitch_pi:") and examples is None:
         return {"status": "error", "e1_max_deg": None, "flies": False,
@@ -158,7 +160,11 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
     if status != "completed":
         out["reason"] = f"{status} at {rec.meta.exit_time_s:.1f} s"
         return out
-    e1 = window_metrics(rec, STEP_S, rec["t_s"][-1] + 1e-9)["e1_max_abs_deg"]
+    win = window_metrics(rec, STEP_S, rec["t_s"][-1] + 1e-9)
+    if win is None:                 # no sample after the step: nothing to judge
+        out["reason"] = "no sample after the step"
+        return out
+    e1 = win["e1_max_abs_deg"]
     out["e1_max_deg"] = float(e1)
     out["flies"] = bool(e1 < FLY_E1_MAX_DEG)
     if not out["flies"]:
@@ -168,8 +174,7 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
 
 def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     """Condition, trim, identification and the calm case for one aircraft."""
-    from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges, resolve_aircraft
-    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify
+    from ftcbed.fdm.jsbsim.identify import COEFFICIENTS, identify  # lazy: start-up budget: loads jsbsim only when used
     row = SurveyRow(name, origin)
     if name in EXCLUDED:
         row.kind = EXCLUDED[name]
@@ -226,6 +231,7 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     row.throttle = tp.throttle
     row.coefficients = {k: getattr(af, k) for k in COEFFICIENTS}
     row.sanity = _sanity(row.coefficients)
+    assert row.airspeed_mps is not None         # set with the trim above
     for label, spec, params in laws:
         row.flights[label] = fly_calm(name, row.airspeed_mps, h, spec, row.gamma_deg,
                                       params, row.reference_deg)
@@ -234,8 +240,6 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
 
 def _paper_airspeed_mps() -> float:
     """The paper's airspeed: scenarios/paper-calm.yaml's initial.airspeed_mps."""
-    from ftcbed.resources import scenarios_dir
-    from ftcbed.scenario.config import load_yaml_file
     data, _ = load_yaml_file(Path(scenarios_dir()) / "paper-calm.yaml")
     return float(data["initial"]["airspeed_mps"])
 
@@ -243,10 +247,10 @@ def _paper_airspeed_mps() -> float:
 def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
     """None when the aircraft trims at gamma_rad (the calm case's steepest climb), else why
     not (one line)."""
-    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
-    from ftcbed.fdm.jsbsim.trim import trim_aircraft
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import trim_aircraft  # lazy: start-up budget: loads jsbsim only when used
     if ac.elevator is None:      # ftcbed's own aircraft: trimmed through its own FCS
-        from ftcbed.fdm.jsbsim.identify import identify
+        from ftcbed.fdm.jsbsim.identify import identify  # lazy: start-up budget: loads jsbsim only when used
         try:
             with c_stdout_silenced():
                 identify(ac.name, airspeed_mps, ALTITUDE_M, gamma_rad)
@@ -265,8 +269,8 @@ def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
 
 def _unpowered(ac) -> bool:
     """Rockets only, and no propellant (ftcbed.fdm.jsbsim.trim.unpowered_rockets)."""
-    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
-    from ftcbed.fdm.jsbsim.trim import unpowered_rockets
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import unpowered_rockets  # lazy: start-up budget: loads jsbsim only when used
     if ac.elevator is None:
         return False
     with c_stdout_silenced():
@@ -275,8 +279,8 @@ def _unpowered(ac) -> bool:
 
 def _glide(ac, airspeed_mps: float, altitude_m: float) -> float:
     """A glider's steady glide angle (rad) at this airspeed and altitude."""
-    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
-    from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, glide_angle
+    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, glide_angle  # lazy: start-up budget: loads jsbsim only when used
     fdm = ac.new_fdm(1.0 / 120.0)
     fdm["ic/lat-geod-deg"] = LATITUDE_DEG      # where the flight starts: gravity as it flies
     fdm["ic/long-gc-deg"] = LONGITUDE_DEG
@@ -307,7 +311,7 @@ def summary(rows: list[SurveyRow]) -> dict:
 
 
 def to_json(rows: list[SurveyRow]) -> dict:
-    import jsbsim
+    import jsbsim  # lazy: start-up budget: loads jsbsim only when used
     return {"jsbsim": jsbsim.__version__, "altitude_m": ALTITUDE_M,
             "glider_altitude_m": GLIDER_ALTITUDE_M,
             "fly_e1_max_deg": FLY_E1_MAX_DEG, "summary": summary(rows),
@@ -324,7 +328,7 @@ def _cell(f: dict | None) -> str:
 
 def markdown(rows: list[SurveyRow]) -> str:
     """The survey table (one row per aircraft, the full reason of every failure)."""
-    import jsbsim
+    import jsbsim  # lazy: start-up budget: loads jsbsim only when used
     s = summary(rows)
     lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m (gliders {GLIDER_ALTITUDE_M:g} m); "
              "the calm case flies when it "

@@ -6,31 +6,22 @@ observer-based backstepping law plus a residual, in one compiled call per contro
     batch.tick(residual)                    # (n, 2) in [-1, 1]: one control period for all
     log = batch.run(log=True)               # or every tick to the end in one compiled call
 
-Each aircraft is the flight `simulate` flies on the ideal plant (the law the scenario's
-controller section builds, its tick `ftcbed.controller.proposed.proposed_tick` on the
-law's state, parameter and gain records), from the
-same kernels: `ftcbed.fdm.ideal._advance` / `_observe` for the plant steps and the
-observation, `ftcbed.flight.simulate.exit_code` for the Envelope, compiled together into
-`batch_tick`, a loop over the aircraft. A residual of zero gives every aircraft's flight bit
-for bit as flown alone by `simulate` (tests/test_gym_batch.py); a residual r adds r x
-residual_scale x half the elevator travel (throttle: x residual_scale x 0.5) to the law's
-command, as ftcbed.gym's Residual-v0 does.
+Each aircraft is the flight `simulate` flies on the ideal plant (the scenario's law, its
+tick `ftcbed.controller.proposed.proposed_tick` on its records), from the same kernels
+(`ftcbed.fdm.ideal._advance` / `_observe`, `ftcbed.flight.simulate.exit_code`) compiled
+together into `batch_tick`, a loop over the aircraft. A residual of zero gives every
+aircraft's flight bit for bit as flown alone by `simulate` (tests/test_gym_batch.py); a
+residual r adds r x residual_scale x half the elevator travel (throttle: x residual_scale
+x 0.5) to the law's command, as ftcbed.gym's Residual-v0 does.
 
-Per aircraft and tick k (like the stepper): the law at the observation of tick k, the
-command, then m = sim_rate_hz / control_rate_hz plant steps, each with its fault state
-(changes at the plant step whose start time is the change time, as the loop finds them)
-and its wind sample (the wind field's `series` at the steps' start times, which is its
-`sample` there bit for bit), then the observation of tick k + 1 and its Envelope check.
-What the batch does not fly (ValueError on start): sensors, a varying fault (ramp,
+Per aircraft and tick k the order is the stepper's (docs/rl.md, "How ftcbed/flight/batch.py
+ticks"). What the batch does not fly (ValueError on start): sensors, a varying fault (ramp,
 intermittent), a wind shear, a plant other than the ideal model, a law other than the
 proposed one (the fractional law's tick takes another gains record).
 
-`aircraft_tick` is that tick of one aircraft; `batch_tick` calls it for every aircraft (one
-call per control tick: an agent in the loop), `batch_run` calls it tick after tick for one
-aircraft, then the next (no agent in the loop: campaigns, benchmarks; each aircraft's state
-stays in cache and no return to Python between ticks). With `threads` > 1 the aircraft are
-split into that many contiguous blocks flown in parallel (the kernels release the GIL;
-`run` needs no synchronisation between ticks, the aircraft being independent).
+`aircraft_tick` is that tick of one aircraft; `batch_tick` calls it for every aircraft (an
+agent in the loop), `batch_run` tick after tick for one aircraft, then the next (campaigns,
+benchmarks). `threads` > 1: contiguous blocks of aircraft flown in parallel (docs/rl.md).
 """
 from __future__ import annotations
 
