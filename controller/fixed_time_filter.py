@@ -103,7 +103,10 @@ def filter_params(rec, method: str | None, gains: FilterGains | None = None,
 
 @kernel
 def filter_h(y, k1, k2, k3, eps):
-    """(37)/(44): xc' = -h(y), h(y) = k1 sat(y; k1, eps) + k2 y^3 + k3 y (xc units per s)."""
+    """(37)/(44): xc' = -h(y), h(y) = k1 sat(y; k1, eps) + k2 y^3 + k3 y (xc units per s).
+    The sat term is written out as (k1 y) / sqrt(y^2 + w^2), w = eps/k1: the order of the
+    reference records' arithmetic (k1 * sat(...) rounds the product differently);
+    tests/test_filters.py holds it equal to k1 * smooth_sign.sat to rounding."""
     w = eps / k1
     return k1 * y / math.sqrt(y * y + w * w) + k2 * y * y * y + k3 * y
 

@@ -334,6 +334,19 @@ def test_validate_campaign_file(capsys, tmp_path):
                    "'values'?); allowed: key, linspace, logspace, loguniform, uniform, values"]
 
 
+@pytest.mark.parametrize("command", ["validate", "campaign"])
+def test_a_broken_campaign_file_with_set_is_one_line(capsys, tmp_path, command):
+    """Before: `validate CAMPAIGN --set K=V` on a campaign file whose YAML does not parse
+    was a traceback (exit 1); the campaign command read the same file in a second copy."""
+    bad = tmp_path / "c.yaml"
+    bad.write_text(f"scenario: {CALM}\nseeds: [1\n")
+    extra = ["--out", str(tmp_path / "o")] if command == "campaign" else []
+    assert main([command, str(bad), "--set", "duration_s=5", *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"ftcbed: error: {bad}:"), err
+    assert not (tmp_path / "o").exists()
+
+
 def test_list(capsys):
     assert main(["list", "--dir", str(ROOT / "scenarios")]) == 0
     out = capsys.readouterr().out

@@ -179,3 +179,16 @@ def test_the_slopes_are_the_derivatives_of_sat_and_h(F):
     assert K.dsat_dz(0.0, F.k1, F.eps) == pytest.approx(1.0 / w, rel=1e-14)
     assert K.sat(1e6 * w, F.k1, F.eps) == pytest.approx(1.0, abs=1e-11)
     assert K.sat(-1e6 * w, F.k1, F.eps) == pytest.approx(-1.0, abs=1e-11)
+
+
+@pytest.mark.parametrize("k1, k2, k3, eps", [(2.0, 0.5, 1.0, 0.01), (0.7, 3.0, 0.2, 0.3)])
+def test_h_is_k1_sat_plus_the_polynomial(k1, k2, k3, eps):
+    """filter_h writes sat out (the records' order of operations): it must stay
+    h(y) = k1 sat(y; k1, eps) + k2 y^3 + k3 y, the one statement in smooth_sign, to rounding
+    (4 ulp of the largest term)."""
+    from ftcbed.controller.fixed_time_filter import filter_h
+    from ftcbed.controller.smooth_sign import sat
+    for y in np.linspace(-3.0, 3.0, 601):
+        terms = (k1 * sat(y, k1, eps), k2 * y ** 3, k3 * y)
+        tol = 4 * np.spacing(max(abs(t) for t in terms) + 1e-300)
+        assert abs(filter_h(y, k1, k2, k3, eps) - sum(terms)) <= tol

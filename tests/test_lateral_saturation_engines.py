@@ -39,12 +39,12 @@ def test_saturation_against_closed_forms():
          "beta_rad": np.full_like(t, -0.05), "sideslip_cmd_rad": np.full_like(t, 0.02)}
     lim = {"aileron": (-LIM, LIM), "rudder": (-LIM, LIM)}
     m = lateral_metrics(a, np.ones(t.size, bool), t, lim)
-    assert m["aileron_saturated_s"] == pytest.approx(2.5, abs=1e-9)
-    assert m["aileron_saturated_fraction"] == pytest.approx(0.25, abs=1e-9)
-    assert m["rudder_saturated_s"] == 0.0 and m["rudder_saturated_fraction"] == 0.0
+    assert m["aileron_at_limit_s"] == pytest.approx(2.5, abs=1e-9)
+    assert m["aileron_at_limit_fraction"] == pytest.approx(0.25, abs=1e-9)
+    assert m["rudder_at_limit_s"] == 0.0 and m["rudder_at_limit_fraction"] == 0.0
     assert m["sideslip_error_max_abs_deg"] == pytest.approx(math.degrees(0.07), rel=1e-12)
     m = lateral_metrics(a, np.ones(t.size, bool), t)
-    assert math.isnan(m["aileron_saturated_s"]) and math.isnan(m["rudder_saturated_fraction"])
+    assert math.isnan(m["aileron_at_limit_s"]) and math.isnan(m["rudder_at_limit_fraction"])
     del a["sideslip_cmd_rad"]
     assert math.isnan(lateral_metrics(a, np.ones(t.size, bool), t)["sideslip_error_max_abs_deg"])
 
@@ -81,14 +81,14 @@ def test_rudder_hardover_saturation():
     assert rec.meta.lateral_limits_rad == {"aileron": [-LIM, LIM], "rudder": [-LIM, LIM]}
     m = compute_metrics(rec, rec.meta)
     post, pre = m["windows"]["post_fault"], m["windows"]["pre_fault"]
-    assert post["rudder_saturated_s"] == pytest.approx(29.86, abs=0.011)
-    assert post["rudder_saturated_fraction"] == pytest.approx(29.86 / 30.0, abs=0.0004)
-    assert pre["rudder_saturated_s"] == 0.0 and post["aileron_saturated_s"] == 0.0
+    assert post["rudder_at_limit_s"] == pytest.approx(29.86, abs=0.011)
+    assert post["rudder_at_limit_fraction"] == pytest.approx(29.86 / 30.0, abs=0.0004)
+    assert pre["rudder_at_limit_s"] == 0.0 and post["aileron_at_limit_s"] == 0.0
     assert engine_count(rec) == 0 and post["engine_thrust_asymmetry_max_n"] is None
     # the run's summary prints the lateral line for a flight that used the lateral axis
     from ftcbed.outputs.summary import format_summary
     assert m["lateral_axis"] is True
-    assert "rudder max 25.0 deg, saturated 29.8" in format_summary(m, "rudder-hardover", "jsbsim")
+    assert "rudder max 25.0 deg, at its limit 29.8" in format_summary(m, "rudder-hardover", "jsbsim")
     calm = ftcbed.fly(ROOT / "scenarios/paper-calm.yaml", plant="ideal")
     mc = compute_metrics(calm, calm.meta)
     assert mc["lateral_axis"] is False and "bank max" not in format_summary(mc, "c", "ideal")

@@ -296,7 +296,7 @@ def glide_angle(fdm, airspeed_mps: float, altitude_m: float,
 def unpowered_rockets(fdm) -> bool:
     """True when every engine is a rocket (it has propulsion/engine[i]/oxi-flow-rate-pps) and
     none gives thrust at full throttle, started and settled: its propellant tanks are empty
-    (JSBSim's bundled X15 and x24b carry no oxidizer). Such an aircraft is a glider. The
+    (JSBSim's bundled X15 carries no oxidizer). Such an aircraft is a glider. The
     exec is left at its initial conditions."""
     pm = fdm.get_property_manager()
     n = fdm.get_propulsion().get_num_engines()

@@ -531,6 +531,17 @@ def is_campaign_file(path: str | Path) -> bool:
     return isinstance(data, dict) and "scenario" in data
 
 
+def campaign_overrides(path: str | Path, sets) -> tuple[str, ...] | None:
+    """The overrides of a campaign file run with `--set` flags: its own `set:` entries, then
+    the flags' (None without flags: the file's own apply). ConfigError for a file that does
+    not parse."""
+    if not sets:
+        return None
+    data, _ = load_yaml_file(Path(path))
+    own = data.get("set") if isinstance(data, dict) else None
+    return tuple(own or ()) + tuple(sets)
+
+
 def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int | None = MAX_RUNS,
                   **flag_overrides) -> Campaign:
     """Load a campaign file; keyword arguments given (not None) replace its entries

@@ -85,7 +85,8 @@ def _campaign_from_args(args):
     """The Campaign of `ftcbed campaign` (a campaign file, or a scenario and flags)."""
     from ftcbed.scenario.config import ConfigError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.campaign.sweep import (MAX_RUNS, Sample, check_flag_combination, expand,
-                                       is_campaign_file, load_campaign, parse_axis_flag)  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+                                       campaign_overrides, is_campaign_file, load_campaign,
+                                       parse_axis_flag)  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     seeds = _seeds(args.seeds) if args.seeds is not None else None
     plants = tuple(s.strip() for s in args.plants.split(",")) if args.plants else None
     ctrls = tuple(s.strip() for s in args.controllers.split(",")) if args.controllers else None
@@ -108,11 +109,7 @@ def _campaign_from_args(args):
         if not Path(args.scenario).is_file():
             raise BadInput(f"{args.scenario}: no such file")
         if is_campaign_file(args.scenario):
-            over = None
-            if args.set:
-                from ftcbed.scenario.config import load_yaml_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-                data, _ = load_yaml_file(args.scenario)
-                over = tuple(data.get("set") or ()) + tuple(args.set)
+            over = campaign_overrides(args.scenario, args.set)
             camp = load_campaign(args.scenario, seeds=seeds, plants=plants, controllers=ctrls,
                                  axes=axes, combine=combine, sample=sample,
                                  timeout_s=args.timeout_s, overrides=over, quiet=tuple(quiet),

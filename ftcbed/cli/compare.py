@@ -61,7 +61,6 @@ def cmd_compare(args) -> ExitCode:
     except ValueError as e:
         raise BadInput(f"--out {e}") from None
     wind, _ = prepare(scenario, controllers, source=args.scenario)
-    fig_opts = figure_options(args)
     from ftcbed.flight.assemble import plant_notes  # lazy: start-up budget: loads jsbsim only when used
     from ftcbed.plants import PLANTS  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     for p in plants:

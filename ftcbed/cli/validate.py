@@ -55,16 +55,13 @@ def cmd_validate(args) -> ExitCode:
 def _validate_campaign(path: str, args) -> None:
     """Expand a campaign file as `ftcbed campaign` does (every run's scenario checked, the
     planned size against MAX_RUNS unless --force); BadInput on the first error."""
-    from ftcbed.campaign.sweep import MAX_RUNS, load_campaign  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    from ftcbed.scenario.config import ConfigError, load_yaml_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.campaign.sweep import MAX_RUNS, campaign_overrides, load_campaign  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.scenario.config import ConfigError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     if args.seed is not None:
         raise BadInput(f"{path}: --seed: a campaign file gives its seeds (seeds:)")
-    over = None
-    if args.set:
-        data, _ = load_yaml_file(path)
-        over = tuple(data.get("set") or ()) + tuple(args.set)
     try:
-        camp = load_campaign(path, overrides=over, max_runs=None if args.force else MAX_RUNS)
+        camp = load_campaign(path, overrides=campaign_overrides(path, args.set),
+                             max_runs=None if args.force else MAX_RUNS)
     except ConfigError as e:
         raise BadInput(str(e)) from None
     except ValueError as e:

@@ -553,12 +553,11 @@ LATERAL_KEYS = ("bank_max_abs_deg", "bank_error_max_abs_deg", "heading_error_max
                 "heading_error_rms_deg", "sideslip_max_abs_deg", "sideslip_error_max_abs_deg",
                 "roll_rate_peak_deg_s",
                 "aileron_max_abs_deg", "rudder_max_abs_deg", "aileron_effort_deg2_s",
-                "rudder_effort_deg2_s", "aileron_saturated_s", "aileron_saturated_fraction",
-                "rudder_saturated_s", "rudder_saturated_fraction")
+                "rudder_effort_deg2_s", "aileron_at_limit_s", "aileron_at_limit_fraction",
+                "rudder_at_limit_s", "rudder_at_limit_fraction")
 ENGINE_KEYS = ("engine_thrust_asymmetry_max_n", "engine_throttle_cmd_asymmetry_max")
 #: a surface within this fraction of its travel (max - min) of a limit is at the limit (a
-#: hard-over's lag approaches the stop asymptotically: the Aerosonde's rudder is within
-#: 0.1 % of its 50 deg travel 0.14 s after the fault, within 1e-6 rad only after 0.27 s)
+#: hard-over's servo lag approaches the stop asymptotically: docs/metrics.md)
 AT_LIMIT_FRACTION = 1e-3
 
 
@@ -610,8 +609,8 @@ def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray
                     at = ((u >= lim[1] - tol) | (u <= lim[0] + tol))
                 at = np.where(np.isfinite(u), at.astype(float), np.nan)
                 sat, span = held_integral(tw, at), held_integral(tw, np.isfinite(u) * 1.0)
-                out[f"{s}_saturated_s"] = sat
-                out[f"{s}_saturated_fraction"] = sat / span if span > 0 else math.nan
+                out[f"{s}_at_limit_s"] = sat
+                out[f"{s}_at_limit_fraction"] = sat / span if span > 0 else math.nan
     return out
 
 

@@ -76,8 +76,8 @@ def format_summary(m: dict, scenario: str, plant: str, duration_s: float | None 
                  f"TV {_f(m.get('elevator_tv_deg_s'), '{:.1f}')} deg/s, saturated "
                  f"{_f(run.get('elevator_saturated_s'), '{:.2f}')} s")
     if m.get("lateral_axis"):        # a lateral law or fault: the lateral axis in the run
-        sat = [f"{s} max {_f(run.get(f'{s}_max_abs_deg'), '{:.1f}')} deg, saturated "
-               f"{_f(run.get(f'{s}_saturated_s'), '{:.2f}')} s" for s in ("aileron", "rudder")]
+        sat = [f"{s} max {_f(run.get(f'{s}_max_abs_deg'), '{:.1f}')} deg, at its limit "
+               f"{_f(run.get(f'{s}_at_limit_s'), '{:.2f}')} s" for s in ("aileron", "rudder")]
         lines.append(f"  bank max {_f(run.get('bank_max_abs_deg'), '{:.1f}')} deg, heading error "
                      f"max {_f(run.get('heading_error_max_abs_deg'), '{:.1f}')} deg, sideslip "
                      f"max {_f(run.get('sideslip_max_abs_deg'), '{:.1f}')} deg, "
