@@ -28,11 +28,11 @@ def test_4_a_bad_seed_and_a_bad_section_value_are_both_reported():
 
 
 def test_4_a_rejected_field_gives_no_cascade_from_its_default():
-    # the plant is rejected: the default (aerosonde) envelope must not judge 45 m/s, and a
+    # the plant is rejected: the default (aerosonde) envelope must not judge 120 m/s, and a
     # check naming two fields (control_rate_hz with sim_rate_hz) is left for later
     with pytest.raises(ConfigError) as e:
         scenario_from_text("name: t\nduration_s: 10\nseed: -3\nsim_rate_hz: 10\n"
-                           "initial: {airspeed_mps: 45.0}\nplant: {name: 3}\n", "m.yaml")
+                           "initial: {airspeed_mps: 120.0}\nplant: {name: 3}\n", "m.yaml")
     keys = [x.key for x in e.value.errors]
     assert keys == ["seed", "sim_rate_hz", "plant.name"], keys
 
