@@ -82,6 +82,7 @@ def test_own_solver_matches_jsbsim_trim():
     assert max(abs(v) for v in own.residual) < 1e-3
 
 
+@pytest.mark.slow
 def test_own_solver_trims_where_jsbsim_gives_up():
     """JSBSim's trim fails on the c172x at 55 m/s climbing at 4 deg (its udot axis); ftcbed's
     solver trims it (residuals below the 1e-3 tolerance)."""

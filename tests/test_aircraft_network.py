@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import re
 
+import pytest
 
 from ftcbed.fdm.jsbsim import aircraft as acm
 
@@ -49,6 +50,7 @@ def test_strip_io_removes_top_level_directives_only():
     assert "<!-- <input port=\"1\"/> in a comment stays a comment -->" in text
 
 
+@pytest.mark.slow
 def test_every_bundled_aircraft_opens_no_socket(tmp_path, monkeypatch):
     """Wrap and load every aircraft JSBSim bundles (those that cannot be wrapped are
     loaded as far as the wrapper gets): the process holds no new socket. The 737 alone has

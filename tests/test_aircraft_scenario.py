@@ -74,6 +74,7 @@ def test_aerosonde_servo_keys_write_its_properties():
     assert p.af.elevator_max_rad == 0.3 and p.af.elevator_tau_s == 0.08
 
 
+@pytest.mark.slow
 def test_cli_aircraft_list_and_identify(capsys):
     from ftcbed.cli.main import main
     assert main(["aircraft", "list"]) == 0

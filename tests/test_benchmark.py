@@ -122,6 +122,7 @@ def tiny_results(tmp_path_factory):
     return s, folder, out
 
 
+@pytest.mark.slow
 def test_tiny_suite_runs_scores_and_reruns_to_the_same_hash(tiny_results, tmp_path):
     s, folder, res = tiny_results
     d = res["pid"]
@@ -137,6 +138,7 @@ def test_tiny_suite_runs_scores_and_reruns_to_the_same_hash(tiny_results, tmp_pa
     assert same["run"]["flown_now"] == 0 and same["result_sha256"] == d["result_sha256"]
 
 
+@pytest.mark.slow
 def test_cli_run_report_compare(tiny_results, tmp_path, capsys):
     from ftcbed.cli.main import main
     s, folder, res = tiny_results

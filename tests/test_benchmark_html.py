@@ -43,6 +43,7 @@ def _results(tmp_path):
     return docs
 
 
+@pytest.mark.slow
 def test_page_has_every_table_and_figure_and_no_console_error(tmp_path):
     _need_chromium()
     docs = _results(tmp_path)
@@ -61,6 +62,7 @@ def test_page_has_every_table_and_figure_and_no_console_error(tmp_path):
     assert "http://" not in dom.split("<body", 1)[1] and "https://" not in dom  # offline
 
 
+@pytest.mark.slow
 def test_screenshot_is_a_png_of_the_page(tmp_path):
     _need_chromium()
     paths = report.write_report(_results(tmp_path), tmp_path / "rep")

@@ -186,6 +186,7 @@ def test_a_controller_error_run_says_what_and_where_in_the_table(tmp_path, monke
 
 
 @pytest.mark.skipif(not HAS_DASK, reason="the dask extra is not installed")
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_exit_2_at_once_nothing_written(tmp_path, capsys):
     t0 = time.monotonic()
     rc = _fly(_campaign(tmp_path), tmp_path / "o", "local", "--executor", "dask",
@@ -197,6 +198,7 @@ def test_an_unreachable_scheduler_is_exit_2_at_once_nothing_written(tmp_path, ca
 
 
 @pytest.mark.skipif(not HAS_DASK, reason="the dask extra is not installed")
+@pytest.mark.slow
 def test_the_timeout_holds_on_a_dask_worker(tmp_path, monkeypatch):
     """A law that hangs inside update() (it never returns to let the flight check its
     deadline): the task is cancelled, the worker restarted, and the next run flies."""

@@ -310,6 +310,7 @@ def _recording(entry, dispatcher, seen):
 
 
 @pytest.mark.parametrize("plant_name", ["ideal", "jsbsim"])
+@pytest.mark.slow
 def test_the_hot_calls_pass_the_types_of_their_entry_points(plant_name):
     """The signatures given to ftcbed.fdm.jit.entry_point are the types the dispatcher would find
     for what the plant and the controller really pass (a short closed-loop flight, faults

@@ -246,6 +246,7 @@ def test_a_cold_cache_is_one_without_any_kernel_index(tmp_path, monkeypatch):
     assert not jit.cache_is_cold()
 
 
+@pytest.mark.slow
 def test_a_command_asking_before_any_kernel_is_defined_hears_the_truth(tmp_path):
     """`ftcbed run` asks cache_is_cold before it builds anything (no kernel defined yet): a
     fresh cache folder is cold, one holding a compiled kernel of this Python is not, and a

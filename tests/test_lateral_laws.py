@@ -147,6 +147,7 @@ def test_lateral_metrics_against_closed_forms():
     assert math.isnan(m["rudder_effort_deg2_s"])
 
 
+@pytest.mark.slow
 def test_lateral_figure_only_for_flights_that_use_the_lateral_axis(tmp_path):
     """plot_run writes fig_lateral for a record with a law's aileron command or a lateral
     fault in its meta, and not for a longitudinal one (the paper's figures are unchanged)."""

@@ -103,6 +103,7 @@ def test_ideal_model_refuses_the_lateral_axis(tmp_path, what):
     assert ("faults.0.target" in lines[0]) if what == "fault" else ("aileron and rudder" in lines[0])
 
 
+@pytest.mark.slow
 def test_tlog_servo_channels_carry_aileron_and_rudder(tmp_path):
     """The example's .tlog, read back with pymavlink: SERVO_OUTPUT_RAW servo1 (aileron) and
     servo4 (rudder) are 1500 + 500 x command / 25 deg of the record's aileron_cmd_rad and

@@ -23,6 +23,7 @@ def _err(capsys) -> list[str]:
     return [e for e in capsys.readouterr().err.splitlines() if e.strip()]
 
 
+@pytest.mark.slow
 def test_1_compare_stays_callable_after_any_import_order():
     code = ("import importlib, pkgutil, ftcbed\n"
             "import ftcbed.flight.compare, ftcbed.cli.main, ftcbed.api\n"

@@ -132,6 +132,7 @@ def test_a_folder_of_other_files_is_refused_before_flying(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+@pytest.mark.slow
 def test_signals_leave_the_outputs_of_what_flew_marked_partial(tmp_path, sig, code):
     """Before: SIGTERM had no handler (exit -15, nothing written); Ctrl-C wrote nothing."""
     out = tmp_path / "o"
@@ -196,6 +197,7 @@ def test_the_current_folder_is_never_replaced(tmp_path, monkeypatch, capsys):
     assert "current folder" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_a_compare_and_keeps_what_flew(tmp_path):
     """Before: the interrupted run ended, the next one flew its full length, exit 1."""
     out = tmp_path / "c"

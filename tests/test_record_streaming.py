@@ -142,6 +142,7 @@ print(json.dumps({"ram": peak(40.0, None) - peak(10.0, None),
 """
 
 
+@pytest.mark.slow
 def test_the_loops_memory_does_not_grow_with_the_duration():
     """Bytes allocated (tracemalloc peak) while flying 10 s and 40 s, in a fresh process
     (no other test's threads allocating meanwhile): in RAM the record grows ~470 bytes per

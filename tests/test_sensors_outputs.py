@@ -136,6 +136,7 @@ def test_the_measured_overlay_changes_only_records_with_meas_columns(flown, tmp_
         r"$\gamma_{cmd}$ (raw $y_d$)", r"$\gamma_{ref}$ (prefiltered $x_{1c}$)", r"$\gamma$ (flight)"]
 
 
+@pytest.mark.slow
 def test_fig_sensors_only_for_records_with_measured_attitude(flown, tmp_path):
     """plot_run adds fig_sensors (alpha, q, theta: true solid, measured dotted, same
     colour) to the seven run figures when the record measured them, not otherwise."""

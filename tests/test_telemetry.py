@@ -569,6 +569,7 @@ def test_bad_record_raises():
 
 # ------------------------------------------------------------------- mavlogdump
 
+@pytest.mark.slow
 def test_mavlogdump_reads_file(climb):
     r = subprocess.run([sys.executable, str(MAVLOGDUMP), str(climb["path"])],
                        capture_output=True, text=True, timeout=120)

@@ -346,6 +346,7 @@ def _plugin_source(rng: random.Random) -> str:
         "    ticks = 0\n")
 
 
+@pytest.mark.slow
 def test_plugin_behaviour_fuzz(tmp_path, monkeypatch):
     """Seeded misbehaving laws through `ftcbed run`: exit 0, 1 or 2, never a traceback;
     a terminated flight has its outputs and one error line naming the method; the working
@@ -388,6 +389,7 @@ def test_plugin_behaviour_fuzz(tmp_path, monkeypatch):
     assert seen[1] and seen[2], seen                     # both kinds of failure exercised
 
 
+@pytest.mark.slow
 def test_campaign_file_fuzz(tmp_path):
     """Mutants of a campaign file through load_campaign: a Campaign or ConfigError naming the
     file, nothing else, each under the time bound (the planned size is counted first)."""

@@ -93,6 +93,7 @@ def test_segments_asked_for_in_any_order_are_the_same():
     assert all(f.sample(float(x)) == _field().sample(float(x)) for x in t[:100])
 
 
+@pytest.mark.slow
 def test_a_long_field_holds_a_few_segments_not_its_grid():
     tracemalloc.start()
     f = _field(duration_s=3600.0)                          # 720 201 points, 4 cascades
