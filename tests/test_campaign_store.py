@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -82,12 +83,28 @@ DAMAGE = [_truncate, _empty, _garbage, _list, _empty_object, _same_size_other_by
           _replaced_by_file]
 
 
+@pytest.fixture(scope="module")
+def first_flown(tmp_path_factory):
+    """executor -> a folder holding c.yaml (3 seeds) and its store o/, flown once per
+    executor and shared: each damage test copies it and damages its copy."""
+    done: dict[str, Path] = {}
+
+    def get(executor: str) -> Path:
+        if executor not in done:
+            d = tmp_path_factory.mktemp(f"first-{executor}")
+            assert _fly(_campaign(d), d / "o", executor) == 0
+            done[executor] = d
+        return done[executor]
+    return get
+
+
 @pytest.mark.parametrize("executor", EXECUTORS)
 @pytest.mark.parametrize("damage", DAMAGE, ids=lambda f: f.__name__.strip("_"))
-def test_a_damaged_run_is_flown_again_and_said_so(tmp_path, capsys, executor, damage):
-    c = _campaign(tmp_path)
+def test_a_damaged_run_is_flown_again_and_said_so(tmp_path, capsys, executor, damage,
+                                                  first_flown):
+    shutil.copytree(first_flown(executor), tmp_path, symlinks=True, dirs_exist_ok=True)
+    c = tmp_path / "c.yaml"
     out = tmp_path / "o"
-    assert _fly(c, out, executor) == 0
     before = _rows(out)
     assert len(before) == 3
     capsys.readouterr()
