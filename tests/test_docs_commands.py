@@ -137,8 +137,8 @@ def test_readme_results_equal_the_script():
     sys.path.insert(0, str(ROOT / "validation"))
     try:
         import readme_numbers
-    finally:
-        sys.path.pop(0)
+    finally:   # not pop(0): importing it puts the checkout in front (its own sys.path line)
+        sys.path.remove(str(ROOT / "validation"))
     n = readme_numbers.quick_numbers()
     readme = (ROOT / "README.md").read_text()
     for row in readme_numbers.table(n).splitlines()[2:]:
