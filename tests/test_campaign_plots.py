@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 CALM = ROOT / "scenarios" / "paper-calm.yaml"
 
 
+@pytest.mark.slow
 def test_plot_campaign_from_the_table_only(tmp_path):
     """A 2 x 2 envelope (effectiveness x bias) of 2 controllers; one cell crashes
     (effectiveness 0.05 with a 0.3 rad bias stalls both laws on the ideal model in 3 s).

@@ -175,6 +175,7 @@ def test_a_kernel_stamp_follows_what_it_is_compiled_from(tmp_path, monkeypatch):
     assert stamp("f", own="helper(x) + 2.0") != base                 # its own source
 
 
+@pytest.mark.slow
 def test_a_compiling_process_caches_in_ftcbed_folder_and_leaves_numba_alone(tmp_path):
     """ftcbed's kernels are cached in <XDG_CACHE_HOME>/ftcbed/numba (NUMBA_CACHE_DIR when
     set: a user's own @njit caches there too, as Numba reads it), one index per kernel

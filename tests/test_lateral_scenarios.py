@@ -87,6 +87,7 @@ def test_c310_engine_out_yaws_right_and_stalls():
 
 
 @pytest.mark.parametrize("what", ["fault", "law"])
+@pytest.mark.slow
 def test_ideal_model_refuses_the_lateral_axis(tmp_path, what):
     """`ftcbed run --plant ideal` of a lateral fault or a lateral law: exit 2, one line
     naming the key, no traceback."""

@@ -117,6 +117,7 @@ def test_plot_run_tolerates_missing_arrays_and_tiny_record(tmp_path):
         assert_good_png(p, figure_pixels(p.name))
 
 
+@pytest.mark.slow
 def test_plot_compare_overlays_a_shorter_terminated_run(tmp_path):
     full = synthetic_record()
     short = synthetic_record(terminated_at=23.5, baseline=True)
@@ -238,6 +239,7 @@ def _all_texts(fig):
     return [t for t in out if t.get_text().strip()]
 
 
+@pytest.mark.slow
 def test_paper_style_single_column_8pt_no_title(tmp_path):
     a, meta = synthetic_record()
     L = plots.make_look(style="paper")
@@ -302,6 +304,7 @@ def test_panels_with_nothing_to_show_are_left_out():
     assert any("not logged" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
 
 
+@pytest.mark.slow
 def test_y_labels_name_quantity_and_unit():
     a, meta = synthetic_record()
     runs = [("jsbsim-proposed", a, {**meta, "plant": "jsbsim"}), ("ideal-proposed", a, meta)]
@@ -395,6 +398,7 @@ def test_run_and_compare_write_the_requested_formats(tmp_path):
 
 
 @pytest.mark.parametrize("style", ["screen", "paper"])
+@pytest.mark.slow
 def test_every_legend_and_text_lies_inside_its_figure(style):
     """Nothing is cut at the figure's edge (before: fig_elevator's fault-state legend,
     anchored right of the twin axis, ran 0.4 in past the right edge: "effectiveness p1

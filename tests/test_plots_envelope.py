@@ -91,6 +91,7 @@ def _line_points(fig):
     return [len(ln.get_xdata()) for ax in fig.axes for ln in ax.lines]
 
 
+@pytest.mark.slow
 def test_a_40_s_record_is_drawn_from_every_sample(monkeypatch):
     """4001 samples (5 a pixel column): every line holds what it holds without envelopes."""
     a, meta = synthetic_record()
@@ -152,6 +153,7 @@ def test_a_long_record_is_drawn_as_envelopes_with_the_full_records_limits(monkey
         assert float(np.mean(d > 64)) < 1e-3 and float(d.mean()) < 1.0, (s, float(d.mean()))
 
 
+@pytest.mark.slow
 def test_titles_never_meet_an_offset_text():
     """The titled top panel of fig_disturbances and compare_disturbances with d1 of order
     1e-4 (an offset text "1e-4" above the panel's corner): the title keeps clear of it,
