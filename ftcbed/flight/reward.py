@@ -10,7 +10,8 @@ Per control period of length dt = 1 / control_rate_hz, after the step (the new t
     termination -w_x                      once, when the Envelope (or a non-finite command)
                                           ends the episode (not at truncation)
 A non-finite tracking error (a diverged state) contributes nothing but the termination
-penalty. In a scenario:
+penalty; so does a non-finite action (NaN or inf in any channel): its effort and its
+variation (also at the step after it) count as 0, so the reward stays finite. In a scenario:
     reward: {tracking: 1.0, effort: 0.01, variation: 0.0, termination: 100.0,
              tracking_scale_rad: 0.0174532925199}
 (every key optional: the defaults of RewardTerms); by keyword: reward={"tracking": 1, ...}.
@@ -54,9 +55,14 @@ class RewardTerms:
         e = (np.asarray(gamma_rad) - gamma_cmd_rad) / self.tracking_scale_rad
         e2 = np.where(np.isfinite(e), e * e, 0.0)
         u, u_prev = np.asarray(u), np.asarray(u_prev)
+        u_ok = np.all(np.isfinite(u), axis=-1)       # a non-finite action: no effort term
+        both_ok = u_ok & np.all(np.isfinite(u_prev), axis=-1)
+        with np.errstate(invalid="ignore", over="ignore"):   # 0 * inf: dropped by the where
+            effort = np.where(u_ok, -self.effort * np.sum(u * u, axis=-1) * dt, 0.0)
+            variation = np.where(both_ok, -self.variation * np.sum(np.abs(u - u_prev), axis=-1),
+                                 0.0)
         return {"tracking": -self.tracking * e2 * dt,
-                "effort": -self.effort * np.sum(u * u, axis=-1) * dt,
-                "variation": -self.variation * np.sum(np.abs(u - u_prev), axis=-1),
+                "effort": effort, "variation": variation,
                 "termination": np.where(terminated, -self.termination, 0.0)}
 
 

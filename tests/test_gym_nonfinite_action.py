@@ -1,0 +1,68 @@
+"""A non-finite action ends the episode with the termination penalty and a finite reward
+(docs/rl.md, Reward): effort and variation of a NaN/inf command count as 0, and in the
+batch environment one aircraft's NaN does not reach the others' rewards."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+import ftcbed.gym  # noqa: E402,F401
+from ftcbed.flight.reward import RewardTerms  # noqa: E402
+
+SCENARIO = "scenarios/paper-calm.yaml"
+WEIGHTS = {"tracking": 1.0, "effort": 0.5, "variation": 0.25, "termination": 100.0}
+
+
+@pytest.mark.parametrize("env_id", ["ftcbed/Residual-v0", "ftcbed/Flight-v0"])
+@pytest.mark.parametrize("bad", [np.nan])
+def test_a_non_finite_action_costs_the_termination_penalty_only(env_id, bad):
+    """(inf is clipped to the action space, as any out-of-range action: finite.)"""
+    env = gymnasium.make(env_id, scenario=SCENARIO, plant="ideal", reward=WEIGHTS)
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape))
+    a = np.zeros(env.action_space.shape)
+    a[0] = bad
+    _, reward, terminated, _, info = env.step(a)
+    terms = info["reward_terms"]
+    assert terminated and info["exit_status"] == "diverged"
+    assert terms["effort"] == 0.0 and terms["variation"] == 0.0
+    assert terms["termination"] == -100.0
+    assert np.isfinite(terms["tracking"]) and terms["tracking"] <= 0.0
+    assert reward == pytest.approx(sum(terms.values()), abs=0.0)
+    assert np.isfinite(reward)
+
+
+def test_one_aircraft_nan_does_not_poison_the_batch():
+    n = 3
+    venv = gymnasium.make_vec("ftcbed/IdealBatch-v0", num_envs=n, scenario=SCENARIO,
+                              reward=WEIGHTS)
+    venv.reset(seed=0)
+    a0 = np.full((n, 1), 0.2)
+    venv.step(a0)
+    a = np.full((n, 1), 0.3)
+    a[1, 0] = np.nan
+    _, reward, terminated, _, info = venv.step(a)
+    assert np.all(np.isfinite(reward))
+    assert list(terminated) == [False, True, False]
+    assert reward[1] <= -100.0
+    # the others: the reward of the same step with every aircraft finite
+    ref = gymnasium.make_vec("ftcbed/IdealBatch-v0", num_envs=n, scenario=SCENARIO,
+                             reward=WEIGHTS)
+    ref.reset(seed=0)
+    ref.step(a0)
+    _, ref_reward, _, _, _ = ref.step(np.full((n, 1), 0.3))
+    assert reward[0] == ref_reward[0] and reward[2] == ref_reward[2]
+
+
+def test_terms_arithmetic_on_arrays():
+    """Effort -w_e |u|^2 dt and variation -w_v sum|u - u_prev| per row; 0 for a row whose
+    action (or previous action, for the variation) is not finite."""
+    t = RewardTerms(tracking=0.0, effort=2.0, variation=3.0, termination=10.0)
+    u = np.array([[0.5], [np.nan], [-0.5]])
+    prev = np.array([[0.0], [0.0], [np.inf]])
+    p = t.terms(np.zeros(3), 0.0, u, prev, 10.0, np.array([False, True, False]))
+    assert p["effort"].tolist() == [-2.0 * 0.25 / 10.0, 0.0, -2.0 * 0.25 / 10.0]
+    assert p["variation"].tolist() == [-1.5, 0.0, 0.0]
+    assert p["termination"].tolist() == [0.0, -10.0, 0.0]
