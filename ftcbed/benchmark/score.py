@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ftcbed.benchmark.suite import Suite, canonical_json, expand
+from ftcbed.benchmark.suite import Suite, canonical_json, expand, write_cases
 from ftcbed.campaign.orchestrate import ProgressLine, fly_runs, make_executor
 from ftcbed.campaign.orchestrate import bootstrap_mean_interval, wilson_interval
 from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id, aircraft_sha256, code_version
@@ -61,8 +61,10 @@ def run_benchmark(s: Suite, tier: str, controller: str, out, *, executor: str = 
     """Fly the tier for `controller` into the store OUT (what it has is not flown again
     unless force) and write OUT/benchmark.json; return its document."""
     out = Path(out)
+    plan = expand(s, tier, controller)        # a bad tier or controller: nothing written
+    check_controller(plan)
     out.mkdir(parents=True, exist_ok=True)
-    plan = expand(s, tier, controller, work_dir=out)
+    write_cases(plan, out)
     store = Store(out)
     store.lock()
     t0 = time.monotonic()
@@ -111,6 +113,25 @@ def run_benchmark(s: Suite, tier: str, controller: str, out, *, executor: str = 
                   "executor": executor, "jobs": jobs}
     (out / RESULT_FILE).write_text(json.dumps(doc, indent=1, allow_nan=False))
     return doc
+
+
+def check_controller(plan) -> None:
+    """Build the plan's law once per airframe, as its flights will: a law that cannot be
+    built, does not meet the protocol or was built for another period raises ValueError
+    (or RegistryError for a plug-in that does not import) before anything is written."""
+    from ftcbed.campaign.sweep import scenario_from_spec  # lazy: loads jsbsim only when used
+    from ftcbed.fdm.plant import PlantError  # lazy: loads jsbsim only when used
+    from ftcbed.flight.assemble import controller_for  # lazy: loads jsbsim only when used
+    seen = set()
+    for sp in plan.specs:
+        airframe = plan.case_of[sp.index].airframe
+        if airframe in seen:
+            continue
+        seen.add(airframe)
+        try:
+            controller_for(scenario_from_spec(sp))
+        except (ValueError, PlantError, RuntimeError) as e:
+            raise ValueError(f"--controller {plan.controller}: {e}") from None
 
 
 def _num(v):

@@ -290,18 +290,15 @@ def expand(s: Suite, tier: str, controller: str, plant: str = "jsbsim",
            work_dir: Path | None = None) -> Plan:
     """The RunSpecs of a tier for one controller (ftcbed.campaign.sweep.expand of each case's
     scenario, written to work_dir/cases/ as explicit scenario files: an artefact that can
-    be flown and cited without the suite)."""
+    be flown and cited without the suite). Every case is expanded (a bad tier or controller
+    raises) before work_dir/cases/ is created: a failed expansion writes nothing."""
 
     plan = Plan(s, tier, controller, cases(s, tier))
-    tmp = None
-    if work_dir is None:
-        tmp = tempfile.TemporaryDirectory()
-        work_dir = Path(tmp.name)
-    folder = Path(work_dir) / "cases"
-    folder.mkdir(parents=True, exist_ok=True)
-    try:
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp) / "cases"
+        folder.mkdir()
         for c in plan.cases:
-            p = folder / (c.id.replace("/", "__") + ".yaml")
+            p = folder / _case_file(c)
             p.write_text(yaml.safe_dump(c.scenario, sort_keys=False))
             camp = expand_campaign(p, seeds=c.seeds, plants=(plant,), controllers=(controller,),
                                    source=f"{s.name}:{c.id}")
@@ -310,10 +307,21 @@ def expand(s: Suite, tier: str, controller: str, plant: str = "jsbsim",
                                sp.controller, sp.scenario, len(plan.case_of))
                 plan.case_of[spec.index] = c
                 plan.specs.append(spec)
-    finally:
-        if tmp is not None:
-            tmp.cleanup()
+    if work_dir is not None:
+        write_cases(plan, work_dir)
     return plan
+
+
+def write_cases(plan: Plan, work_dir: Path) -> None:
+    """Write the plan's cases to work_dir/cases/ as explicit scenario files."""
+    folder = Path(work_dir) / "cases"
+    folder.mkdir(parents=True, exist_ok=True)
+    for c in plan.cases:
+        (folder / _case_file(c)).write_text(yaml.safe_dump(c.scenario, sort_keys=False))
+
+
+def _case_file(c: Case) -> str:
+    return c.id.replace("/", "__") + ".yaml"
 
 
 def describe(s: Suite) -> dict:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 
-from ftcbed.cli.common import ExitCode, BadInput
+from pathlib import Path
+
+from ftcbed.cli.common import ExitCode, BadInput, check_file_out
 
 
 def register(aircraft_sub) -> None:
@@ -31,6 +33,8 @@ def cmd_linearize(args):
     from ftcbed.fdm.jsbsim.trim import TrimError  # lazy: start-up budget: loads jsbsim only when used
     if not args.airspeed_mps > 0 or not args.altitude_m > -500:
         raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
+    if args.npz:
+        check_file_out(Path(args.npz), "--npz")
     try:
         m = linearize(args.name, args.airspeed_mps, args.altitude_m,
                       math.radians(args.gamma_deg), full=args.full)

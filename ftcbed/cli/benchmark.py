@@ -5,6 +5,7 @@ The project's speed benchmarks are in bench/; this is the fault-tolerant-control
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import signal
 import sys
@@ -101,9 +102,19 @@ def _run(args, S) -> int:
     from ftcbed.benchmark.score import run_benchmark  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.campaign.store import StoreBusy  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.cli.common import BadInput, check_out  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     if args.jobs < 1:
         return _err("--jobs: must be >= 1")
     s = S.load_suite(args.suite)
+    if args.tier not in s.tiers:
+        close = difflib.get_close_matches(args.tier, list(s.tiers), 1, 0.6)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        return _err(f"--tier {args.tier}: no such tier of {s.name} "
+                    f"({', '.join(s.tiers)}){hint}")
+    try:
+        check_out(Path(args.out))
+    except BadInput as e:
+        return _err(str(e))
     if ":" in args.controller:
         sys.path.insert(0, str(Path.cwd()))
     state = {"sig": None}
@@ -135,6 +146,13 @@ def _run(args, S) -> int:
 def _report(args, S) -> int:
     from ftcbed.benchmark.report import write_report  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.benchmark.score import load_result  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.cli.common import BadInput, check_file_out, check_out  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    try:
+        check_out(Path(args.out))
+        if args.screenshot:
+            check_file_out(Path(args.screenshot), "--screenshot")
+    except BadInput as e:
+        return _err(str(e))
     results = [load_result(p) for p in args.results]
     formats = tuple(f.strip() for f in args.format.split(","))
     paths = write_report(results, args.out, style=args.style, formats=formats)

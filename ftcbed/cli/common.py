@@ -200,10 +200,14 @@ def _check_out_path(path: Path, flag: str) -> Path:
 
 def check_file_out(path: Path, flag: str) -> Path:
     """An output file: never a folder, a device, a FIFO or a socket (ftcbed never writes
-    through or replaces anything but a regular file or a symlink it replaces)."""
+    through or replaces anything but a regular file or a symlink it replaces). Its folder
+    must exist (BadInput otherwise: an output file's folder is not created, unlike --out's)."""
     import stat  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     path = Path(path)
-    check_out(path.parent if str(path.parent) else Path("."), flag)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise BadInput(f"{flag} {path}: {folder} is not an existing folder")
+    check_out(folder, flag)
     try:
         st = os.lstat(path)
     except FileNotFoundError:
