@@ -115,7 +115,8 @@ def test_a_command_of_the_wrong_kind_is_named(tmp_path, capsys, ret, status, tex
     assert rc == 1
     assert any("failed in update() at t=0.51 s" in e and text in e for e in err), err
     rec = Record.load(tmp_path / "o" / "record.npz")
-    assert rec.meta.exit_status == status and rec.meta.exit_time_s == pytest.approx(0.5)
+    # one time: the tick at which update() was called (its row not recorded), as the line says
+    assert rec.meta.exit_status == status and rec.meta.exit_time_s == pytest.approx(0.51)
 
 
 @pytest.mark.parametrize("diag, text", [

@@ -324,7 +324,10 @@ class RunMeta(Mapping):
     exit_status: str = _meta("completed", meaning="how the flight ended: completed, diverged, "
                              "ground_impact, stall, overspeed, interrupted (SIGINT / SIGTERM) "
                              "or controller_error (`ftcbed.flight.record.ExitStatus`)")
-    exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick")
+    exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick; for a "
+                               "controller that failed, the tick at which its method was "
+                               "called, the time its error names (that tick's row is not "
+                               "recorded)")
     duration_s: float = _meta(0.0, unit="s", meaning="the scenario's duration")
     sim_rate_hz: float = _meta(0.0, unit="Hz", meaning="plant integration rate")
     control_rate_hz: float = _meta(0.0, unit="Hz", meaning="controller rate (one record row "

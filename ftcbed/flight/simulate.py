@@ -363,11 +363,12 @@ class FlightStepper:
 
     def finish(self, exit_status: ExitStatus | None = None, *, controller=None,
                context: RunContext | None = None, interrupted_by: str | None = None,
-               error: str | None = None):
+               error: str | None = None, failed_at_s: float | None = None):
         """The `ftcbed.flight.record.Record` of the rows flown. exit_status: how the flight
         ended (None: the stepper's own, or `interrupted` with meta.partial for a flight
         stopped before its end); controller: the law that flew (its name and
-        fixed_time_bound_s go into the meta)."""
+        fixed_time_bound_s go into the meta); failed_at_s: the tick (s) at which the law
+        failed, its row not recorded: meta.exit_time_s (None: the last recorded tick)."""
         store, n_rec, plant, ctx = self.store, self.n_rec, self.plant, context or RunContext()
         partial = interrupted_by is not None
         if exit_status is None:
@@ -384,6 +385,8 @@ class FlightStepper:
             store.write("paper_wind_mps", lo, _paper_wind(self.wind_field, t_chunk))
         arrays = store.columns(n_rec)
         exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
+        if failed_at_s is not None:
+            exit_time = float(failed_at_s)
         try:
             trim = plant.trim_command()
         except PluginFailure as e:
@@ -458,6 +461,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     exit_status = None
     interrupted_by = None
     error = None
+    failed_at = None         # the tick at which the law failed (its row is not recorded)
     update, step = controller.update, stepper.step
     t = 0.0
     try:       # a guarded plug-in's failure (ftcbed.flight.guard) ends the flight named
@@ -470,14 +474,14 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                 cmd = update(t, tick.seen, tick.ref)
                 cmd.elevator_cmd_rad, cmd.throttle_cmd  # noqa: B018 (a Command, not something else)
             except PluginFailure as e:
-                exit_status, error = ExitStatus(e.status), e.line(t)
+                exit_status, error, failed_at = ExitStatus(e.status), e.line(t), t
                 break
             except (OverflowError, ZeroDivisionError, ValueError):
                 # the law blew up on a runaway state: the flight has diverged
                 exit_status = ExitStatus.DIVERGED
                 break
             except Exception as e:   # a bug in the law: end the flight, keep what flew, say so
-                exit_status = ExitStatus.CONTROLLER_ERROR
+                exit_status, failed_at = ExitStatus.CONTROLLER_ERROR, t
                 error = _controller_error(controller, t, e)
                 break
             status = step(cmd, controller.diagnostics)
@@ -492,7 +496,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
         exit_status = ExitStatus.DIVERGED
         error = f"the flight's arithmetic failed at t={t:.2f} s: {describe(e)}"
     return stepper.finish(exit_status, controller=controller, context=context,
-                          interrupted_by=interrupted_by, error=error)
+                          interrupted_by=interrupted_by, error=error, failed_at_s=failed_at)
 
 
 def _versions(aircraft: str, plant) -> dict:
