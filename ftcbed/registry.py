@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 from ftcbed.controller.base import REPORTABLE_DIAGNOSTICS
 from ftcbed.fdm.plant import PlantError
-from ftcbed.flight.guard import PluginFailure, ProcessState, call, describe, guard
+from ftcbed.flight.guard import PluginFailure, ProcessState, call, describe, describe_import, guard
 from ftcbed.flight.simulate import Interrupted
 
 PLUGIN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
@@ -105,7 +105,8 @@ def _import(target: str, extra_paths: tuple = ()):
     sys.path[:0] = added
     try:
         try:   # under the guard: SystemExit at import, a chdir, a print... stay the module's
-            obj = call("module", mod_name, "import", importlib.import_module, mod_name)
+            obj = call("module", mod_name, "import", importlib.import_module, mod_name,
+                       what=describe_import)
         except PluginFailure as e:
             if e.what.startswith(("ModuleNotFoundError", "ImportError")) and \
                     f"No module named {mod_name.split('.')[0]!r}" in e.what:

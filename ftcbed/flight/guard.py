@@ -63,6 +63,33 @@ def describe(e: BaseException) -> str:
     return f"{type(e).__name__}{': ' + msg if msg else ''}{at}"
 
 
+def describe_import(e: BaseException) -> str:
+    """'file:line: Type: message' of an exception raised while importing a plug-in: for a
+    SyntaxError the offending line of the plug-in's file, else its deepest frame in a
+    file that is neither Python's import machinery, the standard library, an installed
+    package nor ftcbed (the plug-in's own code); no such frame: describe(e)."""
+    msg = str(e).splitlines()[0] if str(e) else ""
+    if isinstance(e, SystemExit):
+        msg = f"sys.exit({e.code!r})"
+    if isinstance(e, SyntaxError) and e.filename and e.lineno:
+        return f"{e.filename}:{e.lineno}: {type(e).__name__}: {e.msg}"
+    own = [f for f in traceback.extract_tb(e.__traceback__) if _is_user_file(f.filename)]
+    if not own:
+        return describe(e)
+    return f"{own[-1].filename}:{own[-1].lineno}: {type(e).__name__}{': ' + msg if msg else ''}"
+
+
+def _is_user_file(filename: str) -> bool:
+    import sysconfig  # lazy: only when a plug-in fails to import
+    if not filename or filename.startswith("<"):
+        return False
+    path = os.path.realpath(filename)
+    roots = {os.path.realpath(sysconfig.get_paths()[k]) for k in ("stdlib", "purelib", "platlib")}
+    for pkg in ("ftcbed", "ftcbed.fdm", "ftcbed.controller"):    # ftcbed's own folders
+        roots.update(os.path.realpath(p) for p in getattr(sys.modules.get(pkg), "__path__", ()))
+    return not any(path.startswith(r + os.sep) for r in roots)
+
+
 def _status_of(e: BaseException, role: str) -> str:
     """Any exception raised inside a plug-in is that plug-in's failure (its error line says
     what and where), an arithmetic one too: `diverged` is for a state or a command that ran
@@ -105,15 +132,15 @@ class Interrupted(KeyboardInterrupt):
 ProcessState = _Call     # the context manager, for a call made outside `call`
 
 
-def call(role: str, name: str, method: str, fn, *args):
-    """fn(*args) under the guard: its result, or PluginFailure."""
+def call(role: str, name: str, method: str, fn, *args, what=describe):
+    """fn(*args) under the guard: its result, or PluginFailure (what(e): its one line)."""
     try:
         with _Call():
             return fn(*args)
     except Interrupted:
         raise
     except BaseException as e:           # noqa: B036 (SystemExit, KeyboardInterrupt: the plug-in's)
-        raise PluginFailure(role, name, method, describe(e), _status_of(e, role)) from None
+        raise PluginFailure(role, name, method, what(e), _status_of(e, role)) from None
 
 
 def _real(x) -> bool:
