@@ -96,8 +96,10 @@ class BacksteppingParams:
 class ObserverBackstepping:
     """Base of the backstepping controllers. Subclasses give `name`, `law_record` (the
     record of their gains), `tick_name` (the name of their tick kernel, defined in their
-    own module with `<tick_name>_one`, the tick on item 0 of record arrays) and
-    `fill_law(params, law)` (their filters and gains into the records)."""
+    own module with `<tick_name>_one`, the tick on item 0 of record arrays: `tick_kernel()`)
+    and `fill_law(params, law)` (their filters and gains into the records). A subclass
+    of a law (e.g. of ProposedController, in a module of its own) ticks with that law's
+    kernel."""
 
     name = "backstepping"
     law_record: type
@@ -134,7 +136,7 @@ class ObserverBackstepping:
         self.params = params
         self.dt_s = dt_s
         self.reset()
-        fn = getattr(sys.modules[type(self).__module__], self.tick_name + "_one")
+        fn = self.tick_kernel()
         if self._compiled:
             # the compiled tick called directly (ftcbed.fdm.jit.entry_point): the types of
             # the three record arrays and of the nine measurements (floats)
@@ -144,6 +146,18 @@ class ObserverBackstepping:
             self._tick = entry_point(fn, sig)
         else:
             self._tick = fn
+
+    @classmethod
+    def tick_kernel(cls):
+        """The law's tick kernel `<tick_name>_one`, read when asked from the module of the
+        class that declares `tick_name` (the nearest in the MRO): a subclass defined in
+        another module ticks with its base's kernel, and the module global read is the
+        kernel's chosen form (ftcbed.fdm.jit replaces it there when the process chooses;
+        a reference taken at class creation would keep the Python form)."""
+        for c in cls.__mro__:
+            if "tick_name" in vars(c):
+                return getattr(sys.modules[c.__module__], vars(c)["tick_name"] + "_one")
+        raise TypeError(f"{cls.__name__} declares no tick_name (the name of its tick kernel)")
 
     @property
     def period_s(self) -> float:
