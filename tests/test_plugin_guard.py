@@ -237,3 +237,40 @@ def test_the_ideal_models_math_on_a_huge_command_is_a_named_termination():
     assert rec.meta.exit_status == "diverged", rec.meta.error
     assert rec.meta.exit_time_s == pytest.approx(0.51, abs=0.011)
     assert rec.meta.error is None or "at t=0.51 s" in rec.meta.error
+
+
+@pytest.mark.parametrize("attr, value, text", [
+    ("n_engines", '"two"', "n_engines: must be an int >= 1, got str 'two'"),
+    ("n_engines", "0", "n_engines: must be an int >= 1, got int 0"),
+    ("lateral_limits_rad", '{"aileron": ("left", "right")}',
+     "lateral_limits_rad: aileron must be two finite numbers min < max (rad)"),
+    ("lateral_limits_rad", '{"rudder": (0.3, -0.3)}',
+     "lateral_limits_rad: rudder must be two finite numbers min < max"),
+    ("lateral_limits_rad", '{"flap": (-0.3, 0.3)}', "lateral_limits_rad: unknown surface 'flap'"),
+    ("lateral_limits_rad", '[(-0.3, 0.3)]', "lateral_limits_rad: must be a mapping"),
+])
+def test_a_plugin_plants_optional_attributes_are_checked_when_built(tmp_path, capsys, attr,
+                                                                     value, text):
+    """Checked once at build time (guard.check_plant_attributes): exit 2 and one line naming
+    the plug-in and the attribute, nothing written (not a traceback after the flight)."""
+    _n[0] += 1
+    name = f"guardplant_{os.getpid()}_{_n[0]}"
+    (tmp_path / f"{name}.py").write_text(PLANT.format(in_reset="pass", in_step="pass")
+                                         + f"    {attr} = {value}\n")
+    rc, out, err = _run(tmp_path, capsys, "--plant", f"{name}:P", "--out", "o")
+    assert rc == 2 and len(err) == 1, err
+    assert f"plant {name}:P failed in {text}" in err[0], err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_plugin_plants_valid_lateral_limits_reach_the_record(tmp_path, capsys):
+    _n[0] += 1
+    name = f"guardplant_{os.getpid()}_{_n[0]}"
+    (tmp_path / f"{name}.py").write_text(PLANT.format(in_reset="pass", in_step="pass")
+                                         + "    lateral_limits_rad = {'aileron': (-0.3, 0.25)}\n"
+                                         + "    n_engines = 1\n")
+    rc, out, err = _run(tmp_path, capsys, "--plant", f"{name}:P", "--out", "o")
+    assert rc == 0, err
+    assert Record.load(tmp_path / "o" / "record.npz").meta.lateral_limits_rad == \
+        {"aileron": [-0.3, 0.25]}
+

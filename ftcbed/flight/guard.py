@@ -217,9 +217,51 @@ class GuardedController:
         return _forward("controller", self, attr)
 
 
+#: the surfaces a plant's lateral_limits_rad may name
+LATERAL_SURFACES = ("aileron", "rudder")
+
+
+def check_plant_attributes(inner, name: str) -> dict:
+    """The optional attributes of plug-in plant `inner`, checked once: {"n_engines": an int
+    >= 1 (1 when it has none), "lateral_limits_rad": {surface: (min_rad, max_rad)} of
+    LATERAL_SURFACES, two finite floats with min < max (left out when it has none)};
+    PluginFailure (plant_error) naming the attribute otherwise."""
+    out: dict = {}
+    n = call("plant", name, "n_engines", getattr, inner, "n_engines", 1)
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
+        raise PluginFailure("plant", name, "n_engines",
+                            f"must be an int >= 1, got {type(n).__name__} {_short(n)}",
+                            "plant_error")
+    out["n_engines"] = int(n)
+    lat = call("plant", name, "lateral_limits_rad", getattr, inner, "lateral_limits_rad",
+               _MISSING)
+    if lat is _MISSING:
+        return out
+    if not hasattr(lat, "items"):
+        raise PluginFailure("plant", name, "lateral_limits_rad",
+                            f"must be a mapping of {'/'.join(LATERAL_SURFACES)} to (min_rad, "
+                            f"max_rad), got {type(lat).__name__} {_short(lat)}", "plant_error")
+    limits = {}
+    for surface, pair in call("plant", name, "lateral_limits_rad", lambda: list(lat.items())):
+        if surface not in LATERAL_SURFACES:
+            raise PluginFailure("plant", name, "lateral_limits_rad",
+                                f"unknown surface {_short(surface)} (the surfaces: "
+                                f"{', '.join(LATERAL_SURFACES)})", "plant_error")
+        ok = isinstance(pair, (tuple, list)) and len(pair) == 2 and all(
+            _real(x) and math.isfinite(x) for x in pair) and pair[0] < pair[1]
+        if not ok:
+            raise PluginFailure("plant", name, "lateral_limits_rad",
+                                f"{surface} must be two finite numbers min < max (rad), got "
+                                f"{_short(pair)}", "plant_error")
+        limits[surface] = (float(pair[0]), float(pair[1]))
+    out["lateral_limits_rad"] = limits
+    return out
+
+
 class GuardedPlant:
     """A plug-in plant behind the guard: reset / step return an Observation, every method's
-    failure is PluginFailure (status plant_error)."""
+    failure is PluginFailure (status plant_error). name, dt_s, capabilities, n_engines and
+    lateral_limits_rad are read and checked once, when built (check_plant_attributes)."""
 
     guarded = True
 
@@ -236,6 +278,8 @@ class GuardedPlant:
                                  "capabilities", None)
         if call("plant", name, "advance_steps", getattr, inner, "advance_steps", None) is None:
             self.advance_steps = None
+        for attr, value in check_plant_attributes(inner, name).items():
+            setattr(self, attr, value)
 
     def _obs(self, method: str, obs):
         if not isinstance(obs, Observation):
