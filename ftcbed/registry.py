@@ -17,6 +17,7 @@ names). Code asks `entry.capabilities`, never the name. docs/extending.md walks 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import os
 import re
@@ -192,8 +193,9 @@ class Registry:
 
 def entry_of(name: str, obj, builtin: bool) -> Entry:
     """The entry of a class or factory `obj` built as `obj(setup, params)`: its `Params`
-    dataclass (optional), its `capabilities` (optional names), its `diagnostics_fields`
-    (optional names of Diagnostics fields it reports) and the first line of its
+    dataclass (optional), its `capabilities` (optional names; a property of the class: none
+    here, the built instance's are asked of it, ftcbed.plants.capabilities_of), its
+    `diagnostics_fields` (optional names of Diagnostics fields it reports) and the first line of its
     docstring. Built-ins and plug-ins are described this way alike."""
     if not callable(obj):
         raise RegistryError(f"{name!r} is not a class or factory")
@@ -201,9 +203,16 @@ def entry_of(name: str, obj, builtin: bool) -> Entry:
     if spec is not None and not dataclasses.is_dataclass(spec):
         raise RegistryError(f"{name}.Params must be a dataclass")
     caps = getattr(obj, "capabilities", ())
+    if isinstance(caps, (property, functools.cached_property)):
+        caps = ()      # the built instance's own (ftcbed.plants.capabilities_of asks it)
     if isinstance(caps, str):
         caps = (caps,)
-    return Entry(name, obj, spec, frozenset(caps), (obj.__doc__ or "").strip().split("\n")[0],
+    try:
+        caps = frozenset(caps)
+    except TypeError:
+        raise RegistryError(f"{name}.capabilities must be a set of names, got "
+                            f"{type(caps).__name__}") from None
+    return Entry(name, obj, spec, caps, (obj.__doc__ or "").strip().split("\n")[0],
                  builtin=builtin, diagnostics=diagnostics_fields_of(name, obj))
 
 

@@ -274,3 +274,26 @@ def test_a_plugin_plants_valid_lateral_limits_reach_the_record(tmp_path, capsys)
     assert Record.load(tmp_path / "o" / "record.npz").meta.lateral_limits_rad == \
         {"aileron": [-0.3, 0.25]}
 
+
+def test_a_plugin_plant_whose_capabilities_is_a_property_is_asked_when_built(tmp_path, capsys):
+    """A subclass of IdealPlant (capabilities: a property of the class): the registry entry
+    declares none, the built plant's are what the record says."""
+    _n[0] += 1
+    name = f"guardplant_{os.getpid()}_{_n[0]}"
+    (tmp_path / f"{name}.py").write_text(
+        "from ftcbed.fdm.ideal import IdealPlant\n"
+        "class P(IdealPlant):\n"
+        "    def __init__(self, setup, params=None):\n"
+        "        super().__init__(setup.aircraft, setup.sim_rate_hz)\n")
+    rc, out, err = _run(tmp_path, capsys, "--plant", f"{name}:P", "--out", "o")
+    assert rc == 0, err
+    assert "paper56_terms" in Record.load(tmp_path / "o" / "record.npz").meta.plant_capabilities
+
+
+def test_a_plugin_whose_capabilities_are_not_names_is_one_line(tmp_path, capsys):
+    _n[0] += 1
+    name = f"guardplant_{os.getpid()}_{_n[0]}"
+    (tmp_path / f"{name}.py").write_text(PLANT.format(in_reset="pass", in_step="pass")
+                                         .replace("class P:", "class P:\n    capabilities = 3"))
+    rc, out, err = _run(tmp_path, capsys, "--plant", f"{name}:P", "--out", "o")
+    assert rc == 2 and len(err) == 1 and "capabilities must be a set of names, got int" in err[0], err
