@@ -75,6 +75,33 @@ def test_paper_calm_keeps_the_papers_numbers():
 
 # ------------------------------------------------------------------ the broken corpus
 
+#: paper-calm's resolved-scenario sha256 since before `plant.elevator_limits` could be left
+#: out (f0d6839): the key of its records' meta and of the campaign run store
+PAPER_CALM_SHA256 = "6f3898367ef0fac8c681c9c7c80ec2f3f6c23e85d8f11e95650b5cde45f37d5d"
+
+
+def test_paper_calm_scenario_sha256_is_pinned():
+    """A default added or changed in the schema shifts every scenario's sha256 (records,
+    run-store keys): paper-calm's must stay the f0d6839 one while its flight is unchanged.
+    Planted: PlantSpec.elevator_limits left None at load -> another sha256."""
+    s = load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
+    assert s.plant.elevator_limits is False
+    assert s.sha256() == PAPER_CALM_SHA256
+
+
+@pytest.mark.parametrize("aircraft, clipped, v_mps", [("aerosonde", False, 25.0),
+                                                     ("c310", True, 60.0)])
+def test_elevator_limits_left_out_resolve_to_what_the_plant_does(aircraft, clipped, v_mps):
+    """Left out: the ideal plant's own choice (fdm/ideal.py: clipped unless native), as a
+    bool in the resolved scenario; given: kept."""
+    head = f"name: t\nduration_s: 1.0\ninitial: {{airspeed_mps: {v_mps}}}\n"
+    s = scenario_from_text(head + f"plant: {{name: ideal, aircraft: {aircraft}}}\n")
+    assert s.plant.elevator_limits is clipped and s.to_dict()["plant"]["elevator_limits"] is clipped
+    given = scenario_from_text(head + f"plant: {{name: ideal, aircraft: {aircraft}, "
+                               f"elevator_limits: {str(not clipped).lower()}}}\n")
+    assert given.plant.elevator_limits is (not clipped)
+
+
 def test_corpus_is_large_enough():
     assert len(BROKEN) >= 30
 

@@ -141,8 +141,9 @@ class ActuatorsSpec:
 @dataclass(frozen=True, slots=True)
 class PlantSpec:
     """Which plant. speed_model and elevator_limits apply to the ideal model only
-    (elevator_limits left out: the aircraft's, clipped for an identified aircraft as its
-    JSBSim surface is, not for the native Aerosonde: the paper's model has no limits).
+    (elevator_limits left out: resolved at load to what flies, True for an identified
+    aircraft, clipped as its JSBSim surface is, False for the native Aerosonde: the paper's
+    model has no limits; the resolved scenario and its sha256 hold that bool).
     aircraft: a name in the project's aircraft/, a JSBSim bundled aircraft, or a folder path
     (see docs/aircraft.md)."""
 
@@ -157,11 +158,14 @@ class PlantSpec:
             raise ValueError(f"name: unknown plant {self.name!r} (built-in: "
                              f"{', '.join(PLANT_NAMES)}; or a plug-in 'module:Class')")
         try:
-            locate(self.aircraft)
+            origin, _, xml = locate(self.aircraft)
         except AircraftError as e:
             msg = str(e)
             raise ValueError("aircraft: " + (msg[len("aircraft "):] if msg.startswith("aircraft ")
                                              else msg)) from None
+        if self.elevator_limits is None:      # the plant's choice (fdm/ideal.py), made here
+            native = origin == "project" and is_native(xml)
+            object.__setattr__(self, "elevator_limits", not native)
 
 
 @dataclass(frozen=True, slots=True)
