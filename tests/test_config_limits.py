@@ -176,6 +176,28 @@ def test_estimate_is_what_the_runner_allocates():
     assert all(a.dtype == np.float64 for a in res.arrays.values())
 
 
+@pytest.mark.parametrize("scenario, extra, sets", [
+    ("c310-engine-out", 3 * 2, ("faults=[]",)),          # a twin: 3 columns per engine
+    ("sensor-gyro-bias", None,                            # one measured column per signal
+     ("reference.segments=[]", "sensors.faults=[]")),
+])
+def test_the_estimate_counts_the_columns_a_recorded_flight_has(scenario, extra, sets):
+    """run_estimate's columns are the recorded flight's (record_columns, shared with the
+    loop). Planted: the declared COLUMNS only -> the twin's estimate is 6 columns short."""
+    from ftcbed import fly
+    from ftcbed.flight.record import COLUMNS
+    sc = load_scenario(str(ROOT / "scenarios" / f"{scenario}.yaml"), ("duration_s=0.05", *sets))
+    est = run_estimate(sc)
+    rec = fly(sc)
+    width = sum(1 if a.ndim == 1 else a.shape[1] for a in rec.arrays.values())
+    assert est.columns == width and rec.arrays["t_s"].shape[0] == est.rows
+    declared = sum(c.width for c in COLUMNS)
+    if extra is None:
+        extra = len(sc.sensors.sensed())
+        assert extra >= 1
+    assert est.columns == declared + extra
+
+
 def test_huge_run_is_refused_with_its_estimate(capsys, tmp_path):
     """20 kHz / 20 kHz / 3600 s: 72 000 001 rows x 66 columns = 35.4 GiB of record and 7.2e7
     plant steps. validate and run exit 2 with one line giving the estimate, nothing written;

@@ -300,6 +300,12 @@ def cache_dir() -> Path:
     return base / "aircraft"
 
 
+def engine_count(spec: str) -> int:
+    """The number of engines in the model file of `plant.aircraft` value `spec` (0 for a
+    glider): what `resolve_aircraft(spec).n_engines` holds, read without wrapping the model."""
+    return _count_engines(locate(spec)[2])
+
+
 def _count_engines(xml: Path) -> int:
     text = _strip_comments(xml.read_text(errors="replace"))
     return len(re.findall(r"<engine\b", text))

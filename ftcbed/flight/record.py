@@ -272,6 +272,16 @@ def engine_count(names) -> int:
 COLUMN_BY_NAME: dict[str, Column] = {c.name: c for c in COLUMNS + MEASURED_COLUMNS}
 
 
+def record_columns(sensed_signals: tuple[str, ...] = (), n_engines: int = 1) -> tuple[Column, ...]:
+    """The columns of a flight's record, in their order: COLUMNS (the truth), the measured
+    column of each sensed signal (what the controller measured: the tick's `seen`
+    Observation) and the per-engine columns of a plant with `n_engines`."""
+    return (COLUMNS
+            + tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)], get=f"seen.{sig}")
+                    for sig in sensed_signals)
+            + engine_columns(n_engines))
+
+
 def column_of(name: str) -> Column | None:
     """The declaration of a column by name (a per-engine one's from its template), None for
     an undeclared one."""

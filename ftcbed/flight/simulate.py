@@ -41,8 +41,8 @@ from ftcbed.controller.base import NO_DIAGNOSTICS
 from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
 from ftcbed.flight.guard import Interrupted, PluginFailure, describe  # noqa: F401 (Interrupted re-exported)
 from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
-from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
-                                  engine_columns, measured_column, read_rows)
+from ftcbed.flight.record import (CHUNK_ROWS, ColumnSpool, Record, RunMeta, read_rows,
+                                  record_columns)
 from ftcbed.flight.rows import RowBuffer as _RowBuffer
 from ftcbed.provenance import provenance
 
@@ -218,14 +218,11 @@ class FlightStepper:
     def reset(self) -> "_Tick":
         """Start the flight (the plant's reset with the seed, sensors reset, an empty
         record): the tick at t = 0."""
-        columns = COLUMNS
         if self.sensors is not None:
             self.sensors.reset()
-            # what the controller measured: the tick's `seen` Observation, after the truth
-            columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
-                                                 get=f"seen.{sig}") for sig in self.sensors.signals)
-        # a plant with several engines: each engine's command, applied throttle and thrust
-        columns += engine_columns(int(getattr(self.plant, "n_engines", 1) or 1))
+        # a plug-in plant's n_engines is checked when built (ftcbed.flight.guard)
+        columns = record_columns(self.sensors.signals if self.sensors is not None else (),
+                                 getattr(self.plant, "n_engines", 1))
         widths = {c.name: c.width for c in columns}
         rows = self.n_ticks + 1
         self.store = _Arrays(widths, rows) if self.spool_dir is None \

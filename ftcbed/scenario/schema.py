@@ -21,12 +21,13 @@ from typing import Literal
 
 from ftcbed.controllers import ControllerSpec, resolve_params
 from ftcbed.fdm.faults import FaultEvent, check_conflicts
-from ftcbed.fdm.jsbsim.aircraft import Actuators, AircraftError, aircraft_ranges, is_native, locate
+from ftcbed.fdm.jsbsim.aircraft import (Actuators, AircraftError, aircraft_ranges, engine_count,
+                                        is_native, locate)
 from ftcbed.fdm.plant import InitialCondition
 from ftcbed.fdm.sensors import SensorsConfig
 from ftcbed.fdm.wind import WindConfig
 from ftcbed.flight.metrics import MetricsSpec
-from ftcbed.flight.record import COLUMNS
+from ftcbed.flight.record import record_columns
 from ftcbed.flight.reward import RewardTerms
 from ftcbed.flight.simulate import Envelope
 from ftcbed.outputs.telemetry import TelemetryConfig
@@ -511,8 +512,14 @@ def _bytes(n: int) -> str:
 
 
 def run_estimate(scenario: Scenario) -> RunEstimate:
-    """The RunEstimate of `scenario`; the record's columns are those declared in
-    ftcbed.flight.record.COLUMNS (each its width), as ftcbed.flight.simulate allocates them."""
+    """The RunEstimate of `scenario`; the record's columns are those
+    ftcbed.flight.record.record_columns gives ftcbed.flight.simulate (each its width): the
+    declared ones, one per sensed signal and, for the jsbsim plant, three per engine of an
+    aircraft with several (counted in its model file). Assumed: any other plant has one
+    engine (the ideal model has; a plug-in plant's n_engines is known only once built)."""
     ticks = int(round(scenario.duration_s * scenario.control_rate_hz))
-    return RunEstimate(rows=ticks + 1, columns=sum(c.width for c in COLUMNS),
+    sensed = scenario.sensors.sensed() if scenario.sensors is not None else ()
+    n_engines = engine_count(scenario.plant.aircraft) if scenario.plant.name == "jsbsim" else 1
+    columns = record_columns(sensed, n_engines)
+    return RunEstimate(rows=ticks + 1, columns=sum(c.width for c in columns),
                        plant_steps=ticks * scenario.steps_per_control)
