@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ftcbed.fdm.jsbsim.aircraft import (BUNDLED_ROOT, _strip_comments, bundled_names,
+from ftcbed.fdm.jsbsim.aircraft import (BUNDLED_ROOT, AircraftError, _strip_comments, bundled_names,
                                         project_names, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import load_airframe
 from ftcbed.fdm.jsbsim.identify import identify
@@ -42,7 +42,9 @@ def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
                 row["elevator_min_rad"], row["elevator_max_rad"] = af.elevator_min_rad, \
                     af.elevator_max_rad
             else:
-                assert ac.elevator is not None       # a wrapped aircraft has its map
+                if ac.elevator is None:
+                    raise AircraftError(f"aircraft {n!r}: no elevator map (a wrapped aircraft "
+                                        "has one)")
                 row["elevator_min_rad"], row["elevator_max_rad"] = ac.elevator.min_rad, \
                     ac.elevator.max_rad
             if check_trim:

@@ -231,9 +231,8 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     row.throttle = tp.throttle
     row.coefficients = {k: getattr(af, k) for k in COEFFICIENTS}
     row.sanity = _sanity(row.coefficients)
-    assert row.airspeed_mps is not None         # set with the trim above
-    for label, spec, params in laws:
-        row.flights[label] = fly_calm(name, row.airspeed_mps, h, spec, row.gamma_deg,
+    for label, spec, params in laws:      # v: the airspeed of the trim `ident` (row.airspeed_mps)
+        row.flights[label] = fly_calm(name, v, h, spec, row.gamma_deg,
                                       params, row.reference_deg)
     return row
 

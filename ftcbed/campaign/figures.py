@@ -208,7 +208,8 @@ def _envelope(rows, doc, out_dir, formats, dpi, metric, paper=False) -> list[Pat
             ax.set_xlabel(label(kx))
             ax.set_ylabel(label(ky))
             ax.set_title(f"{g[0]} / {g[1]}")
-        assert im is not None               # every panel drew its grid
+        if im is None:
+            raise CampaignPlotError(f"{what}: no ({kx}, {ky}) panel to draw")
         fig.colorbar(im, ax=list(axs), label="survival (completed / judged flights)"
                      if what == "survival" else f"{label(metric)}, mean over completed",
                      shrink=0.9)

@@ -36,6 +36,7 @@ import tempfile
 import time
 import traceback
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -267,8 +268,7 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
     except PlantError as e:
         return {"status": "plant_error", "exit_time_s": None, "error": str(e), "metrics": {},
                 "wall_time_s": time.perf_counter() - t0}
-    assert res.outputs is not None      # fly(out=folder) wrote them
-    m = res.outputs["metrics"]
+    m = cast(dict, res.outputs)["metrics"]     # fly(out=folder) wrote them (or raised)
     return {"status": m["exit_status"], "exit_time_s": m["exit_time_s"], "error": res.meta.error,
             "metrics": flat_metrics(m), "wall_time_s": time.perf_counter() - t0}
 

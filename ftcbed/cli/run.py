@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
+from typing import cast
 
 from ftcbed.cli.common import (
     BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, figure_args,
@@ -125,8 +126,7 @@ def cmd_run(args) -> ExitCode:
         prog.clear()
     if live is not None:  # the ground station sees the exit, as in the .tlog
         live.close(result.exit_status.value, result.meta.exit_time_s)
-    written = result.outputs
-    assert written is not None      # fly(out=...) wrote them
+    written = cast(dict, result.outputs)   # fly(out=...) wrote them (or raised)
     if result.meta.error:
         print(f"ftcbed: error: {result.meta.error}", file=sys.stderr)
     print(format_summary(written["metrics"], scenario.name, plant, scenario.duration_s))

@@ -221,7 +221,8 @@ def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
     if origin == "project" and is_native(xml):
         return []
     ac = resolve_aircraft(scenario.plant.aircraft)
-    assert ac.elevator is not None        # a wrapped aircraft has its measured map
+    if ac.elevator is None:
+        raise AircraftError(f"aircraft {ac.name!r}: no elevator map (a wrapped aircraft has one)")
     e = scenario.plant.actuators.elevator
     lo = e.min_deg if e.min_deg is not None else math.degrees(ac.elevator.min_rad)
     hi = e.max_deg if e.max_deg is not None else math.degrees(ac.elevator.max_rad)

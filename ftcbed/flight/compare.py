@@ -22,7 +22,7 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Mapping, cast
 from pathlib import Path
 
 import numpy as np
@@ -376,8 +376,7 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
             label = run_label("ideal", cname)
             res = fly(sc, plant="ideal", wind_field=rep if rep is not None else wf,
                       out=out / label)
-            written = res.outputs
-            assert written is not None      # fly(out=...) wrote them
+            written = cast(dict, res.outputs)   # fly(out=...) wrote them (or raised)
             runs.append(CompareRun(label, "ideal", cname, sc, res,
                                    "replay of the JSBSim run's realised wind", written["metrics"],
                                    label, written["files"]))

@@ -52,9 +52,8 @@ class AfterFlightSignals:
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
+    def __exit__(self, exc_type, exc, tb) -> None:
         for s, old in self._old.items():
             signal.signal(s, old)
         if exc_type is None and self.pending is not None:
             self._deliver(self.pending, None)
-        return False

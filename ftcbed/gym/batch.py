@@ -29,7 +29,9 @@ def observation(batch) -> np.ndarray:
     ftcbed.flight.batch.IdealBatch at its current tick, (n, 9)."""
     from ftcbed.flight.batch import OBS_COLUMNS  # lazy: start-up budget: loads jsbsim only when used
     cols = [OBS_COLUMNS.index(c) for c in OBSERVATION_DEFAULT[:7]]
-    assert OBSERVATION_DEFAULT[7:] == ("gamma_cmd_rad", "airspeed_cmd_mps")
+    if OBSERVATION_DEFAULT[7:] != ("gamma_cmd_rad", "airspeed_cmd_mps"):
+        raise RuntimeError(f"OBSERVATION_DEFAULT ends {OBSERVATION_DEFAULT[7:]}, this function "
+                           "stacks gamma_cmd_rad, airspeed_cmd_mps")
     k = np.minimum(batch.k, batch.n_ticks)
     return np.column_stack([batch.obs[:, cols], batch.gamma_cmd[k], batch.v_cmd[k]])
 
