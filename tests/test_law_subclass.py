@@ -30,7 +30,8 @@ class Tweaked(ProposedController):
         put(law, "k33", K33)
 
 
-def _law(cls, gains=ProposedGains()):
+def _law(cls, gains: ProposedGains | None = None):
+    gains = gains if gains is not None else ProposedGains()
     setup = controller_setup(load_scenario(MINI))
     return cls(setup.model, ProposedConfig(gains=gains), setup.period_s)
 
