@@ -31,9 +31,9 @@ from ftcbed.fdm.units import FT_M
 
 Form = Literal["mil-f-8785c", "mil-hdbk-1797"]
 
-# MIL-F-8785C figure 7: rms turbulence amplitude (ft/s) against altitude (ft) for the
-# probabilities of exceedance below (row index = "severity", as in JSBSim's
-# atmosphere/turbulence/milspec/severity).
+# MIL-F-8785C figure 7: rms turbulence amplitude (ft/s) against altitude (ft), one row per
+# probability of exceedance, 2e-1 (row 1) to 1e-6 (row 7) (row index = "severity", as in
+# JSBSim's atmosphere/turbulence/milspec/severity).
 EXCEEDANCE_ALTITUDES_FT: tuple[float, ...] = (
     500.0, 1750.0, 3750.0, 7500.0, 15000.0, 25000.0, 35000.0, 45000.0, 55000.0, 65000.0,
     75000.0, 80000.0)
@@ -46,8 +46,6 @@ EXCEEDANCE_SIGMA_FPS: dict[int, tuple[float, ...]] = {
     6: (15.6, 17.6, 23.0, 23.6, 22.1, 20.0, 16.0, 15.1, 12.1, 7.9, 6.2, 5.1),
     7: (18.7, 21.5, 28.4, 30.2, 30.7, 31.0, 25.2, 23.1, 17.5, 10.7, 8.4, 7.2),
 }
-EXCEEDANCE_PROBABILITY: dict[int, float] = {
-    1: 2e-1, 2: 1e-1, 3: 1e-2, 4: 1e-3, 5: 1e-4, 6: 1e-5, 7: 1e-6}
 
 LOW_ALTITUDE_FT = 1000.0     # low-altitude model at and below
 HIGH_ALTITUDE_FT = 2000.0    # medium/high-altitude model at and above

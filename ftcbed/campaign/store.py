@@ -50,7 +50,6 @@ KEY_VERSION = 2                       # bump when the meaning of the key changes
 FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed",
                    "controller_error")
 FINISHED_STATUSES = FLIGHT_STATUSES + ("plant_error",)
-FAILURE_STATUSES = ("error", "timeout", "worker_died")
 
 
 class RunTimeout(Exception):
