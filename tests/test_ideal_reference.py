@@ -309,3 +309,15 @@ def test_dynamic_speed_model_loses_speed_in_a_held_climb():
     assert oc.airspeed_mps == 25.0
     assert od.airspeed_mps < 24.5
     assert od.altitude_m > 1000.5
+
+
+@pytest.mark.parametrize("speed_model", ["constant", "dynamic"])
+def test_rk4_positions_against_dop853(speed_model):
+    """North and altitude (m), integrated by the same RK4 step as the attitude states,
+    against DOP853 at t = 1 s at 100 Hz: north' = V cos(gamma), h' = V sin(gamma) of the
+    reference. Measured errors 2e-10 m (north) and 2e-9 m (altitude) of 25 m flown; asserted < 1e-7 m (an
+    integrator that mixed the two rates would be metres off)."""
+    x, plant = _open_loop(100.0, speed_model=speed_model)
+    ref = _reference(plant)
+    assert ref[4] > 20.0 and abs(ref[5] - InitialCondition().altitude_m) > 1e-3
+    np.testing.assert_allclose(x[4:], ref[4:], rtol=0.0, atol=1e-7)

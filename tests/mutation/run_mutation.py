@@ -99,6 +99,14 @@ MODULES = {
         ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
         ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
          "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
+    # the tick's steps both laws share (observer input, observer channels, commit, diagnostics)
+    "backstepping": ("controller/backstepping.py", None, {"after": [
+        ["tests/test_backstepping_design.py", "tests/test_observer.py", "-k", "not closed_loop"],
+        ["tests/test_sensors.py", "-k", "actuator_model or applied_surface or command_input"],
+        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
+        ["tests/test_law_records.py"],
+        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
     "smooth_sign": ("controller/smooth_sign.py", None, {"after": [
         ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
          "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
