@@ -68,6 +68,9 @@ def test_engine_columns_declared_once_and_metrics():
     assert m["engine_thrust_asymmetry_max_n"] == pytest.approx(1000.0, rel=1e-12)
     assert m["engine_throttle_cmd_asymmetry_max"] == pytest.approx(0.3, rel=1e-12)
     assert all(math.isnan(v) for v in engine_metrics({"t_s": t}, np.ones(t.size, bool)).values())
+    # the same two documented keys (docs/metrics.md) with one engine or two
+    keys = {"engine_thrust_asymmetry_max_n", "engine_throttle_cmd_asymmetry_max"}
+    assert set(m) == keys and set(engine_metrics({"t_s": t}, np.ones(t.size, bool))) == keys
 
 
 def test_rudder_hardover_saturation():

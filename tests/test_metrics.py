@@ -710,3 +710,57 @@ def test_sensor_faults_open_event_windows_with_their_scenario_index():
     assert W["event_1"]["fault_indices"] == ["sensors.faults.1"]
     assert W["event_1"]["label"] == "sensor gamma_rad loss"
     assert (W["event_1"]["t_start_s"], W["event_1"]["t_end_s"]) == (6.0, 9.0)
+
+
+# ------------------------------------------------------------- issue 28: mutation survivors
+
+def test_e1_law_is_against_the_laws_own_reference():
+    """e1 against the common reference x1c (0 here), e1_law against the law's own reported
+    gamma_ref_rad (2 deg): gamma = 2.5 deg throughout gives e1 = 2.5 deg and e1_law =
+    0.5 deg, max and rms alike (to 1e-12)."""
+    t = _t(3.0)
+    a = _rec(t, e1_deg=np.full(t.size, 2.5))
+    a["gamma_ref_rad"] = np.full(t.size, math.radians(2.0))
+    w = window_metrics(a, 0.0, 10.0, reference_rad=np.zeros(t.size))
+    assert close(w["e1_max_abs_deg"], 2.5) and close(w["e1_rms_deg"], 2.5)
+    assert close(w["e1_law_max_abs_deg"], 0.5) and close(w["e1_law_rms_deg"], 0.5)
+
+
+def test_saturation_is_mirror_symmetric_at_the_limits():
+    """Mirroring the command and the travel (u -> -u, (lo, hi) -> (-hi, -lo)) leaves the
+    saturated time unchanged: a command exactly at a limit is not beyond it on either side
+    (1 s at hi, then 1 s at lo, then 0.5 s beyond lo: 0.50 s saturated both ways)."""
+    lo, hi = -0.35, 0.30
+    t = _t(5.0)
+    u = np.zeros(t.size)
+    u[(t >= 1.0 - 1e-9) & (t < 2.0 - 1e-9)] = hi
+    u[(t >= 2.0 - 1e-9) & (t < 3.0 - 1e-9)] = lo
+    u[(t >= 3.0 - 1e-9) & (t < 3.5 - 1e-9)] = 1.1 * lo
+    for cmd, lim in ((u, (lo, hi)), (-u, (-hi, -lo))):
+        w = compute_metrics(_rec(t, cmd_deg=np.degrees(cmd)), _meta(limits=lim))["windows"]["run"]
+        assert close(w["elevator_saturated_s"], 0.50, rel=1e-9), lim
+
+
+def test_a_runaway_of_exactly_the_minimum_duration_is_one():
+    """runaway = runaway_s >= runaway_min_s (docs/metrics.md): 50 samples at 100 Hz beyond
+    2 travels hold for 0.50 s (to round-off), which is a runaway; 49 samples (0.49 s) are
+    not."""
+    t = _t(3.0)
+    for n, flag in ((50, True), (49, False)):
+        u = np.zeros(t.size)
+        i0 = np.searchsorted(t, 1.0)
+        u[i0:i0 + n] = 75.0
+        w = compute_metrics(_rec(t, cmd_deg=u), _meta())["windows"]["run"]
+        assert close(w["runaway_s"], n / RATE, rel=1e-9)
+        assert w["runaway"] is flag, n
+
+
+def test_travel_ratio_needs_travel_on_both_sides_of_zero():
+    """The travel ratio divides by the travel on the command's side: limits (-25, 0) deg
+    leave none above zero, so the ratio, the saturated time and the runaway are null (as
+    without limits), not infinite."""
+    t = _t(2.0)
+    w = compute_metrics(_rec(t, cmd_deg=np.full(t.size, 2.0)),
+                        _meta(limits=(-LIM, 0.0)))["windows"]["run"]
+    assert w["elevator_cmd_travel_ratio"] is None and w["runaway"] is None
+    assert w["elevator_saturated_s"] is None and w["runaway_s"] is None
