@@ -221,3 +221,10 @@ def test_paper56_updraft_and_its_additive_terms_agree_in_sign():
     wd = paper56_as_physical(f, duration_s=3.0).sample(1.0).wind_ned_mps[2]
     assert wd == pytest.approx(-1.5 * math.sin(2 * math.pi * 0.2), rel=1e-6)
     assert wd < 0.0
+
+
+def test_paper56_as_physical_defaults_to_a_northbound_track():
+    """Without heading_rad the track is north (heading 0, as InitialCondition's default):
+    a tailwind omega_x = +2 m/s is +2 m/s north, 0 east (1e-12)."""
+    s = paper56_as_physical(_paper56_offsets(2.0, 0.0), duration_s=2.0).sample(0.5)
+    assert s.wind_ned_mps == pytest.approx((2.0, 0.0, 0.0), abs=1e-12)
