@@ -142,3 +142,47 @@ def test_the_tick_feeds_f2_as_minus_the_models_gamma_rate(law):
         want = PR.proposed_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
                             g.eps_z2, g.kf33)
     assert d.x3d_rad_s == pytest.approx(want, rel=1e-12)
+
+
+def _paper_gains_54() -> dict[str, float]:
+    """The 'Gains (54):' block of docs/reference/paper-spec.md (the paper's set-up, copied
+    from the paper), name -> value; chained names ('k11 = k21 = k31 = 0.1') each get it."""
+    import re
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "docs" / "reference" / "paper-spec.md").read_text()
+    block = text.split("Gains (54):", 1)[1].split("\n\n", 2)[1]
+    out = {}
+    for names, value in re.findall(r"((?:[^\s=]+\s*=\s*)+)(-?[0-9.]+(?:e-?[0-9]+)?)", block):
+        for n in re.findall(r"([^\s=]+)\s*=", names):
+            out[n] = float(value)
+    return out
+
+
+def test_default_gains_are_the_papers_54():
+    """ProposedGains() and ObserverGains() against the paper's table (54) as the reference
+    document writes it (docs/reference/paper-spec.md): every field, exactly."""
+    from ftcbed.controller.observer import ObserverGains
+    paper = _paper_gains_54()
+    g = PR.ProposedGains()
+    for f in g.__slots__:
+        key = f.replace("eps_", "ε")
+        assert getattr(g, f) == paper[key], f
+    obs = {"l1": "λi1", "l2": "λi2", "l3": "λi3", "eps": "ε_i", "delta": "δ_i",
+           "a": "σ1i/n_i", "b": "σ2i/n_i²"}
+    o = ObserverGains()
+    for f, key in obs.items():
+        assert getattr(o, f) == paper[key], f
+
+
+def test_the_backstepping_laws_carry_their_registry_names_and_the_papers_period():
+    """ProposedController and FractionalController built directly (as a plug-in or a script
+    does) are named after their registry keys (their records' controller_name) and run at
+    the paper's 100 Hz (period 0.01 s) unless given another period."""
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controllers import CONTROLLER_NAMES
+    from ftcbed.fdm.jsbsim.airframe import load_airframe
+    mp = ModelParams.from_airframe(load_airframe())
+    for cls, key in ((PR.ProposedController, "proposed"), (FR.FractionalController, "fractional")):
+        c = cls(mp)
+        assert c.name == key and key in CONTROLLER_NAMES
+        assert c.period_s == 0.01
