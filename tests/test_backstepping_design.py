@@ -186,3 +186,30 @@ def test_the_backstepping_laws_carry_their_registry_names_and_the_papers_period(
         c = cls(mp)
         assert c.name == key and key in CONTROLLER_NAMES
         assert c.period_s == 0.01
+
+
+def test_observer_input_actuator_model_runs_the_given_servo_model():
+    """observer_input 'actuator_model' with a pure rate limit (tau 0, 1 rad/s, travel +-25
+    deg): after each tick the law's servo model has moved from its last position towards
+    the tick's command by at most 1 rad/s x 0.01 s, exactly as the rate limit says (1e-12
+    rad), while the command steps far beyond one tick's reach."""
+    from ftcbed.controller.actuator_model import ActuatorParams
+    from ftcbed.controller.base import Reference
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.record import get
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.plant import InitialCondition
+    plant = IdealPlant(sim_rate_hz=100.0)
+    obs = plant.reset(InitialCondition(), 0)
+    act = ActuatorParams(0.0, 1.0, math.radians(-25.0), math.radians(25.0))
+    ctrl = PR.ProposedController(ModelParams.from_airframe(plant.af), PR.ProposedConfig(
+        observer_input="actuator_model", actuator=act), 0.01)
+    pos = obs.elevator_rad
+    moved = []
+    for k in range(6):
+        cmd = ctrl.update(k / 100.0, obs, Reference(math.radians(8.0), 25.0))
+        want = pos + max(-0.01, min(0.01, cmd.elevator_cmd_rad - pos))
+        pos = float(get(get(ctrl._st[0], "actuator"), "position"))
+        assert pos == pytest.approx(want, abs=1e-12), k
+        moved.append(abs(cmd.elevator_cmd_rad - want))
+    assert max(moved) > 0.01          # the limit acted

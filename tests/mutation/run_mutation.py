@@ -144,6 +144,13 @@ MODULES = {
         "tests/test_jsbsim_plant.py::test_open_loop_from_trim_holds_altitude",
         "tests/test_aircraft_glider.py", "tests/test_aircraft_trim_march.py",
         "tests/test_aircraft_engines.py"]}),
+    # the generated FCS: the file test first (a changed XML fails it at once), then the
+    # chains flown on JSBSim
+    "fcs": ("fdm/jsbsim/fcs.py", None, {"after": [
+        ["tests/test_surface_faults.py::test_native_fcs_file_is_the_generated_one",
+         "tests/test_lateral_hold_one_source.py"],
+        ["tests/test_surface_faults.py", "tests/test_fault_signs.py", "-k", "jsbsim or not ideal"],
+        ["tests/test_jsbsim_lateral.py::test_fcs_hold_is_the_declared_law_one_step_late"]]}),
     "store": ("ftcbed/campaign/store.py", None, {"after": [
         ["tests/test_content_hashes.py", "tests/test_properties.py::"
          "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
