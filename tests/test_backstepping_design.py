@@ -213,3 +213,23 @@ def test_observer_input_actuator_model_runs_the_given_servo_model():
         assert pos == pytest.approx(want, abs=1e-12), k
         moved.append(abs(cmd.elevator_cmd_rad - want))
     assert max(moved) > 0.01          # the limit acted
+
+
+@pytest.mark.parametrize("mode", ["command", "surface_sensor", "actuator_model"])
+def test_the_observer_sees_the_elevator_its_input_names(mode):
+    """observed_elevator (channel 3's elevator): the command held over the period
+    (u_prev), the measured surface, or the law's servo model position, by observer_input;
+    three distinct values (rad) in the state pick which one was read."""
+    from ftcbed.controller import backstepping as BS
+    from ftcbed.controller.actuator_model import ActuatorParams
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.record import get, put
+    from ftcbed.fdm.jsbsim.airframe import load_airframe
+    act = ActuatorParams(0.05, 1.0, -0.4, 0.4)
+    ctrl = PR.ProposedController(ModelParams.from_airframe(load_airframe()), PR.ProposedConfig(
+        observer_input=mode, actuator=act if mode == "actuator_model" else None), 0.01)
+    st, p = ctrl._st[0], ctrl._p[0]
+    put(st, "u_prev", 0.11)
+    put(get(st, "actuator"), "position", 0.22)
+    want = {"command": 0.11, "surface_sensor": 0.33, "actuator_model": 0.22}[mode]
+    assert BS.observed_elevator(st, p, 0.33) == want
