@@ -326,6 +326,36 @@ def test_every_schema_field_is_documented():
         assert f"| `{kind}` |" in doc, kind
 
 
+def _documented_defaults(section: str) -> dict:
+    """key -> default of the table under '## `SECTION`' in docs/scenarios.md (numbers as
+    float, `words` as str; a row 'a, b' with defaults 'x, y' gives one entry each)."""
+    doc = (ROOT / "docs" / "scenarios.md").read_text()
+    part = doc.split(f"## `{section}`", 1)[1].split("\n## ", 1)[0]
+    out = {}
+    for row in part.splitlines():
+        cells = [c.strip() for c in row.strip().strip("|").split("|")]
+        if len(cells) < 3 or not cells[0].startswith("`"):
+            continue
+        keys = re.findall(r"`([a-z_0-9]+)`", cells[0])
+        vals = [v.strip().strip("`") for v in cells[2].split(",")]
+        for k, v in zip(keys, vals):
+            try:
+                out[k] = float(v)
+            except ValueError:
+                out[k] = v
+    return out
+
+
+def test_initial_defaults_are_the_documented_ones():
+    """A scenario without an `initial` section starts from docs/scenarios.md's defaults:
+    every key of its table, value for value (heading 0 = north, 1000 m, 25 m/s, trim)."""
+    want = _documented_defaults("initial")
+    ic = load_text(MINIMAL).initial
+    assert set(want) == {f.name for f in dataclasses.fields(ic)}
+    for k, v in want.items():
+        assert getattr(ic, k) == v, k
+
+
 def test_empty_sections_and_lists_mean_defaults():
     s = load_text(MINIMAL + "faults:\ninitial:\nreference:\n  segments:\n")
     assert s.faults == () and s.reference.segments == () and s.initial.altitude_m == 1000.0
