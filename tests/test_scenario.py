@@ -363,3 +363,37 @@ def test_empty_sections_and_lists_mean_defaults():
         load_text(MINIMAL + "faults: [3]\n")
     with pytest.raises(ConfigError, match="expected a single document"):
         load_text(MINIMAL + "---\nname: two\n")
+
+
+@pytest.mark.parametrize("value, hint", [(100.0, False), (0.5, True)])
+def test_an_envelope_angle_out_of_range_names_its_range_and_hints_radians_only_below(value, hint):
+    """envelope.gamma_max_deg must be in [5, 90] deg: 100 is refused with exactly that range
+    and the value, nothing more; 0.5 (a radian-sized number) also gets the radians hint."""
+    with pytest.raises(ConfigError) as exc:
+        load_text(MINIMAL, f"envelope.gamma_max_deg={value}")
+    msg = str(exc.value)
+    tail = f"gamma_max_deg: must be in [5, 90], got {value}"
+    assert msg.endswith(tail + (" (is it in radians?)" if hint else "")), msg
+
+
+def test_a_doublets_second_half_is_checked_against_the_envelope():
+    """From y_d = -20 deg a doublet of 30 deg gives +10 deg, then -50 deg for its second
+    half (from 3 s): beyond the 45-deg command limit, refused with that value and time;
+    with 20 deg (0 then -40 deg) it loads."""
+    text = (MINIMAL + "reference:\n  initial_deg: -20\n  segments:\n"
+            "    - {kind: doublet, start_s: 2.0, amplitude_deg: %s, duration_s: 1.0}\n")
+    with pytest.raises(ConfigError, match=r"reaches -50 deg at t = 3 s"):
+        load_text(text % 30)
+    load_text(text % 20)
+
+
+def test_a_fast_sines_peaks_are_found_by_the_envelope_check():
+    """A 46-deg sine of period 0.1 s for 1 s peaks beyond the 45-deg command limit: the
+    check samples 64 points a period, so its largest sample is at least 46 cos(pi/64) =
+    45.9 deg and the scenario is refused; 44 deg loads. (Seven samples over the ten
+    periods would see at most 46 sin(2 pi 2/7) = 44.9 deg and let it through.)"""
+    text = (MINIMAL + "reference:\n  segments:\n"
+            "    - {kind: sine, start_s: 0.0, amplitude_deg: %s, period_s: 0.1, end_s: 1.0}\n")
+    with pytest.raises(ConfigError, match=r"commanded gamma reaches"):
+        load_text(text % 46)
+    load_text(text % 44)
