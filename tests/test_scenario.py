@@ -397,3 +397,14 @@ def test_a_fast_sines_peaks_are_found_by_the_envelope_check():
     with pytest.raises(ConfigError, match=r"commanded gamma reaches"):
         load_text(text % 46)
     load_text(text % 44)
+
+
+def test_a_command_of_exactly_the_limit_is_not_beyond_it():
+    """The command limit is min(45 deg, envelope.gamma_max_deg), inclusive: with
+    gamma_max_deg = 40, a step to exactly 40 deg loads (40 deg survives the radian
+    round trip exactly), 40.5 deg is refused."""
+    text = (MINIMAL + "envelope: {gamma_max_deg: 40}\nreference:\n  segments:\n"
+            "    - {kind: step, start_s: 1.0, value_deg: %s}\n")
+    load_text(text % 40)
+    with pytest.raises(ConfigError, match=r"beyond 40 deg"):
+        load_text(text % 40.5)
