@@ -408,3 +408,19 @@ def test_a_command_of_exactly_the_limit_is_not_beyond_it():
     load_text(text % 40)
     with pytest.raises(ConfigError, match=r"beyond 40 deg"):
         load_text(text % 40.5)
+
+
+def test_a_bad_seed_from_the_command_line_is_placed_at_seed():
+    """A seed given as --seed (not in the file) that is out of range is reported at
+    '--seed', where the user wrote it, not at a line of the scenario file."""
+    with pytest.raises(ConfigError) as exc:
+        scenario_from_text(MINIMAL, "<t>", (), -1)
+    assert str(exc.value).startswith("--seed: seed: must be in [0, 2^32)"), str(exc.value)
+
+
+def test_plugin_search_paths_take_the_folder_of_a_file_line_source(tmp_path):
+    """A source 'FOLDER/sc.yaml:12' (a file and line, not itself a path): the plug-in is also
+    looked for in FOLDER, then in the working directory."""
+    from ftcbed.scenario.schema import plugin_search_paths
+    paths = plugin_search_paths(f"{tmp_path / 'sc.yaml'}:12")
+    assert paths[0] == str(tmp_path.resolve()) and paths[-1] == str(Path.cwd())
