@@ -424,3 +424,15 @@ def test_plugin_search_paths_take_the_folder_of_a_file_line_source(tmp_path):
     from ftcbed.scenario.schema import plugin_search_paths
     paths = plugin_search_paths(f"{tmp_path / 'sc.yaml'}:12")
     assert paths[0] == str(tmp_path.resolve()) and paths[-1] == str(Path.cwd())
+
+
+def test_one_travel_limit_of_the_elevator_servo_may_be_given_alone():
+    """plant.actuators.elevator: min_deg alone (max_deg the aircraft's) loads as given; the
+    order check applies only when both are set (-20 above -30 is refused)."""
+    el = load_text(MINIMAL, "plant.actuators.elevator.min_deg=-20").plant.actuators.elevator
+    assert el.min_deg == -20.0 and el.max_deg is None
+    assert load_text(MINIMAL, "plant.actuators.elevator.max_deg=15").plant.actuators.elevator \
+        .max_deg == 15.0
+    with pytest.raises(ConfigError, match="min_deg: -20.0 is not below max_deg -30.0"):
+        load_text(MINIMAL, "plant.actuators.elevator.min_deg=-20",
+                  "plant.actuators.elevator.max_deg=-30")
