@@ -99,6 +99,14 @@ MODULES = {
         ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
         ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
          "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
+    # the tick's steps both laws share (observer input, observer channels, commit, diagnostics)
+    "backstepping": ("controller/backstepping.py", None, {"after": [
+        ["tests/test_backstepping_design.py", "tests/test_observer.py", "-k", "not closed_loop"],
+        ["tests/test_sensors.py", "-k", "actuator_model or applied_surface or command_input"],
+        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
+        ["tests/test_law_records.py"],
+        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
     "smooth_sign": ("controller/smooth_sign.py", None, {"after": [
         ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
          "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
@@ -136,6 +144,13 @@ MODULES = {
         "tests/test_jsbsim_plant.py::test_open_loop_from_trim_holds_altitude",
         "tests/test_aircraft_glider.py", "tests/test_aircraft_trim_march.py",
         "tests/test_aircraft_engines.py"]}),
+    # the generated FCS: the file test first (a changed XML fails it at once), then the
+    # chains flown on JSBSim
+    "fcs": ("fdm/jsbsim/fcs.py", None, {"after": [
+        ["tests/test_surface_faults.py::test_native_fcs_file_is_the_generated_one",
+         "tests/test_lateral_hold_one_source.py"],
+        ["tests/test_surface_faults.py", "tests/test_fault_signs.py", "-k", "jsbsim or not ideal"],
+        ["tests/test_jsbsim_lateral.py::test_fcs_hold_is_the_declared_law_one_step_late"]]}),
     "store": ("ftcbed/campaign/store.py", None, {"after": [
         ["tests/test_content_hashes.py", "tests/test_properties.py::"
          "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
