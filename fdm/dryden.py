@@ -273,6 +273,23 @@ def rows_dot(X: np.ndarray, v: np.ndarray) -> np.ndarray:
     return X @ v
 
 
+def first_order_recursion(g: np.ndarray, a: float, z: float) -> tuple[list, float]:
+    """(y, z_end) of y[k] = a y[k-1] + g[k] (g: shape (m,)) from the state z = a y[-1]:
+    the bits of `scipy.signal.lfilter([1.0], [1.0, -a], g, zi=[z])`, whose loop (direct
+    form II transposed, b padded to [1.0, 0.0]) is y = z + b0 x, z = x b1 - y a1, with
+    b1 = 0.0 and a1 = -a, written here as it is (x*0.0 - y*(-a) is a*y but for the sign
+    of a zero). A plain loop over Python floats: no scipy.signal import (docs/speed.md)."""
+    a1 = -float(a)
+    z = float(z)
+    y_all = []
+    append = y_all.append
+    for x in g.tolist():
+        y = z + 1.0 * x
+        z = x * 0.0 - y * a1
+        append(y)
+    return y_all, z
+
+
 class CascadeStream:
     """An ExactCascade run a block of grid points at a time: `next_block(eps)` gives the
     states of the next eps.shape[0] points (the first block starts at z[0] = L0 eps[0]).
@@ -283,7 +300,7 @@ class CascadeStream:
     def __init__(self, cascade: ExactCascade):
         self.c = cascade
         self._z_last: np.ndarray | None = None     # z of the last point given
-        self._zf: list = [None] * cascade.n        # lfilter state of each row after it
+        self._zf: list = [None] * cascade.n        # each row's recursion state after it
 
     @property
     def state(self) -> tuple:
@@ -303,13 +320,12 @@ class CascadeStream:
         if m == 0:
             return z
         last = self._z_last             # None: this is the first block
-        from scipy import signal  # lazy: scipy, optional heavy (the scenario schema loads without it)
         for i in range(c.n):
             a = c.Phi[i, i]
             if last is None:   # z[0] = L0 eps[0]; the steps from eps[1:]
                 z0 = float(c.L0[i, :i + 1] @ eps[0, :i + 1])
                 z[0, i] = z0
-                steps, prev, zi, out = eps[1:], z[:-1], [a * z0], z[1:, i]
+                steps, prev, zi, out = eps[1:], z[:-1], a * z0, z[1:, i]
             else:
                 steps, zi, out = eps, self._zf[i], z[:, i]
                 prev = np.concatenate([last[None, :], z[:-1]])
@@ -320,7 +336,7 @@ class CascadeStream:
             for j in range(i):
                 if c.Phi[i, j] != 0.0:
                     g = g + c.Phi[i, j] * prev[:, j]
-            out[:], self._zf[i] = signal.lfilter([1.0], [1.0, -a], g, zi=zi)
+            out[:], self._zf[i] = first_order_recursion(g, a, zi)
         self._z_last = z[-1].copy()
         return z
 
