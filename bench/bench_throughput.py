@@ -25,6 +25,7 @@ cores would give (sequential CPU over the parallel command's own CPU plus half o
 workers'): with the kernel's autogroup scheduling, a loaded machine gives a command's
 process group its share whatever its number of processes, so the wall-clock speed-ups of
 1 and 2 are load-limited there. Each measurement records the 1-minute load average before.
+The trees' .pyc are written first (unless --no-compile), as a user's first run does.
 """
 from __future__ import annotations
 
@@ -55,6 +56,14 @@ class Tree:
 def _children_cpu() -> float:
     c = resource.getrusage(resource.RUSAGE_CHILDREN)
     return c.ru_utime + c.ru_stime
+
+
+def _compile_sources(tree: Tree) -> None:
+    """Write the .pyc of the tree's own packages, as a first run of an installed checkout
+    does: with PYTHONDONTWRITEBYTECODE set (as in this machine's sessions) none is written
+    and every command compiles about 80 modules from source again (0.3-0.6 s CPU)."""
+    subprocess.run([tree.python, "-m", "compileall", "-q", "ftcbed", "fdm", "controller"],
+                   cwd=tree.root, check=True, capture_output=True)
 
 
 def _command(tree: Tree, args: list[str], tmp: str, env: dict | None = None) -> dict:
@@ -188,6 +197,9 @@ def main(argv=None) -> int:
     ap.add_argument("--base", metavar="DIR",
                     help="also measure the checkout DIR (its own .venv), interleaved with this "
                          "one: each measurement runs here, then there (before/after)")
+    ap.add_argument("--no-compile", action="store_true",
+                    help="measure without writing the trees' .pyc first (bench/bench_throughput.py"
+                         " `_compile_sources`)")
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "throughput.json"))
     args = ap.parse_args(argv)
     variants = {"local_1": ("local", 1, False), "local_2": ("local", 2, False),
@@ -197,6 +209,9 @@ def main(argv=None) -> int:
     if args.base:
         base = Path(args.base).resolve()
         trees["base"] = Tree(str(base / ".venv" / "bin" / "python"), base)
+    if not args.no_compile:
+        for tree in trees.values():
+            _compile_sources(tree)
     res = {t: {"campaign": {k: [] for k in variants}, "compare_1": [], "compare_2": [],
                "single": []} for t in trees}
     for rnd in range(args.rounds):
@@ -221,6 +236,7 @@ def main(argv=None) -> int:
                 print(f"round {rnd} {t:4s}: {what:9s} {wall:6.1f} s ({cpu:.1f} s CPU, flights "
                       f"{m['flight_cpu_s']:.2f} s CPU, load {m['load_before']:.1f})", flush=True)
     out = {"cpus": os.cpu_count(), "load_avg_at_end": os.getloadavg(), "rounds": args.rounds,
+           "pyc_written_first": not args.no_compile,
            "seeds": args.seeds, "trees": {t: str(tr.root) for t, tr in trees.items()},
            "results": res,
            "ratios": {t: _ratios(r["campaign"], r["compare_1"], r["compare_2"], r["single"],
