@@ -16,11 +16,9 @@ A failed task never stops the others.
 
 LocalExecutor: one fresh process per task (fork where available), at most `jobs` at
 once, its own bookkeeping (no pool to break): a dead process is that task's failure
-only. Children ignore SIGINT (the parent decides), die with the parent
-(PR_SET_PDEATHSIG on Linux), each leads a process group of its own, and that group
-(the worker and whatever it started) is SIGKILLed by the parent when the task ends,
-times out or the parent is interrupted, so nothing a worker started outlives its task
-or the campaign. DaskExecutor: `distributed.Client(scheduler)`, or a
+only. Children ignore SIGINT, die with the parent (PR_SET_PDEATHSIG), each leads a
+process group that the parent SIGKILLs when the task ends, times out or the parent is
+interrupted: nothing a worker started outlives its task. DaskExecutor: `distributed.Client(scheduler)`, or a
 LocalCluster of `jobs` single-threaded worker processes when no address is given; a
 task whose worker dies is retried by Dask (distributed.scheduler.allowed-failures,
 default 3) and then reported as worker_died (KilledWorker).
