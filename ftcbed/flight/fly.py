@@ -47,7 +47,9 @@ def fly(path_or_scenario, *, plant=None, controller=None, set: Mapping | None = 
     path_or_scenario: a scenario file or an ftcbed.scenario.schema.Scenario. plant: a plant
     name (or Plant object); controller: a controller name, 'module:Class' plug-in, or a
     Controller object; set: {dotted.key: value} overrides (as --set); seed: the seed.
-    wind_field: an ftcbed.fdm.wind.WindField flown instead of the scenario's realisation;
+    wind_field: an ftcbed.fdm.wind.WindField flown instead of the scenario's realisation
+    (one flight at a time: a field realises its grid as it is sampled; a copy.deepcopy per
+    thread, docs/wind.md);
     envelope: an ftcbed.flight.simulate.Envelope instead of the scenario's.
     sinks: callables given each record row; progress(t_s, duration_s) now and then;
     spool_dir: record the columns to disk in that folder; notes(text): told what the plant
