@@ -31,9 +31,9 @@ from ftcbed.fdm.units import FT_M
 
 Form = Literal["mil-f-8785c", "mil-hdbk-1797"]
 
-# MIL-F-8785C figure 7: rms turbulence amplitude (ft/s) against altitude (ft) for the
-# probabilities of exceedance below (row index = "severity", as in JSBSim's
-# atmosphere/turbulence/milspec/severity).
+# MIL-F-8785C figure 7: rms turbulence amplitude (ft/s) against altitude (ft), one row per
+# probability of exceedance, 2e-1 (row 1) to 1e-6 (row 7) (row index = "severity", as in
+# JSBSim's atmosphere/turbulence/milspec/severity).
 EXCEEDANCE_ALTITUDES_FT: tuple[float, ...] = (
     500.0, 1750.0, 3750.0, 7500.0, 15000.0, 25000.0, 35000.0, 45000.0, 55000.0, 65000.0,
     75000.0, 80000.0)
@@ -46,8 +46,6 @@ EXCEEDANCE_SIGMA_FPS: dict[int, tuple[float, ...]] = {
     6: (15.6, 17.6, 23.0, 23.6, 22.1, 20.0, 16.0, 15.1, 12.1, 7.9, 6.2, 5.1),
     7: (18.7, 21.5, 28.4, 30.2, 30.7, 31.0, 25.2, 23.1, 17.5, 10.7, 8.4, 7.2),
 }
-EXCEEDANCE_PROBABILITY: dict[int, float] = {
-    1: 2e-1, 2: 1e-1, 3: 1e-2, 4: 1e-3, 5: 1e-4, 6: 1e-5, 7: 1e-6}
 
 LOW_ALTITUDE_FT = 1000.0     # low-altitude model at and below
 HIGH_ALTITUDE_FT = 2000.0    # medium/high-altitude model at and above
@@ -273,6 +271,23 @@ def rows_dot(X: np.ndarray, v: np.ndarray) -> np.ndarray:
     return X @ v
 
 
+def first_order_recursion(g: np.ndarray, a: float, z: float) -> tuple[list, float]:
+    """(y, z_end) of y[k] = a y[k-1] + g[k] (g: shape (m,)) from the state z = a y[-1]:
+    the bits of `scipy.signal.lfilter([1.0], [1.0, -a], g, zi=[z])`, whose loop (direct
+    form II transposed, b padded to [1.0, 0.0]) is y = z + b0 x, z = x b1 - y a1, with
+    b1 = 0.0 and a1 = -a, written here as it is (x*0.0 - y*(-a) is a*y but for the sign
+    of a zero). A plain loop over Python floats: no scipy.signal import (docs/speed.md)."""
+    a1 = -float(a)
+    z = float(z)
+    y_all = []
+    append = y_all.append
+    for x in g.tolist():
+        y = z + 1.0 * x
+        z = x * 0.0 - y * a1
+        append(y)
+    return y_all, z
+
+
 class CascadeStream:
     """An ExactCascade run a block of grid points at a time: `next_block(eps)` gives the
     states of the next eps.shape[0] points (the first block starts at z[0] = L0 eps[0]).
@@ -283,7 +298,7 @@ class CascadeStream:
     def __init__(self, cascade: ExactCascade):
         self.c = cascade
         self._z_last: np.ndarray | None = None     # z of the last point given
-        self._zf: list = [None] * cascade.n        # lfilter state of each row after it
+        self._zf: list = [None] * cascade.n        # each row's recursion state after it
 
     @property
     def state(self) -> tuple:
@@ -303,13 +318,12 @@ class CascadeStream:
         if m == 0:
             return z
         last = self._z_last             # None: this is the first block
-        from scipy import signal  # lazy: scipy, optional heavy (the scenario schema loads without it)
         for i in range(c.n):
             a = c.Phi[i, i]
             if last is None:   # z[0] = L0 eps[0]; the steps from eps[1:]
                 z0 = float(c.L0[i, :i + 1] @ eps[0, :i + 1])
                 z[0, i] = z0
-                steps, prev, zi, out = eps[1:], z[:-1], [a * z0], z[1:, i]
+                steps, prev, zi, out = eps[1:], z[:-1], a * z0, z[1:, i]
             else:
                 steps, zi, out = eps, self._zf[i], z[:, i]
                 prev = np.concatenate([last[None, :], z[:-1]])
@@ -320,7 +334,7 @@ class CascadeStream:
             for j in range(i):
                 if c.Phi[i, j] != 0.0:
                     g = g + c.Phi[i, j] * prev[:, j]
-            out[:], self._zf[i] = signal.lfilter([1.0], [1.0, -a], g, zi=zi)
+            out[:], self._zf[i] = first_order_recursion(g, a, zi)
         self._z_last = z[-1].copy()
         return z
 

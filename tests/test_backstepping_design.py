@@ -142,3 +142,94 @@ def test_the_tick_feeds_f2_as_minus_the_models_gamma_rate(law):
         want = PR.proposed_q(z1, z2, -gdot, mt.g1, d.d_hat[1], 0.0, g.k21, g.k22, g.k23,
                             g.eps_z2, g.kf33)
     assert d.x3d_rad_s == pytest.approx(want, rel=1e-12)
+
+
+def _paper_gains_54() -> dict[str, float]:
+    """The 'Gains (54):' block of docs/reference/paper-spec.md (the paper's set-up, copied
+    from the paper), name -> value; chained names ('k11 = k21 = k31 = 0.1') each get it."""
+    import re
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "docs" / "reference" / "paper-spec.md").read_text()
+    block = text.split("Gains (54):", 1)[1].split("\n\n", 2)[1]
+    out = {}
+    for names, value in re.findall(r"((?:[^\s=]+\s*=\s*)+)(-?[0-9.]+(?:e-?[0-9]+)?)", block):
+        for n in re.findall(r"([^\s=]+)\s*=", names):
+            out[n] = float(value)
+    return out
+
+
+def test_default_gains_are_the_papers_54():
+    """ProposedGains() and ObserverGains() against the paper's table (54) as the reference
+    document writes it (docs/reference/paper-spec.md): every field, exactly."""
+    from ftcbed.controller.observer import ObserverGains
+    paper = _paper_gains_54()
+    g = PR.ProposedGains()
+    for f in g.__slots__:
+        key = f.replace("eps_", "ε")
+        assert getattr(g, f) == paper[key], f
+    obs = {"l1": "λi1", "l2": "λi2", "l3": "λi3", "eps": "ε_i", "delta": "δ_i",
+           "a": "σ1i/n_i", "b": "σ2i/n_i²"}
+    o = ObserverGains()
+    for f, key in obs.items():
+        assert getattr(o, f) == paper[key], f
+
+
+def test_the_backstepping_laws_carry_their_registry_names_and_the_papers_period():
+    """ProposedController and FractionalController built directly (as a plug-in or a script
+    does) are named after their registry keys (their records' controller_name) and run at
+    the paper's 100 Hz (period 0.01 s) unless given another period."""
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controllers import CONTROLLER_NAMES
+    from ftcbed.fdm.jsbsim.airframe import load_airframe
+    mp = ModelParams.from_airframe(load_airframe())
+    for cls, key in ((PR.ProposedController, "proposed"), (FR.FractionalController, "fractional")):
+        c = cls(mp)
+        assert c.name == key and key in CONTROLLER_NAMES
+        assert c.period_s == 0.01
+
+
+def test_observer_input_actuator_model_runs_the_given_servo_model():
+    """observer_input 'actuator_model' with a pure rate limit (tau 0, 1 rad/s, travel +-25
+    deg): after each tick the law's servo model has moved from its last position towards
+    the tick's command by at most 1 rad/s x 0.01 s, exactly as the rate limit says (1e-12
+    rad), while the command steps far beyond one tick's reach."""
+    from ftcbed.controller.actuator_model import ActuatorParams
+    from ftcbed.controller.base import Reference
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.record import get
+    from ftcbed.fdm.ideal import IdealPlant
+    from ftcbed.fdm.plant import InitialCondition
+    plant = IdealPlant(sim_rate_hz=100.0)
+    obs = plant.reset(InitialCondition(), 0)
+    act = ActuatorParams(0.0, 1.0, math.radians(-25.0), math.radians(25.0))
+    ctrl = PR.ProposedController(ModelParams.from_airframe(plant.af), PR.ProposedConfig(
+        observer_input="actuator_model", actuator=act), 0.01)
+    pos = obs.elevator_rad
+    moved = []
+    for k in range(6):
+        cmd = ctrl.update(k / 100.0, obs, Reference(math.radians(8.0), 25.0))
+        want = pos + max(-0.01, min(0.01, cmd.elevator_cmd_rad - pos))
+        pos = float(get(get(ctrl._st[0], "actuator"), "position"))
+        assert pos == pytest.approx(want, abs=1e-12), k
+        moved.append(abs(cmd.elevator_cmd_rad - want))
+    assert max(moved) > 0.01          # the limit acted
+
+
+@pytest.mark.parametrize("mode", ["command", "surface_sensor", "actuator_model"])
+def test_the_observer_sees_the_elevator_its_input_names(mode):
+    """observed_elevator (channel 3's elevator): the command held over the period
+    (u_prev), the measured surface, or the law's servo model position, by observer_input;
+    three distinct values (rad) in the state pick which one was read."""
+    from ftcbed.controller import backstepping as BS
+    from ftcbed.controller.actuator_model import ActuatorParams
+    from ftcbed.controller.model import ModelParams
+    from ftcbed.controller.record import get, put
+    from ftcbed.fdm.jsbsim.airframe import load_airframe
+    act = ActuatorParams(0.05, 1.0, -0.4, 0.4)
+    ctrl = PR.ProposedController(ModelParams.from_airframe(load_airframe()), PR.ProposedConfig(
+        observer_input=mode, actuator=act if mode == "actuator_model" else None), 0.01)
+    st, p = ctrl._st[0], ctrl._p[0]
+    put(st, "u_prev", 0.11)
+    put(get(st, "actuator"), "position", 0.22)
+    want = {"command": 0.11, "surface_sensor": 0.33, "actuator_model": 0.22}[mode]
+    assert BS.observed_elevator(st, p, 0.33) == want

@@ -41,8 +41,8 @@ from ftcbed.controller.base import NO_DIAGNOSTICS
 from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
 from ftcbed.flight.guard import Interrupted, PluginFailure, describe  # noqa: F401 (Interrupted re-exported)
 from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
-from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
-                                  engine_columns, measured_column, read_rows)
+from ftcbed.flight.record import (CHUNK_ROWS, ColumnSpool, Record, RunMeta, read_rows,
+                                  record_columns)
 from ftcbed.flight.rows import RowBuffer as _RowBuffer
 from ftcbed.provenance import provenance
 
@@ -218,14 +218,11 @@ class FlightStepper:
     def reset(self) -> "_Tick":
         """Start the flight (the plant's reset with the seed, sensors reset, an empty
         record): the tick at t = 0."""
-        columns = COLUMNS
         if self.sensors is not None:
             self.sensors.reset()
-            # what the controller measured: the tick's `seen` Observation, after the truth
-            columns += tuple(dataclasses.replace(COLUMN_BY_NAME[measured_column(sig)],
-                                                 get=f"seen.{sig}") for sig in self.sensors.signals)
-        # a plant with several engines: each engine's command, applied throttle and thrust
-        columns += engine_columns(int(getattr(self.plant, "n_engines", 1) or 1))
+        # a plug-in plant's n_engines is checked when built (ftcbed.flight.guard)
+        columns = record_columns(self.sensors.signals if self.sensors is not None else (),
+                                 getattr(self.plant, "n_engines", 1))
         widths = {c.name: c.width for c in columns}
         rows = self.n_ticks + 1
         self.store = _Arrays(widths, rows) if self.spool_dir is None \
@@ -363,11 +360,12 @@ class FlightStepper:
 
     def finish(self, exit_status: ExitStatus | None = None, *, controller=None,
                context: RunContext | None = None, interrupted_by: str | None = None,
-               error: str | None = None):
+               error: str | None = None, failed_at_s: float | None = None):
         """The `ftcbed.flight.record.Record` of the rows flown. exit_status: how the flight
         ended (None: the stepper's own, or `interrupted` with meta.partial for a flight
         stopped before its end); controller: the law that flew (its name and
-        fixed_time_bound_s go into the meta)."""
+        fixed_time_bound_s go into the meta); failed_at_s: the tick (s) at which the law
+        failed, its row not recorded: meta.exit_time_s (None: the last recorded tick)."""
         store, n_rec, plant, ctx = self.store, self.n_rec, self.plant, context or RunContext()
         partial = interrupted_by is not None
         if exit_status is None:
@@ -384,6 +382,8 @@ class FlightStepper:
             store.write("paper_wind_mps", lo, _paper_wind(self.wind_field, t_chunk))
         arrays = store.columns(n_rec)
         exit_time = float(read_rows(arrays, "t_s", n_rec - 1, n_rec)[0]) if n_rec else 0.0
+        if failed_at_s is not None:
+            exit_time = float(failed_at_s)
         try:
             trim = plant.trim_command()
         except PluginFailure as e:
@@ -460,6 +460,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     exit_status = None
     interrupted_by = None
     error = None
+    failed_at = None         # the tick at which the law failed (its row is not recorded)
     update, step = controller.update, stepper.step
     t = 0.0
     try:       # a guarded plug-in's failure (ftcbed.flight.guard) ends the flight named
@@ -472,14 +473,14 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
                 cmd = update(t, tick.seen, tick.ref)
                 cmd.elevator_cmd_rad, cmd.throttle_cmd  # noqa: B018 (a Command, not something else)
             except PluginFailure as e:
-                exit_status, error = ExitStatus(e.status), e.line(t)
+                exit_status, error, failed_at = ExitStatus(e.status), e.line(t), t
                 break
             except (OverflowError, ZeroDivisionError, ValueError):
                 # the law blew up on a runaway state: the flight has diverged
                 exit_status = ExitStatus.DIVERGED
                 break
             except Exception as e:   # a bug in the law: end the flight, keep what flew, say so
-                exit_status = ExitStatus.CONTROLLER_ERROR
+                exit_status, failed_at = ExitStatus.CONTROLLER_ERROR, t
                 error = _controller_error(controller, t, e)
                 break
             status = step(cmd, controller.diagnostics)
@@ -496,7 +497,7 @@ def simulate(plant, controller, reference: Callable[[float], Any], wind_field,
     if after_loop is not None:
         after_loop()
     return stepper.finish(exit_status, controller=controller, context=context,
-                          interrupted_by=interrupted_by, error=error)
+                          interrupted_by=interrupted_by, error=error, failed_at_s=failed_at)
 
 
 def _versions(aircraft: str, plant) -> dict:
