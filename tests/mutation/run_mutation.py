@@ -307,6 +307,10 @@ def run_tests(work: Path, args, timeout_s: float) -> tuple[str, float]:
         try:
             os.chdir(work)
             sys.path.insert(0, str(work))
+            # a fresh aircraft cache per run: a wrapped aircraft cached by an earlier run
+            # (keyed by its files and WRAPPER_VERSION, not by fdm/jsbsim/fcs.py) would hide
+            # the mutated generator
+            os.environ["FTCBED_CACHE_DIR"] = tempfile.mkdtemp(prefix="cache-", dir=work)
             import_from(work)
             fd = os.open(os.devnull, os.O_WRONLY)
             os.dup2(fd, 1)
