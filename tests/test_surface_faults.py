@@ -33,6 +33,19 @@ def test_native_fcs_file_is_the_generated_one():
     assert (aircraft_dir() / "systems" / "ftcbed_fcs.xml").read_text() == native_fcs_xml()
 
 
+def test_regenerating_writes_the_file_the_plant_loads(tmp_path, monkeypatch, capsys):
+    """`python -m ftcbed.fdm.jsbsim.fcs` (main) writes native_fcs_xml() to
+    systems/ftcbed_fcs.xml of the aircraft folder (here a temporary one), the file the
+    Aerosonde's XML includes, and says where."""
+    from ftcbed.fdm.jsbsim import fcs
+    (tmp_path / "systems").mkdir()
+    monkeypatch.setattr(fcs, "aircraft_dir", lambda: tmp_path)
+    assert fcs.main([]) == 0
+    assert (tmp_path / "systems" / "ftcbed_fcs.xml").read_text() == native_fcs_xml()
+    assert "ftcbed_fcs.xml" in (aircraft_dir() / "aerosonde" / "aerosonde.xml").read_text()
+    assert str(tmp_path / "systems" / "ftcbed_fcs.xml") in capsys.readouterr().out
+
+
 @pytest.fixture(scope="module")
 def plant():
     return JSBSimPlant(sim_rate_hz=RATE_HZ)
