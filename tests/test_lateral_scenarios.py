@@ -87,6 +87,7 @@ def test_c310_engine_out_yaws_right_and_stalls():
 
 
 @pytest.mark.parametrize("what", ["fault", "law"])
+@pytest.mark.slow
 def test_ideal_model_refuses_the_lateral_axis(tmp_path, what):
     """`ftcbed run --plant ideal` of a lateral fault or a lateral law: exit 2, one line
     naming the key, no traceback."""
@@ -103,6 +104,7 @@ def test_ideal_model_refuses_the_lateral_axis(tmp_path, what):
     assert ("faults.0.target" in lines[0]) if what == "fault" else ("aileron and rudder" in lines[0])
 
 
+@pytest.mark.slow
 def test_tlog_servo_channels_carry_aileron_and_rudder(tmp_path):
     """The example's .tlog, read back with pymavlink: SERVO_OUTPUT_RAW servo1 (aileron) and
     servo4 (rudder) are 1500 + 500 x command / 25 deg of the record's aileron_cmd_rad and

@@ -4,9 +4,11 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
+from typing import cast
 
 from ftcbed.cli.common import (
-    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, figure_args,
+    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, check_plant,
+    figure_args,
     figure_options, figures_available, load, para, path_flag, plan_kernels, plant_names, prepare,
     scenario_args, FlagSet)
 
@@ -85,6 +87,8 @@ def cmd_run(args) -> ExitCode:
     plant = args.plant or scenario.plant.name
     if args.plant:
         plant_names(args.plant, flag="--plant")
+    check_plant(scenario, plant, args.scenario, _telemetry_rate_sets(args), args.seed,
+                flag=f"--plant {args.plant}" if args.plant else None)
     out = Path(path_flag(args.out, "--out")) if args.out is not None \
         else Path("out") / f"{scenario.name}-{plant}"
     _check_run_out(out)
@@ -125,8 +129,7 @@ def cmd_run(args) -> ExitCode:
         prog.clear()
     if live is not None:  # the ground station sees the exit, as in the .tlog
         live.close(result.exit_status.value, result.meta.exit_time_s)
-    written = result.outputs
-    assert written is not None      # fly(out=...) wrote them
+    written = cast(dict, result.outputs)   # fly(out=...) wrote them (or raised)
     if result.meta.error:
         print(f"ftcbed: error: {result.meta.error}", file=sys.stderr)
     print(format_summary(written["metrics"], scenario.name, plant, scenario.duration_s))
