@@ -130,3 +130,27 @@ def test_a_plugins_relative_imports_resolve_at_each_level(tmp_path, monkeypatch)
     monkeypatch.syspath_prepend(str(tmp_path))
     names = [n for n, _ in plugin_sources("mut28pkg.sub.law")]
     assert {"mut28pkg.sub.beside", "mut28pkg.up", "mut28pkg.sub.law"} <= set(names)
+
+
+def test_the_wrapper_cache_key_covers_the_generators_source(tmp_path):
+    """Found by the fcs mutants: the wrapped aircraft's cache was keyed by the aircraft's
+    files and WRAPPER_VERSION only, so an edited fcs.py flew the stale cached XML. The
+    cache folder's name now carries the generator's source hash: edit either source file
+    in a copy and the key changes; the key of the real files is the one the plant uses."""
+    from ftcbed.fdm.jsbsim import aircraft as ac
+    assert sorted(p.name for p in ac.WRAPPER_SOURCES) == ["aircraft.py", "fcs.py"]
+    assert all(p.is_file() for p in ac.WRAPPER_SOURCES)
+    copies = []
+    for p in ac.WRAPPER_SOURCES:
+        c = tmp_path / p.name
+        c.write_bytes(p.read_bytes())
+        copies.append(c)
+    base = ac.generator_sha256(tuple(copies))
+    assert base == ac.generator_sha256()
+    for c in copies:
+        text = c.read_bytes()
+        c.write_bytes(text + b"\n# an edit\n")
+        assert ac.generator_sha256(tuple(copies)) != base, c.name
+        c.write_bytes(text)
+    wrapped = ac.resolve_aircraft("c172x")
+    assert wrapped.root.name.endswith("-" + base[:8])

@@ -294,6 +294,22 @@ def _sha256(files: dict[str, Path]) -> str:
     return h.hexdigest()
 
 
+#: the code that writes and measures a wrapper: its source is part of the cache folder's name
+WRAPPER_SOURCES = (Path(__file__), Path(__file__).with_name("fcs.py"))
+
+
+def generator_sha256(sources=WRAPPER_SOURCES) -> str:
+    """sha256 of the wrapper generator's source files (WRAPPER_SOURCES): a wrapped
+    aircraft's cache folder is named with it, so an edit of the generator (without a
+    WRAPPER_VERSION bump) builds the wrapper again rather than flying a stale one."""
+    h = hashlib.sha256()
+    for path in sources:
+        h.update(path.name.encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def cache_dir() -> Path:
     env = os.environ.get("FTCBED_CACHE_DIR")
     base = Path(env) if env else Path(os.path.expanduser("~")) / ".cache" / "ftcbed"
@@ -337,7 +353,7 @@ def resolve_aircraft(spec: str) -> Aircraft:
     digest = _sha256(files)
     name = xml.stem
     n_eng = _count_engines(xml)
-    target = cache_dir() / f"{name}-{digest[:16]}"
+    target = cache_dir() / f"{name}-{digest[:16]}-{generator_sha256()[:8]}"
     meta_file = target / "ftcbed-wrapper.json"
     if meta_file.is_file():
         try:
