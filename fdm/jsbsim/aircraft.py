@@ -51,7 +51,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 11         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) changes
+WRAPPER_VERSION = 12         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -72,6 +72,9 @@ class ElevatorMap:
     rad: tuple[float, ...]
     norm: tuple[float, ...]
     sign: int                # +1: a positive norm gives a positive (trailing edge down) surface
+    # True: the elevator's pitch channel is a fly-by-wire system (no static map): the map is
+    # the pilot input's (measure_pilot_map) and the faults act on the surface itself
+    pilot: bool = False
 
     @property
     def min_rad(self) -> float:
@@ -337,7 +340,7 @@ def resolve_aircraft(spec: str) -> Aircraft:
         try:
             meta = json.loads(meta_file.read_text())
             emap = ElevatorMap(tuple(meta["elevator_rad"]), tuple(meta["elevator_norm"]),
-                               int(meta["elevator_sign"]))
+                               int(meta["elevator_sign"]), bool(meta.get("elevator_pilot", False)))
             return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                             sha256=digest, root=target, n_engines=n_eng, elevator=emap,
                             alpha_max_rad=_alpha_max(xml), ranges=Ranges(**meta["ranges"]),
@@ -572,7 +575,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             try:
                 with c_stdout_silenced():
                     _probe_flight(probe)
-                    emap = measure_elevator_map(probe)
+                    emap = _elevator_or_pilot_map(probe)
                     surfaces = measure_surfaces(probe)
                     lat_maps = measure_lateral_maps(probe, surfaces)
                 (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng,
@@ -580,8 +583,10 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
                 shutil.copyfile(LATERAL_XML, acdir / f"{LATERAL_SYSTEM}.xml")
                 (acdir / f"{THROTTLE_SYSTEM}.xml").write_text(throttle_system_xml(n_eng))
                 wrapped = text
-                if surfaces:
-                    wrapped = _insert_fcs_channel(wrapped, surface_fault_channel(list(surfaces)))
+                faulted = list(surfaces) + ([("elevator", "fcs/elevator-pos-rad", emap.min_rad,
+                                              emap.max_rad)] if emap.pilot else [])
+                if faulted:
+                    wrapped = _insert_fcs_channel(wrapped, surface_fault_channel(faulted))
                 (acdir / main_rel).write_text(_append_system(_insert_system(wrapped),
                                                              THROTTLE_SYSTEM))
                 with c_stdout_silenced():
@@ -599,7 +604,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             "files": {k: str(v) for k, v in sorted(files.items())},
             "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
-            "elevator_sign": emap.sign, "surfaces": [list(x) for x in surfaces],
+            "elevator_sign": emap.sign, "elevator_pilot": emap.pilot, "surfaces": [list(x) for x in surfaces],
             "lateral_maps": [[k, list(m.rad), list(m.norm), m.sign] for k, m in lat_maps]},
             indent=1))
         if target.exists() and not (target / "ftcbed-wrapper.json").is_file():
@@ -658,6 +663,63 @@ def measure_elevator_map(ac: Aircraft) -> ElevatorMap:
         raise AircraftError(f"aircraft {ac.name!r}: no elevator (fcs/elevator-pos-rad)")
     fdm["fcs/pitch-trim-cmd-norm"] = 0.0
     return _measure_map(fdm, ac.name, "elevator", "fcs/elevator-cmd-norm", "fcs/elevator-pos-rad")
+
+
+def _elevator_or_pilot_map(ac: Aircraft) -> ElevatorMap:
+    """The static elevator map (measure_elevator_map), or, where the surface is no static
+    function of fcs/elevator-cmd-norm (a fly-by-wire pitch channel), the pilot input's map
+    (measure_pilot_map); AircraftError naming both when neither exists."""
+    try:
+        return measure_elevator_map(ac)
+    except AircraftError as exc:
+        if "not monotonic" not in str(exc) and "does not move" not in str(exc):
+            raise
+        static = str(exc)
+    try:
+        return measure_pilot_map(ac)
+    except AircraftError as exc:
+        raise AircraftError(f"{static}; as a fly-by-wire pilot input: {exc}") from None
+
+
+def measure_pilot_map(ac: Aircraft) -> ElevatorMap:
+    """A fly-by-wire pitch channel's pilot input fcs/elevator-cmd-norm, as the map a law's
+    elevator angle goes through: in a frozen probe (as measure_elevator_map) the pilot input
+    held at -1, then +1, with the FCS run until the surface is steady (its integrators
+    saturate) gives the surface's travel lo..hi (rad) and the sign of the pilot input's
+    effect; the map is then piecewise linear, lo -> -sign, 0 -> 0, hi -> +sign (norm). The
+    law's angle is thus a pilot command scaled to the surface travel; what it does in flight
+    (the FBW's closed loop) is what the identification measures. AircraftError when the
+    pilot input does not move the surface or the travel does not contain 0."""
+    fdm = _frozen_probe(ac)
+    pm = fdm.get_property_manager()
+    cmd, pos = "fcs/elevator-cmd-norm", "fcs/elevator-pos-rad"
+    if not pm.hasNode(pos):
+        raise AircraftError(f"aircraft {ac.name!r}: no elevator ({pos})")
+    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+
+    def held(n: float) -> tuple[float, float]:
+        fdm[cmd] = n
+        seen = []
+        for _ in range(_MAP_SETTLE_RUNS * 10):
+            fdm.run()
+            seen.append(float(fdm[pos]))
+        return min(seen), max(seen)
+
+    lo_a, hi_a = held(-1.0)
+    lo_b, hi_b = held(1.0)
+    fdm[cmd] = 0.0
+    fdm.run()
+    end_a, end_b = 0.5 * (lo_a + hi_a), 0.5 * (lo_b + hi_b)
+    lo, hi = min(lo_a, lo_b), max(hi_a, hi_b)
+    if not all(math.isfinite(v) for v in (lo, hi)) or abs(end_b - end_a) < 1e-6:
+        raise AircraftError(f"aircraft {ac.name!r}: no elevator: {cmd} held at -1 and +1 "
+                            f"does not move {pos} through its flight control system")
+    if not lo < 0.0 < hi:
+        raise AircraftError(f"aircraft {ac.name!r}: the elevator travel "
+                            f"{math.degrees(lo):.3g}..{math.degrees(hi):.3g} deg reached "
+                            f"through {cmd} does not contain 0")
+    sign = 1 if end_b > end_a else -1
+    return ElevatorMap((lo, 0.0, hi), (-1.0 * sign, 0.0, 1.0 * sign), sign, pilot=True)
 
 
 #: a wrapped aircraft's lateral command inputs and the surface position a radian command
@@ -751,7 +813,8 @@ def wrapper_system_xml(emap: ElevatorMap, n_engines: int,
     (none), the position limits to the aircraft's own travel."""
     return wrapper_fcs_xml(list(zip(emap.rad, emap.norm)), (emap.min_rad, emap.max_rad),
                            n_engines, WRAPPER_VERSION, LATERAL_SYSTEM,
-                           {k: list(zip(m.rad, m.norm)) for k, m in lateral_maps})
+                           {k: list(zip(m.rad, m.norm)) for k, m in lateral_maps},
+                           pilot=emap.pilot)
 
 
 # ------------------------------------------------------------------ actuators

@@ -285,7 +285,8 @@ def _table(independent: str, rows: list[tuple[float, float]]) -> str:
 
 def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: tuple[float, float],
                     n_engines: int, version: int, lateral_system: str,
-                    lateral_tables: dict[str, list[tuple[float, float]]] | None = None) -> str:
+                    lateral_tables: dict[str, list[tuple[float, float]]] | None = None,
+                    pilot: bool = False) -> str:
     """A wrapped aircraft's FCS (ftcbed_wrap.xml): its elevator servo (tau 0 = no lag, rate
     1e9 = none, travel its own) and the inverse `elevator_table` (rad, norm) of its static
     map into fcs/elevator-cmd-norm; the shared throttle's fault and servo, then one engine
@@ -293,7 +294,10 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
     fcs/{aileron,rudder}-cmd-norm while it is on (gains 0 until the plant places them), or,
     for a surface in `lateral_tables` ({"aileron" | "rudder": (rad, norm) rows, the inverse
     of its measured static map}), the law's ftcbed/<s>-cmd-rad through that table while
-    ftcbed/<s>/law-on is 1."""
+    ftcbed/<s>/law-on is 1. pilot (a fly-by-wire pitch channel): the law's elevator command
+    goes through `elevator_table` (the pilot input's map) straight into fcs/elevator-cmd-norm,
+    with no servo and no fault here: the elevator's servo settings and fault chain are those
+    of surface_fault_channel, on the aircraft's own surface."""
     lo, hi = elevator_travel
     n = max(1, n_engines)
     tables = lateral_tables or {}
@@ -304,6 +308,8 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
             _p("0.0", "ftcbed/throttle/tau-sec")]
     hooks = _fault_hooks("elevator") + [_p("1.0", "ftcbed/fault/throttle-effectiveness"),
                                         _p("0.0", "ftcbed/fault/throttle-bias")]
+    if pilot:       # declared by surface_fault_channel with the surface's own fault chain
+        decl, hooks = decl[4:], hooks[5:]
     for i in range(n):
         hooks += _engine_hooks(i)
     inputs = [_p("0.0", "ftcbed/elevator-cmd-in-rad")] + \
@@ -320,11 +326,16 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
             held = _select(f"ftcbed/{s}/law-on", _prop(f"ftcbed/{s}-law-norm"), held)
         lateral.append(_fn(f"fcs/{s}-cmd-norm", held, name=f"ftcbed/lateral/{s}-in-norm"))
     elevator = [_fn("ftcbed/elevator-cmd-rad", _prop("ftcbed/elevator-cmd-in-rad"))]
-    elevator += _fault_chain("elevator", "ftcbed/elevator-cmd-rad", "ftcbed/elevator-servo",
-                             "ftcbed/elevator-servo-rad", lagged=True, guarded_lag=True)
-    elevator.append(_fn("fcs/elevator-cmd-norm",
-                        _table("ftcbed/elevator-servo-rad", elevator_table),
-                        name="ftcbed/elevator-cmd-norm"))
+    if pilot:
+        elevator.append(_fn("fcs/elevator-cmd-norm", _table("ftcbed/elevator-cmd-rad",
+                                                            elevator_table),
+                            name="ftcbed/elevator-pilot-norm"))
+    else:
+        elevator += _fault_chain("elevator", "ftcbed/elevator-cmd-rad", "ftcbed/elevator-servo",
+                                 "ftcbed/elevator-servo-rad", lagged=True, guarded_lag=True)
+        elevator.append(_fn("fcs/elevator-cmd-norm",
+                            _table("ftcbed/elevator-servo-rad", elevator_table),
+                            name="ftcbed/elevator-cmd-norm"))
     thr = "ftcbed/throttle"
     throttle = [_throttle_fault(),
                 _fn(f"{thr}/lag-1_sec", "<quotient><value>1.0</value><max>"

@@ -344,6 +344,10 @@ class JSBSimPlant:
         pmap = dict(self.property_map())
         if self.ac.wrapped:
             pmap.update(WRAPPED_PROPERTIES)
+            if self.ac.elevator is not None and self.ac.elevator.pilot:
+                # a fly-by-wire pitch channel: the elevator's faults act on its own surface
+                pmap.update({k: v.replace("ftcbed/elevator-servo/", "ftcbed/elevator-fault-servo/")
+                             for k, v in WRAPPED_PROPERTIES.items() if k.startswith("f_el_")})
             for name in self._lateral_maps:
                 pmap.update({f"{name}_law_cmd": f"ftcbed/{name}-cmd-rad",
                              f"{name}_law_on": f"ftcbed/{name}/law-on"})
