@@ -857,6 +857,10 @@ def apply_actuators(fdm, ac: Aircraft, act: Actuators) -> None:
     """Write the servo settings given into a freshly loaded exec (before run_ic and trim).
     AircraftError when the aircraft cannot take one (names the key)."""
     pm = fdm.get_property_manager()
+    if ac.elevator is not None and ac.elevator.pilot and act.elevator_tau_s:
+        raise AircraftError(f"elevator_tau_s: aircraft {ac.name!r} has a fly-by-wire pitch "
+                            "channel: its surface's lag is its own actuator's (only the rate and "
+                            "travel can be set)")
     for field_name, value in act.given().items():
         prop = Actuators._PROPS[field_name]
         if not pm.hasNode(prop):

@@ -308,8 +308,9 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
             _p("0.0", "ftcbed/throttle/tau-sec")]
     hooks = _fault_hooks("elevator") + [_p("1.0", "ftcbed/fault/throttle-effectiveness"),
                                         _p("0.0", "ftcbed/fault/throttle-bias")]
-    if pilot:       # declared by surface_fault_channel with the surface's own fault chain
-        decl, hooks = decl[4:], hooks[5:]
+    if pilot:       # declared by surface_fault_channel with the surface's own fault chain;
+        # tau stays, at 0: the surface's lag is the aircraft's own actuator
+        decl, hooks = decl[3:], hooks[5:]
     for i in range(n):
         hooks += _engine_hooks(i)
     inputs = [_p("0.0", "ftcbed/elevator-cmd-in-rad")] + \
