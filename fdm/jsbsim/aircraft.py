@@ -11,7 +11,8 @@ generated system (`ftcbed_wrap.xml`, ftcbed.fdm.jsbsim.fcs) and the lateral hold
 its own systems. The wrapper sits between ftcbed's commands and the aircraft's own command
 inputs, through the inverse of the aircraft's static elevator map, measured through JSBSim
 itself on the copy: the radian command ftcbed sends is the surface it gets in the steady
-state. The search order, the chains and how the map is measured: docs/aircraft.md ("How
+state; a fly-by-wire pitch channel (no static map) is driven at its pilot input instead
+(measure_pilot_map), its elevator faults applied to the surface itself. The search order, the chains and how the map is measured: docs/aircraft.md ("How
 fdm/jsbsim/aircraft.py works").
 """
 from __future__ import annotations
