@@ -81,7 +81,8 @@ def test_cli_aircraft_list_and_identify(capsys):
     rows = {ln.split()[0]: ln for ln in out.splitlines()[1:]}
     assert "project" in rows["aerosonde"] and "bundled" in rows["c172x"]
     assert "-19.5 .. +19.5" in rows["c172x"]            # +-0.34 rad
-    assert "cannot fly" in rows["f16"]                   # its FCS is not a static map
+    assert "cannot fly" in rows["T38"]                   # its surface is normalised: no angle
+    assert "cannot fly" not in rows["f16"]               # fly-by-wire: driven at its pilot input
     assert main(["aircraft", "identify", "aerosonde", "--airspeed-mps", "25",
                  "--altitude-m", "1000"]) == 0
     out = capsys.readouterr().out
