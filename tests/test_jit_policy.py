@@ -175,6 +175,7 @@ def test_a_kernel_stamp_follows_what_it_is_compiled_from(tmp_path, monkeypatch):
     assert stamp("f", own="helper(x) + 2.0") != base                 # its own source
 
 
+@pytest.mark.slow
 def test_a_compiling_process_caches_in_ftcbed_folder_and_leaves_numba_alone(tmp_path):
     """ftcbed's kernels are cached in <XDG_CACHE_HOME>/ftcbed/numba (NUMBA_CACHE_DIR when
     set: a user's own @njit caches there too, as Numba reads it), one index per kernel
@@ -246,6 +247,7 @@ def test_a_cold_cache_is_one_without_any_kernel_index(tmp_path, monkeypatch):
     assert not jit.cache_is_cold()
 
 
+@pytest.mark.slow
 def test_a_command_asking_before_any_kernel_is_defined_hears_the_truth(tmp_path):
     """`ftcbed run` asks cache_is_cold before it builds anything (no kernel defined yet): a
     fresh cache folder is cold, one holding a compiled kernel of this Python is not, and a

@@ -75,6 +75,33 @@ def test_paper_calm_keeps_the_papers_numbers():
 
 # ------------------------------------------------------------------ the broken corpus
 
+#: paper-calm's resolved-scenario sha256 since before `plant.elevator_limits` could be left
+#: out (f0d6839): the key of its records' meta and of the campaign run store
+PAPER_CALM_SHA256 = "6f3898367ef0fac8c681c9c7c80ec2f3f6c23e85d8f11e95650b5cde45f37d5d"
+
+
+def test_paper_calm_scenario_sha256_is_pinned():
+    """A default added or changed in the schema shifts every scenario's sha256 (records,
+    run-store keys): paper-calm's must stay the f0d6839 one while its flight is unchanged.
+    Planted: PlantSpec.elevator_limits left None at load -> another sha256."""
+    s = load_scenario(ROOT / "scenarios" / "paper-calm.yaml")
+    assert s.plant.elevator_limits is False
+    assert s.sha256() == PAPER_CALM_SHA256
+
+
+@pytest.mark.parametrize("aircraft, clipped, v_mps", [("aerosonde", False, 25.0),
+                                                     ("c310", True, 60.0)])
+def test_elevator_limits_left_out_resolve_to_what_the_plant_does(aircraft, clipped, v_mps):
+    """Left out: the ideal plant's own choice (fdm/ideal.py: clipped unless native), as a
+    bool in the resolved scenario; given: kept."""
+    head = f"name: t\nduration_s: 1.0\ninitial: {{airspeed_mps: {v_mps}}}\n"
+    s = scenario_from_text(head + f"plant: {{name: ideal, aircraft: {aircraft}}}\n")
+    assert s.plant.elevator_limits is clipped and s.to_dict()["plant"]["elevator_limits"] is clipped
+    given = scenario_from_text(head + f"plant: {{name: ideal, aircraft: {aircraft}, "
+                               f"elevator_limits: {str(not clipped).lower()}}}\n")
+    assert given.plant.elevator_limits is (not clipped)
+
+
 def test_corpus_is_large_enough():
     assert len(BROKEN) >= 30
 
@@ -326,6 +353,36 @@ def test_every_schema_field_is_documented():
         assert f"| `{kind}` |" in doc, kind
 
 
+def _documented_defaults(section: str) -> dict:
+    """key -> default of the table under '## `SECTION`' in docs/scenarios.md (numbers as
+    float, `words` as str; a row 'a, b' with defaults 'x, y' gives one entry each)."""
+    doc = (ROOT / "docs" / "scenarios.md").read_text()
+    part = doc.split(f"## `{section}`", 1)[1].split("\n## ", 1)[0]
+    out = {}
+    for row in part.splitlines():
+        cells = [c.strip() for c in row.strip().strip("|").split("|")]
+        if len(cells) < 3 or not cells[0].startswith("`"):
+            continue
+        keys = re.findall(r"`([a-z_0-9]+)`", cells[0])
+        vals = [v.strip().strip("`") for v in cells[2].split(",")]
+        for k, v in zip(keys, vals):
+            try:
+                out[k] = float(v)
+            except ValueError:
+                out[k] = v
+    return out
+
+
+def test_initial_defaults_are_the_documented_ones():
+    """A scenario without an `initial` section starts from docs/scenarios.md's defaults:
+    every key of its table, value for value (heading 0 = north, 1000 m, 25 m/s, trim)."""
+    want = _documented_defaults("initial")
+    ic = load_text(MINIMAL).initial
+    assert set(want) == {f.name for f in dataclasses.fields(ic)}
+    for k, v in want.items():
+        assert getattr(ic, k) == v, k
+
+
 def test_empty_sections_and_lists_mean_defaults():
     s = load_text(MINIMAL + "faults:\ninitial:\nreference:\n  segments:\n")
     assert s.faults == () and s.reference.segments == () and s.initial.altitude_m == 1000.0
@@ -333,3 +390,76 @@ def test_empty_sections_and_lists_mean_defaults():
         load_text(MINIMAL + "faults: [3]\n")
     with pytest.raises(ConfigError, match="expected a single document"):
         load_text(MINIMAL + "---\nname: two\n")
+
+
+@pytest.mark.parametrize("value, hint", [(100.0, False), (0.5, True)])
+def test_an_envelope_angle_out_of_range_names_its_range_and_hints_radians_only_below(value, hint):
+    """envelope.gamma_max_deg must be in [5, 90] deg: 100 is refused with exactly that range
+    and the value, nothing more; 0.5 (a radian-sized number) also gets the radians hint."""
+    with pytest.raises(ConfigError) as exc:
+        load_text(MINIMAL, f"envelope.gamma_max_deg={value}")
+    msg = str(exc.value)
+    tail = f"gamma_max_deg: must be in [5, 90], got {value}"
+    assert msg.endswith(tail + (" (is it in radians?)" if hint else "")), msg
+
+
+def test_a_doublets_second_half_is_checked_against_the_envelope():
+    """From y_d = -20 deg a doublet of 30 deg gives +10 deg, then -50 deg for its second
+    half (from 3 s): beyond the 45-deg command limit, refused with that value and time;
+    with 20 deg (0 then -40 deg) it loads."""
+    text = (MINIMAL + "reference:\n  initial_deg: -20\n  segments:\n"
+            "    - {kind: doublet, start_s: 2.0, amplitude_deg: %s, duration_s: 1.0}\n")
+    with pytest.raises(ConfigError, match=r"reaches -50 deg at t = 3 s"):
+        load_text(text % 30)
+    load_text(text % 20)
+
+
+def test_a_fast_sines_peaks_are_found_by_the_envelope_check():
+    """A 46-deg sine of period 0.1 s for 1 s peaks beyond the 45-deg command limit: the
+    check samples 64 points a period, so its largest sample is at least 46 cos(pi/64) =
+    45.9 deg and the scenario is refused; 44 deg loads. (Seven samples over the ten
+    periods would see at most 46 sin(2 pi 2/7) = 44.9 deg and let it through.)"""
+    text = (MINIMAL + "reference:\n  segments:\n"
+            "    - {kind: sine, start_s: 0.0, amplitude_deg: %s, period_s: 0.1, end_s: 1.0}\n")
+    with pytest.raises(ConfigError, match=r"commanded gamma reaches"):
+        load_text(text % 46)
+    load_text(text % 44)
+
+
+def test_a_command_of_exactly_the_limit_is_not_beyond_it():
+    """The command limit is min(45 deg, envelope.gamma_max_deg), inclusive: with
+    gamma_max_deg = 40, a step to exactly 40 deg loads (40 deg survives the radian
+    round trip exactly), 40.5 deg is refused."""
+    text = (MINIMAL + "envelope: {gamma_max_deg: 40}\nreference:\n  segments:\n"
+            "    - {kind: step, start_s: 1.0, value_deg: %s}\n")
+    load_text(text % 40)
+    with pytest.raises(ConfigError, match=r"beyond 40 deg"):
+        load_text(text % 40.5)
+
+
+def test_a_bad_seed_from_the_command_line_is_placed_at_seed():
+    """A seed given as --seed (not in the file) that is out of range is reported at
+    '--seed', where the user wrote it, not at a line of the scenario file."""
+    with pytest.raises(ConfigError) as exc:
+        scenario_from_text(MINIMAL, "<t>", (), -1)
+    assert str(exc.value).startswith("--seed: seed: must be in [0, 2^32)"), str(exc.value)
+
+
+def test_plugin_search_paths_take_the_folder_of_a_file_line_source(tmp_path):
+    """A source 'FOLDER/sc.yaml:12' (a file and line, not itself a path): the plug-in is also
+    looked for in FOLDER, then in the working directory."""
+    from ftcbed.scenario.schema import plugin_search_paths
+    paths = plugin_search_paths(f"{tmp_path / 'sc.yaml'}:12")
+    assert paths[0] == str(tmp_path.resolve()) and paths[-1] == str(Path.cwd())
+
+
+def test_one_travel_limit_of_the_elevator_servo_may_be_given_alone():
+    """plant.actuators.elevator: min_deg alone (max_deg the aircraft's) loads as given; the
+    order check applies only when both are set (-20 above -30 is refused)."""
+    el = load_text(MINIMAL, "plant.actuators.elevator.min_deg=-20").plant.actuators.elevator
+    assert el.min_deg == -20.0 and el.max_deg is None
+    assert load_text(MINIMAL, "plant.actuators.elevator.max_deg=15").plant.actuators.elevator \
+        .max_deg == 15.0
+    with pytest.raises(ConfigError, match="min_deg: -20.0 is not below max_deg -30.0"):
+        load_text(MINIMAL, "plant.actuators.elevator.min_deg=-20",
+                  "plant.actuators.elevator.max_deg=-30")

@@ -89,6 +89,7 @@ class _Tree:
         self.lines: dict[tuple, str] = {}
         self.merged: dict[int, int] = {}
         self.nodes = 0                           # nodes constructed so far (MAX_NODES)
+        self.overrides: dict[tuple, str] = {}    # path -> the --set assignment that gave it
         self.active: set[int] = set()            # ids of the collections being built
 
     def where(self, path: tuple) -> str:
@@ -456,21 +457,30 @@ def from_data(cls, data, tree: _Tree, path: tuple = ()):
             errors.append(ConfigError(tree.where(path + (k,)), _dotted(path + (k,)),
                                       f"unknown key{hint}; allowed: {', '.join(sorted(fields))}"))
     kwargs = {}
-    complete = True                # every field converted: __post_init__ may run
+    complete = True                # every required field converted: __post_init__ may run
+    rejected: set[str] = set()     # fields with a default whose value was rejected
     for name, f in fields.items():
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         if name in data:
             try:
                 kwargs[name] = _convert(data[name], hints[name], tree, path + (name,))
             except ConfigError as e:
                 errors.append(e)
-                complete = False
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                if required:
+                    complete = False
+                else:
+                    rejected.add(name)
+        elif required:
             if name not in meant:  # else the unknown key's error says it
                 errors.append(ConfigError(where, _dotted(path + (name,)), "required key is missing"))
             complete = False
     obj = None
     if complete:
-        obj, post = _build(cls, kwargs, tree, path, fields, meant)
+        # a rejected field is left at its default: of __post_init__'s errors then, only
+        # those of one plain field that name no other field (a range, the seed) are kept
+        obj, post = _build(cls, kwargs, tree, path, fields, meant | rejected)
+        if rejected:
+            post = [e for e in post if _independent(e, path, fields, hints)]
         errors.extend(post)
     if errors:
         raise ConfigError.of(errors)
@@ -517,17 +527,46 @@ def _build(cls, kwargs: dict, tree: _Tree, path: tuple, fields: dict, meant: set
                 return None, errors
 
 
+def _independent(err: ConfigError, path: tuple, fields: dict, hints: dict) -> bool:
+    """Whether `err` (of a __post_init__ of the mapping at `path`) is about one plain
+    (not a section) field alone: it names that field and mentions no other one."""
+    head = err.key.split(".")
+    if head[:len(path)] != [str(p) for p in path] or len(head) != len(path) + 1:
+        return False
+    name = head[-1]
+    if name not in fields or dataclasses.is_dataclass(hints.get(name)):
+        return False
+    return not any(re.search(rf"\b{re.escape(n)}\b", err.message) for n in fields if n != name)
+
+
 def error_at(tree: _Tree, path: tuple, msg: str, fields=None) -> ConfigError:
     """A ConfigError for message `msg` raised about the mapping at `path`, following the
-    'field[.sub...]: message' convention (see the module docstring)."""
+    'field[.sub...]: message' convention (see the module docstring). When the key named is
+    the file's but the message names a field of the mapping that a `--set` gave, the error
+    is that override's ('--set sim_rate_hz=333: control_rate_hz: ...'): it is what changed."""
     head, sep, rest = msg.partition(":")
     head = head.strip()
     if sep and rest.strip() and _DOTTED.match(head):
         parts = tuple(int(p) if p.isdigit() else p for p in head.split("."))
         if fields is None or parts[0] in fields:
             sub = path + parts
-            return ConfigError(tree.where(sub), _dotted(sub), rest.strip())
+            return ConfigError(_blamed(tree, path, sub, rest, fields), _dotted(sub), rest.strip())
     return ConfigError(tree.where(path), _dotted(path) or "(top level)", msg)
+
+
+def _blamed(tree: _Tree, path: tuple, sub: tuple, msg: str, fields) -> str:
+    """Where the error about `sub` (message `msg`, of the mapping at `path`) comes from: the
+    key's own place, or the --set assignment of another field of the mapping that `msg`
+    names when the key itself is the file's."""
+    where = tree.where(sub)
+    if where == OVERRIDE_SOURCE or not fields or not tree.overrides:
+        return where
+    for name in fields:
+        given = tree.overrides.get(path + (name,))
+        if given is not None and name != sub[len(path)] \
+                and re.search(rf"\b{re.escape(name)}\b", msg):
+            return f"{OVERRIDE_SOURCE} {given}"
+    return where
 
 
 def _similar(a: str, b: str) -> bool:
@@ -619,3 +658,7 @@ def apply_override(data: dict, tree: _Tree, assignment: str) -> None:
         if k[:len(target)] == target:
             del tree.lines[k]
     tree.lines[target] = src
+    for k in list(tree.overrides):
+        if k[:len(target)] == target:
+            del tree.overrides[k]
+    tree.overrides[target] = f"{dotted}={text.strip()}"
