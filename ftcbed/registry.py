@@ -117,10 +117,15 @@ def _import(target: str, extra_paths: tuple = ()):
                     f"folder, the working directory or sys.path ({', '.join(where)}, ...); "
                     "add its folder to PYTHONPATH") from None
             raise RegistryError(f"importing {mod_name!r} failed: {e.what}") from None
+        module = obj
         for part in attr.split("."):
             if not hasattr(obj, part):
-                raise RegistryError(f"module {mod_name!r} has no {attr!r}"
-                                    f"{_own_package_hint(mod_name, obj)}")
+                hint = _own_package_hint(mod_name, module)
+                if hint:     # ftcbed's own folder imported under a second name: undo it
+                    top = mod_name.split(".")[0]
+                    for m in [m for m in sys.modules if m == top or m.startswith(top + ".")]:
+                        del sys.modules[m]
+                raise RegistryError(f"module {mod_name!r} has no {attr!r}{hint}")
             obj = getattr(obj, part)
         return obj
     finally:

@@ -195,7 +195,14 @@ def test_the_checkout_folders_are_not_packages_in_the_test_session():
     checkout's scripts load by path, tests/scripts.py): a test cannot pass by reaching a
     module under a second name."""
     for name in ("fdm", "controller", "validation", "bench", "examples"):
-        assert importlib.util.find_spec(name) is None, name
+        spec = importlib.util.find_spec(name)
+        if spec is None:
+            continue
+        # a plug-in test's own `controller.py` (tmp_path) may be imported by that name:
+        # only the checkout's folder is a defect
+        where = [spec.origin, *(spec.submodule_search_locations or ())]
+        assert not any(w and Path(w).resolve().is_relative_to((ROOT / name).resolve())
+                       for w in where), (name, where)
 
 
 def _module_of(f: Path) -> str | None:

@@ -594,6 +594,8 @@ def test_a_module_shadowed_by_ftcbeds_own_package_is_named(tmp_path):
     from ftcbed.registry import CONTROLLERS, RegistryError
     with pytest.raises(RegistryError, match="ftcbed's own package"):
         CONTROLLERS.get("controller:MyLaw")
+    # and the checkout's folder is not left loaded under that second name
+    assert "controller" not in sys.modules
 
 
 def test_wind_components_are_a_registry_with_capabilities():
