@@ -279,7 +279,7 @@ def first_order_recursion(g: np.ndarray, a: float, z: float) -> tuple[list, floa
     of a zero). A plain loop over Python floats: no scipy.signal import (docs/speed.md)."""
     a1 = -float(a)
     z = float(z)
-    y_all = []
+    y_all: list[float] = []
     append = y_all.append
     for x in g.tolist():
         y = z + 1.0 * x

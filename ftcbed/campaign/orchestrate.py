@@ -125,7 +125,7 @@ def plant_refusals(specs) -> dict[int, str]:
     from ftcbed.fdm.plant import PlantError  # lazy: loads jsbsim only when used
     from ftcbed.flight.assemble import check_plant_axes  # lazy: loads jsbsim only when used
     seen: dict[tuple, str | None] = {}
-    out = {}
+    out: dict[int, str] = {}
     for spec in specs:
         sc = spec.scenario
         key = (spec.plant, spec.controller, json.dumps(sc.get("plant"), sort_keys=True),
@@ -136,8 +136,9 @@ def plant_refusals(specs) -> dict[int, str]:
                 seen[key] = None
             except PlantError as e:
                 seen[key] = str(e)
-        if seen[key] is not None:
-            out[spec.index] = seen[key]
+        why = seen[key]
+        if why is not None:
+            out[spec.index] = why
     return out
 
 
