@@ -27,13 +27,21 @@ class ElevatorActuator:
         self.inner = inner
         self.name = f"{inner.name}+actuator"
         self.dt_s = inner.dt_s
-        self.af = getattr(inner, "af", None)
         self.tau_s, self.rate_max_rad_s = tau_s, rate_max_rad_s
         self.min_rad, self.max_rad = min_rad, max_rad
         self._lag = 1.0 - math.exp(-self.dt_s / tau_s) if tau_s > 0 else 1.0
         self._fault = NOMINAL
         self._de = 0.0
         self._u0 = 0.0
+
+    @property
+    def af(self):
+        """The inner plant's airframe (an identified one exists only after its reset)."""
+        return getattr(self.inner, "af", None)
+
+    @property
+    def aircraft(self):
+        return getattr(self.inner, "aircraft", None)
 
     @property
     def capabilities(self) -> frozenset:

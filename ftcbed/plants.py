@@ -10,6 +10,7 @@ A plug-in plant is `plant.name: "module:Class"` (or an entry point of the group
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -71,7 +72,36 @@ def ideal(setup: PlantSetup, params: IdealParams | None = None):
     from ftcbed.fdm.ideal import IdealPlant  # lazy: start-up budget: loads jsbsim only when used
     p = params if params is not None else IdealParams()
     kw = {"actuators": p.actuators.to_fdm()} if p.actuators is not None else {}
-    return IdealPlant(setup.aircraft, setup.sim_rate_hz, p.speed_model, p.elevator_limits, **kw)
+    plant = IdealPlant(setup.aircraft, setup.sim_rate_hz, p.speed_model, p.elevator_limits, **kw)
+    servo = ideal_servo(setup.aircraft, p.actuators.to_fdm() if p.actuators is not None else None,
+                        p.elevator_limits)
+    if servo is None:
+        return plant
+    from ftcbed.fdm.actuator import ElevatorActuator
+    return ElevatorActuator(plant, *servo)
+
+
+def ideal_servo(aircraft: str, actuators=None, elevator_limits: bool | None = None):
+    """The elevator servo the ideal model of an identified (wrapped) aircraft flies behind,
+    as ElevatorActuator's (tau_s, rate_max_rad_s, min_rad, max_rad): the scenario's
+    plant.actuators.elevator values where given, else the aircraft's own servo measured from
+    JSBSim (ftcbed.fdm.jsbsim.aircraft.measure_elevator_servo) and its travel (unclipped:
+    +-inf, with elevator_limits false). None for the native Aerosonde (the paper's model
+    keeps the paper's actuator) and for an aircraft whose servo has neither lag nor rate
+    limit (the ideal plant's own clip is the travel)."""
+    from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft  # lazy: start-up budget
+    ac = resolve_aircraft(aircraft)
+    if ac.native or ac.elevator_servo is None or ac.elevator is None:
+        return None
+    g = actuators.given() if actuators is not None else {}
+    tau = g.get("elevator_tau_s", ac.elevator_servo.tau_s)
+    rate = g.get("elevator_rate_max_rad_s", ac.elevator_servo.rate_max_rad_s)
+    if not tau > 0 and math.isinf(rate):
+        return None
+    clip = elevator_limits is not False
+    lo = g.get("elevator_min_rad", ac.elevator.min_rad) if clip else -math.inf
+    hi = g.get("elevator_max_rad", ac.elevator.max_rad) if clip else math.inf
+    return float(tau), float(rate), float(lo), float(hi)
 
 
 ideal.Params = IdealParams

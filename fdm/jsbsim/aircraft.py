@@ -51,7 +51,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 11         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) changes
+WRAPPER_VERSION = 12         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -121,6 +121,8 @@ class Aircraft:
     # wrapped: the static maps of the lateral commands, ("aileron" | "rudder", SurfaceMap)
     # (measure_lateral_maps); a law's radian command goes through their inverse
     lateral_maps: tuple[tuple[str, "ElevatorMap"], ...] = ()
+    # wrapped: the aircraft's own elevator servo (ElevatorServo, measured from a JSBSim step)
+    elevator_servo: "ElevatorServo | None" = None
 
     @property
     def wrapped(self) -> bool:
@@ -346,12 +348,13 @@ def resolve_aircraft(spec: str) -> Aircraft:
                             surfaces=tuple(tuple(x) for x in meta["surfaces"]),
                             lateral_maps=tuple(
                                 (k, ElevatorMap(tuple(r), tuple(n), int(sg)))
-                                for k, r, n, sg in meta["lateral_maps"]))
-        except (ValueError, KeyError, OSError):
+                                for k, r, n, sg in meta["lateral_maps"]),
+                            elevator_servo=ElevatorServo.from_json(meta["elevator_servo"]))
+        except (ValueError, KeyError, TypeError, OSError):
             pass          # a damaged cache entry is rebuilt below
     try:
-        emap, ranges, neutral, surfaces, lat_maps = _build_wrapper(name, folder, xml, files,
-                                                                   digest, target, n_eng)
+        emap, ranges, neutral, surfaces, lat_maps, servo = _build_wrapper(
+            name, folder, xml, files, digest, target, n_eng)
     except AircraftError:
         raise
     except RuntimeError as exc:       # JSBSim refused the model (jsbsim.BaseError and kin)
@@ -359,7 +362,7 @@ def resolve_aircraft(spec: str) -> Aircraft:
     return Aircraft(spec=spec, name=name, origin=origin, source_dir=folder, native=False,
                     sha256=digest, root=target, n_engines=n_eng, elevator=emap,
                     alpha_max_rad=_alpha_max(xml), ranges=ranges, neutral_properties=neutral,
-                    surfaces=surfaces, lateral_maps=lat_maps)
+                    surfaces=surfaces, lateral_maps=lat_maps, elevator_servo=servo)
 
 
 def _insert_system(text: str, systems: tuple[str, ...] = (WRAPPER_SYSTEM, LATERAL_SYSTEM)
@@ -573,6 +576,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
                 with c_stdout_silenced():
                     _probe_flight(probe)
                     emap = measure_elevator_map(probe)
+                    servo = measure_elevator_servo(probe, emap)
                     surfaces = measure_surfaces(probe)
                     lat_maps = measure_lateral_maps(probe, surfaces)
                 (acdir / f"{WRAPPER_SYSTEM}.xml").write_text(wrapper_system_xml(emap, n_eng,
@@ -600,7 +604,8 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
             "elevator_sign": emap.sign, "surfaces": [list(x) for x in surfaces],
-            "lateral_maps": [[k, list(m.rad), list(m.norm), m.sign] for k, m in lat_maps]},
+            "lateral_maps": [[k, list(m.rad), list(m.norm), m.sign] for k, m in lat_maps],
+            "elevator_servo": servo.to_json()},
             indent=1))
         if target.exists() and not (target / "ftcbed-wrapper.json").is_file():
             shutil.rmtree(target, ignore_errors=True)       # a damaged entry: replace it
@@ -610,7 +615,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             shutil.rmtree(stage, ignore_errors=True)
         # ftcbed's own throttle input is no FlightGear property (a glider defines none)
         return (emap, ranges, tuple(p for p in neutral if p != "fcs/throttle-cmd-norm"), surfaces,
-                lat_maps)
+                lat_maps, servo)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
@@ -644,6 +649,102 @@ def _probe_flight(ac: "Aircraft") -> None:
         raise AircraftError(f"aircraft {ac.name!r}: JSBSim run_ic failed")
     for _ in range(5):
         fdm.run()
+
+
+@dataclass(frozen=True)
+class ElevatorServo:
+    """An aircraft's own elevator servo as a first-order lag then a rate limit (what
+    ftcbed.fdm.actuator.ElevatorActuator models): tau_s (s, 0 = none) and rate_max_rad_s
+    (rad/s, inf = none), measured from JSBSim (measure_elevator_servo)."""
+
+    tau_s: float
+    rate_max_rad_s: float
+
+    def to_json(self) -> dict:
+        return {"tau_s": self.tau_s,
+                "rate_max_rad_s": None if math.isinf(self.rate_max_rad_s) else self.rate_max_rad_s}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "ElevatorServo":
+        r = d["rate_max_rad_s"]
+        return cls(float(d["tau_s"]), math.inf if r is None else float(r))
+
+
+SERVO_DT_S = 1.0 / 2000.0     # step response sampled at 2 kHz
+SERVO_RUN_S = 3.0             # response flown for at most 3 s after the step
+#: the large step's peak slope below this fraction of the lag's own (amplitude / tau):
+#: a rate limit, read as that slope
+SERVO_RATE_FRACTION = 0.8
+
+
+def _servo_response(fdm, n_from: float, n_to: float, n_steps: int) -> list[float]:
+    """fcs/elevator-pos-rad after each of n_steps runs from a steady n_from to n_to."""
+    fdm["fcs/elevator-cmd-norm"] = n_from
+    for _ in range(int(round(SERVO_RUN_S / SERVO_DT_S))):
+        fdm.run()
+    out = [float(fdm["fcs/elevator-pos-rad"])]
+    fdm["fcs/elevator-cmd-norm"] = n_to
+    for _ in range(n_steps):
+        fdm.run()
+        out.append(float(fdm["fcs/elevator-pos-rad"]))
+    return out
+
+
+def lag_time_constant_s(x: list[float], dt_s: float) -> float | None:
+    """The first-order time constant (s) of a step response x sampled every dt_s, from the
+    decay of its remaining error (xf - x) between 30 % and 5 % of the step: exp(-t / tau)
+    there whatever dead time or hysteresis comes before. 0.0 when the surface is within 5 %
+    of the step one sample after it starts moving (no lag worth modelling); None when x
+    does not move."""
+    x0, xf = x[0], x[-1]
+    amp = xf - x0
+    if abs(amp) < 1e-9:
+        return None
+
+    def crossing(frac: float) -> float:
+        for k in range(1, len(x)):
+            e0, e1 = (xf - x[k - 1]) / amp - frac, (xf - x[k]) / amp - frac
+            if e1 <= 0.0:
+                return (k - 1 + (e0 / (e0 - e1) if e0 != e1 else 1.0)) * dt_s
+        return len(x) * dt_s
+
+    t30, t5 = crossing(0.30), crossing(0.05)
+    if t5 - t30 <= dt_s:
+        return 0.0
+    return (t5 - t30) / math.log(0.30 / 0.05)
+
+
+def measure_elevator_servo(ac: Aircraft, emap: ElevatorMap) -> ElevatorServo:
+    """The aircraft's own elevator servo from JSBSim step responses of
+    fcs/elevator-cmd-norm through its FCS (integration running at SERVO_DT_S, the airframe
+    held by forces/hold-down): tau_s from the decay of a step over a quarter of the travel
+    from the middle (lag_time_constant_s); a step over the whole travel whose peak slope is
+    under SERVO_RATE_FRACTION of what that lag gives has a rate limit, read as its peak
+    slope. Hysteresis, bias and dead time of the aircraft's actuator are not kept."""
+    fdm = ac.new_fdm(SERVO_DT_S)
+    fdm["ic/h-sl-ft"] = 3000.0
+    fdm["ic/vt-fps"] = 100.0
+    if not fdm.run_ic():
+        raise AircraftError(f"aircraft {ac.name!r}: JSBSim run_ic failed")
+    fdm["forces/hold-down"] = 1.0
+    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+    n = int(round(SERVO_RUN_S / SERVO_DT_S))
+    mid = emap.to_norm(0.5 * (emap.min_rad + emap.max_rad))
+    hi = emap.norm[-1] if emap.sign > 0 else emap.norm[0]
+    small = _servo_response(fdm, mid, 0.5 * (mid + hi), n)
+    big = _servo_response(fdm, emap.norm[0], emap.norm[-1], n)
+    fdm["fcs/elevator-cmd-norm"] = 0.0
+
+    tau = lag_time_constant_s(small, SERVO_DT_S)
+    if tau is None:
+        raise AircraftError(f"aircraft {ac.name!r}: the elevator does not follow a step "
+                            "of fcs/elevator-cmd-norm in flight")
+    amp = abs(big[-1] - big[0])
+    slope = max(abs(big[k + 1] - big[k]) for k in range(len(big) - 1)) / SERVO_DT_S
+    lag_slope = amp * (1.0 - math.exp(-SERVO_DT_S / tau)) / SERVO_DT_S if tau > 0 else \
+        amp / SERVO_DT_S
+    rate = slope if slope < SERVO_RATE_FRACTION * lag_slope else math.inf
+    return ElevatorServo(tau, rate)
 
 
 def measure_elevator_map(ac: Aircraft) -> ElevatorMap:

@@ -23,8 +23,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ftcbed.fdm.jsbsim.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values, \
-    apply_actuators, resolve_aircraft
+from ftcbed.fdm.jsbsim.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, \
+    ElevatorServo, actuator_values, apply_actuators, resolve_aircraft
 from ftcbed.fdm.jsbsim.airframe import FT_M, LBF_N, SLUGFT2_KGM2, SLUG_KG, SQFT_M2, Airframe, load_airframe
 from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, TrimError, TrimPoint, evaluate, trim_aircraft
 
@@ -185,6 +185,9 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
                        "Nr_1_s": d(rp, rm, "n", D_LAT) / iz,
                        "Ndr_rad_s2": d(rdp, rdm, "n", D_LAT) / iz})
     fdm["forces/hold-down"] = 0.0
+    given = act.given()
+    servo = ac.elevator_servo if ac.elevator_servo is not None else \
+        ElevatorServo(vals["elevator_tau_s"], vals["elevator_rate_max_rad_s"])
     coefs = {"CL0": CL0, "CLalpha": CLa, "CLq": CLq, "CLde": CLde, "CDp": CDp, "oswald": oswald,
              "Cm0": Cm0, "Cmalpha": Cma, "Cmq": Cmq, "Cmde": Cmde, "CDde": 0.0}
     af = Airframe(
@@ -192,8 +195,9 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
         izz_kgm2=inertia["izz"], ixz_kgm2=-inertia["ixz"], wing_area_m2=S, span_m=b, chord_m=c,
         thrust_max_n=thrust_max,
         elevator_min_rad=vals["elevator_min_rad"], elevator_max_rad=vals["elevator_max_rad"],
-        elevator_rate_max_rad_s=vals["elevator_rate_max_rad_s"],
-        elevator_tau_s=vals["elevator_tau_s"],
+        # the servo: the scenario's where given, else the aircraft's own (measured)
+        elevator_rate_max_rad_s=given.get("elevator_rate_max_rad_s", servo.rate_max_rad_s),
+        elevator_tau_s=given.get("elevator_tau_s", servo.tau_s),
         coefficients=tuple(sorted(coefs.items())), **coefs)
     return Identification(aircraft, V, h, gamma, tp, af, tuple(sorted(extras.items())))
 

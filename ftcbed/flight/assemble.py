@@ -36,7 +36,7 @@ from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, comp
                              paper56_as_physical)
 from ftcbed.flight.guard import guard, needs_guard
 from ftcbed.flight.simulate import Envelope, RunContext, simulate
-from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of
+from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of, ideal_servo
 from ftcbed.registry import CONTROLLERS, diagnostics_fields_of
 from ftcbed.scenario.reference import ReferenceSignal
 
@@ -215,8 +215,10 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
 
 def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
     """What the ideal model of a wrapped (identified) aircraft shares with its JSBSim plant
-    and what it does not: the same surface travel (unless plant.elevator_limits is false),
-    neither the servo's lag and rate nor the aircraft's own actuator."""
+    and what it does not: the same surface travel (unless plant.elevator_limits is false) and
+    the same elevator servo lag and rate (the aircraft's own, measured from JSBSim, or the
+    scenario's plant.actuators.elevator: ftcbed.plants.ideal_servo); not the hysteresis,
+    bias or dead time of the aircraft's own actuator, nor the lateral axes."""
     origin, _, xml = locate(scenario.plant.aircraft)
     if origin == "project" and is_native(xml):
         return []
@@ -226,15 +228,29 @@ def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
     lo = e.min_deg if e.min_deg is not None else math.degrees(ac.elevator.min_rad)
     hi = e.max_deg if e.max_deg is not None else math.degrees(ac.elevator.max_rad)
     clip = scenario.plant.elevator_limits is not False
-    parts = [f"lag {e.tau_s:g} s" if e.tau_s else "",
-             f"rate limit {e.rate_limit_deg_s:g} deg/s" if e.rate_limit_deg_s else ""]
-    servo = " and ".join(x for x in parts if x)
+    servo = ideal_servo(scenario.plant.aircraft, scenario.plant.actuators.to_fdm(),
+                        scenario.plant.elevator_limits)
+    own = ac.elevator_servo
+    if servo is None:
+        what = "no elevator lag or rate limit (the " + ac.name + "'s servo has none)"
+    else:
+        tau, rate = servo[0], servo[1]
+        src = "the scenario's" if (e.tau_s is not None or e.rate_limit_deg_s is not None) \
+            else f"the {ac.name}'s own, measured from JSBSim"
+        what = (f"the elevator servo lag {tau:.4g} s" +
+                (f" and rate limit {math.degrees(rate):.4g} deg/s" if math.isfinite(rate)
+                 else ", no rate limit") + f" ({src})")
+    series = ""
+    if own is not None and (e.tau_s is not None or e.rate_limit_deg_s is not None) and \
+            (own.tau_s > 0 or math.isfinite(own.rate_max_rad_s)):
+        series = (f"; on JSBSim the scenario's servo drives the {ac.name}'s own actuator "
+                  f"(lag {own.tau_s:.4g} s) in series, the ideal model has the scenario's only")
     return [f"plant.aircraft: the {plant_name} plant flies the {ac.name}'s model identified at "
             "the trim" + (f", its surface clipped at the {ac.name}'s travel {lo:.2f}..{hi:.2f} "
                           "deg as on JSBSim" if clip else ", its surface unclipped "
                           "(plant.elevator_limits: false)")
-            + "; not modelled there: ftcbed's elevator servo" + (f" ({servo})" if servo else "")
-            + f", the {ac.name}'s own FCS actuator, and the lateral axes"]
+            + f", {what}{series}; not modelled there: the hysteresis, bias and dead time of the "
+            f"{ac.name}'s own actuator, and the lateral axes"]
 
 
 def check_axes(scenario, plant, capabilities: frozenset, controller_capabilities: frozenset,

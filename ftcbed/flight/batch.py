@@ -153,6 +153,10 @@ class IdealBatch:
         if getattr(ctrl, "tick_name", None) != "proposed_tick":
             raise ValueError(f"controller: the batch flies the paper's law (proposed), not "
                              f"{ctrl.name!r}")
+        if not hasattr(plant, "_st"):
+            raise ValueError(f"plant.aircraft: the batch flies the paper's model without a "
+                             f"servo, and the ideal model of the {scenario.plant.aircraft} flies "
+                             "behind its aircraft's elevator servo (docs/aircraft.md)")
         obs0 = plant.reset(flight.initial, scenario.seed)
         ctrl.reset()
         self.m = int(round(scenario.sim_rate_hz / scenario.control_rate_hz))
