@@ -30,7 +30,7 @@ from ftcbed.campaign.orchestrate import bootstrap_mean_interval, wilson_interval
 from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_id, aircraft_sha256, code_version
 
 RESULT_FILE = "benchmark.json"
-LOST = ("diverged", "ground_impact", "stall", "overspeed", "controller_error")
+LOST = ("diverged", "ground_impact", "stall", "overspeed", "overload", "controller_error")
 SURVIVED = ("completed",)
 
 # metric -> (label, unit): the scorecard's columns (post-fault window, e1 against the

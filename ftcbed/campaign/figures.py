@@ -100,7 +100,7 @@ WORDS = {"e1_max_abs": "max |e1|", "e1_rms": "RMS e1", "e1_law_max_abs": "max |e
          "e1_law_rms": "RMS e1 (law's ref)", "elevator_tv": "elevator total variation",
          "elevator_max_abs": "max |elevator command|",
          "elevator_surface_max_abs": "max |elevator surface|"}
-JUDGED = ("completed", "diverged", "ground_impact", "stall", "overspeed", "controller_error")
+JUDGED = ("completed", "diverged", "ground_impact", "stall", "overspeed", "overload", "controller_error")
 
 
 def label(key: str) -> str:

@@ -102,7 +102,7 @@ BASE_COLUMNS = ("index", "run_id", "label")
 # flights that say something about the law: survival = completed / these; the others
 # (plant_error: no trim, error, timeout, worker_died) are failures of their own, never
 # "not surviving"
-JUDGED_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed",
+JUDGED_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed", "overload",
                    "controller_error")
 RUN_COLUMNS = ("seed", "plant", "controller", "status", "exit_time_s", "error")
 

@@ -47,7 +47,7 @@ from ftcbed.provenance import (  # noqa: F401 (the key; package_roots, sources_s
 from ftcbed.warmup import warm_up
 
 KEY_VERSION = 2                       # bump when the meaning of the key changes
-FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed",
+FLIGHT_STATUSES = ("completed", "diverged", "ground_impact", "stall", "overspeed", "overload",
                    "controller_error")
 FINISHED_STATUSES = FLIGHT_STATUSES + ("plant_error",)
 FAILURE_STATUSES = ("error", "timeout", "worker_died")

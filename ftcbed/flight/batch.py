@@ -85,7 +85,7 @@ def aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, ls
     o[5], o[6], o[7], o[8] = f[6], f[8], f[9], f[10]
     k[i] = kk + 1
     c = _exit_code(f[1], f[2], f[3], f[4], f[5], f[6], False, lim[0], lim[1], lim[2],
-                   lim[3], lim[4], lim[5])
+                   lim[3], lim[4], lim[5], f[20][2], lim[6], lim[7])
     code[i] = c
     if c != 0 or (kk + 1) * m >= wind.shape[1]:    # out of the envelope, or the end
         alive[i] = 0

@@ -51,6 +51,7 @@ class ExitStatus(str, Enum):
     GROUND_IMPACT = "ground_impact"
     STALL = "stall"
     OVERSPEED = "overspeed"
+    OVERLOAD = "overload"          # normal load factor beyond the envelope's limits
     INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
     CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
     PLANT_ERROR = "plant_error"    # a plug-in plant raised or broke its protocol (meta.error)

@@ -39,6 +39,7 @@ import numpy as np
 from ftcbed.fdm.faults import FaultEvent, FaultSchedule
 from ftcbed.controller.base import NO_DIAGNOSTICS
 from ftcbed.fdm.plant import NOMINAL, Command, InitialCondition, Observation
+from ftcbed.fdm.units import G0_MPS2
 from ftcbed.flight.guard import Interrupted, PluginFailure, describe  # noqa: F401 (Interrupted re-exported)
 from ftcbed.flight.record import ExitStatus  # noqa: F401 (how a flight ended; re-exported)
 from ftcbed.flight.record import (CHUNK_ROWS, COLUMN_BY_NAME, COLUMNS, ColumnSpool, Record, RunMeta,
@@ -59,32 +60,41 @@ class Envelope:
     airspeed_max_mps: float = 50.0
     gamma_max_rad: float = math.radians(60.0)
     rate_max_rad_s: float = 10.0
+    # normal load factor n = -f_z / g0 (body z specific force, Observation.accel_body_mps2;
+    # 1 in level flight): overload above load_factor_max or below load_factor_min (g).
+    # Off (+-inf) unless the scenario's envelope sets them (docs/scenarios.md)
+    load_factor_max: float = math.inf
+    load_factor_min: float = -math.inf
 
     def check(self, o: Observation) -> ExitStatus | None:
         """The exit status this observation forces, None inside the envelope."""
         code = exit_code(o.gamma_rad, o.alpha_rad, o.q_rad_s, o.theta_rad, o.airspeed_mps,
                          o.altitude_m, o.on_ground, self.ground_altitude_m,
                          self.alpha_stall_rad, self.airspeed_min_mps, self.airspeed_max_mps,
-                         self.gamma_max_rad, self.rate_max_rad_s)
+                         self.gamma_max_rad, self.rate_max_rad_s, o.accel_body_mps2[2],
+                         self.load_factor_max, self.load_factor_min)
         return EXIT_CODES[code] if code else None
 
     def limits(self) -> tuple:
         """The limits in exit_code's order (ground, alpha, airspeed min and max, gamma,
-        rate), for a caller that checks many states (ftcbed.flight.batch)."""
+        rate, load factor max and min), for a caller that checks many states
+        (ftcbed.flight.batch)."""
         return (self.ground_altitude_m, self.alpha_stall_rad, self.airspeed_min_mps,
-                self.airspeed_max_mps, self.gamma_max_rad, self.rate_max_rad_s)
+                self.airspeed_max_mps, self.gamma_max_rad, self.rate_max_rad_s,
+                self.load_factor_max, self.load_factor_min)
 
 
 #: exit_code's codes: 0 inside the envelope, else EXIT_CODES[code]
 EXIT_CODES = (None, ExitStatus.DIVERGED, ExitStatus.GROUND_IMPACT, ExitStatus.OVERSPEED,
-              ExitStatus.STALL)
+              ExitStatus.STALL, ExitStatus.OVERLOAD)
 
 
 def exit_code(g, al, q, th, v, h, on_ground, ground_m, alpha_stall_rad, v_min, v_max,
-              gamma_max_rad, rate_max_rad_s):
+              gamma_max_rad, rate_max_rad_s, fz_mps2, n_max, n_min):
     """The Envelope's check on floats (the one copy: Envelope.check calls it as Python,
     ftcbed.flight.batch compiles it): 0 inside, else an index of EXIT_CODES (1 diverged,
-    2 ground impact, 3 overspeed, 4 stall)."""
+    2 ground impact, 3 overspeed, 4 stall, 5 overload). fz_mps2: the body-z specific
+    force (m/s^2, down +); the load factor -fz_mps2 / G0_MPS2 against n_max, n_min."""
     fin = math.isfinite
     # a finite sum has no NaN or infinite term (the six checks only when it is not)
     if not fin(g + al + q + th + v + h) and not (
@@ -96,6 +106,9 @@ def exit_code(g, al, q, th, v, h, on_ground, ground_m, alpha_stall_rad, v_min, v
         return 3
     if abs(al) > alpha_stall_rad or v < v_min:
         return 4
+    n = -fz_mps2 / G0_MPS2
+    if n > n_max or n < n_min:
+        return 5
     if abs(g) > gamma_max_rad or abs(q) > rate_max_rad_s:
         return 1
     return 0

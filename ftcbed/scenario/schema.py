@@ -179,7 +179,10 @@ class EnvelopeSpec:
     airspeed_min_mps; overspeed above airspeed_max_mps; diverged at |gamma| >
     gamma_max_deg, |q| > pitch_rate_max_deg_s or any non-finite state/command.
     alpha_stall_deg, airspeed_min_mps, airspeed_max_mps left out (None) come from the aircraft
-    (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges: the Aerosonde's 25 deg, 10 and 50 m/s are in its XML)."""
+    (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges: the Aerosonde's 25 deg, 10 and 50 m/s are in its XML).
+    Overload: normal load factor (g, 1 in level flight) above load_factor_max or below
+    load_factor_min; left out (None): no limit, for every aircraft (JSBSim's files state
+    none: docs/aircraft.md)."""
 
     ground_altitude_m: float = 0.0
     alpha_stall_deg: float | None = None
@@ -187,6 +190,8 @@ class EnvelopeSpec:
     airspeed_max_mps: float | None = None
     gamma_max_deg: float = 60.0
     pitch_rate_max_deg_s: float = math.degrees(10.0)
+    load_factor_max: float | None = None
+    load_factor_min: float | None = None
 
     def __post_init__(self):
         if not -500.0 <= self.ground_altitude_m <= 5000.0:
@@ -198,6 +203,10 @@ class EnvelopeSpec:
             if v is not None and not lo <= v <= hi:
                 hint = " (is it in radians?)" if 0.0 < v < lo else ""
                 raise ValueError(f"{name}: must be in [{lo:g}, {hi:g}], got {v}{hint}")
+        if self.load_factor_max is not None and not 1.0 < self.load_factor_max <= 50.0:
+            raise ValueError(f"load_factor_max: must be in (1, 50] g, got {self.load_factor_max}")
+        if self.load_factor_min is not None and not -50.0 <= self.load_factor_min < 1.0:
+            raise ValueError(f"load_factor_min: must be in [-50, 1) g, got {self.load_factor_min}")
         if self.airspeed_min_mps is not None and not self.airspeed_min_mps >= 0.0:
             raise ValueError(f"airspeed_min_mps: must be >= 0, got {self.airspeed_min_mps}")
         if self.airspeed_min_mps is not None and self.airspeed_max_mps is not None and \
@@ -226,7 +235,11 @@ class EnvelopeSpec:
                         airspeed_min_mps=self.airspeed_min_mps,
                         airspeed_max_mps=self.airspeed_max_mps,
                         gamma_max_rad=math.radians(self.gamma_max_deg),
-                        rate_max_rad_s=math.radians(self.pitch_rate_max_deg_s))
+                        rate_max_rad_s=math.radians(self.pitch_rate_max_deg_s),
+                        load_factor_max=math.inf if self.load_factor_max is None
+                        else self.load_factor_max,
+                        load_factor_min=-math.inf if self.load_factor_min is None
+                        else self.load_factor_min)
 
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
