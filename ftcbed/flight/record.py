@@ -323,8 +323,8 @@ class RunMeta(Mapping):
                        "`module:Class`")
     controller: str = _meta("?", meaning="the law that flew: a built-in name or `module:Class`")
     exit_status: str = _meta("completed", meaning="how the flight ended: completed, diverged, "
-                             "ground_impact, stall, overspeed, interrupted (SIGINT / SIGTERM) "
-                             "or controller_error (`ftcbed.flight.record.ExitStatus`)")
+                             "ground_impact, stall, overspeed, overload, interrupted (SIGINT / "
+                             "SIGTERM) or controller_error (`ftcbed.flight.record.ExitStatus`)")
     exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick")
     duration_s: float = _meta(0.0, unit="s", meaning="the scenario's duration")
     sim_rate_hz: float = _meta(0.0, unit="Hz", meaning="plant integration rate")
