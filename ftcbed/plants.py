@@ -77,7 +77,7 @@ def ideal(setup: PlantSetup, params: IdealParams | None = None):
                         p.elevator_limits)
     if servo is None:
         return plant
-    from ftcbed.fdm.actuator import ElevatorActuator
+    from ftcbed.fdm.actuator import ElevatorActuator  # lazy: start-up budget (ideal plant only)
     return ElevatorActuator(plant, *servo)
 
 
