@@ -51,6 +51,7 @@ class ExitStatus(str, Enum):
     GROUND_IMPACT = "ground_impact"
     STALL = "stall"
     OVERSPEED = "overspeed"
+    OVERLOAD = "overload"          # normal load factor beyond the envelope's limits
     INTERRUPTED = "interrupted"    # stopped by SIGINT / SIGTERM: the record is partial
     CONTROLLER_ERROR = "controller_error"  # the law raised or returned no Command (meta.error)
     PLANT_ERROR = "plant_error"    # a plug-in plant raised or broke its protocol (meta.error)
@@ -332,8 +333,8 @@ class RunMeta(Mapping):
                        "`module:Class`")
     controller: str = _meta("?", meaning="the law that flew: a built-in name or `module:Class`")
     exit_status: str = _meta("completed", meaning="how the flight ended: completed, diverged, "
-                             "ground_impact, stall, overspeed, interrupted (SIGINT / SIGTERM) "
-                             "or controller_error (`ftcbed.flight.record.ExitStatus`)")
+                             "ground_impact, stall, overspeed, overload, interrupted (SIGINT / "
+                             "SIGTERM) or controller_error (`ftcbed.flight.record.ExitStatus`)")
     exit_time_s: float = _meta(0.0, unit="s", meaning="time of the last recorded tick; for a "
                                "controller that failed, the tick at which its method was "
                                "called, the time its error names (that tick's row is not "
