@@ -389,17 +389,28 @@ class Scenario:
         return int(round(self.sim_rate_hz / self.control_rate_hz))
 
     def to_dict(self) -> dict:
-        """Every field as plain data; without `reward` when the scenario has no reward
-        section (so the hash of a scenario without one is what it was before the section)."""
+        """Every field as plain data, without the keys added since the reference records
+        (ADDED_KEYS) where they are unset: the hash of a scenario that does not use them is
+        what it was before they existed."""
         d = dataclasses.asdict(self)
-        if d["reward"] is None:
-            del d["reward"]
+        for path in ADDED_KEYS:
+            *parent, key = path
+            node = d
+            for p in parent:
+                node = node[p]
+            if node.get(key) is None:
+                node.pop(key, None)
         return d
 
     def sha256(self) -> str:
         """Hash of the fully resolved scenario (defaults and overrides included)."""
         text = json.dumps(self.to_dict(), sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+#: optional keys added after the reference records (f0d6839): left out of to_dict when unset
+ADDED_KEYS: tuple[tuple[str, ...], ...] = (("reward",), ("envelope", "load_factor_max"),
+                                          ("envelope", "load_factor_min"))
 
 
 def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
