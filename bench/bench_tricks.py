@@ -31,6 +31,7 @@ import contextlib
 import io
 import functools
 import inspect
+import importlib.util
 import json
 import os
 import sys
@@ -238,7 +239,7 @@ def main(argv=None) -> int:
             res[f"flight_{plant}"] = interleaved(flight_variants(plant), a.repeats)
     if a.only in (None, "figures"):
         res["figures"] = interleaved(figure_variants(), a.repeats)
-    if a.only in (None, "png"):
+    if a.only in (None, "png") and importlib.util.find_spec("ftcbed.outputs.png") is not None:
         res["png_encode"] = interleaved(png_encode_variants(), a.repeats)
     res["load_end"] = os.getloadavg()
     for sect, v in res.items():

@@ -183,57 +183,27 @@ def test_titles_never_meet_an_offset_text():
     assert with_offset >= 2
 
 
-def _png_chunks(data: bytes) -> list[tuple[bytes, bytes]]:
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    out, i = [], 8
-    while i < len(data):
-        n = int.from_bytes(data[i:i + 4], "big")
-        out.append((data[i + 4:i + 8], data[i + 8:i + 8 + n]))
-        i += 12 + n
-    assert i == len(data)
-    return out
-
-
 @pytest.mark.parametrize("dpi", [110.0, 57.0])
-def test_png_files_equal_pillows_but_for_the_compressed_rows(tmp_path, dpi):
-    """save_figure's PNG (ftcbed.outputs.png.png_bytes) against matplotlib's own PNG writer (Pillow) for the
-    same figure and metadata (a non-Latin-1 value too): the same pixels, size, dpi and text
-    chunks in the same order; only the deflated rows (IDAT) differ, and not in size by much."""
+def test_png_files_are_matplotlibs_own_and_reproducible(tmp_path, dpi):
+    """save_figure writes matplotlib's own PNG (its own writer went: it saved 3.2 % of the
+    figure step on an idle machine, under the 5 % bar; bench/results/png-figure-ab-idle.json):
+    the file savefig writes, the same bytes when written again, with the figure's size, dpi
+    and text chunks (a non-Latin-1 value too)."""
     from PIL import Image
     a, meta = synthetic_record()
     meta = {**meta, "seed": 7, "scenario_name": "synthétique ✈"}
     fig = plots.run_figure("fig_elevator", a, meta)
     md = plots.file_metadata("png", "fig_elevator", [meta])
     plots.save_figure(fig, tmp_path / "ours.png", "png", dpi, md)
+    plots.save_figure(fig, tmp_path / "again.png", "png", dpi, md)
     fig.savefig(tmp_path / "pillow.png", dpi=dpi, format="png", metadata=md)
-    ours, theirs = Image.open(tmp_path / "ours.png"), Image.open(tmp_path / "pillow.png")
-    assert (ours.size, ours.mode, ours.info["dpi"]) == (theirs.size, theirs.mode, theirs.info["dpi"])
-    assert ours.size == (int(10.0 * dpi), int(6.4 * dpi))   # FIGSIZE_IN["fig_elevator"]
-    assert np.array_equal(np.asarray(ours), np.asarray(theirs))
-    assert ours.text == theirs.text and ours.text["ftcbed:scenario_name"] == "synthétique ✈"
-    co = _png_chunks((tmp_path / "ours.png").read_bytes())
-    ct = _png_chunks((tmp_path / "pillow.png").read_bytes())
-    assert [c for c in co if c[0] != b"IDAT"] == [c for c in ct if c[0] != b"IDAT"]
-    size = lambda cs: sum(len(d) for k, d in cs if k == b"IDAT")   # noqa: E731
-    assert size(co) < 1.2 * size(ct)
+    ours = (tmp_path / "ours.png").read_bytes()
+    assert ours == (tmp_path / "pillow.png").read_bytes() == (tmp_path / "again.png").read_bytes()
+    im = Image.open(tmp_path / "ours.png")
+    assert im.size == (int(10.0 * dpi), int(6.4 * dpi))   # FIGSIZE_IN["fig_elevator"]
+    assert im.text["ftcbed:scenario_name"] == "synthétique ✈"
     # several formats at once: the PNG from the same drawing as the vector files
     paths = plots.plot_run(a, meta, tmp_path / "all", formats="png,svg", figures=("fig_gamma",))
     assert [p.name for p in paths] == ["fig_gamma.png", "fig_gamma.svg"]
 
 
-def test_the_png_fallback_is_matplotlibs_own_file(tmp_path, monkeypatch):
-    """ftcbed.outputs.png.save_png's fallback (own=False, or a canvas that is not the
-    renderer's size) writes matplotlib's own PNG, byte for byte."""
-    from ftcbed.outputs import png
-    a, meta = synthetic_record()
-    fig = plots.run_figure("fig_gamma", a, meta)
-    md = plots.file_metadata("png", "fig_gamma", [meta])
-    fig.savefig(tmp_path / "pillow.png", dpi=57.0, format="png", metadata=md)
-    want = (tmp_path / "pillow.png").read_bytes()
-    png.save_png(fig, tmp_path / "asked.png", 57.0, md, own=False)
-    assert (tmp_path / "asked.png").read_bytes() == want
-    png.save_png(fig, tmp_path / "own.png", 57.0, md)
-    assert (tmp_path / "own.png").read_bytes() != want           # the own writer's rows
-    monkeypatch.setattr(png, "_canvas", lambda fig, dpi: None)   # a canvas of another size
-    plots.save_figure(fig, tmp_path / "odd.png", "png", 57.0, md)
-    assert (tmp_path / "odd.png").read_bytes() == want

@@ -41,7 +41,6 @@ from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
 from ftcbed.flight.metrics import common_reference, uses_lateral_axis  # noqa: E402
 from ftcbed.flight.record import RecordError, engine_count, load_record  # noqa: E402
-from ftcbed.outputs.png import save_png  # noqa: E402
 
 DPI = 110                                      # screen style default
 PAPER_DPI = 300                                # paper style default (raster formats)
@@ -931,10 +930,7 @@ def file_metadata(fmt: str, figure: str, metas: Sequence[dict], labels: Sequence
 
 
 def save_figure(fig: Figure, path: Path, fmt: str, dpi: float, metadata: dict | None = None) -> Path:
-    """fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata); a PNG through
-    ftcbed.outputs.png.save_png (the same file, written faster)."""
-    if fmt == "png":
-        return save_png(fig, path, dpi, metadata)
+    """fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata): matplotlib's own writers."""
     fig.savefig(path, dpi=dpi, format=fmt, metadata=metadata)
     return Path(path)
 
