@@ -46,6 +46,15 @@ ROOT = Path(__file__).resolve().parents[2]
 # targeted fast subset of today's tests (the cheap, most targeted tests first: `-x` stops at
 # the first failure, so a kill costs little and a survivor costs the whole subset);
 # "before", where there is one, the set of an earlier revision (--rev).
+# the laws' test subsets, shared by the law modules' keys
+_LAW_SUBSETS = [
+        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
+         "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
+         "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
+        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
+        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
+         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]
+
 MODULES = {
     "ideal": ("fdm/ideal.py", ["air_relative", "dynamics", "trim", "_rk4"], {
         "before": ["tests/test_fly.py::test_advance_equals_step",
@@ -85,20 +94,8 @@ MODULES = {
     #     and telemetry; the kernels' modules mutated as Python (FTCBED_JIT=0, as all are)
     # the laws' equations and ticks (in controller/kernels.py until 1340760, measured there as
     # "laws"; now each in its concept module)
-    "proposed": ("controller/proposed.py", None, {"after": [
-        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
-         "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
-         "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
-        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
-        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
-         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
-    "fractional": ("controller/fractional.py", None, {"after": [
-        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
-         "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
-         "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
-        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
-        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
-         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
+    "proposed": ("controller/proposed.py", None, {"after": _LAW_SUBSETS}),
+    "fractional": ("controller/fractional.py", None, {"after": _LAW_SUBSETS}),
     # the tick's steps both laws share (observer input, observer channels, commit, diagnostics)
     "backstepping": ("controller/backstepping.py", None, {"after": [
         ["tests/test_backstepping_design.py", "tests/test_observer.py", "-k", "not closed_loop"],
@@ -107,13 +104,7 @@ MODULES = {
         ["tests/test_law_records.py"],
         ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
          "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
-    "smooth_sign": ("controller/smooth_sign.py", None, {"after": [
-        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
-         "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
-         "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
-        ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
-        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
-         "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
+    "smooth_sign": ("controller/smooth_sign.py", None, {"after": _LAW_SUBSETS}),
     "airspeed_hold": ("controller/airspeed_hold.py", None, {"after": [
         ["tests/test_airspeed_hold.py"], ["tests/test_baselines.py", "-k", "pid"]]}),
     "prefilter": ("controller/prefilter.py", None, {"after": [
