@@ -14,6 +14,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft
+from ftcbed.fdm.jsbsim.axes import aircraft_capabilities, aircraft_fault_targets
+from ftcbed.fdm.plant import PlantError
 from ftcbed.registry import PLANTS, Entry, RegistryError, entry_of  # noqa: F401
 
 
@@ -63,10 +66,8 @@ def jsbsim(setup: PlantSetup, params: JSBSimParams | None = None):
 
 def _jsbsim_axes(setup: PlantSetup) -> tuple[frozenset, frozenset]:
     """The capabilities and fault targets the jsbsim plant of `setup.aircraft` will have,
-    from the resolved aircraft (without building or trimming the plant)."""
-    from ftcbed.fdm.jsbsim.aircraft import AircraftError, resolve_aircraft  # lazy: start-up budget: loads jsbsim only when used
-    from ftcbed.fdm.jsbsim.plant import aircraft_capabilities, aircraft_fault_targets  # lazy: start-up budget: loads jsbsim only when used
-    from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: loads jsbsim only when used
+    from the resolved aircraft (ftcbed.fdm.jsbsim.axes: no JSBSim, no FDM, once the
+    wrapper of a foreign aircraft is in its cache)."""
     try:
         ac = resolve_aircraft(setup.aircraft)
     except (AircraftError, RuntimeError) as e:
@@ -76,7 +77,7 @@ def _jsbsim_axes(setup: PlantSetup) -> tuple[frozenset, frozenset]:
 
 jsbsim.Params = JSBSimParams
 #: a factory's optional `axes(setup) -> (capabilities, fault_targets)`: what its plant will
-#: have, known before it is built (ftcbed.flight.assemble.check_plant_axes)
+#: have, known before it is built (ftcbed.flight.preflight.check_plant_axes)
 jsbsim.axes = _jsbsim_axes
 # (the native aircraft also has lateral_commands: the built plant's own capabilities)
 jsbsim.capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
@@ -105,7 +106,6 @@ def ideal_servo(aircraft: str, actuators=None, elevator_limits: bool | None = No
     +-inf, with elevator_limits false). None for the native Aerosonde (the paper's model
     keeps the paper's actuator) and for an aircraft whose servo has neither lag nor rate
     limit (the ideal plant's own clip is the travel)."""
-    from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft  # lazy: start-up budget
     ac = resolve_aircraft(aircraft)
     if ac.native or ac.elevator_servo is None or ac.elevator is None:
         return None

@@ -87,6 +87,78 @@ def test_1_the_axes_known_before_building_are_the_built_plants(aircraft):
     assert (caps, targets) == (plant.capabilities, plant.fault_targets)
 
 
+def test_1_validate_checks_the_axes_without_jsbsim(tmp_path):
+    """`validate` makes run's plant checks from the resolved aircraft (its model file and
+    its wrapper's cache entry): JSBSim is never imported, no FDM built (issue 22: start-up),
+    and the refusal is the same line."""
+    import subprocess
+    import sys
+
+    from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft
+    resolve_aircraft("c172x")          # the wrapper in its cache, as after a first use
+    f = tmp_path / "c172-ail.yaml"
+    f.write_text(C172)
+    code = ("import sys; from ftcbed.cli.main import main; code = main(sys.argv[1:]); "
+            "print(code, sorted(m for m in sys.modules if m.split('.')[0] == 'jsbsim' or "
+            "m in ('ftcbed.flight.assemble', 'ftcbed.fdm.jsbsim.plant', "
+            "'ftcbed.fdm.jsbsim.airframe')))")
+    for sets, want in (((), "0"), (("faults.2.target=engine[1]",), "2")):
+        args = [a for s in sets for a in ("--set", s)]
+        r = subprocess.run([sys.executable, "-c", code, "validate", str(f),
+                            str(ROOT / "scenarios" / "paper-case15.yaml"), *args],
+                           cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert r.stdout.splitlines()[-1] == f"{want} []", r.stdout + r.stderr
+    assert r.stderr.startswith("ftcbed: error: --set: faults.2.target: the c172x has no "
+                               "engine[1] "), r.stderr
+
+
+LAW_PLUGIN = '''
+from ftcbed.controller.base import Diagnostics
+from ftcbed.fdm.plant import Command
+
+
+class EngineLaw:
+    capabilities = frozenset({"engine_commands"})
+
+    def __init__(self, setup, params=None):
+        self.period_s, self.name = setup.period_s, "englaw"
+
+    def reset(self):
+        pass
+
+    def update(self, t, o, ref):
+        return Command(-0.05, 0.5)
+
+    @property
+    def diagnostics(self):
+        return Diagnostics()
+'''
+
+
+@pytest.mark.parametrize("controller, what, cap", [
+    ("{name: proposed, lateral: {name: hold}}", "aileron and rudder", "lateral_commands"),
+    ("{name: \"englaw:EngineLaw\"}", "per-engine throttle", "engine_commands"),
+])
+def test_1_validate_refuses_a_law_whose_commands_the_plant_does_not_take(
+        tmp_path, capsys, controller, what, cap):
+    """A law with a lateral law (FullAxis) or a plug-in declaring engine commands, on the
+    ideal plant: validate says so at the controller key's line, as run refuses it."""
+    (tmp_path / "englaw.py").write_text(LAW_PLUGIN)
+    f = tmp_path / "law.yaml"
+    f.write_text("name: law\nduration_s: 1.0\nplant: {name: ideal}\n"
+                 f"controller: {controller}\n")
+    assert main(["validate", str(f), "--set", "plant.name=jsbsim"]) == 0
+    capsys.readouterr()
+    assert main(["validate", str(f)]) == 2
+    msg = (f"controller: the law commands the {what}, which the ideal plant does not take "
+           f"({cap}; the ideal model is longitudinal)")
+    assert _err(capsys) == [f"ftcbed: error: {f}:4: {msg}"]
+    out = tmp_path / "out"
+    assert main(["run", str(f), "--out", str(out), "--no-figures"]) == 2
+    err = _err(capsys)
+    assert len(err) == 1 and err[0].endswith(msg) and not out.exists(), err
+
+
 MINI = ROOT / "tests" / "data" / "mini.yaml"
 
 

@@ -33,6 +33,8 @@ import jsbsim
 from ftcbed.fdm.faults import AILERON_SIDES
 from ftcbed.fdm.jit import entry_point
 from ftcbed.fdm.jsbsim import observation
+from ftcbed.fdm.jsbsim.axes import (NATIVE_SURFACES, aircraft_capabilities,
+                                    aircraft_fault_targets, fault_surfaces)
 from ftcbed.fdm.jsbsim.aircraft import (NO_ACTUATOR_CHANGE, Actuators, AircraftError, actuator_values,
                           apply_actuators, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
@@ -187,37 +189,13 @@ def _engine_properties(i: int) -> dict[str, str]:
             f"e{i}_applied": f"{e}/applied-norm"}
 
 
-#: the native (Aerosonde) FCS's lateral surfaces: fault hooks, the law's switch and command
-NATIVE_SURFACES: tuple[str, ...] = ("aileron", "rudder")
+#: the native (Aerosonde) FCS's lateral surfaces (ftcbed.fdm.jsbsim.axes): fault hooks, the
+#: law's switch and command
 NATIVE_LATERAL_PROPERTIES: dict[str, str] = {
     "aileron_law_on": "ftcbed/aileron/law-on", "rudder_law_on": "ftcbed/rudder/law-on",
     "aileron_law_cmd": "ftcbed/aileron-cmd-rad", "rudder_law_cmd": "ftcbed/rudder-cmd-rad",
     **_surface_properties("aileron", "fcs/aileron-actuator"),
     **_surface_properties("rudder", "fcs/rudder-actuator")}
-
-def fault_surfaces(ac) -> tuple[str, ...]:
-    """The lateral surfaces of resolved aircraft `ac` (ftcbed.fdm.jsbsim.aircraft) that have
-    fault hooks: the native FCS's, a wrapped aircraft's measured ones."""
-    return NATIVE_SURFACES if ac.native else tuple(t for t, *_ in ac.surfaces)
-
-
-def aircraft_fault_targets(ac) -> frozenset:
-    """The fault targets (ftcbed.fdm.faults: elevator, throttle, surfaces, engine[i]) the
-    plant of resolved aircraft `ac` has; "aileron" on an aircraft with separate sides acts
-    on both. Known without building or trimming the plant."""
-    surfaces = fault_surfaces(ac)
-    sides = AILERON_SIDES & set(surfaces)
-    return frozenset({"elevator", "throttle", *surfaces, *(("aileron",) if sides else ()),
-                      *(f"engine[{i}]" for i in range(ac.n_engines))})
-
-
-def aircraft_capabilities(ac) -> frozenset:
-    """The capabilities the plant of resolved aircraft `ac` has beyond the class's:
-    lateral_commands for the native FCS's radian inputs, or a wrapped aircraft whose aileron
-    and rudder maps were measured (the wrapper's inverse tables)."""
-    maps = {k for k, _ in ac.lateral_maps}
-    return frozenset({LATERAL_COMMANDS} if ac.native or {"aileron", "rudder"} <= maps else ())
-
 
 _ELEVATOR_HOOKS = {"eff": "f_el_eff", "bias": "f_el_bias", "rate": "f_el_rate",
                    "hodir": "f_el_hodir", "limit": "f_el_limit", "rate_max": "el_rate_max",

@@ -41,6 +41,8 @@ from ftcbed.campaign.executor import DaskExecutor, LocalExecutor
 from ftcbed.campaign.fault_suite import write_suite
 from ftcbed.campaign.store import FINISHED_STATUSES, Store, run_document, run_id
 from ftcbed.campaign.sweep import Campaign, run_label
+from ftcbed.fdm.plant import PlantError
+from ftcbed.flight.preflight import check_plant_axes
 
 BOOTSTRAP_RESAMPLES = 2000
 BOOTSTRAP_SEED = 20240229
@@ -118,12 +120,10 @@ def is_failure(status: str) -> bool:
 
 def plant_refusals(specs) -> dict[int, str]:
     """{spec index: why} for the runs whose plant cannot take their faults or their law's
-    commands (ftcbed.flight.assemble.check_plant_axes: from the registry and the resolved
+    commands (ftcbed.flight.preflight.check_plant_axes: from the registry and the resolved
     aircraft, nothing flown); one check per distinct (plant, controller, aircraft, fault
     targets)."""
     from ftcbed.campaign.sweep import scenario_from_spec  # lazy: loads jsbsim only when used
-    from ftcbed.fdm.plant import PlantError  # lazy: loads jsbsim only when used
-    from ftcbed.flight.assemble import check_plant_axes  # lazy: loads jsbsim only when used
     seen: dict[tuple, str | None] = {}
     out: dict[int, str] = {}
     for spec in specs:

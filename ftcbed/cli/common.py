@@ -62,12 +62,12 @@ def load(path, sets=(), seed=None):
 def check_plant(scenario, plant_name, path, sets=(), seed=None, flag=None) -> None:
     """BadInput, 'file:line: faults.0.target: the ideal plant is longitudinal: ...', when the
     plant `plant_name` cannot take the scenario's faults or its law's commands
-    (ftcbed.flight.assemble.check_plant_axes: from the registry and the resolved aircraft,
+    (ftcbed.flight.preflight.check_plant_axes: from the registry and the resolved aircraft,
     without flying). The line is the offending key's in the file `path` read with `sets`
     and `seed` as `load` read it ('--set' for one the command line gave); `flag` (e.g.
     '--plant ideal') names a plant the command line chose."""
     from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    from ftcbed.flight.assemble import check_plant_axes  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.flight.preflight import check_plant_axes  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
         check_plant_axes(scenario, plant_name)

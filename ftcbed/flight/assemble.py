@@ -23,18 +23,18 @@ from typing import Any
 from ftcbed.controller.base import ControllerSetup
 from ftcbed.controller.model import ModelParams
 from ftcbed.controllers import build_controller
-from ftcbed.fdm.faults import LONGITUDINAL_TARGETS, FaultSchedule
+from ftcbed.fdm.faults import FaultSchedule
 from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, neutral_note,
                                         resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import wingspan_m
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.jsbsim.linearize import linearize
-from ftcbed.fdm.plant import (ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, InitialCondition,
-                              PlantError)
+from ftcbed.fdm.plant import InitialCondition
 from ftcbed.fdm.sensors import SensorSuite
 from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
                              paper56_as_physical)
 from ftcbed.flight.guard import guard, needs_guard
+from ftcbed.flight.preflight import check_axes
 from ftcbed.flight.simulate import Envelope, RunContext, simulate
 from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of, ideal_servo
 from ftcbed.registry import CONTROLLERS, diagnostics_fields_of
@@ -252,47 +252,6 @@ def _ideal_of_wrapped_notes(scenario, plant_name: str) -> list[str]:
                           "(plant.elevator_limits: false)")
             + f", {what}{series}; not modelled there: the hysteresis, bias and dead time of the "
             f"{ac.name}'s own actuator, and the lateral axes"]
-
-
-def check_plant_axes(scenario, plant_name: str | None = None) -> None:
-    """check_axes before flying: the plant `plant_name` (None: the scenario's) as its
-    registry entry and its factory's `axes(setup)` (ftcbed.plants: the jsbsim plant's from
-    the resolved aircraft) say it will be, the law's capabilities from its entry. Builds and
-    trims nothing. PlantError (one line, 'faults.0.target: ...'); RegistryError."""
-    name = plant_name or scenario.plant.name
-    entry = PLANTS.get(name)
-    caps, targets = entry.capabilities, None
-    axes = getattr(entry.load(), "axes", None)
-    if axes is not None:
-        caps, targets = axes(PlantSetup(scenario.plant.aircraft, scenario.sim_rate_hz, None,
-                                        scenario.plant))
-    check_axes(scenario, targets, frozenset(caps),
-               CONTROLLERS.get(scenario.controller.name).capabilities, name)
-
-
-def check_axes(scenario, targets, capabilities: frozenset, controller_capabilities: frozenset,
-               plant_name: str) -> None:
-    """PlantError (one line) when the scenario needs what the plant does not have: a fault
-    on a target beyond elevator and throttle (aileron, rudder, engine[i]) without the
-    `lateral_faults` capability or on a target not in `targets` (the plant's
-    `fault_targets`; None: not known); a law with the `lateral_commands` or
-    `engine_commands` capability on a plant without it."""
-    for i, e in enumerate(scenario.faults):
-        if e.target in LONGITUDINAL_TARGETS:
-            continue
-        if LATERAL_FAULTS not in capabilities:
-            raise PlantError(f"faults.{i}.target: the {plant_name} plant is longitudinal: it "
-                             f"has no {e.target} (lateral and engine faults need a 6-DOF "
-                             "plant: plant.name jsbsim)")
-        if targets is not None and e.target not in targets:
-            raise PlantError(f"faults.{i}.target: the {scenario.plant.aircraft} has no "
-                             f"{e.target} (its targets: {', '.join(sorted(targets))})")
-    for cap, what in ((LATERAL_COMMANDS, "aileron and rudder"),
-                      (ENGINE_COMMANDS, "per-engine throttle")):
-        if cap in controller_capabilities and cap not in capabilities:
-            raise PlantError(f"controller: the law commands the {what}, which the "
-                             f"{plant_name} plant does not take ({cap}; the ideal model is "
-                             "longitudinal)")
 
 
 def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Flight:

@@ -212,6 +212,33 @@ def _key_on_line(text: str, line: int) -> str:
     return ""
 
 
+#: PyYAML's libyaml composer (yaml.CSafeLoader; None without libyaml): it composes the
+#: node tree of a scenario about ten times faster than the Python composer (docs/speed.md
+#: "Start-up"). The answer is always the Python composer's (tests/test_yaml_compose.py):
+#: whatever libyaml refuses, or whatever fails on its tree, is parsed again by the Python
+#: composer, and a text with a tab or a '?' goes to it directly (libyaml accepts tabs and
+#: a '?' in a flow collection where the Python scanner refuses them).
+FAST_LOADER = getattr(yaml, "CSafeLoader", None)
+_NOT_FOR_FAST = re.compile(r"[\t?]")
+
+
+def _parse_fast(text: str, source: str) -> tuple[Any, _Tree] | None:
+    """parse_yaml's result through FAST_LOADER, or None: no libyaml, a text that goes to the
+    Python composer (_NOT_FOR_FAST), or one that is refused or fails on the way (any error:
+    the Python composer says it canonically)."""
+    if FAST_LOADER is None or _NOT_FOR_FAST.search(text):
+        return None
+    loader = FAST_LOADER(text)
+    try:
+        node = loader.get_single_node()
+        tree = _Tree(source)
+        return (None if node is None else _construct(node, tree, (), loader)), tree
+    except Exception:        # any: the Python composer gives the canonical answer
+        return None
+    finally:
+        loader.dispose()
+
+
 def parse_yaml(text: str, source: str) -> tuple[Any, _Tree]:
     """Parse YAML text (safe loader) into plain data and a line map."""
     tree = _Tree(source)
@@ -226,6 +253,10 @@ def parse_yaml(text: str, source: str) -> tuple[Any, _Tree]:
         raise ConfigError(f"{source}:{line}", _key_on_line(text, line),
                           f"not valid YAML: {what} is not allowed (a control character: "
                           "is this really a YAML scenario?)") from None
+    fast = _parse_fast(text, source)
+    if fast is not None:
+        loader.dispose()
+        return fast
     try:
         try:
             node = loader.get_single_node()
