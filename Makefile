@@ -67,7 +67,7 @@ benchmark-docs: $(STAMP)
 
 # mutation testing (docs/testing.md): MODULE is one or more keys of MODULES in
 # tests/mutation/run_mutation.py (ideal wind observer filter metrics proposed backstepping fractional
-# smooth_sign airspeed_hold prefilter pid paper_model actuator faults sensors dryden trim fcs
+# smooth_sign actuator_model airspeed_hold prefilter pid paper_model actuator faults sensors dryden trim fcs
 # store telemetry schema) or all; SAMPLE
 # mutants each (seeded); one module at a time, niced: hours of CPU for all
 MODULE ?= ideal

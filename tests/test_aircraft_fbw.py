@@ -11,7 +11,7 @@ import pytest
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-cache-"))
 
-from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft  # noqa: E402
+from ftcbed.fdm.jsbsim.aircraft import actuator_values, resolve_aircraft  # noqa: E402
 
 F16_ELEVATOR_GAIN_RAD = 0.436     # the f16's aerosurface_scale fcs/elevator-position: +-0.436 rad
 
@@ -28,11 +28,14 @@ def test_f16_pilot_input_is_driven_and_faults_act_on_its_surface():
     """The pilot input fcs/elevator-cmd-norm is the law's command through the pilot map
     (piecewise linear over the measured travel, to 1e-12); an effectiveness 0.5 halves the
     surface against the FBW's own output (fcs/elevator-pos-norm x 0.436 rad, 1e-12) and leaves
-    the pilot input alone; a stuck surface holds while the FBW's output moves."""
+    the pilot input alone; a stuck surface holds while the FBW's output moves; the servo
+    settings in force give the elevator tau 0 (the wrapper's declaration: no lag of its own)."""
     ac = resolve_aircraft("f16")
     m = ac.elevator
     assert m.pilot and m.sign == 1 and m.min_rad < 0.0 < m.max_rad
     fdm = _flying(ac)
+    # the servo settings in force: no ftcbed lag on a FBW channel (its own actuator lags)
+    assert actuator_values(fdm)["elevator_tau_s"] == 0.0
     for u, norm in ((0.5 * m.max_rad, 0.5), (0.25 * m.min_rad, -0.25), (0.0, 0.0)):
         fdm["ftcbed/elevator-cmd-in-rad"] = u
         fdm.run()

@@ -269,6 +269,28 @@ def test_surface_fold_by_target_and_order():
     assert replace(a, surfaces=()) == NOMINAL
 
 
+def test_wrapped_elevator_servo_lag_is_the_tau_the_scenario_sets():
+    """A wrapped aircraft (c310) takes the elevator servo's tau from the scenario
+    (Actuators.elevator_tau_s = 0.1 s, written to the ftcbed/elevator/tau-sec its wrapper
+    declares): a 0.02 rad command step from the trim moves ftcbed/elevator-servo-rad as
+    JSBSim's lag filter C1/(s + C1), C1 = 1/tau, discretised by Tustin (FGFilter: y_n =
+    ca (u_n + u_(n-1)) + cb y_(n-1), ca = dt/(2 tau + dt), cb = (2 tau - dt)/(2 tau + dt)),
+    to 1e-12 rad over 0.5 s."""
+    from ftcbed.fdm.jsbsim.aircraft import Actuators
+    tau, step = 0.1, 0.02
+    p = JSBSimPlant("c310", sim_rate_hz=RATE_HZ, actuators=Actuators(elevator_tau_s=tau))
+    assert p.fdm["ftcbed/elevator/tau-sec"] == tau
+    p.reset(InitialCondition(airspeed_mps=50.0), 0)
+    trim = p.trim_command()
+    x0 = p.fdm["ftcbed/elevator-servo-rad"]
+    ca, cb = DT / (2 * tau + DT), (2 * tau - DT) / (2 * tau + DT)
+    y = u_prev = 0.0
+    for _ in range(int(0.5 * RATE_HZ)):
+        p.step(Command(trim.elevator_cmd_rad + step, trim.throttle_cmd), CALM)
+        y, u_prev = ca * (step + u_prev) + cb * y, step
+        assert p.fdm["ftcbed/elevator-servo-rad"] - x0 == pytest.approx(y, abs=1e-12)
+
+
 @pytest.fixture(scope="module")
 def c310():
     return JSBSimPlant("c310", sim_rate_hz=RATE_HZ)

@@ -81,8 +81,13 @@ MODULES = {
         "before": ["tests/test_observer.py", "-k", "not closed_loop"],
         "after": ["tests/test_observer.py", "-k", "not closed_loop"],
     }),
-    "filter": ("controller/fixed_time_filter.py", ["filter_h", "filter_dh", "filter_slope_at_zero",
-                                         "implicit_euler_error", "filter_step"], {
+    # the filter's equations, its gains and its tick step (filter_update, filter_params): the
+    # whole file since issue 28 (the five-function scope "filter5" is the older measurement)
+    "filter": ("controller/fixed_time_filter.py", None, {
+        "after": ["tests/test_filters.py", "tests/test_filter_root.py"],
+    }),
+    "filter5": ("controller/fixed_time_filter.py", ["filter_h", "filter_dh", "filter_slope_at_zero",
+                                          "implicit_euler_error", "filter_step"], {
         "before": ["tests/test_filters.py"],
         "after": ["tests/test_filters.py"],
     }),
@@ -104,7 +109,16 @@ MODULES = {
         ["tests/test_law_records.py"],
         ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
          "tests/test_closed_loop_ideal.py::test_digital_100hz_within_10pct_of_continuous"]]}),
-    "smooth_sign": ("controller/smooth_sign.py", None, {"after": _LAW_SUBSETS}),
+    # sat and its slope: called by the observer, the proposed law's virtual controls and the
+    # filter's h (the tests of each, the unit checks first)
+    "smooth_sign": ("controller/smooth_sign.py", None, {"after": [
+        ["tests/test_filters.py", "tests/test_backstepping_design.py"],
+        ["tests/test_observer.py", "-k", "not closed_loop"],
+        ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction"]]}),
+    # the servo model inside the controller (observer_input: actuator_model)
+    "actuator_model": ("controller/actuator_model.py", None, {"after": [
+        ["tests/test_sensors.py", "-k", "actuator_model or applied_surface or command_input"],
+        ["tests/test_backstepping_design.py", "-k", "actuator_model or observer_sees"]]}),
     "airspeed_hold": ("controller/airspeed_hold.py", None, {"after": [
         ["tests/test_airspeed_hold.py"], ["tests/test_baselines.py", "-k", "pid"]]}),
     "prefilter": ("controller/prefilter.py", None, {"after": [
@@ -139,7 +153,7 @@ MODULES = {
     # chains flown on JSBSim
     "fcs": ("fdm/jsbsim/fcs.py", None, {"after": [
         ["tests/test_surface_faults.py::test_native_fcs_file_is_the_generated_one",
-         "tests/test_lateral_hold_one_source.py"],
+         "tests/test_lateral_hold_one_source.py", "tests/test_aircraft_fbw.py"],
         ["tests/test_surface_faults.py", "tests/test_fault_signs.py", "-k", "jsbsim or not ideal"],
         ["tests/test_jsbsim_lateral.py::test_fcs_hold_is_the_declared_law_one_step_late"]]}),
     "store": ("ftcbed/campaign/store.py", None, {"after": [
