@@ -128,15 +128,50 @@ def test_each_kernel_equals_its_python_source_bitwise(name):
         assert _call(fn, args) == _call(fn.py_func, args), (name, args)
 
 
+#: the kernels that take records (the ticks and their steps): covered by the closed-loop test
+COMPOSITE = {"model_at", "observer_correct", "observer_commit", "filter_update",
+             "prefilter_update", "hold_update", "actuator_update", "observed_elevator",
+             "tick_observe", "tick_commit", "proposed_tick", "fractional_tick",
+             "proposed_tick_one", "fractional_tick_one", "tick_diagnostics"}
+
+
 def test_every_kernel_of_the_module_is_covered():
     from ftcbed.fdm.jit import enabled
     scalar = set(_kernels())
     assert enabled()
-    composite = {"model_at", "observer_correct", "observer_commit", "filter_update",
-                 "prefilter_update", "hold_update", "actuator_update", "observed_elevator",
-                 "tick_observe", "tick_commit", "proposed_tick", "fractional_tick",
-                 "proposed_tick_one", "fractional_tick_one", "tick_diagnostics"}   # covered by the closed-loop test
-    assert scalar - composite == set(_args())
+    assert scalar - COMPOSITE == set(_args())
+
+
+def test_the_kernels_are_declared_kernels_in_either_mode():
+    """What the compiled test above checks (every kernel of ftcbed.controller's modules is
+    compiled and covered), in either mode: the functions decorated @kernel in those modules'
+    source, and the names bound there to kernel(fn) (the model terms), are exactly the
+    scalar kernels of `_args` and COMPOSITE. (In Python mode kernel(fn) is fn, so a dropped @kernel runs the same; compiled,
+    a tick calling an undecorated function does not compile.)"""
+    import ast
+    import importlib
+    import pkgutil
+
+    import ftcbed.controller
+
+    def is_kernel(e):       # `kernel` or `kernel(...)`
+        e = e.func if isinstance(e, ast.Call) else e
+        return isinstance(e, ast.Name) and e.id == "kernel"
+
+    def declared(path):     # @kernel functions, and names bound to kernel(fn)
+        out = set()
+        for node in ast.parse(Path(path).read_text()).body:
+            if isinstance(node, ast.FunctionDef) and any(map(is_kernel, node.decorator_list)):
+                out.add(node.name)
+            elif isinstance(node, ast.Assign) and isinstance(node.value, ast.Call) \
+                    and is_kernel(node.value):
+                out |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+        return out
+
+    names = set()
+    for info in pkgutil.iter_modules(ftcbed.controller.__path__):
+        names |= declared(importlib.import_module(f"ftcbed.controller.{info.name}").__file__)
+    assert names == set(_args()) | COMPOSITE
 
 
 # ------------------------------------------------------------------ 2. whole controllers

@@ -46,9 +46,12 @@ ROOT = Path(__file__).resolve().parents[2]
 # targeted fast subset of today's tests (the cheap, most targeted tests first: `-x` stops at
 # the first failure, so a kill costs little and a survivor costs the whole subset);
 # "before", where there is one, the set of an earlier revision (--rev).
+# the Python-mode check that each kernel is declared one (a dropped @kernel runs the same as
+# Python; compiled, it does not compile): first in every kernel module's subset
+_DECLARED = "tests/test_jit.py::test_the_kernels_are_declared_kernels_in_either_mode"
 # the laws' test subsets, shared by the law modules' keys
 _LAW_SUBSETS = [
-        ["tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
+        [_DECLARED, "tests/test_backstepping_design.py", "tests/test_airspeed_hold.py",
          "tests/test_filters.py::test_the_slopes_are_the_derivatives_of_sat_and_h",
          "tests/test_prefilter.py", "tests/test_sensors.py::test_actuator_model_rate_limit_and_lag"],
         ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
@@ -79,12 +82,12 @@ MODULES = {
     "observer": ("controller/observer.py", ["observer_output", "bound_rate", "observer_heun",
                                           "observer_correct", "observer_commit"], {
         "before": ["tests/test_observer.py", "-k", "not closed_loop"],
-        "after": ["tests/test_observer.py", "-k", "not closed_loop"],
+        "after": [[_DECLARED], ["tests/test_observer.py", "-k", "not closed_loop"]],
     }),
     # the filter's equations, its gains and its tick step (filter_update, filter_params): the
     # whole file since issue 28 (the five-function scope "filter5" is the older measurement)
     "filter": ("controller/fixed_time_filter.py", None, {
-        "after": ["tests/test_filters.py", "tests/test_filter_root.py"],
+        "after": [_DECLARED, "tests/test_filters.py", "tests/test_filter_root.py"],
     }),
     "filter5": ("controller/fixed_time_filter.py", ["filter_h", "filter_dh", "filter_slope_at_zero",
                                           "implicit_euler_error", "filter_step"], {
@@ -103,6 +106,7 @@ MODULES = {
     "fractional": ("controller/fractional.py", None, {"after": _LAW_SUBSETS}),
     # the tick's steps both laws share (observer input, observer channels, commit, diagnostics)
     "backstepping": ("controller/backstepping.py", None, {"after": [
+        [_DECLARED],
         ["tests/test_backstepping_design.py", "tests/test_observer.py", "-k", "not closed_loop"],
         ["tests/test_sensors.py", "-k", "actuator_model or applied_surface or command_input"],
         ["tests/test_baselines.py", "-m", "not slow", "-k", "not closed_loop_paper_calm_ideal"],
@@ -112,17 +116,18 @@ MODULES = {
     # sat and its slope: called by the observer, the proposed law's virtual controls and the
     # filter's h (the tests of each, the unit checks first)
     "smooth_sign": ("controller/smooth_sign.py", None, {"after": [
-        ["tests/test_filters.py", "tests/test_backstepping_design.py"],
+        [_DECLARED, "tests/test_filters.py", "tests/test_backstepping_design.py"],
         ["tests/test_observer.py", "-k", "not closed_loop"],
         ["tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction"]]}),
     # the servo model inside the controller (observer_input: actuator_model)
     "actuator_model": ("controller/actuator_model.py", None, {"after": [
+        [_DECLARED],
         ["tests/test_sensors.py", "-k", "actuator_model or applied_surface or command_input"],
         ["tests/test_backstepping_design.py", "-k", "actuator_model or observer_sees"]]}),
     "airspeed_hold": ("controller/airspeed_hold.py", None, {"after": [
-        ["tests/test_airspeed_hold.py"], ["tests/test_baselines.py", "-k", "pid"]]}),
+        [_DECLARED, "tests/test_airspeed_hold.py"], ["tests/test_baselines.py", "-k", "pid"]]}),
     "prefilter": ("controller/prefilter.py", None, {"after": [
-        "tests/test_prefilter.py",
+        _DECLARED, "tests/test_prefilter.py",
         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction"]}),
     "pid": ("controller/pid.py", None, {"after": ["tests/test_baselines.py", "-k", "pid"]}),
     "paper_model": ("fdm/paper_model.py", None, {"after": [
