@@ -192,3 +192,39 @@ def test_h_is_k1_sat_plus_the_polynomial(k1, k2, k3, eps):
         terms = (k1 * sat(y, k1, eps), k2 * y ** 3, k3 * y)
         tol = 4 * np.spacing(max(abs(t) for t in terms) + 1e-300)
         assert abs(filter_h(y, k1, k2, k3, eps) - sum(terms)) <= tol
+
+
+def test_first_order_filter_is_the_implicit_euler_step_of_its_lag():
+    """The first-order filter (fractional law's filters; method None, tau): tau xc' = xd - xc
+    stepped by implicit Euler, xc_k = (xc_(k-1) + r xd) / (1 + r), r = dt/tau. From the
+    first tick at 0 with xd = 1 held, tau = 0.05 s, dt = 10 ms: xc_k = 1 - (1 + r)^-k and
+    xc'_k = (xd - xc_k)/tau, to 1e-12, for 60 ticks (within 0.05 of the continuous
+    1 - exp(-t/tau) throughout)."""
+    tau, dt = 0.05, 0.01
+    flt = Filter(None, method=None, tau_s=tau)
+    assert flt.update(0.0, dt) == (0.0, 0.0)
+    r = dt / tau
+    for k in range(1, 61):
+        xc, xc_dot = flt.update(1.0, dt)
+        assert xc == pytest.approx(1.0 - (1.0 + r) ** -k, abs=1e-12)
+        assert xc_dot == pytest.approx((1.0 - xc) / tau, abs=1e-10)
+        assert flt.xc == xc and flt.y == pytest.approx(xc - 1.0, abs=1e-15)
+        assert abs(xc - (1.0 - math.exp(-k * dt / tau))) < 0.05
+
+
+@pytest.mark.parametrize("F, dt", [(F37, 1e-4), (F44, 1e-5)], ids=["f37", "f44"])
+def test_forward_euler_filter_is_the_explicit_step_of_xc_dot_minus_h(F, dt):
+    """method forward_euler: each tick returns the state it starts from and xc' = -h(y),
+    y = xc - xd, and steps xc <- xc + dt xc' (exact); at dt h'(0) = 0.1 it follows the
+    filter's ODE y' = -h(y) (scipy, rtol 1e-10) from y0 = 0.2 to within 1 % of y0 over 200
+    ticks."""
+    flt = Filter(F, method="forward_euler")
+    assert flt.update(0.2, dt) == (0.2, 0.0)
+    n = 200
+    for _ in range(n):
+        before = flt.xc
+        xc, xc_dot = flt.update(0.0, dt)
+        assert xc == before and xc_dot == -F.h(before)
+        assert flt.xc == before + dt * xc_dot
+    ode = solve_ivp(lambda t, y: [-F.h(y[0])], (0.0, n * dt), [0.2], rtol=1e-10, atol=1e-14)
+    assert abs(flt.xc - ode.y[0, -1]) < 0.01 * 0.2

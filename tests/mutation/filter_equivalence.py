@@ -1,7 +1,7 @@
 """The surviving mutants of the kernel controller/fixed_time_filter.py: implicit_euler_error,
 measured against the unmutated solver (docs/testing.md, "Equivalent mutants").
 
-    .venv/bin/python tests/mutation/filter_equivalence.py
+    FTCBED_JIT=0 .venv/bin/python tests/mutation/filter_equivalence.py
 
 Each survivor changes the start or the stopping of the bracketed Newton iteration, not
 the equation it solves. For each one: on how many of 12000 (a, dt, gains) cases the
@@ -33,6 +33,11 @@ MUTANTS = {   # as printed by run_mutation.py filter --sample 20 (seed 17)
     "break -> continue": ("            y = y_new\n            break",
                           "            y = y_new\n            continue"),
     "4.4e-16 * hi -> / hi": ("hi - lo <= 4.4e-16 * hi", "hi - lo <= 4.4e-16 / hi"),
+    # as printed by run_mutation.py filter --sample 30 (seed 17, the whole file; issue 28)
+    "r == 0: break -> continue": ("if r == 0.0:\n            break",
+                                  "if r == 0.0:\n            continue"),
+    "|y_new - y| <= 4.4e-16 y -> <": ("abs(y_new - y) <= 4.4e-16 * y", "abs(y_new - y) < 4.4e-16 * y"),
+    "hi - lo <= 4.4e-16 hi -> hi + lo": ("hi - lo <= 4.4e-16 * hi", "hi + lo <= 4.4e-16 * hi"),
 }
 GAINS = [F.FilterGains(*k) for k in ((10.0, 1.0, 10.0, 0.1), (1.0, 0.001, 10.0, 1e-4),
                                      (0.1, 10.0, 10.0, 1e-5), (1.0, 10.0, 10.0, 1e-4),
