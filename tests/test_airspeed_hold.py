@@ -71,3 +71,44 @@ def test_gains_are_checked():
     for bad in ((-0.1, KI), (KP, -0.1)):
         with pytest.raises(ValueError, match="gains must be >= 0"):
             AirspeedHoldGains(*bad)
+
+
+@pytest.mark.parametrize("i0, e_at, e_back", [(0.92, 1.0, -1.0), (0.08, -1.0, 1.0)],
+                         ids=["at_full", "at_idle"])
+def test_an_output_exactly_at_a_limit_holds_the_integrator(i0, e_at, e_back):
+    """The raw output exactly at a limit (0.92 + 0.08 x 1 = 1 and 0.08 - 0.08 x 1 = 0, both
+    exact in binary) with the error pushing into it: "at or beyond" holds I; the first tick
+    with the error reversed shows I (to 1e-15)."""
+    errors = [e_at] * 10 + [e_back]
+    assert i0 + KP * e_at in (0.0, 1.0)
+    i, want = i0, []
+    for e in errors:
+        i, thr = _law(i, e)
+        want.append(thr)
+    assert _fly(i0, errors) == pytest.approx(want, abs=1e-15)
+    assert want[-1] == pytest.approx(i0 + KI * e_back * DT + KP * e_back, abs=1e-15)
+
+
+def test_a_positive_error_below_idle_integrates_back_up():
+    """I = -0.05 (raw below 0) and e = +0.5 m/s: the error points back, so I integrates
+    (ki e dt = 2e-4 a tick) and the throttle leaves 0 once I + kp e > 0 (after 50 ticks)."""
+    errors = [0.5] * 80
+    i, want = -0.05, []
+    for e in errors:
+        i, thr = _law(i, e)
+        want.append(thr)
+    got = _fly(-0.05, errors)
+    assert got == pytest.approx(want, abs=1e-15)
+    assert got[40] == 0.0 and got[-1] > 0.005
+
+
+def test_zero_gains_are_allowed_and_the_defaults_are_the_documented_ones():
+    """kp >= 0 and ki >= 0 (0: a P-only or I-only hold); the defaults are docs/controller.md's
+    ("kp = 0.08 1/(m/s), ki = 0.04 1/(m s)")."""
+    import re
+    from pathlib import Path
+    AirspeedHoldGains(KP, 0.0)
+    AirspeedHoldGains(0.0, KI)
+    text = (Path(__file__).resolve().parents[1] / "docs" / "controller.md").read_text()
+    kp, ki = re.search(r"kp = ([0-9.]+) 1/\(m/s\),\s*ki = ([0-9.]+) 1/\(m s\)", text).groups()
+    assert AirspeedHoldGains() == AirspeedHoldGains(float(kp), float(ki))

@@ -362,6 +362,31 @@ def test_actuator_model_rate_limit_and_lag():
     assert max(m.step(2.0, 0.01) for _ in range(100)) == 0.5         # travel
 
 
+@pytest.mark.parametrize("substeps", [1, 3, 10])
+def test_actuator_model_lag_is_exact_whatever_the_substeps(substeps):
+    """Each sub-step applies the lag's exact factor exp(-h/tau), so where the rate limit does
+    not bind the position at the end of each period is 1 - exp(-t/tau) of the step for any
+    number of sub-steps (tau 0.05 s, dt 10 ms, a 0.01 rad step: to 1e-12)."""
+    m = Actuator(ActuatorParams(0.05, 100.0, -0.5, 0.5, substeps=substeps))
+    m.start(0.0)
+    p = np.array([m.step(0.01, 0.01) for _ in range(20)])
+    np.testing.assert_allclose(p, 0.01 * (1 - np.exp(-np.arange(1, 21) * 0.01 / 0.05)), atol=1e-12)
+
+
+@pytest.mark.parametrize("tau, rate, lo, hi, n, bad", [
+    (-1e-9, 1.0, -0.4, 0.4, 10, "tau_s"), (0.05, 0.0, -0.4, 0.4, 10, "rate_max_rad_s"),
+    (0.05, 1.0, 0.4, 0.4, 10, "max_rad"), (0.05, 1.0, 0.4, -0.4, 10, "max_rad"),
+    (0.05, 1.0, -0.4, 0.4, 0, "substeps"), (math.nan, 1.0, -0.4, 0.4, 10, "tau_s"),
+    (0.05, math.inf, -0.4, 0.4, 10, "rate_max_rad_s"), (0.05, 1.0, -0.4, math.nan, 10, "max_rad")])
+def test_actuator_model_numbers_are_checked_at_their_bounds(tau, rate, lo, hi, n, bad):
+    """ActuatorParams: tau >= 0 (0 = no lag), rate > 0, min < max (an empty travel is
+    refused), substeps >= 1, all finite; an error names the field. The bounds themselves:
+    tau 0, one sub-step and any rate above 0 are accepted."""
+    with pytest.raises(ValueError, match=bad):
+        ActuatorParams(tau, rate, lo, hi, substeps=n)
+    ActuatorParams(0.0, 1e-9, -1e-9, 1e-9, substeps=1)
+
+
 @pytest.mark.parametrize("law", ["proposed", "fractional"])
 def test_applied_surface_input_stops_the_stuck_elevator_wind_up(law):
     """stuck-elevator.yaml on JSBSim (stuck from 10 s, 30 s): with the commanded elevator
