@@ -228,6 +228,7 @@ def test_unpatched_power_is_singular_and_high_power_is_c1():
     assert math.isinf(dsig_frac(0.0, a, 0.0))
     assert dsig_frac(1e-12, a, 0.0) == pytest.approx(a * 1e-12 ** (a - 1)) and dsig_frac(1e-12, a, 0.0) > 3e4
     assert sig_frac(1e-12, a, 0.0) == pytest.approx(1e-12 ** a)
+    assert sig_frac(0.0, a, 0.0) == 0.0 and sig_frac(-1e-12, a, 0.0) == -sig_frac(1e-12, a, 0.0)
     assert sig_pow(-0.3, 1.4) == pytest.approx(-(0.3 ** 1.4))
     assert sig_pow(0.0, 1.4) == 0.0
 
@@ -243,8 +244,53 @@ def test_fractional_gains_validation():
         FractionalGains(eps_z2=-1e-3)
     with pytest.raises(ValueError, match=r"^k21:"):
         FractionalGains(k21=-0.1)
+    for bad in ({"k11": math.nan}, {"k32": math.inf}, {"eps_z1": math.nan}, {"tau2": math.inf},
+                {"k13": True}):
+        with pytest.raises(ValueError, match=rf"^{next(iter(bad))}: must be a finite number"):
+            FractionalGains(**bad)
     g = FractionalGains()
     assert math.isfinite(g.fixed_time_bound_s()) and g.fixed_time_bound_s() > 0
+
+
+def test_fractional_defaults_are_the_tuned_gains_docs_baselines_lists():
+    """FractionalGains() is the tuned set of docs/baselines.md's table (row `fractional`:
+    "k11 = k12 = 0.0331, ..., a = 0.9, b = 1.14"), every gain it lists."""
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "docs" / "baselines.md").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| fractional | k11"))
+    listed = {}
+    for item in row.split("|")[2].split(","):
+        *names, value = (p.strip() for p in item.split("="))
+        listed.update({n: float(value.split()[0]) for n in names})
+    assert len(listed) == 13
+    g = FractionalGains()
+    assert {n: getattr(g, n) for n in listed} == listed
+
+
+@pytest.mark.parametrize("a, b", [(0.9, 1.14), (0.5, 1.5), (0.2, 3.0)])
+def test_fixed_time_bound_is_lemma_3_with_the_best_constants(a, b):
+    """fixed_time_bound_s, from its definition: with V = sum z_i^2 / 2 the z-subsystem gives
+    V' <= -sum k_i1 |z_i|^(1+a) - sum k_i2 |z_i|^(1+b); mu1, mu2 are the largest constants
+    with sum k_i1 |z_i|^(1+a) >= mu1 V^al and sum k_i2 |z_i|^(1+b) >= mu2 V^be (al =
+    (1+a)/2, be = (1+b)/2), found here as the smallest ratio over 2000 random directions,
+    the three axes and the diagonal (where the minima lie for equal gains), and
+    T = 1/(mu1 (1-al)) + 1/(mu2 (be-1)) (Lemma 3) to 1e-9; unequal gains give the bound of
+    their smallest ones."""
+    k1, k2 = 0.2, 0.3
+    g = FractionalGains(k11=k1, k21=k1, k31=k1, k12=k2, k22=k2, k32=k2, a=a, b=b)
+    al, be = 0.5 * (1 + a), 0.5 * (1 + b)
+    rng = np.random.default_rng(3)
+    dirs = np.vstack([rng.normal(size=(2000, 3)), np.eye(3), np.ones((1, 3))])
+    z = dirs / np.linalg.norm(dirs, axis=1, keepdims=True) * 0.7
+    V = 0.5 * np.sum(z * z, axis=1)
+    mu1 = np.min(k1 * np.sum(np.abs(z) ** (1 + a), axis=1) / V ** al)
+    mu2 = np.min(k2 * np.sum(np.abs(z) ** (1 + b), axis=1) / V ** be)
+    want = 1.0 / (mu1 * (1 - al)) + 1.0 / (mu2 * (be - 1))
+    assert g.fixed_time_bound_s() == pytest.approx(want, rel=1e-9)
+    uneven = FractionalGains(k11=k1, k21=2 * k1, k31=3 * k1, k12=5 * k2, k22=k2, k32=4 * k2,
+                             a=a, b=b)
+    assert uneven.fixed_time_bound_s() == g.fixed_time_bound_s()
+    assert FractionalGains(k21=0.0, a=a, b=b).fixed_time_bound_s() == math.inf
 
 
 def test_fractional_patch_removes_the_sampled_limit_cycle():
