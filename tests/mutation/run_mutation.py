@@ -82,7 +82,8 @@ MODULES = {
     "observer": ("controller/observer.py", ["observer_output", "bound_rate", "observer_heun",
                                           "observer_correct", "observer_commit"], {
         "before": ["tests/test_observer.py", "-k", "not closed_loop"],
-        "after": [[_DECLARED], ["tests/test_observer.py", "-k", "not closed_loop"]],
+        "after": [[_DECLARED], ["tests/test_observer.py", "-k", "not closed_loop"],
+                  ["tests/test_backstepping_design.py", "-k", "observer"]],
     }),
     # the filter's equations, its gains and its tick step (filter_update, filter_params): the
     # whole file since issue 28 (the five-function scope "filter5" is the older measurement)
@@ -96,13 +97,15 @@ MODULES = {
     }),
     "metrics": ("ftcbed/flight/metrics.py", None, {
         "before": ["tests/test_campaign.py::test_campaign_rows_and_statistics"],
-        "after": ["tests/test_metrics.py"],
+        "after": [["tests/test_metrics.py"],
+                  ["tests/test_properties.py", "-k", "iae or settling or window"]],
     }),
     # --- issue 28: the modules that hold the physics, laws, faults, sensors, store, metrics
     #     and telemetry; the kernels' modules mutated as Python (FTCBED_JIT=0, as all are)
     # the laws' equations and ticks (in controller/kernels.py until 1340760, measured there as
     # "laws"; now each in its concept module)
-    "proposed": ("controller/proposed.py", None, {"after": _LAW_SUBSETS}),
+    "proposed": ("controller/proposed.py", None, {"after": _LAW_SUBSETS + [
+        ["tests/test_law_records.py"]]}),
     "fractional": ("controller/fractional.py", None, {"after": _LAW_SUBSETS}),
     # the tick's steps both laws share (observer input, observer channels, commit, diagnostics)
     "backstepping": ("controller/backstepping.py", None, {"after": [
@@ -133,7 +136,8 @@ MODULES = {
     "paper_model": ("fdm/paper_model.py", None, {"after": [
         "tests/test_paper_model.py",
         "tests/test_closed_loop_ideal.py::test_continuous_reference_near_independent_reconstruction",
-        "tests/test_jsbsim_plant.py::test_d_true_recovery_in_calm_air"]}),
+        "tests/test_jsbsim_plant.py::test_d_true_recovery_in_calm_air",
+        "tests/test_backstepping_design.py::test_the_tick_feeds_f2_as_minus_the_models_gamma_rate"]}),
     "actuator": ("fdm/actuator.py", None, {"after": [
         ["tests/test_actuator.py", "tests/test_open_testbed.py::test_capabilities_decide_notes_not_names",
          "tests/test_open_testbed.py::test_every_plant_conforms[ideal+actuator]"]]}),
@@ -141,14 +145,18 @@ MODULES = {
         ["tests/test_fault_schedule.py", "tests/test_ideal_kernel.py::test_surface_fault_model",
          "tests/test_ideal_kernel.py::test_thrust_fault_model"],
         ["tests/test_scenario.py", "-k", "fault or intermittent or conflicts or bias"],
-        ["tests/test_fault_signs.py", "-k", "ideal"]]}),
+        ["tests/test_fault_signs.py", "-k", "ideal"],
+        ["tests/test_properties.py", "-k", "schedule"],
+        ["tests/test_surface_faults.py::test_surface_fold_by_target_and_order"]]}),
     "sensors": ("fdm/sensors.py", None, {"after": [
         "tests/test_sensors.py", "-k", "not scenarios and not exit_2 and not actuator_model "
         "and not applied_surface and not command_input"]}),
     "dryden": ("fdm/dryden.py", None, {"after": [
         ["tests/test_wind.py", "-m", "not slow", "-k",
          "parameters or sigma_q or discretisation or psd or sigma_within or stationary or seed "
-         "or plant_step or gust_sign or fades_in"]]}),
+         "or plant_step or gust_sign or fades_in"],
+        ["tests/test_first_order_recursion.py", "-k", "not import_scipy"],
+        ["tests/test_wind_segments.py", "-k", "whole_grid"]]}),
     "trim": ("fdm/jsbsim/trim.py", None, {"after": [
         "tests/test_jsbsim_plant.py::test_trim_matches_the_analytic_trim",
         "tests/test_jsbsim_plant.py::test_open_loop_from_trim_holds_altitude",
@@ -165,7 +173,8 @@ MODULES = {
         ["tests/test_content_hashes.py", "tests/test_properties.py::"
          "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
         ["tests/test_campaign_store.py", "-k", "verify_refuses or users_files or planned_size "
-         "or covers_what or flat_metrics"]]}),
+         "or covers_what or flat_metrics"],
+        ["tests/test_provenance.py"]]}),
     "telemetry": ("ftcbed/outputs/telemetry.py", None, {"after": [
         "tests/test_telemetry.py", "-k", "not live and not stream and not mavlogdump",
         ]}),
