@@ -1031,10 +1031,34 @@ class Ranges:
     airspeed_max_mps: float
     alpha_stall_rad: float
     source: str
+    # limit load factors (g, 1 in level flight; inf: none): a wrapped aircraft's from its
+    # certification category (load_factor_limits); a native one declares none
+    load_factor_max: float = math.inf
+    load_factor_min: float = -math.inf
 
 
 STALL_TO_MAX_SPEED = 3.5        # wrapped aircraft: airspeed_max = 3.5 x the 1-g stall speed
 ALPHA_STALL_DEFAULT_RAD = math.radians(18.0)
+#: 14 CFR 23: aeroplanes of at most 12 500 lb (23.1(a), normal category) certify under part
+#: 23, heavier ones under part 25
+PART23_WEIGHT_MAX_LBF = 12500.0
+#: CS-22.337 (sailplanes, utility category): the limit manoeuvring load factors of a glider
+GLIDER_LOAD_FACTORS = (5.3, -2.65)
+
+
+def load_factor_limits(weight_lbf: float, n_engines: int) -> tuple[float, float, str]:
+    """The limit manoeuvring load factors (n_max, n_min in g) of an aircraft's certification
+    category and the rule they come from: no engine: a sailplane, CS-22.337 utility
+    (+5.3, -2.65); at most PART23_WEIGHT_MAX_LBF: 14 CFR 23.337 normal category,
+    n = 2.1 + 24000 / (W + 10000) but at most 3.8, negative 0.4 n; heavier: 14 CFR 25.337,
+    the same formula but at least 2.5 and at most 3.8, negative -1.0 (W in lbf)."""
+    if n_engines == 0:
+        return GLIDER_LOAD_FACTORS + ("CS-22.337 utility (sailplane)",)
+    n = 2.1 + 24000.0 / (weight_lbf + 10000.0)
+    if weight_lbf <= PART23_WEIGHT_MAX_LBF:
+        n = min(n, 3.8)
+        return n, -0.4 * n, f"14 CFR 23.337 normal category at {weight_lbf:.0f} lbf"
+    return min(max(n, 2.5), 3.8), -1.0, f"14 CFR 25.337 at {weight_lbf:.0f} lbf"
 
 
 def aircraft_ranges(spec: str) -> Ranges:
@@ -1042,7 +1066,8 @@ def aircraft_ranges(spec: str) -> Ranges:
     its XML; a wrapped one gets the stall angle of its <alphalimits> (else 18 deg), a minimum
     airspeed at its sea-level 1-g stall speed (CL at that angle, read through JSBSim) and a
     maximum of 3.5 times that (a sanity bound, not the aircraft's V_NE: set
-    envelope.airspeed_max_mps for a real limit)."""
+    envelope.airspeed_max_mps for a real limit), and the limit load factors of its
+    certification category by weight (load_factor_limits)."""
     return _ranges(str(spec))
 
 
@@ -1084,6 +1109,8 @@ def _compute_ranges(ac: Aircraft) -> Ranges:
         raise AircraftError(f"aircraft {spec!r}: no lift at its stall angle "
                             f"{math.degrees(a_st):.1f} deg (CL {cl:.3g})")
     vs = math.sqrt(2.0 * w_lbf / (rho * fdm["metrics/Sw-sqft"] * cl)) * FT_M
+    n_max, n_min, rule = load_factor_limits(w_lbf, ac.n_engines)
     src = ("<alphalimits>" if ac.alpha_max_rad is not None else "18 deg default") + \
-        f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level"
-    return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src)
+        f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level; load factors " \
+        f"{n_max:.2f} / {n_min:.2f} g: {rule}"
+    return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src, n_max, n_min)

@@ -186,8 +186,9 @@ class EnvelopeSpec:
     alpha_stall_deg, airspeed_min_mps, airspeed_max_mps left out (None) come from the aircraft
     (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges: the Aerosonde's 25 deg, 10 and 50 m/s are in its XML).
     Overload: normal load factor (g, 1 in level flight) above load_factor_max or below
-    load_factor_min; left out (None): no limit, for every aircraft (JSBSim's files state
-    none: docs/aircraft.md)."""
+    load_factor_min; left out (None): a wrapped aircraft's certification category's limit
+    load factors (ftcbed.fdm.jsbsim.aircraft.load_factor_limits: 14 CFR 23.337 / 25.337 by
+    weight, CS-22.337 for a glider), none for the Aerosonde (its XML declares none)."""
 
     ground_altitude_m: float = 0.0
     alpha_stall_deg: float | None = None
@@ -221,11 +222,16 @@ class EnvelopeSpec:
 
     def resolved(self, aircraft: str) -> "EnvelopeSpec":
         """These limits with the ones left out taken from the aircraft."""
-        if None not in (self.alpha_stall_deg, self.airspeed_min_mps, self.airspeed_max_mps):
+        if None not in (self.alpha_stall_deg, self.airspeed_min_mps, self.airspeed_max_mps,
+                        self.load_factor_max, self.load_factor_min):
             return self
         r = aircraft_ranges(aircraft)
         return dataclasses.replace(
             self,
+            load_factor_max=self.load_factor_max if self.load_factor_max is not None
+            else (None if math.isinf(r.load_factor_max) else r.load_factor_max),
+            load_factor_min=self.load_factor_min if self.load_factor_min is not None
+            else (None if math.isinf(r.load_factor_min) else r.load_factor_min),
             alpha_stall_deg=self.alpha_stall_deg if self.alpha_stall_deg is not None
             else math.degrees(r.alpha_stall_rad),
             airspeed_min_mps=self.airspeed_min_mps if self.airspeed_min_mps is not None
