@@ -14,7 +14,7 @@ os.environ.setdefault("FTCBED_CACHE_DIR", tempfile.mkdtemp(prefix="ftcbed-test-c
 from ftcbed.fdm.jsbsim.aircraft import resolve_aircraft  # noqa: E402
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced  # noqa: E402
 from ftcbed.fdm.jsbsim.identify import identify  # noqa: E402
-from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, TrimError, glide_angle, unpowered_rockets  # noqa: E402
+from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, TrimError, glide_angle, rocket_glider  # noqa: E402
 
 V, H = 21.1, 1000.0
 
@@ -37,15 +37,15 @@ def test_glider_trims_on_its_glide():
 
 
 @pytest.mark.slow
-def test_rocket_without_propellant_is_a_glider():
-    """JSBSim's X15 carries no oxidizer: its rocket gives no thrust at full throttle, so it is
-    flown as a glider; the x24b's full tanks make it a powered rocket, the c172x no rocket.
-    Its glide (3000 m, 136.2 m/s) trims with the elevator settled through its pitch gain
-    scheduled on the surface itself: the glide's L/D is its D/L to 1 % (as the sgs126's)."""
+def test_rocket_aircraft_is_a_glider():
+    """Rocket aircraft fly as gliders, their engines not lit (no powered trim exists): the
+    X15 (no oxidizer) and the x24b (full tanks) are rocket gliders, the c172x is not.
+    The X15's glide (3000 m, 136.2 m/s) trims with the elevator settled through its pitch
+    gain scheduled on the surface itself: the glide's L/D is its D/L to 1 % (as the sgs126's)."""
     with c_stdout_silenced():
-        flags = {n: unpowered_rockets(resolve_aircraft(n).new_fdm(1.0 / 120.0))
+        flags = {n: rocket_glider(resolve_aircraft(n).new_fdm(1.0 / 120.0))
                  for n in ("X15", "x24b", "c172x")}
-    assert flags == {"X15": True, "x24b": False, "c172x": False}
+    assert flags == {"X15": True, "x24b": True, "c172x": False}
     ac = resolve_aircraft("X15")
     v, h = 136.2, 3000.0
     fdm = ac.new_fdm(1.0 / 120.0)
@@ -58,3 +58,31 @@ def test_rocket_without_propellant_is_a_glider():
     cl, cd = i.extra("CL_trim"), i.extra("CD_trim")
     assert math.tan(-g) == pytest.approx(cd / cl, rel=0.01)
     assert i.airframe.Cmde < 0.0
+
+
+@pytest.mark.slow
+def test_rocket_glider_flies_unlit():
+    """The x24b carries full tanks (its rocket burns at 40 % throttle and above): flown as a
+    glider, its throttle stays at 0 whatever the airspeed hold asks (the servo clips at 0),
+    and its rocket gives no thrust."""
+    import numpy as np
+
+    import ftcbed
+    from ftcbed.resources import scenarios_dir
+    ac = resolve_aircraft("x24b")
+    v, h = 160.0, 3000.0          # its glide there: -14.2 deg (L/D 4)
+    fdm = ac.new_fdm(1.0 / 120.0)
+    fdm["ic/lat-geod-deg"] = LATITUDE_DEG
+    with c_stdout_silenced():
+        g = glide_angle(fdm, v, h, (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
+    gd = math.degrees(g)
+    rec = ftcbed.fly(os.path.join(scenarios_dir(), "paper-calm.yaml"), set={
+        "plant.aircraft": "x24b", "initial.airspeed_mps": v, "initial.altitude_m": h,
+        "initial.gamma_deg": gd, "reference.initial_deg": gd, "duration_s": 10.0,
+        "reference.segments": [], "faults": [],
+        # an airspeed command far above the glide's: the hold asks for full throttle
+        "reference.airspeed_mps": v + 30.0})
+    assert rec.meta.exit_status == "completed"
+    assert np.max(rec["throttle_cmd"]) > 0.4           # the hold asks to light it
+    assert np.all(np.asarray(rec["throttle"]) == 0.0)
+    assert np.all(np.asarray(rec["thrust_n"]) == 0.0)

@@ -31,7 +31,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES, surface_fault_channel, wrapper_fcs_xml
+from ftcbed.fdm.jsbsim.fcs import (WRAPPED_SURFACES, norm_surface_channel, surface_fault_channel,
+                                   wrapper_fcs_xml)
 from ftcbed.fdm.units import FT_M
 from ftcbed.resources import jsbsim_root
 
@@ -52,7 +53,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 13         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
+WRAPPER_VERSION = 14         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -592,15 +593,22 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
                          native=False, sha256=digest, root=stage, n_engines=n_eng)
         from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: jsbsim (start-up budget)
         neutral: list[str] = []
+        norm_only = False       # the elevator exists only as a normalised position
         for _ in range(_NEUTRAL_MAX + 1):
             # properties only FlightGear sets: each one JSBSim reports missing is created
             # (neutral) and the copy loaded again
             text = _insert_system(stripped, (NEUTRAL_SYSTEM,)) if neutral else stripped
+            if norm_only:
+                text = _insert_fcs_channel(text, norm_surface_channel())
             (acdir / main_rel).write_text(text)
             (acdir / f"{NEUTRAL_SYSTEM}.xml").write_text(neutral_system_xml(tuple(neutral)))
             try:
                 with c_stdout_silenced():
                     _probe_flight(probe)
+                    if not norm_only and norm_only_elevator(probe):
+                        norm_only = True
+                        text = _insert_fcs_channel(text, norm_surface_channel())
+                        (acdir / main_rel).write_text(text)
                     emap = _elevator_or_pilot_map(probe)
                     # a fly-by-wire pitch channel's lag is the aircraft's own FCS, not a servo
                     servo = ElevatorServo(0.0, math.inf) if emap.pilot else \
@@ -633,7 +641,8 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             "files": {k: str(v) for k, v in sorted(files.items())},
             "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
-            "elevator_sign": emap.sign, "elevator_pilot": emap.pilot, "surfaces": [list(x) for x in surfaces],
+            "elevator_sign": emap.sign, "elevator_pilot": emap.pilot,
+            "elevator_from_norm": norm_only, "surfaces": [list(x) for x in surfaces],
             "lateral_maps": [[k, list(m.rad), list(m.norm), m.sign] for k, m in lat_maps],
             "elevator_servo": servo.to_json()},
             indent=1))
@@ -775,6 +784,27 @@ def measure_elevator_servo(ac: Aircraft, emap: ElevatorMap) -> ElevatorServo:
         amp / SERVO_DT_S
     rate = slope if slope < SERVO_RATE_FRACTION * lag_slope else math.inf
     return ElevatorServo(tau, rate)
+
+
+def norm_only_elevator(ac: Aircraft) -> bool:
+    """True when the aircraft's elevator exists only as a normalised position: in a frozen
+    probe, fcs/elevator-cmd-norm held at -1 and at +1 moves fcs/elevator-pos-norm but not
+    fcs/elevator-pos-rad (nothing writes it; the T38's aerodynamics read the norm). The
+    wrapper then gives the position an angle (ftcbed.fdm.jsbsim.fcs.norm_surface_channel)."""
+    fdm = _frozen_probe(ac)
+    pm = fdm.get_property_manager()
+    if not (pm.hasNode("fcs/elevator-pos-norm") and pm.hasNode("fcs/elevator-pos-rad")):
+        return False
+    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+    ends = []
+    for n in (-1.0, 1.0):
+        fdm["fcs/elevator-cmd-norm"] = n
+        for _ in range(_MAP_SETTLE_RUNS):
+            fdm.run()
+        ends.append((float(fdm["fcs/elevator-pos-norm"]), float(fdm["fcs/elevator-pos-rad"])))
+    fdm["fcs/elevator-cmd-norm"] = 0.0
+    (na, ra), (nb, rb) = ends
+    return abs(nb - na) > 1e-6 and abs(rb - ra) < 1e-12
 
 
 def measure_elevator_map(ac: Aircraft) -> ElevatorMap:

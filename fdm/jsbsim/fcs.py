@@ -394,6 +394,24 @@ def surface_fault_channel(surfaces: list[tuple[str, str, float, float]]) -> str:
     return "\n".join([head] + decl + [_channel("ftcbed surface faults", parts)]) + "\n"
 
 
+#: an aircraft whose aerodynamics read only its normalised elevator position (the T38): the
+#: angle ftcbed gives that position, rad per unit of fcs/elevator-pos-norm (it declares none)
+NORM_SURFACE_RAD_PER_UNIT = 1.0
+
+
+def norm_surface_channel(norm_prop: str = "fcs/elevator-pos-norm",
+                         rad_prop: str = "fcs/elevator-pos-rad") -> str:
+    """The channel appended to the <flight_control> of an aircraft whose elevator exists only
+    as a normalised position (nothing writes fcs/elevator-pos-rad): the position as an angle,
+    NORM_SURFACE_RAD_PER_UNIT rad per unit, so the identified Cm_de is the aircraft's own
+    coefficient per unit of that position."""
+    head = ("  <!-- added by ftcbed (fdm/jsbsim/fcs.py): the normalised elevator position as "
+            "an angle -->")
+    return "\n".join([head, _channel("ftcbed elevator angle", [
+        _fn(rad_prop, _product(_prop(norm_prop), f"<value>{NORM_SURFACE_RAD_PER_UNIT!r}</value>"),
+            name="ftcbed/elevator-pos-from-norm")])]) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write aircraft/systems/ftcbed_fcs.xml from native_fcs_xml()."""
     path = aircraft_dir() / "systems" / "ftcbed_fcs.xml"

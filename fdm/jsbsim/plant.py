@@ -39,7 +39,7 @@ from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from ftcbed.fdm.units import LBF_N
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
-from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, trim_aircraft
+from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, rocket_glider, trim_aircraft
 from ftcbed.fdm.plant import (CALM, ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, NOMINAL,
                               NO_SURFACE_FAULT, Command, FaultState, InitialCondition,
                               Observation, PlantError, WindSample, new_observation)
@@ -352,6 +352,11 @@ class JSBSimPlant:
         try:
             self.fdm = new_fdm(self.aircraft if self.ac.native else self.ac, self.dt_s)
             apply_actuators(self.fdm, self.ac, self.actuators)
+            if self.ac.wrapped and self.actuators.throttle_max is None \
+                    and rocket_glider(self.fdm):
+                # a rocket aircraft flies as a glider, its engines not lit (the throttle
+                # servo clips at 0, below a rocket's minimum throttle)
+                self.fdm["ftcbed/throttle/max"] = 0.0
         except (RuntimeError, AircraftError) as exc:
             raise PlantError(str(exc)) from exc
         pm = self.fdm.get_property_manager()

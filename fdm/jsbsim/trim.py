@@ -211,7 +211,7 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     off and integration resumed. Raises TrimError (one line) when there is no trim."""
     _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, 0.0, heading_rad, latitude_deg,
             longitude_deg)
-    if fdm.get_propulsion().get_num_engines() == 0 or unpowered_rockets(fdm):
+    if fdm.get_propulsion().get_num_engines() == 0 or rocket_glider(fdm):
         tp = _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                           alpha_max_rad, heading_rad)
         release(fdm)
@@ -293,28 +293,19 @@ def glide_angle(fdm, airspeed_mps: float, altitude_m: float,
     return float(sol.x[2])
 
 
-def unpowered_rockets(fdm) -> bool:
-    """True when every engine is a rocket (it has propulsion/engine[i]/oxi-flow-rate-pps) and
-    none gives thrust at full throttle, started and settled: its propellant tanks are empty
-    (JSBSim's bundled X15 carries no oxidizer). Such an aircraft is a glider. The
-    exec is left at its initial conditions."""
+def rocket_glider(fdm) -> bool:
+    """True when every engine is a rocket (it has propulsion/engine[i]/oxi-flow-rate-pps).
+    Such an aircraft is flown as a glider with its engines not lit (throttle held at 0,
+    below a rocket's minimum throttle: JSBSim's FGRocket gives no thrust there): a rocket
+    has no powered trim (JSBSim's static evaluation has no propellant flow, and the X-15's
+    mass falls 197 lb/s at full throttle), and the powered rocket aircraft JSBSim bundles
+    fly powered only far above any steady condition (the x24b's least thrust, 40 % throttle,
+    is several times its drag). The bundled X15 carries no oxidizer and burns nothing
+    anyway."""
     pm = fdm.get_property_manager()
     n = fdm.get_propulsion().get_num_engines()
-    if n == 0 or not all(pm.hasNode(f"propulsion/engine[{i}]/oxi-flow-rate-pps")
-                         for i in range(n)):
-        return False
-    fdm["fcs/throttle-cmd-norm"] = 1.0
-    if fdm.integration_suspended():
-        fdm.resume_integration()
-    if not fdm.run_ic():
-        raise TrimError("JSBSim run_ic failed")
-    start_engines(fdm)
-    for _ in range(3):                  # the rocket burns from its first frames
-        fdm["fcs/throttle-cmd-norm"] = 1.0
-        fdm.run()
-    thrust = [fdm[f"propulsion/engine[{i}]/thrust-lbs"] for i in range(n)]
-    fdm.reset_to_initial_conditions(0)
-    return all(t == 0.0 for t in thrust)
+    return n > 0 and all(pm.hasNode(f"propulsion/engine[{i}]/oxi-flow-rate-pps")
+                         for i in range(n))
 
 
 def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
@@ -343,7 +334,7 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
         g = f"its glide at {airspeed_mps:g} m/s is gamma {math.degrees(glide_angle(fdm, airspeed_mps, altitude_m, elevator_limits_rad, alpha_max_rad, heading_rad)):.2f} deg"
     except TrimError as exc:
         g = str(exc)
-    raise TrimError(f"a glider (no engine, or rockets without propellant) has no steady flight at gamma "
+    raise TrimError(f"a glider (no engine, or rockets only, flown unlit) has no steady flight at gamma "
                     f"{math.degrees(gamma_rad):.2f} deg: {g} (initial.gamma_deg)")
 
 

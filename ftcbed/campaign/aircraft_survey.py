@@ -9,7 +9,8 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
    stall speed at that altitude (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges, scaled by the
    density ratio) inside its envelope at which the trim (JSBSim's, least squares, flown in
    time) and the identification succeed and a steady CLIMB_DEG climb trims too (the calm
-   case climbs); a glider on its glide; an aircraft with no rockets' propellant is a glider;
+   case climbs); a glider on its glide; an aircraft with rockets only is a glider, its
+   engines not lit (ftcbed.fdm.jsbsim.trim.rocket_glider);
    a power-limited one (no speed climbs CLIMB_DEG) at the first speed that trims level,
    its reference starting at the first of POWER_LIMITED_STARTS_DEG it can climb STEP_DEG
    above;
@@ -73,7 +74,8 @@ class SurveyRow:
     name: str
     origin: str
     kind: str = "fixed-wing"                # or what an excluded model is
-    glider: bool = False                   # no engine (or rockets without propellant): glides
+    glider: bool = False                   # no engine (or rockets only, not lit): glides
+    rocket_glider: bool = False            # its engines are rockets, flown not lit
     gamma_deg: float = 0.0                 # the condition's flight-path angle
     climb: str | None = None               # why no speed trims climbing CLIMB_DEG, if none
     reference_deg: float | None = None     # power-limited: the reference before the step
@@ -186,7 +188,8 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     except Exception as exc:
         row.error = " ".join(str(exc).split())
         return row
-    row.glider = ac.n_engines == 0 or _unpowered(ac)
+    row.rocket_glider = ac.n_engines > 0 and _rocket_glider(ac)
+    row.glider = ac.n_engines == 0 or row.rocket_glider
     h = GLIDER_ALTITUDE_M if row.glider else ALTITUDE_M
     vs = rg.airspeed_min_mps / math.sqrt(_density_ratio(h))
     row.stall_speed_mps, row.altitude_m = vs, h
@@ -266,14 +269,14 @@ def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
     return None
 
 
-def _unpowered(ac) -> bool:
-    """Rockets only, and no propellant (ftcbed.fdm.jsbsim.trim.unpowered_rockets)."""
+def _rocket_glider(ac) -> bool:
+    """Rockets only: flown as a glider, not lit (ftcbed.fdm.jsbsim.trim.rocket_glider)."""
     from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: start-up budget: loads jsbsim only when used
-    from ftcbed.fdm.jsbsim.trim import unpowered_rockets  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import rocket_glider  # lazy: start-up budget: loads jsbsim only when used
     if ac.elevator is None:
         return False
     with c_stdout_silenced():
-        return unpowered_rockets(ac.new_fdm(1.0 / 120.0))
+        return rocket_glider(ac.new_fdm(1.0 / 120.0))
 
 
 def _glide(ac, airspeed_mps: float, altitude_m: float) -> float:
@@ -351,7 +354,8 @@ def markdown(rows: list[SurveyRow]) -> str:
         san = "ok" if not r.sanity else "; ".join(r.sanity)
         neutral = (f" FlightGear-only properties created at 0: {', '.join(r.neutral_properties)}"
                    if r.neutral_properties else "")
-        glide = f", glide {r.gamma_deg:.2f} deg" if r.glider else ""
+        glide = (f", glide {r.gamma_deg:.2f} deg"
+                 + (" (rockets not lit)" if r.rocket_glider else "")) if r.glider else ""
         if r.climb:
             start = (f" Flown from a reference of {r.reference_deg:g} deg, stepping "
                      f"{STEP_DEG:g} deg at {STEP_S:g} s." if r.reference_deg is not None else "")
