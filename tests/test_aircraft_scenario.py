@@ -82,7 +82,8 @@ def test_cli_aircraft_list_and_identify(capsys):
     rows = {ln.split()[0]: ln for ln in out.splitlines()[1:]}
     assert "project" in rows["aerosonde"] and "bundled" in rows["c172x"]
     assert "-19.5 .. +19.5" in rows["c172x"]            # +-0.34 rad
-    assert "cannot fly" in rows["T38"]                   # its surface is normalised: no angle
+    # its surface exists only normalised (-1 .. 0.583): an angle of 1 rad per unit
+    assert "-57.3 .. +33.4" in rows["T38"] and "cannot fly" not in rows["T38"]
     assert "cannot fly" not in rows["f16"]               # fly-by-wire: driven at its pilot input
     assert main(["aircraft", "identify", "aerosonde", "--airspeed-mps", "25",
                  "--altitude-m", "1000"]) == 0
