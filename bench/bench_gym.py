@@ -184,6 +184,77 @@ def _vector_rate(build, steps: int, repeats: int) -> dict:
     return best
 
 
+def _echo(conn) -> None:
+    """A worker that sends back each message it receives (bytes) until b"" arrives."""
+    while True:
+        m = conn.recv_bytes()
+        if not m:
+            break
+        conn.send_bytes(m)
+
+
+def pipe_round_trip(workers: int, repeats: int, rounds: int = 5000) -> dict:
+    """The operating system's floor under a vector step: a one-byte message to each of
+    `workers` processes over a multiprocessing Pipe and back (no pickling, no env), as
+    AsyncVectorEnv's step_async / step_wait order them: wall, parent CPU and worker CPU
+    (each, mean) us per round (best of `repeats`)."""
+    import multiprocessing as mp
+    ctx = mp.get_context()                       # AsyncVectorEnv's default context
+    best = None
+    for _ in range(repeats):
+        pipes, procs = [], []
+        for _ in range(workers):
+            a, b = ctx.Pipe()
+            p = ctx.Process(target=_echo, args=(b,), daemon=True)
+            p.start()
+            pipes.append(a)
+            procs.append(p)
+        for k in range(rounds // 10 + rounds):
+            if k == rounds // 10:                # after the warm-up rounds
+                k0 = [_cpu_s(p.pid) for p in procs]
+                w0, c0 = time.perf_counter(), time.process_time()
+            for a in pipes:
+                a.send_bytes(b"x")
+            for a in pipes:
+                a.recv_bytes()
+        w, c = time.perf_counter() - w0, time.process_time() - c0
+        k = [_cpu_s(p.pid) - q for p, q in zip(procs, k0)]
+        for a, p in zip(pipes, procs):
+            a.send_bytes(b"")
+            p.join()
+        r = {"workers": workers, "wall_us_per_round": w / rounds * 1e6,
+             "parent_cpu_us_per_round": c / rounds * 1e6,
+             "worker_cpu_us_per_round": float(np.mean(k)) / rounds * 1e6}
+        if best is None or r["wall_us_per_round"] < best["wall_us_per_round"]:
+            best = r
+    return best
+
+
+def cold_step(info: str, repeats: int, pairs: int = 700, pause_s: float = 3e-4) -> dict:
+    """The JSBSim env's step CPU (us, mean over `pairs`, best of `repeats`) after a
+    `pause_s` sleep ("after_pause_us": what a vector env's worker pays, asleep on its pipe
+    between steps while its core's caches serve other processes) and right after that
+    step ("hot_us"), alternating in this process, timed around `step` only."""
+    env = _make_jsbsim(info)
+    zero = np.zeros(1)
+    best = None
+    for _ in range(repeats):
+        env.reset(seed=0)
+        cold = hot = 0
+        for _ in range(pairs):
+            time.sleep(pause_s)
+            c0 = time.thread_time_ns()
+            env.step(zero)
+            c1 = time.thread_time_ns()
+            env.step(zero)
+            c2 = time.thread_time_ns()
+            cold, hot = cold + c1 - c0, hot + c2 - c1
+        r = (cold / pairs / 1e3, hot / pairs / 1e3)
+        best = r if best is None or sum(r) < sum(best) else best
+    return {"pause_us": pause_s * 1e6, "after_pause_us": best[0], "hot_us": best[1],
+            "penalty_us": best[0] - best[1]}
+
+
 def async_scaling(repeats: int, steps: int = 1500) -> dict:
     """The JSBSim AsyncVectorEnv(2) against one process (SyncVectorEnv(1)), for each info
     level, with the cost breakdown: the env's step in this process (CPU), what a vector
@@ -199,10 +270,10 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
     for info in ("full", "minimal"):
         make = partial(_make_jsbsim, info)
         env = make()
-        env.reset(seed=0)
         zero = np.zeros(1)
         best = None
         for _ in range(repeats):
+            env.reset(seed=0)                     # steps x repeats exceed one episode
             c0 = time.process_time()
             for _ in range(steps):
                 env.step(zero)
@@ -219,17 +290,30 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
         t_parent = async_replay["parent_cpu_us_per_step"]
         t_worker = async_replay["worker_cpu_us_per_step"]
         bound = 2 * t1 / max(t_env + t_worker, (2 * (t_env + t_worker) + t_parent) / 2)
+        # the vector step's wall beyond one env step (O) and Sync(1)'s beyond it (s), taken
+        # as fixed per step: 1.8x = 2 (t + s) / (t + O) needs an env step t >= 9 O - 10 s
+        o_async = two["wall_us_per_step"] - t_env
+        s_sync = one["wall_us_per_step"] - t_env
         out[info] = {"env_step_cpu_us": t_env, "one_process": one, "async_2": two,
                      "replay_sync_1": sync_replay, "replay_async_2": async_replay,
+                     "cold_step": cold_step(info, repeats),
                      "speedup": two["env_steps_per_s"] / one["env_steps_per_s"],
-                     "speedup_bound_2_cores": bound}
+                     "speedup_bound_2_cores": bound,
+                     "async_overhead_us_per_step": o_async,
+                     "sync_overhead_us_per_step": s_sync,
+                     "env_step_us_for_1p8x": 9.0 * o_async - 10.0 * s_sync}
+    out["pipe_round_trip"] = [pipe_round_trip(k, repeats) for k in (1, 2)]
     out["speedup"] = max(out[i]["speedup"] for i in ("full", "minimal"))
     out["env_steps_per_s"] = {"one_process": out["minimal"]["one_process"]["env_steps_per_s"],
                               "async_2": out["minimal"]["async_2"]["env_steps_per_s"]}
     return out
 
 
-def measure(repeats: int, n: int = 512, parts=("batch", "single_env", "async")) -> dict:
+#: the parts of this script (--parts), in the module docstring's order
+PARTS = ("batch", "single_env", "async")
+
+
+def measure(repeats: int, n: int = 512, parts=PARTS) -> dict:
     """Every figure of this script (the module docstring) as one dict (`parts` of it)."""
     load0 = os.getloadavg()[0]
     res = {"machine": {"python": platform.python_version(), "cores": os.cpu_count(),
@@ -262,7 +346,11 @@ def main(argv=None) -> int:
     ap.add_argument("--parts", default="batch,single_env,async",
                     help="comma-separated: batch, single_env, async (default: all)")
     args = ap.parse_args(argv)
-    res = measure(args.repeats, args.n, tuple(args.parts.split(",")))
+    parts = tuple(args.parts.split(","))
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown:
+        ap.error(f"--parts: unknown {', '.join(unknown)} (one of {', '.join(PARTS)})")
+    res = measure(args.repeats, args.n, parts)
     load0 = res["machine"]["load_average_start"]
     Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
@@ -291,7 +379,15 @@ def main(argv=None) -> int:
               f"{r['replay_async_2']['parent_cpu_us_per_step']:.0f} us CPU, workers "
               f"{r['replay_async_2']['worker_cpu_us_per_step']:.0f} us CPU each, "
               f"{r['replay_async_2']['wall_us_per_step']:.0f} us wall per vector step; "
-              f"worker threads {r['async_2']['worker_threads']}")
+              f"worker threads {r['async_2']['worker_threads']}; env step "
+              f"{r['cold_step']['after_pause_us']:.0f} us CPU after a "
+              f"{r['cold_step']['pause_us']:.0f} us pause, {r['cold_step']['hot_us']:.0f} hot; "
+              f"overhead per vector step {r['async_overhead_us_per_step']:.0f} us: 1.8x "
+              f"needs an env step of {r['env_step_us_for_1p8x']:.0f} us")
+    for r in a["pipe_round_trip"] if a else ():
+        print(f"pipe round trip, {r['workers']} worker(s), one byte: "
+              f"{r['wall_us_per_round']:.1f} us wall, parent {r['parent_cpu_us_per_round']:.1f}"
+              f" us CPU, each worker {r['worker_cpu_us_per_round']:.1f} us CPU")
     print(f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
     return 0
 

@@ -66,3 +66,26 @@ def test_terms_arithmetic_on_arrays():
     assert p["effort"].tolist() == [-2.0 * 0.25 / 10.0, 0.0, -2.0 * 0.25 / 10.0]
     assert p["variation"].tolist() == [-1.5, 0.0, 0.0]
     assert p["termination"].tolist() == [0.0, -10.0, 0.0]
+
+
+def test_a_term_of_weight_zero_is_zero_in_the_tracking_terms_shape():
+    """A zero weight skips the action's arithmetic (ftcbed.flight.reward): its term is 0
+    for every action, even a non-finite one, with the shape of the tracking term (one
+    environment: a scalar; a batch: (n,)), and the other terms are those with the weight
+    set (the same arithmetic)."""
+    u = np.array([[0.5], [np.nan], [-0.5]])
+    prev = np.array([[0.0], [0.0], [np.inf]])
+    gamma = np.array([0.01, -0.02, 0.0])
+    term = np.array([False, True, False])
+    full = RewardTerms(tracking=1.0, effort=2.0, variation=3.0).terms(
+        gamma, 0.0, u, prev, 10.0, term)
+    for zero in ("effort", "variation"):
+        weights = {"tracking": 1.0, "effort": 2.0, "variation": 3.0, zero: 0.0}
+        p = RewardTerms(**weights).terms(gamma, 0.0, u, prev, 10.0, term)
+        assert p[zero].shape == (3,) and p[zero].tolist() == [0.0, 0.0, 0.0]
+        other = ({"effort", "variation"} - {zero}).pop()
+        for k in ("tracking", other, "termination"):
+            assert p[k].tolist() == full[k].tolist(), k
+    one = RewardTerms().terms(0.01, 0.0, np.array([np.inf]), np.zeros(1), 10.0, False)
+    assert np.shape(one["effort"]) == () and float(one["effort"]) == 0.0
+    assert float(one["variation"]) == 0.0

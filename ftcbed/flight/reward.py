@@ -54,13 +54,19 @@ class RewardTerms:
         dt = 1.0 / control_rate_hz
         e = (np.asarray(gamma_rad) - gamma_cmd_rad) / self.tracking_scale_rad
         e2 = np.where(np.isfinite(e), e * e, 0.0)
-        u, u_prev = np.asarray(u), np.asarray(u_prev)
-        u_ok = np.all(np.isfinite(u), axis=-1)       # a non-finite action: no effort term
-        both_ok = u_ok & np.all(np.isfinite(u_prev), axis=-1)
-        with np.errstate(invalid="ignore", over="ignore"):   # 0 * inf: dropped by the where
-            effort = np.where(u_ok, -self.effort * np.sum(u * u, axis=-1) * dt, 0.0)
-            variation = np.where(both_ok, -self.variation * np.sum(np.abs(u - u_prev), axis=-1),
-                                 0.0)
+        # a term of weight 0 is 0 (the action's terms are not computed: its arithmetic is
+        # most of this function's cost per step)
+        effort = variation = np.zeros(np.shape(e))
+        if self.effort or self.variation:
+            u, u_prev = np.asarray(u), np.asarray(u_prev)
+            u_ok = np.all(np.isfinite(u), axis=-1)   # a non-finite action: no effort term
+            with np.errstate(invalid="ignore", over="ignore"):  # 0 * inf: dropped by the where
+                if self.effort:
+                    effort = np.where(u_ok, -self.effort * np.sum(u * u, axis=-1) * dt, 0.0)
+                if self.variation:
+                    both_ok = u_ok & np.all(np.isfinite(u_prev), axis=-1)
+                    variation = np.where(both_ok, -self.variation
+                                         * np.sum(np.abs(u - u_prev), axis=-1), 0.0)
         return {"tracking": -self.tracking * e2 * dt,
                 "effort": effort, "variation": variation,
                 "termination": np.where(terminated, -self.termination, 0.0)}
