@@ -15,10 +15,11 @@ aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one
   per CPU second of this process: the machine's load does not enter); `start_ms`: the
   episode start per aircraft (its Dryden realisation, fault schedule), not in the figure.
 single_env: Residual-v0 step (gymnasium.make, with its wrappers; and the bare env) per
-  control tick, against `simulate` per tick, same scenario (paper-calm 25 s), both plants.
-async_scaling: JSBSim Residual-v0 env-steps per wall second, AsyncVectorEnv of 2
-  sub-environments against SyncVectorEnv(1) in this process, for info="full" and
-  "minimal", with the per-step cost breakdown (`async_scaling`'s docstring).
+  control tick, against `simulate` per tick, same scenario (paper-calm 40 s), both plants.
+async_scaling (--parts async): JSBSim Residual-v0 env-steps per wall second,
+  AsyncVectorEnv of 2 sub-environments against SyncVectorEnv(1) in this process, for
+  info="full" and "minimal", with the per-step cost breakdown and the floor under it (the
+  pipe's round trip, a sleeping worker's cold step; `async_scaling`'s docstring).
 Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
 are run_bench.py's, kept) and the same to --json.
 """
@@ -257,13 +258,20 @@ def cold_step(info: str, repeats: int, pairs: int = 700, pause_s: float = 3e-4) 
 
 def async_scaling(repeats: int, steps: int = 1500) -> dict:
     """The JSBSim AsyncVectorEnv(2) against one process (SyncVectorEnv(1)), for each info
-    level, with the cost breakdown: the env's step in this process (CPU), what a vector
-    env adds per step without the flight (a `_Replay` env: Sync's info aggregation; Async's
-    pipes, pickling and aggregation: CPU of the parent and of each worker), and the bound
-    those CPU costs put on the speed-up on 2 idle cores: 2 t1 / max(t_env + t_worker,
-    (2 (t_env + t_worker) + t_parent) / 2), t1 one process's CPU per env step (the env's
-    step and Sync's aggregation). On a loaded machine the wall time adds the wake-up
-    latency of each pipe round trip (the replay's wall_us_per_step)."""
+    level, with the cost breakdown: the env's step in this process (CPU, t_env), what a
+    vector env adds per step without the flight (a `_Replay` env: Sync's info aggregation;
+    Async's pipes, pickling and aggregation: CPU of the parent t_parent and of each worker
+    t_worker), the env step's CPU after a pause (`cold_step`: the penalty p of a worker
+    that sleeps between steps) and the pipe's own round trip (`pipe_round_trip`). Two
+    models of the speed-up, t1 one process's CPU per env step (the env's step and Sync's
+    aggregation): `speedup_bound_2_cores` = 2 t1 / max(t_env + t_worker, (2 (t_env +
+    t_worker) + t_parent) / 2), the CPU bound on 2 idle cores if the parent's work
+    overlapped the workers'; `speedup_serial_model` = 2 t1 / (t_parent + t_env + p +
+    t_worker), Gymnasium's order (the parent sends, the workers step, the parent
+    collects) without the wake-up latencies. `env_step_us_for_1p8x`: the env step at which
+    this run's per-step overheads (the vector step's wall beyond t_env, and Sync's), held
+    fixed, would give 1.8x. On a loaded machine the wall time adds the wake-up latency of
+    each pipe round trip (the replay's wall_us_per_step)."""
     import gymnasium
     from functools import partial
     out = {"steps": steps}
@@ -294,11 +302,13 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
         # as fixed per step: 1.8x = 2 (t + s) / (t + O) needs an env step t >= 9 O - 10 s
         o_async = two["wall_us_per_step"] - t_env
         s_sync = one["wall_us_per_step"] - t_env
+        cold = cold_step(info, repeats)
+        serial = 2 * t1 / (t_parent + t_env + cold["penalty_us"] + t_worker)
         out[info] = {"env_step_cpu_us": t_env, "one_process": one, "async_2": two,
                      "replay_sync_1": sync_replay, "replay_async_2": async_replay,
-                     "cold_step": cold_step(info, repeats),
+                     "cold_step": cold,
                      "speedup": two["env_steps_per_s"] / one["env_steps_per_s"],
-                     "speedup_bound_2_cores": bound,
+                     "speedup_bound_2_cores": bound, "speedup_serial_model": serial,
                      "async_overhead_us_per_step": o_async,
                      "sync_overhead_us_per_step": s_sync,
                      "env_step_us_for_1p8x": 9.0 * o_async - 10.0 * s_sync}
@@ -373,7 +383,8 @@ def main(argv=None) -> int:
         r = a[info]
         print(f"JSBSim AsyncVectorEnv(2), info={info}: {r['async_2']['env_steps_per_s']:.0f} "
               f"env-steps/s against {r['one_process']['env_steps_per_s']:.0f} in one process: "
-              f"{r['speedup']:.2f}x (bound {r['speedup_bound_2_cores']:.2f}x); env step "
+              f"{r['speedup']:.2f}x (bound {r['speedup_bound_2_cores']:.2f}x, serial model "
+              f"{r['speedup_serial_model']:.2f}x); env step "
               f"{r['env_step_cpu_us']:.0f} us CPU; without the flight: Sync(1) "
               f"{r['replay_sync_1']['parent_cpu_us_per_step']:.0f} us, Async(2) parent "
               f"{r['replay_async_2']['parent_cpu_us_per_step']:.0f} us CPU, workers "
