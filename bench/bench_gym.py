@@ -261,17 +261,18 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
     level, with the cost breakdown: the env's step in this process (CPU, t_env), what a
     vector env adds per step without the flight (a `_Replay` env: Sync's info aggregation;
     Async's pipes, pickling and aggregation: CPU of the parent t_parent and of each worker
-    t_worker), the env step's CPU after a pause (`cold_step`: the penalty p of a worker
-    that sleeps between steps) and the pipe's own round trip (`pipe_round_trip`). Two
-    models of the speed-up, t1 one process's CPU per env step (the env's step and Sync's
+    t_worker), the env step's CPU after a pause (`cold_step`: what a worker that sleeps
+    between steps pays) and the pipe's own round trip (`pipe_round_trip`). Two models of
+    the speed-up, t1 one process's CPU per env step (the env's step and Sync's
     aggregation): `speedup_bound_2_cores` = 2 t1 / max(t_env + t_worker, (2 (t_env +
     t_worker) + t_parent) / 2), the CPU bound on 2 idle cores if the parent's work
-    overlapped the workers'; `speedup_serial_model` = 2 t1 / (t_parent + t_env + p +
-    t_worker), Gymnasium's order (the parent sends, the workers step, the parent
-    collects) without the wake-up latencies. `env_step_us_for_1p8x`: the env step at which
-    this run's per-step overheads (the vector step's wall beyond t_env, and Sync's), held
-    fixed, would give 1.8x. On a loaded machine the wall time adds the wake-up latency of
-    each pipe round trip (the replay's wall_us_per_step)."""
+    overlapped the workers'; `speedup_serial_cpu` = 2 t1 / (P + W), P and W the parent's
+    and each worker's CPU per vector step in the real AsyncVectorEnv(2) run: Gymnasium's
+    order (the parent sends, the workers step, the parent collects; neither overlaps the
+    other) without the wake-up latencies. `env_step_us_for_1p8x`: the env step at which
+    that model gives 1.8x, the overheads P + W - t_env and t1 - t_env held fixed
+    (9 (P + W - t_env) - 10 (t1 - t_env)). On a loaded machine the wall time adds the
+    wake-up latency of each pipe round trip (the replay's wall_us_per_step)."""
     import gymnasium
     from functools import partial
     out = {"steps": steps}
@@ -298,20 +299,16 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
         t_parent = async_replay["parent_cpu_us_per_step"]
         t_worker = async_replay["worker_cpu_us_per_step"]
         bound = 2 * t1 / max(t_env + t_worker, (2 * (t_env + t_worker) + t_parent) / 2)
-        # the vector step's wall beyond one env step (O) and Sync(1)'s beyond it (s), taken
-        # as fixed per step: 1.8x = 2 (t + s) / (t + O) needs an env step t >= 9 O - 10 s
-        o_async = two["wall_us_per_step"] - t_env
-        s_sync = one["wall_us_per_step"] - t_env
-        cold = cold_step(info, repeats)
-        serial = 2 * t1 / (t_parent + t_env + cold["penalty_us"] + t_worker)
+        p_cpu, w_cpu = two["parent_cpu_us_per_step"], two["worker_cpu_us_per_step"]
+        t1_cpu = one["parent_cpu_us_per_step"]
         out[info] = {"env_step_cpu_us": t_env, "one_process": one, "async_2": two,
                      "replay_sync_1": sync_replay, "replay_async_2": async_replay,
-                     "cold_step": cold,
+                     "cold_step": cold_step(info, repeats),
                      "speedup": two["env_steps_per_s"] / one["env_steps_per_s"],
-                     "speedup_bound_2_cores": bound, "speedup_serial_model": serial,
-                     "async_overhead_us_per_step": o_async,
-                     "sync_overhead_us_per_step": s_sync,
-                     "env_step_us_for_1p8x": 9.0 * o_async - 10.0 * s_sync}
+                     "speedup_bound_2_cores": bound,
+                     "speedup_serial_cpu": 2 * t1_cpu / (p_cpu + w_cpu),
+                     "env_step_us_for_1p8x": 9.0 * (p_cpu + w_cpu - t_env)
+                     - 10.0 * (t1_cpu - t_env)}
     out["pipe_round_trip"] = [pipe_round_trip(k, repeats) for k in (1, 2)]
     out["speedup"] = max(out[i]["speedup"] for i in ("full", "minimal"))
     out["env_steps_per_s"] = {"one_process": out["minimal"]["one_process"]["env_steps_per_s"],
@@ -383,8 +380,7 @@ def main(argv=None) -> int:
         r = a[info]
         print(f"JSBSim AsyncVectorEnv(2), info={info}: {r['async_2']['env_steps_per_s']:.0f} "
               f"env-steps/s against {r['one_process']['env_steps_per_s']:.0f} in one process: "
-              f"{r['speedup']:.2f}x (bound {r['speedup_bound_2_cores']:.2f}x, serial model "
-              f"{r['speedup_serial_model']:.2f}x); env step "
+              f"{r['speedup']:.2f}x (bound {r['speedup_bound_2_cores']:.2f}x); env step "
               f"{r['env_step_cpu_us']:.0f} us CPU; without the flight: Sync(1) "
               f"{r['replay_sync_1']['parent_cpu_us_per_step']:.0f} us, Async(2) parent "
               f"{r['replay_async_2']['parent_cpu_us_per_step']:.0f} us CPU, workers "
@@ -393,8 +389,8 @@ def main(argv=None) -> int:
               f"worker threads {r['async_2']['worker_threads']}; env step "
               f"{r['cold_step']['after_pause_us']:.0f} us CPU after a "
               f"{r['cold_step']['pause_us']:.0f} us pause, {r['cold_step']['hot_us']:.0f} hot; "
-              f"overhead per vector step {r['async_overhead_us_per_step']:.0f} us: 1.8x "
-              f"needs an env step of {r['env_step_us_for_1p8x']:.0f} us")
+              f"serial CPU model {r['speedup_serial_cpu']:.2f}x: 1.8x needs an env step of "
+              f"{r['env_step_us_for_1p8x']:.0f} us")
     for r in a["pipe_round_trip"] if a else ():
         print(f"pipe round trip, {r['workers']} worker(s), one byte: "
               f"{r['wall_us_per_round']:.1f} us wall, parent {r['parent_cpu_us_per_round']:.1f}"
