@@ -16,7 +16,7 @@ aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one
   episode start per aircraft (its Dryden realisation, fault schedule), not in the figure.
 single_env: Residual-v0 step (gymnasium.make, with its wrappers; and the bare env) per
   control tick, against `simulate` per tick, same scenario (paper-calm 40 s), both plants.
-async_scaling (--parts async): JSBSim Residual-v0 env-steps per wall second,
+async_scaling (--parts async or async_scaling): JSBSim Residual-v0 env-steps per wall second,
   AsyncVectorEnv of 2 sub-environments against SyncVectorEnv(1) in this process, for
   info="full" and "minimal", with the per-step cost breakdown and the floor under it (the
   pipe's round trip, a sleeping worker's cold step; `async_scaling`'s docstring).
@@ -353,7 +353,8 @@ def main(argv=None) -> int:
     ap.add_argument("--parts", default="batch,single_env,async",
                     help="comma-separated: batch, single_env, async (default: all)")
     args = ap.parse_args(argv)
-    parts = tuple(args.parts.split(","))
+    # a part may also be named by its key in the results (async_scaling: async)
+    parts = tuple("async" if p == "async_scaling" else p for p in args.parts.split(","))
     unknown = [p for p in parts if p not in PARTS]
     if unknown:
         ap.error(f"--parts: unknown {', '.join(unknown)} (one of {', '.join(PARTS)})")
