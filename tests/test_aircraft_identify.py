@@ -105,6 +105,19 @@ def test_no_trim_names_residuals_and_bound():
                       (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
 
 
+def test_no_trim_above_a_throttle_floor_names_the_lower_limit():
+    """The pa28 at 45 m/s level trims at throttle 0.92 (ftcbed's solver); with the throttle
+    limited to [0.99, 1] there is none, and the TrimError names the lower limit the
+    solution sits on (the solver's throttle starts 0.3 and 0.9 are put inside the limits,
+    not handed to least_squares outside them)."""
+    ac = resolve_aircraft("pa28")
+    fdm = ac.new_fdm(1 / 120)
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    assert solve_trim(fdm, 45.0, 1000.0, 0.0, lims, ac.alpha_max_rad).throttle < 0.95
+    with pytest.raises(TrimError, match=r"no trim: .* bound: throttle at its lower limit 0\.990$"):
+        solve_trim(fdm, 45.0, 1000.0, 0.0, lims, ac.alpha_max_rad, (0.99, 1.0))
+
+
 def test_identification_is_stored_with_the_run(tmp_path):
     """A wrapped aircraft's record meta carries the identified parameters the controller
     and the ideal model used (and they are the ones the ideal model flew)."""

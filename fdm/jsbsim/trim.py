@@ -171,7 +171,7 @@ def solve_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     best = None
     # a coarse start in throttle first (the throttle-speed curve is flat near the drag bucket)
     for thr0 in (x0[2], 0.3, 0.9):
-        start = np.array([x0[0], x0[1], thr0])
+        start = np.clip(np.array([x0[0], x0[1], thr0]), lo + 1e-9, hi - 1e-9)  # in the bounds
         from scipy.optimize import least_squares  # lazy: scipy, only when JSBSim's trim fails
         sol = least_squares(resid, start, bounds=(lo, hi), x_scale=[0.05, 0.05, 0.2],
                             diff_step=1e-4, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
