@@ -26,6 +26,9 @@ def test_glider_trims_on_its_glide():
         g = glide_angle(ac.new_fdm(1.0 / 120.0), V, H, (ac.elevator.min_rad, ac.elevator.max_rad),
                         ac.alpha_max_rad)
     assert math.radians(-6.0) < g < math.radians(-1.0)
+    with pytest.raises(TrimError, match=r"^no steady glide at 8 m/s: residuals udot .* gamma"):
+        glide_angle(ac.new_fdm(1.0 / 120.0), 8.0, H, (ac.elevator.min_rad, ac.elevator.max_rad),
+                    ac.alpha_max_rad)        # below its stall: no glide, named with residuals
     with pytest.raises(TrimError, match=r"a glider \(no engine.*its glide at 21.1 m/s is gamma"):
         identify("sgs126", V, H, 0.0)
     i = identify("sgs126", V, H, g)
