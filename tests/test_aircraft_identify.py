@@ -105,6 +105,43 @@ def test_no_trim_names_residuals_and_bound():
                       (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
 
 
+class _JSBSimTrimOff:
+    """The c172x's exec whose JSBSim trim (do_trim) lands 0.001 of throttle above its own
+    answer: a claimed trim off in one axis (udot 4e-3 m/s^2, qdot 5e-4 rad/s^2, wdot as
+    trimmed). Everything else is the exec's own."""
+
+    def __init__(self, fdm):
+        self._fdm = fdm
+
+    def __getattr__(self, name):
+        return getattr(self._fdm, name)
+
+    def __getitem__(self, key):
+        return self._fdm[key]
+
+    def __setitem__(self, key, value):
+        self._fdm[key] = value
+
+    def do_trim(self, mode):
+        self._fdm.do_trim(mode)
+        self._fdm["fcs/throttle-cmd-norm"] += 0.001
+
+
+def test_a_jsbsim_trim_off_in_udot_alone_is_not_taken():
+    """trim_aircraft takes JSBSim's trim only when udot, wdot and qdot all meet their
+    tolerances (re-evaluated with the engine settled): one off in udot alone (4x its
+    tolerance; wdot and qdot within theirs) is refused and ftcbed's solver trims instead,
+    every residual within tolerance."""
+    from ftcbed.fdm.jsbsim.trim import ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2
+    ac = resolve_aircraft("c172x")
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    fdm = _JSBSimTrimOff(ac.new_fdm(1 / 120))
+    tp = trim_aircraft(fdm, 50.0, 1000.0, 0.0, lims, ac.alpha_max_rad)
+    assert tp.method == "ftcbed"
+    assert abs(tp.residual[0]) <= ACCEL_TOL_MPS2 and abs(tp.residual[1]) <= ACCEL_TOL_MPS2
+    assert abs(tp.residual[2]) <= QDOT_TOL_RAD_S2
+
+
 def test_no_trim_above_a_throttle_floor_names_the_lower_limit():
     """The pa28 at 45 m/s level trims at throttle 0.92 (ftcbed's solver); with the throttle
     limited to [0.99, 1] there is none, and the TrimError names the lower limit the

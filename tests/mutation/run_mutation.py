@@ -160,11 +160,13 @@ MODULES = {
     "trim": ("fdm/jsbsim/trim.py", None, {"after": [
         "tests/test_jsbsim_plant.py::test_trim_matches_the_analytic_trim",
         "tests/test_jsbsim_plant.py::test_open_loop_from_trim_holds_altitude",
-        "tests/test_aircraft_glider.py", "tests/test_aircraft_trim_march.py",
-        "tests/test_aircraft_engines.py",
+        "tests/test_aircraft_trim_march.py", "tests/test_aircraft_engines.py",
         # ftcbed's own solver and its TrimError (the others trim where JSBSim's trim works)
         "tests/test_aircraft_identify.py::test_own_solver_matches_jsbsim_trim",
-        "tests/test_aircraft_identify.py::test_no_trim_names_residuals_and_bound"]}),
+        "tests/test_aircraft_identify.py::test_no_trim_names_residuals_and_bound",
+        "tests/test_aircraft_identify.py::test_no_trim_above_a_throttle_floor_names_the_lower_limit",
+        "tests/test_aircraft_identify.py::test_a_jsbsim_trim_off_in_udot_alone_is_not_taken",
+        "tests/test_aircraft_glider.py"]}),
     # the generated FCS: the file test first (a changed XML fails it at once), then the
     # chains flown on JSBSim
     "fcs": ("fdm/jsbsim/fcs.py", None, {"after": [
