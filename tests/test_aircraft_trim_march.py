@@ -65,6 +65,8 @@ def test_engine_that_starts_after_steps_trims_by_flying(tmp_path):
     fdm = ac.new_fdm(1.0 / 120.0)
     tp = _trim(ac, fdm)
     assert tp.method == "time-march"
+    # the march's wings-level loop is gone: the lateral commands are left neutral
+    assert fdm["fcs/aileron-cmd-norm"] == 0.0 and fdm["fcs/rudder-cmd-norm"] == 0.0
     r = tp.residual
     assert abs(r[0]) <= MARCH_UDOT_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2 \
         and abs(r[2]) <= QDOT_TOL_RAD_S2, r
