@@ -63,3 +63,18 @@ def test_controller_setup_carries_trim_and_linear_model():
     full = native.linear_model(full=True)         # the Aerosonde's, radian lateral inputs
     assert full.aircraft == "aerosonde" and full.A.shape == (10, 10)
     assert full.inputs[2:] == ("aileron_rad", "rudder_rad") and full is native.linear_model(full=True)
+
+
+@pytest.mark.slow
+def test_no_level_flight_flies_a_powered_descent():
+    """The B17's unsupercharged engines (472 of 1200 hp at 1000 m) hold level flight at no
+    survey speed: its condition is a steady powered descent (POWERED_DESCENT_DEG), trimmed
+    with the throttle inside its range, and the calm case flies from it."""
+    row = sv.survey_one("B17", "bundled")
+    assert row.error is None and row.descent and "no trim" in row.descent
+    assert row.gamma_deg in sv.POWERED_DESCENT_DEG and not row.glider
+    assert row.stall_speed_mps < row.airspeed_mps < 3.5 * row.stall_speed_mps
+    assert max(abs(r) for r in row.trim_residual[:2]) <= 1e-3
+    assert 0.0 < row.throttle < 1.0
+    assert row.flies
+    assert f"descent {row.gamma_deg:g} deg" in sv.markdown([row])

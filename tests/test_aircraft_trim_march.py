@@ -78,3 +78,21 @@ def test_engine_that_starts_after_steps_trims_by_flying(tmp_path):
     assert abs(math.degrees(tp.alpha_rad - ref.alpha_rad)) < 0.1
     assert abs(math.degrees(tp.elevator_rad - ref.elevator_rad)) < 0.2
     assert abs(tp.throttle - ref.throttle) < 0.01
+
+
+def test_a_ground_roll_is_no_trim():
+    """The B17 (unsupercharged engines: no level flight at 75.9 m/s, 1000 m, full throttle)
+    descends under the stabilising loop until it rolls on its wheels, where the accelerations
+    settle (gamma 0, udot ~1e-4 m/s^2 at 42.8 m/s): that ground roll is not a trim. The loop
+    stops at the first ground reaction and says so."""
+    from ftcbed.fdm.jsbsim.trim import march_trim
+    ac = acm.resolve_aircraft("B17")
+    fdm = ac.new_fdm(1.0 / 120.0)
+    with c_stdout_silenced(), pytest.raises(TrimError) as ei:
+        march_trim(fdm, 75.9, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                   ac.alpha_max_rad)
+    msg = str(ei.value)
+    assert "reached the ground" in msg and "throttle 1.000" in msg, msg
+    # it stopped at the touchdown, not after the loop's 400 s: 1000 m lost well before
+    t_s = float(msg.split("after ")[1].split(" s")[0])
+    assert 30.0 < t_s < 300.0 and fdm["position/h-agl-ft"] < 30.0

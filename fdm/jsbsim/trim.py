@@ -401,8 +401,9 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     qdot have stayed inside 10x the tolerances for MARCH_HOLD_S, the loop's alpha, elevator
     and throttle are evaluated at the exact condition with the engine as flown (not settled
     again) and polished by least squares on (alpha, elevator); the throttle is the loop's.
-    TrimError when the loop does not settle within MARCH_MAX_S (what it reached) or the
-    polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2)."""
+    TrimError when the loop reaches the ground (a ground reaction: the settled state of a
+    power-limited aircraft is otherwise its ground roll), does not settle within MARCH_MAX_S
+    (what it reached) or the polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2)."""
     from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
     lo_de, hi_de = elevator_limits_rad
@@ -484,6 +485,11 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
                fdm["accelerations/qdot-rad_sec2"])
         if not all(math.isfinite(v) for v in acc):
             raise TrimError(f"the state went non-finite at {t:.1f} s")
+        if fdm["forces/fbz-gear-lbs"] != 0.0:   # on its wheels: a ground roll is no trim
+            raise TrimError(
+                f"the stabilising loop reached the ground after {t:.1f} s (from "
+                f"{altitude_m:g} m, at {fdm['velocities/vt-fps'] * FT_M:.2f} m/s, throttle "
+                f"{thr:.3f}): no steady flight at this condition with the engines as flown")
         worst = (t, V, gam, acc)
         # udot inside the tolerance itself: the polish cannot move the throttle (the engine
         # is held as flown there); wdot and qdot it polishes

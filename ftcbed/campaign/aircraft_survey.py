@@ -12,7 +12,10 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
    case climbs); a glider on its glide; an aircraft with no rockets' propellant is a glider;
    a power-limited one (no speed climbs CLIMB_DEG) at the first speed that trims level,
    its reference starting at the first of POWER_LIMITED_STARTS_DEG it can climb STEP_DEG
-   above;
+   above; one that trims level at no speed (its engines, as modelled, cannot hold level
+   flight: the B17's unsupercharged engines) on the first of POWERED_DESCENT_DEG that
+   trims, a steady powered descent flown as a glider's (reference its descent, then 2 deg
+   steeper);
 2. the identified parameters' sanity: CLalpha > 0, Cmalpha < 0, Cmq < 0, Cmde < 0 (ftcbed's
    elevator command is the surface, positive trailing edge down, through the measured map);
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
@@ -49,6 +52,8 @@ STEP_DEG = 2.0           # the paper's step (3 -> 5 deg)
 #: of 3 deg (the first whose climb STEP_DEG above trims), then the paper's step: a +2 deg
 #: step it can hold, not a climb its engine cannot sustain
 POWER_LIMITED_STARTS_DEG = (1.0, -1.0, -2.0)   # the last ends level: it trims
+#: an aircraft that trims level at no speed: the steady powered descents tried (deg)
+POWERED_DESCENT_DEG = (-3.0, -5.0, -8.0)
 #: (label, controller spec, params): the paper's law and examples/pitch_pi.py's PI law with
 #: its gains placed on the aircraft's identified model (the Aerosonde's fixed gains move an
 #: airliner's nose 30 times less)
@@ -76,6 +81,7 @@ class SurveyRow:
     glider: bool = False                   # no engine (or rockets without propellant): glides
     gamma_deg: float = 0.0                 # the condition's flight-path angle
     climb: str | None = None               # why no speed trims climbing CLIMB_DEG, if none
+    descent: str | None = None             # why no speed trims level: flown descending
     reference_deg: float | None = None     # power-limited: the reference before the step
     airspeed_mps: float | None = None
     altitude_m: float | None = None
@@ -126,8 +132,9 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
              gamma_deg: float = 0.0, params: dict | None = None,
              reference_deg: float | None = None) -> dict:
     """The survey's calm case of one aircraft with one law: {status, e1_max_deg, flies,
-    reason}. A glider starts on its glide (gamma_deg) and the reference steps 2 deg steeper
-    at 20 s (the paper's +2 deg would ask for a glide it cannot sustain). reference_deg: a
+    reason}. A glider starts on its glide (gamma_deg), an aircraft that cannot fly level on
+    its powered descent, and the reference steps 2 deg steeper at 20 s (the paper's +2 deg
+    would ask for a path it cannot sustain). reference_deg: a
     power-limited aircraft's reference before the paper's +2 deg step (instead of 3 deg)."""
     examples = _examples_dir()
     if controller.startswith("pitch_pi:") and examples is None:
@@ -140,7 +147,7 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
         sets["controller.params"] = dict(params)
     if reference_deg is not None:
         sets["reference.initial_deg"] = reference_deg
-    if gamma_deg:       # a glider: its glide, then 2 deg steeper (a shallower one it cannot hold)
+    if gamma_deg:       # a glider or a powered descent: its path, then 2 deg steeper
         sets.update({"initial.gamma_deg": gamma_deg, "reference.initial_deg": gamma_deg,
                      "reference.segments": [{"kind": "step", "start_s": STEP_S,
                                              "value_deg": -2.0}]})
@@ -222,6 +229,22 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
                 row.reference_deg = start
                 break
             row.climb += f"; not climbing {start + STEP_DEG:g} deg either ({why})"
+    if ident is None and reasons and not row.glider:
+        # no level flight at any speed: a steady powered descent, flown as a glider's
+        level = "; ".join(reasons)
+        for gdeg in POWERED_DESCENT_DEG:
+            for v in speeds:
+                if not rg.airspeed_min_mps < v < rg.airspeed_max_mps:
+                    continue
+                try:
+                    ident = identify(name, v, h, math.radians(gdeg))
+                except Exception as exc:
+                    reasons.append(f"{v:g} m/s, gamma {gdeg:g} deg: {' '.join(str(exc).split())}")
+                    continue
+                row.airspeed_mps, row.gamma_deg, row.descent = v, gdeg, level
+                break
+            if ident is not None:
+                break
     if ident is None:
         row.error = "no trim at " + "; ".join(reasons) if reasons else "no speed in its envelope"
         return row
@@ -351,12 +374,16 @@ def markdown(rows: list[SurveyRow]) -> str:
         san = "ok" if not r.sanity else "; ".join(r.sanity)
         neutral = (f" FlightGear-only properties created at 0: {', '.join(r.neutral_properties)}"
                    if r.neutral_properties else "")
-        glide = f", glide {r.gamma_deg:.2f} deg" if r.glider else ""
+        glide = f", glide {r.gamma_deg:.2f} deg" if r.glider else \
+            (f", descent {r.gamma_deg:g} deg" if r.descent else "")
         if r.climb:
             start = (f" Flown from a reference of {r.reference_deg:g} deg, stepping "
                      f"{STEP_DEG:g} deg at {STEP_S:g} s." if r.reference_deg is not None else "")
             neutral_climb = (f" No speed trims climbing {CLIMB_DEG:g} deg (power-limited): "
                              f"{r.climb}.{start}")
+        elif r.descent:
+            neutral_climb = (" No speed trims level (its engines cannot hold level flight), "
+                             f"flown on a steady powered descent: {r.descent}.")
         else:
             neutral_climb = ""
         lines.append(
