@@ -122,3 +122,37 @@ def test_rocket_burns_with_its_tanks_filled(tmp_path):
     assert fdm[e + "thrust-lbs"] == pytest.approx(expect_lbf, rel=1e-9)
     assert fdm[e + "thrust-lbs"] * LBF_N > 1.5e5
     assert burn(0.3)[e + "thrust-lbs"] == 0.0
+
+
+def test_engines_without_usable_thrust_make_a_glider():
+    """The C130's t56 is a turbine (jet) engine model driving a propeller: flown at full
+    throttle its four engines give ~140 lbf of its 109 807 lbf (JSBSim's FGTurbine hands its
+    thrust to FGPropeller, which takes it as shaft power). The wrapper measures that
+    (trim.unpowered_engines: under 2 % of the weight at rest and flying) and the trim glides
+    (throttle 0, steady at the glide angle). The same check leaves an engine that works (the
+    c172x) and one whose engines starve after 6 s (the Concorde: 14 % of its weight as a mean
+    over 1..10 s) powered."""
+    import math
+    from ftcbed.fdm.jsbsim.trim import (LATITUDE_DEG, LONGITUDE_DEG, UNPOWERED_PROPERTY,
+                                        UNPOWERED_THRUST_TO_WEIGHT, full_throttle_thrust_lbf,
+                                        glide_angle)
+    ac = acm.resolve_aircraft("C130")
+    assert ac.unpowered and "no usable thrust" in ac.unpowered
+    with c_stdout_silenced():
+        flown, w = full_throttle_thrust_lbf(ac.new_fdm(1.0 / 120.0), 70.8, 1000.0, False,
+                                            False)
+    assert 0.0 < flown < UNPOWERED_THRUST_TO_WEIGHT * w
+    fdm = ac.new_fdm(1.0 / 120.0)
+    assert fdm[UNPOWERED_PROPERTY] == 1.0
+    fdm["ic/lat-geod-deg"], fdm["ic/long-gc-deg"] = LATITUDE_DEG, LONGITUDE_DEG  # the trim's
+    with c_stdout_silenced():
+        g = glide_angle(fdm, 82.2, 3000.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                        ac.alpha_max_rad)
+        tp = trim_aircraft(fdm, 82.2, 3000.0, g, (ac.elevator.min_rad, ac.elevator.max_rad),
+                           ac.alpha_max_rad)
+    assert tp.method == "glide" and tp.throttle == 0.0 and -10.0 < math.degrees(g) < -3.0
+    assert max(abs(r) for r in tp.residual) <= 1e-3
+    for name in ("c172x", "Concorde"):
+        other = acm.resolve_aircraft(name)
+        assert other.unpowered is None, name
+        assert not other.new_fdm(1.0 / 120.0).get_property_manager().hasNode(UNPOWERED_PROPERTY)

@@ -138,7 +138,7 @@ def test_the_wrapper_cache_key_covers_the_generators_source(tmp_path):
     cache folder's name now carries the generator's source hash: edit either source file
     in a copy and the key changes; the key of the real files is the one the plant uses."""
     from ftcbed.fdm.jsbsim import aircraft as ac
-    assert sorted(p.name for p in ac.WRAPPER_SOURCES) == ["aircraft.py", "fcs.py"]
+    assert sorted(p.name for p in ac.WRAPPER_SOURCES) == ["aircraft.py", "fcs.py", "trim.py"]
     assert all(p.is_file() for p in ac.WRAPPER_SOURCES)
     copies = []
     for p in ac.WRAPPER_SOURCES:

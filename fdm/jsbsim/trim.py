@@ -211,7 +211,8 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     off and integration resumed. Raises TrimError (one line) when there is no trim."""
     _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, 0.0, heading_rad, latitude_deg,
             longitude_deg)
-    if fdm.get_propulsion().get_num_engines() == 0 or unpowered_rockets(fdm):
+    if fdm.get_propulsion().get_num_engines() == 0 or unpowered_rockets(fdm) or \
+            unpowered_flagged(fdm):
         tp = _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                           alpha_max_rad, heading_rad)
         release(fdm)
@@ -317,6 +318,75 @@ def unpowered_rockets(fdm) -> bool:
     return all(t == 0.0 for t in thrust)
 
 
+#: set to 1 by the wrapper (its throttle system) when the engines make no usable thrust
+UNPOWERED_PROPERTY = "ftcbed/engines-unpowered"
+#: engines whose total thrust at full throttle stays below this share of the weight both at
+#: rest and in flight make no usable thrust as modelled: the aircraft is flown as a glider
+UNPOWERED_THRUST_TO_WEIGHT = 0.02
+UNPOWERED_RUN_S = 10.0      # simulated time at full throttle before the thrust is read
+
+
+def unpowered_flagged(fdm) -> bool:
+    """True when the wrapper found the engines without usable thrust (UNPOWERED_PROPERTY)."""
+    pm = fdm.get_property_manager()
+    return pm.hasNode(UNPOWERED_PROPERTY) and fdm[UNPOWERED_PROPERTY] > 0.5
+
+
+def full_throttle_thrust_lbf(fdm, airspeed_mps: float, altitude_m: float, held: bool,
+                             pilot_start: bool) -> tuple[float, float]:
+    """(the mean total thrust lbf from 1 s on, weight lbf) over UNPOWERED_RUN_S at full
+    throttle (the first second holds what init_running's steady state left, the C130's
+    700 000 lbf; some engines run out of their feed tank's fuel later, the Concorde's at 6 s),
+    the engines
+    started (init_running; pilot_start: then as the flown trim starts them too: magnetos,
+    fuel, the starter for the first half, which stops some turbines such as the Concorde's)
+    from level flight at the airspeed and altitude, controls neutral. held: the aircraft
+    held at rest (forces/hold-down: the static thrust), else flying. The exec is used up (a
+    fresh one per call)."""
+    _set_ic(fdm, airspeed_mps, altitude_m, 0.0, math.radians(3.0))
+    fdm["fcs/throttle-cmd-norm"] = 1.0
+    if not fdm.run_ic():
+        raise TrimError("JSBSim run_ic failed")
+    start_engines(fdm)
+    if fdm.integration_suspended():
+        fdm.resume_integration()
+    if pilot_start:
+        fdm["propulsion/magneto_cmd"] = 3.0
+        fdm["propulsion/cutoff_cmd"] = 0.0
+        fdm["propulsion/starter_cmd"] = 1.0
+    fdm["forces/hold-down"] = 1.0 if held else 0.0
+    dt = fdm.get_delta_t()
+    n, n_eng = int(round(UNPOWERED_RUN_S / dt)), fdm.get_propulsion().get_num_engines()
+    total, m = 0.0, 0
+    for k in range(n):
+        fdm["fcs/throttle-cmd-norm"] = 1.0
+        if pilot_start and k == n // 2:
+            fdm["propulsion/starter_cmd"] = 0.0
+        fdm.run()
+        if k * dt >= 1.0:      # the L410's propeller chatters near rest: a mean, not a peak
+            total += sum(fdm[f"propulsion/engine[{i}]/thrust-lbs"] for i in range(n_eng))
+            m += 1
+    return total / max(m, 1), fdm["inertia/weight-lbs"]
+
+
+def unpowered_engines(new_fdm, airspeed_mps: float, altitude_m: float) -> str | None:
+    """None when the engines make usable thrust; else why not (one line): their total thrust
+    at full throttle, held at rest and flying at the airspeed, started either way
+    (full_throttle_thrust_lbf), stays below UNPOWERED_THRUST_TO_WEIGHT of the weight every
+    time. new_fdm: a factory of fresh execs of the aircraft."""
+    rest = flown = -math.inf
+    for pilot_start in (False, True):
+        r, w = full_throttle_thrust_lbf(new_fdm(), airspeed_mps, altitude_m, True, pilot_start)
+        f, _ = full_throttle_thrust_lbf(new_fdm(), airspeed_mps, altitude_m, False, pilot_start)
+        rest, flown = max(rest, r), max(flown, f)
+        if max(rest, flown) >= UNPOWERED_THRUST_TO_WEIGHT * w:
+            return None
+    return (f"the engines make no usable thrust as modelled: {rest:.0f} lbf at rest "
+            f"and {flown:.0f} lbf flying at {airspeed_mps:.1f} m/s, {altitude_m:g} m, at full "
+            f"throttle (means from 1 to {UNPOWERED_RUN_S:g} s), of a weight of {w:.0f} lbf (under "
+            f"{100 * UNPOWERED_THRUST_TO_WEIGHT:g} %): flown as a glider")
+
+
 def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                  alpha_max_rad, heading_rad) -> TrimPoint:
     """An aircraft without engines: (alpha, elevator) at the given gamma, throttle 0; the
@@ -343,7 +413,8 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
         g = f"its glide at {airspeed_mps:g} m/s is gamma {math.degrees(glide_angle(fdm, airspeed_mps, altitude_m, elevator_limits_rad, alpha_max_rad, heading_rad)):.2f} deg"
     except TrimError as exc:
         g = str(exc)
-    raise TrimError(f"a glider (no engine, or rockets without propellant) has no steady flight at gamma "
+    raise TrimError(f"a glider (no engine, rockets without propellant or engines without usable "
+                    f"thrust) has no steady flight at gamma "
                     f"{math.degrees(gamma_rad):.2f} deg: {g} (initial.gamma_deg)")
 
 

@@ -82,6 +82,7 @@ class SurveyRow:
     gamma_deg: float = 0.0                 # the condition's flight-path angle
     climb: str | None = None               # why no speed trims climbing CLIMB_DEG, if none
     descent: str | None = None             # why no speed trims level: flown descending
+    unpowered: str | None = None           # why its engines make no usable thrust (a glider)
     reference_deg: float | None = None     # power-limited: the reference before the step
     airspeed_mps: float | None = None
     altitude_m: float | None = None
@@ -194,6 +195,7 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
         row.error = " ".join(str(exc).split())
         return row
     row.glider = ac.n_engines == 0 or _unpowered(ac)
+    row.unpowered = ac.unpowered
     h = GLIDER_ALTITUDE_M if row.glider else ALTITUDE_M
     vs = rg.airspeed_min_mps / math.sqrt(_density_ratio(h))
     row.stall_speed_mps, row.altitude_m = vs, h
@@ -290,11 +292,14 @@ def _climb_trims(ac, airspeed_mps: float, gamma_rad: float) -> str | None:
 
 
 def _unpowered(ac) -> bool:
-    """Rockets only, and no propellant (ftcbed.fdm.jsbsim.trim.unpowered_rockets)."""
+    """Rockets only, and no propellant (ftcbed.fdm.jsbsim.trim.unpowered_rockets), or engines
+    without usable thrust as modelled (Aircraft.unpowered)."""
     from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: start-up budget: loads jsbsim only when used
     from ftcbed.fdm.jsbsim.trim import unpowered_rockets  # lazy: start-up budget: loads jsbsim only when used
     if ac.elevator is None:
         return False
+    if ac.unpowered:
+        return True
     with c_stdout_silenced():
         return unpowered_rockets(ac.new_fdm(1.0 / 120.0))
 
@@ -381,6 +386,8 @@ def markdown(rows: list[SurveyRow]) -> str:
                      f"{STEP_DEG:g} deg at {STEP_S:g} s." if r.reference_deg is not None else "")
             neutral_climb = (f" No speed trims climbing {CLIMB_DEG:g} deg (power-limited): "
                              f"{r.climb}.{start}")
+        elif r.unpowered:
+            neutral_climb = f" {r.unpowered[0].upper()}{r.unpowered[1:]}."
         elif r.descent:
             neutral_climb = (" No speed trims level (its engines cannot hold level flight), "
                              f"flown on a steady powered descent: {r.descent}.")
