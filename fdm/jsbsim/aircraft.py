@@ -31,7 +31,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES, surface_fault_channel, wrapper_fcs_xml
+from ftcbed.fdm.jsbsim.fcs import (WRAPPED_SURFACES, norm_surface_channel, surface_fault_channel,
+                                   wrapper_fcs_xml)
 from ftcbed.fdm.units import FT_M
 from ftcbed.resources import jsbsim_root
 
@@ -52,7 +53,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 13         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
+WRAPPER_VERSION = 14         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -603,15 +604,22 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
                          native=False, sha256=digest, root=stage, n_engines=n_eng)
         from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: jsbsim (start-up budget)
         neutral: list[str] = []
+        norm_only = False       # the elevator exists only as a normalised position
         for _ in range(_NEUTRAL_MAX + 1):
             # properties only FlightGear sets: each one JSBSim reports missing is created
             # (neutral) and the copy loaded again
             text = _insert_system(stripped, (NEUTRAL_SYSTEM,)) if neutral else stripped
+            if norm_only:
+                text = _insert_fcs_channel(text, norm_surface_channel())
             (acdir / main_rel).write_text(text)
             (acdir / f"{NEUTRAL_SYSTEM}.xml").write_text(neutral_system_xml(tuple(neutral)))
             try:
                 with c_stdout_silenced():
                     _probe_flight(probe)
+                    if not norm_only and norm_only_elevator(probe):
+                        norm_only = True
+                        text = _insert_fcs_channel(text, norm_surface_channel())
+                        (acdir / main_rel).write_text(text)
                     emap = _elevator_or_pilot_map(probe)
                     # a fly-by-wire pitch channel's lag is the aircraft's own FCS, not a servo
                     servo = ElevatorServo(0.0, math.inf) if emap.pilot else \
@@ -648,7 +656,8 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             "files": {k: str(v) for k, v in sorted(files.items())},
             "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
-            "elevator_sign": emap.sign, "elevator_pilot": emap.pilot, "surfaces": [list(x) for x in surfaces],
+            "elevator_sign": emap.sign, "elevator_pilot": emap.pilot,
+            "elevator_from_norm": norm_only, "surfaces": [list(x) for x in surfaces],
             "lateral_maps": [[k, list(m.rad), list(m.norm), m.sign] for k, m in lat_maps],
             "elevator_servo": servo.to_json(), "unpowered": unpowered},
             indent=1))
@@ -806,6 +815,27 @@ def measure_elevator_servo(ac: Aircraft, emap: ElevatorMap) -> ElevatorServo:
         amp / SERVO_DT_S
     rate = slope if slope < SERVO_RATE_FRACTION * lag_slope else math.inf
     return ElevatorServo(tau, rate)
+
+
+def norm_only_elevator(ac: Aircraft) -> bool:
+    """True when the aircraft's elevator exists only as a normalised position: in a frozen
+    probe, fcs/elevator-cmd-norm held at -1 and at +1 moves fcs/elevator-pos-norm but not
+    fcs/elevator-pos-rad (nothing writes it; the T38's aerodynamics read the norm). The
+    wrapper then gives the position an angle (ftcbed.fdm.jsbsim.fcs.norm_surface_channel)."""
+    fdm = _frozen_probe(ac)
+    pm = fdm.get_property_manager()
+    if not (pm.hasNode("fcs/elevator-pos-norm") and pm.hasNode("fcs/elevator-pos-rad")):
+        return False
+    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+    ends = []
+    for n in (-1.0, 1.0):
+        fdm["fcs/elevator-cmd-norm"] = n
+        for _ in range(_MAP_SETTLE_RUNS):
+            fdm.run()
+        ends.append((float(fdm["fcs/elevator-pos-norm"]), float(fdm["fcs/elevator-pos-rad"])))
+    fdm["fcs/elevator-cmd-norm"] = 0.0
+    (na, ra), (nb, rb) = ends
+    return abs(nb - na) > 1e-6 and abs(rb - ra) < 1e-12
 
 
 def measure_elevator_map(ac: Aircraft) -> ElevatorMap:
@@ -1062,10 +1092,34 @@ class Ranges:
     airspeed_max_mps: float
     alpha_stall_rad: float
     source: str
+    # limit load factors (g, 1 in level flight; inf: none): a wrapped aircraft's from its
+    # certification category (load_factor_limits); a native one declares none
+    load_factor_max: float = math.inf
+    load_factor_min: float = -math.inf
 
 
 STALL_TO_MAX_SPEED = 3.5        # wrapped aircraft: airspeed_max = 3.5 x the 1-g stall speed
 ALPHA_STALL_DEFAULT_RAD = math.radians(18.0)
+#: 14 CFR 23: aeroplanes of at most 12 500 lb (23.1(a), normal category) certify under part
+#: 23, heavier ones under part 25
+PART23_WEIGHT_MAX_LBF = 12500.0
+#: CS-22.337 (sailplanes, utility category): the limit manoeuvring load factors of a glider
+GLIDER_LOAD_FACTORS = (5.3, -2.65)
+
+
+def load_factor_limits(weight_lbf: float, n_engines: int) -> tuple[float, float, str]:
+    """The limit manoeuvring load factors (n_max, n_min in g) of an aircraft's certification
+    category and the rule they come from: no engine: a sailplane, CS-22.337 utility
+    (+5.3, -2.65); at most PART23_WEIGHT_MAX_LBF: 14 CFR 23.337 normal category,
+    n = 2.1 + 24000 / (W + 10000) but at most 3.8, negative 0.4 n; heavier: 14 CFR 25.337,
+    the same formula but at least 2.5 and at most 3.8, negative -1.0 (W in lbf)."""
+    if n_engines == 0:
+        return GLIDER_LOAD_FACTORS + ("CS-22.337 utility (sailplane)",)
+    n = 2.1 + 24000.0 / (weight_lbf + 10000.0)
+    if weight_lbf <= PART23_WEIGHT_MAX_LBF:
+        n = min(n, 3.8)
+        return n, -0.4 * n, f"14 CFR 23.337 normal category at {weight_lbf:.0f} lbf"
+    return min(max(n, 2.5), 3.8), -1.0, f"14 CFR 25.337 at {weight_lbf:.0f} lbf"
 
 
 def aircraft_ranges(spec: str) -> Ranges:
@@ -1073,7 +1127,8 @@ def aircraft_ranges(spec: str) -> Ranges:
     its XML; a wrapped one gets the stall angle of its <alphalimits> (else 18 deg), a minimum
     airspeed at its sea-level 1-g stall speed (CL at that angle, read through JSBSim) and a
     maximum of 3.5 times that (a sanity bound, not the aircraft's V_NE: set
-    envelope.airspeed_max_mps for a real limit)."""
+    envelope.airspeed_max_mps for a real limit), and the limit load factors of its
+    certification category by weight (load_factor_limits)."""
     return _ranges(str(spec))
 
 
@@ -1115,6 +1170,8 @@ def _compute_ranges(ac: Aircraft) -> Ranges:
         raise AircraftError(f"aircraft {spec!r}: no lift at its stall angle "
                             f"{math.degrees(a_st):.1f} deg (CL {cl:.3g})")
     vs = math.sqrt(2.0 * w_lbf / (rho * fdm["metrics/Sw-sqft"] * cl)) * FT_M
+    n_max, n_min, rule = load_factor_limits(w_lbf, ac.n_engines)
     src = ("<alphalimits>" if ac.alpha_max_rad is not None else "18 deg default") + \
-        f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level"
-    return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src)
+        f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level; load factors " \
+        f"{n_max:.2f} / {n_min:.2f} g: {rule}"
+    return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src, n_max, n_min)
