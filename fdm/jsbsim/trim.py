@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
+from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced as _c_stdout_silenced
 
 from ftcbed.fdm.units import FT_M
 ACCEL_TOL_MPS2 = 1e-3     # |udot|, |wdot| at the trim: 1 mm/s of drift per second

@@ -9,14 +9,11 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
    stall speed at that altitude (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges, scaled by the
    density ratio) inside its envelope at which the trim (JSBSim's, least squares, flown in
    time) and the identification succeed and a steady CLIMB_DEG climb trims too (the calm
-   case climbs); a glider on its glide; an aircraft with rockets only is a glider, its
-   engines not lit (ftcbed.fdm.jsbsim.trim.rocket_glider);
-   a power-limited one (no speed climbs CLIMB_DEG) at the first speed that trims level,
-   its reference starting at the first of POWER_LIMITED_STARTS_DEG it can climb STEP_DEG
-   above; one that trims level at no speed (its engines, as modelled, cannot hold level
-   flight: the B17's unsupercharged engines) on the first of POWERED_DESCENT_DEG that
-   trims, a steady powered descent flown as a glider's (reference its descent, then 2 deg
-   steeper);
+   case climbs); a glider (rockets only, not lit; engines without usable thrust) on its
+   glide; a power-limited one (no CLIMB_DEG climb) at the first speed that trims level,
+   its reference from the first of POWER_LIMITED_STARTS_DEG it can climb STEP_DEG above;
+   one that trims level at no speed (the B17) on the first steady powered descent of
+   POWERED_DESCENT_DEG, flown as a glider's;
 2. the identified parameters' sanity: CLalpha > 0, Cmalpha < 0, Cmq < 0, Cmde < 0 (ftcbed's
    elevator command is the surface, positive trailing edge down, through the measured map);
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
