@@ -98,3 +98,30 @@ def test_a_ground_roll_is_no_trim():
     # it stopped at the touchdown, not after the loop's 400 s: 1000 m lost well before
     t_s = float(msg.split("after ")[1].split(" s")[0])
     assert 30.0 < t_s < 300.0 and fdm["position/h-agl-ft"] < 30.0
+
+
+def test_a_polish_off_in_wdot_alone_is_refused(monkeypatch):
+    """march_trim takes the polished point only when udot, wdot and qdot all meet their
+    tolerances: the pa28 marched to equilibrium (45 m/s, 1000 m, level), its polish shifted
+    to settle 5e-3 m/s^2 off in wdot (5x ACCEL_TOL_MPS2; qdot still driven to 0, udot left
+    inside MARCH_UDOT_TOL_MPS2) is a TrimError whose message states those residuals. Only
+    the polish's target moves: the march, the acceptance and JSBSim are the real ones."""
+    import scipy.optimize
+    from ftcbed.fdm.jsbsim.trim import march_trim
+    real = scipy.optimize.least_squares
+    wdot_off_mps2 = 5e-3
+
+    def settles_off_in_wdot(fun, x0, **kw):   # fun: (wdot, qdot) / their tolerances
+        return real(lambda x: fun(x) - [wdot_off_mps2 / ACCEL_TOL_MPS2, 0.0], x0, **kw)
+
+    monkeypatch.setattr(scipy.optimize, "least_squares", settles_off_in_wdot)
+    ac = acm.resolve_aircraft("pa28")
+    fdm = ac.new_fdm(1.0 / 120.0)
+    with c_stdout_silenced(), pytest.raises(TrimError, match="polished residuals") as ei:
+        march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
+    msg = str(ei.value)
+    udot, wdot, qdot = (float(msg.split(f"{k} ")[-1].split(" ")[0])
+                        for k in ("udot", "wdot", "qdot"))
+    assert abs(udot) <= MARCH_UDOT_TOL_MPS2, msg
+    assert wdot == pytest.approx(wdot_off_mps2, rel=1e-2), msg
+    assert abs(qdot) <= 1e-2 * QDOT_TOL_RAD_S2, msg
