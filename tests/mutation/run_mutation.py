@@ -173,7 +173,11 @@ MODULES = {
         ["tests/test_surface_faults.py::test_native_fcs_file_is_the_generated_one",
          "tests/test_lateral_hold_one_source.py", "tests/test_aircraft_fbw.py"],
         ["tests/test_surface_faults.py", "tests/test_fault_signs.py", "-k", "jsbsim or not ideal"],
-        ["tests/test_jsbsim_lateral.py::test_fcs_hold_is_the_declared_law_one_step_late"]]}),
+        ["tests/test_jsbsim_lateral.py::test_fcs_hold_is_the_declared_law_one_step_late"],
+        ["tests/test_aircraft_norm_surface.py"]]}),
+    # the channel main added after the `fcs` run (the T38's normalised-only elevator)
+    "fcs_norm": ("fdm/jsbsim/fcs.py", ["norm_surface_channel"], {"after": [
+        "tests/test_aircraft_norm_surface.py"]}),
     "store": ("ftcbed/campaign/store.py", None, {"after": [
         ["tests/test_content_hashes.py", "tests/test_properties.py::"
          "test_store_key_is_stable_under_reordering_of_equivalent_yaml"],
