@@ -27,6 +27,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
+from ftcbed.fdm.array_cache import cached_arrays
 from ftcbed.fdm.units import FT_M
 
 Form = Literal["mil-f-8785c", "mil-hdbk-1797"]
@@ -222,7 +223,19 @@ def _cholesky_last_row(S: np.ndarray) -> np.ndarray:
 @functools.lru_cache(maxsize=128)
 def _cascade_coefficients(a_bytes: bytes, b_bytes: bytes, n: int, m: int, h: float):
     """(Phi, L, L0) rows, each from its leading subsystem (cached: a build with the same
-    parameters, e.g. another seed, reuses them)."""
+    parameters, e.g. another seed, reuses them; kept on disk by ftcbed.fdm.array_cache, so
+    that a process that finds them there imports no scipy)."""
+    Phi, L, L0 = cached_arrays("dryden-cascade", (a_bytes, b_bytes, n, m, repr(h)),
+                               ((n, n),) * 3,
+                               lambda: _compute_coefficients(a_bytes, b_bytes, n, m, h),
+                               libraries=("scipy", "numpy"))
+    for X in (Phi, L, L0):
+        X.setflags(write=False)
+    return Phi, L, L0
+
+
+def _compute_coefficients(a_bytes: bytes, b_bytes: bytes, n: int, m: int, h: float):
+    """(Phi, L, L0) computed (scipy.linalg's expm and Lyapunov solve, numpy's Cholesky)."""
     A = np.frombuffer(a_bytes).reshape(n, n)
     B = np.frombuffer(b_bytes).reshape(n, m)
     Phi = np.zeros((n, n))
@@ -235,8 +248,6 @@ def _cascade_coefficients(a_bytes: bytes, b_bytes: bytes, n: int, m: int, h: flo
         L[i, :i + 1] = _cholesky_last_row(Q_i)
         L0[i, :i + 1] = _cholesky_last_row(stationary_covariance(Ai, Bi))
     # expm of a lower-triangular matrix is lower triangular: nothing above is kept.
-    for X in (Phi, L, L0):
-        X.setflags(write=False)
     return Phi, L, L0
 
 

@@ -31,6 +31,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from ftcbed.fdm.array_cache import cache_home
 from ftcbed.fdm.jsbsim.fcs import WRAPPED_SURFACES, surface_fault_channel, wrapper_fcs_xml
 from ftcbed.fdm.units import FT_M
 from ftcbed.resources import jsbsim_root
@@ -317,9 +318,7 @@ def generator_sha256(sources=WRAPPER_SOURCES) -> str:
 
 
 def cache_dir() -> Path:
-    env = os.environ.get("FTCBED_CACHE_DIR")
-    base = Path(env) if env else Path(os.path.expanduser("~")) / ".cache" / "ftcbed"
-    return base / "aircraft"
+    return cache_home() / "aircraft"
 
 
 def engine_count(spec: str) -> int:

@@ -210,14 +210,14 @@ PRELOAD_WINDS = 8                     # distinct wind configurations pre-built b
 
 
 def preload(specs=()) -> None:
-    """Import what a flight needs (scipy.linalg among it) and load the compiled
+    """Import what a flight needs and load the compiled
     kernels of the built-in plants the specs fly (both when they fly none): called once in
     the campaign's process before its workers fork, so that each fresh worker starts warm
     instead of paying it again. For each distinct wind of the specs (at most PRELOAD_WINDS)
     one wind field is built here and dropped: what a build with the same parameters reuses
     whatever the seed (the Dryden filters' exact discretisation, cached by parameter in
-    ftcbed.fdm.dryden) is then inherited by every worker; no seed's realisation is shared."""
-    import scipy.linalg  # lazy: preloaded before the workers fork  # noqa: F401
+    ftcbed.fdm.dryden, which imports scipy.linalg only when its disk cache does not have
+    them) is then inherited by every worker; no seed's realisation is shared."""
     import ftcbed.fdm.dryden  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.fdm.ideal  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.fdm.jsbsim.plant  # lazy: preloaded before the workers fork  # noqa: F401
