@@ -75,6 +75,22 @@ def test_compare_jobs_equals_the_sequential_compare(tmp_path, capsys):
     assert rec["t_s"][-1] == pytest.approx(3.0)
 
 
+def test_compare_jobs_starts_the_jsbsim_runs_first(tmp_path, monkeypatch):
+    """compare --jobs hands the executor the JSBSim runs (the long ones) before the ideal
+    runs, whatever the order asked for, and returns the runs in the asked order."""
+    import ftcbed.flight.compare as cmp
+    from ftcbed.scenario.schema import load_scenario
+    seen = []
+    monkeypatch.setattr(cmp, "fly_runs", lambda todo, *a, **k: seen.extend(
+        (s.plant, s.controller) for s in todo))
+    sc = load_scenario(CALM, ("duration_s=3", "faults.0.start_s=1", "faults.1.start_s=1",
+                              "reference.segments=[]"))
+    with pytest.raises(RuntimeError):                # nothing flew: every run is missing
+        cmp.fly_all_parallel(sc, ("ideal", "jsbsim"), ("proposed", "pid"), tmp_path, jobs=2)
+    assert seen == [("jsbsim", "proposed"), ("jsbsim", "pid"), ("ideal", "proposed"),
+                    ("ideal", "pid")]
+
+
 def test_cells_hold_the_rows_a_filter_of_the_table_finds_in_table_order():
     """The one-pass index of the campaign figures (_cells) against a filter of the whole
     table per cell: the same rows, in table order, for every key (a 12 000-run campaign

@@ -90,8 +90,8 @@ def metric_stats(v: np.ndarray, label: str) -> dict:
     out = {"n": int(v.size), "mean": float(v.mean()),
            "std": float(v.std(ddof=1)) if v.size > 1 else math.nan,   # undefined for n = 1
            "median": float(np.median(v))}
-    for p in PERCENTILES:
-        out[f"p{p:02d}"] = float(np.percentile(v, p))
+    for p, x in zip(PERCENTILES, np.percentile(v, PERCENTILES)):   # one call: the same bits
+        out[f"p{p:02d}"] = float(x)
     out["mean_ci_low"], out["mean_ci_high"] = bootstrap_mean_interval(v, label)
     return out
 

@@ -337,7 +337,10 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
                 spec = RunSpec(len(specs), (), sc.seed, plant, cname, d)
                 specs.append(spec)
                 labels[run_id(spec)] = run_label(plant, cname)
-        todo = [s for s in specs if not store.is_finished(run_id(s))]
+        # the JSBSim runs take the longest: they start first (longest first: the last
+        # run to finish is a short one)
+        todo = sorted((s for s in specs if not store.is_finished(run_id(s))),
+                      key=lambda s: s.plant == "ideal")
 
         def done(spec, doc):
             _link(out, labels[run_id(spec)], run_id(spec))
