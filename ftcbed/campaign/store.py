@@ -210,7 +210,8 @@ PRELOAD_WINDS = 8                     # distinct wind configurations pre-built b
 
 
 def preload(specs=()) -> None:
-    """Import what a flight needs and load the compiled
+    """Import what a flight needs (pymavlink's dialect when a run writes a .tlog) and load
+    the compiled
     kernels of the built-in plants the specs fly (both when they fly none): called once in
     the campaign's process before its workers fork, so that each fresh worker starts warm
     instead of paying it again. For each distinct wind of the specs (at most PRELOAD_WINDS)
@@ -218,17 +219,25 @@ def preload(specs=()) -> None:
     whatever the seed (the Dryden filters' exact discretisation, cached by parameter in
     ftcbed.fdm.dryden, which imports scipy.linalg only when its disk cache does not have
     them) is then inherited by every worker; no seed's realisation is shared."""
+    import numpy.fft  # lazy: preloaded (the metrics' np.fft imports it on first use)  # noqa: F401
+    import numpy.ma  # lazy: preloaded (np.median and np.unique import it on first use)  # noqa: F401
     import ftcbed.fdm.dryden  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.fdm.ideal  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.fdm.jsbsim.plant  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.fdm.wind  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.flight.assemble  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.flight.fly  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.flight.metrics  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.outputs.write  # lazy: preloaded before the workers fork  # noqa: F401
+    import ftcbed.testing  # lazy: preloaded before the workers fork (each law's protocol check)  # noqa: F401
     from ftcbed.flight.assemble import scenario_wind_field  # lazy: preloaded before the workers fork
     flown = {s.plant for s in specs}
     warm_up(tuple(p for p in ("ideal", "jsbsim") if p in flown or not flown & {"ideal", "jsbsim"}))
     git_commit()
+    if any(((s.scenario.get("outputs") or {}).get("telemetry") or {}).get("enabled")
+           for s in specs):
+        from ftcbed.outputs.telemetry import load_dialect  # lazy: preloaded before the workers fork
+        load_dialect()                   # pymavlink: 0.03-0.05 s of CPU per worker otherwise
     seen: set[str] = set()
     for spec in specs:
         sc = spec.scenario

@@ -294,6 +294,12 @@ def _msg_type(name: str) -> _MsgType:
     return _MsgType(name, cls.id, cls.crc_extra, dt)
 
 
+def load_dialect() -> None:
+    """Import pymavlink's dialect and read its constants now (a campaign or `compare
+    --jobs` calls it before its workers fork, when they write .tlog files)."""
+    _consts()
+
+
 @functools.lru_cache(maxsize=None)
 def _consts() -> dict:
     """Enum values used by the builder (from the dialect)."""
