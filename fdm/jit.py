@@ -5,7 +5,8 @@
     @kernel
     def sat(z, k, eps): ...
 
-`kernel` marks a pure scalar/array function as a kernel. The process chooses once, at the
+`kernel` marks a pure scalar/array function as a kernel (compiled without Numba's
+reference counting unless declared `allocates=True`: `kernel`). The process chooses once, at the
 first call of any kernel (or when `enabled()` or `entry_point` is asked), whether kernels
 are compiled (`numba.njit`, nopython, cached) or run as the plain Python function; until
 then importing kernels imports no Numba. At the choice every kernel defined so far takes
@@ -49,6 +50,7 @@ class _Switch:
         self.planned_ticks: int | None = None
         self.pending: list[tuple[Kernel, dict]] = []
         self.forms: dict = {}            # Python function -> its compiled dispatcher
+        self.allocating: set = set()     # the Python functions of kernels declared allocating
         self.lock = threading.RLock()
 
 
@@ -92,12 +94,24 @@ class Kernel:
         return f"<ftcbed kernel {self.py_func.__module__}.{self.py_func.__qualname__}>"
 
 
-def kernel(fn, python=None):
+def kernel(fn=None, python=None, *, allocates: bool = False):
     """fn as a kernel: compiled (nopython, cached) when this process compiles, else
     `python` (default: fn itself). Before the process's choice: a `Kernel`, replaced in the
-    defining module's namespace by its chosen form when the choice is made."""
+    defining module's namespace by its chosen form when the choice is made.
+
+    A kernel computes on the floats, tuples and arrays it is given and allocates no array,
+    so it is compiled without Numba's reference counting (NRT: an atomic increment and
+    decrement of every array argument in each call, a quarter of the batched flight's time;
+    docs/speed.md, "Kernels without reference counts"). `allocates=True` (as
+    `@kernel(allocates=True)`) compiles it with NRT, for a kernel that creates or returns an
+    array, and for any kernel calling one; without it such a kernel fails to compile at its
+    first call (Numba's TypingError: no implementation of np.ones... for its signature)."""
+    if fn is None:
+        return functools.partial(kernel, python=python, allocates=allocates)
     fn = getattr(fn, "py_func", fn)
     with _SWITCH.lock:
+        if allocates:
+            _SWITCH.allocating.add(fn)
         if _SWITCH.compiled is None:
             k = Kernel(fn, python)
             _SWITCH.pending.append((k, sys._getframe(1).f_globals))
@@ -111,7 +125,7 @@ def _form(fn, python):
         return python if python is not None else fn
     disp = _SWITCH.forms.get(fn)
     if disp is None:
-        disp = _SWITCH.numba.njit(nogil=True)(fn)
+        disp = _SWITCH.numba.njit(nogil=True, _nrt=fn in _SWITCH.allocating)(fn)
         cache = _cache_of(fn)
         if cache is not None:
             disp._cache = cache          # what Dispatcher.enable_caching does, ftcbed's locator
@@ -210,8 +224,8 @@ def _stamp(fn, seen: dict) -> str:
         return seen[fn] or f"recursive {fn.__qualname__}"
     seen[fn] = None
     numba = sys.modules.get("numba")
-    h = hashlib.sha256(f"numba {getattr(numba, '__version__', '-')}; python {sys.version}"
-                       .encode())
+    h = hashlib.sha256(f"numba {getattr(numba, '__version__', '-')}; python {sys.version}; "
+                       f"nrt {fn in _SWITCH.allocating}".encode())
     try:
         h.update(inspect.getsource(fn).encode())
     except (OSError, TypeError):

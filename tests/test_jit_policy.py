@@ -269,3 +269,43 @@ def test_a_command_asking_before_any_kernel_is_defined_hears_the_truth(tmp_path)
     second = subprocess.run(run + ["--out", str(tmp_path / "b")], env=env, capture_output=True,
                             text=True, timeout=600)
     assert second.returncode == 0 and "compiling" not in second.stderr, second.stderr
+
+
+_NRT_CHILD = '''
+import numpy as np, numba
+from ftcbed.fdm import jit, ideal
+
+@jit.kernel(allocates=True)
+def ones3(x):
+    return np.ones(3) * x
+
+@jit.kernel
+def ones3_undeclared(x):
+    return np.ones(3) * x
+
+assert jit.enabled()
+assert ones3(2.0).tolist() == [2.0, 2.0, 2.0]
+try:
+    ones3_undeclared(2.0)
+    print("undeclared compiled")
+except numba.core.errors.NumbaError as e:
+    print("undeclared refused", type(e).__name__)
+print("rhs nrt", ideal._rhs.targetoptions.get("_nrt"), "ones3 nrt", ones3.targetoptions.get("_nrt"))
+print("stamps differ", jit.source_stamp(ones3) != jit.source_stamp(ones3_undeclared))
+'''
+
+
+def test_kernels_compile_without_reference_counts_unless_declared_allocating(tmp_path):
+    """The hot kernels (here the ideal model's right-hand side) are compiled without NRT; a
+    kernel declared `allocates=True` is compiled with it and returns its array; one that
+    allocates undeclared fails loudly at its first call (never silently); the declaration
+    enters the cache stamp (a cache compiled with NRT is not reused without)."""
+    env = dict(os.environ, FTCBED_JIT="1", NUMBA_CACHE_DIR=str(tmp_path),
+               PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", _NRT_CHILD], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert "undeclared refused TypingError" in lines
+    assert "rhs nrt False ones3 nrt True" in lines
+    assert "stamps differ True" in lines
