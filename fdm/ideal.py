@@ -168,13 +168,27 @@ def _clip(x: float, lo: float, hi: float) -> float:
 
 
 @kernel
+def air_velocity(gamma: float, v: float, wind_x_mps: float, wind_up_mps: float
+                 ) -> tuple[float, float]:
+    """The air-relative velocity (along track, up) in m/s from inertial (gamma, V) and
+    wind along track (x, tailwind +) and vertical (up +)."""
+    return v * math.cos(gamma) - wind_x_mps, v * math.sin(gamma) - wind_up_mps
+
+
+@kernel
 def air_relative(gamma: float, v: float, wind_x_mps: float, wind_up_mps: float
                  ) -> tuple[float, float]:
     """Air-relative (V_air m/s, gamma_air rad) from inertial (gamma, V) and wind
     along track (x, tailwind +) and vertical (up +)."""
-    vx = v * math.cos(gamma) - wind_x_mps
-    vz = v * math.sin(gamma) - wind_up_mps
+    vx, vz = air_velocity(gamma, v, wind_x_mps, wind_up_mps)
     return _hypot(vx, vz), math.atan2(vz, vx)
+
+
+@kernel
+def air_path_angle(gamma: float, v: float, wind_x_mps: float, wind_up_mps: float) -> float:
+    """gamma_air (rad) of `air_relative`, without its V_air (a hypotenuse saved)."""
+    vx, vz = air_velocity(gamma, v, wind_x_mps, wind_up_mps)
+    return math.atan2(vz, vx)
 
 
 @kernel
@@ -213,9 +227,15 @@ def _thrust(throttle_cmd, flt, thrust_max_n, thrust_prev_n, has_prev):
 @kernel
 def _rhs(gamma, theta, q, v, u, par):
     """The model's right-hand side: xdot (6-tuple, see `dynamics`) at (gamma, theta, q, V)
-    under u (8-tuple, see `dynamics`) with the constants par (PAR vector). The one
-    formula of the model."""
+    under u (8-tuple, see `dynamics`) with the constants par (PAR vector)."""
     va, gam_a = air_relative(gamma, v, u[2], u[3])
+    return _rhs_air(gamma, theta, q, v, va, gam_a, u, par)
+
+
+@kernel
+def _rhs_air(gamma, theta, q, v, va, gam_a, u, par):
+    """`_rhs` given the air-relative (va m/s, gam_a rad) = air_relative(gamma, v, u[2],
+    u[3]) (for a caller that has them). The one formula of the model."""
     de, thrust, qg, dgam, dalp, dq = u[0], u[1], u[4], u[5], u[6], u[7]
     cg, sg = math.cos(gamma), math.sin(gamma)
     alpha = theta - gam_a
@@ -273,14 +293,14 @@ def _advance(st, par, flt, wnd, elevator_cmd_rad, throttle_cmd):
     u = (de, thrust, wx, wz, wnd[W_QG], wnd[W_DGAMMA], wnd[W_DALPHA], wnd[W_DQ])
     # wind is held over the step, so gamma_air jumps at its start: that jump is
     # the wind's contribution to alpha' over the step (spread over dt, for d_true)
-    gam_a_before = air_relative(st[S_GAMMA], st[S_V], wx, wz)[1]
+    gam_a_before = air_path_angle(st[S_GAMMA], st[S_V], wx, wz)
     prev = st[S_GAM_A_PREV] if st[S_HAS_PREV] != 0.0 else gam_a_before
     st[S_WIND_ALPHA_RATE] = -(gam_a_before - prev) / dt
     x = _rk4((st[S_GAMMA], st[S_THETA], st[S_Q], st[S_V], st[S_NORTH], st[S_ALT]),
              u, par, dt)
     st[S_GAMMA], st[S_THETA], st[S_Q], st[S_V], st[S_NORTH], st[S_ALT] = x
     st[S_T] += dt
-    st[S_GAM_A_PREV] = air_relative(x[0], x[3], wx, wz)[1]
+    st[S_GAM_A_PREV] = air_path_angle(x[0], x[3], wx, wz)
     st[S_HAS_PREV] = 1.0
     st[S_DE] = de
     st[S_THRUST] = thrust
@@ -299,14 +319,14 @@ def _observe(st, par, wnd, elevator_cmd_rad):
     u = (de, thrust, wx, wz, wnd[W_QG], wnd[W_DGAMMA], wnd[W_DALPHA], wnd[W_DQ])
     va, gam_a = air_relative(gamma, v, wx, wz)
     alpha = theta - gam_a
-    xd = _rhs(gamma, theta, q, v, u, par)
+    xd = _rhs_air(gamma, theta, q, v, va, gam_a, u, par)
     gamma_dot, theta_dot, q_dot = xd[0], xd[1], xd[2]
     cg, sg = math.cos(gamma), math.sin(gamma)
     # inertial acceleration in the vertical plane (horizontal, up)
     ax_i = xd[3] * cg - v * sg * gamma_dot
     az_i_up = xd[3] * sg + v * cg * gamma_dot
     # gamma_air' at fixed wind (state part); alpha' = theta' - gamma_air'
-    vx, vz = v * cg - wx, v * sg - wz
+    vx, vz = air_velocity(gamma, v, wx, wz)
     gam_a_dot = (vx * az_i_up - vz * ax_i) / (va * va)
     alpha_dot = theta_dot - gam_a_dot + st[S_WIND_ALPHA_RATE]
     horiz = st[S_NORTH]  # along-track distance
