@@ -20,7 +20,7 @@ async_scaling: JSBSim Residual-v0 env-steps per wall second, AsyncVectorEnv of 2
   sub-environments against SyncVectorEnv(1) in this process, for info="full" and
   "minimal", with the per-step cost breakdown (`async_scaling`'s docstring).
 Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
-are run_bench.py's, kept) and the same to --json.
+are run_bench.py's, kept) and the same to --json (its parts not measured this time kept).
 """
 from __future__ import annotations
 
@@ -264,7 +264,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     res = measure(args.repeats, args.n, tuple(args.parts.split(",")))
     load0 = res["machine"]["load_average_start"]
-    Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+    out = Path(args.json)
+    kept = json.loads(out.read_text()) if out.exists() else {}
+    if "batch" in res:      # a summary of earlier batch runs no longer describes the figures
+        for k in ("bench_runs", "median_of_runs", "note"):
+            kept.pop(k, None)
+    out.write_text(json.dumps(dict(kept, **res), indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
     doc = json.loads(latest.read_text()) if latest.exists() else {}
     doc["gym"] = dict(doc.get("gym", {}), **res)
