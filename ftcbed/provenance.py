@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.metadata as md
 import platform
 import subprocess
 import sys
@@ -30,6 +29,7 @@ def provenance(aircraft: str = "aerosonde") -> dict:
 
 @functools.lru_cache(maxsize=None)
 def _provenance(aircraft: str) -> dict:
+    import importlib.metadata as md  # lazy: start-up budget: `ftcbed validate` imports this module (through the scenario schema), not this import
     out = {"python": platform.python_version()}
     for pkg in PACKAGES:
         try:
@@ -102,6 +102,7 @@ def sources_sha256(roots: dict[str, Path]) -> str:
 def code_version() -> dict:
     """{'ftcbed': the package version, 'sources_sha256': sources_sha256(package_roots())}:
     what decides a flight, in the campaign run store's key."""
+    import importlib.metadata as md  # lazy: start-up budget: `ftcbed validate` imports this module (through the scenario schema), not this import
     try:
         ver = md.version("ftcbed")
     except md.PackageNotFoundError:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import re
 import stat
@@ -461,6 +462,13 @@ def _kind(value) -> str:
     return f"{type(value).__name__} {_show(value)}"
 
 
+@functools.lru_cache(maxsize=512)
+def _hints(cls) -> dict:
+    """typing.get_type_hints(cls), evaluated once per class (the annotations are strings:
+    each evaluation compiles them again). Read only."""
+    return get_type_hints(cls)
+
+
 def from_data(cls, data, tree: _Tree, path: tuple = ()):
     """Build dataclass `cls` from parsed data, strictly. Raises one ConfigError holding
     every error found below `path` (see the module docstring)."""
@@ -470,7 +478,7 @@ def from_data(cls, data, tree: _Tree, path: tuple = ()):
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(where, key or "(top level)", f"must be a mapping of keys, got {_kind(data)}")
-    hints = get_type_hints(cls)
+    hints = _hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     errors: list[ConfigError] = []
     meant: set[str] = set()        # fields an unknown key was probably meant to set
