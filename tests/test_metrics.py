@@ -764,3 +764,33 @@ def test_travel_ratio_needs_travel_on_both_sides_of_zero():
                         _meta(limits=(-LIM, 0.0)))["windows"]["run"]
     assert w["elevator_cmd_travel_ratio"] is None and w["runaway"] is None
     assert w["elevator_saturated_s"] is None and w["runaway_s"] is None
+
+
+def test_lateral_metrics_of_a_long_window_hold_few_columns_at_once():
+    """Issue 23 (memory of a 3600 s run's metrics step): lateral_metrics reads each column
+    where it uses it, so a long window with every lateral column costs at most 6 float64
+    arrays of the window at once (tracemalloc peak; measured 42 bytes a sample, 106 when
+    all four state columns were read first), and its values are the direct formulas'."""
+    import tracemalloc
+
+    from ftcbed.flight.metrics import lateral_metrics
+    n = 100_000
+    rng = np.random.default_rng(7)
+    names = ("phi_rad", "psi_rad", "beta_rad", "p_rad_s", "bank_cmd_rad", "heading_cmd_rad",
+             "sideslip_cmd_rad", "aileron_rad", "rudder_rad")
+    a = {k: rng.standard_normal(n) * 0.1 for k in names}
+    t, sel = np.arange(n) * 0.01, np.ones(n, bool)
+    lim = {"aileron": (-0.3, 0.3), "rudder": (-0.4, 0.4)}
+    lateral_metrics(a, sel, t, lim)                 # once-per-process allocations
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    out = lateral_metrics(a, sel, t, lim)
+    peak = tracemalloc.get_traced_memory()[1] - base
+    tracemalloc.stop()
+    assert peak < 6 * 8 * n, f"{peak / n:.0f} bytes a sample"
+    d = a["heading_cmd_rad"] - a["psi_rad"]
+    e = np.degrees(np.arctan2(np.sin(d), np.cos(d)))
+    assert out["heading_error_rms_deg"] == float(np.sqrt(np.mean(e ** 2)))
+    assert out["bank_error_max_abs_deg"] == float(
+        np.max(np.abs(np.degrees(a["bank_cmd_rad"] - a["phi_rad"]))))
+    assert out["roll_rate_peak_deg_s"] == float(np.max(np.abs(np.degrees(a["p_rad_s"]))))

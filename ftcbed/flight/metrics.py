@@ -538,6 +538,7 @@ def window_metrics(a: Mapping[str, np.ndarray], t_start: float, t_end: float,
         for k in ("e1_max_abs_deg", "e1_rms_deg", "settling_time_s", "iae_deg_s", "ise_deg2_s",
                   "itae_deg_s2"):
             out[k] = math.nan
+    del g, law_ref, e1, e1_law          # (memory: the columns below are read one by one)
     out.update(_command_metrics(a, sel, tw, spec, limits_rad, memo))
     if "q_rad_s" in a:
         fq, aq = dominant_component(tw, np.degrees(a["q_rad_s"][sel]), spec.oscillation_min_hz)
@@ -578,25 +579,40 @@ def lateral_metrics(a: Mapping[str, np.ndarray], sel: np.ndarray, tw: np.ndarray
     def col(name):
         return a[name][sel] if name in a else None
 
-    phi, psi, beta, p = col("phi_rad"), col("psi_rad"), col("beta_rad"), col("p_rad_s")
+    # each column is read where it is used and let go after (memory: a long window's
+    # columns are the metrics step's peak)
+    phi = col("phi_rad")
     if phi is not None:
         out["bank_max_abs_deg"] = _max_abs_deg(phi)
         bank = col("bank_cmd_rad")
         if bank is not None and np.isfinite(bank).any():
             out["bank_error_max_abs_deg"] = _max_abs_deg((bank - phi)[np.isfinite(bank)])
-    head = col("heading_cmd_rad")
+        del bank
+    del phi
+    psi, head = col("psi_rad"), col("heading_cmd_rad")
     if psi is not None and head is not None and np.isfinite(head).any():
         ok = np.isfinite(head)
-        e = np.degrees(np.arctan2(np.sin(head[ok] - psi[ok]), np.cos(head[ok] - psi[ok])))
+        d = head[ok] - psi[ok]
+        del psi, head
+        e = np.degrees(np.arctan2(np.sin(d), np.cos(d)))
+        del d
         out["heading_error_max_abs_deg"] = float(np.max(np.abs(e)))
         out["heading_error_rms_deg"] = float(np.sqrt(np.mean(e ** 2)))
+        del e
+    else:
+        del psi, head
+    beta = col("beta_rad")
     if beta is not None:
         out["sideslip_max_abs_deg"] = _max_abs_deg(beta)
         cmd = col("sideslip_cmd_rad")
         if cmd is not None and np.isfinite(cmd).any():
             out["sideslip_error_max_abs_deg"] = _max_abs_deg((cmd - beta)[np.isfinite(cmd)])
+        del cmd
+    del beta
+    p = col("p_rad_s")
     if p is not None:
         out["roll_rate_peak_deg_s"] = _max_abs_deg(p)
+    del p
     for s in ("aileron", "rudder"):
         u = col(f"{s}_rad")
         if u is not None and np.isfinite(u).any():
