@@ -66,6 +66,7 @@ EXCLUDED = {
     "F450": "multirotor", "Shuttle": "spacecraft (orbiter)", "J246": "launch vehicle",
     "ball": "test object (sphere)", "ballx": "test object (sphere)", "blank": "empty template",
     "mk82": "bomb", "weather-balloon": "balloon", "paraglider": "powered paraglider",
+    "Pterosaur": "animal (a flapping-wing pterosaur: its only thrust is its wings' flapping)",
 }
 
 
