@@ -16,12 +16,12 @@ aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one
   episode start per aircraft (its Dryden realisation, fault schedule), not in the figure.
 single_env: Residual-v0 step (gymnasium.make, with its wrappers; and the bare env) per
   control tick, against `simulate` per tick, same scenario (paper-calm 40 s), both plants.
-async_scaling (--parts async): JSBSim Residual-v0 env-steps per wall second,
+async_scaling (--parts async or async_scaling): JSBSim Residual-v0 env-steps per wall second,
   AsyncVectorEnv of 2 sub-environments against SyncVectorEnv(1) in this process, for
   info="full" and "minimal", with the per-step cost breakdown and the floor under it (the
   pipe's round trip, a sleeping worker's cold step; `async_scaling`'s docstring).
 Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
-are run_bench.py's, kept) and the same to --json.
+are run_bench.py's, kept) and the same to --json (its parts not measured this time kept).
 """
 from __future__ import annotations
 
@@ -353,13 +353,19 @@ def main(argv=None) -> int:
     ap.add_argument("--parts", default="batch,single_env,async",
                     help="comma-separated: batch, single_env, async (default: all)")
     args = ap.parse_args(argv)
-    parts = tuple(args.parts.split(","))
+    # a part may also be named by its key in the results (async_scaling: async)
+    parts = tuple("async" if p == "async_scaling" else p for p in args.parts.split(","))
     unknown = [p for p in parts if p not in PARTS]
     if unknown:
         ap.error(f"--parts: unknown {', '.join(unknown)} (one of {', '.join(PARTS)})")
     res = measure(args.repeats, args.n, parts)
     load0 = res["machine"]["load_average_start"]
-    Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+    out = Path(args.json)
+    kept = json.loads(out.read_text()) if out.exists() else {}
+    if "batch" in res:      # a summary of earlier batch runs no longer describes the figures
+        for k in ("bench_runs", "median_of_runs", "note"):
+            kept.pop(k, None)
+    out.write_text(json.dumps(dict(kept, **res), indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
     doc = json.loads(latest.read_text()) if latest.exists() else {}
     doc["gym"] = dict(doc.get("gym", {}), **res)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
+from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced as _c_stdout_silenced
 
 from ftcbed.fdm.units import FT_M
 ACCEL_TOL_MPS2 = 1e-3     # |udot|, |wdot| at the trim: 1 mm/s of drift per second
@@ -171,7 +171,7 @@ def solve_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     best = None
     # a coarse start in throttle first (the throttle-speed curve is flat near the drag bucket)
     for thr0 in (x0[2], 0.3, 0.9):
-        start = np.array([x0[0], x0[1], thr0])
+        start = np.clip(np.array([x0[0], x0[1], thr0]), lo + 1e-9, hi - 1e-9)  # in the bounds
         from scipy.optimize import least_squares  # lazy: scipy, only when JSBSim's trim fails
         sol = least_squares(resid, start, bounds=(lo, hi), x_scale=[0.05, 0.05, 0.2],
                             diff_step=1e-4, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
@@ -211,7 +211,8 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     off and integration resumed. Raises TrimError (one line) when there is no trim."""
     _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, 0.0, heading_rad, latitude_deg,
             longitude_deg)
-    if fdm.get_propulsion().get_num_engines() == 0 or rocket_glider(fdm):
+    if fdm.get_propulsion().get_num_engines() == 0 or rocket_glider(fdm) or \
+            unpowered_flagged(fdm):
         tp = _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                           alpha_max_rad, heading_rad)
         release(fdm)
@@ -308,6 +309,75 @@ def rocket_glider(fdm) -> bool:
                          for i in range(n))
 
 
+#: set to 1 by the wrapper (its throttle system) when the engines make no usable thrust
+UNPOWERED_PROPERTY = "ftcbed/engines-unpowered"
+#: engines whose total thrust at full throttle stays below this share of the weight both at
+#: rest and in flight make no usable thrust as modelled: the aircraft is flown as a glider
+UNPOWERED_THRUST_TO_WEIGHT = 0.02
+UNPOWERED_RUN_S = 10.0      # simulated time at full throttle before the thrust is read
+
+
+def unpowered_flagged(fdm) -> bool:
+    """True when the wrapper found the engines without usable thrust (UNPOWERED_PROPERTY)."""
+    pm = fdm.get_property_manager()
+    return pm.hasNode(UNPOWERED_PROPERTY) and fdm[UNPOWERED_PROPERTY] > 0.5
+
+
+def full_throttle_thrust_lbf(fdm, airspeed_mps: float, altitude_m: float, held: bool,
+                             pilot_start: bool) -> tuple[float, float]:
+    """(the mean total thrust lbf from 1 s on, weight lbf) over UNPOWERED_RUN_S at full
+    throttle (the first second holds what init_running's steady state left, the C130's
+    700 000 lbf; some engines run out of their feed tank's fuel later, the Concorde's at 6 s),
+    the engines
+    started (init_running; pilot_start: then as the flown trim starts them too: magnetos,
+    fuel, the starter for the first half, which stops some turbines such as the Concorde's)
+    from level flight at the airspeed and altitude, controls neutral. held: the aircraft
+    held at rest (forces/hold-down: the static thrust), else flying. The exec is used up (a
+    fresh one per call)."""
+    _set_ic(fdm, airspeed_mps, altitude_m, 0.0, math.radians(3.0))
+    fdm["fcs/throttle-cmd-norm"] = 1.0
+    if not fdm.run_ic():
+        raise TrimError("JSBSim run_ic failed")
+    start_engines(fdm)
+    if fdm.integration_suspended():
+        fdm.resume_integration()
+    if pilot_start:
+        fdm["propulsion/magneto_cmd"] = 3.0
+        fdm["propulsion/cutoff_cmd"] = 0.0
+        fdm["propulsion/starter_cmd"] = 1.0
+    fdm["forces/hold-down"] = 1.0 if held else 0.0
+    dt = fdm.get_delta_t()
+    n, n_eng = int(round(UNPOWERED_RUN_S / dt)), fdm.get_propulsion().get_num_engines()
+    total, m = 0.0, 0
+    for k in range(n):
+        fdm["fcs/throttle-cmd-norm"] = 1.0
+        if pilot_start and k == n // 2:
+            fdm["propulsion/starter_cmd"] = 0.0
+        fdm.run()
+        if k * dt >= 1.0:      # the L410's propeller chatters near rest: a mean, not a peak
+            total += sum(fdm[f"propulsion/engine[{i}]/thrust-lbs"] for i in range(n_eng))
+            m += 1
+    return total / max(m, 1), fdm["inertia/weight-lbs"]
+
+
+def unpowered_engines(new_fdm, airspeed_mps: float, altitude_m: float) -> str | None:
+    """None when the engines make usable thrust; else why not (one line): their total thrust
+    at full throttle, held at rest and flying at the airspeed, started either way
+    (full_throttle_thrust_lbf), stays below UNPOWERED_THRUST_TO_WEIGHT of the weight every
+    time. new_fdm: a factory of fresh execs of the aircraft."""
+    rest = flown = -math.inf
+    for pilot_start in (False, True):
+        r, w = full_throttle_thrust_lbf(new_fdm(), airspeed_mps, altitude_m, True, pilot_start)
+        f, _ = full_throttle_thrust_lbf(new_fdm(), airspeed_mps, altitude_m, False, pilot_start)
+        rest, flown = max(rest, r), max(flown, f)
+        if max(rest, flown) >= UNPOWERED_THRUST_TO_WEIGHT * w:
+            return None
+    return (f"the engines make no usable thrust as modelled: {rest:.0f} lbf at rest "
+            f"and {flown:.0f} lbf flying at {airspeed_mps:.1f} m/s, {altitude_m:g} m, at full "
+            f"throttle (means from 1 to {UNPOWERED_RUN_S:g} s), of a weight of {w:.0f} lbf (under "
+            f"{100 * UNPOWERED_THRUST_TO_WEIGHT:g} %): flown as a glider")
+
+
 def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                  alpha_max_rad, heading_rad) -> TrimPoint:
     """An aircraft without engines: (alpha, elevator) at the given gamma, throttle 0; the
@@ -334,7 +404,8 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
         g = f"its glide at {airspeed_mps:g} m/s is gamma {math.degrees(glide_angle(fdm, airspeed_mps, altitude_m, elevator_limits_rad, alpha_max_rad, heading_rad)):.2f} deg"
     except TrimError as exc:
         g = str(exc)
-    raise TrimError(f"a glider (no engine, or rockets only, flown unlit) has no steady flight at gamma "
+    raise TrimError(f"a glider (no engine, rockets only flown unlit, or engines without usable "
+                    f"thrust) has no steady flight at gamma "
                     f"{math.degrees(gamma_rad):.2f} deg: {g} (initial.gamma_deg)")
 
 
@@ -392,8 +463,9 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     qdot have stayed inside 10x the tolerances for MARCH_HOLD_S, the loop's alpha, elevator
     and throttle are evaluated at the exact condition with the engine as flown (not settled
     again) and polished by least squares on (alpha, elevator); the throttle is the loop's.
-    TrimError when the loop does not settle within MARCH_MAX_S (what it reached) or the
-    polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2)."""
+    TrimError when the loop reaches the ground (a ground reaction: the settled state of a
+    power-limited aircraft is otherwise its ground roll), does not settle within MARCH_MAX_S
+    (what it reached) or the polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2)."""
     from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
     lo_de, hi_de = elevator_limits_rad
@@ -475,6 +547,11 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
                fdm["accelerations/qdot-rad_sec2"])
         if not all(math.isfinite(v) for v in acc):
             raise TrimError(f"the state went non-finite at {t:.1f} s")
+        if fdm["forces/fbz-gear-lbs"] != 0.0:   # on its wheels: a ground roll is no trim
+            raise TrimError(
+                f"the stabilising loop reached the ground after {t:.1f} s (from "
+                f"{altitude_m:g} m, at {fdm['velocities/vt-fps'] * FT_M:.2f} m/s, throttle "
+                f"{thr:.3f}): no steady flight at this condition with the engines as flown")
         worst = (t, V, gam, acc)
         # udot inside the tolerance itself: the polish cannot move the throttle (the engine
         # is held as flown there); wdot and qdot it polishes
