@@ -89,3 +89,20 @@ def test_rocket_glider_flies_unlit():
     assert np.max(rec["throttle_cmd"]) > 0.4           # the hold asks to light it
     assert np.all(np.asarray(rec["throttle"]) == 0.0)
     assert np.all(np.asarray(rec["thrust_n"]) == 0.0)
+
+
+@pytest.mark.parametrize("name,why", [("sgs126", "no engine"), ("C130", "engines unpowered"),
+                                      ("x24b", "rockets not lit"), ("c172x", None)])
+def test_every_glider_has_its_throttle_held_at_zero(name, why):
+    """One rule (trim.flown_as_glider): any aircraft trimmed as a glider flies with its
+    throttle servo clipped at 0 (ftcbed/throttle/max), whatever the law asks, unless the
+    scenario sets plant.actuators.throttle; a powered aircraft keeps its full travel."""
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+    from ftcbed.fdm.jsbsim.trim import flown_as_glider
+    from ftcbed.fdm.jsbsim.aircraft import Actuators
+    p = JSBSimPlant(name, 120.0)
+    assert flown_as_glider(p.fdm) is (why is not None)
+    assert p.fdm["ftcbed/throttle/max"] == (0.0 if why else 1.0)
+    if why:
+        p = JSBSimPlant(name, 120.0, actuators=Actuators(throttle_max=0.6))
+        assert p.fdm["ftcbed/throttle/max"] == 0.6           # the scenario's key wins

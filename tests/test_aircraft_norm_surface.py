@@ -89,3 +89,32 @@ def test_t38_angle_channel_is_the_declared_function_and_nothing_else():
         fdm.run()
     assert fdm.get_property_manager().hasNode("ftcbed/elevator-pos-from-norm")
     assert fdm["ftcbed/elevator-pos-from-norm"] == fdm["fcs/elevator-pos-rad"] != 0.0
+
+
+def test_t38_elevator_unit_is_read_back_and_stated_in_every_run():
+    """Aircraft.elevator_unit is "norm" for the T38 as built and as read back from the
+    wrapper cache's ftcbed-wrapper.json ("rad" for the c172x); the notes of either plant (and
+    so compare's) and the aircraft list row state that its elevator columns are a position."""
+    import dataclasses
+    import json
+
+    from ftcbed.fdm.jsbsim.aircraft import elevator_unit_note
+    from ftcbed.flight.assemble import plant_notes
+    from ftcbed.resources import scenario_file
+    from ftcbed.scenario.schema import load_scenario
+    ac = resolve_aircraft("T38")
+    assert ac.elevator_unit == "norm"
+    meta = json.loads((ac.root / "ftcbed-wrapper.json").read_text())
+    assert meta["elevator_from_norm"] is True
+    assert resolve_aircraft("T38").elevator_unit == "norm"           # from the cache
+    assert resolve_aircraft("c172x").elevator_unit == "rad"
+    want = ("the elevator columns of this aircraft (T38) are its normalised position, "
+            f"{NORM_SURFACE_RAD_PER_UNIT:g} rad per unit: it declares no angle")
+    assert elevator_unit_note("T38") == want
+    assert elevator_unit_note("c172x") == "" and elevator_unit_note("aerosonde") == ""
+    sc = load_scenario(scenario_file("paper-calm.yaml"), overrides=(
+        "plant.aircraft=T38", "initial.airspeed_mps=150", "initial.altitude_m=3000"))
+    for caps, plant in ((frozenset({"six_dof"}), "jsbsim"), (frozenset(), "ideal")):
+        assert f"plant.aircraft: {want}" in plant_notes(sc, caps, plant), plant
+    sc = dataclasses.replace(sc, plant=dataclasses.replace(sc.plant, aircraft="c172x"))
+    assert not any("normalised" in n for n in plant_notes(sc, frozenset({"six_dof"}), "jsbsim"))

@@ -2,16 +2,17 @@
 trailing edge up, at 2 s) ends the flight with ExitStatus.OVERLOAD on both plants when
 envelope.load_factor_max is set, at the first recorded row whose normal load factor
 n = -accel_body_z / g0 passes the limit (every earlier row inside it); left out, the same
-flight is not ended by its load factor (the Aerosonde has no limit by default). A wrapped
-aircraft's default is its certification category's limit load factor by weight (14 CFR
-23.337 / 25.337, CS-22.337 for a glider)."""
+flight is not ended by its load factor (the Aerosonde has no limit by default). Otherwise a
+limit comes only from a known category: envelope.category, or the bundled aircraft's
+documented one (load_category.BUNDLED_CATEGORIES); military, research and unknown aircraft
+have none."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 import ftcbed
-from ftcbed.fdm.jsbsim.aircraft import load_factor_limits, resolve_aircraft
+from ftcbed.fdm.jsbsim.load_category import BUNDLED_CATEGORIES, limit_load_factors
 from ftcbed.fdm.units import G0_MPS2
 from ftcbed.flight.record import ExitStatus
 from ftcbed.scenario.schema import load_scenario
@@ -66,32 +67,54 @@ def test_schema_checks_the_limit(tmp_path):
         load_scenario(path)
 
 
-@pytest.mark.parametrize("weight_lbf,n_engines,expected", [
-    (2000.0, 1, (3.8, -1.52)),                  # part 23: the formula's 4.10 capped at 3.8
-    (12500.0, 2, (2.1 + 24000.0 / 22500.0, -0.4 * (2.1 + 24000.0 / 22500.0))),
-    (14000.0, 2, (3.1, -1.0)),                  # part 25: 2.1 + 1.0, negative -1
-    (150000.0, 4, (2.5, -1.0)),                 # part 25: the formula's 2.25 raised to 2.5
-    (1000.0, 0, (5.3, -2.65)),                  # a sailplane: CS-22 utility
+@pytest.mark.parametrize("category,weight_lbf,expected", [
+    ("normal", 2000.0, (3.8, -1.52)),           # the formula's 4.10 capped at 3.8
+    ("normal", 12500.0, (2.1 + 24000.0 / 22500.0, -0.4 * (2.1 + 24000.0 / 22500.0))),
+    ("commuter", 14000.0, (3.1, -1.24)),        # 2.1 + 1.0, negative 0.4 n
+    ("transport", 14000.0, (3.1, -1.0)),        # 25.337: 2.1 + 1.0, negative -1
+    ("transport", 150000.0, (2.5, -1.0)),       # the formula's 2.25 raised to 2.5
+    ("utility", None, (4.4, -1.76)),
+    ("aerobatic", None, (6.0, -3.0)),
+    ("sailplane", None, (5.3, -2.65)),          # CS-22.337 utility
 ])
-def test_category_load_factors(weight_lbf, n_engines, expected):
-    n_max, n_min, _ = load_factor_limits(weight_lbf, n_engines)
+def test_category_load_factors(category, weight_lbf, expected):
+    n_max, n_min, _ = limit_load_factors(category, weight_lbf)
     assert (n_max, n_min) == pytest.approx(expected, abs=1e-12)
 
 
-def test_wrapped_aircraft_default_limit_from_its_weight(tmp_path):
-    """The c172x's envelope without load-factor keys gets 14 CFR 23.337 at the weight JSBSim
-    loads it with; the Aerosonde's stays without a limit (its records unchanged)."""
-    from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced
-    with c_stdout_silenced():
-        w = resolve_aircraft("c172x").new_fdm(1.0 / 120.0)["inertia/weight-lbs"]
-    n = min(3.8, 2.1 + 24000.0 / (w + 10000.0))
-    path = tmp_path / "c172x.yaml"
-    path.write_text(SCENARIO.replace("plant: {name: jsbsim}",
-                                     "plant: {name: jsbsim, aircraft: c172x}")
-                    .replace("airspeed_mps: 25.0", "airspeed_mps: 45.0"))
-    env = load_scenario(path).envelope
-    assert env.load_factor_max == pytest.approx(n, rel=1e-12)
-    assert env.load_factor_min == pytest.approx(-0.4 * n, rel=1e-12)
-    path.write_text(SCENARIO)
-    env = load_scenario(path).envelope
+def _envelope(tmp_path, aircraft: str | None, extra: str = ""):
+    v = {"T38": 150.0}.get(aircraft, 45.0)      # inside the aircraft's speed range
+    path = tmp_path / "env.yaml"
+    text = SCENARIO if aircraft is None else SCENARIO.replace(
+        "plant: {name: jsbsim}", f"plant: {{name: jsbsim, aircraft: {aircraft}}}").replace(
+        "airspeed_mps: 25.0", f"airspeed_mps: {v}")
+    path.write_text(text + extra)
+    return load_scenario(path).envelope
+
+
+def test_load_limit_only_where_the_category_is_known(tmp_path):
+    """The c172x (tabled: normal, 2450 lbf) gets 3.8 / -1.52 g; the T38 (military, not
+    tabled) none, unless the scenario names its category; the scenario's load-factor keys
+    win over either; the Aerosonde stays without a limit (its records unchanged)."""
+    assert BUNDLED_CATEGORIES["c172x"] == ("normal", 2450.0)
+    env = _envelope(tmp_path, "c172x")
+    assert (env.load_factor_max, env.load_factor_min) == pytest.approx((3.8, -1.52), abs=1e-12)
+    env = _envelope(tmp_path, "T38")
     assert env.load_factor_max is None and env.load_factor_min is None
+    env = _envelope(tmp_path, "T38", "  category: aerobatic\n")
+    assert (env.load_factor_max, env.load_factor_min) == (6.0, -3.0)
+    env = _envelope(tmp_path, "c172x", "  category: transport\n  design_weight_kg: 6350.29318\n"
+                    "  load_factor_min: -2.0\n")            # 14 000 lb
+    assert (env.load_factor_max, env.load_factor_min) == pytest.approx((3.1, -2.0), abs=1e-9)
+    env = _envelope(tmp_path, None)
+    assert env.load_factor_max is None and env.load_factor_min is None
+
+
+@pytest.mark.parametrize("extra,match", [
+    ("  category: fighter\n", r"envelope\.category: 'fighter' is not one of"),
+    ("  category: transport\n", r"envelope\.category: transport needs envelope\.design_weight_kg"),
+    ("  category: utility\n  design_weight_kg: 1000\n", r"envelope\.design_weight_kg: only with"),
+])
+def test_category_keys_are_strict(tmp_path, extra, match):
+    with pytest.raises(ValueError, match=match):
+        _envelope(tmp_path, "T38", extra)

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ftcbed.fdm.array_cache import cache_home
-from ftcbed.fdm.jsbsim.fcs import (WRAPPED_SURFACES, norm_surface_channel, surface_fault_channel,
-                                   wrapper_fcs_xml)
+from ftcbed.fdm.jsbsim.fcs import (NORM_SURFACE_RAD_PER_UNIT, WRAPPED_SURFACES,
+                                   norm_surface_channel, surface_fault_channel, wrapper_fcs_xml)
 from ftcbed.fdm.units import FT_M
 from ftcbed.resources import jsbsim_root
 
@@ -54,7 +54,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 14         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
+WRAPPER_VERSION = 15         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -131,6 +131,10 @@ class Aircraft:
     elevator_servo: "ElevatorServo | None" = None
     # wrapped: why its engines make no usable thrust (flown as a glider), None when they do
     unpowered: str | None = None
+    # "rad": the elevator columns are the surface angle; "norm": the aircraft declares no
+    # angle, only a normalised position, flown as NORM_SURFACE_RAD_PER_UNIT rad per unit
+    # (ftcbed.fdm.jsbsim.fcs.norm_surface_channel; elevator_unit_note)
+    elevator_unit: str = "rad"
 
     @property
     def wrapped(self) -> bool:
@@ -380,12 +384,13 @@ def resolve_aircraft(spec: str) -> Aircraft:
                                 (k, ElevatorMap(tuple(r), tuple(n), int(sg)))
                                 for k, r, n, sg in meta["lateral_maps"]),
                             elevator_servo=ElevatorServo.from_json(meta["elevator_servo"]),
-                            unpowered=meta["unpowered"])
+                            unpowered=meta["unpowered"],
+                            elevator_unit="norm" if meta["elevator_from_norm"] else "rad")
         except (ValueError, KeyError, TypeError, OSError):
             pass          # a damaged cache entry is rebuilt below
     try:
-        emap, ranges, neutral, surfaces, lat_maps, servo, unpowered = _build_wrapper(
-            name, folder, xml, files, digest, target, n_eng)
+        emap, ranges, neutral, surfaces, lat_maps, servo, unpowered, from_norm = \
+            _build_wrapper(name, folder, xml, files, digest, target, n_eng)
     except AircraftError:
         raise
     except RuntimeError as exc:       # JSBSim refused the model (jsbsim.BaseError and kin)
@@ -394,7 +399,7 @@ def resolve_aircraft(spec: str) -> Aircraft:
                     sha256=digest, root=target, n_engines=n_eng, elevator=emap,
                     alpha_max_rad=_alpha_max(xml), ranges=ranges, neutral_properties=neutral,
                     surfaces=surfaces, lateral_maps=lat_maps, elevator_servo=servo,
-                    unpowered=unpowered)
+                    unpowered=unpowered, elevator_unit="norm" if from_norm else "rad")
 
 
 def _insert_system(text: str, systems: tuple[str, ...] = (WRAPPER_SYSTEM, LATERAL_SYSTEM)
@@ -668,7 +673,7 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             shutil.rmtree(stage, ignore_errors=True)
         # ftcbed's own throttle input is no FlightGear property (a glider defines none)
         return (emap, ranges, tuple(p for p in neutral if p != "fcs/throttle-cmd-norm"), surfaces,
-                lat_maps, servo, unpowered)
+                lat_maps, servo, unpowered, norm_only)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
@@ -676,6 +681,10 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
 
 UNPOWERED_CHECK_ALTITUDE_M = 1000.0
 UNPOWERED_CHECK_SPEED_FACTOR = 1.5      # x the sea-level 1-g stall speed
+#: the probe's rate for the thrust check: JSBSim's default rate (120 Hz), the one every
+#: bundled aircraft's engines and FCS are written for; a mean thrust over seconds does not
+#: depend on the step at that rate (the flown plant's own rate is the scenario's)
+UNPOWERED_CHECK_RATE_HZ = 120.0
 
 
 def _unpowered(probe: Aircraft, ranges: "Ranges") -> str | None:
@@ -685,7 +694,7 @@ def _unpowered(probe: Aircraft, ranges: "Ranges") -> str | None:
     if probe.n_engines == 0:
         return None
     from ftcbed.fdm.jsbsim.trim import unpowered_engines  # lazy: trim loads numpy
-    return unpowered_engines(lambda: probe.new_fdm(1.0 / 120.0),
+    return unpowered_engines(lambda: probe.new_fdm(1.0 / UNPOWERED_CHECK_RATE_HZ),
                              UNPOWERED_CHECK_SPEED_FACTOR * ranges.airspeed_min_mps,
                              UNPOWERED_CHECK_ALTITUDE_M)
 
@@ -701,6 +710,23 @@ def neutral_note(spec: str) -> str:
         return ""
     return (f"plant.aircraft: the {xml.stem} reads {len(props)} properties only FlightGear "
             f"sets, created at 0 by ftcbed's wrapper: {', '.join(props)}")
+
+
+#: the note of an aircraft whose elevator has no angle (Aircraft.elevator_unit "norm")
+ELEVATOR_NORM_NOTE = ("the elevator columns of this aircraft ({name}) are its normalised "
+                      "position, {per_unit:g} rad per unit: it declares no angle")
+
+
+def elevator_unit_note(spec: str) -> str:
+    """The run's note when the aircraft's elevator columns are a normalised position, not an
+    angle (ELEVATOR_NORM_NOTE); '' otherwise."""
+    origin, _, xml = locate(spec)
+    if origin == "project" and is_native(xml):
+        return ""
+    ac = resolve_aircraft(spec)
+    if ac.elevator_unit != "norm":
+        return ""
+    return ELEVATOR_NORM_NOTE.format(name=ac.name, per_unit=NORM_SURFACE_RAD_PER_UNIT)
 
 
 def _probe_flight(ac: "Aircraft") -> None:
@@ -819,7 +845,7 @@ def measure_elevator_servo(ac: Aircraft, emap: ElevatorMap) -> ElevatorServo:
 def norm_only_elevator(ac: Aircraft) -> bool:
     """True when the aircraft's elevator exists only as a normalised position: in a frozen
     probe, fcs/elevator-cmd-norm held at -1 and at +1 moves fcs/elevator-pos-norm but not
-    fcs/elevator-pos-rad (nothing writes it; the T38's aerodynamics read the norm). The
+    fcs/elevator-pos-rad (nothing writes it; the aerodynamics read the norm). The
     wrapper then gives the position an angle (ftcbed.fdm.jsbsim.fcs.norm_surface_channel)."""
     fdm = _frozen_probe(ac)
     pm = fdm.get_property_manager()
@@ -1091,43 +1117,16 @@ class Ranges:
     airspeed_max_mps: float
     alpha_stall_rad: float
     source: str
-    # limit load factors (g, 1 in level flight; inf: none): a wrapped aircraft's from its
-    # certification category (load_factor_limits); a native one declares none
-    load_factor_max: float = math.inf
-    load_factor_min: float = -math.inf
 
 
 STALL_TO_MAX_SPEED = 3.5        # wrapped aircraft: airspeed_max = 3.5 x the 1-g stall speed
 ALPHA_STALL_DEFAULT_RAD = math.radians(18.0)
-#: 14 CFR 23: aeroplanes of at most 12 500 lb (23.1(a), normal category) certify under part
-#: 23, heavier ones under part 25
-PART23_WEIGHT_MAX_LBF = 12500.0
-#: CS-22.337 (sailplanes, utility category): the limit manoeuvring load factors of a glider
-GLIDER_LOAD_FACTORS = (5.3, -2.65)
-
-
-def load_factor_limits(weight_lbf: float, n_engines: int) -> tuple[float, float, str]:
-    """The limit manoeuvring load factors (n_max, n_min in g) of an aircraft's certification
-    category and the rule they come from: no engine: a sailplane, CS-22.337 utility
-    (+5.3, -2.65); at most PART23_WEIGHT_MAX_LBF: 14 CFR 23.337 normal category,
-    n = 2.1 + 24000 / (W + 10000) but at most 3.8, negative 0.4 n; heavier: 14 CFR 25.337,
-    the same formula but at least 2.5 and at most 3.8, negative -1.0 (W in lbf)."""
-    if n_engines == 0:
-        return GLIDER_LOAD_FACTORS + ("CS-22.337 utility (sailplane)",)
-    n = 2.1 + 24000.0 / (weight_lbf + 10000.0)
-    if weight_lbf <= PART23_WEIGHT_MAX_LBF:
-        n = min(n, 3.8)
-        return n, -0.4 * n, f"14 CFR 23.337 normal category at {weight_lbf:.0f} lbf"
-    return min(max(n, 2.5), 3.8), -1.0, f"14 CFR 25.337 at {weight_lbf:.0f} lbf"
-
-
 def aircraft_ranges(spec: str) -> Ranges:
     """Envelope defaults of an aircraft: a native one declares ftcbed/envelope/* properties in
     its XML; a wrapped one gets the stall angle of its <alphalimits> (else 18 deg), a minimum
     airspeed at its sea-level 1-g stall speed (CL at that angle, read through JSBSim) and a
     maximum of 3.5 times that (a sanity bound, not the aircraft's V_NE: set
-    envelope.airspeed_max_mps for a real limit), and the limit load factors of its
-    certification category by weight (load_factor_limits)."""
+    envelope.airspeed_max_mps for a real limit). Load limits: ftcbed.fdm.jsbsim.load_category."""
     return _ranges(str(spec))
 
 
@@ -1169,8 +1168,6 @@ def _compute_ranges(ac: Aircraft) -> Ranges:
         raise AircraftError(f"aircraft {spec!r}: no lift at its stall angle "
                             f"{math.degrees(a_st):.1f} deg (CL {cl:.3g})")
     vs = math.sqrt(2.0 * w_lbf / (rho * fdm["metrics/Sw-sqft"] * cl)) * FT_M
-    n_max, n_min, rule = load_factor_limits(w_lbf, ac.n_engines)
     src = ("<alphalimits>" if ac.alpha_max_rad is not None else "18 deg default") + \
-        f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level; load factors " \
-        f"{n_max:.2f} / {n_min:.2f} g: {rule}"
-    return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src, n_max, n_min)
+        f", CL {cl:.3f} there: 1-g stall speed {vs:.1f} m/s at sea level"
+    return Ranges(vs, STALL_TO_MAX_SPEED * vs, a_st, src)

@@ -394,7 +394,7 @@ def surface_fault_channel(surfaces: list[tuple[str, str, float, float]]) -> str:
     return "\n".join([head] + decl + [_channel("ftcbed surface faults", parts)]) + "\n"
 
 
-#: an aircraft whose aerodynamics read only its normalised elevator position (the T38): the
+#: an aircraft whose aerodynamics read only its normalised elevator position: the
 #: angle ftcbed gives that position, rad per unit of fcs/elevator-pos-norm (it declares none)
 NORM_SURFACE_RAD_PER_UNIT = 1.0
 

@@ -26,7 +26,7 @@ def _fixed_wing(xml: Path) -> bool:
 def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
                   altitude_m: float = 1000.0) -> list[dict]:
     """The project's aircraft and JSBSim's bundled fixed-wings: name, origin, engines,
-    elevator travel; with check_trim, whether ftcbed trims it at (airspeed, altitude)."""
+    elevator travel and its unit (Aircraft.elevator_unit); with check_trim, whether ftcbed trims it at (airspeed, altitude)."""
     rows = []
     names = [(n, "project") for n in project_names()]
     for n in bundled_names():
@@ -37,6 +37,7 @@ def aircraft_list(check_trim: bool = False, airspeed_mps: float = 50.0,
         try:
             ac = resolve_aircraft(n)
             row["engines"] = ac.n_engines
+            row["elevator_unit"] = ac.elevator_unit     # "norm": a position, no angle
             if ac.native:
                 af = load_airframe(n)
                 row["elevator_min_rad"], row["elevator_max_rad"] = af.elevator_min_rad, \

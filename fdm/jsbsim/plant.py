@@ -41,7 +41,7 @@ from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from ftcbed.fdm.units import LBF_N
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
-from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, rocket_glider, trim_aircraft
+from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, flown_as_glider, release, trim_aircraft
 from ftcbed.fdm.plant import (CALM, ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, NOMINAL,
                               NO_SURFACE_FAULT, Command, FaultState, InitialCondition,
                               Observation, PlantError, WindSample, new_observation)
@@ -331,9 +331,9 @@ class JSBSimPlant:
             self.fdm = new_fdm(self.aircraft if self.ac.native else self.ac, self.dt_s)
             apply_actuators(self.fdm, self.ac, self.actuators)
             if self.ac.wrapped and self.actuators.throttle_max is None \
-                    and rocket_glider(self.fdm):
-                # a rocket aircraft flies as a glider, its engines not lit (the throttle
-                # servo clips at 0, below a rocket's minimum throttle)
+                    and flown_as_glider(self.fdm):
+                # a glider's throttle servo clips at 0 (a rocket's: below its minimum
+                # throttle, not lit); the scenario's plant.actuators.throttle wins
                 self.fdm["ftcbed/throttle/max"] = 0.0
         except (RuntimeError, AircraftError) as exc:
             raise PlantError(str(exc)) from exc

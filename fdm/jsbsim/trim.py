@@ -211,8 +211,7 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     off and integration resumed. Raises TrimError (one line) when there is no trim."""
     _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, 0.0, heading_rad, latitude_deg,
             longitude_deg)
-    if fdm.get_propulsion().get_num_engines() == 0 or rocket_glider(fdm) or \
-            unpowered_flagged(fdm):
+    if flown_as_glider(fdm):
         tp = _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                           alpha_max_rad, heading_rad)
         release(fdm)
@@ -298,22 +297,31 @@ def rocket_glider(fdm) -> bool:
     """True when every engine is a rocket (it has propulsion/engine[i]/oxi-flow-rate-pps).
     Such an aircraft is flown as a glider with its engines not lit (throttle held at 0,
     below a rocket's minimum throttle: JSBSim's FGRocket gives no thrust there): a rocket
-    has no powered trim (JSBSim's static evaluation has no propellant flow, and the X-15's
-    mass falls 197 lb/s at full throttle), and the powered rocket aircraft JSBSim bundles
-    fly powered only far above any steady condition (the x24b's least thrust, 40 % throttle,
-    is several times its drag). The bundled X15 carries no oxidizer and burns nothing
-    anyway."""
+    has no powered trim (JSBSim's static evaluation has no propellant flow, the mass falls
+    fast at full throttle, and the least thrust of a lit rocket is far above any steady
+    condition's drag; the bundled rocket aircraft measured: docs/aircraft.md, "Gliders")."""
     pm = fdm.get_property_manager()
     n = fdm.get_propulsion().get_num_engines()
     return n > 0 and all(pm.hasNode(f"propulsion/engine[{i}]/oxi-flow-rate-pps")
                          for i in range(n))
 
 
+def flown_as_glider(fdm) -> bool:
+    """True when the aircraft is trimmed and flown as a glider: no engine, rockets only (not
+    lit: rocket_glider) or engines the wrapper found without usable thrust
+    (unpowered_flagged). Its throttle is then held at 0 (ftcbed/throttle/max) unless the
+    scenario sets plant.actuators.throttle."""
+    return fdm.get_propulsion().get_num_engines() == 0 or rocket_glider(fdm) or \
+        unpowered_flagged(fdm)
+
+
 #: set to 1 by the wrapper (its throttle system) when the engines make no usable thrust
 UNPOWERED_PROPERTY = "ftcbed/engines-unpowered"
 #: engines whose total thrust at full throttle stays below this share of the weight both at
-#: rest and in flight make no usable thrust as modelled: the aircraft is flown as a glider
-UNPOWERED_THRUST_TO_WEIGHT = 0.02
+#: rest and in flight make no usable thrust as modelled: the aircraft is flown as a glider.
+#: 1 / (L/D) at L/D 50, a high-performance sailplane's: thrust below it cannot hold level
+#: flight for any fixed-wing (level flight needs T/W = 1 / (L/D) >= 1 / 50)
+UNPOWERED_THRUST_TO_WEIGHT = 1.0 / 50.0
 UNPOWERED_RUN_S = 10.0      # simulated time at full throttle before the thrust is read
 
 
@@ -326,14 +334,13 @@ def unpowered_flagged(fdm) -> bool:
 def full_throttle_thrust_lbf(fdm, airspeed_mps: float, altitude_m: float, held: bool,
                              pilot_start: bool) -> tuple[float, float]:
     """(the mean total thrust lbf from 1 s on, weight lbf) over UNPOWERED_RUN_S at full
-    throttle (the first second holds what init_running's steady state left, the C130's
-    700 000 lbf; some engines run out of their feed tank's fuel later, the Concorde's at 6 s),
-    the engines
-    started (init_running; pilot_start: then as the flown trim starts them too: magnetos,
-    fuel, the starter for the first half, which stops some turbines such as the Concorde's)
-    from level flight at the airspeed and altitude, controls neutral. held: the aircraft
-    held at rest (forces/hold-down: the static thrust), else flying. The exec is used up (a
-    fresh one per call)."""
+    throttle (the first second is skipped: it holds what init_running's steady state left;
+    later a mean, so an engine that starves or chatters is counted as it flies; the aircraft
+    measured: docs/aircraft.md, "Engines without usable thrust"), the engines started
+    (init_running; pilot_start: then as the flown trim starts them too: magnetos, fuel, the
+    starter for the first half) from level flight at the airspeed and altitude, controls
+    neutral. held: the aircraft held at rest (forces/hold-down: the static thrust), else
+    flying. The exec is used up (a fresh one per call)."""
     _set_ic(fdm, airspeed_mps, altitude_m, 0.0, math.radians(3.0))
     fdm["fcs/throttle-cmd-norm"] = 1.0
     if not fdm.run_ic():
@@ -354,7 +361,7 @@ def full_throttle_thrust_lbf(fdm, airspeed_mps: float, altitude_m: float, held: 
         if pilot_start and k == n // 2:
             fdm["propulsion/starter_cmd"] = 0.0
         fdm.run()
-        if k * dt >= 1.0:      # the L410's propeller chatters near rest: a mean, not a peak
+        if k * dt >= 1.0:      # a mean, not a peak: some propellers chatter near rest
             total += sum(fdm[f"propulsion/engine[{i}]/thrust-lbs"] for i in range(n_eng))
             m += 1
     return total / max(m, 1), fdm["inertia/weight-lbs"]

@@ -39,7 +39,8 @@ from ftcbed.resources import scenarios_dir
 from ftcbed.scenario.config import load_yaml_file
 
 ALTITUDE_M = 1000.0
-#: a glider starts higher: the X-15 glides at -12 deg, 25 m/s down, 1000 m in 40 s
+#: a glider starts higher: a steep glider loses ~1000 m in the 40 s case (docs/aircraft.md,
+#: "Gliders")
 GLIDER_ALTITUDE_M = 3000.0
 SPEED_FACTORS = (1.5, 1.8, 1.3, 2.2, 2.6, 1.2)
 FLY_E1_MAX_DEG = 6.0
@@ -91,6 +92,9 @@ class SurveyRow:
     trim_residual: list | None = None      # udot m/s^2, wdot m/s^2, qdot rad/s^2
     alpha_deg: float | None = None
     elevator_deg: float | None = None
+    # "norm": the elevator columns are a normalised position flown as 1 rad per unit
+    # (Aircraft.elevator_unit): elevator_deg is then that position x 57.3, no angle
+    elevator_unit: str = "rad"
     throttle: float | None = None
     coefficients: dict = field(default_factory=dict)
     sanity: list = field(default_factory=list)      # the sign checks that fail
@@ -190,6 +194,7 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     try:
         ac = resolve_aircraft(name)
         row.neutral_properties = list(ac.neutral_properties)
+        row.elevator_unit = ac.elevator_unit
         rg = aircraft_ranges(name)
     except Exception as exc:
         row.error = " ".join(str(exc).split())
@@ -354,6 +359,7 @@ def _cell(f: dict | None) -> str:
 def markdown(rows: list[SurveyRow]) -> str:
     """The survey table (one row per aircraft, the full reason of every failure)."""
     import jsbsim  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.fcs import NORM_SURFACE_RAD_PER_UNIT  # lazy: start-up budget
     s = summary(rows)
     lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m (gliders {GLIDER_ALTITUDE_M:g} m); "
              "the calm case flies when it "
@@ -392,6 +398,9 @@ def markdown(rows: list[SurveyRow]) -> str:
                              f"flown on a steady powered descent: {r.descent}.")
         else:
             neutral_climb = ""
+        if r.elevator_unit == "norm":
+            neutral_climb += (" The elevator column is its normalised position, "
+                              f"{NORM_SURFACE_RAD_PER_UNIT:g} rad per unit: it declares no angle.")
         lines.append(
             f"| {r.name} | {r.airspeed_mps:g} ({r.stall_speed_mps:.1f}){glide} | {r.trim_method} "
             f"| {r.alpha_deg:.2f} / {r.elevator_deg:.2f}, {r.throttle:.3f} | {san} "

@@ -48,6 +48,7 @@ def cmd_aircraft(args) -> ExitCode:
     if not args.airspeed_mps > 0 or not args.altitude_m > -500:   # list --trim, identify
         raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
     if args.aircraft_command == "list":
+        from ftcbed.fdm.jsbsim.fcs import NORM_SURFACE_RAD_PER_UNIT  # lazy: start-up budget
         from ftcbed.fdm.jsbsim.fleet import aircraft_list  # lazy: start-up budget: loads jsbsim only when used
         rows = aircraft_list(check_trim=args.trim, airspeed_mps=args.airspeed_mps,
                              altitude_m=args.altitude_m)
@@ -63,6 +64,8 @@ def cmd_aircraft(args) -> ExitCode:
             line = (f"{r['name']:{width}s}  {r['origin']:8s}  {r['engines']:<7d}  "
                     f"{math.degrees(r['elevator_min_rad']):+6.1f} .. "
                     f"{math.degrees(r['elevator_max_rad']):+5.1f}")
+            if r.get("elevator_unit") == "norm":
+                line += f" (normalised position x {NORM_SURFACE_RAD_PER_UNIT:g} rad: no angle)"
             if args.trim:
                 line += "  " + (r.get("trim") or f"no: {r.get('error', '?')}")
             print(line)

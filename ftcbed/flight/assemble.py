@@ -24,8 +24,8 @@ from ftcbed.controller.base import ControllerSetup
 from ftcbed.controller.model import ModelParams
 from ftcbed.controllers import build_controller
 from ftcbed.fdm.faults import FaultSchedule
-from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, neutral_note,
-                                        resolve_aircraft)
+from ftcbed.fdm.jsbsim.aircraft import (AircraftError, elevator_unit_note, is_native, locate,
+                                        neutral_note, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import wingspan_m
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.jsbsim.linearize import linearize
@@ -202,6 +202,9 @@ def plant_notes(scenario, capabilities: frozenset, plant_name: str) -> list[str]
             notes.append(note)
     else:
         notes += _ideal_of_wrapped_notes(scenario, plant_name)
+    note = elevator_unit_note(scenario.plant.aircraft)      # either plant: the same columns
+    if note:
+        notes.append(f"plant.aircraft: {note}")
     for comp in components_of(scenario.wind):
         missing = comp.needs - capabilities
         if not missing or comp.fallback:

@@ -23,6 +23,7 @@ from ftcbed.controllers import ControllerSpec, resolve_params
 from ftcbed.fdm.faults import FaultEvent, check_conflicts
 from ftcbed.fdm.jsbsim.aircraft import (Actuators, AircraftError, aircraft_ranges, engine_count,
                                         is_native, locate)
+from ftcbed.fdm.jsbsim.load_category import CATEGORIES, WEIGHT_DEPENDENT, aircraft_load_factors
 from ftcbed.fdm.plant import InitialCondition
 from ftcbed.fdm.sensors import SensorsConfig
 from ftcbed.fdm.wind import WindConfig
@@ -186,9 +187,11 @@ class EnvelopeSpec:
     alpha_stall_deg, airspeed_min_mps, airspeed_max_mps left out (None) come from the aircraft
     (ftcbed.fdm.jsbsim.aircraft.aircraft_ranges: the Aerosonde's 25 deg, 10 and 50 m/s are in its XML).
     Overload: normal load factor (g, 1 in level flight) above load_factor_max or below
-    load_factor_min; left out (None): a wrapped aircraft's certification category's limit
-    load factors (ftcbed.fdm.jsbsim.aircraft.load_factor_limits: 14 CFR 23.337 / 25.337 by
-    weight, CS-22.337 for a glider), none for the Aerosonde (its XML declares none)."""
+    load_factor_min; left out (None): the limit load factors of `category` (one of
+    ftcbed.fdm.jsbsim.load_category.CATEGORIES; normal, commuter and transport at
+    design_weight_kg, the design maximum take-off mass), else of the aircraft's documented
+    category (load_category.BUNDLED_CATEGORIES), else none (military, research, unknown
+    aircraft and the Aerosonde: no load limit)."""
 
     ground_altitude_m: float = 0.0
     alpha_stall_deg: float | None = None
@@ -198,6 +201,8 @@ class EnvelopeSpec:
     pitch_rate_max_deg_s: float = math.degrees(10.0)
     load_factor_max: float | None = None
     load_factor_min: float | None = None
+    category: str | None = None
+    design_weight_kg: float | None = None
 
     def __post_init__(self):
         if not -500.0 <= self.ground_altitude_m <= 5000.0:
@@ -213,6 +218,15 @@ class EnvelopeSpec:
             raise ValueError(f"load_factor_max: must be in (1, 50] g, got {self.load_factor_max}")
         if self.load_factor_min is not None and not -50.0 <= self.load_factor_min < 1.0:
             raise ValueError(f"load_factor_min: must be in [-50, 1) g, got {self.load_factor_min}")
+        if self.category is not None and self.category not in CATEGORIES:
+            raise ValueError(f"category: {self.category!r} is not one of {list(CATEGORIES)}")
+        if self.design_weight_kg is not None:
+            if not 1.0 <= self.design_weight_kg <= 1e6:
+                raise ValueError(f"design_weight_kg: must be in [1, 1e6] kg, got "
+                                 f"{self.design_weight_kg}")
+            if self.category not in WEIGHT_DEPENDENT:
+                raise ValueError(f"design_weight_kg: only with a category of "
+                                 f"{' / '.join(WEIGHT_DEPENDENT)}, got {self.category!r}")
         if self.airspeed_min_mps is not None and not self.airspeed_min_mps >= 0.0:
             raise ValueError(f"airspeed_min_mps: must be >= 0, got {self.airspeed_min_mps}")
         if self.airspeed_min_mps is not None and self.airspeed_max_mps is not None and \
@@ -226,12 +240,15 @@ class EnvelopeSpec:
                         self.load_factor_max, self.load_factor_min):
             return self
         r = aircraft_ranges(aircraft)
+        origin, _, xml = locate(aircraft)
+        # ValueError "envelope.category: ..." (a weight-dependent category without its weight)
+        lf = aircraft_load_factors(xml.stem if origin == "bundled" else None, self.category,
+                                   self.design_weight_kg)
+        n_max, n_min = (None, None) if lf is None else lf[:2]
         return dataclasses.replace(
             self,
-            load_factor_max=self.load_factor_max if self.load_factor_max is not None
-            else (None if math.isinf(r.load_factor_max) else r.load_factor_max),
-            load_factor_min=self.load_factor_min if self.load_factor_min is not None
-            else (None if math.isinf(r.load_factor_min) else r.load_factor_min),
+            load_factor_max=self.load_factor_max if self.load_factor_max is not None else n_max,
+            load_factor_min=self.load_factor_min if self.load_factor_min is not None else n_min,
             alpha_stall_deg=self.alpha_stall_deg if self.alpha_stall_deg is not None
             else math.degrees(r.alpha_stall_rad),
             airspeed_min_mps=self.airspeed_min_mps if self.airspeed_min_mps is not None
@@ -416,7 +433,9 @@ class Scenario:
 
 #: optional keys added after the reference records (f0d6839): left out of to_dict when unset
 ADDED_KEYS: tuple[tuple[str, ...], ...] = (("reward",), ("envelope", "load_factor_max"),
-                                          ("envelope", "load_factor_min"))
+                                          ("envelope", "load_factor_min"),
+                                          ("envelope", "category"),
+                                          ("envelope", "design_weight_kg"))
 
 
 def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
