@@ -106,7 +106,7 @@ def test_t38_elevator_unit_is_read_back_and_stated_in_every_run():
     assert ac.elevator_unit == "norm"
     meta = json.loads((ac.root / "ftcbed-wrapper.json").read_text())
     assert meta["elevator_from_norm"] is True
-    assert resolve_aircraft("T38").elevator_unit == "norm"           # from the cache
+    assert resolve_aircraft.__wrapped__("T38").elevator_unit == "norm"   # read from the cache
     assert resolve_aircraft("c172x").elevator_unit == "rad"
     want = ("the elevator columns of this aircraft (T38) are its normalised position, "
             f"{NORM_SURFACE_RAD_PER_UNIT:g} rad per unit: it declares no angle")
