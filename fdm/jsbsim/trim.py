@@ -276,6 +276,7 @@ def glide_angle(fdm, airspeed_mps: float, altitude_m: float,
     lo, hi = _bounds(elevator_limits_rad, alpha_max_rad)
     lo, hi = np.append(lo, math.radians(-45.0)), np.append(hi, math.radians(5.0))
     scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
+    feather_propellers(fdm)
 
     def resid(x):
         r = evaluate(fdm, airspeed_mps, altitude_m, x[2], x[0], x[1], 0.0, heading_rad,
@@ -315,6 +316,27 @@ UNPOWERED_PROPERTY = "ftcbed/engines-unpowered"
 #: rest and in flight make no usable thrust as modelled: the aircraft is flown as a glider
 UNPOWERED_THRUST_TO_WEIGHT = 0.02
 UNPOWERED_RUN_S = 10.0      # simulated time at full throttle before the thrust is read
+
+
+#: declared by the wrapper (its throttle system) for each engine i of an unpowered aircraft
+#: whose propeller has a variable pitch: the feathered blade angle (deg, its <maxpitch>)
+FEATHERED_PITCH_PROPERTY = "ftcbed/engine{i}/feathered-pitch-deg"
+
+
+def feather_propellers(fdm) -> None:
+    """The propellers of engines without usable thrust feathered, as a pilot would: the
+    feather command on (fcs/feather-cmd-norm[i], which JSBSim's propeller holds at its
+    maximum pitch in flight) and the blade at its feathered angle now. A propeller at rest
+    on its fine stop is an unstable equilibrium: its power coefficient there is negative
+    (windmilling) and JSBSim's explicit RPM step spins it up within steps (the L410's, whose
+    99 ft diameter makes that growth eightfold per 1/120 s step; docs/aircraft.md). Only the
+    engines the wrapper declared (FEATHERED_PITCH_PROPERTY) are touched."""
+    pm = fdm.get_property_manager()
+    for i in range(fdm.get_propulsion().get_num_engines()):
+        name = FEATHERED_PITCH_PROPERTY.format(i=i)
+        if pm.hasNode(name):
+            fdm[f"fcs/feather-cmd-norm[{i}]"] = 1.0
+            fdm[f"propulsion/engine[{i}]/blade-angle"] = fdm[name]
 
 
 def unpowered_flagged(fdm) -> bool:
@@ -385,6 +407,8 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
     from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     lo, hi = _bounds(elevator_limits_rad, alpha_max_rad)
     scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
+
+    feather_propellers(fdm)
 
     def resid(x):
         r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], 0.0, heading_rad,
