@@ -156,3 +156,37 @@ def test_engines_without_usable_thrust_make_a_glider():
         other = acm.resolve_aircraft(name)
         assert other.unpowered is None, name
         assert not other.new_fdm(1.0 / 120.0).get_property_manager().hasNode(UNPOWERED_PROPERTY)
+
+
+def test_unpowered_propellers_are_feathered_and_the_glide_holds():
+    """The L410's vrtule2 propeller gives its diameter as a bare '99' (no unit): JSBSim reads
+    feet, a 99 ft propeller on a 2.84 slug ft^2 hub, so its M601 engines cannot turn it
+    (unpowered, a glider). At rest on its 15 deg fine stop its power coefficient beyond the
+    table's last advance ratio is -0.0178 (windmilling): JSBSim's explicit RPM step spins it
+    up eightfold a step and the glide trim's pitching moment reached Mach 7 within 0.18 s.
+    Feathered (the blade at its <maxpitch> 83 deg, power coefficient +0.5) the propeller
+    stays at rest: flown 2 s from the glide trim with the controls held, both propellers
+    stay at 0 rpm with no propeller moment and qdot inside the trim's tolerance."""
+    import math
+    from ftcbed.fdm.jsbsim.trim import FEATHERED_PITCH_PROPERTY, QDOT_TOL_RAD_S2, glide_angle
+    origin, folder, xml = acm.locate("L410")
+    assert acm.feathered_pitches_deg(folder, xml) == (83.0, 83.0)
+    c172 = acm.locate("c172x")
+    assert acm.feathered_pitches_deg(c172[1], c172[2]) == (None,)    # a fixed-pitch propeller
+    ac = acm.resolve_aircraft("L410")
+    assert ac.unpowered and "no usable thrust" in ac.unpowered
+    fdm = ac.new_fdm(1.0 / 120.0)
+    lim = (ac.elevator.min_rad, ac.elevator.max_rad)
+    with c_stdout_silenced():
+        g = glide_angle(fdm, 72.4, 3000.0, lim, ac.alpha_max_rad)
+        tp = trim_aircraft(fdm, 72.4, 3000.0, g, lim, ac.alpha_max_rad)
+    assert tp.method == "glide" and -8.0 < math.degrees(g) < -5.0
+    for i in range(2):
+        assert fdm[FEATHERED_PITCH_PROPERTY.format(i=i)] == 83.0
+        assert fdm[f"propulsion/engine[{i}]/blade-angle"] == 83.0
+    for _ in range(240):
+        fdm.run()
+        assert fdm["propulsion/engine[0]/propeller-rpm"] == 0.0
+        assert fdm["propulsion/engine[1]/propeller-rpm"] == 0.0
+        assert fdm["moments/m-prop-lbsft"] == 0.0
+        assert abs(fdm["accelerations/qdot-rad_sec2"]) <= QDOT_TOL_RAD_S2
