@@ -191,3 +191,20 @@ def test_true_disturbances_of_a_trimmed_wrapped_aircraft():
     assert o.d_true[0] == pytest.approx(want_d1, abs=3e-4)
     assert abs(o.d_true[1]) < 1e-9
     assert abs(o.d_true[2]) < 1e-3
+
+
+def test_glider_identified_with_its_engines_as_flown():
+    """A glide is trimmed and flown with the engines as they are (the L410's not started,
+    its propellers feathered at rest): its derivatives are identified in that state too. The
+    L410 declares C_mq = -50 (aero/coefficient/Cmq) and no C_Lq, so its identified C_mq is
+    -50 to rounding, and C_mde is its declared -1 + 0.375 Mach (aero/coefficient/Cmde at
+    Mach 0.219) plus C_Lde 0.2 times the lift's arm (about -0.1 c), within 2 %. With the
+    engines started at every evaluation (init_running and JSBSim's steady state, as for a
+    powered trim) the 99 ft propellers add their moments: C_mq read -58.0, C_mde -3.63 and
+    C_malpha -3.67 (the test fails)."""
+    i = identify("L410", 72.4, 3000.0, math.radians(-6.358012567293837))
+    assert i.trim.method == "glide"
+    assert i.airframe.Cmq == pytest.approx(-50.0, rel=1e-9)
+    mach = 72.4 / 328.58          # the speed of sound at 3000 m (ISA), m/s
+    assert i.airframe.Cmde == pytest.approx(-1.0 + 0.375 * mach - 0.2 * 0.1, rel=0.02)
+    assert -1.2 < i.airframe.Cmalpha < -0.4

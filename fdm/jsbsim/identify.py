@@ -114,8 +114,10 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
     a0, de0, thr0 = tp.alpha_rad, tp.elevator_rad, tp.throttle
 
     # an engine trimmed by flying (time-march) is held as flown: its steady state from
-    # JSBSim's GetSteadyState is what the static methods could not use
-    settle = tp.method != "time-march"
+    # JSBSim's GetSteadyState is what the static methods could not use; a glide is trimmed
+    # and flown with the engines as they are (not started, propellers feathered): so are
+    # its derivatives
+    settle = tp.method not in ("time-march", "glide")
 
     def at(alpha=a0, q=0.0, de=de0, thr=thr0, v=V, extra=None):
         evaluate(fdm, v, h, gamma, alpha, de, thr, q_rad_s=q, extra=extra, settle_engine=settle)
