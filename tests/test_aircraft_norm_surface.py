@@ -118,3 +118,23 @@ def test_t38_elevator_unit_is_read_back_and_stated_in_every_run():
         assert f"plant.aircraft: {want}" in plant_notes(sc, caps, plant), plant
     sc = dataclasses.replace(sc, plant=dataclasses.replace(sc.plant, aircraft="c172x"))
     assert not any("normalised" in n for n in plant_notes(sc, frozenset({"six_dof"}), "jsbsim"))
+
+
+def test_aircraft_list_row_states_a_normalised_elevator(monkeypatch, capsys):
+    """`ftcbed aircraft list` prints the unit of a "norm" elevator's travel in its row, not
+    of a radian one's (the rows as fleet.aircraft_list gives them: its T38 row from
+    resolve_aircraft, the c172x's made up)."""
+    from ftcbed.cli.main import main
+    from ftcbed.fdm.jsbsim import fleet
+    t38 = resolve_aircraft("T38")
+    rows = [{"name": "T38", "origin": "bundled", "engines": t38.n_engines,
+             "elevator_unit": t38.elevator_unit, "elevator_min_rad": t38.elevator.min_rad,
+             "elevator_max_rad": t38.elevator.max_rad},
+            {"name": "c172x", "origin": "bundled", "engines": 1, "elevator_unit": "rad",
+             "elevator_min_rad": -0.4, "elevator_max_rad": 0.3}]
+    monkeypatch.setattr(fleet, "aircraft_list", lambda **kw: rows)
+    assert main(["aircraft", "list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    t38_line = next(x for x in out if x.startswith("T38"))
+    assert t38_line.endswith("(normalised position x 1 rad: no angle)")
+    assert "normalised" not in next(x for x in out if x.startswith("c172x"))
