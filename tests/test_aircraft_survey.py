@@ -78,3 +78,15 @@ def test_no_level_flight_flies_a_powered_descent():
     assert 0.0 < row.throttle < 1.0
     assert row.flies
     assert f"descent {row.gamma_deg:g} deg" in sv.markdown([row])
+
+
+def test_normalised_elevator_is_stated_in_the_row():
+    """A row of an aircraft whose elevator is a normalised position (Aircraft.elevator_unit
+    "norm", the T38) says so in the table; a radian one's does not."""
+    def row(unit):
+        return sv.SurveyRow("T38", "bundled", airspeed_mps=120.6, stall_speed_mps=80.0,
+                            trim_method="jsbsim", alpha_deg=3.0, elevator_deg=-5.0,
+                            throttle=0.5, elevator_unit=unit)
+    note = "The elevator column is its normalised position, 1 rad per unit: it declares no angle."
+    assert note in sv.markdown([row("norm")])
+    assert "normalised" not in sv.markdown([row("rad")])
