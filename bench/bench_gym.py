@@ -39,6 +39,8 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
+import measured  # noqa: E402  (bench/measured.py)
+
 
 def _turbulent(sim_rate_hz=100.0):
     from ftcbed.flight.fly import scenario_of
@@ -318,21 +320,25 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
 
 #: the parts of this script (--parts), in the module docstring's order
 PARTS = ("batch", "single_env", "async")
+#: each part's key in the results
+PART_KEYS = {"batch": "batch", "single_env": "single_env", "async": "async_scaling"}
 
 
 def measure(repeats: int, n: int = 512, parts=PARTS) -> dict:
-    """Every figure of this script (the module docstring) as one dict (`parts` of it)."""
-    load0 = os.getloadavg()[0]
-    res = {"machine": {"python": platform.python_version(), "cores": os.cpu_count(),
-                       "load_average_start": load0}}
+    """Every figure of this script (the module docstring) as one dict (`parts` of it). Each
+    part's result holds its own `measured` (bench/measured.py: machine, load start/end, UTC
+    time, git commit; in each row of the list parts batch and single_env); `this_run` the
+    same for the whole call and the parts it measured, not for parts a results file kept."""
+    run0 = measured.start()
+    res: dict = {}
+    timed = measured.part
     if "batch" in parts:
-        res["batch"] = [batch_rate(n, t, repeats, mode=m) for m in ("tick", "run")
+        res["batch"] = [timed(batch_rate, n, t, repeats, 1000, m) for m in ("tick", "run")
                         for t in (1, 2)]
     if "single_env" in parts:
-        res["single_env"] = [single_env(p, repeats) for p in ("ideal", "jsbsim")]
+        res["single_env"] = [timed(single_env, p, repeats) for p in ("ideal", "jsbsim")]
     if "async" in parts:
-        res["async_scaling"] = async_scaling(repeats)
-    res["machine"]["load_average_end"] = os.getloadavg()[0]
+        res["async_scaling"] = timed(async_scaling, repeats)
     if "batch" in parts:
         two = [r for r in res["batch"] if r["threads"] == 2]
         best = max(two, key=lambda r: r["aircraft_steps_per_s_wall"])
@@ -341,7 +347,21 @@ def measure(repeats: int, n: int = 512, parts=PARTS) -> dict:
             r["aircraft_steps_per_s_wall"] for r in res["batch"] if r["threads"] == 1)
         res["aircraft_steps_per_cpu_s"] = max(r["aircraft_steps_per_cpu_s"]
                                               for r in res["batch"])
+    res["this_run"] = dict(measured.stamp(run0), parts=[PART_KEYS[p] for p in parts])
     return res
+
+
+def merged(kept: dict, res: dict) -> dict:
+    """A results file's parts `kept` from earlier runs with this run's `res` over them: each
+    part carries its own `measured` stamp (a kept part from before bench/measured.py, with
+    none: "measured": None, not stored); `this_run` is res's (the parts it names). The one
+    `machine` header of older files is dropped: it stated the last run's load for all."""
+    out = {k: v for k, v in kept.items() if k != "machine"}
+    for key in PART_KEYS.values():
+        rows = out.get(key)
+        for r in (rows if isinstance(rows, list) else [rows] if isinstance(rows, dict) else ()):
+            r.setdefault("measured", None)
+    return dict(out, **res)
 
 
 def main(argv=None) -> int:
@@ -359,18 +379,19 @@ def main(argv=None) -> int:
     if unknown:
         ap.error(f"--parts: unknown {', '.join(unknown)} (one of {', '.join(PARTS)})")
     res = measure(args.repeats, args.n, parts)
-    load0 = res["machine"]["load_average_start"]
+    load0 = res["this_run"]["load_average_start"][0]
     out = Path(args.json)
     kept = json.loads(out.read_text()) if out.exists() else {}
     if "batch" in res:      # a summary of earlier batch runs no longer describes the figures
         for k in ("bench_runs", "median_of_runs", "note"):
             kept.pop(k, None)
-    out.write_text(json.dumps(dict(kept, **res), indent=2) + "\n")
+    out.write_text(json.dumps(merged(kept, res), indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
     doc = json.loads(latest.read_text()) if latest.exists() else {}
-    doc["gym"] = dict(doc.get("gym", {}), **res)
-    if "aircraft_steps_per_s" in res:
+    doc["gym"] = merged(doc.get("gym", {}), res)
+    if "aircraft_steps_per_s" in res:   # beside run_bench.py's header: the batch part's stamp
         doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
+        doc["aircraft_steps_per_s_measured"] = res["batch"][0]["measured"]
     latest.write_text(json.dumps(doc, indent=2) + "\n")
     for r in res.get("batch", ()):
         print(f"batch n={r['n']} threads={r['threads']} {r['mode']}: "
@@ -401,7 +422,7 @@ def main(argv=None) -> int:
         print(f"pipe round trip, {r['workers']} worker(s), one byte: "
               f"{r['wall_us_per_round']:.1f} us wall, parent {r['parent_cpu_us_per_round']:.1f}"
               f" us CPU, each worker {r['worker_cpu_us_per_round']:.1f} us CPU")
-    print(f"load average {load0:.1f} -> {res['machine']['load_average_end']:.1f}")
+    print(f"load average {load0:.1f} -> {res['this_run']['load_average_end'][0]:.1f}")
     return 0
 
 

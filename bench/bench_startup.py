@@ -99,6 +99,7 @@ def main(argv=None) -> int:
     load = os.getloadavg()[0]
     bytecode = "from source" if a.from_source else "compiled"
     res = {"python_startup_s": base, "load_average_1min": load, "cpus": os.cpu_count(),
+           "repeats": a.repeats,
            "bytecode": bytecode, "commands": {}}
     print(f"bare python start-up: {base * 1e3:.0f} ms (load average {load:.1f} on "
           f"{os.cpu_count()} cores; ftcbed's bytecode {bytecode})")

@@ -38,6 +38,11 @@ Wall times are reported next to them. The load average is printed at the start a
    depends on the page cache, not on ftcbed: compare runs of one bench). And paper-case15
    (the paper's wind (56) with Dryden) on JSBSim for a tenth of --long-s and for --long-s,
    the same kernels in both: the ratio of the peaks (issue 23: within 1.10).
+6. CLI start-up (bench/bench_startup.py, --repeats of it): `ftcbed --help`, `validate
+   scenarios/*.yaml`, `list`, with the bytecode compiled and from source.
+And the Gymnasium figures (bench/bench_gym.py) with the optional extra `gym`. Each part's
+result holds its own `measured` (bench/measured.py: machine, load at its start and end, UTC
+time, git commit); the top-level `machine` is the whole run's.
 """
 from __future__ import annotations
 
@@ -56,6 +61,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
+import measured  # noqa: E402  (bench/measured.py)
+
 PY = sys.executable
 SCEN = ROOT / "scenarios" / "paper-calm.yaml"
 
@@ -147,11 +154,13 @@ def main(argv=None) -> int:
     # 1. ideal plant
     for key, over in (("ideal_1000hz", ()), ("ideal_100hz_fast", ("sim_rate_hz=100",))):
         s = load_scenario(SCEN, over)
+        b = measured.start()
         c, w, r = best_of(n, lambda: fly_timed(s, "ideal"))  # noqa: B023 (called at once by best_of)
         res[key] = {"cpu_s": c, "wall_s": w, "realtime_factor": dur / c,
                     "realtime_factor_wall": dur / w, "exit": r.meta.exit_status,
                     "sim_rate_hz": s.sim_rate_hz, "control_rate_hz": s.control_rate_hz,
-                    "target_realtime_factor": 1000.0 if key == "ideal_100hz_fast" else None}
+                    "target_realtime_factor": 1000.0 if key == "ideal_100hz_fast" else None,
+                    "measured": measured.stamp(b)}
 
     # 2. JSBSim: bare, wrapper, closed loop
     for rate, ctrl in ((sc.sim_rate_hz, sc.control_rate_hz), (120.0, 120.0)):
@@ -159,6 +168,7 @@ def main(argv=None) -> int:
         # interleaved (bare, wrapper, closed loop) n times, so that all three see the same
         # spells of load; the best of each
         bc = bw = pc = pw = cc = cw = tc = float("inf")
+        b = measured.start()
         for _ in range(n):
             c, w = bare_run(dur, rate)
             bc, bw = min(bc, c), min(bw, w)
@@ -177,22 +187,25 @@ def main(argv=None) -> int:
             "wrapper_step_us": (pc - bc) / (dur * rate) * 1e6,
             "loop_tick_us": (cc - pc) / (dur * ctrl) * 1e6,
             "bare_realtime_factor": dur / bc, "closed_loop_realtime_factor": dur / cc,
-            "exit": rr.meta.exit_status}
+            "exit": rr.meta.exit_status, "measured": measured.stamp(b)}
 
     # 3. per-call costs, and the loop alone
-    res["per_call_us"] = per_call(n, sc)
+    res["per_call_us"] = measured.part(per_call, n, sc)
     from bench_loop import loop_costs
-    res["loop_alone_us"] = loop_costs(n)
+    res["loop_alone_us"] = measured.part(loop_costs, n)
 
     # speed claims that used to be asserted inside unit tests (tests assert no time)
-    res["claims"] = claims(sc)
+    res["claims"] = measured.part(claims, sc)
 
     # 4. stages of `ftcbed run`, and the command itself
+    b = measured.start()
     out, w, c = child([PY, str(ROOT / "bench" / "stages.py"), str(SCEN)])
-    res["ftcbed_run_stages"] = json.loads(out.strip().splitlines()[-1])
+    res["ftcbed_run_stages"] = dict(json.loads(out.strip().splitlines()[-1]),
+                                    measured=measured.stamp(b))
+    b = measured.start()
     with tempfile.TemporaryDirectory() as d:
         _, w, c = child([PY, "-m", "ftcbed.cli", "run", str(SCEN), "--out", str(Path(d) / "o")])
-    res["ftcbed_run_process"] = {"wall_s": w, "cpu_s": c}
+    res["ftcbed_run_process"] = {"wall_s": w, "cpu_s": c, "measured": measured.stamp(b)}
 
     # 5. peak memory, 40 s and long
     mem = {}
@@ -210,6 +223,7 @@ def main(argv=None) -> int:
         cmd = [PY, str(ROOT / "bench" / "stages.py"), str(SCEN)] + extra
         for o in over:
             cmd += ["--set", o]
+        b = measured.start()
         out, w, c = child(cmd, env=env)
         st = json.loads(out.strip().splitlines()[-1])
         mem[label] = {"peak_rss_mib": st["peak_rss_mib"],
@@ -218,10 +232,20 @@ def main(argv=None) -> int:
                       "outputs_vs_flight": outputs_vs_flight(st["stages"]),
                       "jit_env": (env or {}).get("FTCBED_JIT"),
                       "rss_end_mib": st.get("rss_end_mib", {}),
-                      "anon_max_mib": st.get("anon_max_mib")}
+                      "anon_max_mib": st.get("anon_max_mib"), "measured": measured.stamp(b)}
     res["memory"] = mem
     import bench_paper_wind
-    res["memory_paper_wind"] = bench_paper_wind.measure(args.long_s / 10.0, args.long_s)
+    res["memory_paper_wind"] = measured.part(bench_paper_wind.measure, args.long_s / 10.0,
+                                             args.long_s)
+    # 6. CLI start-up (bench/bench_startup.py), compiled bytecode and from source
+    import bench_startup
+    res["startup"] = {}
+    for label, extra in (("compiled", []), ("from_source", ["--from-source"])):
+        with tempfile.TemporaryDirectory() as d:
+            b = measured.start()
+            bench_startup.main(["--repeats", str(n), "--json", str(Path(d) / "s.json")] + extra)
+            res["startup"][label] = dict(json.loads((Path(d) / "s.json").read_text()),
+                                         measured=measured.stamp(b))
     try:       # the Gymnasium figures (bench/bench_gym.py), with the optional extra `gym`
         import gymnasium  # noqa: F401
     except ImportError:

@@ -82,6 +82,8 @@ jsbsim.axes = _jsbsim_axes
 # (the native aircraft also has lateral_commands: the built plant's own capabilities)
 jsbsim.capabilities = frozenset({"actuator_dynamics", "native_turbulence", "elevator_limits",
                                  "six_dof", "engine_commands", "lateral_faults"})
+#: the CPU a simulated second costs, relative to this plant at the default rates (the unit)
+jsbsim.cost_per_sim_s = 1.0
 
 
 def ideal(setup: PlantSetup, params: IdealParams | None = None):
@@ -122,6 +124,8 @@ def ideal_servo(aircraft: str, actuators=None, elevator_limits: bool | None = No
 
 ideal.Params = IdealParams
 ideal.capabilities = frozenset({"paper56_terms"})
+#: relative to jsbsim's 1.0: an order of magnitude (docs/extending.md cites the bench file)
+ideal.cost_per_sim_s = 0.2
 
 for _name, _plant in (("jsbsim", jsbsim), ("ideal", ideal)):
     PLANTS.register(entry_of(_name, _plant, builtin=True))

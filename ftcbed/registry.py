@@ -11,14 +11,17 @@ scenario imports no law or plant). Plug-ins are
 named "module:Class" (the module is imported with the scenario file's folder and the
 working directory on sys.path) or registered by installed packages under the entry-point
 groups `ftcbed.controllers` and `ftcbed.plants`. A plug-in class declares its parameter
-dataclass as `Params` (optional) and its capabilities as `capabilities` (optional set of
-names). Code asks `entry.capabilities`, never the name. docs/extending.md walks through it.
+dataclass as `Params` (optional), its capabilities as `capabilities` (optional set of
+names) and a plant its `cost_per_sim_s` (optional, default 1.0: the CPU a simulated second
+costs, relative to the jsbsim plant at the default rates; an ordering hint, e.g. which runs
+a parallel compare starts first). Code asks `entry.capabilities`, never the name. docs/extending.md walks through it.
 """
 from __future__ import annotations
 
 import dataclasses
 import functools
 import importlib
+import math
 import os
 import re
 import sys
@@ -61,7 +64,9 @@ class Entry:
     "paper56_terms", "fixed_time_bound", "observer"). diagnostics: the fields of
     `ftcbed.controller.base.Diagnostics` a law reports (its `diagnostics_fields`; empty: it
     reports no internals, and the .tlog and the live stream send none of them).
-    builtin: shipped with ftcbed."""
+    cost_per_sim_s: the CPU one simulated second costs, relative to the jsbsim plant at the
+    default rates (1.0; a declared order of magnitude, not a measurement: the more costly
+    runs of a parallel compare start first). builtin: shipped with ftcbed."""
 
     name: str
     factory: Any
@@ -70,6 +75,7 @@ class Entry:
     description: str = ""
     builtin: bool = True
     diagnostics: frozenset = frozenset()
+    cost_per_sim_s: float = 1.0
 
     def load(self) -> Callable:
         f = self.factory
@@ -201,7 +207,8 @@ def entry_of(name: str, obj, builtin: bool) -> Entry:
     """The entry of a class or factory `obj` built as `obj(setup, params)`: its `Params`
     dataclass (optional), its `capabilities` (optional names; a property of the class: none
     here, the built instance's are asked of it, ftcbed.plants.capabilities_of), its
-    `diagnostics_fields` (optional names of Diagnostics fields it reports) and the first line of its
+    `diagnostics_fields` (optional names of Diagnostics fields it reports), its
+    `cost_per_sim_s` (optional number > 0, default 1.0; Entry) and the first line of its
     docstring. Built-ins and plug-ins are described this way alike."""
     if not callable(obj):
         raise RegistryError(f"{name!r} is not a class or factory")
@@ -218,8 +225,14 @@ def entry_of(name: str, obj, builtin: bool) -> Entry:
     except TypeError:
         raise RegistryError(f"{name}.capabilities must be a set of names, got "
                             f"{type(caps).__name__}") from None
+    cost = getattr(obj, "cost_per_sim_s", 1.0)
+    if isinstance(cost, (property, functools.cached_property)):
+        cost = 1.0     # an instance's: not known before it is built (the default)
+    if isinstance(cost, bool) or not isinstance(cost, (int, float)) or not 0 < cost < math.inf:
+        raise RegistryError(f"{name}.cost_per_sim_s must be a finite number > 0, got {cost!r}")
     return Entry(name, obj, spec, caps, (obj.__doc__ or "").strip().split("\n")[0],
-                 builtin=builtin, diagnostics=diagnostics_fields_of(name, obj))
+                 builtin=builtin, diagnostics=diagnostics_fields_of(name, obj),
+                 cost_per_sim_s=float(cost))
 
 
 def diagnostics_fields_of(name: str, obj) -> frozenset:

@@ -91,6 +91,27 @@ def test_compare_jobs_starts_the_jsbsim_runs_first(tmp_path, monkeypatch):
                     ("ideal", "pid")]
 
 
+def test_compare_jobs_orders_the_runs_by_the_plants_declared_cost(tmp_path, monkeypatch):
+    """The order is the registry's cost_per_sim_s, costliest first, a plug-in's declared
+    cost honoured (one above jsbsim's 1.0 starts before it, one below ideal's after it)."""
+    import ftcbed.flight.compare as cmp
+    from ftcbed.scenario.schema import load_scenario
+    (tmp_path / "costplants_order.py").write_text(
+        "class Costly:\n    cost_per_sim_s = 3.0\n    def __init__(self, setup, params):\n"
+        "        pass\n\n\nclass Cheap:\n    cost_per_sim_s = 0.01\n"
+        "    def __init__(self, setup, params):\n        pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    seen = []
+    monkeypatch.setattr(cmp, "fly_runs", lambda todo, *a, **k: seen.extend(
+        s.plant for s in todo))
+    sc = load_scenario(CALM, ("duration_s=3", "faults.0.start_s=1", "faults.1.start_s=1",
+                              "reference.segments=[]"))
+    asked = ("costplants_order:Cheap", "ideal", "jsbsim", "costplants_order:Costly")
+    with pytest.raises(RuntimeError):                # nothing flew: every run is missing
+        cmp.fly_all_parallel(sc, asked, ("pid",), tmp_path / "o", jobs=2)
+    assert seen == list(reversed(asked))
+
+
 def test_cells_hold_the_rows_a_filter_of_the_table_finds_in_table_order():
     """The one-pass index of the campaign figures (_cells) against a filter of the whole
     table per cell: the same rows, in table order, for every key (a 12 000-run campaign

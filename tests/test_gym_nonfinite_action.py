@@ -89,3 +89,16 @@ def test_a_term_of_weight_zero_is_zero_in_the_tracking_terms_shape():
     one = RewardTerms().terms(0.01, 0.0, np.array([np.inf]), np.zeros(1), 10.0, False)
     assert np.shape(one["effort"]) == () and float(one["effort"]) == 0.0
     assert float(one["variation"]) == 0.0
+
+
+def test_zero_weight_terms_are_positive_zero_in_arrays_of_their_own():
+    """Both action terms at weight 0: each is +0.0 (sign bit clear) in its own array, so that
+    adding to one in place (a caller's running sum) leaves the other 0."""
+    for gamma in (np.zeros(3), 0.01):
+        p = RewardTerms(effort=0.0, variation=0.0).terms(
+            gamma, 0.0, np.zeros((3, 1)) if np.ndim(gamma) else np.zeros(1),
+            np.zeros((3, 1)) if np.ndim(gamma) else np.zeros(1), 10.0, False)
+        assert not np.any(np.signbit(p["effort"])) and not np.any(np.signbit(p["variation"]))
+        assert not np.shares_memory(p["effort"], p["variation"])
+        p["effort"] += 1.0
+        assert np.all(p["variation"] == 0.0) and np.all(p["effort"] == 1.0)

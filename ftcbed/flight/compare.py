@@ -337,10 +337,11 @@ def fly_all_parallel(scenario, plants, controllers, out_dir, *, jobs: int, execu
                 spec = RunSpec(len(specs), (), sc.seed, plant, cname, d)
                 specs.append(spec)
                 labels[run_id(spec)] = run_label(plant, cname)
-        # the JSBSim runs take the longest: they start first (longest first: the last
-        # run to finish is a short one)
+        # the costliest runs start first (the plants' declared cost_per_sim_s; the last
+        # run to finish is a short one); the asked order among runs of equal cost
+        cost = {p: PLANTS.get(p).cost_per_sim_s for p in plants}
         todo = sorted((s for s in specs if not store.is_finished(run_id(s))),
-                      key=lambda s: s.plant == "ideal")
+                      key=lambda s: -cost[s.plant])
 
         def done(spec, doc):
             _link(out, labels[run_id(spec)], run_id(spec))

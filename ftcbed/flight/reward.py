@@ -55,8 +55,9 @@ class RewardTerms:
         e = (np.asarray(gamma_rad) - gamma_cmd_rad) / self.tracking_scale_rad
         e2 = np.where(np.isfinite(e), e * e, 0.0)
         # a term of weight 0 is 0 (the action's terms are not computed: its arithmetic is
-        # most of this function's cost per step)
-        effort = variation = np.zeros(np.shape(e))
+        # most of this function's cost per step); +0.0, one array each (a caller may add to
+        # one in place)
+        effort, variation = np.zeros(np.shape(e)), np.zeros(np.shape(e))
         if self.effort or self.variation:
             u, u_prev = np.asarray(u), np.asarray(u_prev)
             u_ok = np.all(np.isfinite(u), axis=-1)   # a non-finite action: no effort term
