@@ -40,3 +40,24 @@ def test_a_builtin_law_named_as_a_plugin_flies_the_same_bits():
         assert np.array_equal(a[k], b[k], equal_nan=True), k
     c = fly(CALM, plant="ideal", set={"duration_s": 22, "controller.name": "pid"})
     assert not np.array_equal(a["elevator_cmd_rad"], c["elevator_cmd_rad"])   # kt flew
+
+
+def test_plant_cost_per_sim_s_is_declared_by_the_builtins_and_checked_for_plugins():
+    """The built-in plants declare cost_per_sim_s on the factory as a plug-in does (jsbsim
+    the unit, ideal below it); a plug-in without one gets 1.0; a non-number, 0, a negative,
+    inf, nan or a bool is a RegistryError naming the attribute."""
+    import pytest
+
+    from ftcbed.registry import RegistryError, entry_of
+    jsb, ideal = PLANTS.get("jsbsim"), PLANTS.get("ideal")
+    assert jsb.cost_per_sim_s == jsb.factory.cost_per_sim_s == 1.0
+    assert ideal.cost_per_sim_s == ideal.factory.cost_per_sim_s < jsb.cost_per_sim_s
+
+    class Plain:
+        pass
+    assert entry_of("p", Plain, builtin=False).cost_per_sim_s == 1.0
+    for bad in ("fast", 0, -1.0, float("inf"), float("nan"), True):
+        cls = type("Bad", (), {"cost_per_sim_s": bad})
+        with pytest.raises(RegistryError, match="cost_per_sim_s"):
+            entry_of("b", cls, builtin=False)
+    assert entry_of("c", type("C", (), {"cost_per_sim_s": 3}), False).cost_per_sim_s == 3.0
