@@ -22,6 +22,9 @@ async_scaling (--parts async or async_scaling): JSBSim Residual-v0 env-steps per
   pipe's round trip, a sleeping worker's cold step; `async_scaling`'s docstring).
 Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
 are run_bench.py's, kept) and the same to --json (its parts not measured this time kept).
+Each part's result holds its own `measured` stamp (bench/measured.py: machine, load at its
+start and end, UTC times, git commit), so a kept part keeps the load it was measured at;
+`this_run` describes this run and names its parts.
 """
 from __future__ import annotations
 
@@ -29,7 +32,6 @@ import argparse
 import dataclasses
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path

@@ -7,10 +7,6 @@ from __future__ import annotations
 import datetime
 import os
 import platform
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 
 def _utc() -> str:
