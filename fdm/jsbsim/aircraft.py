@@ -12,8 +12,11 @@ its own systems. The wrapper sits between ftcbed's commands and the aircraft's o
 inputs, through the inverse of the aircraft's static elevator map, measured through JSBSim
 itself on the copy: the radian command ftcbed sends is the surface it gets in the steady
 state; a fly-by-wire pitch channel (no static map) is driven at its pilot input instead
-(measure_pilot_map), its elevator faults applied to the surface itself. The search order, the chains and how the map is measured: docs/aircraft.md ("How
-fdm/jsbsim/aircraft.py works").
+(measure_pilot_map), its elevator faults applied to the surface itself; the one integrator
+of such a channel that moves the surface gets a preset (integrator_presets: the trim sets
+the state the FBW computes with), and an actuator's zero <lag> is dropped (drop_zero_lags).
+The search order, the chains and how the map is measured: docs/aircraft.md ("How
+fdm/jsbsim/aircraft.py works"; the f22 in "Survey").
 """
 from __future__ import annotations
 
@@ -31,7 +34,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from ftcbed.fdm.jsbsim.fcs import (WRAPPED_SURFACES, norm_surface_channel, surface_fault_channel,
+from ftcbed.fdm.jsbsim.fcs import (FBW_PRESET, WRAPPED_SURFACES, integrator_preset,
+                                   integrator_preset_declarations, norm_surface_channel, surface_fault_channel,
                                    wrapper_fcs_xml)
 from ftcbed.fdm.units import FT_M
 from ftcbed.resources import jsbsim_root
@@ -53,7 +57,7 @@ def _bundled_root() -> Path:
 
 BUNDLED_ROOT: Path = _bundled_root()
 WRAPPER_SYSTEM = "ftcbed_wrap"
-WRAPPER_VERSION = 14         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
+WRAPPER_VERSION = 15         # part of the cache key: bump when the generated XML (fdm/jsbsim/fcs.py) or the cache's ftcbed-wrapper.json changes
 # ftcbed's lateral hold (one copy of the law for every aircraft), copied next to the wrapper
 LATERAL_SYSTEM = "ftcbed_lateral"
 LATERAL_XML: Path = PROJECT_AIRCRAFT_DIR / "systems" / f"{LATERAL_SYSTEM}.xml"
@@ -130,6 +134,10 @@ class Aircraft:
     elevator_servo: "ElevatorServo | None" = None
     # wrapped: why its engines make no usable thrust (flown as a glider), None when they do
     unpowered: str | None = None
+    # wrapped, a fly-by-wire pitch integrator preset: the lateral commands ("aileron",
+    # "rudder") whose surface an integrator of its FCS moves (a rate-command channel: its
+    # own integral holds the attitude with the command at 0)
+    fbw_lateral: tuple[str, ...] = ()
 
     @property
     def wrapped(self) -> bool:
@@ -381,11 +389,12 @@ def resolve_aircraft(spec: str) -> Aircraft:
                                 (k, ElevatorMap(tuple(r), tuple(n), int(sg)))
                                 for k, r, n, sg in meta["lateral_maps"]),
                             elevator_servo=ElevatorServo.from_json(meta["elevator_servo"]),
-                            unpowered=meta["unpowered"])
+                            unpowered=meta["unpowered"],
+                            fbw_lateral=tuple(meta["fbw_lateral"]))
         except (ValueError, KeyError, TypeError, OSError):
             pass          # a damaged cache entry is rebuilt below
     try:
-        emap, ranges, neutral, surfaces, lat_maps, servo, unpowered = _build_wrapper(
+        emap, ranges, neutral, surfaces, lat_maps, servo, unpowered, fbw_lat = _build_wrapper(
             name, folder, xml, files, digest, target, n_eng)
     except AircraftError:
         raise
@@ -395,7 +404,7 @@ def resolve_aircraft(spec: str) -> Aircraft:
                     sha256=digest, root=target, n_engines=n_eng, elevator=emap,
                     alpha_max_rad=_alpha_max(xml), ranges=ranges, neutral_properties=neutral,
                     surfaces=surfaces, lateral_maps=lat_maps, elevator_servo=servo,
-                    unpowered=unpowered)
+                    unpowered=unpowered, fbw_lateral=fbw_lat)
 
 
 def _insert_system(text: str, systems: tuple[str, ...] = (WRAPPER_SYSTEM, LATERAL_SYSTEM)
@@ -431,6 +440,90 @@ def _insert_fcs_channel(text: str, channel: str) -> str:
         "  </flight_control>\n" + text[end:]
 
 
+_INTEGRATOR = re.compile(r'<integrator\b[^>]*\bname\s*=\s*"([^"]+)"[^>]*>(.*?)</integrator>', re.S)
+_FCS_OPEN = re.compile(r"<(flight_control|autopilot|system)\b[^>]*>")
+_NUMBER = r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*"
+
+
+_ZERO_LAG = re.compile(r"<lag>\s*[-+]?(?:0+\.?0*|\.0+)(?:[eE][-+]?\d+)?\s*</lag>")
+
+
+def drop_zero_lags(text: str) -> tuple[str, int]:
+    """The main XML without its actuators' `<lag>` elements that are the number 0, and how
+    many: JSBSim (1.3.3) runs such a lag as a Tustin filter with C1 = 0, whose output never
+    leaves its first value outside trim mode (the f22's elevator, ailerons and rudder
+    frozen in flight at the trim's surfaces); a lag of 0 means no lag, as without the
+    element. Comments are left as they are."""
+    clean = _strip_comments(text)
+    spans = [m.span() for m in _ZERO_LAG.finditer(clean)]
+    for a, b in reversed(spans):
+        text = text[:a] + "<!-- a zero lag removed by ftcbed -->" + text[b:]
+    return text, len(spans)
+
+
+def fcs_integrators(text: str) -> list[tuple[str, tuple[str, ...], str, float, float, int, int]]:
+    """The <integrator> components of an aircraft's main XML (comments ignored), each as
+    (name, output properties: its name's property and its <output>s, its <clipto> element,
+    clip lo, clip hi, where its element ends, where its FCS element's opening tag ends);
+    only those clipped by numbers (a preset's bounds are the clip)."""
+    clean = _strip_comments(text)
+    out = []
+    for m in _INTEGRATOR.finditer(clean):
+        name, body = m.group(1).strip(), m.group(2)
+        clip = re.search(r"<clipto>\s*<min>" + _NUMBER + r"</min>\s*<max>" + _NUMBER
+                         + r"</max>\s*</clipto>", body)
+        opener = [o for o in _FCS_OPEN.finditer(clean, 0, m.start())]
+        if clip is None or not opener:
+            continue
+        own = name if "/" in name else "fcs/" + name.lower().replace(" ", "-")
+        outs = tuple(dict.fromkeys([own] + [o.strip() for o in
+                                            re.findall(r"<output>([^<]+)</output>", body)]))
+        out.append((name, outs, clip.group(0), float(clip.group(1)), float(clip.group(2)),
+                    m.end(), opener[-1].end()))
+    return out
+
+
+def integrator_presets(text: str, which: dict[int, str]) -> str:
+    """The main XML with a preset (ftcbed.fdm.jsbsim.fcs.integrator_preset) after each
+    integrator of fcs_integrators(text) whose index is in `which` (index -> the preset's
+    offset property), its properties declared at the top of its FCS element."""
+    found = fcs_integrators(text)
+    edits = []
+    for k, offset in which.items():
+        _, outs, clip, lo, hi, end, top = found[k]
+        raw = f"  <output>{offset}-raw</output>\n            "
+        edits += [(end, integrator_preset(offset, outs, clip)),
+                  (end - len("</integrator>"), raw),
+                  (top, "\n" + integrator_preset_declarations(offset, lo, hi))]
+    for at, piece in sorted(edits, key=lambda e: e[0], reverse=True):
+        text = text[:at] + piece + text[at:]
+    return text
+
+
+def moving_integrators(ac: "Aircraft", offsets: dict[int, str],
+                       prop: str = "fcs/elevator-pos-rad") -> list[int]:
+    """The integrators (index -> offset property, presets in the copy) whose state moves
+    the surface `prop`: in a frozen probe, pilot inputs 0, each offset at +-10 % of its
+    bound in turn moves the surface by more than 1e-6 rad."""
+    fdm = _frozen_probe(ac)
+    if not fdm.get_property_manager().hasNode(prop):
+        return []
+    fdm["fcs/elevator-cmd-norm"] = 0.0
+    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+    moving = []
+    for k, offset in offsets.items():
+        seen = []
+        for frac in (0.0, -0.1, 0.1):
+            fdm[offset] = frac * min(abs(fdm[offset + "-min"]), abs(fdm[offset + "-max"]))
+            for _ in range(_MAP_SETTLE_RUNS):
+                fdm.run()
+            seen.append(float(fdm[prop]))
+        fdm[offset] = 0.0
+        if max(seen) - min(seen) > 1e-6 and all(math.isfinite(v) for v in seen):
+            moving.append(k)
+    return moving
+
+
 def _frozen_probe(ac: "Aircraft"):
     """The aircraft loaded at 3000 ft, 100 ft/s, in trim mode with integration suspended: its
     FCS runs, nothing moves (where the surface maps are measured). RuntimeError if JSBSim
@@ -450,7 +543,8 @@ def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...
     property of ftcbed.fdm.jsbsim.fcs.WRAPPED_SURFACES the aircraft has (`aileron` only when
     it has no separate left and right), the range it takes with fcs/aileron-cmd-norm or
     fcs/rudder-cmd-norm over -1, 0, 1 through its own FCS (trim mode, integration
-    suspended, as measure_elevator_map)."""
+    suspended, as measure_elevator_map), each held until the surface is steady (at most
+    10 x _MAP_SETTLE_RUNS runs: a rate-command fly-by-wire's integrator saturates)."""
     fdm = _frozen_probe(ac)
     pm = fdm.get_property_manager()
     has = {t: p for t, p in WRAPPED_SURFACES if pm.hasNode(p)}
@@ -466,6 +560,12 @@ def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...
             fdm[cmd] = n
             fdm.run()
             seen.append(float(fdm[prop]))
+            for _ in range(_MAP_SETTLE_RUNS * 10):  # until steady: a rate-command FBW's
+                fdm.run()                          # integrator takes its time
+                now = float(fdm[prop])
+                if now == seen[-1]:
+                    break
+                seen.append(now)
         fdm[cmd] = 0.0
         fdm.run()
         lo, hi = min(seen), max(seen)
@@ -600,17 +700,21 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
         (acdir / "Systems").mkdir(exist_ok=True)
         main_rel = xml.relative_to(folder).as_posix()
         stripped, _ = _strip_io((acdir / main_rel).read_text(errors="replace"))
+        stripped, zero_lags = drop_zero_lags(stripped)
         probe = Aircraft(spec=str(folder), name=name, origin="probe", source_dir=folder,
                          native=False, sha256=digest, root=stage, n_engines=n_eng)
         from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced  # lazy: jsbsim (start-up budget)
         neutral: list[str] = []
         norm_only = False       # the elevator exists only as a normalised position
+        integrator = None       # a fly-by-wire pitch integrator's (index, name), preset
         for _ in range(_NEUTRAL_MAX + 1):
             # properties only FlightGear sets: each one JSBSim reports missing is created
             # (neutral) and the copy loaded again
             text = _insert_system(stripped, (NEUTRAL_SYSTEM,)) if neutral else stripped
             if norm_only:
                 text = _insert_fcs_channel(text, norm_surface_channel())
+            if integrator is not None:
+                text = integrator_presets(text, {integrator[0]: FBW_PRESET})
             (acdir / main_rel).write_text(text)
             (acdir / f"{NEUTRAL_SYSTEM}.xml").write_text(neutral_system_xml(tuple(neutral)))
             try:
@@ -621,6 +725,11 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
                         text = _insert_fcs_channel(text, norm_surface_channel())
                         (acdir / main_rel).write_text(text)
                     emap = _elevator_or_pilot_map(probe)
+                    if emap.pilot and integrator is None:
+                        integrator = _fbw_integrator(probe, acdir / main_rel, text)
+                        if integrator is not None:
+                            text = integrator_presets(text, {integrator[0]: FBW_PRESET})
+                            (acdir / main_rel).write_text(text)
                     # a fly-by-wire pitch channel's lag is the aircraft's own FCS, not a servo
                     servo = ElevatorServo(0.0, math.inf) if emap.pilot else \
                         measure_elevator_servo(probe, emap)
@@ -657,7 +766,11 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             "neutral_properties": neutral,
             "elevator_rad": list(emap.rad), "elevator_norm": list(emap.norm),
             "elevator_sign": emap.sign, "elevator_pilot": emap.pilot,
-            "elevator_from_norm": norm_only, "surfaces": [list(x) for x in surfaces],
+            "elevator_from_norm": norm_only,
+            "fbw_integrator": integrator[1] if integrator else None,
+            "fbw_lateral": list(integrator[2]) if integrator else [],
+            "zero_lags_removed": zero_lags,
+            "surfaces": [list(x) for x in surfaces],
             "lateral_maps": [[k, list(m.rad), list(m.norm), m.sign] for k, m in lat_maps],
             "elevator_servo": servo.to_json(), "unpowered": unpowered},
             indent=1))
@@ -669,10 +782,31 @@ def _build_wrapper(name, folder, xml, files, digest, target: Path, n_eng: int):
             shutil.rmtree(stage, ignore_errors=True)
         # ftcbed's own throttle input is no FlightGear property (a glider defines none)
         return (emap, ranges, tuple(p for p in neutral if p != "fcs/throttle-cmd-norm"), surfaces,
-                lat_maps, servo, unpowered)
+                lat_maps, servo, unpowered, integrator[2] if integrator else ())
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+
+
+def _fbw_integrator(probe: "Aircraft", main: Path, text: str
+                    ) -> tuple[int, str, tuple[str, ...]] | None:
+    """The one integrator of a fly-by-wire pitch channel whose state moves the surface
+    (moving_integrators over all of fcs_integrators(text), probed with presets in the copy
+    at `main`), as (index, name, the lateral commands of LATERAL_COMMAND_MAPS whose
+    surface an integrator moves: rate-command channels too); None when there is none or
+    more than one (the copy at `main` is then `text` again)."""
+    found = fcs_integrators(text)
+    if not found:
+        return None
+    offsets = {k: f"ftcbed/fbw/integrator{k}-offset" for k in range(len(found))}
+    main.write_text(integrator_presets(text, offsets))
+    try:
+        moving = moving_integrators(probe, offsets)
+        lateral = tuple(what for what, _, positions in LATERAL_COMMAND_MAPS
+                        if any(moving_integrators(probe, offsets, p) for p in positions))
+    finally:
+        main.write_text(text)
+    return (moving[0], found[moving[0]][0], lateral) if len(moving) == 1 else None
 
 
 UNPOWERED_CHECK_ALTITUDE_M = 1000.0

@@ -412,6 +412,36 @@ def norm_surface_channel(norm_prop: str = "fcs/elevator-pos-norm",
             name="ftcbed/elevator-pos-from-norm")])]) + "\n"
 
 
+#: a fly-by-wire pitch integrator's preset (fdm/jsbsim/aircraft.py, integrator_presets): the
+#: offset added to the integrator's output (the unit of the integrator's own output), which
+#: sets the state the FBW computes with (JSBSim gives no write to a filter's state); its
+#: bounds (the integrator's own clip), and the integrator's own output (its state, clipped)
+FBW_PRESET = "ftcbed/fbw/integrator-offset"
+FBW_PRESET_MIN = FBW_PRESET + "-min"
+FBW_PRESET_MAX = FBW_PRESET + "-max"
+FBW_PRESET_RAW = FBW_PRESET + "-raw"
+
+
+def integrator_preset_declarations(offset: str, lo: float, hi: float) -> str:
+    """The preset's properties, declared at the top of the aircraft's FCS element: the offset
+    (0: the aircraft's own integrator bit for bit) and its bounds lo..hi."""
+    return "\n".join(["  <!-- added by ftcbed (fdm/jsbsim/fcs.py): a fly-by-wire integrator's "
+                      "preset -->", _p("0.0", offset), _p(repr(lo), offset + "-min"),
+                      _p(repr(hi), offset + "-max")]) + "\n"
+
+
+def integrator_preset(offset: str, outputs: tuple[str, ...], clip_xml: str) -> str:
+    """The summer placed right after an <integrator> of the aircraft's FCS (which also
+    writes its output to `offset`-raw): the integrator's output properties rewritten as
+    raw + `offset`, clipped as the integrator clips (clip_xml, its own <clipto> element),
+    before any later component reads them. The integrator's internal state is untouched;
+    with the offset 0 the outputs are the integrator's bit for bit (x + 0.0 = x, a second
+    clip of a clipped value changes nothing)."""
+    outs = "".join(f"\n      <output>{o}</output>" for o in outputs)
+    return (f'\n    <summer name="{offset}-preset">\n      <input>{offset}-raw</input>\n'
+            f"      <input>{offset}</input>\n      {clip_xml}{outs}\n    </summer>")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write aircraft/systems/ftcbed_fcs.xml from native_fcs_xml()."""
     path = aircraft_dir() / "systems" / "ftcbed_fcs.xml"

@@ -442,12 +442,18 @@ class JSBSimPlant:
         ex = dict(ident.extras)
         lda, lp = ex["Lda_rad_s2"], ex["Lp_1_s"]
         ndr = ex["Ndr_rad_s2"]
-        if abs(lda) < 1e-6:
+        fbw_roll = abs(lda) < 1e-6 and "aileron" in self.ac.fbw_lateral
+        if abs(lda) < 1e-6 and not fbw_roll:
             raise PlantError(f"the {self.ac.name} has no roll control power at the trim "
                              f"(L_da {lda:.3g} rad/s^2 per unit command): the lateral hold "
                              "needs fcs/aileron-cmd-norm")
-        k_phi = ROLL_WN_RAD_S ** 2 / lda
-        k_p = (2.0 * ROLL_ZETA * ROLL_WN_RAD_S + lp) / lda
+        if fbw_roll:
+            # a rate-command fly-by-wire roll channel (its own integral of the roll-rate
+            # error): the command 0 holds the bank the trim left, wings level; no hold
+            k_phi = k_p = 0.0
+        else:
+            k_phi = ROLL_WN_RAD_S ** 2 / lda
+            k_p = (2.0 * ROLL_ZETA * ROLL_WN_RAD_S + lp) / lda
         if k_p * lda < 0.0:
             k_p = 0.0                     # the airframe alone damps the roll enough
         s["k_phi"](k_phi)

@@ -19,6 +19,10 @@ The bounds are the physical ones: alpha within [-10 deg, the aircraft's alpha li
 residual stays above the tolerance there is no trim: `TrimError` names the residuals and the
 limit that bound (the plant turns it into PlantError, the CLI into exit 2).
 
+An aircraft whose fly-by-wire pitch channel integrates a rate error (an integrator preset
+in its copy, ftcbed.fdm.jsbsim.aircraft.integrator_presets) trims over that integrator's
+state instead of the elevator (`fbw_preset_trim`, docs/aircraft.md: the f22).
+
 JSBSim leaves the exec in the trimmed state (trim mode off, integration resumed), ready to fly.
 """
 from __future__ import annotations
@@ -28,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ftcbed.fdm.jsbsim.fcs import FBW_PRESET, FBW_PRESET_MAX, FBW_PRESET_MIN, FBW_PRESET_RAW
 from ftcbed.fdm.jsbsim.fgfdm import c_stdout_silenced as _c_stdout_silenced
 
 from ftcbed.fdm.units import FT_M
@@ -47,7 +52,8 @@ class TrimPoint:
     elevator_rad: float
     throttle: float
     residual: tuple[float, float, float]    # udot m/s^2, wdot m/s^2, qdot rad/s^2
-    method: str                              # "jsbsim" | "ftcbed" | "time-march" | "glide"
+    # "jsbsim" | "ftcbed" | "time-march" | "glide" | "fbw-integrator" (fbw_preset_trim)
+    method: str
 
 
 LATITUDE_DEG = 47.397742       # the scenario's default start (gravity depends on latitude)
@@ -72,17 +78,30 @@ def _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, heading_rad=0.0
     fdm["ic/r-rad_sec"] = 0.0
 
 
+def has_fbw_preset(fdm) -> bool:
+    """The aircraft's fly-by-wire pitch integrator has a preset (FBW_PRESET, see
+    fbw_preset_trim)."""
+    return fdm.get_property_manager().hasNode(FBW_PRESET)
+
+
 def evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, elevator_rad, throttle,
-             heading_rad=0.0, q_rad_s=0.0, settle_engine=True, extra: dict | None = None
-             ) -> tuple[float, float, float]:
+             heading_rad=0.0, q_rad_s=0.0, settle_engine=True, extra: dict | None = None,
+             elevator_prop: str = "ftcbed/elevator-cmd-in-rad") -> tuple[float, float, float]:
     """JSBSim's (udot m/s^2, wdot m/s^2, qdot rad/s^2) at a state and controls, the engine
     settled (the exec is left in that state, trim mode on, integration suspended).
-    extra: more properties (ICs such as ic/p-rad_sec, commands) written before run_ic."""
+    extra: more properties (ICs such as ic/p-rad_sec, commands) written before run_ic.
+    elevator_prop: where elevator_rad is written, or FBW_PRESET: elevator_rad is then the
+    state the fly-by-wire integrator computes with (its own, FBW_PRESET_RAW, which run_ic
+    does not reset, plus the preset's offset), the pilot input 0."""
     _set_ic(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, heading_rad)
     fdm["ic/q-rad_sec"] = q_rad_s
     for k, v in (extra or {}).items():
         fdm[k] = v
-    fdm["ftcbed/elevator-cmd-in-rad"] = elevator_rad
+    if elevator_prop == FBW_PRESET:    # the state the FBW computes with: its own + offset
+        fdm["ftcbed/elevator-cmd-in-rad"] = 0.0
+        fdm[FBW_PRESET] = elevator_rad - fdm[FBW_PRESET_RAW]
+    else:
+        fdm[elevator_prop] = elevator_rad
     fdm["fcs/pitch-trim-cmd-norm"] = 0.0
     fdm["fcs/throttle-cmd-norm"] = throttle
     fdm.set_trim_status(True)
@@ -151,16 +170,19 @@ def release(fdm) -> None:
 def solve_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
                elevator_limits_rad: tuple[float, float], alpha_max_rad: float | None = None,
                throttle_limits: tuple[float, float] = (0.0, 1.0), heading_rad: float = 0.0,
-               x0: tuple[float, float, float] | None = None) -> TrimPoint:
+               x0: tuple[float, float, float] | None = None,
+               elevator_prop: str = "ftcbed/elevator-cmd-in-rad") -> TrimPoint:
     """ftcbed's own trim (see the module docstring). Raises TrimError naming the residuals
-    and the bound that is active when no trim is found."""
+    and the bound that is active when no trim is found. elevator_prop: as evaluate's (the
+    elevator variable and its limits are then that property's)."""
     a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
     lo = np.array([ALPHA_MIN_RAD, elevator_limits_rad[0], throttle_limits[0]])
     hi = np.array([a_hi, elevator_limits_rad[1], throttle_limits[1]])
     scale = np.array([ACCEL_TOL_MPS2, ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
 
     def resid(x):
-        r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], x[2], heading_rad)
+        r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], x[2], heading_rad,
+                     elevator_prop=elevator_prop)
         r = np.asarray(r) / scale
         return np.where(np.isfinite(r), r, 1e12)
 
@@ -180,7 +202,8 @@ def solve_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
         if np.all(np.abs(sol.fun) <= 1.0):
             break
     x = best.x
-    r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], x[2], heading_rad)
+    r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], x[2], heading_rad,
+                 elevator_prop=elevator_prop)
     ok = abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2 and \
         abs(r[2]) <= QDOT_TOL_RAD_S2
     if not ok:
@@ -215,6 +238,11 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
             unpowered_flagged(fdm):
         tp = _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                           alpha_max_rad, heading_rad)
+        release(fdm)
+        return tp
+    if has_fbw_preset(fdm):
+        tp = fbw_preset_trim(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_max_rad,
+                             throttle_limits, heading_rad)
         release(fdm)
         return tp
     fdm["ftcbed/elevator-cmd-in-rad"] = 0.0
@@ -260,6 +288,86 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
 
 
 # ------------------------------------------------------------------ gliders
+
+FCS_SETTLE_RUNS = 120_000    # FCS runs at most until the throttle positions are steady
+
+
+def settle_throttle(fdm, throttle: float) -> None:
+    """The throttle command held and the FCS run (integration suspended: nothing else moves)
+    until every engine's fcs/throttle-pos-norm[i] is steady: an aircraft's own throttle
+    filter (the f22's lag, 1 rad/s) is a state that one evaluation's few runs leave where
+    the previous throttle put it."""
+    fdm["fcs/throttle-cmd-norm"] = throttle
+    props = [f"fcs/throttle-pos-norm[{i}]" for i in range(fdm.get_propulsion().get_num_engines())]
+    prev = [fdm[p] for p in props]
+    for _ in range(FCS_SETTLE_RUNS):
+        fdm.run()
+        now = [fdm[p] for p in props]
+        if now == prev:
+            return
+        prev = now
+
+
+def fbw_preset_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
+                    alpha_max_rad: float | None, throttle_limits: tuple[float, float],
+                    heading_rad: float) -> TrimPoint:
+    """The trim of an aircraft whose fly-by-wire pitch channel integrates a rate error (no
+    static map of the pilot input: any steady pilot input winds the integrator up): the bare
+    airframe trimmed over alpha and the state the FBW's integrator computes with (set
+    through its preset FBW_PRESET, within its clip), the pilot input 0 (evaluate), by least
+    squares on (wdot, qdot) at each throttle, the throttle found by Brent's method on udot
+    with the FCS settled at it (settle_throttle). The exec is left with that state at the
+    trim: the FBW's output is the trimmed surface with zero rate error, and the pilot input
+    0 holds it. The TrimPoint's elevator is the law's command at the trim (0: no pitch-rate
+    demand); the surface is fcs/elevator-pos-rad."""
+    from scipy.optimize import brentq, least_squares  # lazy: scipy
+    a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
+    lo = np.array([ALPHA_MIN_RAD, float(fdm[FBW_PRESET_MIN])])
+    hi = np.array([a_hi, float(fdm[FBW_PRESET_MAX])])
+    x = np.clip(np.array([math.radians(3.0), 0.0]), lo + 1e-9, hi - 1e-9)
+    seen = {}
+
+    def at(thr: float) -> float:
+        nonlocal x
+        evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], thr, heading_rad,
+                 elevator_prop=FBW_PRESET)
+        settle_throttle(fdm, thr)
+
+        def resid(v):
+            r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, v[0], v[1], thr,
+                         heading_rad, elevator_prop=FBW_PRESET)
+            r = np.array(r[1:]) / np.array([ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2])
+            return np.where(np.isfinite(r), r, 1e12)
+
+        sol = least_squares(resid, x, bounds=(lo, hi), x_scale=[0.05, 0.05], diff_step=1e-4,
+                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+        x = sol.x
+        r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], thr, heading_rad,
+                     elevator_prop=FBW_PRESET)
+        seen[thr] = (x.copy(), r)
+        return r[0]
+
+    t_lo, t_hi = throttle_limits
+    u_lo, u_hi = at(t_lo), at(t_hi)
+    if u_lo * u_hi > 0.0:
+        thr = t_lo if abs(u_lo) < abs(u_hi) else t_hi
+    else:
+        thr = brentq(at, t_lo, t_hi, xtol=1e-7)
+    if thr not in seen:
+        at(thr)
+    x, r = seen[thr]
+    at(thr)     # the exec left at the trim (the FCS settled at its throttle)
+    x, r = seen[thr]
+    if not (abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2
+            and abs(r[2]) <= QDOT_TOL_RAD_S2):
+        raise TrimError(
+            f"no trim over the fly-by-wire integrator's state ({FBW_PRESET}): residuals udot "
+            f"{r[0]:.3g} m/s^2, wdot {r[1]:.3g} m/s^2, qdot {r[2]:.3g} rad/s^2 (tolerances "
+            f"{ACCEL_TOL_MPS2:g}, {ACCEL_TOL_MPS2:g}, {QDOT_TOL_RAD_S2:g}) at alpha "
+            f"{math.degrees(x[0]):.2f} deg, integrator state {x[1]:.4g}, throttle {thr:.3f} "
+            f"(udot {u_lo:.3g} m/s^2 at throttle {t_lo:g}, {u_hi:.3g} at {t_hi:g})")
+    return TrimPoint(float(x[0]), 0.0, float(thr), tuple(float(v) for v in r), "fbw-integrator")
+
 
 def _bounds(elevator_limits_rad, alpha_max_rad):
     a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
