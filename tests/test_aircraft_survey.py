@@ -78,3 +78,28 @@ def test_no_level_flight_flies_a_powered_descent():
     assert 0.0 < row.throttle < 1.0
     assert row.flies
     assert f"descent {row.gamma_deg:g} deg" in sv.markdown([row])
+
+
+def test_a_survey_of_some_aircraft_merges_into_the_stored_rows(tmp_path):
+    """`--markdown` with names: their rows replace theirs among the stored ones (the rows file
+    beside the page), the others and the counts are kept; without names the table is the
+    survey's alone."""
+    def row(name, e1):
+        r = sv.SurveyRow(name, "jsbsim", airspeed_mps=50.0, stall_speed_mps=30.0,
+                         trim_method="jsbsim", alpha_deg=2.0, elevator_deg=-1.0, throttle=0.5)
+        r.flights = {"paper": {"status": "completed", "e1_max_deg": e1,
+                               "flies": e1 < sv.FLY_E1_MAX_DEG, "reason": f"max |e1| {e1:g} deg"}}
+        return r
+    doc = tmp_path / "a.md"
+    doc.write_text(f"# x\n{sv.BEGIN}\nold\n{sv.END}\ntail\n")
+    sv.write_markdown(doc, [row("A", 1.0), row("B", 9.0), row("C", 2.0)])
+    assert sv.rows_path(doc) == tmp_path / "a-survey.json"
+    assert "2 of 3 fixed-wing" in doc.read_text()
+    shown = sv.write_markdown(doc, [row("B", 1.5), row("D", 3.0)], merge=True)
+    assert [r.name for r in shown] == ["A", "B", "C", "D"]
+    text = doc.read_text()
+    assert "4 of 4 fixed-wing" in text and "| B |" in text and "flies (1.50)" in text
+    assert "flies (1.00)" in text and "flies (2.00)" in text and text.endswith("tail\n")
+    assert [r.name for r in sv.load_rows(sv.rows_path(doc))] == ["A", "B", "C", "D"]
+    sv.write_markdown(doc, [row("C", 2.0)])
+    assert "1 of 1 fixed-wing" in doc.read_text()

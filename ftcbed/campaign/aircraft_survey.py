@@ -26,7 +26,9 @@ run by hand, not by the unit tests (which fly two or three aircraft).
 """
 from __future__ import annotations
 
+import json
 import math
+import os
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -417,8 +419,44 @@ def check_markdown_target(path: Path) -> str:
     return text
 
 
-def write_markdown(path: Path, rows: list[SurveyRow]) -> None:
-    """Replace the survey section of `path` (between BEGIN and END) with the table."""
+def rows_path(markdown_path: Path) -> Path:
+    """The survey's rows beside its Markdown page (docs/aircraft.md -> docs/aircraft-survey.json):
+    what a survey of some aircraft merges into."""
+    return markdown_path.with_name(markdown_path.stem + "-survey.json")
+
+
+def load_rows(path: Path) -> list[SurveyRow]:
+    """The rows of a survey JSON document (to_json); ValueError naming the file if it is not
+    one."""
+    names = {f.name for f in SurveyRow.__dataclass_fields__.values()}
+    try:
+        doc = json.loads(path.read_text())
+        return [SurveyRow(**{k: v for k, v in r.items() if k in names}) for r in doc["rows"]]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a survey's rows ({exc})") from None
+
+
+def merge_rows(old: list[SurveyRow], new: list[SurveyRow]) -> list[SurveyRow]:
+    """`old` with each row of `new` in place of the row of the same name (new names sorted in
+    at their place by name, the order survey() flies them)."""
+    by = {r.name: r for r in new}
+    merged = [by.pop(r.name, r) for r in old]
+    return merged + list(by.values())
+
+
+def write_markdown(path: Path, rows: list[SurveyRow], *, merge: bool = False) -> list[SurveyRow]:
+    """Replace the survey section of `path` (between BEGIN and END) with the table, and the
+    rows file beside it (rows_path) with the rows; with merge, `rows` (a survey of some
+    aircraft) replace theirs among the stored rows and the table is made from all of them.
+    Returns the rows the table shows."""
     text = check_markdown_target(path)
+    store = rows_path(path)
+    if merge and store.exists():
+        rows = merge_rows(load_rows(store), rows)
     a, b = text.find(BEGIN), text.find(END)
+    doc = json.dumps(to_json(rows), indent=1, default=float) + "\n"
+    tmp = store.with_name(f".{store.name}.tmp")
+    tmp.write_text(doc)
+    os.replace(tmp, store)
     path.write_text(text[:a + len(BEGIN)] + "\n" + markdown(rows) + text[b:])
+    return rows

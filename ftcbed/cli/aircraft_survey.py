@@ -19,7 +19,9 @@ def register(aircraft_sub) -> None:
     p.add_argument("names", nargs="*", metavar="NAME", help="only these aircraft")
     p.add_argument("--json", action="store_true", help="print the JSON document")
     p.add_argument("--markdown", metavar="PATH",
-                   help="rewrite the survey section of PATH (docs/aircraft.md) with the table")
+                   help="rewrite the survey section of PATH (docs/aircraft.md) with the table "
+                        "and its rows file beside it (docs/aircraft-survey.json); with NAMEs, "
+                        "their rows replace theirs among the stored rows")
     p.set_defaults(func=cmd_survey)
 
 
@@ -50,7 +52,7 @@ def cmd_survey(args):
         print(sv.markdown(rows), end="")
     if args.markdown:
         try:
-            sv.write_markdown(Path(args.markdown), rows)
+            sv.write_markdown(Path(args.markdown), rows, merge=bool(args.names))
         except (OSError, ValueError) as exc:
             print(f"ftcbed: error: aircraft survey: --markdown: {exc}", file=sys.stderr)
             return ExitCode.OUTPUT
