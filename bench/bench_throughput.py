@@ -1,10 +1,11 @@
 """Throughput ratios of issue 26, measured in one run, interleaved (each variant once per
 round, --rounds rounds: the spread across rounds is reported, the machine's load moves).
 
-    .venv/bin/python bench/bench_throughput.py [--rounds 2] [--seeds 8] [--base DIR] [--json FILE]
+    .venv/bin/python bench/bench_throughput.py [--rounds 2] [--seeds 16] [--base DIR] [--json FILE]
 
 1. campaign runs per minute, paper-case15 (40 s, JSBSim, the paper's (56) wind: every
-   seed a new flight): local jobs 1, local jobs 2, Dask LocalCluster 2 workers as before
+   seed a new flight; --seeds 16 by default, issue 26's own measurement `ftcbed campaign
+   scenarios/paper-case15.yaml --seeds 1-16 --plants jsbsim --jobs J`): local jobs 1, local jobs 2, Dask LocalCluster 2 workers as before
    issue 26 (spawned, every file sent back through the scheduler) and after (forked from
    the preloaded process, writing into the store). Ratios: local 2 / local 1 (>= 1.8
    wanted), Dask / local 2 (>= 0.9).
@@ -191,7 +192,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--only", choices=("campaign", "commands"),
                     help="only the campaigns (1, 3) or only the commands (2, 4)")
-    ap.add_argument("--seeds", type=int, default=8)
+    ap.add_argument("--seeds", type=int, default=16,
+                    help="campaign seeds 1-N (16: issue 26's definition of the measurement)")
     ap.add_argument("--variants", default="local_1,local_2,dask_2_before,dask_2_after",
                     help="the campaign variants flown (comma-separated)")
     ap.add_argument("--base", metavar="DIR",
