@@ -226,10 +226,7 @@ def _stamp(fn, seen: dict) -> str:
     numba = sys.modules.get("numba")
     h = hashlib.sha256(f"numba {getattr(numba, '__version__', '-')}; python {sys.version}; "
                        f"nrt {fn in _SWITCH.allocating}".encode())
-    try:
-        h.update(inspect.getsource(fn).encode())
-    except (OSError, TypeError):
-        h.update(fn.__code__.co_code)
+    h.update(_source(fn))
     names = _names(fn.__code__)
     g = fn.__globals__
     for name in sorted(names):
@@ -239,6 +236,17 @@ def _stamp(fn, seen: dict) -> str:
         h.update(f"\0cell={_value_stamp(cell.cell_contents, names, seen)}".encode())
     seen[fn] = h.hexdigest()[:16]
     return seen[fn]
+
+
+@functools.lru_cache(maxsize=None)
+def _source(fn) -> bytes:
+    """fn's source text (its bytecode if it has none), read once per function object in a
+    process: kernels share their callees, and each inspect.getsource tokenises the file
+    again (docs/speed.md, "Source stamps read each function once")."""
+    try:
+        return inspect.getsource(fn).encode()
+    except (OSError, TypeError):
+        return fn.__code__.co_code
 
 
 def _names(code) -> set[str]:

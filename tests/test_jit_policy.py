@@ -309,3 +309,26 @@ def test_kernels_compile_without_reference_counts_unless_declared_allocating(tmp
     assert "undeclared refused TypingError" in lines
     assert "rhs nrt False ones3 nrt True" in lines
     assert "stamps differ True" in lines
+
+
+def test_source_stamps_read_each_function_once_and_keep_their_bits(monkeypatch):
+    """source_stamp reads each function's source once per process (fdm/jit.py `_source`:
+    kernels share callees, each inspect.getsource tokenises the whole file again), and
+    the stamps, hence the cache's file names, are those of reading every source afresh."""
+    import inspect
+    import types
+    from ftcbed.fdm import ideal, jit
+    fns = [getattr(v, "py_func") for v in vars(ideal).values()
+           if isinstance(getattr(v, "py_func", None), types.FunctionType)]
+    assert len(fns) >= 5
+    jit._source.cache_clear()
+    reads: list = []
+    real = inspect.getsource
+    monkeypatch.setattr(inspect, "getsource", lambda o: reads.append(o) or real(o))
+    stamps = [jit.source_stamp(f) for f in fns]
+    again = [jit.source_stamp(f) for f in fns]
+    funcs = [o for o in reads if isinstance(o, types.FunctionType)]
+    assert stamps == again
+    assert funcs and len(funcs) == len(set(funcs))          # each function read once
+    monkeypatch.setattr(jit, "_source", jit._source.__wrapped__)   # every source afresh
+    assert [jit.source_stamp(f) for f in fns] == stamps
