@@ -318,7 +318,7 @@ def test_source_stamps_read_each_function_once_and_keep_their_bits(monkeypatch):
     import inspect
     import types
     from ftcbed.fdm import ideal, jit
-    fns = [getattr(v, "py_func") for v in vars(ideal).values()
+    fns = [v.py_func for v in vars(ideal).values()
            if isinstance(getattr(v, "py_func", None), types.FunctionType)]
     assert len(fns) >= 5
     jit._source.cache_clear()
