@@ -352,7 +352,15 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "gym.json"))
     ap.add_argument("--parts", default="batch,single_env,async",
                     help="comma-separated: batch, single_env, async (default: all)")
+    ap.add_argument("--with-nrt", action="store_true",
+                    help="compile every kernel with Numba's reference counting (fdm/jit.py's "
+                         "fallback): the A/B of docs/speed.md")
+    ap.add_argument("--no-latest", action="store_true",
+                    help="write only --json, not bench/results/latest.json (an A/B's runs)")
     args = ap.parse_args(argv)
+    if args.with_nrt:
+        from ftcbed.fdm import jit
+        jit.with_reference_counting()
     # a part may also be named by its key in the results (async_scaling: async)
     parts = tuple("async" if p == "async_scaling" else p for p in args.parts.split(","))
     unknown = [p for p in parts if p not in PARTS]
@@ -365,13 +373,15 @@ def main(argv=None) -> int:
     if "batch" in res:      # a summary of earlier batch runs no longer describes the figures
         for k in ("bench_runs", "median_of_runs", "note"):
             kept.pop(k, None)
+    res["machine"]["kernels_reference_counted"] = args.with_nrt
     out.write_text(json.dumps(dict(kept, **res), indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
-    doc = json.loads(latest.read_text()) if latest.exists() else {}
-    doc["gym"] = dict(doc.get("gym", {}), **res)
-    if "aircraft_steps_per_s" in res:
-        doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
-    latest.write_text(json.dumps(doc, indent=2) + "\n")
+    if not args.no_latest:
+        doc = json.loads(latest.read_text()) if latest.exists() else {}
+        doc["gym"] = dict(doc.get("gym", {}), **res)
+        if "aircraft_steps_per_s" in res:
+            doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
+        latest.write_text(json.dumps(doc, indent=2) + "\n")
     for r in res.get("batch", ()):
         print(f"batch n={r['n']} threads={r['threads']} {r['mode']}: "
               f"{r['aircraft_steps_per_s_wall']:.3g} aircraft-steps/s wall, "

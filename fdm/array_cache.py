@@ -1,20 +1,22 @@
 """Float64 arrays computed once per machine, kept on disk by what computed them.
 
     Phi, L = cached_arrays("dryden-cascade", (a_bytes, b_bytes, repr(h)), ((n, n), (n, n)),
-                           compute, libraries=("scipy", "numpy"))
+                           compute, libraries=("scipy", "numpy"), sources=(__file__,))
 
 `cached_arrays` returns the arrays `compute()` returns, read from a file when one exists
 for this key, else computed and written. The key is a sha256 over the name, the given
-parts, the versions of `libraries` (the code that computes the bits) and this machine's
+parts, the sha256 of the `sources` files (the module that computes them) and of this
+module, the versions of `libraries` (the code that computes the bits) and this machine's
 processor (OpenBLAS picks its kernels by processor, so another one may give other bits):
-a hit gives what `compute()` gives here, bit for bit. A file holds the sha256 of its
+a hit gives what `compute()` gives here, bit for bit, and an edit of the computing
+module misses. A file holds the sha256 of its
 arrays' bytes before them; a short, damaged or unreadable file is computed and written
 again. When the folder cannot be written the arrays are computed each time (nothing
 fails). It exists so that a flight with turbulence need not import scipy.linalg
 (0.2-0.3 s of CPU, more than its Dryden filters' expm costs: docs/speed.md).
 
-Folder: `cache_folder()` = $FTCBED_CACHE_DIR/arrays, else ~/.cache/ftcbed/arrays.
-FTCBED_ARRAY_CACHE=0 turns the cache off (every call computes).
+Folder: `cache_folder()` = `ftcbed.fdm.cache_home.cache_home()`/arrays.
+FTCBED_ARRAY_CACHE=0 turns the cache off (every call computes; 1 or 0 only: docs/cli.md).
 """
 from __future__ import annotations
 
@@ -28,13 +30,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ftcbed.fdm.cache_home import array_cache_enabled, cache_home
+
 FORMAT = b"ftcbed-arrays-1\0"
-
-
-def cache_home() -> Path:
-    """ftcbed's own cache folder: $FTCBED_CACHE_DIR, else ~/.cache/ftcbed."""
-    env = os.environ.get("FTCBED_CACHE_DIR")
-    return Path(env) if env else Path(os.path.expanduser("~")) / ".cache" / "ftcbed"
 
 
 def cache_folder() -> Path:
@@ -42,7 +40,15 @@ def cache_folder() -> Path:
 
 
 def enabled() -> bool:
-    return os.environ.get("FTCBED_ARRAY_CACHE", "1") != "0"
+    """FTCBED_ARRAY_CACHE as a bool (ValueError naming the variable unless 1 or 0)."""
+    return array_cache_enabled()
+
+
+@functools.lru_cache(maxsize=None)
+def _file_sha256(path: str) -> str:
+    """The sha256 of a source file's bytes (once per process: the file it imported)."""
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
 
 
 @functools.lru_cache(maxsize=None)
@@ -70,13 +76,16 @@ def processor() -> str:
     return "\n".join([platform.machine(), platform.processor()] + lines)
 
 
-def key_of(name: str, parts: Sequence, libraries: Sequence[str]) -> str:
-    """The file name's hex digest: the name, the parts, the libraries' versions, the
-    processor."""
+def key_of(name: str, parts: Sequence, libraries: Sequence[str],
+           sources: Sequence[str] = ()) -> str:
+    """The file name's hex digest: the name, the parts, the sha256 of the `sources` files
+    and of this module, the libraries' versions, the processor."""
     h = hashlib.sha256(FORMAT + name.encode() + b"\0")
     for p in parts:
         b = p if isinstance(p, bytes) else str(p).encode()
         h.update(len(b).to_bytes(8, "little") + b)
+    for src in (*sources, __file__):
+        h.update(f"source={_file_sha256(os.fspath(src))}\0".encode())
     for lib in libraries:
         h.update(f"{lib}={_library_version(lib)}\0".encode())
     h.update(processor().encode())
@@ -117,13 +126,15 @@ def _write(path: Path, arrays) -> None:
 
 def cached_arrays(name: str, parts: Sequence, shapes: Sequence[tuple[int, ...]],
                   compute: Callable[[], Sequence[np.ndarray]],
-                  libraries: Sequence[str] = ("numpy",)) -> list[np.ndarray]:
+                  libraries: Sequence[str] = ("numpy",),
+                  sources: Sequence[str] = ()) -> list[np.ndarray]:
     """The arrays of `compute()` (float64, of `shapes`), from the cache when this key
-    (module docstring) is there; computed and written otherwise."""
+    (module docstring) is there; computed and written otherwise. `sources`: the files of
+    the code `compute()` runs (at least the caller's module, `__file__`)."""
     shapes = [tuple(int(d) for d in s) for s in shapes]
     if not enabled():
         return [np.asarray(a, dtype=float) for a in compute()]
-    path = cache_folder() / f"{name}-{key_of(name, parts, libraries)[:32]}.bin"
+    path = cache_folder() / f"{name}-{key_of(name, parts, libraries, sources)[:32]}.bin"
     got = _read(path, shapes)
     if got is not None:
         return got

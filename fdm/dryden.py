@@ -224,11 +224,12 @@ def _cholesky_last_row(S: np.ndarray) -> np.ndarray:
 def _cascade_coefficients(a_bytes: bytes, b_bytes: bytes, n: int, m: int, h: float):
     """(Phi, L, L0) rows, each from its leading subsystem (cached: a build with the same
     parameters, e.g. another seed, reuses them; kept on disk by ftcbed.fdm.array_cache, so
-    that a process that finds them there imports no scipy)."""
+    that a process that finds them there imports no scipy; keyed by this file's sha256,
+    so that an edit of the code computing them misses)."""
     Phi, L, L0 = cached_arrays("dryden-cascade", (a_bytes, b_bytes, n, m, repr(h)),
                                ((n, n),) * 3,
                                lambda: _compute_coefficients(a_bytes, b_bytes, n, m, h),
-                               libraries=("scipy", "numpy"))
+                               libraries=("scipy", "numpy"), sources=(__file__,))
     for X in (Phi, L, L0):
         X.setflags(write=False)
     return Phi, L, L0

@@ -6,7 +6,8 @@
     def sat(z, k, eps): ...
 
 `kernel` marks a pure scalar/array function as a kernel (compiled without Numba's
-reference counting unless declared `allocates=True`: `kernel`). The process chooses once, at the
+reference counting unless declared `allocates=True`: `kernel`; with it everywhere when
+this Numba rejects the private option `_nrt=False` at the process's first compile). The process chooses once, at the
 first call of any kernel (or when `enabled()` or `entry_point` is asked), whether kernels
 are compiled (`numba.njit`, nopython, cached) or run as the plain Python function; until
 then importing kernels imports no Numba. At the choice every kernel defined so far takes
@@ -51,6 +52,10 @@ class _Switch:
         self.pending: list[tuple[Kernel, dict]] = []
         self.forms: dict = {}            # Python function -> its compiled dispatcher
         self.allocating: set = set()     # the Python functions of kernels declared allocating
+        self.root: str | None = None     # cache_root() at the choice (compiled), kept
+        #: kernels not declared allocating compiled with njit(_nrt=False); False when this
+        #: Numba rejected the option at the first compile (or a bench's A/B asks for NRT)
+        self.nrt_off = True
         self.lock = threading.RLock()
 
 
@@ -125,12 +130,51 @@ def _form(fn, python):
         return python if python is not None else fn
     disp = _SWITCH.forms.get(fn)
     if disp is None:
-        disp = _SWITCH.numba.njit(nogil=True, _nrt=fn in _SWITCH.allocating)(fn)
+        if _with_nrt(fn):
+            disp = _SWITCH.numba.njit(nogil=True)(fn)
+        else:
+            disp = _SWITCH.numba.njit(nogil=True, _nrt=False)(fn)
         cache = _cache_of(fn)
         if cache is not None:
             disp._cache = cache          # what Dispatcher.enable_caching does, ftcbed's locator
         _SWITCH.forms[fn] = disp
     return disp
+
+
+def _with_nrt(fn) -> bool:
+    """Whether kernel source fn is compiled with Numba's reference counting: declared
+    allocating, or this process compiles none without it (`_SWITCH.nrt_off`)."""
+    return fn in _SWITCH.allocating or not _SWITCH.nrt_off
+
+
+def _probe_nrt_off(x):
+    return x + 1.0
+
+
+def _nrt_off_accepted(numba) -> bool:
+    """Whether this Numba compiles with `_nrt=False`, a private option (0.68 has it): the
+    process's first compile, of `_probe_nrt_off` (cached like a kernel). A Numba that
+    rejects it (KeyError "Unrecognized options" at the compile) makes the process compile
+    every kernel with reference counting: slower, the same numbers."""
+    disp = numba.njit(nogil=True, _nrt=False)(_probe_nrt_off)
+    cache = _cache_of(_probe_nrt_off)
+    if cache is not None:
+        disp._cache = cache
+    try:
+        disp.compile("float64(float64)")
+    except (KeyError, TypeError, ValueError, numba.core.errors.NumbaError):
+        return False
+    return True
+
+
+def with_reference_counting() -> None:
+    """Make this process compile every kernel with Numba's reference counting (the
+    fallback of a Numba without `_nrt=False`), for an A/B measurement of it
+    (bench/bench_gym.py --with-nrt). RuntimeError once the process has made its choice."""
+    with _SWITCH.lock:
+        if _SWITCH.compiled is not None:
+            raise RuntimeError("with_reference_counting(): the kernels' form is chosen already")
+        _SWITCH.nrt_off = False
 
 
 def _decide() -> bool:
@@ -152,6 +196,9 @@ def _decide() -> bool:
         _SWITCH.numba = numba
         _SWITCH.compiled = numba is not None
         if numba is not None:
+            _SWITCH.root = cache_root()      # once: a later change of the variables moves nothing
+            if _SWITCH.nrt_off:
+                _SWITCH.nrt_off = _nrt_off_accepted(numba)
             _teach_numba_kernels(numba)
         pending, _SWITCH.pending = _SWITCH.pending, []
         for k, _ in pending:
@@ -188,10 +235,10 @@ def chosen() -> str | None:
 # --------------------------------------------------------------------------- the cache
 def cache_root() -> str:
     """The folder ftcbed's compiled kernels are cached in: NUMBA_CACHE_DIR if set, else
-    ~/.cache/ftcbed/numba (XDG_CACHE_HOME respected), else (not writable) a per-user folder
+    `ftcbed.fdm.cache_home.cache_home()`/numba, else (not writable) a per-user folder
     in the temporary directory. Read, never written into Numba's configuration."""
-    bases = [os.environ.get("NUMBA_CACHE_DIR"),
-             Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ftcbed" / "numba",
+    from ftcbed.fdm.cache_home import cache_home  # lazy: only when compiling
+    bases = [os.environ.get("NUMBA_CACHE_DIR"), cache_home() / "numba",
              Path(tempfile.gettempdir()) / f"ftcbed-numba-{getattr(os, 'getuid', lambda: 0)()}"]
     for base in bases:
         if not base:
@@ -206,8 +253,9 @@ def cache_root() -> str:
 
 
 def cache_folder() -> str | None:
-    """The folder this process caches its compiled kernels in (None: Python kernels)."""
-    return cache_root() if _decide() else None
+    """The folder this process caches its compiled kernels in (None: Python kernels):
+    cache_root() when the process chose compiled kernels."""
+    return _SWITCH.root if _decide() else None
 
 
 def source_stamp(fn) -> str:
@@ -225,7 +273,7 @@ def _stamp(fn, seen: dict) -> str:
     seen[fn] = None
     numba = sys.modules.get("numba")
     h = hashlib.sha256(f"numba {getattr(numba, '__version__', '-')}; python {sys.version}; "
-                       f"nrt {fn in _SWITCH.allocating}".encode())
+                       f"nrt {_with_nrt(fn)}".encode())
     try:
         h.update(inspect.getsource(fn).encode())
     except (OSError, TypeError):
@@ -301,7 +349,7 @@ def _cache_class():
             self._py_file = py_file
             self._lineno = py_func.__code__.co_firstlineno
             self._stamp = source_stamp(py_func)
-            self._path = cache_root()
+            self._path = _SWITCH.root or cache_root()
 
         def get_cache_path(self):
             return self._path
@@ -352,7 +400,8 @@ def cache_is_cold() -> bool:
         return False
     if not _SWITCH.forms:
         tag = f".py{sys.version_info[0]}{sys.version_info[1]}{getattr(sys, 'abiflags', '')}.nbi"
-        return not any(p.name.endswith(tag) for p in Path(folder).glob("*.nbi"))
+        return not any(p.name.endswith(tag) and not p.name.startswith("jit._probe_nrt_off")
+                       for p in Path(folder).glob("*.nbi"))
     return not any((Path(folder) / _index_name(fn)).is_file() for fn in _SWITCH.forms)
 
 

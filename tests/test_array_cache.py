@@ -128,3 +128,67 @@ def test_cached_turbulent_field_imports_no_scipy(tmp_path):
                            text=True, check=True).stdout.split() for _ in range(2)]
     assert outs[0][0] == "True" and outs[1][0] == "False"
     assert outs[0][1] == outs[1][1]
+
+
+def _module_copy(monkeypatch, path, name, text):
+    """fdm/dryden.py's text as its own module, from a file of its own (its __file__)."""
+    import importlib.util
+    path.write_text(text)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, name, mod)      # its dataclasses look it up there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_an_edit_of_the_computing_module_misses(cache, tmp_path, monkeypatch):
+    """The key holds the sha256 of fdm/dryden.py: a copy of it whose `_cholesky_last_row`
+    doubles its row computes its own (L, L0), exactly 2x the original's (a doubling is
+    exact), instead of reading the original's cached file; a copy with the same bytes finds
+    that file (the content, not the path, is in the key)."""
+    from pathlib import Path
+    A, B = _w_cascade()
+    args = (A.tobytes(), B.tobytes(), A.shape[0], B.shape[1], 0.01)
+    Phi, L, L0 = dryden._compute_coefficients(*args)
+    dryden._cascade_coefficients.cache_clear()
+    dryden._cascade_coefficients(*args)
+    assert len(list(cache.glob("dryden-cascade-*.bin"))) == 1
+    src = Path(dryden.__file__).read_text()
+    old = "    return np.linalg.cholesky(S)[-1]\n"
+    assert src.count(old) == 1
+    same = _module_copy(monkeypatch, tmp_path / "dryden_same.py", "dryden_same", src)
+    got = same._cascade_coefficients(*args)
+    assert all(np.array_equal(x, y) for x, y in zip(got, (Phi, L, L0)))
+    assert len(list(cache.glob("dryden-cascade-*.bin"))) == 1
+    edited = _module_copy(monkeypatch, tmp_path / "dryden_edited.py", "dryden_edited",
+                          src.replace(old, "    return 2.0 * np.linalg.cholesky(S)[-1]\n"))
+    Phi2, L2, L02 = edited._cascade_coefficients(*args)
+    assert np.array_equal(Phi2, Phi)
+    assert np.array_equal(L2, 2.0 * L) and np.array_equal(L02, 2.0 * L0)
+    assert len(list(cache.glob("dryden-cascade-*.bin"))) == 2
+
+
+def test_the_key_holds_the_cache_modules_own_source(tmp_path, monkeypatch):
+    """fdm/array_cache.py's bytes are in every key (its reading and writing decide the
+    bits too): the same call keyed from an edited copy of it gives another key."""
+    from pathlib import Path
+    args = ("t", ("k",), ("numpy",), (dryden.__file__,))
+    base = array_cache.key_of(*args)
+    copy = tmp_path / "array_cache.py"
+    copy.write_text(Path(array_cache.__file__).read_text() + "\n# edited\n")
+    monkeypatch.setattr(array_cache, "__file__", str(copy))
+    assert array_cache.key_of(*args) != base
+
+
+@pytest.mark.parametrize("value", ["yes", "2", "off"])
+def test_a_bad_switch_is_bad_input(value):
+    """FTCBED_ARRAY_CACHE is 1 or 0 like FTCBED_JIT: anything else is exit 2 with one line
+    naming the variable, before any work."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    env = dict(os.environ, FTCBED_ARRAY_CACHE=value)
+    out = subprocess.run([sys.executable, "-m", "ftcbed.cli", "validate",
+                          str(root / "scenarios" / "paper-calm.yaml")],
+                         env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.strip() == f"ftcbed: error: FTCBED_ARRAY_CACHE={value!r}: expected 1 or 0"

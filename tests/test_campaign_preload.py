@@ -63,3 +63,57 @@ print(json.dumps(out))
     assert [new for _, new in got] == [[]] * 4, got
     assert all((p / "telemetry.tlog").is_file() for p in (tmp_path / "store" / "runs").iterdir()
                if not p.name.startswith("."))
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork: the campaign's local workers")
+def test_a_worker_flying_a_wind_not_preloaded_imports_no_scipy(tmp_path):
+    """More distinct turbulent winds than PRELOAD_WINDS, the first PRELOAD_WINDS in the
+    disk cache (a campaign before wrote them), the last not: the parent builds the cached
+    ones without scipy; the last misses the cache in its worker, which computes its
+    Dryden coefficients with the scipy.linalg the parent imported (no scipy module
+    imported in the worker); the run completes."""
+    from ftcbed.campaign.store import PRELOAD_WINDS
+    base = load_scenario(scenarios_dir() / "light-turbulence.yaml",
+                         ("duration_s=1", "faults=[]", "plant.name=ideal", "reference.segments=[]",
+                          "wind.gusts=[]",
+                          "outputs.figures=false", "outputs.telemetry.enabled=false"))
+    specs = []
+    for i in range(PRELOAD_WINDS + 1):       # airspeed: other filters, other coefficients
+        d = scenario_data(scenario_for_controller(base, "proposed"))
+        d["initial"]["airspeed_mps"] = 24.0 + 0.5 * i
+        specs.append(RunSpec(i, (), base.seed, "ideal", "proposed", d))
+    code = f"""
+import json, os, sys
+from ftcbed.campaign import store as st
+from ftcbed.campaign.sweep import RunSpec
+specs = [RunSpec.from_json(s) for s in json.loads(sys.argv[1])]
+st.warm_up = lambda plants: None        # the kernels: not what this test is about
+st.preload(specs[:int(sys.argv[2])])
+if sys.argv[2] != str(len(specs)):
+    sys.exit(0)
+store = st.Store({str(tmp_path / "store")!r}); store.lock()
+r, w = os.pipe()
+pid = os.fork()
+if pid == 0:
+    before = set(sys.modules)
+    doc = st.local_task(specs[-1].to_json(), str(store.root), None)
+    new = sorted(m for m in set(sys.modules) - before if m.split(".")[0] == "scipy")
+    os.write(w, json.dumps([doc["status"], new]).encode())
+    os._exit(0)
+os.close(w)
+data = b""
+while chunk := os.read(r, 1 << 16):
+    data += chunk
+os.waitpid(pid, 0)
+print(data.decode())
+"""
+    import subprocess
+    for n in (PRELOAD_WINDS, len(specs)):       # the cache written, then the campaign
+        r = subprocess.run([sys.executable, "-c", code, json.dumps([s.to_json() for s in specs]),
+                            str(n)], capture_output=True, text=True, timeout=300,
+                           env=dict(os.environ, FTCBED_JIT="0", FTCBED_ARRAY_CACHE="1",
+                                    FTCBED_CACHE_DIR=str(tmp_path / "cache")))
+        assert r.returncode == 0, r.stderr[-2000:]
+    assert len(list((tmp_path / "cache" / "arrays").glob("*.bin"))) > 0
+    status, new = json.loads(r.stdout.strip().splitlines()[-1])
+    assert status == "completed" and new == [], (status, new)

@@ -18,6 +18,7 @@ import random
 import struct
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -172,6 +173,104 @@ def test_the_kernels_are_declared_kernels_in_either_mode():
     for info in pkgutil.iter_modules(ftcbed.controller.__path__):
         names |= declared(importlib.import_module(f"ftcbed.controller.{info.name}").__file__)
     assert names == set(_args()) | COMPOSITE
+
+
+#: the kernels of the modules outside ftcbed.controller that use `kernel`, by module: what
+#: their own tests compile and compare (test_ideal_kernel.py, test_jsbsim_kernel.py,
+#: test_batch*.py); a kernel added or removed there is added or removed here
+OTHER_KERNELS = {
+    "ftcbed.fdm.ideal": {"_advance", "_advance_steps", "_clip", "_disturbances", "_hypot",
+                         "_hypot_cpython", "_observe", "_rhs", "_rhs_air", "_rk4", "_step",
+                         "_surface", "_terms", "_thrust", "air_path_angle", "air_relative",
+                         "air_velocity"},
+    "ftcbed.fdm.jsbsim.observation": {"_disturbances", "_terms", "observation_fields", "observe"},
+    "ftcbed.flight.batch": {"_exit_code", "aircraft_tick", "batch_run", "batch_tick"},
+}
+
+
+def _kernel_modules():
+    """{module name: source path} of every ftcbed module that imports `kernel` from
+    ftcbed.fdm.jit (found in the installed namespace's folders, not listed by hand)."""
+    import ast
+
+    import ftcbed
+    import ftcbed.controller
+    import ftcbed.fdm
+    out = {}
+    for pkg in (ftcbed, ftcbed.fdm, ftcbed.controller):
+        for base in map(Path, pkg.__path__):
+            for path in base.rglob("*.py"):
+                rel = path.relative_to(base).with_suffix("").parts
+                name = ".".join((pkg.__name__,) + rel)
+                if name.endswith(".__init__") or name == "ftcbed.fdm.jit":
+                    continue
+                tree = ast.parse(path.read_text())
+                if any(isinstance(n, ast.ImportFrom) and n.module == "ftcbed.fdm.jit"
+                       and any(a.name == "kernel" for a in n.names) for n in ast.walk(tree)):
+                    out[name] = path
+    return out
+
+
+def _declared(path):
+    """The @kernel functions of a module's source, and the names bound there to kernel(fn)."""
+    import ast
+
+    def is_kernel(e):
+        e = e.func if isinstance(e, ast.Call) else e
+        return isinstance(e, ast.Name) and e.id == "kernel"
+    out = {}
+    for node in ast.parse(Path(path).read_text()).body:
+        if isinstance(node, ast.FunctionDef) and any(map(is_kernel, node.decorator_list)):
+            out[node.name] = node
+        elif isinstance(node, ast.Assign) and isinstance(node.value, ast.Call) \
+                and is_kernel(node.value):
+            out.update((t.id, None) for t in node.targets if isinstance(t, ast.Name))
+    return out
+
+
+def test_every_module_using_kernel_declares_its_kernels_in_either_mode():
+    """Beyond ftcbed.controller (above): each module using `kernel` declares exactly the
+    kernels of OTHER_KERNELS (a dropped @kernel on an entry point would run as Python,
+    slower, the same numbers), and every ftcbed function a declared kernel calls is a
+    declared kernel itself (a dropped @kernel on a callee runs the same as Python, but
+    the compiled caller does not compile), in every module using it, controller included."""
+    import ast
+    import importlib
+    mods = _kernel_modules()
+    assert set(OTHER_KERNELS) | {"ftcbed.controller.observer", "ftcbed.controller.proposed"} \
+        <= set(mods)
+    declared = {m: _declared(p) for m, p in mods.items()}
+    for m, want in OTHER_KERNELS.items():
+        assert set(declared[m]) == want, m
+    kernels = {(m, n) for m, d in declared.items() for n in d}
+
+    def source_of(v):       # (module, name) of an ftcbed function or kernel, else None
+        fn = getattr(v, "py_func", v)
+        if isinstance(fn, types.FunctionType) and fn.__module__.split(".")[0] == "ftcbed":
+            return fn.__module__, fn.__name__
+        return None
+
+    for m, d in declared.items():
+        mod = importlib.import_module(m)
+        for name, node in d.items():
+            if node is None:
+                continue
+            for call in (c for c in ast.walk(node) if isinstance(c, ast.Call)):
+                chain, f = [], call.func
+                while isinstance(f, ast.Attribute):
+                    chain.insert(0, f.attr)
+                    f = f.value
+                if not isinstance(f, ast.Name) or f.id not in vars(mod):
+                    continue
+                v = vars(mod)[f.id]
+                for a in chain:
+                    v = getattr(v, a, None)
+                src = source_of(v)
+                if src is None:
+                    continue
+                # a name bound to kernel(fn) in the module calling it is declared there
+                assert src in kernels or (m, f.id) in kernels and not chain, \
+                    f"{m}.{name} calls {src[0]}.{src[1]}, not a declared kernel"
 
 
 # ------------------------------------------------------------------ 2. whole controllers

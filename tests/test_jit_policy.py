@@ -198,7 +198,8 @@ def test_a_compiling_process_caches_in_ftcbed_folder_and_leaves_numba_alone(tmp_
     for env_extra, want in (({"XDG_CACHE_HOME": str(tmp_path / "xdg")}, tmp_path / "xdg" / "ftcbed" / "numba"),
                             ({"NUMBA_CACHE_DIR": str(tmp_path / "nc")}, tmp_path / "nc"),
                             ({"XDG_CACHE_HOME": str(ro / "sub")}, None)):
-        env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+        env = {k: v for k, v in os.environ.items()
+               if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME", "FTCBED_CACHE_DIR")}
         env.update(env_extra, FTCBED_JIT="1", PYTHONPATH=str(ROOT))
         if want is None:
             ro.chmod(0o500)
@@ -290,7 +291,8 @@ try:
     print("undeclared compiled")
 except numba.core.errors.NumbaError as e:
     print("undeclared refused", type(e).__name__)
-print("rhs nrt", ideal._rhs.targetoptions.get("_nrt"), "ones3 nrt", ones3.targetoptions.get("_nrt"))
+print("rhs nrt", ideal._rhs.targetoptions.get("_nrt", True),
+      "ones3 nrt", ones3.targetoptions.get("_nrt", True))
 print("stamps differ", jit.source_stamp(ones3) != jit.source_stamp(ones3_undeclared))
 '''
 
@@ -309,3 +311,42 @@ def test_kernels_compile_without_reference_counts_unless_declared_allocating(tmp
     assert "undeclared refused TypingError" in lines
     assert "rhs nrt False ones3 nrt True" in lines
     assert "stamps differ True" in lines
+
+
+_REJECTING_CHILD = '''
+import sys
+import numba
+real_njit = numba.njit
+
+
+def njit(*args, **options):      # a Numba without the private option: its own KeyError
+    if "_nrt" in options and sys.argv[1] == "reject":
+        options["_nrt_unknown"] = options.pop("_nrt")
+    return real_njit(*args, **options)
+
+
+numba.njit = njit
+from ftcbed.fdm import jit, ideal
+assert jit.enabled()
+print(ideal._hypot(3.0, 4.0), ideal._clip(5.0, 0.0, 1.0), jit._SWITCH.nrt_off,
+      ideal._clip.targetoptions.get("_nrt", True), jit.source_stamp(ideal._clip))
+'''
+
+
+def test_a_numba_rejecting_the_private_option_compiles_with_reference_counts(tmp_path):
+    """A Numba that rejects `_nrt=False` (KeyError "Unrecognized options" at the compile:
+    here the real Numba given an unknown option in its place) makes the process compile
+    every kernel with reference counting, plain njit(nogil=True): the kernels compile and
+    give the same numbers, and their stamps differ from the NRT-free ones (no cache
+    shared between the two)."""
+    got = {}
+    for how in ("accept", "reject"):     # own folders: a Numba's cache is its own
+        env = dict(os.environ, FTCBED_JIT="1", NUMBA_CACHE_DIR=str(tmp_path / how),
+                   PYTHONPATH=str(ROOT))
+        out = subprocess.run([sys.executable, "-c", _REJECTING_CHILD, how], env=env,
+                             capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stderr[-2000:]
+        got[how] = out.stdout.split()
+    assert got["accept"][:4] == ["5.0", "1.0", "True", "False"]
+    assert got["reject"][:4] == ["5.0", "1.0", "False", "True"]
+    assert got["accept"][4] != got["reject"][4]

@@ -31,7 +31,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from ftcbed.fdm.array_cache import cache_home
+from ftcbed.fdm.cache_home import cache_home
 from ftcbed.fdm.jsbsim.fcs import (WRAPPED_SURFACES, norm_surface_channel, surface_fault_channel,
                                    wrapper_fcs_xml)
 from ftcbed.fdm.units import FT_M

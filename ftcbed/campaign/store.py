@@ -218,7 +218,9 @@ def preload(specs=()) -> None:
     one wind field is built here and dropped: what a build with the same parameters reuses
     whatever the seed (the Dryden filters' exact discretisation, cached by parameter in
     ftcbed.fdm.dryden, which imports scipy.linalg only when its disk cache does not have
-    them) is then inherited by every worker; no seed's realisation is shared."""
+    them) is then inherited by every worker; no seed's realisation is shared. With more
+    distinct winds than that, scipy.linalg is imported here too (the others may miss the
+    disk cache in the workers)."""
     import numpy.fft  # lazy: preloaded (the metrics' np.fft imports it on first use)  # noqa: F401
     import numpy.ma  # lazy: preloaded (np.median and np.unique import it on first use)  # noqa: F401
     import ftcbed.fdm.dryden  # lazy: preloaded before the workers fork  # noqa: F401
@@ -246,6 +248,10 @@ def preload(specs=()) -> None:
         if key in seen:
             continue
         if len(seen) == PRELOAD_WINDS:
+            # a wind not built here may miss the disk cache in a worker: scipy.linalg
+            # here (0.2-0.3 s of CPU once, not in each worker); a wind built here that
+            # misses imports it by computing
+            import scipy.linalg  # lazy: preloaded before the workers fork  # noqa: F401
             break
         seen.add(key)
         try:

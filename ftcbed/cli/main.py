@@ -96,8 +96,10 @@ def main(argv: list[str] | None = None) -> ExitCode:
         else None
     try:
         from ftcbed.fdm import jit  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+        from ftcbed.fdm.cache_home import array_cache_enabled  # lazy: start-up budget (as above)
         try:
             jit.mode()
+            array_cache_enabled()
         except ValueError as e:
             raise BadInput(str(e)) from None
         return args.func(args)
