@@ -2,6 +2,7 @@
 one environment's step against `simulate`'s tick, and the JSBSim AsyncVectorEnv's scaling.
 
     .venv/bin/python bench/bench_gym.py [--repeats N] [--n 512] [--json PATH] [--parts batch,...]
+                                        [--with-nrt] [--no-latest]
 
 aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one 100 Hz
   control tick of the paper's law with the 100 Hz fast-mode ideal plant (light-turbulence:
@@ -20,7 +21,9 @@ async_scaling (--parts async or async_scaling): JSBSim Residual-v0 env-steps per
   AsyncVectorEnv of 2 sub-environments against SyncVectorEnv(1) in this process, for
   info="full" and "minimal", with the per-step cost breakdown and the floor under it (the
   pipe's round trip, a sleeping worker's cold step; `async_scaling`'s docstring).
-Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
+--with-nrt: every kernel compiled with Numba's reference counting (fdm/jit.py's fallback for
+a Numba without `_nrt=False`), for the A/B of bench/results/nrt-ab.json; --no-latest: only
+--json is written. Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
 are run_bench.py's, kept) and the same to --json (its parts not measured this time kept).
 """
 from __future__ import annotations
