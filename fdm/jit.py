@@ -7,9 +7,10 @@
 
 `kernel` marks a pure scalar/array function as a kernel (compiled without Numba's
 reference counting unless declared `allocates=True`: `kernel`; with it everywhere when
-this Numba rejects the private option `_nrt=False` at the process's first compile). The process chooses once, at the
-first call of any kernel (or when `enabled()` or `entry_point` is asked), whether kernels
-are compiled (`numba.njit`, nopython, cached) or run as the plain Python function; until
+this Numba rejects the private option `_nrt=False` at the process's first compile:
+`_nrt_off_accepted`). The process chooses once, at the first call of any kernel (or when
+`enabled()` or `entry_point` is asked), whether kernels are compiled (`numba.njit`,
+nopython, cached) or run as the plain Python function; until
 then importing kernels imports no Numba. At the choice every kernel defined so far takes
 its chosen form in the modules that hold it. The two forms give the same bits when a
 kernel keeps to the operations known to agree (docs/speed.md).
@@ -162,7 +163,7 @@ def _nrt_off_accepted(numba) -> bool:
         disp._cache = cache
     try:
         disp.compile("float64(float64)")
-    except (KeyError, TypeError, ValueError, numba.core.errors.NumbaError):
+    except (KeyError, TypeError):   # Numba's "Unrecognized options"; njit refusing the keyword
         return False
     return True
 
