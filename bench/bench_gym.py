@@ -2,6 +2,7 @@
 one environment's step against `simulate`'s tick, and the JSBSim AsyncVectorEnv's scaling.
 
     .venv/bin/python bench/bench_gym.py [--repeats N] [--n 512] [--json PATH] [--parts batch,...]
+                                        [--with-nrt] [--no-latest]
 
 aircraft_steps_per_s: ftcbed.flight.batch.IdealBatch, n aircraft, one step = one 100 Hz
   control tick of the paper's law with the 100 Hz fast-mode ideal plant (light-turbulence:
@@ -20,7 +21,9 @@ async_scaling (--parts async or async_scaling): JSBSim Residual-v0 env-steps per
   AsyncVectorEnv of 2 sub-environments against SyncVectorEnv(1) in this process, for
   info="full" and "minimal", with the per-step cost breakdown and the floor under it (the
   pipe's round trip, a sleeping worker's cold step; `async_scaling`'s docstring).
-Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
+--with-nrt: every kernel compiled with Numba's reference counting (fdm/jit.py's fallback for
+a Numba without `_nrt=False`), for the A/B of bench/results/nrt-ab.json; --no-latest: only
+--json is written. Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
 are run_bench.py's, kept) and the same to --json (its parts not measured this time kept).
 Each part's result holds its own `measured` stamp (bench/measured.py: machine, load at its
 start and end, UTC times, git commit), so a kept part keeps the load it was measured at;
@@ -374,7 +377,15 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "gym.json"))
     ap.add_argument("--parts", default="batch,single_env,async",
                     help="comma-separated: batch, single_env, async (default: all)")
+    ap.add_argument("--with-nrt", action="store_true",
+                    help="compile every kernel with Numba's reference counting (fdm/jit.py's "
+                         "fallback): the A/B of docs/speed.md")
+    ap.add_argument("--no-latest", action="store_true",
+                    help="write only --json, not bench/results/latest.json (an A/B's runs)")
     args = ap.parse_args(argv)
+    if args.with_nrt:
+        from ftcbed.fdm import jit
+        jit.with_reference_counting()
     # a part may also be named by its key in the results (async_scaling: async)
     parts = tuple("async" if p == "async_scaling" else p for p in args.parts.split(","))
     unknown = [p for p in parts if p not in PARTS]
@@ -387,14 +398,16 @@ def main(argv=None) -> int:
     if "batch" in res:      # a summary of earlier batch runs no longer describes the figures
         for k in ("bench_runs", "median_of_runs", "note"):
             kept.pop(k, None)
+    res["this_run"]["kernels_reference_counted"] = args.with_nrt
     out.write_text(json.dumps(merged(kept, res), indent=2) + "\n")
     latest = ROOT / "bench" / "results" / "latest.json"
-    doc = json.loads(latest.read_text()) if latest.exists() else {}
-    doc["gym"] = merged(doc.get("gym", {}), res)
-    if "aircraft_steps_per_s" in res:   # beside run_bench.py's header: the batch part's stamp
-        doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
-        doc["aircraft_steps_per_s_measured"] = res["batch"][0]["measured"]
-    latest.write_text(json.dumps(doc, indent=2) + "\n")
+    if not args.no_latest:
+        doc = json.loads(latest.read_text()) if latest.exists() else {}
+        doc["gym"] = merged(doc.get("gym", {}), res)
+        if "aircraft_steps_per_s" in res:   # beside run_bench.py's header: the batch part's stamp
+            doc["aircraft_steps_per_s"] = res["aircraft_steps_per_s"]
+            doc["aircraft_steps_per_s_measured"] = res["batch"][0]["measured"]
+        latest.write_text(json.dumps(doc, indent=2) + "\n")
     for r in res.get("batch", ()):
         print(f"batch n={r['n']} threads={r['threads']} {r['mode']}: "
               f"{r['aircraft_steps_per_s_wall']:.3g} aircraft-steps/s wall, "

@@ -34,7 +34,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from ftcbed.fdm.array_cache import cache_home
+from ftcbed.fdm.cache_home import cache_home
 from ftcbed.fdm.jsbsim.fcs import (FBW_PRESET, NORM_SURFACE_RAD_PER_UNIT, WRAPPED_SURFACES,
                                    integrator_preset, integrator_preset_declarations,
                                    norm_surface_channel, surface_fault_channel, wrapper_fcs_xml)
