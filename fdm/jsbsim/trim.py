@@ -10,9 +10,8 @@ accelerations (udot, wdot, qdot) with the engine and propeller settled at every 
     with the integration suspended (forces re-evaluated with the settled engine), read
     accelerations/{u,w}dot-ft_sec2 and accelerations/qdot-rad_sec2.
 
-The engine's steady state is found iteratively from the previous one, so an evaluation
-repeats to ~1e-4 (qdot, rad/s^2): the finite-difference steps are 1e-4 rad and 1e-4 of
-throttle, and the tolerances below sit above that noise.
+An evaluation repeats to ~1e-4 (qdot, rad/s^2; the engine's steady state is iterated): the
+finite-difference steps are 1e-4 rad and of throttle, the tolerances above that noise.
 
 The bounds are the physical ones: alpha within [-10 deg, the aircraft's alpha limit or
 20 deg], the elevator within the servo's position limits, the throttle within [0, 1]. When the
