@@ -152,7 +152,7 @@ def implicit_euler_error(a, dt_s, k1, k2, k3, eps):
         y_new = y - r / (1.0 + dt_s * filter_dh(y, k1, k2, k3, eps))
         if not (lo < y_new < hi):
             y_new = 0.5 * (lo + hi)
-        if abs(y_new - y) <= 4.4e-16 * y or hi - lo <= 4.4e-16 * hi:
+        if abs(y_new - y) <= 4.4e-16 * y:
             y = y_new
             break
         y = y_new

@@ -60,32 +60,29 @@ def test_radian_surface_gets_no_angle_channel():
     assert "ftcbed elevator angle" not in text
 
 
-def test_t38_angle_channel_is_the_declared_function_and_nothing_else():
-    """The wrapped T38's file read with ElementTree (not JSBSim's parser): ftcbed's channel
-    "ftcbed elevator angle" once in its <flight_control>, holding one fcs_function
-    ftcbed/elevator-pos-from-norm = fcs/elevator-pos-norm x NORM_SURFACE_RAD_PER_UNIT with
-    output fcs/elevator-pos-rad, and no character data between elements anywhere in the
-    <flight_control> (JSBSim ignores stray text; a generator that writes it is broken).
-    JSBSim binds the function under its name: in flight it equals fcs/elevator-pos-rad."""
+def test_t38_angle_is_written_once_as_the_declared_function():
+    """The wrapped T38's file read with ElementTree (not JSBSim's parser): in its
+    <flight_control> exactly one component outputs fcs/elevator-pos-rad (the T38's own FCS
+    writes none), an fcs_function fcs/elevator-pos-norm x NORM_SURFACE_RAD_PER_UNIT; flown
+    at two commands, JSBSim's fcs/elevator-pos-rad is that product of its own
+    fcs/elevator-pos-norm exactly. Behaviour only: the channel's and the function's names
+    (labels nothing reads) and whitespace or stray text (JSBSim's parser drops character
+    data between elements) are not pinned (docs/testing.md, the fcs_norm verdicts)."""
     ac = resolve_aircraft("T38")
     (fc,) = ET.parse(ac.root / "aircraft" / "T38" / "T38.xml").getroot().iter("flight_control")
-    for e in fc.iter():
-        stray = [t.strip() for t in ((e.text if len(e) else ""), e.tail if e is not fc else "")
-                 if t and t.strip()]
-        assert not stray, (e.tag, e.get("name"), stray)
-    (ch,) = [c for c in fc if c.tag == "channel" and c.get("name") == "ftcbed elevator angle"]
-    (fn,) = list(ch)
-    assert (fn.tag, fn.get("name")) == ("fcs_function", "ftcbed/elevator-pos-from-norm")
-    assert [(c.tag, c.text) for c in fn if c.tag == "output"] == [("output", "fcs/elevator-pos-rad")]
+    (fn,) = [e for e in fc.iter() if any(o.tag == "output" and (o.text or "").strip()
+                                         == "fcs/elevator-pos-rad" for o in e)]
+    assert fn.tag == "fcs_function"
     (prod,) = list(fn.find("function"))
     assert prod.tag == "product"
     (prop, val) = list(prod)
-    assert (prop.tag, prop.text, val.tag) == ("property", "fcs/elevator-pos-norm", "value")
+    assert (prop.tag, prop.text.strip(), val.tag) == ("property", "fcs/elevator-pos-norm", "value")
     assert float(val.text) == NORM_SURFACE_RAD_PER_UNIT
     fdm = ac.new_fdm(1 / 120)
     assert fdm.run_ic()
-    fdm["ftcbed/elevator-cmd-in-rad"] = -0.3
-    for _ in range(5):
-        fdm.run()
-    assert fdm.get_property_manager().hasNode("ftcbed/elevator-pos-from-norm")
-    assert fdm["ftcbed/elevator-pos-from-norm"] == fdm["fcs/elevator-pos-rad"] != 0.0
+    for cmd_rad in (-0.3, 0.2):
+        fdm["ftcbed/elevator-cmd-in-rad"] = cmd_rad
+        for _ in range(5):
+            fdm.run()
+        assert fdm["fcs/elevator-pos-norm"] != 0.0
+        assert fdm["fcs/elevator-pos-rad"] == NORM_SURFACE_RAD_PER_UNIT * fdm["fcs/elevator-pos-norm"]

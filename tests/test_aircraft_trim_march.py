@@ -92,7 +92,7 @@ def test_a_ground_roll_is_no_trim():
     fdm = ac.new_fdm(1.0 / 120.0)
     with c_stdout_silenced(), pytest.raises(TrimError) as ei:
         march_trim(fdm, 75.9, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
-                   ac.alpha_max_rad)
+                   ac.alpha_max_rad, (0.0, 1.0), 0.0)
     msg = str(ei.value)
     assert "reached the ground" in msg and "throttle 1.000" in msg, msg
     # it stopped at the touchdown, not after the loop's 400 s: 1000 m lost well before
@@ -118,7 +118,8 @@ def test_a_polish_off_in_wdot_alone_is_refused(monkeypatch):
     ac = acm.resolve_aircraft("pa28")
     fdm = ac.new_fdm(1.0 / 120.0)
     with c_stdout_silenced(), pytest.raises(TrimError, match="polished residuals") as ei:
-        march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad)
+        march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad,
+                   (0.0, 1.0), 0.0)
     msg = str(ei.value)
     udot, wdot, qdot = (float(msg.split(f"{k} ")[-1].split(" ")[0])
                         for k in ("udot", "wdot", "qdot"))

@@ -446,15 +446,12 @@ def _frozen_probe(ac: "Aircraft"):
 
 def measure_surfaces(ac: "Aircraft") -> tuple[tuple[str, str, float, float], ...]:
     """The lateral surfaces of the aircraft and their travel (rad): for each position
-    property of ftcbed.fdm.jsbsim.fcs.WRAPPED_SURFACES the aircraft has (`aileron` only when
-    it has no separate left and right), the range it takes with fcs/aileron-cmd-norm or
+    property of ftcbed.fdm.jsbsim.fcs.WRAPPED_SURFACES the aircraft has, the range it takes with fcs/aileron-cmd-norm or
     fcs/rudder-cmd-norm over -1, 0, 1 through its own FCS (trim mode, integration
     suspended, as measure_elevator_map)."""
     fdm = _frozen_probe(ac)
     pm = fdm.get_property_manager()
     has = {t: p for t, p in WRAPPED_SURFACES if pm.hasNode(p)}
-    if "aileron_left" in has or "aileron_right" in has:
-        has.pop("aileron", None)
     out = []
     for target, prop in has.items():
         cmd = "fcs/rudder-cmd-norm" if target == "rudder" else "fcs/aileron-cmd-norm"

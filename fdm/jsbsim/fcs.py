@@ -372,7 +372,6 @@ def wrapper_fcs_xml(elevator_table: list[tuple[float, float]], elevator_travel: 
 #: a wrapped aircraft's surfaces ftcbed can fault: (target, the aircraft's own position)
 WRAPPED_SURFACES = (("aileron_left", "fcs/left-aileron-pos-rad"),
                     ("aileron_right", "fcs/right-aileron-pos-rad"),
-                    ("aileron", "fcs/aileron-pos-rad"),
                     ("rudder", "fcs/rudder-pos-rad"))
 
 

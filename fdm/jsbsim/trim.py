@@ -449,9 +449,8 @@ def _control_power(fdm, V, h, gamma, alpha, de, thr, heading):
 
 
 def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
-               elevator_limits_rad: tuple[float, float], alpha_max_rad: float | None = None,
-               throttle_limits: tuple[float, float] = (0.0, 1.0), heading_rad: float = 0.0
-               ) -> TrimPoint:
+               elevator_limits_rad: tuple[float, float], alpha_max_rad: float | None,
+               throttle_limits: tuple[float, float], heading_rad: float) -> TrimPoint:
     """The third trim: fly to equilibrium in time, then polish.
 
     From the condition (alpha 3 deg, the elevator mid-travel, half throttle), JSBSim

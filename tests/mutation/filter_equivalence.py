@@ -32,12 +32,11 @@ MUTANTS = {   # as printed by run_mutation.py filter --sample 20 (seed 17)
     "lo < y_new < hi -> <= hi": ("if not (lo < y_new < hi):", "if not (lo < y_new <= hi):"),
     "break -> continue": ("            y = y_new\n            break",
                           "            y = y_new\n            continue"),
-    "4.4e-16 * hi -> / hi": ("hi - lo <= 4.4e-16 * hi", "hi - lo <= 4.4e-16 / hi"),
-    # as printed by run_mutation.py filter --sample 30 (seed 17, the whole file; issue 28)
+    # as printed by run_mutation.py filter --sample 30 (seed 17, the whole file; issue 28; the
+    # bracket stop `or hi - lo <= 4.4e-16 * hi` never fired and is deleted since)
     "r == 0: break -> continue": ("if r == 0.0:\n            break",
                                   "if r == 0.0:\n            continue"),
     "|y_new - y| <= 4.4e-16 y -> <": ("abs(y_new - y) <= 4.4e-16 * y", "abs(y_new - y) < 4.4e-16 * y"),
-    "hi - lo <= 4.4e-16 hi -> hi + lo": ("hi - lo <= 4.4e-16 * hi", "hi + lo <= 4.4e-16 * hi"),
 }
 GAINS = [F.FilterGains(*k) for k in ((10.0, 1.0, 10.0, 0.1), (1.0, 0.001, 10.0, 1e-4),
                                      (0.1, 10.0, 10.0, 1e-5), (1.0, 10.0, 10.0, 1e-4),

@@ -251,6 +251,89 @@ def mutated(path: str, source: str, mid) -> str:
     return mutate(Context(source=source, mutation_id=mid, filename=path))[0]
 
 
+def _statement_span(tree: ast.AST, first: int, last: int) -> tuple[int, int, str]:
+    """The 1-based lines (a, b) of the innermost statement holding source lines first..last
+    (a compound statement's header only, decorators included, when the change lies in it),
+    and the qualified name of the function or class around it ("<module>": none; a change
+    in a def line or a decorator: that function)."""
+    best, qual, ctx = None, "<module>", None
+
+    def walk(node, prefix):
+        nonlocal best, qual, ctx
+        for ch in ast.iter_child_nodes(node):
+            if not isinstance(ch, ast.stmt):
+                continue
+            a = min([ch.lineno] + [d.lineno for d in getattr(ch, "decorator_list", [])])
+            b = ch.end_lineno
+            if not (a <= first and last <= b):
+                continue
+            body = getattr(ch, "body", None)
+            head_end = body[0].lineno - 1 if body and isinstance(body, list) else b
+            if isinstance(ch, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                name = f"{prefix}{ch.name}"
+                if last <= head_end:   # the def/class line or a decorator: that function
+                    best, qual = (a, head_end), name
+                    return
+                qual, ctx = name, None
+                walk(ch, name + ".")
+                return
+            if last <= head_end:
+                best = (a, head_end)
+                return
+            best, ctx = (a, b), (a, head_end)
+            walk(ch, prefix)
+            if best != (a, b):
+                return
+            ctx = None
+            return
+    walk(tree, "")
+    if best is None:
+        best = (first, last)
+    return best[0], best[1], qual, ctx
+
+
+def mutant_key(source: str, new: str) -> dict:
+    """What a mutant changes: `function` (qualified name of the function or class around the
+    change, "<module>" at module level), `before` and `after` (every line of the changed
+    statement, dedented: the header only of a compound statement whose header changed), and
+    `context` (the header of the compound statement around it, e.g. `if r == 0.0:`; None
+    directly in a function body), `line` (the statement's first line, 1-based)."""
+    import textwrap
+    old_l, new_l = source.split("\n"), new.split("\n")
+    p = 0
+    while p < min(len(old_l), len(new_l)) and old_l[p] == new_l[p]:
+        p += 1
+    s = 0
+    while (s < min(len(old_l), len(new_l)) - p and old_l[-1 - s] == new_l[-1 - s]):
+        s += 1
+    first, last = p + 1, max(p + 1, len(old_l) - s)
+    a, b, qual, ctx = _statement_span(ast.parse(source), first, last)
+    d = len(new_l) - len(old_l)
+    before = textwrap.dedent("\n".join(old_l[a - 1:b])).strip("\n")
+    after = textwrap.dedent("\n".join(new_l[a - 1:b + d])).strip("\n")
+    context = (textwrap.dedent("\n".join(old_l[ctx[0] - 1:ctx[1]])).strip("\n")
+               if ctx else None)
+    return {"function": qual, "before": before, "after": after, "context": context, "line": a}
+
+
+def key_counts(path: str, source: str, keys: list[dict]) -> list[tuple[int, int]]:
+    """For each key in `keys`: how many mutants of the whole file (not only the sample) share
+    its (function, before, after), and its (function, context, before, after). A verdict on a
+    key shared by more than one mutant is ambiguous."""
+    from mutmut import Context, list_mutations
+    texts = {k["before"] for k in keys}
+    seen: dict = {}
+    for mid in list_mutations(Context(source=source, filename=path)):
+        if not any(mid.line.strip() and mid.line.strip() in t for t in texts):
+            continue
+        k = mutant_key(source, mutated(path, source, mid))
+        for t in ((k["function"], k["before"], k["after"]),
+                  (k["function"], k["context"], k["before"], k["after"])):
+            seen[t] = seen.get(t, 0) + 1
+    return [(seen.get((k["function"], k["before"], k["after"]), 0),
+             seen.get((k["function"], k["context"], k["before"], k["after"]), 0)) for k in keys]
+
+
 def package_dirs(work: Path) -> dict[str, Path]:
     """The package -> folder map of the copy's pyproject.toml ([tool.setuptools.package-dir]:
     ftcbed.fdm is fdm/, ftcbed.controller is controller/, ...)."""
@@ -401,14 +484,16 @@ def run_module(name: str, a) -> dict | None:
             target.write_text(source)
             count[status] += 1
             if status != "killed":
-                new_line = new.split("\n")[mid.line_number]
-                entry = {"line": mid.line_number + 1, "from": mid.line.strip(),
-                         "to": new_line.strip()}
+                entry = mutant_key(source, new)
                 (survivors if status == "survived" else timeouts).append(entry)
-                print(f"  {status.upper()} line {mid.line_number + 1}: {mid.line.strip()}  ->  "
-                      f"{new_line.strip()}", flush=True)
+                print(f"  {status.upper()} {entry['function']} line {entry['line']}: "
+                      f"{entry['before']!r}  ->  {entry['after']!r}", flush=True)
             if (k + 1) % 10 == 0:
                 print(f"  {k + 1}/{len(mids)} ({time.monotonic() - t_start:.0f} s)", flush=True)
+        for e, (n, nc) in zip(survivors + timeouts,
+                              key_counts(path, source, survivors + timeouts)):
+            # mutants of the file with this key, and with it and its context (>1: ambiguous)
+            e["same_key"], e["same_key_context"] = n, nc
         tested = sum(count.values())
         score = (count["killed"] + count["timeout"]) / tested if tested else float("nan")
         res = {"name": name, "module": path, "scope": scope, "tests": tests, "rev": a.rev,
