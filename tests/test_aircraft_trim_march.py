@@ -126,3 +126,30 @@ def test_a_polish_off_in_wdot_alone_is_refused(monkeypatch):
     assert abs(udot) <= MARCH_UDOT_TOL_MPS2, msg
     assert wdot == pytest.approx(wdot_off_mps2, rel=1e-2), msg
     assert abs(qdot) <= 1e-2 * QDOT_TOL_RAD_S2, msg
+
+
+@pytest.mark.parametrize("travel_rad, start_rad", [((0.0, 0.34), 0.0), ((-0.34, 0.0), 0.0),
+                                                    ((0.05, 0.35), 0.2)])
+def test_march_starts_at_zero_elevator_when_the_travel_holds_it(monkeypatch, travel_rad,
+                                                                start_rad):
+    """The march's starting elevator is 0 rad whenever the travel holds 0, limits included
+    (a travel from exactly 0 rad starts at 0, not mid-travel), mid-travel otherwise: the
+    elevator at which the march measures the c172x's control power (50 m/s, 1000 m), the
+    march stopped there. Flown from that travel (0, 0.34) the c172x's march does not settle
+    in 400 s from either start (docs/testing.md, the trim verdicts)."""
+    from ftcbed.fdm.jsbsim import trim as T
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def record(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, de_rad, *rest):
+        seen.append(de_rad)
+        raise Stop
+
+    monkeypatch.setattr(T, "_control_power", record)
+    ac = acm.resolve_aircraft("c172x")
+    with c_stdout_silenced(), pytest.raises(Stop):
+        T.march_trim(ac.new_fdm(1.0 / 120.0), 50.0, H, 0.0, travel_rad, ac.alpha_max_rad,
+                     (0.0, 1.0), 0.0)
+    assert seen == [pytest.approx(start_rad, abs=1e-15)]

@@ -4,7 +4,8 @@ never edited): how a new test is seen failing on the bug it is written for.
     .venv/bin/python tests/mutation/plant.py FILE OLD NEW -- PYTEST_ARGS...
 
 OLD must occur exactly once in FILE. Prints the tests' verdict ("FAILED on the planted bug"
-or "passed: the bug is not caught") and exits 0 when the tests fail. FTCBED_JIT=0.
+or "passed: the bug is not caught") and exits 0 when the tests fail. FTCBED_JIT=0, or
+FTCBED_PLANT_JIT's value (1: the compiled kernels).
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ def main(argv: list[str]) -> int:
         return 2
     path, old, new = argv[:3]
     tests = argv[argv.index("--") + 1:]
-    os.environ["FTCBED_JIT"] = "0"
+    os.environ["FTCBED_JIT"] = os.environ.get("FTCBED_PLANT_JIT", "0")
     os.environ.setdefault("MPLBACKEND", "Agg")
     sys.dont_write_bytecode = True
     with tempfile.TemporaryDirectory(prefix="ftcbed-plant-") as d:

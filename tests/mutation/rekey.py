@@ -64,9 +64,9 @@ def rekey(f: Path) -> bool:
         if not ok:
             continue
         counts = rm.key_counts(r["module"], source, found)
-        for e, k, (n, nc) in zip(entries, found, counts):
+        for e, k, (n, occ) in zip(entries, found, counts):
             del e["from"], e["to"]
-            e.update(k, same_key=n, same_key_context=nc)
+            e.update(k, same_key=n, occurrence=occ)
         r["keyed_at"] = c
         f.write_text(json.dumps(r, indent=1) + "\n")
         print(f"{f.name}: {len(entries)} re-keyed at {c[:10]}")

@@ -307,8 +307,11 @@ def mutant_key(source: str, new: str) -> dict:
     while (s < min(len(old_l), len(new_l)) - p and old_l[-1 - s] == new_l[-1 - s]):
         s += 1
     first, last = p + 1, max(p + 1, len(old_l) - s)
+    while first < last and not old_l[first - 1].strip():   # a blank line removed with it
+        first += 1
     a, b, qual, ctx = _statement_span(ast.parse(source), first, last)
     d = len(new_l) - len(old_l)
+    a = min(a, p + 1)
     before = textwrap.dedent("\n".join(old_l[a - 1:b])).strip("\n")
     after = textwrap.dedent("\n".join(new_l[a - 1:b + d])).strip("\n")
     context = (textwrap.dedent("\n".join(old_l[ctx[0] - 1:ctx[1]])).strip("\n")
@@ -318,20 +321,21 @@ def mutant_key(source: str, new: str) -> dict:
 
 def key_counts(path: str, source: str, keys: list[dict]) -> list[tuple[int, int]]:
     """For each key in `keys`: how many mutants of the whole file (not only the sample) share
-    its (function, before, after), and its (function, context, before, after). A verdict on a
-    key shared by more than one mutant is ambiguous."""
+    its (function, before, after), and which of them it is (1-based, in line order: the
+    `occurrence` a verdict names when the key alone is ambiguous)."""
     from mutmut import Context, list_mutations
     texts = {k["before"] for k in keys}
-    seen: dict = {}
+    lines: dict = {}
     for mid in list_mutations(Context(source=source, filename=path)):
         if not any(mid.line.strip() and mid.line.strip() in t for t in texts):
             continue
         k = mutant_key(source, mutated(path, source, mid))
-        for t in ((k["function"], k["before"], k["after"]),
-                  (k["function"], k["context"], k["before"], k["after"])):
-            seen[t] = seen.get(t, 0) + 1
-    return [(seen.get((k["function"], k["before"], k["after"]), 0),
-             seen.get((k["function"], k["context"], k["before"], k["after"]), 0)) for k in keys]
+        lines.setdefault((k["function"], k["before"], k["after"]), []).append(k["line"])
+    out = []
+    for k in keys:
+        ls = sorted(lines.get((k["function"], k["before"], k["after"]), []))
+        out.append((len(ls), ls.index(k["line"]) + 1 if k["line"] in ls else 0))
+    return out
 
 
 def package_dirs(work: Path) -> dict[str, Path]:
@@ -490,10 +494,9 @@ def run_module(name: str, a) -> dict | None:
                       f"{entry['before']!r}  ->  {entry['after']!r}", flush=True)
             if (k + 1) % 10 == 0:
                 print(f"  {k + 1}/{len(mids)} ({time.monotonic() - t_start:.0f} s)", flush=True)
-        for e, (n, nc) in zip(survivors + timeouts,
-                              key_counts(path, source, survivors + timeouts)):
-            # mutants of the file with this key, and with it and its context (>1: ambiguous)
-            e["same_key"], e["same_key_context"] = n, nc
+        for e, (n, k) in zip(survivors + timeouts, key_counts(path, source, survivors + timeouts)):
+            # mutants of the file with this key (>1: a verdict names the occurrence k)
+            e["same_key"], e["occurrence"] = n, k
         tested = sum(count.values())
         score = (count["killed"] + count["timeout"]) / tested if tested else float("nan")
         res = {"name": name, "module": path, "scope": scope, "tests": tests, "rev": a.rev,

@@ -9,20 +9,27 @@ hangs or slows the tests 2.5x is caught), survived, and the survivors' verdicts:
 equivalent (equivalent.json: the reason no test can kill it), tolerated (tolerated.json: the
 change moves results by less than a stated tolerance, and the named test enforces that
 tolerance), killed after (killed_after.json: the test written for it, planted with
-plant.py and seen failing that test). Scores: killed / (tested - equivalent) of the run, and
-(killed + killed after) / (tested - equivalent) after the new tests; a tolerated mutant stays
-in the denominator and is not a kill (a tolerance is not a proof of equivalence).
+plant.py and seen failing that test), code deleted (a survivor the result file moved to
+`deleted`: its code was dead and is removed since). Scores: killed / (tested - equivalent -
+deleted) of the run, and (killed + killed after) / (tested - equivalent - deleted) after the
+new tests; a tolerated mutant stays in the denominator and is not a kill (a tolerance is not
+a proof of equivalence).
 
-A verdict names its mutant by (module key, function, before, after), with `context` (the
-header of the compound statement around it) where that is not unique; the run records how
-many mutants of the file share each key. Exit 1 when a survivor has no verdict, a verdict
+A verdict names its mutant by (module key, function, before, after): `function` the qualified
+name around the change, `before`/`after` every line of the changed statement (a compound
+statement's header only); where more than one mutant of the file has that key (the run
+records how many, `same_key`), the verdict also names its `occurrence` (1-based, in line
+order). Exit 1 when a survivor has no verdict, a verdict
 matches a key that more than one mutant shares (ambiguous), a survivor has two verdicts or a
 verdict matches no survivor. --verify plants each killed_after mutant (its before -> after,
-once in its module) with plant.py and runs its test; exit 1 unless every one fails.
+once in its module) with plant.py and runs its test (`args`: its pytest arguments where
+`test` is not just split at spaces; `jit`: the kernel mode, FTCBED_JIT=0 unless "1"); exit
+1 unless every one fails.
 """
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -42,7 +49,7 @@ def load(kind: str) -> dict[str, list[dict]]:
 def matches(entry: dict, s: dict) -> bool:
     return ((entry["function"], entry["before"], entry["after"])
             == (s["function"], s["before"], s["after"])
-            and ("context" not in entry or entry["context"] == s.get("context")))
+            and ("occurrence" not in entry or entry["occurrence"] == s.get("occurrence")))
 
 
 def verdict_of(name: str, s: dict, books: dict, problems: list[str]) -> tuple[str, dict] | None:
@@ -52,12 +59,15 @@ def verdict_of(name: str, s: dict, books: dict, problems: list[str]) -> tuple[st
     if len(hits) > 1:
         problems.append(f"{where}: {len(hits)} verdicts")
     for _, e in hits:
-        shared = s.get("same_key_context" if "context" in e else "same_key", 1)
-        if shared != 1:
-            problems.append(f"{where}: ambiguous, {shared} mutants of the file share the "
-                            f"verdict's key" + ("" if "context" in e else
-                                               f" (add \"context\": {s.get('context')!r})"))
+        if s.get("same_key", 1) != 1 and "occurrence" not in e:
+            problems.append(f"{where}: ambiguous, {s['same_key']} mutants of the file share the "
+                            f"verdict's key (name its \"occurrence\": {s.get('occurrence')})")
     return hits[0] if hits else None
+
+
+def flat(text: str) -> str:
+    """A statement on one line (a markdown list item): its lines joined by a space."""
+    return " ".join(line.strip() for line in text.split("\n"))
 
 
 def results(d: Path):
@@ -73,7 +83,8 @@ def summary(d: Path) -> int:
         n = {k: 0 for k in FILES}
         for s in r["survivors"]:
             v = verdict_of(name, s, books, problems)
-            head = f"- `{name}` `{s['function']}` line {s['line']}: `{s['before']}` -> `{s['after']}`"
+            head = (f"- `{name}` `{s['function']}` line {s['line']}: `{flat(s['before'])}` -> "
+                    f"`{flat(s['after'])}`")
             if v is None:
                 problems.append(f"{head[2:]}: NOT EXPLAINED")
                 notes.append(f"{head}: NOT EXPLAINED")
@@ -86,17 +97,21 @@ def summary(d: Path) -> int:
                     "killed_after": f"killed by `{e.get('test')}`"
                                     + (f" ({e['note']})" if e.get("note") else "")}[kind]
             notes.append(f"{head}: {text}")
+        for s in r.get("deleted", []):
+            notes.append(f"- `{name}` `{s['function']}` line {s['line']}: `{flat(s['before'])}` -> "
+                         f"`{flat(s['after'])}`: the code is deleted since: {s['deleted']}")
         for s in r.get("timeouts", []):
-            notes.append(f"- `{name}` `{s['function']}` line {s['line']}: `{s['before']}` -> "
-                         f"`{s['after']}`: timeout (> {r['timeout_s']:.0f} s), counted as killed")
+            notes.append(f"- `{name}` `{s['function']}` line {s['line']}: `{flat(s['before'])}` -> "
+                         f"`{flat(s['after'])}`: timeout (> {r['timeout_s']:.0f} s), counted as killed")
         killed = r["killed"] + r["timeout"]
-        denom = r["mutants"] - n["equivalent"]
+        denom = r["mutants"] - n["equivalent"] - len(r.get("deleted", []))
         score = killed / denom if denom else float("nan")
         after = (killed + n["killed_after"]) / denom if denom else float("nan")
         scope = "whole file" if not r["scope"] else f"{len(r['scope'])} functions"
         rows.append(f"| `{name}` | `{r['module']}` ({scope}) | {r['mutants']} of "
                     f"{r['mutants_in_scope']} | {killed} ({r['timeout']} timeouts) | "
-                    f"{r['survived']} | {n['equivalent']} | {n['tolerated']} | {score:.2f} | "
+                    f"{r['survived']} | {n['equivalent']} | {len(r.get('deleted', []))} | "
+                    f"{n['tolerated']} | {score:.2f} | "
                     f"{n['killed_after']} | **{after:.2f}** | {r['baseline_s']:.0f} s |")
     for kind, book in books.items():
         for name, entries in book.items():
@@ -105,9 +120,9 @@ def summary(d: Path) -> int:
                     problems.append(f"{FILES[kind]} `{name}` {e['function']}: "
                                     f"{e['before']!r} -> {e['after']!r}: matches no survivor")
     print("| key | module (scope) | mutants (sample of) | killed | survived | equivalent | "
-          "tolerated | score excl. equivalents | survivors killed by new tests | score after | "
-          "tests' time |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "code deleted | tolerated | score excl. equivalents | survivors killed by new tests | "
+          "score after | tests' time |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     print()
     print("\n".join(notes))
@@ -138,8 +153,9 @@ def verify(d: Path) -> int:
         for e in entries:
             old, new = indented(source, e["before"], e["after"])
             cmd = [sys.executable, str(HERE / "plant.py"), modules[name], old, new,
-                   "--", *e["test"].split()]
-            p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+                   "--", *(e.get("args") or e["test"].split())]
+            env = {**os.environ, "FTCBED_PLANT_JIT": e.get("jit", "0")}
+            p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
             ok = p.returncode == 0
             bad += not ok
             print(f"{'ok  ' if ok else 'FAIL'} `{name}` {e['function']}: {e['test']}: "
