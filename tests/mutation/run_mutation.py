@@ -24,7 +24,9 @@ the input-error tests, not the physics tests selected here.
 
 --sample N tests a seeded random subset of N mutants (the same subset before and after
 when the module's source is the same). Prints killed / survived / timeout, the score (killed + timeout) / tested, and each
-survivor as a one-line diff. Results and the equivalent mutants: docs/testing.md.
+survivor by its key (mutant_key: the function around it, the whole statement before and
+after; with how many mutants of the file share that key). Results and the verdicts:
+docs/testing.md.
 """
 from __future__ import annotations
 
