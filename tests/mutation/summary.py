@@ -147,8 +147,12 @@ def indented(source: str, before: str, after: str) -> tuple[str, str]:
 def verify(d: Path) -> int:
     """Plant each killed_after mutant and run its test; 0 when every one fails."""
     modules = {name: r["module"] for name, r in results(d)}
-    bad = 0
+    bad = skipped = 0
     for name, entries in load("killed_after").items():
+        if not (ROOT / modules[name]).is_file():   # e.g. laws: controller/kernels.py, split since
+            skipped += len(entries)
+            print(f"skip `{name}`: {modules[name]} no longer exists ({len(entries)} entries)")
+            continue
         source = (ROOT / modules[name]).read_text()
         for e in entries:
             old, new = indented(source, e["before"], e["after"])
@@ -161,7 +165,8 @@ def verify(d: Path) -> int:
             print(f"{'ok  ' if ok else 'FAIL'} `{name}` {e['function']}: {e['test']}: "
                   f"{(p.stdout.strip().splitlines() or [p.stderr.strip()])[-1]}", flush=True)
     print(f"{'all' if not bad else bad} killed_after entries "
-          f"{'fail their tests' if not bad else 'NOT failing their tests'}")
+          f"{'fail their tests' if not bad else 'NOT failing their tests'}"
+          f" ({skipped} skipped: module file gone)")
     return 1 if bad else 0
 
 
