@@ -68,6 +68,7 @@ def aircraft_load_factors(model: str | None, category: str | None = None,
         if entry is None:
             return None
         category = entry[0]
+    w_lbf: float | None
     if design_weight_kg is not None:
         w_lbf = design_weight_kg / LB_KG      # a mass in kg is a weight in lbf / LB_KG
     else:
