@@ -158,3 +158,26 @@ def test_cli_run_report_compare(tiny_results, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no such suite" in err
     assert main(["benchmark", "report", str(tmp_path), "--out", str(tmp_path / "x")]) == 2
+
+
+@pytest.mark.parametrize("sig, code", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_a_stopped_run_writes_no_result(tmp_path, monkeypatch, capsys, sig, code):
+    """Before: a stopped run wrote benchmark.json ('score n/a; 6 failed' and a
+    result_sha256, as a result would) and exited 130 for SIGTERM too."""
+    import os
+    import signal
+
+    from ftcbed.cli.main import main
+    real = B.fly_runs
+
+    def fly_runs(*a, **kw):         # the signal comes before the first flight ends
+        os.kill(os.getpid(), getattr(signal, sig))
+        return real(*a, **kw)
+    monkeypatch.setattr(B, "fly_runs", fly_runs)
+    out = tmp_path / "res"
+    assert main(["benchmark", "run", str(tiny_suite(tmp_path)), "--controller", "pid",
+                 "--out", str(out)]) == code
+    assert not (out / B.RESULT_FILE).exists()
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "ftcbed:" in ln]
+    assert len(err) == 1 and err[0].startswith(f"ftcbed: interrupted ({sig}): ")
+    assert "no benchmark.json written" in err[0]

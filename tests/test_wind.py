@@ -453,6 +453,7 @@ def _jsbsim_milspec_run(h_ft: float, severity: int, w20_fps: float, duration_s: 
     fdm.set_debug_level(0)
     fdm.set_dt(1.0 / 120.0)
     assert fdm.load_model("c172x")
+    fdm.disable_output()        # c172x's own <output>: JSBout172B.csv in the working folder
     fdm["ic/h-sl-ft"] = h_ft
     fdm["ic/vt-fps"] = 169.0
     fdm["ic/psi-true-deg"] = 0.0

@@ -2,7 +2,7 @@
 evolution strategy on numpy alone, on the batched ideal model; evaluate it on held-out
 seeds on both plants (docs/rl.md).
 
-    .venv/bin/python examples/rl/train_residual_es.py [--generations 40] [--out DIR]
+    .venv/bin/python examples/rl/train_residual_es.py [--generations 40] [--out DIR] [--force]
 
 Task: light-turbulence's air (steady wind, light Dryden turbulence, a gust) at 100 Hz
 (the ideal model in fast mode for training), a 3 deg flight-path step at 2 s, and an
@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -167,29 +168,70 @@ def evaluate(theta, plant: str, args) -> dict:
     return out
 
 
+PLANTS = ("ideal", "ideal-fast", "jsbsim")     # --plants: where the policy is evaluated
+
+
+class _Parser(argparse.ArgumentParser):
+    """Bad input is exit 2 and one line (as ftcbed's commands), not argparse's usage block."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def check_args(args) -> str | None:
+    """The first thing wrong with the arguments (one line), None if they are usable."""
+    for name in ("generations", "pairs", "cases", "threads", "eval_seeds"):
+        if getattr(args, name) < 1:
+            return f"--{name.replace('_', '-')} {getattr(args, name)}: must be >= 1"
+    for name, low in (("duration", 0.1), ("sigma", 0.0), ("lr", 0.0)):
+        v = getattr(args, name)
+        if not (np.isfinite(v) and v > low):
+            return f"--{name} {v}: must be a finite number > {low:g}"
+    plants = [p for p in args.plants.split(",") if p]
+    bad = [p for p in plants if p not in PLANTS]
+    if not plants or bad:
+        return f"--plants {args.plants}: one or more of {', '.join(PLANTS)}"
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        return f"--out {out}: exists and is not a folder"
+    if out.is_dir() and any(out.iterdir()) and not args.force:
+        return f"--out {out}: not empty (its result.json would be replaced): --force to do so"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        return f"--out {out}: cannot be created ({e.strerror or e})"
+    if not os.access(out, os.W_OK):
+        return f"--out {out}: not writable"
+    return None
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = _Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--generations", type=int, default=40)
     ap.add_argument("--pairs", type=int, default=8, help="antithetic pairs per generation")
     ap.add_argument("--cases", type=int, default=8, help="training cases per member")
-    ap.add_argument("--duration", type=float, default=12.0, help="episode length, s")
+    ap.add_argument("--duration", type=float, default=12.0, help="episode length, s (>= 0.1)")
     ap.add_argument("--sigma", type=float, default=0.1)
     ap.add_argument("--lr", type=float, default=0.5)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--eval-seeds", type=int, default=10)
-    ap.add_argument("--plants", default="ideal,jsbsim")
+    ap.add_argument("--plants", default="ideal,jsbsim", help=f"of {', '.join(PLANTS)}")
     ap.add_argument("--out", default=str(ROOT / "out" / "rl"))
+    ap.add_argument("--force", action="store_true",
+                    help="replace the result in a non-empty --out")
     ap.add_argument("--no-figure", action="store_true")
     args = ap.parse_args(argv)
+    problem = check_args(args)
+    if problem:
+        print(f"{ap.prog}: error: {problem}", file=sys.stderr)
+        return 2
     sys.path.insert(0, str(ROOT))
     result = {"settings": vars(args), "faults": faults(args.duration), "reward": REWARD}
     result["train"] = train(args)
     result["eval"] = {p: evaluate(result["train"]["theta"], p, args)
                       for p in args.plants.split(",") if p}
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = Path(args.out)                     # created by check_args
     (out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
     if not args.no_figure:
         import matplotlib

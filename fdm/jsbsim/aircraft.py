@@ -186,6 +186,17 @@ def _model_xml(folder: Path) -> Path:
                         f"({', '.join(c.name for c in cands)}) and none named {folder.name}.xml")
 
 
+#: bundled models that are not fixed-wing aeroplanes (JSBSim 1.3.3): what each one is; the
+#: one table `ftcbed aircraft list` and the survey (ftcbed.campaign.aircraft_survey) leave out
+EXCLUDED = {
+    "ZLT-NT": "airship", "Submarine_Scout": "airship", "ah1s": "rotorcraft",
+    "F450": "multirotor", "Shuttle": "spacecraft (orbiter)", "J246": "launch vehicle",
+    "ball": "test object (sphere)", "ballx": "test object (sphere)", "blank": "empty template",
+    "mk82": "bomb", "weather-balloon": "balloon", "paraglider": "powered paraglider",
+    "Pterosaur": "animal (a flapping-wing pterosaur: its only thrust is its wings' flapping)",
+}
+
+
 def project_names() -> list[str]:
     d = PROJECT_AIRCRAFT_DIR
     return sorted(p.name for p in d.iterdir() if (p / f"{p.name}.xml").is_file()) \

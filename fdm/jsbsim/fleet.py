@@ -6,15 +6,18 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ftcbed.fdm.jsbsim.aircraft import (BUNDLED_ROOT, AircraftError, _strip_comments, bundled_names,
-                                        project_names, resolve_aircraft)
+from ftcbed.fdm.jsbsim.aircraft import (BUNDLED_ROOT, EXCLUDED, AircraftError, _strip_comments,
+                                        bundled_names, project_names, resolve_aircraft)
 from ftcbed.fdm.jsbsim.airframe import load_airframe
 from ftcbed.fdm.jsbsim.identify import identify
 
 
 def _fixed_wing(xml: Path) -> bool:
     """A cheap filter for JSBSim's bundled list: an fdm_config with an elevator command
-    reaching fcs/elevator-pos-rad, an engine, and no rotor."""
+    reaching fcs/elevator-pos-rad, an engine, and no rotor; not one of EXCLUDED (the
+    airships have all three)."""
+    if xml.stem in EXCLUDED:
+        return False
     try:
         text = _strip_comments(xml.read_text(errors="replace"))
     except OSError:

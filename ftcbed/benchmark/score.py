@@ -59,7 +59,9 @@ def run_benchmark(s: Suite, tier: str, controller: str, out, *, executor: str = 
                   jobs: int = 1, scheduler: str | None = None, timeout_s: float | None = 600.0,
                   force: bool = False, progress: bool = False, stop=lambda: False) -> dict:
     """Fly the tier for `controller` into the store OUT (what it has is not flown again
-    unless force) and write OUT/benchmark.json; return its document."""
+    unless force) and write OUT/benchmark.json; return its document. Stopped (stop() true
+    before every flight ended): nothing is written (an earlier benchmark.json is kept) and
+    the return is {"interrupted": True, "flights": N, "done": n, "flown_now": k}."""
     out = Path(out)
     plan = expand(s, tier, controller)        # a bad tier or controller: nothing written
     check_controller(plan)
@@ -86,14 +88,17 @@ def run_benchmark(s: Suite, tier: str, controller: str, out, *, executor: str = 
             count["failed"] += doc["status"] not in FINISHED_STATUSES
             bar.update(count["done"], count["failed"])
 
-        flown = 0
+        flown, stopped = 0, False
         try:
             if todo:
                 ex = make_executor(executor, min(jobs, len(todo)), timeout_s, scheduler)
-                flown, _, _ = fly_runs(todo, store, ex, timeout_s=timeout_s, on_run=on_run,
-                                       stop=stop)
+                flown, _, stopped = fly_runs(todo, store, ex, timeout_s=timeout_s,
+                                             on_run=on_run, stop=stop)
         finally:
             bar.finish()
+        if stopped:          # no result: what flew stays in the store, a rerun resumes
+            return {"interrupted": True, "flights": len(set(ids)), "done": count["done"],
+                    "flown_now": flown}
         rows = []
         for rid, sp in zip(ids, plan.specs):
             c = plan.case_of[sp.index]

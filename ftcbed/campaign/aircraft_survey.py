@@ -19,7 +19,8 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
    gamma_d 3 -> 5 deg at 20 s) at that condition, examples/pitch_pi.py's gains placed on
    the identified model (`design: model`); it flies when it completes with the post-step
-   max |e1| under FLY_E1_MAX_DEG.
+   max |e1| under FLY_E1_MAX_DEG. A flight stopped by SIGINT or SIGTERM is no row: it
+   raises ftcbed.flight.interrupts.Interrupted (the CLI: exit 130 / 143, nothing written).
 
 Every failure keeps its full reason. The survey is CPU-heavy (about 10 s an aircraft): it is
 run by hand, not by the unit tests (which fly two or three aircraft).
@@ -27,13 +28,15 @@ run by hand, not by the unit tests (which fly two or three aircraft).
 from __future__ import annotations
 
 import math
+import signal
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import ftcbed
 from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges, resolve_aircraft
-from ftcbed.fdm.jsbsim.aircraft import bundled_names, project_names
+from ftcbed.fdm.jsbsim.aircraft import EXCLUDED, bundled_names, project_names
+from ftcbed.flight.interrupts import Interrupted
 from ftcbed.flight.metrics import window_metrics
 from ftcbed.resources import scenarios_dir
 from ftcbed.scenario.config import load_yaml_file
@@ -60,14 +63,6 @@ LAWS = (("paper", "proposed", None), ("pi", "pitch_pi:PitchPI", {"design": "mode
 PAPER_AIRCRAFT = "aerosonde"
 _RHO0 = 1.225
 
-#: bundled models that are not fixed-wing aeroplanes (JSBSim 1.3.3): what each one is
-EXCLUDED = {
-    "ZLT-NT": "airship", "Submarine_Scout": "airship", "ah1s": "rotorcraft",
-    "F450": "multirotor", "Shuttle": "spacecraft (orbiter)", "J246": "launch vehicle",
-    "ball": "test object (sphere)", "ballx": "test object (sphere)", "blank": "empty template",
-    "mk82": "bomb", "weather-balloon": "balloon", "paraglider": "powered paraglider",
-    "Pterosaur": "animal (a flapping-wing pterosaur: its only thrust is its wings' flapping)",
-}
 
 
 @dataclass
@@ -163,6 +158,8 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
     finally:
         if added:
             sys.path.remove(str(examples))
+    if rec.meta.partial:            # Ctrl-C / SIGTERM stopped the flight: the survey stops
+        raise Interrupted(signal.Signals[rec.meta.interrupted_by or "SIGINT"])
     status = rec.meta.exit_status
     out = {"status": status, "e1_max_deg": None, "flies": False, "reason": ""}
     if status != "completed":

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ftcbed.cli.common import ExitCode as Exit
 
-# Exit.TERMINATED: a flight failed (timeout, error: not judged); Exit.SIGINT: stopped
+# Exit.TERMINATED: a flight failed (timeout, error: not judged); Exit.SIGINT / SIGTERM: stopped
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -99,7 +99,7 @@ def _show(args, S) -> int:
 
 def _run(args, S) -> int:
 
-    from ftcbed.benchmark.score import run_benchmark  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.benchmark.score import RESULT_FILE, run_benchmark  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.campaign.store import StoreBusy  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.cli.common import BadInput, check_out  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
@@ -132,14 +132,20 @@ def _run(args, S) -> int:
     finally:
         for g, h in old.items():
             signal.signal(g, h)
+    if doc.get("interrupted"):
+        by = signal.Signals(state["sig"] or signal.SIGINT).name
+        print(f"ftcbed: interrupted ({by}): {doc['done']} of {doc['flights']} flights in "
+              f"{args.out} (no {RESULT_FILE} written; the same command resumes)",
+              file=sys.stderr)
+        return Exit.SIGTERM if by == "SIGTERM" else Exit.SIGINT
     n = doc["counts"]
     agg = doc["aggregate"]["score"]
     print(f"{doc['controller']} on {doc['suite']} {doc['tier']}: score "
           f"{'n/a' if agg is None else f'{agg:.2f}'}; {n['survived']} survived, {n['lost']} "
           f"lost, {n['failed']} failed of {len(doc['rows'])} flights; "
           f"result sha256 {doc['result_sha256']}; {doc['run']['wall_time_s']:.0f} s wall")
-    if state["sig"] is not None:
-        return Exit.SIGINT
+    if state["sig"] is not None:     # it came after the last flight: the result is whole
+        return Exit.SIGTERM if state["sig"] == signal.SIGTERM else Exit.SIGINT
     return Exit.OK if not n["failed"] else Exit.TERMINATED
 
 

@@ -75,15 +75,10 @@ def build_parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> ExitCode:
-    parser = build_parser()
-    try:
-        args, extra = parser.parse_known_args(argv)
-        if extra:                    # report it with the subcommand's usage
-            sub = parser.subcommand_parsers.get(getattr(args, "command", None), parser)
-            sub.error(f"unrecognized arguments: {' '.join(extra)}")
-    except SystemExit as e:          # --help, --version (0) or a bad flag (2)
-        return ExitCode(e.code) if isinstance(e.code, int) else ExitCode.BAD_INPUT
-    from ftcbed.flight.simulate import Interrupted  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    # the signal handlers first, before the parser and any lazy import: a Ctrl-C at any
+    # moment is then the one-line exit 130 below, never a traceback (ftcbed.flight.interrupts
+    # imports nothing heavy)
+    from ftcbed.flight.interrupts import Interrupted
 
     def on_term(signum, frame):
         raise Interrupted(signum)
@@ -94,6 +89,30 @@ def main(argv: list[str] | None = None) -> ExitCode:
     old_int = signal.signal(signal.SIGINT, on_term) \
         if threading_main() and signal.getsignal(signal.SIGINT) is signal.default_int_handler \
         else None
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as e:
+        by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"
+        print(f"\nftcbed: interrupted ({by}): nothing more was written (an output folder is "
+              "either the earlier one or a complete new one)", file=sys.stderr)
+        return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+        if old_int is not None:
+            signal.signal(signal.SIGINT, old_int)
+
+
+def _main(argv: list[str] | None) -> ExitCode:
+    """Parse and run one command (main: under the signal handlers)."""
+    parser = build_parser()
+    try:
+        args, extra = parser.parse_known_args(argv)
+        if extra:                    # report it with the subcommand's usage
+            sub = parser.subcommand_parsers.get(getattr(args, "command", None), parser)
+            sub.error(f"unrecognized arguments: {' '.join(extra)}")
+    except SystemExit as e:          # --help, --version (0) or a bad flag (2)
+        return ExitCode(e.code) if isinstance(e.code, int) else ExitCode.BAD_INPUT
     try:
         from ftcbed.fdm import jit  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
         try:
@@ -119,16 +138,6 @@ def main(argv: list[str] | None = None) -> ExitCode:
             where = f"{short_path(e.filename)}: " if e.filename else ""
             print(f"ftcbed: error: {where}{e.strerror or e}", file=sys.stderr)
         return ExitCode.OUTPUT
-    except KeyboardInterrupt as e:
-        by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"
-        print(f"\nftcbed: interrupted ({by}): nothing more was written (an output folder is "
-              "either the earlier one or a complete new one)", file=sys.stderr)
-        return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
-    finally:
-        if old_term is not None:
-            signal.signal(signal.SIGTERM, old_term)
-        if old_int is not None:
-            signal.signal(signal.SIGINT, old_int)
 
 
 def threading_main() -> bool:

@@ -30,6 +30,7 @@ import numpy as np
 
 from ftcbed.controller.base import Diagnostics
 from ftcbed.fdm.plant import Command, Observation
+from ftcbed.flight.interrupts import Interrupted
 
 #: |value| above which a required command field is refused as astronomically large
 MAX_ABS = 1.0e6
@@ -119,14 +120,6 @@ class _Call:
         except OSError:                  # the plug-in removed the folder it was in
             os.chdir(self.cwd)
         return False
-
-
-class Interrupted(KeyboardInterrupt):
-    """SIGTERM (or another signal) delivered as an interrupt; signum names it."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
 
 
 ProcessState = _Call     # the context manager, for a call made outside `call`

@@ -13,6 +13,15 @@ import threading
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM (or another signal) delivered as an interrupt; signum names it. Defined here,
+    with nothing heavy imported, so the CLI installs its handlers before any other import."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
 class AfterFlightSignals:
     """Context manager around a flight and its outputs; `arm()` marks the loop's end."""
 
