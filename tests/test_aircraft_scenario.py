@@ -85,6 +85,11 @@ def test_cli_aircraft_list_and_identify(capsys):
     # its surface exists only normalised (-1 .. 0.583): an angle of 1 rad per unit
     assert "-57.3 .. +33.4" in rows["T38"] and "cannot fly" not in rows["T38"]
     assert "cannot fly" not in rows["f16"]               # fly-by-wire: driven at its pilot input
+    # the non-aeroplanes are left out by the one table the survey uses too (before: the
+    # airships, which have an elevator, an engine and no rotor, were listed as fixed-wings)
+    from ftcbed.fdm.jsbsim.aircraft import EXCLUDED, bundled_names
+    assert {"Submarine_Scout", "ZLT-NT"} <= set(bundled_names()) & set(EXCLUDED)
+    assert not set(rows) & set(EXCLUDED), sorted(set(rows) & set(EXCLUDED))
     assert main(["aircraft", "identify", "aerosonde", "--airspeed-mps", "25",
                  "--altitude-m", "1000"]) == 0
     out = capsys.readouterr().out

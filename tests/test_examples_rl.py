@@ -68,3 +68,33 @@ def test_es_example_wiring(tmp_path):
         if te or tr:
             break
     assert batch_ret == total
+
+
+@pytest.mark.parametrize("bad", [["--pairs", "0"], ["--duration", "0"], ["--plants", "foo"],
+                                 ["--out", "/proc/x"], ["--generations", "-1"],
+                                 ["--sigma", "nan"], ["--duration", "inf"], ["--lr", "-1"],
+                                 ["--eval-seeds", "0"], ["--pairs", "two"]])
+def test_es_example_refuses_bad_arguments_in_one_line(tmp_path, capsys, bad):
+    """Before: --pairs 0, --duration 0, --plants foo and --out /proc/x ended in a traceback
+    (exit 1) after training; --generations -1 and --sigma nan were accepted."""
+    ex = _example()
+    argv = ["--out", str(tmp_path / "o")] + bad
+    try:
+        code = ex.main(argv)
+    except SystemExit as e:           # argparse's own refusal (not a number)
+        code = e.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "error: " in err and "Traceback" not in err
+    assert not (tmp_path / "o" / "result.json").exists()
+
+
+def test_es_example_keeps_a_non_empty_out_unless_forced(tmp_path, capsys):
+    """Before: a result.json (or anything else) in --out was replaced silently."""
+    ex = _example()
+    (tmp_path / "result.json").write_text("earlier result")
+    assert ex.main(["--out", str(tmp_path), "--pairs", "0", "--force"]) == 2   # args first
+    assert ex.main(["--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert "not empty" in err and "--force" in err
+    assert (tmp_path / "result.json").read_text() == "earlier result"
