@@ -98,3 +98,24 @@ def test_cli_aircraft_list_and_identify(capsys):
                  "--altitude-m", "1000"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not in the project's aircraft" in err
+
+
+def test_a_flight_writes_no_jsbsim_output_file(tmp_path, monkeypatch):
+    """c172x's XML asks JSBSim for JSBout172B.csv (JSBSim writes it in its root folder: a
+    copy was once committed at the repository's root); ftcbed's flights write no such file
+    in the working folder or in a JSBSim root they load from. Fails with both guards
+    removed from ftcbed.fdm.jsbsim.aircraft (fdm.disable_output() in Aircraft.new_fdm and the
+    stripping of the top-level <output> directives)."""
+    import time
+
+    import ftcbed
+    from ftcbed.fdm.jsbsim.aircraft import AIRCRAFT_ROOT, resolve_aircraft
+    monkeypatch.chdir(tmp_path)
+    t0 = time.time() - 1.0
+    rec = ftcbed.fly(ROOT / "scenarios" / "paper-calm.yaml",
+                     set={"plant.aircraft": "c172x", "initial.airspeed_mps": 45.0,
+                          "duration_s": 1.0, "faults": [], "reference.segments": []})
+    assert rec.meta.exit_status == "completed"
+    roots = {tmp_path, Path(AIRCRAFT_ROOT), Path(resolve_aircraft("c172x").root)}
+    written = [p for r in roots for p in r.glob("JSBout*.csv") if p.stat().st_mtime >= t0]
+    assert written == []
