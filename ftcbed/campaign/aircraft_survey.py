@@ -27,7 +27,9 @@ run by hand, not by the unit tests (which fly two or three aircraft).
 """
 from __future__ import annotations
 
+import json
 import math
+import os
 import signal
 import sys
 from dataclasses import asdict, dataclass, field
@@ -42,7 +44,8 @@ from ftcbed.resources import scenarios_dir
 from ftcbed.scenario.config import load_yaml_file
 
 ALTITUDE_M = 1000.0
-#: a glider starts higher: the X-15 glides at -12 deg, 25 m/s down, 1000 m in 40 s
+#: a glider starts higher: a steep glider loses ~1000 m in the 40 s case (docs/aircraft.md,
+#: "Gliders")
 GLIDER_ALTITUDE_M = 3000.0
 SPEED_FACTORS = (1.5, 1.8, 1.3, 2.2, 2.6, 1.2)
 FLY_E1_MAX_DEG = 6.0
@@ -86,6 +89,9 @@ class SurveyRow:
     trim_residual: list | None = None      # udot m/s^2, wdot m/s^2, qdot rad/s^2
     alpha_deg: float | None = None
     elevator_deg: float | None = None
+    # "norm": the elevator columns are a normalised position flown as 1 rad per unit
+    # (Aircraft.elevator_unit): elevator_deg is then that position x 57.3, no angle
+    elevator_unit: str = "rad"
     throttle: float | None = None
     coefficients: dict = field(default_factory=dict)
     sanity: list = field(default_factory=list)      # the sign checks that fail
@@ -187,6 +193,7 @@ def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
     try:
         ac = resolve_aircraft(name)
         row.neutral_properties = list(ac.neutral_properties)
+        row.elevator_unit = ac.elevator_unit
         rg = aircraft_ranges(name)
     except Exception as exc:
         row.error = " ".join(str(exc).split())
@@ -351,6 +358,7 @@ def _cell(f: dict | None) -> str:
 def markdown(rows: list[SurveyRow]) -> str:
     """The survey table (one row per aircraft, the full reason of every failure)."""
     import jsbsim  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.fcs import NORM_SURFACE_RAD_PER_UNIT  # lazy: start-up budget
     s = summary(rows)
     lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m (gliders {GLIDER_ALTITUDE_M:g} m); "
              "the calm case flies when it "
@@ -389,6 +397,9 @@ def markdown(rows: list[SurveyRow]) -> str:
                              f"flown on a steady powered descent: {r.descent}.")
         else:
             neutral_climb = ""
+        if r.elevator_unit == "norm":
+            neutral_climb += (" The elevator column is its normalised position, "
+                              f"{NORM_SURFACE_RAD_PER_UNIT:g} rad per unit: it declares no angle.")
         lines.append(
             f"| {r.name} | {r.airspeed_mps:g} ({r.stall_speed_mps:.1f}){glide} | {r.trim_method} "
             f"| {r.alpha_deg:.2f} / {r.elevator_deg:.2f}, {r.throttle:.3f} | {san} "
@@ -414,8 +425,44 @@ def check_markdown_target(path: Path) -> str:
     return text
 
 
-def write_markdown(path: Path, rows: list[SurveyRow]) -> None:
-    """Replace the survey section of `path` (between BEGIN and END) with the table."""
+def rows_path(markdown_path: Path) -> Path:
+    """The survey's rows beside its Markdown page (docs/aircraft.md -> docs/aircraft-survey.json):
+    what a survey of some aircraft merges into."""
+    return markdown_path.with_name(markdown_path.stem + "-survey.json")
+
+
+def load_rows(path: Path) -> list[SurveyRow]:
+    """The rows of a survey JSON document (to_json); ValueError naming the file if it is not
+    one."""
+    names = {f.name for f in SurveyRow.__dataclass_fields__.values()}
+    try:
+        doc = json.loads(path.read_text())
+        return [SurveyRow(**{k: v for k, v in r.items() if k in names}) for r in doc["rows"]]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a survey's rows ({exc})") from None
+
+
+def merge_rows(old: list[SurveyRow], new: list[SurveyRow]) -> list[SurveyRow]:
+    """`old` with each row of `new` in place of the row of the same name (new names sorted in
+    at their place by name, the order survey() flies them)."""
+    by = {r.name: r for r in new}
+    merged = [by.pop(r.name, r) for r in old]
+    return merged + list(by.values())
+
+
+def write_markdown(path: Path, rows: list[SurveyRow], *, merge: bool = False) -> list[SurveyRow]:
+    """Replace the survey section of `path` (between BEGIN and END) with the table, and the
+    rows file beside it (rows_path) with the rows; with merge, `rows` (a survey of some
+    aircraft) replace theirs among the stored rows and the table is made from all of them.
+    Returns the rows the table shows."""
     text = check_markdown_target(path)
+    store = rows_path(path)
+    if merge and store.exists():
+        rows = merge_rows(load_rows(store), rows)
     a, b = text.find(BEGIN), text.find(END)
+    doc = json.dumps(to_json(rows), indent=1, default=float) + "\n"
+    tmp = store.with_name(f".{store.name}.tmp")
+    tmp.write_text(doc)
+    os.replace(tmp, store)
     path.write_text(text[:a + len(BEGIN)] + "\n" + markdown(rows) + text[b:])
+    return rows
