@@ -19,8 +19,7 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
    gamma_d 3 -> 5 deg at 20 s) at that condition, examples/pitch_pi.py's gains placed on
    the identified model (`design: model`); it flies when it completes with the post-step
-   max |e1| under FLY_E1_MAX_DEG. A flight stopped by SIGINT or SIGTERM is no row: it
-   raises ftcbed.flight.interrupts.Interrupted (the CLI: exit 130 / 143, nothing written).
+   max |e1| under FLY_E1_MAX_DEG. A flight a signal stopped is no row: it raises Interrupted.
 
 Every failure keeps its full reason. The survey is CPU-heavy (about 10 s an aircraft): it is
 run by hand, not by the unit tests (which fly two or three aircraft).

@@ -22,6 +22,7 @@ import ftcbed
 from ftcbed.cli import aircraft, benchmark, campaign, compare, export, plot, run, validate
 from ftcbed.cli import list as list_
 from ftcbed.cli.common import BadInput, ExitCode, Formatter, Parser, para, print_error, short_path
+from ftcbed.flight.interrupts import Interrupted  # os, signal, threading only: start-up budget
 
 # the commands, in the order of `ftcbed --help`; each module has register(subparsers)
 COMMANDS = (run, compare, campaign, validate, plot, list_, export, aircraft, benchmark)
@@ -76,10 +77,7 @@ def build_parser() -> Parser:
 
 def main(argv: list[str] | None = None) -> ExitCode:
     # the signal handlers first, before the parser and any lazy import: a Ctrl-C at any
-    # moment is then the one-line exit 130 below, never a traceback (ftcbed.flight.interrupts
-    # imports nothing heavy)
-    from ftcbed.flight.interrupts import Interrupted
-
+    # moment is then the one-line exit 130 below, never a traceback
     def on_term(signum, frame):
         raise Interrupted(signum)
 
