@@ -158,3 +158,33 @@ def test_cli_run_report_compare(tiny_results, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no such suite" in err
     assert main(["benchmark", "report", str(tmp_path), "--out", str(tmp_path / "x")]) == 2
+
+
+def test_v1_cases_fly_the_envelope_v1_was_defined_with(tmp_path):
+    """ftc-uav-v1 was defined with no load-factor limit. Its builder pins that for the
+    locked file's hash (S.PINNED_BASE), so a per-aircraft default limit (the c172x's
+    category) cannot change a v1 case; the file, and so the suite's hash, is unchanged."""
+    import yaml
+
+    from ftcbed.scenario.schema import load_scenario
+    s = S.load_suite("ftc-uav-v1")
+    assert s.sha256 == S.locked_hashes()["ftc-uav-v1"] == \
+        "5577ccc2d023c4defe03b296aad8431d204e220e8fc9d73dda399bc4d62ba6ca"
+    (case,) = [c for c in S.cases(s, "quick") if c.id ==
+               "c172x/elevator-runaway/moderate/t20/calm/truth"]
+    p = tmp_path / "case.yaml"
+    p.write_text(yaml.safe_dump(case.scenario, sort_keys=False))
+    env = load_scenario(p).envelope.resolved("c172x")
+    assert (env.load_factor_max, env.load_factor_min) == (None, None)
+    # without the pin the same case gets the aircraft's default limit: the pin is what holds
+    unpinned = dict(case.scenario)
+    unpinned.pop("envelope")
+    p.write_text(yaml.safe_dump(unpinned, sort_keys=False))
+    assert load_scenario(p).envelope.resolved("c172x").load_factor_max is not None
+    assert S.describe(s)["pinned_by_builder"] == {"envelope": {"load_factor_limits": False}}
+
+
+def test_load_factor_limits_false_contradicting_a_limit_is_refused():
+    from ftcbed.scenario.schema import EnvelopeSpec
+    with pytest.raises(ValueError, match="^load_factor_limits: false"):
+        EnvelopeSpec(load_factor_limits=False, load_factor_max=3.8)

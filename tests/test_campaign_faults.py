@@ -176,3 +176,29 @@ def test_runaway_and_position_limit_on_a_wrapped_aircraft():
     for _ in range(400):
         p.step(Command(lo * 2.0, trim.throttle_cmd), still)
     assert g("ftcbed/elevator-servo-rad") == 0.5 * lo
+
+
+@pytest.mark.parametrize("rng,at", [("[1.5, 1.9]", "1.5"), ("[0.3, 1.9]", "1.9")])
+def test_fault_suite_magnitude_range_checked_against_the_kind(tmp_path, capsys, rng, at):
+    """A kind's magnitude range outside the kind's domain (effectiveness: (0, 1]) is exit 2
+    at load naming fault_suite.kinds.0.magnitude, its file:line and the domain, not a
+    draw failure (all outside) nor a silent redraw of the draws above 1 (part outside)."""
+    from ftcbed.cli.main import main
+    c = tmp_path / "c.yaml"
+    c.write_text(f"scenario: {CALM}\nseeds: 1\nplants: [ideal]\nfault_suite:\n  n: 3\n"
+                 f"  onset_s: [1.0, 2.0]\n  kinds:\n    - {{kind: effectiveness, magnitude: {rng}}}\n")
+    assert main(["campaign", str(c), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert f"{c}:8: fault_suite.kinds.0.magnitude: the range" in err[0], err[0]
+    assert "(0, 1]" in err[0] and f"at {at}" in err[0] and "could not draw" not in err[0]
+
+
+def test_gym_fault_range_checked_against_the_kind():
+    """gym's faults= takes the same spec: a range beyond the kind's domain is refused."""
+    from ftcbed.campaign.fault_suite import KindDraw
+    with pytest.raises(ValueError, match=r"^magnitude: the range \[0.3, 1.9\].*\(0, 1\]"):
+        KindDraw("effectiveness", "elevator", (0.3, 1.9))
+    with pytest.raises(ValueError, match=r"^magnitude: the range .*signed.*at -0.1"):
+        KindDraw("reversal", "elevator", (0.1, 0.5), signed=True)   # a drawn sign: -0.1
+    KindDraw("effectiveness", "elevator", (0.3, 1.0))       # the whole domain is fine

@@ -41,7 +41,8 @@ from ftcbed.fdm.jsbsim.airframe import FT_M, G0_MPS2, Airframe, new_fdm
 from ftcbed.fdm.units import LBF_N
 from ftcbed.fdm.jsbsim.airframe import c_stdout_silenced as _c_stdout_silenced
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
-from ftcbed.fdm.jsbsim.trim import TrimError, evaluate, release, rocket_glider, trim_aircraft
+from ftcbed.fdm.jsbsim.trim import (TrimError, evaluate, release, rocket_glider, trim_aircraft,
+                                    trim_condition)
 from ftcbed.fdm.plant import (CALM, ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, NOMINAL,
                               NO_SURFACE_FAULT, Command, FaultState, InitialCondition,
                               Observation, PlantError, WindSample, new_observation)
@@ -421,9 +422,7 @@ class JSBSimPlant:
         s["rudder_cmd"](0.0)
         self._hold_reference(ic)
         vals = actuator_values(self.fdm)
-        where = (f"the {self.ac.name} at {ic.airspeed_mps:g} m/s, {ic.altitude_m:g} m, gamma "
-                 f"{math.degrees(ic.gamma_rad):g} deg (initial.airspeed_mps / altitude_m / "
-                 "gamma_deg)")
+        where = trim_condition(self.ac.name, ic.airspeed_mps, ic.altitude_m, ic.gamma_rad)
         try:
             with _c_stdout_silenced():
                 tp = trim_aircraft(self.fdm, ic.airspeed_mps, ic.altitude_m, ic.gamma_rad,
@@ -495,9 +494,9 @@ class JSBSimPlant:
                 self.fdm.do_trim(0)    # longitudinal trim: alpha, throttle, pitch trim
         except jsbsim.TrimFailureError as exc:
             raise PlantError(
-                f"JSBSim cannot trim the {self.aircraft} at {ic.airspeed_mps:g} m/s, "
-                f"{ic.altitude_m:g} m, gamma {math.degrees(ic.gamma_rad):g} deg "
-                f"(initial.airspeed_mps / altitude_m / gamma_deg): {exc}"
+                f"JSBSim cannot trim "
+                f"{trim_condition(self.aircraft, ic.airspeed_mps, ic.altitude_m, ic.gamma_rad)}"
+                f": {exc}"
                 f"{_trim_reason(''.join(said))}") from exc
         # Move the trimmed pitch-trim into the radian command, bit-exactly:
         # u0 = in + (norm + trim) * max  and  (0 + t) * max == t * max.

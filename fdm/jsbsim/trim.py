@@ -46,6 +46,18 @@ class TrimError(RuntimeError):
     """No trim exists (or none was found) within the bounds."""
 
 
+#: what sets a scenario's trim condition (the `keys` of trim_condition for run and validate)
+SCENARIO_TRIM_KEYS = "initial.airspeed_mps / altitude_m / gamma_deg"
+
+
+def trim_condition(aircraft: str, airspeed_mps: float, altitude_m: float, gamma_rad: float,
+                   keys: str = SCENARIO_TRIM_KEYS) -> str:
+    """The words naming a trim condition in a failure: 'the pa28 at 45 m/s, 1000 m, gamma 3
+    deg (<keys>)', keys the scenario keys or command-line flags that set it."""
+    return (f"the {aircraft} at {airspeed_mps:g} m/s, {altitude_m:g} m, gamma "
+            f"{math.degrees(gamma_rad):g} deg ({keys})")
+
+
 @dataclass(frozen=True)
 class TrimPoint:
     alpha_rad: float
@@ -538,7 +550,7 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
         g = str(exc)
     raise TrimError(f"a glider (no engine, rockets only flown unlit, or engines without usable "
                     f"thrust) has no steady flight at gamma "
-                    f"{math.degrees(gamma_rad):.2f} deg: {g} (initial.gamma_deg)")
+                    f"{math.degrees(gamma_rad):.2f} deg: {g}")
 
 
 # ------------------------------------------------------------------ the time-marching trim

@@ -35,6 +35,29 @@ from ftcbed.scenario.config import ConfigError, _Tree, apply_override, from_data
 SUITES_DIR = Path(__file__).resolve().parent / "suites"
 LOCK_FILE = SUITES_DIR / "SHA256SUMS"
 TIERS = ("quick", "standard", "full")
+#: what the builder adds under a suite's `base`, by the suite file's sha256: the settings a
+#: published suite was defined with where an ftcbed default changed after it (a suite never
+#: changes under its name, nor do its cases when a default does). ftc-uav-v1 was defined with
+#: no load-factor limit (before the per-aircraft limits); a suite's own base key wins.
+PINNED_BASE: dict[str, dict] = {
+    "5577ccc2d023c4defe03b296aad8431d204e220e8fc9d73dda399bc4d62ba6ca":      # ftc-uav-v1
+        {"envelope": {"load_factor_limits": False}},
+}
+
+
+def pinned_base(s: "Suite") -> dict:
+    """The suite's base with the builder's pins for its hash (PINNED_BASE) under it."""
+    base = copy.deepcopy(s.file.base)
+    _merge_under(base, PINNED_BASE.get(s.sha256, {}))
+    return base
+
+
+def _merge_under(dst: dict, pins: dict) -> None:
+    for k, v in pins.items():
+        if isinstance(v, dict) and isinstance(dst.get(k), dict):
+            _merge_under(dst[k], v)
+        elif k not in dst:
+            dst[k] = copy.deepcopy(v)
 
 
 @dataclass(frozen=True)
@@ -260,7 +283,7 @@ def cases(s: Suite, tier_name: str, tree: _Tree | None = None) -> list[Case]:
                         ev = {"target": k.target, "kind": k.kind, "start_s": onset}
                         if sev.magnitude is not None:
                             ev["magnitude"] = sev.magnitude
-                        sc = copy.deepcopy(s.file.base)
+                        sc = pinned_base(s)
                         tr = _Tree(f"{s.path}: airframes.{af.id}")
                         for a in af.set:
                             apply_override(sc, tr, a)
@@ -340,7 +363,8 @@ def describe(s: Suite) -> dict:
                 sev.id + ("" if sev.magnitude is None else f" {sev.magnitude:g}")
                 for sev in k.severities) for k in f.faults},
             "onsets_s": list(f.onsets_s), "winds": [w.id for w in f.winds],
-            "sensors": [x.id for x in f.sensors], "tiers": tiers}
+            "sensors": [x.id for x in f.sensors], "tiers": tiers,
+            "pinned_by_builder": PINNED_BASE.get(s.sha256, {})}
 
 
 def canonical_json(x) -> bytes:

@@ -79,6 +79,26 @@ class KindDraw:
                 object.__setattr__(self, "duty", (0.2, 0.8))
         elif self.period_s is not None or self.duty is not None:
             raise ValueError("period_s: only for intermittent")
+        if self.magnitude is not None:
+            self._check_range(info)
+
+    def _check_range(self, info) -> None:
+        """ValueError 'magnitude: ...' unless both ends of the range (and their negatives
+        when signed) are magnitudes the kind takes on this target (FaultEvent's check): a
+        draw outside the kind's domain would otherwise be thrown away and drawn again."""
+        lo, hi = self.magnitude
+        ends = (lo, hi) + ((-lo, -hi) if self.signed else ())
+        extra = ({"period_s": self.period_s[0], "duty": self.duty[0]}
+                 if self.kind == "intermittent" else {})
+        for m in ends:
+            try:
+                FaultEvent(self.target, self.kind, 0.0, magnitude=float(m), **extra)
+            except ValueError as e:
+                why = str(e).removeprefix("magnitude: ")
+                raise ValueError(f"magnitude: the range [{lo:g}, {hi:g}]"
+                                 f"{' (signed)' if self.signed else ''} is outside the "
+                                 f"{self.target} {self.kind} fault's domain "
+                                 f"({info.magnitude}): at {m:g}: {why}") from None
 
 
 def _k(kind, target="elevator", mag=None, weight=1.0, signed=False):

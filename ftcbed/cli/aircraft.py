@@ -8,6 +8,9 @@ from ftcbed.cli import aircraft_linearize, aircraft_survey
 from ftcbed.cli.common import (
     BadInput, ExitCode, Formatter, Parser, json_default, para)
 
+#: the flags that set `aircraft identify`'s trim condition (named when it cannot trim)
+IDENTIFY_TRIM_FLAGS = "--airspeed-mps / --altitude-m / --gamma-deg"
+
 
 def register(sub) -> None:
     """Add `aircraft list` and `aircraft identify` to the sub-parsers."""
@@ -44,7 +47,7 @@ def register(sub) -> None:
 def cmd_aircraft(args) -> ExitCode:
     """`ftcbed aircraft list` and `ftcbed aircraft identify NAME` (docs/aircraft.md)."""
     from ftcbed.fdm.jsbsim.aircraft import AircraftError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    from ftcbed.fdm.jsbsim.trim import TrimError  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.trim import TrimError, trim_condition  # lazy: start-up budget: loads jsbsim only when used
     if not args.airspeed_mps > 0 or not args.altitude_m > -500:   # list --trim, identify
         raise BadInput("--airspeed-mps must be > 0 and --altitude-m > -500")
     if args.aircraft_command == "list":
@@ -72,7 +75,11 @@ def cmd_aircraft(args) -> ExitCode:
     try:
         ident = identify(args.name, args.airspeed_mps, args.altitude_m,
                          math.radians(args.gamma_deg))
-    except (AircraftError, TrimError, RuntimeError) as e:
+    except TrimError as e:
+        where = trim_condition(args.name, args.airspeed_mps, args.altitude_m,
+                               math.radians(args.gamma_deg), IDENTIFY_TRIM_FLAGS)
+        raise BadInput(f"aircraft identify: cannot trim {where}: {e}") from None
+    except (AircraftError, RuntimeError) as e:
         msg = str(e)
         raise BadInput(msg if msg.startswith("aircraft ") else f"aircraft {args.name}: {msg}") \
             from None

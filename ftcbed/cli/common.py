@@ -161,7 +161,9 @@ def prepare_controllers(scenario, names, source=None) -> dict:
     for name in names:
         try:
             ctrls[name] = controller_for(scenario, name)
-        except (ValueError, PlantError, RuntimeError, RegistryError) as e:
+        except PlantError as e:          # the plant's (a trim that fails), not the law's
+            raise BadInput(f"{source or scenario.name}: {e}") from None
+        except (ValueError, RuntimeError, RegistryError) as e:
             raise BadInput(f"{source or scenario.name}: controller {name}: {e}") from None
     return ctrls
 

@@ -29,7 +29,8 @@ from ftcbed.fdm.jsbsim.aircraft import (AircraftError, is_native, locate, neutra
 from ftcbed.fdm.jsbsim.airframe import wingspan_m
 from ftcbed.fdm.jsbsim.identify import identify, model_airframe
 from ftcbed.fdm.jsbsim.linearize import linearize
-from ftcbed.fdm.plant import InitialCondition
+from ftcbed.fdm.jsbsim.trim import TrimError, trim_condition
+from ftcbed.fdm.plant import InitialCondition, PlantError
 from ftcbed.fdm.sensors import SensorSuite
 from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
                              paper56_as_physical)
@@ -140,8 +141,15 @@ def aircraft_meta(scenario, plant) -> dict:
 
 def controller_setup(scenario, model=None):
     """The ftcbed.controller.base.ControllerSetup of a scenario (its control period, the paper's
-    model of its aircraft, surface travel and actuator, prefilter, airspeed hold)."""
-    af = scenario_airframe(scenario)
+    model of its aircraft, surface travel and actuator, prefilter, airspeed hold).
+    PlantError 'cannot trim <the condition and its keys>: ...' when the aircraft has no trim
+    there (the plant's failure, whichever law asked for the model)."""
+    try:
+        af = scenario_airframe(scenario)
+        linear = _linear_at_trim(scenario)
+    except TrimError as exc:
+        ic = scenario.initial
+        raise PlantError(f"cannot trim {trim_condition(scenario.plant.aircraft, ic.airspeed_mps, ic.altitude_m, math.radians(ic.gamma_deg))}: {exc}") from None
     ref = scenario.reference
     return ControllerSetup(
         period_s=1.0 / scenario.control_rate_hz,
@@ -149,7 +157,7 @@ def controller_setup(scenario, model=None):
         elevator_min_rad=af.elevator_min_rad, elevator_max_rad=af.elevator_max_rad,
         elevator_tau_s=af.elevator_tau_s, elevator_rate_max_rad_s=af.elevator_rate_max_rad_s,
         prefilter=ref.prefilter, prefilter_bandwidth_rad_s=ref.prefilter_bandwidth_rad_s,
-        airspeed_hold=scenario.controller.airspeed_hold, **_linear_at_trim(scenario))
+        airspeed_hold=scenario.controller.airspeed_hold, **linear)
 
 
 def _linear_at_trim(scenario) -> dict:

@@ -188,7 +188,10 @@ class EnvelopeSpec:
     Overload: normal load factor (g, 1 in level flight) above load_factor_max or below
     load_factor_min; left out (None): a wrapped aircraft's certification category's limit
     load factors (ftcbed.fdm.jsbsim.aircraft.load_factor_limits: 14 CFR 23.337 / 25.337 by
-    weight, CS-22.337 for a glider), none for the Aerosonde (its XML declares none)."""
+    weight, CS-22.337 for a glider), none for the Aerosonde (its XML declares none).
+    load_factor_limits false: no overload check whatever the aircraft (the envelope before
+    the per-aircraft load limits; a suite pins it: ftcbed.benchmark.suite.PINNED_BASE);
+    None or true: the limits above."""
 
     ground_altitude_m: float = 0.0
     alpha_stall_deg: float | None = None
@@ -198,6 +201,7 @@ class EnvelopeSpec:
     pitch_rate_max_deg_s: float = math.degrees(10.0)
     load_factor_max: float | None = None
     load_factor_min: float | None = None
+    load_factor_limits: bool | None = None
 
     def __post_init__(self):
         if not -500.0 <= self.ground_altitude_m <= 5000.0:
@@ -213,6 +217,12 @@ class EnvelopeSpec:
             raise ValueError(f"load_factor_max: must be in (1, 50] g, got {self.load_factor_max}")
         if self.load_factor_min is not None and not -50.0 <= self.load_factor_min < 1.0:
             raise ValueError(f"load_factor_min: must be in [-50, 1) g, got {self.load_factor_min}")
+        if self.load_factor_limits is not None and not isinstance(self.load_factor_limits, bool):
+            raise ValueError(f"load_factor_limits: true or false, got {self.load_factor_limits!r}")
+        if self.load_factor_limits is False and (self.load_factor_max is not None
+                                                 or self.load_factor_min is not None):
+            raise ValueError("load_factor_limits: false (no load limit) contradicts a given "
+                             "load_factor_max / load_factor_min")
         if self.airspeed_min_mps is not None and not self.airspeed_min_mps >= 0.0:
             raise ValueError(f"airspeed_min_mps: must be >= 0, got {self.airspeed_min_mps}")
         if self.airspeed_min_mps is not None and self.airspeed_max_mps is not None and \
@@ -226,11 +236,12 @@ class EnvelopeSpec:
                         self.load_factor_max, self.load_factor_min):
             return self
         r = aircraft_ranges(aircraft)
+        off = self.load_factor_limits is False          # no load limit: both stay None
         return dataclasses.replace(
             self,
-            load_factor_max=self.load_factor_max if self.load_factor_max is not None
+            load_factor_max=self.load_factor_max if self.load_factor_max is not None or off
             else (None if math.isinf(r.load_factor_max) else r.load_factor_max),
-            load_factor_min=self.load_factor_min if self.load_factor_min is not None
+            load_factor_min=self.load_factor_min if self.load_factor_min is not None or off
             else (None if math.isinf(r.load_factor_min) else r.load_factor_min),
             alpha_stall_deg=self.alpha_stall_deg if self.alpha_stall_deg is not None
             else math.degrees(r.alpha_stall_rad),
@@ -416,7 +427,8 @@ class Scenario:
 
 #: optional keys added after the reference records (f0d6839): left out of to_dict when unset
 ADDED_KEYS: tuple[tuple[str, ...], ...] = (("reward",), ("envelope", "load_factor_max"),
-                                          ("envelope", "load_factor_min"))
+                                          ("envelope", "load_factor_min"),
+                                          ("envelope", "load_factor_limits"))
 
 
 def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
