@@ -89,3 +89,25 @@ def test_rocket_glider_flies_unlit():
     assert np.max(rec["throttle_cmd"]) > 0.4           # the hold asks to light it
     assert np.all(np.asarray(rec["throttle"]) == 0.0)
     assert np.all(np.asarray(rec["thrust_n"]) == 0.0)
+
+
+def test_failed_trim_is_the_plants_with_its_condition_and_keys(tmp_path, capsys):
+    """A trim that fails is reported as the plant's, with the condition and what sets it:
+    the scenario's keys for run (not 'controller proposed: ...'), the flags for identify."""
+    from ftcbed.cli.main import main
+    from ftcbed.resources import scenarios_dir
+    calm = str(scenarios_dir() / "paper-calm.yaml")
+    assert main(["run", calm, "--set", "plant.aircraft=sgs126", "--set",
+                 f"initial.airspeed_mps={V}", "--controller", "proposed",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"ftcbed: error: {calm}: cannot trim the sgs126 at 21.1 m/s, 1000 m, "
+                          "gamma 0 deg (initial.airspeed_mps / altitude_m / gamma_deg): a "
+                          "glider"), err
+    assert "controller" not in err and "its glide at 21.1 m/s is gamma" in err
+    assert main(["aircraft", "identify", "sgs126", "--airspeed-mps", str(V),
+                 "--altitude-m", str(H)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "cannot trim the sgs126 at 21.1 m/s, 1000 m, gamma 0 deg (--airspeed-mps / "\
+           "--altitude-m / --gamma-deg): a glider" in err, err
+    assert "initial." not in err
