@@ -94,6 +94,9 @@ def _show(args, S) -> int:
     for k, t in d["tiers"].items():
         print(f"  {k}: {t['cases']} cases, {t['flights_per_law']} flights per law "
               f"({t['deterministic_cases']} deterministic cases flown once); {t['cost']}")
+    if d["pinned_by_builder"]:
+        print("pinned by the builder (the settings it was defined with, under its base): "
+              + json.dumps(d["pinned_by_builder"]))
     return Exit.OK
 
 
