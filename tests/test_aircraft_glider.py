@@ -111,3 +111,17 @@ def test_failed_trim_is_the_plants_with_its_condition_and_keys(tmp_path, capsys)
     assert "cannot trim the sgs126 at 21.1 m/s, 1000 m, gamma 0 deg (--airspeed-mps / "\
            "--altitude-m / --gamma-deg): a glider" in err, err
     assert "initial." not in err
+
+
+def test_validate_refuses_level_flight_of_an_aircraft_without_power(capsys):
+    """An aircraft with no engine has no steady flight at gamma >= 0 (no thrust: it
+    descends): validate says so at initial.gamma_deg without a trim; its glide validates."""
+    from ftcbed.cli.main import main
+    from ftcbed.resources import scenarios_dir
+    calm = str(scenarios_dir() / "paper-calm.yaml")
+    sets = ["--set", "plant.aircraft=sgs126", "--set", f"initial.airspeed_mps={V}"]
+    assert main(["validate", calm, *sets]) == 2
+    err = capsys.readouterr().err
+    assert f"{calm}:13: initial.gamma_deg: the sgs126 has no powered flight" in err, err
+    assert main(["validate", calm, *sets, "--set", "initial.gamma_deg=-2.19"]) == 0
+    assert main(["validate", calm]) == 0                  # the Aerosonde: powered, level

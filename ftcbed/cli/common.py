@@ -78,6 +78,20 @@ def check_plant(scenario, plant_name, path, sets=(), seed=None, flag=None) -> No
             from None
 
 
+def check_glide(scenario, path, sets=(), seed=None) -> None:
+    """BadInput 'file:line: initial.gamma_deg: ...' when the scenario trims an aircraft with
+    no powered flight level or climbing (ftcbed.flight.preflight.check_powered_flight)."""
+    from ftcbed.fdm.jsbsim.aircraft import AircraftError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.fdm.plant import PlantError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.flight.preflight import check_powered_flight  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    try:
+        check_powered_flight(scenario)
+    except PlantError as e:
+        raise BadInput(_at_key(str(e), path, sets, seed)) from None
+    except AircraftError:
+        return                      # the aircraft's own error is check_plant's and run's
+
+
 def _at_key(msg: str, path, sets=(), seed=None) -> str:
     """'file:line: key: ...' for a message 'key: ...' about scenario file `path` read with
     `sets` and `seed` ('--set: key: ...' when the command line gave the key)."""

@@ -5,7 +5,8 @@ import sys
 from pathlib import Path
 
 from ftcbed.cli.common import (
-    BadInput, ExitCode, FORCE_HELP, Formatter, SET_HELP, check_cost, check_plant, load, para,
+    BadInput, ExitCode, FORCE_HELP, Formatter, SET_HELP, check_cost, check_glide, check_plant, load,
+    para,
     prepare_controllers, print_error)
 
 
@@ -41,6 +42,7 @@ def cmd_validate(args) -> ExitCode:
             if s.controller.is_plugin:             # a plug-in is built as run builds it
                 prepare_controllers(s, (s.controller.name,), path)
             check_plant(s, s.plant.name, path, args.set, args.seed)   # as run checks it
+            check_glide(s, path, args.set, args.seed)   # known without a trim
             est = check_cost(s, path, args.force)
             nf = len(s.faults)
             print(f"{path}: ok ({s.name}: {s.duration_s:g} s on {s.plant.name}, "

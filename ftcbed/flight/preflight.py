@@ -61,3 +61,26 @@ def check_axes(scenario, targets, capabilities: frozenset, controller_capabiliti
             raise PlantError(f"controller: the law commands the {what}, which the "
                              f"{plant_name} plant does not take ({cap}; the ideal model is "
                              "longitudinal)")
+
+
+def check_powered_flight(scenario) -> None:
+    """PlantError 'initial.gamma_deg: ...' when the scenario trims a wrapped aircraft that
+    has no powered flight (no engine, or engines the wrapper found without usable thrust:
+    ftcbed.fdm.jsbsim.aircraft.Aircraft.unpowered) at gamma_deg >= 0: with no thrust a
+    steady flight descends (gamma < 0). Known from the resolved aircraft, without a trim; a
+    rocket glider (whose engines are not lit) is known only to the trim."""
+    from ftcbed.fdm.jsbsim.aircraft import is_native, locate, resolve_aircraft  # lazy: module builds no aircraft at import
+    ic = scenario.initial
+    if ic.start != "trim" or ic.gamma_deg < 0.0:
+        return
+    origin, _, xml = locate(scenario.plant.aircraft)
+    if origin == "project" and is_native(xml):
+        return
+    ac = resolve_aircraft(scenario.plant.aircraft)
+    why = "it has no engine" if ac.n_engines == 0 else ac.unpowered
+    if why:
+        raise PlantError(f"initial.gamma_deg: the {ac.name} has no powered flight ({why}): it "
+                         f"trims only on its glide, gamma < 0, not at {ic.gamma_deg:g} deg "
+                         f"(`ftcbed aircraft identify {scenario.plant.aircraft} --airspeed-mps "
+                         f"{ic.airspeed_mps:g} --altitude-m {ic.altitude_m:g}` states the glide "
+                         "angle)")
