@@ -125,3 +125,20 @@ def test_validate_refuses_level_flight_of_an_aircraft_without_power(capsys):
     assert f"{calm}:13: initial.gamma_deg: the sgs126 has no powered flight" in err, err
     assert main(["validate", calm, *sets, "--set", "initial.gamma_deg=-2.19"]) == 0
     assert main(["validate", calm]) == 0                  # the Aerosonde: powered, level
+
+
+@pytest.mark.parametrize("name,why", [("sgs126", "no engine"), ("C130", "engines unpowered"),
+                                      ("x24b", "rockets not lit"), ("c172x", None)])
+def test_every_glider_has_its_throttle_held_at_zero(name, why):
+    """One rule (trim.flown_as_glider): any aircraft trimmed as a glider flies with its
+    throttle servo clipped at 0 (ftcbed/throttle/max), whatever the law asks, unless the
+    scenario sets plant.actuators.throttle; a powered aircraft keeps its full travel."""
+    from ftcbed.fdm.jsbsim.plant import JSBSimPlant
+    from ftcbed.fdm.jsbsim.trim import flown_as_glider
+    from ftcbed.fdm.jsbsim.aircraft import Actuators
+    p = JSBSimPlant(name, 120.0)
+    assert flown_as_glider(p.fdm) is (why is not None)
+    assert p.fdm["ftcbed/throttle/max"] == (0.0 if why else 1.0)
+    if why:
+        p = JSBSimPlant(name, 120.0, actuators=Actuators(throttle_max=0.6))
+        assert p.fdm["ftcbed/throttle/max"] == 0.6           # the scenario's key wins
