@@ -88,8 +88,9 @@ class KindDraw:
         draw outside the kind's domain would otherwise be thrown away and drawn again."""
         lo, hi = self.magnitude
         ends = (lo, hi) + ((-lo, -hi) if self.signed else ())
-        extra = ({"period_s": self.period_s[0], "duty": self.duty[0]}
-                 if self.kind == "intermittent" else {})
+        extra = {}
+        if self.period_s is not None and self.duty is not None:     # intermittent
+            extra = {"period_s": self.period_s[0], "duty": self.duty[0]}
         for m in ends:
             try:
                 FaultEvent(self.target, self.kind, 0.0, magnitude=float(m), **extra)
