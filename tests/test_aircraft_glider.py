@@ -91,6 +91,42 @@ def test_rocket_glider_flies_unlit():
     assert np.all(np.asarray(rec["thrust_n"]) == 0.0)
 
 
+def test_failed_trim_is_the_plants_with_its_condition_and_keys(tmp_path, capsys):
+    """A trim that fails is reported as the plant's, with the condition and what sets it:
+    the scenario's keys for run (not 'controller proposed: ...'), the flags for identify."""
+    from ftcbed.cli.main import main
+    from ftcbed.resources import scenarios_dir
+    calm = str(scenarios_dir() / "paper-calm.yaml")
+    assert main(["run", calm, "--set", "plant.aircraft=sgs126", "--set",
+                 f"initial.airspeed_mps={V}", "--controller", "proposed",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"ftcbed: error: {calm}: cannot trim the sgs126 at 21.1 m/s, 1000 m, "
+                          "gamma 0 deg (initial.airspeed_mps / altitude_m / gamma_deg): a "
+                          "glider"), err
+    assert "controller" not in err and "its glide at 21.1 m/s is gamma" in err
+    assert main(["aircraft", "identify", "sgs126", "--airspeed-mps", str(V),
+                 "--altitude-m", str(H)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "cannot trim the sgs126 at 21.1 m/s, 1000 m, gamma 0 deg (--airspeed-mps / "\
+           "--altitude-m / --gamma-deg): a glider" in err, err
+    assert "initial." not in err
+
+
+def test_validate_refuses_level_flight_of_an_aircraft_without_power(capsys):
+    """An aircraft with no engine has no steady flight at gamma >= 0 (no thrust: it
+    descends): validate says so at initial.gamma_deg without a trim; its glide validates."""
+    from ftcbed.cli.main import main
+    from ftcbed.resources import scenarios_dir
+    calm = str(scenarios_dir() / "paper-calm.yaml")
+    sets = ["--set", "plant.aircraft=sgs126", "--set", f"initial.airspeed_mps={V}"]
+    assert main(["validate", calm, *sets]) == 2
+    err = capsys.readouterr().err
+    assert f"{calm}:13: initial.gamma_deg: the sgs126 has no powered flight" in err, err
+    assert main(["validate", calm, *sets, "--set", "initial.gamma_deg=-2.19"]) == 0
+    assert main(["validate", calm]) == 0                  # the Aerosonde: powered, level
+
+
 @pytest.mark.parametrize("name,why", [("sgs126", "no engine"), ("C130", "engines unpowered"),
                                       ("x24b", "rockets not lit"), ("c172x", None)])
 def test_every_glider_has_its_throttle_held_at_zero(name, why):

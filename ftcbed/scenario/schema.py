@@ -191,7 +191,9 @@ class EnvelopeSpec:
     ftcbed.fdm.jsbsim.load_category.CATEGORIES; normal, commuter and transport at
     design_weight_kg, the design maximum take-off mass), else of the aircraft's documented
     category (load_category.BUNDLED_CATEGORIES), else none (military, research, unknown
-    aircraft and the Aerosonde: no load limit)."""
+    aircraft and the Aerosonde: no load limit). load_factor_limits false: no overload check
+    whatever the aircraft and category (the envelope before the per-aircraft load limits; a
+    suite pins it: ftcbed.benchmark.suite.PINNED_BASE); None or true: the limits above."""
 
     ground_altitude_m: float = 0.0
     alpha_stall_deg: float | None = None
@@ -203,6 +205,7 @@ class EnvelopeSpec:
     load_factor_min: float | None = None
     category: str | None = None
     design_weight_kg: float | None = None
+    load_factor_limits: bool | None = None
 
     def __post_init__(self):
         if not -500.0 <= self.ground_altitude_m <= 5000.0:
@@ -227,6 +230,12 @@ class EnvelopeSpec:
             if self.category not in WEIGHT_DEPENDENT:
                 raise ValueError(f"design_weight_kg: only with a category of "
                                  f"{' / '.join(WEIGHT_DEPENDENT)}, got {self.category!r}")
+        if self.load_factor_limits is not None and not isinstance(self.load_factor_limits, bool):
+            raise ValueError(f"load_factor_limits: true or false, got {self.load_factor_limits!r}")
+        if self.load_factor_limits is False and (self.load_factor_max is not None
+                                                 or self.load_factor_min is not None):
+            raise ValueError("load_factor_limits: false (no load limit) contradicts a given "
+                             "load_factor_max / load_factor_min")
         if self.airspeed_min_mps is not None and not self.airspeed_min_mps >= 0.0:
             raise ValueError(f"airspeed_min_mps: must be >= 0, got {self.airspeed_min_mps}")
         if self.airspeed_min_mps is not None and self.airspeed_max_mps is not None and \
@@ -244,7 +253,8 @@ class EnvelopeSpec:
         # ValueError "envelope.category: ..." (a weight-dependent category without its weight)
         lf = aircraft_load_factors(xml.stem if origin == "bundled" else None, self.category,
                                    self.design_weight_kg)
-        n_max, n_min = (None, None) if lf is None else lf[:2]
+        n_max, n_min = (None, None) if lf is None or self.load_factor_limits is False \
+            else lf[:2]                       # load_factor_limits false: no load limit
         return dataclasses.replace(
             self,
             load_factor_max=self.load_factor_max if self.load_factor_max is not None else n_max,
@@ -435,7 +445,8 @@ class Scenario:
 ADDED_KEYS: tuple[tuple[str, ...], ...] = (("reward",), ("envelope", "load_factor_max"),
                                           ("envelope", "load_factor_min"),
                                           ("envelope", "category"),
-                                          ("envelope", "design_weight_kg"))
+                                          ("envelope", "design_weight_kg"),
+                                          ("envelope", "load_factor_limits"))
 
 
 def load_scenario(path: str | Path, overrides: tuple[str, ...] = (),
