@@ -370,6 +370,8 @@ def summary(r: dict) -> str:
              f"{p['wind_sample']:.2f} us, .tlog {p['tlog_message']:.2f} us/message "
              f"({p['tlog_messages']} messages)")
     for case, x in r.get("loop_alone_us", {}).items():
+        if case == "measured":             # the part's stamp (bench/measured.py), not a case
+            continue
         L.append(f"the flight loop alone (stub plant and law, {case}): {x['per_tick_us']:.2f} us "
                  f"per control tick, +{x['per_substep_us']:.3f} us per further plant step")
     cl = r["claims"]
@@ -382,6 +384,8 @@ def summary(r: dict) -> str:
              f"(wall {st['total_wall_s']:.2f} s); the command itself: {r['ftcbed_run_process']['cpu_s']:.2f} s "
              f"CPU, {r['ftcbed_run_process']['wall_s']:.2f} s wall")
     for label, x in r["memory"].items():
+        if label == "measured":
+            continue
         grew = ", ".join(f"{k} {v['peak_rss_mib']:.0f}" for k, v in x["stages"].items())
         split = x.get("rss_end_mib") or {}
         L.append(f"peak RSS, {label} run ({x['rows']} rows) with outputs: {x['peak_rss_mib']:.0f} MiB "
@@ -394,7 +398,7 @@ def summary(r: dict) -> str:
                  f"{o['outputs_cpu_s']:.2f} s CPU against the flight's {o['flight_cpu_s']:.2f} s "
                  f"({100 * o['ratio']:.0f} %)" + (f"; FTCBED_JIT={x['jit_env']}"
                                                   if x.get("jit_env") else ""))
-    ideal = sorted((x["rows"], k) for k, x in r["memory"].items() if k.endswith("ideal_fast"))
+    ideal = sorted((x["rows"], k) for k, x in r["memory"].items() if k.endswith("ideal_fast") and k != "measured")
     if len(ideal) == 2:
         (n_a, a), (n_b, b) = ideal
         d = r["memory"][b]["peak_rss_mib"] - r["memory"][a]["peak_rss_mib"]
