@@ -1,12 +1,17 @@
 """SIGINT / SIGTERM end every command the same way (docs/cli.md): exit 130 / 143, one line on
 stderr, no traceback, nothing written that looks like a result. The survey stops on an
 interrupted flight (it is no row), a signal before the command starts is handled, an
-interrupted benchmark writes no benchmark.json. Each test fails on the code before the fix
+interrupted benchmark writes no benchmark.json, a signal while the command line itself
+imports (the console script's first ~0.1 s) is the same one line. Each test fails on the code before the fix
 (stated per test)."""
 from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -77,3 +82,58 @@ def test_a_signal_before_the_command_starts_is_one_line(monkeypatch, capsys, sig
     err = capsys.readouterr().err
     assert f"ftcbed: interrupted ({signal.Signals(sig).name})" in err
     assert len([ln for ln in err.splitlines() if ln.strip()]) == 1
+
+
+ROOT = Path(__file__).resolve().parent.parent
+# Runs a `ftcbed` entry with an import hook that raises SIGNAL in this process when MODULE
+# starts importing: the signal lands inside the command line's import, every time.
+_SIGNAL_ON_IMPORT = """
+import runpy, signal, sys
+module, sig, how, what = sys.argv[1:5]
+class SignalOnImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == module:
+            sys.meta_path.remove(self)
+            signal.raise_signal(int(sig))
+        return None
+sys.meta_path.insert(0, SignalOnImport())
+sys.argv = ["ftcbed", "validate", "paper-calm"]
+if how == "script":
+    runpy.run_path(what, run_name="__main__")
+elif how == "module":
+    runpy.run_module(what, run_name="__main__", alter_sys=True)
+else:                                   # "entry": pyproject's [project.scripts] module:function
+    mod, func = what.split(":")
+    sys.exit(getattr(__import__(mod, fromlist=[func]), func)())
+"""
+
+
+def _declared_entry() -> str:
+    """pyproject.toml's `ftcbed` console script, 'module:function'."""
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]["ftcbed"]
+
+
+@pytest.mark.parametrize("how, what", [
+    ("entry", None),                                    # what pyproject declares
+    ("script", Path(sys.executable).parent / "ftcbed"),  # the installed console script
+    ("module", "ftcbed"), ("module", "ftcbed.cli")])     # python -m ftcbed / ftcbed.cli
+@pytest.mark.parametrize("module, sig", [
+    ("ftcbed.cli.main", signal.SIGINT),      # the first import of the command line
+    ("ftcbed.resources", signal.SIGINT),     # deep inside it (a command module's import)
+    ("ftcbed.cli.common", signal.SIGTERM)])
+def test_a_signal_while_the_command_line_imports_is_one_line(how, what, module, sig):
+    """Before: the console script was ftcbed.cli.main:main, so the handlers came after that
+    module's import: a Ctrl-C then was a KeyboardInterrupt traceback (exit 1) and a SIGTERM
+    killed the process (-15); `python -m ftcbed` did not exist."""
+    what = _declared_entry() if how == "entry" else str(what)
+    if how == "script" and not Path(what).exists():
+        pytest.skip("no console script beside this Python (not installed with make install)")
+    r = subprocess.run([sys.executable, "-c", _SIGNAL_ON_IMPORT, module, str(int(sig)), how,
+                        what], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    name = signal.Signals(sig).name
+    assert "Traceback" not in r.stderr, r.stderr
+    assert r.returncode == (130 if sig == signal.SIGINT else 143), (r.returncode, r.stderr)
+    assert [ln for ln in r.stderr.splitlines() if ln.strip()] == [
+        f"ftcbed: interrupted ({name}): nothing more was written (an output folder is either "
+        "the earlier one or a complete new one)"], r.stderr
+    assert r.stdout == ""

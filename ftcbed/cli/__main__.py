@@ -1,6 +1,6 @@
-"""`python -m ftcbed.cli`: the `ftcbed` command."""
+"""`python -m ftcbed.cli`: the `ftcbed` command (ftcbed.cli.entry)."""
 import sys
 
-from ftcbed.cli.main import main
+from ftcbed.cli.entry import main
 
 sys.exit(main())

@@ -1,9 +1,8 @@
-"""What the commands of `ftcbed` share: exit codes, the user-error exception, the parser
+"""What the commands of `ftcbed` share: the exit codes (of ftcbed.cli.exits), the user-error exception, the parser
 classes, the common flags and the checks made before anything is written (docs/cli.md)."""
 from __future__ import annotations
 
 import argparse
-import enum
 import importlib.util
 import os
 import sys
@@ -11,16 +10,7 @@ import textwrap
 import time
 from pathlib import Path
 
-
-class ExitCode(enum.IntEnum):
-    """The process exit status of a command (docs/cli.md)."""
-
-    OK = 0              # the flight(s) completed
-    TERMINATED = 1      # a flight ended badly (its outputs are written) or a run failed
-    BAD_INPUT = 2       # bad scenario, --set, flag or output path: nothing written
-    OUTPUT = 3          # the outputs could not be written
-    SIGINT = 130        # stopped by Ctrl-C
-    SIGTERM = 143       # stopped by SIGTERM
+from ftcbed.cli.exits import ExitCode  # ExitCode is imported from here by the commands
 
 
 class BadInput(Exception):

@@ -21,7 +21,8 @@ import threading
 import ftcbed
 from ftcbed.cli import aircraft, benchmark, campaign, compare, export, plot, run, validate
 from ftcbed.cli import list as list_
-from ftcbed.cli.common import BadInput, ExitCode, Formatter, Parser, para, print_error, short_path
+from ftcbed.cli.common import BadInput, Formatter, Parser, para, print_error, short_path
+from ftcbed.cli.exits import ExitCode, interrupted
 from ftcbed.flight.interrupts import Interrupted  # os, signal, threading only: start-up budget
 
 # the commands, in the order of `ftcbed --help`; each module has register(subparsers)
@@ -90,10 +91,8 @@ def main(argv: list[str] | None = None) -> ExitCode:
     try:
         return _main(argv)
     except KeyboardInterrupt as e:
-        by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"
-        print(f"\nftcbed: interrupted ({by}): nothing more was written (an output folder is "
-              "either the earlier one or a complete new one)", file=sys.stderr)
-        return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
+        return interrupted("SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM
+                           else "SIGINT")
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)

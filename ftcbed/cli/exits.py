@@ -1,0 +1,26 @@
+"""How a command ends: the process exit codes (ExitCode) and the one line a signal that
+stops a command before it has written anything prints (docs/cli.md). Imports enum and sys
+only: the console script's entry (ftcbed.cli.entry) reads it while nothing else is loaded."""
+from __future__ import annotations
+
+import enum
+import sys
+
+
+class ExitCode(enum.IntEnum):
+    """The process exit status of a command (docs/cli.md)."""
+
+    OK = 0              # the flight(s) completed
+    TERMINATED = 1      # a flight ended badly (its outputs are written) or a run failed
+    BAD_INPUT = 2       # bad scenario, --set, flag or output path: nothing written
+    OUTPUT = 3          # the outputs could not be written
+    SIGINT = 130        # stopped by Ctrl-C
+    SIGTERM = 143       # stopped by SIGTERM
+
+
+def interrupted(by: str) -> ExitCode:
+    """Print the one line of a command stopped by `by` ("SIGINT" or "SIGTERM") outside a
+    flight, on stderr; its exit code."""
+    print(f"\nftcbed: interrupted ({by}): nothing more was written (an output folder is "
+          "either the earlier one or a complete new one)", file=sys.stderr)
+    return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
