@@ -97,7 +97,10 @@ class FaultKind:
     apply(state, event, t_s, ramp): the state with this active event folded in; ramp in
     [0, 1] is the ramp fraction (1 without a ramp). needs: capabilities a plant must
     have for the kind to act (e.g. "actuator_dynamics"); a plant without them flies it
-    with no effect and the run says so in its notes.
+    with no effect and the run says so in its notes. angle_unit: the unit of its magnitude
+    on a surface when that is an angle or an angular rate ("rad", "rad/s"; None: not an
+    angle): such a kind is refused on an elevator that has no angle
+    (ftcbed.flight.preflight.check_elevator_unit).
     Optional, for speed (the built-in kinds have them; a kind without them works as well):
     set_values(values, event, t_s, ramp): what `apply` does, written in place into
     `values`, the list of a FaultState's field values in FAULT_FIELDS order (the schedule
@@ -120,6 +123,7 @@ class FaultKind:
     description: str = ""
     set_values: Callable[[list, "FaultEvent", float, float], None] | None = None
     constant_until: Callable[["FaultEvent", float], float] | None = None
+    angle_unit: str | None = None
 
 
 FAULT_KINDS: dict[str, FaultKind] = {}
@@ -306,7 +310,8 @@ for _k in (
              _check_fraction("remaining effectiveness p1"), ramps=True,
              description="surface = p1 x command (the paper's p1)"),
     _builtin("bias", _BOTH, "elevator: rad; throttle: fraction of full throttle", _bias,
-             _check_bias, ramps=True, description="surface = command + b (the paper's b_f1)"),
+             _check_bias, ramps=True, angle_unit="rad",
+             description="surface = command + b (the paper's b_f1)"),
     _builtin("stuck", _BOTH, None, _stuck, positional=True,
              description="holds the position it had at onset (GUAM's hold-last)"),
     _builtin("hardover", _BOTH, "direction +1 or -1", _hardover, _check_direction,
@@ -326,7 +331,7 @@ for _k in (
              description="surface = -magnitude x command (control reversal, GUAM's "
                          "negative pre-scale)"),
     _builtin("runaway", _SURFACES, "drift rate in rad/s (sign = direction)",
-             _runaway, _check_runaway, positional=True,
+             _runaway, _check_runaway, positional=True, angle_unit="rad/s",
              description="the surface drifts from where it is at this rate to a travel "
                          "limit, whatever the command (GUAM's runaway)"),
     _builtin("position_limit", _SURFACES, "fraction of the travel limits in (0, 1]",

@@ -136,3 +136,82 @@ def test_aircraft_list_row_states_a_normalised_elevator(monkeypatch, capsys):
     t38_line = next(x for x in out if x.startswith("T38"))
     assert t38_line.endswith("(normalised position x 1 rad: no angle)")
     assert "normalised" not in next(x for x in out if x.startswith("c172x"))
+
+
+# a T38 scenario whose elevator values carry no angle unit; the test adds one line to it
+_NO_ANGLE = """name: t38-units
+duration_s: 10.0
+initial: {altitude_m: 3000.0, airspeed_mps: 150.0, gamma_deg: 0.0, start: trim}
+plant:
+  name: jsbsim
+  aircraft: AIRCRAFT
+  actuators:
+    elevator: {tau_s: 0.02}
+faults:
+  - {target: elevator, kind: effectiveness, start_s: 2.0, end_s: 4.0, magnitude: 0.7}
+  - {target: elevator, kind: position_limit, start_s: 3.0, end_s: 4.0, magnitude: 0.5}
+  - {target: throttle, kind: bias, start_s: 4.0, magnitude: 0.1}
+"""
+#: (key the error names, the text that gives it, the line it is on in the file)
+_ANGLE_VALUED = [
+    ("plant.actuators.elevator.min_deg", ("{tau_s: 0.02}", "{tau_s: 0.02, min_deg: -20.0}"), 8),
+    ("plant.actuators.elevator.max_deg", ("{tau_s: 0.02}", "{max_deg: 15.0}"), 8),
+    ("plant.actuators.elevator.rate_limit_deg_s",
+     ("{tau_s: 0.02}", "{rate_limit_deg_s: 60.0}"), 8),
+    ("faults.3.magnitude", ("magnitude: 0.1}\n", "magnitude: 0.1}\n  - {target: elevator, "
+                            "kind: bias, start_s: 5.0, magnitude: 0.05}\n"), 13),
+    ("faults.3.magnitude", ("magnitude: 0.1}\n", "magnitude: 0.1}\n  - {target: elevator, "
+                            "kind: runaway, start_s: 5.0, magnitude: 0.1}\n"), 13),
+]
+
+
+def _validate(tmp_path, text: str, capsys):
+    from ftcbed.cli.main import main
+    path = tmp_path / "t38.yaml"
+    path.write_text(text)
+    code = main(["validate", str(path)])
+    out, err = capsys.readouterr()
+    return code, out, [ln for ln in err.splitlines() if ln.strip()], path
+
+
+@pytest.mark.parametrize("key, edit, line", _ANGLE_VALUED)
+def test_an_angle_for_the_t38_elevator_is_refused_with_its_line(tmp_path, capsys, key, edit,
+                                                                line):
+    """An elevator value in deg, rad or rad/s on an aircraft whose elevator is a normalised
+    position (Aircraft.elevator_unit "norm") is bad input: exit 2, one line naming the file,
+    the key's line, the key and what to give instead. The same file on the c172x (a radian
+    elevator) and without the angle on the T38 validates. Before: every one validated
+    (exit 0); the run's notes stated the unit."""
+    base = _NO_ANGLE.replace("AIRCRAFT", "T38")
+    code, out, err, path = _validate(tmp_path, base.replace(*edit), capsys)
+    assert code == 2 and out == "", (code, out, err)
+    assert len(err) == 1, err
+    assert err[0].startswith(f"ftcbed: error: {path}:{line}: {key}: the T38's elevator is a "
+                             "normalised position (-1 .. +0.583, flown as 1 rad per unit), "
+                             "not an angle"), err[0]
+    assert ("position_limit" in err[0]) != ("rate_limit_deg_s" in key)     # what to give instead
+    assert "Traceback" not in err[0]
+    assert _validate(tmp_path, base, capsys)[0] == 0                   # no angle: flies
+    radian = _NO_ANGLE.replace("AIRCRAFT", "c172x").replace("150.0", "45.0")
+    assert _validate(tmp_path, radian.replace(*edit), capsys)[0] == 0  # a radian elevator
+
+
+def test_fly_refuses_an_angle_for_the_t38_elevator_before_building_it(monkeypatch):
+    """ftcbed.fly (every campaign and benchmark run) refuses it too, before the plant is
+    built: PlantError naming the key (a campaign or benchmark run: plant_error)."""
+    import ftcbed
+    from ftcbed.fdm.plant import PlantError
+    from ftcbed.flight import assemble
+
+    def no_build(*a, **kw):
+        raise AssertionError("the plant was built")
+    monkeypatch.setattr(assemble, "build_plant", no_build)
+    sets = {"plant.aircraft": "T38", "initial.airspeed_mps": 150.0,
+            "initial.altitude_m": 3000.0}
+    with pytest.raises(PlantError, match=r"^faults\.1\.magnitude: the T38's elevator is a "
+                                         r"normalised position"):
+        ftcbed.fly("scenarios/paper-calm.yaml", set=sets)            # its bias, 0.07 rad
+    for plant in ("jsbsim", "ideal"):
+        with pytest.raises(PlantError, match=r"^plant\.actuators\.elevator\.max_deg: "):
+            ftcbed.fly("scenarios/paper-calm.yaml", plant=plant, set={
+                **sets, "faults": [], "plant.actuators.elevator.max_deg": 10.0})

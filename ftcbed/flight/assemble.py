@@ -35,7 +35,7 @@ from ftcbed.fdm.sensors import SensorSuite
 from ftcbed.fdm.wind import (WIND_COMPONENTS, ReplayWind, build_wind_field, components_of,
                              paper56_as_physical)
 from ftcbed.flight.guard import guard, needs_guard
-from ftcbed.flight.preflight import check_axes
+from ftcbed.flight.preflight import check_axes, check_elevator_unit
 from ftcbed.flight.simulate import Envelope, RunContext, simulate
 from ftcbed.plants import PLANTS, PlantSetup, build_plant, capabilities_of, ideal_servo
 from ftcbed.registry import CONTROLLERS, diagnostics_fields_of
@@ -288,6 +288,7 @@ def assemble(scenario, plant=None, controller=None, *, wind_field=None) -> Fligh
     plant_name = plant if isinstance(plant, str) else (
         scenario.plant.name if plant is None else getattr(plant, "name", type(plant).__name__))
     if plant is None or isinstance(plant, str):
+        check_elevator_unit(scenario)    # before the plant is built and trimmed
         caps = PLANTS.get(plant_name).capabilities
         setup = PlantSetup(scenario.plant.aircraft, scenario.sim_rate_hz,
                            getattr(field, "native_turbulence", None)

@@ -3,16 +3,19 @@ built.
 
     check_plant_axes(scenario)          # `run`, `validate` and `campaign`, before anything flies
     check_axes(scenario, targets, plant_capabilities, law_capabilities, plant_name)
+    check_elevator_unit(scenario)       # (check_plant_axes and ftcbed.flight.assemble call it)
 
 `check_axes` is the one rule (a fault on a target the plant lacks, a law's commands the
 plant does not take). `check_plant_axes` applies it to the plant as its registry entry and
 its factory's optional `axes(setup)` say it will be (ftcbed.plants: the jsbsim plant's from
 the resolved aircraft, ftcbed.fdm.jsbsim.axes), so it imports no JSBSim, builds no FDM and
 trims nothing; `ftcbed.flight.assemble` applies it again to the plant it built.
+`check_elevator_unit` refuses the angle-valued elevator keys of an aircraft whose elevator
+is a normalised position with no angle (the T38: docs/aircraft.md, 3a).
 """
 from __future__ import annotations
 
-from ftcbed.fdm.faults import LONGITUDINAL_TARGETS
+from ftcbed.fdm.faults import FAULT_KINDS, LONGITUDINAL_TARGETS
 from ftcbed.fdm.plant import ENGINE_COMMANDS, LATERAL_COMMANDS, LATERAL_FAULTS, PlantError
 from ftcbed.plants import PLANTS, PlantSetup
 from ftcbed.registry import CONTROLLERS
@@ -36,6 +39,7 @@ def check_plant_axes(scenario, plant_name: str | None = None) -> None:
     if scenario.controller.lateral is not None:
         law = law | {LATERAL_COMMANDS}
     check_axes(scenario, targets, frozenset(caps), frozenset(law), name)
+    check_elevator_unit(scenario)
 
 
 def check_axes(scenario, targets, capabilities: frozenset, controller_capabilities: frozenset,
@@ -84,3 +88,50 @@ def check_powered_flight(scenario) -> None:
                          f"(`ftcbed aircraft identify {scenario.plant.aircraft} --airspeed-mps "
                          f"{ic.airspeed_mps:g} --altitude-m {ic.altitude_m:g}` states the glide "
                          "angle)")
+
+
+#: plant.actuators.elevator's keys in degrees (ftcbed.scenario.schema.ElevatorServoSpec)
+ELEVATOR_ANGLE_KEYS = ("min_deg", "max_deg", "rate_limit_deg_s")
+
+
+def check_elevator_unit(scenario) -> None:
+    """PlantError 'key: ...' (one line) when the scenario's aircraft has an elevator with no
+    angle, only a normalised position (Aircraft.elevator_unit "norm", flown as 1 rad per
+    unit), and the scenario gives that elevator a value in an angle unit: one of
+    plant.actuators.elevator's ELEVATOR_ANGLE_KEYS, or the magnitude of an elevator fault
+    whose kind has an `angle_unit` (bias in rad, runaway in rad/s). Either plant: the ideal model
+    of such an aircraft has the same elevator. Reads the resolved aircraft; flies nothing."""
+    from ftcbed.fdm.jsbsim.aircraft import AircraftError, is_native, locate, resolve_aircraft  # lazy: module builds no aircraft at import
+    servo = scenario.plant.actuators.elevator
+    given = [k for k in ELEVATOR_ANGLE_KEYS if getattr(servo, k) is not None]
+    angular = [(i, e) for i, e in enumerate(scenario.faults)
+               if e.target == "elevator" and FAULT_KINDS[e.kind].angle_unit]
+    if not given and not angular:
+        return
+    try:
+        origin, _, xml = locate(scenario.plant.aircraft)
+        if origin == "project" and is_native(xml):
+            return
+        ac = resolve_aircraft(scenario.plant.aircraft)
+    except AircraftError:
+        return                          # the aircraft's own error is the plant's to give
+    if ac.elevator_unit != "norm":
+        return
+    travel = f"{ac.elevator.min_rad:+.3g} .. {ac.elevator.max_rad:+.3g}" if ac.elevator else "?"
+    what = (f"the {ac.name}'s elevator is a normalised position ({travel}, flown as 1 rad "
+            "per unit), not an angle")
+    if given:
+        k = given[0]
+        instead = ("leave it out: the aircraft's own actuator limits the rate; no "
+                   "norm-valued rate key is offered" if k == "rate_limit_deg_s" else
+                   "leave it out for the aircraft's own travel, or narrow the travel by a "
+                   "fraction with a position_limit fault (magnitude in (0, 1])")
+        raise PlantError(f"plant.actuators.elevator.{k}: {what}: a value in deg has no "
+                         f"meaning for it; {instead}")
+    i, e = angular[0]
+    plain = sorted(k for k, info in FAULT_KINDS.items()
+                   if "elevator" in info.targets and not info.angle_unit)
+    raise PlantError(f"faults.{i}.magnitude: {what}: an elevator {e.kind} in "
+                     f"{FAULT_KINDS[e.kind].angle_unit} has no meaning for it and no "
+                     f"norm-valued {e.kind} is offered; the elevator faults with no angle: "
+                     f"{', '.join(plain)} (fractions, a direction, or no magnitude)")
