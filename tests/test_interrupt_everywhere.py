@@ -120,6 +120,7 @@ def _declared_entry() -> str:
 @pytest.mark.parametrize("module, sig", [
     ("ftcbed.cli.main", signal.SIGINT),      # the first import of the command line
     ("ftcbed.resources", signal.SIGINT),     # deep inside it (a command module's import)
+    ("ftcbed.cli.exits", signal.SIGINT),     # the module the interrupt's line comes from
     ("ftcbed.cli.common", signal.SIGTERM)])
 def test_a_signal_while_the_command_line_imports_is_one_line(how, what, module, sig):
     """Before: the console script was ftcbed.cli.main:main, so the handlers came after that
