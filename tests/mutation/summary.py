@@ -21,10 +21,17 @@ statement's header only); where more than one mutant of the file has that key (t
 records how many, `same_key`), the verdict also names its `occurrence` (1-based, in line
 order). Exit 1 when a survivor has no verdict, a verdict
 matches a key that more than one mutant shares (ambiguous), a survivor has two verdicts or a
-verdict matches no survivor. --verify plants each killed_after mutant (its before -> after,
-once in its module) with plant.py and runs its test (`args`: its pytest arguments where
-`test` is not just split at spaces; `jit`: the kernel mode, FTCBED_JIT=0 unless "1"); exit
-1 unless every one fails.
+verdict matches no survivor.
+
+--verify [--only KEY,KEY...] plants each killed_after mutant with plant.py and runs its test
+(`args`: its pytest arguments where `test` is not just split at spaces; `jit`: the kernel
+mode, FTCBED_JIT=0 unless "1"). The mutant's site: the whole lines that dedent to `before`,
+inside `function` (decorators included), the `occurrence`-th where the verdict names one;
+`after` goes there at that indentation. First each verdict's tests are collected (a test
+that no longer exists is a FAIL, not a kill) and run without the bug (a test that fails
+then is a FAIL). A verdict of a module file deleted since is printed HIST: historical, with
+the commit its result was keyed at, not planted. Exit 1 unless every other one fails its
+test on the planted mutant.
 """
 from __future__ import annotations
 
@@ -131,50 +138,189 @@ def summary(d: Path) -> int:
     return 1 if problems else 0
 
 
-def indented(source: str, before: str, after: str) -> tuple[str, str]:
-    """before and after (dedented statements) at the indentation `before` has in `source`."""
+def function_spans(source: str, qual: str) -> list[tuple[int, int]]:
+    """The 1-based lines (first, last) of each function or class named `qual` (qualified:
+    `Class.method`) in `source`, decorators included."""
+    import ast
+    out = []
+
+    def walk(node, prefix):
+        for ch in ast.iter_child_nodes(node):
+            if isinstance(ch, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                q = f"{prefix}{ch.name}"
+                if q == qual:
+                    out.append((min([ch.lineno] + [d.lineno for d in ch.decorator_list]),
+                                ch.end_lineno))
+                walk(ch, q + ".")
+    walk(ast.parse(source), "")
+    return out
+
+
+def site(source: str, e: dict) -> tuple[int, str, str]:
+    """Where the mutant of verdict `e` goes in `source`: (line, old, new). `line` is 1-based,
+    `old` the source's lines there that dedent to e["before"] (whole lines, inside the
+    function e["function"]; the e["occurrence"]-th such site in line order where the verdict
+    names one), `new` e["after"] at old's indentation. LookupError (why) when there is no
+    such site, or more than one and no occurrence."""
     import textwrap
-    first = before.split("\n")[0]
-    for line in source.split("\n"):
-        if line.strip() == first.strip() and line.endswith(first):
-            pad = line[:len(line) - len(first)]
-            if not pad.strip():
-                return (textwrap.indent(before, pad),
-                        textwrap.indent(after, pad))
-    return before, after
-
-
-def verify(d: Path) -> int:
-    """Plant each killed_after mutant and run its test; 0 when every one fails."""
-    modules = {name: r["module"] for name, r in results(d)}
-    bad = skipped = 0
-    for name, entries in load("killed_after").items():
-        if not (ROOT / modules[name]).is_file():   # e.g. laws: controller/kernels.py, split since
-            skipped += len(entries)
-            print(f"skip `{name}`: {modules[name]} no longer exists ({len(entries)} entries)")
+    lines = source.split("\n")
+    want = e["before"].split("\n")
+    spans = [(1, len(lines))] if e["function"] == "<module>" else function_spans(source,
+                                                                                e["function"])
+    if not spans:
+        raise LookupError(f"no function {e['function']} in the file")
+    sites = []
+    for i in sorted({i for a, b in spans for i in range(a - 1, b - len(want) + 1)}):
+        line = lines[i]
+        if not line.strip() or not line.endswith(want[0]):
             continue
-        source = (ROOT / modules[name]).read_text()
+        pad = line[:len(line) - len(want[0])]
+        window = lines[i:i + len(want)]
+        if pad.strip() or textwrap.dedent("\n".join(window)).strip("\n") != e["before"]:
+            continue
+        sites.append((i + 1, "\n".join(window), textwrap.indent(e["after"], pad)))
+    k = e.get("occurrence")
+    if not sites:
+        raise LookupError(f"the statement is not in {e['function']}")
+    if k is None and len(sites) > 1:
+        raise LookupError(f"{len(sites)} sites in {e['function']} (lines "
+                          f"{', '.join(str(s[0]) for s in sites)}) and no occurrence")
+    if k is not None and not 1 <= k <= len(sites):
+        raise LookupError(f"occurrence {k} of {len(sites)} sites in {e['function']}")
+    return sites[(k or 1) - 1]
+
+
+def node_ids(e: dict) -> list[str]:
+    """The test files and node ids a verdict's pytest arguments name (not -k/-m expressions)."""
+    args = e.get("args") or e["test"].split()
+    out, skip = [], False
+    for x in args:
+        if skip:
+            skip = False
+        elif x in ("-k", "-m"):
+            skip = True
+        elif not x.startswith("-"):
+            out.append(x)
+    return out
+
+
+def collected(ids: list[str]) -> set[str]:
+    """The node ids pytest collects from the files of `ids` (collect only, in ROOT)."""
+    files = sorted({i.split("::")[0] for i in ids if (ROOT / i.split("::")[0]).is_file()})
+    if not files:
+        return set()
+    p = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q",
+                        "-p", "no:cacheprovider", *files], cwd=ROOT, capture_output=True,
+                       text=True, env={**os.environ, "FTCBED_JIT": "0"})
+    return {line.strip() for line in p.stdout.splitlines() if "::" in line}
+
+
+def missing(ids: list[str], found: set[str]) -> list[str]:
+    """The ids (files or node ids, a parametrised test by its bare name too) that name no
+    collected test."""
+    def names(i: str) -> bool:
+        return any(f == i or f.startswith(i + "::") or f.startswith(i + "[") for f in found)
+    return [i for i in ids if not names(i)]
+
+
+def baseline(groups: dict[tuple, list[dict]]) -> dict[int, str]:
+    """Run each verdict's tests on the unmutated tree (one pytest run per kernel mode for
+    plain node ids, one per distinct argument list otherwise). id(entry) -> why its test
+    fails without the bug (absent: it passes). A test that fails without the bug says nothing
+    about the mutant."""
+    bad: dict[int, str] = {}
+    for (jit, args), entries in groups.items():
+        cmd = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider",
+               *(args or sorted({e["test"] for e in entries}))]
+        p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True,
+                           env={**os.environ, "FTCBED_JIT": jit, "MPLBACKEND": "Agg"})
+        failed = {line.split()[1] for line in p.stdout.splitlines()
+                  if line.startswith(("FAILED ", "ERROR "))}
         for e in entries:
-            old, new = indented(source, e["before"], e["after"])
-            cmd = [sys.executable, str(HERE / "plant.py"), modules[name], old, new,
+            if args and p.returncode != 0:
+                bad[id(e)] = f"its tests exit {p.returncode} without the bug"
+            elif any(f == e["test"] or f.startswith(e["test"] + "[") for f in failed):
+                bad[id(e)] = "the test fails without the bug"
+    return bad
+
+
+def historical(path: str) -> str:
+    """'deleted in COMMIT' for a module file that no longer exists (git log), '' unknown."""
+    p = subprocess.run(["git", "log", "-1", "--diff-filter=D", "--format=%h", "--", path],
+                       cwd=ROOT, capture_output=True, text=True)
+    return f"deleted in {p.stdout.strip()}" if p.returncode == 0 and p.stdout.strip() else ""
+
+
+def verify(d: Path, only: set[str] | None = None) -> int:
+    """Plant each killed_after mutant and run its test; 0 when every one fails. `only`: these
+    module keys alone. A verdict of a module file deleted since is reported as historical
+    (with the commit its result was keyed at), not planted."""
+    res = dict(results(d))
+    book = {n: es for n, es in load("killed_after").items() if only is None or n in only}
+    todo, hist = [], 0
+    for name, entries in book.items():
+        path = res[name]["module"]
+        if not (ROOT / path).is_file():
+            hist += len(entries)
+            at = (res[name].get("keyed_at") or "?")[:10]
+            for e in entries:
+                print(f"HIST `{name}` {e['function']}: {e['test']}: module deleted, historical "
+                      f"({path} measured at {at}, {historical(path) or 'deleted since'})",
+                      flush=True)
+            continue
+        todo += [(name, path, e) for e in entries]
+    found = collected([i for _, _, e in todo for i in node_ids(e)])
+    why: dict[int, str] = {}
+    for _, _, e in todo:
+        gone = missing(node_ids(e), found)
+        if gone:
+            why[id(e)] = f"no such test: {', '.join(gone)}"
+    groups: dict[tuple, list[dict]] = {}
+    for _, _, e in todo:
+        if id(e) not in why:
+            key = (e.get("jit", "0"), tuple(e["args"]) if e.get("args") else ())
+            groups.setdefault(key, []).append(e)
+    why.update(baseline(groups))
+    ok_n = bad = 0
+    for name, path, e in todo:
+        line = 0
+        if id(e) not in why:
+            try:
+                line, old, new = site((ROOT / path).read_text(), e)
+            except LookupError as err:
+                why[id(e)] = f"not planted: {err}"
+        if id(e) in why:
+            msg = why[id(e)]
+        else:
+            cmd = [sys.executable, str(HERE / "plant.py"), path, old, new, "--line", str(line),
                    "--", *(e.get("args") or e["test"].split())]
             env = {**os.environ, "FTCBED_PLANT_JIT": e.get("jit", "0")}
             p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
-            ok = p.returncode == 0
-            bad += not ok
-            print(f"{'ok  ' if ok else 'FAIL'} `{name}` {e['function']}: {e['test']}: "
-                  f"{(p.stdout.strip().splitlines() or [p.stderr.strip()])[-1]}", flush=True)
-    print(f"{'all' if not bad else bad} killed_after entries "
-          f"{'fail their tests' if not bad else 'NOT failing their tests'}"
-          f" ({skipped} skipped: module file gone)")
+            msg = (p.stdout.strip().splitlines() or [p.stderr.strip()])[-1]
+            if p.returncode != 0:
+                why[id(e)] = msg
+            else:   # plant.py's last line: FILE: OLD -> NEW: FAILED on the planted bug (S s)
+                msg = msg.rsplit(": ", 1)[-1]
+        ok = id(e) not in why
+        ok_n += ok
+        bad += not ok
+        print(f"{'ok  ' if ok else 'FAIL'} `{name}` {e['function']}"
+              f"{f' line {line}' if line else ''}: {e['test']}: {msg}", flush=True)
+    print(f"{ok_n} killed_after entries fail their tests on the planted mutant, {bad} do not "
+          f"(FAIL), {hist} historical (module deleted, not planted)")
     return 1 if bad else 0
 
 
 def main(argv: list[str]) -> int:
     check = "--verify" in argv
     argv = [a for a in argv if a != "--verify"]
+    only = None
+    if "--only" in argv:
+        i = argv.index("--only")
+        only = set(argv[i + 1].split(","))
+        del argv[i:i + 2]
     d = Path(argv[0]) if argv else ROOT / "bench" / "results" / "mutation"
-    return verify(d) if check else summary(d)
+    return verify(d, only) if check else summary(d)
 
 
 if __name__ == "__main__":
