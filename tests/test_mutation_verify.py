@@ -86,6 +86,8 @@ def test_a_statement_that_begins_two_others_is_planted_on_its_own_line_only():
     out = plant.planted(SENSOR, old, new, line)
     assert _changed_lines(SENSOR, out) == [4]
     assert out.split("\n")[3] == "        extra = e.magnitude"
+    with pytest.raises(ValueError, match="does not compile"):  # at another indentation
+        plant.planted(SENSOR, old, new.strip(), line)
 
 
 def test_an_except_handler_keyed_as_its_try_is_planted_in_that_try():

@@ -19,20 +19,28 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import run_mutation as rm  # noqa: E402
 
 
-def planted(src: str, old: str, new: str, line: int | None = None) -> str:
+def planted(src: str, old: str, new: str, line: int | None = None, python: bool = True) -> str:
     """src with OLD replaced by NEW: its only occurrence, or (line) the one starting that line.
-    ValueError (why) otherwise."""
+    ValueError (why) otherwise, or (python) when the result does not compile: a mutant that
+    is not Python would fail any test, and say nothing of it."""
     if line is None:
         if src.count(old) != 1:
             raise ValueError(f"{old!r} occurs {src.count(old)} times, not once")
-        return src.replace(old, new)
-    lines = src.split("\n")
-    if not 1 <= line <= len(lines):
-        raise ValueError(f"no line {line}")
-    start = sum(len(x) + 1 for x in lines[:line - 1])
-    if not src.startswith(old, start):
-        raise ValueError(f"line {line} does not start {old!r}")
-    return src[:start] + new + src[start + len(old):]
+        out = src.replace(old, new)
+    else:
+        lines = src.split("\n")
+        if not 1 <= line <= len(lines):
+            raise ValueError(f"no line {line}")
+        start = sum(len(x) + 1 for x in lines[:line - 1])
+        if not src.startswith(old, start):
+            raise ValueError(f"line {line} does not start {old!r}")
+        out = src[:start] + new + src[start + len(old):]
+    if python:
+        try:
+            compile(out, "<planted>", "exec")
+        except SyntaxError as e:
+            raise ValueError(f"the planted source does not compile: {e}") from None
+    return out
 
 
 def main(argv: list[str]) -> int:
@@ -55,7 +63,8 @@ def main(argv: list[str]) -> int:
         rm.scratch_copy(work, None)
         rm.check_resolution(work, path)
         try:
-            (work / path).write_text(planted((work / path).read_text(), old, new, line))
+            (work / path).write_text(planted((work / path).read_text(), old, new, line,
+                                             python=path.endswith(".py")))
         except ValueError as err:
             print(f"{path}: {err}")
             return 2
