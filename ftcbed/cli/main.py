@@ -2,7 +2,7 @@
 | aircraft | benchmark`, one module per command in ftcbed/cli/ (each `register(subparsers)` adds its
 sub-parser and sets `func`, a thin handler over the public API).
 
-Exit codes (`ftcbed.cli.common.ExitCode`): 0 completed, 1 flight terminated (diverged,
+Exit codes (`ftcbed.cli.exits.ExitCode`): 0 completed, 1 flight terminated (diverged,
 ground impact, stall, overspeed: the outputs are still written), 2 bad input (a bad
 scenario, a bad --set, a bad flag, an unusable output path), 3 outputs not written, 130 / 143
 SIGINT / SIGTERM. Bad input is detected before anything is written, so it never writes into
