@@ -26,6 +26,7 @@ from typing import Any
 from ftcbed.fdm.jsbsim.aircraft import NO_ACTUATOR_CHANGE, Actuators, AircraftError, \
     ElevatorServo, actuator_values, apply_actuators, resolve_aircraft
 from ftcbed.fdm.jsbsim.airframe import FT_M, LBF_N, SLUGFT2_KGM2, SLUG_KG, SQFT_M2, Airframe, load_airframe
+from ftcbed.fdm.jsbsim.closed_fbw import identify_closed_fbw
 from ftcbed.fdm.jsbsim.trim import LATITUDE_DEG, LONGITUDE_DEG, TrimError, TrimPoint, evaluate, trim_aircraft
 
 PSF_PA = LBF_N / SQFT_M2
@@ -52,6 +53,9 @@ class Identification:
     trim: TrimPoint
     airframe: Airframe
     extras: tuple[tuple[str, float], ...]
+    # "airframe": Cm0..Cmde are the frozen derivatives; "closed-fbw": the closed fly-by-wire
+    # loop's from the pilot input, identified in flight (ftcbed.fdm.jsbsim.closed_fbw)
+    pitch_model: str = "airframe"
 
     def extra(self, name: str) -> float:
         return dict(self.extras)[name]
@@ -71,6 +75,7 @@ class Identification:
             "elevator_min_rad": af.elevator_min_rad, "elevator_max_rad": af.elevator_max_rad,
             "elevator_rate_max_rad_s": af.elevator_rate_max_rad_s,
             "elevator_tau_s": af.elevator_tau_s,
+            "pitch_model": self.pitch_model,
             "extras": dict(self.extras),
         }
 
@@ -187,11 +192,26 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
                        "Nr_1_s": d(rp, rm, "n", D_LAT) / iz,
                        "Ndr_rad_s2": d(rdp, rdm, "n", D_LAT) / iz})
     fdm["forces/hold-down"] = 0.0
+    coefs = {"CL0": CL0, "CLalpha": CLa, "CLq": CLq, "CLde": CLde, "CDp": CDp, "oswald": oswald,
+             "Cm0": Cm0, "Cmalpha": Cma, "Cmq": Cmq, "Cmde": Cmde, "CDde": 0.0}
+    pitch_model = "airframe"
+    if ac.elevator is not None and ac.elevator.pilot:
+        # the law's command is a pilot input: its pitch model is the closed FBW's, flown
+        # from the same trim on a fresh exec (the frozen evaluations moved this one's FCS)
+        fly = ac.new_fdm(1.0 / 120.0)
+        apply_actuators(fly, ac, act)
+        tp_f = trim_aircraft(fly, V, h, gamma, lims, ac.alpha_max_rad, thr_lims, 0.0, lat, lon)
+        fit = identify_closed_fbw(fly, tp_f.alpha_rad, tp_f.elevator_rad, lims)
+        if abs(fit.Cmde) < 1e-6:
+            raise AircraftError(f"aircraft {aircraft!r}: the pilot input moves no pitch through "
+                                f"its fly-by-wire (closed-loop dCm/du = {fit.Cmde:.3g} per rad)")
+        extras.update({f"bare_{k}": coefs[k] for k in ("Cm0", "Cmalpha", "Cmq", "Cmde")})
+        extras.update({"closed_fbw_r2": fit.r2, "closed_fbw_step_rad": fit.amplitude_rad})
+        coefs.update(Cm0=fit.Cm0, Cmalpha=fit.Cmalpha, Cmq=fit.Cmq, Cmde=fit.Cmde)
+        pitch_model = "closed-fbw"
     given = act.given()
     servo = ac.elevator_servo if ac.elevator_servo is not None else \
         ElevatorServo(vals["elevator_tau_s"], vals["elevator_rate_max_rad_s"])
-    coefs = {"CL0": CL0, "CLalpha": CLa, "CLq": CLq, "CLde": CLde, "CDp": CDp, "oswald": oswald,
-             "Cm0": Cm0, "Cmalpha": Cma, "Cmq": Cmq, "Cmde": Cmde, "CDde": 0.0}
     af = Airframe(
         name=ac.name, mass_kg=mass, ixx_kgm2=inertia["ixx"], iyy_kgm2=inertia["iyy"],
         izz_kgm2=inertia["izz"], ixz_kgm2=-inertia["ixz"], wing_area_m2=S, span_m=b, chord_m=c,
@@ -201,7 +221,8 @@ def _identify(aircraft, V, h, gamma, act, lat, lon) -> Identification:
         elevator_rate_max_rad_s=given.get("elevator_rate_max_rad_s", servo.rate_max_rad_s),
         elevator_tau_s=given.get("elevator_tau_s", servo.tau_s),
         coefficients=tuple(sorted(coefs.items())), **coefs)
-    return Identification(aircraft, V, h, gamma, tp, af, tuple(sorted(extras.items())))
+    return Identification(aircraft, V, h, gamma, tp, af, tuple(sorted(extras.items())),
+                          pitch_model)
 
 
 def model_airframe(aircraft: str, airspeed_mps: float, altitude_m: float, gamma_rad: float = 0.0,

@@ -458,7 +458,8 @@ class JSBSimPlant:
         s["k_phi"](k_phi)
         s["k_p"](k_p)
         # no yaw control power (the Wright Flyer's rudder input moves nothing): no yaw damper
-        s["k_r"](-YAW_DAMPING_1_S / ndr if abs(ndr) >= 1e-6 else 0.0)
+        fbw_yaw = "rudder" in self.ac.fbw_lateral
+        s["k_r"](-YAW_DAMPING_1_S / ndr if abs(ndr) >= 1e-6 and not fbw_yaw else 0.0)
         # integral action holds the bank against propeller torque and rigging (which a
         # proportional loop would leave as a heading drift); the commands are normalised
         s["ki_kphi"](ROLL_KI_1_S * k_phi)
