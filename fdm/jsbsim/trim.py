@@ -363,10 +363,9 @@ def fbw_preset_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: floa
         thr = t_lo if abs(u_lo) < abs(u_hi) else t_hi
     else:
         thr = brentq(at, t_lo, t_hi, xtol=1e-7)
-    if thr not in seen:
-        at(thr)
-    x, r = seen[thr]
-    at(thr)     # the exec left at the trim (the FCS settled at its throttle)
+    if thr in seen:     # brentq's root was evaluated: restart from its solution
+        x = seen[thr][0]
+    at(thr)     # the exec left at the trim (the FCS settled at its throttle), once
     x, r = seen[thr]
     if not (abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2
             and abs(r[2]) <= QDOT_TOL_RAD_S2):
