@@ -11,7 +11,9 @@ and the elevator, each evaluated with the engine settled and the integration sus
 and differenced into C_La, C_ma, C_Lq, C_mq, C_Lde, C_mde, C_L0, C_m0, a drag polar tangent
 at the trim and thrust_max_n = T / throttle (static derivatives: forces/hold-down set, no
 alpha-dot terms). The steps and the extras (lateral derivatives of wrapped aircraft):
-docs/aircraft.md ("How fdm/jsbsim/identify.py works"). Central differences are exact for
+docs/aircraft.md ("How fdm/jsbsim/identify.py works"). An aircraft driven at its fly-by-wire
+pilot input gets the closed FBW's Cm0..Cm_de, identified in flight from the same trim
+(ftcbed.fdm.jsbsim.closed_fbw; pitch_model "closed-fbw"). Central differences are exact for
 the Aerosonde's linear lift and moment and its quadratic polar, so there the identified
 numbers equal the declared ones to rounding (tests/test_aircraft_identify.py).
 """

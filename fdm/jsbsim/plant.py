@@ -457,7 +457,10 @@ class JSBSimPlant:
             k_p = 0.0                     # the airframe alone damps the roll enough
         s["k_phi"](k_phi)
         s["k_p"](k_p)
-        # no yaw control power (the Wright Flyer's rudder input moves nothing): no yaw damper
+        # no yaw control power (the Wright Flyer's rudder input moves nothing): no yaw damper;
+        # nor for a rate-command fly-by-wire yaw channel (its own integral of the yaw-rate
+        # error damps it; the frozen N_dr is that integrator's growth, whose damper through
+        # the FBW's rate command was a positive feedback: the f22's sideslip grew to 45 deg)
         fbw_yaw = "rudder" in self.ac.fbw_lateral
         s["k_r"](-YAW_DAMPING_1_S / ndr if abs(ndr) >= 1e-6 and not fbw_yaw else 0.0)
         # integral action holds the bank against propeller torque and rigging (which a
