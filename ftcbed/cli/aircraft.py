@@ -101,6 +101,9 @@ def cmd_aircraft(args) -> ExitCode:
     for k in COEFFICIENTS:
         unit = "" if k in ("CL0", "CDp", "Cm0", "oswald") else "1/rad"
         print(f"  {k:24s} {d['coefficients'][k]:12.6g}  {unit}")
+    if d["pitch_model"] == "closed-fbw":
+        print("  Cm0..Cmde: the closed fly-by-wire loop's, from the pilot input (identified in "
+              "flight); the bare airframe's: extras bare_*")
     print("  extras:")
     for k, v in sorted(d["extras"].items()):
         print(f"  {k:24s} {v:12.6g}")
