@@ -57,11 +57,9 @@ def blocks(num_envs: int, workers: int) -> list[tuple[int, int]]:
     return out
 
 
-class _Block:
-    """What Gymnasium's `VectorEnv._add_info` needs of its vector env (num_envs and itself,
-    for nested dicts): a worker aggregates its block's infos with Gymnasium's own code."""
-
-    _add_info = VectorEnv._add_info
+class _Block(VectorEnv):
+    """What Gymnasium's `VectorEnv._add_info` needs of its vector env (num_envs): a worker
+    aggregates its block's infos with Gymnasium's own code."""
 
     def __init__(self, num_envs: int):
         self.num_envs = num_envs
@@ -243,7 +241,7 @@ class WorkerVectorEnv(VectorEnv):
 
     def _start(self, env_fns) -> None:
         """Shared memory, then one worker per block (env_fns: a function per sub-env)."""
-        ctx = multiprocessing.get_context(self.context)
+        ctx: Any = multiprocessing.get_context(self.context)
         obs_memory = create_shared_memory(self.single_observation_space, n=self.num_envs,
                                           ctx=ctx)
         flag_memory = _shared_flags(ctx, self.num_envs)
@@ -351,6 +349,7 @@ class WorkerVectorEnv(VectorEnv):
 
     def step_async(self, actions) -> None:
         """Send each worker its block of the actions (the step's results: step_wait)."""
+        data: list
         if isinstance(self.single_action_space, Box) and isinstance(actions, np.ndarray):
             data = [actions[lo:hi] for lo, hi in self.blocks]
         else:
@@ -389,11 +388,11 @@ class WorkerVectorEnv(VectorEnv):
         return self.call("render")
 
     @property
-    def np_random_seed(self) -> tuple:
+    def np_random_seed(self) -> tuple:  # type: ignore[override]  # as AsyncVectorEnv
         return self.get_attr("np_random_seed")
 
-    @property
-    def np_random(self) -> tuple:
+    @property  # type: ignore[misc]  # read-only, as AsyncVectorEnv's
+    def np_random(self) -> tuple:  # type: ignore[override]
         return self.get_attr("np_random")
 
     def close_extras(self, timeout: float | None = CLOSE_TIMEOUT_S, terminate: bool = False,
