@@ -21,6 +21,10 @@ async_scaling (--parts async or async_scaling): JSBSim Residual-v0 env-steps per
   AsyncVectorEnv of 2 sub-environments against SyncVectorEnv(1) in this process, for
   info="full" and "minimal", with the per-step cost breakdown and the floor under it (the
   pipe's round trip, a sleeping worker's cold step; `async_scaling`'s docstring).
+vector_scaling (--parts vector): ftcbed.gym.workers.WorkerVectorEnv (several JSBSim envs per
+  worker process) at num_envs 2, 8, 16 with workers 1 and 2, against one process stepping
+  the same envs in turn and Gymnasium's AsyncVectorEnv of them, wall and CPU
+  (`vector_scaling`'s docstring).
 --with-nrt: every kernel compiled with Numba's reference counting (fdm/jit.py's fallback for
 a Numba without `_nrt=False`), for the A/B of bench/results/nrt-ab.json; --no-latest: only
 --json is written. Best of N (CPU s where stated). Writes `gym` into bench/results/latest.json (the other keys
@@ -323,10 +327,94 @@ def async_scaling(repeats: int, steps: int = 1500) -> dict:
     return out
 
 
+def _one_process(n: int, info: str, steps: int) -> dict:
+    """n JSBSim Residual-v0 envs stepped in turn in this process (no vector env: the
+    fastest one process can do), wall and CPU us per vector step of n env steps."""
+    envs = [_make_jsbsim(info) for _ in range(n)]
+    for i, e in enumerate(envs):
+        e.reset(seed=i)
+    a = np.zeros(1)
+    for e in envs:
+        e.step(a)
+    w0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(steps):
+        for e in envs:
+            e.step(a)
+    w, c = time.perf_counter() - w0, time.process_time() - c0
+    return {"wall_us_per_step": w / steps * 1e6, "parent_cpu_us_per_step": c / steps * 1e6,
+            "env_steps_per_s": n * steps / w, "env_steps_per_cpu_s": n * steps / c}
+
+
+def _pool_rate(build, steps: int) -> dict:
+    """One run of a vector env with worker processes (`processes`): wall, the parent's and
+    each worker's CPU us per vector step, env-steps per wall and per CPU second (all
+    processes), the load average after."""
+    venv = build()
+    venv.reset(seed=0)
+    a = np.zeros((venv.num_envs, 1))
+    venv.step(a)
+    procs = [p.pid for p in venv.processes]
+    k0 = [_cpu_s(p) for p in procs]
+    w0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(steps):
+        venv.step(a)
+    w, c = time.perf_counter() - w0, time.process_time() - c0
+    k = [(_cpu_s(p) - q) / steps * 1e6 for p, q in zip(procs, k0)]
+    venv.close()
+    parent = c / steps * 1e6
+    return {"wall_us_per_step": w / steps * 1e6, "parent_cpu_us_per_step": parent,
+            "worker_cpu_us_per_step": k, "env_steps_per_s": venv.num_envs * steps / w,
+            "env_steps_per_cpu_s": venv.num_envs * steps / ((parent + sum(k)) * steps / 1e6),
+            "load_average_after": os.getloadavg()[0]}
+
+
+def vector_scaling(repeats: int, steps: int = 300, sizes=(2, 8, 16)) -> dict:
+    """ftcbed.gym.workers.WorkerVectorEnv over n JSBSim Residual-v0 envs (paper-calm, 1 kHz
+    plant, 100 Hz control), workers 1 and 2, against one process stepping the same n envs
+    in turn (`_one_process`), and Gymnasium's AsyncVectorEnv of the same n envs (one
+    process each), info "minimal" (and "full" at the largest n); best of `repeats` per
+    row, the rows interleaved per repeat. Per row: wall and CPU us per vector step (parent,
+    each worker), env-steps per wall second and per CPU second of all its processes,
+    `speedup` = wall env-steps/s over one process's, `speedup_cpu_bound` = the one
+    process's CPU per vector step over max(P + max W, (P + sum W) / 2), P the parent's and
+    W a worker's CPU per vector step: the speed-up 2 idle cores allow at these CPU costs
+    (parent and workers in turn, or every core busy), the load not entering."""
+    import gymnasium
+    from functools import partial
+
+    from ftcbed.gym.workers import WorkerVectorEnv
+    rows = []
+    for n in sizes:
+        for info in ("minimal", "full") if n == max(sizes) else ("minimal",):
+            make = partial(_make_jsbsim, info)
+            build = {"one_process": None,
+                     "workers_1": partial(WorkerVectorEnv, [make] * n, workers=1),
+                     "workers_2": partial(WorkerVectorEnv, [make] * n, workers=2),
+                     "gymnasium_async": partial(gymnasium.vector.AsyncVectorEnv, [make] * n)}
+            best: dict = {}
+            for _ in range(repeats):
+                for name, b in build.items():
+                    r = _one_process(n, info, steps) if b is None else _pool_rate(b, steps)
+                    if name not in best or r["env_steps_per_s"] > best[name]["env_steps_per_s"]:
+                        best[name] = r
+            one = best["one_process"]
+            for name, r in best.items():
+                r["speedup"] = r["env_steps_per_s"] / one["env_steps_per_s"]
+                if name != "one_process":
+                    p, w = r["parent_cpu_us_per_step"], r["worker_cpu_us_per_step"]
+                    r["speedup_cpu_bound"] = one["parent_cpu_us_per_step"] / max(
+                        p + max(w), (p + sum(w)) / 2)
+            rows.append({"num_envs": n, "info": info, "steps": steps, **best})
+    two = [r for r in rows if r["info"] == "minimal"]
+    return {"rows": rows, "speedup_workers_2": {str(r["num_envs"]): r["workers_2"]["speedup"]
+                                                for r in two}}
+
+
 #: the parts of this script (--parts), in the module docstring's order
-PARTS = ("batch", "single_env", "async")
+PARTS = ("batch", "single_env", "async", "vector")
 #: each part's key in the results
-PART_KEYS = {"batch": "batch", "single_env": "single_env", "async": "async_scaling"}
+PART_KEYS = {"batch": "batch", "single_env": "single_env", "async": "async_scaling",
+             "vector": "vector_scaling"}
 
 
 def measure(repeats: int, n: int = 512, parts=PARTS) -> dict:
@@ -344,6 +432,8 @@ def measure(repeats: int, n: int = 512, parts=PARTS) -> dict:
         res["single_env"] = [timed(single_env, p, repeats) for p in ("ideal", "jsbsim")]
     if "async" in parts:
         res["async_scaling"] = timed(async_scaling, repeats)
+    if "vector" in parts:
+        res["vector_scaling"] = timed(vector_scaling, repeats)
     if "batch" in parts:
         two = [r for r in res["batch"] if r["threads"] == 2]
         best = max(two, key=lambda r: r["aircraft_steps_per_s_wall"])
@@ -375,8 +465,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--n", type=int, default=512)
     ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "gym.json"))
-    ap.add_argument("--parts", default="batch,single_env,async",
-                    help="comma-separated: batch, single_env, async (default: all)")
+    ap.add_argument("--parts", default="batch,single_env,async,vector",
+                    help="comma-separated: batch, single_env, async, vector (default: all)")
     ap.add_argument("--with-nrt", action="store_true",
                     help="compile every kernel with Numba's reference counting (fdm/jit.py's "
                          "fallback): the A/B of docs/speed.md")
@@ -387,7 +477,8 @@ def main(argv=None) -> int:
         from ftcbed.fdm import jit
         jit.with_reference_counting()
     # a part may also be named by its key in the results (async_scaling: async)
-    parts = tuple("async" if p == "async_scaling" else p for p in args.parts.split(","))
+    alias = {"async_scaling": "async", "vector_scaling": "vector"}
+    parts = tuple(alias.get(p, p) for p in args.parts.split(","))
     unknown = [p for p in parts if p not in PARTS]
     if unknown:
         ap.error(f"--parts: unknown {', '.join(unknown)} (one of {', '.join(PARTS)})")
@@ -437,6 +528,18 @@ def main(argv=None) -> int:
         print(f"pipe round trip, {r['workers']} worker(s), one byte: "
               f"{r['wall_us_per_round']:.1f} us wall, parent {r['parent_cpu_us_per_round']:.1f}"
               f" us CPU, each worker {r['worker_cpu_us_per_round']:.1f} us CPU")
+    for r in res["vector_scaling"]["rows"] if "vector_scaling" in res else ():
+        one = r["one_process"]
+        print(f"JSBSim n={r['num_envs']} info={r['info']}: one process "
+              f"{one['env_steps_per_s']:.0f} env-steps/s ({one['parent_cpu_us_per_step']:.0f} "
+              f"us CPU a vector step)")
+        for name in ("workers_1", "workers_2", "gymnasium_async"):
+            x = r[name]
+            print(f"  {name}: {x['env_steps_per_s']:.0f} env-steps/s, {x['speedup']:.2f}x "
+                  f"wall, CPU bound {x['speedup_cpu_bound']:.2f}x; parent "
+                  f"{x['parent_cpu_us_per_step']:.0f} us, workers "
+                  f"{', '.join(f'{w:.0f}' for w in x['worker_cpu_us_per_step'][:4])} us CPU a "
+                  f"vector step; load {x['load_average_after']:.1f}")
     print(f"load average {load0:.1f} -> {res['this_run']['load_average_end'][0]:.1f}")
     return 0
 

@@ -40,6 +40,8 @@ from gymnasium.vector.utils import (CloudpickleWrapper, batch_space, create_shar
 
 #: seconds close() waits for a worker to exit before terminating it
 CLOSE_TIMEOUT_S = 10.0
+#: the step message: the actions are in the shared action buffer
+STEP = b"s"
 
 
 def blocks(num_envs: int, workers: int) -> list[tuple[int, int]]:
@@ -123,19 +125,27 @@ def _flag_views(buf, n: int):
 
 
 def _worker(lo: int, hi: int, env_fns, pipe, parent_pipe, obs_memory, flag_memory,
-            num_envs: int, observation_space, autoreset_mode: AutoresetMode) -> None:
-    """Hold sub-environments lo .. hi-1 and serve the parent's commands until "close"; an
-    exception is sent to the parent as ("error", ...), then the worker exits."""
+            action_memory, num_envs: int, spaces, autoreset_mode: AutoresetMode) -> None:
+    """Hold sub-environments lo .. hi-1 and serve the parent's commands until "close" (the
+    message STEP: step with the actions in action_memory; else a pickled (command, data));
+    an exception is sent to the parent as ("error", ...), then the worker exits."""
+    observation_space, action_space = spaces
     parent_pipe.close()
     envs: list = []
     try:
         envs = [fn() for fn in env_fns.fn]
         obs = read_from_shared_memory(observation_space, obs_memory, n=num_envs)
+        shared_actions = None if action_memory is None else \
+            read_from_shared_memory(action_space, action_memory, n=num_envs)[lo:hi]
         rewards, terminations, truncations = _flag_views(flag_memory, num_envs)
         autoreset = [False] * len(envs)
         block = _Block(len(envs))
         while True:
-            command, data = pipe.recv()
+            message = pipe.recv_bytes()
+            if message == STEP:                    # a copy per env, as a pipe gives
+                command, data = "step", [row.copy() for row in shared_actions]
+            else:
+                command, data = pickle.loads(message)
             if command == "step":
                 infos: dict = {}
                 for j, env in enumerate(envs):     # Gymnasium's _async_worker, per env
@@ -245,6 +255,14 @@ class WorkerVectorEnv(VectorEnv):
         obs_memory = create_shared_memory(self.single_observation_space, n=self.num_envs,
                                           ctx=ctx)
         flag_memory = _shared_flags(ctx, self.num_envs)
+        action_memory = None
+        self._actions = None
+        if isinstance(self.single_action_space, Box):
+            action_memory = create_shared_memory(self.single_action_space, n=self.num_envs,
+                                                 ctx=ctx)
+            self._actions = read_from_shared_memory(self.single_action_space, action_memory,
+                                                    n=self.num_envs)
+        self._sizes = [hi - lo for lo, hi in self.blocks]
         self.observations = read_from_shared_memory(self.single_observation_space, obs_memory,
                                                     n=self.num_envs)
         self._rewards, self._terminations, self._truncations = _flag_views(flag_memory,
@@ -255,8 +273,9 @@ class WorkerVectorEnv(VectorEnv):
             parent, child = ctx.Pipe()
             p = ctx.Process(target=_worker, name=f"Worker<{type(self).__name__}>-{w}",
                             args=(lo, hi, CloudpickleWrapper(env_fns[lo:hi]), child, parent,
-                                  obs_memory, flag_memory, self.num_envs,
-                                  self.single_observation_space, self.autoreset_mode),
+                                  obs_memory, flag_memory, action_memory, self.num_envs,
+                                  (self.single_observation_space, self.single_action_space),
+                                  self.autoreset_mode),
                             daemon=self.daemon)
             p.start()
             child.close()
@@ -278,7 +297,8 @@ class WorkerVectorEnv(VectorEnv):
             raise AlreadyPendingCallError(f"a {self._pending!r} call is pending",
                                           self._pending)
         for w, pipe in enumerate(self.pipes):
-            pipe.send((command, None if data_per_worker is None else data_per_worker[w]))
+            pipe.send_bytes(STEP if data_per_worker is STEP else pickle.dumps(
+                (command, None if data_per_worker is None else data_per_worker[w])))
         self._pending = command
 
     def _receive(self, command: str) -> list:
@@ -349,8 +369,13 @@ class WorkerVectorEnv(VectorEnv):
 
     def step_async(self, actions) -> None:
         """Send each worker its block of the actions (the step's results: step_wait)."""
-        data: list
-        if isinstance(self.single_action_space, Box) and isinstance(actions, np.ndarray):
+        data: Any
+        a = self._actions
+        if a is not None and isinstance(actions, np.ndarray) and actions.dtype == a.dtype \
+                and actions.shape == a.shape:
+            a[...] = actions                       # the shared buffer (same dtype, exact)
+            data = STEP
+        elif isinstance(self.single_action_space, Box) and isinstance(actions, np.ndarray):
             data = [actions[lo:hi] for lo, hi in self.blocks]
         else:
             items = list(iterate(self.action_space, actions))
@@ -360,8 +385,11 @@ class WorkerVectorEnv(VectorEnv):
     def step_wait(self):
         """(observations, rewards, terminations, truncations, infos) of the step sent."""
         parts = self._receive("step")
-        infos = join_infos(parts, [hi - lo for lo, hi in self.blocks])
-        return ((deepcopy(self.observations) if self.copy else self.observations),
+        infos = parts[0] if self.workers == 1 else join_infos(parts, self._sizes)
+        obs = self.observations
+        if self.copy:
+            obs = obs.copy() if isinstance(obs, np.ndarray) else deepcopy(obs)
+        return (obs,
                 self._rewards.copy(), self._terminations.copy(), self._truncations.copy(),
                 infos)
 
@@ -410,7 +438,7 @@ class WorkerVectorEnv(VectorEnv):
                     pass
         for pipe in self.pipes if not terminate else ():
             try:
-                pipe.send(("close", None))
+                pipe.send_bytes(pickle.dumps(("close", None)))
             except (BrokenPipeError, OSError):
                 pass
         for pipe, p in zip(self.pipes, self.processes):
