@@ -222,11 +222,12 @@ def test_pickles_in_the_middle_of_episodes_and_continues_bit_for_bit():
               info="minimal")
     venv = WorkerVectorEnv([partial(FlightEnv, **kw)] * 3, workers=2)
     venv.reset(seed=[5, 6, 7])
-    for k in range(115):                      # the episodes end at 120: pickled just before
-        venv.step(_actions(k, 3))
+    for k in range(120):                      # the episodes end at 120: pickled at the end,
+        last = venv.step(_actions(k, 3))      # their autoreset pending
+    assert last[3].all()
     twin = pickle.loads(pickle.dumps(venv))
     assert twin.workers == 2 and twin.processes[0].pid != venv.processes[0].pid
-    for k in range(115, 130):                 # across the autoreset
+    for k in range(120, 130):                 # the autoreset, then the new episodes
         assert _same(venv.step(_actions(k, 3)), twin.step(_actions(k, 3))), k
     procs = venv.processes + twin.processes
     venv.close()

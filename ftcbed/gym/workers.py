@@ -135,8 +135,8 @@ def _worker(lo: int, hi: int, env_fns, pipe, parent_pipe, obs_memory, flag_memor
     try:
         envs = [fn() for fn in env_fns.fn]
         obs = read_from_shared_memory(observation_space, obs_memory, n=num_envs)
-        shared_actions = None if action_memory is None else \
-            read_from_shared_memory(action_space, action_memory, n=num_envs)[lo:hi]
+        shared_actions: Any = None if action_memory is None else \
+            read_from_shared_memory(action_space, action_memory, n=num_envs)[lo:hi]  # type: ignore[index]
         rewards, terminations, truncations = _flag_views(flag_memory, num_envs)
         autoreset = [False] * len(envs)
         block = _Block(len(envs))
@@ -256,7 +256,7 @@ class WorkerVectorEnv(VectorEnv):
                                           ctx=ctx)
         flag_memory = _shared_flags(ctx, self.num_envs)
         action_memory = None
-        self._actions = None
+        self._actions: Any = None
         if isinstance(self.single_action_space, Box):
             action_memory = create_shared_memory(self.single_action_space, n=self.num_envs,
                                                  ctx=ctx)
