@@ -118,8 +118,9 @@ def test_make_vec_gives_it_with_workers_and_seeds_like_async():
 
 @pytest.mark.parametrize("mode", [AutoresetMode.SAME_STEP, AutoresetMode.DISABLED])
 def test_other_autoreset_modes_are_asyncs(mode):
-    kw = dict(scenario=SHORT, duration_s=1.2, plant="ideal", mode="residual", faults=SUITE)
-    fns = [partial(FlightEnv, **kw)] * 3
+    kw = dict(scenario=SHORT, plant="ideal", mode="residual", faults=SUITE)
+    # episodes of 120, 105, 110 steps: the sub-envs end (and are reset) at different steps
+    fns = [partial(FlightEnv, **kw, duration_s=d) for d in (1.2, 1.05, 1.1)]
     ours = WorkerVectorEnv(fns, workers=2, autoreset_mode=mode)
     ref = gymnasium.vector.AsyncVectorEnv(fns, autoreset_mode=mode)
     for venv in (ours, ref):
@@ -133,6 +134,8 @@ def test_other_autoreset_modes_are_asyncs(mode):
             mask = g[2] | g[3]
             opts = {"reset_mask": mask}
             assert _same(ours.reset(options=dict(opts)), ref.reset(options=dict(opts))), k
+    ends = [k for k, o in enumerate(ours.out[1:]) if (o[2] | o[3]).any()]
+    assert len(ends) >= 3, ends
     if mode is AutoresetMode.SAME_STEP:
         assert any("final_obs" in o[4] for o in ours.out[1:])
     for venv in (ours, ref):
