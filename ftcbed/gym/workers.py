@@ -28,6 +28,7 @@ import os
 import pickle
 import traceback
 from copy import deepcopy
+from functools import partial
 from typing import Any, Callable, Sequence
 
 import gymnasium
@@ -37,6 +38,8 @@ from gymnasium.spaces import Box
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import (CloudpickleWrapper, batch_space, create_shared_memory,
                                     iterate, read_from_shared_memory)
+
+from ftcbed.gym.env import FlightEnv
 
 #: seconds close() waits for a worker to exit before terminating it
 CLOSE_TIMEOUT_S = 10.0
@@ -521,9 +524,6 @@ def make_vector(num_envs: int = 1, workers: int | None = None, *, copy: bool = T
     """The vector entry point of ftcbed/Flight-v0 and ftcbed/Residual-v0
     (`gymnasium.make_vec(id, num_envs, workers=W, **FlightEnv keywords)`): num_envs
     FlightEnv(**env_kwargs) in a WorkerVectorEnv of W workers."""
-    from functools import partial
-
-    from ftcbed.gym.env import FlightEnv
     return WorkerVectorEnv([partial(FlightEnv, **env_kwargs)] * int(num_envs), workers,
                            copy=copy, context=context, autoreset_mode=autoreset_mode)
 
