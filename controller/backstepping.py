@@ -204,7 +204,12 @@ class ObserverBackstepping:
         """Built when asked from what the last tick returned (NaN before the first update)."""
         if self._tick_diag is None:
             return _NO_DIAG
-        _, x1c, x1c_dot, dh, ph, z, y, x2d, x3d = self._tick_diag
+        return self.diagnostics_of(self._tick_diag)
+
+    def diagnostics_of(self, tick_diag) -> Diagnostics:
+        """The Diagnostics of a `tick_diagnostics` tuple (its values may be arrays over
+        many ticks: ftcbed.flight.batch records a batch's rows from them)."""
+        _, x1c, x1c_dot, dh, ph, z, y, x2d, x3d = tick_diag
         if not self._use_observer:
             dh = ph = _NAN3
         # every field positional, with its own `extra` (ftcbed.controller.base.new_diagnostics)

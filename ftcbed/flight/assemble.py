@@ -71,7 +71,11 @@ class Flight:
                        envelope=self.envelope, seed=sc.seed, sinks=sinks, progress=progress,
                        context=self.context, sensors=self.sensors,
                        spool_dir=spool_dir, after_loop=after_loop)
-        rec.meta.extra["aircraft"] = aircraft_meta(sc, self.plant)
+        return self.finished(rec)
+
+    def finished(self, rec):
+        """The record of this flight with what the flight adds to its meta (the aircraft)."""
+        rec.meta.extra["aircraft"] = aircraft_meta(self.scenario, self.plant)
         return rec
 
 

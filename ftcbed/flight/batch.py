@@ -36,6 +36,7 @@ from ftcbed.controller.proposed import proposed_tick
 from ftcbed.fdm import ideal
 from ftcbed.fdm.faults import FaultSchedule
 from ftcbed.fdm.jit import kernel
+from ftcbed.fdm.plant import Observation, new_command, new_observation
 from ftcbed.flight import simulate as _sim
 from ftcbed.flight.assemble import assemble, scenario_wind_field
 
@@ -43,29 +44,64 @@ from ftcbed.flight.assemble import assemble, scenario_wind_field
 OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
                "rho_kgm3", "elevator_rad", "throttle")
 MAX_CHANGES = 8      # fault-state changes per flight the batch holds
+FLAT_OBS = 28        # floats of a whole observation (flat_observation)
+N_DIAG = 16          # floats of the law's diagnostics (flat_diagnostics)
+FULL = FLAT_OBS + 2 + N_DIAG   # a `full` log row: observation, command, diagnostics
 #: the positions of the arguments of `batch_tick` / `batch_run` that are the same for every
 #: aircraft (m, gamma_cmd, v_cmd, lim; batch_run's ticks): not split into blocks
-_SHARED = frozenset({5, 12, 13, 16, 22})
+_SHARED = frozenset({5, 12, 13, 16, 24})
 
 _exit_code = kernel(_sim.exit_code)
 _advance, _observe, _law = ideal._advance, ideal._observe, proposed_tick
 
 
 @kernel
+def flat_observation(f, thrust, out):
+    """`_observe`'s (fields, thrust) as FLAT_OBS floats into out: the Observation's fields
+    t_s ... longitude_deg in order (d_true and accel_body_mps2 three each), then thrust_n."""
+    out[0], out[1], out[2], out[3], out[4], out[5] = f[0], f[1], f[2], f[3], f[4], f[5]
+    out[6], out[7], out[8], out[9], out[10] = f[6], f[7], f[8], f[9], f[10]
+    out[11], out[12], out[13] = f[11][0], f[11][1], f[11][2]
+    out[14], out[15], out[16], out[17] = f[12], f[13], f[14], f[15]
+    out[18], out[19], out[20], out[21] = f[16], f[17], f[18], f[19]
+    out[22], out[23], out[24] = f[20][0], f[20][1], f[20][2]
+    out[25], out[26], out[27] = f[21], f[22], thrust
+
+
+@kernel
+def flat_diagnostics(d, out):
+    """`tick_diagnostics`' tuple as N_DIAG floats into out, in its order."""
+    out[0], out[1], out[2] = d[0], d[1], d[2]
+    for c in range(3):
+        out[3 + c], out[6 + c], out[9 + c] = d[3][c], d[4][c], d[5][c]
+    out[12], out[13], out[14], out[15] = d[6][0], d[6][1], d[7], d[8]
+
+
+@kernel
+def aircraft_command(i, lst, lpar, llaw, gamma_cmd, v_cmd, res, scale, obs, cmd, kk, dg):
+    """The law at obs[i] (tick kk) plus the residual: cmd[i] = (elevator, throttle), and
+    its diagnostics into dg[i] (flat_diagnostics) when dg has columns."""
+    o = obs[i]
+    u0, thr, diag = _law(lst[i], lpar[i], llaw[i], o[0], o[1], o[2], o[4], o[6], o[7],
+                         o[8], gamma_cmd[kk], v_cmd[kk])
+    cmd[i, 0] = u0 + scale[i, 0] * res[i, 0]
+    cmd[i, 1] = thr + scale[i, 1] * res[i, 1]
+    if dg.shape[1] > 0:
+        flat_diagnostics(diag, dg[i])
+
+
+@kernel
 def aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpar, llaw,
-                  gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code):
+                  gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code, obsf, dg):
     """One control tick of aircraft i (alive[i] != 0), in place: the law at obs[i] (tick
     k[i]), the command, m plant steps, the observation of tick k[i] + 1 and its Envelope
     check. Arguments: `batch_tick`'s."""
     n_chg = chg_step.shape[1]
     kk = k[i]
     o = obs[i]
-    u0, thr, _ = _law(lst[i], lpar[i], llaw[i], o[0], o[1], o[2], o[4], o[6], o[7],
-                      o[8], gamma_cmd[kk], v_cmd[kk])
-    de = u0 + scale[i, 0] * res[i, 0]
-    th = thr + scale[i, 1] * res[i, 1]
-    cmd[i, 0] = de
-    cmd[i, 1] = th
+    aircraft_command(i, lst, lpar, llaw, gamma_cmd, v_cmd, res, scale, obs, cmd, kk, dg)
+    de = cmd[i, 0]
+    th = cmd[i, 1]
     if not (math.isfinite(de) and math.isfinite(th)):
         code[i] = 1
         alive[i] = 0
@@ -83,6 +119,8 @@ def aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, ls
     f, _thrust = _observe(sti, pari, wndi, de)
     o[0], o[1], o[2], o[3], o[4] = f[1], f[2], f[3], f[4], f[5]
     o[5], o[6], o[7], o[8] = f[6], f[8], f[9], f[10]
+    if obsf.shape[1] > 0:
+        flat_observation(f, _thrust, obsf[i])
     k[i] = kk + 1
     c = _exit_code(f[1], f[2], f[3], f[4], f[5], f[6], False, lim[0], lim[1], lim[2],
                    lim[3], lim[4], lim[5], f[20][2], lim[6], lim[7])
@@ -93,7 +131,7 @@ def aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, ls
 
 @kernel
 def batch_tick(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpar, llaw,
-               gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code):
+               gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code, obsf, dg):
     """One control tick of every live aircraft i (alive[i] != 0), in place. st, par, flt,
     wnd: the ideal plant's ST, PAR, FLT, WND vectors per aircraft (n, .); wind (n, steps,
     6): the WND values at each plant step; chg_step (n, C) / chg_flt (n, C, 10): the plant
@@ -103,24 +141,33 @@ def batch_tick(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpa
     v_cmd (ticks,): the reference;
     res (n, 2) the residual, scale (n, 2) its scale; lim: the Envelope's limits; k (n,) the
     tick of each aircraft; obs (n, 9) OBS_COLUMNS at tick k (in: the law's input; out: the
-    next tick's), cmd (n, 2) the commands flown, code (n,) the exit code (0: flying)."""
+    next tick's), cmd (n, 2) the commands flown, code (n,) the exit code (0: flying);
+    obsf (n, FLAT_OBS) the whole observation at tick k (flat_observation) and dg (n,
+    N_DIAG) the law's diagnostics of its last tick, kept only when they have columns
+    (else (n, 0))."""
     for i in range(st.shape[0]):
         if alive[i] != 0:
             aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst,
                           lpar, llaw, gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd,
-                          code)
+                          code, obsf, dg)
 
 
 @kernel
 def batch_run(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpar, llaw,
-              gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code, ticks, log):
+              gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd, code, obsf, dg, ticks,
+              log, full):
     """Up to `ticks` control ticks of every live aircraft with the residual res held, in
     one call: aircraft after aircraft (each flies its ticks while its state is in cache),
     each tick `aircraft_tick`, so aircraft i ends as after `ticks` calls of `batch_tick`.
     log (n, L, 11), L = 0 or more than the last tick: when L > 0, row k[i] of aircraft i
     gets OBS_COLUMNS at tick k[i] and the commands (2) flown from it (NaN: not flown).
-    Arguments otherwise `batch_tick`'s."""
+    full (n, L, FULL), L = 0 or more than the last tick (obsf, dg with columns): row k of
+    aircraft i gets its whole observation (FLAT_OBS floats), the command (2) and the
+    law's diagnostics (N_DIAG) of every tick it recorded, the law evaluated once more at
+    the tick it ended on (as the flight loop records its last row). Arguments otherwise
+    `batch_tick`'s."""
     keep = log.shape[1] > 0
+    whole = full.shape[1] > 0
     for i in range(st.shape[0]):
         for _ in range(ticks):
             if alive[i] == 0:
@@ -129,14 +176,33 @@ def batch_run(st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst, lpar
             if keep:
                 for c in range(9):
                     log[i, kk, c] = obs[i, c]
+            if whole:
+                for c in range(FLAT_OBS):
+                    full[i, kk, c] = obsf[i, c]
             aircraft_tick(i, st, par, flt, wnd, wind, m, chg_step, chg_flt, chg_next, lst,
                           lpar, llaw, gamma_cmd, v_cmd, res, scale, lim, alive, k, obs, cmd,
-                          code)
+                          code, obsf, dg)
             if keep:
                 log[i, kk, 9], log[i, kk, 10] = cmd[i, 0], cmd[i, 1]
                 if alive[i] == 0 and k[i] > kk:
                     for c in range(9):
                         log[i, kk + 1, c] = obs[i, c]
+            if whole:
+                _full_row(full, i, kk, cmd, dg)
+                if alive[i] == 0 and k[i] > kk:     # the row it ended on: the law once more
+                    for c in range(FLAT_OBS):
+                        full[i, kk + 1, c] = obsf[i, c]
+                    aircraft_command(i, lst, lpar, llaw, gamma_cmd, v_cmd, res, scale, obs,
+                                     cmd, kk + 1, dg)
+                    _full_row(full, i, kk + 1, cmd, dg)
+
+
+@kernel
+def _full_row(full, i, kk, cmd, dg):
+    """The command and diagnostics of aircraft i's tick kk into its `full` row."""
+    full[i, kk, FLAT_OBS], full[i, kk, FLAT_OBS + 1] = cmd[i, 0], cmd[i, 1]
+    for c in range(N_DIAG):
+        full[i, kk, FLAT_OBS + 2 + c] = dg[i, c]
 
 
 class IdealBatch:
@@ -181,6 +247,8 @@ class IdealBatch:
         # arrays: structured arrays when compiled, lists of records in Python)
         self._lst0, self._lpar0, self._llaw0 = ctrl._st, ctrl._p, ctrl._law
         self._obs0 = np.array([getattr(obs0, c) for c in OBS_COLUMNS], dtype=np.float64)
+        self._obsf0 = flat_of(obs0)
+        self._ned0 = np.array(obs0.wind_ned_mps, dtype=np.float64)
         N = self.n
         self.st = np.tile(self._st0, (N, 1))
         self.par = np.tile(self._par0, (N, 1))
@@ -200,11 +268,15 @@ class IdealBatch:
         self.obs = np.tile(self._obs0, (N, 1))
         self.cmd = np.zeros((N, 2))
         self.code = np.zeros(N, dtype=np.int64)
+        self.obsf = np.tile(self._obsf0, (N, 1))
+        self.dg = np.zeros((N, N_DIAG))
         self.faults = [None] * N
+        self.cases: list = [None] * N
 
-    def prepare(self, scenario) -> tuple:
+    def prepare(self, scenario, wind_field=None) -> tuple:
         """The arrays of one case (its wind at every plant step, its fault changes), to
-        start several aircraft on (`start`) without realising its wind again."""
+        start several aircraft on (`start`) without realising its wind again. wind_field:
+        the case's realised field (None: realised here from the scenario)."""
         if scenario.sensors is not None:
             raise ValueError("sensors: the batch flies without sensor models")
         if scenario.wind.shear is not None:
@@ -212,7 +284,8 @@ class IdealBatch:
         schedule = FaultSchedule(scenario.faults)
         if schedule.varying_intervals():
             raise ValueError("faults: the batch holds step faults only (no ramp, intermittent)")
-        ser = scenario_wind_field(scenario).series(self.t_steps)
+        field = scenario_wind_field(scenario) if wind_field is None else wind_field
+        ser = field.series(self.t_steps)
         w, pd = ser["wind_ned_mps"], ser["paper_delta"]
         wi = np.empty((self.n_steps, 6))
         ch, sh = self.heading
@@ -226,33 +299,38 @@ class IdealBatch:
         rate = scenario.sim_rate_hz
         steps = np.full(MAX_CHANGES, np.iinfo(np.int64).max, dtype=np.int64)
         flts = np.zeros((MAX_CHANGES, self._flt0.size))
+        states = [_sim.NOMINAL]                    # the fault state before each change
         for c, tc in enumerate(times):
             s = max(0, int(math.floor(tc * rate)) - 2)
             while not tc <= s / rate + 1e-12:      # the loop's test at step start s / rate
                 s += 1
             steps[c] = s
-            flts[c] = ideal.fault_vector(schedule.state_at(s / rate))
-        return wi, steps, flts, schedule
+            states.append(schedule.state_at(s / rate))
+            flts[c] = ideal.fault_vector(states[-1])
+        return wi, steps, flts, schedule, ser, states
 
     def start(self, i: int, case) -> None:
         """Aircraft i starts the flight of `case`: a scenario (this batch's scenario with
         another seed and faults) or what `prepare` made of one; plant and law reset."""
-        wi, steps, flts, schedule = case if isinstance(case, tuple) else self.prepare(case)
+        case = case if isinstance(case, tuple) else self.prepare(case)
+        wi, steps, flts, schedule = case[:4]
+        self.cases[i] = case
         self.wind[i], self.chg_step[i], self.chg_flt[i] = wi, steps, flts
         self.chg_next[i] = 0
         self.st[i], self.par[i], self.flt[i] = self._st0, self._par0, self._flt0
         self.wnd[i] = 0.0
         self.lst[i] = self._record(self._lst0)
         self.obs[i] = self._obs0
+        self.obsf[i] = self._obsf0
         self.k[i], self.code[i], self.alive[i] = 0, 0, 1
         self.res[i] = 0.0
         self.faults[i] = schedule
 
-    def _args(self) -> tuple:
+    def _args(self, full: bool = False) -> tuple:
         return (self.st, self.par, self.flt, self.wnd, self.wind, self.m, self.chg_step,
                 self.chg_flt, self.chg_next, self.lst, self.lpar, self.llaw, self.gamma_cmd,
                 self.v_cmd, self.res, self.scale, self.lim, self.alive, self.k, self.obs,
-                self.cmd, self.code)
+                self.cmd, self.code) + ((self.obsf, self.dg) if full else (_NONE, _NONE))
 
     def _call(self, fn, args: tuple) -> None:
         """fn(*args) on all aircraft: in one call, or with threads > 1 on that many
@@ -276,18 +354,76 @@ class IdealBatch:
         self._set_residual(residual)
         self._call(batch_tick, self._args())
 
-    def run(self, ticks: int | None = None, residual=None, log: bool = False):
+    def run(self, ticks: int | None = None, residual=None, log: bool = False,
+            full: bool = False):
         """Up to `ticks` control periods (None: to the end) of every live aircraft with
         `residual` (n, 2) held (None: zero), in one compiled call per block of aircraft
         (`batch_run`): the same flights as that many `tick` calls, without a return to
         Python between ticks (no agent in the loop: campaigns, benchmarks). log: return
         (n, n_ticks + 1, 11) with OBS_COLUMNS and the commands per tick (see `batch_run`;
-        rows before the aircraft's current tick or after its end NaN); else None."""
+        rows before the aircraft's current tick or after its end NaN); else None. full:
+        return (n, n_ticks + 1, FULL) with every recorded row's whole observation, command
+        and diagnostics (`batch_run`'s `full`; `record` makes an aircraft's Record of it)
+        instead; both: (log, full)."""
         self._set_residual(residual)
         ticks = self.n_ticks if ticks is None else int(ticks)
         out = np.full((self.n, self.n_ticks + 1 if log else 0, 11), np.nan)
-        self._call(batch_run, self._args() + (ticks, out))
+        whole = np.full((self.n, self.n_ticks + 1 if full else 0, FULL), np.nan)
+        self._call(batch_run, self._args(full) + (ticks, out, whole))
+        if full:
+            return (out, whole) if log else whole
         return out if log else None
+
+    def record(self, i: int, full, flight, spool_dir=None):
+        """The `ftcbed.flight.record.Record` of aircraft i's flight (ended), as
+        `flight.fly()` records it, bit for bit: `full` is `run(full=True)`'s, flight the
+        case's ftcbed.flight.assemble.Flight (the scenario aircraft i was started on), its
+        stepper's columns filled from the batch's rows (ftcbed.flight.simulate.
+        FlightStepper.record_ticks) and finished as a flown flight is. None: a flight
+        the batch cannot end as the loop does (its last command not finite at the
+        duration), to fly alone."""
+        status = self.status(i)
+        if status is None:
+            raise ValueError(f"aircraft {i} has not ended")
+        n_rows = int(self.k[i]) + 1
+        rows = full[i, :n_rows]
+        if status is _sim.ExitStatus.COMPLETED and not np.isfinite(
+                rows[-1, FLAT_OBS:FLAT_OBS + 2]).all():
+            return None
+        sc = flight.scenario
+        stepper = _sim.FlightStepper(
+            flight.plant, flight.reference, flight.wind_field, flight.faults, flight.initial,
+            sim_rate_hz=sc.sim_rate_hz, control_rate_hz=sc.control_rate_hz,
+            duration_s=sc.duration_s, envelope=flight.envelope, seed=sc.seed,
+            sensors=flight.sensors, spool_dir=spool_dir)
+        stepper.reset()
+        stepper.record_ticks(self._ticks(i, rows, flight), n_rows, status)
+        return flight.finished(stepper.finish(controller=flight.controller,
+                                              context=flight.context))
+
+    def _ticks(self, i: int, rows, flight) -> "_Ticks":
+        """Aircraft i's recorded rows as one tick whose attributes hold every row."""
+        n = len(rows)
+        _, steps, _, _, ser, states = self.cases[i]
+        k = np.arange(n)
+        # the wind and fault state of tick k > 0 are those of the last plant step of tick
+        # k - 1 (step k m - 1); tick 0 has the wind at t = 0 and no fault yet
+        widx = np.maximum(k * self.m - 1, 0)
+        fidx = np.searchsorted(steps[:len(states) - 1], k * self.m - 1, side="right")
+        fidx[0] = 0
+        wind = _Picked(ser, widx)
+        ned = np.array(wind.wind_ned_mps)          # the plant reports the wind it holds
+        ned[0] = self._ned0
+        obs = new_observation(*_unflatten(rows[:, :FLAT_OBS - 1]), ned, rows[:, FLAT_OBS - 1],
+                              False, {})
+        cmd = new_command(rows[:, FLAT_OBS], rows[:, FLAT_OBS + 1])
+        d = rows[:, FLAT_OBS + 2:]
+        diag = flight.controller.diagnostics_of(
+            (d[:, 0], d[:, 1], d[:, 2], d[:, 3:6], d[:, 6:9], d[:, 9:12], d[:, 12:14],
+             d[:, 14], d[:, 15]))
+        t = k / self.scenario.control_rate_hz
+        ref = _Stacked([flight.reference(float(x)) for x in t])
+        return _Ticks(t, obs, obs, cmd, diag, ref, wind, _Stacked(states, fidx))
 
     def _set_residual(self, residual) -> None:
         if residual is not None:
@@ -318,3 +454,62 @@ class IdealBatch:
         state = dict(self.__dict__)
         state.pop("_pool", None)
         return state
+
+
+_NONE = np.zeros((0, 0))       # obsf / dg when the whole rows are not kept
+#: the Observation fields `_observe` gives, in order (its first 23: t_s ... longitude_deg)
+_FIELDS = tuple(f.name for f in dataclasses.fields(Observation))[:23]
+
+
+def flat_of(o: Observation) -> np.ndarray:
+    """An Observation as `flat_observation` writes one (FLAT_OBS floats)."""
+    vals: list = []
+    for name in _FIELDS:
+        v = getattr(o, name)
+        vals.extend(v) if isinstance(v, tuple) else vals.append(v)
+    return np.array(vals + [o.thrust_n], dtype=np.float64)
+
+
+def _unflatten(a) -> list:
+    """`_FIELDS` of flat observations (rows of a, without thrust) as arrays over the rows
+    (n,) or (n, 3)."""
+    out, c = [], 0
+    for name in _FIELDS:
+        w = 3 if name in ("d_true", "accel_body_mps2") else 1
+        out.append(a[:, c] if w == 1 else a[:, c:c + w])
+        c += w
+    return out
+
+
+class _Ticks:
+    """A tick (ftcbed.flight.simulate._Tick's attributes) whose values hold every row."""
+
+    def __init__(self, t, obs, seen, cmd, diag, ref, wind, fault):
+        self.t, self.obs, self.seen, self.cmd = t, obs, seen, cmd
+        self.diag, self.ref, self.wind, self.fault = diag, ref, wind, fault
+
+
+class _Picked:
+    """Rows idx of a mapping of arrays (a wind field's series) as attributes."""
+
+    def __init__(self, arrays, idx):
+        self._a, self._idx = arrays, idx
+
+    def __getattr__(self, name):
+        try:
+            return self._a[name][self._idx]
+        except KeyError:
+            raise AttributeError(name) from None
+
+
+class _Stacked:
+    """The attributes of objs[idx[k]] over the rows k (idx None: objs row by row)."""
+
+    def __init__(self, objs, idx=None):
+        self._objs, self._idx = objs, idx
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        v = np.array([getattr(o, name) for o in self._objs], dtype=np.float64)
+        return v if self._idx is None else v[self._idx]

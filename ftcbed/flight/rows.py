@@ -78,6 +78,22 @@ class RowBuffer:
                         f"{'s' if c.width > 1 else ''}, got {v!r}")
         return "a record row could not be written"
 
+    def put_columns(self, ticks, n_rows: int) -> None:
+        """Rows 0..n_rows-1 at once from `ticks`, a tick whose attributes hold every row
+        (an array of n_rows values, (n_rows, w) for a vector, or one value for all rows):
+        a column declared as a path is read from it as a whole (the same floats as read
+        row by row), one declared as a function is called on each row (`_Row`), as it
+        may not take arrays. For a flight flown elsewhere (ftcbed.flight.batch)."""
+        write = self.sink.write
+        for c in self.columns:
+            if c.path is not None:
+                v = np.asarray(c.get(ticks), dtype=np.float64)
+            else:
+                v = np.array([c.get(_Row(ticks, i)) for i in range(n_rows)], dtype=np.float64)
+            shape = (n_rows,) if c.width == 1 else (n_rows, c.width)
+            write(c.name, 0, np.broadcast_to(v, shape))
+        self.start = n_rows
+
     def flush(self, n_rows: int) -> None:
         """Hand the block's rows start..n_rows-1 to the sink, column by column."""
         s, n = self.start, n_rows - self.start
@@ -100,6 +116,25 @@ class RowBuffer:
                 lo, hi = sl
                 out[name] = r[lo] if hi - lo == 1 else r[lo:hi].copy()
         return out
+
+
+class _Row:
+    """Row i of a tick whose attributes hold every row (RowBuffer.put_columns): an
+    attribute that is an array gives its row (a tuple for a vector), an object its row
+    (another _Row), anything else itself."""
+
+    __slots__ = ("_of", "_i")
+
+    def __init__(self, of, i: int):
+        self._of, self._i = of, i
+
+    def __getattr__(self, name):
+        v = getattr(self._of, name)
+        if isinstance(v, np.ndarray):
+            return v[self._i] if v.ndim == 1 else tuple(v[self._i])
+        if v is None or isinstance(v, (float, int, str, tuple, dict, frozenset)):
+            return v
+        return _Row(v, self._i)
 
 
 def _row_source(columns) -> str:

@@ -256,6 +256,14 @@ class FlightStepper:
         self.tick.diag = diagnostics
         return self._send(command)
 
+    def record_ticks(self, ticks, n_rows: int, status: ExitStatus) -> None:
+        """Record rows 0..n_rows-1 of a flight flown elsewhere (ftcbed.flight.batch) at once,
+        after `reset`: `ticks` holds the tick's attributes (t, obs, seen, cmd, diag, ref,
+        wind, fault) over all rows (ftcbed.flight.rows.RowBuffer.put_columns); the flight
+        ended with `status`. `finish` then makes its Record."""
+        self.rec.put_columns(ticks, n_rows)
+        self.n_rec, self.status = n_rows, status
+
     def outside_envelope(self) -> ExitStatus | None:
         """The exit status the current tick's state forces (None: inside the Envelope);
         the next `step` ends the flight with it."""
