@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ftcbed.campaign import batching
 from ftcbed.campaign import store as campaign_store
 from ftcbed.campaign.executor import DaskExecutor, LocalExecutor
 from ftcbed.campaign.fault_suite import write_suite
@@ -422,6 +423,7 @@ class CampaignResult:
     interrupted: bool = False               # stop() became true before the end
     doc: dict = field(default_factory=dict)
     damaged: dict = field(default_factory=dict)   # run id -> what was wrong (flown again)
+    paths: list = field(default_factory=list)     # {path, runs, why} per group (fly_runs)
 
     @property
     def n_with_result(self) -> int:
@@ -438,28 +440,81 @@ def make_executor(kind: str, jobs: int, timeout_s: float | None, scheduler: str 
 
 
 def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = None,
-             on_run=None, stop=lambda: False) -> tuple[int, int, bool]:
+             on_run=None, stop=lambda: False, batch: bool = False,
+             paths: list | None = None) -> tuple[int, int, bool]:
     """Fly the specs (distinct run ids) through `executor` into `store`; on_run(spec, doc)
-    after each (completion order). Returns (flown, failed, stopped)."""
+    after each (completion order). Returns (flown, failed, stopped). batch: with the
+    local executor, fly the batchable ideal runs a group per worker through the batched
+    model (ftcbed.campaign.batching; the same records and outputs); paths, if a list: one
+    {path: batch or single, runs, why} per group is appended to it (the batchable groups,
+    then the runs flown one by one)."""
     by_id = {run_id(s): s for s in specs}
     # workers that see this store (local processes, a Dask LocalCluster) write their runs
     # into it; remote Dask workers send the files back
     remote = executor.name == "dask" and not getattr(executor, "shares_store", False)
     tasks: list[tuple]
+    group_of: dict[str, list] = {}         # batch task key -> the run ids of its group
     if remote:
         tasks = [(rid, campaign_store.remote_task, (s.to_json(), timeout_s)) for rid, s in by_id.items()]
     else:
         if executor.name != "dask" or getattr(executor, "forks_local_workers", False):
             campaign_store.preload(specs)                # the forked workers start warm
-        tasks = [(rid, campaign_store.local_task, (s.to_json(), str(store.root), timeout_s))
-                 for rid, s in by_id.items()]
+        alone = [(s, None) for s in by_id.values()]
+        groups: list = []
+        if batch and executor.name == "local":
+            groups, alone = batching.plan(list(by_id.values()))
+        elif batch:
+            alone = [(s, "executor dask: the batch flies with the local executor")
+                     for s in by_id.values()]
+        tasks = []
+        for _key, g in groups:
+            key = f"batch-{run_id(g[0])}-{len(g)}"
+            group_of[key] = [run_id(s) for s in g]
+            tasks.append((key, batching.batch_task,
+                          ([s.to_json() for s in g], str(store.root), timeout_s), len(g)))
+        tasks += [(run_id(s), campaign_store.local_task, (s.to_json(), str(store.root),
+                                                          timeout_s)) for s, _ in alone]
+        if paths is not None and batch:
+            why_alone: dict = {}
+            for s, why in alone:
+                why_alone[why] = why_alone.get(why, 0) + 1
+            paths.extend({"path": "single", "runs": n, "why": why}
+                         for why, n in why_alone.items())
     stats = {"flown": 0, "failed": 0}
     pids: dict[str, int] = {}
 
     def started(rid, pid):
         pids[rid] = pid
 
-    def done(rid, outcome):
+    def done(key, outcome):
+        if key not in group_of:
+            one(key, outcome)
+            return
+        rids = group_of[key]
+        if outcome.status == "ok":
+            res = outcome.value
+            if paths is not None:
+                paths.append({"path": res["path"], "runs": len(rids), "why": res["why"]}
+                             if not res["alone"] or res["path"] == "single" else
+                             {"path": "batch", "runs": len(rids),
+                              "why": f"{res['alone']} flown alone (an end the batch does "
+                                     "not record, or a run that failed in it)"})
+            for doc in res["docs"]:
+                finish(by_id[doc["run_id"]], doc)
+            return
+        if paths is not None:
+            paths.append({"path": "batch", "runs": len(rids),
+                          "why": f"the group's worker: {outcome.status}: {outcome.error}"})
+        for rid in rids:         # the runs it finished are stored; the others failed
+            doc = store.read(rid) if store.is_finished(rid) else None
+            if doc is None:
+                if key in pids:
+                    pids[rid] = pids[key]     # its unfinished folder is removed
+                one(rid, outcome)
+            else:
+                finish(by_id[rid], doc)
+
+    def one(rid, outcome):
         spec = by_id[rid]
         if outcome.status == "ok" and remote:
             doc, files = outcome.value
@@ -485,6 +540,9 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
             if rid in pids:                  # the dead worker's unfinished folder
                 for p in store.runs.glob(f".tmp-{rid}-{pids[rid]}-*"):
                     shutil.rmtree(p, ignore_errors=True)
+        finish(spec, doc)
+
+    def finish(spec, doc):
         stats["flown"] += 1
         if is_failure(doc["status"]):
             stats["failed"] += 1
@@ -498,10 +556,11 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
 def run_campaign(camp: Campaign, out_dir: str | Path, *, executor: str = "local",
                  jobs: int = 1, scheduler: str | None = None, timeout_s: float | None = None,
                  force: bool = False, progress: bool = False,
-                 stop=lambda: False) -> CampaignResult:
+                 stop=lambda: False, batch: bool = True) -> CampaignResult:
     """Fly what is missing from the store, then write the tables. stop() is polled
     (the CLI's SIGINT / SIGTERM handlers set it): when it turns true the running
-    workers are killed and the tables are written for what finished."""
+    workers are killed and the tables are written for what finished. batch: the
+    batchable ideal runs fly through the batched model (fly_runs; the same records)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     store = Store(out)
@@ -540,16 +599,18 @@ def run_campaign(camp: Campaign, out_dir: str | Path, *, executor: str = "local"
         bar.update(skipped, 0)
         interrupted = False
         flown = failed = 0
+        paths: list = []
         try:
             if todo:
                 ex = make_executor(executor, min(jobs, len(todo)), timeout_s, scheduler)
                 flown, failed, interrupted = fly_runs(todo, store, ex, timeout_s=timeout_s,
-                                                      on_run=on_run, stop=stop)
+                                                      on_run=on_run, stop=stop, batch=batch,
+                                                      paths=paths)
         finally:
             bar.finish()
             tables = write_tables(camp, store, out)
         res = CampaignResult(tables["rows"], tables["groups"], len(camp.specs), flown, skipped,
-                             failed, interrupted, tables["doc"], damaged)
+                             failed, interrupted, tables["doc"], damaged, paths)
         return res
     finally:
         store.unlock()

@@ -282,7 +282,13 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
     except PlantError as e:
         return {"status": "plant_error", "exit_time_s": None, "error": str(e), "metrics": {},
                 "wall_time_s": time.perf_counter() - t0}
-    m = cast(dict, res.outputs)["metrics"]     # fly(out=folder) wrote them (or raised)
+    return outcome_of(res, t0)
+
+
+def outcome_of(res, t0: float) -> dict:
+    """The outcome of a run whose Record `res` has been written with its outputs
+    (res.outputs) since perf_counter() was t0."""
+    m = cast(dict, res.outputs)["metrics"]     # its outputs were written (or it raised)
     return {"status": m["exit_status"], "exit_time_s": m["exit_time_s"], "error": res.meta.error,
             "metrics": flat_metrics(m), "wall_time_s": time.perf_counter() - t0}
 
@@ -534,7 +540,13 @@ def local_task(spec_json: dict, root: str, timeout_s: float | None) -> dict:
     store = Store(root)
     rid = run_id(spec)
     tmp = store.temp_folder(rid)
-    out = fly_outcome(spec, tmp, timeout_s)
+    return store_outcome(store, spec, tmp, fly_outcome(spec, tmp, timeout_s))
+
+
+def store_outcome(store: "Store", spec: RunSpec, tmp: Path, out: dict) -> dict:
+    """Commit the run flown into `tmp` with its outcome (or record its failure); the run
+    document."""
+    rid = run_id(spec)
     doc = run_document(spec, out)
     if out["status"] in FINISHED_STATUSES:
         doc = store.commit(tmp, rid, doc)

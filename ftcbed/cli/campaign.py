@@ -64,6 +64,10 @@ def register(sub) -> None:
     cp.add_argument("--force", action="store_true",
                     help="--redo, and go past the run-size limits (a campaign's --force "
                          "redoes: nothing is taken from the store)")
+    cp.add_argument("--no-batch", action="store_true",
+                    help="fly every run in its own worker (default: the batchable ideal runs "
+                         "fly a group per worker through the batched model, the same records; "
+                         "docs/campaigns.md)")
     cp.add_argument("--figures", action="store_true", help="also write each run's figures")
     cp.add_argument("--tlog", action="store_true", help="also write each run's telemetry.tlog")
     cp.add_argument("--progress", action="store_true",
@@ -205,13 +209,16 @@ def cmd_campaign(args) -> ExitCode:
         res = run_campaign(camp, out, executor=args.executor, jobs=jobs, scheduler=args.scheduler,
                            timeout_s=args.timeout_s, force=args.redo or args.force,
                            progress=args.progress or sys.stderr.isatty(),
-                           stop=lambda: state["sig"] is not None)
+                           stop=lambda: state["sig"] is not None, batch=not args.no_batch)
     except StoreBusy as e:
         raise BadInput(str(e)) from None
     finally:
         for s, h in old.items():
             signal.signal(s, h)
     print(format_campaign(camp, res.groups))
+    for p in res.paths:                  # which path each group of runs took
+        print(f"ftcbed: {p['path']}: {p['runs']} run{'s' if p['runs'] != 1 else ''}"
+              + (f" ({p['why']})" if p["why"] else ""), file=sys.stderr)
     if campaign_store.damaged_line(res.damaged):
         print(f"ftcbed: note: {campaign_store.damaged_line(res.damaged)}", file=sys.stderr)
     print(f"{res.n_skipped} runs were in the store, {res.n_flown} flown now "

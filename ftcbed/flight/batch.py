@@ -205,6 +205,23 @@ def _full_row(full, i, kk, cmd, dg):
         full[i, kk, FLAT_OBS + 2 + c] = dg[i, c]
 
 
+def case_refusal(scenario) -> str | None:
+    """Why the batch cannot fly this case of a batch's scenario (one line naming the
+    key), None if it can: sensors, a wind shear, a varying fault, more than MAX_CHANGES
+    changes of the fault state. What IdealBatch itself refuses (another plant or law, a
+    servo) it says when built."""
+    if scenario.sensors is not None:
+        return "sensors: the batch flies without sensor models"
+    if scenario.wind.shear is not None:
+        return "wind.shear: the batch samples the wind by time only"
+    schedule = FaultSchedule(scenario.faults)
+    if schedule.varying_intervals():
+        return "faults: the batch holds step faults only (no ramp, intermittent)"
+    if len(schedule.change_times()) > MAX_CHANGES:
+        return f"faults: at most {MAX_CHANGES} changes of the fault state"
+    return None
+
+
 class IdealBatch:
     """n aircraft of one scenario on the ideal model (see the module docstring).
     scenario: an ftcbed.scenario.schema.Scenario (its plant section's ideal-model settings,
@@ -277,13 +294,10 @@ class IdealBatch:
         """The arrays of one case (its wind at every plant step, its fault changes), to
         start several aircraft on (`start`) without realising its wind again. wind_field:
         the case's realised field (None: realised here from the scenario)."""
-        if scenario.sensors is not None:
-            raise ValueError("sensors: the batch flies without sensor models")
-        if scenario.wind.shear is not None:
-            raise ValueError("wind.shear: the batch samples the wind by time only")
+        why = case_refusal(scenario)
+        if why is not None:
+            raise ValueError(why)
         schedule = FaultSchedule(scenario.faults)
-        if schedule.varying_intervals():
-            raise ValueError("faults: the batch holds step faults only (no ramp, intermittent)")
         field = scenario_wind_field(scenario) if wind_field is None else wind_field
         ser = field.series(self.t_steps)
         w, pd = ser["wind_ned_mps"], ser["paper_delta"]
@@ -294,8 +308,6 @@ class IdealBatch:
         wi[:, ideal.W_QG] = ser["gust_pqr_rad_s"][:, 1]
         wi[:, ideal.W_DGAMMA], wi[:, ideal.W_DALPHA], wi[:, ideal.W_DQ] = pd.T
         times = schedule.change_times()
-        if len(times) > MAX_CHANGES:
-            raise ValueError(f"faults: at most {MAX_CHANGES} changes of the fault state")
         rate = scenario.sim_rate_hz
         steps = np.full(MAX_CHANGES, np.iinfo(np.int64).max, dtype=np.int64)
         flts = np.zeros((MAX_CHANGES, self._flt0.size))

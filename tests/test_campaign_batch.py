@@ -1,0 +1,167 @@
+"""Campaigns of ideal runs flown through the batched model (ftcbed.campaign.batching): the
+same store as flown one run per worker, bit for bit; the runs it cannot fly go the single
+path and the campaign says so; a group interrupted midway is finished on resume."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ftcbed.campaign import batching
+from ftcbed.campaign.orchestrate import run_campaign
+from ftcbed.campaign.sweep import load_campaign
+from ftcbed.flight.record import Record
+
+ROOT = Path(__file__).resolve().parent.parent
+MINI = ROOT / "tests" / "data" / "mini.yaml"
+#: what differs between any two flights of the same run: the machine's timing and who flew it
+TIMING = {"wall_time_s", "realtime_factor", "pid", "finished_utc", "host"}
+
+
+def _campaign(tmp_path, extra="") -> Path:
+    """Ideal runs descending in light turbulence with elevator faults at 1 and 1.2 s, 3 seeds
+    x 2 envelopes (a ground 0.3 m below the start ends flights early: the batch records
+    their last row as the loop does),
+    the paper's law (batchable) and the fractional law (not)."""
+    p = tmp_path / "c.yaml"
+    p.write_text(
+        f"scenario: {MINI}\n"
+        "set: [duration_s=2.0, 'wind={model: physical, turbulence: {intensity: light}}',\n"
+        "      'faults=[{target: elevator, kind: effectiveness, start_s: 1.0, "
+        "magnitude: 0.4}, {target: elevator, kind: bias, start_s: 1.2, magnitude: 0.1}]']\n"
+        "seeds: 1-3\nplants: [ideal]\ncontrollers: [proposed, fractional]\n"
+        "axes:\n  - key: envelope.ground_altitude_m\n    values: [0, 999.7]\n" + extra)
+    return p
+
+
+def _strip(doc):
+    """A JSON document without its timing fields (at any depth)."""
+    if isinstance(doc, dict):
+        return {k: _strip(v) for k, v in doc.items() if k not in TIMING}
+    if isinstance(doc, list):
+        return [_strip(v) for v in doc]
+    return doc
+
+
+def _store(out: Path) -> dict:
+    """run id -> {file: content}: record.npz as its columns' bytes and its meta without
+    timing, JSON files without timing, every other file's bytes."""
+    runs = {}
+    for run in sorted((out / "runs").iterdir()):
+        files = {}
+        for f in sorted(run.iterdir()):
+            if f.name == "record.npz":
+                rec = Record.load(f)
+                files[f.name] = ({k: rec[k].tobytes() for k in rec},
+                                 _strip(json.loads(json.dumps(rec.meta.to_dict(), default=str))))
+            elif f.suffix == ".json":
+                doc = _strip(json.loads(f.read_text()))
+                if f.name == "run.json":      # sizes and sha256 of the files it lists
+                    doc.pop("files", None)
+                files[f.name] = doc
+            else:
+                files[f.name] = f.read_bytes()
+        runs[run.name] = files
+    return runs
+
+
+def test_a_batched_campaign_is_the_unbatched_one_bit_for_bit(tmp_path):
+    camp = load_campaign(_campaign(tmp_path))
+    one = run_campaign(camp, tmp_path / "single", batch=False)
+    both = run_campaign(camp, tmp_path / "batch", batch=True)
+    assert one.n_flown == both.n_flown == 12 and not one.paths
+    # the paper's law's runs: a batch per envelope; the fractional law's alone
+    assert sorted((p["path"], p["runs"]) for p in both.paths) == \
+        [("batch", 3), ("batch", 3), ("single", 6)], both.paths
+    assert all(p["why"] is None for p in both.paths if p["path"] == "batch")
+    assert "fractional" in next(p["why"] for p in both.paths if p["path"] == "single")
+    statuses = {r["status"] for r in both.rows}
+    assert "completed" in statuses and statuses - {"completed"}, statuses  # some end early
+    a, b = _store(tmp_path / "single"), _store(tmp_path / "batch")
+    assert list(a) == list(b)                                   # the same run ids
+    for rid in a:
+        assert a[rid].keys() == b[rid].keys(), rid
+        for name in a[rid]:
+            assert a[rid][name] == b[rid][name], (rid, name)
+    assert [r for r in one.rows] == [r for r in both.rows]       # the tables' rows
+
+
+def test_an_interrupted_batch_keeps_its_finished_runs_and_resume_flies_the_rest(
+        tmp_path, monkeypatch):
+    """The group's worker dies after committing 2 of its 3 runs: those are stored, the
+    third is a failure; the same campaign again flies only that one."""
+    camp = load_campaign(_campaign(tmp_path))
+    camp.specs[:] = [s for s in camp.specs if s.controller == "proposed"
+                     and dict(s.point)["envelope.ground_altitude_m"] == 0]
+    real = batching.store_outcome
+    n = {"committed": 0}
+
+    def dies_after_two(store, spec, tmp, out):
+        if n["committed"] == 2:
+            os._exit(3)                       # the worker dies midway through its group
+        n["committed"] += 1
+        return real(store, spec, tmp, out)
+    monkeypatch.setattr(batching, "store_outcome", dies_after_two)
+    first = run_campaign(camp, tmp_path / "o")
+    assert first.n_flown == 3 and first.n_failed == 1
+    assert sorted(r["status"] for r in first.rows) == ["completed", "completed", "worker_died"]
+    assert "worker_died" in first.paths[0]["why"]
+    assert not list((tmp_path / "o" / "runs").glob(".tmp-*"))   # no half-written folder
+    monkeypatch.setattr(batching, "store_outcome", real)
+    again = run_campaign(camp, tmp_path / "o")
+    assert (again.n_skipped, again.n_flown, again.n_failed) == (2, 1, 0)
+    assert [p["path"] for p in again.paths] == ["batch"]
+    assert {r["status"] for r in again.rows} == {"completed"}
+    # and the store is the one flown without the batch
+    fresh = run_campaign(camp, tmp_path / "ref", batch=False)
+    assert fresh.n_flown == 3
+    assert _store(tmp_path / "o") == _store(tmp_path / "ref")
+
+
+def test_what_the_batch_cannot_fly_goes_the_single_path_said_why(tmp_path):
+    camp = load_campaign(_campaign(tmp_path))
+    spec = next(s for s in camp.specs if s.controller == "proposed")
+    assert batching.refusal(spec) is None
+    frac = next(s for s in camp.specs if s.controller == "fractional")
+    assert "paper's law" in batching.refusal(frac)
+    ramp = dict(spec.scenario, faults=[dict(spec.scenario["faults"][0], ramp_s=0.5)])
+    assert "step faults" in batching.refusal(type(spec)(**{**spec.__dict__, "scenario": ramp}))
+    groups, alone = batching.plan(camp.specs)
+    assert [len(g) for _, g in groups] == [3, 3] and len(alone) == 6
+    assert len({k for k, _ in groups}) == 2     # the envelopes differ: two batches
+
+
+@pytest.mark.parametrize("status", ["completed", "ground_impact"])
+def test_the_batch_record_is_the_flown_record(status):
+    """IdealBatch.record gives ftcbed.fly's record (every declared column, the meta but its
+    wall time), also for a flight that ends early."""
+    import dataclasses
+
+    import ftcbed
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.flight.batch import IdealBatch
+    from ftcbed.flight.fly import scenario_of
+    extra = {"reference.segments.0.value_deg": -1.0, "initial.altitude_m": 1000.0}
+    if status != "completed":              # the descent ends at 1.49 s
+        extra["envelope"] = {"ground_altitude_m": 999.7}
+    sc = scenario_of(MINI, {"duration_s": 2.0, **extra,
+                            "wind": {"model": "physical", "turbulence": {"intensity": "light"}},
+                            "faults": [{"target": "elevator", "kind": "effectiveness",
+                                        "start_s": 0.7, "magnitude": 0.5}]})
+    cases = [dataclasses.replace(sc, seed=s) for s in (4, 5)]
+    flights = [assemble(c, "ideal") for c in cases]
+    b = IdealBatch(cases[0], len(cases))
+    for i, (c, f) in enumerate(zip(cases, flights)):
+        b.start(i, b.prepare(c, f.wind_field))
+    full = b.run(full=True)
+    for i, c in enumerate(cases):
+        got, want = b.record(i, full, flights[i]), ftcbed.fly(c, plant="ideal")
+        assert want.meta.exit_status == status
+        assert list(got) == list(want)
+        for k in want:
+            assert got[k].tobytes() == want[k].tobytes(), k
+        assert _strip(got.meta.to_dict()) == _strip(want.meta.to_dict())
+    assert np.isnan(full[0, b.k[0] + 1:]).all()
