@@ -24,12 +24,14 @@ TIMING = {"wall_time_s", "realtime_factor", "pid", "finished_utc", "host"}
 def _campaign(tmp_path, extra="") -> Path:
     """Ideal runs descending in light turbulence with elevator faults at 1 and 1.2 s, 3 seeds
     x 2 envelopes (a ground 0.3 m below the start ends flights early: the batch records
-    their last row as the loop does),
-    the paper's law (batchable) and the fractional law (not)."""
+    their last row as the loop does), the paper's law (batchable) and the fractional law
+    (not); no figures (they are the run's outputs, the same either way, but slow)."""
     p = tmp_path / "c.yaml"
     p.write_text(
         f"scenario: {MINI}\n"
         "set: [duration_s=2.0, 'wind={model: physical, turbulence: {intensity: light}}',\n"
+        "      reference.segments.0.value_deg=-1, initial.altitude_m=1000,\n"
+        "      outputs.figures=false,\n"
         "      'faults=[{target: elevator, kind: effectiveness, start_s: 1.0, "
         "magnitude: 0.4}, {target: elevator, kind: bias, start_s: 1.2, magnitude: 0.1}]']\n"
         "seeds: 1-3\nplants: [ideal]\ncontrollers: [proposed, fractional]\n"
@@ -165,3 +167,22 @@ def test_the_batch_record_is_the_flown_record(status):
             assert got[k].tobytes() == want[k].tobytes(), k
         assert _strip(got.meta.to_dict()) == _strip(want.meta.to_dict())
     assert np.isnan(full[0, b.k[0] + 1:]).all()
+
+
+def test_the_batch_holds_no_second_list_of_the_record_columns():
+    """The batch's records come from the record's one declaration (RowBuffer.put_columns
+    over ftcbed.flight.record.COLUMNS): no record column is named in ftcbed/flight/batch.py
+    or ftcbed/campaign/batching.py but the law's inputs (OBS_COLUMNS, what the agent sees)
+    and the wind series' keys."""
+    import ast
+
+    from ftcbed.flight.batch import OBS_COLUMNS
+    from ftcbed.flight.record import COLUMNS
+    # the wind field's series keys (WindField.series) share the wind columns' names
+    names = {c.name for c in COLUMNS} - set(OBS_COLUMNS) - {
+        "wind_ned_mps", "gust_pqr_rad_s", "paper_delta"}
+    for rel in ("ftcbed/flight/batch.py", "ftcbed/campaign/batching.py"):
+        tree = ast.parse((ROOT / rel).read_text())
+        found = {n.value for n in ast.walk(tree)
+                 if isinstance(n, ast.Constant) and isinstance(n.value, str)} & names
+        assert not found, (rel, found)

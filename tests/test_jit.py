@@ -184,7 +184,8 @@ OTHER_KERNELS = {
                          "_surface", "_terms", "_thrust", "air_path_angle", "air_relative",
                          "air_velocity"},
     "ftcbed.fdm.jsbsim.observation": {"_disturbances", "_terms", "observation_fields", "observe"},
-    "ftcbed.flight.batch": {"_exit_code", "aircraft_tick", "batch_run", "batch_tick"},
+    "ftcbed.flight.batch": {"_exit_code", "_full_row", "aircraft_command", "aircraft_tick",
+                            "batch_run", "batch_tick", "flat_diagnostics", "flat_observation"},
 }
 
 

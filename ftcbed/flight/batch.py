@@ -266,6 +266,7 @@ class IdealBatch:
         self._obs0 = np.array([getattr(obs0, c) for c in OBS_COLUMNS], dtype=np.float64)
         self._obsf0 = flat_of(obs0)
         self._ned0 = np.array(obs0.wind_ned_mps, dtype=np.float64)
+        self._obs0_full = obs0
         N = self.n
         self.st = np.tile(self._st0, (N, 1))
         self.par = np.tile(self._par0, (N, 1))
@@ -426,7 +427,7 @@ class IdealBatch:
         wind = _Picked(ser, widx)
         ned = np.array(wind.wind_ned_mps)          # the plant reports the wind it holds
         ned[0] = self._ned0
-        obs = new_observation(*_unflatten(rows[:, :FLAT_OBS - 1]), ned, rows[:, FLAT_OBS - 1],
+        obs = new_observation(*_unflatten(rows[:, :FLAT_OBS - 1], self._obs0_full), ned, rows[:, FLAT_OBS - 1],
                               False, {})
         cmd = new_command(rows[:, FLAT_OBS], rows[:, FLAT_OBS + 1])
         d = rows[:, FLAT_OBS + 2:]
@@ -482,13 +483,14 @@ def flat_of(o: Observation) -> np.ndarray:
     return np.array(vals + [o.thrust_n], dtype=np.float64)
 
 
-def _unflatten(a) -> list:
-    """`_FIELDS` of flat observations (rows of a, without thrust) as arrays over the rows
-    (n,) or (n, 3)."""
+def _unflatten(a, like: Observation) -> list:
+    """`_FIELDS` of flat observations (rows of a, without thrust) as arrays over the rows,
+    (n,) for a float of `like`, (n, w) for a tuple of w."""
     out, c = [], 0
     for name in _FIELDS:
-        w = 3 if name in ("d_true", "accel_body_mps2") else 1
-        out.append(a[:, c] if w == 1 else a[:, c:c + w])
+        v = getattr(like, name)
+        w = len(v) if isinstance(v, tuple) else 1
+        out.append(a[:, c] if not isinstance(v, tuple) else a[:, c:c + w])
         c += w
     return out
 
