@@ -459,7 +459,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
     else:
         if executor.name != "dask" or getattr(executor, "forks_local_workers", False):
             campaign_store.preload(specs)                # the forked workers start warm
-        alone = [(s, None) for s in by_id.values()]
+        alone: list[tuple] = [(s, None) for s in by_id.values()]
         groups: list = []
         if batch and executor.name == "local":
             groups, alone = batching.plan(list(by_id.values()))
@@ -476,7 +476,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
                                                           timeout_s)) for s, _ in alone]
         if paths is not None and batch:
             why_alone: dict = {}
-            for s, why in alone:
+            for _s, why in alone:
                 why_alone[why] = why_alone.get(why, 0) + 1
             paths.extend({"path": "single", "runs": n, "why": why}
                          for why, n in why_alone.items())

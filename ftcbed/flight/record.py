@@ -71,7 +71,10 @@ class Column:
     tick's time `t`, truth `obs`, what the controller measured `seen` (the truth without
     sensors), command `cmd`, controller diagnostics `diag`, raw reference `ref`, wind
     sample `wind` and fault state `fault` (None: filled after the flight). Declared as an attribute path of the tick ("obs.gamma_rad": `path`, and get
-    is operator.attrgetter of it) or as a function of the tick (path None)."""
+    is operator.attrgetter of it) or as a function of the tick (path None). whole: the
+    function also takes a tick whose values hold every row (arrays over the rows, as
+    ftcbed.flight.rows.RowBuffer.put_columns gives it) and returns every row's value at
+    once (a path always does); False: it is called row by row there."""
 
     name: str
     width: int
@@ -81,6 +84,7 @@ class Column:
     get: Callable[[Any], Any] | str | None = None
     components: tuple[str, ...] = ()
     path: str | None = field(default=None, init=False, compare=False)
+    whole: bool = False
 
     def __post_init__(self):
         if isinstance(self.get, str):
@@ -156,13 +160,13 @@ COLUMNS: tuple[Column, ...] = (
     Column("throttle", 1, "1", "applied throttle in [0, 1]", "truth", "obs.throttle"),
     Column("thrust_n", 1, "N", "thrust", "truth", "obs.thrust_n"),
     Column("aileron_cmd_rad", 1, "rad", "aileron command of a law that flies the lateral axis "
-           "(+ rolls right; NaN: the plant's own lateral hold flies it)", "command", _aileron_cmd),
+           "(+ rolls right; NaN: the plant's own lateral hold flies it)", "command", _aileron_cmd, whole=True),
     Column("rudder_cmd_rad", 1, "rad", "rudder command of a law that flies the lateral axis "
-           "(+ yaws left; NaN: the plant's own hold)", "command", _rudder_cmd),
+           "(+ yaws left; NaN: the plant's own hold)", "command", _rudder_cmd, whole=True),
     Column("aileron_rad", 1, "rad", "aileron surface the air sees (JSBSim's fcs/aileron-pos-rad, "
-           "a wrapped aircraft's left aileron; NaN: a plant without one)", "truth", _aileron),
+           "a wrapped aircraft's left aileron; NaN: a plant without one)", "truth", _aileron, whole=True),
     Column("rudder_rad", 1, "rad", "rudder surface the air sees (fcs/rudder-pos-rad; NaN: none)",
-           "truth", _rudder),
+           "truth", _rudder, whole=True),
     Column("heading_cmd_rad", 1, "rad", "heading a lateral law holds (the initial heading unless "
            "reference.heading_deg)", "reference", "ref.heading_cmd_rad"),
     Column("bank_cmd_rad", 1, "rad", "bank command of reference.bank_deg (NaN: none: the "

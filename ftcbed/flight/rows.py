@@ -81,12 +81,12 @@ class RowBuffer:
     def put_columns(self, ticks, n_rows: int) -> None:
         """Rows 0..n_rows-1 at once from `ticks`, a tick whose attributes hold every row
         (an array of n_rows values, (n_rows, w) for a vector, or one value for all rows):
-        a column declared as a path is read from it as a whole (the same floats as read
-        row by row), one declared as a function is called on each row (`_Row`), as it
-        may not take arrays. For a flight flown elsewhere (ftcbed.flight.batch)."""
+        a column declared as a path (or a function declared `whole`) is read from it as
+        a whole (the same floats as read row by row), another function is called on each
+        row (`_Row`). For a flight flown elsewhere (ftcbed.flight.batch)."""
         write = self.sink.write
         for c in self.columns:
-            if c.path is not None:
+            if c.path is not None or c.whole:
                 v = np.asarray(c.get(ticks), dtype=np.float64)
             else:
                 v = np.array([c.get(_Row(ticks, i)) for i in range(n_rows)], dtype=np.float64)
