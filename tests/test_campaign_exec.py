@@ -74,7 +74,10 @@ def start(args, tmp_path):
 
 
 def finished(out: Path) -> set[str]:
-    return {p.parent.name for p in (out / "runs").glob("*/run.json")} if (out / "runs").is_dir() else set()
+    """The committed runs (a worker killed while committing leaves a .tmp- folder that may
+    hold run.json: not a run, cleaned on the next start)."""
+    return {p.parent.name for p in (out / "runs").glob("*/run.json")
+            if not p.parent.name.startswith(".tmp-")} if (out / "runs").is_dir() else set()
 
 
 def wait_for(cond, timeout_s=120.0):
@@ -136,7 +139,8 @@ def test_local_executor_isolates_failures_and_reports_in_completion_order():
 def test_raising_run_is_recorded_and_the_campaign_goes_on(tmp_path, monkeypatch, capsys):
     """A run whose flight raises (seed 2 here, Flight.fly patched in this process; the
     forked workers inherit it) is a row with status 'error' and the error text; the
-    other runs complete; a rerun without the bug flies only that run."""
+    other runs complete; a rerun without the bug flies only that run. One run per worker
+    (--no-batch): a batched group flies no Flight.fly (tests/test_campaign_batch.py)."""
     import ftcbed.flight.assemble
     real = ftcbed.flight.assemble.Flight.fly
 
@@ -147,13 +151,13 @@ def test_raising_run_is_recorded_and_the_campaign_goes_on(tmp_path, monkeypatch,
     monkeypatch.setattr(ftcbed.flight.assemble.Flight, "fly", flaky)
     c = campaign(tmp_path, seeds="1-3")
     out = tmp_path / "o"
-    assert main(["campaign", str(c), "--out", str(out), "--jobs", "2"]) == 1
+    assert main(["campaign", str(c), "--out", str(out), "--jobs", "2", "--no-batch"]) == 1
     r = {x["seed"]: x for x in rows(out)}
     assert r["2"]["status"] == "error" and "ZeroDivisionError: planted bug" in r["2"]["error"]
     assert r["1"]["status"] == r["3"]["status"] == "completed"
     monkeypatch.setattr(ftcbed.flight.assemble.Flight, "fly", real)
     capsys.readouterr()
-    assert main(["campaign", str(c), "--out", str(out), "--jobs", "2"]) == 0
+    assert main(["campaign", str(c), "--out", str(out), "--jobs", "2", "--no-batch"]) == 0
     assert "2 runs were in the store, 1 flown now" in capsys.readouterr().out
     assert [x["status"] for x in rows(out)] == ["completed"] * 3
 
@@ -206,12 +210,13 @@ def test_resume_after_sigint(tmp_path):
 def test_sigkill_of_a_worker_mid_run_then_resume(tmp_path):
     """SIGKILL one worker while it flies: that run is 'worker_died', the campaign goes on
     and exits 1; the rerun flies only the killed run (the finished ones' run.json are
-    untouched) and the table is complete."""
+    untouched) and the table is complete. One run per worker (--no-batch; a batched
+    group's worker killed midway: tests/test_campaign_batch.py)."""
     # 120 s flights (about 1 s of CPU each, more under load): the victim is still flying
     # 0.3 s after it started (an 8-s flight could finish first and leave nothing to kill)
     c = campaign(tmp_path, seeds="1-4", duration=120)
     out = tmp_path / "o"
-    p = start([str(c), "--out", str(out), "--jobs", "2"], tmp_path)
+    p = start([str(c), "--out", str(out), "--jobs", "2", "--no-batch"], tmp_path)
     wait_for(lambda: len(children(p.pid)) >= 1)
     time.sleep(0.3)                       # inside the flight
     victim = children(p.pid)[0]
@@ -224,7 +229,7 @@ def test_sigkill_of_a_worker_mid_run_then_resume(tmp_path):
     assert sum(x["status"] == "completed" for x in r) == 3
     done = finished(out)
     before = {d: (out / "runs" / d / "run.json").stat().st_mtime_ns for d in done}
-    p2 = start([str(c), "--out", str(out), "--jobs", "2"], tmp_path)
+    p2 = start([str(c), "--out", str(out), "--jobs", "2", "--no-batch"], tmp_path)
     o2, e2 = p2.communicate(timeout=300)
     assert p2.returncode == 0, e2
     assert "3 runs were in the store, 1 flown now" in o2

@@ -17,8 +17,8 @@ another, as `ftcbed.campaign.store.local_task` does: a group interrupted midway 
 finished runs stored, and the next campaign flies the others. A group the batch refuses
 when built (a law it does not fly, a servo, a plant that cannot be built or trimmed) or
 that fails flies its runs one by one (`local_task`); a run whose end the batch cannot
-record as the loop does flies alone. The per-run timeout bounds the whole group: runs x
-timeout_s (the executor's weight).
+record as the loop does flies alone. With a per-run timeout every run flies alone (the
+batch cannot stop one run at its deadline; the executor would kill the whole group).
 """
 from __future__ import annotations
 
@@ -52,9 +52,11 @@ def group_key(spec: RunSpec) -> str:
     return json.dumps(sc, sort_keys=True, default=str)
 
 
-def plan(specs) -> tuple[list, list]:
+def plan(specs, jobs: int = 1) -> tuple[list, list]:
     """(groups, alone): groups [(key, [spec, ...])] of batchable specs (in their order, at
-    most BATCH_MAX each), alone [(spec, why)] the specs that fly one by one."""
+    most BATCH_MAX each, and each set of equal keys cut into at least `jobs` groups when
+    it has that many runs, so that every worker has one), alone [(spec, why)] the specs
+    that fly one by one."""
     groups: dict[str, list] = {}
     alone = []
     for s in specs:
@@ -65,8 +67,9 @@ def plan(specs) -> tuple[list, list]:
             alone.append((s, why))
     out = []
     for key, g in groups.items():
-        for lo in range(0, len(g), BATCH_MAX):
-            out.append((key, g[lo:lo + BATCH_MAX]))
+        size = max(1, min(BATCH_MAX, -(-len(g) // max(1, jobs))))
+        for lo in range(0, len(g), size):
+            out.append((key, g[lo:lo + size]))
     return out, alone
 
 

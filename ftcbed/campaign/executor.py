@@ -1,7 +1,7 @@
 """Executors: run many independent tasks, isolate their failures, report as they finish.
 
     ex = LocalExecutor(jobs=2, timeout_s=600)       # or DaskExecutor(scheduler=None, jobs=2)
-    ex.run(tasks, on_done)                           # tasks: [(key, fn, args[, weight])]
+    ex.run(tasks, on_done)                           # tasks: [(key, fn, args)]
 
 `on_done(key, Outcome)` is called in the calling process as each task ends, in
 completion order (not submission order). Outcome.status:
@@ -12,8 +12,7 @@ completion order (not submission order). Outcome.status:
   clock starts when its worker reports it executing; the flight also checks its
   own deadline, ftcbed.campaign.store.fly_one, and returns a timeout where it can);
 - "worker_died": the process running it died (signal, os._exit, out of memory).
-A failed task never stops the others. A task's optional weight (LocalExecutor: default 1)
-multiplies its timeout: a task that flies that many runs (ftcbed.campaign.batching).
+A failed task never stops the others.
 
 LocalExecutor: one fresh process per task (fork where available), at most `jobs` at
 once, its own bookkeeping (no pool to break): a dead process is that task's failure
@@ -132,13 +131,13 @@ class LocalExecutor:
         try:
             while (pending or running) and not stop():
                 while pending and len(running) < self.jobs:
-                    key, fn, args, *weight = pending.pop()
+                    key, fn, args = pending.pop()
                     r, w = ctx.Pipe(duplex=False)
                     p = ctx.Process(target=_child, args=(w, me, fn, args), daemon=False)
                     p.start()
                     _own_group(p.pid)
                     w.close()
-                    running[key] = [p, r, time.monotonic(), None, weight[0] if weight else 1]
+                    running[key] = [p, r, time.monotonic(), None]
                     self.children = [v[0].pid for v in running.values()]
                     if on_start:
                         on_start(key, p.pid)
@@ -146,14 +145,13 @@ class LocalExecutor:
                 wait_s = 0.5
                 if limit is not None:
                     now = time.monotonic()
-                    wait_s = max(0.01, min([wait_s] + [v[2] + limit * v[4] - now
-                                                       for v in running.values()]))
+                    wait_s = max(0.01, min([wait_s] + [v[2] + limit - now for v in running.values()]))
                 objs = [v[1] for v in running.values() if v[3] is None] + \
                        [v[0].sentinel for v in running.values()]
                 wait(objs, timeout=wait_s)
                 now = time.monotonic()
                 for key in list(running):
-                    p, conn, t0, msg, weight = running[key]
+                    p, conn, t0, msg = running[key]
                     if msg is None and conn.poll():
                         try:
                             msg = running[key][3] = conn.recv()
@@ -176,7 +174,7 @@ class LocalExecutor:
                             on_done(key, Outcome("worker_died", None,
                                                  f"the worker process (pid {p.pid}) {how} "
                                                  "before the run finished", wall))
-                    elif limit is not None and now - t0 > limit * weight:
+                    elif limit is not None and now - t0 > limit:
                         _kill_group(p)
                         p.join()
                         conn.close()
@@ -188,9 +186,9 @@ class LocalExecutor:
                                              now - t0))
             return not stop()
         finally:
-            for p, _conn, *_ in running.values():  # interrupted: no worker outlives us
+            for p, _conn, _, _ in running.values():  # interrupted: no worker outlives us
                 _kill_group(p)
-            for p, conn, *_ in running.values():
+            for p, conn, _, _ in running.values():
                 p.join()
                 conn.close()
             self.children = []

@@ -461,17 +461,19 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
             campaign_store.preload(specs)                # the forked workers start warm
         alone: list[tuple] = [(s, None) for s in by_id.values()]
         groups: list = []
-        if batch and executor.name == "local":
-            groups, alone = batching.plan(list(by_id.values()))
+        if batch and executor.name == "local" and timeout_s is None:
+            groups, alone = batching.plan(list(by_id.values()), executor.jobs)
         elif batch:
-            alone = [(s, "executor dask: the batch flies with the local executor")
-                     for s in by_id.values()]
+            why = ("executor dask: the batch flies with the local executor"
+                   if executor.name != "local" else
+                   f"a per-run timeout ({timeout_s:g} s): the batch cannot stop one run at it")
+            alone = [(s, why) for s in by_id.values()]
         tasks = []
         for _key, g in groups:
             key = f"batch-{run_id(g[0])}-{len(g)}"
             group_of[key] = [run_id(s) for s in g]
             tasks.append((key, batching.batch_task,
-                          ([s.to_json() for s in g], str(store.root), timeout_s), len(g)))
+                          ([s.to_json() for s in g], str(store.root), timeout_s)))
         tasks += [(run_id(s), campaign_store.local_task, (s.to_json(), str(store.root),
                                                           timeout_s)) for s, _ in alone]
         if paths is not None and batch:
