@@ -134,6 +134,11 @@ def test_what_the_batch_cannot_fly_goes_the_single_path_said_why(tmp_path):
     groups, alone = batching.plan(camp.specs)
     assert [len(g) for _, g in groups] == [3, 3] and len(alone) == 6
     assert len({k for k, _ in groups}) == 2     # the envelopes differ: two batches
+    assert [len(g) for _, g in batching.plan(camp.specs, jobs=2)[0]] == [2, 1, 2, 1]
+    # an hour at 1 kHz: 3.6e6 plant steps of wind and 360 001 whole rows, about 590 MiB
+    hour = type(spec)(**{**spec.__dict__, "scenario": dict(spec.scenario, duration_s=3600.0)})
+    groups, alone = batching.plan([hour])
+    assert not groups and "a long run" in alone[0][1]
 
 
 @pytest.mark.parametrize("status", ["completed", "ground_impact"])

@@ -9,7 +9,8 @@ ftcbed.flight.batch can fly its case (`case_refusal`: no sensors, no shear, step
 at most MAX_CHANGES changes). Batchable runs are grouped by everything of their scenario
 but the seed, the wind, the faults, the name, the description and the outputs (the
 batch's aircraft share the plant, the law, the reference, the envelope, the initial
-condition, the rates and the duration), at most BATCH_MAX runs a group. A group is flown
+condition, the rates and the duration), at most BATCH_MAX runs and BATCH_BYTES of arrays a
+group (a run whose own arrays exceed it flies alone). A group is flown
 in one compiled call (`IdealBatch.run(full=True)`); then each run's Record is made from its
 rows (`IdealBatch.record`: the stepper's columns from the record's one declaration, bit for
 bit the single flight's) and its outputs written and committed to the store one run after
@@ -32,6 +33,7 @@ from ftcbed.campaign.store import Store, local_task, outcome_of, run_id, store_o
 from ftcbed.campaign.sweep import RunSpec, scenario_from_spec
 
 BATCH_MAX = 64       # runs per group (one worker, one compiled call)
+BATCH_BYTES = 256 * 2**20   # a group's arrays in RAM (the rows kept whole, the wind per step)
 #: scenario keys the aircraft of a batch may differ in (each run's own, `IdealBatch.start`)
 PER_RUN_KEYS = ("seed", "wind", "faults", "name", "description", "outputs")
 
@@ -44,6 +46,16 @@ def refusal(spec: RunSpec) -> str | None:
     if spec.controller != "proposed":
         return f"controller {spec.controller}: the batch flies the paper's law (proposed)"
     return case_refusal(scenario_from_spec(spec))
+
+
+def run_bytes(spec: RunSpec) -> int:
+    """What one run holds in a batch's RAM: its rows kept whole (FULL floats a tick) and its
+    wind at every plant step (the WND values, the series' 3 x 3 and the times)."""
+    from ftcbed.flight.batch import FULL  # lazy: start-up budget: compiled kernels
+    sc = spec.scenario
+    ticks = int(round(sc["duration_s"] * sc["control_rate_hz"]))
+    steps = int(round(sc["duration_s"] * sc["sim_rate_hz"]))
+    return 8 * ((ticks + 1) * FULL + steps * (6 + 9 + 1))
 
 
 def group_key(spec: RunSpec) -> str:
@@ -61,13 +73,17 @@ def plan(specs, jobs: int = 1) -> tuple[list, list]:
     alone = []
     for s in specs:
         why = refusal(s)
+        if why is None and run_bytes(s) > BATCH_BYTES:
+            why = (f"a long run: its batch arrays would hold {run_bytes(s) / 2**20:.0f} MiB "
+                   f"(at most {BATCH_BYTES // 2**20} MiB a group)")
         if why is None:
             groups.setdefault(group_key(s), []).append(s)
         else:
             alone.append((s, why))
     out = []
     for key, g in groups.items():
-        size = max(1, min(BATCH_MAX, -(-len(g) // max(1, jobs))))
+        size = max(1, min(BATCH_MAX, -(-len(g) // max(1, jobs)),
+                          BATCH_BYTES // run_bytes(g[0])))
         for lo in range(0, len(g), size):
             out.append((key, g[lo:lo + size]))
     return out, alone
