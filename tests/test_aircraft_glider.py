@@ -142,3 +142,71 @@ def test_every_glider_has_its_throttle_held_at_zero(name, why):
     if why:
         p = JSBSimPlant(name, 120.0, actuators=Actuators(throttle_max=0.6))
         assert p.fdm["ftcbed/throttle/max"] == 0.6           # the scenario's key wins
+
+
+def _speedbrake_on_throttle_glider(tmp_path):
+    """JSBSim's sgs126 whose speedbrake is driven by the throttle command (as the
+    Pterosaur's systems drive its wing flapping and gear from fcs/throttle-pos-norm): a
+    glider whose drag depends on the throttle."""
+    import shutil
+
+    from ftcbed.fdm.jsbsim.aircraft import BUNDLED_ROOT
+    d = tmp_path / "sbglider"
+    shutil.copytree(BUNDLED_ROOT / "aircraft" / "sgs126", d)
+    (d / "sgs126.xml").rename(d / "sbglider.xml")
+    main = d / "sbglider.xml"
+    text = main.read_text()
+    assert text.count("<input>fcs/speedbrake-cmd-norm</input>") == 1
+    main.write_text(text.replace("<input>fcs/speedbrake-cmd-norm</input>",
+                                 "<input>fcs/throttle-cmd-norm</input>"))
+    return resolve_aircraft(str(d))
+
+
+def _new_fdm_at_the_start(ac):
+    """A fresh exec at the scenario's default start (gravity as trim_aircraft sets it)."""
+    from ftcbed.fdm.jsbsim.trim import LONGITUDE_DEG
+    fdm = ac.new_fdm(1.0 / 120.0)
+    fdm["ic/lat-geod-deg"] = LATITUDE_DEG
+    fdm["ic/long-gc-deg"] = LONGITUDE_DEG
+    return fdm
+
+
+def test_the_glide_angle_is_the_glide_at_throttle_0(tmp_path):
+    """A glider flies with its throttle held at 0 (flown_as_glider), so the glide angle
+    glide_angle names is the one at throttle 0: for a glider whose drag depends on the
+    throttle (the sgs126 with its speedbrake on the throttle command: full speedbrake adds
+    CD 0.01), the named glide (-2.19 deg at 21.1 m/s, the sgs126's own) is where the glide
+    trim (throttle 0) holds, residuals inside the tolerances; at full throttle, speedbrake
+    out, the glide is steeper (-3.31 deg) and is no trim at throttle 0."""
+    from ftcbed.fdm.jsbsim.trim import ACCEL_TOL_MPS2, QDOT_TOL_RAD_S2, trim_aircraft
+    ac = _speedbrake_on_throttle_glider(tmp_path)
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    with c_stdout_silenced():
+        g = glide_angle(_new_fdm_at_the_start(ac), V, H, lims, ac.alpha_max_rad)
+        assert math.degrees(g) == pytest.approx(-2.19, abs=0.01)
+        fdm = _new_fdm_at_the_start(ac)
+        tp = trim_aircraft(fdm, V, H, g, lims, ac.alpha_max_rad)
+    assert tp.method == "glide" and tp.throttle == 0.0
+    assert fdm["fcs/speedbrake-pos-norm"] == 0.0
+    assert abs(tp.residual[0]) <= ACCEL_TOL_MPS2 and abs(tp.residual[1]) <= ACCEL_TOL_MPS2 \
+        and abs(tp.residual[2]) <= QDOT_TOL_RAD_S2, tp.residual
+    with c_stdout_silenced(), pytest.raises(TrimError, match="its glide at 21.1 m/s is gamma "
+                                                            "-2.19 deg"):
+        trim_aircraft(_new_fdm_at_the_start(ac), V, H, math.radians(-3.31), lims,
+                      ac.alpha_max_rad)
+
+
+def test_a_glider_trims_exactly_on_its_glide():
+    """At its own glide angle (glide_angle: three equations, three unknowns) the glider's
+    trim over (alpha, elevator) is an exact equilibrium: the sgs126 at 21.1 m/s, 1000 m
+    (no engine: every evaluation is deterministic), residuals at JSBSim's rounding,
+    measured below 1e-13 m/s^2 and rad/s^2 (asserted 1e-10: five orders inside the
+    acceptance tolerances, so a solver stopped early on its own scaling fails it)."""
+    from ftcbed.fdm.jsbsim.trim import trim_aircraft
+    ac = resolve_aircraft("sgs126")
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    with c_stdout_silenced():
+        g = glide_angle(_new_fdm_at_the_start(ac), V, H, lims, ac.alpha_max_rad)
+        tp = trim_aircraft(_new_fdm_at_the_start(ac), V, H, g, lims, ac.alpha_max_rad)
+    assert tp.method == "glide"
+    assert max(abs(r) for r in tp.residual) <= 1e-10, tp.residual

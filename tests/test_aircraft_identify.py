@@ -208,3 +208,28 @@ def test_glider_identified_with_its_engines_as_flown():
     mach = 72.4 / 328.58          # the speed of sound at 3000 m (ISA), m/s
     assert i.airframe.Cmde == pytest.approx(-1.0 + 0.375 * mach - 0.2 * 0.1, rel=0.02)
     assert -1.2 < i.airframe.Cmalpha < -0.4
+
+
+@pytest.mark.parametrize("travel_rad, start_rad", [((0.0, 0.34), 0.0), ((-0.34, 0.0), 0.0),
+                                                    ((0.05, 0.35), 0.2), ((-0.4, -0.1), -0.25)])
+def test_own_solver_starts_at_zero_elevator_when_the_travel_holds_it(monkeypatch, travel_rad,
+                                                                     start_rad):
+    """ftcbed's solver (no start given) starts from elevator 0 rad whenever the travel holds
+    0, limits included, mid-travel otherwise (the march's start too): the elevator of its
+    first evaluation (the pa28, 45 m/s, 1000 m; the start is kept 1e-9 rad inside the
+    bounds), the solver stopped there."""
+    from ftcbed.fdm.jsbsim import trim as T
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def record(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, de_rad, *rest, **kw):
+        seen.append(de_rad)
+        raise Stop
+
+    monkeypatch.setattr(T, "evaluate", record)
+    ac = resolve_aircraft("pa28")
+    with pytest.raises(Stop):
+        solve_trim(ac.new_fdm(1 / 120), 45.0, 1000.0, 0.0, travel_rad, ac.alpha_max_rad)
+    assert seen == [pytest.approx(start_rad, abs=2e-9)]

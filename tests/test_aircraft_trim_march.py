@@ -153,3 +153,25 @@ def test_march_starts_at_zero_elevator_when_the_travel_holds_it(monkeypatch, tra
         T.march_trim(ac.new_fdm(1.0 / 120.0), 50.0, H, 0.0, travel_rad, ac.alpha_max_rad,
                      (0.0, 1.0), 0.0)
     assert seen == [pytest.approx(start_rad, abs=1e-15)]
+
+
+def test_an_altitude_error_closes_at_one_over_20_s():
+    """The march's altitude loop (docs/aircraft.md: the altitude error closes through the
+    flight path at 1/20 s): an aircraft that flies the flight-path command exactly
+    (h' = V sin(gamma_cmd), a level reference at 1000 m) closes a 5 m altitude error as
+    exp(-t / 20 s): its time constant from the response, ln(e(0) / e(t)) / t over 60 s
+    (explicit Euler, 0.01 s), is 20 s to 0.5 % (the sine and the step: measured 19.995);
+    on either side of the reference and at 30 and 90 m/s. A large error climbs at the
+    command's limit, 0.05 rad."""
+    from ftcbed.fdm.jsbsim.trim import flight_path_command_rad
+    dt, n = 0.01, 6000
+    for v_mps in (30.0, 90.0):
+        for e0_m in (5.0, -5.0):
+            h = 1000.0 - e0_m
+            for _ in range(n):
+                h += v_mps * math.sin(flight_path_command_rad(0.0, 1000.0 - h, v_mps)) * dt
+            tau_s = n * dt / math.log(e0_m / (1000.0 - h))
+            assert tau_s == pytest.approx(20.0, rel=5e-3), (v_mps, e0_m, tau_s)
+    assert flight_path_command_rad(0.0, 500.0, 45.0) == 0.05
+    assert flight_path_command_rad(0.0, -500.0, 45.0) == -0.05
+    assert flight_path_command_rad(math.radians(3.0), 0.0, 45.0) == math.radians(3.0)

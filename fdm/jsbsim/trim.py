@@ -45,6 +45,23 @@ class TrimError(RuntimeError):
     """No trim exists (or none was found) within the bounds."""
 
 
+def within_tolerances(r, udot_tol_mps2: float = ACCEL_TOL_MPS2) -> bool:
+    """True when the residuals r = (udot m/s^2, wdot m/s^2, qdot rad/s^2) are a trim:
+    |udot| <= udot_tol_mps2, |wdot| <= ACCEL_TOL_MPS2, |qdot| <= QDOT_TOL_RAD_S2."""
+    return abs(r[0]) <= udot_tol_mps2 and abs(r[1]) <= ACCEL_TOL_MPS2 and \
+        abs(r[2]) <= QDOT_TOL_RAD_S2
+
+
+def residuals_text(r) -> str:
+    """The residuals r (udot m/s^2, wdot m/s^2, qdot rad/s^2) in a TrimError's words."""
+    return f"udot {r[0]:.3g} m/s^2, wdot {r[1]:.3g} m/s^2, qdot {r[2]:.3g} rad/s^2"
+
+
+def tolerances_text(udot_tol_mps2: float = ACCEL_TOL_MPS2) -> str:
+    """within_tolerances' tolerances (udot, wdot, qdot) in a TrimError's words."""
+    return f"{udot_tol_mps2:g}, {ACCEL_TOL_MPS2:g}, {QDOT_TOL_RAD_S2:g}"
+
+
 #: what sets a scenario's trim condition (the `keys` of trim_condition for run and validate)
 SCENARIO_TRIM_KEYS = "initial.airspeed_mps / altitude_m / gamma_deg"
 
@@ -171,6 +188,13 @@ def start_engines(fdm) -> None:
         fdm.suspend_integration()
 
 
+def elevator_start_rad(limits_rad: tuple[float, float]) -> float:
+    """The elevator (rad) the numerical trims start from: 0 when the travel limits_rad
+    (min, max) holds it, limits included, else mid-travel."""
+    lo, hi = limits_rad
+    return 0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)
+
+
 def release(fdm) -> None:
     """Leave trim mode and resume the integration (the state stays where it is)."""
     fdm.set_trim_status(False)
@@ -198,8 +222,7 @@ def solve_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
         return np.where(np.isfinite(r), r, 1e12)
 
     if x0 is None:
-        x0 = (math.radians(3.0), 0.5 * (lo[1] + hi[1]) if not lo[1] <= 0.0 <= hi[1] else 0.0,
-              0.6)
+        x0 = (math.radians(3.0), elevator_start_rad(elevator_limits_rad), 0.6)
     x0 = np.clip(np.asarray(x0, float), lo + 1e-9, hi - 1e-9)
     best = None
     # a coarse start in throttle first (the throttle-speed curve is flat near the drag bucket)
@@ -215,9 +238,7 @@ def solve_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     x = best.x
     r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, x[0], x[1], x[2], heading_rad,
                  elevator_prop=elevator_prop)
-    ok = abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2 and \
-        abs(r[2]) <= QDOT_TOL_RAD_S2
-    if not ok:
+    if not within_tolerances(r):
         names = ("alpha", "elevator", "throttle")
         units = (lambda v: f"{math.degrees(v):.2f} deg", lambda v: f"{math.degrees(v):.2f} deg",
                  lambda v: f"{v:.3f}")
@@ -227,9 +248,8 @@ def solve_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
                  if abs(x[i] - lo[i]) <= 1e-6 * max(1, abs(lo[i]))
                  or abs(x[i] - hi[i]) <= 1e-6 * max(1, abs(hi[i]))]
         raise TrimError(
-            f"no trim: residuals udot {r[0]:.3g} m/s^2, wdot {r[1]:.3g} m/s^2, qdot "
-            f"{r[2]:.3g} rad/s^2 (tolerances {ACCEL_TOL_MPS2:g}, {ACCEL_TOL_MPS2:g}, "
-            f"{QDOT_TOL_RAD_S2:g}) at alpha {math.degrees(x[0]):.2f} deg, elevator "
+            f"no trim: residuals {residuals_text(r)} (tolerances {tolerances_text()}) at "
+            f"alpha {math.degrees(x[0]):.2f} deg, elevator "
             f"{math.degrees(x[1]):.2f} deg, throttle {x[2]:.3f}; "
             + ("bound: " + ", ".join(bound) if bound else "no bound active (no equilibrium found)"))
     return TrimPoint(float(x[0]), float(x[1]), float(x[2]), tuple(float(v) for v in r), "ftcbed")
@@ -278,8 +298,7 @@ def trim_aircraft(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     if x0 is not None and lo <= x0[1] <= hi and throttle_limits[0] <= x0[2] <= throttle_limits[1] \
             and ALPHA_MIN_RAD <= x0[0] <= a_hi:
         r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, *x0, heading_rad)
-        if abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2 and \
-                abs(r[2]) <= QDOT_TOL_RAD_S2:
+        if within_tolerances(r):
             release(fdm)
             return TrimPoint(float(x0[0]), float(x0[1]), float(x0[2]),
                              tuple(float(v) for v in r), "jsbsim")
@@ -368,12 +387,10 @@ def fbw_preset_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: floa
     x, r = seen[thr]
     at(thr)     # the exec left at the trim (the FCS settled at its throttle)
     x, r = seen[thr]
-    if not (abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2
-            and abs(r[2]) <= QDOT_TOL_RAD_S2):
+    if not within_tolerances(r):
         raise TrimError(
-            f"no trim over the fly-by-wire integrator's state ({FBW_PRESET}): residuals udot "
-            f"{r[0]:.3g} m/s^2, wdot {r[1]:.3g} m/s^2, qdot {r[2]:.3g} rad/s^2 (tolerances "
-            f"{ACCEL_TOL_MPS2:g}, {ACCEL_TOL_MPS2:g}, {QDOT_TOL_RAD_S2:g}) at alpha "
+            f"no trim over the fly-by-wire integrator's state ({FBW_PRESET}): residuals "
+            f"{residuals_text(r)} (tolerances {tolerances_text()}) at alpha "
             f"{math.degrees(x[0]):.2f} deg, integrator state {x[1]:.4g}, throttle {thr:.3f} "
             f"(udot {u_lo:.3g} m/s^2 at throttle {t_lo:g}, {u_hi:.3g} at {t_hi:g})")
     return TrimPoint(float(x[0]), 0.0, float(thr), tuple(float(v) for v in r), "fbw-integrator")
@@ -546,8 +563,7 @@ def _glider_trim(fdm, airspeed_mps, altitude_m, gamma_rad, elevator_limits_rad,
                         xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
     r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, sol.x[0], sol.x[1], 0.0,
                  heading_rad, settle_engine=False)
-    if abs(r[0]) <= ACCEL_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2 and \
-            abs(r[2]) <= QDOT_TOL_RAD_S2:
+    if within_tolerances(r):
         return TrimPoint(float(sol.x[0]), float(sol.x[1]), 0.0, tuple(float(v) for v in r),
                          "glide")
     try:
@@ -575,6 +591,15 @@ ROLL_WN_RAD_S = 2.0
 GAMMA_KP, GAMMA_KI_1_S = 0.5, 0.1     # flight-path error -> pitch attitude (rad/rad, 1/s)
 ALT_TIME_S = 20.0           # altitude error closes at 1/ALT_TIME_S through gamma
 SPEED_KP_1_MPS, SPEED_KI_1_MPS_S = 0.1, 0.01     # throttle per m/s, per m s
+
+
+def flight_path_command_rad(gamma_rad: float, altitude_error_m: float,
+                            airspeed_mps: float) -> float:
+    """The march's flight-path command (rad): gamma_rad plus the altitude error
+    altitude_error_m (the reference's altitude minus the aircraft's, m) closed through the
+    flight path at 1/ALT_TIME_S at airspeed_mps (the correction within +-0.05 rad)."""
+    return gamma_rad + max(-0.05, min(0.05, altitude_error_m
+                                      / (max(airspeed_mps, 1.0) * ALT_TIME_S)))
 
 
 def _control_power(fdm, V, h, gamma, alpha, de, thr, heading):
@@ -618,7 +643,7 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
     lo_de, hi_de = elevator_limits_rad
-    de = 0.0 if lo_de <= 0.0 <= hi_de else 0.5 * (lo_de + hi_de)
+    de = elevator_start_rad(elevator_limits_rad)
     alpha0, thr = math.radians(3.0), 0.5
     m_de, m_a, l_da, n_dr = _control_power(fdm, airspeed_mps, altitude_m, gamma_rad, alpha0, de,
                                       thr, heading_rad)
@@ -669,7 +694,7 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
         phi = fdm["attitude/phi-rad"]
         # flight path (and altitude through it) -> pitch attitude command, PI
         h_ref = altitude_m + airspeed_mps * sin_g * t
-        g_ref = gamma_rad + max(-0.05, min(0.05, (h_ref - h) / (max(V, 1.0) * ALT_TIME_S)))
+        g_ref = flight_path_command_rad(gamma_rad, h_ref - h, V)
         g_err = g_ref - gam
         g_int = max(-0.3, min(0.3, g_int + GAMMA_KI_1_S * g_err * dt))
         theta_c = theta0 + GAMMA_KP * g_err + g_int
@@ -732,12 +757,10 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
                         diff_step=1e-4, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=60)
     x = (float(sol.x[0]), float(sol.x[1]), float(x_m[2]))
     r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, *x, heading_rad, settle_engine=False)
-    if not (abs(r[0]) <= MARCH_UDOT_TOL_MPS2 and abs(r[1]) <= ACCEL_TOL_MPS2
-            and abs(r[2]) <= QDOT_TOL_RAD_S2):
+    if not within_tolerances(r, MARCH_UDOT_TOL_MPS2):
         raise TrimError(
             f"settled after {march_s:.1f} s at alpha {math.degrees(x_m[0]):.2f} deg, elevator "
-            f"{math.degrees(x_m[1]):.2f} deg, throttle {x_m[2]:.3f}; polished residuals udot "
-            f"{r[0]:.3g} m/s^2, wdot {r[1]:.3g} m/s^2, qdot {r[2]:.3g} rad/s^2 outside the "
-            f"tolerances ({MARCH_UDOT_TOL_MPS2:g}, {ACCEL_TOL_MPS2:g}, {QDOT_TOL_RAD_S2:g})")
+            f"{math.degrees(x_m[1]):.2f} deg, throttle {x_m[2]:.3f}; polished residuals "
+            f"{residuals_text(r)} outside the tolerances ({tolerances_text(MARCH_UDOT_TOL_MPS2)})")
     fdm["fcs/aileron-cmd-norm"] = fdm["fcs/rudder-cmd-norm"] = 0.0
     return TrimPoint(x[0], x[1], x[2], tuple(float(v) for v in r), "time-march")

@@ -168,6 +168,8 @@ MODULES = {
         "tests/test_aircraft_identify.py::test_no_trim_names_residuals_and_bound",
         "tests/test_aircraft_identify.py::test_no_trim_above_a_throttle_floor_names_the_lower_limit",
         "tests/test_aircraft_identify.py::test_a_jsbsim_trim_off_in_udot_alone_is_not_taken",
+        "tests/test_aircraft_identify.py::"
+        "test_own_solver_starts_at_zero_elevator_when_the_travel_holds_it",
         "tests/test_aircraft_glider.py"]}),
     # the generated FCS: the file test first (a changed XML fails it at once), then the
     # chains flown on JSBSim
