@@ -214,22 +214,44 @@ def test_glider_identified_with_its_engines_as_flown():
                                                     ((0.05, 0.35), 0.2), ((-0.4, -0.1), -0.25)])
 def test_own_solver_starts_at_zero_elevator_when_the_travel_holds_it(monkeypatch, travel_rad,
                                                                      start_rad):
-    """ftcbed's solver (no start given) starts from elevator 0 rad whenever the travel holds
-    0, limits included, mid-travel otherwise (the march's start too): the elevator of its
-    first evaluation (the pa28, 45 m/s, 1000 m; the start is kept 1e-9 rad inside the
-    bounds), the solver stopped there."""
+    """ftcbed's solver (no start given) starts from alpha 3 deg, throttle 0.6 and elevator
+    0 rad whenever the travel holds 0, limits included, mid-travel otherwise (the march's
+    start too): its first evaluation (the pa28, 45 m/s, 1000 m; the start is kept 1e-9
+    inside the bounds), the solver stopped there."""
     from ftcbed.fdm.jsbsim import trim as T
     seen = []
 
     class Stop(Exception):
         pass
 
-    def record(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, de_rad, *rest, **kw):
-        seen.append(de_rad)
+    def record(fdm, airspeed_mps, altitude_m, gamma_rad, alpha_rad, de_rad, throttle, *rest,
+               **kw):
+        seen.append((alpha_rad, de_rad, throttle))
         raise Stop
 
     monkeypatch.setattr(T, "evaluate", record)
     ac = resolve_aircraft("pa28")
     with pytest.raises(Stop):
         solve_trim(ac.new_fdm(1 / 120), 45.0, 1000.0, 0.0, travel_rad, ac.alpha_max_rad)
-    assert seen == [pytest.approx(start_rad, abs=2e-9)]
+    assert seen == [pytest.approx((math.radians(3.0), start_rad, 0.6), abs=2e-9)]
+
+
+@pytest.mark.parametrize("limit", ["elevator min", "elevator max", "throttle min",
+                                   "throttle max"])
+def test_a_jsbsim_trim_on_a_travel_limit_is_taken(limit):
+    """JSBSim's trim is taken when it lies within the travel, limits included: the c172x at
+    50 m/s, 1000 m, level, trimmed again with the elevator's or the throttle's travel
+    ending exactly at JSBSim's trim value is JSBSim's trim again (method "jsbsim", the same
+    alpha, elevator and throttle to the bit), not ftcbed's solver."""
+    ac = resolve_aircraft("c172x")
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    ref = trim_aircraft(ac.new_fdm(1 / 120), 50.0, 1000.0, 0.0, lims, ac.alpha_max_rad)
+    assert ref.method == "jsbsim"
+    e, t = ref.elevator_rad, ref.throttle
+    travel = {"elevator min": ((e, lims[1]), (0.0, 1.0)),
+              "elevator max": ((lims[0], e), (0.0, 1.0)),
+              "throttle min": (lims, (t, 1.0)), "throttle max": (lims, (0.0, t))}[limit]
+    tp = trim_aircraft(ac.new_fdm(1 / 120), 50.0, 1000.0, 0.0, travel[0], ac.alpha_max_rad,
+                       travel[1])
+    assert (tp.method, tp.alpha_rad, tp.elevator_rad, tp.throttle) == \
+        ("jsbsim", ref.alpha_rad, e, t)
