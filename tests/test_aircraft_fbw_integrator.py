@@ -74,3 +74,24 @@ def test_f22_trims_over_its_integrator_and_holds_the_trim_in_flight():
         assert other[FBW_PRESET] == 0.0
         assert other["fcs/pitch-rate-integrator"] == other[FBW_PRESET_RAW]
     assert abs(other[FBW_PRESET_RAW]) > 1e-4
+
+
+@pytest.mark.slow
+def test_f22_without_a_trim_in_its_throttle_travel_is_a_trim_error():
+    """No throttle of the travel trims the f22 (100.8 m/s, 1000 m, level) when the travel
+    lies just above its trim throttle (+0.002 .. +0.004: udot a few 1e-2 m/s^2, the same
+    sign at both ends): a TrimError naming the residuals and udot at both ends of the
+    travel (the nearer end taken), not a root search on an interval that does not bracket
+    one."""
+    from ftcbed.fdm.jsbsim.trim import TrimError
+    ac = resolve_aircraft("f22")
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    t = trim_aircraft(ac.new_fdm(1 / 1000), 100.8, 1000.0, 0.0, lims, ac.alpha_max_rad).throttle
+    with pytest.raises(TrimError, match="no trim over the fly-by-wire integrator's state") as ei:
+        trim_aircraft(ac.new_fdm(1 / 1000), 100.8, 1000.0, 0.0, lims, ac.alpha_max_rad,
+                      (t + 0.002, t + 0.004))
+    msg = str(ei.value)
+    u_lo = float(msg.split("(udot ")[1].split(" m/s^2")[0])
+    u_hi = float(msg.split(", ")[-1].split(" at ")[0])
+    assert 0.0 < u_lo < u_hi < 0.5, msg            # more thrust than drag at both ends
+    assert f"throttle {t + 0.002:.3f}" in msg, msg

@@ -210,3 +210,27 @@ def test_a_glider_trims_exactly_on_its_glide():
         tp = trim_aircraft(_new_fdm_at_the_start(ac), V, H, g, lims, ac.alpha_max_rad)
     assert tp.method == "glide"
     assert max(abs(r) for r in tp.residual) <= 1e-10, tp.residual
+
+
+def test_a_glide_search_without_a_glide_stops_at_its_budget(monkeypatch):
+    """glide_angle's least squares is bounded at 200 evaluations of its residuals (the
+    finite differences of its Jacobian aside): the Pterosaur (flown as a glider: its 0 W
+    engine; at throttle 0 its gear is down) has no steady glide at 10 m/s, 1000 m; the
+    search ends on that budget (status 0, 200 evaluations) and is a TrimError naming the
+    residuals."""
+    import scipy.optimize
+    real, runs = scipy.optimize.least_squares, []
+
+    def recorded(fun, x0, **kw):
+        sol = real(fun, x0, **kw)
+        runs.append((sol.status, sol.nfev))
+        return sol
+
+    monkeypatch.setattr(scipy.optimize, "least_squares", recorded)
+    ac = resolve_aircraft("Pterosaur")
+    with c_stdout_silenced(), pytest.raises(TrimError, match=r"^no steady glide at 10 m/s: "
+                                                            r"residuals udot "):
+        glide_angle(_new_fdm_at_the_start(ac), 10.0, H, (ac.elevator.min_rad,
+                                                         ac.elevator.max_rad),
+                    ac.alpha_max_rad)
+    assert runs == [(0, 200)]
