@@ -175,3 +175,62 @@ def test_an_altitude_error_closes_at_one_over_20_s():
     assert flight_path_command_rad(0.0, 500.0, 45.0) == 0.05
     assert flight_path_command_rad(0.0, -500.0, 45.0) == -0.05
     assert flight_path_command_rad(math.radians(3.0), 0.0, 45.0) == math.radians(3.0)
+
+
+class _Watched:
+    """A JSBSim exec whose reads are logged (key, value) in order, as the march reads them;
+    everything else is the exec's own."""
+
+    def __init__(self, fdm):
+        self.__dict__.update(_fdm=fdm, reads=[])
+
+    def __getattr__(self, name):
+        return getattr(self._fdm, name)
+
+    def __getitem__(self, key):
+        v = self._fdm[key]
+        self.reads.append((key, v))
+        return v
+
+    def __setitem__(self, key, value):
+        self._fdm[key] = value
+
+
+def test_the_march_stops_when_its_settle_criteria_have_held_2_s():
+    """The march stops at the first step at which udot (within 1e-3 m/s^2), wdot and qdot
+    (within 10x their tolerances), the airspeed (within 0.01 m/s) and gamma (within
+    0.005 deg) have held for MARCH_HOLD_S = 2 s (docs/aircraft.md): the criteria
+    re-evaluated from what the loop read each step (airspeed and gamma before the step,
+    the accelerations after it), the pa28 at 45 m/s, 1000 m, level; the loop's steps are
+    exactly those up to that first step."""
+    from ftcbed.fdm.jsbsim.trim import MARCH_HOLD_S, march_trim
+    from ftcbed.fdm.units import FT_M
+    ac = acm.resolve_aircraft("pa28")
+    dt = 1.0 / 120.0
+    fdm = _Watched(ac.new_fdm(dt))
+    with c_stdout_silenced():
+        tp = march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                        ac.alpha_max_rad, (0.0, 1.0), 0.0)
+    assert tp.method == "time-march"
+    steps, cur = [], None          # per loop step: airspeed, gamma (before), udot, wdot, qdot
+    for key, v in fdm.reads:
+        if key == "velocities/vt-fps":
+            cur = {"V": v * FT_M}
+            steps.append(cur)
+        elif cur is not None and key == "flight-path/gamma-rad" and "gam" not in cur:
+            cur["gam"] = v
+        elif cur is not None and key.startswith("accelerations/") and key not in cur:
+            cur[key] = v
+    held, stop = 0.0, None
+    for k, s in enumerate(steps):
+        ok = (abs(s["accelerations/udot-ft_sec2"] * FT_M) <= 1e-3
+              and abs(s["accelerations/wdot-ft_sec2"] * FT_M) <= 1e-2
+              and abs(s["accelerations/qdot-rad_sec2"]) <= 1e-2
+              and abs(V - s["V"]) <= 0.01 and abs(s["gam"]) <= math.radians(0.005))
+        held = held + dt if ok else 0.0
+        if held >= MARCH_HOLD_S:
+            stop = k
+            break
+    assert MARCH_HOLD_S == 2.0
+    assert stop is not None and len(steps) == stop + 1, (stop, len(steps))
+    assert 5.0 < stop * dt < 400.0

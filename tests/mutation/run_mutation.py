@@ -170,7 +170,10 @@ MODULES = {
         "tests/test_aircraft_identify.py::test_a_jsbsim_trim_off_in_udot_alone_is_not_taken",
         "tests/test_aircraft_identify.py::"
         "test_own_solver_starts_at_zero_elevator_when_the_travel_holds_it",
-        "tests/test_aircraft_glider.py"]}),
+        "tests/test_aircraft_identify.py::test_a_jsbsim_trim_on_a_travel_limit_is_taken",
+        "tests/test_aircraft_glider.py",
+        # the fly-by-wire integrator's trim (fbw_preset_trim, settle_throttle)
+        "tests/test_aircraft_fbw_integrator.py"]}),
     # the generated FCS: the file test first (a changed XML fails it at once), then the
     # chains flown on JSBSim
     "fcs": ("fdm/jsbsim/fcs.py", None, {"after": [
