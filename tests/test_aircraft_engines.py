@@ -190,3 +190,28 @@ def test_unpowered_propellers_are_feathered_and_the_glide_holds():
         assert fdm["propulsion/engine[1]/propeller-rpm"] == 0.0
         assert fdm["moments/m-prop-lbsft"] == 0.0
         assert abs(fdm["accelerations/qdot-rad_sec2"]) <= QDOT_TOL_RAD_S2
+
+
+def test_an_engine_just_above_the_usable_thrust_threshold_is_powered(tmp_path):
+    """The threshold of usable thrust is 2 % of the weight (1 / (L/D) at L/D 50: below it
+    no fixed-wing holds level flight): the pa28 with a 3 kW electric motor (a copy) gives
+    51 lbf held at rest, 2.6 % of its 1980 lbf (flying at 45 m/s it windmills: below 0),
+    so its engine is usable (trim.unpowered_engines: None), not flown as a glider."""
+    from ftcbed.fdm.jsbsim.trim import full_throttle_thrust_lbf, unpowered_engines
+    d = tmp_path / "wpa28"
+    shutil.copytree(acm.BUNDLED_ROOT / "aircraft" / "pa28", d)
+    (d / "Engines").mkdir()
+    (d / "Engines" / "weak.xml").write_text(
+        '<?xml version="1.0"?>\n<electric_engine name="weak">\n'
+        ' <power unit="WATTS"> 3000 </power>\n</electric_engine>\n')
+    text = (d / "pa28.xml").read_text()
+    assert '<engine file="engIO360C">' in text
+    (d / "wpa28.xml").write_text(text.replace('<engine file="engIO360C">',
+                                              '<engine file="weak">'))
+    (d / "pa28.xml").unlink()
+    ac = acm.resolve_aircraft(str(d))
+    with c_stdout_silenced():
+        rest, w = full_throttle_thrust_lbf(ac.new_fdm(1.0 / 120.0), 45.0, 1000.0, True, False)
+        why = unpowered_engines(lambda: ac.new_fdm(1.0 / 120.0), 45.0, 1000.0)
+    assert 0.02 < rest / w < 0.03, (rest, w)
+    assert why is None, why
