@@ -178,8 +178,8 @@ def test_an_altitude_error_closes_at_one_over_20_s():
 
 
 class _Watched:
-    """A JSBSim exec whose reads are logged (key, value) in order, as the march reads them;
-    everything else is the exec's own."""
+    """A JSBSim exec whose reads (key, value) and writes ("=" + key, value) are logged in
+    order, as the march makes them; everything else is the exec's own."""
 
     def __init__(self, fdm):
         self.__dict__.update(_fdm=fdm, reads=[])
@@ -193,6 +193,7 @@ class _Watched:
         return v
 
     def __setitem__(self, key, value):
+        self.reads.append(("=" + key, value))
         self._fdm[key] = value
 
 
@@ -234,3 +235,43 @@ def test_the_march_stops_when_its_settle_criteria_have_held_2_s():
     assert MARCH_HOLD_S == 2.0
     assert stop is not None and len(steps) == stop + 1, (stop, len(steps))
     assert 5.0 < stop * dt < 400.0
+
+
+def test_the_march_levels_the_wings_by_bank_its_integral_and_roll_rate():
+    """The march's wings-level loop (docs/aircraft.md) is a PID on bank: aileron =
+    -k (phi + 0.5 x the integral of phi + 0.8 s x p), the integral within +-0.5 rad s,
+    k from the measured roll control power (natural frequency 2 rad/s, damping 0.8: the
+    rate weight 2 x 0.8 / 2 s): the pa28 at 45 m/s, 1000 m, level (its propeller's torque
+    banks it); one k fitted by least squares to every unclipped aileron command the loop
+    wrote, from the bank and roll rate it read that step, leaves residuals at rounding
+    (measured 1e-16, asserted 1e-9 of the largest command)."""
+    import numpy as np
+    from ftcbed.fdm.jsbsim.trim import march_trim
+    ac = acm.resolve_aircraft("pa28")
+    dt = 1.0 / 120.0
+    fdm = _Watched(ac.new_fdm(dt))
+    with c_stdout_silenced():
+        march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                   ac.alpha_max_rad, (0.0, 1.0), 0.0)
+    rows, cur, phi_int = [], None, 0.0
+    for key, v in fdm.reads:
+        if key == "velocities/vt-fps":
+            cur = {}
+        elif cur is None:
+            continue
+        elif key == "attitude/phi-rad" and "phi" not in cur:
+            cur["phi"] = v
+            phi_int = max(-0.5, min(0.5, phi_int + v * dt))
+            cur["phi_int"] = phi_int
+        elif key == "velocities/p-rad_sec" and "p" not in cur:
+            cur["p"] = v
+        elif key == "=fcs/aileron-cmd-norm" and "a" not in cur and "p" in cur:
+            cur["a"] = v
+            rows.append(cur)
+    x = np.array([r["phi"] + 0.5 * r["phi_int"] + 0.8 * r["p"] for r in rows])
+    a = np.array([r["a"] for r in rows])
+    free = np.abs(a) < 1.0
+    assert free.sum() > 1000 and np.max(np.abs(a[free])) > 1e-4
+    k = -np.dot(x[free], a[free]) / np.dot(x[free], x[free])
+    assert k > 0.0
+    assert np.max(np.abs(a[free] + k * x[free])) <= 1e-9 * np.max(np.abs(a[free]))
