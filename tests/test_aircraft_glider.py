@@ -212,6 +212,7 @@ def test_a_glider_trims_exactly_on_its_glide():
     assert max(abs(r) for r in tp.residual) <= 1e-10, tp.residual
 
 
+@pytest.mark.slow
 def test_a_glide_search_without_a_glide_stops_at_its_budget(monkeypatch):
     """glide_angle's least squares is bounded at 200 evaluations of its residuals (the
     finite differences of its Jacobian aside): the Pterosaur (flown as a glider: its 0 W
