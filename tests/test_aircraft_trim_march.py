@@ -275,3 +275,61 @@ def test_the_march_levels_the_wings_by_bank_its_integral_and_roll_rate():
     k = -np.dot(x[free], a[free]) / np.dot(x[free], x[free])
     assert k > 0.0
     assert np.max(np.abs(a[free] + k * x[free])) <= 1e-9 * np.max(np.abs(a[free]))
+
+
+def test_the_march_pitch_loop_has_its_natural_frequency():
+    """The march's pitch loop (docs/aircraft.md): elevator = its integral (0.3/s of the
+    proportional gain) - k_th (theta - theta_cmd) - k_q q, theta_cmd = theta0 + 0.5 x the
+    flight-path error + its integral (0.1/s), with k_th = (wn^2 + |M_alpha|) / M_de and
+    k_q = 2 x 0.8 sqrt(wn^2 + |M_alpha|) / M_de, wn = 2 rad/s: the pa28 at 45 m/s, 1000 m,
+    level; (k_th, k_q and the start) fitted by least squares to every elevator command the
+    loop wrote, from what it read that step (residuals at rounding: measured 7e-16 rad,
+    asserted 1e-10), give wn^2 + |M_alpha| = (1.6 k_th / k_q)^2; with |M_alpha| measured
+    here (central differences of JSBSim's qdot, +-0.5 deg of alpha at the march's start:
+    -37.07 rad/s^2) wn is 2 rad/s to 0.5 % (measured 1.9988: the loop measures with +-1
+    deg)."""
+    import numpy as np
+    from ftcbed.fdm.jsbsim.trim import evaluate, flight_path_command_rad, march_trim
+    from ftcbed.fdm.units import FT_M
+    ac = acm.resolve_aircraft("pa28")
+    dt = 1.0 / 120.0
+    fdm = _Watched(ac.new_fdm(dt))
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    with c_stdout_silenced():
+        march_trim(fdm, V, H, 0.0, lims, ac.alpha_max_rad, (0.0, 1.0), 0.0)
+    rows, cur = [], None
+    for key, v in fdm.reads:
+        if key == "velocities/vt-fps":
+            cur = {"V": v * FT_M}
+        elif cur is None:
+            continue
+        elif key in ("position/h-sl-ft", "flight-path/gamma-rad", "attitude/theta-rad",
+                     "velocities/q-rad_sec") and key not in cur:
+            cur[key] = v
+        elif key == "=ftcbed/elevator-cmd-in-rad" and "de" not in cur and \
+                "velocities/q-rad_sec" in cur:
+            cur["de"] = v
+            rows.append(cur)
+    theta0, g_int, th_err, q, de, s_err = math.radians(3.0), 0.0, [], [], [], 0.0
+    for r in rows:
+        h_err = H - r["position/h-sl-ft"] * FT_M
+        g_err = flight_path_command_rad(0.0, h_err, r["V"]) - r["flight-path/gamma-rad"]
+        g_int = max(-0.3, min(0.3, g_int + 0.1 * g_err * dt))
+        e = r["attitude/theta-rad"] - (theta0 + 0.5 * g_err + g_int)
+        s_err += e
+        th_err.append(0.3 * dt * s_err + e)
+        q.append(r["velocities/q-rad_sec"])
+        de.append(r["de"])
+    de = np.array(de)
+    free = (de > lims[0]) & (de < lims[1])
+    assert free.all()
+    a = np.column_stack([np.ones(len(de)), -np.array(th_err), -np.array(q)])
+    (de0, k_th, k_q), *_ = np.linalg.lstsq(a, de, rcond=None)
+    assert np.max(np.abs(a @ [de0, k_th, k_q] - de)) <= 1e-10
+    d = math.radians(0.5)
+    with c_stdout_silenced():
+        qp, qm = (evaluate(ac.new_fdm(dt), V, H, 0.0, math.radians(3.0) + s * d, 0.0, 0.5,
+                           settle_engine=False)[2] for s in (1, -1))
+    m_alpha = (qp - qm) / (2 * d)
+    wn2 = (1.6 * k_th / k_q) ** 2 - abs(m_alpha)
+    assert math.sqrt(wn2) == pytest.approx(2.0, rel=5e-3), (k_th, k_q, m_alpha, wn2)
