@@ -333,3 +333,34 @@ def test_the_march_pitch_loop_has_its_natural_frequency():
     m_alpha = (qp - qm) / (2 * d)
     wn2 = (1.6 * k_th / k_q) ** 2 - abs(m_alpha)
     assert math.sqrt(wn2) == pytest.approx(2.0, rel=5e-3), (k_th, k_q, m_alpha, wn2)
+
+
+def test_a_polish_that_cannot_converge_stops_at_its_budget_of_60_and_says_so(monkeypatch):
+    """The march's polish makes at most 60 evaluations of its residual (docs/aircraft.md,
+    time-march); one that stops there unconverged is named in the TrimError. The pa28 marched
+    to equilibrium (45 m/s, 1000 m, level), its polish made degenerate: (wdot, qdot) each to
+    the 11th power (a flat root, where a Gauss-Newton step closes 1/11 of the way) and started
+    1 deg off in alpha. It cannot converge in 60 (measured: least_squares' status 0, wdot
+    -0.0116 m/s^2 left); the march, the acceptance and JSBSim are the real ones."""
+    import scipy.optimize
+    from ftcbed.fdm.jsbsim.trim import march_trim
+    real = scipy.optimize.least_squares
+    seen = []
+
+    def degenerate(fun, x0, **kw):
+        sol = real(lambda x: fun(x) ** 11, x0 + [math.radians(1.0), 0.0], **kw)
+        seen.append(sol)
+        return sol
+
+    monkeypatch.setattr(scipy.optimize, "least_squares", degenerate)
+    ac = acm.resolve_aircraft("pa28")
+    fdm = ac.new_fdm(1.0 / 120.0)
+    with c_stdout_silenced(), pytest.raises(TrimError, match="polished residuals") as ei:
+        march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad), ac.alpha_max_rad,
+                   (0.0, 1.0), 0.0)
+    (sol,) = seen
+    assert sol.status == 0 and sol.nfev == 60, (sol.status, sol.nfev)   # the budget reached
+    msg = str(ei.value)
+    assert msg.endswith("the polish stopped unconverged at its budget of 60 evaluations"), msg
+    wdot = float(msg.split("wdot ")[-1].split(" ")[0])
+    assert abs(wdot) > ACCEL_TOL_MPS2, msg

@@ -636,9 +636,11 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     qdot have stayed inside 10x the tolerances for MARCH_HOLD_S, the loop's alpha, elevator
     and throttle are evaluated at the exact condition with the engine as flown (not settled
     again) and polished by least squares on (alpha, elevator); the throttle is the loop's.
+    The polish stops at 60 evaluations of the residual (least_squares' max_nfev).
     TrimError when the loop reaches the ground (a ground reaction: the settled state of a
     power-limited aircraft is otherwise its ground roll), does not settle within MARCH_MAX_S
-    (what it reached) or the polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2)."""
+    (what it reached) or the polished residual is outside the tolerances (udot: MARCH_UDOT_TOL_MPS2;
+    a polish stopped unconverged at its budget says so)."""
     from scipy.optimize import least_squares  # lazy: scipy, heavy: only the numerical trims use it
     a_hi = alpha_max_rad if alpha_max_rad is not None else ALPHA_MAX_DEFAULT_RAD
     lo_de, hi_de = elevator_limits_rad
@@ -757,9 +759,12 @@ def march_trim(fdm, airspeed_mps: float, altitude_m: float, gamma_rad: float,
     x = (float(sol.x[0]), float(sol.x[1]), float(x_m[2]))
     r = evaluate(fdm, airspeed_mps, altitude_m, gamma_rad, *x, heading_rad, settle_engine=False)
     if not within_tolerances(r, MARCH_UDOT_TOL_MPS2):
+        budget = (f"; the polish stopped unconverged at its budget of {sol.nfev} evaluations"
+                  if sol.status == 0 else "")
         raise TrimError(
             f"settled after {march_s:.1f} s at alpha {math.degrees(x_m[0]):.2f} deg, elevator "
             f"{math.degrees(x_m[1]):.2f} deg, throttle {x_m[2]:.3f}; polished residuals "
-            f"{residuals_text(r)} outside the tolerances ({tolerances_text(MARCH_UDOT_TOL_MPS2)})")
+            f"{residuals_text(r)} outside the tolerances ({tolerances_text(MARCH_UDOT_TOL_MPS2)})"
+            f"{budget}")
     fdm["fcs/aileron-cmd-norm"] = fdm["fcs/rudder-cmd-norm"] = 0.0
     return TrimPoint(x[0], x[1], x[2], tuple(float(v) for v in r), "time-march")
