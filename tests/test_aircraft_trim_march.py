@@ -364,3 +364,56 @@ def test_a_polish_that_cannot_converge_stops_at_its_budget_of_60_and_says_so(mon
     assert msg.endswith("the polish stopped unconverged at its budget of 60 evaluations"), msg
     wdot = float(msg.split("wdot ")[-1].split(" ")[0])
     assert abs(wdot) > ACCEL_TOL_MPS2, msg
+
+
+def test_a_march_started_at_its_equilibrium_still_holds_the_criteria_2_s():
+    """The settle window is 2 s of held criteria whatever the start: a march whose very first
+    step already meets all five (docs/aircraft.md) flies exactly MARCH_HOLD_S / dt steps
+    before it stops (241: the held time is summed step by step), not fewer. The start is made an equilibrium: the sgs126 (a glider: no
+    engine to start) at the march's fixed start alpha 3 deg, its airspeed, flight path and
+    elevator solved by least squares on JSBSim's (udot, wdot, qdot) (measured 21.226 m/s,
+    -2.195 deg, -1.993 deg; residuals < 1e-10), the elevator travel centred on that elevator
+    (the march starts mid-travel). The march's steps are counted from what it read."""
+    import numpy as np
+    from scipy.optimize import least_squares
+    from ftcbed.fdm.jsbsim.trim import MARCH_HOLD_S, evaluate, march_trim
+    from ftcbed.fdm.units import FT_M
+    ac = acm.resolve_aircraft("sgs126")
+    dt = 1.0 / 120.0
+    alpha0 = math.radians(3.0)
+    probe = ac.new_fdm(dt)
+
+    def acc(x):
+        v_mps, gamma_rad, de_rad = x
+        return np.array(evaluate(probe, v_mps, H, gamma_rad, alpha0, de_rad, 0.5,
+                                 settle_engine=False)) / 1e-3
+
+    with c_stdout_silenced():
+        sol = least_squares(acc, [25.0, -0.05, 0.0], x_scale=[1.0, 0.05, 0.05], diff_step=1e-6,
+                            xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    v_mps, gamma_rad, de_rad = sol.x
+    assert np.max(np.abs(sol.fun)) * 1e-3 < 1e-10 and abs(de_rad) > 0.01, sol
+    fdm = _Watched(ac.new_fdm(dt))
+    half = 0.5 * abs(de_rad)
+    with c_stdout_silenced():
+        tp = march_trim(fdm, v_mps, H, gamma_rad, (de_rad - half, de_rad + half),
+                        ac.alpha_max_rad, (0.0, 1.0), 0.0)
+    assert tp.alpha_rad == pytest.approx(alpha0, abs=1e-9)
+    assert tp.elevator_rad == pytest.approx(de_rad, abs=1e-9)
+    steps, cur = [], None          # per loop step: airspeed, gamma (before), udot, wdot, qdot
+    for key, v in fdm.reads:
+        if key == "velocities/vt-fps":
+            cur = {"V": v * FT_M}
+            steps.append(cur)
+        elif cur is not None and key == "flight-path/gamma-rad" and "gam" not in cur:
+            cur["gam"] = v
+        elif cur is not None and key.startswith("accelerations/") and key not in cur:
+            cur[key] = v
+    first = steps[0]           # the criteria held from the first step on
+    assert abs(first["accelerations/udot-ft_sec2"] * FT_M) <= 1e-3
+    assert abs(first["accelerations/wdot-ft_sec2"] * FT_M) <= 1e-2
+    assert abs(first["accelerations/qdot-rad_sec2"]) <= 1e-2
+    assert abs(v_mps - first["V"]) <= 0.01 and abs(first["gam"] - gamma_rad) <= math.radians(0.005)
+    assert MARCH_HOLD_S == 2.0
+    # the window summed step by step (240 x 1/120 s rounds just below 2 s: one step more)
+    assert MARCH_HOLD_S <= len(steps) * dt <= MARCH_HOLD_S + 1.5 * dt, len(steps)
