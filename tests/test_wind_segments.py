@@ -94,15 +94,23 @@ def test_segments_asked_for_in_any_order_are_the_same():
 
 
 @pytest.mark.slow
-def test_a_long_field_holds_a_few_segments_not_its_grid():
+def test_a_long_field_holds_a_few_segments_not_its_grid(monkeypatch):
+    # a quarter of the default segment over a quarter of an hour: as many segments (176)
+    # as the default's 4096 points over 3600 s and the same ratio of whole grid to the
+    # bounds below (each a quarter of the default's), at a quarter of the cost (the
+    # cascades' Python loop under tracemalloc)
+    monkeypatch.setattr(wind._Grid, "SEGMENT", 1024)
+    _field(duration_s=10.0).sample(1.0)    # first-call allocations (caches), not a grid's
     tracemalloc.start()
-    f = _field(duration_s=3600.0)                          # 720 201 points, 4 cascades
+    f = _field(duration_s=900.0)                           # 180 201 points, 4 cascades
     built = tracemalloc.get_traced_memory()[1]
-    for k in range(0, 3600 * 200, 97):                     # the whole flight, forward
+    for k in range(0, 900 * 200, 97):                      # the whole flight, forward
         f.sample(k / 200.0)
     flown = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    # the whole grid: 720 201 points x 14 channels x 8 B = 77 MiB (as Python lists, 4x)
-    assert built < 2 * 2**20, built
-    assert flown < 12 * 2**20, flown                       # 3 segments + the window's lists
+    # the whole grid: 180 201 points x 14 channels x 8 B = 19 MiB (as Python lists, 4x);
+    # one channel of it 1.4 MiB
+    assert len(f._grid._saved) == 176
+    assert built < 2**19, built
+    assert flown < 3 * 2**20, flown                        # 3 segments + the window's lists
     assert len(f._grid._cache) <= wind._Grid.CACHE
