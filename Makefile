@@ -15,13 +15,19 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test,dask,gym,control,lint]'
-	FTCBED_JIT=1 $(BIN)/python -m ftcbed.warmup
+	$(PYENV) FTCBED_JIT=1 $(BIN)/python -m ftcbed.warmup
 	touch $(STAMP)
 
 install: $(STAMP)
 
 run: $(STAMP)
 	$(BIN)/ftcbed run scenarios/paper-calm.yaml --out $(OUT)
+
+# the test runs write and read bytecode, and pytest's rewritten test modules, under
+# .venv/pycache, also where PYTHONDONTWRITEBYTECODE is set (as in this machine's sessions):
+# without it each pytest worker and each CLI subprocess compiles every module again
+# (docs/testing.md, "Suite speed"); nothing is written into the tree
+PYENV := PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX=$(CURDIR)/$(VENV)/pycache
 
 # JOBS: pytest-xdist workers (the suite is CPU-bound: one per core)
 JOBS ?= 2
@@ -34,11 +40,11 @@ KERNEL_TESTS := tests/test_observer.py tests/test_filters.py tests/test_law_reco
 	tests/test_backstepping_design.py
 
 test: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS)
-	FTCBED_JIT=0 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow" $(KERNEL_TESTS)
+	$(PYENV) MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS)
+	$(PYENV) FTCBED_JIT=0 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow" $(KERNEL_TESTS)
 
 test-fast: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow"
+	$(PYENV) MPLBACKEND=Agg $(BIN)/python -m pytest -q -n $(JOBS) -m "not slow"
 
 # the wall times of test-fast and of test's two passes, each with the load average before
 # and after, and the 20 slowest tests as markdown (docs/testing.md, "Suite speed")

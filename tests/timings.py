@@ -21,6 +21,10 @@ ROOT = Path(__file__).resolve().parents[1]
 PY = sys.executable
 KERNEL_TESTS = re.search(r"KERNEL_TESTS := (.*?)\n\n", (ROOT / "Makefile").read_text(),
                          re.S).group(1).replace("\\\n", " ").split()
+# the Makefile's PYENV (bytecode written under .venv/pycache), as its test targets set it
+PYENV = dict(kv.split("=", 1) for kv in re.search(
+    r"^PYENV := (.*)$", (ROOT / "Makefile").read_text(), re.M).group(1).replace(
+    "$(CURDIR)", str(ROOT)).replace("$(VENV)", ".venv").split())
 
 
 def load() -> str:
@@ -33,7 +37,7 @@ def run(label: str, args: list[str], env: dict) -> dict:
     before = load()
     t0 = time.monotonic()
     p = subprocess.run([PY, "-m", "pytest", "-q", "-p", "no:cacheprovider", *args], cwd=ROOT,
-                       env={**os.environ, "MPLBACKEND": "Agg", **env}, capture_output=True,
+                       env={**os.environ, **PYENV, "MPLBACKEND": "Agg", **env}, capture_output=True,
                        text=True)
     wall = time.monotonic() - t0
     lines = p.stdout.splitlines()
