@@ -2,7 +2,7 @@
 | aircraft | benchmark`, one module per command in ftcbed/cli/ (each `register(subparsers)` adds its
 sub-parser and sets `func`, a thin handler over the public API).
 
-Exit codes (`ftcbed.cli.common.ExitCode`): 0 completed, 1 flight terminated (diverged,
+Exit codes (`ftcbed.cli.exits.ExitCode`): 0 completed, 1 flight terminated (diverged,
 ground impact, stall, overspeed: the outputs are still written), 2 bad input (a bad
 scenario, a bad --set, a bad flag, an unusable output path), 3 outputs not written, 130 / 143
 SIGINT / SIGTERM. Bad input is detected before anything is written, so it never writes into
@@ -21,7 +21,8 @@ import threading
 import ftcbed
 from ftcbed.cli import aircraft, benchmark, campaign, compare, export, plot, run, validate
 from ftcbed.cli import list as list_
-from ftcbed.cli.common import BadInput, ExitCode, Formatter, Parser, para, print_error, short_path
+from ftcbed.cli.common import BadInput, Formatter, Parser, para, print_error, short_path
+from ftcbed.cli.exits import ExitCode, interrupted
 from ftcbed.flight.interrupts import Interrupted  # os, signal, threading only: start-up budget
 
 # the commands, in the order of `ftcbed --help`; each module has register(subparsers)
@@ -90,10 +91,8 @@ def main(argv: list[str] | None = None) -> ExitCode:
     try:
         return _main(argv)
     except KeyboardInterrupt as e:
-        by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"
-        print(f"\nftcbed: interrupted ({by}): nothing more was written (an output folder is "
-              "either the earlier one or a complete new one)", file=sys.stderr)
-        return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
+        return interrupted("SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM
+                           else "SIGINT")
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
