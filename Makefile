@@ -23,11 +23,11 @@ install: $(STAMP)
 run: $(STAMP)
 	$(BIN)/ftcbed run scenarios/paper-calm.yaml --out $(OUT)
 
-# the test runs write and read bytecode, and pytest's rewritten test modules, under
-# .venv/pycache, also where PYTHONDONTWRITEBYTECODE is set (as in this machine's sessions):
+# the test runs write and read bytecode (__pycache__/, git-ignored; pytest's rewritten test
+# modules too) also where PYTHONDONTWRITEBYTECODE is set, as in this machine's sessions:
 # without it each pytest worker and each CLI subprocess compiles every module again
-# (docs/testing.md, "Suite speed"); nothing is written into the tree
-PYENV := PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX=$(CURDIR)/$(VENV)/pycache
+# (docs/testing.md, "Suite speed")
+PYENV := PYTHONDONTWRITEBYTECODE=
 
 # JOBS: pytest-xdist workers (the suite is CPU-bound: one per core)
 JOBS ?= 2

@@ -21,10 +21,10 @@ ROOT = Path(__file__).resolve().parents[1]
 PY = sys.executable
 KERNEL_TESTS = re.search(r"KERNEL_TESTS := (.*?)\n\n", (ROOT / "Makefile").read_text(),
                          re.S).group(1).replace("\\\n", " ").split()
-# the Makefile's PYENV (bytecode written under .venv/pycache), as its test targets set it
+# the Makefile's PYENV (bytecode written also where PYTHONDONTWRITEBYTECODE is set), as its
+# test targets set it
 PYENV = dict(kv.split("=", 1) for kv in re.search(
-    r"^PYENV := (.*)$", (ROOT / "Makefile").read_text(), re.M).group(1).replace(
-    "$(CURDIR)", str(ROOT)).replace("$(VENV)", ".venv").split())
+    r"^PYENV := (.*)$", (ROOT / "Makefile").read_text(), re.M).group(1).split())
 
 
 def load() -> str:
