@@ -153,3 +153,183 @@ def test_march_starts_at_zero_elevator_when_the_travel_holds_it(monkeypatch, tra
         T.march_trim(ac.new_fdm(1.0 / 120.0), 50.0, H, 0.0, travel_rad, ac.alpha_max_rad,
                      (0.0, 1.0), 0.0)
     assert seen == [pytest.approx(start_rad, abs=1e-15)]
+
+
+def test_an_altitude_error_closes_at_one_over_20_s():
+    """The march's altitude loop (docs/aircraft.md: the altitude error closes through the
+    flight path at 1/20 s): an aircraft that flies the flight-path command exactly
+    (h' = V sin(gamma_cmd), a level reference at 1000 m) closes a 5 m altitude error as
+    exp(-t / 20 s): its time constant from the response, ln(e(0) / e(t)) / t over 60 s
+    (explicit Euler, 0.01 s), is 20 s to 0.5 % (the sine and the step: measured 19.995);
+    on either side of the reference and at 30 and 90 m/s. A large error climbs at the
+    command's limit, 0.05 rad."""
+    from ftcbed.fdm.jsbsim.trim import flight_path_command_rad
+    dt, n = 0.01, 6000
+    for v_mps in (30.0, 90.0):
+        for e0_m in (5.0, -5.0):
+            h = 1000.0 - e0_m
+            for _ in range(n):
+                h += v_mps * math.sin(flight_path_command_rad(0.0, 1000.0 - h, v_mps)) * dt
+            tau_s = n * dt / math.log(e0_m / (1000.0 - h))
+            assert tau_s == pytest.approx(20.0, rel=5e-3), (v_mps, e0_m, tau_s)
+    assert flight_path_command_rad(0.0, 500.0, 45.0) == 0.05
+    assert flight_path_command_rad(0.0, -500.0, 45.0) == -0.05
+    assert flight_path_command_rad(math.radians(3.0), 0.0, 45.0) == math.radians(3.0)
+
+
+class _Watched:
+    """A JSBSim exec whose reads (key, value) and writes ("=" + key, value) are logged in
+    order, as the march makes them; everything else is the exec's own."""
+
+    def __init__(self, fdm):
+        self.__dict__.update(_fdm=fdm, reads=[])
+
+    def __getattr__(self, name):
+        return getattr(self._fdm, name)
+
+    def __getitem__(self, key):
+        v = self._fdm[key]
+        self.reads.append((key, v))
+        return v
+
+    def __setitem__(self, key, value):
+        self.reads.append(("=" + key, value))
+        self._fdm[key] = value
+
+
+def test_the_march_stops_when_its_settle_criteria_have_held_2_s():
+    """The march stops at the first step at which udot (within 1e-3 m/s^2), wdot and qdot
+    (within 10x their tolerances), the airspeed (within 0.01 m/s) and gamma (within
+    0.005 deg) have held for MARCH_HOLD_S = 2 s (docs/aircraft.md): the criteria
+    re-evaluated from what the loop read each step (airspeed and gamma before the step,
+    the accelerations after it), the pa28 at 45 m/s, 1000 m, level; the loop's steps are
+    exactly those up to that first step."""
+    from ftcbed.fdm.jsbsim.trim import MARCH_HOLD_S, march_trim
+    from ftcbed.fdm.units import FT_M
+    ac = acm.resolve_aircraft("pa28")
+    dt = 1.0 / 120.0
+    fdm = _Watched(ac.new_fdm(dt))
+    with c_stdout_silenced():
+        tp = march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                        ac.alpha_max_rad, (0.0, 1.0), 0.0)
+    assert tp.method == "time-march"
+    steps, cur = [], None          # per loop step: airspeed, gamma (before), udot, wdot, qdot
+    for key, v in fdm.reads:
+        if key == "velocities/vt-fps":
+            cur = {"V": v * FT_M}
+            steps.append(cur)
+        elif cur is not None and key == "flight-path/gamma-rad" and "gam" not in cur:
+            cur["gam"] = v
+        elif cur is not None and key.startswith("accelerations/") and key not in cur:
+            cur[key] = v
+    held, stop = 0.0, None
+    for k, s in enumerate(steps):
+        ok = (abs(s["accelerations/udot-ft_sec2"] * FT_M) <= 1e-3
+              and abs(s["accelerations/wdot-ft_sec2"] * FT_M) <= 1e-2
+              and abs(s["accelerations/qdot-rad_sec2"]) <= 1e-2
+              and abs(V - s["V"]) <= 0.01 and abs(s["gam"]) <= math.radians(0.005))
+        held = held + dt if ok else 0.0
+        if held >= MARCH_HOLD_S:
+            stop = k
+            break
+    assert MARCH_HOLD_S == 2.0
+    assert stop is not None and len(steps) == stop + 1, (stop, len(steps))
+    assert 5.0 < stop * dt < 400.0
+
+
+def test_the_march_levels_the_wings_by_bank_its_integral_and_roll_rate():
+    """The march's wings-level loop (docs/aircraft.md) is a PID on bank: aileron =
+    -k (phi + 0.5 x the integral of phi + 0.8 s x p), the integral within +-0.5 rad s,
+    k from the measured roll control power (natural frequency 2 rad/s, damping 0.8: the
+    rate weight 2 x 0.8 / 2 s): the pa28 at 45 m/s, 1000 m, level (its propeller's torque
+    banks it); one k fitted by least squares to every unclipped aileron command the loop
+    wrote, from the bank and roll rate it read that step, leaves residuals at rounding
+    (measured 1e-16, asserted 1e-9 of the largest command)."""
+    import numpy as np
+    from ftcbed.fdm.jsbsim.trim import march_trim
+    ac = acm.resolve_aircraft("pa28")
+    dt = 1.0 / 120.0
+    fdm = _Watched(ac.new_fdm(dt))
+    with c_stdout_silenced():
+        march_trim(fdm, V, H, 0.0, (ac.elevator.min_rad, ac.elevator.max_rad),
+                   ac.alpha_max_rad, (0.0, 1.0), 0.0)
+    rows, cur, phi_int = [], None, 0.0
+    for key, v in fdm.reads:
+        if key == "velocities/vt-fps":
+            cur = {}
+        elif cur is None:
+            continue
+        elif key == "attitude/phi-rad" and "phi" not in cur:
+            cur["phi"] = v
+            phi_int = max(-0.5, min(0.5, phi_int + v * dt))
+            cur["phi_int"] = phi_int
+        elif key == "velocities/p-rad_sec" and "p" not in cur:
+            cur["p"] = v
+        elif key == "=fcs/aileron-cmd-norm" and "a" not in cur and "p" in cur:
+            cur["a"] = v
+            rows.append(cur)
+    x = np.array([r["phi"] + 0.5 * r["phi_int"] + 0.8 * r["p"] for r in rows])
+    a = np.array([r["a"] for r in rows])
+    free = np.abs(a) < 1.0
+    assert free.sum() > 1000 and np.max(np.abs(a[free])) > 1e-4
+    k = -np.dot(x[free], a[free]) / np.dot(x[free], x[free])
+    assert k > 0.0
+    assert np.max(np.abs(a[free] + k * x[free])) <= 1e-9 * np.max(np.abs(a[free]))
+
+
+def test_the_march_pitch_loop_has_its_natural_frequency():
+    """The march's pitch loop (docs/aircraft.md): elevator = its integral (0.3/s of the
+    proportional gain) - k_th (theta - theta_cmd) - k_q q, theta_cmd = theta0 + 0.5 x the
+    flight-path error + its integral (0.1/s), with k_th = (wn^2 + |M_alpha|) / M_de and
+    k_q = 2 x 0.8 sqrt(wn^2 + |M_alpha|) / M_de, wn = 2 rad/s: the pa28 at 45 m/s, 1000 m,
+    level; (k_th, k_q and the start) fitted by least squares to every elevator command the
+    loop wrote, from what it read that step (residuals at rounding: measured 7e-16 rad,
+    asserted 1e-10), give wn^2 + |M_alpha| = (1.6 k_th / k_q)^2; with |M_alpha| measured
+    here (central differences of JSBSim's qdot, +-0.5 deg of alpha at the march's start:
+    -37.07 rad/s^2) wn is 2 rad/s to 0.5 % (measured 1.9988: the loop measures with +-1
+    deg)."""
+    import numpy as np
+    from ftcbed.fdm.jsbsim.trim import evaluate, flight_path_command_rad, march_trim
+    from ftcbed.fdm.units import FT_M
+    ac = acm.resolve_aircraft("pa28")
+    dt = 1.0 / 120.0
+    fdm = _Watched(ac.new_fdm(dt))
+    lims = (ac.elevator.min_rad, ac.elevator.max_rad)
+    with c_stdout_silenced():
+        march_trim(fdm, V, H, 0.0, lims, ac.alpha_max_rad, (0.0, 1.0), 0.0)
+    rows, cur = [], None
+    for key, v in fdm.reads:
+        if key == "velocities/vt-fps":
+            cur = {"V": v * FT_M}
+        elif cur is None:
+            continue
+        elif key in ("position/h-sl-ft", "flight-path/gamma-rad", "attitude/theta-rad",
+                     "velocities/q-rad_sec") and key not in cur:
+            cur[key] = v
+        elif key == "=ftcbed/elevator-cmd-in-rad" and "de" not in cur and \
+                "velocities/q-rad_sec" in cur:
+            cur["de"] = v
+            rows.append(cur)
+    theta0, g_int, th_err, q, de, s_err = math.radians(3.0), 0.0, [], [], [], 0.0
+    for r in rows:
+        h_err = H - r["position/h-sl-ft"] * FT_M
+        g_err = flight_path_command_rad(0.0, h_err, r["V"]) - r["flight-path/gamma-rad"]
+        g_int = max(-0.3, min(0.3, g_int + 0.1 * g_err * dt))
+        e = r["attitude/theta-rad"] - (theta0 + 0.5 * g_err + g_int)
+        s_err += e
+        th_err.append(0.3 * dt * s_err + e)
+        q.append(r["velocities/q-rad_sec"])
+        de.append(r["de"])
+    de = np.array(de)
+    free = (de > lims[0]) & (de < lims[1])
+    assert free.all()
+    a = np.column_stack([np.ones(len(de)), -np.array(th_err), -np.array(q)])
+    (de0, k_th, k_q), *_ = np.linalg.lstsq(a, de, rcond=None)
+    assert np.max(np.abs(a @ [de0, k_th, k_q] - de)) <= 1e-10
+    d = math.radians(0.5)
+    with c_stdout_silenced():
+        qp, qm = (evaluate(ac.new_fdm(dt), V, H, 0.0, math.radians(3.0) + s * d, 0.0, 0.5,
+                           settle_engine=False)[2] for s in (1, -1))
+    m_alpha = (qp - qm) / (2 * d)
+    wn2 = (1.6 * k_th / k_q) ** 2 - abs(m_alpha)
+    assert math.sqrt(wn2) == pytest.approx(2.0, rel=5e-3), (k_th, k_q, m_alpha, wn2)
