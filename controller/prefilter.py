@@ -8,15 +8,18 @@ second_order: critically damped, x1c'' = w^2 (y_d - x1c) - 2 w x1c'; x1c' is
 Both are discretised exactly for a reference held over the control period (ZOH): the
 kernel `prefilter_update` (with `prefilter_step`, `prefilter_output`), on the named state
 `PrefilterState`. `Prefilter` runs that same kernel for a law written in Python
-(controller/pid.py).
+(controller/pid.py); `prefilter_series` runs it over a whole command series in one kernel
+call (the common reference of the metrics, ftcbed.scenario.reference).
 """
 from __future__ import annotations
 
 import math
 from typing import Literal
 
+import numpy as np
+
 from ftcbed.controller.record import allocate, get, put, record
-from ftcbed.fdm.jit import kernel
+from ftcbed.fdm.jit import enabled, kernel
 
 PrefilterKind = Literal["first_order", "second_order"]
 
@@ -138,3 +141,36 @@ def prefilter_update(pre, pp, y_d, x0, dt_s, started):
         pre.x, pre.v = prefilter_step(second, pp.w, pre.x, pre.v, pre.u_prev, dt_s)
     pre.u_prev = y_d
     return prefilter_output(second, pp.w, y_d, pre.x, pre.v)
+
+
+@kernel
+def prefilter_run(pre, pp, y_d, x0, dt_s, out):
+    """`prefilter_update` over the commands y_d[0], y_d[1], ... (rad; a float64 array, or a
+    list of floats for Python kernels) from rest at x0 (rad), held dt_s (s) each: x1c
+    into out[k] (rad, shape (N,)). pre, pp: one-record PrefilterState / PrefilterParams
+    (`allocate`). Stops before the first non-finite command; returns how many it took."""
+    n = 0
+    for k in range(len(y_d)):
+        y = y_d[k]
+        if not math.isfinite(y):
+            break
+        out[k] = prefilter_update(pre[0], pp[0], y, x0, dt_s, k > 0)[0]
+        n += 1
+    return n
+
+
+def prefilter_series(y_d, kind: PrefilterKind, bandwidth_rad_s: float, x0: float,
+                     dt_s: float) -> np.ndarray:
+    """x1c (rad, shape (N,)) of the prefilter `kind` (bandwidth rad/s) fed the commands y_d
+    (rad, shape (N,)), each held dt_s (s), started at rest at x0 (rad): what
+    `Prefilter.update` gives for each in turn, the same bits, in one kernel call
+    (`prefilter_run`). NaN from the first non-finite command on."""
+    check_kind(kind, bandwidth_rad_s)
+    y = np.ascontiguousarray(y_d, dtype=np.float64)
+    out = np.full(y.shape, np.nan)
+    compiled = enabled()
+    pre, pp = allocate(PrefilterState, compiled), allocate(PrefilterParams, compiled)
+    prefilter_params(pp[0], kind, bandwidth_rad_s)
+    # compiled: the array itself; Python kernels: Python floats (float arithmetic, the same bits)
+    prefilter_run(pre, pp, y if compiled else y.tolist(), float(x0), float(dt_s), out)
+    return out

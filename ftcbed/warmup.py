@@ -6,7 +6,8 @@ A process that compiles its kernels (ftcbed.fdm.jit) pays Numba once: compiling 
 the first time after an install or a change (cached afterwards), and loading the cached
 code in each process at the first call (docs/speed.md). `warm_up` pays it by
 flying one second of paper-calm on the ideal model and on JSBSim with the proposed law,
-through the one loop: a campaign calls it before its workers fork (they inherit the loaded
+through the one loop, and computing each record's common reference (the metrics'
+prefilter kernel): a campaign calls it before its workers fork (they inherit the loaded
 kernels), `make install` calls it so that the first campaign does not compile. Nothing is
 done when the kernels run as Python (FTCBED_JIT=0, or a short command under `auto`).
 """
@@ -27,11 +28,13 @@ def warm_up(plants: tuple[str, ...] = ("ideal", "jsbsim")) -> float:
     if not jit.enabled():
         return 0.0
     from ftcbed.flight.assemble import assemble  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.flight.metrics import common_reference  # lazy: start-up budget: the metrics' imports
     c0 = time.process_time()
     sc = load_scenario(PAPER_CALM, ("duration_s=1", "reference.segments=[]", "faults=[]",
                                     "outputs.figures=false", "outputs.telemetry.enabled=false"))
     for plant in plants:
-        assemble(sc, plant).fly()
+        rec = assemble(sc, plant).fly()
+        common_reference(rec, rec.meta)     # what every run's metrics call (prefilter_run)
     return time.process_time() - c0
 
 

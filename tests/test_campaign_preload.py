@@ -117,3 +117,54 @@ print(data.decode())
     assert len(list((tmp_path / "cache" / "arrays").glob("*.bin"))) > 0
     status, new = json.loads(r.stdout.strip().splitlines()[-1])
     assert status == "completed" and new == [], (status, new)
+
+
+_NO_KERNEL_LOAD = """
+import json, os, sys
+from ftcbed.campaign import store as st
+from ftcbed.campaign.sweep import RunSpec
+from ftcbed.fdm import jit
+specs = [RunSpec.from_json(s) for s in json.loads(sys.argv[1])]
+st.preload(specs)
+assert jit.enabled()
+store = st.Store(sys.argv[2]); store.lock()
+loaded = lambda: sum(len(d.overloads) for d in jit._SWITCH.forms.values())
+out = []
+for spec in specs:
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        before = loaded()
+        doc = st.local_task(spec.to_json(), str(store.root), None)
+        os.write(w, json.dumps([doc["status"], loaded() - before]).encode())
+        os._exit(0)
+    os.close(w)
+    data = os.read(r, 1 << 16)
+    os.waitpid(pid, 0)
+    out.append(json.loads(data))
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork: the campaign's local workers")
+def test_forked_worker_of_a_preloaded_process_loads_no_kernel(tmp_path):
+    """With compiled kernels, `preload` (its warm-up) loads every compiled kernel a run
+    calls, the metrics' common reference (prefilter_run) included: a forked worker
+    flying and writing a turbulent JSBSim run and an ideal one loads none from the disk
+    cache (each load is the dispatcher reading, unpickling and linking machine code)."""
+    base = load_scenario(scenarios_dir() / "paper-case15.yaml",
+                         ("duration_s=1", "faults.0.start_s=0.5", "faults.1.start_s=0.5",
+                          "reference.segments.0.start_s=0.5", "outputs.figures=false",
+                          "outputs.telemetry.enabled=false"))
+    specs = []
+    for plant in ("jsbsim", "ideal"):
+        d = scenario_data(base)
+        d["plant"]["name"] = plant
+        specs.append(RunSpec(len(specs), (), base.seed, plant, "proposed", d))
+    import subprocess
+    r = subprocess.run([sys.executable, "-c", _NO_KERNEL_LOAD,
+                        json.dumps([s.to_json() for s in specs]), str(tmp_path / "store")],
+                       capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, FTCBED_JIT="1"))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == [["completed", 0]] * 2

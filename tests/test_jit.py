@@ -133,7 +133,8 @@ def test_each_kernel_equals_its_python_source_bitwise(name):
 COMPOSITE = {"model_at", "observer_correct", "observer_commit", "filter_update",
              "prefilter_update", "hold_update", "actuator_update", "observed_elevator",
              "tick_observe", "tick_commit", "proposed_tick", "fractional_tick",
-             "proposed_tick_one", "fractional_tick_one", "tick_diagnostics"}
+             "proposed_tick_one", "fractional_tick_one", "tick_diagnostics",
+             "prefilter_run"}    # (tests/test_prefilter.py: both forms against Prefilter.update)
 
 
 def test_every_kernel_of_the_module_is_covered():

@@ -140,3 +140,56 @@ def test_default_is_the_papers_55_and_the_state_is_readable():
     for _ in range(50):
         x, v = s.update(math.radians(3.0), 0.01, 0.0)
         assert (s.x, s.v) == (x, v)
+
+
+_SERIES_CHILD = '''
+import math, sys
+import numpy as np
+from ftcbed.controller.prefilter import Prefilter, prefilter_series
+from ftcbed.fdm import jit
+rng = np.random.default_rng(26)
+bad = 0
+for kind in ("first_order", "second_order"):
+    for trial in range(40):
+        y = np.repeat(rng.uniform(-0.3, 0.3, 30), rng.integers(1, 60, 30))
+        if trial % 4 == 1:
+            y[rng.integers(0, y.size)] = [np.nan, np.inf, -np.inf][trial % 3]
+        x0, w, dt = float(rng.uniform(-0.2, 0.2)), float(rng.uniform(0.5, 20.0)), float(rng.choice([0.01, 0.002]))
+        want = np.full(y.shape, np.nan)
+        pre = Prefilter(kind, w)
+        for k, y_k in enumerate(y.tolist()):
+            if not math.isfinite(y_k):
+                break
+            want[k] = pre.update(y_k, dt, x0)[0]
+        got = prefilter_series(y, kind, w, x0, dt)
+        bad += got.tobytes() != want.tobytes()
+print(jit.backend().split()[0], bad)
+'''
+
+
+@pytest.mark.parametrize("jit_mode, backend", [("1", "numba"), ("0", "python")])
+def test_a_whole_series_in_one_call_gives_the_bits_of_update_after_update(jit_mode, backend):
+    """prefilter_series (the metrics' common reference: one kernel call over the series)
+    equals Prefilter.update called for each command in turn, bit for bit, with compiled
+    and with Python kernels, both kinds, a series cut by a NaN or an infinity (NaN from
+    there on)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    env = dict(os.environ, FTCBED_JIT=jit_mode,
+               PYTHONPATH=str(Path(__file__).resolve().parent.parent))
+    out = subprocess.run([sys.executable, "-c", _SERIES_CHILD], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == [backend, "0"]
+
+
+def test_a_series_starts_at_rest_and_stops_at_the_first_non_finite_command():
+    """The first output is x0 (at rest), the next the exact first-order step
+    u + (x0 - u) e^(-w dt) for the command u held over the period; NaN from a NaN on."""
+    from ftcbed.controller.prefilter import prefilter_series
+    got = prefilter_series([0.2, 0.2, math.nan, 0.2], "first_order", 5.0, 0.05, 0.01)
+    assert got[0] == 0.05
+    assert got[1] == pytest.approx(0.2 + (0.05 - 0.2) * math.exp(-0.05), rel=1e-15)
+    assert np.isnan(got[2:]).all()

@@ -13,10 +13,8 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-import numpy as np
-
 from ftcbed.controller.base import Reference
-from ftcbed.controller.prefilter import Prefilter
+from ftcbed.controller.prefilter import prefilter_series
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,18 +163,9 @@ def common_reference_rad(gamma_cmd_rad, gamma0_rad: float, prefilter: str,
                          bandwidth_rad_s: float, dt_s: float):
     """The reference every law is measured against: the raw command y_d at each control
     tick (gamma_cmd_rad, rad, shape (N,)) through the scenario's prefilter
-    (ftcbed.controller.prefilter.Prefilter, held over dt_s = the control period, s),
+    (ftcbed.controller.prefilter.prefilter_series, held over dt_s = the control period, s),
     started at rest at gamma0_rad (the flight-path angle as the controller measured it at
     t = 0, rad). Returns x1c, rad, shape (N,): what a built-in law reports as its
     gamma_ref_rad, computed by ftcbed whatever the law reports. A non-finite command ends
     the series (NaN from there on)."""
-
-    y = np.asarray(gamma_cmd_rad, dtype=float)
-    out = np.full(y.shape, np.nan)
-    pre = Prefilter(prefilter, bandwidth_rad_s)
-    x0 = float(gamma0_rad)
-    for k, y_k in enumerate(y.tolist()):
-        if not math.isfinite(y_k):
-            break
-        out[k] = pre.update(y_k, dt_s, x0)[0]
-    return out
+    return prefilter_series(gamma_cmd_rad, prefilter, bandwidth_rad_s, gamma0_rad, dt_s)
