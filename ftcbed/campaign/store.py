@@ -484,11 +484,10 @@ class Store:
 
 
 def _sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
+    """The file's sha256 (hex), read through one reused buffer (hashlib.file_digest): a
+    fresh 1 MiB block per read cost a worker ~500 page faults per run (docs/speed.md)."""
     with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+        return hashlib.file_digest(f, "sha256").hexdigest()
 
 
 def manifest(folder: Path) -> dict:
