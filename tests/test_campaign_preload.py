@@ -168,3 +168,43 @@ def test_forked_worker_of_a_preloaded_process_loads_no_kernel(tmp_path):
                        env=dict(os.environ, FTCBED_JIT="1"))
     assert r.returncode == 0, r.stderr[-2000:]
     assert json.loads(r.stdout.strip().splitlines()[-1]) == [["completed", 0]] * 2
+
+
+_ONE_PLANT = """
+import json, os, sys
+from ftcbed.campaign import store as st
+from ftcbed.campaign.sweep import RunSpec
+specs = [RunSpec.from_json(s) for s in json.loads(sys.argv[1])]
+st.preload(specs)
+store = st.Store(sys.argv[2]); store.lock()
+r, w = os.pipe()
+pid = os.fork()
+if pid == 0:
+    before = set(sys.modules)
+    doc = st.local_task(specs[0].to_json(), str(store.root), None)
+    os.write(w, json.dumps([doc["status"], sorted(set(sys.modules) - before)]).encode())
+    os._exit(0)
+os.close(w)
+data = os.read(r, 1 << 16)
+os.waitpid(pid, 0)
+print(json.dumps(["ftcbed.fdm.ideal" in sys.modules] + json.loads(data)))
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork: the campaign's local workers")
+@pytest.mark.parametrize("jit_mode", ["0", "1"])
+def test_a_campaign_of_one_plant_does_not_preload_the_other(tmp_path, jit_mode):
+    """`preload` of JSBSim runs only imports no ideal model (nor its kernels), and the
+    forked worker flying one still imports nothing while it flies and writes its run."""
+    base = load_scenario(scenarios_dir() / "paper-case14.yaml",
+                         ("duration_s=1", "faults=[]", "reference.segments=[]",
+                          "outputs.figures=false", "outputs.telemetry.enabled=false"))
+    d = scenario_data(base)
+    d["plant"]["name"] = "jsbsim"
+    spec = RunSpec(0, (), base.seed, "jsbsim", "proposed", d)
+    import subprocess
+    r = subprocess.run([sys.executable, "-c", _ONE_PLANT, json.dumps([spec.to_json()]),
+                        str(tmp_path / "store")], capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, FTCBED_JIT=jit_mode))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == [False, "completed", []]

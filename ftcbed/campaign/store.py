@@ -210,9 +210,9 @@ PRELOAD_WINDS = 8                     # distinct wind configurations pre-built b
 
 
 def preload(specs=()) -> None:
-    """Import what a flight needs (pymavlink's dialect when a run writes a .tlog) and load
-    the compiled
-    kernels of the built-in plants the specs fly (both when they fly none): called once in
+    """Import what a flight needs (pymavlink's dialect when a run writes a .tlog) and the
+    built-in plants the specs fly, with their compiled kernels (both when they fly none;
+    not the other one when they fly one only): called once in
     the campaign's process before its workers fork, so that each fresh worker starts warm
     instead of paying it again. For each distinct wind of the specs (at most PRELOAD_WINDS)
     one wind field is built here and dropped: what a build with the same parameters reuses
@@ -224,8 +224,6 @@ def preload(specs=()) -> None:
     import numpy.fft  # lazy: preloaded (the metrics' np.fft imports it on first use)  # noqa: F401
     import numpy.ma  # lazy: preloaded (np.median and np.unique import it on first use)  # noqa: F401
     import ftcbed.fdm.dryden  # lazy: preloaded before the workers fork  # noqa: F401
-    import ftcbed.fdm.ideal  # lazy: preloaded before the workers fork  # noqa: F401
-    import ftcbed.fdm.jsbsim.plant  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.fdm.wind  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.flight.assemble  # lazy: preloaded before the workers fork  # noqa: F401
     import ftcbed.flight.fly  # lazy: preloaded before the workers fork  # noqa: F401
@@ -234,7 +232,12 @@ def preload(specs=()) -> None:
     import ftcbed.testing  # lazy: preloaded before the workers fork (each law's protocol check)  # noqa: F401
     from ftcbed.flight.assemble import scenario_wind_field  # lazy: preloaded before the workers fork
     flown = {s.plant for s in specs}
-    warm_up(tuple(p for p in ("ideal", "jsbsim") if p in flown or not flown & {"ideal", "jsbsim"}))
+    plants = tuple(p for p in ("ideal", "jsbsim") if p in flown or not flown & {"ideal", "jsbsim"})
+    if "ideal" in plants:            # a built-in plant no run flies is not imported
+        import ftcbed.fdm.ideal  # lazy: preloaded before the workers fork  # noqa: F401
+    if "jsbsim" in plants:
+        import ftcbed.fdm.jsbsim.plant  # lazy: preloaded before the workers fork  # noqa: F401
+    warm_up(plants)
     git_commit()
     if any(((s.scenario.get("outputs") or {}).get("telemetry") or {}).get("enabled")
            for s in specs):
