@@ -229,7 +229,7 @@ def _import_numba():
     import numba      # lazy: the choice, not an import, decides whether Numba loads
     if _NUMBA_BLAS_PROBE in sys.modules:
         return numba
-    sys.modules[_NUMBA_BLAS_PROBE] = None    # `import` of it raises ImportError at once
+    sys.modules[_NUMBA_BLAS_PROBE] = None  # type: ignore[assignment]  # import raises
     try:
         from numba.core.registry import cpu_target  # lazy: Numba only when compiling
         cpu_target.target_context.refresh()
