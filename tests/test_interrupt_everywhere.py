@@ -86,16 +86,32 @@ def test_a_signal_before_the_command_starts_is_one_line(monkeypatch, capsys, sig
 
 ROOT = Path(__file__).resolve().parent.parent
 # Runs a `ftcbed` entry with an import hook that raises SIGNAL in this process when MODULE
-# starts importing: the signal lands inside the command line's import, every time.
+# starts importing: the signal lands inside the command line's import, every time. MODULE
+# "mod:func" instead raises it when mod's func is called (mod imported, the function's body
+# not yet run): "ftcbed.cli.main:main" is the hand-over from the entry to the command line.
 _SIGNAL_ON_IMPORT = """
-import runpy, signal, sys
+import importlib.machinery, runpy, signal, sys
 module, sig, how, what = sys.argv[1:5]
+hooked, _, hooked_func = module.partition(":")
 class SignalOnImport:
     def find_spec(self, name, path=None, target=None):
-        if name == module:
-            sys.meta_path.remove(self)
+        if name != hooked:
+            return None
+        sys.meta_path.remove(self)
+        if not hooked_func:
             signal.raise_signal(int(sig))
-        return None
+            return None
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        run = spec.loader.exec_module
+        def exec_module(m):
+            run(m)
+            real = getattr(m, hooked_func)
+            def called(*a, **kw):
+                signal.raise_signal(int(sig))
+                return real(*a, **kw)
+            setattr(m, hooked_func, called)
+        spec.loader.exec_module = exec_module
+        return spec
 sys.meta_path.insert(0, SignalOnImport())
 sys.argv = ["ftcbed", "validate", "paper-calm"]
 if how == "script":
@@ -121,11 +137,15 @@ def _declared_entry() -> str:
     ("ftcbed.cli.main", signal.SIGINT),      # the first import of the command line
     ("ftcbed.resources", signal.SIGINT),     # deep inside it (a command module's import)
     ("ftcbed.cli.exits", signal.SIGINT),     # the module the interrupt's line comes from
-    ("ftcbed.cli.common", signal.SIGTERM)])
+    ("ftcbed.cli.common", signal.SIGTERM),
+    ("ftcbed.cli.main:main", signal.SIGTERM),  # imported, its handlers not yet installed
+    ("ftcbed.cli.main:main", signal.SIGINT)])
 def test_a_signal_while_the_command_line_imports_is_one_line(how, what, module, sig):
     """Before: the console script was ftcbed.cli.main:main, so the handlers came after that
     module's import: a Ctrl-C then was a KeyboardInterrupt traceback (exit 1) and a SIGTERM
-    killed the process (-15); `python -m ftcbed` did not exist."""
+    killed the process (-15); `python -m ftcbed` did not exist. ftcbed.cli.main:main with
+    SIGTERM: the entry put SIGTERM back to SIG_DFL before calling that main, so a SIGTERM
+    between the two handlers killed the process (-15, no line)."""
     what = _declared_entry() if how == "entry" else str(what)
     if how == "script" and not Path(what).exists():
         pytest.skip("no console script beside this Python (not installed with make install)")
@@ -138,3 +158,33 @@ def test_a_signal_while_the_command_line_imports_is_one_line(how, what, module, 
         f"ftcbed: interrupted ({name}): nothing more was written (an output folder is either "
         "the earlier one or a complete new one)"], r.stderr
     assert r.stdout == ""
+
+
+def test_the_command_lines_sigterm_reaching_the_entry_is_named_sigterm(monkeypatch, capsys):
+    """A SIGTERM that cli.main's own handler turns into Interrupted(SIGTERM) before its try
+    (here: while it decides whether to take SIGINT over) reaches the entry. Before: the
+    entry named the signal from the ones its own handler had seen (none), so it printed
+    'interrupted (SIGINT)' and exited 130."""
+    from ftcbed.cli import entry
+    real = cli_main.threading_main
+    calls = []
+
+    def threading_main():
+        calls.append(1)
+        if len(calls) == 2:               # cli.main's SIGTERM handler is installed by now
+            os.kill(os.getpid(), signal.SIGTERM)
+        return real()
+    monkeypatch.setattr(cli_main, "threading_main", threading_main)
+    monkeypatch.setattr(sys, "argv", ["ftcbed", "list"])
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        code = entry.main()
+    finally:                              # the entry leaves both ignored after its line
+        for s, h in old.items():
+            signal.signal(s, h)
+    assert len(calls) >= 2
+    assert code == 143
+    err = capsys.readouterr().err
+    assert [ln for ln in err.splitlines() if ln.strip()] == [
+        "ftcbed: interrupted (SIGTERM): nothing more was written (an output folder is either "
+        "the earlier one or a complete new one)"], err

@@ -2,17 +2,19 @@
 main() installs the SIGINT / SIGTERM handling first and only then imports the command line
 (ftcbed.cli.main and its command modules, ~0.1 s), so a signal while it imports ends the
 command as one later does: one line on stderr, exit 130 / 143 (ExitCode), never a traceback
-(docs/cli.md). Imports only signal at the top; the rest is imported under the handlers."""
+(docs/cli.md). Its SIGTERM handler stays installed until ftcbed.cli.main.main replaces it
+(no moment with SIGTERM's default, which ends the process without the line). Imports only
+signal at the top; the rest is imported under the handlers."""
 import signal
 
 
 def main() -> int:
     """Run the `ftcbed` command on sys.argv; its exit code (an ExitCode)."""
-    seen: list[int] = []
 
     def on_signal(signum, frame):
-        seen.append(signum)
-        raise KeyboardInterrupt
+        interrupt = KeyboardInterrupt(signum)
+        interrupt.signum = signum         # named as ftcbed.cli.main's Interrupted is
+        raise interrupt
 
     old_term = signal.signal(signal.SIGTERM, on_signal)
     # a Ctrl-C ignored by the caller (nohup, a background job) stays ignored
@@ -21,13 +23,15 @@ def main() -> int:
     try:
         try:
             from ftcbed.cli.main import main as run_command  # lazy: the import under the handlers
-        finally:                          # ftcbed.cli.main installs its own (it checks SIGINT's)
-            signal.signal(signal.SIGTERM, old_term)
-            if old_int is not None:
+        finally:   # Python's SIGINT handler back (ftcbed.cli.main takes over only that one);
+            if old_int is not None:       # a Ctrl-C until then is its KeyboardInterrupt, below
                 signal.signal(signal.SIGINT, old_int)
-        return run_command()
-    except KeyboardInterrupt:             # the import, or between two handlers, interrupted
+        code = run_command()              # replaces on_signal for SIGTERM, puts it back after
+        signal.signal(signal.SIGTERM, old_term)
+        return code
+    except KeyboardInterrupt as e:        # the import, or between two handlers, interrupted
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # one line, even on a second Ctrl-C
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         from ftcbed.cli.exits import interrupted  # lazy: after the signal (enum, sys)
-        return interrupted("SIGTERM" if seen[-1:] == [signal.SIGTERM] else "SIGINT")
+        return interrupted("SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM
+                           else "SIGINT")
