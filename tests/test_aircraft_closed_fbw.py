@@ -26,7 +26,7 @@ from ftcbed.resources import scenarios_dir  # noqa: E402
 
 F22_V_MPS, F22_H_M = 100.8, 1000.0      # the survey's condition of the f22
 SLUGFT3_KGM3 = 515.3788184              # slug/ft^3 -> kg/m^3
-VALIDATION_STEP_RAD = 0.015             # not the fit's amplitude (0.021 rad) nor its rate
+VALIDATION_STEP_RAD = 0.015             # not the fit's amplitude (PILOT_STEP_SHARE) nor rate
 VALIDATION_S = 5.0
 
 
@@ -66,7 +66,8 @@ def test_f22_closed_fbw_model_holds_jsbsim_pitch_rate_step():
     identified closed-FBW model, flown as the paper's model (6), follows JSBSim's pitch-rate
     response to a pilot-input step it was not fitted on (another amplitude, 1 kHz instead of
     120 Hz) within 10 % RMS of the steady rate over 5 s, and its steady rate within 10 %;
-    the bare airframe's frozen derivatives (statically unstable) do not (measured 31 %)."""
+    the bare airframe's frozen derivatives (statically unstable) do not: their RMS error
+    is above 20 % of the steady rate (docs/aircraft.md has the figures)."""
     ident = identify("f22", F22_V_MPS, F22_H_M)
     assert ident.pitch_model == "closed-fbw"
     af = ident.airframe

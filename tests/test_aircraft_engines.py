@@ -195,8 +195,9 @@ def test_unpowered_propellers_are_feathered_and_the_glide_holds():
 def test_an_engine_just_above_the_usable_thrust_threshold_is_powered(tmp_path):
     """The threshold of usable thrust is 2 % of the weight (1 / (L/D) at L/D 50: below it
     no fixed-wing holds level flight): the pa28 with a 3 kW electric motor (a copy) gives
-    51 lbf held at rest, 2.6 % of its 1980 lbf (flying at 45 m/s it windmills: below 0),
-    so its engine is usable (trim.unpowered_engines: None), not flown as a glider."""
+    2 to 3 % of its weight held at rest (flying at 45 m/s it windmills: below 0; the figures
+    in docs/aircraft.md), so its engine is usable (trim.unpowered_engines: None), not flown
+    as a glider."""
     from ftcbed.fdm.jsbsim.trim import full_throttle_thrust_lbf, unpowered_engines
     d = tmp_path / "wpa28"
     shutil.copytree(acm.BUNDLED_ROOT / "aircraft" / "pa28", d)

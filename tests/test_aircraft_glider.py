@@ -199,9 +199,9 @@ def test_the_glide_angle_is_the_glide_at_throttle_0(tmp_path):
 def test_a_glider_trims_exactly_on_its_glide():
     """At its own glide angle (glide_angle: three equations, three unknowns) the glider's
     trim over (alpha, elevator) is an exact equilibrium: the sgs126 at 21.1 m/s, 1000 m
-    (no engine: every evaluation is deterministic), residuals at JSBSim's rounding,
-    measured below 1e-13 m/s^2 and rad/s^2 (asserted 1e-10: five orders inside the
-    acceptance tolerances, so a solver stopped early on its own scaling fails it)."""
+    (no engine: every evaluation is deterministic), residuals at JSBSim's rounding
+    (asserted 1e-10: five orders inside the acceptance tolerances, so a solver stopped
+    early on its own scaling fails it; docs/testing.md, the trim row, has the figure)."""
     from ftcbed.fdm.jsbsim.trim import trim_aircraft
     ac = resolve_aircraft("sgs126")
     lims = (ac.elevator.min_rad, ac.elevator.max_rad)

@@ -160,7 +160,8 @@ def test_an_altitude_error_closes_at_one_over_20_s():
     flight path at 1/20 s): an aircraft that flies the flight-path command exactly
     (h' = V sin(gamma_cmd), a level reference at 1000 m) closes a 5 m altitude error as
     exp(-t / 20 s): its time constant from the response, ln(e(0) / e(t)) / t over 60 s
-    (explicit Euler, 0.01 s), is 20 s to 0.5 % (the sine and the step: measured 19.995);
+    (explicit Euler, 0.01 s), is 20 s to 0.5 % (the sine and the Euler step move it a
+    little below 20 s: docs/testing.md, the trim row);
     on either side of the reference and at 30 and 90 m/s. A large error climbs at the
     command's limit, 0.05 rad."""
     from ftcbed.fdm.jsbsim.trim import flight_path_command_rad
@@ -244,7 +245,7 @@ def test_the_march_levels_the_wings_by_bank_its_integral_and_roll_rate():
     rate weight 2 x 0.8 / 2 s): the pa28 at 45 m/s, 1000 m, level (its propeller's torque
     banks it); one k fitted by least squares to every unclipped aileron command the loop
     wrote, from the bank and roll rate it read that step, leaves residuals at rounding
-    (measured 1e-16, asserted 1e-9 of the largest command)."""
+    (asserted 1e-9 of the largest command; docs/aircraft.md, time-march, has the figure)."""
     import numpy as np
     from ftcbed.fdm.jsbsim.trim import march_trim
     ac = acm.resolve_aircraft("pa28")
@@ -278,18 +279,19 @@ def test_the_march_levels_the_wings_by_bank_its_integral_and_roll_rate():
 
 
 def test_the_march_pitch_loop_has_its_natural_frequency():
-    """The march's pitch loop (docs/aircraft.md): elevator = its integral (0.3/s of the
-    proportional gain) - k_th (theta - theta_cmd) - k_q q, theta_cmd = theta0 + 0.5 x the
-    flight-path error + its integral (0.1/s), with k_th = (wn^2 + |M_alpha|) / M_de and
-    k_q = 2 x 0.8 sqrt(wn^2 + |M_alpha|) / M_de, wn = 2 rad/s: the pa28 at 45 m/s, 1000 m,
-    level; (k_th, k_q and the start) fitted by least squares to every elevator command the
-    loop wrote, from what it read that step (residuals at rounding: measured 7e-16 rad,
-    asserted 1e-10), give wn^2 + |M_alpha| = (1.6 k_th / k_q)^2; with |M_alpha| measured
-    here (central differences of JSBSim's qdot, +-0.5 deg of alpha at the march's start:
-    -37.07 rad/s^2) wn is 2 rad/s to 0.5 % (measured 1.9988: the loop measures with +-1
-    deg)."""
+    """The march's pitch loop (docs/aircraft.md): elevator = its integral (PITCH_KI_1_S of
+    the proportional gain) - k_th (theta - theta_cmd) - k_q q, theta_cmd = theta0 + GAMMA_KP
+    x the flight-path error + its integral (GAMMA_KI_1_S), with k_th = (wn^2 + |M_alpha|) /
+    M_de and k_q = 2 x 0.8 sqrt(wn^2 + |M_alpha|) / M_de, wn = 2 rad/s: the pa28 at 45 m/s,
+    1000 m, level; (k_th, k_q and the start) fitted by least squares to every elevator
+    command the loop wrote, from what it read that step (residuals at rounding, asserted
+    1e-10), give wn^2 + |M_alpha| = (1.6 k_th / k_q)^2; with |M_alpha| measured here
+    (central differences of JSBSim's qdot, +-0.5 deg of alpha at the march's start) wn is
+    2 rad/s to 0.5 % (not exactly: the loop's own differences are +-1 deg; the figures in
+    docs/aircraft.md, time-march)."""
     import numpy as np
-    from ftcbed.fdm.jsbsim.trim import evaluate, flight_path_command_rad, march_trim
+    from ftcbed.fdm.jsbsim.trim import (GAMMA_KI_1_S, GAMMA_KP, PITCH_KI_1_S, evaluate,
+                                        flight_path_command_rad, march_trim)
     from ftcbed.fdm.units import FT_M
     ac = acm.resolve_aircraft("pa28")
     dt = 1.0 / 120.0
@@ -314,10 +316,10 @@ def test_the_march_pitch_loop_has_its_natural_frequency():
     for r in rows:
         h_err = H - r["position/h-sl-ft"] * FT_M
         g_err = flight_path_command_rad(0.0, h_err, r["V"]) - r["flight-path/gamma-rad"]
-        g_int = max(-0.3, min(0.3, g_int + 0.1 * g_err * dt))
-        e = r["attitude/theta-rad"] - (theta0 + 0.5 * g_err + g_int)
+        g_int = max(-0.3, min(0.3, g_int + GAMMA_KI_1_S * g_err * dt))
+        e = r["attitude/theta-rad"] - (theta0 + GAMMA_KP * g_err + g_int)
         s_err += e
-        th_err.append(0.3 * dt * s_err + e)
+        th_err.append(PITCH_KI_1_S * dt * s_err + e)
         q.append(r["velocities/q-rad_sec"])
         de.append(r["de"])
     de = np.array(de)
@@ -340,8 +342,9 @@ def test_a_polish_that_cannot_converge_stops_at_its_budget_of_60_and_says_so(mon
     time-march); one that stops there unconverged is named in the TrimError. The pa28 marched
     to equilibrium (45 m/s, 1000 m, level), its polish made degenerate: (wdot, qdot) each to
     the 11th power (a flat root, where a Gauss-Newton step closes 1/11 of the way) and started
-    1 deg off in alpha. It cannot converge in 60 (measured: least_squares' status 0, wdot
-    -0.0116 m/s^2 left); the march, the acceptance and JSBSim are the real ones."""
+    1 deg off in alpha. It cannot converge in 60 (least_squares' status 0, the wdot left
+    outside its tolerance: docs/aircraft.md, time-march); the march, the acceptance and
+    JSBSim are the real ones."""
     import scipy.optimize
     from ftcbed.fdm.jsbsim.trim import march_trim
     real = scipy.optimize.least_squares
@@ -371,8 +374,8 @@ def test_a_march_started_at_its_equilibrium_still_holds_the_criteria_2_s():
     step already meets all five (docs/aircraft.md) flies exactly MARCH_HOLD_S / dt steps
     before it stops (241: the held time is summed step by step), not fewer. The start is made an equilibrium: the sgs126 (a glider: no
     engine to start) at the march's fixed start alpha 3 deg, its airspeed, flight path and
-    elevator solved by least squares on JSBSim's (udot, wdot, qdot) (measured 21.226 m/s,
-    -2.195 deg, -1.993 deg; residuals < 1e-10), the elevator travel centred on that elevator
+    elevator solved by least squares on JSBSim's (udot, wdot, qdot) (residuals < 1e-10; the
+    solution in docs/aircraft.md, time-march), the elevator travel centred on that elevator
     (the march starts mid-travel). The march's steps are counted from what it read."""
     import numpy as np
     from scipy.optimize import least_squares

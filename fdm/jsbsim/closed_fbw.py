@@ -34,7 +34,7 @@ PILOT_STEPS = (0.0, 1.0, -1.0, 0.0, -1.0, 1.0, 0.0)
 STEP_S = 3.0
 LEAD_S = 0.5              # the first "step" (0) is this short: the trim, flown
 #: the steps' amplitude: this share of the smaller side of the pilot travel (rad of the law's
-#: command): small enough to stay linear (the f22: 0.021 rad, 0.5 deg/s of pitch rate)
+#: command): small enough to stay linear (the f22's amplitude and pitch rate: docs/aircraft.md)
 PILOT_STEP_SHARE = 0.04
 
 

@@ -10,11 +10,11 @@ import signal
 
 def main() -> int:
     """Run the `ftcbed` command on sys.argv; its exit code (an ExitCode)."""
+    seen: list[int] = []
 
     def on_signal(signum, frame):
-        interrupt = KeyboardInterrupt(signum)
-        interrupt.signum = signum         # named as ftcbed.cli.main's Interrupted is
-        raise interrupt
+        seen.append(signum)
+        raise KeyboardInterrupt
 
     old_term = signal.signal(signal.SIGTERM, on_signal)
     # a Ctrl-C ignored by the caller (nohup, a background job) stays ignored
@@ -23,8 +23,8 @@ def main() -> int:
     try:
         try:
             from ftcbed.cli.main import main as run_command  # lazy: the import under the handlers
-        finally:   # Python's SIGINT handler back (ftcbed.cli.main takes over only that one);
-            if old_int is not None:       # a Ctrl-C until then is its KeyboardInterrupt, below
+        finally:   # SIGINT back to Python's handler, the only one ftcbed.cli.main takes over;
+            if old_int is not None:       # a Ctrl-C until then raises KeyboardInterrupt: below
                 signal.signal(signal.SIGINT, old_int)
         code = run_command()              # replaces on_signal for SIGTERM, puts it back after
         signal.signal(signal.SIGTERM, old_term)
@@ -33,5 +33,6 @@ def main() -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # one line, even on a second Ctrl-C
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         from ftcbed.cli.exits import interrupted  # lazy: after the signal (enum, sys)
-        return interrupted("SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM
-                           else "SIGINT")
+        # ftcbed.cli.main's handlers raise Interrupted(signum); this one's, a bare interrupt
+        by = getattr(e, "signum", seen[-1] if seen else signal.SIGINT)
+        return interrupted("SIGTERM" if by == signal.SIGTERM else "SIGINT")
