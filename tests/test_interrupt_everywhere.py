@@ -2,8 +2,8 @@
 stderr, no traceback, nothing written that looks like a result. The survey stops on an
 interrupted flight (it is no row), a signal before the command starts is handled, an
 interrupted benchmark writes no benchmark.json, a signal while the command line itself
-imports (the console script's first ~0.1 s) is the same one line. Each test fails on the code before the fix
-(stated per test)."""
+imports (docs/cli.md) or as the entry hands over to it is the same one line. Each test fails
+on the code before the fix (stated per test)."""
 from __future__ import annotations
 
 import os

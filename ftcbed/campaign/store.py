@@ -494,7 +494,7 @@ class Store:
 
 def _sha256_file(path: Path) -> str:
     """The file's sha256 (hex), read through one reused buffer (hashlib.file_digest): a
-    fresh 1 MiB block per read cost a worker ~500 page faults per run (docs/speed.md)."""
+    fresh 1 MiB block per read cost a worker page faults each run (docs/speed.md: how many)."""
     with open(path, "rb") as f:
         return hashlib.file_digest(f, "sha256").hexdigest()
 

@@ -1,6 +1,6 @@
 """The `ftcbed` console script (pyproject.toml's [project.scripts]) and `python -m ftcbed`:
 main() installs the SIGINT / SIGTERM handling first and only then imports the command line
-(ftcbed.cli.main and its command modules, ~0.1 s), so a signal while it imports ends the
+(ftcbed.cli.main and its command modules: docs/cli.md), so a signal while it imports ends the
 command as one later does: one line on stderr, exit 130 / 143 (ExitCode), never a traceback
 (docs/cli.md). Its SIGTERM handler stays installed until ftcbed.cli.main.main replaces it
 (no moment with SIGTERM's default, which ends the process without the line). Imports only
