@@ -220,6 +220,37 @@ def test_close_leaves_no_process_also_with_a_step_pending():
         WorkerVectorEnv([_Fails] * 2, workers=3)
 
 
+class _Echo(_Fails):
+    """An env whose observation is the action it was stepped with."""
+
+    def step(self, action):
+        return np.asarray(action, np.float64), 0.0, False, False, {}
+
+
+def test_a_refused_call_leaves_the_pending_step_and_its_actions_alone():
+    venv = WorkerVectorEnv([_Echo] * 4, workers=2)
+    venv.reset(seed=0)
+    for k in range(50):
+        sent = np.full((4, 1), 0.5 + 0.001 * k)
+        venv.step_async(sent)
+        with pytest.raises(gymnasium.error.AlreadyPendingCallError):
+            venv.step_async(np.full((4, 1), -0.5))  # the shared-buffer path (same dtype)
+        with pytest.raises(gymnasium.error.AlreadyPendingCallError):
+            venv.step_async([[-0.25]] * 4)          # the pickled path
+        for refused in (lambda: venv.reset(seed=1), lambda: venv.call("k"),
+                        lambda: venv.set_attr("k", 0)):
+            with pytest.raises(gymnasium.error.AlreadyPendingCallError):
+                refused()
+        assert venv._actions.tobytes() == sent.tobytes(), k   # the buffer untouched
+        obs = venv.step_wait()[0]
+        assert obs.tobytes() == sent.tobytes(), k            # the step used its own actions
+    assert venv.get_attr("k") == (0, 0, 0, 0)               # set_attr was refused
+    venv.close()
+    with pytest.raises(gymnasium.error.ClosedEnvironmentError):
+        venv.step_async(np.full((4, 1), -0.5))
+    assert venv._actions.tobytes() == sent.tobytes()
+
+
 def test_pickles_in_the_middle_of_episodes_and_continues_bit_for_bit():
     kw = dict(scenario=SHORT, duration_s=1.2, plant="jsbsim", mode="residual", faults=SUITE,
               info="minimal")

@@ -293,12 +293,17 @@ class WorkerVectorEnv(VectorEnv):
                                    f"{self.single_action_space}")
 
     # -- messages -------------------------------------------------------------------
-    def _send(self, command: str, data_per_worker: Sequence | None = None) -> None:
+    def _ready(self) -> None:
+        """Raise unless a call can be sent (open, none pending): every public call checks
+        this before it touches the shared buffers, so a refused call changes nothing."""
         if self.closed:
             raise ClosedEnvironmentError(f"{type(self).__name__} is closed")
         if self._pending is not None:
             raise AlreadyPendingCallError(f"a {self._pending!r} call is pending",
                                           self._pending)
+
+    def _send(self, command: str, data_per_worker: Sequence | None = None) -> None:
+        self._ready()
         for w, pipe in enumerate(self.pipes):
             pipe.send_bytes(STEP if data_per_worker is STEP else pickle.dumps(
                 (command, None if data_per_worker is None else data_per_worker[w])))
@@ -372,6 +377,7 @@ class WorkerVectorEnv(VectorEnv):
 
     def step_async(self, actions) -> None:
         """Send each worker its block of the actions (the step's results: step_wait)."""
+        self._ready()                              # before the shared action buffer
         data: Any
         a = self._actions
         if a is not None and isinstance(actions, np.ndarray) and actions.dtype == a.dtype \
