@@ -116,6 +116,29 @@ def test_make_vec_gives_it_with_workers_and_seeds_like_async():
         v.close()
 
 
+def test_make_vec_without_workers_is_gymnasiums_sync_in_this_process():
+    kw = dict(scenario=SHORT, duration_s=1.2, plant="ideal", faults=SUITE, info="minimal")
+    before = set(multiprocessing.active_children())
+    for env_id, mode in (("ftcbed/Residual-v0", "residual"), ("ftcbed/Flight-v0", "direct")):
+        venv = gymnasium.make_vec(env_id, num_envs=3, **kw)
+        assert type(venv) is gymnasium.vector.SyncVectorEnv, env_id
+        assert set(multiprocessing.active_children()) == before   # no worker process
+        assert [e.spec.id for e in venv.envs] == [env_id] * 3
+        assert venv.call("mode") == (mode,) * 3
+        ref = gymnasium.make_vec(env_id, num_envs=3, vectorization_mode="sync", **kw)
+        for g, w in zip(_trajectory(venv, 5, 40), _trajectory(ref, 5, 40)):
+            assert _same(g, w), env_id
+        venv.close()
+        ref.close()
+    same = gymnasium.make_vec("ftcbed/Residual-v0", num_envs=2,
+                              autoreset_mode=AutoresetMode.SAME_STEP, **kw)
+    assert type(same) is gymnasium.vector.SyncVectorEnv
+    assert same.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    same.close()
+    with pytest.raises(ValueError, match="context='spawn'.*only with workers"):
+        gymnasium.make_vec("ftcbed/Residual-v0", num_envs=2, context="spawn", **kw)
+
+
 @pytest.mark.parametrize("mode", [AutoresetMode.SAME_STEP, AutoresetMode.DISABLED])
 def test_other_autoreset_modes_are_asyncs(mode):
     kw = dict(scenario=SHORT, plant="ideal", mode="residual", faults=SUITE)

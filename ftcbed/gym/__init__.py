@@ -3,9 +3,10 @@
 Importing this package registers:
     ftcbed/Flight-v0        FlightEnv, mode "direct": the agent commands the surfaces
     ftcbed/Residual-v0      FlightEnv, mode "residual": the agent adds to the paper's law
-                            (both: gymnasium.make_vec(id, num_envs, workers=W, ...) gives a
-                            WorkerVectorEnv, W processes stepping num_envs / W envs each:
-                            ftcbed.gym.workers; vectorization_mode "sync" / "async" Gymnasium's)
+                            (both: gymnasium.make_vec(id, num_envs, ...) gives Gymnasium's
+                            SyncVectorEnv; with workers=W a WorkerVectorEnv, W processes
+                            stepping num_envs / W envs each: ftcbed.gym.workers;
+                            vectorization_mode "sync" / "async": Gymnasium's)
     ftcbed/IdealBatch-v0    gymnasium.make_vec only: BatchIdealEnv, N aircraft of the ideal
                             model in one compiled call per control tick (ftcbed.gym.batch)
 Keywords as FlightEnv's (scenario=..., plant=..., faults=..., reward=...); docs/rl.md.
@@ -27,11 +28,11 @@ def _register() -> None:
     reg = gymnasium.envs.registration.registry
     if "ftcbed/Flight-v0" not in reg:
         gymnasium.register("ftcbed/Flight-v0", entry_point="ftcbed.gym.env:FlightEnv",
-                           vector_entry_point="ftcbed.gym.workers:make_vector",
+                           vector_entry_point="ftcbed.gym.workers:make_flight_vector",
                            kwargs={"mode": "direct"})
     if "ftcbed/Residual-v0" not in reg:
         gymnasium.register("ftcbed/Residual-v0", entry_point="ftcbed.gym.env:FlightEnv",
-                           vector_entry_point="ftcbed.gym.workers:make_vector",
+                           vector_entry_point="ftcbed.gym.workers:make_residual_vector",
                            kwargs={"mode": "residual"})
     if "ftcbed/IdealBatch-v0" not in reg:
         gymnasium.register("ftcbed/IdealBatch-v0",

@@ -14,8 +14,10 @@ shared memory) bit for bit: the autoreset modes (next-step by default, same-step
 with reset(options={"reset_mask": ...})), the seeds (an int s seeds sub-environment i with
 s + i), the infos (each worker aggregates its block with Gymnasium's own
 `VectorEnv._add_info`; the parent joins the blocks in order), call / get_attr / set_attr.
-Observations, rewards, terminations and truncations come back through shared memory; the
-actions and each block's infos through one pipe message per worker. An exception in a
+Observations, rewards, terminations and truncations come back through shared memory, and
+so do the actions of a Box action space given as an ndarray of its dtype (other actions
+are pickled into the step message); each worker's reply is one pipe message per step, its
+block's infos. An exception in a
 worker is raised in the parent (its type and message; the worker's traceback as a note),
 after which the vector env is closed (every worker joined). Pickling: each sub-environment
 is pickled in its worker (FlightEnv pickles as its arguments and the actions since reset)
@@ -523,15 +525,30 @@ def _assign(view, value) -> None:
             _assign(v, x)
 
 
-def make_vector(num_envs: int = 1, workers: int | None = None, *, copy: bool = True,
-                context: str | None = None,
+def make_vector(env_id: str, num_envs: int = 1, workers: int | None = None, *,
+                copy: bool = True, context: str | None = None,
                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                **env_kwargs) -> WorkerVectorEnv:
-    """The vector entry point of ftcbed/Flight-v0 and ftcbed/Residual-v0
-    (`gymnasium.make_vec(id, num_envs, workers=W, **FlightEnv keywords)`): num_envs
-    FlightEnv(**env_kwargs) in a WorkerVectorEnv of W workers."""
-    return WorkerVectorEnv([partial(FlightEnv, **env_kwargs)] * int(num_envs), workers,
+                **env_kwargs) -> VectorEnv:
+    """The vector env `gymnasium.make_vec(env_id, num_envs, **keywords)` gives for ftcbed's
+    Flight-v0 and Residual-v0: without `workers`, Gymnasium's SyncVectorEnv of
+    `gymnasium.make(env_id, **env_kwargs)` (as make_vec's "sync" mode: one process, the
+    fastest for small batches, docs/rl.md); with workers=W, a WorkerVectorEnv of W worker
+    processes. copy, autoreset_mode: either's; context: the WorkerVectorEnv's only."""
+    n = int(num_envs)
+    if workers is None:
+        if context is not None:
+            raise ValueError(f"context={context!r}: a start method for worker processes, "
+                             "only with workers=W")
+        return gymnasium.vector.SyncVectorEnv([partial(gymnasium.make, env_id, **env_kwargs)] * n,
+                                              copy=copy, autoreset_mode=autoreset_mode)
+    return WorkerVectorEnv([partial(FlightEnv, **env_kwargs)] * n, workers,
                            copy=copy, context=context, autoreset_mode=autoreset_mode)
 
 
-__all__ = ["WorkerVectorEnv", "blocks", "join_infos", "make_vector"]
+#: the vector entry points registered for ftcbed/Flight-v0 and ftcbed/Residual-v0
+make_flight_vector = partial(make_vector, "ftcbed/Flight-v0")
+make_residual_vector = partial(make_vector, "ftcbed/Residual-v0")
+
+
+__all__ = ["WorkerVectorEnv", "blocks", "join_infos", "make_vector", "make_flight_vector",
+           "make_residual_vector"]
