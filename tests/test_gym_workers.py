@@ -274,6 +274,50 @@ def test_a_refused_call_leaves_the_pending_step_and_its_actions_alone():
     assert venv._actions.tobytes() == sent.tobytes()
 
 
+def _shm() -> set[str]:
+    return set(os.listdir("/dev/shm"))
+
+
+def _held_by_others(name: str) -> bool:
+    """/dev/shm/name is mapped by a process other than this one (another job on the
+    machine made it: not a leak of this test's)."""
+    path, me = f"/dev/shm/{name}", os.getpid()
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            if int(pid) != me and path in Path(f"/proc/{pid}/maps").read_text():
+                return True
+        except OSError:
+            continue
+    return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/dev/shm"), reason="no /dev/shm")
+@pytest.mark.parametrize("context", ["fork", pytest.param("spawn", marks=pytest.mark.slow)])
+def test_no_shared_memory_segment_outlives_close_a_worker_error_or_death(context):
+    for case in ("close", "error", "killed"):
+        before = _shm()
+        venv = WorkerVectorEnv([_Fails, partial(_Fails, 2), _Fails], workers=2,
+                               context=context)
+        venv.reset(seed=0)
+        venv.step(np.zeros((3, 1)))
+        procs = list(venv.processes)
+        if case == "close":
+            venv.close()
+        elif case == "error":
+            with pytest.raises(ValueError, match="planted failure"):
+                venv.step(np.zeros((3, 1)))
+        else:
+            procs[1].kill()
+            procs[1].join(5.0)
+            with pytest.raises(RuntimeError, match=r"worker 1 \(sub-environments 2 ... 2\) "
+                                                   r"died \(exit code -9\)"):
+                venv.step(np.zeros((3, 1)))
+        assert venv.closed and _gone(procs), case
+        del venv
+        leaked = [n for n in _shm() - before if not _held_by_others(n)]
+        assert leaked == [], (context, case)
+
+
 def test_pickles_in_the_middle_of_episodes_and_continues_bit_for_bit():
     kw = dict(scenario=SHORT, duration_s=1.2, plant="jsbsim", mode="residual", faults=SUITE,
               info="minimal")

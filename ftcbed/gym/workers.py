@@ -14,14 +14,15 @@ shared memory) bit for bit: the autoreset modes (next-step by default, same-step
 with reset(options={"reset_mask": ...})), the seeds (an int s seeds sub-environment i with
 s + i), the infos (each worker aggregates its block with Gymnasium's own
 `VectorEnv._add_info`; the parent joins the blocks in order), call / get_attr / set_attr.
-Observations, rewards, terminations and truncations come back through shared memory, and
-so do the actions of a Box action space given as an ndarray of its dtype (other actions
-are pickled into the step message); each worker's reply is one pipe message per step, its
-block's infos. An exception in a
-worker is raised in the parent (its type and message; the worker's traceback as a note),
-after which the vector env is closed (every worker joined). Pickling: each sub-environment
-is pickled in its worker (FlightEnv pickles as its arguments and the actions since reset)
-and rebuilt in new workers, with the autoreset flags and the last observations.
+The actions go to the workers through shared memory (a Box action space and an ndarray of
+its dtype; other actions are pickled into the step message); the observations, rewards,
+terminations and truncations come back through shared memory, and each worker's reply is
+one pipe message a step: its block's infos. An exception in a worker is raised in the
+parent (its type and message; the worker's traceback as a note), a worker's death as a
+RuntimeError at the next call; either closes the vector env (every worker joined).
+Pickling: each sub-environment is pickled in its worker (FlightEnv pickles as its
+arguments and the actions since reset) and rebuilt in new workers, with the autoreset
+flags and the last observations.
 """
 from __future__ import annotations
 
@@ -307,9 +308,20 @@ class WorkerVectorEnv(VectorEnv):
     def _send(self, command: str, data_per_worker: Sequence | None = None) -> None:
         self._ready()
         for w, pipe in enumerate(self.pipes):
-            pipe.send_bytes(STEP if data_per_worker is STEP else pickle.dumps(
-                (command, None if data_per_worker is None else data_per_worker[w])))
+            message = STEP if data_per_worker is STEP else pickle.dumps(
+                (command, None if data_per_worker is None else data_per_worker[w]))
+            try:
+                pipe.send_bytes(message)
+            except OSError:                        # the worker is gone (its pipe closed)
+                self.processes[w].join(1.0)
+                code = self.processes[w].exitcode
+                self.close(terminate=True)
+                raise RuntimeError(f"{self._where(w)} died (exit code {code})") from None
         self._pending = command
+
+    def _where(self, w: int) -> str:
+        lo, hi = self.blocks[w]
+        return f"worker {w} (sub-environments {lo} ... {hi - 1})"
 
     def _receive(self, command: str) -> list:
         """Every worker's reply to `command`; a worker's exception (or its death) closes
@@ -332,9 +344,8 @@ class WorkerVectorEnv(VectorEnv):
                 error = (w, status, payload)
         if error is not None:
             w, status, payload = error
-            lo, hi = self.blocks[w]
             self.close(terminate=True)
-            where = f"worker {w} (sub-environments {lo} ... {hi - 1})"
+            where = self._where(w)
             if status == "died":
                 raise RuntimeError(f"{where} died (exit code {payload})")
             exc, trace = pickle.loads(payload[0]), payload[1]
