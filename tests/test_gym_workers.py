@@ -268,6 +268,9 @@ def test_a_refused_call_leaves_the_pending_step_and_its_actions_alone():
         obs = venv.step_wait()[0]
         assert obs.tobytes() == sent.tobytes(), k            # the step used its own actions
     assert venv.get_attr("k") == (0, 0, 0, 0)               # set_attr was refused
+    with pytest.raises((pickle.PicklingError, AttributeError)):
+        venv.set_attr("k", [1, 1, lambda: 0, 1])   # worker 1's values do not pickle
+    assert venv.get_attr("k") == (0, 0, 0, 0)      # nothing sent, the replies in step
     venv.close()
     with pytest.raises(gymnasium.error.ClosedEnvironmentError):
         venv.step_async(np.full((4, 1), -0.5))

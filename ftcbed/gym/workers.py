@@ -307,9 +307,11 @@ class WorkerVectorEnv(VectorEnv):
 
     def _send(self, command: str, data_per_worker: Sequence | None = None) -> None:
         self._ready()
-        for w, pipe in enumerate(self.pipes):
-            message = STEP if data_per_worker is STEP else pickle.dumps(
-                (command, None if data_per_worker is None else data_per_worker[w]))
+        # every message pickled before any is sent: one that does not pickle sends nothing
+        messages = [STEP if data_per_worker is STEP else pickle.dumps(
+            (command, None if data_per_worker is None else data_per_worker[w]))
+            for w in range(self.workers)]
+        for w, (pipe, message) in enumerate(zip(self.pipes, messages)):
             try:
                 pipe.send_bytes(message)
             except OSError:                        # the worker is gone (its pipe closed)
