@@ -11,6 +11,7 @@ that checks them (a fixture's result must not be modified by a test).
 """
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -31,6 +32,13 @@ def pytest_configure(config):
     tests after it to Python."""
     from ftcbed.fdm import jit
     jit.enabled()
+    # The subprocesses the tests start read this process's compiled kernels: many test
+    # modules point FTCBED_CACHE_DIR at a fresh temporary folder when they are imported
+    # (their wrapped aircraft stay out of the user's cache), and a child inheriting it
+    # would otherwise compile every kernel again from a cold numba/ under it (about 10 CPU s
+    # a child). A test that wants a cold or a particular cache sets NUMBA_CACHE_DIR itself.
+    if jit.cache_folder() is not None:
+        os.environ.setdefault("NUMBA_CACHE_DIR", jit.cache_folder())
 
 NO_FILES = ("outputs.figures=false", "outputs.telemetry.enabled=false")
 T_END_S = 40.0

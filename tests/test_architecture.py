@@ -14,6 +14,7 @@ functions count, so a lazy import cannot hide a dependency):
 from __future__ import annotations
 
 import ast
+import functools
 import importlib.util
 import re
 from pathlib import Path
@@ -44,10 +45,18 @@ def modules(packages=PACKAGES) -> dict[str, Path]:
     return out
 
 
+@functools.lru_cache(maxsize=None)
+def _tree(path: str, text: str) -> ast.Module:
+    """ast.parse of one file's text, once per (file, text) in this process: four tests read
+    the product modules (the graph, the top-level names, the local imports, the docstrings);
+    keyed by the text, so a file written anew is parsed anew. Read only, never changed."""
+    return ast.parse(text, path)
+
+
 def imported_names(path: Path, module: str | None = None) -> list[tuple[str, int]]:
     """(dotted name, line) of everything `path` imports, anywhere in the file; `from a import
     b` gives 'a.b' (a module or a name in a). Relative imports resolved against `module`."""
-    tree = ast.parse(path.read_text(), str(path))
+    tree = _tree(str(path), path.read_text())
     is_pkg = path.name == "__init__.py"
     out = []
     for node in ast.walk(tree):
@@ -229,7 +238,7 @@ def local_imports_without_reason(path: Path) -> list[int]:
                     out.append(child.lineno)
             visit(child, inside)
 
-    visit(ast.parse(text, str(path)), False)
+    visit(_tree(str(path), text), False)
     return out
 
 
@@ -252,7 +261,7 @@ def long_module_docstrings(paths) -> list[str]:
     """'file: n lines' for each module whose docstring is over MAX_MODULE_DOCSTRING_LINES."""
     out = []
     for path in paths:
-        doc = ast.get_docstring(ast.parse(path.read_text(), str(path)), clean=False)
+        doc = ast.get_docstring(_tree(str(path), path.read_text()), clean=False)
         n = len(doc.splitlines()) if doc else 0
         if n > MAX_MODULE_DOCSTRING_LINES:
             out.append(f"{path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}: {n} lines")

@@ -70,6 +70,8 @@ def _store(out: Path) -> dict:
     return runs
 
 
+@pytest.mark.slow   # a campaign of 12 runs flown twice; the record-level equivalence,
+# test_the_batch_record_is_the_flown_record, stays in the fast set
 def test_a_batched_campaign_is_the_unbatched_one_bit_for_bit(tmp_path):
     camp = load_campaign(_campaign(tmp_path))
     one = run_campaign(camp, tmp_path / "single", batch=False)

@@ -16,6 +16,7 @@ from ftcbed.resources import scenarios_dir
 from ftcbed.scenario.schema import load_scenario
 
 
+@pytest.mark.slow   # a campaign flown by forked worker processes, end to end
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="fork: the campaign's local workers")
 def test_forked_worker_of_a_preloaded_process_imports_nothing(tmp_path):
     base = load_scenario(scenarios_dir() / "paper-case14.yaml",
@@ -65,6 +66,7 @@ print(json.dumps(out))
                if not p.name.startswith("."))
 
 
+@pytest.mark.slow   # a campaign flown by forked worker processes, end to end
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="fork: the campaign's local workers")
 def test_a_worker_flying_a_wind_not_preloaded_imports_no_scipy(tmp_path):
     """More distinct turbulent winds than PRELOAD_WINDS, the first PRELOAD_WINDS in the

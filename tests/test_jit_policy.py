@@ -333,6 +333,7 @@ print(ideal._hypot(3.0, 4.0), ideal._clip(5.0, 0.0, 1.0), jit._SWITCH.nrt_off,
 '''
 
 
+@pytest.mark.slow   # two fresh processes, each compiling every kernel into a cold cache
 def test_a_numba_rejecting_the_private_option_compiles_with_reference_counts(tmp_path):
     """A Numba that rejects `_nrt=False` (KeyError "Unrecognized options" at the compile:
     here the real Numba given an unknown option in its place) makes the process compile
