@@ -14,10 +14,12 @@ group (a run whose own arrays exceed it flies alone). A group is flown
 in one compiled call (`IdealBatch.run(full=True)`); then each run's Record is made from its
 rows (`IdealBatch.record`: the stepper's columns from the record's one declaration, bit for
 bit the single flight's) and its outputs written and committed to the store one run after
-another, as `ftcbed.campaign.store.local_task` does: a group interrupted midway leaves its
-finished runs stored, and the next campaign flies the others. A group the batch refuses
-when built (a law it does not fly, a servo, a plant that cannot be built or trimmed) or
-that fails flies its runs one by one (`local_task`); a run whose end the batch cannot
+another, as `ftcbed.campaign.store.local_task` does: a group whose worker dies midway
+leaves its finished runs stored, and the campaign flies the others one by one
+(ftcbed.campaign.orchestrate.fly_runs); one interrupted leaves them to the next campaign. A run whose ideal model
+flies behind its aircraft's elevator servo (`servo_refusal`) flies alone, said up front.
+A group the batch refuses when built (a plant that cannot be built or trimmed) or that
+fails flies its runs one by one (`local_task`); a run whose end the batch cannot
 record as the loop does flies alone. With a per-run timeout every run flies alone (the
 batch cannot stop one run at its deadline; the executor would kill the whole group).
 """
@@ -45,7 +47,27 @@ def refusal(spec: RunSpec) -> str | None:
         return f"plant {spec.plant}: the batch flies the ideal model"
     if spec.controller != "proposed":
         return f"controller {spec.controller}: the batch flies the paper's law (proposed)"
-    return case_refusal(scenario_from_spec(spec))
+    scenario = scenario_from_spec(spec)
+    return servo_refusal(scenario) or case_refusal(scenario)
+
+
+def servo_refusal(scenario) -> str | None:
+    """Why the batch cannot fly the ideal model of the scenario's aircraft: it flies behind
+    the aircraft's elevator servo (ftcbed.plants.ideal_servo decides, as the ideal plant's
+    factory does); None when it does not, or when the aircraft cannot be resolved (the
+    worker then says why, on the single path)."""
+    from ftcbed.plants import ideal_servo  # lazy: start-up budget: loads the aircraft catalogue
+    p = scenario.plant
+    try:
+        servo = ideal_servo(p.aircraft, p.actuators.to_fdm() if p.actuators is not None
+                            else None, p.elevator_limits)
+    except (ValueError, RuntimeError, OSError):   # AircraftError and the like: the worker says why
+        return None
+    if servo is None:
+        return None
+    return (f"plant.aircraft {p.aircraft}: its ideal model flies behind the aircraft's "
+            f"elevator servo (lag {servo[0]:.3g} s), the batch flies the paper's model "
+            "without one")
 
 
 def run_bytes(spec: RunSpec) -> int:

@@ -4,7 +4,8 @@
     ex.run(tasks, on_done)                           # tasks: [(key, fn, args)]
 
 `on_done(key, Outcome)` is called in the calling process as each task ends, in
-completion order (not submission order). Outcome.status:
+completion order (not submission order); it may return further tasks [(key, fn, args)],
+which the same run() then runs too (before the tasks not yet started). Outcome.status:
 - "ok": fn returned (Outcome.value is its return value);
 - "error": fn raised (Outcome.error: 'Type: message (file:line)');
 - "timeout": the task ran past timeout_s (+ grace) and was killed: locally its process;
@@ -119,13 +120,16 @@ class LocalExecutor:
         self.grace_s = grace_s
         self.children: list[int] = []          # pids currently running (for tests/diagnostics)
 
-    def run(self, tasks: list[tuple], on_done: Callable[[Any, Outcome], None],
+    def run(self, tasks: list[tuple], on_done: Callable[[Any, Outcome], list | None],
             on_start: Callable[[Any, int], None] | None = None,
             stop: Callable[[], bool] = lambda: False) -> bool:
-        """Run the tasks; False if stop() became true first (the running tasks are
-        then killed and not reported)."""
+        """Run the tasks (and those on_done returns); False if stop() became true first
+        (the running tasks are then killed and not reported)."""
         ctx = _context()
         pending = list(reversed(tasks))
+
+        def report(key, outcome):
+            pending.extend(reversed(on_done(key, outcome) or ()))
         running: dict = {}                     # key -> (proc, conn, t_start, msg)
         me = os.getpid()
         try:
@@ -166,12 +170,12 @@ class LocalExecutor:
                         wall = now - t0
                         if msg is not None:
                             st, value, err = msg
-                            on_done(key, Outcome(st, value, err, wall))
+                            report(key, Outcome(st, value, err, wall))
                         else:
                             code = p.exitcode
                             how = (f"killed by signal {signal.Signals(-code).name}" if code < 0
                                    else f"exited with code {code}")
-                            on_done(key, Outcome("worker_died", None,
+                            report(key, Outcome("worker_died", None,
                                                  f"the worker process (pid {p.pid}) {how} "
                                                  "before the run finished", wall))
                     elif limit is not None and now - t0 > limit:
@@ -180,7 +184,7 @@ class LocalExecutor:
                         conn.close()
                         del running[key]
                         self.children = [v[0].pid for v in running.values()]
-                        on_done(key, Outcome("timeout", None,
+                        report(key, Outcome("timeout", None,
                                              f"killed after {now - t0:.1f} s (per-run timeout "
                                              f"{self.timeout_s:g} s + {self.grace_s:g} s grace)",
                                              now - t0))
@@ -271,7 +275,7 @@ class DaskExecutor:
         return dask.config.set({"distributed.worker.multiprocessing-method": "fork"}
                                if self.forks_local_workers else {})
 
-    def run(self, tasks: list[tuple], on_done: Callable[[Any, Outcome], None],
+    def run(self, tasks: list[tuple], on_done: Callable[[Any, Outcome], list | None],
             on_start=None, stop: Callable[[], bool] = lambda: False) -> bool:
         from distributed import Client  # lazy: optional dependency distributed (extra dask)
         from distributed import wait as dask_wait  # lazy: optional dependency distributed (extra dask)
@@ -289,14 +293,22 @@ class DaskExecutor:
         else:
             cluster = self.local_cluster()
             client = Client(cluster)
-        futures = {}
-        try:
-            t0 = {}
-            for key, fn, args in tasks:
+        futures: dict = {}
+        t0: dict = {}
+        left: set = set()
+
+        def submit(more):
+            for key, fn, args in more or ():
                 f = client.submit(fn, *args, key=f"ftcbed-{key}", pure=False)
                 futures[f] = key
                 t0[key] = time.monotonic()
-            left = set(futures)
+                left.add(f)
+
+        def report(key, outcome):
+            submit(on_done(key, outcome))
+
+        try:
+            submit(tasks)
             started: dict = {}                   # future -> when it was first seen processing
             limit = None if self.timeout_s is None else self.timeout_s + KILL_GRACE_S
             while left and not stop():
@@ -306,7 +318,7 @@ class DaskExecutor:
                     done = set()
                 if limit is not None and left - set(done):
                     left -= set(self._expire(client, left - set(done), started, limit,
-                                             futures, on_done))
+                                             futures, report))
                 for f in sorted(done, key=lambda f: f.key):
                     left.discard(f)
                     key = futures[f]
@@ -319,7 +331,7 @@ class DaskExecutor:
                     except Exception as e:       # the task raised on the worker
                         out = Outcome("error", None, _error_text(e), wall)
                     f.release()
-                    on_done(key, out)
+                    report(key, out)
             return not stop()
         finally:
             try:

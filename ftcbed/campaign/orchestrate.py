@@ -449,6 +449,9 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
     {path: batch or single, runs, why} per group is appended to it (the batchable groups,
     then the runs flown one by one)."""
     by_id = {run_id(s): s for s in specs}
+
+    def single_task(s):
+        return (run_id(s), campaign_store.local_task, (s.to_json(), str(store.root), timeout_s))
     # workers that see this store (local processes, a Dask LocalCluster) write their runs
     # into it; remote Dask workers send the files back
     remote = executor.name == "dask" and not getattr(executor, "shares_store", False)
@@ -474,8 +477,7 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
             group_of[key] = [run_id(s) for s in g]
             tasks.append((key, batching.batch_task,
                           ([s.to_json() for s in g], str(store.root), timeout_s)))
-        tasks += [(run_id(s), campaign_store.local_task, (s.to_json(), str(store.root),
-                                                          timeout_s)) for s, _ in alone]
+        tasks += [single_task(s) for s, _ in alone]
         if paths is not None and batch:
             why_alone: dict = {}
             for _s, why in alone:
@@ -504,17 +506,27 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
             for doc in res["docs"]:
                 finish(by_id[doc["run_id"]], doc)
             return
+        # the group's worker died (or its task raised): the runs it committed are stored;
+        # each other one flies alone in this same executor run, so that only a run whose
+        # own flight fails is a failure, as on the single path
+        unfinished = []
+        for rid in rids:
+            if store.is_finished(rid):
+                finish(by_id[rid], store.read(rid))
+                continue
+            unfinished.append(rid)
+            if key in pids:                  # the dead worker's unfinished folder
+                for p in store.runs.glob(f".tmp-{rid}-{pids[key]}-*"):
+                    shutil.rmtree(p, ignore_errors=True)
         if paths is not None:
-            paths.append({"path": "batch", "runs": len(rids),
-                          "why": f"the group's worker: {outcome.status}: {outcome.error}"})
-        for rid in rids:         # the runs it finished are stored; the others failed
-            doc = store.read(rid) if store.is_finished(rid) else None
-            if doc is None:
-                if key in pids:
-                    pids[rid] = pids[key]     # its unfinished folder is removed
-                one(rid, outcome)
-            else:
-                finish(by_id[rid], doc)
+            if len(unfinished) < len(rids):
+                paths.append({"path": "batch", "runs": len(rids) - len(unfinished),
+                              "why": f"of a group of {len(rids)}, committed before its "
+                                     "worker ended"})
+            paths.append({"path": "single", "runs": len(unfinished),
+                          "why": f"the rest of a batch whose worker ended: {outcome.status}: "
+                                 f"{outcome.error}"})
+        return [single_task(by_id[rid]) for rid in unfinished]
 
     def one(rid, outcome):
         spec = by_id[rid]
@@ -544,7 +556,10 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
                     shutil.rmtree(p, ignore_errors=True)
         finish(spec, doc)
 
+    reported: set = set()
+
     def finish(spec, doc):
+        reported.add(run_id(spec))
         stats["flown"] += 1
         if is_failure(doc["status"]):
             stats["failed"] += 1
@@ -552,6 +567,10 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
             on_run(spec, doc)
 
     complete = executor.run(tasks, done, on_start=started, stop=stop)
+    if not complete:     # interrupted: the killed workers' tasks were not reported, but
+        for rid, spec in by_id.items():  # what they committed is flown (a group's runs)
+            if rid not in reported and store.is_finished(rid):
+                finish(spec, store.read(rid))
     return stats["flown"], stats["failed"], not complete
 
 
