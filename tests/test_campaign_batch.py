@@ -94,7 +94,8 @@ def test_a_batched_campaign_is_the_unbatched_one_bit_for_bit(tmp_path):
 def test_an_interrupted_batch_keeps_its_finished_runs_and_resume_flies_the_rest(
         tmp_path, monkeypatch):
     """The group's worker dies after committing 2 of its 3 runs: those are stored, the
-    third is a failure; the same campaign again flies only that one."""
+    third flies alone in the same campaign (tests/test_campaign_batch_failures.py: a run
+    that fails alone too is the only failure); the same campaign again flies nothing."""
     camp = load_campaign(_campaign(tmp_path))
     camp.specs[:] = [s for s in camp.specs if s.controller == "proposed"
                      and dict(s.point)["envelope.ground_altitude_m"] == 0]
@@ -108,15 +109,14 @@ def test_an_interrupted_batch_keeps_its_finished_runs_and_resume_flies_the_rest(
         return real(store, spec, tmp, out)
     monkeypatch.setattr(batching, "store_outcome", dies_after_two)
     first = run_campaign(camp, tmp_path / "o")
-    assert first.n_flown == 3 and first.n_failed == 1
-    assert sorted(r["status"] for r in first.rows) == ["completed", "completed", "worker_died"]
-    assert "worker_died" in first.paths[0]["why"]
+    assert first.n_flown == 3 and first.n_failed == 0
+    assert {r["status"] for r in first.rows} == {"completed"}
+    assert [(p["path"], p["runs"]) for p in first.paths] == [("batch", 2), ("single", 1)]
+    assert "worker_died" in first.paths[1]["why"]
     assert not list((tmp_path / "o" / "runs").glob(".tmp-*"))   # no half-written folder
     monkeypatch.setattr(batching, "store_outcome", real)
     again = run_campaign(camp, tmp_path / "o")
-    assert (again.n_skipped, again.n_flown, again.n_failed) == (2, 1, 0)
-    assert [p["path"] for p in again.paths] == ["batch"]
-    assert {r["status"] for r in again.rows} == {"completed"}
+    assert (again.n_skipped, again.n_flown, again.n_failed) == (3, 0, 0)
     # and the store is the one flown without the batch
     fresh = run_campaign(camp, tmp_path / "ref", batch=False)
     assert fresh.n_flown == 3

@@ -6,6 +6,7 @@ ideal model flies behind its aircraft's elevator servo goes the single path up f
 from __future__ import annotations
 
 import os
+import re
 import time
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from ftcbed.campaign.store import Store
 from ftcbed.campaign.sweep import load_campaign
 from ftcbed.flight import assemble as flight_assemble
 from ftcbed.flight import batch as flight_batch
+from ftcbed.flight.record import Record
 
 ROOT = Path(__file__).resolve().parent.parent
 MINI = ROOT / "tests" / "data" / "mini.yaml"
@@ -34,10 +36,14 @@ def _campaign(tmp_path, sets="", seeds="1-3") -> Path:
     return p
 
 
-def _files(out: Path) -> dict:
-    """run id -> {record.npz, metrics.json: bytes} of the store's finished runs."""
-    return {r.name: {f: (r / f).read_bytes() for f in ("record.npz", "metrics.json")}
-            for r in sorted((out / "runs").iterdir()) if (r / "run.json").exists()}
+def _records(out: Path) -> dict:
+    """run id -> {column: bytes} of the record of each finished run in the store."""
+    out_runs = {}
+    for r in sorted((out / "runs").iterdir()):
+        if (r / "run.json").exists():
+            rec = Record.load(r / "record.npz")
+            out_runs[r.name] = {k: rec[k].tobytes() for k in rec}
+    return out_runs
 
 
 def test_a_crash_of_one_run_in_a_group_fails_that_run_only(tmp_path, monkeypatch):
@@ -72,7 +78,11 @@ def test_a_crash_of_one_run_in_a_group_fails_that_run_only(tmp_path, monkeypatch
     assert (both.n_flown, both.n_failed) == (one.n_flown, one.n_failed) == (3, 1)
     assert [(p["path"], p["runs"]) for p in both.paths] == [("single", 3)], both.paths
     assert "worker_died" in both.paths[0]["why"]
-    assert _files(tmp_path / "batch") == _files(tmp_path / "single")   # seeds 1, 3
+    def no_pid(rows):                         # the error names the dead worker's pid
+        return [dict(r, error=re.sub(r"pid \d+", "pid N", r["error"] or "")) for r in rows]
+    assert no_pid(both.rows) == no_pid(one.rows)                  # the tables' rows
+    recs = _records(tmp_path / "batch")
+    assert len(recs) == 2 and recs == _records(tmp_path / "single")   # seeds 1 and 3
     assert not list((tmp_path / "batch" / "runs").glob(".tmp-*"))
 
 
