@@ -126,6 +126,10 @@ def test_a_run_behind_its_aircrafts_servo_goes_the_single_path_up_front(tmp_path
     groups, alone = batching.plan(camp.specs)
     assert not groups and len(alone) == 2
     assert all("elevator servo" in why for _, why in alone), alone
+    res = run_campaign(camp, tmp_path / "c172x")    # the campaign's "single: 2 runs (...)"
+    assert [(p["path"], p["runs"]) for p in res.paths] == [("single", 2)], res.paths
+    assert "elevator servo" in res.paths[0]["why"]
+    assert {r["status"] for r in res.rows} == {"completed"}
     aerosonde = load_campaign(_campaign(tmp_path, seeds="1-2"))
     assert [len(g) for _, g in batching.plan(aerosonde.specs)[0]] == [2]
     # the aircraft's servo overridden to none (no lag, no rate limit): batchable again
