@@ -14,12 +14,15 @@ shared memory) bit for bit: the autoreset modes (next-step by default, same-step
 with reset(options={"reset_mask": ...})), the seeds (an int s seeds sub-environment i with
 s + i), the infos (each worker aggregates its block with Gymnasium's own
 `VectorEnv._add_info`; the parent joins the blocks in order), call / get_attr / set_attr.
-Observations, rewards, terminations and truncations come back through shared memory; the
-actions and each block's infos through one pipe message per worker. An exception in a
-worker is raised in the parent (its type and message; the worker's traceback as a note),
-after which the vector env is closed (every worker joined). Pickling: each sub-environment
-is pickled in its worker (FlightEnv pickles as its arguments and the actions since reset)
-and rebuilt in new workers, with the autoreset flags and the last observations.
+The actions go to the workers through shared memory (a Box action space and an ndarray of
+its dtype; other actions are pickled into the step message); the observations, rewards,
+terminations and truncations come back through shared memory, and each worker's reply is
+one pipe message a step: its block's infos. An exception in a worker is raised in the
+parent (its type and message; the worker's traceback as a note), a worker's death as a
+RuntimeError at the next call; either closes the vector env (every worker joined).
+Pickling: each sub-environment is pickled in its worker (FlightEnv pickles as its
+arguments and the actions since reset) and rebuilt in new workers, with the autoreset
+flags and the last observations.
 """
 from __future__ import annotations
 
@@ -293,16 +296,34 @@ class WorkerVectorEnv(VectorEnv):
                                    f"{self.single_action_space}")
 
     # -- messages -------------------------------------------------------------------
-    def _send(self, command: str, data_per_worker: Sequence | None = None) -> None:
+    def _ready(self) -> None:
+        """Raise unless a call can be sent (open, none pending): every public call checks
+        this before it touches the shared buffers, so a refused call changes nothing."""
         if self.closed:
             raise ClosedEnvironmentError(f"{type(self).__name__} is closed")
         if self._pending is not None:
             raise AlreadyPendingCallError(f"a {self._pending!r} call is pending",
                                           self._pending)
-        for w, pipe in enumerate(self.pipes):
-            pipe.send_bytes(STEP if data_per_worker is STEP else pickle.dumps(
-                (command, None if data_per_worker is None else data_per_worker[w])))
+
+    def _send(self, command: str, data_per_worker: Sequence | None = None) -> None:
+        self._ready()
+        # every message pickled before any is sent: one that does not pickle sends nothing
+        messages = [STEP if data_per_worker is STEP else pickle.dumps(
+            (command, None if data_per_worker is None else data_per_worker[w]))
+            for w in range(self.workers)]
+        for w, (pipe, message) in enumerate(zip(self.pipes, messages)):
+            try:
+                pipe.send_bytes(message)
+            except OSError:                        # the worker is gone (its pipe closed)
+                self.processes[w].join(1.0)
+                code = self.processes[w].exitcode
+                self.close(terminate=True)
+                raise RuntimeError(f"{self._where(w)} died (exit code {code})") from None
         self._pending = command
+
+    def _where(self, w: int) -> str:
+        lo, hi = self.blocks[w]
+        return f"worker {w} (sub-environments {lo} ... {hi - 1})"
 
     def _receive(self, command: str) -> list:
         """Every worker's reply to `command`; a worker's exception (or its death) closes
@@ -325,9 +346,8 @@ class WorkerVectorEnv(VectorEnv):
                 error = (w, status, payload)
         if error is not None:
             w, status, payload = error
-            lo, hi = self.blocks[w]
             self.close(terminate=True)
-            where = f"worker {w} (sub-environments {lo} ... {hi - 1})"
+            where = self._where(w)
             if status == "died":
                 raise RuntimeError(f"{where} died (exit code {payload})")
             exc, trace = pickle.loads(payload[0]), payload[1]
@@ -372,6 +392,7 @@ class WorkerVectorEnv(VectorEnv):
 
     def step_async(self, actions) -> None:
         """Send each worker its block of the actions (the step's results: step_wait)."""
+        self._ready()                              # before the shared action buffer
         data: Any
         a = self._actions
         if a is not None and isinstance(actions, np.ndarray) and actions.dtype == a.dtype \
@@ -517,15 +538,30 @@ def _assign(view, value) -> None:
             _assign(v, x)
 
 
-def make_vector(num_envs: int = 1, workers: int | None = None, *, copy: bool = True,
-                context: str | None = None,
+def make_vector(env_id: str, num_envs: int = 1, workers: int | None = None, *,
+                copy: bool = True, context: str | None = None,
                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                **env_kwargs) -> WorkerVectorEnv:
-    """The vector entry point of ftcbed/Flight-v0 and ftcbed/Residual-v0
-    (`gymnasium.make_vec(id, num_envs, workers=W, **FlightEnv keywords)`): num_envs
-    FlightEnv(**env_kwargs) in a WorkerVectorEnv of W workers."""
-    return WorkerVectorEnv([partial(FlightEnv, **env_kwargs)] * int(num_envs), workers,
+                **env_kwargs) -> VectorEnv:
+    """The vector env `gymnasium.make_vec(env_id, num_envs, **keywords)` gives for ftcbed's
+    Flight-v0 and Residual-v0: without `workers`, Gymnasium's SyncVectorEnv of
+    `gymnasium.make(env_id, **env_kwargs)` (as make_vec's "sync" mode: one process, the
+    fastest for small batches, docs/rl.md); with workers=W, a WorkerVectorEnv of W worker
+    processes. copy, autoreset_mode: either's; context: the WorkerVectorEnv's only."""
+    n = int(num_envs)
+    if workers is None:
+        if context is not None:
+            raise ValueError(f"context={context!r}: a start method for worker processes, "
+                             "only with workers=W")
+        return gymnasium.vector.SyncVectorEnv([partial(gymnasium.make, env_id, **env_kwargs)] * n,
+                                              copy=copy, autoreset_mode=autoreset_mode)
+    return WorkerVectorEnv([partial(FlightEnv, **env_kwargs)] * n, workers,
                            copy=copy, context=context, autoreset_mode=autoreset_mode)
 
 
-__all__ = ["WorkerVectorEnv", "blocks", "join_infos", "make_vector"]
+#: the vector entry points registered for ftcbed/Flight-v0 and ftcbed/Residual-v0
+make_flight_vector = partial(make_vector, "ftcbed/Flight-v0")
+make_residual_vector = partial(make_vector, "ftcbed/Residual-v0")
+
+
+__all__ = ["WorkerVectorEnv", "blocks", "join_infos", "make_vector", "make_flight_vector",
+           "make_residual_vector"]
