@@ -215,3 +215,58 @@ def test_fly_refuses_an_angle_for_the_t38_elevator_before_building_it(monkeypatc
         with pytest.raises(PlantError, match=r"^plant\.actuators\.elevator\.max_deg: "):
             ftcbed.fly("scenarios/paper-calm.yaml", plant=plant, set={
                 **sets, "faults": [], "plant.actuators.elevator.max_deg": 10.0})
+
+
+def test_every_angle_for_the_t38_elevator_is_refused_at_once(tmp_path, capsys):
+    """Several angle-valued T38 elevator keys in one file: one line each, sorted by line, in
+    one run (docs/scenarios.md, "Errors": every mistake of a file at once). Before: only the
+    first (the min_deg line)."""
+    text = _NO_ANGLE.replace("AIRCRAFT", "T38").replace(
+        "{tau_s: 0.02}", "{tau_s: 0.02, min_deg: -20.0, rate_limit_deg_s: 60.0}").replace(
+        "magnitude: 0.1}\n", "magnitude: 0.1}\n  - {target: elevator, kind: bias, start_s: "
+        "5.0, magnitude: 0.05}\n")
+    code, out, err, path = _validate(tmp_path, text, capsys)
+    assert code == 2 and out == "", (code, out, err)
+    assert [ln.split(": ")[2:4] for ln in err] == [
+        [f"{path}:8", "plant.actuators.elevator.min_deg"],
+        [f"{path}:8", "plant.actuators.elevator.rate_limit_deg_s"],
+        [f"{path}:13", "faults.3.magnitude"]], err
+    assert all("normalised position" in ln for ln in err)
+
+
+@pytest.mark.slow
+def test_t38_elevator_values_in_deg_carry_the_normalised_note(tmp_path, capsys):
+    """Where the T38's elevator is printed in deg or rad (the run summary's elevator line,
+    fig_elevator's axis and limits legend, `aircraft identify`'s trim, `aircraft
+    linearize`'s input unit), the one note (ftcbed.fdm.jsbsim.fcs.elevator_value_note) says
+    it is a normalised position; a radian elevator's (c172x, the Aerosonde) carries none.
+    Before: none of them did."""
+    import ftcbed
+    from ftcbed.cli.main import main
+    from ftcbed.fdm.jsbsim.aircraft import elevator_unit_of, record_elevator_note
+    from ftcbed.fdm.jsbsim.fcs import elevator_value_note
+    from ftcbed.outputs.figures import run_figure
+    note = elevator_value_note("norm")
+    assert note == f" (normalised position, {NORM_SURFACE_RAD_PER_UNIT:g} rad per unit)"
+    assert elevator_value_note("rad") == ""
+    assert elevator_unit_of("c172x") == "rad" and elevator_unit_of("aerosonde") == "rad"
+    sets = ["plant.aircraft=T38", "initial.airspeed_mps=150", "initial.altitude_m=3000",
+            "faults=[]", "duration_s=2", "reference.segments=[]"]
+    assert main(["run", "scenarios/paper-calm.yaml", "--no-figures", "--out",
+                 str(tmp_path / "t38")] + [a for s in sets for a in ("--set", s)]) == 0
+    out = capsys.readouterr().out
+    assert f"  elevator{note} max |cmd| " in out, out
+    rec = ftcbed.load(tmp_path / "t38" / "record.npz")
+    assert record_elevator_note(rec.meta) == note
+    assert record_elevator_note({"scenario": {"plant": {"aircraft": "aerosonde"}}}) == ""
+    assert record_elevator_note({"scenario": {"plant": {"name": "mine:Plant"}}}) == ""
+    ax = run_figure("fig_elevator", rec, rec.meta).axes[0]
+    assert note.strip() in ax.get_ylabel()
+    legend = [" ".join(t.get_text().split()) for t in ax.get_legend().get_texts()]  # wrapped
+    assert any(t.startswith("surface limits") and t.endswith(note) for t in legend), legend
+    assert main(["aircraft", "identify", "T38", "--airspeed-mps", "150",
+                 "--altitude-m", "3000"]) == 0
+    assert f" deg{note}, throttle " in capsys.readouterr().out
+    assert main(["aircraft", "linearize", "T38", "--airspeed-mps", "150",
+                 "--altitude-m", "3000"]) == 0
+    assert f"inputs: elevator_rad [rad]{note}, " in capsys.readouterr().out

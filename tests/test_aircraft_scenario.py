@@ -85,6 +85,11 @@ def test_cli_aircraft_list_and_identify(capsys):
     # its surface exists only normalised (-1 .. 0.583): an angle of 1 rad per unit
     assert "-57.3 .. +33.4" in rows["T38"] and "cannot fly" not in rows["T38"]
     assert "cannot fly" not in rows["f16"]               # fly-by-wire: driven at its pilot input
+    # the gliders are listed and marked (before: left out, no <engine>), as is a rocket glider
+    for g in ("SGS", "minisgs", "sgs126", "sgs233"):
+        assert rows[g].endswith("glider (no engine)"), rows[g]
+    assert rows["X15"].endswith("glider (rockets only, not lit)")
+    assert "glider" not in rows["c172x"] + rows["aerosonde"]
     # the non-aeroplanes are left out by the one table the survey uses too (before: the
     # airships, which have an elevator, an engine and no rotor, were listed as fixed-wings)
     from ftcbed.fdm.jsbsim.aircraft import EXCLUDED, bundled_names
@@ -119,3 +124,21 @@ def test_a_flight_writes_no_jsbsim_output_file(tmp_path, monkeypatch):
     roots = {tmp_path, Path(AIRCRAFT_ROOT), Path(resolve_aircraft("c172x").root)}
     written = [p for r in roots for p in r.glob("JSBout*.csv") if p.stat().st_mtime >= t0]
     assert written == []
+
+
+def test_the_list_is_the_survey_s_fixed_wings_and_the_docs_count_them():
+    """`ftcbed aircraft list` lists every aircraft the survey flies as a fixed-wing (the
+    project's and every bundled one not EXCLUDED), the gliders included, and
+    docs/aircraft.md's count is that list's. Before: the four sailplanes (no <engine>) were
+    left out, 44 listed, the docs said 46."""
+    import re
+
+    from ftcbed.campaign import aircraft_survey as sv
+    from ftcbed.fdm.jsbsim.aircraft import EXCLUDED
+    from ftcbed.fdm.jsbsim.fleet import listed_names
+    listed = [n for n, _ in listed_names()]
+    assert {"SGS", "minisgs", "sgs126", "sgs233"} <= set(listed)
+    assert listed == [n for n, _ in sv._names() if n not in EXCLUDED]
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "aircraft.md").read_text()
+    said = re.search(r"bundled aircraft folders\): (\d+)\s+fixed-wings listed", doc)
+    assert said and int(said.group(1)) == len(listed), (said and said.group(0), len(listed))

@@ -100,7 +100,9 @@ def test_a_survey_of_some_aircraft_merges_into_the_stored_rows(tmp_path):
         r = sv.SurveyRow(name, "jsbsim", airspeed_mps=50.0, stall_speed_mps=30.0,
                          trim_method="jsbsim", alpha_deg=2.0, elevator_deg=-1.0, throttle=0.5)
         r.flights = {"paper": {"status": "completed", "e1_max_deg": e1,
-                               "flies": e1 < sv.FLY_E1_MAX_DEG, "reason": f"max |e1| {e1:g} deg"}}
+                               "flies": e1 < sv.FLY_E1_MAX_DEG, "reason": f"max |e1| {e1:g} deg",
+                               "saturated_s": 0.0, "limit_cycle": False,
+                               "limit_cycle_hz": None}}
         return r
     doc = tmp_path / "a.md"
     doc.write_text(f"# x\n{sv.BEGIN}\nold\n{sv.END}\ntail\n")
@@ -110,8 +112,42 @@ def test_a_survey_of_some_aircraft_merges_into_the_stored_rows(tmp_path):
     shown = sv.write_markdown(doc, [row("B", 1.5), row("D", 3.0)], merge=True)
     assert [r.name for r in shown] == ["A", "B", "C", "D"]
     text = doc.read_text()
-    assert "4 of 4 fixed-wing" in text and "| B |" in text and "flies (1.50)" in text
-    assert "flies (1.00)" in text and "flies (2.00)" in text and text.endswith("tail\n")
+    assert "4 of 4 fixed-wing" in text and "| B |" in text and "flies (1.50;" in text
+    assert "flies (1.00;" in text and "flies (2.00;" in text and text.endswith("tail\n")
     assert [r.name for r in sv.load_rows(sv.rows_path(doc))] == ["A", "B", "C", "D"]
     sv.write_markdown(doc, [row("C", 2.0)])
     assert "1 of 1 fixed-wing" in doc.read_text()
+
+
+def test_a_flight_that_flies_states_its_saturation_and_limit_cycle():
+    """The table states, beside "flies", the time the command is beyond the travel and the
+    limit-cycle verdict (fly_calm's saturated_s, limit_cycle, limit_cycle_hz); a row stored
+    without them says they are not yet measured."""
+    f = {"status": "completed", "e1_max_deg": 2.1669, "flies": True, "reason": "",
+         "saturated_s": 35.92, "limit_cycle": True, "limit_cycle_hz": 4.3458}
+    assert sv._cell(f) == "flies (2.17; saturated 36 s, limit cycle 4.3 Hz)"
+    calm = dict(f, saturated_s=0.0, limit_cycle=False, limit_cycle_hz=None)
+    assert sv._cell(calm) == "flies (2.17; saturated 0 s, no limit cycle)"
+    bad = dict(calm, flies=False, reason="post-step max |e1| 7.00 deg >= 6")
+    assert sv._cell(bad) == "post-step max /e1/ 7.00 deg >= 6 (saturated 0 s, no limit cycle)"
+    old = {k: v for k, v in f.items() if k not in ("saturated_s", "limit_cycle", "limit_cycle_hz")}
+    assert sv._cell(old) == "flies (2.17; saturation, limit cycle not yet measured)"
+
+
+@pytest.mark.slow
+def test_the_survey_flight_states_what_the_run_summary_states():
+    """fly_calm's saturation time and limit-cycle verdict are those `ftcbed run` computes for
+    the same flight (compute_metrics' run window, as metrics.json and the summary's WARNING
+    line give them): the T38's paper-law calm case "flies" (post-step max |e1| < 6 deg) with
+    its elevator command beyond the travel most of the run and a limit cycle; the PI law's
+    does neither."""
+    import ftcbed
+    from ftcbed.flight.metrics import compute_metrics
+    from ftcbed.resources import scenarios_dir
+    f = sv.fly_calm("T38", 120.6, sv.ALTITUDE_M, "proposed")
+    rec = ftcbed.fly(scenarios_dir() / "paper-calm.yaml", set={
+        "plant.aircraft": "T38", "initial.airspeed_mps": 120.6, "faults": []})
+    run = compute_metrics(rec, rec.meta)["windows"]["run"]
+    assert f["flies"] and f["limit_cycle"] is True and run["limit_cycle"] is True
+    assert f["saturated_s"] == run["elevator_saturated_s"] > 30.0
+    assert f["limit_cycle_hz"] == run["limit_cycle_freq_hz"]

@@ -36,6 +36,7 @@ from pathlib import Path
 
 from ftcbed.fdm.cache_home import cache_home
 from ftcbed.fdm.jsbsim.fcs import (FBW_PRESET, NORM_SURFACE_RAD_PER_UNIT, WRAPPED_SURFACES,
+                                   elevator_value_note,
                                    integrator_preset, integrator_preset_declarations,
                                    norm_surface_channel, surface_fault_channel, wrapper_fcs_xml)
 from ftcbed.fdm.units import FT_M
@@ -896,13 +897,33 @@ ELEVATOR_NORM_NOTE = ("the elevator columns of this aircraft ({name}) are its no
 def elevator_unit_note(spec: str) -> str:
     """The run's note when the aircraft's elevator columns are a normalised position, not an
     angle (ELEVATOR_NORM_NOTE); '' otherwise."""
+    if elevator_unit_of(spec) != "norm":
+        return ""
+    return ELEVATOR_NORM_NOTE.format(name=resolve_aircraft(spec).name,
+                                     per_unit=NORM_SURFACE_RAD_PER_UNIT)
+
+
+def elevator_unit_of(spec: str) -> str:
+    """The elevator unit (Aircraft.elevator_unit: "rad" or "norm") of aircraft `spec`; "rad"
+    for a native project aircraft. AircraftError as resolve_aircraft."""
     origin, _, xml = locate(spec)
     if origin == "project" and is_native(xml):
+        return "rad"
+    return resolve_aircraft(spec).elevator_unit
+
+
+def record_elevator_note(meta) -> str:
+    """ftcbed.fdm.jsbsim.fcs.elevator_value_note for the aircraft of a record's meta (its
+    scenario's plant.aircraft); '' when it names none or it cannot be resolved (a plug-in
+    plant's record)."""
+    plant = ((meta.get("scenario") if hasattr(meta, "get") else None) or {}).get("plant")
+    spec = plant.get("aircraft") if isinstance(plant, dict) else None
+    if not spec:
         return ""
-    ac = resolve_aircraft(spec)
-    if ac.elevator_unit != "norm":
+    try:
+        return elevator_value_note(elevator_unit_of(str(spec)))
+    except (AircraftError, OSError, ValueError):
         return ""
-    return ELEVATOR_NORM_NOTE.format(name=ac.name, per_unit=NORM_SURFACE_RAD_PER_UNIT)
 
 
 def _probe_flight(ac: "Aircraft") -> None:

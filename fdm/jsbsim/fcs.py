@@ -398,6 +398,15 @@ def surface_fault_channel(surfaces: list[tuple[str, str, float, float]]) -> str:
 NORM_SURFACE_RAD_PER_UNIT = 1.0
 
 
+def elevator_value_note(unit: str) -> str:
+    """What follows an elevator value shown in deg or rad (a command, a travel, a trim, an
+    input's unit) of an aircraft whose elevator unit (Aircraft.elevator_unit) is "norm":
+    ' (normalised position, 1 rad per unit)'; '' for "rad" (an angle)."""
+    if unit != "norm":
+        return ""
+    return f" (normalised position, {NORM_SURFACE_RAD_PER_UNIT:g} rad per unit)"
+
+
 def norm_surface_channel(norm_prop: str = "fcs/elevator-pos-norm",
                          rad_prop: str = "fcs/elevator-pos-rad") -> str:
     """The channel appended to the <flight_control> of an aircraft whose elevator exists only

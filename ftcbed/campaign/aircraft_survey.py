@@ -19,7 +19,10 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
    gamma_d 3 -> 5 deg at 20 s) at that condition, examples/pitch_pi.py's gains placed on
    the identified model (`design: model`); it flies when it completes with the post-step
-   max |e1| under FLY_E1_MAX_DEG. A flight a signal stopped is no row: it raises Interrupted.
+   max |e1| under FLY_E1_MAX_DEG; beside the verdict, the run's elevator saturation time and
+   limit-cycle verdict as `ftcbed run`'s summary states them (ftcbed.flight.metrics,
+   compute_metrics: a flight that "flies" may still be bang-bang). A flight a signal stopped
+   is no row: it raises Interrupted.
 
 Every failure keeps its full reason. The survey is CPU-heavy (about 10 s an aircraft): it is
 run by hand, not by the unit tests (which fly two or three aircraft).
@@ -38,7 +41,7 @@ import ftcbed
 from ftcbed.fdm.jsbsim.aircraft import aircraft_ranges, resolve_aircraft
 from ftcbed.fdm.jsbsim.aircraft import EXCLUDED, bundled_names, project_names
 from ftcbed.flight.interrupts import Interrupted
-from ftcbed.flight.metrics import window_metrics
+from ftcbed.flight.metrics import compute_metrics, window_metrics
 from ftcbed.resources import scenarios_dir
 from ftcbed.scenario.config import load_yaml_file
 
@@ -133,7 +136,9 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
              gamma_deg: float = 0.0, params: dict | None = None,
              reference_deg: float | None = None) -> dict:
     """The survey's calm case of one aircraft with one law: {status, e1_max_deg, flies,
-    reason}. A glider starts on its glide (gamma_deg), an aircraft that cannot fly level on
+    reason} and, of a completed flight, the run window's saturated_s (s the elevator command
+    is beyond the travel), limit_cycle (bool; None: too short to tell) and limit_cycle_hz
+    (None without one), the numbers of `ftcbed run`'s summary and WARNING line. A glider starts on its glide (gamma_deg), an aircraft that cannot fly level on
     its powered descent, and the reference steps 2 deg steeper at 20 s (the paper's +2 deg
     would ask for a path it cannot sustain). reference_deg: a
     power-limited aircraft's reference before the paper's +2 deg step (instead of 3 deg)."""
@@ -174,12 +179,23 @@ def fly_calm(name: str, airspeed_mps: float, altitude_m: float, controller: str,
     if win is None:                 # no sample after the step: nothing to judge
         out["reason"] = "no sample after the step"
         return out
+    out.update(_saturation_and_limit_cycle(rec))
     e1 = win["e1_max_abs_deg"]
     out["e1_max_deg"] = float(e1)
     out["flies"] = bool(e1 < FLY_E1_MAX_DEG)
     if not out["flies"]:
         out["reason"] = f"post-step max |e1| {e1:.2f} deg >= {FLY_E1_MAX_DEG:g}"
     return out
+
+
+def _saturation_and_limit_cycle(rec) -> dict:
+    """{saturated_s, limit_cycle, limit_cycle_hz} of a record's run window, from the metrics
+    `ftcbed run` writes (compute_metrics), NaN as None (JSON)."""
+    run = compute_metrics(rec, rec.meta)["windows"]["run"]
+    hz, sat = run["limit_cycle_freq_hz"], run["elevator_saturated_s"]
+    return {"saturated_s": None if sat is None or not math.isfinite(sat) else float(sat),
+            "limit_cycle": run["limit_cycle"],
+            "limit_cycle_hz": float(hz) if run["limit_cycle"] and math.isfinite(hz) else None}
 
 
 def survey_one(name: str, origin: str, laws=LAWS) -> SurveyRow:
@@ -350,8 +366,23 @@ def _cell(f: dict | None) -> str:
     if not f:
         return "-"
     if f["flies"]:
-        return f"flies ({f['e1_max_deg']:.2f})"
-    return f["reason"].replace("|", "/")
+        return f"flies ({f['e1_max_deg']:.2f}{_elevator_note(f)})"
+    return f["reason"].replace("|", "/") + (f" ({_elevator_note(f)[2:]})"
+                                            if f.get("status") == "completed" else "")
+
+
+def _elevator_note(f: dict) -> str:
+    """'; saturated 36 s, limit cycle 4.3 Hz' of a completed flight (fly_calm's saturated_s,
+    limit_cycle, limit_cycle_hz); '; saturation, limit cycle not yet measured' for a row a
+    survey without them stored."""
+    if "saturated_s" not in f:
+        return "; saturation, limit cycle not yet measured"
+    sat = f["saturated_s"]
+    lc = f["limit_cycle"]
+    return (f"; saturated {'-' if sat is None else f'{sat:.0f}'} s, "
+            + ("limit cycle " + (f"{f['limit_cycle_hz']:.1f} Hz" if f.get("limit_cycle_hz")
+                                 else "") if lc else
+               "no limit cycle" if lc is not None else "limit cycle: too short to tell"))
 
 
 def markdown(rows: list[SurveyRow]) -> str:
@@ -361,7 +392,9 @@ def markdown(rows: list[SurveyRow]) -> str:
     s = summary(rows)
     lines = [f"JSBSim {jsbsim.__version__}; {ALTITUDE_M:g} m (gliders {GLIDER_ALTITUDE_M:g} m); "
              "the calm case flies when it "
-             f"completes with post-step max |e1| < {FLY_E1_MAX_DEG:g} deg (in brackets).",
+             f"completes with post-step max |e1| < {FLY_E1_MAX_DEG:g} deg (in brackets, with "
+             "the time the elevator command is beyond the travel and whether it limit-cycles, "
+             "as `ftcbed run` states them: docs/metrics.md).",
              "",
              f"**{s['fly']} of {s['fixed_wing']} fixed-wing aircraft fly "
              f"({100 * s['fly_share']:.0f} %)** with at least one of the two laws."

@@ -25,7 +25,8 @@ def register(sub) -> None:
                         epilog=para("exit: 0 done, 2 bad input (unknown aircraft, no trim...)"))
     acs = ac.add_subparsers(dest="aircraft_command", required=True, parser_class=Parser,
                             metavar="ACTION")
-    al = acs.add_parser("list", formatter_class=Formatter, help="what can fly")
+    al = acs.add_parser("list", formatter_class=Formatter,
+                        help="what can fly (gliders included and marked)")
     al.add_argument("--trim", action="store_true",
                     help="also try to trim each one (slower)")
     al.add_argument("--airspeed-mps", type=float, default=50.0, metavar="V",
@@ -67,6 +68,8 @@ def cmd_aircraft(args) -> ExitCode:
             line = (f"{r['name']:{width}s}  {r['origin']:8s}  {r['engines']:<7d}  "
                     f"{math.degrees(r['elevator_min_rad']):+6.1f} .. "
                     f"{math.degrees(r['elevator_max_rad']):+5.1f}")
+            if r.get("glider"):
+                line += f"  glider ({r['glider']})"
             if r.get("elevator_unit") == "norm":
                 line += f" (normalised position x {NORM_SURFACE_RAD_PER_UNIT:g} rad: no angle)"
             if args.trim:
@@ -91,10 +94,12 @@ def cmd_aircraft(args) -> ExitCode:
         print(json.dumps(d, indent=1, default=json_default))
         return ExitCode.OK
     t = d["trim"]
+    from ftcbed.fdm.jsbsim.aircraft import elevator_unit_of  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.fcs import elevator_value_note  # lazy: start-up budget: loads jsbsim only when used
     print(f"{args.name} at {args.airspeed_mps:g} m/s, {args.altitude_m:g} m, gamma "
           f"{args.gamma_deg:g} deg: trim ({t['method']}) alpha "
           f"{math.degrees(t['alpha_rad']):.3f} deg, elevator {math.degrees(t['elevator_rad']):.3f} "
-          f"deg, throttle {t['throttle']:.4f}")
+          f"deg{elevator_value_note(elevator_unit_of(args.name))}, throttle {t['throttle']:.4f}")
     for k, unit in (("mass_kg", "kg"), ("iyy_kgm2", "kg m^2"), ("wing_area_m2", "m^2"),
                     ("chord_m", "m"), ("span_m", "m"), ("thrust_max_n", "N (T/throttle at trim)")):
         print(f"  {k:24s} {d[k]:12.6g}  {unit}")

@@ -55,7 +55,11 @@ def cmd_linearize(args):
     print(f"{m.aircraft} at {m.airspeed_mps:g} m/s, {m.altitude_m:g} m, gamma "
           f"{args.gamma_deg:g} deg (trim: {m.trim_method})")
     print("states: " + ", ".join(f"{s} [{unit_of(s)}]" for s in m.states))
-    print("inputs: " + ", ".join(f"{u} [{unit_of(u)}]" for u in m.inputs))
+    from ftcbed.fdm.jsbsim.aircraft import elevator_unit_of  # lazy: start-up budget: loads jsbsim only when used
+    from ftcbed.fdm.jsbsim.fcs import elevator_value_note  # lazy: start-up budget: loads jsbsim only when used
+    norm = elevator_value_note(elevator_unit_of(args.name))
+    print("inputs: " + ", ".join(f"{u} [{unit_of(u)}]" + (norm if u.startswith("elevator") else "")
+                                 for u in m.inputs))
     for label, mat in (("A", m.A), ("B", m.B)):
         print(f"{label} =")
         for r in mat:

@@ -64,7 +64,8 @@ def check_plant(scenario, plant_name, path, sets=(), seed=None, flag=None) -> No
     except RegistryError as e:
         raise BadInput(f"{path}: plant {plant_name}: {e}") from None
     except PlantError as e:
-        raise BadInput(_at_key(str(e), path, sets, seed) + (f" ({flag})" if flag else "")) \
+        raise BadInput("\n".join(line + (f" ({flag})" if flag else "")
+                                 for line in _at_key(str(e), path, sets, seed).splitlines())) \
             from None
 
 
@@ -84,7 +85,8 @@ def check_glide(scenario, path, sets=(), seed=None) -> None:
 
 def _at_key(msg: str, path, sets=(), seed=None) -> str:
     """'file:line: key: ...' for a message 'key: ...' about scenario file `path` read with
-    `sets` and `seed` ('--set: key: ...' when the command line gave the key)."""
+    `sets` and `seed` ('--set: key: ...' when the command line gave the key); a message of
+    several such lines gives one line each, sorted by line."""
     from ftcbed.resources import scenario_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.scenario.config import ConfigError, apply_override, error_at, load_yaml_file  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
@@ -92,10 +94,10 @@ def _at_key(msg: str, path, sets=(), seed=None) -> str:
         for s in sets or ():
             apply_override(data, tree, s)
     except ConfigError:            # it loaded a moment ago: no line to give then
-        return f"{path}: {msg}"
+        return "\n".join(f"{path}: {m}" for m in msg.splitlines())
     if seed is not None:
         tree.lines[("seed",)] = "--seed"
-    return error_at(tree, (), msg).text
+    return str(ConfigError.of([error_at(tree, (), m) for m in msg.splitlines()]))
 
 
 class FlagSet(str):

@@ -132,7 +132,9 @@ def cmd_run(args) -> ExitCode:
     written = cast(dict, result.outputs)   # fly(out=...) wrote them (or raised)
     if result.meta.error:
         print(f"ftcbed: error: {result.meta.error}", file=sys.stderr)
-    print(format_summary(written["metrics"], scenario.name, plant, scenario.duration_s))
+    from ftcbed.fdm.jsbsim.aircraft import record_elevator_note  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    print(format_summary(written["metrics"], scenario.name, plant, scenario.duration_s,
+                         record_elevator_note(result.meta)))
     print(f"outputs in {out}/: " + ", ".join(sorted(p.name for p in written["files"])
                                               + (["PARTIAL"] if result.meta.partial else [])))
     if result.meta.partial:

@@ -10,8 +10,9 @@ plant does not take). `check_plant_axes` applies it to the plant as its registry
 its factory's optional `axes(setup)` say it will be (ftcbed.plants: the jsbsim plant's from
 the resolved aircraft, ftcbed.fdm.jsbsim.axes), so it imports no JSBSim, builds no FDM and
 trims nothing; `ftcbed.flight.assemble` applies it again to the plant it built.
-`check_elevator_unit` refuses the angle-valued elevator keys of an aircraft whose elevator
-is a normalised position with no angle (the T38: docs/aircraft.md, 3a).
+`check_elevator_unit` refuses the angle-valued elevator keys (all of them at once, one line
+each) of an aircraft whose elevator is a normalised position with no angle (the T38:
+docs/aircraft.md, 3a).
 """
 from __future__ import annotations
 
@@ -95,9 +96,10 @@ ELEVATOR_ANGLE_KEYS = ("min_deg", "max_deg", "rate_limit_deg_s")
 
 
 def check_elevator_unit(scenario) -> None:
-    """PlantError 'key: ...' (one line) when the scenario's aircraft has an elevator with no
-    angle, only a normalised position (Aircraft.elevator_unit "norm", flown as 1 rad per
-    unit), and the scenario gives that elevator a value in an angle unit: one of
+    """PlantError 'key: ...' (one line per key, every such key at once, joined by newlines)
+    when the scenario's aircraft has an elevator with no angle, only a normalised position
+    (Aircraft.elevator_unit "norm", flown as 1 rad per unit), and the scenario gives that
+    elevator a value in an angle unit: one of
     plant.actuators.elevator's ELEVATOR_ANGLE_KEYS, or the magnitude of an elevator fault
     whose kind has an `angle_unit` (bias in rad, runaway in rad/s). Either plant: the ideal model
     of such an aircraft has the same elevator. Reads the resolved aircraft; flies nothing."""
@@ -120,18 +122,19 @@ def check_elevator_unit(scenario) -> None:
     travel = f"{ac.elevator.min_rad:+.3g} .. {ac.elevator.max_rad:+.3g}" if ac.elevator else "?"
     what = (f"the {ac.name}'s elevator is a normalised position ({travel}, flown as 1 rad "
             "per unit), not an angle")
-    if given:
-        k = given[0]
+    lines = []
+    for k in given:
         instead = ("leave it out: the aircraft's own actuator limits the rate; no "
                    "norm-valued rate key is offered" if k == "rate_limit_deg_s" else
                    "leave it out for the aircraft's own travel, or narrow the travel by a "
                    "fraction with a position_limit fault (magnitude in (0, 1])")
-        raise PlantError(f"plant.actuators.elevator.{k}: {what}: a value in deg has no "
-                         f"meaning for it; {instead}")
-    i, e = angular[0]
+        lines.append(f"plant.actuators.elevator.{k}: {what}: a value in deg has no "
+                     f"meaning for it; {instead}")
     plain = sorted(k for k, info in FAULT_KINDS.items()
                    if "elevator" in info.targets and not info.angle_unit)
-    raise PlantError(f"faults.{i}.magnitude: {what}: an elevator {e.kind} in "
+    for i, e in angular:
+        lines.append(f"faults.{i}.magnitude: {what}: an elevator {e.kind} in "
                      f"{FAULT_KINDS[e.kind].angle_unit} has no meaning for it and no "
                      f"norm-valued {e.kind} is offered; the elevator faults with no angle: "
                      f"{', '.join(plain)} (fractions, a direction, or no magnitude)")
+    raise PlantError("\n".join(lines))

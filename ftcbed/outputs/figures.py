@@ -989,6 +989,13 @@ def _elevator_limits_deg(meta: dict) -> tuple[float, float]:
         return DEFAULT_ELEVATOR_LIMITS_DEG
 
 
+def _elevator_note(meta) -> str:
+    """ftcbed.fdm.jsbsim.aircraft.record_elevator_note: ' (normalised position, ...)' when
+    the record's elevator values in deg are no angle, else ''."""
+    from ftcbed.fdm.jsbsim.aircraft import record_elevator_note  # lazy: loads the aircraft only for an elevator figure
+    return record_elevator_note(meta)
+
+
 def _has_elevator_fault(a: dict, meta: dict) -> bool:
     """An elevator fault event in meta, or a recorded fault state off nominal."""
     if any(str(e.get("target")) == "elevator" for e in meta.get("fault_events") or []):
@@ -1085,11 +1092,12 @@ def _fig_elevator(L, a, meta, t, iv, t_end):
     for v in (lo_lim, hi_lim):
         ax.axhline(v, color="0.3", ls="--", lw=1.0)
     lims = _set_ylim(ax, ser, unit="deg", min_span=1.0, include=(lo_lim, hi_lim))
+    norm = _elevator_note(meta)
     lim_handle = Line2D([], [], color="0.3", ls="--", lw=1.0,
-                        label=_limits_label(lo_lim, hi_lim, lims, lim_src))
+                        label=_limits_label(lo_lim, hi_lim, lims, lim_src) + norm)
     if lims is None:
         _note(ax, "no elevator data", L)
-    ax.set_ylabel(r"elevator $\delta_{e0}$, $\delta_e$ [deg]")
+    ax.set_ylabel(r"elevator $\delta_{e0}$, $\delta_e$ [deg]" + ("\n" + norm.strip() if norm else ""))
     _title(ax, "Elevator deflection")
     _legend(ax, [lim_handle] + _extras(iv, meta, t))
     if show_fault:

@@ -42,8 +42,11 @@ def warnings(m: dict) -> list[str]:
     return out
 
 
-def format_summary(m: dict, scenario: str, plant: str, duration_s: float | None = None) -> str:
-    """Metrics (metrics.json content) of one run as a few aligned lines."""
+def format_summary(m: dict, scenario: str, plant: str, duration_s: float | None = None,
+                   elevator_note: str = "") -> str:
+    """Metrics (metrics.json content) of one run as a few aligned lines. elevator_note: what
+    follows 'elevator' when its values are no angle (ftcbed.fdm.jsbsim.aircraft,
+    record_elevator_note)."""
     status = m.get("exit_status") or "?"
     ctrl = m.get("controller")
     who = f"{scenario} on {plant}" + (f" ({ctrl})" if ctrl and ctrl != "?" else "")
@@ -69,7 +72,7 @@ def format_summary(m: dict, scenario: str, plant: str, duration_s: float | None 
                      f"{_f(w.get('detection_time_s'), '{:.2f}'):>8s}  ({rm})"
                      + (f"  {w['label']} at {w['onset_s']:g} s" if w.get("label") else ""))
     run = wins.get("run") or {}
-    lines.append(f"  elevator max |cmd| {_f(m.get('elevator_max_abs_deg'), '{:.1f}')} deg"
+    lines.append(f"  elevator{elevator_note} max |cmd| {_f(m.get('elevator_max_abs_deg'), '{:.1f}')} deg"
                  + (f" ({_f(run.get('elevator_cmd_travel_ratio'), '{:.1f}')}x travel)"
                     if run.get("elevator_cmd_travel_ratio") is not None else "")
                  + f", surface {_f(m.get('elevator_surface_max_abs_deg'), '{:.1f}')} deg, "
