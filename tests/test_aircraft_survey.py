@@ -132,6 +132,12 @@ def test_a_flight_that_flies_states_its_saturation_and_limit_cycle():
     assert sv._cell(bad) == "post-step max /e1/ 7.00 deg >= 6 (saturated 0 s, no limit cycle)"
     old = {k: v for k, v in f.items() if k not in ("saturated_s", "limit_cycle", "limit_cycle_hz")}
     assert sv._cell(old) == "flies (2.17; saturation, limit cycle not yet measured)"
+    row = sv.SurveyRow("T38", "bundled", airspeed_mps=120.6, stall_speed_mps=80.0,
+                       trim_method="jsbsim", alpha_deg=3.0, elevator_deg=-5.0, throttle=0.5)
+    row.flights = {"paper": f}
+    assert "not yet measured for" not in sv.markdown([row])
+    row.flights = {"paper": f, "pi": old}
+    assert "Saturation and limit cycle not yet measured for 1 of 1 rows" in sv.markdown([row])
 
 
 @pytest.mark.slow

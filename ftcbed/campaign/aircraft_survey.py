@@ -385,6 +385,20 @@ def _elevator_note(f: dict) -> str:
                "no limit cycle" if lc is not None else "limit cycle: too short to tell"))
 
 
+def _unmeasured_line(rows: list[SurveyRow]) -> list[str]:
+    """The line (and a blank) naming the rows whose completed flights were stored without
+    the saturation time and limit-cycle verdict (a survey before they were measured); none
+    when every row has them."""
+    old = [r.name for r in rows if any(f.get("status") == "completed" and "saturated_s" not in f
+                                       for f in r.flights.values())]
+    if not old:
+        return []
+    return [f"Saturation and limit cycle not yet measured for {len(old)} of "
+            f"{sum(r.kind == 'fixed-wing' for r in rows)} rows (flown by a survey before they "
+            f"were stored; `ftcbed aircraft survey NAME... --markdown docs/aircraft.md` "
+            f"re-flies them): {', '.join(old)}.", ""]
+
+
 def markdown(rows: list[SurveyRow]) -> str:
     """The survey table (one row per aircraft, the full reason of every failure)."""
     import jsbsim  # lazy: start-up budget: loads jsbsim only when used
@@ -401,6 +415,7 @@ def markdown(rows: list[SurveyRow]) -> str:
              + (" Excluded (not fixed-wing): "
                 + ", ".join(f"{k} ({v})" for k, v in s["excluded"].items()) + "."
                 if s["excluded"] else ""), "",
+             *_unmeasured_line(rows),
              "| aircraft | V m/s (stall) | trim | alpha / elevator deg, throttle | sanity "
              "| paper's law | PI law | reason |",
              "|---|---|---|---|---|---|---|---|"]
