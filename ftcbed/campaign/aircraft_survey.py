@@ -379,7 +379,7 @@ def _elevator_note(f: dict) -> str:
         return "; saturation, limit cycle not yet measured"
     sat = f["saturated_s"]
     lc = f["limit_cycle"]
-    return (f"; saturated {'-' if sat is None else f'{sat:.0f}'} s, "
+    return (f"; saturated {'-' if sat is None else f'{sat:.2g}'} s, "
             + ("limit cycle " + (f"{f['limit_cycle_hz']:.1f} Hz" if f.get("limit_cycle_hz")
                                  else "") if lc else
                "no limit cycle" if lc is not None else "limit cycle: too short to tell"))
