@@ -135,8 +135,8 @@ def plant_refusals(specs) -> dict[int, str]:
             try:
                 check_plant_axes(scenario_from_spec(spec), spec.plant)
                 seen[key] = None
-            except PlantError as e:
-                seen[key] = str(e)
+            except PlantError as e:       # several lines (check_elevator_unit): one cell
+                seen[key] = "; ".join(str(e).splitlines())
         why = seen[key]
         if why is not None:
             out[spec.index] = why

@@ -283,7 +283,8 @@ def fly_one(spec: RunSpec, folder: Path, timeout_s: float | None = None) -> dict
         res = fly(sc, plant=spec.plant, progress=check, spool_dir=folder.parent,
                   out=folder, figures=sc.outputs.figures)
     except PlantError as e:
-        return {"status": "plant_error", "exit_time_s": None, "error": str(e), "metrics": {},
+        return {"status": "plant_error", "exit_time_s": None,
+                "error": "; ".join(str(e).splitlines()), "metrics": {},     # one table cell
                 "wall_time_s": time.perf_counter() - t0}
     return outcome_of(res, t0)
 
