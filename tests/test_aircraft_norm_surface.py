@@ -270,3 +270,22 @@ def test_t38_elevator_values_in_deg_carry_the_normalised_note(tmp_path, capsys):
     assert main(["aircraft", "linearize", "T38", "--airspeed-mps", "150",
                  "--altitude-m", "3000"]) == 0
     assert f"inputs: elevator_rad [rad]{note}, " in capsys.readouterr().out
+
+
+def test_a_campaign_refusal_of_several_t38_angles_is_one_cell():
+    """A campaign run refused for several angle-valued T38 elevator keys gets one line (the
+    runs table's `error` cell: every key, '; '-joined), not a cell with newlines. Before:
+    the PlantError's lines went into the cell as they were."""
+    import json as _json
+
+    from ftcbed.campaign.orchestrate import plant_refusals
+    from ftcbed.campaign.sweep import RunSpec
+    from ftcbed.resources import scenario_file
+    from ftcbed.scenario.schema import load_scenario
+    sc = load_scenario(scenario_file("paper-calm.yaml"), overrides=(
+        "plant.aircraft=T38", "initial.airspeed_mps=150", "initial.altitude_m=3000",
+        "plant.actuators.elevator.max_deg=10"))
+    data = _json.loads(_json.dumps(sc.to_dict(), default=str))
+    why = plant_refusals([RunSpec(0, (), 0, "jsbsim", "proposed", data)])[0]
+    assert "\n" not in why
+    assert why.startswith("plant.actuators.elevator.max_deg: ") and "; faults.1.magnitude: " in why
