@@ -32,7 +32,7 @@ import math
 import re
 from dataclasses import dataclass, fields
 from operator import attrgetter
-from typing import Callable
+from typing import Callable, ClassVar
 
 from ftcbed.fdm.jsbsim.catalog import add_entry
 from ftcbed.fdm.plant import NO_SURFACE_FAULT, NOMINAL, FaultState, new_fault_state
@@ -347,6 +347,10 @@ EFFECTIVENESS_KINDS = frozenset({"effectiveness", "intermittent", "reversal"})
 @dataclass(frozen=True, slots=True)
 class FaultEvent:
     """One fault event on one actuator (see module docstring for units by kind)."""
+
+    # names of other configurations for a field: an unknown key's error suggests the field
+    # (ftcbed.scenario.config.from_data); onset_s is gym faults= and campaign fault_suite's
+    KEY_HINTS: ClassVar[dict[str, str]] = {"onset_s": "start_s", "onset": "start_s"}
 
     target: str     # elevator, throttle, aileron(_left/_right), rudder or engine[i]
     kind: str

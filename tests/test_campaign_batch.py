@@ -191,3 +191,46 @@ def test_the_batch_holds_no_second_list_of_the_record_columns():
         found = {n.value for n in ast.walk(tree)
                  if isinstance(n, ast.Constant) and isinstance(n.value, str)} & names
         assert not found, (rel, found)
+
+
+def test_a_group_with_a_run_that_cannot_be_built_gives_each_run_its_own_reason(tmp_path):
+    """A T38 group of two ideal runs (elevator effectiveness, elevator bias: refused on the
+    T38's normalised elevator when built): the bias run's reason is its PlantError, naming
+    it; the valid run's is that it was grouped with it, not the other run's error."""
+    base = tmp_path / "t38.yaml"
+    base.write_text(
+        "name: t38\nduration_s: 2\ninitial: {altitude_m: 1000, airspeed_mps: 120, "
+        "gamma_deg: 0, start: trim}\nreference: {initial_deg: 3.0}\n"
+        "plant: {name: ideal, aircraft: T38}\noutputs: {figures: false}\n"
+        "faults:\n  - {target: elevator, kind: effectiveness, start_s: 1.0, magnitude: 0.7}\n")
+    c = tmp_path / "c.yaml"
+    c.write_text(f"scenario: {base}\nseeds: 1\nplants: [ideal]\naxes:\n  - key: faults\n"
+                 "    values:\n      - [{target: elevator, kind: effectiveness, start_s: 1.0, "
+                 "magnitude: 0.7}]\n      - [{target: elevator, kind: bias, start_s: 1.0, "
+                 "magnitude: 0.05}]\n")
+    camp = load_campaign(c)
+    res = run_campaign(camp, tmp_path / "o", jobs=1)
+    bias = next(s.index for s in camp.specs if s.scenario["faults"][0]["kind"] == "bias")
+    whys = sorted((p["path"], p["runs"], p["why"]) for p in res.paths)
+    assert len(whys) == 2 and all(p == "single" and n == 1 for p, n, _ in whys), whys
+    own = [w for _, _, w in whys if w.startswith(f"run {bias}: PlantError")]
+    other = [w for _, _, w in whys if "PlantError" not in w]
+    assert len(own) == 1 and "bias" in own[0], whys
+    assert other == [f"grouped with run {bias}, which the batch could not build"], whys
+
+
+@pytest.mark.parametrize("actuators,whose", [
+    ("actuators: {elevator: {tau_s: 0.05}}", "the scenario's (plant.actuators.elevator)"),
+    ("", "the c172x's own")])
+def test_the_servo_refusal_says_whose_servo_it_is(actuators, whose):
+    """The batch refuses an ideal model behind a servo and says whose: the J3Cub has none
+    of its own (j3cub-calm's is the scenario's plant.actuators); the c172x's is its own."""
+    from ftcbed.flight.batch import IdealBatch
+    from ftcbed.scenario.schema import load_scenario
+    ac = "J3Cub" if actuators else "c172x"
+    sc = load_scenario(MINI, ("duration_s=1", f"plant={{name: ideal, aircraft: {ac}"
+                              + (f", {actuators}" if actuators else "") + "}")
+                       + (() if actuators else ("initial.airspeed_mps=45",)))
+    with pytest.raises(ValueError, match=f"flies behind {whose.replace('(', '.').replace(')', '.')} "
+                                         "elevator servo"):
+        IdealBatch(sc, 1)

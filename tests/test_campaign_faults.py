@@ -202,3 +202,29 @@ def test_gym_fault_range_checked_against_the_kind():
     with pytest.raises(ValueError, match=r"^magnitude: the range .*signed.*at -0.1"):
         KindDraw("reversal", "elevator", (0.1, 0.5), signed=True)   # a drawn sign: -0.1
     KindDraw("effectiveness", "elevator", (0.3, 1.0))       # the whole domain is fine
+
+
+def test_a_suite_with_a_shorter_duration_ignores_the_base_faults_it_replaces(tmp_path, capsys):
+    """paper-case15's faults start at 20 s; a fault suite replaces them, so a campaign of it
+    at duration_s=18 with onsets in [5, 15] s is valid (its 3 cases' own faults are
+    checked); a bad set: entry is reported at the set: line (4), not at fault_suite."""
+    from ftcbed.campaign.sweep import load_campaign
+    from ftcbed.cli.main import main
+    base = ROOT / "scenarios" / "paper-case15.yaml"
+    assert min(f.start_s for f in load_scenario(base).faults) > 18.0
+    text = (f"scenario: {base}\nseeds: 1\nplants: [ideal]\n"
+            "set: [duration_s=18, \"reference.segments=[]\"]\n"
+            "fault_suite: {n: 3, seed: 3, onset_s: [5.0, 15.0]}\n")
+    c = tmp_path / "fs.yaml"
+    c.write_text(text)
+    camp = load_campaign(c)
+    assert len(camp.specs) == 3
+    for s in camp.specs:
+        assert s.scenario["duration_s"] == 18.0
+        assert s.scenario["faults"] and all(5.0 <= f["start_s"] <= 15.0 for f in s.scenario["faults"])
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("duration_s=18", "duration_s=-1"))
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"ftcbed: error: {bad}:4: set: "), err
+    assert "duration_s" in err[0] and "fault_suite" not in err[0], err

@@ -95,25 +95,45 @@ def _why(e: BaseException) -> str:
     return f"{type(e).__name__}: {e}{where}"
 
 
+def _reasons(specs, bad: int | None, why: str) -> list[dict]:
+    """Why each run of a group flew one by one: all for `why` when the batch refused the
+    group; when run specs[bad] could not be built, `why` is that run's and the others' is
+    that they were grouped with it."""
+    if bad is None:
+        return [{"runs": len(specs), "why": why}]
+    out = [{"runs": 1, "why": f"run {specs[bad].index}: {why}"}]
+    if len(specs) > 1:
+        out.append({"runs": len(specs) - 1,
+                    "why": f"grouped with run {specs[bad].index}, which the batch could not build"})
+    return out
+
+
 def batch_task(spec_jsons: list, root: str, timeout_s: float | None) -> dict:
     """A worker on the store's machine: fly a group of batchable runs (see the module
     docstring) and commit each. Returns {path: 'batch' or 'single', why: None or what made
-    the group fly one by one, alone: runs flown alone, docs: [run document, ...]}."""
+    the group fly one by one, alone: runs flown alone, docs: [run document, ...]}; a group
+    flown one by one also has reasons: [{runs, why}] (`_reasons`)."""
     from ftcbed.flight.assemble import assemble  # lazy: start-up budget: loads the plants
     from ftcbed.flight.batch import IdealBatch  # lazy: start-up budget: compiled kernels
     from ftcbed.outputs.write import write_run_outputs  # lazy: start-up budget
     specs = [RunSpec.from_json(j) for j in spec_jsons]
     store = Store(root)
     t_start = time.perf_counter()
+    bad = None                 # the index in specs of the run being built, if one is
     try:
-        scenarios = [scenario_from_spec(s) for s in specs]
-        flights = [assemble(sc, s.plant) for sc, s in zip(scenarios, specs)]
+        scenarios, flights = [], []
+        for bad, s in enumerate(specs):
+            scenarios.append(scenario_from_spec(s))
+            flights.append(assemble(scenarios[-1], s.plant))
+        bad = None
         batch = IdealBatch(scenarios[0], len(specs))
-        for i, f in enumerate(flights):
-            batch.start(i, batch.prepare(scenarios[i], f.wind_field))
+        for bad, f in enumerate(flights):
+            batch.start(bad, batch.prepare(scenarios[bad], f.wind_field))
+        bad = None
         full = batch.run(full=True)
     except Exception as e:     # the batch refuses the group, or a run cannot be built
         return {"path": "single", "why": _why(e), "alone": len(specs),
+                "reasons": _reasons(specs, bad, _why(e)),
                 "docs": [local_task(j, root, timeout_s) for j in spec_jsons]}
     share = (time.perf_counter() - t_start) / len(specs)   # each run's part of the batch
     docs, n_alone = [], 0

@@ -207,11 +207,18 @@ def draw_case(rng, spec: SuiteSpec, run_duration_s: float) -> list[dict]:
                      "(too many events for the kinds given?)")
 
 
+def without_faults(data):
+    """A base scenario's parsed data without its faults (a copy; data itself if it is not a
+    mapping): the suite's cases replace them, so they are not checked against the
+    campaign's overrides (a shorter duration_s than their start)."""
+    return {**data, "faults": []} if isinstance(data, dict) else data
+
+
 def suite_scenarios(base_path, spec: SuiteSpec, overrides: tuple[str, ...] = ()) -> list[dict]:
-    """The base scenario (resolved) once per case, as plain data."""
+    """The base scenario (resolved, its own faults left out) once per case, as plain data."""
 
     data, tree = load_yaml_file(base_path)
-    base = resolved_scenario(data, tree, overrides)
+    base = resolved_scenario(without_faults(data), tree, overrides)
     cases = generate(spec, base.duration_s)
     out = []
     d0 = scenario_data(base)

@@ -495,7 +495,9 @@ def fly_runs(specs: list, store: Store, executor, *, timeout_s: float | None = N
         rids = group_of[key]
         if outcome.status == "ok":
             res = outcome.value
-            if paths is not None:
+            if paths is not None and res.get("reasons"):     # flown one by one
+                paths.extend({"path": res["path"], **r} for r in res["reasons"])
+            elif paths is not None:
                 paths.append({"path": res["path"], "runs": len(rids), "why": res["why"]}
                              if not res["alone"] or res["path"] == "single" else
                              {"path": "batch", "runs": len(rids),

@@ -35,8 +35,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ftcbed.campaign.fault_suite import SuiteSpec, generate
-from ftcbed.scenario.config import ConfigError, _Tree, error_at, from_data, load_yaml_file, _DOTTED
+from ftcbed.campaign.fault_suite import SuiteSpec, generate, without_faults
+from ftcbed.scenario.config import (
+    OVERRIDE_SOURCE, ConfigError, _Tree, error_at, from_data, load_yaml_file, _DOTTED)
 from ftcbed.scenario.config import parse_yaml
 from ftcbed.scenario.schema import resolved_scenario, scenario_data  # noqa: F401 (re-exported)
 from ftcbed.scenario.schema import scenario_from_data
@@ -451,14 +452,18 @@ def expand(base_path: str | Path, *, overrides: tuple[str, ...] = (),
            axes: tuple[Axis, ...] = (), combine: str = "product", sample: Sample | None = None,
            seeds: tuple[int, ...] | None = None, plants: tuple[str, ...] = (),
            controllers: tuple[str, ...] = (), timeout_s: float | None = None,
-           source: str = "flags", where=None, max_runs: int | None = MAX_RUNS) -> Campaign:
+           source: str = "flags", where=None, max_runs: int | None = MAX_RUNS,
+           faults_replaced: bool = False) -> Campaign:
     """Resolve every run of the campaign (raises ConfigError on the first bad one).
     where(kind, index) -> (file:line, key) names the campaign-file entry of an axis
     ('axes', i), 'plants'/'controllers' (i) for error messages. max_runs: the planned
     number of runs is counted before anything is built and refused past it (None: no
-    limit, --force)."""
+    limit, --force). faults_replaced: every point sets `faults` (a fault suite's), so the
+    base's own are left out (not checked against the overrides)."""
     base_path = Path(base_path)
     data, tree = load_yaml_file(base_path)
+    if faults_replaced:
+        data = without_faults(data)
     base = resolved_scenario(data, tree, overrides)     # the base itself must be valid
     plants = tuple(plants) or (base.plant.name,)
     controllers = tuple(controllers) or (base.controller.name,)
@@ -575,21 +580,33 @@ def load_campaign(path: str | Path, quiet: tuple[str, ...] = (), max_runs: int |
         p = (kind, i) if kind in data and isinstance(data.get(kind), list) else (kind,)
         w = tree.where(p + (("key",) if kind == "axes" else ()))
         return w, ".".join(map(str, p))
+    def at_set(e: ConfigError) -> ConfigError:
+        """An error of a --set override: at the file's `set:` entry when it is the file's."""
+        if "overrides" in from_flags or not (e.where == OVERRIDE_SOURCE
+                                             or e.where.startswith(OVERRIDE_SOURCE + " ")):
+            return e
+        given = e.where[len(OVERRIDE_SOURCE):].strip()
+        p = ("set", cf.set.index(given)) if given in cf.set else ("set",)
+        what = f"{e.key}: {e.message}" if e.key else e.message
+        return ConfigError(tree.where(p), "set", f"{given}: {what}" if given else what)
     if suite is not None:
+        try:       # the suite replaces the base's faults: those are not checked
+            base_data, base_tree = load_yaml_file(base)
+            sc = resolved_scenario(without_faults(base_data), base_tree, tuple(kw["overrides"]))
+        except ConfigError as e:
+            raise at_set(e) from None
         try:
-            sc = resolved_scenario(*load_yaml_file(base), tuple(kw["overrides"]))
             cases = generate(suite, sc.duration_s)
         except ValueError as e:
             raise error_at(tree, ("fault_suite",), str(e)) from None
         kw["axes"] = (Axis("faults", values=tuple(cases)),) + tuple(kw["axes"])
     try:
-        camp = expand(base, source=str(path), where=where, max_runs=max_runs, **kw)
+        camp = expand(base, source=str(path), where=where, max_runs=max_runs,
+                      faults_replaced=suite is not None, **kw)
         camp.suite = suite
         return camp
     except ConfigError as e:
-        if e.where == "--set" and "overrides" not in from_flags:
-            raise ConfigError(tree.where(("set",)), "set", f"{e.key}: {e.message}") from None
-        raise
+        raise at_set(e) from None
 
 
 # ------------------------------------------------------------------ flags

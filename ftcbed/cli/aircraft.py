@@ -1,4 +1,5 @@
-"""`ftcbed aircraft list | identify NAME`: what can fly; its paper-model numbers."""
+"""`ftcbed aircraft list | identify NAME | survey | linearize NAME`: what can fly, its
+paper-model numbers, a survey of every aircraft, a linear model."""
 from __future__ import annotations
 
 import json
@@ -13,19 +14,17 @@ IDENTIFY_TRIM_FLAGS = "--airspeed-mps / --altitude-m / --gamma-deg"
 
 
 def register(sub) -> None:
-    """Add `aircraft list` and `aircraft identify` to the sub-parsers."""
+    """Add `aircraft` and its actions (list, identify, survey, linearize) to the sub-parsers."""
     ac = sub.add_parser("aircraft", formatter_class=Formatter,
-                        help="list the aircraft that can fly; identify one's paper-model numbers",
-                        description=para("'list': the project's aircraft and JSBSim's bundled "
-                                          "fixed-wings, with their elevator travel (and, with "
-                                          "--trim, whether they trim at a condition). "
-                                          "'identify NAME': the paper's model parameters of an "
-                                          "aircraft (name or folder) at a trim point, from "
-                                          "JSBSim itself (docs/aircraft.md)."),
+                        help="the aircraft that can fly: list, identify (paper-model numbers), "
+                             "survey, linearize",
                         epilog=para("exit: 0 done, 2 bad input (unknown aircraft, no trim...)"))
     acs = ac.add_subparsers(dest="aircraft_command", required=True, parser_class=Parser,
                             metavar="ACTION")
-    al = acs.add_parser("list", formatter_class=Formatter, help="what can fly")
+    al = acs.add_parser("list", formatter_class=Formatter,
+                        help="the project's aircraft and JSBSim's bundled fixed-wings, with "
+                             "their elevator travel (with --trim: whether they trim at a "
+                             "condition)")
     al.add_argument("--trim", action="store_true",
                     help="also try to trim each one (slower)")
     al.add_argument("--airspeed-mps", type=float, default=50.0, metavar="V",
@@ -33,7 +32,8 @@ def register(sub) -> None:
     al.add_argument("--altitude-m", type=float, default=1000.0, metavar="H",
                     help="with --trim: altitude (default 1000)")
     ai = acs.add_parser("identify", formatter_class=Formatter,
-                        help="the paper's model parameters at a trim point")
+                        help="the paper's model parameters of an aircraft (name or folder) at "
+                             "a trim point, from JSBSim itself")
     ai.add_argument("name", metavar="NAME", help="aircraft name or folder path")
     ai.add_argument("--airspeed-mps", type=float, required=True, metavar="V")
     ai.add_argument("--altitude-m", type=float, required=True, metavar="H")
@@ -42,6 +42,14 @@ def register(sub) -> None:
     ac.set_defaults(func=cmd_aircraft)
     aircraft_survey.register(acs)
     aircraft_linearize.register(acs)
+    ac.description = _actions_description(acs)
+
+
+def _actions_description(acs) -> str:
+    """`ftcbed aircraft --help`'s description: one sentence per registered ACTION, from
+    its own help (so an action added by a module is described without editing this)."""
+    return para(" ".join(f"'{a.dest}': {a.help}." for a in acs._choices_actions)
+                + " Each ACTION has its own --help (docs/aircraft.md).")
 
 
 def cmd_aircraft(args) -> ExitCode:

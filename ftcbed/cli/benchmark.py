@@ -180,7 +180,13 @@ def _report(args, S) -> int:
 
 def _compare(args, S) -> int:
     from ftcbed.benchmark.score import compare_results, load_result  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    d = compare_results(load_result(args.a), load_result(args.b))
+    a, b = load_result(args.a), load_result(args.b)
+    if a == b:
+        raise ValueError(f"{args.a} and {args.b} are the same benchmark result "
+                         f"({a['controller']}): nothing to compare")
+    d = compare_results(a, b)
+    if d["a"] == d["b"]:          # one law flown twice: name each result by its path
+        d["a"], d["b"] = f"{d['a']} ({args.a})", f"{d['b']} ({args.b})"
     if args.json:
         print(json.dumps(d, indent=1))
         return Exit.OK

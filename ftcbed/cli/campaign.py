@@ -34,7 +34,9 @@ def register(sub) -> None:
                     help="campaign file, or a scenario YAML file")
     cp.add_argument("--verify", metavar="DIR", help="check the run store in DIR without "
                     "flying (exit 0 sound, 1 damaged runs, 2 not a store)")
-    cp.add_argument("--seeds", metavar="LIST", help="e.g. 1-10 or 1,2,5 (replaces the file's)")
+    cp.add_argument("--seeds", metavar="LIST",
+                    help="e.g. 1-10 or 1,2,5: required with a scenario FILE; with a "
+                         "campaign file, replaces its seeds:")
     cp.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
     cp.add_argument("--axis", action="append", metavar="KEY=VALUES",
                     help="sweep a scenario key: KEY=0.2,0.5,1.0 | KEY=lin(start,stop,num) | "

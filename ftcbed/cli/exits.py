@@ -8,14 +8,22 @@ import sys
 
 
 class ExitCode(enum.IntEnum):
-    """The process exit status of a command (docs/cli.md)."""
+    """The process exit status of a command (docs/cli.md); `meaning` is its line in
+    `ftcbed --help`."""
 
-    OK = 0              # the flight(s) completed
-    TERMINATED = 1      # a flight ended badly (its outputs are written) or a run failed
-    BAD_INPUT = 2       # bad scenario, --set, flag or output path: nothing written
-    OUTPUT = 3          # the outputs could not be written
-    SIGINT = 130        # stopped by Ctrl-C
-    SIGTERM = 143       # stopped by SIGTERM
+    def __new__(cls, value: int, meaning: str):
+        member = int.__new__(cls, value)
+        member._value_ = value
+        member.meaning = meaning
+        return member
+
+    OK = 0, "the flight(s) completed"
+    TERMINATED = 1, ("a flight was terminated (diverged, ground impact, stall, overspeed; its "
+                     "outputs are still written, up to the termination) or a run failed")
+    BAD_INPUT = 2, "bad input: scenario, --set, flag or output path (nothing is written)"
+    OUTPUT = 3, "the outputs could not be written"
+    SIGINT = 130, "stopped by Ctrl-C (SIGINT)"
+    SIGTERM = 143, "stopped by SIGTERM"
 
 
 def interrupted(by: str) -> ExitCode:

@@ -28,13 +28,13 @@ from ftcbed.flight.interrupts import Interrupted  # os, signal, threading only: 
 # the commands, in the order of `ftcbed --help`; each module has register(subparsers)
 COMMANDS = (run, compare, campaign, validate, plot, list_, export, aircraft, benchmark)
 
-_MAIN_EPILOG = """\
-exit codes:
-  0  the flight(s) completed
-  1  a flight was terminated (diverged, ground impact, stall, overspeed);
-     its outputs are still written, up to the termination
-  2  bad input: scenario, --set, flag or output path (nothing is written)
 
+def _exit_codes_text() -> str:
+    """The 'exit codes:' block of `ftcbed --help`: every ExitCode with its meaning."""
+    return "exit codes:\n" + "".join(f"  {int(c):<3d}  {c.meaning}\n" for c in ExitCode) + "\n"
+
+
+_MAIN_EPILOG = _exit_codes_text() + """\
 examples:
   ftcbed list
   ftcbed validate scenarios/*.yaml

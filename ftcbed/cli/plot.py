@@ -25,6 +25,12 @@ def register(sub) -> None:
     pl.set_defaults(func=cmd_plot)
 
 
+def _benchmark_result_file() -> str:
+    """The file that makes a folder a benchmark result (ftcbed.benchmark.score)."""
+    from ftcbed.benchmark.score import RESULT_FILE  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    return RESULT_FILE
+
+
 def cmd_plot(args) -> ExitCode:
     """PATH is a record.npz (run figures), a run folder (its record.npz), a compare folder
     (comparison.json: compare figures from the sub-folders' records, nothing is flown) or a
@@ -41,6 +47,13 @@ def cmd_plot(args) -> ExitCode:
             kind = "campaign"
         elif (path / "record.npz").is_file():
             kind, path = "run", path / "record.npz"
+        elif (path / _benchmark_result_file()).is_file():
+            raise BadInput(f"{path}: a benchmark result: its figures are drawn by "
+                           f"`ftcbed benchmark report {path} --out DIR`")
+        elif (path / "benchmark.html").is_file():   # ftcbed.benchmark.report's page
+            raise BadInput(f"{path}: a benchmark report (ftcbed benchmark report wrote its "
+                           f"figures): redraw it with `ftcbed benchmark report RESULT... --out "
+                           f"{path}`")
         else:
             raise BadInput(f"{path}: neither a record.npz nor a run, compare (comparison.json) "
                            f"or campaign (campaign.csv) folder")

@@ -237,9 +237,14 @@ class IdealBatch:
             raise ValueError(f"controller: the batch flies the paper's law (proposed), not "
                              f"{ctrl.name!r}")
         if not hasattr(plant, "_st"):
-            raise ValueError(f"plant.aircraft: the batch flies the paper's model without a "
-                             f"servo, and the ideal model of the {scenario.plant.aircraft} flies "
-                             "behind its aircraft's elevator servo (docs/aircraft.md)")
+            el = scenario.plant.actuators.elevator
+            given = el.tau_s is not None or el.rate_limit_deg_s is not None
+            key, whose = (("plant.actuators.elevator", "the scenario's (plant.actuators.elevator)")
+                          if given else ("plant.aircraft", f"the {scenario.plant.aircraft}'s own"))
+            raise ValueError(f"{key}: the batch flies the paper's model "
+                             f"without a servo, and the ideal model of the "
+                             f"{scenario.plant.aircraft} flies behind {whose} elevator servo "
+                             "(docs/aircraft.md)")
         obs0 = plant.reset(flight.initial, scenario.seed)
         ctrl.reset()
         self.m = int(round(scenario.sim_rate_hz / scenario.control_rate_hz))

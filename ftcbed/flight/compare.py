@@ -267,7 +267,8 @@ def format_comparison(doc: dict) -> str:
     sb = doc["side_by_side"]
     rows = list(TABLE_METRICS) + _window_rows(sb)
     tw = max(18, *(len(r[0]) for r in rows))
-    lines = [f"{doc['scenario']}: {len(labels)} runs, same wind ({doc['wind_model']})",
+    n_runs = f"{len(labels)} run{'s' if len(labels) != 1 else ''}"
+    lines = [f"{doc['scenario']}: {n_runs}, same wind ({doc['wind_model']})",
              f"  {'':{tw}s}" + "".join(f"{s:>{w}s}" for s in labels)]
     for title, key, fmt in rows:
         vals = sb.get(key, {})

@@ -471,7 +471,8 @@ def _hints(cls) -> dict:
 
 def from_data(cls, data, tree: _Tree, path: tuple = ()):
     """Build dataclass `cls` from parsed data, strictly. Raises one ConfigError holding
-    every error found below `path` (see the module docstring)."""
+    every error found below `path` (see the module docstring). An unknown key listed in
+    `cls.KEY_HINTS` ({name elsewhere: field}) is suggested as that field, not accepted."""
     where = tree.where(path)
     key = _dotted(path)
     if data is None:
@@ -487,7 +488,7 @@ def from_data(cls, data, tree: _Tree, path: tuple = ()):
                and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
     for k in data:
         if k not in fields:
-            close = _suggest(k, fields)
+            close = getattr(cls, "KEY_HINTS", {}).get(k) or _suggest(k, fields)
             if close is None and len(unknown) == 1 and len(missing) == 1:
                 close = missing[0]  # the one unknown key is the one required key left out
             hint = f" (did you mean {close!r}?)" if close else ""
