@@ -43,12 +43,16 @@ def test_campaign_help_says_seeds_are_required_with_a_scenario_file(capsys):
     assert "--seeds: required with a scenario file" in capsys.readouterr().err
 
 
-def test_a_fault_onset_s_key_suggests_start_s_and_is_not_accepted(tmp_path):
+@pytest.mark.parametrize("sets", [("faults.0.onset_s=5",),       # beside the file's start_s
+                                  ("faults=[{target: elevator, kind: stuck, onset_s: 5.0}]",)])
+def test_a_fault_onset_s_key_suggests_start_s_and_is_not_accepted(sets):
+    """onset_s (gym faults=, campaign fault_suite) in a scenario fault: an unknown key whose
+    error suggests start_s, also when start_s is given (no other rule suggests it then)."""
     from ftcbed.scenario.config import ConfigError
     from ftcbed.scenario.schema import load_scenario
     with pytest.raises(ConfigError, match=r"faults\.0\.onset_s: unknown key \(did you mean "
                                           r"'start_s'\?\)"):
-        load_scenario(CALM, ("faults=[{target: elevator, kind: stuck, onset_s: 5.0}]",))
+        load_scenario(CALM, sets)
 
 
 def _result(tmp_path, name, ctrl, rms):
