@@ -122,13 +122,15 @@ def batch_task(spec_jsons: list, root: str, timeout_s: float | None) -> dict:
     bad = None                 # the index in specs of the run being built, if one is
     try:
         scenarios, flights = [], []
-        for bad, s in enumerate(specs):
+        for i, s in enumerate(specs):
+            bad = i
             scenarios.append(scenario_from_spec(s))
             flights.append(assemble(scenarios[-1], s.plant))
         bad = None
         batch = IdealBatch(scenarios[0], len(specs))
-        for bad, f in enumerate(flights):
-            batch.start(bad, batch.prepare(scenarios[bad], f.wind_field))
+        for i, f in enumerate(flights):
+            bad = i
+            batch.start(i, batch.prepare(scenarios[i], f.wind_field))
         bad = None
         full = batch.run(full=True)
     except Exception as e:     # the batch refuses the group, or a run cannot be built

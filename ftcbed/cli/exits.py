@@ -11,19 +11,29 @@ class ExitCode(enum.IntEnum):
     """The process exit status of a command (docs/cli.md); `meaning` is its line in
     `ftcbed --help`."""
 
-    def __new__(cls, value: int, meaning: str):
-        member = int.__new__(cls, value)
-        member._value_ = value
-        member.meaning = meaning
-        return member
+    OK = 0
+    TERMINATED = 1
+    BAD_INPUT = 2
+    OUTPUT = 3
+    SIGINT = 130
+    SIGTERM = 143
 
-    OK = 0, "the flight(s) completed"
-    TERMINATED = 1, ("a flight was terminated (diverged, ground impact, stall, overspeed; its "
-                     "outputs are still written, up to the termination) or a run failed")
-    BAD_INPUT = 2, "bad input: scenario, --set, flag or output path (nothing is written)"
-    OUTPUT = 3, "the outputs could not be written"
-    SIGINT = 130, "stopped by Ctrl-C (SIGINT)"
-    SIGTERM = 143, "stopped by SIGTERM"
+    @property
+    def meaning(self) -> str:
+        """What this exit status says (one line of `ftcbed --help`)."""
+        return _MEANINGS[self.name]
+
+
+#: ExitCode member name -> its meaning (every member has one: `ftcbed --help` lists them)
+_MEANINGS = {
+    "OK": "the flight(s) completed",
+    "TERMINATED": "a flight was terminated (diverged, ground impact, stall, overspeed; its "
+                  "outputs are still written, up to the termination) or a run failed",
+    "BAD_INPUT": "bad input: scenario, --set, flag or output path (nothing is written)",
+    "OUTPUT": "the outputs could not be written",
+    "SIGINT": "stopped by Ctrl-C (SIGINT)",
+    "SIGTERM": "stopped by SIGTERM",
+}
 
 
 def interrupted(by: str) -> ExitCode:

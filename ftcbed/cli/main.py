@@ -16,6 +16,7 @@ import argparse
 import os
 import signal
 import sys
+import textwrap
 import threading
 
 import ftcbed
@@ -31,7 +32,9 @@ COMMANDS = (run, compare, campaign, validate, plot, list_, export, aircraft, ben
 
 def _exit_codes_text() -> str:
     """The 'exit codes:' block of `ftcbed --help`: every ExitCode with its meaning."""
-    return "exit codes:\n" + "".join(f"  {int(c):<3d}  {c.meaning}\n" for c in ExitCode) + "\n"
+    return "exit codes:\n" + "".join(
+        textwrap.fill(c.meaning, 79, initial_indent=f"  {int(c):<3d}  ", subsequent_indent=" " * 7)
+        + "\n" for c in ExitCode) + "\n"
 
 
 _MAIN_EPILOG = _exit_codes_text() + """\
