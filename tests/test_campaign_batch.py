@@ -236,3 +236,4 @@ def test_the_servo_refusal_says_whose_servo_it_is(actuators, whose):
     with pytest.raises(ValueError, match=f"flies behind {whose.replace('(', '.').replace(')', '.')} "
                                          "elevator servo"):
         IdealBatch(sc, 1)
+    assert f"flies behind {whose} elevator servo" in batching.servo_refusal(sc)   # plan's

@@ -65,9 +65,13 @@ def servo_refusal(scenario) -> str | None:
         return None
     if servo is None:
         return None
-    return (f"plant.aircraft {p.aircraft}: its ideal model flies behind the aircraft's "
-            f"elevator servo (lag {servo[0]:.3g} s), the batch flies the paper's model "
-            "without one")
+    el = p.actuators.elevator if p.actuators is not None else None
+    if el is not None and (el.tau_s is not None or el.rate_limit_deg_s is not None):
+        key, whose = "plant.actuators.elevator", "the scenario's (plant.actuators.elevator)"
+    else:
+        key, whose = f"plant.aircraft {p.aircraft}", f"the {p.aircraft}'s own"
+    return (f"{key}: its ideal model flies behind {whose} elevator servo (lag "
+            f"{servo[0]:.3g} s), the batch flies the paper's model without one")
 
 
 def run_bytes(spec: RunSpec) -> int:
