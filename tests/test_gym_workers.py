@@ -116,6 +116,29 @@ def test_make_vec_gives_it_with_workers_and_seeds_like_async():
         v.close()
 
 
+def test_make_vec_without_workers_is_gymnasiums_sync_in_this_process():
+    kw = dict(scenario=SHORT, duration_s=1.2, plant="ideal", faults=SUITE, info="minimal")
+    before = set(multiprocessing.active_children())
+    for env_id, mode in (("ftcbed/Residual-v0", "residual"), ("ftcbed/Flight-v0", "direct")):
+        venv = gymnasium.make_vec(env_id, num_envs=3, **kw)
+        assert type(venv) is gymnasium.vector.SyncVectorEnv, env_id
+        assert set(multiprocessing.active_children()) == before   # no worker process
+        assert [e.spec.id for e in venv.envs] == [env_id] * 3
+        assert venv.call("mode") == (mode,) * 3
+        ref = gymnasium.make_vec(env_id, num_envs=3, vectorization_mode="sync", **kw)
+        for g, w in zip(_trajectory(venv, 5, 40), _trajectory(ref, 5, 40)):
+            assert _same(g, w), env_id
+        venv.close()
+        ref.close()
+    same = gymnasium.make_vec("ftcbed/Residual-v0", num_envs=2,
+                              autoreset_mode=AutoresetMode.SAME_STEP, **kw)
+    assert type(same) is gymnasium.vector.SyncVectorEnv
+    assert same.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    same.close()
+    with pytest.raises(ValueError, match="context='spawn'.*only with workers"):
+        gymnasium.make_vec("ftcbed/Residual-v0", num_envs=2, context="spawn", **kw)
+
+
 @pytest.mark.parametrize("mode", [AutoresetMode.SAME_STEP, AutoresetMode.DISABLED])
 def test_other_autoreset_modes_are_asyncs(mode):
     kw = dict(scenario=SHORT, plant="ideal", mode="residual", faults=SUITE)
@@ -218,6 +241,84 @@ def test_close_leaves_no_process_also_with_a_step_pending():
         assert _gone(procs), pending
     with pytest.raises(ValueError, match="workers"):
         WorkerVectorEnv([_Fails] * 2, workers=3)
+
+
+class _Echo(_Fails):
+    """An env whose observation is the action it was stepped with."""
+
+    def step(self, action):
+        return np.asarray(action, np.float64), 0.0, False, False, {}
+
+
+def test_a_refused_call_leaves_the_pending_step_and_its_actions_alone():
+    venv = WorkerVectorEnv([_Echo] * 4, workers=2)
+    venv.reset(seed=0)
+    for k in range(50):
+        sent = np.full((4, 1), 0.5 + 0.001 * k)
+        venv.step_async(sent)
+        with pytest.raises(gymnasium.error.AlreadyPendingCallError):
+            venv.step_async(np.full((4, 1), -0.5))  # the shared-buffer path (same dtype)
+        with pytest.raises(gymnasium.error.AlreadyPendingCallError):
+            venv.step_async([[-0.25]] * 4)          # the pickled path
+        for refused in (lambda: venv.reset(seed=1), lambda: venv.call("k"),
+                        lambda: venv.set_attr("k", 0)):
+            with pytest.raises(gymnasium.error.AlreadyPendingCallError):
+                refused()
+        assert venv._actions.tobytes() == sent.tobytes(), k   # the buffer untouched
+        obs = venv.step_wait()[0]
+        assert obs.tobytes() == sent.tobytes(), k            # the step used its own actions
+    assert venv.get_attr("k") == (0, 0, 0, 0)               # set_attr was refused
+    with pytest.raises((pickle.PicklingError, AttributeError)):
+        venv.set_attr("k", [1, 1, lambda: 0, 1])   # worker 1's values do not pickle
+    assert venv.get_attr("k") == (0, 0, 0, 0)      # nothing sent, the replies in step
+    venv.close()
+    with pytest.raises(gymnasium.error.ClosedEnvironmentError):
+        venv.step_async(np.full((4, 1), -0.5))
+    assert venv._actions.tobytes() == sent.tobytes()
+
+
+def _shm() -> set[str]:
+    return set(os.listdir("/dev/shm"))
+
+
+def _held_by_others(name: str) -> bool:
+    """/dev/shm/name is mapped by a process other than this one (another job on the
+    machine made it: not a leak of this test's)."""
+    path, me = f"/dev/shm/{name}", os.getpid()
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            if int(pid) != me and path in Path(f"/proc/{pid}/maps").read_text():
+                return True
+        except OSError:
+            continue
+    return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/dev/shm"), reason="no /dev/shm")
+@pytest.mark.parametrize("context", ["fork", pytest.param("spawn", marks=pytest.mark.slow)])
+def test_no_shared_memory_segment_outlives_close_a_worker_error_or_death(context):
+    for case in ("close", "error", "killed"):
+        before = _shm()
+        venv = WorkerVectorEnv([_Fails, partial(_Fails, 2), _Fails], workers=2,
+                               context=context)
+        venv.reset(seed=0)
+        venv.step(np.zeros((3, 1)))
+        procs = list(venv.processes)
+        if case == "close":
+            venv.close()
+        elif case == "error":
+            with pytest.raises(ValueError, match="planted failure"):
+                venv.step(np.zeros((3, 1)))
+        else:
+            procs[1].kill()
+            procs[1].join(5.0)
+            with pytest.raises(RuntimeError, match=r"worker 1 \(sub-environments 2 ... 2\) "
+                                                   r"died \(exit code -9\)"):
+                venv.step(np.zeros((3, 1)))
+        assert venv.closed and _gone(procs), case
+        del venv
+        leaked = [n for n in _shm() - before if not _held_by_others(n)]
+        assert leaked == [], (context, case)
 
 
 def test_pickles_in_the_middle_of_episodes_and_continues_bit_for_bit():
