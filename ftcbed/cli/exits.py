@@ -8,14 +8,32 @@ import sys
 
 
 class ExitCode(enum.IntEnum):
-    """The process exit status of a command (docs/cli.md)."""
+    """The process exit status of a command (docs/cli.md); `meaning` is its line in
+    `ftcbed --help`."""
 
-    OK = 0              # the flight(s) completed
-    TERMINATED = 1      # a flight ended badly (its outputs are written) or a run failed
-    BAD_INPUT = 2       # bad scenario, --set, flag or output path: nothing written
-    OUTPUT = 3          # the outputs could not be written
-    SIGINT = 130        # stopped by Ctrl-C
-    SIGTERM = 143       # stopped by SIGTERM
+    OK = 0
+    TERMINATED = 1
+    BAD_INPUT = 2
+    OUTPUT = 3
+    SIGINT = 130
+    SIGTERM = 143
+
+    @property
+    def meaning(self) -> str:
+        """What this exit status says (one line of `ftcbed --help`)."""
+        return _MEANINGS[self.name]
+
+
+#: ExitCode member name -> its meaning (every member has one: `ftcbed --help` lists them)
+_MEANINGS = {
+    "OK": "the flight(s) completed",
+    "TERMINATED": "a flight was terminated (diverged, ground impact, stall, overspeed; its "
+                  "outputs are still written, up to the termination) or a run failed",
+    "BAD_INPUT": "bad input: scenario, --set, flag or output path (nothing is written)",
+    "OUTPUT": "the outputs could not be written",
+    "SIGINT": "stopped by Ctrl-C (SIGINT)",
+    "SIGTERM": "stopped by SIGTERM",
+}
 
 
 def interrupted(by: str) -> ExitCode:
