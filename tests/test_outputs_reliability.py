@@ -127,7 +127,7 @@ def test_a_folder_of_other_files_is_refused_before_flying(tmp_path, capsys):
     out.mkdir()
     (out / "thesis.tex").write_text("years of work")
     assert _run("run", MINI, "--out", out, "--no-figures") == 2
-    assert "not an ftcbed run's (thesis.tex)" in capsys.readouterr().err
+    assert "ftcbed did not write (thesis.tex)" in capsys.readouterr().err
     assert sorted(os.listdir(out)) == ["thesis.tex"]
 
 
@@ -171,7 +171,7 @@ def test_compare_never_writes_into_a_folder_of_user_files(tmp_path, capsys):
     (out / "n.txt").write_text("mine")
     assert _run("compare", MINI, "--plants", "ideal", "--controllers", "proposed,pid", "--out",
                 out, "--no-figures") == 2
-    assert "not an ftcbed comparison's (n.txt)" in capsys.readouterr().err
+    assert "ftcbed did not write (n.txt)" in capsys.readouterr().err
     assert sorted(os.listdir(out)) == ["n.txt"]
     # a run is never written over a compare folder either (it holds more than run outputs)
     cmp_ = tmp_path / "cmp"

@@ -325,6 +325,15 @@ def run_document(spec: RunSpec, outcome: dict) -> dict:
 
 # ------------------------------------------------------------------ the store
 
+def is_temporary(name: str) -> bool:
+    """The one naming rule of the store's temporary entries: a name in runs/ that starts
+    with '.' (a run's folder being written, `.tmp-<id>-<pid>-<n>`; the folder
+    ftcbed.outputs.write writes beside it, `..tmp-<id>-<pid>-<n>.<random>.tmp`; a run being
+    forgotten, `.tmp-forget-<id>-<pid>`). A run id never starts with '.'; none of these is
+    a run, and the store's lock() removes them all."""
+    return name.startswith(".")
+
+
 class Store:
     def __init__(self, root: str | Path):
         self.root = Path(root)
@@ -356,11 +365,21 @@ class Store:
             os.close(self._lock_fd)
             self._lock_fd = None
 
+    def temporaries(self) -> list[Path]:
+        """The temporary entries of runs/ (is_temporary), sorted."""
+        if not self.runs.is_dir():
+            return []
+        return sorted(p for p in self.runs.iterdir() if is_temporary(p.name))
+
     def clean_temporary(self) -> int:
-        """Remove the temporary folders of runs that never finished (a killed worker's)."""
+        """Remove the temporary entries of runs/ (is_temporary) that a run which never
+        finished left (a killed worker's, an interrupted write's); return how many."""
         n = 0
-        for p in self.runs.glob(".tmp-*"):
-            shutil.rmtree(p, ignore_errors=True)
+        for p in self.temporaries():
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p, ignore_errors=True)
+            else:
+                p.unlink(missing_ok=True)
             n += 1
         return n
 
@@ -414,7 +433,7 @@ class Store:
         if not self.runs.is_dir():
             return out
         for p in sorted(self.runs.iterdir()):
-            if p.name.startswith("."):
+            if is_temporary(p.name):
                 continue
             why = self.verify(p.name)
             if why is not None:

@@ -105,7 +105,7 @@ def _run(args, S) -> int:
     from ftcbed.benchmark.score import RESULT_FILE, run_benchmark  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.campaign.store import StoreBusy  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.registry import RegistryError  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    from ftcbed.cli.common import BadInput, check_out  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.cli.common import BadInput, check_out_folder  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     if args.jobs < 1:
         return _err("--jobs: must be >= 1")
     s = S.load_suite(args.suite)
@@ -115,7 +115,7 @@ def _run(args, S) -> int:
         return _err(f"--tier {args.tier}: no such tier of {s.name} "
                     f"({', '.join(s.tiers)}){hint}")
     try:
-        check_out(Path(args.out))
+        check_out_folder(Path(args.out), "benchmark run")
     except BadInput as e:
         return _err(str(e))
     if ":" in args.controller:
@@ -155,9 +155,9 @@ def _run(args, S) -> int:
 def _report(args, S) -> int:
     from ftcbed.benchmark.report import write_report  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     from ftcbed.benchmark.score import load_result  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    from ftcbed.cli.common import BadInput, check_file_out, check_out  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    from ftcbed.cli.common import BadInput, check_file_out, check_out_folder  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     try:
-        check_out(Path(args.out))
+        check_out_folder(Path(args.out), "benchmark report")
         if args.screenshot:
             check_file_out(Path(args.screenshot), "--screenshot")
     except BadInput as e:

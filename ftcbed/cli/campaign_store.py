@@ -3,6 +3,7 @@ flying), the folder a campaign may write its store into, and the line about dama
 
     ftcbed campaign --verify out/c      # exit 0: every stored run checks out
                                         # exit 1: one line per damaged run, then a count
+                                        # (either: a line on temporaries left in runs/)
                                         # exit 2: DIR is not a campaign store
 
 A store is verified as `ftcbed.campaign.store.Store.verify` does before reusing a run:
@@ -11,54 +12,20 @@ and sha256. Nothing is written, locked or removed.
 """
 from __future__ import annotations
 
-import fnmatch
-import os
 import sys
 from pathlib import Path
 
-from ftcbed.campaign.store import Store
-
-#: what a campaign writes into its folder (anything else there is the user's)
-CAMPAIGN_FILES = (".lock", "campaign.csv", "campaign.parquet", "campaign_summary.csv",
-                  "campaign.json")
-CAMPAIGN_FOLDERS = ("runs", "failures", "fault_suite")
-CAMPAIGN_PATTERNS = ("campaign_*.png", "campaign_*.pdf", "campaign_*.svg",
-                     ".campaign*.tmp", ".*.tmp")
-
-
-def foreign_entries(out: Path) -> list[str]:
-    """Entries of an existing campaign folder that a campaign did not write (sorted)."""
-    bad = []
-    for p in sorted(Path(out).iterdir()):
-        n = p.name
-        if p.is_symlink():
-            if not os.readlink(p).startswith("runs" + os.sep):
-                bad.append(n)
-        elif p.is_dir():
-            if n not in CAMPAIGN_FOLDERS:
-                bad.append(n + "/")
-        elif n not in CAMPAIGN_FILES and not any(fnmatch.fnmatch(n, pat)
-                                                 for pat in CAMPAIGN_PATTERNS):
-            bad.append(n)
-    return bad
-
+from ftcbed.campaign.store import Store, is_temporary
 
 def check_campaign_out(out: Path) -> str | None:
     """Why `out` cannot hold a campaign's store (None: it can): it must be absent, empty or
-    a campaign's folder, and not the current folder or one that holds it."""
-    out = Path(out)
-    if not out.exists():
-        return None
-    if not out.is_dir():
-        return f"{out}: exists and is not a folder"
-    here = Path.cwd().resolve()
-    if out.resolve() == here or out.resolve() in here.parents:
-        return f"{out}: is the current folder (or holds it); give a sub-folder, e.g. out/c1"
-    bad = foreign_entries(out)
-    if bad:
-        shown = ", ".join(bad[:3]) + (", ..." if len(bad) > 3 else "")
-        return (f"{out}: holds files that are not a campaign's ({shown}); give a new or "
-                "empty folder")
+    a campaign's folder (a bare run store too), and not the current folder or one that
+    holds it (ftcbed.outputs.folders: what a campaign folder holds)."""
+    from ftcbed.outputs.folders import ensure_output_folder  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    try:
+        ensure_output_folder(out, "campaign")
+    except ValueError as e:
+        return str(e)
     return None
 
 
@@ -79,11 +46,22 @@ def verify(folder) -> int:
               file=sys.stderr)
         return 2
     store = Store(root)
-    names = [p.name for p in sorted(store.runs.iterdir()) if not p.name.startswith(".")]
+    names = [p.name for p in sorted(store.runs.iterdir()) if not is_temporary(p.name)]
     bad = store.damaged()
     for rid, why in bad:
         print(f"{root}/runs/{rid}: {why}")
+    tmp = store.temporaries()
     print(f"{len(names) - len(bad)} of {len(names)} stored runs check out"
           + (f", {len(bad)} damaged (the next campaign on this store flies them again)"
              if bad else ""))
+    if tmp:
+        size = sum(f.stat().st_size for p in tmp for f in ([p] if not p.is_dir() else p.rglob("*"))
+                   if f.is_file() and not f.is_symlink())
+        print(f"{len(tmp)} temporar{'ies' if len(tmp) != 1 else 'y'} of unfinished runs left in "
+              f"{root}/runs/ ({_size(size)}; e.g. {tmp[0].name}): the next campaign on this "
+              "store removes them")
     return 1 if bad else 0
+
+
+def _size(n: int) -> str:
+    return f"{n / 1e6:.1f} MB" if n >= 1e5 else f"{n} bytes"

@@ -213,6 +213,19 @@ def check_out(path: Path, flag: str = "--out") -> Path:
         raise OutputError(f"{flag} {short_path(path)}: {e.strerror or e}") from None
 
 
+def check_out_folder(path: Path, kind: str, flag: str = "--out") -> Path:
+    """check_out, and the folder must be new, empty or a folder of `kind` (a name of
+    ftcbed.outputs.folders.KINDS: the command's own output): BadInput (exit 2, one line)
+    otherwise, before anything flies or is written."""
+    from ftcbed.outputs.folders import ensure_output_folder  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    path = check_out(path, flag)
+    try:
+        ensure_output_folder(path, kind)
+    except ValueError as e:
+        raise BadInput(f"{flag} {e}") from None
+    return path
+
+
 def short_path(path) -> str:
     """A path for a one-line message (a name over the system's limit is cut)."""
     text = str(path)

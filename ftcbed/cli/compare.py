@@ -2,13 +2,14 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 import time
 from pathlib import Path
 
 from ftcbed.cli.common import (
-    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, controller_names,
+    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out_folder, controller_names,
     fig_patterns, figure_args, figure_options, figures_available, json_default, load, matrix_args,
     note_stale, para, path_flag, plan_kernels, plant_names, prepare, scenario_args)
 
@@ -54,12 +55,7 @@ def cmd_compare(args) -> ExitCode:
                        "jsbsim,ideal) or two controllers (--controllers a,b)")
     n_runs = len(plants) * len(controllers)
     plan_kernels(check_cost(scenario, args.scenario, args.force, runs=n_runs), n_runs)
-    out = check_out(Path(path_flag(args.out, "--out")))
-    from ftcbed.outputs.write import ensure_compare_folder  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    try:
-        ensure_compare_folder(out)
-    except ValueError as e:
-        raise BadInput(f"--out {e}") from None
+    out = check_out_folder(Path(path_flag(args.out, "--out")), "comparison")
     wind, _ = prepare(scenario, controllers, source=args.scenario)
     from ftcbed.flight.assemble import plant_notes  # lazy: start-up budget: loads jsbsim only when used
     from ftcbed.plants import PLANTS  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
@@ -84,9 +80,12 @@ def cmd_compare(args) -> ExitCode:
 
         def said(label, status):
             print(f"  {label}: {status} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+        made = _first_missing(out) if not out.exists() else None if any(out.iterdir()) else out
         try:
             runs = fly_all_parallel(scenario, plants, controllers, out, jobs=args.jobs,
                                     on_run=said)
+        except KeyboardInterrupt as e:
+            return _interrupted_parallel(out, made, e)
         except StoreBusy as e:
             raise BadInput(str(e)) from None
         except (RuntimeError, PlantError, RegistryError) as e:
@@ -134,6 +133,37 @@ def cmd_compare(args) -> ExitCode:
               file=sys.stderr)
         return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
     return ExitCode.OK if all(r.result.exit_status.ok for r in runs) else ExitCode.TERMINATED
+
+
+def _first_missing(path: Path) -> Path:
+    """The outermost of `path` and its parents that does not exist (what creating `path`
+    makes)."""
+    path = Path(os.path.abspath(path))
+    while not path.parent.exists():
+        path = path.parent
+    return path
+
+
+def _interrupted_parallel(out: Path, made: Path | None, e: KeyboardInterrupt) -> ExitCode:
+    """compare --jobs stopped by a signal while flying: what this command made is removed
+    again (`made`: the folder it created, or `out` when that was an empty folder, then
+    emptied); an earlier comparison's folder keeps the runs that finished (runs/, reused by
+    the next compare, which also removes the temporaries of the runs that did not). One
+    line on stderr; the exit code."""
+    import signal  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+    by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"
+    if made is not None:
+        if made == out:                  # it was empty: left empty
+            for p in out.iterdir():
+                shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+        else:
+            shutil.rmtree(made, ignore_errors=True)
+        what = f"nothing was written ({out}/ is as it was before)"
+    else:
+        what = (f"{out}/ is the earlier comparison with the runs that finished added to "
+                "runs/ (the same command reuses them and removes what the others left)")
+    print(f"\nftcbed: interrupted ({by}): {what}", file=sys.stderr)
+    return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
 
 
 def _write_comparison(folder: Path, scenario, runs, figures: bool, fig_opts: dict):

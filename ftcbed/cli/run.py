@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import cast
 
 from ftcbed.cli.common import (
-    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out, check_plant,
+    BadInput, ExitCode, FORCE_HELP, Formatter, Progress, check_cost, check_out_folder, check_plant,
     figure_args,
     figure_options, figures_available, load, para, path_flag, plan_kernels, plant_names, prepare,
     scenario_args, FlagSet)
@@ -148,15 +148,9 @@ def _interrupted_exit(result, out) -> ExitCode:
 
 
 def _check_run_out(path: Path, flag: str = "--out") -> Path:
-    """A run's output folder: writable, and new, empty or an ftcbed output folder (it is
-    replaced as a unit)."""
-    from ftcbed.outputs.write import ensure_replaceable  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
-    path = check_out(path, flag)
-    try:
-        ensure_replaceable(path)
-    except ValueError as e:
-        raise BadInput(f"{flag} {e}") from None
-    return path
+    """A run's output folder: writable, and new, empty or a run folder (it is replaced as a
+    unit)."""
+    return check_out_folder(path, "run", flag)
 
 
 def _spool_dir(out: Path) -> Path:

@@ -13,13 +13,12 @@ for OUT with two renames (signals held off in between): a run never mixes with a
 run's files, an interrupted or failed write leaves the old folder as it was (and no
 temporary folder), symlinks in or at OUT are never followed (a symlink at OUT is replaced,
 not written through), and files are mode 0644. An existing OUT is replaced only when it is
-empty or holds nothing but an earlier run's outputs (`ensure_replaceable`); anything else,
-and the current folder, is refused before flying.
+empty or a run folder (`ensure_replaceable`, ftcbed.outputs.folders); anything else, and
+the current folder, is refused before flying.
 """
 from __future__ import annotations
 
 import contextlib
-import fnmatch
 import json
 import os
 import shutil
@@ -31,81 +30,27 @@ import yaml
 
 from ftcbed.flight.metrics import compute_metrics
 from ftcbed.flight.record import save_record
+# what a run folder may hold and the check of an existing OUT (MARKER, foreign_entries re-exported)
+from ftcbed.outputs.folders import MARKER, PARTIAL, ensure_output_folder, foreign_entries  # noqa: F401
 from ftcbed.outputs.telemetry import write_tlog
-
-
-MARKER = ".ftcbed-run"
-PARTIAL = "PARTIAL"
-# what a run folder may hold; a folder holding anything else is never replaced
-RUN_FILES = (MARKER, PARTIAL, "record.npz", "metrics.json", "scenario.yaml", "telemetry.tlog")
-RUN_PATTERNS = ("fig_*.png", "fig_*.pdf", "fig_*.svg")
 
 
 class OutputError(OSError):
     """The outputs could not be written (disk full, permissions, ...): exit code 3."""
 
 
-def foreign_entries(folder: Path, files=RUN_FILES, patterns=RUN_PATTERNS, folders_ok=None) -> list[str]:
-    """Entries of `folder` that ftcbed did not write there (names, sorted). folders_ok(path):
-    True for a sub-folder that may be there (e.g. a compare folder's run folders)."""
-    out = []
-    for p in sorted(Path(folder).iterdir()):
-        n = p.name
-        if p.is_dir() and not p.is_symlink():
-            if folders_ok is None or not folders_ok(p):
-                out.append(n + "/")
-        elif n not in files and not any(fnmatch.fnmatch(n, pat) for pat in patterns):
-            out.append(n)
-    return out
-
-
 def ensure_replaceable(out: Path) -> None:
-    """ValueError unless `out` is absent, an empty folder, or a folder that holds nothing
-    but an earlier run's outputs (so replacing it can never delete a user's file). The
-    current folder and its parents are never replaced."""
-    out = Path(out)
-    if out.is_symlink() or not out.exists():
-        return
-    if not out.is_dir():
-        raise ValueError(f"{out}: exists and is not a folder")
-    here = Path.cwd().resolve()
-    if out.resolve() == here or out.resolve() in here.parents:
-        raise ValueError(f"{out}: is the current folder (or holds it); give a sub-folder, "
-                         "e.g. out/run1")
-    bad = foreign_entries(out)
-    if bad:
-        shown = ", ".join(bad[:3]) + (", ..." if len(bad) > 3 else "")
-        raise ValueError(f"{out}: holds files that are not an ftcbed run's ({shown}); "
-                         "give a new or empty folder")
-
-
-COMPARE_FILES = (MARKER, "comparison.json")
-COMPARE_PATTERNS = ("compare_*.png", "compare_*.pdf", "compare_*.svg")
+    """ValueError unless `out` is absent, an empty folder, or a run folder (so replacing it
+    can never delete a user's file or another command's output); the current folder and
+    its parents are never replaced (ftcbed.outputs.folders)."""
+    ensure_output_folder(out, "run")
 
 
 def ensure_compare_folder(out: Path) -> None:
-    """ValueError unless `out` is absent, empty, or holds nothing but an earlier compare's
-    outputs (comparison.json, compare_* figures and run folders): compare writes into it
-    and must never mix with, or touch, a user's files."""
-    out = Path(out)
-    if not out.exists():
-        return
-    if not out.is_dir():
-        raise ValueError(f"{out}: exists and is not a folder")
-    here = Path.cwd().resolve()
-    if out.resolve() == here or out.resolve() in here.parents:
-        raise ValueError(f"{out}: is the current folder (or holds it); give a sub-folder")
-    store = (out / ".lock").is_file()    # compare --jobs: a run store (ftcbed/campaign/store.py)
-    bad = foreign_entries(out, COMPARE_FILES + ((".lock",) if store else ()), COMPARE_PATTERNS,
-                          folders_ok=lambda p: (store and p.name in ("runs", "failures"))
-                          or not foreign_entries(p))
-    if store:                            # its <plant>-<controller> links into runs/
-        bad = [n for n in bad if not ((out / n).is_symlink()
-                                      and os.readlink(out / n).startswith("runs" + os.sep))]
-    if bad:
-        shown = ", ".join(bad[:3]) + (", ..." if len(bad) > 3 else "")
-        raise ValueError(f"{out}: holds files that are not an ftcbed comparison's ({shown}); "
-                         "give a new or empty folder")
+    """ValueError unless `out` is absent, empty, or a comparison folder (comparison.json,
+    compare_* figures, run folders, a compare --jobs run store): compare writes into it
+    and must never mix with, or touch, a user's files or another command's output."""
+    ensure_output_folder(out, "comparison")
 
 
 @contextlib.contextmanager
