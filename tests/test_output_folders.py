@@ -163,3 +163,18 @@ def test_verify_names_the_temporaries_left(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "3 temporaries of unfinished runs left" in out and "..tmp-0123" in out, out
     assert len(os.listdir(store.runs)) == 3          # --verify removes nothing
+
+
+def test_an_interrupted_parallel_compare_keeps_an_earlier_comparison_without_temporaries(
+        tmp_path, capsys):
+    """Planted bug: the earlier comparison's folder left as it was, with the killed
+    workers' runs/.tmp-... folders (the line then says what is not so)."""
+    from ftcbed.cli.compare import _interrupted_parallel
+    from ftcbed.flight.interrupts import Interrupted
+    out = _folder(tmp_path / "c", (".lock", "comparison.json", "failures/", "runs/"))
+    (out / "runs" / "ab64c0a219373cca").mkdir()
+    (out / "runs" / ".tmp-1ccbe2020d6b6e6e-25526-0").mkdir()
+    assert _interrupted_parallel(out, None, Interrupted(signal.SIGINT)) == 130
+    assert "is the earlier comparison" in capsys.readouterr().err
+    assert _listing(out / "runs") == ["ab64c0a219373cca"]
+    assert _listing(out) == [".lock", "comparison.json", "failures", "runs"]

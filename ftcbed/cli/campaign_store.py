@@ -59,7 +59,7 @@ def verify(folder) -> int:
                    if f.is_file() and not f.is_symlink())
         print(f"{len(tmp)} temporar{'ies' if len(tmp) != 1 else 'y'} of unfinished runs left in "
               f"{root}/runs/ ({_size(size)}; e.g. {tmp[0].name}): the next campaign on this "
-              "store removes them")
+              f"store removes {'them' if len(tmp) != 1 else 'it'}")
     return 1 if bad else 0
 
 

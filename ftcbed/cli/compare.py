@@ -80,7 +80,9 @@ def cmd_compare(args) -> ExitCode:
 
         def said(label, status):
             print(f"  {label}: {status} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
-        made = _first_missing(out) if not out.exists() else None if any(out.iterdir()) else out
+        # what this command makes: the folder (and its missing parents), or an empty one's contents
+        made = (_first_missing(out), False) if not out.exists() else \
+            None if any(out.iterdir()) else (out, True)
         try:
             runs = fly_all_parallel(scenario, plants, controllers, out, jobs=args.jobs,
                                     on_run=said)
@@ -144,24 +146,33 @@ def _first_missing(path: Path) -> Path:
     return path
 
 
-def _interrupted_parallel(out: Path, made: Path | None, e: KeyboardInterrupt) -> ExitCode:
+def _interrupted_parallel(out: Path, made: tuple[Path, bool] | None,
+                          e: KeyboardInterrupt) -> ExitCode:
     """compare --jobs stopped by a signal while flying: what this command made is removed
-    again (`made`: the folder it created, or `out` when that was an empty folder, then
-    emptied); an earlier comparison's folder keeps the runs that finished (runs/, reused by
-    the next compare, which also removes the temporaries of the runs that did not). One
-    line on stderr; the exit code."""
+    again (`made`: (the outermost folder it created, False), or (`out`, True) when that was
+    an empty folder, then emptied); an earlier comparison's folder keeps the runs that
+    finished (runs/, reused by the next compare) and loses the temporaries of those that
+    did not. One line on stderr; the exit code."""
     import signal  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
     by = "SIGTERM" if getattr(e, "signum", None) == signal.SIGTERM else "SIGINT"
     if made is not None:
-        if made == out:                  # it was empty: left empty
-            for p in out.iterdir():
+        folder, was_empty = made
+        if was_empty:                    # left empty, as it was
+            for p in folder.iterdir():
                 shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
         else:
-            shutil.rmtree(made, ignore_errors=True)
+            shutil.rmtree(folder, ignore_errors=True)
         what = f"nothing was written ({out}/ is as it was before)"
     else:
-        what = (f"{out}/ is the earlier comparison with the runs that finished added to "
-                "runs/ (the same command reuses them and removes what the others left)")
+        from ftcbed.campaign.store import Store, StoreBusy  # lazy: start-up budget: `ftcbed --help` imports this module, not this import
+        store = Store(out)
+        try:                             # the workers are gone: their temporaries go too
+            store.lock()
+            store.unlock()
+        except StoreBusy:                # another command has taken the store since
+            pass
+        what = (f"{out}/ is the earlier comparison, with any run that finished now added "
+                "to runs/ (the same command reuses it)")
     print(f"\nftcbed: interrupted ({by}): {what}", file=sys.stderr)
     return ExitCode.SIGTERM if by == "SIGTERM" else ExitCode.SIGINT
 
