@@ -53,9 +53,16 @@ def _listing(path: Path) -> list[str]:
     (CAMPAIGN_FOLDER, "is a campaign folder, not a benchmark run folder"),
     (BENCH_FOLDER[:-1] + ("thesis.tex",), "did not write (thesis.tex)"),
 ])
-def test_benchmark_run_refuses_a_folder_that_is_not_its_own(tmp_path, capsys, names, says):
+def test_benchmark_run_refuses_a_folder_that_is_not_its_own(tmp_path, capsys, monkeypatch,
+                                                            names, says):
     """Planted bug: benchmark run checking its --out with check_out only (as before): it
     went on and wrote benchmark.json, cases/ and runs/ into the folder."""
+    import ftcbed.benchmark.score as score
+
+    def flies(*a, **k):
+        (Path(a[3]) / "benchmark.json").write_text("{}")    # what it would write
+        raise AssertionError("it went on to fly into the folder")
+    monkeypatch.setattr(score, "run_benchmark", flies)
     out = _folder(tmp_path / "o", names)
     before = _listing(out)
     assert _run("benchmark", "run", SUITE, "--controller", "pid", "--out", out) == 2
