@@ -78,11 +78,9 @@ def foreign_entries(folder: Path, kind: Kind = RUN) -> list[str]:
     out = []
     for p in sorted(Path(folder).iterdir()):
         n = p.name
-        if p.is_symlink():
-            if kind.links and os.readlink(p).startswith("runs" + os.sep):
-                continue
-            out.append(n)
-        elif p.is_dir():
+        if p.is_symlink() and kind.links and os.readlink(p).startswith("runs" + os.sep):
+            continue                     # a store's link to its run
+        if p.is_dir() and not p.is_symlink():
             if n not in kind.folders and not (kind.run_folders and not foreign_entries(p)):
                 out.append(n + "/")
         elif n not in kind.files and not any(fnmatch.fnmatch(n, pat) for pat in kind.patterns):
