@@ -350,8 +350,9 @@ class WindField(ABC):
     @abstractmethod
     def series(self, t_s) -> dict[str, np.ndarray]:
         """Arrays for records and plots at times t_s (1-D): at least 't_s',
-        'wind_ned_mps' (N,3), 'gust_pqr_rad_s' (N,3), 'paper_delta' (N,3), equal to
-        what `sample` returns at those times."""
+        'wind_ned_mps' (N,3), 'gust_pqr_rad_s' (N,3), 'paper_delta' (N,3), what `sample`
+        returns at those times bit for bit (signed zeros included: a batched record is
+        rebuilt from it, tests/test_wind_sample.py)."""
 
 
 def series_of_samples(field: WindField, t_s) -> dict[str, np.ndarray]:
@@ -657,6 +658,7 @@ class SyntheticWind(WindField):
         qg = np.zeros(N)
         pd = np.zeros((N, 3))
         out: dict[str, np.ndarray] = {"t_s": t}
+        has_turb = False
         if self._grid is not None:
             x = t * self._rate
             i = x.astype(np.int64)
@@ -665,14 +667,16 @@ class SyntheticWind(WindField):
             g = self._grid.interpolate(i, f)
             if "tn" in g:
                 turb[:, 0], turb[:, 1], turb[:, 2] = g.pop("tn"), g.pop("te"), g.pop("td")
+                has_turb = True
             if "q" in g:
                 qg = g.pop("q")
             if "p0" in g:
                 pd[:, 0], pd[:, 1], pd[:, 2] = g.pop("p0"), g.pop("p1"), g.pop("p2")
             out.update(g)
         # analytic parts with the scalar arithmetic of sample(), element by element:
-        # series(t)[k] == sample(t[k]) to the last bit.
-        wind = steady + turb
+        # series(t)[k] == sample(t[k]) to the last bit, signed zeros included: sample adds
+        # the turbulence only when the grid holds it (-0.0 + 0.0 would be +0.0)
+        wind = steady + turb if has_turb else steady.copy()
         gust = np.zeros((N, 3))
         for gu in self._gusts:
             hn, he, hd = gu.half_ned

@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from ftcbed.fdm.wind import (DiscreteGust, Paper56Config, Paper56Signal, SineTerm, SteadyWind,
-                      TurbulenceConfig, WindConfig, build_wind_field)
+from ftcbed.fdm.wind import (DiscreteGust, Paper56Config, Paper56Signal, ShearConfig, SineTerm,
+                             SteadyWind, TurbulenceConfig, WindConfig, build_wind_field)
 
 V = 25.0
 
@@ -116,3 +116,86 @@ def test_paper56_as_physical_adds_the_fields_own_wind(heading_deg):
                 -0.5 - wh)
         assert phys.sample(t).wind_ned_mps == pytest.approx(want, abs=1e-12)
         assert phys.sample(t).paper_delta == (0.0, 0.0, 0.0)
+
+
+# ---- series is sample to the last bit, signed zeros included, for every wind model
+
+def _bits(a) -> np.ndarray:
+    """The float64 values of a as their 64-bit patterns (-0.0 and +0.0 differ)."""
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64)).view(np.int64)
+
+
+_PAPER = Paper56Config(
+    horizontal=Paper56Signal(sines=(SineTerm(0.8, 0.25),),
+                             turbulence=TurbulenceConfig(w20_mps=7.62, severity=1),
+                             smoothing_s=0.5),
+    vertical=Paper56Signal(sines=(SineTerm(0.12, 0.1),),
+                           turbulence=TurbulenceConfig(w20_mps=7.62, severity=1),
+                           smoothing_s=100.0))
+_STEADY_N = SteadyWind(4.0, 0.0, 0.0)       # from the north, no updraft: e = d = -0.0
+#: a WindConfig holding each registered wind component (ftcbed.fdm.wind.WIND_COMPONENTS),
+#: the calm model and paper56 on a calm air mass (its steady part -0.0 in NED)
+_CONFIGS = {
+    "none": WindConfig(),
+    "steady": WindConfig(model="physical", steady=_STEADY_N),
+    "shear": WindConfig(model="physical", steady=_STEADY_N, shear=ShearConfig()),
+    "turbulence.dryden": WindConfig(model="physical", turbulence=TurbulenceConfig(
+        intensity="moderate", pitch_rate_gust=True)),
+    "turbulence.jsbsim_milspec": WindConfig(model="physical", turbulence=TurbulenceConfig(
+        intensity="light", source="jsbsim_milspec")),
+    "turbulence.jsbsim_tustin": WindConfig(model="physical", turbulence=TurbulenceConfig(
+        intensity="light", source="jsbsim_tustin")),
+    "gusts": WindConfig(model="physical", gusts=(DiscreteGust(
+        start_s=0.5, amplitude_mps=-3.0, axis="w", duration_s=1.0),)),
+    "paper56": WindConfig(model="paper56", paper56=_PAPER),
+    "paper56+steady+dryden": WindConfig(model="paper56", steady=_STEADY_N, paper56=_PAPER,
+                                        turbulence=TurbulenceConfig(intensity="light")),
+}
+
+
+def _field(name: str, heading_deg: float):
+    return build_wind_field(_CONFIGS[name], seed=3, duration_s=3.0, airspeed_mps=V,
+                            altitude_m=300.0, heading_rad=math.radians(heading_deg),
+                            wingspan_m=2.9)
+
+
+def _assert_series_is_sample(f, t) -> None:
+    s = f.series(t)
+    rows = [f.sample(float(x)) for x in t]
+    for key in ("wind_ned_mps", "gust_pqr_rad_s", "paper_delta"):
+        got = np.array([getattr(r, key) for r in rows]).reshape(-1, 3)
+        want = np.asarray(s[key], dtype=float).reshape(-1, 3)
+        bad = np.flatnonzero((_bits(got) != _bits(want)).any(axis=1))
+        assert not bad.size, (key, f"{bad.size} of {len(t)} rows differ, first at "
+                              f"t = {t[bad[0]]}: sample {got[bad[0]]!r}, series {want[bad[0]]!r}")
+
+
+def test_every_wind_component_has_a_bit_for_bit_case():
+    """A component registered without a case here fails (add one to _CONFIGS)."""
+    from ftcbed.fdm.wind import WIND_COMPONENTS, components_of
+    held = {c.name for cfg in _CONFIGS.values() for c in components_of(cfg)}
+    assert set(WIND_COMPONENTS) <= held, set(WIND_COMPONENTS) - held
+    import typing
+    models = set(typing.get_args(typing.get_type_hints(WindConfig)["model"]))
+    assert models <= {cfg.model for cfg in _CONFIGS.values()}
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0])
+@pytest.mark.parametrize("name", list(_CONFIGS))
+def test_series_is_sample_bit_for_bit(name, heading_deg):
+    """WindField.series(t)[k] has sample(t[k])'s 64-bit patterns, -0.0 included (a
+    record rebuilt from the series, ftcbed.flight.batch, must be the flown one), at the
+    plant steps of a 1 kHz flight and at random times; also through SumWind,
+    paper56_as_physical and a ReplayWind of the field's own series."""
+    from ftcbed.fdm.wind import ReplayWind, SumWind, paper56_as_physical
+    f = _field(name, heading_deg)
+    rng = np.random.default_rng(1)
+    t = np.concatenate([np.arange(0, 3001) / 1000.0, np.sort(rng.uniform(0.0, 3.0, 200))])
+    _assert_series_is_sample(f, t)
+    _assert_series_is_sample(SumWind(f, _field("steady", heading_deg)), t)
+    s = f.series(t[:3001:10])
+    _assert_series_is_sample(ReplayWind(s["t_s"], s["wind_ned_mps"], s["gust_pqr_rad_s"],
+                                        s["paper_delta"]), t[:2000])
+    if _CONFIGS[name].model == "paper56":
+        _assert_series_is_sample(paper56_as_physical(f, duration_s=3.0,
+                                                     heading_rad=math.radians(heading_deg)), t)
