@@ -21,15 +21,31 @@ MINI = ROOT / "tests" / "data" / "mini.yaml"
 TIMING = {"wall_time_s", "realtime_factor", "pid", "finished_utc", "host"}
 
 
-def _campaign(tmp_path, extra="") -> Path:
-    """Ideal runs descending in light turbulence with elevator faults at 1 and 1.2 s, 3 seeds
-    x 2 envelopes (a ground 0.3 m below the start ends flights early: the batch records
-    their last row as the loop does), the paper's law (batchable) and the fractional law
-    (not); no figures (they are the run's outputs, the same either way, but slow)."""
+#: the winds of the batched-equals-unbatched test (YAML flow): Dryden turbulence; a steady
+#: wind from the north without updraft (its east and down parts -0.0); the paper's (56)
+#: on a calm air mass (wind_ned_mps -0.0 throughout), its sines and Dryden parts
+WINDS = {
+    "dryden": "{model: physical, turbulence: {intensity: light}}",
+    "steady": "{model: physical, steady: {speed_mps: 4.0, from_deg: 0.0}}",
+    "paper56": "{model: paper56, paper56: {"
+               "horizontal: {sines: [{amplitude_mps: 0.8, frequency_hz: 0.25}], "
+               "turbulence: {source: dryden, w20_mps: 7.62, severity: 1}, smoothing_s: 0.5}, "
+               "vertical: {sines: [{amplitude_mps: 0.12, frequency_hz: 0.1}], "
+               "turbulence: {source: dryden, w20_mps: 7.62, severity: 1}, "
+               "smoothing_s: 100.0}}}",
+}
+
+
+def _campaign(tmp_path, extra="", wind="dryden") -> Path:
+    """Ideal runs descending in WINDS[wind] (light turbulence unless told) with elevator
+    faults at 1 and 1.2 s, 3 seeds x 2 envelopes (a ground 0.3 m below the start ends
+    flights early: the batch records their last row as the loop does), the paper's law
+    (batchable) and the fractional law (not); no figures (they are the run's outputs, the
+    same either way, but slow)."""
     p = tmp_path / "c.yaml"
     p.write_text(
         f"scenario: {MINI}\n"
-        "set: [duration_s=2.0, 'wind={model: physical, turbulence: {intensity: light}}',\n"
+        f"set: [duration_s=2.0, 'wind={WINDS[wind]}',\n"
         "      reference.segments.0.value_deg=-1, initial.altitude_m=1000,\n"
         "      outputs.figures=false,\n"
         "      'faults=[{target: elevator, kind: effectiveness, start_s: 1.0, "
@@ -70,8 +86,11 @@ def _store(out: Path) -> dict:
     return runs
 
 
-def test_a_batched_campaign_is_the_unbatched_one_bit_for_bit(tmp_path):
-    camp = load_campaign(_campaign(tmp_path))
+@pytest.mark.parametrize("wind", list(WINDS))
+def test_a_batched_campaign_is_the_unbatched_one_bit_for_bit(tmp_path, wind):
+    """Every stored file (record columns as bytes, so -0.0 != +0.0) of the batched
+    campaign is the unbatched one's, but the timing fields."""
+    camp = load_campaign(_campaign(tmp_path, wind=wind))
     one = run_campaign(camp, tmp_path / "single", batch=False)
     both = run_campaign(camp, tmp_path / "batch", batch=True)
     assert one.n_flown == both.n_flown == 12 and not one.paths
