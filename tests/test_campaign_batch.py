@@ -3,6 +3,7 @@ same store as flown one run per worker, bit for bit; the runs it cannot fly go t
 path and the campaign says so; a group interrupted midway is finished on resume."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -210,3 +211,104 @@ def test_the_batch_holds_no_second_list_of_the_record_columns():
         found = {n.value for n in ast.walk(tree)
                  if isinstance(n, ast.Constant) and isinstance(n.value, str)} & names
         assert not found, (rel, found)
+
+
+#: winds of the tick-for-tick test (scenario overrides): one per wind component the batch
+#: flies, the calm model and the paper's (56) on a calm and on a moving air mass
+TICK_WINDS = {
+    "none": {"model": "none"},
+    "steady": {"model": "physical", "steady": {"speed_mps": 4.0, "from_deg": 0.0}},
+    "dryden": {"model": "physical", "turbulence": {"intensity": "moderate",
+                                                    "pitch_rate_gust": True}},
+    "jsbsim_milspec": {"model": "physical", "turbulence": {"intensity": "light",
+                                                            "source": "jsbsim_milspec"}},
+    "gusts": {"model": "physical", "gusts": [{"start_s": 0.3, "amplitude_mps": -3.0,
+                                              "axis": "w", "duration_s": 0.5}]},
+    "paper56": {"model": "paper56", "paper56": {
+        "horizontal": {"sines": [{"amplitude_mps": 0.8, "frequency_hz": 0.25}],
+                       "turbulence": {"source": "dryden", "w20_mps": 7.62, "severity": 1},
+                       "smoothing_s": 0.5},
+        "vertical": {"sines": [{"amplitude_mps": 0.12, "frequency_hz": 0.1}]}}},
+    "paper56+steady": {"model": "paper56", "steady": {"speed_mps": 3.0, "from_deg": 90.0,
+                                                      "vertical_mps": 0.5},
+                       "paper56": {"horizontal": {"sines": [{"amplitude_mps": 0.8,
+                                                             "frequency_hz": 0.25}]}}},
+}
+#: fault schedules (mini.yaml: 1 kHz plant, 100 Hz law, m = 10): none; a change at t = 0;
+#: on a control tick (0.5 s), inside one (0.505 s: a plant step of the tick, not its
+#: first), at its last plant step (0.509 s: recorded at the next tick); several changes,
+#: one ending (back to nominal at 1.0 s)
+TICK_FAULTS = {
+    "none": [],
+    "at_zero": [{"target": "elevator", "kind": "bias", "start_s": 0.0, "magnitude": 0.05}],
+    "on_tick": [{"target": "elevator", "kind": "effectiveness", "start_s": 0.5,
+                 "magnitude": 0.5}],
+    "mid_tick": [{"target": "elevator", "kind": "bias", "start_s": 0.505,
+                  "magnitude": -0.05}],
+    "last_step": [{"target": "elevator", "kind": "bias", "start_s": 0.509,     # step 509 =
+                   "magnitude": -0.05}],                                      # 51 x 10 - 1
+    "several": [{"target": "elevator", "kind": "stuck", "start_s": 0.4},
+                {"target": "throttle", "kind": "zero", "start_s": 0.6, "end_s": 1.0}],
+}
+
+
+@pytest.mark.parametrize("wind", list(TICK_WINDS))
+def test_the_batch_samples_wind_fault_and_reference_as_the_loop_tick_for_tick(wind):
+    """IdealBatch._ticks' rule (the wind, fault state and reference recorded at tick k: the
+    wind and fault of plant step k m - 1, the reference at k / control rate) against the
+    flight loop's (ftcbed.flight.simulate.FlightStepper._ticks) on every wind kind and
+    fault schedule above: every record column bit for bit, the first differing tick named."""
+    import dataclasses
+
+    import ftcbed
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.flight.batch import IdealBatch
+    from ftcbed.flight.fly import scenario_of
+    from ftcbed.flight.record import COLUMNS
+    base = scenario_of(MINI, {"duration_s": 1.2, "wind": TICK_WINDS[wind],
+                              "reference.segments.0.start_s": 0.505})
+    cases = [dataclasses.replace(scenario_of(MINI, {"duration_s": 1.2,
+                                                    "wind": TICK_WINDS[wind],
+                                                    "reference.segments.0.start_s": 0.505,
+                                                    "faults": f}), seed=7 + j)
+             for j, f in enumerate(TICK_FAULTS.values())]
+    flights = [assemble(c, "ideal") for c in cases]
+    b = IdealBatch(base, len(cases))
+    for i, (c, f) in enumerate(zip(cases, flights)):
+        b.start(i, b.prepare(c, f.wind_field))
+    full = b.run(full=True)
+    sampled = {c.name for c in COLUMNS if c.source in ("wind", "fault", "reference")}
+    assert {"wind_ned_mps", "paper_delta", "fault_elevator_effectiveness"} <= sampled
+    for i, (name, c) in enumerate(zip(TICK_FAULTS, cases)):
+        got, want = b.record(i, full, flights[i]), ftcbed.fly(c, plant="ideal")
+        assert want.meta.exit_status == "completed", (name, want.meta.exit_status)
+        assert list(got) == list(want)
+        for k in [k for k in want if k in sampled] + [k for k in want if k not in sampled]:
+            g, w = np.asarray(got[k]), np.asarray(want[k])
+            rows = np.flatnonzero([a.tobytes() != bb.tobytes() for a, bb in zip(g, w)])
+            assert not rows.size, (name, k, f"first differing tick {rows[0]}: batch "
+                                   f"{g[rows[0]]!r}, loop {w[rows[0]]!r}")
+
+
+def test_flat_observation_is_checked_against_the_observation_dataclass():
+    """flat_observation (written out for the compiler) lays out Observation's fields as
+    `flatten` and `_unflatten` do; a changed dataclass (a field added before d_true, a
+    3-vector made a float, a float made a 3-vector) is caught by the check run at import."""
+    from ftcbed.fdm.plant import Observation
+    from ftcbed.flight import batch
+    batch.check_flat_layout()
+    names = [f.name for f in dataclasses.fields(Observation)]
+
+    def variant(order, types):
+        return dataclasses.make_dataclass("Observation", [(n, types.get(n, float),
+                                                           dataclasses.field(default=(
+                                                               0.0, 0.0, 0.0) if types.get(
+                                                               n, float) is tuple else 0.0))
+                                                          for n in order])
+    tuples = {"d_true": tuple, "accel_body_mps2": tuple, "wind_ned_mps": tuple}
+    batch.check_flat_layout(variant(names, tuples))               # the same layout passes
+    added = names[:11] + ["spare"] + names[11:]
+    for cls in (variant(added, tuples), variant(names, {**tuples, "d_true": float}),
+                variant(names, {**tuples, "east_m": tuple})):
+        with pytest.raises(ValueError, match="flat_observation"):
+            batch.check_flat_layout(cls)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -44,7 +45,7 @@ from ftcbed.flight.assemble import assemble, scenario_wind_field
 OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
                "rho_kgm3", "elevator_rad", "throttle")
 MAX_CHANGES = 8      # fault-state changes per flight the batch holds
-FLAT_OBS = 28        # floats of a whole observation (flat_observation)
+FLAT_OBS = 28        # floats of a whole observation (flat_observation; checked at import)
 N_DIAG = 16          # floats of the law's diagnostics (flat_diagnostics)
 FULL = FLAT_OBS + 2 + N_DIAG   # a `full` log row: observation, command, diagnostics
 #: the positions of the arguments of `batch_tick` / `batch_run` that are the same for every
@@ -58,7 +59,10 @@ _advance, _observe, _law = ideal._advance, ideal._observe, proposed_tick
 @kernel
 def flat_observation(f, thrust, out):
     """`_observe`'s (fields, thrust) as FLAT_OBS floats into out: the Observation's fields
-    t_s ... longitude_deg in order (d_true and accel_body_mps2 three each), then thrust_n."""
+    t_s ... longitude_deg in order (d_true and accel_body_mps2 three each), then thrust_n,
+    as `flatten` lays them out (written out for the compiler, which indexes a tuple of
+    floats and 3-tuples by constants only; `check_flat_layout` holds the two together at
+    import)."""
     out[0], out[1], out[2], out[3], out[4], out[5] = f[0], f[1], f[2], f[3], f[4], f[5]
     out[6], out[7], out[8], out[9], out[10] = f[6], f[7], f[8], f[9], f[10]
     out[11], out[12], out[13] = f[11][0], f[11][1], f[11][2]
@@ -423,7 +427,6 @@ class IdealBatch:
         # k - 1 (step k m - 1); tick 0 has the wind at t = 0 and no fault yet
         widx = np.maximum(k * self.m - 1, 0)
         fidx = np.searchsorted(steps[:len(states) - 1], k * self.m - 1, side="right")
-        fidx[0] = 0
         wind = _Picked(ser, widx)
         ned = np.array(wind.wind_ned_mps)          # the plant reports the wind it holds
         ned[0] = self._ned0
@@ -474,13 +477,45 @@ _NONE = np.zeros((0, 0))       # obsf / dg when the whole rows are not kept
 _FIELDS = tuple(f.name for f in dataclasses.fields(Observation))[:23]
 
 
+def flatten(fields, thrust_n: float) -> np.ndarray:
+    """`_observe`'s (fields, thrust) as flat floats: each field in order (a tuple its
+    items), then thrust_n (N). The layout `flat_observation` writes and `_unflatten` reads."""
+    vals: list = []
+    for v in fields:
+        vals.extend(v) if isinstance(v, tuple) else vals.append(v)
+    return np.array(vals + [thrust_n], dtype=np.float64)
+
+
 def flat_of(o: Observation) -> np.ndarray:
     """An Observation as `flat_observation` writes one (FLAT_OBS floats)."""
-    vals: list = []
-    for name in _FIELDS:
-        v = getattr(o, name)
-        vals.extend(v) if isinstance(v, tuple) else vals.append(v)
-    return np.array(vals + [o.thrust_n], dtype=np.float64)
+    return flatten([getattr(o, name) for name in _FIELDS], o.thrust_n)
+
+
+def check_flat_layout(cls=Observation, n_fields: int = len(_FIELDS)) -> None:
+    """ValueError unless `flat_observation` lays out the first n_fields fields of the
+    dataclass cls (an Observation) and the thrust as `flatten` does, in FLAT_OBS floats:
+    each field given a distinct value (a tuple field, as its default, distinct items)."""
+    fields, c = [], 1.0
+    for fl in dataclasses.fields(cls)[:n_fields]:
+        w = len(fl.default) if isinstance(fl.default, tuple) else 0
+        fields.append(tuple(c + j for j in range(w)) if w else c)
+        c += max(w, 1)
+    want = flatten(fields, c)
+    got = np.full(FLAT_OBS, np.nan)
+    py = getattr(flat_observation, "py_func", flat_observation)
+    try:
+        py(tuple(fields), c, got)
+    except (IndexError, TypeError, ValueError) as e:
+        raise ValueError(f"flat_observation: does not fit the {cls.__name__} fields "
+                         f"({type(e).__name__}: {e}); write it out again from the dataclass") \
+            from None
+    if want.size != FLAT_OBS or not np.array_equal(got, want):
+        raise ValueError(f"flat_observation: its layout ({FLAT_OBS} floats) is not the "
+                         f"{cls.__name__} fields' ({want.size}, `flatten`); write it out again "
+                         "from the dataclass")
+
+
+check_flat_layout()
 
 
 def _unflatten(a, like: Observation) -> list:
