@@ -312,3 +312,29 @@ def test_flat_observation_is_checked_against_the_observation_dataclass():
                 variant(names, {**tuples, "east_m": tuple})):
         with pytest.raises(ValueError, match="flat_observation"):
             batch.check_flat_layout(cls)
+
+
+def test_the_batch_record_times_its_share_of_the_batch_and_its_rebuild():
+    """A batched record's meta.wall_time_s (metrics.json's wall time and real-time factor
+    are computed from it) is its aircraft's share of the batch's time (busy_s / n: prepare,
+    start, run) plus its rebuild, not the rebuild alone."""
+    import time
+
+    from ftcbed.flight.assemble import assemble
+    from ftcbed.flight.batch import IdealBatch
+    from ftcbed.flight.fly import scenario_of
+    sc = scenario_of(MINI, {"duration_s": 1.0})
+    cases = [dataclasses.replace(sc, seed=s) for s in (1, 2)]
+    flights = [assemble(c, "ideal") for c in cases]
+    b = IdealBatch(sc, 2)
+    t0 = time.perf_counter()
+    for i, (c, f) in enumerate(zip(cases, flights)):
+        b.start(i, b.prepare(c, f.wind_field))
+    full = b.run(full=True)
+    spent = time.perf_counter() - t0
+    assert 0.0 < b.busy_s <= spent                 # what the batch measured of its calls
+    b.busy_s = 100.0                               # a known batch time: 50 s a record
+    t1 = time.perf_counter()
+    rec = b.record(0, full, flights[0])
+    took = time.perf_counter() - t1
+    assert 50.0 <= rec.meta.wall_time_s <= 50.0 + took, rec.meta.wall_time_s

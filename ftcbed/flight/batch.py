@@ -294,11 +294,15 @@ class IdealBatch:
         self.dg = np.zeros((N, N_DIAG))
         self.faults = [None] * N
         self.cases: list = [None] * N
+        #: wall-clock seconds spent in prepare, start, tick and run (each record's share:
+        #: busy_s / n)
+        self.busy_s = 0.0
 
     def prepare(self, scenario, wind_field=None) -> tuple:
         """The arrays of one case (its wind at every plant step, its fault changes), to
         start several aircraft on (`start`) without realising its wind again. wind_field:
         the case's realised field (None: realised here from the scenario)."""
+        t0 = time.perf_counter()
         why = case_refusal(scenario)
         if why is not None:
             raise ValueError(why)
@@ -324,12 +328,14 @@ class IdealBatch:
             steps[c] = s
             states.append(schedule.state_at(s / rate))
             flts[c] = ideal.fault_vector(states[-1])
+        self.busy_s += time.perf_counter() - t0
         return wi, steps, flts, schedule, ser, states
 
     def start(self, i: int, case) -> None:
         """Aircraft i starts the flight of `case`: a scenario (this batch's scenario with
         another seed and faults) or what `prepare` made of one; plant and law reset."""
         case = case if isinstance(case, tuple) else self.prepare(case)
+        t0 = time.perf_counter()
         wi, steps, flts, schedule = case[:4]
         self.cases[i] = case
         self.wind[i], self.chg_step[i], self.chg_flt[i] = wi, steps, flts
@@ -342,6 +348,7 @@ class IdealBatch:
         self.k[i], self.code[i], self.alive[i] = 0, 0, 1
         self.res[i] = 0.0
         self.faults[i] = schedule
+        self.busy_s += time.perf_counter() - t0
 
     def _args(self, full: bool = False) -> tuple:
         return (self.st, self.par, self.flt, self.wnd, self.wind, self.m, self.chg_step,
@@ -368,8 +375,10 @@ class IdealBatch:
     def tick(self, residual=None) -> None:
         """One control period of every live aircraft; residual (n, 2) in [-1, 1] (None:
         zero). Afterwards obs, cmd, code, k and alive describe the new tick."""
+        t0 = time.perf_counter()
         self._set_residual(residual)
         self._call(batch_tick, self._args())
+        self.busy_s += time.perf_counter() - t0
 
     def run(self, ticks: int | None = None, residual=None, log: bool = False,
             full: bool = False):
@@ -382,11 +391,13 @@ class IdealBatch:
         return (n, n_ticks + 1, FULL) with every recorded row's whole observation, command
         and diagnostics (`batch_run`'s `full`; `record` makes an aircraft's Record of it)
         instead; both: (log, full)."""
+        t0 = time.perf_counter()
         self._set_residual(residual)
         ticks = self.n_ticks if ticks is None else int(ticks)
         out = np.full((self.n, self.n_ticks + 1 if log else 0, 11), np.nan)
         whole = np.full((self.n, self.n_ticks + 1 if full else 0, FULL), np.nan)
         self._call(batch_run, self._args(full) + (ticks, out, whole))
+        self.busy_s += time.perf_counter() - t0
         if full:
             return (out, whole) if log else whole
         return out if log else None
@@ -398,7 +409,9 @@ class IdealBatch:
         stepper's columns filled from the batch's rows (ftcbed.flight.simulate.
         FlightStepper.record_ticks) and finished as a flown flight is. None: a flight
         the batch cannot end as the loop does (its last command not finite at the
-        duration), to fly alone."""
+        duration), to fly alone. Its meta.wall_time_s (and so metrics.json's wall time and
+        real-time factor) is the aircraft's share of the batch, busy_s / n, plus the time
+        of this call."""
         status = self.status(i)
         if status is None:
             raise ValueError(f"aircraft {i} has not ended")
@@ -414,6 +427,7 @@ class IdealBatch:
             duration_s=sc.duration_s, envelope=flight.envelope, seed=sc.seed,
             sensors=flight.sensors, spool_dir=spool_dir)
         stepper.reset()
+        stepper.t0 -= self.busy_s / self.n       # the stepper's clock: the share, then this
         stepper.record_ticks(self._ticks(i, rows, flight), n_rows, status)
         return flight.finished(stepper.finish(controller=flight.controller,
                                               context=flight.context))
