@@ -28,6 +28,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -44,7 +45,7 @@ from ftcbed.flight.assemble import assemble, scenario_wind_field
 OBS_COLUMNS = ("gamma_rad", "alpha_rad", "q_rad_s", "theta_rad", "airspeed_mps", "altitude_m",
                "rho_kgm3", "elevator_rad", "throttle")
 MAX_CHANGES = 8      # fault-state changes per flight the batch holds
-FLAT_OBS = 28        # floats of a whole observation (flat_observation)
+FLAT_OBS = 28        # floats of a whole observation (flat_observation; checked at import)
 N_DIAG = 16          # floats of the law's diagnostics (flat_diagnostics)
 FULL = FLAT_OBS + 2 + N_DIAG   # a `full` log row: observation, command, diagnostics
 #: the positions of the arguments of `batch_tick` / `batch_run` that are the same for every
@@ -58,7 +59,10 @@ _advance, _observe, _law = ideal._advance, ideal._observe, proposed_tick
 @kernel
 def flat_observation(f, thrust, out):
     """`_observe`'s (fields, thrust) as FLAT_OBS floats into out: the Observation's fields
-    t_s ... longitude_deg in order (d_true and accel_body_mps2 three each), then thrust_n."""
+    t_s ... longitude_deg in order (d_true and accel_body_mps2 three each), then thrust_n,
+    as `flatten` lays them out (written out for the compiler, which indexes a tuple of
+    floats and 3-tuples by constants only; `check_flat_layout` holds the two together at
+    import)."""
     out[0], out[1], out[2], out[3], out[4], out[5] = f[0], f[1], f[2], f[3], f[4], f[5]
     out[6], out[7], out[8], out[9], out[10] = f[6], f[7], f[8], f[9], f[10]
     out[11], out[12], out[13] = f[11][0], f[11][1], f[11][2]
@@ -295,11 +299,15 @@ class IdealBatch:
         self.dg = np.zeros((N, N_DIAG))
         self.faults = [None] * N
         self.cases: list = [None] * N
+        #: wall-clock seconds spent in prepare, start, tick and run (each record's share:
+        #: busy_s / n)
+        self.busy_s = 0.0
 
     def prepare(self, scenario, wind_field=None) -> tuple:
         """The arrays of one case (its wind at every plant step, its fault changes), to
         start several aircraft on (`start`) without realising its wind again. wind_field:
         the case's realised field (None: realised here from the scenario)."""
+        t0 = time.perf_counter()
         why = case_refusal(scenario)
         if why is not None:
             raise ValueError(why)
@@ -325,12 +333,14 @@ class IdealBatch:
             steps[c] = s
             states.append(schedule.state_at(s / rate))
             flts[c] = ideal.fault_vector(states[-1])
+        self.busy_s += time.perf_counter() - t0
         return wi, steps, flts, schedule, ser, states
 
     def start(self, i: int, case) -> None:
         """Aircraft i starts the flight of `case`: a scenario (this batch's scenario with
         another seed and faults) or what `prepare` made of one; plant and law reset."""
         case = case if isinstance(case, tuple) else self.prepare(case)
+        t0 = time.perf_counter()
         wi, steps, flts, schedule = case[:4]
         self.cases[i] = case
         self.wind[i], self.chg_step[i], self.chg_flt[i] = wi, steps, flts
@@ -343,6 +353,7 @@ class IdealBatch:
         self.k[i], self.code[i], self.alive[i] = 0, 0, 1
         self.res[i] = 0.0
         self.faults[i] = schedule
+        self.busy_s += time.perf_counter() - t0
 
     def _args(self, full: bool = False) -> tuple:
         return (self.st, self.par, self.flt, self.wnd, self.wind, self.m, self.chg_step,
@@ -369,8 +380,10 @@ class IdealBatch:
     def tick(self, residual=None) -> None:
         """One control period of every live aircraft; residual (n, 2) in [-1, 1] (None:
         zero). Afterwards obs, cmd, code, k and alive describe the new tick."""
+        t0 = time.perf_counter()
         self._set_residual(residual)
         self._call(batch_tick, self._args())
+        self.busy_s += time.perf_counter() - t0
 
     def run(self, ticks: int | None = None, residual=None, log: bool = False,
             full: bool = False):
@@ -383,11 +396,13 @@ class IdealBatch:
         return (n, n_ticks + 1, FULL) with every recorded row's whole observation, command
         and diagnostics (`batch_run`'s `full`; `record` makes an aircraft's Record of it)
         instead; both: (log, full)."""
+        t0 = time.perf_counter()
         self._set_residual(residual)
         ticks = self.n_ticks if ticks is None else int(ticks)
         out = np.full((self.n, self.n_ticks + 1 if log else 0, 11), np.nan)
         whole = np.full((self.n, self.n_ticks + 1 if full else 0, FULL), np.nan)
         self._call(batch_run, self._args(full) + (ticks, out, whole))
+        self.busy_s += time.perf_counter() - t0
         if full:
             return (out, whole) if log else whole
         return out if log else None
@@ -399,7 +414,9 @@ class IdealBatch:
         stepper's columns filled from the batch's rows (ftcbed.flight.simulate.
         FlightStepper.record_ticks) and finished as a flown flight is. None: a flight
         the batch cannot end as the loop does (its last command not finite at the
-        duration), to fly alone."""
+        duration), to fly alone. Its meta.wall_time_s (and so metrics.json's wall time and
+        real-time factor) is the aircraft's share of the batch, busy_s / n, plus the time
+        of this call."""
         status = self.status(i)
         if status is None:
             raise ValueError(f"aircraft {i} has not ended")
@@ -415,6 +432,7 @@ class IdealBatch:
             duration_s=sc.duration_s, envelope=flight.envelope, seed=sc.seed,
             sensors=flight.sensors, spool_dir=spool_dir)
         stepper.reset()
+        stepper.t0 -= self.busy_s / self.n       # the stepper's clock: the share, then this
         stepper.record_ticks(self._ticks(i, rows, flight), n_rows, status)
         return flight.finished(stepper.finish(controller=flight.controller,
                                               context=flight.context))
@@ -428,7 +446,6 @@ class IdealBatch:
         # k - 1 (step k m - 1); tick 0 has the wind at t = 0 and no fault yet
         widx = np.maximum(k * self.m - 1, 0)
         fidx = np.searchsorted(steps[:len(states) - 1], k * self.m - 1, side="right")
-        fidx[0] = 0
         wind = _Picked(ser, widx)
         ned = np.array(wind.wind_ned_mps)          # the plant reports the wind it holds
         ned[0] = self._ned0
@@ -479,13 +496,45 @@ _NONE = np.zeros((0, 0))       # obsf / dg when the whole rows are not kept
 _FIELDS = tuple(f.name for f in dataclasses.fields(Observation))[:23]
 
 
+def flatten(fields, thrust_n: float) -> np.ndarray:
+    """`_observe`'s (fields, thrust) as flat floats: each field in order (a tuple its
+    items), then thrust_n (N). The layout `flat_observation` writes and `_unflatten` reads."""
+    vals: list = []
+    for v in fields:
+        vals.extend(v) if isinstance(v, tuple) else vals.append(v)
+    return np.array(vals + [thrust_n], dtype=np.float64)
+
+
 def flat_of(o: Observation) -> np.ndarray:
     """An Observation as `flat_observation` writes one (FLAT_OBS floats)."""
-    vals: list = []
-    for name in _FIELDS:
-        v = getattr(o, name)
-        vals.extend(v) if isinstance(v, tuple) else vals.append(v)
-    return np.array(vals + [o.thrust_n], dtype=np.float64)
+    return flatten([getattr(o, name) for name in _FIELDS], o.thrust_n)
+
+
+def check_flat_layout(cls=Observation, n_fields: int = len(_FIELDS)) -> None:
+    """ValueError unless `flat_observation` lays out the first n_fields fields of the
+    dataclass cls (an Observation) and the thrust as `flatten` does, in FLAT_OBS floats:
+    each field given a distinct value (a tuple field, as its default, distinct items)."""
+    fields, c = [], 1.0
+    for fl in dataclasses.fields(cls)[:n_fields]:
+        w = len(fl.default) if isinstance(fl.default, tuple) else 0
+        fields.append(tuple(c + j for j in range(w)) if w else c)
+        c += max(w, 1)
+    want = flatten(fields, c)
+    got = np.full(FLAT_OBS, np.nan)
+    py = getattr(flat_observation, "py_func", flat_observation)
+    try:
+        py(tuple(fields), c, got)
+    except (IndexError, TypeError, ValueError) as e:
+        raise ValueError(f"flat_observation: does not fit the {cls.__name__} fields "
+                         f"({type(e).__name__}: {e}); write it out again from the dataclass") \
+            from None
+    if want.size != FLAT_OBS or not np.array_equal(got, want):
+        raise ValueError(f"flat_observation: its layout ({FLAT_OBS} floats) is not the "
+                         f"{cls.__name__} fields' ({want.size}, `flatten`); write it out again "
+                         "from the dataclass")
+
+
+check_flat_layout()
 
 
 def _unflatten(a, like: Observation) -> list:
