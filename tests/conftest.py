@@ -12,6 +12,7 @@ that checks them (a fixture's result must not be modified by a test).
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -32,6 +33,11 @@ def pytest_configure(config):
     tests after it to Python."""
     from ftcbed.fdm import jit
     jit.enabled()
+    # A suite started in the background (`cmd &` in a script) inherits SIGINT ignored, and so
+    # would every command line the signal tests start: ftcbed keeps an ignored SIGINT
+    # ignored (nohup). A Python handler here makes exec give the children the default.
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     # The subprocesses the tests start read this process's compiled kernels: many test
     # modules point FTCBED_CACHE_DIR at a fresh temporary folder when they are imported
     # (their wrapped aircraft stay out of the user's cache), and a child inheriting it

@@ -19,13 +19,10 @@ spacecraft and other non-aeroplanes are listed as excluded with what they are):
 3. the calm case with each law of LAWS: scenarios/paper-calm.yaml without its faults (40 s,
    gamma_d 3 -> 5 deg at 20 s) at that condition, examples/pitch_pi.py's gains placed on
    the identified model (`design: model`); it flies when it completes with the post-step
-   max |e1| under FLY_E1_MAX_DEG; beside the verdict, the run's elevator saturation time and
-   limit-cycle verdict as `ftcbed run`'s summary states them (ftcbed.flight.metrics,
-   compute_metrics: a flight that "flies" may still be bang-bang). A flight a signal stopped
-   is no row: it raises Interrupted.
+   max |e1| under FLY_E1_MAX_DEG; beside it the elevator saturation time and limit-cycle
+   verdict of `ftcbed run`'s summary (compute_metrics). A stopped flight raises Interrupted.
 
-Every failure keeps its full reason. The survey is CPU-heavy (about 10 s an aircraft): it is
-run by hand, not by the unit tests (which fly two or three aircraft).
+Every failure keeps its full reason. The survey is run by hand, not by the unit tests.
 """
 from __future__ import annotations
 
