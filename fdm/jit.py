@@ -212,32 +212,9 @@ def _decide() -> bool:
 
 
 #: the module whose import Numba's array-math registry tries at its own import, to decide
-#: whether np.correlate / np.convolve use BLAS (numba.np.arraymath `_HAVE_BLAS`)
-_NUMBA_BLAS_PROBE = "scipy.linalg.cython_blas"
-
-
 def _import_numba():
-    """numba, with its CPU target's registries loaded (what its first compile loads) while
-    scipy's BLAS module is hidden, unless scipy.linalg is imported already. Loading them
-    imports numba.np.arraymath, which tries `import scipy.linalg.cython_blas` to choose the
-    inner product of np.correlate and np.convolve: that imports scipy.linalg, 0.2-0.3 s of
-    CPU in every process that compiles (docs/speed.md, "Numba's start-up without scipy").
-    No kernel calls np.correlate or np.convolve (tests/test_jit_policy.py), and Numba's
-    linear algebra (np.dot, np.linalg) imports scipy when a kernel is compiled with it, so
-    the compiled code is the same. If loading the registries fails here, it is left to
-    the first compile, as Numba does it (scipy visible then)."""
-    import numba      # lazy: the choice, not an import, decides whether Numba loads
-    if _NUMBA_BLAS_PROBE in sys.modules:
-        return numba
-    sys.modules[_NUMBA_BLAS_PROBE] = None  # type: ignore[assignment]  # import raises
-    try:
-        from numba.core.registry import cpu_target  # lazy: Numba only when compiling
-        cpu_target.target_context.refresh()
-    except Exception:                        # noqa: BLE001 - the first compile loads them
-        pass
-    finally:
-        if sys.modules.get(_NUMBA_BLAS_PROBE, False) is None:
-            del sys.modules[_NUMBA_BLAS_PROBE]
+    """numba (imported lazily: the choice, not an import, decides whether Numba loads)."""
+    import numba
     return numba
 
 

@@ -2,7 +2,6 @@
 it: each case runs in a fresh interpreter, since the choice is made once per process."""
 from __future__ import annotations
 
-import math
 import os
 import subprocess
 import sys
@@ -377,37 +376,3 @@ def test_source_stamps_read_each_function_once_and_keep_their_bits(monkeypatch):
     assert [jit.source_stamp(f) for f in fns] == stamps
 
 
-_NO_SCIPY_CHILD = '''
-import sys
-from ftcbed.fdm import jit
-import ftcbed.controller.prefilter as pf
-import ftcbed.fdm.ideal  # noqa: F401 - kernels of both plants and the laws
-import ftcbed.fdm.jsbsim.plant  # noqa: F401
-import ftcbed.controllers  # noqa: F401
-assert jit.enabled()
-print("x1c", pf.prefilter_series([0.1, 0.1, float("nan")], "first_order", 5.0, 0.0, 0.01).tolist())
-print("scipy.linalg", "scipy.linalg" in sys.modules, "blas", sys.modules.get(jit._NUMBA_BLAS_PROBE, 0))
-import scipy.linalg.cython_blas  # noqa: F401 - a later user of scipy's BLAS gets it
-print("later", "scipy.linalg" in sys.modules)
-names = set()
-for k in list(jit._SWITCH.forms):
-    names |= jit._names(k.__code__)
-print("kernel names", sorted(n for n in names if n in ("correlate", "convolve")))
-'''
-
-
-def test_a_compiling_process_starts_numba_without_scipy(tmp_path):
-    """Choosing compiled kernels loads Numba's CPU registries with scipy's BLAS module
-    hidden (fdm/jit.py `_import_numba`: numba.np.arraymath's import-time BLAS probe
-    would import scipy.linalg, 0.2-0.3 s of CPU): no scipy.linalg after the choice, the
-    kernels load and compute, the probe's module is importable afterwards, and no kernel
-    reads np.correlate or np.convolve (the only functions whose compiled form that probe
-    chooses)."""
-    env = dict(os.environ, FTCBED_JIT="1", PYTHONPATH=str(ROOT))
-    out = subprocess.run([sys.executable, "-c", _NO_SCIPY_CHILD], env=env, capture_output=True,
-                         text=True, timeout=300)
-    assert out.returncode == 0, out.stderr[-2000:]
-    lines = out.stdout.splitlines()
-    x1c = 0.1 + (0.0 - 0.1) * math.exp(-5.0 * 0.01)      # (55) held over one period
-    assert lines[0] == f"x1c {[0.0, x1c, float('nan')]}"
-    assert lines[1:] == ["scipy.linalg False blas 0", "later True", "kernel names []"]
