@@ -213,8 +213,8 @@ def _decide() -> bool:
 
 #: the module whose import Numba's array-math registry tries at its own import, to decide
 def _import_numba():
-    """numba (imported lazily: the choice, not an import, decides whether Numba loads)."""
-    import numba
+    """The numba module, imported when compiled kernels are chosen."""
+    import numba      # lazy: the choice, not an import, decides whether Numba loads
     return numba
 
 
