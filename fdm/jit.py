@@ -211,7 +211,6 @@ def _decide() -> bool:
     return _SWITCH.compiled
 
 
-#: the module whose import Numba's array-math registry tries at its own import, to decide
 def _import_numba():
     """The numba module, imported when compiled kernels are chosen."""
     import numba      # lazy: the choice, not an import, decides whether Numba loads
